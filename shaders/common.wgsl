@@ -1,0 +1,105 @@
+// Shared by every stage: prepended to each stage's source by src/gpu/shaders.rs.
+// The one definition of each GPU struct; src/layout.rs mirrors it (checked by tests/layout.rs).
+
+// Uniforms of every stage. Mirror: layout::SimUniforms.
+struct SimUniforms {
+    // Gravity, m/s^2.
+    gravity: vec3<f32>,
+    // Time step, s.
+    dt: f32,
+    // Lower corner of the world box (also the grid origin), m.
+    world_min: vec3<f32>,
+    // Particle radius, m.
+    particle_radius: f32,
+    // Upper corner of the world box, m.
+    world_max: vec3<f32>,
+    // exp(-drag*dt), the per-step velocity factor.
+    drag_factor: f32,
+    // Collider centre, m.
+    collider_center: vec3<f32>,
+    // Collider radius, m.
+    collider_radius: f32,
+    // Collider velocity, m/s.
+    collider_velocity: vec3<f32>,
+    // Fraction of the normal speed kept at a wall.
+    wall_restitution: f32,
+    // Grid cells per axis (powers of two; coordinates wrap with & (size-1)).
+    grid_size: vec3<u32>,
+    // Number of particles.
+    num_particles: u32,
+    // log2 of grid_size per axis (for the Morton order).
+    grid_bits: vec3<u32>,
+    // Total number of cells.
+    num_cells: u32,
+    // Contact spring, 1/s^2.
+    stiffness: f32,
+    // Contact dashpot, 1/s.
+    damping: f32,
+    // Tangential dashpot, 1/s.
+    shear: f32,
+    // Attraction, 1/s^2.
+    attraction: f32,
+    // 1 / cell size, 1/m.
+    inv_cell_size: f32,
+    // Slots per cell of the atomic grid.
+    max_per_cell: u32,
+    // 0: linear hash, 1: Morton order.
+    cell_order: u32,
+    // Padding to a multiple of 16 bytes.
+    _pad: u32,
+}
+
+@group(0) @binding(0) var<uniform> params: SimUniforms;
+
+// Threads per workgroup of every per-element stage.
+const WG: u32 = 256u;
+
+// Dispatches are 2D when one dimension would exceed 65535 workgroups.
+fn flat_index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
+    return gid.x + gid.y * nwg.x * WG;
+}
+
+// Integer cell of a position (not wrapped). Twin: cpu::hash::cell_coord.
+fn cell_coord(p: vec3<f32>) -> vec3<i32> {
+    return vec3<i32>(floor((p - params.world_min) * params.inv_cell_size));
+}
+
+// Z-order index, lowest bits first, skipping exhausted axes. Twin: cpu::hash::morton.
+fn morton(c: vec3<u32>, bits: vec3<u32>) -> u32 {
+    var h = 0u;
+    var out = 0u;
+    let top = max(bits.x, max(bits.y, bits.z));
+    for (var b = 0u; b < top; b++) {
+        if (b < bits.x) { h |= ((c.x >> b) & 1u) << out; out++; }
+        if (b < bits.y) { h |= ((c.y >> b) & 1u) << out; out++; }
+        if (b < bits.z) { h |= ((c.z >> b) & 1u) << out; out++; }
+    }
+    return h;
+}
+
+// Wrapped hash of a cell. Twin: cpu::hash::cell_hash.
+fn cell_hash(c: vec3<i32>) -> u32 {
+    let w = vec3<u32>(c) & (params.grid_size - vec3<u32>(1u));
+    if (params.cell_order == 1u) {
+        return morton(w, params.grid_bits);
+    }
+    return (w.z * params.grid_size.y + w.y) * params.grid_size.x + w.x;
+}
+
+// The sample's collideSpheres with time-step-free coefficients: acceleration of A from B.
+// Twin: cpu::collide::collide_spheres.
+fn collide_spheres(pa: vec3<f32>, pb: vec3<f32>, va: vec3<f32>, vb: vec3<f32>,
+                   ra: f32, rb: f32, attraction: f32) -> vec3<f32> {
+    let rel = pb - pa;
+    let d2 = dot(rel, rel);
+    let cd = ra + rb;
+    if (d2 >= cd * cd || d2 == 0.0) {
+        return vec3<f32>(0.0);
+    }
+    let dist = sqrt(d2);
+    let n = rel / dist;
+    let rv = vb - va;
+    let tv = rv - dot(rv, n) * n;
+    return -params.stiffness * (cd - dist) * n + params.damping * rv + params.shear * tv
+        + attraction * rel;
+}

@@ -1,0 +1,53 @@
+// Stage hash: clear the cell counters, then hash each particle into its cell and build the grid:
+// count + rank (counting sort) or fixed slots (atomic grid).
+// Rust: src/stages/hash.rs. CPU twin: src/cpu/hash.rs.
+
+@group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read_write> counts: array<atomic<u32>>;
+@group(0) @binding(3) var<storage, read_write> hashes: array<u32>;
+@group(0) @binding(4) var<storage, read_write> ranks: array<u32>;
+@group(0) @binding(5) var<storage, read_write> slots: array<u32>;
+@group(0) @binding(6) var<storage, read_write> overflow: atomic<u32>;
+
+// Zero every cell counter (and the overflow counter).
+@compute @workgroup_size(WG)
+fn clear_cells(@builtin(global_invocation_id) gid: vec3<u32>,
+               @builtin(num_workgroups) nwg: vec3<u32>) {
+    let i = flat_index(gid, nwg);
+    if (i < params.num_cells) {
+        atomicStore(&counts[i], 0u);
+    }
+    if (i == 0u) {
+        atomicStore(&overflow, 0u);
+    }
+}
+
+// Counting sort, pass 1: the hash of each particle and its rank within its cell.
+@compute @workgroup_size(WG)
+fn hash_count(@builtin(global_invocation_id) gid: vec3<u32>,
+              @builtin(num_workgroups) nwg: vec3<u32>) {
+    let i = flat_index(gid, nwg);
+    if (i >= params.num_particles) {
+        return;
+    }
+    let h = cell_hash(cell_coord(pos[i].xyz));
+    hashes[i] = h;
+    ranks[i] = atomicAdd(&counts[h], 1u);
+}
+
+// Atomic grid: take the next slot of the cell; a full cell counts an overflow, writes nothing.
+@compute @workgroup_size(WG)
+fn hash_slots(@builtin(global_invocation_id) gid: vec3<u32>,
+              @builtin(num_workgroups) nwg: vec3<u32>) {
+    let i = flat_index(gid, nwg);
+    if (i >= params.num_particles) {
+        return;
+    }
+    let h = cell_hash(cell_coord(pos[i].xyz));
+    let r = atomicAdd(&counts[h], 1u);
+    if (r < params.max_per_cell) {
+        slots[h * params.max_per_cell + r] = i;
+    } else {
+        atomicAdd(&overflow, 1u);
+    }
+}

@@ -1,0 +1,26 @@
+// Stage reorder: the counting sort's scatter. Each particle moves to cell_start[hash] + rank,
+// carrying position, velocity and id: the state ends in cell order.
+// Rust: src/stages/reorder.rs. CPU twin: src/cpu/reorder.rs.
+
+@group(0) @binding(1) var<storage, read> hashes: array<u32>;
+@group(0) @binding(2) var<storage, read> ranks: array<u32>;
+@group(0) @binding(3) var<storage, read> cell_start: array<u32>;
+@group(0) @binding(4) var<storage, read> pos_in: array<vec4<f32>>;
+@group(0) @binding(5) var<storage, read> vel_in: array<vec4<f32>>;
+@group(0) @binding(6) var<storage, read> ids_in: array<u32>;
+@group(0) @binding(7) var<storage, read_write> pos_out: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read_write> vel_out: array<vec4<f32>>;
+@group(0) @binding(9) var<storage, read_write> ids_out: array<u32>;
+
+@compute @workgroup_size(WG)
+fn reorder(@builtin(global_invocation_id) gid: vec3<u32>,
+           @builtin(num_workgroups) nwg: vec3<u32>) {
+    let i = flat_index(gid, nwg);
+    if (i >= params.num_particles) {
+        return;
+    }
+    let dst = cell_start[hashes[i]] + ranks[i];
+    pos_out[dst] = pos_in[i];
+    vel_out[dst] = vel_in[i];
+    ids_out[dst] = ids_in[i];
+}

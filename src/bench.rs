@@ -1,0 +1,134 @@
+/*!
+The benchmark driver behind `particle_sim bench`: steps/s and particle-steps/s of one
+configuration, per-stage GPU times where the adapter has timestamp queries, and the sweep of
+issue 4 (counts x grid strategies x cell orders).
+*/
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::error::SimError;
+use crate::grid::{CellOrder, GridStrategy};
+use crate::params::{Preset, SimParams};
+use crate::sim::{open_engine, BackendChoice, GridOptions, Simulation};
+
+/// What to measure.
+#[derive(Clone, Debug)]
+pub struct BenchConfig {
+    /// Parameters (box and radius decide the density).
+    pub params: SimParams,
+    /// Particle count.
+    pub particles: u32,
+    /// Timed steps.
+    pub steps: u32,
+    /// Untimed steps first.
+    pub warmup: u32,
+    /// Backend.
+    pub backend: BackendChoice,
+    /// Grid options.
+    pub grid: GridOptions,
+}
+
+/// One measurement.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchResult {
+    /// Backend and adapter.
+    pub backend: String,
+    /// Particle count.
+    pub particles: u32,
+    /// Grid strategy.
+    pub strategy: GridStrategy,
+    /// Cell order.
+    pub order: CellOrder,
+    /// Grid cells per axis.
+    pub grid: [u32; 3],
+    /// Box edge lengths.
+    pub box_size: [f32; 3],
+    /// Timed steps.
+    pub steps: u32,
+    /// Wall time of the timed steps, s.
+    pub seconds: f64,
+    /// Steps per second.
+    pub steps_per_second: f64,
+    /// Particle-steps per second.
+    pub particle_steps_per_second: f64,
+    /// Mean GPU ms per stage of one step (timestamp queries), if available.
+    pub stage_ms: Option<Vec<(String, f64)>>,
+    /// Bytes of GPU buffers per particle (GPU backend).
+    pub bytes_per_particle: f64,
+    /// Atomic grid overflow in the last step.
+    pub grid_overflow: u32,
+}
+
+/// Runs one configuration from the `grid` reset.
+pub fn run(cfg: &BenchConfig) -> Result<BenchResult, SimError> {
+    let engine = open_engine(cfg.backend)?;
+    let mut sim = Simulation::new(engine, cfg.params, cfg.particles, cfg.grid, 42)?;
+    sim.step(cfg.warmup)?;
+    sim.engine_mut().sync()?;
+    let t0 = Instant::now();
+    sim.step(cfg.steps)?;
+    sim.engine_mut().sync()?;
+    let seconds = t0.elapsed().as_secs_f64();
+    let u = sim.uniforms();
+    let stage_ms = sim.engine_mut().profile_stages(&u, 20)?.map(|v| v.into_iter().map(|(n, t)| (n.to_string(), t)).collect());
+    let snap = sim.snapshot()?;
+    let grid = *sim.grid();
+    let backend = sim.backend_name();
+    let bytes = if backend.starts_with("gpu") { crate::gpu::buffers::SimBuffers::bytes_for(cfg.particles as u64, &grid) as f64 } else { 0.0 };
+    let ext = cfg.params.world_max - cfg.params.world_min;
+    Ok(BenchResult {
+        backend,
+        particles: cfg.particles,
+        strategy: grid.strategy,
+        order: grid.order,
+        grid: grid.size.to_array(),
+        box_size: ext.to_array(),
+        steps: cfg.steps,
+        seconds,
+        steps_per_second: cfg.steps as f64 / seconds,
+        particle_steps_per_second: cfg.steps as f64 * cfg.particles as f64 / seconds,
+        stage_ms,
+        bytes_per_particle: bytes / cfg.particles as f64,
+        grid_overflow: snap.grid_overflow,
+    })
+}
+
+/// The cuda-sample scene for `n` particles: the sample's box up to 262,144 particles (as the
+/// sample itself runs them), above that a box grown to keep the sample's density (16,384 per 8 m^3).
+pub fn cuda_scene(n: u32) -> SimParams {
+    let mut p = Preset::CudaSample.params();
+    if n > 262_144 {
+        let half = (n as f32 / 16_384.0).cbrt();
+        p.world_min = glam::Vec3::splat(-half);
+        p.world_max = glam::Vec3::splat(half);
+    }
+    p
+}
+
+/// Counts of the sweep.
+pub const SWEEP_COUNTS: [u32; 6] = [16_384, 65_536, 262_144, 1 << 20, 1 << 22, 1 << 24];
+
+/// Every (count, strategy, order) up to `max_particles`; failures are reported, not fatal.
+pub fn sweep(base: &BenchConfig, max_particles: u32) -> Vec<Result<BenchResult, String>> {
+    let mut out = Vec::new();
+    for &n in SWEEP_COUNTS.iter().filter(|&&n| n <= max_particles) {
+        for strategy in [GridStrategy::Sort, GridStrategy::Atomic] {
+            for order in [CellOrder::Linear, CellOrder::Morton] {
+                let cfg = BenchConfig {
+                    params: cuda_scene(n),
+                    particles: n,
+                    grid: GridOptions { strategy, order, ..base.grid },
+                    ..base.clone()
+                };
+                let r = run(&cfg).map_err(|e| format!("{n} {strategy:?} {order:?}: {e}"));
+                if let Err(e) = &r {
+                    log::error!("{e}");
+                }
+                out.push(r);
+            }
+        }
+    }
+    out
+}

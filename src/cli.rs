@@ -1,0 +1,213 @@
+/*!
+Command-line front end (clap): the scene options shared by every subcommand, lifted into a
+validated [`SceneConfig`].
+*/
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+use crate::error::{ParamError, SimError};
+use crate::grid::{CellOrder, GridStrategy, DEFAULT_MAX_PER_CELL};
+use crate::params::{Preset, SimParams};
+use crate::sim::{BackendChoice, GridOptions};
+
+/// particle_sim: GPU particle simulation (CUDA `particles` sample DEM) as a ROS 2 node.
+#[derive(Parser, Debug)]
+#[command(version, about, args_conflicts_with_subcommands = true)]
+pub struct Cli {
+    /// What to do (default: run the ROS 2 node).
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    /// Node options when no subcommand is given.
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+/// Subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run the ROS 2 node (the default).
+    Run(RunArgs),
+    /// Run the simulation offline.
+    Simulate(SimulateArgs),
+    /// Measure steps per second.
+    Bench(BenchArgs),
+    /// List the model parameters with units, ranges and preset values.
+    Params,
+}
+
+/// Scene options shared by every subcommand.
+#[derive(Args, Debug, Clone)]
+pub struct SceneArgs {
+    /// Named scene.
+    #[arg(long, value_enum, default_value = "default")]
+    pub preset: Preset,
+    /// YAML or JSON file of parameters (name: value or [x, y, z]).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Set a parameter: name=value, vectors as x,y,z (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// Number of particles (default: the preset's).
+    #[arg(long)]
+    pub particles: Option<u32>,
+    /// Backend.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: BackendChoice,
+    /// Grid build strategy.
+    #[arg(long, value_enum, default_value = "sort")]
+    pub grid: GridStrategy,
+    /// Cell order in memory.
+    #[arg(long, value_enum, default_value = "linear")]
+    pub order: CellOrder,
+    /// Slots per cell of the atomic grid.
+    #[arg(long, default_value_t = DEFAULT_MAX_PER_CELL)]
+    pub max_per_cell: u32,
+    /// Seed of the random resets.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// `simulate`.
+#[derive(Args, Debug)]
+pub struct SimulateArgs {
+    /// Scene.
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Start from a PLY file (particle count from the file).
+    #[arg(long)]
+    pub load: Option<PathBuf>,
+    /// Steps to run.
+    #[arg(long, default_value_t = 1000)]
+    pub steps: u64,
+    /// Write the final state as PLY.
+    #[arg(long)]
+    pub save: Option<PathBuf>,
+    /// Write statistics as CSV.
+    #[arg(long)]
+    pub stats: Option<PathBuf>,
+    /// Steps between statistics rows.
+    #[arg(long, default_value_t = 100)]
+    pub stats_every: u64,
+}
+
+/// `bench`.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Scene (the default bench scene is cuda-sample).
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Timed steps.
+    #[arg(long, default_value_t = 2000)]
+    pub steps: u32,
+    /// Untimed steps first.
+    #[arg(long, default_value_t = 300)]
+    pub warmup: u32,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Run the sweep (counts x strategies x orders) of the cuda-sample scene.
+    #[arg(long)]
+    pub sweep: bool,
+    /// Largest count of the sweep.
+    #[arg(long, default_value_t = 1 << 24)]
+    pub sweep_max: u32,
+}
+
+/// `run` (the ROS 2 node).
+#[derive(Args, Debug, Clone)]
+pub struct RunArgs {
+    /// Scene.
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Node name.
+    #[arg(long, default_value = "particle_sim")]
+    pub node_name: String,
+    /// Node namespace.
+    #[arg(long, default_value = "/")]
+    pub namespace: String,
+    /// Frame of the cloud.
+    #[arg(long, default_value = "world")]
+    pub frame_id: String,
+    /// Cloud publish rate, Hz.
+    #[arg(long, default_value_t = 30.0)]
+    pub publish_rate: f64,
+    /// Simulated seconds per wall-clock second.
+    #[arg(long, default_value_t = 1.0)]
+    pub realtime_factor: f64,
+    /// QoS of the cloud: sensor (best effort, keep last 5) or reliable (keep last 10).
+    #[arg(long, default_value = "sensor")]
+    pub qos: String,
+    /// Extra cloud fields, comma-separated: speed, rgb.
+    #[arg(long, default_value = "")]
+    pub fields: String,
+    /// Stop after this many seconds (0: run until Ctrl-C).
+    #[arg(long, default_value_t = 0.0)]
+    pub duration: f64,
+}
+
+/// A validated scene: parameters, count, backend and grid options.
+#[derive(Clone, Debug)]
+pub struct SceneConfig {
+    /// Parameters.
+    pub params: SimParams,
+    /// Particle count.
+    pub particles: u32,
+    /// Backend.
+    pub backend: BackendChoice,
+    /// Grid options.
+    pub grid: GridOptions,
+    /// Seed.
+    pub seed: u64,
+}
+
+impl SceneArgs {
+    /// Preset, then the config file, then each `--set`, each validated.
+    pub fn resolve(&self) -> Result<SceneConfig, SimError> {
+        let mut params = self.preset.params();
+        if let Some(path) = &self.config {
+            let text = std::fs::read_to_string(path).map_err(|e| ParamError::Config(format!("{}: {e}", path.display())))?;
+            let json = path.extension().is_some_and(|e| e == "json");
+            params.apply_config_text(&text, json).map_err(|e| match e {
+                ParamError::Config(m) => ParamError::Config(format!("{}: {m}", path.display())),
+                other => other,
+            })?;
+        }
+        for kv in &self.set {
+            let (k, v) = kv.split_once('=').ok_or_else(|| ParamError::Config(format!("--set '{kv}': expected name=value")))?;
+            params.set_str(k.trim(), v)?;
+        }
+        params.validate()?;
+        let particles = self.particles.unwrap_or(self.preset.particles());
+        if particles == 0 {
+            return Err(SimError::TooLarge { what: "particle count", value: 0, limit: 0, why: "must be at least 1".into() });
+        }
+        if self.max_per_cell == 0 || self.max_per_cell > 64 {
+            return Err(ParamError::Range { name: "max_per_cell", value: self.max_per_cell as f64, range: "[1, 64]".into() }.into());
+        }
+        Ok(SceneConfig {
+            params,
+            particles,
+            backend: self.backend,
+            grid: GridOptions { strategy: self.grid, order: self.order, max_per_cell: self.max_per_cell },
+            seed: self.seed,
+        })
+    }
+}
+
+/// The parameter table, as `particle_sim params` prints it.
+pub fn params_table() -> String {
+    use crate::params::{ParamValue, PARAMS};
+    let (d, c) = (Preset::Default.params(), Preset::CudaSample.params());
+    let show = |v: ParamValue| match v {
+        ParamValue::Scalar(x) => format!("{x}"),
+        ParamValue::Vec3(v) => format!("{},{},{}", v[0], v[1], v[2]),
+    };
+    let mut out = format!("{:<18} {:<7} {:<22} {:<22} {}\n", "name", "unit", "default", "cuda-sample", "description");
+    for s in PARAMS {
+        let (a, b) = (d.get(s.name).map(show).unwrap_or_default(), c.get(s.name).map(show).unwrap_or_default());
+        out += &format!("{:<18} {:<7} {:<22} {:<22} {} (range {}..{})\n", s.name, s.unit, a, b, s.description, s.min, s.max);
+    }
+    out
+}

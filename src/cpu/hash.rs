@@ -1,0 +1,139 @@
+/*!
+CPU twin of `shaders/hash.wgsl`: the cell of each particle, its wrapped hash, and the two grid
+builds (count + rank for the counting sort; fixed slots for the atomic grid).
+*/
+
+use glam::{IVec3, UVec3, Vec3, Vec4};
+
+use crate::layout::SimUniforms;
+
+/// Integer cell of a position (not wrapped): `floor((p - world_min) / cell_size)`.
+#[inline]
+pub fn cell_coord(u: &SimUniforms, p: Vec3) -> IVec3 {
+    ((p - u.world_min) * u.inv_cell_size).floor().as_ivec3()
+}
+
+/// Hash of a cell: wrap each coordinate with `& (size-1)`, then the linear index
+/// `(z*Gy + y)*Gx + x` or the Morton index.
+#[inline]
+pub fn cell_hash(u: &SimUniforms, c: IVec3) -> u32 {
+    let w = UVec3::new(
+        (c.x as u32) & (u.grid_size.x - 1),
+        (c.y as u32) & (u.grid_size.y - 1),
+        (c.z as u32) & (u.grid_size.z - 1),
+    );
+    if u.cell_order == 1 {
+        morton(w, u.grid_bits)
+    } else {
+        (w.z * u.grid_size.y + w.y) * u.grid_size.x + w.x
+    }
+}
+
+/// Bit interleaving x, y, z (lowest bits first), skipping axes whose bits are used up: a bijection
+/// of the grid onto `0..num_cells` for any power-of-two sizes.
+#[inline]
+pub fn morton(c: UVec3, bits: UVec3) -> u32 {
+    let mut h = 0u32;
+    let mut out = 0u32;
+    for b in 0..bits.max_element() {
+        for (v, n) in [(c.x, bits.x), (c.y, bits.y), (c.z, bits.z)] {
+            if b < n {
+                h |= ((v >> b) & 1) << out;
+                out += 1;
+            }
+        }
+    }
+    h
+}
+
+/// Counting-sort pass 1: hash of each particle, and its rank among the particles of its cell
+/// (here in index order; the GPU's atomics give some order, so ranks match up to ties).
+/// `counts` must be zero on entry.
+pub fn hash_count(u: &SimUniforms, pos: &[Vec4], hashes: &mut [u32], ranks: &mut [u32], counts: &mut [u32]) {
+    for (i, p) in pos.iter().enumerate() {
+        let h = cell_hash(u, cell_coord(u, p.truncate()));
+        hashes[i] = h;
+        ranks[i] = counts[h as usize];
+        counts[h as usize] += 1;
+    }
+}
+
+/// Atomic grid build: each particle takes the next of `max_per_cell` slots of its cell; those
+/// that find the cell full are counted in the returned overflow, never written.
+/// `counts` must be zero on entry; it ends with the true (unclamped) count per cell.
+pub fn hash_slots(u: &SimUniforms, pos: &[Vec4], counts: &mut [u32], slots: &mut [u32]) -> u32 {
+    let m = u.max_per_cell;
+    let mut overflow = 0;
+    for (i, p) in pos.iter().enumerate() {
+        let h = cell_hash(u, cell_coord(u, p.truncate()));
+        let r = counts[h as usize];
+        counts[h as usize] += 1;
+        if r < m {
+            slots[(h * m + r) as usize] = i as u32;
+        } else {
+            overflow += 1;
+        }
+    }
+    overflow
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::{CellOrder, GridConfig, GridStrategy};
+    use crate::params::Preset;
+
+    fn uniforms(order: CellOrder) -> SimUniforms {
+        let p = Preset::CudaSample.params();
+        let g = GridConfig::new(&p, 16384, GridStrategy::Sort, order, 4);
+        SimUniforms::new(&p, &g, Vec3::ZERO, 4)
+    }
+
+    #[test]
+    fn the_samples_linear_hash_wraps() {
+        let u = uniforms(CellOrder::Linear);
+        assert_eq!(cell_hash(&u, IVec3::new(1, 2, 3)), 3 * 64 * 64 + 2 * 64 + 1);
+        assert_eq!(cell_hash(&u, IVec3::new(-1, 64, 0)), 63);
+        assert_eq!(cell_coord(&u, Vec3::new(-1.0, -1.0 + 1.5 / 32.0, 0.99)), IVec3::new(0, 1, 63));
+    }
+
+    #[test]
+    fn morton_is_a_bijection() {
+        for size in [UVec3::new(4, 8, 16), UVec3::splat(8), UVec3::new(32, 4, 4)] {
+            let bits = UVec3::new(size.x.trailing_zeros(), size.y.trailing_zeros(), size.z.trailing_zeros());
+            let n = (size.x * size.y * size.z) as usize;
+            let mut seen = vec![false; n];
+            for z in 0..size.z {
+                for y in 0..size.y {
+                    for x in 0..size.x {
+                        let h = morton(UVec3::new(x, y, z), bits) as usize;
+                        assert!(h < n && !seen[h]);
+                        seen[h] = true;
+                    }
+                }
+            }
+        }
+        assert_eq!(morton(UVec3::new(1, 1, 1), UVec3::splat(2)), 0b111);
+        assert_eq!(morton(UVec3::new(2, 0, 0), UVec3::splat(2)), 0b1000);
+    }
+
+    #[test]
+    fn counts_and_slots() {
+        let mut u = uniforms(CellOrder::Linear);
+        u.max_per_cell = 2;
+        // Three particles in one cell, one in another.
+        let pos = [Vec3::splat(0.001), Vec3::splat(0.002), Vec3::splat(0.003), Vec3::splat(0.5)]
+            .map(|p| p.extend(0.0));
+        let n = u.num_cells as usize;
+        let (mut h, mut r, mut c) = (vec![0; 4], vec![0; 4], vec![0; n]);
+        hash_count(&u, &pos, &mut h, &mut r, &mut c);
+        assert_eq!(r, vec![0, 1, 2, 0]);
+        assert_eq!(c[h[0] as usize], 3);
+        assert_eq!(c.iter().sum::<u32>(), 4);
+        let (mut c2, mut slots) = (vec![0; n], vec![u32::MAX; n * 2]);
+        let overflow = hash_slots(&u, &pos, &mut c2, &mut slots);
+        assert_eq!(overflow, 1);
+        assert_eq!(&slots[h[0] as usize * 2..h[0] as usize * 2 + 2], &[0, 1]);
+        assert_eq!(c2, c);
+    }
+}

@@ -1,0 +1,39 @@
+/*!
+CPU twin of `shaders/integrate.wgsl`: Euler step with gravity, drag and the box walls.
+*/
+
+use glam::Vec4;
+use rayon::prelude::*;
+
+use crate::layout::SimUniforms;
+
+/// One particle: `v += g*dt; v *= exp(-drag*dt); p += v*dt`, then clamp at each wall of the box
+/// (minus the radius) and reflect that velocity component with `wall_restitution`.
+#[inline]
+pub fn integrate_one(u: &SimUniforms, pos: &mut Vec4, vel: &mut Vec4) {
+    let mut v = vel.truncate() + u.gravity * u.dt;
+    v *= u.drag_factor;
+    let mut p = pos.truncate() + v * u.dt;
+    let lo = u.world_min + u.particle_radius;
+    let hi = u.world_max - u.particle_radius;
+    for a in 0..3 {
+        if p[a] > hi[a] {
+            p[a] = hi[a];
+            v[a] *= -u.wall_restitution;
+        }
+        if p[a] < lo[a] {
+            p[a] = lo[a];
+            v[a] *= -u.wall_restitution;
+        }
+    }
+    *pos = p.extend(0.0);
+    *vel = v.extend(0.0);
+}
+
+/// All particles, in place.
+pub fn integrate(u: &SimUniforms, pos: &mut [Vec4], vel: &mut [Vec4]) {
+    pos.par_iter_mut()
+        .zip(vel.par_iter_mut())
+        .with_min_len(1024)
+        .for_each(|(p, v)| integrate_one(u, p, v));
+}

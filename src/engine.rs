@@ -1,0 +1,103 @@
+/*!
+The interface both backends implement ([`Engine`]), and the particle data that crosses it.
+
+An engine owns the particle buffers and runs whole steps; [`crate::sim::Simulation`] owns the
+parameters and the scene logic and is the only caller. Particles live in the engine in whatever
+order its grid build leaves them (cell order for the counting sort); `ids` tells who is who.
+*/
+
+use glam::Vec4;
+
+use crate::error::SimError;
+use crate::grid::GridConfig;
+use crate::layout::SimUniforms;
+
+/// Positions and velocities (xyz, w = 0) of particles, in storage order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Particles {
+    /// Positions, m.
+    pub pos: Vec<Vec4>,
+    /// Velocities, m/s.
+    pub vel: Vec<Vec4>,
+}
+
+impl Particles {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    /// Checks lengths and finiteness.
+    pub fn check(&self) -> Result<(), SimError> {
+        if self.pos.len() != self.vel.len() {
+            return Err(SimError::State(format!("{} positions but {} velocities", self.pos.len(), self.vel.len())));
+        }
+        if let Some(i) = self.pos.iter().chain(&self.vel).position(|v| !v.is_finite()) {
+            return Err(SimError::State(format!("particle {} has a non-finite value", i % self.pos.len().max(1))));
+        }
+        Ok(())
+    }
+}
+
+/// A copy of the engine's state after some step.
+#[derive(Clone, Debug, Default)]
+pub struct Snapshot {
+    /// The particles, in storage order.
+    pub particles: Particles,
+    /// Particle id of each storage slot (a permutation of `0..n`).
+    pub ids: Vec<u32>,
+    /// Particles that found their cell full in the last step (atomic grid only).
+    pub grid_overflow: u32,
+    /// Steps done when the copy was taken.
+    pub step: u64,
+    /// Simulated time then, s.
+    pub sim_time: f64,
+}
+
+impl Snapshot {
+    /// The particles ordered by id.
+    pub fn by_id(&self) -> Particles {
+        let n = self.ids.len();
+        let mut out = Particles { pos: vec![Vec4::ZERO; n], vel: vec![Vec4::ZERO; n] };
+        for (slot, &id) in self.ids.iter().enumerate() {
+            out.pos[id as usize] = self.particles.pos[slot];
+            out.vel[id as usize] = self.particles.vel[slot];
+        }
+        out
+    }
+}
+
+/// A simulation backend.
+pub trait Engine: Send {
+    /// Backend and adapter, for logs and the stats message.
+    fn name(&self) -> String;
+    /// Largest particle count this engine can hold with this grid, and why.
+    fn max_particles(&self, grid: &GridConfig) -> (u64, String);
+    /// (Re)allocates for this grid and these particles (ids reset to storage order).
+    fn load(&mut self, grid: &GridConfig, particles: &Particles) -> Result<(), SimError>;
+    /// Overwrites particles `start..start+len` of the storage order.
+    fn write(&mut self, start: usize, particles: &Particles) -> Result<(), SimError>;
+    /// Runs `steps` whole steps with these uniforms.
+    fn step(&mut self, u: &SimUniforms, steps: u32) -> Result<(), SimError>;
+    /// Starts copying the current state out; `tag` is (step, sim_time) of that state. Returns
+    /// false, doing nothing, while both readback buffers are busy.
+    fn request_snapshot(&mut self, tag: (u64, f64)) -> Result<bool, SimError>;
+    /// A finished copy, if one is ready (never blocks).
+    fn poll_snapshot(&mut self) -> Result<Option<Snapshot>, SimError>;
+    /// Copies the current state out, waiting for it.
+    fn snapshot(&mut self, tag: (u64, f64)) -> Result<Snapshot, SimError>;
+    /// Waits until all submitted work is done (benchmarks).
+    fn sync(&mut self) -> Result<(), SimError> {
+        Ok(())
+    }
+    /// Mean GPU time per stage over `iterations` profiled steps, where the adapter has
+    /// timestamp queries.
+    fn profile_stages(&mut self, _u: &SimUniforms, _iterations: u32) -> Result<Option<Vec<(&'static str, f64)>>, SimError> {
+        Ok(None)
+    }
+}

@@ -1,0 +1,170 @@
+/*!
+Typed storage buffers, bind-group-layout and pipeline helpers, and blocking readback.
+*/
+
+use std::num::NonZeroU64;
+
+use bytemuck::Pod;
+
+use crate::error::SimError;
+use crate::gpu::context::GpuContext;
+
+/// How a shader binds a buffer.
+#[derive(Clone, Copy, Debug)]
+pub enum Bind {
+    /// `var<uniform>`.
+    Uniform,
+    /// `var<storage, read>`.
+    Read,
+    /// `var<storage, read_write>`.
+    ReadWrite,
+}
+
+/// A bind group layout for a compute stage: `(binding, kind)` pairs.
+pub fn layout(device: &wgpu::Device, label: &str, entries: &[(u32, Bind)]) -> wgpu::BindGroupLayout {
+    let entries: Vec<_> = entries
+        .iter()
+        .map(|&(binding, kind)| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: match kind {
+                    Bind::Uniform => wgpu::BufferBindingType::Uniform,
+                    Bind::Read => wgpu::BufferBindingType::Storage { read_only: true },
+                    Bind::ReadWrite => wgpu::BufferBindingType::Storage { read_only: false },
+                },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        })
+        .collect();
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &entries })
+}
+
+/// A compute pipeline for one entry point with an explicit layout.
+pub fn pipeline(device: &wgpu::Device, module: &wgpu::ShaderModule, entry: &str, bgl: &wgpu::BindGroupLayout) -> wgpu::ComputePipeline {
+    let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(entry),
+        bind_group_layouts: &[Some(bgl)],
+        immediate_size: 0,
+    });
+    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(entry),
+        layout: Some(&pl),
+        module,
+        entry_point: Some(entry),
+        compilation_options: Default::default(),
+        cache: None,
+    })
+}
+
+/// A bind group from `(binding, buffer binding)` pairs.
+pub fn bind_group(device: &wgpu::Device, label: &str, bgl: &wgpu::BindGroupLayout, entries: &[(u32, wgpu::BindingResource)]) -> wgpu::BindGroup {
+    let entries: Vec<_> = entries
+        .iter()
+        .map(|(binding, resource)| wgpu::BindGroupEntry { binding: *binding, resource: resource.clone() })
+        .collect();
+    device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout: bgl, entries: &entries })
+}
+
+/// A storage buffer of `len` elements of `T`, checked against the device limits.
+pub struct GpuVec<T> {
+    /// The buffer.
+    pub buffer: wgpu::Buffer,
+    /// Number of elements.
+    pub len: u64,
+    _t: std::marker::PhantomData<T>,
+}
+
+impl<T: Pod> GpuVec<T> {
+    /// Allocates `len` (at least 1) zeroed elements; refuses sizes beyond the binding limit.
+    pub fn new(ctx: &GpuContext, label: &'static str, len: u64) -> Result<Self, SimError> {
+        let len = len.max(1);
+        let size = len * std::mem::size_of::<T>() as u64;
+        if size > ctx.max_binding() {
+            return Err(SimError::TooLarge {
+                what: label,
+                value: size,
+                limit: ctx.max_binding(),
+                why: format!("bytes in one storage buffer on {}", ctx.info.name),
+            });
+        }
+        let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Ok(Self { buffer, len, _t: Default::default() })
+    }
+
+    /// Binding of the whole buffer (so `arrayLength` is `len`).
+    pub fn bind(&self) -> wgpu::BindingResource<'_> {
+        self.bind_len(self.len)
+    }
+
+    /// Binding of the first `len` elements.
+    pub fn bind_len(&self, len: u64) -> wgpu::BindingResource<'_> {
+        wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+            buffer: &self.buffer,
+            offset: 0,
+            size: NonZeroU64::new(len.max(1) * std::mem::size_of::<T>() as u64),
+        })
+    }
+
+    /// Size in bytes.
+    pub fn bytes(&self) -> u64 {
+        self.len * std::mem::size_of::<T>() as u64
+    }
+
+    /// Writes `data` at element `start`.
+    pub fn write(&self, ctx: &GpuContext, start: u64, data: &[T]) {
+        ctx.queue.write_buffer(&self.buffer, start * std::mem::size_of::<T>() as u64, bytemuck::cast_slice(data));
+    }
+
+    /// Reads the whole buffer back, blocking (tests and one-off reads only).
+    pub fn read(&self, ctx: &GpuContext) -> Result<Vec<T>, SimError> {
+        read_buffer(ctx, &self.buffer, self.bytes()).map(|b| bytemuck::cast_slice(&b).to_vec())
+    }
+}
+
+/// Copies `size` bytes of `src` into a fresh staging buffer and maps it, blocking.
+pub fn read_buffer(ctx: &GpuContext, src: &wgpu::Buffer, size: u64) -> Result<Vec<u8>, SimError> {
+    let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    enc.copy_buffer_to_buffer(src, 0, &staging, 0, size);
+    ctx.queue.submit([enc.finish()]);
+    map_blocking(ctx, &staging)
+}
+
+/// Maps a MAP_READ buffer, waits, and copies its bytes out.
+pub fn map_blocking(ctx: &GpuContext, staging: &wgpu::Buffer) -> Result<Vec<u8>, SimError> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    staging.map_async(wgpu::MapMode::Read, .., move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| SimError::Gpu(e.to_string()))?;
+    rx.recv()
+        .map_err(|_| SimError::Gpu("map callback dropped".into()))?
+        .map_err(|e| SimError::Gpu(e.to_string()))?;
+    let out = staging.get_mapped_range(..).map_err(|e| SimError::Gpu(e.to_string()))?.to_vec();
+    staging.unmap();
+    ctx.take_error()?;
+    Ok(out)
+}
+
+/// Workgroup counts for `threads` threads of 256, split over x and y when x would exceed the
+/// 65,535 limit (shaders rebuild the flat index with `flat_index`).
+pub fn groups(threads: u64, per_group: u64) -> (u32, u32) {
+    let g = threads.div_ceil(per_group).max(1);
+    let x = g.min(65_535);
+    (x as u32, g.div_ceil(x) as u32)
+}

@@ -1,0 +1,114 @@
+/*!
+The simulation's storage buffers on the GPU (the state, separate from the stateless
+[`crate::stages::StepPipeline`]).
+
+State is `pos[p]`, `vel[v]`, `ids[p]` for a pair of ping-pong indices `(p, v)`: the counting sort
+scatters into the other position buffer, the collide stage then writes velocities back; the
+atomic grid keeps positions in place and ping-pongs velocities.
+*/
+
+use glam::Vec4;
+
+use crate::error::SimError;
+use crate::gpu::buffer::GpuVec;
+use crate::gpu::context::GpuContext;
+use crate::grid::{GridConfig, GridStrategy};
+use crate::layout::SimUniforms;
+
+/// Elements per block of the scan (`SCAN_BLOCK` in `shaders/scan.wgsl`).
+pub const SCAN_BLOCK: u64 = 1024;
+
+/// One level of the multi-level scan: the block totals of the level below, and their scan.
+pub struct ScanLevel {
+    /// Block totals written by the level below.
+    pub sums: GpuVec<u32>,
+    /// Their exclusive scan (unused at the top level, which has one block).
+    pub scanned: GpuVec<u32>,
+}
+
+/// Every buffer of one simulation.
+pub struct SimBuffers {
+    /// Particle count.
+    pub n: u32,
+    /// The grid these buffers are sized for.
+    pub grid: GridConfig,
+    /// `SimUniforms`.
+    pub uniforms: wgpu::Buffer,
+    /// Positions, ping-pong.
+    pub pos: [GpuVec<Vec4>; 2],
+    /// Velocities, ping-pong.
+    pub vel: [GpuVec<Vec4>; 2],
+    /// Particle ids, following `pos`.
+    pub ids: [GpuVec<u32>; 2],
+    /// Cell hash per particle.
+    pub hashes: GpuVec<u32>,
+    /// Rank within the cell per particle.
+    pub ranks: GpuVec<u32>,
+    /// Particles per cell.
+    pub counts: GpuVec<u32>,
+    /// Start of each cell in sorted order.
+    pub starts: GpuVec<u32>,
+    /// Atomic grid: `max_per_cell` particle indices per cell.
+    pub slots: GpuVec<u32>,
+    /// Atomic grid: particles that found their cell full.
+    pub overflow: GpuVec<u32>,
+    /// Levels above the first of the scan.
+    pub scan_levels: Vec<ScanLevel>,
+}
+
+impl SimBuffers {
+    /// Bytes these buffers need for `n` particles and this grid.
+    pub fn bytes_for(n: u64, grid: &GridConfig) -> u64 {
+        let cells = grid.num_cells() as u64;
+        let slots = if grid.strategy == GridStrategy::Atomic { cells * grid.max_per_cell as u64 } else { 1 };
+        n * (2 * 16 + 2 * 16 + 2 * 4 + 4 + 4) + cells * 8 + slots * 4 + cells.div_ceil(SCAN_BLOCK) * 8
+    }
+
+    /// Allocates for `n` particles.
+    pub fn new(ctx: &GpuContext, grid: &GridConfig, n: u32) -> Result<Self, SimError> {
+        let n64 = n as u64;
+        let cells = grid.num_cells() as u64;
+        let slots = match grid.strategy {
+            GridStrategy::Atomic => cells * grid.max_per_cell as u64,
+            GridStrategy::Sort => 1,
+        };
+        let mut scan_levels = Vec::new();
+        let mut len = cells.div_ceil(SCAN_BLOCK);
+        loop {
+            scan_levels.push(ScanLevel {
+                sums: GpuVec::new(ctx, "scan sums", len)?,
+                scanned: GpuVec::new(ctx, "scan sums scanned", len)?,
+            });
+            if len <= 1 {
+                break;
+            }
+            len = len.div_ceil(SCAN_BLOCK);
+        }
+        let uniforms = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("uniforms"),
+            size: std::mem::size_of::<SimUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Ok(Self {
+            n,
+            grid: *grid,
+            uniforms,
+            pos: [GpuVec::new(ctx, "pos", n64)?, GpuVec::new(ctx, "pos", n64)?],
+            vel: [GpuVec::new(ctx, "vel", n64)?, GpuVec::new(ctx, "vel", n64)?],
+            ids: [GpuVec::new(ctx, "ids", n64)?, GpuVec::new(ctx, "ids", n64)?],
+            hashes: GpuVec::new(ctx, "hashes", n64)?,
+            ranks: GpuVec::new(ctx, "ranks", n64)?,
+            counts: GpuVec::new(ctx, "cell counts", cells)?,
+            starts: GpuVec::new(ctx, "cell starts", cells)?,
+            slots: GpuVec::new(ctx, "cell slots", slots)?,
+            overflow: GpuVec::new(ctx, "overflow", 1)?,
+            scan_levels,
+        })
+    }
+
+    /// Binding of the uniforms.
+    pub fn uniforms(&self) -> wgpu::BindingResource<'_> {
+        self.uniforms.as_entire_binding()
+    }
+}

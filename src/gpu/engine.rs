@@ -1,0 +1,301 @@
+/*!
+The GPU engine: [`SimBuffers`] + [`StepPipeline`] behind the [`Engine`] interface, with an
+asynchronous, double-buffered readback so a consumer never stalls the stepping.
+*/
+
+use std::sync::{Arc, Mutex};
+
+use glam::Vec4;
+
+use crate::engine::{Engine, Particles, Snapshot};
+use crate::error::SimError;
+use crate::gpu::buffer;
+use crate::gpu::buffers::SimBuffers;
+use crate::gpu::context::GpuContext;
+use crate::grid::GridConfig;
+use crate::layout::SimUniforms;
+use crate::stages::{State, StepBindings, StepPipeline, STAGE_NAMES};
+
+/// Steps recorded per submission (bounds the command buffer size).
+const STEPS_PER_SUBMIT: u32 = 512;
+
+#[derive(Clone, Debug, PartialEq)]
+enum MapState {
+    Free,
+    Pending,
+    Ready,
+    Failed(String),
+}
+
+struct Readback {
+    buffer: Option<wgpu::Buffer>,
+    state: Arc<Mutex<MapState>>,
+    tag: (u64, f64),
+    n: u64,
+    seq: u64,
+}
+
+/// Simulation on a wgpu device.
+pub struct GpuEngine {
+    ctx: GpuContext,
+    pipeline: StepPipeline,
+    bufs: Option<(SimBuffers, StepBindings)>,
+    state: State,
+    readback: [Readback; 2],
+    seq: u64,
+}
+
+impl GpuEngine {
+    /// Opens the default adapter and compiles the stages.
+    pub fn new() -> Result<Self, SimError> {
+        Self::with_context(GpuContext::new()?)
+    }
+
+    /// Uses an open context.
+    pub fn with_context(ctx: GpuContext) -> Result<Self, SimError> {
+        let pipeline = StepPipeline::new(&ctx.device);
+        ctx.take_error()?;
+        let rb = || Readback { buffer: None, state: Arc::new(Mutex::new(MapState::Free)), tag: (0, 0.0), n: 0, seq: 0 };
+        Ok(Self { ctx, pipeline, bufs: None, state: (0, 0), readback: [rb(), rb()], seq: 0 })
+    }
+
+    /// The device context.
+    pub fn context(&self) -> &GpuContext {
+        &self.ctx
+    }
+
+    /// The buffers (tests compare them stage by stage with the CPU twin).
+    pub fn buffers(&self) -> Option<&SimBuffers> {
+        self.bufs.as_ref().map(|(b, _)| b)
+    }
+
+    /// The compiled stages.
+    pub fn pipeline(&self) -> &StepPipeline {
+        &self.pipeline
+    }
+
+    /// Current ping-pong state.
+    pub fn state(&self) -> State {
+        self.state
+    }
+
+    fn loaded(&self) -> Result<&(SimBuffers, StepBindings), SimError> {
+        self.bufs.as_ref().ok_or_else(|| SimError::State("engine not loaded".into()))
+    }
+
+    fn write_uniforms(&self, u: &SimUniforms) -> Result<(), SimError> {
+        let (b, _) = self.loaded()?;
+        self.ctx.queue.write_buffer(&b.uniforms, 0, bytemuck::bytes_of(u));
+        Ok(())
+    }
+
+    /// Runs one profiled step per iteration and returns the mean GPU time of each stage in ms
+    /// (None without timestamp queries).
+    fn profile(&mut self, u: &SimUniforms, iterations: u32) -> Result<Option<Vec<(&'static str, f64)>>, SimError> {
+        if !self.ctx.timestamps {
+            return Ok(None);
+        }
+        self.write_uniforms(u)?;
+        let count = 2 * STAGE_NAMES.len() as u32;
+        let qs = self.ctx.device.create_query_set(&wgpu::QuerySetDescriptor { label: Some("stages"), ty: wgpu::QueryType::Timestamp, count });
+        let resolve = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("timestamps"),
+            size: count as u64 * 8,
+            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let period = self.ctx.queue.get_timestamp_period() as f64;
+        let mut sums = vec![0.0f64; STAGE_NAMES.len()];
+        for _ in 0..iterations {
+            let (b, g) = self.loaded()?;
+            let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+            // Unused stages keep zero stamps: clear by resolving a fresh set each time.
+            let s = self.pipeline.encode_profiled_step(&mut enc, g, b, self.state, &qs);
+            enc.resolve_query_set(&qs, 0..count, &resolve, 0);
+            self.ctx.queue.submit([enc.finish()]);
+            self.state = s;
+            let raw = buffer::read_buffer(&self.ctx, &resolve, count as u64 * 8)?;
+            let t: &[u64] = bytemuck::cast_slice(&raw);
+            for (k, sum) in sums.iter_mut().enumerate() {
+                if t[2 * k + 1] > t[2 * k] {
+                    *sum += (t[2 * k + 1] - t[2 * k]) as f64 * period * 1e-6;
+                }
+            }
+        }
+        Ok(Some(STAGE_NAMES.iter().zip(sums).map(|(n, s)| (*n, s / iterations as f64)).collect()))
+    }
+
+    fn decode(&self, bytes: &[u8], n: u64, tag: (u64, f64)) -> Snapshot {
+        let n = n as usize;
+        let pos: &[Vec4] = bytemuck::cast_slice(&bytes[..16 * n]);
+        let vel: &[Vec4] = bytemuck::cast_slice(&bytes[16 * n..32 * n]);
+        let ids: &[u32] = bytemuck::cast_slice(&bytes[32 * n..36 * n]);
+        let overflow: &[u32] = bytemuck::cast_slice(&bytes[36 * n..36 * n + 4]);
+        Snapshot {
+            particles: Particles { pos: pos.to_vec(), vel: vel.to_vec() },
+            ids: ids.to_vec(),
+            grid_overflow: overflow[0],
+            step: tag.0,
+            sim_time: tag.1,
+        }
+    }
+
+    /// Records copies of the state into `dst` (layout: pos, vel, ids, overflow).
+    fn encode_copy(&self, enc: &mut wgpu::CommandEncoder, dst: &wgpu::Buffer) -> Result<u64, SimError> {
+        let (b, _) = self.loaded()?;
+        let n = b.n as u64;
+        let (p, v) = self.state;
+        enc.copy_buffer_to_buffer(&b.pos[p].buffer, 0, dst, 0, 16 * n);
+        enc.copy_buffer_to_buffer(&b.vel[v].buffer, 0, dst, 16 * n, 16 * n);
+        enc.copy_buffer_to_buffer(&b.ids[p].buffer, 0, dst, 32 * n, 4 * n);
+        enc.copy_buffer_to_buffer(&b.overflow.buffer, 0, dst, 36 * n, 4);
+        Ok(n)
+    }
+}
+
+fn staging(device: &wgpu::Device, size: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("snapshot"),
+        size,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+impl Engine for GpuEngine {
+    fn name(&self) -> String {
+        format!("gpu: {}", self.ctx.adapter_name())
+    }
+
+    fn max_particles(&self, grid: &GridConfig) -> (u64, String) {
+        let per_buffer = self.ctx.max_binding() / 16;
+        let fits = |n: u64| SimBuffers::bytes_for(n, grid) <= self.ctx.limits.max_buffer_size.saturating_mul(16);
+        let limit = if fits(per_buffer) { per_buffer } else { per_buffer / 2 };
+        (limit, format!("{} bytes per storage buffer on {}", self.ctx.max_binding(), self.ctx.info.name))
+    }
+
+    fn load(&mut self, grid: &GridConfig, particles: &Particles) -> Result<(), SimError> {
+        let n = particles.len() as u64;
+        let (limit, why) = self.max_particles(grid);
+        if n > limit {
+            return Err(SimError::TooLarge { what: "particle count", value: n, limit, why });
+        }
+        self.bufs = None;
+        let b = SimBuffers::new(&self.ctx, grid, n as u32)?;
+        b.pos[0].write(&self.ctx, 0, &particles.pos);
+        b.vel[0].write(&self.ctx, 0, &particles.vel);
+        let ids: Vec<u32> = (0..n as u32).collect();
+        b.ids[0].write(&self.ctx, 0, &ids);
+        let g = self.pipeline.bind(&self.ctx.device, &b);
+        self.ctx.take_error()?;
+        self.bufs = Some((b, g));
+        self.state = (0, 0);
+        for r in &mut self.readback {
+            *r.state.lock().map_err(|_| SimError::Gpu("poisoned".into()))? = MapState::Free;
+            r.buffer = None;
+        }
+        Ok(())
+    }
+
+    fn write(&mut self, start: usize, particles: &Particles) -> Result<(), SimError> {
+        let (b, _) = self.loaded()?;
+        if start + particles.len() > b.n as usize {
+            return Err(SimError::State(format!("write of {} particles into {}", start + particles.len(), b.n)));
+        }
+        let (p, v) = self.state;
+        b.pos[p].write(&self.ctx, start as u64, &particles.pos);
+        b.vel[v].write(&self.ctx, start as u64, &particles.vel);
+        Ok(())
+    }
+
+    fn step(&mut self, u: &SimUniforms, steps: u32) -> Result<(), SimError> {
+        self.write_uniforms(u)?;
+        let mut left = steps;
+        while left > 0 {
+            let chunk = left.min(STEPS_PER_SUBMIT);
+            let (b, g) = self.loaded()?;
+            let mut enc = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("steps") });
+            let s = self.pipeline.encode_steps(&mut enc, g, b, self.state, chunk);
+            self.ctx.queue.submit([enc.finish()]);
+            self.state = s;
+            left -= chunk;
+        }
+        self.ctx.take_error()
+    }
+
+    fn request_snapshot(&mut self, tag: (u64, f64)) -> Result<bool, SimError> {
+        let Some(k) = self.readback.iter().position(|r| r.state.lock().map(|s| *s == MapState::Free).unwrap_or(false)) else {
+            return Ok(false);
+        };
+        let n = self.loaded()?.0.n as u64;
+        let size = 36 * n + 4;
+        let need_new = self.readback[k].buffer.as_ref().map(|b| b.size() < size).unwrap_or(true);
+        if need_new {
+            self.readback[k].buffer = Some(staging(&self.ctx.device, size));
+        }
+        let dst = self.readback[k].buffer.clone().ok_or_else(|| SimError::Gpu("no staging buffer".into()))?;
+        let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+        self.encode_copy(&mut enc, &dst)?;
+        self.ctx.queue.submit([enc.finish()]);
+        let st = self.readback[k].state.clone();
+        *st.lock().map_err(|_| SimError::Gpu("poisoned".into()))? = MapState::Pending;
+        dst.map_async(wgpu::MapMode::Read, ..size, move |r| {
+            if let Ok(mut s) = st.lock() {
+                *s = match r {
+                    Ok(()) => MapState::Ready,
+                    Err(e) => MapState::Failed(e.to_string()),
+                };
+            }
+        });
+        self.seq += 1;
+        let r = &mut self.readback[k];
+        r.tag = tag;
+        r.n = n;
+        r.seq = self.seq;
+        Ok(true)
+    }
+
+    fn poll_snapshot(&mut self) -> Result<Option<Snapshot>, SimError> {
+        self.ctx.device.poll(wgpu::PollType::Poll).map_err(|e| SimError::Gpu(e.to_string()))?;
+        let mut best: Option<usize> = None;
+        for (k, r) in self.readback.iter().enumerate() {
+            let s = r.state.lock().map_err(|_| SimError::Gpu("poisoned".into()))?.clone();
+            match s {
+                MapState::Ready if best.is_none_or(|b| self.readback[b].seq > r.seq) => best = Some(k),
+                MapState::Failed(e) => {
+                    *r.state.lock().map_err(|_| SimError::Gpu("poisoned".into()))? = MapState::Free;
+                    return Err(SimError::Gpu(format!("readback failed: {e}")));
+                }
+                _ => {}
+            }
+        }
+        let Some(k) = best else { return Ok(None) };
+        let r = &self.readback[k];
+        let buf = r.buffer.as_ref().ok_or_else(|| SimError::Gpu("no staging buffer".into()))?;
+        let size = 36 * r.n + 4;
+        let bytes = buf.get_mapped_range(..size).map_err(|e| SimError::Gpu(e.to_string()))?.to_vec();
+        buf.unmap();
+        let snap = self.decode(&bytes, r.n, r.tag);
+        *r.state.lock().map_err(|_| SimError::Gpu("poisoned".into()))? = MapState::Free;
+        Ok(Some(snap))
+    }
+
+    fn sync(&mut self) -> Result<(), SimError> {
+        self.ctx.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| SimError::Gpu(e.to_string()))?;
+        self.ctx.take_error()
+    }
+
+    fn profile_stages(&mut self, u: &SimUniforms, iterations: u32) -> Result<Option<Vec<(&'static str, f64)>>, SimError> {
+        self.profile(u, iterations)
+    }
+
+    fn snapshot(&mut self, tag: (u64, f64)) -> Result<Snapshot, SimError> {
+        let n = self.loaded()?.0.n as u64;
+        let dst = staging(&self.ctx.device, 36 * n + 4);
+        let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+        self.encode_copy(&mut enc, &dst)?;
+        self.ctx.queue.submit([enc.finish()]);
+        let bytes = buffer::map_blocking(&self.ctx, &dst)?;
+        Ok(self.decode(&bytes, n, tag))
+    }
+}

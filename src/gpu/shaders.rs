@@ -1,0 +1,34 @@
+/*!
+Shader sources. Each stage's WGSL is `common.wgsl` followed by the stage file, both compiled in
+with `include_str!` so the binary needs no files at run time.
+*/
+
+/// `shaders/common.wgsl`: structs and helpers of every stage.
+pub const COMMON: &str = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/common.wgsl"));
+
+/// The stage files, by stem (the Rust wrapper in `src/stages/` has the same stem).
+pub const STAGES: &[(&str, &str)] = &[
+    ("integrate", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/integrate.wgsl"))),
+    ("hash", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/hash.wgsl"))),
+    ("scan", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/scan.wgsl"))),
+    ("reorder", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/reorder.wgsl"))),
+    ("collide", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/collide.wgsl"))),
+];
+
+/// Full source of a stage: common prelude + stage file.
+pub fn source(stem: &str) -> String {
+    let body = STAGES
+        .iter()
+        .find(|(s, _)| *s == stem)
+        .map(|(_, b)| *b)
+        .unwrap_or_else(|| panic!("no shader stage '{stem}'"));
+    format!("{COMMON}\n{body}")
+}
+
+/// Compiles a stage into a module.
+pub fn module(device: &wgpu::Device, stem: &str) -> wgpu::ShaderModule {
+    device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(stem),
+        source: wgpu::ShaderSource::Wgsl(source(stem).into()),
+    })
+}

@@ -1,0 +1,95 @@
+/*!
+Every `#[repr(C)]` struct shared with WGSL, mirrored once from `shaders/common.wgsl`.
+
+`tests/layout.rs` checks each size and member offset against naga's layouter. Particle state on
+the GPU is `array<vec4<f32>>` for positions and velocities (`w` unused, 0), i.e. [`glam::Vec4`].
+*/
+
+use bytemuck::{Pod, Zeroable};
+use glam::{UVec3, Vec3};
+
+use crate::grid::{CellOrder, GridConfig};
+use crate::params::SimParams;
+
+/// Uniforms of every stage (`SimUniforms` in `common.wgsl`, binding 0 of group 0).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct SimUniforms {
+    /// Gravity, m/s^2.
+    pub gravity: Vec3,
+    /// Time step, s.
+    pub dt: f32,
+    /// Lower corner of the world box (also the grid origin), m.
+    pub world_min: Vec3,
+    /// Particle radius, m.
+    pub particle_radius: f32,
+    /// Upper corner of the world box, m.
+    pub world_max: Vec3,
+    /// `exp(-drag*dt)`, the per-step velocity factor.
+    pub drag_factor: f32,
+    /// Collider centre, m.
+    pub collider_center: Vec3,
+    /// Collider radius, m.
+    pub collider_radius: f32,
+    /// Collider velocity, m/s.
+    pub collider_velocity: Vec3,
+    /// Fraction of the normal speed kept at a wall.
+    pub wall_restitution: f32,
+    /// Grid cells per axis (powers of two; coordinates wrap with `& (size-1)`).
+    pub grid_size: UVec3,
+    /// Number of particles.
+    pub num_particles: u32,
+    /// log2 of `grid_size` per axis (for the Morton order).
+    pub grid_bits: UVec3,
+    /// Total number of cells.
+    pub num_cells: u32,
+    /// Contact spring, 1/s^2.
+    pub stiffness: f32,
+    /// Contact dashpot, 1/s.
+    pub damping: f32,
+    /// Tangential dashpot, 1/s.
+    pub shear: f32,
+    /// Attraction, 1/s^2.
+    pub attraction: f32,
+    /// 1 / cell size, 1/m.
+    pub inv_cell_size: f32,
+    /// Slots per cell of the `atomic` grid.
+    pub max_per_cell: u32,
+    /// 0: linear hash, 1: Morton order.
+    pub cell_order: u32,
+    /// Padding to a multiple of 16 bytes.
+    pub _pad: u32,
+}
+
+impl SimUniforms {
+    /// Packs the parameters, grid and collider velocity for the shaders.
+    pub fn new(p: &SimParams, grid: &GridConfig, collider_velocity: Vec3, n: u32) -> Self {
+        Self {
+            gravity: p.gravity,
+            dt: p.dt,
+            world_min: p.world_min,
+            particle_radius: p.particle_radius,
+            world_max: p.world_max,
+            drag_factor: (-p.drag * p.dt).exp(),
+            collider_center: p.collider_center,
+            collider_radius: p.collider_radius,
+            collider_velocity,
+            wall_restitution: p.wall_restitution,
+            grid_size: grid.size,
+            num_particles: n,
+            grid_bits: grid.bits(),
+            num_cells: grid.num_cells(),
+            stiffness: p.stiffness,
+            damping: p.damping,
+            shear: p.shear,
+            attraction: p.attraction,
+            inv_cell_size: 1.0 / grid.cell_size,
+            max_per_cell: grid.max_per_cell,
+            cell_order: match grid.order {
+                CellOrder::Linear => 0,
+                CellOrder::Morton => 1,
+            },
+            _pad: 0,
+        }
+    }
+}

@@ -1,0 +1,51 @@
+/*!
+# particle_sim
+
+A uniform-grid DEM particle simulation after NVIDIA's CUDA sample `particles` (S. Green), in wgpu
+compute shaders with a CPU reference, published as a ROS 2 node.
+
+## Code map
+
+- [`params`]: the model's parameters — names, units, ranges, presets, validation. One place.
+- [`grid`]: the loose uniform grid (cell = diameter, power-of-two wrapped dims, order, strategy).
+- [`layout`]: every `#[repr(C)]` struct shared with WGSL, mirroring `shaders/common.wgsl`.
+- [`engine`]: the [`engine::Engine`] trait both backends implement, and the particle data.
+- [`cpu`]: the CPU reference. One file per shader stage, same stem: `cpu/hash.rs` ↔ `shaders/hash.wgsl`.
+- [`gpu`]: wgpu device, buffers, shader sources and the GPU engine.
+- [`stages`]: the Rust wrapper of each shader stage (same stem again) and the `StepPipeline`
+  that records whole steps. Stateless; the buffers are `gpu::buffers::SimBuffers`.
+- [`scene`]: resets (`grid`, `random`) and the ball drop.
+- [`sim`]: [`sim::Simulation`], the single entry point for the CLI and the node.
+- [`ply`], [`stats`]: state files and summary statistics.
+- [`pointcloud`]: particles → PointCloud2 bytes (pure; no DDS).
+- [`ros`]: the ROS 2 node. The only module that knows ros2-client and wire types.
+- [`cli`], [`bench`]: command-line front end and the benchmark driver.
+
+## Invariants
+
+- Stage order of one step (both backends): integrate, hash (clear + count/slots), scan, reorder,
+  collide. The CPU twin of each stage computes the same thing on the same layout, so a test can
+  name the first stage where GPU and CPU diverge.
+- Particles are stored in cell order after a sorted step; `ids` follow them. Nothing outside an
+  engine relies on storage order.
+- Parameters are validated before they reach an engine; a refused change leaves everything as it
+  was. The node never panics in its loop and never publishes a non-finite point.
+*/
+#![warn(missing_docs)]
+
+pub mod bench;
+pub mod cli;
+pub mod cpu;
+pub mod engine;
+pub mod error;
+pub mod gpu;
+pub mod grid;
+pub mod layout;
+pub mod params;
+pub mod ply;
+// pub mod pointcloud;
+// pub mod ros;
+pub mod scene;
+pub mod sim;
+pub mod stages;
+pub mod stats;

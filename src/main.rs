@@ -1,0 +1,140 @@
+//! `particle_sim`: CLI entry. The only user of `anyhow`.
+
+use std::io::Write;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use clap::Parser;
+
+use particle_sim::bench::{self, BenchConfig};
+use particle_sim::cli::{BenchArgs, Cli, Command, SimulateArgs};
+use particle_sim::params::Preset;
+use particle_sim::sim::{open_engine, Simulation};
+use particle_sim::stats::{Stats, CSV_HEADER};
+
+fn main() -> ExitCode {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("info,rustdds=warn,wgpu_core=warn,wgpu_hal=warn,naga=warn"))
+        .format_timestamp_millis()
+        .init();
+    match run() {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run() -> Result<ExitCode> {
+    let cli = Cli::parse();
+    match cli.command {
+        Some(Command::Simulate(a)) => simulate(a),
+        Some(Command::Bench(a)) => bench_cmd(a),
+        Some(Command::Params) => {
+            print!("{}", particle_sim::cli::params_table());
+            Ok(ExitCode::SUCCESS)
+        }
+        Some(Command::Run(_a)) => anyhow::bail!("todo"),
+        None => anyhow::bail!("todo"),
+    }
+}
+
+fn simulate(a: SimulateArgs) -> Result<ExitCode> {
+    let scene = a.scene.resolve()?;
+    let loaded = a.load.as_ref().map(|p| particle_sim::ply::load(p)).transpose()?;
+    let n = loaded.as_ref().map(|s| s.len() as u32).unwrap_or(scene.particles);
+    let engine = open_engine(scene.backend)?;
+    let mut sim = Simulation::new(engine, scene.params, n, scene.grid, scene.seed)?;
+    if let Some(state) = loaded {
+        sim.load(state)?;
+    }
+    let mut csv = match &a.stats {
+        Some(p) => {
+            let mut f = std::io::BufWriter::new(std::fs::File::create(p).with_context(|| format!("{}", p.display()))?);
+            writeln!(f, "{CSV_HEADER}")?;
+            Some(f)
+        }
+        None => None,
+    };
+    let every = a.stats_every.max(1);
+    let bar = indicatif::ProgressBar::new(a.steps);
+    bar.set_style(indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} steps {per_sec} eta {eta}")?);
+    let mut write_row = |sim: &mut Simulation| -> Result<()> {
+        if let Some(f) = csv.as_mut() {
+            let s = sim.snapshot()?;
+            writeln!(f, "{}", Stats::of(&s.particles).csv_row(s.step, s.sim_time))?;
+        }
+        Ok(())
+    };
+    write_row(&mut sim)?;
+    let t0 = std::time::Instant::now();
+    let mut done = 0u64;
+    while done < a.steps {
+        let chunk = (every - done % every).min(a.steps - done);
+        sim.step(chunk as u32)?;
+        done += chunk;
+        bar.set_position(done);
+        if done % every == 0 || done == a.steps {
+            write_row(&mut sim)?;
+        }
+    }
+    bar.finish_and_clear();
+    let snap = sim.snapshot()?;
+    let secs = t0.elapsed().as_secs_f64();
+    let st = Stats::of(&snap.particles);
+    log::info!(
+        "{} steps of {} particles in {:.2} s ({:.0} steps/s) on {}; ke/particle {:.3e}, max speed {:.3e}",
+        a.steps,
+        n,
+        secs,
+        a.steps as f64 / secs,
+        sim.backend_name(),
+        st.ke_per_particle,
+        st.max_speed
+    );
+    if !st.finite {
+        anyhow::bail!("the state became non-finite (unstable parameters?)");
+    }
+    if let Some(p) = &a.save {
+        particle_sim::ply::save(p, &snap.by_id())?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn bench_cmd(a: BenchArgs) -> Result<ExitCode> {
+    let mut scene_args = a.scene.clone();
+    // Benchmarks default to the sample's scene.
+    if !std::env::args().any(|x| x == "--preset") {
+        scene_args.preset = Preset::CudaSample;
+    }
+    let scene = scene_args.resolve()?;
+    let cfg = BenchConfig { params: scene.params, particles: scene.particles, steps: a.steps, warmup: a.warmup, backend: scene.backend, grid: scene.grid };
+    let results: Vec<Result<bench::BenchResult, String>> = if a.sweep {
+        bench::sweep(&cfg, a.sweep_max)
+    } else {
+        let cfg = BenchConfig { params: if scene_args.preset == Preset::CudaSample && a.scene.set.is_empty() && a.scene.config.is_none() { bench::cuda_scene(scene.particles) } else { scene.params }, ..cfg };
+        vec![bench::run(&cfg).map_err(|e| e.to_string())]
+    };
+    if a.json {
+        let ok: Vec<_> = results.iter().filter_map(|r| r.as_ref().ok()).collect();
+        let errors: Vec<_> = results.iter().filter_map(|r| r.as_ref().err()).collect();
+        println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "results": ok, "errors": errors }))?);
+    } else {
+        for r in &results {
+            match r {
+                Ok(r) => {
+                    println!(
+                        "{:>9} particles {:?}/{:?} grid {:?}: {:.0} steps/s, {:.3e} particle-steps/s on {}",
+                        r.particles, r.strategy, r.order, r.grid, r.steps_per_second, r.particle_steps_per_second, r.backend
+                    );
+                    if let Some(st) = &r.stage_ms {
+                        let parts: Vec<String> = st.iter().filter(|(_, t)| *t > 0.0).map(|(n, t)| format!("{n} {t:.4} ms")).collect();
+                        println!("          stages: {}", parts.join(", "));
+                    }
+                }
+                Err(e) => println!("error: {e}"),
+            }
+        }
+    }
+    Ok(if results.iter().any(|r| r.is_err()) { ExitCode::from(1) } else { ExitCode::SUCCESS })
+}

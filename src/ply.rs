@@ -1,0 +1,245 @@
+/*!
+Loading and saving particle state as PLY: writes `binary_little_endian` with `float x y z vx vy vz`;
+reads binary little endian or ASCII, any extra properties ignored (any scalar type), x/y/z
+required, velocities optional (0 when absent).
+*/
+
+use std::io::Write;
+use std::path::Path;
+
+use glam::Vec4;
+
+use crate::engine::Particles;
+use crate::error::PlyError;
+
+/// Largest vertex count we accept from a file (the CPU backend's limit).
+pub const MAX_VERTICES: u64 = crate::cpu::MAX_PARTICLES;
+
+/// Writes particles (in the given order) as binary little-endian PLY.
+pub fn save(path: &Path, p: &Particles) -> Result<(), PlyError> {
+    let io = |source| PlyError::Io { path: path.display().to_string(), source };
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(io)?);
+    write!(
+        out,
+        "ply\nformat binary_little_endian 1.0\ncomment particle_sim state\nelement vertex {}\n\
+         property float x\nproperty float y\nproperty float z\n\
+         property float vx\nproperty float vy\nproperty float vz\nend_header\n",
+        p.len()
+    )
+    .map_err(io)?;
+    let mut buf = Vec::with_capacity(p.len() * 24);
+    for (q, v) in p.pos.iter().zip(&p.vel) {
+        for x in [q.x, q.y, q.z, v.x, v.y, v.z] {
+            buf.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    out.write_all(&buf).map_err(io)?;
+    out.flush().map_err(io)
+}
+
+/// Reads a PLY file.
+pub fn load(path: &Path) -> Result<Particles, PlyError> {
+    let bytes = std::fs::read(path).map_err(|source| PlyError::Io { path: path.display().to_string(), source })?;
+    parse(&bytes)
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Format {
+    Ascii,
+    BinaryLe,
+}
+
+struct Prop {
+    name: String,
+    size: usize,
+    kind: char, // 'f' float, 'i' signed, 'u' unsigned
+}
+
+fn scalar(t: &str) -> Option<(usize, char)> {
+    Some(match t {
+        "char" | "int8" => (1, 'i'),
+        "uchar" | "uint8" => (1, 'u'),
+        "short" | "int16" => (2, 'i'),
+        "ushort" | "uint16" => (2, 'u'),
+        "int" | "int32" => (4, 'i'),
+        "uint" | "uint32" => (4, 'u'),
+        "float" | "float32" => (4, 'f'),
+        "double" | "float64" => (8, 'f'),
+        _ => return None,
+    })
+}
+
+fn fmt_err(s: impl Into<String>) -> PlyError {
+    PlyError::Format(s.into())
+}
+
+/// Parses PLY bytes.
+pub fn parse(bytes: &[u8]) -> Result<Particles, PlyError> {
+    let end = bytes
+        .windows(11)
+        .position(|w| w == b"end_header\n")
+        .ok_or_else(|| fmt_err("no end_header line"))?;
+    let header = std::str::from_utf8(&bytes[..end]).map_err(|_| fmt_err("header is not text"))?;
+    let body = &bytes[end + 11..];
+    let mut lines = header.lines().map(str::trim);
+    if lines.next() != Some("ply") {
+        return Err(fmt_err("missing 'ply' magic"));
+    }
+    let mut format = None;
+    let mut vertices: Option<u64> = None;
+    let mut props: Vec<Prop> = Vec::new();
+    let mut in_vertex = false;
+    let mut elements_before = false;
+    for line in lines {
+        let w: Vec<&str> = line.split_whitespace().collect();
+        match w.as_slice() {
+            ["format", "ascii", _] => format = Some(Format::Ascii),
+            ["format", "binary_little_endian", _] => format = Some(Format::BinaryLe),
+            ["format", f, ..] => return Err(fmt_err(format!("unsupported format '{f}'"))),
+            ["comment", ..] | ["obj_info", ..] | [] => {}
+            ["element", "vertex", n] => {
+                if vertices.is_some() {
+                    return Err(fmt_err("two vertex elements"));
+                }
+                let n: u64 = n.parse().map_err(|_| fmt_err(format!("bad vertex count '{n}'")))?;
+                if n > MAX_VERTICES {
+                    return Err(fmt_err(format!("{n} vertices exceeds the limit {MAX_VERTICES}")));
+                }
+                vertices = Some(n);
+                in_vertex = true;
+            }
+            ["element", ..] => {
+                if vertices.is_none() {
+                    elements_before = true;
+                }
+                in_vertex = false;
+            }
+            ["property", "list", ..] if in_vertex => return Err(fmt_err("list properties on vertices are not supported")),
+            ["property", t, name] if in_vertex => {
+                let (size, kind) = scalar(t).ok_or_else(|| fmt_err(format!("unknown property type '{t}'")))?;
+                props.push(Prop { name: name.to_string(), size, kind });
+            }
+            ["property", ..] => {}
+            _ => return Err(fmt_err(format!("unexpected header line '{line}'"))),
+        }
+    }
+    let format = format.ok_or_else(|| fmt_err("no format line"))?;
+    let n = vertices.ok_or_else(|| fmt_err("no 'element vertex' line"))? as usize;
+    if elements_before {
+        return Err(fmt_err("elements before 'vertex' are not supported"));
+    }
+    let idx = |name: &str| props.iter().position(|p| p.name == name);
+    let (x, y, z) = match (idx("x"), idx("y"), idx("z")) {
+        (Some(x), Some(y), Some(z)) => (x, y, z),
+        _ => return Err(fmt_err("vertex element needs properties x, y and z")),
+    };
+    let vel = [idx("vx"), idx("vy"), idx("vz")];
+    let mut values = vec![0f64; props.len()];
+    let mut out = Particles { pos: Vec::with_capacity(n), vel: Vec::with_capacity(n) };
+    let mut push = |values: &[f64]| -> Result<(), PlyError> {
+        let g = |i: Option<usize>| i.map(|i| values[i] as f32).unwrap_or(0.0);
+        let q = Vec4::new(values[x] as f32, values[y] as f32, values[z] as f32, 0.0);
+        let v = Vec4::new(g(vel[0]), g(vel[1]), g(vel[2]), 0.0);
+        if !q.is_finite() || !v.is_finite() {
+            return Err(fmt_err(format!("vertex {} has a non-finite value", out.pos.len())));
+        }
+        out.pos.push(q);
+        out.vel.push(v);
+        Ok(())
+    };
+    match format {
+        Format::Ascii => {
+            let text = std::str::from_utf8(body).map_err(|_| fmt_err("ASCII body is not text"))?;
+            let mut rows = text.lines().filter(|l| !l.trim().is_empty());
+            for i in 0..n {
+                let row = rows.next().ok_or_else(|| fmt_err(format!("truncated: {i} of {n} vertices")))?;
+                let f: Vec<&str> = row.split_whitespace().collect();
+                if f.len() < props.len() {
+                    return Err(fmt_err(format!("vertex {i} has {} of {} values", f.len(), props.len())));
+                }
+                for (k, v) in values.iter_mut().enumerate() {
+                    *v = f[k].parse().map_err(|_| fmt_err(format!("vertex {i}: bad number '{}'", f[k])))?;
+                }
+                push(&values)?;
+            }
+        }
+        Format::BinaryLe => {
+            let stride: usize = props.iter().map(|p| p.size).sum();
+            if body.len() < n * stride {
+                return Err(fmt_err(format!("truncated: {} bytes of vertex data, {} needed", body.len(), n * stride)));
+            }
+            for i in 0..n {
+                let mut off = i * stride;
+                for (k, p) in props.iter().enumerate() {
+                    let b = &body[off..off + p.size];
+                    values[k] = match (p.kind, p.size) {
+                        ('f', 4) => f32::from_le_bytes(b.try_into().unwrap_or_default()) as f64,
+                        ('f', _) => f64::from_le_bytes(b.try_into().unwrap_or_default()),
+                        ('i', 1) => b[0] as i8 as f64,
+                        ('u', 1) => b[0] as f64,
+                        ('i', 2) => i16::from_le_bytes([b[0], b[1]]) as f64,
+                        ('u', 2) => u16::from_le_bytes([b[0], b[1]]) as f64,
+                        ('i', _) => i32::from_le_bytes(b.try_into().unwrap_or_default()) as f64,
+                        _ => u32::from_le_bytes(b.try_into().unwrap_or_default()) as f64,
+                    };
+                    off += p.size;
+                }
+                push(&values)?;
+            }
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Particles {
+        Particles {
+            pos: vec![Vec4::new(0.1, 0.2, 0.3, 0.0), Vec4::new(-1.0, 0.5, 0.25, 0.0)],
+            vel: vec![Vec4::new(1.0, 2.0, 3.0, 0.0), Vec4::new(0.0, -0.5, 0.0, 0.0)],
+        }
+    }
+
+    #[test]
+    fn binary_round_trip() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("s.ply");
+        save(&f, &sample()).unwrap();
+        assert_eq!(load(&f).unwrap(), sample());
+        let bytes = std::fs::read(&f).unwrap();
+        assert!(bytes.starts_with(b"ply\nformat binary_little_endian 1.0\n"));
+    }
+
+    #[test]
+    fn ascii_with_extra_properties() {
+        let text = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty uchar red\n\
+                    property float y\nproperty float z\nproperty float vx\nproperty float vy\nproperty float vz\n\
+                    element face 0\nproperty list uchar int vertex_indices\nend_header\n\
+                    0.1 255 0.2 0.3 1 2 3\n-1 0 0.5 0.25 0 -0.5 0\n";
+        assert_eq!(parse(text.as_bytes()).unwrap(), sample());
+    }
+
+    #[test]
+    fn bad_files_are_clear_errors() {
+        let good = {
+            let dir = tempfile::tempdir().unwrap();
+            let f = dir.path().join("s.ply");
+            save(&f, &sample()).unwrap();
+            std::fs::read(&f).unwrap()
+        };
+        let truncated = &good[..good.len() - 5];
+        assert!(parse(truncated).unwrap_err().to_string().contains("truncated"));
+        let no_z = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n1 2\n";
+        assert!(parse(no_z.as_bytes()).unwrap_err().to_string().contains("x, y and z"));
+        assert!(parse(b"hello").is_err());
+        let nan = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 nan 2\n";
+        assert!(parse(nan.as_bytes()).unwrap_err().to_string().contains("non-finite"));
+        let huge = "ply\nformat ascii 1.0\nelement vertex 99999999999\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+        assert!(parse(huge.as_bytes()).unwrap_err().to_string().contains("limit"));
+        let short_ascii = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 3\n";
+        assert!(parse(short_ascii.as_bytes()).unwrap_err().to_string().contains("truncated"));
+        assert!(load(Path::new("/nonexistent/x.ply")).unwrap_err().to_string().contains("/nonexistent/x.ply"));
+    }
+}

@@ -1,0 +1,188 @@
+/*!
+Initial states, as the CUDA sample makes them: the `grid` and `random` resets and the
+"drop a ball of particles". All seeded, all on the CPU (the result is uploaded).
+*/
+
+use glam::{Vec3, Vec4};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+
+use crate::engine::Particles;
+use crate::error::ParamError;
+use crate::params::SimParams;
+
+/// Which reset.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ResetKind {
+    /// Cube lattice of spacing 2r from the box corner, jittered by +-0.01r.
+    Grid,
+    /// Uniform in the box.
+    Random,
+}
+
+impl std::str::FromStr for ResetKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim() {
+            "grid" => Ok(Self::Grid),
+            "random" => Ok(Self::Random),
+            other => Err(format!("unknown reset '{other}' (expected grid or random)")),
+        }
+    }
+}
+
+/// Largest ball radius, in particles.
+pub const MAX_BALL_RADIUS: u32 = 64;
+
+/// Seeded random source of the scene.
+pub struct SceneRng(Pcg64Mcg);
+
+impl SceneRng {
+    /// From a seed.
+    pub fn new(seed: u64) -> Self {
+        Self(Pcg64Mcg::seed_from_u64(seed))
+    }
+
+    fn unit(&mut self) -> f32 {
+        self.0.random::<f32>()
+    }
+}
+
+/// `n` particles by `kind`.
+pub fn reset(kind: ResetKind, p: &SimParams, n: usize, rng: &mut SceneRng) -> Particles {
+    let r = p.particle_radius;
+    let pos: Vec<Vec4> = match kind {
+        ResetKind::Grid => {
+            let s = (n as f64).cbrt().ceil() as usize;
+            let s = if s * s * s < n { s + 1 } else { s };
+            let jitter = r * 0.01;
+            (0..n)
+                .map(|i| {
+                    let (x, y, z) = (i % s, (i / s) % s, i / (s * s));
+                    let mut q = p.world_min + Vec3::splat(r) + 2.0 * r * Vec3::new(x as f32, y as f32, z as f32);
+                    for a in 0..3 {
+                        q[a] += (rng.unit() * 2.0 - 1.0) * jitter;
+                    }
+                    q.extend(0.0)
+                })
+                .collect()
+        }
+        ResetKind::Random => (0..n)
+            .map(|_| {
+                let t = Vec3::new(rng.unit(), rng.unit(), rng.unit());
+                (p.world_min + t * (p.world_max - p.world_min)).extend(0.0)
+            })
+            .collect(),
+    };
+    Particles { vel: vec![Vec4::ZERO; n], pos }
+}
+
+/// The "up" axis: against the largest component of gravity (z when there is no gravity).
+pub fn up_axis(p: &SimParams) -> (usize, f32) {
+    let g = p.gravity;
+    if g == Vec3::ZERO {
+        return (2, 1.0);
+    }
+    let a = g.abs().max_position();
+    (a, -g[a].signum())
+}
+
+/// The sample's ball: lattice points of spacing 2r within 2r*`ball_radius` of the centre, at most
+/// `max` of them. A NaN coordinate of `center` is chosen as the sample does: random across the box,
+/// or at the top (just under the upper wall) along the up axis. Returns the particles; the caller
+/// overwrites particles from storage index 0.
+pub fn drop_ball(p: &SimParams, center: [f32; 3], ball_radius: u32, max: usize, rng: &mut SceneRng) -> Result<Particles, ParamError> {
+    if !(1..=MAX_BALL_RADIUS).contains(&ball_radius) {
+        return Err(ParamError::Range {
+            name: "ball_radius",
+            value: ball_radius as f64,
+            range: format!("[1, {MAX_BALL_RADIUS}] particles"),
+        });
+    }
+    if center.iter().any(|c| c.is_infinite()) {
+        return Err(ParamError::NotFinite { name: "drop_ball center" });
+    }
+    let r = p.particle_radius;
+    let spacing = 2.0 * r;
+    let tr = r + spacing * ball_radius as f32;
+    let (up, sign) = up_axis(p);
+    let mut c = Vec3::ZERO;
+    for a in 0..3 {
+        let (lo, hi) = (p.world_min[a] + tr, p.world_max[a] - tr);
+        c[a] = if !center[a].is_nan() {
+            center[a]
+        } else if a == up {
+            if sign > 0.0 { hi } else { lo }
+        } else {
+            lo + rng.unit() * (hi - lo).max(0.0)
+        };
+        if c[a] < p.world_min[a] || c[a] > p.world_max[a] {
+            return Err(ParamError::Relation(format!(
+                "drop_ball center {} is outside the world box on axis {}",
+                c[a],
+                ["x", "y", "z"][a]
+            )));
+        }
+    }
+    let b = ball_radius as i32;
+    let jitter = r * 0.01;
+    let mut pos = Vec::new();
+    'outer: for z in -b..=b {
+        for y in -b..=b {
+            for x in -b..=b {
+                let d = Vec3::new(x as f32, y as f32, z as f32) * spacing;
+                if d.length() <= spacing * ball_radius as f32 {
+                    if pos.len() >= max {
+                        break 'outer;
+                    }
+                    let j = Vec3::new(rng.unit(), rng.unit(), rng.unit()) * 2.0 - 1.0;
+                    pos.push((c + d + j * jitter).extend(0.0));
+                }
+            }
+        }
+    }
+    Ok(Particles { vel: vec![Vec4::ZERO; pos.len()], pos })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Preset;
+
+    #[test]
+    fn grid_reset_is_the_lattice() {
+        let p = Preset::CudaSample.params();
+        let s = reset(ResetKind::Grid, &p, 27, &mut SceneRng::new(1));
+        let r = p.particle_radius;
+        // x fastest, then y, then z; spacing 2r from the corner; jitter within 0.01r.
+        for (i, q) in s.pos.iter().enumerate() {
+            let want = p.world_min + Vec3::splat(r) + 2.0 * r * Vec3::new((i % 3) as f32, ((i / 3) % 3) as f32, (i / 9) as f32);
+            assert!((q.truncate() - want).abs().max_element() <= 0.0101 * r, "{i}: {q} vs {want}");
+        }
+        assert!(s.vel.iter().all(|v| *v == Vec4::ZERO));
+    }
+
+    #[test]
+    fn random_reset_is_in_the_box_and_seeded() {
+        let p = Preset::CudaSample.params();
+        let a = reset(ResetKind::Random, &p, 1000, &mut SceneRng::new(7));
+        let b = reset(ResetKind::Random, &p, 1000, &mut SceneRng::new(7));
+        assert_eq!(a, b);
+        assert!(a.pos.iter().all(|q| q.truncate().cmpge(p.world_min).all() && q.truncate().cmple(p.world_max).all()));
+    }
+
+    #[test]
+    fn ball() {
+        let p = Preset::CudaSample.params();
+        let ball = drop_ball(&p, [f32::NAN; 3], 3, 10_000, &mut SceneRng::new(3)).unwrap();
+        // Lattice points within radius 3 of the origin: 123.
+        assert_eq!(ball.len(), 123);
+        let top = p.world_max.y - (p.particle_radius + 2.0 * p.particle_radius * 3.0);
+        let cy = ball.pos.iter().map(|q| q.y).sum::<f32>() / ball.len() as f32;
+        assert!((cy - top).abs() < 1e-3);
+        assert_eq!(drop_ball(&p, [0.0; 3], 3, 50, &mut SceneRng::new(3)).unwrap().len(), 50);
+        assert!(drop_ball(&p, [0.0; 3], 0, 50, &mut SceneRng::new(3)).is_err());
+        assert!(drop_ball(&p, [5.0, 0.0, 0.0], 2, 50, &mut SceneRng::new(3)).is_err());
+        assert!(drop_ball(&p, [f32::INFINITY, 0.0, 0.0], 2, 50, &mut SceneRng::new(3)).is_err());
+    }
+}

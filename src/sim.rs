@@ -1,0 +1,246 @@
+/*!
+[`Simulation`]: the one entry point for the CLI and the ROS node. It owns the parameters, the grid
+settings, the step counter and the scene logic, and drives an [`Engine`] (GPU or CPU).
+Every setter validates first and changes nothing on error.
+*/
+
+use glam::Vec3;
+use log::{info, warn};
+
+use crate::cpu::CpuEngine;
+use crate::engine::{Engine, Particles, Snapshot};
+use crate::error::SimError;
+use crate::gpu::engine::GpuEngine;
+use crate::grid::{CellOrder, GridConfig, GridStrategy, DEFAULT_MAX_PER_CELL};
+use crate::layout::SimUniforms;
+use crate::params::SimParams;
+use crate::scene::{self, ResetKind, SceneRng};
+
+/// Which backend to run on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Default)]
+pub enum BackendChoice {
+    /// GPU if an adapter exists, else the CPU (saying so).
+    #[default]
+    Auto,
+    /// wgpu; an error if there is no adapter.
+    Gpu,
+    /// The CPU reference.
+    Cpu,
+}
+
+/// Grid build options.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GridOptions {
+    /// Sort or atomic.
+    pub strategy: GridStrategy,
+    /// Linear or Morton.
+    pub order: CellOrder,
+    /// Slots per cell of the atomic grid.
+    pub max_per_cell: u32,
+}
+
+impl Default for GridOptions {
+    fn default() -> Self {
+        Self { strategy: GridStrategy::Sort, order: CellOrder::Linear, max_per_cell: DEFAULT_MAX_PER_CELL }
+    }
+}
+
+/// Opens the engine for a backend choice.
+pub fn open_engine(choice: BackendChoice) -> Result<Box<dyn Engine>, SimError> {
+    match choice {
+        BackendChoice::Cpu => Ok(Box::new(CpuEngine::new())),
+        BackendChoice::Gpu => Ok(Box::new(GpuEngine::new()?)),
+        BackendChoice::Auto => match GpuEngine::new() {
+            Ok(e) => Ok(Box::new(e)),
+            Err(e) => {
+                warn!("no usable GPU ({e}); running on the CPU backend");
+                Ok(Box::new(CpuEngine::new()))
+            }
+        },
+    }
+}
+
+/// A running simulation.
+pub struct Simulation {
+    params: SimParams,
+    grid_opts: GridOptions,
+    grid: GridConfig,
+    engine: Box<dyn Engine>,
+    n: u32,
+    step: u64,
+    sim_time: f64,
+    collider_velocity: Vec3,
+    rng: SceneRng,
+}
+
+impl Simulation {
+    /// A simulation of `n` particles in the `grid` reset.
+    pub fn new(engine: Box<dyn Engine>, params: SimParams, n: u32, grid_opts: GridOptions, seed: u64) -> Result<Self, SimError> {
+        params.validate()?;
+        let grid = GridConfig::new(&params, n, grid_opts.strategy, grid_opts.order, grid_opts.max_per_cell);
+        let mut sim = Self { params, grid_opts, grid, engine, n: 0, step: 0, sim_time: 0.0, collider_velocity: Vec3::ZERO, rng: SceneRng::new(seed) };
+        let state = scene::reset(ResetKind::Grid, &sim.params, n as usize, &mut sim.rng);
+        sim.load(state)?;
+        info!("simulation: {n} particles on {}, grid {:?} {:?} {:?}", sim.engine.name(), grid.size, grid.strategy, grid.order);
+        Ok(sim)
+    }
+
+    /// Parameters in force.
+    pub fn params(&self) -> &SimParams {
+        &self.params
+    }
+
+    /// Grid in force.
+    pub fn grid(&self) -> &GridConfig {
+        &self.grid
+    }
+
+    /// Particle count.
+    pub fn len(&self) -> u32 {
+        self.n
+    }
+
+    /// Whether there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Steps done.
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+
+    /// Simulated time, s.
+    pub fn sim_time(&self) -> f64 {
+        self.sim_time
+    }
+
+    /// Backend and adapter name.
+    pub fn backend_name(&self) -> String {
+        self.engine.name()
+    }
+
+    /// The engine (benchmarks and tests).
+    pub fn engine_mut(&mut self) -> &mut dyn Engine {
+        self.engine.as_mut()
+    }
+
+    /// The uniforms the next step uses.
+    pub fn uniforms(&self) -> SimUniforms {
+        SimUniforms::new(&self.params, &self.grid, self.collider_velocity, self.n)
+    }
+
+    /// Largest particle count the engine can hold with the current grid settings.
+    pub fn max_particles(&self) -> (u64, String) {
+        self.engine.max_particles(&self.grid)
+    }
+
+    fn check_count(&self, n: u64, grid: &GridConfig) -> Result<(), SimError> {
+        let (limit, why) = self.engine.max_particles(grid);
+        if n == 0 || n > limit {
+            return Err(SimError::TooLarge { what: "particle count", value: n, limit, why: format!("must be 1..={limit}: {why}") });
+        }
+        Ok(())
+    }
+
+    /// Replaces the whole state (particle count from `state`).
+    pub fn load(&mut self, state: Particles) -> Result<(), SimError> {
+        state.check()?;
+        let n = state.len() as u64;
+        let grid = GridConfig::new(&self.params, n as u32, self.grid_opts.strategy, self.grid_opts.order, self.grid_opts.max_per_cell);
+        self.check_count(n, &grid)?;
+        self.engine.load(&grid, &state)?;
+        self.grid = grid;
+        self.n = n as u32;
+        Ok(())
+    }
+
+    /// Sets every parameter at once; a new radius or box re-derives the grid (positions kept).
+    pub fn set_params(&mut self, next: SimParams) -> Result<(), SimError> {
+        let mut p = self.params;
+        p.replace(next)?;
+        let grid = GridConfig::new(&p, self.n, self.grid_opts.strategy, self.grid_opts.order, self.grid_opts.max_per_cell);
+        if grid != self.grid {
+            self.check_count(self.n as u64, &grid)?;
+            let state = self.snapshot()?.particles;
+            self.engine.load(&grid, &state)?;
+            self.grid = grid;
+        }
+        self.params = p;
+        Ok(())
+    }
+
+    /// Sets one parameter by name.
+    pub fn set_param(&mut self, name: &str, value: crate::params::ParamValue) -> Result<(), SimError> {
+        let mut p = self.params;
+        p.set(name, value)?;
+        self.set_params(p)
+    }
+
+    /// Moves the collider (its velocity enters the contact).
+    pub fn set_collider(&mut self, center: Vec3, velocity: Vec3) -> Result<(), SimError> {
+        if !center.is_finite() || !velocity.is_finite() {
+            return Err(SimError::Param(crate::error::ParamError::NotFinite { name: "collider_center" }));
+        }
+        let mut p = self.params;
+        p.collider_center = center;
+        p.replace(p)?;
+        self.params = p;
+        self.collider_velocity = velocity;
+        Ok(())
+    }
+
+    /// Collider velocity in force.
+    pub fn collider_velocity(&self) -> Vec3 {
+        self.collider_velocity
+    }
+
+    /// Resets the particles (count kept).
+    pub fn reset(&mut self, kind: ResetKind) -> Result<(), SimError> {
+        let state = scene::reset(kind, &self.params, self.n as usize, &mut self.rng);
+        self.engine.load(&self.grid, &state)
+    }
+
+    /// Changes the particle count (re-allocating) and starts again from the `grid` reset.
+    pub fn set_particle_count(&mut self, n: u32) -> Result<(), SimError> {
+        let grid = GridConfig::new(&self.params, n, self.grid_opts.strategy, self.grid_opts.order, self.grid_opts.max_per_cell);
+        self.check_count(n as u64, &grid)?;
+        let state = scene::reset(ResetKind::Grid, &self.params, n as usize, &mut self.rng);
+        self.load(state)
+    }
+
+    /// Drops a ball of radius `ball_radius` particles; NaN coordinates are chosen as in the
+    /// sample. Overwrites particles from storage index 0; returns how many.
+    pub fn drop_ball(&mut self, center: [f32; 3], ball_radius: u32) -> Result<usize, SimError> {
+        let ball = scene::drop_ball(&self.params, center, ball_radius, self.n as usize, &mut self.rng)?;
+        self.engine.write(0, &ball)?;
+        Ok(ball.len())
+    }
+
+    /// Runs `steps` steps.
+    pub fn step(&mut self, steps: u32) -> Result<(), SimError> {
+        if steps == 0 {
+            return Ok(());
+        }
+        let u = self.uniforms();
+        self.engine.step(&u, steps)?;
+        self.step += steps as u64;
+        self.sim_time += steps as f64 * self.params.dt as f64;
+        Ok(())
+    }
+
+    /// Copies the current state out, waiting for it.
+    pub fn snapshot(&mut self) -> Result<Snapshot, SimError> {
+        self.engine.snapshot((self.step, self.sim_time))
+    }
+
+    /// Starts an asynchronous copy of the current state; false if both buffers are busy.
+    pub fn request_snapshot(&mut self) -> Result<bool, SimError> {
+        self.engine.request_snapshot((self.step, self.sim_time))
+    }
+
+    /// A finished asynchronous copy, if any.
+    pub fn poll_snapshot(&mut self) -> Result<Option<Snapshot>, SimError> {
+        self.engine.poll_snapshot()
+    }
+}

@@ -1,0 +1,82 @@
+/*!
+Rust side of `shaders/collide.wgsl`: contacts on the sorted grid or the atomic slots.
+*/
+
+use crate::gpu::buffer::{self, Bind};
+use crate::gpu::buffers::SimBuffers;
+use crate::gpu::shaders;
+use crate::grid::GridStrategy;
+
+/// The collide stage.
+pub struct Collide {
+    sorted: wgpu::ComputePipeline,
+    slots: wgpu::ComputePipeline,
+    sorted_bgl: wgpu::BindGroupLayout,
+    slots_bgl: wgpu::BindGroupLayout,
+}
+
+impl Collide {
+    /// Compiles the stage.
+    pub fn new(device: &wgpu::Device) -> Self {
+        let m = shaders::module(device, "collide");
+        let sorted_bgl = buffer::layout(
+            device,
+            "collide_sorted",
+            &[(0, Bind::Uniform), (1, Bind::Read), (2, Bind::Read), (3, Bind::Read), (4, Bind::Read), (6, Bind::ReadWrite)],
+        );
+        let slots_bgl = buffer::layout(
+            device,
+            "collide_slots",
+            &[(0, Bind::Uniform), (1, Bind::Read), (2, Bind::Read), (3, Bind::Read), (5, Bind::Read), (6, Bind::ReadWrite)],
+        );
+        Self {
+            sorted: buffer::pipeline(device, &m, "collide_sorted", &sorted_bgl),
+            slots: buffer::pipeline(device, &m, "collide_slots", &slots_bgl),
+            sorted_bgl,
+            slots_bgl,
+        }
+    }
+
+    /// Bind group reading `pos[p]`, `vel[v]` and writing `vel[v_out]`.
+    pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, p: usize, v: usize, v_out: usize) -> wgpu::BindGroup {
+        match b.grid.strategy {
+            GridStrategy::Sort => buffer::bind_group(
+                device,
+                "collide_sorted",
+                &self.sorted_bgl,
+                &[
+                    (0, b.uniforms()),
+                    (1, b.pos[p].bind()),
+                    (2, b.vel[v].bind()),
+                    (3, b.counts.bind()),
+                    (4, b.starts.bind()),
+                    (6, b.vel[v_out].bind()),
+                ],
+            ),
+            GridStrategy::Atomic => buffer::bind_group(
+                device,
+                "collide_slots",
+                &self.slots_bgl,
+                &[
+                    (0, b.uniforms()),
+                    (1, b.pos[p].bind()),
+                    (2, b.vel[v].bind()),
+                    (3, b.counts.bind()),
+                    (5, b.slots.bind()),
+                    (6, b.vel[v_out].bind()),
+                ],
+            ),
+        }
+    }
+
+    /// Records the dispatch.
+    pub fn encode(&self, pass: &mut wgpu::ComputePass, bg: &wgpu::BindGroup, b: &SimBuffers) {
+        pass.set_pipeline(match b.grid.strategy {
+            GridStrategy::Sort => &self.sorted,
+            GridStrategy::Atomic => &self.slots,
+        });
+        pass.set_bind_group(0, bg, &[]);
+        let (x, y) = buffer::groups(b.n as u64, 256);
+        pass.dispatch_workgroups(x, y, 1);
+    }
+}

@@ -1,0 +1,85 @@
+/*!
+Rust side of `shaders/hash.wgsl`: clearing the cells, and the two grid builds.
+*/
+
+use crate::gpu::buffer::{self, Bind};
+use crate::gpu::buffers::SimBuffers;
+use crate::gpu::shaders;
+use crate::grid::GridStrategy;
+
+/// The hash stage: `clear_cells`, then `hash_count` (sort) or `hash_slots` (atomic).
+pub struct Hash {
+    clear: wgpu::ComputePipeline,
+    count: wgpu::ComputePipeline,
+    slots: wgpu::ComputePipeline,
+    clear_bgl: wgpu::BindGroupLayout,
+    count_bgl: wgpu::BindGroupLayout,
+    slots_bgl: wgpu::BindGroupLayout,
+}
+
+/// Bind groups of the hash stage for one state.
+pub struct HashBindings {
+    clear: wgpu::BindGroup,
+    build: wgpu::BindGroup,
+}
+
+impl Hash {
+    /// Compiles the stage.
+    pub fn new(device: &wgpu::Device) -> Self {
+        let m = shaders::module(device, "hash");
+        let clear_bgl = buffer::layout(device, "clear_cells", &[(0, Bind::Uniform), (2, Bind::ReadWrite), (6, Bind::ReadWrite)]);
+        let count_bgl = buffer::layout(
+            device,
+            "hash_count",
+            &[(0, Bind::Uniform), (1, Bind::Read), (2, Bind::ReadWrite), (3, Bind::ReadWrite), (4, Bind::ReadWrite)],
+        );
+        let slots_bgl = buffer::layout(
+            device,
+            "hash_slots",
+            &[(0, Bind::Uniform), (1, Bind::Read), (2, Bind::ReadWrite), (5, Bind::ReadWrite), (6, Bind::ReadWrite)],
+        );
+        Self {
+            clear: buffer::pipeline(device, &m, "clear_cells", &clear_bgl),
+            count: buffer::pipeline(device, &m, "hash_count", &count_bgl),
+            slots: buffer::pipeline(device, &m, "hash_slots", &slots_bgl),
+            clear_bgl,
+            count_bgl,
+            slots_bgl,
+        }
+    }
+
+    /// Bind groups for positions `pos[p]`.
+    pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, p: usize) -> HashBindings {
+        let clear = buffer::bind_group(device, "clear_cells", &self.clear_bgl, &[(0, b.uniforms()), (2, b.counts.bind()), (6, b.overflow.bind())]);
+        let build = match b.grid.strategy {
+            GridStrategy::Sort => buffer::bind_group(
+                device,
+                "hash_count",
+                &self.count_bgl,
+                &[(0, b.uniforms()), (1, b.pos[p].bind()), (2, b.counts.bind()), (3, b.hashes.bind()), (4, b.ranks.bind())],
+            ),
+            GridStrategy::Atomic => buffer::bind_group(
+                device,
+                "hash_slots",
+                &self.slots_bgl,
+                &[(0, b.uniforms()), (1, b.pos[p].bind()), (2, b.counts.bind()), (5, b.slots.bind()), (6, b.overflow.bind())],
+            ),
+        };
+        HashBindings { clear, build }
+    }
+
+    /// Records clear + build.
+    pub fn encode(&self, pass: &mut wgpu::ComputePass, bg: &HashBindings, b: &SimBuffers) {
+        pass.set_pipeline(&self.clear);
+        pass.set_bind_group(0, &bg.clear, &[]);
+        let (x, y) = buffer::groups(b.grid.num_cells() as u64, 256);
+        pass.dispatch_workgroups(x, y, 1);
+        pass.set_pipeline(match b.grid.strategy {
+            GridStrategy::Sort => &self.count,
+            GridStrategy::Atomic => &self.slots,
+        });
+        pass.set_bind_group(0, &bg.build, &[]);
+        let (x, y) = buffer::groups(b.n as u64, 256);
+        pass.dispatch_workgroups(x, y, 1);
+    }
+}

@@ -1,0 +1,54 @@
+/*!
+Rust side of `shaders/reorder.wgsl`: the counting sort's scatter into cell order.
+*/
+
+use crate::gpu::buffer::{self, Bind};
+use crate::gpu::buffers::SimBuffers;
+use crate::gpu::shaders;
+
+/// The reorder stage.
+pub struct Reorder {
+    pipeline: wgpu::ComputePipeline,
+    bgl: wgpu::BindGroupLayout,
+}
+
+impl Reorder {
+    /// Compiles the stage.
+    pub fn new(device: &wgpu::Device) -> Self {
+        let m = shaders::module(device, "reorder");
+        let mut entries = vec![(0, Bind::Uniform)];
+        entries.extend((1..=6).map(|i| (i, Bind::Read)));
+        entries.extend((7..=9).map(|i| (i, Bind::ReadWrite)));
+        let bgl = buffer::layout(device, "reorder", &entries);
+        Self { pipeline: buffer::pipeline(device, &m, "reorder", &bgl), bgl }
+    }
+
+    /// Bind group scattering state `(p, v)` into `(1-p, 1-v)`.
+    pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, p: usize, v: usize) -> wgpu::BindGroup {
+        buffer::bind_group(
+            device,
+            "reorder",
+            &self.bgl,
+            &[
+                (0, b.uniforms()),
+                (1, b.hashes.bind()),
+                (2, b.ranks.bind()),
+                (3, b.starts.bind()),
+                (4, b.pos[p].bind()),
+                (5, b.vel[v].bind()),
+                (6, b.ids[p].bind()),
+                (7, b.pos[1 - p].bind()),
+                (8, b.vel[1 - v].bind()),
+                (9, b.ids[1 - p].bind()),
+            ],
+        )
+    }
+
+    /// Records the dispatch.
+    pub fn encode(&self, pass: &mut wgpu::ComputePass, bg: &wgpu::BindGroup, n: u32) {
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, bg, &[]);
+        let (x, y) = buffer::groups(n as u64, 256);
+        pass.dispatch_workgroups(x, y, 1);
+    }
+}

@@ -1,0 +1,67 @@
+/*!
+Summary statistics of a state (the `--stats` CSV and the ROS `stats` message).
+*/
+
+use glam::Vec3;
+
+use crate::engine::Particles;
+
+/// Column names of the stats CSV.
+pub const CSV_HEADER: &str = "step,sim_time,com_x,com_y,com_z,min_x,min_y,min_z,max_x,max_y,max_z,ke_per_particle,max_speed";
+
+/// Statistics of one state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stats {
+    /// Mean position.
+    pub com: Vec3,
+    /// Smallest coordinate per axis.
+    pub min: Vec3,
+    /// Largest coordinate per axis.
+    pub max: Vec3,
+    /// Mean of 0.5*|v|^2.
+    pub ke_per_particle: f64,
+    /// Largest |v|.
+    pub max_speed: f32,
+    /// Whether every value is finite.
+    pub finite: bool,
+}
+
+impl Stats {
+    /// Computes the statistics (in f64 sums).
+    pub fn of(p: &Particles) -> Self {
+        let n = p.len().max(1) as f64;
+        let (mut sum, mut ke) = ([0f64; 3], 0f64);
+        let (mut min, mut max) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        let mut max_speed = 0f32;
+        let mut finite = true;
+        for (q, v) in p.pos.iter().zip(&p.vel) {
+            let (q, v) = (q.truncate(), v.truncate());
+            finite &= q.is_finite() && v.is_finite();
+            for a in 0..3 {
+                sum[a] += q[a] as f64;
+            }
+            min = min.min(q);
+            max = max.max(q);
+            let s2 = v.length_squared();
+            ke += 0.5 * s2 as f64;
+            max_speed = max_speed.max(s2.sqrt());
+        }
+        Self {
+            com: Vec3::new((sum[0] / n) as f32, (sum[1] / n) as f32, (sum[2] / n) as f32),
+            min,
+            max,
+            ke_per_particle: ke / n,
+            max_speed,
+            finite,
+        }
+    }
+
+    /// One CSV row (matches [`CSV_HEADER`]).
+    pub fn csv_row(&self, step: u64, sim_time: f64) -> String {
+        let (c, lo, hi) = (self.com, self.min, self.max);
+        format!(
+            "{step},{sim_time},{},{},{},{},{},{},{},{},{},{},{}",
+            c.x, c.y, c.z, lo.x, lo.y, lo.z, hi.x, hi.y, hi.z, self.ke_per_particle, self.max_speed
+        )
+    }
+}
