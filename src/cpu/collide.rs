@@ -2,7 +2,7 @@
 CPU twin of `shaders/collide.wgsl`: DEM contacts over the 27 neighbour cells plus the collider.
 */
 
-use glam::{IVec3, Vec3, Vec4};
+use glam::{IVec3, Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
 use super::hash::{cell_coord, cell_hash};
@@ -13,11 +13,18 @@ use crate::layout::SimUniforms;
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub fn collide_spheres(u: &SimUniforms, pa: Vec3, pb: Vec3, va: Vec3, vb: Vec3, ra: f32, rb: f32, attraction: f32) -> Vec3 {
+    contact(u, pa.into(), pb.into(), va.into(), vb.into(), ra, rb, attraction).into()
+}
+
+/// [`collide_spheres`] on SIMD vectors (the hot loop).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn contact(u: &SimUniforms, pa: Vec3A, pb: Vec3A, va: Vec3A, vb: Vec3A, ra: f32, rb: f32, attraction: f32) -> Vec3A {
     let rel = pb - pa;
     let d2 = rel.dot(rel);
     let cd = ra + rb;
     if d2 >= cd * cd || d2 == 0.0 {
-        return Vec3::ZERO;
+        return Vec3A::ZERO;
     }
     let dist = d2.sqrt();
     let n = rel / dist;
@@ -45,40 +52,103 @@ fn for_neighbour_cells(u: &SimUniforms, p: Vec3, mut f: impl FnMut(u32)) {
     }
 }
 
-/// Grid built by the counting sort: `pos`/`vel` in cell order, cells as start + count.
-pub fn collide_sorted(u: &SimUniforms, pos: &[Vec4], vel: &[Vec4], starts: &[u32], counts: &[u32], out: &mut [Vec4]) {
-    out.par_iter_mut().with_min_len(256).enumerate().for_each(|(i, o)| {
-        let (p, v) = (pos[i].truncate(), vel[i].truncate());
-        let mut f = Vec3::ZERO;
-        for_neighbour_cells(u, p, |h| {
-            let s = starts[h as usize] as usize;
-            for j in s..s + counts[h as usize] as usize {
-                if j != i {
-                    f += collide_spheres(u, p, pos[j].truncate(), v, vel[j].truncate(), u.particle_radius, u.particle_radius, u.attraction);
+/// Visits the particles of the 27 neighbour cells of the sorted grid as index ranges, in the
+/// shaders' order. With the linear order, the three cells of a row (x-1, x, x+1) are adjacent
+/// in sorted order unless the row wraps, so they are one range. `forward_only` may skip rows whose
+/// particles all come before the cell's own in sorted order.
+#[inline]
+fn for_neighbour_ranges(u: &SimUniforms, p: Vec3, starts: &[u32], counts: &[u32], forward_only: bool, mut f: impl FnMut(usize, usize)) {
+    let c = cell_coord(u, p);
+    let g = u.grid_size.as_ivec3();
+    if u.cell_order == 0 && c.cmpge(IVec3::ONE).all() && c.cmplt(g - 1).all() {
+        // Interior cell of the linear order: no coordinate wraps, rows are at fixed offsets.
+        let base = cell_hash(u, c) as usize;
+        let (gx, gxy) = (g.x as usize, (g.x * g.y) as usize);
+        let rows = [base - gxy - gx, base - gxy, base - gxy + gx, base - gx, base, base + gx, base + gxy - gx, base + gxy, base + gxy + gx];
+        // Rows before the particle's own hold only particles before it in sorted order.
+        let first = if forward_only { 4 } else { 0 };
+        for row in &rows[first..] {
+            f(starts[row - 1] as usize, (starts[row + 1] + counts[row + 1]) as usize);
+        }
+        return;
+    }
+    let contiguous = u.cell_order == 0 && c.x >= 1 && c.x + 1 < g.x;
+    for z in -1..=1 {
+        for y in -1..=1 {
+            if contiguous {
+                let (l, r) = (cell_hash(u, c + IVec3::new(-1, y, z)) as usize, cell_hash(u, c + IVec3::new(1, y, z)) as usize);
+                f(starts[l] as usize, (starts[r] + counts[r]) as usize);
+            } else {
+                for x in -1..=1 {
+                    let h = cell_hash(u, c + IVec3::new(x, y, z)) as usize;
+                    f(starts[h] as usize, (starts[h] + counts[h]) as usize);
                 }
             }
-        });
-        f += collider_force(u, p, v);
+        }
+    }
+}
+
+/// Grid built by the counting sort: `pos`/`vel` in cell order, cells as start + count.
+///
+/// Each pair is evaluated once (j > i in sorted order) and applied to both particles: the
+/// contact term is exactly antisymmetric in f32, so this equals the shader's full loop up to the
+/// order of summation. Each rayon task owns a slice of `i` and a private accumulator.
+pub fn collide_sorted(u: &SimUniforms, pos: &[Vec4], vel: &[Vec4], starts: &[u32], counts: &[u32], out: &mut [Vec4]) {
+    let n = pos.len();
+    let r = u.particle_radius;
+    let cd2 = 4.0 * r * r;
+    let tasks = rayon::current_num_threads().clamp(1, n.div_ceil(1024).max(1));
+    let per = n.div_ceil(tasks);
+    let acc = (0..tasks)
+        .into_par_iter()
+        .map(|t| {
+            let mut acc = vec![Vec3A::ZERO; n];
+            for i in t * per..((t + 1) * per).min(n) {
+                let (p, v) = (Vec3A::from_vec4(pos[i]), Vec3A::from_vec4(vel[i]));
+                let mut f = Vec3A::ZERO;
+                for_neighbour_ranges(u, p.into(), starts, counts, true, |s, e| {
+                    let s = s.max(i + 1);
+                    for j in s..e.max(s) {
+                        let q = Vec3A::from_vec4(pos[j]);
+                        if (q - p).length_squared() < cd2 {
+                            let c = contact(u, p, q, v, Vec3A::from_vec4(vel[j]), r, r, u.attraction);
+                            f += c;
+                            acc[j] -= c;
+                        }
+                    }
+                });
+                acc[i] += f;
+            }
+            acc
+        })
+        .reduce_with(|mut a, b| {
+            a.iter_mut().zip(&b).for_each(|(x, y)| *x += *y);
+            a
+        })
+        .unwrap_or_default();
+    out.par_iter_mut().with_min_len(1024).enumerate().for_each(|(i, o)| {
+        let (p, v) = (pos[i].truncate(), vel[i].truncate());
+        let f = Vec3::from(acc[i]) + collider_force(u, p, v);
         *o = (v + u.dt * f).extend(0.0);
     });
 }
 
 /// Atomic grid: at most `max_per_cell` particle indices per cell.
 pub fn collide_slots(u: &SimUniforms, pos: &[Vec4], vel: &[Vec4], counts: &[u32], slots: &[u32], out: &mut [Vec4]) {
-    let m = u.max_per_cell;
+    let (m, r) = (u.max_per_cell, u.particle_radius);
     out.par_iter_mut().with_min_len(256).enumerate().for_each(|(i, o)| {
-        let (p, v) = (pos[i].truncate(), vel[i].truncate());
-        let mut f = Vec3::ZERO;
-        for_neighbour_cells(u, p, |h| {
+        let (p, v) = (Vec3A::from_vec4(pos[i]), Vec3A::from_vec4(vel[i]));
+        let mut f = Vec3A::ZERO;
+        for_neighbour_cells(u, p.into(), |h| {
             for k in 0..counts[h as usize].min(m) {
                 let j = slots[(h * m + k) as usize] as usize;
                 if j != i {
-                    f += collide_spheres(u, p, pos[j].truncate(), v, vel[j].truncate(), u.particle_radius, u.particle_radius, u.attraction);
+                    f += contact(u, p, Vec3A::from_vec4(pos[j]), v, Vec3A::from_vec4(vel[j]), r, r, u.attraction);
                 }
             }
         });
-        f += collider_force(u, p, v);
-        *o = (v + u.dt * f).extend(0.0);
+        let f = Vec3::from(f) + collider_force(u, p.into(), v.into());
+        *o = (Vec3::from(v) + u.dt * f).extend(0.0);
     });
 }
 

@@ -4,6 +4,7 @@ builds (count + rank for the counting sort; fixed slots for the atomic grid).
 */
 
 use glam::{IVec3, UVec3, Vec3, Vec4};
+use rayon::prelude::*;
 
 use crate::layout::SimUniforms;
 
@@ -50,10 +51,9 @@ pub fn morton(c: UVec3, bits: UVec3) -> u32 {
 /// (here in index order; the GPU's atomics give some order, so ranks match up to ties).
 /// `counts` must be zero on entry.
 pub fn hash_count(u: &SimUniforms, pos: &[Vec4], hashes: &mut [u32], ranks: &mut [u32], counts: &mut [u32]) {
-    for (i, p) in pos.iter().enumerate() {
-        let h = cell_hash(u, cell_coord(u, p.truncate()));
-        hashes[i] = h;
-        ranks[i] = counts[h as usize];
+    hashes.par_iter_mut().zip(pos).with_min_len(4096).for_each(|(h, p)| *h = cell_hash(u, cell_coord(u, p.truncate())));
+    for (&h, r) in hashes.iter().zip(ranks.iter_mut()) {
+        *r = counts[h as usize];
         counts[h as usize] += 1;
     }
 }

@@ -50,9 +50,10 @@ impl CpuEngine {
     /// One whole step: integrate, hash, grid build, (scan, reorder), collide.
     fn step_once(&mut self, u: &SimUniforms, strategy: GridStrategy) {
         integrate::integrate(u, &mut self.pos, &mut self.vel);
-        self.counts.fill(0);
         match strategy {
             GridStrategy::Sort => {
+                // `counts` is all zero here: zeroed at load and, after each step, at the cells
+                // that were used (N writes instead of a pass over every cell).
                 hash::hash_count(u, &self.pos, &mut self.hashes, &mut self.ranks, &mut self.counts);
                 scan::exclusive_scan(&self.counts, &mut self.starts);
                 let src = reorder::Unsorted {
@@ -68,9 +69,13 @@ impl CpuEngine {
                 std::mem::swap(&mut self.ids, &mut self.ids_b);
                 // vel_b holds the sorted velocities; collide writes the new ones into `vel`.
                 collide::collide_sorted(u, &self.pos, &self.vel_b, &self.starts, &self.counts, &mut self.vel);
+                for &h in &self.hashes {
+                    self.counts[h as usize] = 0;
+                }
                 self.overflow = 0;
             }
             GridStrategy::Atomic => {
+                self.counts.fill(0);
                 self.overflow = hash::hash_slots(u, &self.pos, &mut self.counts, &mut self.slots);
                 collide::collide_slots(u, &self.pos, &self.vel, &self.counts, &self.slots, &mut self.vel_b);
                 std::mem::swap(&mut self.vel, &mut self.vel_b);

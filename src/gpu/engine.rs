@@ -83,7 +83,8 @@ impl GpuEngine {
         self.bufs.as_ref().ok_or_else(|| SimError::State("engine not loaded".into()))
     }
 
-    fn write_uniforms(&self, u: &SimUniforms) -> Result<(), SimError> {
+    /// Writes the uniforms the next steps use.
+    pub fn write_uniforms(&self, u: &SimUniforms) -> Result<(), SimError> {
         let (b, _) = self.loaded()?;
         self.ctx.queue.write_buffer(&b.uniforms, 0, bytemuck::bytes_of(u));
         Ok(())

@@ -1,0 +1,255 @@
+//! Each GPU stage against its CPU twin on the software adapter (Mesa lavapipe in CI), then whole
+//! steps for every grid strategy and cell order. Integer stages must match exactly (ranks and
+//! slots up to ties within a cell); float stages within a stated tolerance.
+
+use glam::{Vec3, Vec4};
+
+use particle_sim::cpu::{self, CpuEngine};
+use particle_sim::engine::{Engine, Particles};
+use particle_sim::gpu::buffers::SimBuffers;
+use particle_sim::gpu::context::GpuContext;
+use particle_sim::gpu::engine::GpuEngine;
+use particle_sim::grid::{CellOrder, GridConfig, GridStrategy};
+use particle_sim::layout::SimUniforms;
+use particle_sim::params::{Preset, SimParams};
+use particle_sim::sim::{GridOptions, Simulation};
+
+const N: u32 = 4096;
+
+fn gpu() -> GpuEngine {
+    let ctx = GpuContext::for_tests().expect("a wgpu adapter: CI installs Mesa lavapipe (mesa-vulkan-drivers)");
+    eprintln!("adapter: {}", ctx.adapter_name());
+    GpuEngine::with_context(ctx).unwrap()
+}
+
+/// The cuda-sample block after 150 CPU steps: collapsing, many contacts, some at the collider.
+fn scene() -> (SimParams, Particles) {
+    let mut p = Preset::CudaSample.params();
+    p.collider_center = Vec3::new(-0.75, -0.95, -0.75);
+    let mut sim = Simulation::new(Box::new(CpuEngine::new()), p, N, GridOptions::default(), 5).unwrap();
+    sim.step(150).unwrap();
+    (p, sim.snapshot().unwrap().by_id())
+}
+
+fn run(ctx: &GpuContext, f: impl FnOnce(&mut wgpu::ComputePass)) {
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    {
+        let mut pass = enc.begin_compute_pass(&Default::default());
+        f(&mut pass);
+    }
+    ctx.queue.submit([enc.finish()]);
+    ctx.take_error().unwrap();
+}
+
+fn max_diff(a: &[Vec4], b: &[Vec4]) -> f32 {
+    a.iter().zip(b).map(|(x, y)| (*x - *y).abs().max_element()).fold(0.0, f32::max)
+}
+
+fn max_abs(a: &[Vec4]) -> f32 {
+    a.iter().map(|x| x.abs().max_element()).fold(0.0, f32::max)
+}
+
+/// Sorted per-cell lists of `slots` (atomic grid) or of ranks' owners (counting sort).
+fn cell_sets(counts: &[u32], m: u32, slots: &[u32]) -> Vec<Vec<u32>> {
+    counts
+        .iter()
+        .enumerate()
+        .map(|(h, &c)| {
+            let mut v = slots[h * m as usize..h * m as usize + c.min(m) as usize].to_vec();
+            v.sort();
+            v
+        })
+        .collect()
+}
+
+fn sort_stages(order: CellOrder) {
+    let (p, state) = scene();
+    let grid = GridConfig::new(&p, N, GridStrategy::Sort, order, 8);
+    let u = SimUniforms::new(&p, &grid, Vec3::new(0.002, 0.0, 0.0), N);
+    let mut g = gpu();
+    g.load(&grid, &state).unwrap();
+    g.write_uniforms(&u).unwrap();
+    let (ctx, b, pl) = (g.context(), g.buffers().unwrap(), g.pipeline());
+
+    // integrate
+    let bg = pl.integrate.bind(&ctx.device, b, 0, 0);
+    run(ctx, |pass| pl.integrate.encode(pass, &bg, N));
+    let (mut pos, mut vel) = (state.pos.clone(), state.vel.clone());
+    cpu::integrate::integrate(&u, &mut pos, &mut vel);
+    let (gpos, gvel) = (b.pos[0].read(ctx).unwrap(), b.vel[0].read(ctx).unwrap());
+    assert!(max_diff(&gpos, &pos) <= 1e-6, "integrate pos: {}", max_diff(&gpos, &pos));
+    assert!(max_diff(&gvel, &vel) <= 1e-7, "integrate vel: {}", max_diff(&gvel, &vel));
+
+    // hash: clear + count (on the GPU's integrated positions)
+    let hb = pl.hash.bind(&ctx.device, b, 0);
+    run(ctx, |pass| pl.hash.encode(pass, &hb, b));
+    let cells = grid.num_cells() as usize;
+    let (mut hashes, mut ranks, mut counts) = (vec![0; N as usize], vec![0; N as usize], vec![0; cells]);
+    cpu::hash::hash_count(&u, &gpos, &mut hashes, &mut ranks, &mut counts);
+    let (ghash, grank, gcount) = (b.hashes.read(ctx).unwrap(), b.ranks.read(ctx).unwrap(), b.counts.read(ctx).unwrap());
+    assert_eq!(ghash, hashes, "hashes");
+    assert_eq!(gcount, counts, "cell counts");
+    // Ranks: within each cell a permutation of 0..count (atomics order ties arbitrarily).
+    let mut seen = vec![Vec::new(); cells];
+    for i in 0..N as usize {
+        seen[ghash[i] as usize].push(grank[i]);
+    }
+    for (h, mut r) in seen.into_iter().enumerate() {
+        r.sort();
+        assert_eq!(r, (0..counts[h]).collect::<Vec<_>>(), "ranks of cell {h}");
+    }
+    assert!(counts.iter().any(|&c| c >= 2), "scene should have shared cells");
+
+    // scan: cell starts
+    let sb = pl.scan.bind(&ctx.device, b);
+    run(ctx, |pass| pl.scan.encode(pass, &sb));
+    let mut starts = vec![0; cells];
+    assert_eq!(cpu::scan::exclusive_scan(&gcount, &mut starts), N);
+    assert_eq!(b.starts.read(ctx).unwrap(), starts, "cell starts");
+
+    // reorder (the GPU's ranks, so the result is deterministic)
+    let rb = pl.reorder.bind(&ctx.device, b, 0, 0);
+    run(ctx, |pass| pl.reorder.encode(pass, &rb, N));
+    let ids: Vec<u32> = (0..N).collect();
+    let src = cpu::reorder::Unsorted { hashes: &ghash, ranks: &grank, starts: &starts, pos: &gpos, vel: &gvel, ids: &ids };
+    let (mut spos, mut svel, mut sids) = (vec![Vec4::ZERO; N as usize], vec![Vec4::ZERO; N as usize], vec![0; N as usize]);
+    cpu::reorder::reorder(&src, &mut spos, &mut svel, &mut sids);
+    let (gspos, gsvel) = (b.pos[1].read(ctx).unwrap(), b.vel[1].read(ctx).unwrap());
+    assert_eq!(gspos, spos, "sorted positions");
+    assert_eq!(gsvel, svel, "sorted velocities");
+    assert_eq!(b.ids[1].read(ctx).unwrap(), sids, "sorted ids");
+    // Sorted by cell.
+    let sorted_hash: Vec<u32> = sids.iter().map(|&i| ghash[i as usize]).collect();
+    assert!(sorted_hash.windows(2).all(|w| w[0] <= w[1]));
+
+    // collide on the sorted state, writing vel[0]
+    let cb = pl.collide.bind(&ctx.device, b, 1, 1, 0);
+    run(ctx, |pass| pl.collide.encode(pass, &cb, b));
+    let mut out = vec![Vec4::ZERO; N as usize];
+    cpu::collide::collide_sorted(&u, &spos, &svel, &starts, &gcount, &mut out);
+    let gout = b.vel[0].read(ctx).unwrap();
+    let dv: Vec<Vec4> = out.iter().zip(&svel).map(|(a, b)| *a - *b).collect();
+    let changed = dv.iter().filter(|d| d.length() > 0.0).count();
+    assert!(changed > N as usize / 4, "only {changed} particles in contact");
+    let tol = 1e-5 * max_abs(&dv) + 1e-9;
+    assert!(max_diff(&gout, &out) <= tol, "collide: {} > {tol}", max_diff(&gout, &out));
+}
+
+#[test]
+fn sort_stages_linear() {
+    sort_stages(CellOrder::Linear);
+}
+
+#[test]
+fn sort_stages_morton() {
+    sort_stages(CellOrder::Morton);
+}
+
+#[test]
+fn atomic_stages() {
+    for (m, order) in [(8, CellOrder::Linear), (8, CellOrder::Morton), (1, CellOrder::Linear)] {
+        let (p, state) = scene();
+        let grid = GridConfig::new(&p, N, GridStrategy::Atomic, order, m);
+        let u = SimUniforms::new(&p, &grid, Vec3::ZERO, N);
+        let mut g = gpu();
+        g.load(&grid, &state).unwrap();
+        g.write_uniforms(&u).unwrap();
+        let (ctx, b, pl) = (g.context(), g.buffers().unwrap(), g.pipeline());
+        let hb = pl.hash.bind(&ctx.device, b, 0);
+        run(ctx, |pass| pl.hash.encode(pass, &hb, b));
+        let cells = grid.num_cells() as usize;
+        let (mut counts, mut slots) = (vec![0; cells], vec![0; cells * m as usize]);
+        let overflow = cpu::hash::hash_slots(&u, &state.pos, &mut counts, &mut slots);
+        let (gcount, gslots) = (b.counts.read(ctx).unwrap(), b.slots.read(ctx).unwrap());
+        assert_eq!(gcount, counts, "counts (m={m})");
+        assert_eq!(b.overflow.read(ctx).unwrap()[0], overflow, "overflow (m={m})");
+        if m == 1 {
+            assert!(overflow > 0, "one slot per cell must overflow in this scene");
+            continue;
+        }
+        assert_eq!(overflow, 0);
+        assert_eq!(cell_sets(&gcount, m, &gslots), cell_sets(&counts, m, &slots), "slots up to order");
+        let cb = pl.collide.bind(&ctx.device, b, 0, 0, 1);
+        run(ctx, |pass| pl.collide.encode(pass, &cb, b));
+        let mut out = vec![Vec4::ZERO; N as usize];
+        cpu::collide::collide_slots(&u, &state.pos, &state.vel, &gcount, &gslots, &mut out);
+        let dv: Vec<Vec4> = out.iter().zip(&state.vel).map(|(a, b)| *a - *b).collect();
+        let tol = 1e-5 * max_abs(&dv) + 1e-9;
+        let gout = b.vel[1].read(ctx).unwrap();
+        assert!(max_diff(&gout, &out) <= tol, "collide_slots: {} > {tol}", max_diff(&gout, &out));
+    }
+}
+
+#[test]
+fn multi_level_scan() {
+    // A grid of 2^21 cells: three scan levels (2048 block sums, then 2, then 1).
+    let mut p = Preset::CudaSample.params();
+    p.world_min = Vec3::splat(-8.0);
+    p.world_max = Vec3::splat(8.0);
+    let grid = GridConfig::new(&p, 1 << 19, GridStrategy::Sort, CellOrder::Linear, 8);
+    assert_eq!(grid.num_cells(), 1 << 21);
+    let g = gpu();
+    let ctx = g.context();
+    let b = SimBuffers::new(ctx, &grid, 1).unwrap();
+    assert_eq!(b.scan_levels.len(), 3);
+    let counts: Vec<u32> = (0..grid.num_cells()).map(|i| (i.wrapping_mul(2654435761) >> 29) % 5).collect();
+    b.counts.write(ctx, 0, &counts);
+    let sb = g.pipeline().scan.bind(&ctx.device, &b);
+    run(ctx, |pass| g.pipeline().scan.encode(pass, &sb));
+    let mut want = vec![0; counts.len()];
+    let total = cpu::scan::exclusive_scan(&counts, &mut want);
+    assert_eq!(b.starts.read(ctx).unwrap(), want);
+    assert_eq!(b.scan_levels[2].sums.read(ctx).unwrap(), vec![total]);
+}
+
+#[test]
+fn whole_steps_agree_for_every_strategy_and_order() {
+    let (p, state) = scene();
+    for strategy in [GridStrategy::Sort, GridStrategy::Atomic] {
+        for order in [CellOrder::Linear, CellOrder::Morton] {
+            let grid = GridConfig::new(&p, N, strategy, order, 8);
+            let u = SimUniforms::new(&p, &grid, Vec3::ZERO, N);
+            let mut c = CpuEngine::new();
+            c.load(&grid, &state).unwrap();
+            c.step(&u, 10).unwrap();
+            let mut g = gpu();
+            g.load(&grid, &state).unwrap();
+            g.step(&u, 10).unwrap();
+            let (cs, gs) = (c.snapshot((10, 0.0)).unwrap(), g.snapshot((10, 0.0)).unwrap());
+            let (a, b) = (cs.by_id(), gs.by_id());
+            let moved = max_diff(&a.pos, &state.pos);
+            let d = max_diff(&a.pos, &b.pos);
+            assert!(d <= 1e-4 * moved.max(1e-3), "{strategy:?}/{order:?}: positions differ by {d} (moved {moved})");
+            assert!(max_diff(&a.vel, &b.vel) <= 1e-3 * max_abs(&a.vel), "{strategy:?}/{order:?}: velocities");
+            let mut ids = gs.ids.clone();
+            ids.sort();
+            assert_eq!(ids, (0..N).collect::<Vec<_>>(), "ids stay a permutation");
+            // The asynchronous, double-buffered readback gives the same state.
+            assert!(g.request_snapshot((10, 0.0)).unwrap());
+            let t0 = std::time::Instant::now();
+            let snap = loop {
+                if let Some(s) = g.poll_snapshot().unwrap() {
+                    break s;
+                }
+                assert!(t0.elapsed().as_secs() < 30, "readback never completed");
+                std::thread::sleep(std::time::Duration::from_millis(1));
+            };
+            assert_eq!(snap.particles, gs.particles);
+            assert_eq!(snap.ids, gs.ids);
+        }
+    }
+}
+
+#[test]
+fn oversized_counts_are_refused_with_the_limit() {
+    let mut g = gpu();
+    let p = Preset::CudaSample.params();
+    let grid = GridConfig::new(&p, 16, GridStrategy::Sort, CellOrder::Linear, 8);
+    let (limit, why) = g.max_particles(&grid);
+    assert!(limit > 0 && !why.is_empty());
+    let mut sim = Simulation::new(Box::new(gpu()), p, 16, GridOptions::default(), 1).unwrap();
+    let err = sim.set_particle_count(u32::MAX).unwrap_err().to_string();
+    assert!(err.contains(&limit.to_string()), "{err}");
+    assert_eq!(sim.len(), 16);
+    let _ = g.load(&grid, &Particles { pos: vec![Vec4::ZERO; 16], vel: vec![Vec4::ZERO; 16] });
+}

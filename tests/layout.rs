@@ -1,0 +1,56 @@
+//! The Rust mirrors of GPU structs match naga's layout of `shaders/common.wgsl`.
+
+use std::mem::{offset_of, size_of};
+
+use particle_sim::gpu::shaders::COMMON;
+use particle_sim::layout::SimUniforms;
+
+fn rust_offset(member: &str) -> usize {
+    match member {
+        "gravity" => offset_of!(SimUniforms, gravity),
+        "dt" => offset_of!(SimUniforms, dt),
+        "world_min" => offset_of!(SimUniforms, world_min),
+        "particle_radius" => offset_of!(SimUniforms, particle_radius),
+        "world_max" => offset_of!(SimUniforms, world_max),
+        "drag_factor" => offset_of!(SimUniforms, drag_factor),
+        "collider_center" => offset_of!(SimUniforms, collider_center),
+        "collider_radius" => offset_of!(SimUniforms, collider_radius),
+        "collider_velocity" => offset_of!(SimUniforms, collider_velocity),
+        "wall_restitution" => offset_of!(SimUniforms, wall_restitution),
+        "grid_size" => offset_of!(SimUniforms, grid_size),
+        "num_particles" => offset_of!(SimUniforms, num_particles),
+        "grid_bits" => offset_of!(SimUniforms, grid_bits),
+        "num_cells" => offset_of!(SimUniforms, num_cells),
+        "stiffness" => offset_of!(SimUniforms, stiffness),
+        "damping" => offset_of!(SimUniforms, damping),
+        "shear" => offset_of!(SimUniforms, shear),
+        "attraction" => offset_of!(SimUniforms, attraction),
+        "inv_cell_size" => offset_of!(SimUniforms, inv_cell_size),
+        "max_per_cell" => offset_of!(SimUniforms, max_per_cell),
+        "cell_order" => offset_of!(SimUniforms, cell_order),
+        "_pad" => offset_of!(SimUniforms, _pad),
+        other => panic!("WGSL member '{other}' of SimUniforms has no Rust mirror"),
+    }
+}
+
+#[test]
+fn sim_uniforms_match_naga_layout() {
+    let module = naga::front::wgsl::parse_str(COMMON).expect("common.wgsl parses");
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).expect("layout");
+    let (handle, ty) = module
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some("SimUniforms"))
+        .expect("SimUniforms in common.wgsl");
+    let naga::TypeInner::Struct { members, span } = &ty.inner else { panic!("not a struct") };
+    assert_eq!(*span as usize, size_of::<SimUniforms>(), "struct size");
+    assert_eq!(layouter[handle].size as usize, size_of::<SimUniforms>());
+    // Every Rust field is a WGSL member: 4-byte fields, so the sizes agree only if counts do.
+    assert_eq!(members.len(), 22);
+    for m in members {
+        let name = m.name.as_deref().unwrap();
+        assert_eq!(m.offset as usize, rust_offset(name), "offset of {name}");
+    }
+    assert_eq!(size_of::<SimUniforms>() % 16, 0, "uniform structs are 16-byte multiples");
+}
