@@ -13,7 +13,7 @@ use particle_sim::sim::{open_engine, Simulation};
 use particle_sim::stats::{Stats, CSV_HEADER};
 
 fn main() -> ExitCode {
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("info,rustdds=warn,wgpu_core=warn,wgpu_hal=warn,naga=warn"))
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("info,rustdds=warn,rustdds::network::udp_sender=error,wgpu_core=warn,wgpu_hal=warn,naga=warn"))
         .format_timestamp_millis()
         .init();
     match run() {
@@ -34,8 +34,8 @@ fn run() -> Result<ExitCode> {
             print!("{}", particle_sim::cli::params_table());
             Ok(ExitCode::SUCCESS)
         }
-        Some(Command::Run(_a)) => anyhow::bail!("todo"),
-        None => anyhow::bail!("todo"),
+        Some(Command::Run(a)) => particle_sim::ros::run(a).map(|_| ExitCode::SUCCESS).map_err(Into::into),
+        None => particle_sim::ros::run(cli.run).map(|_| ExitCode::SUCCESS).map_err(Into::into),
     }
 }
 

@@ -215,29 +215,7 @@ impl SimParams {
 
     /// Sets one parameter, checking it and the whole set; on error nothing changes.
     pub fn set(&mut self, name: &str, value: ParamValue) -> Result<(), ParamError> {
-        let mut next = *self;
-        let spec = spec_of(name).ok_or_else(|| ParamError::Unknown(name.to_string()))?;
-        let values: Vec<f64> = match (spec.kind, value) {
-            (ParamKind::Scalar, ParamValue::Scalar(v)) => vec![v],
-            (ParamKind::Vec3, ParamValue::Vec3(v)) => v.to_vec(),
-            (ParamKind::Scalar, ParamValue::Vec3(_)) => {
-                return Err(ParamError::Kind { name: spec.name, expected: "a number" })
-            }
-            (ParamKind::Vec3, ParamValue::Scalar(_)) => {
-                return Err(ParamError::Kind { name: spec.name, expected: "three numbers x,y,z" })
-            }
-        };
-        for &v in &values {
-            check_range(spec, v)?;
-        }
-        match next.slot(name) {
-            Some(Slot::S(s)) => *s = values[0] as f32,
-            Some(Slot::V(s)) => *s = Vec3::new(values[0] as f32, values[1] as f32, values[2] as f32),
-            None => return Err(ParamError::Unknown(name.to_string())),
-        }
-        next.validate()?;
-        *self = next;
-        Ok(())
+        self.set_many(&[(name, value)])
     }
 
     /// Sets a parameter from its text form (`1.5` or `x,y,z`), as `--set name=value` gives it.
@@ -260,6 +238,37 @@ impl SimParams {
             }
         };
         self.set(name, value)
+    }
+
+    /// Sets several parameters as one change: each value's range is checked, then the relations
+    /// of the result; on error nothing changes.
+    pub fn set_many(&mut self, values: &[(&str, ParamValue)]) -> Result<(), ParamError> {
+        let mut next = *self;
+        for (name, value) in values {
+            next.set_unchecked(name, *value)?;
+        }
+        next.validate()?;
+        *self = next;
+        Ok(())
+    }
+
+    /// Writes a value after checking its kind and range only.
+    fn set_unchecked(&mut self, name: &str, value: ParamValue) -> Result<(), ParamError> {
+        let spec = spec_of(name).ok_or_else(|| ParamError::Unknown(name.to_string()))?;
+        match (self.slot(name), value) {
+            (Some(Slot::S(s)), ParamValue::Scalar(v)) => {
+                check_range(spec, v)?;
+                *s = v as f32;
+            }
+            (Some(Slot::V(s)), ParamValue::Vec3(v)) => {
+                v.iter().try_for_each(|&c| check_range(spec, c))?;
+                *s = Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32);
+            }
+            (Some(Slot::S(_)), _) => return Err(ParamError::Kind { name: spec.name, expected: "a number" }),
+            (Some(Slot::V(_)), _) => return Err(ParamError::Kind { name: spec.name, expected: "three numbers x,y,z" }),
+            (None, _) => return Err(ParamError::Unknown(name.to_string())),
+        }
+        Ok(())
     }
 
     /// Replaces every parameter at once (atomically): all are checked before any is taken.
@@ -335,16 +344,17 @@ impl SimParams {
         } else {
             serde_yaml_ng::from_str(text).map_err(|e| ParamError::Config(e.to_string()))?
         };
-        let mut next = *self;
-        for (name, value) in map {
-            let value = match value {
-                ConfigValue::Scalar(v) => ParamValue::Scalar(v),
-                ConfigValue::Vec3(v) => ParamValue::Vec3(v),
-            };
-            next.set(&name, value)?;
-        }
-        *self = next;
-        Ok(())
+        let values: Vec<(&str, ParamValue)> = map
+            .iter()
+            .map(|(name, value)| {
+                let v = match value {
+                    ConfigValue::Scalar(v) => ParamValue::Scalar(*v),
+                    ConfigValue::Vec3(v) => ParamValue::Vec3(*v),
+                };
+                (name.as_str(), v)
+            })
+            .collect();
+        self.set_many(&values)
     }
 }
 
@@ -442,6 +452,22 @@ mod tests {
         assert!(p.apply_config_text("dt: 0.0001\nbogus: 1\n", false).is_err());
         assert!(p.apply_config_text("dt: [1, 2]\n", false).is_err());
         assert!(p.apply_config_text("{not json", true).is_err());
+        assert_eq!(p, before);
+    }
+}
+
+#[cfg(test)]
+mod set_many_tests {
+    use super::*;
+
+    #[test]
+    fn moving_the_whole_box_at_once() {
+        // Each change alone would be invalid (min above max); together they are fine.
+        let mut p = Preset::CudaSample.params();
+        p.set_many(&[("world_min", ParamValue::Vec3([5.0, 5.0, 5.0])), ("world_max", ParamValue::Vec3([7.0, 7.0, 7.0]))]).unwrap();
+        assert_eq!(p.world_min, Vec3::splat(5.0));
+        let before = p;
+        assert!(p.set_many(&[("dt", ParamValue::Scalar(0.1)), ("drag", ParamValue::Scalar(f64::NAN))]).is_err());
         assert_eq!(p, before);
     }
 }

@@ -43,6 +43,8 @@ pub struct GpuEngine {
     state: State,
     readback: [Readback; 2],
     seq: u64,
+    /// The last step submission; the next one waits for it, so at most two are queued.
+    in_flight: Option<wgpu::SubmissionIndex>,
 }
 
 impl GpuEngine {
@@ -56,7 +58,7 @@ impl GpuEngine {
         let pipeline = StepPipeline::new(&ctx.device);
         ctx.take_error()?;
         let rb = || Readback { buffer: None, state: Arc::new(Mutex::new(MapState::Free)), tag: (0, 0.0), n: 0, seq: 0 };
-        Ok(Self { ctx, pipeline, bufs: None, state: (0, 0), readback: [rb(), rb()], seq: 0 })
+        Ok(Self { ctx, pipeline, bufs: None, state: (0, 0), readback: [rb(), rb()], seq: 0, in_flight: None })
     }
 
     /// The device context.
@@ -217,7 +219,13 @@ impl Engine for GpuEngine {
             let (b, g) = self.loaded()?;
             let mut enc = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("steps") });
             let s = self.pipeline.encode_steps(&mut enc, g, b, self.state, chunk);
-            self.ctx.queue.submit([enc.finish()]);
+            if let Some(prev) = self.in_flight.take() {
+                self.ctx
+                    .device
+                    .poll(wgpu::PollType::Wait { submission_index: Some(prev), timeout: None })
+                    .map_err(|e| SimError::Gpu(e.to_string()))?;
+            }
+            self.in_flight = Some(self.ctx.queue.submit([enc.finish()]));
             self.state = s;
             left -= chunk;
         }

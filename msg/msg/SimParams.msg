@@ -1,0 +1,29 @@
+# Every model parameter of particle_sim at once, applied atomically on the `params` topic.
+# Names, units and ranges: `particle_sim params`. Mirrored by src/ros/msgs.rs (SimParams).
+
+# Time step, s.
+float64 dt
+# Gravity, m/s^2.
+geometry_msgs/Vector3 gravity
+# Linear drag, 1/s.
+float64 drag
+# Fraction of the normal speed kept at a wall, 0..1.
+float64 wall_restitution
+# Particle radius, m.
+float64 particle_radius
+# Contact spring, 1/s^2.
+float64 stiffness
+# Contact dashpot, 1/s.
+float64 damping
+# Tangential dashpot, 1/s.
+float64 shear
+# Attraction between touching particles, 1/s^2.
+float64 attraction
+# Centre of the collider sphere, m.
+geometry_msgs/Point collider_center
+# Radius of the collider sphere, m.
+float64 collider_radius
+# Lower corner of the world box, m.
+geometry_msgs/Point world_min
+# Upper corner of the world box, m.
+geometry_msgs/Point world_max

@@ -1,0 +1,270 @@
+/*!
+Wire types: serde structs whose field order is the `.msg` field order (CDR is positional).
+Standard types mirror sensor_msgs, geometry_msgs, std_msgs and builtin_interfaces; the custom
+ones mirror the files in `msg/msg/` (checked byte for byte against rclpy's serializer in tests/e2e).
+*/
+
+use ros2_client::{Message, MessageTypeName};
+use serde::{Deserialize, Serialize};
+
+/// builtin_interfaces/Time.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Time {
+    /// Seconds since the epoch.
+    pub sec: i32,
+    /// Nanoseconds.
+    pub nanosec: u32,
+}
+
+impl Time {
+    /// From wall-clock time.
+    pub fn from_system(t: std::time::SystemTime) -> Self {
+        let d = t.duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
+        Self { sec: d.as_secs() as i32, nanosec: d.subsec_nanos() }
+    }
+}
+
+/// std_msgs/Header.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    /// Stamp.
+    pub stamp: Time,
+    /// Frame.
+    pub frame_id: String,
+}
+
+/// sensor_msgs/PointField.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PointField {
+    /// Name.
+    pub name: String,
+    /// Byte offset.
+    pub offset: u32,
+    /// Datatype code.
+    pub datatype: u8,
+    /// Elements.
+    pub count: u32,
+}
+
+/// sensor_msgs/PointCloud2.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PointCloud2 {
+    /// Header.
+    pub header: Header,
+    /// Rows.
+    pub height: u32,
+    /// Points per row.
+    pub width: u32,
+    /// Fields.
+    pub fields: Vec<PointField>,
+    /// Byte order.
+    pub is_bigendian: bool,
+    /// Bytes per point.
+    pub point_step: u32,
+    /// Bytes per row.
+    pub row_step: u32,
+    /// Point data (serialized in one piece).
+    #[serde(with = "serde_bytes")]
+    pub data: Vec<u8>,
+    /// No invalid points.
+    pub is_dense: bool,
+}
+
+/// geometry_msgs/Point.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Point {
+    /// x.
+    pub x: f64,
+    /// y.
+    pub y: f64,
+    /// z.
+    pub z: f64,
+}
+
+/// geometry_msgs/Vector3 (same layout as Point).
+pub type Vector3 = Point;
+
+/// geometry_msgs/Quaternion.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Quaternion {
+    /// x.
+    pub x: f64,
+    /// y.
+    pub y: f64,
+    /// z.
+    pub z: f64,
+    /// w.
+    pub w: f64,
+}
+
+/// geometry_msgs/Pose.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Pose {
+    /// Position.
+    pub position: Point,
+    /// Orientation (ignored for the collider sphere).
+    pub orientation: Quaternion,
+}
+
+/// std_msgs/Float32.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Float32 {
+    /// Value.
+    pub data: f32,
+}
+
+/// std_msgs/UInt32.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct UInt32 {
+    /// Value.
+    pub data: u32,
+}
+
+/// std_msgs/String.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct StringMsg {
+    /// Value.
+    pub data: String,
+}
+
+/// particle_sim_msgs/SimStats (`msg/msg/SimStats.msg`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SimStats {
+    /// Wall-clock time of the state.
+    pub stamp: Time,
+    /// Steps done.
+    pub step: u64,
+    /// Simulated time, s.
+    pub sim_time: f64,
+    /// Particles.
+    pub particle_count: u32,
+    /// Steps per wall-clock second.
+    pub steps_per_second: f64,
+    /// Clouds published per second.
+    pub publish_rate: f64,
+    /// Simulated seconds per wall-clock second.
+    pub realtime_factor: f64,
+    /// Mean 0.5*|v|^2.
+    pub kinetic_energy: f64,
+    /// Largest speed.
+    pub max_speed: f64,
+    /// Atomic grid overflow.
+    pub grid_overflow: u32,
+    /// Backend and adapter.
+    pub backend: String,
+}
+
+/// particle_sim_msgs/SimParams (`msg/msg/SimParams.msg`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SimParams {
+    /// dt, s.
+    pub dt: f64,
+    /// gravity, m/s^2.
+    pub gravity: Vector3,
+    /// drag, 1/s.
+    pub drag: f64,
+    /// wall_restitution.
+    pub wall_restitution: f64,
+    /// particle_radius, m.
+    pub particle_radius: f64,
+    /// stiffness, 1/s^2.
+    pub stiffness: f64,
+    /// damping, 1/s.
+    pub damping: f64,
+    /// shear, 1/s.
+    pub shear: f64,
+    /// attraction, 1/s^2.
+    pub attraction: f64,
+    /// collider_center, m.
+    pub collider_center: Point,
+    /// collider_radius, m.
+    pub collider_radius: f64,
+    /// world_min, m.
+    pub world_min: Point,
+    /// world_max, m.
+    pub world_max: Point,
+}
+
+impl Message for PointCloud2 {}
+impl Message for Point {}
+impl Message for Pose {}
+impl Message for Float32 {}
+impl Message for UInt32 {}
+impl Message for StringMsg {}
+impl Message for SimStats {}
+impl Message for SimParams {}
+
+/// Package of the custom messages.
+pub const MSG_PACKAGE: &str = "particle_sim_msgs";
+
+/// DDS type names.
+pub fn type_name(t: &str) -> MessageTypeName {
+    let (pkg, name) = match t {
+        "PointCloud2" => ("sensor_msgs", "PointCloud2"),
+        "Point" => ("geometry_msgs", "Point"),
+        "Vector3" => ("geometry_msgs", "Vector3"),
+        "Pose" => ("geometry_msgs", "Pose"),
+        "Float32" => ("std_msgs", "Float32"),
+        "UInt32" => ("std_msgs", "UInt32"),
+        "String" => ("std_msgs", "String"),
+        "SimStats" => (MSG_PACKAGE, "SimStats"),
+        "SimParams" => (MSG_PACKAGE, "SimParams"),
+        other => panic!("no message type {other}"),
+    };
+    MessageTypeName::new(pkg, name)
+}
+
+impl From<glam::Vec3> for Point {
+    fn from(v: glam::Vec3) -> Self {
+        Self { x: v.x as f64, y: v.y as f64, z: v.z as f64 }
+    }
+}
+
+impl Point {
+    /// As f64 components.
+    pub fn to_array(self) -> [f64; 3] {
+        [self.x, self.y, self.z]
+    }
+}
+
+impl From<&crate::params::SimParams> for SimParams {
+    fn from(p: &crate::params::SimParams) -> Self {
+        Self {
+            dt: p.dt as f64,
+            gravity: p.gravity.into(),
+            drag: p.drag as f64,
+            wall_restitution: p.wall_restitution as f64,
+            particle_radius: p.particle_radius as f64,
+            stiffness: p.stiffness as f64,
+            damping: p.damping as f64,
+            shear: p.shear as f64,
+            attraction: p.attraction as f64,
+            collider_center: p.collider_center.into(),
+            collider_radius: p.collider_radius as f64,
+            world_min: p.world_min.into(),
+            world_max: p.world_max.into(),
+        }
+    }
+}
+
+impl SimParams {
+    /// Name and value of every parameter, for validation through [`crate::params`].
+    pub fn values(&self) -> Vec<(&'static str, crate::params::ParamValue)> {
+        use crate::params::ParamValue::{Scalar as S, Vec3 as V};
+        vec![
+            ("dt", S(self.dt)),
+            ("gravity", V(self.gravity.to_array())),
+            ("drag", S(self.drag)),
+            ("wall_restitution", S(self.wall_restitution)),
+            ("particle_radius", S(self.particle_radius)),
+            ("stiffness", S(self.stiffness)),
+            ("damping", S(self.damping)),
+            ("shear", S(self.shear)),
+            ("attraction", S(self.attraction)),
+            ("collider_center", V(self.collider_center.to_array())),
+            ("collider_radius", S(self.collider_radius)),
+            ("world_min", V(self.world_min.to_array())),
+            ("world_max", V(self.world_max.to_array())),
+        ]
+    }
+}

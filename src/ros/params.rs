@@ -1,0 +1,206 @@
+/*!
+ROS 2 parameters of the node: the model parameters under their model names (vec3 values as
+double arrays of 3) plus the node settings. One parse, [`ParamUpdate::try_from`], serves the
+parameter validator, the set action and the parameter topics, so every path agrees.
+*/
+
+use std::sync::{Arc, Mutex};
+
+use ros2_client::ParameterValue as RosValue;
+
+use crate::params::{ParamKind, ParamValue, SimParams, PARAMS};
+use crate::pointcloud::CloudFields;
+use crate::scene::MAX_BALL_RADIUS;
+
+/// Node setting: cloud publish rate, Hz.
+pub const PUBLISH_RATE: &str = "publish_rate";
+/// Node setting: simulated seconds per wall-clock second.
+pub const REALTIME_FACTOR: &str = "realtime_factor";
+/// Node setting: QoS of the cloud (fixed at start).
+pub const QOS: &str = "qos";
+/// Node setting: frame of the cloud.
+pub const FRAME_ID: &str = "frame_id";
+/// Node setting: optional cloud fields.
+pub const FIELDS: &str = "fields";
+/// Node setting: ball radius of `drop_ball`, particles.
+pub const BALL_RADIUS: &str = "ball_radius";
+
+/// Largest publish rate, Hz.
+pub const MAX_PUBLISH_RATE: f64 = 1000.0;
+/// Largest realtime factor.
+pub const MAX_REALTIME_FACTOR: f64 = 1000.0;
+
+/// QoS choice of the cloud.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CloudQos {
+    /// Best effort, keep last 5.
+    Sensor,
+    /// Reliable, keep last 10.
+    Reliable,
+}
+
+impl std::str::FromStr for CloudQos {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "sensor" => Ok(Self::Sensor),
+            "reliable" => Ok(Self::Reliable),
+            o => Err(format!("qos: unknown '{o}' (expected sensor or reliable)")),
+        }
+    }
+}
+
+/// A validated change of one parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ParamUpdate {
+    /// A model parameter.
+    Model(&'static str, ParamValue),
+    /// Cloud rate, Hz.
+    PublishRate(f64),
+    /// Realtime factor.
+    RealtimeFactor(f64),
+    /// Cloud frame.
+    FrameId(String),
+    /// Cloud fields.
+    Fields(CloudFields),
+    /// Ball radius, particles.
+    BallRadius(u32),
+}
+
+fn positive(name: &str, v: &RosValue, max: f64) -> Result<f64, String> {
+    let x = match v {
+        RosValue::Double(x) => *x,
+        RosValue::Integer(i) => *i as f64,
+        _ => return Err(format!("{name}: expected a double")),
+    };
+    if !x.is_finite() {
+        return Err(format!("{name}: value must be finite"));
+    }
+    if x <= 0.0 || x > max {
+        return Err(format!("{name}: {x} is out of range (0, {max}]"));
+    }
+    Ok(x)
+}
+
+/// Valid frame ids: non-empty, letters, digits, `_`, `/`, `-`, `.`.
+pub fn check_frame_id(s: &str) -> Result<(), String> {
+    if s.is_empty() || s.len() > 256 || !s.chars().all(|c| c.is_ascii_alphanumeric() || "_/-.".contains(c)) {
+        return Err(format!("frame_id: '{s}' must be 1-256 characters of letters, digits, _ / - ."));
+    }
+    Ok(())
+}
+
+impl TryFrom<(&str, &RosValue)> for ParamUpdate {
+    type Error = String;
+
+    /// Parses and range-checks one value (relations between model parameters are checked
+    /// against the current set by [`validate`]).
+    fn try_from((name, value): (&str, &RosValue)) -> Result<Self, String> {
+        if let Some(spec) = PARAMS.iter().find(|s| s.name == name) {
+            let v = match (spec.kind, value) {
+                (ParamKind::Scalar, RosValue::Double(x)) => ParamValue::Scalar(*x),
+                (ParamKind::Scalar, RosValue::Integer(i)) => ParamValue::Scalar(*i as f64),
+                (ParamKind::Vec3, RosValue::DoubleArray(a)) if a.len() == 3 => ParamValue::Vec3([a[0], a[1], a[2]]),
+                (ParamKind::Scalar, _) => return Err(format!("{name}: expected a double")),
+                (ParamKind::Vec3, _) => return Err(format!("{name}: expected a double array of 3")),
+            };
+            return Ok(Self::Model(spec.name, v));
+        }
+        match name {
+            PUBLISH_RATE => Ok(Self::PublishRate(positive(name, value, MAX_PUBLISH_RATE)?)),
+            REALTIME_FACTOR => Ok(Self::RealtimeFactor(positive(name, value, MAX_REALTIME_FACTOR)?)),
+            FRAME_ID => match value {
+                RosValue::String(s) => check_frame_id(s).map(|_| Self::FrameId(s.clone())),
+                _ => Err("frame_id: expected a string".into()),
+            },
+            FIELDS => match value {
+                RosValue::String(s) => s.parse().map(Self::Fields).map_err(|e| format!("fields: {e}")),
+                _ => Err("fields: expected a string".into()),
+            },
+            BALL_RADIUS => match value {
+                RosValue::Integer(i) if (1..=MAX_BALL_RADIUS as i64).contains(i) => Ok(Self::BallRadius(*i as u32)),
+                RosValue::Integer(i) => Err(format!("ball_radius: {i} is out of range [1, {MAX_BALL_RADIUS}]")),
+                _ => Err("ball_radius: expected an integer".into()),
+            },
+            QOS => Err("qos is fixed when the node starts (use --qos)".into()),
+            other => Err(format!("unknown parameter '{other}'")),
+        }
+    }
+}
+
+/// The ROS value of a model parameter.
+pub fn ros_value(v: ParamValue) -> RosValue {
+    match v {
+        ParamValue::Scalar(x) => RosValue::Double(x),
+        ParamValue::Vec3(a) => RosValue::DoubleArray(a.to_vec()),
+    }
+}
+
+/// Checks a change against the accepted model parameters (`accepted`), without applying it.
+pub fn validate(accepted: &Mutex<SimParams>, name: &str, value: &RosValue) -> Result<ParamUpdate, String> {
+    let update = ParamUpdate::try_from((name, value))?;
+    if let ParamUpdate::Model(n, v) = update {
+        let mut p = *accepted.lock().map_err(|_| "parameter lock poisoned".to_string())?;
+        p.set(n, v).map_err(|e| e.to_string())?;
+    }
+    Ok(update)
+}
+
+/// Applies a validated change to `accepted` (the single source of truth of the model
+/// parameters that the simulation loop follows).
+pub fn accept(accepted: &Arc<Mutex<SimParams>>, update: &ParamUpdate) -> Result<(), String> {
+    if let ParamUpdate::Model(n, v) = update {
+        let mut p = accepted.lock().map_err(|_| "parameter lock poisoned".to_string())?;
+        p.set(n, *v).map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Preset;
+
+    #[test]
+    fn one_parse_for_every_path() {
+        let acc = Mutex::new(Preset::Default.params());
+        assert_eq!(validate(&acc, "dt", &RosValue::Double(1e-4)).unwrap(), ParamUpdate::Model("dt", ParamValue::Scalar(1e-4)));
+        assert_eq!(
+            validate(&acc, "gravity", &RosValue::DoubleArray(vec![0.0, 0.0, 0.0])).unwrap(),
+            ParamUpdate::Model("gravity", ParamValue::Vec3([0.0; 3]))
+        );
+        for (name, v) in [
+            ("dt", RosValue::Double(f64::NAN)),
+            ("dt", RosValue::Double(-1.0)),
+            ("dt", RosValue::String("x".into())),
+            ("gravity", RosValue::DoubleArray(vec![0.0, 0.0])),
+            ("gravity", RosValue::Double(1.0)),
+            ("stiffness", RosValue::Double(1e9)), // unstable at the default dt
+            (PUBLISH_RATE, RosValue::Double(0.0)),
+            (PUBLISH_RATE, RosValue::Double(f64::INFINITY)),
+            (REALTIME_FACTOR, RosValue::Double(-2.0)),
+            (FRAME_ID, RosValue::String("".into())),
+            (FRAME_ID, RosValue::String("a b".into())),
+            (FIELDS, RosValue::String("speed,nope".into())),
+            (BALL_RADIUS, RosValue::Integer(0)),
+            (QOS, RosValue::String("reliable".into())),
+            ("bogus", RosValue::Double(1.0)),
+        ] {
+            let err = validate(&acc, name, &v).unwrap_err();
+            assert!(err.contains(name), "{name}: {err}");
+        }
+        assert_eq!(*acc.lock().unwrap(), Preset::Default.params(), "validation changes nothing");
+    }
+
+    #[test]
+    fn sim_params_message_covers_every_parameter() {
+        let p = Preset::CudaSample.params();
+        let m = super::super::msgs::SimParams::from(&p);
+        let names: Vec<&str> = m.values().iter().map(|(n, _)| *n).collect();
+        let all: Vec<&str> = PARAMS.iter().map(|s| s.name).collect();
+        assert_eq!(names, all);
+        let mut q = Preset::Default.params();
+        q.set_many(&m.values()).unwrap();
+        assert_eq!(q, p);
+    }
+}
