@@ -130,8 +130,9 @@ pub fn drop_ball(p: &SimParams, center: [f32; 3], ball_radius: u32, max: usize, 
     'outer: for z in -b..=b {
         for y in -b..=b {
             for x in -b..=b {
-                let d = Vec3::new(x as f32, y as f32, z as f32) * spacing;
-                if d.length() <= spacing * ball_radius as f32 {
+                // Lattice points within the radius, compared in integers (exact on the sphere).
+                if x * x + y * y + z * z <= b * b {
+                    let d = Vec3::new(x as f32, y as f32, z as f32) * spacing;
                     if pos.len() >= max {
                         break 'outer;
                     }

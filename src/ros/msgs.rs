@@ -268,3 +268,12 @@ impl SimParams {
         ]
     }
 }
+
+/// A message as a subscriber receives it: the 4-byte CDR little-endian encapsulation header and
+/// the CDR body (zero padding). tests/wire.rs compares this with rclpy's serializer.
+pub fn to_cdr<M: Serialize>(m: &M) -> Result<Vec<u8>, String> {
+    use ros2_client::dds::rustdds::serialization::{to_writer_with_rep_id, RepresentationIdentifier};
+    let mut out = vec![0x00, 0x01, 0x00, 0x00];
+    to_writer_with_rep_id(&mut out, m, RepresentationIdentifier::CDR_LE).map_err(|e| e.to_string())?;
+    Ok(out)
+}

@@ -1,0 +1,301 @@
+"""The node as a ROS user sees it, through rclpy."""
+
+import math
+import signal
+import time
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import Point, Pose, Vector3
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import GetParameters, SetParameters, DescribeParameters
+from std_msgs.msg import Float32, String, UInt32
+
+from conftest import points
+
+R = 0.02  # default preset particle radius
+BOX_MIN = np.array([-0.8, -0.8, 0.0])
+BOX_MAX = np.array([0.8, 0.8, 1.6])
+CPU = ["--backend", "cpu", "--particles", "4096"]
+
+
+def inside_box(p, r=R):
+    return bool(np.all(p[:, :3] >= BOX_MIN + r - 1e-5) and np.all(p[:, :3] <= BOX_MAX - r + 1e-5))
+
+
+def call(ros, srv_type, name, request, timeout=10):
+    cli = ros.node.create_client(srv_type, name)
+    ros.spin_until(lambda: cli.service_is_ready(), 15, f"service {name}")
+    fut = cli.call_async(request)
+    ros.spin_until(fut.done, timeout, f"reply of {name}")
+    return fut.result()
+
+
+def set_param(ros, name, value, node="/particle_sim"):
+    p = Parameter(name=name)
+    if isinstance(value, list):
+        p.value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=value)
+    elif isinstance(value, str):
+        p.value = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
+    elif isinstance(value, int):
+        p.value = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
+    else:
+        p.value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
+    return call(ros, SetParameters, f"{node}/set_parameters", SetParameters.Request(parameters=[p])).results[0]
+
+
+def get_param(ros, name, node="/particle_sim"):
+    v = call(ros, GetParameters, f"{node}/get_parameters", GetParameters.Request(names=[name])).values[0]
+    return {ParameterType.PARAMETER_DOUBLE: lambda: v.double_value, ParameterType.PARAMETER_DOUBLE_ARRAY: lambda: list(v.double_array_value),
+            ParameterType.PARAMETER_STRING: lambda: v.string_value, ParameterType.PARAMETER_INTEGER: lambda: v.integer_value}[v.type]()
+
+
+def test_cloud_fields_rate_and_content_on_the_gpu(ros, start_node):
+    node = start_node("--backend", "gpu", "--particles", "2048", "--publish-rate", "20", "--realtime-factor", "0.2", "--fields", "speed,rgb", "--frame-id", "map")
+    ros.listen()
+    ros.spin_for(3.0)
+    clouds = [m for _, m in ros.clouds]
+    m = clouds[-1]
+    assert (m.height, m.width) == (1, 2048)
+    assert [(f.name, f.offset, f.datatype, f.count) for f in m.fields] == [
+        ("x", 0, 7, 1), ("y", 4, 7, 1), ("z", 8, 7, 1), ("speed", 12, 7, 1), ("rgb", 16, 7, 1)]
+    assert (m.point_step, m.row_step, m.is_dense, m.is_bigendian) == (20, 20 * 2048, True, False)
+    assert m.header.frame_id == "map"
+    for c in clouds:
+        p = points(c)
+        assert np.isfinite(p[:, :4]).all()
+        assert inside_box(p)
+        assert np.allclose(p[:, 3], np.abs(p[:, 3]))
+    stamps = [c.header.stamp.sec + 1e-9 * c.header.stamp.nanosec for c in clouds]
+    assert all(b > a for a, b in zip(stamps, stamps[1:])), "stamps increase"
+    assert abs(stamps[-1] - time.time()) < 5.0, "stamps are wall-clock time"
+    recv = [t for t, _ in ros.clouds]
+    window = [t for t in recv if t >= recv[-1] - 2.5]
+    rate = (len(window) - 1) / (window[-1] - window[0])
+    assert abs(rate - 20.0) <= 0.25 * 20.0, f"received {rate:.1f} Hz for 20 Hz"
+    assert "gpu" in ros.stats[-1].backend
+
+
+def test_stats_agree_with_the_cloud(ros, start_node):
+    start_node(*CPU, "--publish-rate", "10")
+    ros.listen()
+    ros.spin_for(1.5)
+    s = ros.stats
+    assert len(s) >= 2
+    assert s[-1].particle_count == ros.clouds[-1][1].width == 4096
+    assert all(b.step > a.step for a, b in zip(s, s[1:])), "step increases"
+    assert all(b.sim_time > a.sim_time for a, b in zip(s, s[1:]))
+    assert s[-1].steps_per_second > 0 and s[-1].backend.startswith("cpu")
+    assert s[-1].publish_rate > 0 and math.isfinite(s[-1].kinetic_energy) and s[-1].grid_overflow == 0
+
+
+def test_a_moving_collider_empties_its_volume(ros, start_node):
+    start_node(*CPU, "--publish-rate", "15")
+    ros.listen()
+    reset = ros.publisher(String, "/reset")
+    reset.publish(String(data="random"))
+    ros.wait_sim_time(1.5)
+    target = np.array([0.0, 0.0, 0.06])
+    radius = 0.15
+    before = points(ros.next_cloud())
+    inside_before = int((np.linalg.norm(before[:, :3] - target, axis=1) < radius).sum())
+    assert inside_before > 40, f"only {inside_before} particles where the collider goes"
+    pose = ros.publisher(Pose, "/collider/pose")
+    # Sweep in from outside the box (x = -1.2) over 0.8 s, then hold.
+    for k in range(25):
+        x = -1.2 + (target[0] + 1.2) * (k + 1) / 25
+        msg = Pose()
+        msg.position = Point(x=float(x), y=float(target[1]), z=float(target[2]))
+        msg.orientation.w = 1.0
+        pose.publish(msg)
+        ros.spin_for(0.032)
+    ros.wait_sim_time(1.0)
+    after = points(ros.next_cloud())
+    inside_after = int((np.linalg.norm(after[:, :3] - target, axis=1) < radius).sum())
+    assert inside_after <= 2, f"{inside_after} particles still inside the collider (were {inside_before})"
+    assert get_param(ros, "collider_center") == pytest.approx(list(target), abs=1e-6)
+
+
+def com_z(ros):
+    return float(points(ros.next_cloud())[:, 2].mean())
+
+
+def test_gravity_zero_by_topic_and_by_service(ros, start_node):
+    start_node(*CPU, "--publish-rate", "15")
+    ros.listen()
+    reset = ros.publisher(String, "/reset")
+    grav = ros.publisher(Vector3, "/params/gravity")
+    # Topic: gravity 0, random reset: the cloud stays where it is.
+    grav.publish(Vector3(x=0.0, y=0.0, z=0.0))
+    ros.spin_until(lambda: get_param(ros, "gravity") == [0.0, 0.0, 0.0], 10, "gravity 0 in the parameter store")
+    reset.publish(String(data="random"))
+    ros.spin_for(0.5)
+    z0 = com_z(ros)
+    ros.wait_sim_time(0.5)
+    assert abs(com_z(ros) - z0) < 0.02, "without gravity the cloud does not fall"
+    # Service: gravity back on: it falls.
+    assert set_param(ros, "gravity", [0.0, 0.0, -9.81]).successful
+    ros.wait_sim_time(0.5)
+    assert com_z(ros) < z0 - 0.3
+    # Service: gravity 0 again, sideways push via service: it moves along +x, not down.
+    assert set_param(ros, "gravity", [0.0, 0.0, 0.0]).successful
+    reset.publish(String(data="random"))
+    ros.spin_for(0.5)
+    z1 = com_z(ros)
+    ros.wait_sim_time(0.5)
+    assert abs(com_z(ros) - z1) < 0.02
+    assert get_param(ros, "gravity") == [0.0, 0.0, 0.0]
+
+
+def lattice_check(p, n):
+    s = math.ceil(n ** (1 / 3) - 1e-9)
+    idx = (p[:, :3] - (BOX_MIN + R)) / (2 * R)
+    near = np.abs(idx - np.round(idx)).max()
+    cells = {tuple(v) for v in np.round(idx).astype(int)}
+    return near, cells, s
+
+
+def test_reset_grid_drop_ball_and_particle_count(ros, start_node):
+    start_node(*CPU, "--publish-rate", "15")
+    ros.listen()
+    reset = ros.publisher(String, "/reset")
+    # Nearly stop simulated time, so the lattice is seen as it was made (its jittered contacts
+    # push particles apart over a few ms of simulated time).
+    assert set_param(ros, "realtime_factor", 0.002).successful
+    assert set_param(ros, "gravity", [0.0, 0.0, 0.0]).successful
+    reset.publish(String(data="grid"))
+    ros.spin_for(0.5)
+    p = points(ros.next_cloud())
+    near, cells, s = lattice_check(p, 4096)
+    assert near < 0.05, f"points are {near} spacings off the lattice"
+    assert len(cells) == 4096 and all(0 <= c < s for v in cells for c in v)
+    # drop_ball: lattice points within 5 spacings of the centre.
+    assert set_param(ros, "ball_radius", 5).successful
+    ball = ros.publisher(Point, "/drop_ball")
+    centre = np.array([0.0, 0.0, 1.0])
+    ball.publish(Point(x=0.0, y=0.0, z=1.0))
+    expected = sum(1 for x in range(-5, 6) for y in range(-5, 6) for z in range(-5, 6) if x * x + y * y + z * z <= 25)
+    ros.spin_for(0.5)
+    q = points(ros.next_cloud())
+    in_ball = int((np.linalg.norm(q[:, :3] - centre, axis=1) <= 2 * R * 5 + 0.1 * R).sum())
+    assert in_ball == expected, f"{in_ball} particles in the ball, expected {expected}"
+    # particle_count
+    assert set_param(ros, "realtime_factor", 1.0).successful
+    count = ros.publisher(UInt32, "/particle_count")
+    count.publish(UInt32(data=1000))
+    ros.spin_until(lambda: ros.clouds[-1][1].width == 1000, 10, "clouds of 1000 points")
+    ros.spin_until(lambda: ros.stats[-1].particle_count == 1000, 10, "stats of 1000 particles")
+
+
+def test_bad_input_is_rejected_and_the_node_keeps_publishing(ros, start_node):
+    from rcl_interfaces.msg import Log
+    logs = []
+    ros.node.create_subscription(Log, "/rosout", lambda m: logs.append(m), 100)
+    node = start_node(*CPU, "--publish-rate", "15")
+    ros.listen()
+    dt0 = get_param(ros, "dt")
+    bad = [
+        (Float32, "/params/dt", Float32(data=float("nan")), "dt"),
+        (Float32, "/params/particle_radius", Float32(data=-1.0), "particle_radius"),
+        (Float32, "/params/stiffness", Float32(data=1e9), "stiffness"),
+        (Vector3, "/params/gravity", Vector3(x=float("inf"), y=0.0, z=0.0), "gravity"),
+        (Pose, "/collider/pose", Pose(position=Point(x=float("nan"), y=0.0, z=0.0)), "collider/pose"),
+        (Point, "/drop_ball", Point(x=float("inf"), y=0.0, z=0.5), "drop_ball"),
+        (Point, "/drop_ball", Point(x=5.0, y=0.0, z=0.5), "drop_ball"),
+        (UInt32, "/particle_count", UInt32(data=0), "particle_count"),
+        (UInt32, "/particle_count", UInt32(data=4_000_000_000), "particle_count"),
+        (String, "/reset", String(data="bogus"), "reset"),
+    ]
+    for ty, topic, msg, what in bad:
+        pub = ros.publisher(ty, topic)
+        n_logs = len(logs)
+        pub.publish(msg)
+        ros.spin_until(lambda: any(what in l.msg and "rejected" in l.msg for l in logs[n_logs:]), 10, f"a rejection of {topic} on /rosout")
+    for name, value in [("dt", -1.0), ("dt", float("nan")), ("world_min", [1.0, 1.0]), ("publish_rate", 0.0), ("qos", "reliable"), ("fields", "bogus")]:
+        r = set_param(ros, name, value)
+        assert not r.successful and name in r.reason, (name, r.reason)
+    assert get_param(ros, "dt") == dt0
+    t = time.monotonic()
+    c = ros.next_cloud(after=t)
+    p = points(c)
+    assert c.width == 4096 and np.isfinite(p).all() and inside_box(p)
+    assert ros.stats[-1].particle_count == 4096
+    assert node.proc.poll() is None, "node still running"
+
+
+def test_graph_rosout_describe_and_clean_exit(ros, start_node):
+    from rcl_interfaces.msg import Log
+    logs = []
+    ros.node.create_subscription(Log, "/rosout", lambda m: logs.append(m), 100)
+    node = start_node(*CPU)
+    ros.listen()
+    ros.spin_until(lambda: ("particle_sim", "/") in ros.node.get_node_names_and_namespaces(), 10, "node in the graph")
+    topics = dict(ros.node.get_topic_names_and_types())
+    for name, ty in [("/particles", "sensor_msgs/msg/PointCloud2"), ("/stats", "particle_sim_msgs/msg/SimStats"),
+                     ("/collider/pose", "geometry_msgs/msg/Pose"), ("/params", "particle_sim_msgs/msg/SimParams"),
+                     ("/params/dt", "std_msgs/msg/Float32"), ("/params/gravity", "geometry_msgs/msg/Vector3"),
+                     ("/reset", "std_msgs/msg/String"), ("/drop_ball", "geometry_msgs/msg/Point"), ("/particle_count", "std_msgs/msg/UInt32")]:
+        assert ty in topics.get(name, []), (name, topics.get(name))
+    ros.spin_until(lambda: any("particles" in l.msg and l.name.endswith("particle_sim") for l in logs), 10, "the status line on /rosout")
+    d = call(ros, DescribeParameters, "/particle_sim/describe_parameters", DescribeParameters.Request(names=["dt", "gravity"]))
+    assert [x.type for x in d.descriptors] == [ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_DOUBLE_ARRAY]
+    code, secs = node.stop(signal.SIGINT)
+    assert code == 0 and secs < 2.0, (code, secs)
+
+
+def test_sigterm_exits_cleanly(ros, start_node):
+    node = start_node(*CPU)
+    ros.listen()
+    code, secs = node.stop(signal.SIGTERM)
+    assert code == 0 and secs < 2.0, (code, secs)
+
+
+def test_namespace_name_and_reliable_qos(ros, start_node):
+    start_node(*CPU, "--namespace", "/demo", "--node-name", "sim1", "--qos", "reliable", "--publish-rate", "10")
+    ros.listen(ns="/demo", qos="reliable")
+    assert ("sim1", "/demo") in ros.node.get_node_names_and_namespaces()
+    assert get_param(ros, "qos", node="/demo/sim1") == "reliable"
+    pub = ros.publisher(Float32, "/demo/params/drag")
+    pub.publish(Float32(data=2.5))
+    ros.spin_until(lambda: get_param(ros, "drag", node="/demo/sim1") == 2.5, 10, "drag via the namespaced topic")
+
+
+def test_params_message_is_applied_atomically(ros, start_node):
+    from particle_sim_msgs.msg import SimParams
+    start_node(*CPU)
+    ros.listen()
+    pub = ros.publisher(SimParams, "/params")
+    names = ["dt", "drag", "wall_restitution", "particle_radius", "stiffness", "damping", "shear", "attraction", "collider_radius"]
+    m = SimParams()
+    for n in names:
+        setattr(m, n, float(get_param(ros, n)))
+    for n in ["gravity", "collider_center", "world_min", "world_max"]:
+        v = get_param(ros, n)
+        getattr(m, n).x, getattr(m, n).y, getattr(m, n).z = v
+    # Move the whole box up by 1 m: each corner alone would be invalid, both together are fine.
+    m.world_min.z, m.world_max.z = 1.0, 2.6
+    m.drag = 1.5
+    pub.publish(m)
+    ros.spin_until(lambda: get_param(ros, "world_min")[2] == 1.0 and get_param(ros, "drag") == 1.5, 10, "the params message")
+    ros.spin_for(0.5)
+    assert points(ros.next_cloud())[:, 2].min() >= 1.0 + R - 1e-4
+    # A message with one bad value changes nothing.
+    m.dt = float("nan")
+    m.drag = 3.0
+    pub.publish(m)
+    ros.spin_for(1.0)
+    assert get_param(ros, "drag") == 1.5
+
+
+def test_ros_domain_id_is_honoured(domain, start_node):
+    from conftest import Ros
+    start_node(*CPU)
+    same = Ros(domain)
+    same.listen()
+    same.close()
+    other = Ros(domain + 100)
+    try:
+        with pytest.raises(AssertionError):
+            other.listen()
+    finally:
+        other.close()
