@@ -76,7 +76,8 @@ pub fn run(cfg: &BenchConfig) -> Result<BenchResult, SimError> {
     let snap = sim.snapshot()?;
     let grid = *sim.grid();
     let backend = sim.backend_name();
-    let bytes = if backend.starts_with("gpu") { crate::gpu::buffers::SimBuffers::bytes_for(cfg.particles as u64, &grid) as f64 } else { 0.0 };
+    let bytes =
+        if backend.starts_with("gpu") { crate::gpu::buffers::SimBuffers::bytes_for(cfg.particles as u64, &grid) as f64 } else { 0.0 };
     let ext = cfg.params.world_max - cfg.params.world_min;
     Ok(BenchResult {
         backend,
@@ -116,12 +117,8 @@ pub fn sweep(base: &BenchConfig, max_particles: u32) -> Vec<Result<BenchResult, 
     for &n in SWEEP_COUNTS.iter().filter(|&&n| n <= max_particles) {
         for strategy in [GridStrategy::Sort, GridStrategy::Atomic] {
             for order in [CellOrder::Linear, CellOrder::Morton] {
-                let cfg = BenchConfig {
-                    params: cuda_scene(n),
-                    particles: n,
-                    grid: GridOptions { strategy, order, ..base.grid },
-                    ..base.clone()
-                };
+                let cfg =
+                    BenchConfig { params: cuda_scene(n), particles: n, grid: GridOptions { strategy, order, ..base.grid }, ..base.clone() };
                 let r = run(&cfg).map_err(|e| format!("{n} {strategy:?} {order:?}: {e}"));
                 if let Err(e) = &r {
                     log::error!("{e}");

@@ -57,7 +57,9 @@ pub enum SimError {
     #[error(transparent)]
     Param(#[from] ParamError),
     /// No usable GPU adapter.
-    #[error("no GPU adapter found ({0}); use --backend cpu, or install a Vulkan driver such as Mesa lavapipe (apt install mesa-vulkan-drivers)")]
+    #[error(
+        "no GPU adapter found ({0}); use --backend cpu, or install a Vulkan driver such as Mesa lavapipe (apt install mesa-vulkan-drivers)"
+    )]
     NoAdapter(String),
     /// The device refused to open.
     #[error("could not open the GPU device: {0}")]

@@ -91,7 +91,6 @@ impl GridConfig {
     pub fn bits(&self) -> UVec3 {
         UVec3::new(self.size.x.trailing_zeros(), self.size.y.trailing_zeros(), self.size.z.trailing_zeros())
     }
-
 }
 
 fn pow2(cells: f32) -> u32 {

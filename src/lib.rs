@@ -19,7 +19,7 @@ compute shaders with a CPU reference, published as a ROS 2 node.
 - [`ply`], [`stats`]: state files and summary statistics.
 - [`pointcloud`]: particles → PointCloud2 bytes (pure; no DDS).
 - [`ros`]: the ROS 2 node. The only module that knows ros2-client and wire types.
-- [`cli`], [`bench`]: command-line front end and the benchmark driver.
+- [`cli`], [`mod@bench`]: command-line front end and the benchmark driver.
 
 ## Invariants
 

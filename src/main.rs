@@ -13,9 +13,12 @@ use particle_sim::sim::{open_engine, Simulation};
 use particle_sim::stats::{Stats, CSV_HEADER};
 
 fn main() -> ExitCode {
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("info,rustdds=warn,rustdds::network::udp_sender=error,wgpu_core=warn,wgpu_hal=warn,naga=warn"))
-        .format_timestamp_millis()
-        .init();
+    env_logger::Builder::from_env(
+        env_logger::Env::default()
+            .default_filter_or("info,rustdds=warn,rustdds::network::udp_sender=error,wgpu_core=warn,wgpu_hal=warn,naga=warn"),
+    )
+    .format_timestamp_millis()
+    .init();
     match run() {
         Ok(code) => code,
         Err(e) => {
@@ -74,7 +77,7 @@ fn simulate(a: SimulateArgs) -> Result<ExitCode> {
         sim.step(chunk as u32)?;
         done += chunk;
         bar.set_position(done);
-        if done % every == 0 || done == a.steps {
+        if done.is_multiple_of(every) || done == a.steps {
             write_row(&mut sim)?;
         }
     }
@@ -108,11 +111,25 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode> {
         scene_args.preset = Preset::CudaSample;
     }
     let scene = scene_args.resolve()?;
-    let cfg = BenchConfig { params: scene.params, particles: scene.particles, steps: a.steps, warmup: a.warmup, backend: scene.backend, grid: scene.grid };
+    let cfg = BenchConfig {
+        params: scene.params,
+        particles: scene.particles,
+        steps: a.steps,
+        warmup: a.warmup,
+        backend: scene.backend,
+        grid: scene.grid,
+    };
     let results: Vec<Result<bench::BenchResult, String>> = if a.sweep {
         bench::sweep(&cfg, a.sweep_max)
     } else {
-        let cfg = BenchConfig { params: if scene_args.preset == Preset::CudaSample && a.scene.set.is_empty() && a.scene.config.is_none() { bench::cuda_scene(scene.particles) } else { scene.params }, ..cfg };
+        let cfg = BenchConfig {
+            params: if scene_args.preset == Preset::CudaSample && a.scene.set.is_empty() && a.scene.config.is_none() {
+                bench::cuda_scene(scene.particles)
+            } else {
+                scene.params
+            },
+            ..cfg
+        };
         vec![bench::run(&cfg).map_err(|e| e.to_string())]
     };
     if a.json {

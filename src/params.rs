@@ -92,7 +92,7 @@ impl Preset {
                 drag: 0.0,
                 wall_restitution: 0.5,
                 particle_radius: 1.0 / 64.0,
-                stiffness: 0.5 / 0.5,
+                stiffness: 1.0, // spring 0.5 / dt 0.5
                 damping: 0.02 / 0.5,
                 shear: 0.1 / 0.5,
                 attraction: 0.0,
@@ -222,10 +222,7 @@ impl SimParams {
     pub fn set_str(&mut self, name: &str, text: &str) -> Result<(), ParamError> {
         let spec = spec_of(name).ok_or_else(|| ParamError::Unknown(name.to_string()))?;
         let parse = |t: &str| -> Result<f64, ParamError> {
-            t.trim().parse::<f64>().map_err(|_| ParamError::Parse {
-                name: spec.name,
-                text: text.to_string(),
-            })
+            t.trim().parse::<f64>().map_err(|_| ParamError::Parse { name: spec.name, text: text.to_string() })
         };
         let value = match spec.kind {
             ParamKind::Scalar => ParamValue::Scalar(parse(text)?),
@@ -298,9 +295,7 @@ impl SimParams {
         }
         let (lo, hi) = (self.world_min, self.world_max);
         if !(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z) {
-            return Err(ParamError::Relation(format!(
-                "world_min {lo} must be below world_max {hi} on every axis"
-            )));
+            return Err(ParamError::Relation(format!("world_min {lo} must be below world_max {hi} on every axis")));
         }
         let extent = hi - lo;
         if 2.0 * self.particle_radius > extent.min_element() {
@@ -381,11 +376,7 @@ fn check_range(spec: &ParamSpec, v: f64) -> Result<(), ParamError> {
     let below = if spec.min_exclusive { v <= spec.min as f64 } else { v < spec.min as f64 };
     if below || v > spec.max as f64 {
         let open = if spec.min_exclusive { "(" } else { "[" };
-        return Err(ParamError::Range {
-            name: spec.name,
-            value: v,
-            range: format!("{open}{}, {}] {}", spec.min, spec.max, spec.unit),
-        });
+        return Err(ParamError::Range { name: spec.name, value: v, range: format!("{open}{}, {}] {}", spec.min, spec.max, spec.unit) });
     }
     Ok(())
 }

@@ -75,10 +75,7 @@ fn fmt_err(s: impl Into<String>) -> PlyError {
 
 /// Parses PLY bytes.
 pub fn parse(bytes: &[u8]) -> Result<Particles, PlyError> {
-    let end = bytes
-        .windows(11)
-        .position(|w| w == b"end_header\n")
-        .ok_or_else(|| fmt_err("no end_header line"))?;
+    let end = bytes.windows(11).position(|w| w == b"end_header\n").ok_or_else(|| fmt_err("no end_header line"))?;
     let header = std::str::from_utf8(&bytes[..end]).map_err(|_| fmt_err("header is not text"))?;
     let body = &bytes[end + 11..];
     let mut lines = header.lines().map(str::trim);
@@ -238,7 +235,8 @@ mod tests {
         assert!(parse(nan.as_bytes()).unwrap_err().to_string().contains("non-finite"));
         let huge = "ply\nformat ascii 1.0\nelement vertex 99999999999\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
         assert!(parse(huge.as_bytes()).unwrap_err().to_string().contains("limit"));
-        let short_ascii = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 3\n";
+        let short_ascii =
+            "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 3\n";
         assert!(parse(short_ascii.as_bytes()).unwrap_err().to_string().contains("truncated"));
         assert!(load(Path::new("/nonexistent/x.ply")).unwrap_err().to_string().contains("/nonexistent/x.ply"));
     }

@@ -80,7 +80,8 @@ pub struct NonFinite {
 
 /// Field layout for a set of optional fields.
 pub fn fields(extra: CloudFields) -> Vec<Field> {
-    let mut out: Vec<Field> = ["x", "y", "z"].iter().enumerate().map(|(i, n)| Field { name: n, offset: 4 * i as u32, datatype: FLOAT32, count: 1 }).collect();
+    let mut out: Vec<Field> =
+        ["x", "y", "z"].iter().enumerate().map(|(i, n)| Field { name: n, offset: 4 * i as u32, datatype: FLOAT32, count: 1 }).collect();
     for (name, on) in [("speed", extra.speed), ("rgb", extra.rgb)] {
         if on {
             out.push(Field { name, offset: 4 * out.len() as u32, datatype: FLOAT32, count: 1 });

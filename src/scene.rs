@@ -112,16 +112,16 @@ pub fn drop_ball(p: &SimParams, center: [f32; 3], ball_radius: u32, max: usize, 
         c[a] = if !center[a].is_nan() {
             center[a]
         } else if a == up {
-            if sign > 0.0 { hi } else { lo }
+            if sign > 0.0 {
+                hi
+            } else {
+                lo
+            }
         } else {
             lo + rng.unit() * (hi - lo).max(0.0)
         };
         if c[a] < p.world_min[a] || c[a] > p.world_max[a] {
-            return Err(ParamError::Relation(format!(
-                "drop_ball center {} is outside the world box on axis {}",
-                c[a],
-                ["x", "y", "z"][a]
-            )));
+            return Err(ParamError::Relation(format!("drop_ball center {} is outside the world box on axis {}", c[a], ["x", "y", "z"][a])));
         }
     }
     let b = ball_radius as i32;

@@ -78,7 +78,8 @@ impl Simulation {
     pub fn new(engine: Box<dyn Engine>, params: SimParams, n: u32, grid_opts: GridOptions, seed: u64) -> Result<Self, SimError> {
         params.validate()?;
         let grid = GridConfig::new(&params, n, grid_opts.strategy, grid_opts.order, grid_opts.max_per_cell);
-        let mut sim = Self { params, grid_opts, grid, engine, n: 0, step: 0, sim_time: 0.0, collider_velocity: Vec3::ZERO, rng: SceneRng::new(seed) };
+        let mut sim =
+            Self { params, grid_opts, grid, engine, n: 0, step: 0, sim_time: 0.0, collider_velocity: Vec3::ZERO, rng: SceneRng::new(seed) };
         let state = scene::reset(ResetKind::Grid, &sim.params, n as usize, &mut sim.rng);
         sim.load(state)?;
         info!("simulation: {n} particles on {}, grid {:?} {:?} {:?}", sim.engine.name(), grid.size, grid.strategy, grid.order);

@@ -38,11 +38,7 @@ fn sim_uniforms_match_naga_layout() {
     let module = naga::front::wgsl::parse_str(COMMON).expect("common.wgsl parses");
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).expect("layout");
-    let (handle, ty) = module
-        .types
-        .iter()
-        .find(|(_, t)| t.name.as_deref() == Some("SimUniforms"))
-        .expect("SimUniforms in common.wgsl");
+    let (handle, ty) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some("SimUniforms")).expect("SimUniforms in common.wgsl");
     let naga::TypeInner::Struct { members, span } = &ty.inner else { panic!("not a struct") };
     assert_eq!(*span as usize, size_of::<SimUniforms>(), "struct size");
     assert_eq!(layouter[handle].size as usize, size_of::<SimUniforms>());

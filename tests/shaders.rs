@@ -22,7 +22,10 @@ fn every_shader_file_is_a_stage() {
         let stem = path.file_stem().unwrap().to_str().unwrap().to_string();
         if path.extension().is_some_and(|e| e == "wgsl") && stem != "common" {
             assert!(STAGES.iter().any(|(s, _)| *s == stem), "{stem}.wgsl is not in STAGES");
-            assert!(std::path::Path::new(&format!("{}/src/stages/{stem}.rs", env!("CARGO_MANIFEST_DIR"))).exists(), "no src/stages/{stem}.rs");
+            assert!(
+                std::path::Path::new(&format!("{}/src/stages/{stem}.rs", env!("CARGO_MANIFEST_DIR"))).exists(),
+                "no src/stages/{stem}.rs"
+            );
             assert!(std::path::Path::new(&format!("{}/src/cpu/{stem}.rs", env!("CARGO_MANIFEST_DIR"))).exists(), "no src/cpu/{stem}.rs");
         }
     }

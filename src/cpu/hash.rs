@@ -18,11 +18,7 @@ pub fn cell_coord(u: &SimUniforms, p: Vec3) -> IVec3 {
 /// `(z*Gy + y)*Gx + x` or the Morton index.
 #[inline]
 pub fn cell_hash(u: &SimUniforms, c: IVec3) -> u32 {
-    let w = UVec3::new(
-        (c.x as u32) & (u.grid_size.x - 1),
-        (c.y as u32) & (u.grid_size.y - 1),
-        (c.z as u32) & (u.grid_size.z - 1),
-    );
+    let w = UVec3::new((c.x as u32) & (u.grid_size.x - 1), (c.y as u32) & (u.grid_size.y - 1), (c.z as u32) & (u.grid_size.z - 1));
     if u.cell_order == 1 {
         morton(w, u.grid_bits)
     } else {
@@ -122,8 +118,7 @@ mod tests {
         let mut u = uniforms(CellOrder::Linear);
         u.max_per_cell = 2;
         // Three particles in one cell, one in another.
-        let pos = [Vec3::splat(0.001), Vec3::splat(0.002), Vec3::splat(0.003), Vec3::splat(0.5)]
-            .map(|p| p.extend(0.0));
+        let pos = [Vec3::splat(0.001), Vec3::splat(0.002), Vec3::splat(0.003), Vec3::splat(0.5)].map(|p| p.extend(0.0));
         let n = u.num_cells as usize;
         let (mut h, mut r, mut c) = (vec![0; 4], vec![0; 4], vec![0; n]);
         hash_count(&u, &pos, &mut h, &mut r, &mut c);

@@ -32,8 +32,5 @@ pub fn integrate_one(u: &SimUniforms, pos: &mut Vec4, vel: &mut Vec4) {
 
 /// All particles, in place.
 pub fn integrate(u: &SimUniforms, pos: &mut [Vec4], vel: &mut [Vec4]) {
-    pos.par_iter_mut()
-        .zip(vel.par_iter_mut())
-        .with_min_len(1024)
-        .for_each(|(p, v)| integrate_one(u, p, v));
+    pos.par_iter_mut().zip(vel.par_iter_mut()).with_min_len(1024).for_each(|(p, v)| integrate_one(u, p, v));
 }

@@ -60,11 +60,14 @@ pub fn pipeline(device: &wgpu::Device, module: &wgpu::ShaderModule, entry: &str,
 }
 
 /// A bind group from `(binding, buffer binding)` pairs.
-pub fn bind_group(device: &wgpu::Device, label: &str, bgl: &wgpu::BindGroupLayout, entries: &[(u32, wgpu::BindingResource)]) -> wgpu::BindGroup {
-    let entries: Vec<_> = entries
-        .iter()
-        .map(|(binding, resource)| wgpu::BindGroupEntry { binding: *binding, resource: resource.clone() })
-        .collect();
+pub fn bind_group(
+    device: &wgpu::Device,
+    label: &str,
+    bgl: &wgpu::BindGroupLayout,
+    entries: &[(u32, wgpu::BindingResource)],
+) -> wgpu::BindGroup {
+    let entries: Vec<_> =
+        entries.iter().map(|(binding, resource)| wgpu::BindGroupEntry { binding: *binding, resource: resource.clone() }).collect();
     device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout: bgl, entries: &entries })
 }
 
@@ -149,12 +152,8 @@ pub fn map_blocking(ctx: &GpuContext, staging: &wgpu::Buffer) -> Result<Vec<u8>,
     staging.map_async(wgpu::MapMode::Read, .., move |r| {
         let _ = tx.send(r);
     });
-    ctx.device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| SimError::Gpu(e.to_string()))?;
-    rx.recv()
-        .map_err(|_| SimError::Gpu("map callback dropped".into()))?
-        .map_err(|e| SimError::Gpu(e.to_string()))?;
+    ctx.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| SimError::Gpu(e.to_string()))?;
+    rx.recv().map_err(|_| SimError::Gpu("map callback dropped".into()))?.map_err(|e| SimError::Gpu(e.to_string()))?;
     let out = staging.get_mapped_range(..).map_err(|e| SimError::Gpu(e.to_string()))?.to_vec();
     staging.unmap();
     ctx.take_error()?;

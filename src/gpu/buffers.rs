@@ -75,10 +75,7 @@ impl SimBuffers {
         let mut scan_levels = Vec::new();
         let mut len = cells.div_ceil(SCAN_BLOCK);
         loop {
-            scan_levels.push(ScanLevel {
-                sums: GpuVec::new(ctx, "scan sums", len)?,
-                scanned: GpuVec::new(ctx, "scan sums scanned", len)?,
-            });
+            scan_levels.push(ScanLevel { sums: GpuVec::new(ctx, "scan sums", len)?, scanned: GpuVec::new(ctx, "scan sums scanned", len)? });
             if len <= 1 {
                 break;
             }

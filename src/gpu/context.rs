@@ -61,7 +61,11 @@ impl GpuContext {
                 Other => 3,
                 Cpu => 4,
             };
-            if prefer_software { -r } else { r }
+            if prefer_software {
+                -r
+            } else {
+                r
+            }
         };
         adapters.sort_by_key(rank);
         let adapter = adapters.remove(0);
@@ -108,6 +112,6 @@ impl GpuContext {
 
     /// Largest storage binding in bytes.
     pub fn max_binding(&self) -> u64 {
-        (self.limits.max_storage_buffer_binding_size as u64).min(self.limits.max_buffer_size)
+        self.limits.max_storage_buffer_binding_size.min(self.limits.max_buffer_size)
     }
 }

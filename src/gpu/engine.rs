@@ -100,7 +100,8 @@ impl GpuEngine {
         }
         self.write_uniforms(u)?;
         let count = 2 * STAGE_NAMES.len() as u32;
-        let qs = self.ctx.device.create_query_set(&wgpu::QuerySetDescriptor { label: Some("stages"), ty: wgpu::QueryType::Timestamp, count });
+        let qs =
+            self.ctx.device.create_query_set(&wgpu::QuerySetDescriptor { label: Some("stages"), ty: wgpu::QueryType::Timestamp, count });
         let resolve = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("timestamps"),
             size: count as u64 * 8,

@@ -17,18 +17,11 @@ pub const STAGES: &[(&str, &str)] = &[
 
 /// Full source of a stage: common prelude + stage file.
 pub fn source(stem: &str) -> String {
-    let body = STAGES
-        .iter()
-        .find(|(s, _)| *s == stem)
-        .map(|(_, b)| *b)
-        .unwrap_or_else(|| panic!("no shader stage '{stem}'"));
+    let body = STAGES.iter().find(|(s, _)| *s == stem).map(|(_, b)| *b).unwrap_or_else(|| panic!("no shader stage '{stem}'"));
     format!("{COMMON}\n{body}")
 }
 
 /// Compiles a stage into a module.
 pub fn module(device: &wgpu::Device, stem: &str) -> wgpu::ShaderModule {
-    device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(stem),
-        source: wgpu::ShaderSource::Wgsl(source(stem).into()),
-    })
+    device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(stem), source: wgpu::ShaderSource::Wgsl(source(stem).into()) })
 }

@@ -279,7 +279,11 @@ fn publish_clouds(rx: Receiver<CloudJob>, publisher: Publisher<msgs::PointCloud2
                     header: msgs::Header { stamp: msgs::Time::from_system(job.stamp), frame_id: job.frame_id },
                     height: 1,
                     width: c.width,
-                    fields: c.fields.iter().map(|f| msgs::PointField { name: f.name.to_string(), offset: f.offset, datatype: f.datatype, count: f.count }).collect(),
+                    fields: c
+                        .fields
+                        .iter()
+                        .map(|f| msgs::PointField { name: f.name.to_string(), offset: f.offset, datatype: f.datatype, count: f.count })
+                        .collect(),
                     is_bigendian: false,
                     point_step: c.point_step,
                     row_step: c.row_step,
@@ -333,7 +337,8 @@ impl Loop {
         let mut chunk: u64 = 1;
         let mut next_pub = Instant::now();
         let mut next_stats = Instant::now() + Duration::from_secs_f64(1.0 / STATS_RATE);
-        let (mut window_start, mut window_steps, mut window_sim, mut window_pub) = (Instant::now(), self.sim.step_count(), self.sim.sim_time(), 0u64);
+        let (mut window_start, mut window_steps, mut window_sim, mut window_pub) =
+            (Instant::now(), self.sim.step_count(), self.sim.sim_time(), 0u64);
         let mut last_rtf = self.settings.realtime_factor;
         while !term.load(Ordering::Relaxed) {
             if duration > 0.0 && start.elapsed().as_secs_f64() >= duration {
@@ -361,7 +366,13 @@ impl Loop {
                 }
                 // Keep one loop turn near 4 ms so inputs and publishing stay responsive.
                 let took = t0.elapsed().as_secs_f64();
-                chunk = if took < 0.002 { (chunk * 2).min(1 << 16) } else if took > 0.008 { (chunk / 2).max(1) } else { chunk };
+                chunk = if took < 0.002 {
+                    (chunk * 2).min(1 << 16)
+                } else if took > 0.008 {
+                    (chunk / 2).max(1)
+                } else {
+                    chunk
+                };
             }
             let now = Instant::now();
             if now >= next_pub {
@@ -519,7 +530,9 @@ impl Loop {
             ParamUpdate::Model(name, v) => {
                 let r = if name == "collider_center" {
                     match v {
-                        ParamValue::Vec3(c) => self.sim.set_collider(Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32), self.sim.collider_velocity()),
+                        ParamValue::Vec3(c) => {
+                            self.sim.set_collider(Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32), self.sim.collider_velocity())
+                        }
                         ParamValue::Scalar(_) => Ok(()),
                     }
                 } else {

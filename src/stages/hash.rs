@@ -50,7 +50,8 @@ impl Hash {
 
     /// Bind groups for positions `pos[p]`.
     pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, p: usize) -> HashBindings {
-        let clear = buffer::bind_group(device, "clear_cells", &self.clear_bgl, &[(0, b.uniforms()), (2, b.counts.bind()), (6, b.overflow.bind())]);
+        let clear =
+            buffer::bind_group(device, "clear_cells", &self.clear_bgl, &[(0, b.uniforms()), (2, b.counts.bind()), (6, b.overflow.bind())]);
         let build = match b.grid.strategy {
             GridStrategy::Sort => buffer::bind_group(
                 device,

@@ -110,7 +110,14 @@ impl StepPipeline {
 
     /// Records one step with each stage in its own pass, timestamps at the start and end of each
     /// (query `2k`, `2k+1` for stage `k` of [`STAGE_NAMES`]; stages a strategy skips are absent).
-    pub fn encode_profiled_step(&self, enc: &mut wgpu::CommandEncoder, g: &StepBindings, b: &SimBuffers, s: State, queries: &wgpu::QuerySet) -> State {
+    pub fn encode_profiled_step(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        g: &StepBindings,
+        b: &SimBuffers,
+        s: State,
+        queries: &wgpu::QuerySet,
+    ) -> State {
         for (name, f) in self.stages(g, b, s) {
             let k = STAGE_NAMES.iter().position(|n| *n == name).unwrap_or(0) as u32;
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
