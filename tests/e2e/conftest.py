@@ -92,7 +92,22 @@ class Ros:
     def publisher(self, ty, topic):
         pub = self.node.create_publisher(ty, topic, RELIABLE)
         self.spin_until(lambda: pub.get_subscription_count() > 0, 15, f"node to subscribe {topic}")
+        # Matching is seen here first; give the node's side time to match this writer too
+        # (a volatile message sent before that is lost).
+        self.spin_for(0.5)
         return pub
+
+    def publish_until(self, pub, msg, pred, timeout, what):
+        """Publishes `msg` every 0.5 s until `pred()` (for idempotent commands)."""
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < timeout:
+            pub.publish(msg)
+            t1 = time.monotonic()
+            while time.monotonic() - t1 < 0.5:
+                self.exec.spin_once(timeout_sec=0.02)
+                if pred():
+                    return
+        raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
     def next_cloud(self, after=None, timeout=10):
         """The first cloud received after monotonic time `after` (default now)."""

@@ -126,8 +126,7 @@ def test_gravity_zero_by_topic_and_by_service(ros, start_node):
     reset = ros.publisher(String, "/reset")
     grav = ros.publisher(Vector3, "/params/gravity")
     # Topic: gravity 0, random reset: the cloud stays where it is.
-    grav.publish(Vector3(x=0.0, y=0.0, z=0.0))
-    ros.spin_until(lambda: get_param(ros, "gravity") == [0.0, 0.0, 0.0], 10, "gravity 0 in the parameter store")
+    ros.publish_until(grav, Vector3(x=0.0, y=0.0, z=0.0), lambda: get_param(ros, "gravity") == [0.0, 0.0, 0.0], 10, "gravity 0 in the parameter store")
     reset.publish(String(data="random"))
     ros.spin_for(0.5)
     z0 = com_z(ros)
@@ -163,8 +162,7 @@ def test_reset_grid_drop_ball_and_particle_count(ros, start_node):
     # push particles apart over a few ms of simulated time).
     assert set_param(ros, "realtime_factor", 0.002).successful
     assert set_param(ros, "gravity", [0.0, 0.0, 0.0]).successful
-    reset.publish(String(data="grid"))
-    ros.spin_for(0.5)
+    ros.publish_until(reset, String(data="grid"), lambda: lattice_check(points(ros.clouds[-1][1]), 4096)[0] < 0.05, 10, "the grid reset")
     p = points(ros.next_cloud())
     near, cells, s = lattice_check(p, 4096)
     assert near < 0.05, f"points are {near} spacings off the lattice"
@@ -182,8 +180,7 @@ def test_reset_grid_drop_ball_and_particle_count(ros, start_node):
     # particle_count
     assert set_param(ros, "realtime_factor", 1.0).successful
     count = ros.publisher(UInt32, "/particle_count")
-    count.publish(UInt32(data=1000))
-    ros.spin_until(lambda: ros.clouds[-1][1].width == 1000, 10, "clouds of 1000 points")
+    ros.publish_until(count, UInt32(data=1000), lambda: ros.clouds[-1][1].width == 1000, 10, "clouds of 1000 points")
     ros.spin_until(lambda: ros.stats[-1].particle_count == 1000, 10, "stats of 1000 particles")
 
 
@@ -256,8 +253,7 @@ def test_namespace_name_and_reliable_qos(ros, start_node):
     assert ("sim1", "/demo") in ros.node.get_node_names_and_namespaces()
     assert get_param(ros, "qos", node="/demo/sim1") == "reliable"
     pub = ros.publisher(Float32, "/demo/params/drag")
-    pub.publish(Float32(data=2.5))
-    ros.spin_until(lambda: get_param(ros, "drag", node="/demo/sim1") == 2.5, 10, "drag via the namespaced topic")
+    ros.publish_until(pub, Float32(data=2.5), lambda: get_param(ros, "drag", node="/demo/sim1") == 2.5, 10, "drag via the namespaced topic")
 
 
 def test_params_message_is_applied_atomically(ros, start_node):
@@ -275,8 +271,7 @@ def test_params_message_is_applied_atomically(ros, start_node):
     # Move the whole box up by 1 m: each corner alone would be invalid, both together are fine.
     m.world_min.z, m.world_max.z = 1.0, 2.6
     m.drag = 1.5
-    pub.publish(m)
-    ros.spin_until(lambda: get_param(ros, "world_min")[2] == 1.0 and get_param(ros, "drag") == 1.5, 10, "the params message")
+    ros.publish_until(pub, m, lambda: get_param(ros, "world_min")[2] == 1.0 and get_param(ros, "drag") == 1.5, 10, "the params message")
     ros.spin_for(0.5)
     assert points(ros.next_cloud())[:, 2].min() >= 1.0 + R - 1e-4
     # A message with one bad value changes nothing.
