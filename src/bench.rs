@@ -117,8 +117,16 @@ pub fn sweep(base: &BenchConfig, max_particles: u32) -> Vec<Result<BenchResult, 
     for &n in SWEEP_COUNTS.iter().filter(|&&n| n <= max_particles) {
         for strategy in [GridStrategy::Sort, GridStrategy::Atomic] {
             for order in [CellOrder::Linear, CellOrder::Morton] {
-                let cfg =
-                    BenchConfig { params: cuda_scene(n), particles: n, grid: GridOptions { strategy, order, ..base.grid }, ..base.clone() };
+                // Fewer steps for the largest counts (each still runs for seconds on a fast GPU).
+                let steps = base.steps.min(((4.0e9 / n as f64) as u32).max(200));
+                let cfg = BenchConfig {
+                    params: cuda_scene(n),
+                    particles: n,
+                    steps,
+                    warmup: base.warmup.min(steps / 4),
+                    grid: GridOptions { strategy, order, ..base.grid },
+                    backend: base.backend,
+                };
                 let r = run(&cfg).map_err(|e| format!("{n} {strategy:?} {order:?}: {e}"));
                 if let Err(e) = &r {
                     log::error!("{e}");
