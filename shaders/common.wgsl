@@ -103,3 +103,30 @@ fn collide_spheres(pa: vec3<f32>, pb: vec3<f32>, va: vec3<f32>, vb: vec3<f32>,
     return -params.stiffness * (cd - dist) * n + params.damping * rv + params.shear * tv
         + attraction * rel;
 }
+
+// A particle's position and velocity after one Euler step.
+struct Body {
+    p: vec3<f32>,
+    v: vec3<f32>,
+}
+
+// Euler step with gravity, drag and the box walls: v += g*dt; v *= exp(-drag*dt); p += v*dt;
+// then clamp at each wall (minus the radius) and reflect with wall_restitution.
+// Twin: cpu::integrate::integrate_one.
+fn integrate_body(p0: vec3<f32>, v0: vec3<f32>) -> Body {
+    var v = (v0 + params.gravity * params.dt) * params.drag_factor;
+    var p = p0 + v * params.dt;
+    let lo = params.world_min + vec3<f32>(params.particle_radius);
+    let hi = params.world_max - vec3<f32>(params.particle_radius);
+    for (var a = 0; a < 3; a++) {
+        if (p[a] > hi[a]) {
+            p[a] = hi[a];
+            v[a] *= -params.wall_restitution;
+        }
+        if (p[a] < lo[a]) {
+            p[a] = lo[a];
+            v[a] *= -params.wall_restitution;
+        }
+    }
+    return Body(p, v);
+}

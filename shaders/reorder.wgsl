@@ -1,5 +1,7 @@
 // Stage reorder: the counting sort's scatter. Each particle moves to cell_start[hash] + rank,
-// carrying position, velocity and id: the state ends in cell order.
+// carrying position, velocity and id: the state ends in cell order. It also zeroes its cell's
+// counter for the next step (every non-empty cell has a particle to do it; the scan has read the
+// counts already, and collide uses cell_start[h + 1] as the end), so no pass clears all cells.
 // Rust: src/stages/reorder.rs. CPU twin: src/cpu/reorder.rs.
 
 @group(0) @binding(1) var<storage, read> hashes: array<u32>;
@@ -11,6 +13,7 @@
 @group(0) @binding(7) var<storage, read_write> pos_out: array<vec4<f32>>;
 @group(0) @binding(8) var<storage, read_write> vel_out: array<vec4<f32>>;
 @group(0) @binding(9) var<storage, read_write> ids_out: array<u32>;
+@group(0) @binding(10) var<storage, read_write> counts: array<atomic<u32>>;
 
 @compute @workgroup_size(WG)
 fn reorder(@builtin(global_invocation_id) gid: vec3<u32>,
@@ -19,8 +22,10 @@ fn reorder(@builtin(global_invocation_id) gid: vec3<u32>,
     if (i >= params.num_particles) {
         return;
     }
-    let dst = cell_start[hashes[i]] + ranks[i];
+    let h = hashes[i];
+    let dst = cell_start[h] + ranks[i];
     pos_out[dst] = pos_in[i];
     vel_out[dst] = vel_in[i];
     ids_out[dst] = ids_in[i];
+    atomicStore(&counts[h], 0u);
 }

@@ -70,22 +70,13 @@ fn sort_stages(order: CellOrder) {
     g.load(&grid, &state).unwrap();
     g.write_uniforms(&u).unwrap();
     let (ctx, b, pl) = (g.context(), g.buffers().unwrap(), g.pipeline());
+    let cells = grid.num_cells() as usize;
 
-    // integrate
-    let bg = pl.integrate.bind(&ctx.device, b, 0, 0);
-    run(ctx, |pass| pl.integrate.encode(pass, &bg, N));
-    let (mut pos, mut vel) = (state.pos.clone(), state.vel.clone());
-    cpu::integrate::integrate(&u, &mut pos, &mut vel);
-    let (gpos, gvel) = (b.pos[0].read(ctx).unwrap(), b.vel[0].read(ctx).unwrap());
-    assert!(max_diff(&gpos, &pos) <= 1e-6, "integrate pos: {}", max_diff(&gpos, &pos));
-    assert!(max_diff(&gvel, &vel) <= 1e-7, "integrate vel: {}", max_diff(&gvel, &vel));
-
-    // hash: clear + count (on the GPU's integrated positions)
+    // hash: count + rank
     let hb = pl.hash.bind(&ctx.device, b, 0);
     run(ctx, |pass| pl.hash.encode(pass, &hb, b));
-    let cells = grid.num_cells() as usize;
     let (mut hashes, mut ranks, mut counts) = (vec![0; N as usize], vec![0; N as usize], vec![0; cells]);
-    cpu::hash::hash_count(&u, &gpos, &mut hashes, &mut ranks, &mut counts);
+    cpu::hash::hash_count(&u, &state.pos, &mut hashes, &mut ranks, &mut counts);
     let (ghash, grank, gcount) = (b.hashes.read(ctx).unwrap(), b.ranks.read(ctx).unwrap(), b.counts.read(ctx).unwrap());
     assert_eq!(ghash, hashes, "hashes");
     assert_eq!(gcount, counts, "cell counts");
@@ -100,39 +91,43 @@ fn sort_stages(order: CellOrder) {
     }
     assert!(counts.iter().any(|&c| c >= 2), "scene should have shared cells");
 
-    // scan: cell starts
+    // scan: cell starts, and the sentinel after the last cell
     let sb = pl.scan.bind(&ctx.device, b);
     run(ctx, |pass| pl.scan.encode(pass, &sb));
-    let mut starts = vec![0; cells];
-    assert_eq!(cpu::scan::exclusive_scan(&gcount, &mut starts), N);
+    let mut starts = vec![0; cells + 1];
+    assert_eq!(cpu::scan::exclusive_scan(&gcount, &mut starts[..cells]), N);
+    starts[cells] = N;
     assert_eq!(b.starts.read(ctx).unwrap(), starts, "cell starts");
 
-    // reorder (the GPU's ranks, so the result is deterministic)
-    let rb = pl.reorder.bind(&ctx.device, b, 0, 0);
+    // reorder (the GPU's ranks, so the result is deterministic); it zeroes the used counters
+    let rb = pl.reorder.bind(&ctx.device, b, (0, 0, 0));
     run(ctx, |pass| pl.reorder.encode(pass, &rb, N));
     let ids: Vec<u32> = (0..N).collect();
-    let src = cpu::reorder::Unsorted { hashes: &ghash, ranks: &grank, starts: &starts, pos: &gpos, vel: &gvel, ids: &ids };
+    let src = cpu::reorder::Unsorted { hashes: &ghash, ranks: &grank, starts: &starts, pos: &state.pos, vel: &state.vel, ids: &ids };
     let (mut spos, mut svel, mut sids) = (vec![Vec4::ZERO; N as usize], vec![Vec4::ZERO; N as usize], vec![0; N as usize]);
-    cpu::reorder::reorder(&src, &mut spos, &mut svel, &mut sids);
-    let (gspos, gsvel) = (b.pos[1].read(ctx).unwrap(), b.vel[1].read(ctx).unwrap());
-    assert_eq!(gspos, spos, "sorted positions");
-    assert_eq!(gsvel, svel, "sorted velocities");
+    let mut ccount = gcount.clone();
+    cpu::reorder::reorder(&src, &mut ccount, &mut spos, &mut svel, &mut sids);
+    assert!(ccount.iter().all(|&c| c == 0));
+    assert!(b.counts.read(ctx).unwrap().iter().all(|&c| c == 0), "reorder zeroes the counters");
+    assert_eq!(b.pos[1].read(ctx).unwrap(), spos, "sorted positions");
+    assert_eq!(b.vel[1].read(ctx).unwrap(), svel, "sorted velocities");
     assert_eq!(b.ids[1].read(ctx).unwrap(), sids, "sorted ids");
-    // Sorted by cell.
     let sorted_hash: Vec<u32> = sids.iter().map(|&i| ghash[i as usize]).collect();
-    assert!(sorted_hash.windows(2).all(|w| w[0] <= w[1]));
+    assert!(sorted_hash.windows(2).all(|w| w[0] <= w[1]), "in cell order");
 
-    // collide on the sorted state, writing vel[0]
-    let cb = pl.collide.bind(&ctx.device, b, 1, 1, 0);
+    // collide + integrate on the sorted state, writing pos[0], vel[0]
+    let cb = pl.collide.bind(&ctx.device, b, 1, 1);
     run(ctx, |pass| pl.collide.encode(pass, &cb, b));
-    let mut out = vec![Vec4::ZERO; N as usize];
-    cpu::collide::collide_sorted(&u, &spos, &svel, &starts, &gcount, &mut out);
-    let gout = b.vel[0].read(ctx).unwrap();
-    let dv: Vec<Vec4> = out.iter().zip(&svel).map(|(a, b)| *a - *b).collect();
+    let (mut opos, mut ovel) = (vec![Vec4::ZERO; N as usize], vec![Vec4::ZERO; N as usize]);
+    cpu::collide::collide_sorted(&u, &spos, &svel, &starts, &mut ovel);
+    let dv: Vec<Vec4> = ovel.iter().zip(&svel).map(|(a, b)| *a - *b).collect();
+    cpu::integrate::integrate_into(&u, &spos, &mut opos, &mut ovel);
     let changed = dv.iter().filter(|d| d.length() > 0.0).count();
     assert!(changed > N as usize / 4, "only {changed} particles in contact");
-    let tol = 1e-5 * max_abs(&dv) + 1e-9;
-    assert!(max_diff(&gout, &out) <= tol, "collide: {} > {tol}", max_diff(&gout, &out));
+    let (gpos, gvel) = (b.pos[0].read(ctx).unwrap(), b.vel[0].read(ctx).unwrap());
+    let tol = 1e-5 * max_abs(&dv) + 1e-7 * max_abs(&svel) + 1e-9;
+    assert!(max_diff(&gvel, &ovel) <= tol, "collide velocities: {} > {tol}", max_diff(&gvel, &ovel));
+    assert!(max_diff(&gpos, &opos) <= 1e-6 + tol * p.dt, "integrated positions: {}", max_diff(&gpos, &opos));
 }
 
 #[test]
@@ -169,13 +164,15 @@ fn atomic_stages() {
         }
         assert_eq!(overflow, 0);
         assert_eq!(cell_sets(&gcount, m, &gslots), cell_sets(&counts, m, &slots), "slots up to order");
-        let cb = pl.collide.bind(&ctx.device, b, 0, 0, 1);
+        let cb = pl.collide.bind(&ctx.device, b, 0, 0);
         run(ctx, |pass| pl.collide.encode(pass, &cb, b));
-        let mut out = vec![Vec4::ZERO; N as usize];
+        let (mut opos, mut out) = (vec![Vec4::ZERO; N as usize], vec![Vec4::ZERO; N as usize]);
         cpu::collide::collide_slots(&u, &state.pos, &state.vel, &gcount, &gslots, &mut out);
         let dv: Vec<Vec4> = out.iter().zip(&state.vel).map(|(a, b)| *a - *b).collect();
-        let tol = 1e-5 * max_abs(&dv) + 1e-9;
+        cpu::integrate::integrate_into(&u, &state.pos, &mut opos, &mut out);
+        let tol = 1e-5 * max_abs(&dv) + 1e-7 * max_abs(&state.vel) + 1e-9;
         let gout = b.vel[1].read(ctx).unwrap();
+        assert!(max_diff(&b.pos[1].read(ctx).unwrap(), &opos) <= 1e-6 + tol * p.dt, "collide_slots positions");
         assert!(max_diff(&gout, &out) <= tol, "collide_slots: {} > {tol}", max_diff(&gout, &out));
     }
 }
@@ -198,7 +195,10 @@ fn multi_level_scan() {
     run(ctx, |pass| g.pipeline().scan.encode(pass, &sb));
     let mut want = vec![0; counts.len()];
     let total = cpu::scan::exclusive_scan(&counts, &mut want);
-    assert_eq!(b.starts.read(ctx).unwrap(), want);
+    let got = b.starts.read(ctx).unwrap();
+    let first_bad = got.iter().zip(&want).position(|(a, b)| a != b);
+    assert!(first_bad.is_none(), "starts differ from element {first_bad:?}");
+    assert_eq!(got[want.len()], 1, "the sentinel (one particle) is left alone");
     assert_eq!(b.scan_levels[2].sums.read(ctx).unwrap(), vec![total]);
 }
 

@@ -1,5 +1,6 @@
 /*!
-CPU twin of `shaders/collide.wgsl`: DEM contacts over the 27 neighbour cells plus the collider.
+CPU twin of `shaders/collide.wgsl`: DEM contacts over the 27 neighbour cells plus the collider
+(the shader then integrates; here [`super::integrate::integrate_into`] does).
 */
 
 use glam::{IVec3, Vec3, Vec3A, Vec4};
@@ -57,7 +58,7 @@ fn for_neighbour_cells(u: &SimUniforms, p: Vec3, mut f: impl FnMut(u32)) {
 /// in sorted order unless the row wraps, so they are one range. `forward_only` may skip rows whose
 /// particles all come before the cell's own in sorted order.
 #[inline]
-fn for_neighbour_ranges(u: &SimUniforms, p: Vec3, starts: &[u32], counts: &[u32], forward_only: bool, mut f: impl FnMut(usize, usize)) {
+fn for_neighbour_ranges(u: &SimUniforms, p: Vec3, starts: &[u32], forward_only: bool, mut f: impl FnMut(usize, usize)) {
     let c = cell_coord(u, p);
     let g = u.grid_size.as_ivec3();
     if u.cell_order == 0 && c.cmpge(IVec3::ONE).all() && c.cmplt(g - 1).all() {
@@ -68,7 +69,7 @@ fn for_neighbour_ranges(u: &SimUniforms, p: Vec3, starts: &[u32], counts: &[u32]
         // Rows before the particle's own hold only particles before it in sorted order.
         let first = if forward_only { 4 } else { 0 };
         for row in &rows[first..] {
-            f(starts[row - 1] as usize, (starts[row + 1] + counts[row + 1]) as usize);
+            f(starts[row - 1] as usize, starts[row + 2] as usize);
         }
         return;
     }
@@ -76,24 +77,25 @@ fn for_neighbour_ranges(u: &SimUniforms, p: Vec3, starts: &[u32], counts: &[u32]
     for z in -1..=1 {
         for y in -1..=1 {
             if contiguous {
-                let (l, r) = (cell_hash(u, c + IVec3::new(-1, y, z)) as usize, cell_hash(u, c + IVec3::new(1, y, z)) as usize);
-                f(starts[l] as usize, (starts[r] + counts[r]) as usize);
+                let l = cell_hash(u, c + IVec3::new(-1, y, z)) as usize;
+                f(starts[l] as usize, starts[l + 3] as usize);
             } else {
                 for x in -1..=1 {
                     let h = cell_hash(u, c + IVec3::new(x, y, z)) as usize;
-                    f(starts[h] as usize, (starts[h] + counts[h]) as usize);
+                    f(starts[h] as usize, starts[h + 1] as usize);
                 }
             }
         }
     }
 }
 
-/// Grid built by the counting sort: `pos`/`vel` in cell order, cells as start + count.
+/// Grid built by the counting sort: `pos`/`vel` in cell order, cell `h` spans
+/// `starts[h]..starts[h + 1]` (`starts` has the sentinel `starts[cells] = n`).
 ///
 /// Each pair is evaluated once (j > i in sorted order) and applied to both particles: the
 /// contact term is exactly antisymmetric in f32, so this equals the shader's full loop up to the
 /// order of summation. Each rayon task owns a slice of `i` and a private accumulator.
-pub fn collide_sorted(u: &SimUniforms, pos: &[Vec4], vel: &[Vec4], starts: &[u32], counts: &[u32], out: &mut [Vec4]) {
+pub fn collide_sorted(u: &SimUniforms, pos: &[Vec4], vel: &[Vec4], starts: &[u32], out: &mut [Vec4]) {
     let n = pos.len();
     let r = u.particle_radius;
     let cd2 = 4.0 * r * r;
@@ -106,7 +108,7 @@ pub fn collide_sorted(u: &SimUniforms, pos: &[Vec4], vel: &[Vec4], starts: &[u32
             for i in t * per..((t + 1) * per).min(n) {
                 let (p, v) = (Vec3A::from_vec4(pos[i]), Vec3A::from_vec4(vel[i]));
                 let mut f = Vec3A::ZERO;
-                for_neighbour_ranges(u, p.into(), starts, counts, true, |s, e| {
+                for_neighbour_ranges(u, p.into(), starts, true, |s, e| {
                     let s = s.max(i + 1);
                     for j in s..e.max(s) {
                         let q = Vec3A::from_vec4(pos[j]);

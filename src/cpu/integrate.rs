@@ -1,5 +1,6 @@
 /*!
-CPU twin of `shaders/integrate.wgsl`: Euler step with gravity, drag and the box walls.
+CPU twin of `integrate_body` in `shaders/common.wgsl` (run by the collide shader after the
+contacts): Euler step with gravity, drag and the box walls.
 */
 
 use glam::Vec4;
@@ -30,7 +31,11 @@ pub fn integrate_one(u: &SimUniforms, pos: &mut Vec4, vel: &mut Vec4) {
     *vel = v.extend(0.0);
 }
 
-/// All particles, in place.
-pub fn integrate(u: &SimUniforms, pos: &mut [Vec4], vel: &mut [Vec4]) {
-    pos.par_iter_mut().zip(vel.par_iter_mut()).with_min_len(1024).for_each(|(p, v)| integrate_one(u, p, v));
+/// All particles from `pos_in` into `pos_out`, velocities in place (the collide stage's fused
+/// tail: the velocities come from collide).
+pub fn integrate_into(u: &SimUniforms, pos_in: &[Vec4], pos_out: &mut [Vec4], vel: &mut [Vec4]) {
+    pos_out.par_iter_mut().zip(pos_in).zip(vel.par_iter_mut()).with_min_len(1024).for_each(|((o, p), v)| {
+        *o = *p;
+        integrate_one(u, o, v);
+    });
 }

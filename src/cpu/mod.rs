@@ -47,15 +47,14 @@ impl CpuEngine {
         Self::default()
     }
 
-    /// One whole step: integrate, hash, grid build, (scan, reorder), collide.
+    /// One whole step, in the shaders' order: hash, (scan, reorder,) collide, integrate.
     fn step_once(&mut self, u: &SimUniforms, strategy: GridStrategy) {
-        integrate::integrate(u, &mut self.pos, &mut self.vel);
         match strategy {
             GridStrategy::Sort => {
-                // `counts` is all zero here: zeroed at load and, after each step, at the cells
-                // that were used (N writes instead of a pass over every cell).
+                // `counts` is all zero here: zeroed at load and by each reorder.
                 hash::hash_count(u, &self.pos, &mut self.hashes, &mut self.ranks, &mut self.counts);
-                scan::exclusive_scan(&self.counts, &mut self.starts);
+                let cells = self.counts.len();
+                scan::exclusive_scan(&self.counts, &mut self.starts[..cells]);
                 let src = reorder::Unsorted {
                     hashes: &self.hashes,
                     ranks: &self.ranks,
@@ -64,20 +63,19 @@ impl CpuEngine {
                     vel: &self.vel,
                     ids: &self.ids,
                 };
-                reorder::reorder(&src, &mut self.pos_b, &mut self.vel_b, &mut self.ids_b);
-                std::mem::swap(&mut self.pos, &mut self.pos_b);
+                reorder::reorder(&src, &mut self.counts, &mut self.pos_b, &mut self.vel_b, &mut self.ids_b);
                 std::mem::swap(&mut self.ids, &mut self.ids_b);
-                // vel_b holds the sorted velocities; collide writes the new ones into `vel`.
-                collide::collide_sorted(u, &self.pos, &self.vel_b, &self.starts, &self.counts, &mut self.vel);
-                for &h in &self.hashes {
-                    self.counts[h as usize] = 0;
-                }
+                // Sorted state in pos_b/vel_b; collide writes new velocities, integrate positions.
+                collide::collide_sorted(u, &self.pos_b, &self.vel_b, &self.starts, &mut self.vel);
+                integrate::integrate_into(u, &self.pos_b, &mut self.pos, &mut self.vel);
                 self.overflow = 0;
             }
             GridStrategy::Atomic => {
                 self.counts.fill(0);
                 self.overflow = hash::hash_slots(u, &self.pos, &mut self.counts, &mut self.slots);
                 collide::collide_slots(u, &self.pos, &self.vel, &self.counts, &self.slots, &mut self.vel_b);
+                integrate::integrate_into(u, &self.pos, &mut self.pos_b, &mut self.vel_b);
+                std::mem::swap(&mut self.pos, &mut self.pos_b);
                 std::mem::swap(&mut self.vel, &mut self.vel_b);
             }
         }
@@ -116,7 +114,8 @@ impl Engine for CpuEngine {
         self.hashes = vec![0; n];
         self.ranks = vec![0; n];
         self.counts = vec![0; cells];
-        self.starts = vec![0; cells];
+        self.starts = vec![0; cells + 1];
+        self.starts[cells] = n as u32;
         self.slots = match grid.strategy {
             GridStrategy::Atomic => vec![0; cells * grid.max_per_cell as usize],
             GridStrategy::Sort => Vec::new(),

@@ -1,6 +1,7 @@
 /*!
 CPU twin of `shaders/reorder.wgsl`: the counting sort's scatter. Each particle goes to
-`cell_start[hash] + rank`, carrying its position, velocity and id, so the state ends in cell order.
+`cell_start[hash] + rank`, carrying its position, velocity and id, so the state ends in cell order;
+the counters of the used cells are zeroed for the next step.
 */
 
 use glam::Vec4;
@@ -21,12 +22,14 @@ pub struct Unsorted<'a> {
     pub ids: &'a [u32],
 }
 
-/// Scatter into sorted order.
-pub fn reorder(src: &Unsorted, pos: &mut [Vec4], vel: &mut [Vec4], ids: &mut [u32]) {
+/// Scatter into sorted order, zeroing each used cell's counter (as the shader does).
+pub fn reorder(src: &Unsorted, counts: &mut [u32], pos: &mut [Vec4], vel: &mut [Vec4], ids: &mut [u32]) {
     for i in 0..src.pos.len() {
-        let dst = (src.starts[src.hashes[i] as usize] + src.ranks[i]) as usize;
+        let h = src.hashes[i] as usize;
+        let dst = (src.starts[h] + src.ranks[i]) as usize;
         pos[dst] = src.pos[i];
         vel[dst] = src.vel[i];
         ids[dst] = src.ids[i];
+        counts[h] = 0;
     }
 }

@@ -3,7 +3,8 @@ CPU twin of `shaders/scan.wgsl`: exclusive prefix sum of the cell counts, which 
 start in sorted order (its end is start + count).
 */
 
-/// `starts[i] = sum(counts[..i])`; returns the total.
+/// `starts[i] = sum(counts[..i])` for `i < counts.len()`; returns the total (`starts` may be
+/// longer: the engine keeps the sentinel `starts[cells] = n` after the last cell).
 pub fn exclusive_scan(counts: &[u32], starts: &mut [u32]) -> u32 {
     let mut sum = 0u32;
     for (s, &c) in starts.iter_mut().zip(counts) {

@@ -2,9 +2,10 @@
 The simulation's storage buffers on the GPU (the state, separate from the stateless
 [`crate::stages::StepPipeline`]).
 
-State is `pos[p]`, `vel[v]`, `ids[p]` for a pair of ping-pong indices `(p, v)`: the counting sort
-scatters into the other position buffer, the collide stage then writes velocities back; the
-atomic grid keeps positions in place and ping-pongs velocities.
+State is `pos[p]`, `vel[v]`, `ids[i]` for ping-pong indices [`crate::stages::State`]: the
+counting sort scatters into the other buffers and collide (+ integrate) writes the new positions
+and velocities back, so only `ids` flips; the atomic grid does not move particles, and collide
+writes into the other position and velocity buffers.
 */
 
 use glam::Vec4;
@@ -46,7 +47,8 @@ pub struct SimBuffers {
     pub ranks: GpuVec<u32>,
     /// Particles per cell.
     pub counts: GpuVec<u32>,
-    /// Start of each cell in sorted order.
+    /// Start of each cell in sorted order, and the sentinel `starts[cells] = n`, so cell `h`
+    /// spans `starts[h]..starts[h + 1]`.
     pub starts: GpuVec<u32>,
     /// Atomic grid: `max_per_cell` particle indices per cell.
     pub slots: GpuVec<u32>,
@@ -87,6 +89,8 @@ impl SimBuffers {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let starts = GpuVec::new(ctx, "cell starts", cells + 1)?;
+        starts.write(ctx, cells, &[n]);
         Ok(Self {
             n,
             grid: *grid,
@@ -97,7 +101,7 @@ impl SimBuffers {
             hashes: GpuVec::new(ctx, "hashes", n64)?,
             ranks: GpuVec::new(ctx, "ranks", n64)?,
             counts: GpuVec::new(ctx, "cell counts", cells)?,
-            starts: GpuVec::new(ctx, "cell starts", cells)?,
+            starts,
             slots: GpuVec::new(ctx, "cell slots", slots)?,
             overflow: GpuVec::new(ctx, "overflow", 1)?,
             scan_levels,

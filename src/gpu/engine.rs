@@ -58,7 +58,7 @@ impl GpuEngine {
         let pipeline = StepPipeline::new(&ctx.device);
         ctx.take_error()?;
         let rb = || Readback { buffer: None, state: Arc::new(Mutex::new(MapState::Free)), tag: (0, 0.0), n: 0, seq: 0 };
-        Ok(Self { ctx, pipeline, bufs: None, state: (0, 0), readback: [rb(), rb()], seq: 0, in_flight: None })
+        Ok(Self { ctx, pipeline, bufs: None, state: State::default(), readback: [rb(), rb()], seq: 0, in_flight: None })
     }
 
     /// The device context.
@@ -148,10 +148,10 @@ impl GpuEngine {
     fn encode_copy(&self, enc: &mut wgpu::CommandEncoder, dst: &wgpu::Buffer) -> Result<u64, SimError> {
         let (b, _) = self.loaded()?;
         let n = b.n as u64;
-        let (p, v) = self.state;
-        enc.copy_buffer_to_buffer(&b.pos[p].buffer, 0, dst, 0, 16 * n);
-        enc.copy_buffer_to_buffer(&b.vel[v].buffer, 0, dst, 16 * n, 16 * n);
-        enc.copy_buffer_to_buffer(&b.ids[p].buffer, 0, dst, 32 * n, 4 * n);
+        let s = self.state;
+        enc.copy_buffer_to_buffer(&b.pos[s.pos].buffer, 0, dst, 0, 16 * n);
+        enc.copy_buffer_to_buffer(&b.vel[s.vel].buffer, 0, dst, 16 * n, 16 * n);
+        enc.copy_buffer_to_buffer(&b.ids[s.ids].buffer, 0, dst, 32 * n, 4 * n);
         enc.copy_buffer_to_buffer(&b.overflow.buffer, 0, dst, 36 * n, 4);
         Ok(n)
     }
@@ -193,7 +193,7 @@ impl Engine for GpuEngine {
         let g = self.pipeline.bind(&self.ctx.device, &b);
         self.ctx.take_error()?;
         self.bufs = Some((b, g));
-        self.state = (0, 0);
+        self.state = State::default();
         for r in &mut self.readback {
             *r.state.lock().map_err(|_| SimError::Gpu("poisoned".into()))? = MapState::Free;
             r.buffer = None;
@@ -206,9 +206,8 @@ impl Engine for GpuEngine {
         if start + particles.len() > b.n as usize {
             return Err(SimError::State(format!("write of {} particles into {}", start + particles.len(), b.n)));
         }
-        let (p, v) = self.state;
-        b.pos[p].write(&self.ctx, start as u64, &particles.pos);
-        b.vel[v].write(&self.ctx, start as u64, &particles.vel);
+        b.pos[self.state.pos].write(&self.ctx, start as u64, &particles.pos);
+        b.vel[self.state.vel].write(&self.ctx, start as u64, &particles.vel);
         Ok(())
     }
 

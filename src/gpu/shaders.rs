@@ -8,7 +8,6 @@ pub const COMMON: &str = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shad
 
 /// The stage files, by stem (the Rust wrapper in `src/stages/` has the same stem).
 pub const STAGES: &[(&str, &str)] = &[
-    ("integrate", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/integrate.wgsl"))),
     ("hash", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/hash.wgsl"))),
     ("scan", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/scan.wgsl"))),
     ("reorder", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/reorder.wgsl"))),

@@ -1,11 +1,15 @@
 /*!
-Rust side of `shaders/collide.wgsl`: contacts on the sorted grid or the atomic slots.
+Rust side of `shaders/collide.wgsl`: contacts on the sorted grid or the atomic slots, then the
+Euler step (integrate is fused into collide).
 */
 
 use crate::gpu::buffer::{self, Bind};
 use crate::gpu::buffers::SimBuffers;
 use crate::gpu::shaders;
 use crate::grid::GridStrategy;
+
+/// Threads per workgroup of collide (`WG_COLLIDE` in `shaders/collide.wgsl`).
+pub const WG_COLLIDE: u64 = 64;
 
 /// The collide stage.
 pub struct Collide {
@@ -22,12 +26,20 @@ impl Collide {
         let sorted_bgl = buffer::layout(
             device,
             "collide_sorted",
-            &[(0, Bind::Uniform), (1, Bind::Read), (2, Bind::Read), (3, Bind::Read), (4, Bind::Read), (6, Bind::ReadWrite)],
+            &[(0, Bind::Uniform), (1, Bind::Read), (2, Bind::Read), (4, Bind::Read), (6, Bind::ReadWrite), (7, Bind::ReadWrite)],
         );
         let slots_bgl = buffer::layout(
             device,
             "collide_slots",
-            &[(0, Bind::Uniform), (1, Bind::Read), (2, Bind::Read), (3, Bind::Read), (5, Bind::Read), (6, Bind::ReadWrite)],
+            &[
+                (0, Bind::Uniform),
+                (1, Bind::Read),
+                (2, Bind::Read),
+                (3, Bind::Read),
+                (5, Bind::Read),
+                (6, Bind::ReadWrite),
+                (7, Bind::ReadWrite),
+            ],
         );
         Self {
             sorted: buffer::pipeline(device, &m, "collide_sorted", &sorted_bgl),
@@ -37,8 +49,8 @@ impl Collide {
         }
     }
 
-    /// Bind group reading `pos[p]`, `vel[v]` and writing `vel[v_out]`.
-    pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, p: usize, v: usize, v_out: usize) -> wgpu::BindGroup {
+    /// Bind group reading `pos[p]`, `vel[v]` and writing `pos[1-p]`, `vel[1-v]`.
+    pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, p: usize, v: usize) -> wgpu::BindGroup {
         match b.grid.strategy {
             GridStrategy::Sort => buffer::bind_group(
                 device,
@@ -48,9 +60,9 @@ impl Collide {
                     (0, b.uniforms()),
                     (1, b.pos[p].bind()),
                     (2, b.vel[v].bind()),
-                    (3, b.counts.bind()),
                     (4, b.starts.bind()),
-                    (6, b.vel[v_out].bind()),
+                    (6, b.pos[1 - p].bind()),
+                    (7, b.vel[1 - v].bind()),
                 ],
             ),
             GridStrategy::Atomic => buffer::bind_group(
@@ -63,7 +75,8 @@ impl Collide {
                     (2, b.vel[v].bind()),
                     (3, b.counts.bind()),
                     (5, b.slots.bind()),
-                    (6, b.vel[v_out].bind()),
+                    (6, b.pos[1 - p].bind()),
+                    (7, b.vel[1 - v].bind()),
                 ],
             ),
         }
@@ -76,7 +89,7 @@ impl Collide {
             GridStrategy::Atomic => &self.slots,
         });
         pass.set_bind_group(0, bg, &[]);
-        let (x, y) = buffer::groups(b.n as u64, 256);
+        let (x, y) = buffer::groups(b.n as u64, WG_COLLIDE);
         pass.dispatch_workgroups(x, y, 1);
     }
 }

@@ -2,14 +2,15 @@
 The GPU step: one Rust wrapper per shader stage (same stem as its `.wgsl`), and
 [`StepPipeline`], which owns the compiled stages (no state) and records whole steps.
 
-Order of one step, as in the CUDA sample: integrate, hash (clear + count/slots), scan (cell
-starts), reorder (sort strategy only), collide. Many steps go into one compute pass; wgpu puts
-the barriers between dispatches.
+One step of the counting sort: hash (count + rank), scan (cell starts), reorder (scatter into
+cell order; zeroes the used counters), collide (contacts, then the Euler step). One step of the
+atomic grid: hash (clear, then slots), collide. Integrate is fused into collide: the sample's
+order (integrate, hash, sort, reorder, collide) shifted by half a step, one dispatch fewer.
+Many steps go into one compute pass; wgpu puts the barriers between dispatches.
 */
 
 pub mod collide;
 pub mod hash;
-pub mod integrate;
 pub mod reorder;
 pub mod scan;
 
@@ -17,32 +18,51 @@ use crate::gpu::buffers::SimBuffers;
 use crate::grid::GridStrategy;
 
 /// Names of the timed stages, in order (per-stage timing in `bench`).
-pub const STAGE_NAMES: [&str; 5] = ["integrate", "hash", "scan", "reorder", "collide"];
+pub const STAGE_NAMES: [&str; 4] = ["hash", "scan", "reorder", "collide"];
 
-/// Ping-pong indices of the state: positions in `pos[p]` (and `ids[p]`), velocities in `vel[v]`.
-pub type State = (usize, usize);
+/// Ping-pong indices of the state: positions in `pos[pos]`, velocities in `vel[vel]`, particle
+/// ids in `ids[ids]`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct State {
+    /// Index of the position buffer.
+    pub pos: usize,
+    /// Index of the velocity buffer.
+    pub vel: usize,
+    /// Index of the id buffer.
+    pub ids: usize,
+}
+
+impl State {
+    /// The state after one step of `strategy`.
+    pub fn next(self, strategy: GridStrategy) -> Self {
+        match strategy {
+            // reorder: (p, v, i) -> (1-p, 1-v, 1-i); collide: back into (p, v).
+            GridStrategy::Sort => Self { ids: 1 - self.ids, ..self },
+            GridStrategy::Atomic => Self { pos: 1 - self.pos, vel: 1 - self.vel, ids: self.ids },
+        }
+    }
+}
 
 /// The compiled stages.
 pub struct StepPipeline {
-    /// Integrate.
-    pub integrate: integrate::Integrate,
     /// Hash and grid build.
     pub hash: hash::Hash,
     /// Prefix scan.
     pub scan: scan::Scan,
     /// Scatter into cell order.
     pub reorder: reorder::Reorder,
-    /// Contacts.
+    /// Contacts and integration.
     pub collide: collide::Collide,
 }
 
-/// Bind groups of every stage for every state `(p, v)`.
+/// Bind groups of every stage for every state.
 pub struct StepBindings {
-    integrate: [[wgpu::BindGroup; 2]; 2],
     hash: [hash::HashBindings; 2],
     scan: scan::ScanBindings,
-    reorder: [[wgpu::BindGroup; 2]; 2],
-    collide: [[wgpu::BindGroup; 2]; 2],
+    /// `[p][v][i]`.
+    reorder: Vec<wgpu::BindGroup>,
+    /// `[p][v]`: reads the buffers the strategy's collide reads in that state.
+    collide: Vec<wgpu::BindGroup>,
 }
 
 /// Records one stage into a pass; the profiled path gives each stage its own pass.
@@ -52,7 +72,6 @@ impl StepPipeline {
     /// Compiles every stage.
     pub fn new(device: &wgpu::Device) -> Self {
         Self {
-            integrate: integrate::Integrate::new(device),
             hash: hash::Hash::new(device),
             scan: scan::Scan::new(device),
             reorder: reorder::Reorder::new(device),
@@ -62,37 +81,37 @@ impl StepPipeline {
 
     /// Bind groups for these buffers.
     pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers) -> StepBindings {
-        let pv = |f: &dyn Fn(usize, usize) -> wgpu::BindGroup| [[f(0, 0), f(0, 1)], [f(1, 0), f(1, 1)]];
+        let mut reorder = Vec::new();
+        let mut collide = Vec::new();
+        for p in 0..2 {
+            for v in 0..2 {
+                for i in 0..2 {
+                    reorder.push(self.reorder.bind(device, b, (p, v, i)));
+                }
+                collide.push(match b.grid.strategy {
+                    // After the scatter the sorted state is in (1-p, 1-v).
+                    GridStrategy::Sort => self.collide.bind(device, b, 1 - p, 1 - v),
+                    GridStrategy::Atomic => self.collide.bind(device, b, p, v),
+                });
+            }
+        }
         StepBindings {
-            integrate: pv(&|p, v| self.integrate.bind(device, b, p, v)),
             hash: [self.hash.bind(device, b, 0), self.hash.bind(device, b, 1)],
             scan: self.scan.bind(device, b),
-            reorder: pv(&|p, v| self.reorder.bind(device, b, p, v)),
-            collide: pv(&|p, v| match b.grid.strategy {
-                GridStrategy::Sort => self.collide.bind(device, b, 1 - p, 1 - v, v),
-                GridStrategy::Atomic => self.collide.bind(device, b, p, v, 1 - v),
-            }),
+            reorder,
+            collide,
         }
     }
 
-    /// The state after one step from `s`.
-    pub fn next_state(strategy: GridStrategy, s: State) -> State {
-        match strategy {
-            GridStrategy::Sort => (1 - s.0, s.1),
-            GridStrategy::Atomic => (s.0, 1 - s.1),
-        }
-    }
-
-    fn stages<'a>(&'a self, g: &'a StepBindings, b: &'a SimBuffers, (p, v): State) -> Vec<(&'static str, StageFn<'a>)> {
-        let mut out: Vec<(&'static str, StageFn<'a>)> = vec![
-            ("integrate", Box::new(move |pass| self.integrate.encode(pass, &g.integrate[p][v], b.n))),
-            ("hash", Box::new(move |pass| self.hash.encode(pass, &g.hash[p], b))),
-        ];
+    fn stages<'a>(&'a self, g: &'a StepBindings, b: &'a SimBuffers, s: State) -> Vec<(&'static str, StageFn<'a>)> {
+        let mut out: Vec<(&'static str, StageFn<'a>)> = vec![("hash", Box::new(move |pass| self.hash.encode(pass, &g.hash[s.pos], b)))];
         if b.grid.strategy == GridStrategy::Sort {
             out.push(("scan", Box::new(move |pass| self.scan.encode(pass, &g.scan))));
-            out.push(("reorder", Box::new(move |pass| self.reorder.encode(pass, &g.reorder[p][v], b.n))));
+            let k = (s.pos * 2 + s.vel) * 2 + s.ids;
+            out.push(("reorder", Box::new(move |pass| self.reorder.encode(pass, &g.reorder[k], b.n))));
         }
-        out.push(("collide", Box::new(move |pass| self.collide.encode(pass, &g.collide[p][v], b))));
+        let k = s.pos * 2 + s.vel;
+        out.push(("collide", Box::new(move |pass| self.collide.encode(pass, &g.collide[k], b))));
         out
     }
 
@@ -103,7 +122,7 @@ impl StepPipeline {
             for (_, f) in self.stages(g, b, s) {
                 f(&mut pass);
             }
-            s = Self::next_state(b.grid.strategy, s);
+            s = s.next(b.grid.strategy);
         }
         s
     }
@@ -130,6 +149,6 @@ impl StepPipeline {
             });
             f(&mut pass);
         }
-        Self::next_state(b.grid.strategy, s)
+        s.next(b.grid.strategy)
     }
 }

@@ -18,13 +18,13 @@ impl Reorder {
         let m = shaders::module(device, "reorder");
         let mut entries = vec![(0, Bind::Uniform)];
         entries.extend((1..=6).map(|i| (i, Bind::Read)));
-        entries.extend((7..=9).map(|i| (i, Bind::ReadWrite)));
+        entries.extend((7..=10).map(|i| (i, Bind::ReadWrite)));
         let bgl = buffer::layout(device, "reorder", &entries);
         Self { pipeline: buffer::pipeline(device, &m, "reorder", &bgl), bgl }
     }
 
-    /// Bind group scattering state `(p, v)` into `(1-p, 1-v)`.
-    pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, p: usize, v: usize) -> wgpu::BindGroup {
+    /// Bind group scattering `pos[p]`, `vel[v]`, `ids[i]` into `pos[1-p]`, `vel[1-v]`, `ids[1-i]`.
+    pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, (p, v, i): (usize, usize, usize)) -> wgpu::BindGroup {
         buffer::bind_group(
             device,
             "reorder",
@@ -36,10 +36,11 @@ impl Reorder {
                 (3, b.starts.bind()),
                 (4, b.pos[p].bind()),
                 (5, b.vel[v].bind()),
-                (6, b.ids[p].bind()),
+                (6, b.ids[i].bind()),
                 (7, b.pos[1 - p].bind()),
                 (8, b.vel[1 - v].bind()),
-                (9, b.ids[1 - p].bind()),
+                (9, b.ids[1 - i].bind()),
+                (10, b.counts.bind()),
             ],
         )
     }

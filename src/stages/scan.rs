@@ -43,14 +43,21 @@ impl Scan {
         let mut down = Vec::new();
         let (mut src, mut dst) = (input, output);
         for level in &b.scan_levels {
+            // `output` may be longer than `input` (the starts' sentinel): bind as many as `input`.
+            let n = src.len;
             up.push((
-                buffer::bind_group(device, "scan_blocks", &self.blocks_bgl, &[(1, src.bind()), (2, dst.bind()), (3, level.sums.bind())]),
-                src.len,
+                buffer::bind_group(
+                    device,
+                    "scan_blocks",
+                    &self.blocks_bgl,
+                    &[(1, src.bind()), (2, dst.bind_len(n)), (3, level.sums.bind())],
+                ),
+                n,
             ));
             if level.sums.len <= 1 {
                 break;
             }
-            down.push((buffer::bind_group(device, "add_offsets", &self.add_bgl, &[(4, level.scanned.bind()), (5, dst.bind())]), dst.len));
+            down.push((buffer::bind_group(device, "add_offsets", &self.add_bgl, &[(4, level.scanned.bind()), (5, dst.bind_len(n))]), n));
             src = &level.sums;
             dst = &level.scanned;
         }
@@ -58,7 +65,7 @@ impl Scan {
         ScanBindings { up, down }
     }
 
-    /// Bind groups for counts -> starts.
+    /// Bind groups for counts -> starts (the sentinel `starts[cells]` is left alone).
     pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers) -> ScanBindings {
         self.bind_arrays(device, &b.counts, &b.starts, b)
     }
