@@ -16,15 +16,11 @@ for t in devbin/gpu_vs_cpu devbin/physics; do
   [ -x "$t" ] && { echo "== $t"; "$t" --test-threads=1 2>&1 | tail -15; } 
 done > "$OUT/tests.log" 2>&1
 tail -5 "$OUT/tests.log"
-# The sweep: counts x strategies x orders, JSON with per-stage times.
-timeout 420 devbin/particle_sim bench --backend gpu --sweep --sweep-max "${1:-16777216}" --json > "$OUT/sweep.json" 2> "$OUT/sweep.log"
+# The sweep: counts x strategies x orders, JSON with per-stage times; then the collide variants
+# forced the other way where the default picks one (PARTICLE_SIM_COLLIDE_SPLIT).
+timeout 300 devbin/particle_sim bench --backend gpu --sweep --sweep-max "${1:-16777216}" --json > "$OUT/sweep.json" 2> "$OUT/sweep.log"
 echo "sweep exit $?"
-python3 - "$OUT/sweep.json" <<'PY'
-import json, sys
-d = json.load(open(sys.argv[1]))
-for r in d["results"]:
-    st = " ".join(f"{n}={t*1000:.1f}us" for n, t in (r["stage_ms"] or []) if t > 0)
-    print(f'{r["particles"]:>9} {r["strategy"]:>6} {r["order"]:>6} {r["steps_per_second"]:>9.0f} steps/s {r["particle_steps_per_second"]/1e9:6.2f} Gp-steps/s {r["bytes_per_particle"]:5.0f} B/p | {st}')
-for e in d["errors"]:
-    print("error:", e)
-PY
+PARTICLE_SIM_COLLIDE_SPLIT=0 timeout 100 devbin/particle_sim bench --backend gpu --sweep --sweep-max 262144 --json > "$OUT/sweep_split0.json" 2>> "$OUT/sweep.log"
+PARTICLE_SIM_COLLIDE_SPLIT=1 timeout 100 devbin/particle_sim bench --backend gpu --sweep --sweep-max 1048576 --json > "$OUT/sweep_split1.json" 2>> "$OUT/sweep.log"
+python3 bench/summary.py "$OUT"/sweep*.json
+

@@ -54,6 +54,10 @@ struct SimUniforms {
 // Threads per workgroup of every per-element stage.
 const WG: u32 = 256u;
 
+// Elements per block of the scan. The scan leaves block-local starts; the absolute start of cell
+// h is cell_start[h] + block_offsets[h / SCAN_BLOCK] (see scan.wgsl).
+const SCAN_BLOCK: u32 = 1024u;
+
 // Dispatches are 2D when one dimension would exceed 65535 workgroups.
 fn flat_index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
     return gid.x + gid.y * nwg.x * WG;

@@ -14,6 +14,7 @@
 @group(0) @binding(8) var<storage, read_write> vel_out: array<vec4<f32>>;
 @group(0) @binding(9) var<storage, read_write> ids_out: array<u32>;
 @group(0) @binding(10) var<storage, read_write> counts: array<atomic<u32>>;
+@group(0) @binding(11) var<storage, read> block_offsets: array<u32>;
 
 @compute @workgroup_size(WG)
 fn reorder(@builtin(global_invocation_id) gid: vec3<u32>,
@@ -23,7 +24,7 @@ fn reorder(@builtin(global_invocation_id) gid: vec3<u32>,
         return;
     }
     let h = hashes[i];
-    let dst = cell_start[h] + ranks[i];
+    let dst = cell_start[h] + block_offsets[h / SCAN_BLOCK] + ranks[i];
     pos_out[dst] = pos_in[i];
     vel_out[dst] = vel_in[i];
     ids_out[dst] = ids_in[i];

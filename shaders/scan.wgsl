@@ -1,10 +1,11 @@
 // Stage scan: exclusive prefix sum of the cell counts = each cell's start in sorted order
-// (its end is start + count). Multi-level: each workgroup scans a block of SCAN_BLOCK elements
-// and writes the block's total; the totals are scanned the same way and added back.
+// (its end is the next cell's start). Multi-level: each workgroup scans a block of SCAN_BLOCK
+// (= WG * SCAN_PER_THREAD) elements and writes the block's total; the totals are scanned the same
+// way and added back, except into the bottom level: its consumers (reorder, collide) add the
+// block's offset themselves, which saves a pass over every cell.
 // Rust: src/stages/scan.rs. CPU twin: src/cpu/scan.rs.
 
 const SCAN_PER_THREAD: u32 = 4u;
-const SCAN_BLOCK: u32 = 1024u; // WG * SCAN_PER_THREAD
 
 @group(0) @binding(1) var<storage, read> scan_in: array<u32>;
 @group(0) @binding(2) var<storage, read_write> scan_out: array<u32>;

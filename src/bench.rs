@@ -59,6 +59,8 @@ pub struct BenchResult {
     pub bytes_per_particle: f64,
     /// Atomic grid overflow in the last step.
     pub grid_overflow: u32,
+    /// GPU sorted grid: whether collide ran three threads per particle.
+    pub collide_split: Option<bool>,
 }
 
 /// Runs one configuration from the `grid` reset.
@@ -76,6 +78,7 @@ pub fn run(cfg: &BenchConfig) -> Result<BenchResult, SimError> {
     let snap = sim.snapshot()?;
     let grid = *sim.grid();
     let backend = sim.backend_name();
+    let backend_is_gpu = backend.starts_with("gpu");
     let bytes =
         if backend.starts_with("gpu") { crate::gpu::buffers::SimBuffers::bytes_for(cfg.particles as u64, &grid) as f64 } else { 0.0 };
     let ext = cfg.params.world_max - cfg.params.world_min;
@@ -93,6 +96,13 @@ pub fn run(cfg: &BenchConfig) -> Result<BenchResult, SimError> {
         stage_ms,
         bytes_per_particle: bytes / cfg.particles as f64,
         grid_overflow: snap.grid_overflow,
+        collide_split: (backend_is_gpu && grid.strategy == GridStrategy::Sort).then(|| {
+            match std::env::var("PARTICLE_SIM_COLLIDE_SPLIT").as_deref() {
+                Ok("0") => false,
+                Ok("1") => true,
+                _ => cfg.particles <= crate::stages::collide::SPLIT_MAX_PARTICLES,
+            }
+        }),
     })
 }
 

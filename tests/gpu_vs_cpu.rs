@@ -41,6 +41,12 @@ fn run(ctx: &GpuContext, f: impl FnOnce(&mut wgpu::ComputePass)) {
     ctx.take_error().unwrap();
 }
 
+/// The scan leaves block-local starts; consumers add the block offsets.
+fn absolute_starts(ctx: &GpuContext, b: &SimBuffers) -> Vec<u32> {
+    let offsets = b.scan_levels[0].scanned.read(ctx).unwrap();
+    b.starts.read(ctx).unwrap().iter().enumerate().map(|(h, s)| s + offsets[h / 1024]).collect()
+}
+
 fn max_diff(a: &[Vec4], b: &[Vec4]) -> f32 {
     a.iter().zip(b).map(|(x, y)| (*x - *y).abs().max_element()).fold(0.0, f32::max)
 }
@@ -62,7 +68,7 @@ fn cell_sets(counts: &[u32], m: u32, slots: &[u32]) -> Vec<Vec<u32>> {
         .collect()
 }
 
-fn sort_stages(order: CellOrder) {
+fn sort_stages(order: CellOrder, split: bool) {
     let (p, state) = scene();
     let grid = GridConfig::new(&p, N, GridStrategy::Sort, order, 8);
     let u = SimUniforms::new(&p, &grid, Vec3::new(0.002, 0.0, 0.0), N);
@@ -97,7 +103,7 @@ fn sort_stages(order: CellOrder) {
     let mut starts = vec![0; cells + 1];
     assert_eq!(cpu::scan::exclusive_scan(&gcount, &mut starts[..cells]), N);
     starts[cells] = N;
-    assert_eq!(b.starts.read(ctx).unwrap(), starts, "cell starts");
+    assert_eq!(absolute_starts(ctx, b), starts, "cell starts");
 
     // reorder (the GPU's ranks, so the result is deterministic); it zeroes the used counters
     let rb = pl.reorder.bind(&ctx.device, b, (0, 0, 0));
@@ -115,9 +121,13 @@ fn sort_stages(order: CellOrder) {
     let sorted_hash: Vec<u32> = sids.iter().map(|&i| ghash[i as usize]).collect();
     assert!(sorted_hash.windows(2).all(|w| w[0] <= w[1]), "in cell order");
 
-    // collide + integrate on the sorted state, writing pos[0], vel[0]
+    // collide + integrate on the sorted state, writing pos[0], vel[0]; both variants
     let cb = pl.collide.bind(&ctx.device, b, 1, 1);
-    run(ctx, |pass| pl.collide.encode(pass, &cb, b));
+    run(ctx, |pass| pl.collide.encode(pass, &cb, b, !split));
+    let other = (b.pos[0].read(ctx).unwrap(), b.vel[0].read(ctx).unwrap());
+    // The fused hash of the first run is undone: its counts are cleared before the second run.
+    b.counts.write(ctx, 0, &vec![0u32; cells]);
+    run(ctx, |pass| pl.collide.encode(pass, &cb, b, split));
     let (mut opos, mut ovel) = (vec![Vec4::ZERO; N as usize], vec![Vec4::ZERO; N as usize]);
     cpu::collide::collide_sorted(&u, &spos, &svel, &starts, &mut ovel);
     let dv: Vec<Vec4> = ovel.iter().zip(&svel).map(|(a, b)| *a - *b).collect();
@@ -128,16 +138,37 @@ fn sort_stages(order: CellOrder) {
     let tol = 1e-5 * max_abs(&dv) + 1e-7 * max_abs(&svel) + 1e-9;
     assert!(max_diff(&gvel, &ovel) <= tol, "collide velocities: {} > {tol}", max_diff(&gvel, &ovel));
     assert!(max_diff(&gpos, &opos) <= 1e-6 + tol * p.dt, "integrated positions: {}", max_diff(&gpos, &opos));
+    assert!(max_diff(&other.1, &ovel) <= tol && max_diff(&other.0, &opos) <= 1e-6 + tol * p.dt, "other collide variant");
+
+    // collide also did the next step's hash stage on its new positions
+    let (mut nh, mut nr, mut nc) = (vec![0; N as usize], vec![0; N as usize], vec![0; cells]);
+    cpu::hash::hash_count(&u, &gpos, &mut nh, &mut nr, &mut nc);
+    assert_eq!(b.hashes.read(ctx).unwrap(), nh, "next hashes");
+    assert_eq!(b.counts.read(ctx).unwrap(), nc, "next counts");
+    let gr = b.ranks.read(ctx).unwrap();
+    let mut per_cell = vec![Vec::new(); cells];
+    for i in 0..N as usize {
+        per_cell[nh[i] as usize].push(gr[i]);
+    }
+    for (h, mut r) in per_cell.into_iter().enumerate() {
+        r.sort();
+        assert_eq!(r, (0..nc[h]).collect::<Vec<_>>(), "next ranks of cell {h}");
+    }
 }
 
 #[test]
 fn sort_stages_linear() {
-    sort_stages(CellOrder::Linear);
+    sort_stages(CellOrder::Linear, false);
+}
+
+#[test]
+fn sort_stages_linear_split_collide() {
+    sort_stages(CellOrder::Linear, true);
 }
 
 #[test]
 fn sort_stages_morton() {
-    sort_stages(CellOrder::Morton);
+    sort_stages(CellOrder::Morton, true);
 }
 
 #[test]
@@ -165,7 +196,7 @@ fn atomic_stages() {
         assert_eq!(overflow, 0);
         assert_eq!(cell_sets(&gcount, m, &gslots), cell_sets(&counts, m, &slots), "slots up to order");
         let cb = pl.collide.bind(&ctx.device, b, 0, 0);
-        run(ctx, |pass| pl.collide.encode(pass, &cb, b));
+        run(ctx, |pass| pl.collide.encode(pass, &cb, b, false));
         let (mut opos, mut out) = (vec![Vec4::ZERO; N as usize], vec![Vec4::ZERO; N as usize]);
         cpu::collide::collide_slots(&u, &state.pos, &state.vel, &gcount, &gslots, &mut out);
         let dv: Vec<Vec4> = out.iter().zip(&state.vel).map(|(a, b)| *a - *b).collect();
@@ -195,10 +226,11 @@ fn multi_level_scan() {
     run(ctx, |pass| g.pipeline().scan.encode(pass, &sb));
     let mut want = vec![0; counts.len()];
     let total = cpu::scan::exclusive_scan(&counts, &mut want);
-    let got = b.starts.read(ctx).unwrap();
+    let got = absolute_starts(ctx, &b);
     let first_bad = got.iter().zip(&want).position(|(a, b)| a != b);
     assert!(first_bad.is_none(), "starts differ from element {first_bad:?}");
     assert_eq!(got[want.len()], 1, "the sentinel (one particle) is left alone");
+    assert_eq!(b.starts.read(ctx).unwrap()[1024], 0, "the bottom level stays block-local");
     assert_eq!(b.scan_levels[2].sums.read(ctx).unwrap(), vec![total]);
 }
 
@@ -214,6 +246,10 @@ fn whole_steps_agree_for_every_strategy_and_order() {
             c.step(&u, 10).unwrap();
             let mut g = gpu();
             g.load(&grid, &state).unwrap();
+            // Both collide variants (one thread per particle, three); the atomic grid has one.
+            let split = order == CellOrder::Morton;
+            g.set_collide_split(split);
+            assert_eq!(g.collide_split(), Some(split));
             g.step(&u, 10).unwrap();
             let (cs, gs) = (c.snapshot((10, 0.0)).unwrap(), g.snapshot((10, 0.0)).unwrap());
             let (a, b) = (cs.by_id(), gs.by_id());
@@ -237,6 +273,35 @@ fn whole_steps_agree_for_every_strategy_and_order() {
             assert_eq!(snap.particles, gs.particles);
             assert_eq!(snap.ids, gs.ids);
         }
+    }
+}
+
+#[test]
+fn new_uniforms_rehash_the_grid() {
+    // Shift the box by 1.5 cells after 5 steps: same grid size, other cells. A step that reused the
+    // hashes computed under the old uniforms would sort by the old cells and miss contacts.
+    let (p, state) = scene();
+    for strategy in [GridStrategy::Sort, GridStrategy::Atomic] {
+        let grid = GridConfig::new(&p, N, strategy, CellOrder::Linear, 8);
+        let u = SimUniforms::new(&p, &grid, Vec3::ZERO, N);
+        let shift = Vec3::splat(-1.5 * grid.cell_size);
+        let mut q = p;
+        q.world_min += shift;
+        q.world_max += shift;
+        assert_eq!(GridConfig::new(&q, N, strategy, CellOrder::Linear, 8), grid);
+        let u2 = SimUniforms::new(&q, &grid, Vec3::ZERO, N);
+        let mut c = CpuEngine::new();
+        c.load(&grid, &state).unwrap();
+        let mut g = gpu();
+        g.load(&grid, &state).unwrap();
+        for e in [&mut c as &mut dyn Engine, &mut g as &mut dyn Engine] {
+            e.step(&u, 5).unwrap();
+            e.step(&u2, 5).unwrap();
+        }
+        let (a, b) = (c.snapshot((0, 0.0)).unwrap().by_id(), g.snapshot((0, 0.0)).unwrap().by_id());
+        let moved = max_diff(&a.pos, &state.pos);
+        let d = max_diff(&a.pos, &b.pos);
+        assert!(d <= 1e-4 * moved.max(1e-3), "{strategy:?}: positions differ by {d} after the shift");
     }
 }
 

@@ -20,6 +20,7 @@ use crate::layout::SimUniforms;
 pub const SCAN_BLOCK: u64 = 1024;
 
 /// One level of the multi-level scan: the block totals of the level below, and their scan.
+/// `scan_levels[0].scanned` holds the block offsets that the consumers of the bottom level add.
 pub struct ScanLevel {
     /// Block totals written by the level below.
     pub sums: GpuVec<u32>,
@@ -77,7 +78,9 @@ impl SimBuffers {
         let mut scan_levels = Vec::new();
         let mut len = cells.div_ceil(SCAN_BLOCK);
         loop {
-            scan_levels.push(ScanLevel { sums: GpuVec::new(ctx, "scan sums", len)?, scanned: GpuVec::new(ctx, "scan sums scanned", len)? });
+            // One extra scanned element (0, never written) serves the starts' sentinel.
+            scan_levels
+                .push(ScanLevel { sums: GpuVec::new(ctx, "scan sums", len)?, scanned: GpuVec::new(ctx, "scan sums scanned", len + 1)? });
             if len <= 1 {
                 break;
             }

@@ -45,6 +45,11 @@ pub struct GpuEngine {
     seq: u64,
     /// The last step submission; the next one waits for it, so at most two are queued.
     in_flight: Option<wgpu::SubmissionIndex>,
+    /// Whether hashes, ranks and counts are those of the current positions and uniforms (the
+    /// sorted grid's collide computes them for the next step).
+    hashed: bool,
+    /// Uniforms last written.
+    uniforms: Option<SimUniforms>,
 }
 
 impl GpuEngine {
@@ -58,7 +63,17 @@ impl GpuEngine {
         let pipeline = StepPipeline::new(&ctx.device);
         ctx.take_error()?;
         let rb = || Readback { buffer: None, state: Arc::new(Mutex::new(MapState::Free)), tag: (0, 0.0), n: 0, seq: 0 };
-        Ok(Self { ctx, pipeline, bufs: None, state: State::default(), readback: [rb(), rb()], seq: 0, in_flight: None })
+        Ok(Self {
+            ctx,
+            pipeline,
+            bufs: None,
+            state: State::default(),
+            readback: [rb(), rb()],
+            seq: 0,
+            in_flight: None,
+            hashed: false,
+            uniforms: None,
+        })
     }
 
     /// The device context.
@@ -76,6 +91,20 @@ impl GpuEngine {
         &self.pipeline
     }
 
+    /// Chooses the collide variant: three threads per particle (`true`) or one. The default
+    /// depends on the count ([`crate::stages::collide::SPLIT_MAX_PARTICLES`]);
+    /// `PARTICLE_SIM_COLLIDE_SPLIT=0|1` overrides it.
+    pub fn set_collide_split(&mut self, split: bool) {
+        if let Some((_, g)) = self.bufs.as_mut() {
+            g.split = split;
+        }
+    }
+
+    /// Whether collide runs three threads per particle.
+    pub fn collide_split(&self) -> Option<bool> {
+        self.bufs.as_ref().map(|(_, g)| g.split)
+    }
+
     /// Current ping-pong state.
     pub fn state(&self) -> State {
         self.state
@@ -85,10 +114,14 @@ impl GpuEngine {
         self.bufs.as_ref().ok_or_else(|| SimError::State("engine not loaded".into()))
     }
 
-    /// Writes the uniforms the next steps use.
-    pub fn write_uniforms(&self, u: &SimUniforms) -> Result<(), SimError> {
+    /// Writes the uniforms the next steps use (new uniforms invalidate the precomputed hashes).
+    pub fn write_uniforms(&mut self, u: &SimUniforms) -> Result<(), SimError> {
         let (b, _) = self.loaded()?;
-        self.ctx.queue.write_buffer(&b.uniforms, 0, bytemuck::bytes_of(u));
+        if self.uniforms.as_ref() != Some(u) {
+            self.ctx.queue.write_buffer(&b.uniforms, 0, bytemuck::bytes_of(u));
+            self.uniforms = Some(*u);
+            self.hashed = false;
+        }
         Ok(())
     }
 
@@ -114,7 +147,8 @@ impl GpuEngine {
             let (b, g) = self.loaded()?;
             let mut enc = self.ctx.device.create_command_encoder(&Default::default());
             // Unused stages keep zero stamps: clear by resolving a fresh set each time.
-            let s = self.pipeline.encode_profiled_step(&mut enc, g, b, self.state, &qs);
+            let s = self.pipeline.encode_profiled_step(&mut enc, g, b, self.state, self.hashed, &qs);
+            self.hashed = true;
             enc.resolve_query_set(&qs, 0..count, &resolve, 0);
             self.ctx.queue.submit([enc.finish()]);
             self.state = s;
@@ -190,10 +224,17 @@ impl Engine for GpuEngine {
         b.vel[0].write(&self.ctx, 0, &particles.vel);
         let ids: Vec<u32> = (0..n as u32).collect();
         b.ids[0].write(&self.ctx, 0, &ids);
-        let g = self.pipeline.bind(&self.ctx.device, &b);
+        let mut g = self.pipeline.bind(&self.ctx.device, &b);
+        match std::env::var("PARTICLE_SIM_COLLIDE_SPLIT").as_deref() {
+            Ok("0") => g.split = false,
+            Ok("1") => g.split = true,
+            _ => {}
+        }
         self.ctx.take_error()?;
         self.bufs = Some((b, g));
         self.state = State::default();
+        self.hashed = false;
+        self.uniforms = None;
         for r in &mut self.readback {
             *r.state.lock().map_err(|_| SimError::Gpu("poisoned".into()))? = MapState::Free;
             r.buffer = None;
@@ -208,6 +249,7 @@ impl Engine for GpuEngine {
         }
         b.pos[self.state.pos].write(&self.ctx, start as u64, &particles.pos);
         b.vel[self.state.vel].write(&self.ctx, start as u64, &particles.vel);
+        self.hashed = false;
         Ok(())
     }
 
@@ -218,7 +260,8 @@ impl Engine for GpuEngine {
             let chunk = left.min(STEPS_PER_SUBMIT);
             let (b, g) = self.loaded()?;
             let mut enc = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("steps") });
-            let s = self.pipeline.encode_steps(&mut enc, g, b, self.state, chunk);
+            let s = self.pipeline.encode_steps(&mut enc, g, b, self.state, chunk, self.hashed);
+            self.hashed = true;
             if let Some(prev) = self.in_flight.take() {
                 self.ctx
                     .device

@@ -7,7 +7,7 @@ use crate::gpu::buffers::SimBuffers;
 use crate::gpu::shaders;
 use crate::grid::GridStrategy;
 
-/// The hash stage: `hash_count` (sort) or `clear_cells` + `hash_slots` (atomic).
+/// The hash stage: `clear_cells`, then `hash_count` (sort) or `hash_slots` (atomic).
 pub struct Hash {
     clear: wgpu::ComputePipeline,
     count: wgpu::ComputePipeline,
@@ -69,15 +69,13 @@ impl Hash {
         HashBindings { clear, build }
     }
 
-    /// Records the build (atomic grid: clear first; the counting sort's counters are zeroed by
-    /// the previous step's reorder).
+    /// Records clear + build. (The counting sort runs this only when the counts collide made
+    /// for the next step are stale: after a load, a write or new uniforms.)
     pub fn encode(&self, pass: &mut wgpu::ComputePass, bg: &HashBindings, b: &SimBuffers) {
-        if b.grid.strategy == GridStrategy::Atomic {
-            pass.set_pipeline(&self.clear);
-            pass.set_bind_group(0, &bg.clear, &[]);
-            let (x, y) = buffer::groups(b.grid.num_cells() as u64, 256);
-            pass.dispatch_workgroups(x, y, 1);
-        }
+        pass.set_pipeline(&self.clear);
+        pass.set_bind_group(0, &bg.clear, &[]);
+        let (x, y) = buffer::groups(b.grid.num_cells() as u64, 256);
+        pass.dispatch_workgroups(x, y, 1);
         pass.set_pipeline(match b.grid.strategy {
             GridStrategy::Sort => &self.count,
             GridStrategy::Atomic => &self.slots,

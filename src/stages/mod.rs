@@ -2,10 +2,11 @@
 The GPU step: one Rust wrapper per shader stage (same stem as its `.wgsl`), and
 [`StepPipeline`], which owns the compiled stages (no state) and records whole steps.
 
-One step of the counting sort: hash (count + rank), scan (cell starts), reorder (scatter into
-cell order; zeroes the used counters), collide (contacts, then the Euler step). One step of the
-atomic grid: hash (clear, then slots), collide. Integrate is fused into collide: the sample's
-order (integrate, hash, sort, reorder, collide) shifted by half a step, one dispatch fewer.
+One step of the counting sort: scan (cell starts, block-local), reorder (scatter into cell
+order; zeroes the used counters), collide (contacts, the Euler step, and the next step's count +
+rank). The hash stage itself runs only for the first step after the positions or the uniforms
+changed. One step of the atomic grid: hash (clear, then slots), collide. Integrate is fused into
+collide: the sample's order (integrate, hash, sort, reorder, collide) shifted by half a step.
 Many steps go into one compute pass; wgpu puts the barriers between dispatches.
 */
 
@@ -55,8 +56,10 @@ pub struct StepPipeline {
     pub collide: collide::Collide,
 }
 
-/// Bind groups of every stage for every state.
+/// Bind groups of every stage for every state, and the collide variant.
 pub struct StepBindings {
+    /// Three threads per particle in collide (sorted grid).
+    pub split: bool,
     hash: [hash::HashBindings; 2],
     scan: scan::ScanBindings,
     /// `[p][v][i]`.
@@ -96,6 +99,7 @@ impl StepPipeline {
             }
         }
         StepBindings {
+            split: b.n <= collide::SPLIT_MAX_PARTICLES,
             hash: [self.hash.bind(device, b, 0), self.hash.bind(device, b, 1)],
             scan: self.scan.bind(device, b),
             reorder,
@@ -103,26 +107,41 @@ impl StepPipeline {
         }
     }
 
-    fn stages<'a>(&'a self, g: &'a StepBindings, b: &'a SimBuffers, s: State) -> Vec<(&'static str, StageFn<'a>)> {
-        let mut out: Vec<(&'static str, StageFn<'a>)> = vec![("hash", Box::new(move |pass| self.hash.encode(pass, &g.hash[s.pos], b)))];
+    /// The dispatches of one step. The counting sort hashes in collide for the next step, so its
+    /// hash stage runs only when `hashed` is false (after a load, a write or new uniforms).
+    fn stages<'a>(&'a self, g: &'a StepBindings, b: &'a SimBuffers, s: State, hashed: bool) -> Vec<(&'static str, StageFn<'a>)> {
+        let mut out: Vec<(&'static str, StageFn<'a>)> = Vec::new();
+        if !hashed || b.grid.strategy == GridStrategy::Atomic {
+            out.push(("hash", Box::new(move |pass| self.hash.encode(pass, &g.hash[s.pos], b))));
+        }
         if b.grid.strategy == GridStrategy::Sort {
             out.push(("scan", Box::new(move |pass| self.scan.encode(pass, &g.scan))));
             let k = (s.pos * 2 + s.vel) * 2 + s.ids;
             out.push(("reorder", Box::new(move |pass| self.reorder.encode(pass, &g.reorder[k], b.n))));
         }
         let k = s.pos * 2 + s.vel;
-        out.push(("collide", Box::new(move |pass| self.collide.encode(pass, &g.collide[k], b))));
+        out.push(("collide", Box::new(move |pass| self.collide.encode(pass, &g.collide[k], b, g.split))));
         out
     }
 
-    /// Records `steps` steps from state `s` into one compute pass; returns the new state.
-    pub fn encode_steps(&self, enc: &mut wgpu::CommandEncoder, g: &StepBindings, b: &SimBuffers, mut s: State, steps: u32) -> State {
+    /// Records `steps` steps from state `s` into one compute pass; returns the new state. After
+    /// it, the next step's hash is done (`hashed` for the next call is true).
+    pub fn encode_steps(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        g: &StepBindings,
+        b: &SimBuffers,
+        mut s: State,
+        steps: u32,
+        mut hashed: bool,
+    ) -> State {
         let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("steps"), timestamp_writes: None });
         for _ in 0..steps {
-            for (_, f) in self.stages(g, b, s) {
+            for (_, f) in self.stages(g, b, s, hashed) {
                 f(&mut pass);
             }
             s = s.next(b.grid.strategy);
+            hashed = true;
         }
         s
     }
@@ -135,9 +154,10 @@ impl StepPipeline {
         g: &StepBindings,
         b: &SimBuffers,
         s: State,
+        hashed: bool,
         queries: &wgpu::QuerySet,
     ) -> State {
-        for (name, f) in self.stages(g, b, s) {
+        for (name, f) in self.stages(g, b, s, hashed) {
             let k = STAGE_NAMES.iter().position(|n| *n == name).unwrap_or(0) as u32;
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some(name),

@@ -19,6 +19,7 @@ impl Reorder {
         let mut entries = vec![(0, Bind::Uniform)];
         entries.extend((1..=6).map(|i| (i, Bind::Read)));
         entries.extend((7..=10).map(|i| (i, Bind::ReadWrite)));
+        entries.push((11, Bind::Read));
         let bgl = buffer::layout(device, "reorder", &entries);
         Self { pipeline: buffer::pipeline(device, &m, "reorder", &bgl), bgl }
     }
@@ -41,6 +42,7 @@ impl Reorder {
                 (8, b.vel[1 - v].bind()),
                 (9, b.ids[1 - i].bind()),
                 (10, b.counts.bind()),
+                (11, b.scan_levels[0].scanned.bind()),
             ],
         )
     }

@@ -1,6 +1,7 @@
 /*!
 Rust side of `shaders/scan.wgsl`: the multi-level exclusive scan of the cell counts into the
-cell starts.
+cell starts. The bottom level is left block-local: the start of cell `h` is
+`starts[h] + scan_levels[0].scanned[h / SCAN_BLOCK]`.
 */
 
 use crate::gpu::buffer::{self, Bind, GpuVec};
@@ -57,7 +58,13 @@ impl Scan {
             if level.sums.len <= 1 {
                 break;
             }
-            down.push((buffer::bind_group(device, "add_offsets", &self.add_bgl, &[(4, level.scanned.bind()), (5, dst.bind_len(n))]), n));
+            // The bottom level keeps block-local starts (its consumers add the offsets).
+            if !std::ptr::eq(dst, output) {
+                down.push((
+                    buffer::bind_group(device, "add_offsets", &self.add_bgl, &[(4, level.scanned.bind()), (5, dst.bind_len(n))]),
+                    n,
+                ));
+            }
             src = &level.sums;
             dst = &level.scanned;
         }

@@ -1,0 +1,15 @@
+#!/usr/bin/env python3
+"""Prints a table of `particle_sim bench --json` files (the sweep's results)."""
+import json
+import sys
+
+for path in sys.argv[1:]:
+    d = json.load(open(path))
+    print(f"== {path}")
+    for r in d["results"]:
+        st = " ".join(f"{n}={t * 1000:.1f}us" for n, t in (r["stage_ms"] or []) if t > 0)
+        split = {True: "split", False: "1/p", None: "-"}[r.get("collide_split")]
+        print(f'{r["particles"]:>9} {r["strategy"]:>6} {r["order"]:>6} {split:>5} {r["steps_per_second"]:>9.0f} steps/s '
+              f'{r["particle_steps_per_second"] / 1e9:6.2f} Gp-steps/s {r["bytes_per_particle"]:5.0f} B/p | {st}')
+    for e in d["errors"]:
+        print("error:", e)
