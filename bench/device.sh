@@ -22,5 +22,9 @@ timeout 300 devbin/particle_sim bench --backend gpu --sweep --sweep-max "${1:-16
 echo "sweep exit $?"
 PARTICLE_SIM_COLLIDE_SPLIT=0 timeout 100 devbin/particle_sim bench --backend gpu --sweep --sweep-max 262144 --json > "$OUT/sweep_split0.json" 2>> "$OUT/sweep.log"
 PARTICLE_SIM_COLLIDE_SPLIT=1 timeout 100 devbin/particle_sim bench --backend gpu --sweep --sweep-max 1048576 --json > "$OUT/sweep_split1.json" 2>> "$OUT/sweep.log"
+# The naive first version (commit d9d0e93) on the same card, when carried, as the baseline.
+if [ -x devbin/particle_sim_baseline ]; then
+  timeout 120 devbin/particle_sim_baseline bench --backend gpu --sweep --sweep-max 4194304 --json > "$OUT/sweep_baseline.json" 2>> "$OUT/sweep.log"
+fi
 python3 bench/summary.py "$OUT"/sweep*.json
 
