@@ -65,7 +65,7 @@ def spin(ex, seconds, every=None):
 
 def node_run(points, rate, qos, seconds, domain, slow=0.0, extra=(), leave_after=None):
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), RUST_LOG="warn")
-    args = [str(BIN), "run", "--backend", "auto", "--preset", "cuda-sample", "--particles", str(points),
+    args = [str(BIN), "run", "--backend", "cpu", "--preset", "cuda-sample", "--particles", str(points),
             "--publish-rate", str(rate), "--qos", qos, *extra]
     proc = subprocess.Popen(args, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     ctx = rclpy.Context()
@@ -97,7 +97,9 @@ def node_run(points, rate, qos, seconds, domain, slow=0.0, extra=(), leave_after
             time.sleep(1.0)
         node = rclpy.create_node("bench_after", context=ctx)
     proc.send_signal(signal.SIGINT)
-    proc.wait(timeout=10)
+    t_sig = time.monotonic()
+    proc.wait(timeout=20)
+    exit_s = time.monotonic() - t_sig
     ex.shutdown()
     node.destroy_node()
     rclpy.shutdown(context=ctx)
@@ -113,7 +115,7 @@ def node_run(points, rate, qos, seconds, domain, slow=0.0, extra=(), leave_after
         "node_publish_hz": round(pub_rate, 1), "loss": round(max(0.0, 1 - got / sent), 3) if sent else None,
         "steps_per_second": round(s1.steps_per_second, 1) if s1 else None, "backend": s1.backend if s1 else None,
         "rss_mb_first_last_max": [round(m, 1) for m in (mem[1], mem[-1], max(mem))] if len(mem) > 2 else mem,
-        "slow_subscriber_s": slow, "startup_s": round(warm - t0, 1),
+        "slow_subscriber_s": slow, "startup_s": round(warm - t0, 1), "exit_s": round(exit_s, 2), "exit_code": proc.returncode,
     }
 
 

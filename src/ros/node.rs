@@ -263,9 +263,10 @@ pub fn run(args: RunArgs) -> Result<(), NodeError> {
         last_stats: None,
     };
     let result = lp.run(&term, args.duration);
-    drop(lp.cloud_tx);
+    let Loop { node, cloud_tx, .. } = lp;
+    drop(cloud_tx);
     let _ = publisher.join();
-    lp.node.stop_spinner();
+    drop(node); // stops the spinner (once; a second stop request would find it gone)
     info!("{fq}: shut down");
     result
 }
@@ -334,7 +335,7 @@ impl Loop {
         let start = Instant::now();
         // Pacing reference: simulated time `ref_sim` at wall time `ref_wall`.
         let (mut ref_wall, mut ref_sim) = (Instant::now(), self.sim.sim_time());
-        let mut chunk: u64 = 1;
+        let mut chunk: u64 = 1; // steps per loop turn, from the measured rate
         let mut next_pub = Instant::now();
         let mut next_stats = Instant::now() + Duration::from_secs_f64(1.0 / STATS_RATE);
         let (mut window_start, mut window_steps, mut window_sim, mut window_pub) =
@@ -359,20 +360,10 @@ impl Loop {
             }
             if due > 0 {
                 let n = due.min(chunk).min(u32::MAX as u64);
-                let t0 = Instant::now();
                 if let Err(e) = self.sim.step(n as u32) {
                     error!("step failed: {e}");
                     std::thread::sleep(Duration::from_millis(50));
                 }
-                // Keep one loop turn near 4 ms so inputs and publishing stay responsive.
-                let took = t0.elapsed().as_secs_f64();
-                chunk = if took < 0.002 {
-                    (chunk * 2).min(1 << 16)
-                } else if took > 0.008 {
-                    (chunk / 2).max(1)
-                } else {
-                    chunk
-                };
             }
             let now = Instant::now();
             if now >= next_pub {
@@ -399,6 +390,10 @@ impl Loop {
                 let rtf = (self.sim.sim_time() - window_sim) / secs;
                 let rate = (pubs - window_pub) as f64 / secs;
                 self.publish_stats(sps, rate, rtf);
+                // Steps per loop turn: about 4 ms of the measured step rate, so inputs, publishing
+                // and signals are served every few ms. (GPU steps are queued, not waited for, so
+                // the time of one `step` call does not measure them; the rate over a window does.)
+                chunk = ((sps * 0.004) as u64).clamp(1, 1 << 16);
                 (window_start, window_steps, window_sim, window_pub) = (Instant::now(), self.sim.step_count(), self.sim.sim_time(), pubs);
                 next_stats = now + Duration::from_secs_f64(1.0 / STATS_RATE);
             }
