@@ -174,10 +174,12 @@ def main():
     results, dom = [], 60
     # cuda-sample scene (dt 0.5): realtime factor 50 asks for 100 steps/s at 65,536 particles,
     # 2 for 4 steps/s at 1,048,576 (what this machine's CPUs sustain while publishing).
-    for points, rate, rtf in [(65_536, 60, 50), (1_048_576, 10, 2)]:
+    # The 1M scene keeps the sample's density in a larger box (as `bench --sweep` does).
+    big = ("--set", "world_min=-4,-4,-4", "--set", "world_max=4,4,4")
+    for points, rate, rtf, box in [(65_536, 60, 50, ()), (1_048_576, 10, 2, big)]:
         for qos in ["sensor", "reliable"]:
             dom += 1
-            r = node_run(points, rate, qos, a.seconds, dom, extra=("--realtime-factor", str(rtf)))
+            r = node_run(points, rate, qos, a.seconds, dom, extra=("--realtime-factor", str(rtf), *box))
             print(json.dumps(r), flush=True)
             results.append(r)
             dom += 1

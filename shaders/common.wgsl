@@ -134,3 +134,37 @@ fn integrate_body(p0: vec3<f32>, v0: vec3<f32>) -> Body {
     }
     return Body(p, v);
 }
+
+// Uniforms of the renderer (render.wgsl). Mirror: layout::RenderUniforms.
+struct RenderUniforms {
+    // World to clip space.
+    view_proj: mat4x4<f32>,
+    // Camera right axis in world space.
+    camera_right: vec3<f32>,
+    // Particle radius, m.
+    radius: f32,
+    // Camera up axis in world space.
+    camera_up: vec3<f32>,
+    // Speed mapped to the top of the colour map, m/s (0: fixed colour).
+    max_speed: f32,
+    // Camera position, m.
+    camera_pos: vec3<f32>,
+    // Number of particles.
+    num_particles: u32,
+    // Direction towards the light (unit).
+    light_dir: vec3<f32>,
+    // 0: fixed colour, 1: colour by speed.
+    color_mode: u32,
+    // Collider centre, m.
+    collider_center: vec3<f32>,
+    // Collider radius, m (0: not drawn).
+    collider_radius: f32,
+    // Lower corner of the box outline, m.
+    box_min: vec3<f32>,
+    // Padding.
+    _pad0: f32,
+    // Upper corner of the box outline, m.
+    box_max: vec3<f32>,
+    // Padding.
+    _pad1: f32,
+}

@@ -33,6 +33,8 @@ pub enum Command {
     Simulate(SimulateArgs),
     /// Measure steps per second.
     Bench(BenchArgs),
+    /// Run the simulation offline, then write a PNG (or one every K steps).
+    Render(RenderArgs),
     /// List the model parameters with units, ranges and preset values.
     Params,
 }
@@ -115,6 +117,87 @@ pub struct BenchArgs {
     pub sweep_max: u32,
 }
 
+/// Camera and image options (`render`, and the node's `image` topic).
+#[derive(Args, Debug, Clone)]
+pub struct CameraArgs {
+    /// Image width, pixels.
+    #[arg(long, default_value_t = 960)]
+    pub width: u32,
+    /// Image height, pixels.
+    #[arg(long, default_value_t = 540)]
+    pub height: u32,
+    /// Camera position x,y,z (default: above a corner of the box).
+    #[arg(long)]
+    pub eye: Option<String>,
+    /// Point looked at x,y,z (default: the box's centre).
+    #[arg(long)]
+    pub target: Option<String>,
+    /// Vertical field of view, degrees.
+    #[arg(long, default_value_t = 45.0)]
+    pub fov: f32,
+    /// Colour: by speed, or one fixed colour.
+    #[arg(long, default_value = "speed")]
+    pub color: String,
+}
+
+impl CameraArgs {
+    /// The camera for these parameters; errors name the option.
+    pub fn camera(&self, p: &SimParams) -> Result<(crate::render::Camera, bool), SimError> {
+        let mut cam = crate::render::Camera::default_for(p, self.width, self.height);
+        let vec3 = |name: &'static str, s: &str| -> Result<glam::Vec3, SimError> {
+            let v: Vec<f32> = s
+                .split(',')
+                .map(|t| t.trim().parse::<f32>())
+                .collect::<Result<_, _>>()
+                .map_err(|_| ParamError::Parse { name, text: s.into() })?;
+            match v.as_slice() {
+                [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok(glam::Vec3::new(*x, *y, *z)),
+                _ => Err(ParamError::Kind { name, expected: "three finite numbers x,y,z" }.into()),
+            }
+        };
+        if let Some(e) = &self.eye {
+            cam.eye = vec3("eye", e)?;
+        }
+        if let Some(t) = &self.target {
+            cam.target = vec3("target", t)?;
+        }
+        cam.fov_y_deg = self.fov;
+        let by_speed = match self.color.as_str() {
+            "speed" => true,
+            "fixed" => false,
+            other => return Err(ParamError::Config(format!("--color '{other}': expected speed or fixed")).into()),
+        };
+        cam.check(u32::MAX)?;
+        Ok((cam, by_speed))
+    }
+}
+
+/// `render`.
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    /// Scene.
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Camera and image.
+    #[command(flatten)]
+    pub camera: CameraArgs,
+    /// Start from a PLY file.
+    #[arg(long)]
+    pub load: Option<PathBuf>,
+    /// Steps to run before the (last) image.
+    #[arg(long, default_value_t = 0)]
+    pub steps: u64,
+    /// The image file.
+    #[arg(long, default_value = "particles.png")]
+    pub out: PathBuf,
+    /// Also write an image every K steps into --out-dir (frame_000000.png, ...).
+    #[arg(long)]
+    pub every: Option<u64>,
+    /// Folder of the numbered images.
+    #[arg(long, default_value = "frames")]
+    pub out_dir: PathBuf,
+}
+
 /// `run` (the ROS 2 node).
 #[derive(Args, Debug, Clone)]
 pub struct RunArgs {
@@ -145,6 +228,12 @@ pub struct RunArgs {
     /// Stop after this many seconds (0: run until Ctrl-C).
     #[arg(long, default_value_t = 0.0)]
     pub duration: f64,
+    /// Rate of the `image` and `camera_info` topics, Hz (0: off).
+    #[arg(long, default_value_t = 0.0)]
+    pub image_rate: f64,
+    /// Camera and image of the `image` topic.
+    #[command(flatten)]
+    pub camera: CameraArgs,
 }
 
 /// A validated scene: parameters, count, backend and grid options.

@@ -91,6 +91,9 @@ pub trait Engine: Send {
     fn poll_snapshot(&mut self) -> Result<Option<Snapshot>, SimError>;
     /// Copies the current state out, waiting for it.
     fn snapshot(&mut self, tag: (u64, f64)) -> Result<Snapshot, SimError>;
+    /// Renders the current state (the GPU engine straight from its buffers; the CPU engine
+    /// uploads the particles to a GPU first, so it needs an adapter too).
+    fn render(&mut self, cam: &crate::render::Camera, view: &crate::render::SceneView) -> Result<crate::render::Frame, SimError>;
     /// Waits until all submitted work is done (benchmarks).
     fn sync(&mut self) -> Result<(), SimError> {
         Ok(())

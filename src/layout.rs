@@ -6,7 +6,7 @@ the GPU is `array<vec4<f32>>` for positions and velocities (`w` unused, 0), i.e.
 */
 
 use bytemuck::{Pod, Zeroable};
-use glam::{UVec3, Vec3};
+use glam::{Mat4, UVec3, Vec3};
 
 use crate::grid::{CellOrder, GridConfig};
 use crate::params::SimParams;
@@ -92,4 +92,40 @@ impl SimUniforms {
             _pad: 0,
         }
     }
+}
+
+/// Uniforms of the renderer (`RenderUniforms` in `common.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct RenderUniforms {
+    /// World to clip space.
+    pub view_proj: Mat4,
+    /// Camera right axis in world space.
+    pub camera_right: Vec3,
+    /// Particle radius, m.
+    pub radius: f32,
+    /// Camera up axis in world space.
+    pub camera_up: Vec3,
+    /// Speed mapped to the top of the colour map, m/s (0: fixed colour).
+    pub max_speed: f32,
+    /// Camera position, m.
+    pub camera_pos: Vec3,
+    /// Number of particles.
+    pub num_particles: u32,
+    /// Direction towards the light (unit).
+    pub light_dir: Vec3,
+    /// 0: fixed colour, 1: colour by speed.
+    pub color_mode: u32,
+    /// Collider centre, m.
+    pub collider_center: Vec3,
+    /// Collider radius, m (0: not drawn).
+    pub collider_radius: f32,
+    /// Lower corner of the box outline, m.
+    pub box_min: Vec3,
+    /// Padding.
+    pub _pad0: f32,
+    /// Upper corner of the box outline, m.
+    pub box_max: Vec3,
+    /// Padding.
+    pub _pad1: f32,
 }

@@ -18,6 +18,7 @@ compute shaders with a CPU reference, published as a ROS 2 node.
 - [`sim`]: [`sim::Simulation`], the single entry point for the CLI and the node.
 - [`ply`], [`stats`]: state files and summary statistics.
 - [`pointcloud`]: particles → PointCloud2 bytes (pure; no DDS).
+- [`render`]: offscreen sphere-impostor images of the particles (`shaders/render.wgsl`).
 - [`ros`]: the ROS 2 node. The only module that knows ros2-client and wire types.
 - [`cli`], [`mod@bench`]: command-line front end and the benchmark driver.
 
@@ -44,6 +45,7 @@ pub mod layout;
 pub mod params;
 pub mod ply;
 pub mod pointcloud;
+pub mod render;
 pub mod ros;
 pub mod scene;
 pub mod sim;

@@ -33,6 +33,7 @@ fn run() -> Result<ExitCode> {
     match cli.command {
         Some(Command::Simulate(a)) => simulate(a),
         Some(Command::Bench(a)) => bench_cmd(a),
+        Some(Command::Render(a)) => render_cmd(a),
         Some(Command::Params) => {
             print!("{}", particle_sim::cli::params_table());
             Ok(ExitCode::SUCCESS)
@@ -154,4 +155,54 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode> {
         }
     }
     Ok(if results.iter().any(|r| r.is_err()) { ExitCode::from(1) } else { ExitCode::SUCCESS })
+}
+
+fn render_cmd(a: particle_sim::cli::RenderArgs) -> Result<ExitCode> {
+    let scene = a.scene.resolve()?;
+    let loaded = a.load.as_ref().map(|p| particle_sim::ply::load(p)).transpose()?;
+    let n = loaded.as_ref().map(|s| s.len() as u32).unwrap_or(scene.particles);
+    let (cam, by_speed) = a.camera.camera(&scene.params)?;
+    let mut sim = Simulation::new(open_engine(scene.backend)?, scene.params, n, scene.grid, scene.seed)?;
+    if let Some(state) = loaded {
+        sim.load(state)?;
+    }
+    if let Some(k) = a.every {
+        anyhow::ensure!(k > 0, "--every must be at least 1");
+        std::fs::create_dir_all(&a.out_dir).with_context(|| format!("{}", a.out_dir.display()))?;
+    }
+    let mut done = 0u64;
+    let mut frame = 0u64;
+    loop {
+        if let Some(k) = a.every {
+            if done.is_multiple_of(k) {
+                let path = a.out_dir.join(format!("frame_{frame:06}.png"));
+                sim.render(&cam, by_speed)?.save_png(&path)?;
+                frame += 1;
+            }
+        }
+        if done >= a.steps {
+            break;
+        }
+        let chunk = a.every.map(|k| k - done % k).unwrap_or(a.steps - done).min(a.steps - done);
+        sim.step(chunk as u32)?;
+        done += chunk;
+    }
+    // Frame cost: the steps finished first; the first frame builds the pipelines, so time the next.
+    sim.engine_mut().sync()?;
+    let img = sim.render(&cam, by_speed)?;
+    let t0 = std::time::Instant::now();
+    let frames = 5;
+    for _ in 0..frames {
+        sim.render(&cam, by_speed)?;
+    }
+    log::info!(
+        "{}x{} image of {} particles: {:.2} ms per frame (render + readback) on {}",
+        img.width,
+        img.height,
+        n,
+        t0.elapsed().as_secs_f64() * 1e3 / frames as f64,
+        sim.backend_name()
+    );
+    img.save_png(&a.out)?;
+    Ok(ExitCode::SUCCESS)
 }

@@ -230,6 +230,14 @@ impl Simulation {
         Ok(())
     }
 
+    /// Renders the current state; `color_by_speed` maps 0..[`crate::render::speed_scale`] to the
+    /// colour map.
+    pub fn render(&mut self, cam: &crate::render::Camera, color_by_speed: bool) -> Result<crate::render::Frame, SimError> {
+        let scale = color_by_speed.then(|| crate::render::speed_scale(&self.params));
+        let view = crate::render::SceneView::of(&self.params, scale);
+        self.engine.render(cam, &view)
+    }
+
     /// Copies the current state out, waiting for it.
     pub fn snapshot(&mut self) -> Result<Snapshot, SimError> {
         self.engine.snapshot((self.step, self.sim_time))

@@ -3,7 +3,7 @@
 use std::mem::{offset_of, size_of};
 
 use particle_sim::gpu::shaders::COMMON;
-use particle_sim::layout::SimUniforms;
+use particle_sim::layout::{RenderUniforms, SimUniforms};
 
 fn rust_offset(member: &str) -> usize {
     match member {
@@ -49,4 +49,37 @@ fn sim_uniforms_match_naga_layout() {
         assert_eq!(m.offset as usize, rust_offset(name), "offset of {name}");
     }
     assert_eq!(size_of::<SimUniforms>() % 16, 0, "uniform structs are 16-byte multiples");
+}
+
+#[test]
+fn render_uniforms_match_naga_layout() {
+    let module = naga::front::wgsl::parse_str(COMMON).expect("common.wgsl parses");
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).expect("layout");
+    let (_, ty) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some("RenderUniforms")).expect("RenderUniforms");
+    let naga::TypeInner::Struct { members, span } = &ty.inner else { panic!("not a struct") };
+    assert_eq!(*span as usize, size_of::<RenderUniforms>());
+    let rust = |m: &str| match m {
+        "view_proj" => offset_of!(RenderUniforms, view_proj),
+        "camera_right" => offset_of!(RenderUniforms, camera_right),
+        "radius" => offset_of!(RenderUniforms, radius),
+        "camera_up" => offset_of!(RenderUniforms, camera_up),
+        "max_speed" => offset_of!(RenderUniforms, max_speed),
+        "camera_pos" => offset_of!(RenderUniforms, camera_pos),
+        "num_particles" => offset_of!(RenderUniforms, num_particles),
+        "light_dir" => offset_of!(RenderUniforms, light_dir),
+        "color_mode" => offset_of!(RenderUniforms, color_mode),
+        "collider_center" => offset_of!(RenderUniforms, collider_center),
+        "collider_radius" => offset_of!(RenderUniforms, collider_radius),
+        "box_min" => offset_of!(RenderUniforms, box_min),
+        "_pad0" => offset_of!(RenderUniforms, _pad0),
+        "box_max" => offset_of!(RenderUniforms, box_max),
+        "_pad1" => offset_of!(RenderUniforms, _pad1),
+        other => panic!("WGSL member '{other}' of RenderUniforms has no Rust mirror"),
+    };
+    assert_eq!(members.len(), 15);
+    for m in members {
+        let name = m.name.as_deref().unwrap();
+        assert_eq!(m.offset as usize, rust(name), "offset of {name}");
+    }
 }

@@ -39,6 +39,8 @@ pub struct CpuEngine {
     slots: Vec<u32>,
     overflow: u32,
     pending: VecDeque<Snapshot>,
+    /// A GPU for rendering, opened on first use.
+    renderer: Option<(crate::gpu::context::GpuContext, crate::render::Renderer)>,
 }
 
 impl CpuEngine {
@@ -158,5 +160,16 @@ impl Engine for CpuEngine {
 
     fn snapshot(&mut self, tag: (u64, f64)) -> Result<Snapshot, SimError> {
         Ok(self.copy(tag))
+    }
+
+    fn render(&mut self, cam: &crate::render::Camera, view: &crate::render::SceneView) -> Result<crate::render::Frame, SimError> {
+        if self.renderer.is_none() {
+            let ctx = crate::gpu::context::GpuContext::new()?;
+            let r = crate::render::Renderer::new(&ctx.device);
+            self.renderer = Some((ctx, r));
+        }
+        let (ctx, r) = self.renderer.as_ref().ok_or_else(|| SimError::Gpu("no renderer".into()))?;
+        let up = crate::render::Uploaded::new(ctx, &Particles { pos: self.pos.clone(), vel: self.vel.clone() });
+        r.render(ctx, &up.pos, &up.vel, self.pos.len() as u32, cam, view)
     }
 }

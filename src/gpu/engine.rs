@@ -50,6 +50,8 @@ pub struct GpuEngine {
     hashed: bool,
     /// Uniforms last written.
     uniforms: Option<SimUniforms>,
+    /// The renderer, made on first use.
+    renderer: Option<crate::render::Renderer>,
 }
 
 impl GpuEngine {
@@ -73,6 +75,7 @@ impl GpuEngine {
             in_flight: None,
             hashed: false,
             uniforms: None,
+            renderer: None,
         })
     }
 
@@ -330,6 +333,17 @@ impl Engine for GpuEngine {
         let snap = self.decode(&bytes, r.n, r.tag);
         *r.state.lock().map_err(|_| SimError::Gpu("poisoned".into()))? = MapState::Free;
         Ok(Some(snap))
+    }
+
+    fn render(&mut self, cam: &crate::render::Camera, view: &crate::render::SceneView) -> Result<crate::render::Frame, SimError> {
+        if self.renderer.is_none() {
+            self.renderer = Some(crate::render::Renderer::new(&self.ctx.device));
+        }
+        let (b, _) = self.loaded()?;
+        let r = self.renderer.as_ref().ok_or_else(|| SimError::Gpu("no renderer".into()))?;
+        let f = r.render(&self.ctx, &b.pos[self.state.pos].buffer, &b.vel[self.state.vel].buffer, b.n, cam, view)?;
+        self.ctx.take_error()?;
+        Ok(f)
     }
 
     fn sync(&mut self) -> Result<(), SimError> {

@@ -14,9 +14,17 @@ pub const STAGES: &[(&str, &str)] = &[
     ("collide", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/collide.wgsl"))),
 ];
 
+/// The render shader (its Rust side is `src/render.rs`).
+pub const RENDER: (&str, &str) = ("render", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/render.wgsl")));
+
 /// Full source of a stage: common prelude + stage file.
 pub fn source(stem: &str) -> String {
-    let body = STAGES.iter().find(|(s, _)| *s == stem).map(|(_, b)| *b).unwrap_or_else(|| panic!("no shader stage '{stem}'"));
+    let body = STAGES
+        .iter()
+        .chain(std::iter::once(&RENDER))
+        .find(|(s, _)| *s == stem)
+        .map(|(_, b)| *b)
+        .unwrap_or_else(|| panic!("no shader stage '{stem}'"));
     format!("{COMMON}\n{body}")
 }
 

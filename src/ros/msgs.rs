@@ -70,6 +70,68 @@ pub struct PointCloud2 {
     pub is_dense: bool,
 }
 
+/// sensor_msgs/Image.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Image {
+    /// Header.
+    pub header: Header,
+    /// Rows.
+    pub height: u32,
+    /// Columns.
+    pub width: u32,
+    /// Pixel encoding (`rgb8`).
+    pub encoding: String,
+    /// Byte order.
+    pub is_bigendian: u8,
+    /// Bytes per row.
+    pub step: u32,
+    /// Pixels.
+    #[serde(with = "serde_bytes")]
+    pub data: Vec<u8>,
+}
+
+/// sensor_msgs/RegionOfInterest.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RegionOfInterest {
+    /// x offset.
+    pub x_offset: u32,
+    /// y offset.
+    pub y_offset: u32,
+    /// Height.
+    pub height: u32,
+    /// Width.
+    pub width: u32,
+    /// Rectify.
+    pub do_rectify: bool,
+}
+
+/// sensor_msgs/CameraInfo.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CameraInfo {
+    /// Header.
+    pub header: Header,
+    /// Rows.
+    pub height: u32,
+    /// Columns.
+    pub width: u32,
+    /// Distortion model.
+    pub distortion_model: String,
+    /// Distortion coefficients.
+    pub d: Vec<f64>,
+    /// Intrinsic matrix, row major.
+    pub k: [f64; 9],
+    /// Rectification.
+    pub r: [f64; 9],
+    /// Projection, row major.
+    pub p: [f64; 12],
+    /// Binning x.
+    pub binning_x: u32,
+    /// Binning y.
+    pub binning_y: u32,
+    /// Region of interest.
+    pub roi: RegionOfInterest,
+}
+
 /// geometry_msgs/Point.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Point {
@@ -186,6 +248,8 @@ pub struct SimParams {
 }
 
 impl Message for PointCloud2 {}
+impl Message for Image {}
+impl Message for CameraInfo {}
 impl Message for Point {}
 impl Message for Pose {}
 impl Message for Float32 {}
@@ -201,6 +265,8 @@ pub const MSG_PACKAGE: &str = "particle_sim_msgs";
 pub fn type_name(t: &str) -> MessageTypeName {
     let (pkg, name) = match t {
         "PointCloud2" => ("sensor_msgs", "PointCloud2"),
+        "Image" => ("sensor_msgs", "Image"),
+        "CameraInfo" => ("sensor_msgs", "CameraInfo"),
         "Point" => ("geometry_msgs", "Point"),
         "Vector3" => ("geometry_msgs", "Vector3"),
         "Pose" => ("geometry_msgs", "Pose"),

@@ -40,6 +40,7 @@ struct Settings {
     frame_id: String,
     fields: CloudFields,
     ball_radius: u32,
+    image_rate: f64,
 }
 
 struct Subs {
@@ -125,7 +126,13 @@ pub fn run(args: RunArgs) -> Result<(), NodeError> {
         },
         fields: args.fields.parse().map_err(|e| NodeError::Setting(format!("fields: {e}")))?,
         ball_radius: 10,
+        image_rate: match ParamUpdate::try_from((rp::IMAGE_RATE, &ros2_client::ParameterValue::Double(args.image_rate))) {
+            Ok(ParamUpdate::ImageRate(r)) => r,
+            Ok(_) => 0.0,
+            Err(e) => return Err(NodeError::Setting(e)),
+        },
     };
+    let (camera, color_by_speed) = args.camera.camera(&scene.params)?;
 
     // Termination flag first, so a signal during set-up is not lost.
     let term = Arc::new(AtomicBool::new(false));
@@ -158,7 +165,8 @@ pub fn run(args: RunArgs) -> Result<(), NodeError> {
         .declare_parameter(rp::QOS, V::String(args.qos.clone()))
         .declare_parameter(rp::FRAME_ID, V::String(settings.frame_id.clone()))
         .declare_parameter(rp::FIELDS, V::String(settings.fields.to_string()))
-        .declare_parameter(rp::BALL_RADIUS, V::Integer(settings.ball_radius as i64));
+        .declare_parameter(rp::BALL_RADIUS, V::Integer(settings.ball_radius as i64))
+        .declare_parameter(rp::IMAGE_RATE, V::Double(settings.image_rate));
     let acc_v = accepted.clone();
     let acc_s = accepted.clone();
     let qos_at_start = args.qos.clone();
@@ -196,6 +204,10 @@ pub fn run(args: RunArgs) -> Result<(), NodeError> {
     let cloud_pub: Publisher<msgs::PointCloud2> = node.create_publisher(&cloud_topic, Some(cloud_qos.clone())).map_err(ros_err)?;
     let stats_topic = node.create_topic(&name(&args.namespace, "", "stats")?, type_name("SimStats"), &reliable).map_err(ros_err)?;
     let stats_pub: Publisher<msgs::SimStats> = node.create_publisher(&stats_topic, Some(reliable.clone())).map_err(ros_err)?;
+    let image_topic = node.create_topic(&name(&args.namespace, "", "image")?, type_name("Image"), &cloud_qos).map_err(ros_err)?;
+    let image_pub: Publisher<msgs::Image> = node.create_publisher(&image_topic, Some(cloud_qos.clone())).map_err(ros_err)?;
+    let info_topic = node.create_topic(&name(&args.namespace, "", "camera_info")?, type_name("CameraInfo"), &cloud_qos).map_err(ros_err)?;
+    let info_pub: Publisher<msgs::CameraInfo> = node.create_publisher(&info_topic, Some(cloud_qos.clone())).map_err(ros_err)?;
     let mut scalars = Vec::new();
     let mut vectors = Vec::new();
     for spec in PARAMS {
@@ -257,6 +269,7 @@ pub fn run(args: RunArgs) -> Result<(), NodeError> {
         param_rx,
         cloud_tx,
         stats_pub,
+        image: ImageOut { publisher: image_pub, info: info_pub, camera, color_by_speed },
         published,
         pending: VecDeque::new(),
         last_pose: None,
@@ -265,7 +278,17 @@ pub fn run(args: RunArgs) -> Result<(), NodeError> {
     let result = lp.run(&term, args.duration);
     let Loop { node, cloud_tx, .. } = lp;
     drop(cloud_tx);
-    let _ = publisher.join();
+    // A write of a large cloud can take long; wait for it at most 1 s, then leave it (the process
+    // ends with the thread).
+    let t0 = Instant::now();
+    while !publisher.is_finished() && t0.elapsed() < Duration::from_secs(1) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    if publisher.is_finished() {
+        let _ = publisher.join();
+    } else {
+        warn!("cloud publisher still writing at exit; not waiting for it");
+    }
     drop(node); // stops the spinner (once; a second stop request would find it gone)
     info!("{fq}: shut down");
     result
@@ -303,6 +326,37 @@ fn publish_clouds(rx: Receiver<CloudJob>, publisher: Publisher<msgs::PointCloud2
     }
 }
 
+/// The camera topics.
+struct ImageOut {
+    publisher: Publisher<msgs::Image>,
+    info: Publisher<msgs::CameraInfo>,
+    camera: crate::render::Camera,
+    color_by_speed: bool,
+}
+
+impl ImageOut {
+    /// Frame of the image (an optical frame: x right, y down, z forward).
+    const FRAME: &'static str = "particle_sim_camera";
+
+    fn camera_info(&self, stamp: msgs::Time) -> msgs::CameraInfo {
+        let c = &self.camera;
+        let (fx, fy, cx, cy) = c.intrinsics();
+        msgs::CameraInfo {
+            header: msgs::Header { stamp, frame_id: Self::FRAME.into() },
+            height: c.height,
+            width: c.width,
+            distortion_model: "plumb_bob".into(),
+            d: vec![0.0; 5],
+            k: [fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0],
+            r: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+            p: [fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0],
+            binning_x: 0,
+            binning_y: 0,
+            roi: msgs::RegionOfInterest::default(),
+        }
+    }
+}
+
 struct PoseState {
     center: Vec3,
     sim_time: f64,
@@ -318,6 +372,7 @@ struct Loop {
     param_rx: Receiver<ParamUpdate>,
     cloud_tx: SyncSender<CloudJob>,
     stats_pub: Publisher<msgs::SimStats>,
+    image: ImageOut,
     published: Arc<std::sync::atomic::AtomicU64>,
     /// (step, wall-clock time) of requested snapshots.
     pending: VecDeque<(u64, SystemTime)>,
@@ -338,6 +393,7 @@ impl Loop {
         let mut chunk: u64 = 1; // steps per loop turn, from the measured rate
         let mut next_pub = Instant::now();
         let mut next_stats = Instant::now() + Duration::from_secs_f64(1.0 / STATS_RATE);
+        let mut next_image = Instant::now();
         let (mut window_start, mut window_steps, mut window_sim, mut window_pub) =
             (Instant::now(), self.sim.step_count(), self.sim.sim_time(), 0u64);
         let mut last_rtf = self.settings.realtime_factor;
@@ -377,6 +433,11 @@ impl Loop {
                 if next_pub < now {
                     next_pub = now + period;
                 }
+            }
+            if self.settings.image_rate > 0.0 && now >= next_image {
+                self.publish_image();
+                let period = Duration::from_secs_f64(1.0 / self.settings.image_rate);
+                next_image = (next_image + period).max(now);
             }
             match self.sim.poll_snapshot() {
                 Ok(Some(s)) => self.on_snapshot(s),
@@ -435,6 +496,33 @@ impl Loop {
         match self.cloud_tx.try_send(job) {
             Ok(()) | Err(TrySendError::Full(_)) => {}
             Err(TrySendError::Disconnected(_)) => error!("cloud publisher stopped"),
+        }
+    }
+
+    /// Renders from the GPU state and publishes `image` + `camera_info` with the same stamp.
+    fn publish_image(&mut self) {
+        let stamp = msgs::Time::from_system(SystemTime::now());
+        match self.sim.render(&self.image.camera, self.image.color_by_speed) {
+            Ok(f) => {
+                let msg = msgs::Image {
+                    header: msgs::Header { stamp, frame_id: ImageOut::FRAME.into() },
+                    height: f.height,
+                    width: f.width,
+                    encoding: "rgb8".into(),
+                    is_bigendian: 0,
+                    step: 3 * f.width,
+                    data: f.rgb,
+                };
+                if let Err(e) = self.image.publisher.publish(msg) {
+                    log::debug!("image not written: {e:?}");
+                }
+                let _ = self.image.info.publish(self.image.camera_info(stamp));
+            }
+            Err(e) => {
+                self.warn(format!("image not rendered ({e}); image_rate set to 0"));
+                self.settings.image_rate = 0.0;
+                let _ = self.node.set_parameter(rp::IMAGE_RATE, ros2_client::ParameterValue::Double(0.0));
+            }
         }
     }
 
@@ -551,6 +639,7 @@ impl Loop {
             ParamUpdate::FrameId(f) => self.settings.frame_id = f,
             ParamUpdate::Fields(f) => self.settings.fields = f,
             ParamUpdate::BallRadius(b) => self.settings.ball_radius = b,
+            ParamUpdate::ImageRate(r) => self.settings.image_rate = r,
         }
     }
 

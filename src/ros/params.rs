@@ -22,6 +22,8 @@ pub const QOS: &str = "qos";
 pub const FRAME_ID: &str = "frame_id";
 /// Node setting: optional cloud fields.
 pub const FIELDS: &str = "fields";
+/// Node setting: rate of the `image` and `camera_info` topics, Hz (0: off).
+pub const IMAGE_RATE: &str = "image_rate";
 /// Node setting: ball radius of `drop_ball`, particles.
 pub const BALL_RADIUS: &str = "ball_radius";
 
@@ -65,6 +67,8 @@ pub enum ParamUpdate {
     Fields(CloudFields),
     /// Ball radius, particles.
     BallRadius(u32),
+    /// Image rate, Hz (0: off).
+    ImageRate(f64),
 }
 
 fn positive(name: &str, v: &RosValue, max: f64) -> Result<f64, String> {
@@ -121,6 +125,11 @@ impl TryFrom<(&str, &RosValue)> for ParamUpdate {
                 RosValue::Integer(i) if (1..=MAX_BALL_RADIUS as i64).contains(i) => Ok(Self::BallRadius(*i as u32)),
                 RosValue::Integer(i) => Err(format!("ball_radius: {i} is out of range [1, {MAX_BALL_RADIUS}]")),
                 _ => Err("ball_radius: expected an integer".into()),
+            },
+            IMAGE_RATE => match value {
+                RosValue::Double(x) if x.is_finite() && (0.0..=MAX_PUBLISH_RATE).contains(x) => Ok(Self::ImageRate(*x)),
+                RosValue::Double(x) => Err(format!("image_rate: {x} is out of range [0, {MAX_PUBLISH_RATE}] (0: off)")),
+                _ => Err("image_rate: expected a double".into()),
             },
             QOS => Err("qos is fixed when the node starts (use --qos)".into()),
             other => Err(format!("unknown parameter '{other}'")),

@@ -294,3 +294,28 @@ def test_ros_domain_id_is_honoured(domain, start_node):
             other.listen()
     finally:
         other.close()
+
+
+def test_image_and_camera_info(ros, start_node):
+    from sensor_msgs.msg import Image, CameraInfo
+    images, infos = [], []
+    ros.node.create_subscription(Image, "/image", lambda m: images.append(m), __import__("rclpy").qos.qos_profile_sensor_data)
+    ros.node.create_subscription(CameraInfo, "/camera_info", lambda m: infos.append(m), __import__("rclpy").qos.qos_profile_sensor_data)
+    start_node("--backend", "gpu", "--particles", "2048", "--image-rate", "2", "--width", "160", "--height", "120", "--publish-rate", "5")
+    ros.listen()
+    ros.spin_until(lambda: len(images) >= 2 and infos, 30, "images and camera_info")
+    m, c = images[-1], infos[-1]
+    assert (m.width, m.height, m.encoding, m.step, m.is_bigendian) == (160, 120, "rgb8", 480, 0)
+    assert len(m.data) == 160 * 120 * 3
+    px = np.frombuffer(bytes(m.data), dtype=np.uint8).reshape(120, 160, 3)
+    bg = np.array([0.08, 0.09, 0.11]) * 255
+    lit = (np.abs(px.astype(float) - bg).max(axis=2) > 10).mean()
+    assert 0.005 < lit < 0.6, f"lit fraction {lit}"
+    assert (c.width, c.height, c.distortion_model) == (160, 120, "plumb_bob")
+    fx, cx, fy, cy = c.k[0], c.k[2], c.k[4], c.k[5]
+    assert fx == pytest.approx(fy) and (cx, cy) == (80.0, 60.0)
+    assert fx == pytest.approx(60.0 / math.tan(math.radians(45.0) / 2), rel=1e-6)
+    assert c.header.frame_id == m.header.frame_id == "particle_sim_camera"
+    # Off by parameter, on again; a bad rate is refused.
+    assert set_param(ros, "image_rate", 0.0).successful
+    assert not set_param(ros, "image_rate", -1.0).successful

@@ -1,0 +1,411 @@
+/*!
+Offscreen rendering of the particles (and the collider and the box outline) with wgpu: no window,
+so it works on servers, on lavapipe and on the lent GPUs. Particles are depth-correct sphere
+impostors (`shaders/render.wgsl`), coloured by speed or with a fixed colour, read straight from the
+GPU engine's buffers (no CPU round trip of the particles).
+*/
+
+use glam::{Mat4, Vec3};
+
+use crate::error::SimError;
+use crate::gpu::buffer::{self, Bind};
+use crate::gpu::context::GpuContext;
+use crate::layout::RenderUniforms;
+use crate::params::SimParams;
+
+/// Colour format of the image (RGBA8, read back as RGB8).
+const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// Background colour, 0..1 (the corners of an empty view).
+pub const BACKGROUND: [f64; 3] = [0.08, 0.09, 0.11];
+
+/// A pinhole camera.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// Position, m.
+    pub eye: Vec3,
+    /// Point looked at, m.
+    pub target: Vec3,
+    /// Up direction.
+    pub up: Vec3,
+    /// Vertical field of view, degrees.
+    pub fov_y_deg: f32,
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+}
+
+impl Camera {
+    /// A view of the whole box from above one corner, up against gravity.
+    pub fn default_for(p: &SimParams, width: u32, height: u32) -> Self {
+        let center = (p.world_min + p.world_max) * 0.5;
+        let ext = p.world_max - p.world_min;
+        let (a, sign) = crate::scene::up_axis(p);
+        let mut up = Vec3::ZERO;
+        up[a] = sign;
+        let mut dir = Vec3::ZERO;
+        dir[(a + 1) % 3] = 1.0;
+        dir[(a + 2) % 3] = -1.4;
+        dir[a] = 0.9 * sign;
+        let eye = center + dir.normalize() * ext.length() * 1.25;
+        Self { eye, target: center, up, fov_y_deg: 45.0, width, height }
+    }
+
+    /// Checks the sizes and the geometry.
+    pub fn check(&self, max_dim: u32) -> Result<(), SimError> {
+        for (what, v) in [("image width", self.width), ("image height", self.height)] {
+            if v == 0 || v > max_dim {
+                return Err(SimError::TooLarge {
+                    what,
+                    value: v as u64,
+                    limit: max_dim as u64,
+                    why: "must be 1..= the device's largest 2D texture".into(),
+                });
+            }
+        }
+        let f = self.target - self.eye;
+        if !self.eye.is_finite()
+            || !self.target.is_finite()
+            || f.length() < 1e-6
+            || f.normalize().cross(self.up.normalize_or_zero()).length() < 1e-4
+        {
+            return Err(SimError::State("camera: eye and target must differ and not lie along up".into()));
+        }
+        if !(1.0..=170.0).contains(&self.fov_y_deg) {
+            return Err(SimError::State(format!("camera: fov {} must be within [1, 170] degrees", self.fov_y_deg)));
+        }
+        Ok(())
+    }
+
+    fn near_far(&self) -> (f32, f32) {
+        let d = (self.target - self.eye).length();
+        (d * 0.01, d * 20.0)
+    }
+
+    /// World to clip space (depth 0..1).
+    pub fn view_proj(&self) -> Mat4 {
+        let (near, far) = self.near_far();
+        Mat4::perspective_rh(self.fov_y_deg.to_radians(), self.width as f32 / self.height as f32, near, far)
+            * Mat4::look_at_rh(self.eye, self.target, self.up)
+    }
+
+    /// Focal lengths and principal point in pixels (fx, fy, cx, cy), for CameraInfo.
+    pub fn intrinsics(&self) -> (f64, f64, f64, f64) {
+        let fy = self.height as f64 * 0.5 / (self.fov_y_deg as f64 * 0.5).to_radians().tan();
+        (fy, fy, self.width as f64 * 0.5, self.height as f64 * 0.5)
+    }
+
+    /// Pixel (column, row from the top) a world point projects to, if in front of the camera.
+    pub fn project(&self, p: Vec3) -> Option<(f32, f32)> {
+        let c = self.view_proj() * p.extend(1.0);
+        if c.w <= 0.0 {
+            return None;
+        }
+        let ndc = c.truncate() / c.w;
+        Some(((ndc.x + 1.0) * 0.5 * self.width as f32, (1.0 - ndc.y) * 0.5 * self.height as f32))
+    }
+
+    fn axes(&self) -> (Vec3, Vec3) {
+        let f = (self.target - self.eye).normalize();
+        let right = f.cross(self.up).normalize();
+        (right, right.cross(f))
+    }
+}
+
+/// What is drawn besides the particles.
+#[derive(Clone, Copy, Debug)]
+pub struct SceneView {
+    /// Particle radius, m.
+    pub radius: f32,
+    /// Collider centre and radius (radius 0: not drawn).
+    pub collider: (Vec3, f32),
+    /// Box outline (None: not drawn).
+    pub world: Option<(Vec3, Vec3)>,
+    /// Colour by speed, with this speed at the top of the map (None: fixed colour).
+    pub color_by_speed: Option<f32>,
+}
+
+impl SceneView {
+    /// From the parameters; colours by speed up to `max_speed` when given.
+    pub fn of(p: &SimParams, max_speed: Option<f32>) -> Self {
+        Self {
+            radius: p.particle_radius,
+            collider: (p.collider_center, p.collider_radius),
+            world: Some((p.world_min, p.world_max)),
+            color_by_speed: max_speed.filter(|s| *s > 0.0 && s.is_finite()),
+        }
+    }
+}
+
+/// An RGB8 image, rows from the top.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame {
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+    /// `width * height * 3` bytes.
+    pub rgb: Vec<u8>,
+}
+
+impl Frame {
+    /// The pixel at (column, row).
+    pub fn pixel(&self, x: u32, y: u32) -> [u8; 3] {
+        let i = 3 * (y * self.width + x) as usize;
+        [self.rgb[i], self.rgb[i + 1], self.rgb[i + 2]]
+    }
+
+    /// Whether a pixel differs from the background by more than `tol` (0..255).
+    pub fn is_lit(&self, x: u32, y: u32, tol: u8) -> bool {
+        let p = self.pixel(x, y);
+        p.iter().zip(BACKGROUND).any(|(c, b)| (*c as f64 - b * 255.0).abs() > tol as f64)
+    }
+
+    /// Writes a PNG file.
+    pub fn save_png(&self, path: &std::path::Path) -> Result<(), SimError> {
+        let file = std::fs::File::create(path).map_err(|e| SimError::State(format!("{}: {e}", path.display())))?;
+        let mut enc = png::Encoder::new(std::io::BufWriter::new(file), self.width, self.height);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut w = enc.write_header().map_err(|e| SimError::State(format!("{}: {e}", path.display())))?;
+        w.write_image_data(&self.rgb).map_err(|e| SimError::State(format!("{}: {e}", path.display())))
+    }
+}
+
+/// The render pipelines (stateless but for the uniform buffer).
+pub struct Renderer {
+    particles: wgpu::RenderPipeline,
+    collider: wgpu::RenderPipeline,
+    outline: wgpu::RenderPipeline,
+    bgl: wgpu::BindGroupLayout,
+    uniforms: wgpu::Buffer,
+}
+
+fn render_pipeline(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    layout: &wgpu::PipelineLayout,
+    vs: &str,
+    fs: &str,
+    topology: wgpu::PrimitiveTopology,
+) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(vs),
+        layout: Some(layout),
+        vertex: wgpu::VertexState { module, entry_point: Some(vs), compilation_options: Default::default(), buffers: &[] },
+        primitive: wgpu::PrimitiveState { topology, ..Default::default() },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some(fs),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState { format: COLOR_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+impl Renderer {
+    /// Compiles the pipelines.
+    pub fn new(device: &wgpu::Device) -> Self {
+        let module = crate::gpu::shaders::module(device, "render");
+        let entries = [(0, Bind::Uniform), (1, Bind::Read), (2, Bind::Read)];
+        let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("render"),
+            entries: &entries
+                .iter()
+                .map(|&(binding, kind)| wgpu::BindGroupLayoutEntry {
+                    binding,
+                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: match kind {
+                            Bind::Uniform => wgpu::BufferBindingType::Uniform,
+                            _ => wgpu::BufferBindingType::Storage { read_only: true },
+                        },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                })
+                .collect::<Vec<_>>(),
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("render"),
+            bind_group_layouts: &[Some(&bgl)],
+            immediate_size: 0,
+        });
+        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("render uniforms"),
+            size: std::mem::size_of::<RenderUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        use wgpu::PrimitiveTopology::{LineList, TriangleList};
+        Self {
+            particles: render_pipeline(device, &module, &layout, "vs_particle", "fs_sphere", TriangleList),
+            collider: render_pipeline(device, &module, &layout, "vs_collider", "fs_sphere", TriangleList),
+            outline: render_pipeline(device, &module, &layout, "vs_box", "fs_line", LineList),
+            bgl,
+            uniforms,
+        }
+    }
+
+    /// Renders `n` particles from `pos`/`vel` (storage buffers of vec4) and reads the image back.
+    pub fn render(
+        &self,
+        ctx: &GpuContext,
+        pos: &wgpu::Buffer,
+        vel: &wgpu::Buffer,
+        n: u32,
+        cam: &Camera,
+        view: &SceneView,
+    ) -> Result<Frame, SimError> {
+        cam.check(ctx.limits.max_texture_dimension_2d)?;
+        let (right, up) = cam.axes();
+        let light = (cam.eye - cam.target).normalize() + up * 0.8 - right * 0.4;
+        let u = RenderUniforms {
+            view_proj: cam.view_proj(),
+            camera_right: right,
+            radius: view.radius,
+            camera_up: up,
+            max_speed: view.color_by_speed.unwrap_or(0.0),
+            camera_pos: cam.eye,
+            num_particles: n,
+            light_dir: light.normalize(),
+            color_mode: view.color_by_speed.is_some() as u32,
+            collider_center: view.collider.0,
+            collider_radius: view.collider.1,
+            box_min: view.world.map(|w| w.0).unwrap_or(Vec3::ZERO),
+            _pad0: 0.0,
+            box_max: view.world.map(|w| w.1).unwrap_or(Vec3::ZERO),
+            _pad1: 0.0,
+        };
+        ctx.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
+        let bg = buffer::bind_group(
+            &ctx.device,
+            "render",
+            &self.bgl,
+            &[(0, self.uniforms.as_entire_binding()), (1, pos.as_entire_binding()), (2, vel.as_entire_binding())],
+        );
+        let size = wgpu::Extent3d { width: cam.width, height: cam.height, depth_or_array_layers: 1 };
+        let tex = |format, usage| {
+            ctx.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("frame"),
+                size,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let color = tex(COLOR_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC);
+        let depth = tex(DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let (cv, dv) = (color.create_view(&Default::default()), depth.create_view(&Default::default()));
+        let bpr = (cam.width * 4).div_ceil(256) * 256;
+        let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("frame readback"),
+            size: bpr as u64 * cam.height as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        {
+            let [r, g, b] = BACKGROUND;
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("frame"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &cv,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a: 1.0 }), store: wgpu::StoreOp::Store },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &dv,
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_bind_group(0, &bg, &[]);
+            if view.world.is_some() {
+                pass.set_pipeline(&self.outline);
+                pass.draw(0..24, 0..1);
+            }
+            if n > 0 {
+                pass.set_pipeline(&self.particles);
+                pass.draw(0..6, 0..n);
+            }
+            if view.collider.1 > 0.0 {
+                pass.set_pipeline(&self.collider);
+                pass.draw(0..6, 0..1);
+            }
+        }
+        enc.copy_texture_to_buffer(
+            color.as_image_copy(),
+            wgpu::TexelCopyBufferInfo {
+                buffer: &staging,
+                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(bpr), rows_per_image: Some(cam.height) },
+            },
+            size,
+        );
+        ctx.queue.submit([enc.finish()]);
+        let bytes = buffer::map_blocking(ctx, &staging)?;
+        let mut rgb = Vec::with_capacity((cam.width * cam.height * 3) as usize);
+        for row in bytes.chunks_exact(bpr as usize) {
+            for px in row[..(cam.width * 4) as usize].chunks_exact(4) {
+                rgb.extend_from_slice(&px[..3]);
+            }
+        }
+        Ok(Frame { width: cam.width, height: cam.height, rgb })
+    }
+}
+
+/// Speed at the top of the colour map: the speed of a fall from the top of the box to the
+/// bottom, `sqrt(2 |g| h)` (1 m/s without gravity).
+pub fn speed_scale(p: &SimParams) -> f32 {
+    let (a, _) = crate::scene::up_axis(p);
+    let h = p.world_max[a] - p.world_min[a];
+    let v = (2.0 * p.gravity.length() * h).sqrt();
+    if v > 0.0 && v.is_finite() {
+        v
+    } else {
+        1.0
+    }
+}
+
+/// Storage buffers of particles uploaded for rendering (the CPU backend's path).
+pub struct Uploaded {
+    /// Positions.
+    pub pos: wgpu::Buffer,
+    /// Velocities.
+    pub vel: wgpu::Buffer,
+}
+
+impl Uploaded {
+    /// Uploads positions and velocities.
+    pub fn new(ctx: &GpuContext, p: &crate::engine::Particles) -> Self {
+        use wgpu::util::DeviceExt;
+        let mk = |label, data: &[glam::Vec4]| {
+            let data: &[u8] = if data.is_empty() { &[0u8; 16] } else { bytemuck::cast_slice(data) };
+            ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: data,
+                usage: wgpu::BufferUsages::STORAGE,
+            })
+        };
+        Self { pos: mk("render pos", &p.pos), vel: mk("render vel", &p.vel) }
+    }
+}

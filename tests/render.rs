@@ -1,0 +1,95 @@
+//! Offscreen rendering on the software adapter: pixels against the camera's projection.
+
+use glam::{Vec3, Vec4};
+
+use particle_sim::engine::{Engine, Particles};
+use particle_sim::gpu::context::GpuContext;
+use particle_sim::gpu::engine::GpuEngine;
+use particle_sim::grid::{CellOrder, GridConfig, GridStrategy};
+use particle_sim::params::Preset;
+use particle_sim::render::{Camera, SceneView};
+
+fn engine_with(p: &particle_sim::params::SimParams, particles: &Particles) -> GpuEngine {
+    let mut e = GpuEngine::with_context(GpuContext::for_tests().expect("a wgpu adapter (lavapipe in CI)")).unwrap();
+    let grid = GridConfig::new(p, particles.len() as u32, GridStrategy::Sort, CellOrder::Linear, 8);
+    e.load(&grid, particles).unwrap();
+    e
+}
+
+fn bare_view(radius: f32, max_speed: Option<f32>) -> SceneView {
+    SceneView { radius, collider: (Vec3::ZERO, 0.0), world: None, color_by_speed: max_speed }
+}
+
+#[test]
+fn one_particle_lights_its_pixel_and_not_the_corners() {
+    let p = Preset::CudaSample.params();
+    let at = Vec3::new(0.1, -0.2, 0.3);
+    let mut e = engine_with(&p, &Particles { pos: vec![at.extend(0.0)], vel: vec![Vec4::ZERO] });
+    let cam = Camera {
+        eye: at + Vec3::new(0.3, 0.4, 1.5),
+        target: at + Vec3::new(0.05, 0.0, 0.0),
+        up: Vec3::Y,
+        fov_y_deg: 40.0,
+        width: 160,
+        height: 120,
+    };
+    let f = e.render(&cam, &bare_view(0.05, None)).unwrap();
+    assert_eq!((f.width, f.height, f.rgb.len()), (160, 120, 160 * 120 * 3));
+    let (x, y) = cam.project(at).unwrap();
+    assert!(f.is_lit(x as u32, y as u32, 10), "pixel {x},{y} of the particle is {:?}", f.pixel(x as u32, y as u32));
+    for (cx, cy) in [(0, 0), (159, 0), (0, 119), (159, 119)] {
+        assert!(!f.is_lit(cx, cy, 2), "corner {cx},{cy} is {:?}", f.pixel(cx, cy));
+    }
+    // The sphere's projected radius is about r * focal / distance.
+    let (fx, _, _, _) = cam.intrinsics();
+    let r_px = 0.05 * fx as f32 / (cam.eye - at).length();
+    let lit = (0..120).flat_map(|y| (0..160).map(move |x| (x, y))).filter(|&(x, y)| f.is_lit(x, y, 10)).count() as f32;
+    let disc = std::f32::consts::PI * r_px * r_px;
+    assert!((lit - disc).abs() < 0.35 * disc, "lit {lit} px vs disc {disc}");
+}
+
+#[test]
+fn the_nearer_sphere_wins_the_depth_test() {
+    let p = Preset::CudaSample.params();
+    let (near, far) = (Vec3::new(0.0, 0.0, 0.5), Vec3::new(0.0, 0.0, 0.0));
+    // Drawn far-last, so only the depth test puts the near (fast, red) one in front.
+    let parts = Particles { pos: vec![near.extend(0.0), far.extend(0.0)], vel: vec![Vec4::new(1.0, 0.0, 0.0, 0.0), Vec4::ZERO] };
+    let mut e = engine_with(&p, &parts);
+    let cam = Camera { eye: Vec3::new(0.0, 0.0, 2.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 30.0, width: 64, height: 64 };
+    let f = e.render(&cam, &bare_view(0.1, Some(1.0))).unwrap();
+    let c = f.pixel(32, 32);
+    assert!(c[0] > c[2], "centre pixel {c:?} should be the red (near) sphere, not the blue one");
+}
+
+#[test]
+fn a_collapsed_block_fills_a_stated_share_of_the_default_view() {
+    let p = Preset::CudaSample.params();
+    let mut sim = particle_sim::sim::Simulation::new(
+        Box::new(GpuEngine::with_context(GpuContext::for_tests().unwrap()).unwrap()),
+        p,
+        4096,
+        Default::default(),
+        1,
+    )
+    .unwrap();
+    let cam = Camera::default_for(&p, 320, 240);
+    let f = sim.render(&cam, true).unwrap();
+    let lit = (0..240).flat_map(|y| (0..320).map(move |x| (x, y))).filter(|&(x, y)| f.is_lit(x, y, 10)).count() as f64 / (320.0 * 240.0);
+    // A 16^3 block of 1/64-radius spheres in the corner of the box, seen from 1.25 box diagonals:
+    // a few percent of the frame, plus the box outline.
+    assert!((0.005..0.25).contains(&lit), "lit fraction {lit}");
+}
+
+#[test]
+fn bad_sizes_are_clear_errors() {
+    let p = Preset::CudaSample.params();
+    let mut e = engine_with(&p, &Particles { pos: vec![Vec4::ZERO], vel: vec![Vec4::ZERO] });
+    let max = e.context().limits.max_texture_dimension_2d;
+    for (w, h) in [(0, 10), (10, 0), (max + 1, 10)] {
+        let cam = Camera { width: w, height: h, ..Camera::default_for(&p, 10, 10) };
+        let err = e.render(&cam, &bare_view(0.1, None)).unwrap_err().to_string();
+        assert!(err.contains("image") && err.contains(&max.to_string()), "{err}");
+    }
+    let cam = Camera { eye: Vec3::ZERO, target: Vec3::ZERO, ..Camera::default_for(&p, 10, 10) };
+    assert!(e.render(&cam, &bare_view(0.1, None)).is_err());
+}
