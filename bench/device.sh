@@ -26,5 +26,7 @@ PARTICLE_SIM_COLLIDE_SPLIT=1 timeout 100 devbin/particle_sim bench --backend gpu
 if [ -x devbin/particle_sim_baseline ]; then
   timeout 120 devbin/particle_sim_baseline bench --backend gpu --sweep --sweep-max 4194304 --json > "$OUT/sweep_baseline.json" 2>> "$OUT/sweep.log"
 fi
+# Frame cost of the renderer at 65,536 particles (1280x720).
+devbin/particle_sim render --preset cuda-sample --backend gpu --particles 65536 --steps 200 --width 1280 --height 720 --out "$OUT/frame.png" 2>&1 | tail -1 | tee "$OUT/render.log"
 python3 bench/summary.py "$OUT"/sweep*.json
 
