@@ -169,7 +169,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default=str(ROOT / "target" / "ros_bench.json"))
     ap.add_argument("--seconds", type=float, default=10.0)
-    ap.add_argument("--soak", type=float, default=120.0, help="seconds of the memory run")
+    ap.add_argument("--soak", type=float, default=120.0, help="seconds of the memory run (0: skip)")
+    ap.add_argument("--only", default="", help="run only cases whose 'points/qos' contains this, e.g. 1048576/sensor")
     a = ap.parse_args()
     results, dom = [], 60
     # cuda-sample scene (dt 0.5): realtime factor 50 asks for 100 steps/s at 65,536 particles,
@@ -178,6 +179,8 @@ def main():
     big = ("--set", "world_min=-4,-4,-4", "--set", "world_max=4,4,4")
     for points, rate, rtf, box in [(65_536, 60, 50, ()), (1_048_576, 10, 2, big)]:
         for qos in ["sensor", "reliable"]:
+            if a.only and a.only not in f"{points}/{qos}":
+                continue
             dom += 1
             r = node_run(points, rate, qos, a.seconds, dom, extra=("--realtime-factor", str(rtf), *box))
             print(json.dumps(r), flush=True)
@@ -186,6 +189,9 @@ def main():
             r = baseline_run(points, rate, qos, a.seconds, dom)
             print(json.dumps(r), flush=True)
             results.append(r)
+    if a.soak <= 0:
+        Path(a.out).write_text(json.dumps(results, indent=1))
+        return
     # Memory: reliable at 65,536 points with a slow subscriber (50 ms per message), then with the
     # subscriber gone (second half).
     dom += 1

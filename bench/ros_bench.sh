@@ -36,4 +36,4 @@ sysctl -qw net.core.rmem_max=67108864 net.core.wmem_max=67108864 || echo "could 
 trap 'sysctl -qw net.core.rmem_max=$old_r net.core.wmem_max=$old_w' EXIT
 bash tests/e2e/netns.sh bash -c '
   sysctl net.core.rmem_max net.core.wmem_max
-  .venv/bin/python bench/ros_bench.py --seconds '"${1:-10}"' --soak '"${2:-120}"' --out target/ros_bench.json'
+  .venv/bin/python bench/ros_bench.py --seconds '"${1:-10}"' --soak '"${2:-120}"' --only '"'${3:-}'"' --out target/ros_bench.json'

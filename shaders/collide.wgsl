@@ -50,6 +50,25 @@ fn finish(i: u32, p: vec3<f32>, v: vec3<f32>, f: vec3<f32>) -> vec3<f32> {
     return b.p;
 }
 
+// Contacts with the 9 cells of the neighbourhood's slab z (-1, 0, 1). Linear order: the cells
+// x-1, x, x+1 of a row are adjacent in sorted order unless the row wraps, so each row is one range.
+fn slab_force(c: vec3<i32>, z: i32, p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    var f = vec3<f32>(0.0);
+    let rows = params.cell_order == 0u && c.x >= 1 && c.x + 1 < i32(params.grid_size.x);
+    for (var y = -1; y <= 1; y++) {
+        if (rows) {
+            let h = cell_hash(c + vec3<i32>(-1, y, z));
+            f += range_force(cell_begin(h), cell_begin(h + 3u), p, v);
+        } else {
+            for (var x = -1; x <= 1; x++) {
+                let h = cell_hash(c + vec3<i32>(x, y, z));
+                f += range_force(cell_begin(h), cell_begin(h + 1u), p, v);
+            }
+        }
+    }
+    return f;
+}
+
 @compute @workgroup_size(WG_COLLIDE)
 fn collide_sorted(@builtin(global_invocation_id) gid: vec3<u32>,
                   @builtin(num_workgroups) nwg: vec3<u32>) {
@@ -61,21 +80,8 @@ fn collide_sorted(@builtin(global_invocation_id) gid: vec3<u32>,
     let v = vel[i].xyz;
     let c = cell_coord(p);
     var f = vec3<f32>(0.0);
-    // Linear order: the cells x-1, x, x+1 of a row are adjacent in sorted order unless the row
-    // wraps, so each of the 9 rows is one range.
-    let rows = params.cell_order == 0u && c.x >= 1 && c.x + 1 < i32(params.grid_size.x);
     for (var z = -1; z <= 1; z++) {
-        for (var y = -1; y <= 1; y++) {
-            if (rows) {
-                let h = cell_hash(c + vec3<i32>(-1, y, z));
-                f += range_force(cell_begin(h), cell_begin(h + 3u), p, v);
-            } else {
-                for (var x = -1; x <= 1; x++) {
-                    let h = cell_hash(c + vec3<i32>(x, y, z));
-                    f += range_force(cell_begin(h), cell_begin(h + 1u), p, v);
-                }
-            }
-        }
+        f += slab_force(c, z, p, v);
     }
     // The next step's hash stage: this particle stays at index i.
     let h = cell_hash(cell_coord(finish(i, p, v, f)));
@@ -86,7 +92,7 @@ fn collide_sorted(@builtin(global_invocation_id) gid: vec3<u32>,
 // The same with three threads per particle, one for each z slab of the neighbourhood, summed in
 // workgroup memory: three times the threads in flight, for counts too small to fill the GPU.
 const SPLIT_PARTICLES: u32 = 64u;
-var<workgroup> slab_force: array<vec3<f32>, 192>;
+var<workgroup> slab_sums: array<vec3<f32>, 192>;
 
 @compute @workgroup_size(192)
 fn collide_sorted_split(@builtin(local_invocation_index) lid: u32,
@@ -101,25 +107,12 @@ fn collide_sorted_split(@builtin(local_invocation_index) lid: u32,
     if (valid) {
         p = pos[i].xyz;
         v = vel[i].xyz;
-        let c = cell_coord(p);
-        let z = i32(lid % 3u) - 1;
-        let rows = params.cell_order == 0u && c.x >= 1 && c.x + 1 < i32(params.grid_size.x);
-        for (var y = -1; y <= 1; y++) {
-            if (rows) {
-                let h = cell_hash(c + vec3<i32>(-1, y, z));
-                f += range_force(cell_begin(h), cell_begin(h + 3u), p, v);
-            } else {
-                for (var x = -1; x <= 1; x++) {
-                    let h = cell_hash(c + vec3<i32>(x, y, z));
-                    f += range_force(cell_begin(h), cell_begin(h + 1u), p, v);
-                }
-            }
-        }
+        f = slab_force(cell_coord(p), i32(lid % 3u) - 1, p, v);
     }
-    slab_force[lid] = f;
+    slab_sums[lid] = f;
     workgroupBarrier();
     if (valid && lid % 3u == 0u) {
-        let total = slab_force[lid] + slab_force[lid + 1u] + slab_force[lid + 2u];
+        let total = slab_sums[lid] + slab_sums[lid + 1u] + slab_sums[lid + 2u];
         let h = cell_hash(cell_coord(finish(i, p, v, total)));
         next_hashes[i] = h;
         next_ranks[i] = atomicAdd(&next_counts[h], 1u);

@@ -96,27 +96,30 @@ pub fn encode(pos: &[Vec4], vel: &[Vec4], extra: CloudFields) -> Result<Cloud, N
         return Err(NonFinite { index });
     }
     let fields = fields(extra);
-    let floats = fields.len();
-    let point_step = 4 * floats as u32;
+    let point_step = 4 * fields.len() as u32;
     let max_speed = if extra.rgb { vel.iter().map(|v| v.truncate().length()).fold(0.0f32, f32::max) } else { 0.0 };
-    let mut words: Vec<f32> = Vec::with_capacity(pos.len() * floats);
+    // Little-endian f32 words straight into the payload, one point at a time (no per-byte work).
+    let mut data: Vec<u8> = Vec::with_capacity(pos.len() * point_step as usize);
+    let mut point = [0f32; 5];
     for (p, v) in pos.iter().zip(vel) {
-        words.extend_from_slice(&[p.x, p.y, p.z]);
-        let speed = v.truncate().length();
+        point[..3].copy_from_slice(&[p.x, p.y, p.z]);
+        let mut k = 3;
+        let speed = if extra.speed || extra.rgb { v.truncate().length() } else { 0.0 };
         if extra.speed {
-            words.push(speed);
+            point[k] = speed;
+            k += 1;
         }
         if extra.rgb {
             let t = if max_speed > 0.0 { speed / max_speed } else { 0.0 };
-            words.push(f32::from_bits(colormap(t)));
+            point[k] = f32::from_bits(colormap(t));
+            k += 1;
+        }
+        if cfg!(target_endian = "little") {
+            data.extend_from_slice(bytemuck::cast_slice(&point[..k]));
+        } else {
+            point[..k].iter().for_each(|w| data.extend_from_slice(&w.to_le_bytes()));
         }
     }
-    // f32 words to little-endian bytes in one pass (a plain copy on little-endian hosts).
-    let data = if cfg!(target_endian = "little") {
-        bytemuck::cast_slice(&words).to_vec()
-    } else {
-        words.iter().flat_map(|w| w.to_le_bytes()).collect()
-    };
     Ok(Cloud { width: pos.len() as u32, fields, point_step, row_step: point_step * pos.len() as u32, data })
 }
 

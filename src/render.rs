@@ -218,26 +218,12 @@ impl Renderer {
     /// Compiles the pipelines.
     pub fn new(device: &wgpu::Device) -> Self {
         let module = crate::gpu::shaders::module(device, "render");
-        let entries = [(0, Bind::Uniform), (1, Bind::Read), (2, Bind::Read)];
-        let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("render"),
-            entries: &entries
-                .iter()
-                .map(|&(binding, kind)| wgpu::BindGroupLayoutEntry {
-                    binding,
-                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: match kind {
-                            Bind::Uniform => wgpu::BufferBindingType::Uniform,
-                            _ => wgpu::BufferBindingType::Storage { read_only: true },
-                        },
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                })
-                .collect::<Vec<_>>(),
-        });
+        let bgl = buffer::layout_for(
+            device,
+            "render",
+            wgpu::ShaderStages::VERTEX_FRAGMENT,
+            &[(0, Bind::Uniform), (1, Bind::Read), (2, Bind::Read)],
+        );
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("render"),
             bind_group_layouts: &[Some(&bgl)],

@@ -41,6 +41,18 @@ fn run(ctx: &GpuContext, f: impl FnOnce(&mut wgpu::ComputePass)) {
     ctx.take_error().unwrap();
 }
 
+/// Ranks: within each cell a permutation of 0..count (atomics order ties arbitrarily).
+fn assert_ranks_permute(hashes: &[u32], ranks: &[u32], counts: &[u32]) {
+    let mut seen = vec![Vec::new(); counts.len()];
+    for (h, r) in hashes.iter().zip(ranks) {
+        seen[*h as usize].push(*r);
+    }
+    for (h, mut r) in seen.into_iter().enumerate() {
+        r.sort();
+        assert_eq!(r, (0..counts[h]).collect::<Vec<_>>(), "ranks of cell {h}");
+    }
+}
+
 /// The scan leaves block-local starts; consumers add the block offsets.
 fn absolute_starts(ctx: &GpuContext, b: &SimBuffers) -> Vec<u32> {
     let offsets = b.scan_levels[0].scanned.read(ctx).unwrap();
@@ -86,15 +98,7 @@ fn sort_stages(order: CellOrder, split: bool) {
     let (ghash, grank, gcount) = (b.hashes.read(ctx).unwrap(), b.ranks.read(ctx).unwrap(), b.counts.read(ctx).unwrap());
     assert_eq!(ghash, hashes, "hashes");
     assert_eq!(gcount, counts, "cell counts");
-    // Ranks: within each cell a permutation of 0..count (atomics order ties arbitrarily).
-    let mut seen = vec![Vec::new(); cells];
-    for i in 0..N as usize {
-        seen[ghash[i] as usize].push(grank[i]);
-    }
-    for (h, mut r) in seen.into_iter().enumerate() {
-        r.sort();
-        assert_eq!(r, (0..counts[h]).collect::<Vec<_>>(), "ranks of cell {h}");
-    }
+    assert_ranks_permute(&ghash, &grank, &counts);
     assert!(counts.iter().any(|&c| c >= 2), "scene should have shared cells");
 
     // scan: cell starts, and the sentinel after the last cell
@@ -145,15 +149,7 @@ fn sort_stages(order: CellOrder, split: bool) {
     cpu::hash::hash_count(&u, &gpos, &mut nh, &mut nr, &mut nc);
     assert_eq!(b.hashes.read(ctx).unwrap(), nh, "next hashes");
     assert_eq!(b.counts.read(ctx).unwrap(), nc, "next counts");
-    let gr = b.ranks.read(ctx).unwrap();
-    let mut per_cell = vec![Vec::new(); cells];
-    for i in 0..N as usize {
-        per_cell[nh[i] as usize].push(gr[i]);
-    }
-    for (h, mut r) in per_cell.into_iter().enumerate() {
-        r.sort();
-        assert_eq!(r, (0..nc[h]).collect::<Vec<_>>(), "next ranks of cell {h}");
-    }
+    assert_ranks_permute(&nh, &b.ranks.read(ctx).unwrap(), &nc);
 }
 
 #[test]

@@ -22,11 +22,16 @@ pub enum Bind {
 
 /// A bind group layout for a compute stage: `(binding, kind)` pairs.
 pub fn layout(device: &wgpu::Device, label: &str, entries: &[(u32, Bind)]) -> wgpu::BindGroupLayout {
+    layout_for(device, label, wgpu::ShaderStages::COMPUTE, entries)
+}
+
+/// A bind group layout of buffers seen by `visibility`.
+pub fn layout_for(device: &wgpu::Device, label: &str, visibility: wgpu::ShaderStages, entries: &[(u32, Bind)]) -> wgpu::BindGroupLayout {
     let entries: Vec<_> = entries
         .iter()
         .map(|&(binding, kind)| wgpu::BindGroupLayoutEntry {
             binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
+            visibility,
             ty: wgpu::BindingType::Buffer {
                 ty: match kind {
                     Bind::Uniform => wgpu::BufferBindingType::Uniform,
