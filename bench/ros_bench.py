@@ -115,6 +115,7 @@ def node_run(points, rate, qos, seconds, domain, slow=0.0, extra=(), leave_after
         "node_publish_hz": round(pub_rate, 1), "loss": round(max(0.0, 1 - got / sent), 3) if sent else None,
         "steps_per_second": round(s1.steps_per_second, 1) if s1 else None, "backend": s1.backend if s1 else None,
         "rss_mb_first_last_max": [round(m, 1) for m in (mem[1], mem[-1], max(mem))] if len(mem) > 2 else mem,
+        "rss_mb_series": [round(m, 1) for m in mem if m is not None],
         "slow_subscriber_s": slow, "startup_s": round(warm - t0, 1), "exit_s": round(exit_s, 2), "exit_code": proc.returncode,
     }
 
@@ -179,7 +180,7 @@ def main():
     big = ("--set", "world_min=-4,-4,-4", "--set", "world_max=4,4,4")
     for points, rate, rtf, box in [(65_536, 60, 50, ()), (1_048_576, 10, 2, big)]:
         for qos in ["sensor", "reliable"]:
-            if a.only and a.only not in f"{points}/{qos}":
+            if a.only and a.only not in f"{points}/{qos}" or a.only.startswith("soak"):
                 continue
             dom += 1
             r = node_run(points, rate, qos, a.seconds, dom, extra=("--realtime-factor", str(rtf), *box))
@@ -192,12 +193,15 @@ def main():
     if a.soak <= 0:
         Path(a.out).write_text(json.dumps(results, indent=1))
         return
-    # Memory: reliable at 65,536 points with a slow subscriber (50 ms per message), then with the
-    # subscriber gone (second half).
-    dom += 1
-    r = node_run(65_536, 60, "reliable", a.soak, dom, slow=0.05, extra=("--realtime-factor", "50"), leave_after=a.soak / 2)
-    print(json.dumps(r), flush=True)
-    results.append(r)
+    # Memory: 65,536 points with a slow subscriber (50 ms per message), then with the subscriber
+    # gone (second half), for both QoS; RSS every second.
+    for qos in ["sensor", "reliable"]:
+        if a.only and a.only not in f"soak/{qos}":
+            continue
+        dom += 1
+        r = node_run(65_536, 60, qos, a.soak, dom, slow=0.05, extra=("--realtime-factor", "50"), leave_after=a.soak / 2)
+        print(json.dumps(r), flush=True)
+        results.append(r)
     Path(a.out).write_text(json.dumps(results, indent=1))
 
 

@@ -334,21 +334,25 @@ impl SimParams {
     /// Applies a config file (YAML or JSON; by extension, YAML otherwise): a map of parameter
     /// names to numbers or `[x, y, z]` lists. Unknown names and bad values are errors.
     pub fn apply_config_text(&mut self, text: &str, json: bool) -> Result<(), ParamError> {
-        let map: std::collections::BTreeMap<String, ConfigValue> = if json {
+        let map: std::collections::BTreeMap<String, serde_json::Value> = if json {
             serde_json::from_str(text).map_err(|e| ParamError::Config(e.to_string()))?
         } else {
             serde_yaml_ng::from_str(text).map_err(|e| ParamError::Config(e.to_string()))?
         };
-        let values: Vec<(&str, ParamValue)> = map
-            .iter()
-            .map(|(name, value)| {
-                let v = match value {
-                    ConfigValue::Scalar(v) => ParamValue::Scalar(*v),
-                    ConfigValue::Vec3(v) => ParamValue::Vec3(*v),
-                };
-                (name.as_str(), v)
-            })
-            .collect();
+        let mut values = Vec::new();
+        for (name, value) in &map {
+            let spec = spec_of(name).ok_or_else(|| ParamError::Unknown(name.clone()))?;
+            let num = |v: &serde_json::Value| v.as_f64();
+            let v = match (spec.kind, value) {
+                (ParamKind::Scalar, v) if num(v).is_some() => ParamValue::Scalar(num(v).unwrap_or_default()),
+                (ParamKind::Vec3, serde_json::Value::Array(a)) if a.len() == 3 && a.iter().all(|c| num(c).is_some()) => {
+                    ParamValue::Vec3([num(&a[0]).unwrap_or_default(), num(&a[1]).unwrap_or_default(), num(&a[2]).unwrap_or_default()])
+                }
+                (ParamKind::Scalar, _) => return Err(ParamError::Kind { name: spec.name, expected: "a number" }),
+                (ParamKind::Vec3, _) => return Err(ParamError::Kind { name: spec.name, expected: "a list of three numbers [x, y, z]" }),
+            };
+            values.push((spec.name, v));
+        }
         self.set_many(&values)
     }
 }
@@ -356,13 +360,6 @@ impl SimParams {
 /// Largest number of diameter-sized cells the box may span (the grid itself is capped lower; this
 /// refuses absurd boxes before anything is allocated).
 pub const MAX_BOX_CELLS: f32 = 1.0e12;
-
-#[derive(Deserialize)]
-#[serde(untagged)]
-enum ConfigValue {
-    Scalar(f64),
-    Vec3([f64; 3]),
-}
 
 enum Slot<'a> {
     S(&'a mut f32),

@@ -1,0 +1,106 @@
+//! The `particle_sim` binary as a user runs it: bad input exits non-zero naming the field, PLY and
+//! stats files round-trip, no adapter with `--backend gpu` is a clear error.
+
+use std::process::Command;
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_particle_sim"));
+    c.env("RUST_LOG", "warn").env("XDG_RUNTIME_DIR", std::env::temp_dir());
+    c
+}
+
+fn fails_naming(args: &[&str], needle: &str) {
+    let out = bin().args(args).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{args:?} succeeded");
+    assert!(err.contains(needle), "{args:?}: stderr does not name '{needle}':\n{err}");
+}
+
+#[test]
+fn bad_input_exits_non_zero_with_the_field_named() {
+    fn sim<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+        [&["simulate", "--backend", "cpu", "--steps", "1", "--particles", "64"], extra].concat()
+    }
+    fails_naming(&sim(&["--set", "dt=nan"]), "dt");
+    fails_naming(&sim(&["--set", "dt=inf"]), "dt");
+    fails_naming(&sim(&["--set", "dt=-0.1"]), "dt");
+    fails_naming(&sim(&["--set", "particle_radius=-1"]), "particle_radius");
+    fails_naming(&sim(&["--set", "world_min=1,1,1", "--set", "world_max=0,0,0"]), "world_min");
+    fails_naming(&sim(&["--set", "bogus=1"]), "bogus");
+    fails_naming(&sim(&["--set", "gravity=1,2"]), "gravity");
+    fails_naming(&sim(&["--load", "/nonexistent/state.ply"]), "/nonexistent/state.ply");
+    fails_naming(&sim(&["--config", "/nonexistent/c.yaml"]), "/nonexistent/c.yaml");
+    fails_naming(&["simulate", "--backend", "cpu", "--particles", "0"], "particle count");
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.ply");
+    std::fs::write(&bad, "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nend_header\n1 2\n3 4\n").unwrap();
+    fails_naming(&sim(&["--load", bad.to_str().unwrap()]), "x, y and z");
+    let cfg = dir.path().join("c.yaml");
+    std::fs::write(&cfg, "dt: 0.001\nstiffness: [1, 2]\n").unwrap();
+    fails_naming(&sim(&["--config", cfg.to_str().unwrap()]), "stiffness");
+    fails_naming(&["render", "--backend", "cpu", "--particles", "8", "--width", "0", "--out", "/tmp/x.png"], "image width");
+}
+
+#[test]
+fn save_load_and_stats_round_trip() {
+    let dir = tempfile::tempdir().unwrap();
+    let (ply, csv) = (dir.path().join("s.ply"), dir.path().join("s.csv"));
+    let out = bin()
+        .args(["simulate", "--backend", "cpu", "--preset", "cuda-sample", "--particles", "500", "--steps", "40", "--stats-every", "10"])
+        .args(["--save", ply.to_str().unwrap(), "--stats", csv.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], particle_sim::stats::CSV_HEADER);
+    assert_eq!(lines.len(), 1 + 5, "rows at steps 0, 10, 20, 30, 40");
+    assert!(lines[5].starts_with("40,20,"), "{}", lines[5]);
+    let saved = particle_sim::ply::load(&ply).unwrap();
+    assert_eq!(saved.len(), 500);
+    // --load takes the count from the file; zero steps writes the same state back.
+    let again = dir.path().join("t.ply");
+    let out = bin()
+        .args([
+            "simulate",
+            "--backend",
+            "cpu",
+            "--preset",
+            "cuda-sample",
+            "--steps",
+            "0",
+            "--load",
+            ply.to_str().unwrap(),
+            "--save",
+            again.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(particle_sim::ply::load(&again).unwrap(), saved);
+}
+
+#[test]
+fn no_adapter_with_backend_gpu_is_a_clear_error() {
+    let out = bin()
+        .args(["simulate", "--backend", "gpu", "--steps", "1", "--particles", "64"])
+        .env("VK_ICD_FILENAMES", "/nonexistent.json")
+        .env("VK_DRIVER_FILES", "/nonexistent.json")
+        .env("WGPU_BACKEND", "vulkan")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("no GPU adapter"), "{err}");
+    // auto falls back to the CPU, saying so.
+    let out = bin()
+        .args(["simulate", "--backend", "auto", "--steps", "1", "--particles", "64"])
+        .env("VK_ICD_FILENAMES", "/nonexistent.json")
+        .env("VK_DRIVER_FILES", "/nonexistent.json")
+        .env("WGPU_BACKEND", "vulkan")
+        .env("RUST_LOG", "warn")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("CPU backend"));
+}
