@@ -94,6 +94,12 @@ pub trait Engine: Send {
     /// Renders the current state (the GPU engine straight from its buffers; the CPU engine
     /// uploads the particles to a GPU first, so it needs an adapter too).
     fn render(&mut self, cam: &crate::render::Camera, view: &crate::render::SceneView) -> Result<crate::render::Frame, SimError>;
+    /// Submits a frame of the current state without waiting for it.
+    fn render_submit(
+        &mut self,
+        cam: &crate::render::Camera,
+        view: &crate::render::SceneView,
+    ) -> Result<crate::render::PendingFrame, SimError>;
     /// Waits until all submitted work is done (benchmarks).
     fn sync(&mut self) -> Result<(), SimError> {
         Ok(())

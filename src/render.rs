@@ -5,6 +5,8 @@ impostors (`shaders/render.wgsl`), coloured by speed or with a fixed colour, rea
 GPU engine's buffers (no CPU round trip of the particles).
 */
 
+use std::sync::{Arc, Mutex};
+
 use glam::{Mat4, Vec3};
 
 use crate::error::SimError;
@@ -245,7 +247,8 @@ impl Renderer {
         }
     }
 
-    /// Renders `n` particles from `pos`/`vel` (storage buffers of vec4) and reads the image back.
+    /// Renders `n` particles from `pos`/`vel` (storage buffers of vec4) and reads the image back,
+    /// waiting for it.
     pub fn render(
         &self,
         ctx: &GpuContext,
@@ -255,6 +258,23 @@ impl Renderer {
         cam: &Camera,
         view: &SceneView,
     ) -> Result<Frame, SimError> {
+        let pending = self.submit(ctx, pos, vel, n, cam, view)?;
+        ctx.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| SimError::Gpu(e.to_string()))?;
+        ctx.take_error()?;
+        pending.poll()?.ok_or_else(|| SimError::Gpu("frame readback did not complete".into()))
+    }
+
+    /// Records and submits the frame and its readback; the image arrives later
+    /// ([`PendingFrame::poll`]), so stepping is never stalled by it.
+    pub fn submit(
+        &self,
+        ctx: &GpuContext,
+        pos: &wgpu::Buffer,
+        vel: &wgpu::Buffer,
+        n: u32,
+        cam: &Camera,
+        view: &SceneView,
+    ) -> Result<PendingFrame, SimError> {
         cam.check(ctx.limits.max_texture_dimension_2d)?;
         let (right, up) = cam.axes();
         let light = (cam.eye - cam.target).normalize() + up * 0.8 - right * 0.4;
@@ -348,14 +368,47 @@ impl Renderer {
             size,
         );
         ctx.queue.submit([enc.finish()]);
-        let bytes = buffer::map_blocking(ctx, &staging)?;
-        let mut rgb = Vec::with_capacity((cam.width * cam.height * 3) as usize);
-        for row in bytes.chunks_exact(bpr as usize) {
-            for px in row[..(cam.width * 4) as usize].chunks_exact(4) {
-                rgb.extend_from_slice(&px[..3]);
+        let done: Arc<Mutex<Option<Result<(), String>>>> = Arc::default();
+        let flag = done.clone();
+        staging.map_async(wgpu::MapMode::Read, .., move |r| {
+            if let Ok(mut d) = flag.lock() {
+                *d = Some(r.map_err(|e| e.to_string()));
+            }
+        });
+        Ok(PendingFrame { device: ctx.device.clone(), staging, done, bpr, width: cam.width, height: cam.height })
+    }
+}
+
+/// A frame submitted to the GPU whose image is on its way back.
+pub struct PendingFrame {
+    device: wgpu::Device,
+    staging: wgpu::Buffer,
+    done: Arc<Mutex<Option<Result<(), String>>>>,
+    bpr: u32,
+    width: u32,
+    height: u32,
+}
+
+impl PendingFrame {
+    /// The image, if its readback has completed (never blocks).
+    pub fn poll(&self) -> Result<Option<Frame>, SimError> {
+        self.device.poll(wgpu::PollType::Poll).map_err(|e| SimError::Gpu(e.to_string()))?;
+        let state = self.done.lock().map_err(|_| SimError::Gpu("poisoned".into()))?.clone();
+        match state {
+            None => Ok(None),
+            Some(Err(e)) => Err(SimError::Gpu(format!("frame readback failed: {e}"))),
+            Some(Ok(())) => {
+                let bytes = self.staging.get_mapped_range(..).map_err(|e| SimError::Gpu(e.to_string()))?.to_vec();
+                self.staging.unmap();
+                let mut rgb = Vec::with_capacity((self.width * self.height * 3) as usize);
+                for row in bytes.chunks_exact(self.bpr as usize) {
+                    for px in row[..(self.width * 4) as usize].chunks_exact(4) {
+                        rgb.extend_from_slice(&px[..3]);
+                    }
+                }
+                Ok(Some(Frame { width: self.width, height: self.height, rgb }))
             }
         }
-        Ok(Frame { width: cam.width, height: cam.height, rgb })
     }
 }
 

@@ -238,6 +238,13 @@ impl Simulation {
         self.engine.render(cam, &view)
     }
 
+    /// Submits a frame of the current state; poll the result, it never blocks the stepping.
+    pub fn render_submit(&mut self, cam: &crate::render::Camera, color_by_speed: bool) -> Result<crate::render::PendingFrame, SimError> {
+        let scale = color_by_speed.then(|| crate::render::speed_scale(&self.params));
+        let view = crate::render::SceneView::of(&self.params, scale);
+        self.engine.render_submit(cam, &view)
+    }
+
     /// Copies the current state out, waiting for it.
     pub fn snapshot(&mut self) -> Result<Snapshot, SimError> {
         self.engine.snapshot((self.step, self.sim_time))

@@ -163,6 +163,28 @@ impl Engine for CpuEngine {
     }
 
     fn render(&mut self, cam: &crate::render::Camera, view: &crate::render::SceneView) -> Result<crate::render::Frame, SimError> {
+        let n = self.pos.len() as u32;
+        let (ctx, r, up) = self.upload_for_render()?;
+        r.render(ctx, &up.pos, &up.vel, n, cam, view)
+    }
+
+    fn render_submit(
+        &mut self,
+        cam: &crate::render::Camera,
+        view: &crate::render::SceneView,
+    ) -> Result<crate::render::PendingFrame, SimError> {
+        let n = self.pos.len() as u32;
+        let (ctx, r, up) = self.upload_for_render()?;
+        r.submit(ctx, &up.pos, &up.vel, n, cam, view)
+    }
+}
+
+impl CpuEngine {
+    /// Opens a GPU for rendering on first use and uploads the particles to it.
+    #[allow(clippy::type_complexity)]
+    fn upload_for_render(
+        &mut self,
+    ) -> Result<(&crate::gpu::context::GpuContext, &crate::render::Renderer, crate::render::Uploaded), SimError> {
         if self.renderer.is_none() {
             let ctx = crate::gpu::context::GpuContext::new()?;
             let r = crate::render::Renderer::new(&ctx.device);
@@ -170,6 +192,6 @@ impl Engine for CpuEngine {
         }
         let (ctx, r) = self.renderer.as_ref().ok_or_else(|| SimError::Gpu("no renderer".into()))?;
         let up = crate::render::Uploaded::new(ctx, &Particles { pos: self.pos.clone(), vel: self.vel.clone() });
-        r.render(ctx, &up.pos, &up.vel, self.pos.len() as u32, cam, view)
+        Ok((ctx, r, up))
     }
 }

@@ -336,12 +336,19 @@ impl Engine for GpuEngine {
     }
 
     fn render(&mut self, cam: &crate::render::Camera, view: &crate::render::SceneView) -> Result<crate::render::Frame, SimError> {
-        if self.renderer.is_none() {
-            self.renderer = Some(crate::render::Renderer::new(&self.ctx.device));
-        }
-        let (b, _) = self.loaded()?;
-        let r = self.renderer.as_ref().ok_or_else(|| SimError::Gpu("no renderer".into()))?;
-        let f = r.render(&self.ctx, &b.pos[self.state.pos].buffer, &b.vel[self.state.vel].buffer, b.n, cam, view)?;
+        let r = self.renderer.get_or_insert_with(|| crate::render::Renderer::new(&self.ctx.device));
+        let (b, _) = self.bufs.as_ref().ok_or_else(|| SimError::State("engine not loaded".into()))?;
+        r.render(&self.ctx, &b.pos[self.state.pos].buffer, &b.vel[self.state.vel].buffer, b.n, cam, view)
+    }
+
+    fn render_submit(
+        &mut self,
+        cam: &crate::render::Camera,
+        view: &crate::render::SceneView,
+    ) -> Result<crate::render::PendingFrame, SimError> {
+        let r = self.renderer.get_or_insert_with(|| crate::render::Renderer::new(&self.ctx.device));
+        let (b, _) = self.bufs.as_ref().ok_or_else(|| SimError::State("engine not loaded".into()))?;
+        let f = r.submit(&self.ctx, &b.pos[self.state.pos].buffer, &b.vel[self.state.vel].buffer, b.n, cam, view)?;
         self.ctx.take_error()?;
         Ok(f)
     }

@@ -269,7 +269,7 @@ pub fn run(args: RunArgs) -> Result<(), NodeError> {
         param_rx,
         cloud_tx,
         stats_pub,
-        image: ImageOut { publisher: image_pub, info: info_pub, camera, color_by_speed },
+        image: ImageOut { publisher: image_pub, info: info_pub, camera, color_by_speed, pending: None },
         published,
         pending: VecDeque::new(),
         last_pose: None,
@@ -332,6 +332,8 @@ struct ImageOut {
     info: Publisher<msgs::CameraInfo>,
     camera: crate::render::Camera,
     color_by_speed: bool,
+    /// A frame on its way back from the GPU, with its stamp.
+    pending: Option<(crate::render::PendingFrame, msgs::Time)>,
 }
 
 impl ImageOut {
@@ -434,8 +436,9 @@ impl Loop {
                     next_pub = now + period;
                 }
             }
+            self.poll_image();
             if self.settings.image_rate > 0.0 && now >= next_image {
-                self.publish_image();
+                self.request_image();
                 let period = Duration::from_secs_f64(1.0 / self.settings.image_rate);
                 next_image = (next_image + period).max(now);
             }
@@ -499,11 +502,26 @@ impl Loop {
         }
     }
 
-    /// Renders from the GPU state and publishes `image` + `camera_info` with the same stamp.
-    fn publish_image(&mut self) {
+    /// Submits a frame of the GPU state (unless one is still on its way).
+    fn request_image(&mut self) {
+        if self.image.pending.is_some() {
+            return;
+        }
         let stamp = msgs::Time::from_system(SystemTime::now());
-        match self.sim.render(&self.image.camera, self.image.color_by_speed) {
-            Ok(f) => {
+        match self.sim.render_submit(&self.image.camera, self.image.color_by_speed) {
+            Ok(p) => self.image.pending = Some((p, stamp)),
+            Err(e) => self.image_failed(e),
+        }
+    }
+
+    /// Publishes `image` + `camera_info` (same stamp) when the submitted frame has come back.
+    fn poll_image(&mut self) {
+        let Some((pending, stamp)) = &self.image.pending else { return };
+        let stamp = *stamp;
+        match pending.poll() {
+            Ok(None) => {}
+            Ok(Some(f)) => {
+                self.image.pending = None;
                 let msg = msgs::Image {
                     header: msgs::Header { stamp, frame_id: ImageOut::FRAME.into() },
                     height: f.height,
@@ -519,11 +537,16 @@ impl Loop {
                 let _ = self.image.info.publish(self.image.camera_info(stamp));
             }
             Err(e) => {
-                self.warn(format!("image not rendered ({e}); image_rate set to 0"));
-                self.settings.image_rate = 0.0;
-                let _ = self.node.set_parameter(rp::IMAGE_RATE, ros2_client::ParameterValue::Double(0.0));
+                self.image.pending = None;
+                self.image_failed(e);
             }
         }
+    }
+
+    fn image_failed(&mut self, e: crate::error::SimError) {
+        self.warn(format!("image not rendered ({e}); image_rate set to 0"));
+        self.settings.image_rate = 0.0;
+        let _ = self.node.set_parameter(rp::IMAGE_RATE, ros2_client::ParameterValue::Double(0.0));
     }
 
     fn publish_stats(&mut self, sps: f64, rate: f64, rtf: f64) {
