@@ -24,9 +24,11 @@ compute shaders with a CPU reference, published as a ROS 2 node.
 
 ## Invariants
 
-- Stage order of one step (both backends): integrate, hash (clear + count/slots), scan, reorder,
-  collide. The CPU twin of each stage computes the same thing on the same layout, so a test can
-  name the first stage where GPU and CPU diverge.
+- Stage order of one step (both backends): hash (count + rank, or clear + slots), scan, reorder
+  (sorted grid only), collide, integrate. The GPU fuses integrate and the next step's hash into
+  collide (`stages/mod.rs` says when the hash stage still runs); the CPU twin of each stage
+  computes the same thing on the same layout, so a test can name the first stage where GPU and
+  CPU diverge.
 - Particles are stored in cell order after a sorted step; `ids` follow them. Nothing outside an
   engine relies on storage order.
 - Parameters are validated before they reach an engine; a refused change leaves everything as it

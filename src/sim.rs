@@ -185,7 +185,7 @@ impl Simulation {
         }
         let mut p = self.params;
         p.collider_center = center;
-        p.replace(p)?;
+        p.validate()?;
         self.params = p;
         self.collider_velocity = velocity;
         Ok(())
