@@ -93,7 +93,9 @@ pub trait Engine: Send {
     fn snapshot(&mut self, tag: (u64, f64)) -> Result<Snapshot, SimError>;
     /// Renders the current state (the GPU engine straight from its buffers; the CPU engine
     /// uploads the particles to a GPU first, so it needs an adapter too).
-    fn render(&mut self, cam: &crate::render::Camera, view: &crate::render::SceneView) -> Result<crate::render::Frame, SimError>;
+    fn render(&mut self, cam: &crate::render::Camera, view: &crate::render::SceneView) -> Result<crate::render::Frame, SimError> {
+        self.render_submit(cam, view)?.wait()
+    }
     /// Submits a frame of the current state without waiting for it.
     fn render_submit(
         &mut self,

@@ -258,10 +258,7 @@ impl Renderer {
         cam: &Camera,
         view: &SceneView,
     ) -> Result<Frame, SimError> {
-        let pending = self.submit(ctx, pos, vel, n, cam, view)?;
-        ctx.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| SimError::Gpu(e.to_string()))?;
-        ctx.take_error()?;
-        pending.poll()?.ok_or_else(|| SimError::Gpu("frame readback did not complete".into()))
+        self.submit(ctx, pos, vel, n, cam, view)?.wait()
     }
 
     /// Records and submits the frame and its readback; the image arrives later
@@ -390,6 +387,12 @@ pub struct PendingFrame {
 }
 
 impl PendingFrame {
+    /// The image, waiting for the GPU (and for everything queued before the frame).
+    pub fn wait(self) -> Result<Frame, SimError> {
+        self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| SimError::Gpu(e.to_string()))?;
+        self.poll()?.ok_or_else(|| SimError::Gpu("frame readback did not complete".into()))
+    }
+
     /// The image, if its readback has completed (never blocks).
     pub fn poll(&self) -> Result<Option<Frame>, SimError> {
         self.device.poll(wgpu::PollType::Poll).map_err(|e| SimError::Gpu(e.to_string()))?;

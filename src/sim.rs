@@ -230,18 +230,21 @@ impl Simulation {
         Ok(())
     }
 
-    /// Renders the current state; `color_by_speed` maps 0..[`crate::render::speed_scale`] to the
-    /// colour map.
+    /// What a frame shows besides the particles; `color_by_speed` maps 0 to
+    /// [`crate::render::speed_scale`] onto the colour map.
+    fn scene_view(&self, color_by_speed: bool) -> crate::render::SceneView {
+        crate::render::SceneView::of(&self.params, color_by_speed.then(|| crate::render::speed_scale(&self.params)))
+    }
+
+    /// Renders the current state, waiting for the image.
     pub fn render(&mut self, cam: &crate::render::Camera, color_by_speed: bool) -> Result<crate::render::Frame, SimError> {
-        let scale = color_by_speed.then(|| crate::render::speed_scale(&self.params));
-        let view = crate::render::SceneView::of(&self.params, scale);
+        let view = self.scene_view(color_by_speed);
         self.engine.render(cam, &view)
     }
 
     /// Submits a frame of the current state; poll the result, it never blocks the stepping.
     pub fn render_submit(&mut self, cam: &crate::render::Camera, color_by_speed: bool) -> Result<crate::render::PendingFrame, SimError> {
-        let scale = color_by_speed.then(|| crate::render::speed_scale(&self.params));
-        let view = crate::render::SceneView::of(&self.params, scale);
+        let view = self.scene_view(color_by_speed);
         self.engine.render_submit(cam, &view)
     }
 

@@ -162,12 +162,6 @@ impl Engine for CpuEngine {
         Ok(self.copy(tag))
     }
 
-    fn render(&mut self, cam: &crate::render::Camera, view: &crate::render::SceneView) -> Result<crate::render::Frame, SimError> {
-        let n = self.pos.len() as u32;
-        let (ctx, r, up) = self.upload_for_render()?;
-        r.render(ctx, &up.pos, &up.vel, n, cam, view)
-    }
-
     fn render_submit(
         &mut self,
         cam: &crate::render::Camera,

@@ -335,12 +335,6 @@ impl Engine for GpuEngine {
         Ok(Some(snap))
     }
 
-    fn render(&mut self, cam: &crate::render::Camera, view: &crate::render::SceneView) -> Result<crate::render::Frame, SimError> {
-        let r = self.renderer.get_or_insert_with(|| crate::render::Renderer::new(&self.ctx.device));
-        let (b, _) = self.bufs.as_ref().ok_or_else(|| SimError::State("engine not loaded".into()))?;
-        r.render(&self.ctx, &b.pos[self.state.pos].buffer, &b.vel[self.state.vel].buffer, b.n, cam, view)
-    }
-
     fn render_submit(
         &mut self,
         cam: &crate::render::Camera,
