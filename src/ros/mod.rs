@@ -5,6 +5,7 @@ types: [`msgs`] mirrors the messages, [`params`] the node's parameters, `node` r
 
 pub mod msgs;
 mod node;
+pub mod param_services;
 pub mod params;
 
 pub use node::run;

@@ -153,7 +153,8 @@ pub fn run(args: RunArgs) -> Result<(), NodeError> {
     // Parameters: the model's (one source of truth: `accepted`) and the node settings.
     let accepted = Arc::new(Mutex::new(*sim.params()));
     let (param_tx, param_rx) = mpsc::channel::<ParamUpdate>();
-    let mut opts = NodeOptions::new().enable_rosout(true);
+    // The parameter services are ours (param_services.rs), for descriptions and ranges.
+    let mut opts = NodeOptions::new().enable_rosout(true).start_parameter_services(false);
     for spec in PARAMS {
         let v = sim.params().get(spec.name).map_err(crate::error::SimError::from)?;
         opts = opts.declare_parameter(spec.name, rp::ros_value(v));
@@ -226,7 +227,9 @@ pub fn run(args: RunArgs) -> Result<(), NodeError> {
         count: sub(&mut node, "", "particle_count", "UInt32", &reliable)?,
     };
 
-    // Spinner (parameter services, discovery) on its own thread.
+    let param_services = super::param_services::ParamServices::new(&mut node)?;
+
+    // Spinner (discovery, parameter events) on its own thread.
     let spinner = node.spinner().map_err(ros_err)?;
     std::thread::Builder::new()
         .name("ros-spinner".into())
@@ -269,6 +272,7 @@ pub fn run(args: RunArgs) -> Result<(), NodeError> {
         param_rx,
         cloud_tx,
         stats_pub,
+        param_services,
         image: ImageOut { publisher: image_pub, info: info_pub, camera, color_by_speed, pending: None },
         published,
         pending: VecDeque::new(),
@@ -374,6 +378,7 @@ struct Loop {
     param_rx: Receiver<ParamUpdate>,
     cloud_tx: SyncSender<CloudJob>,
     stats_pub: Publisher<msgs::SimStats>,
+    param_services: super::param_services::ParamServices,
     image: ImageOut,
     published: Arc<std::sync::atomic::AtomicU64>,
     /// (step, wall-clock time) of requested snapshots.
@@ -572,8 +577,9 @@ impl Loop {
         }
     }
 
-    /// Applies everything that arrived: parameter changes first, then topics.
+    /// Applies everything that arrived: parameter requests and changes first, then topics.
     fn drain_inputs(&mut self) {
+        self.param_services.serve(&self.node, &self.accepted);
         while let Ok(u) = self.param_rx.try_recv() {
             self.apply(u);
         }

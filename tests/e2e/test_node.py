@@ -236,6 +236,21 @@ def test_graph_rosout_describe_and_clean_exit(ros, start_node):
     ros.spin_until(lambda: any("particles" in l.msg and l.name.endswith("particle_sim") for l in logs), 10, "the status line on /rosout")
     d = call(ros, DescribeParameters, "/particle_sim/describe_parameters", DescribeParameters.Request(names=["dt", "gravity"]))
     assert [x.type for x in d.descriptors] == [ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_DOUBLE_ARRAY]
+    dt, grav = d.descriptors
+    assert "time step" in dt.description and "[s]" in dt.description
+    assert [(r.from_value, r.to_value) for r in dt.floating_point_range] == [(0.0, 1.0)]
+    assert "x, y, z" in grav.additional_constraints and "m/s^2" in grav.description
+    q = call(ros, DescribeParameters, "/particle_sim/describe_parameters", DescribeParameters.Request(names=["qos", "publish_rate"])).descriptors
+    assert q[0].read_only and not q[1].read_only and q[1].floating_point_range[0].to_value == 1000.0
+    from rcl_interfaces.srv import ListParameters, SetParametersAtomically
+    names = call(ros, ListParameters, "/particle_sim/list_parameters", ListParameters.Request()).result.names
+    assert {"dt", "gravity", "publish_rate", "qos", "image_rate"} <= set(names)
+    # Atomic: one bad value, nothing set.
+    bad = [Parameter(name="drag", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=3.0)),
+           Parameter(name="dt", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=-1.0))]
+    r = call(ros, SetParametersAtomically, "/particle_sim/set_parameters_atomically", SetParametersAtomically.Request(parameters=bad)).result
+    assert not r.successful and "dt" in r.reason
+    assert get_param(ros, "drag") != 3.0
     code, secs = node.stop(signal.SIGINT)
     assert code == 0 and secs < 2.0, (code, secs)
 
