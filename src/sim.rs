@@ -19,7 +19,8 @@ use crate::scene::{self, ResetKind, SceneRng};
 /// Which backend to run on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Default)]
 pub enum BackendChoice {
-    /// GPU if an adapter exists, else the CPU (saying so).
+    /// A hardware GPU if there is one, else the CPU (saying so; a software adapter such as
+    /// lavapipe is slower than the CPU backend, so `auto` leaves it to `--backend gpu`).
     #[default]
     Auto,
     /// wgpu; an error if there is no adapter.
@@ -51,6 +52,15 @@ pub fn open_engine(choice: BackendChoice) -> Result<Box<dyn Engine>, SimError> {
         BackendChoice::Cpu => Ok(Box::new(CpuEngine::new())),
         BackendChoice::Gpu => Ok(Box::new(GpuEngine::new()?)),
         BackendChoice::Auto => match GpuEngine::new() {
+            // A software rasterizer (Mesa llvmpipe) runs this several times slower than the CPU
+            // reference on the same cores (BENCHMARKS.md): take the CPU then.
+            Ok(e) if e.context().info.device_type == wgpu::DeviceType::Cpu => {
+                warn!(
+                    "only a software GPU adapter ({}); running on the CPU backend, which is faster (--backend gpu to use it)",
+                    e.context().info.name
+                );
+                Ok(Box::new(CpuEngine::new()))
+            }
             Ok(e) => Ok(Box::new(e)),
             Err(e) => {
                 warn!("no usable GPU ({e}); running on the CPU backend");

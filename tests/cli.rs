@@ -104,3 +104,14 @@ fn no_adapter_with_backend_gpu_is_a_clear_error() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stderr).contains("CPU backend"));
 }
+
+#[test]
+fn auto_prefers_the_cpu_to_a_software_adapter() {
+    let ctx = particle_sim::gpu::context::GpuContext::new().expect("an adapter (lavapipe in CI)");
+    let software = ctx.info.device_type == wgpu::DeviceType::Cpu;
+    drop(ctx);
+    let out = bin().args(["simulate", "--backend", "auto", "--steps", "1", "--particles", "64"]).env("RUST_LOG", "info").output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert_eq!(err.contains("on cpu ("), software, "{err}");
+}
