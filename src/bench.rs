@@ -76,9 +76,9 @@ pub fn run(cfg: &BenchConfig) -> Result<BenchResult, SimError> {
     let u = sim.uniforms();
     let stage_ms = sim.engine_mut().profile_stages(&u, 20)?.map(|v| v.into_iter().map(|(n, t)| (n.to_string(), t)).collect());
     let snap = sim.snapshot()?;
+    let collide_split = sim.engine_mut().collide_split();
     let grid = *sim.grid();
     let backend = sim.backend_name();
-    let backend_is_gpu = backend.starts_with("gpu");
     let bytes =
         if backend.starts_with("gpu") { crate::gpu::buffers::SimBuffers::bytes_for(cfg.particles as u64, &grid) as f64 } else { 0.0 };
     let ext = cfg.params.world_max - cfg.params.world_min;
@@ -96,13 +96,7 @@ pub fn run(cfg: &BenchConfig) -> Result<BenchResult, SimError> {
         stage_ms,
         bytes_per_particle: bytes / cfg.particles as f64,
         grid_overflow: snap.grid_overflow,
-        collide_split: (backend_is_gpu && grid.strategy == GridStrategy::Sort).then(|| {
-            match std::env::var("PARTICLE_SIM_COLLIDE_SPLIT").as_deref() {
-                Ok("0") => false,
-                Ok("1") => true,
-                _ => cfg.particles <= crate::stages::collide::SPLIT_MAX_PARTICLES,
-            }
-        }),
+        collide_split,
     })
 }
 

@@ -102,6 +102,10 @@ pub trait Engine: Send {
         cam: &crate::render::Camera,
         view: &crate::render::SceneView,
     ) -> Result<crate::render::PendingFrame, SimError>;
+    /// Whether collide runs three threads per particle (GPU sorted grid only).
+    fn collide_split(&self) -> Option<bool> {
+        None
+    }
     /// Waits until all submitted work is done (benchmarks).
     fn sync(&mut self) -> Result<(), SimError> {
         Ok(())

@@ -270,13 +270,7 @@ impl SimParams {
 
     /// Replaces every parameter at once (atomically): all are checked before any is taken.
     pub fn replace(&mut self, next: SimParams) -> Result<(), ParamError> {
-        for spec in PARAMS {
-            match next.get(spec.name)? {
-                ParamValue::Scalar(v) => check_range(spec, v)?,
-                ParamValue::Vec3(v) => v.iter().try_for_each(|&c| check_range(spec, c))?,
-            }
-        }
-        next.validate()?;
+        next.validate()?; // every value's range, then the relations
         *self = next;
         Ok(())
     }

@@ -245,7 +245,7 @@ fn whole_steps_agree_for_every_strategy_and_order() {
             // Both collide variants (one thread per particle, three); the atomic grid has one.
             let split = order == CellOrder::Morton;
             g.set_collide_split(split);
-            assert_eq!(g.collide_split(), Some(split));
+            assert_eq!(g.collide_split(), (strategy == GridStrategy::Sort).then_some(split), "the atomic grid has one collide");
             g.step(&u, 10).unwrap();
             let (cs, gs) = (c.snapshot((10, 0.0)).unwrap(), g.snapshot((10, 0.0)).unwrap());
             let (a, b) = (cs.by_id(), gs.by_id());

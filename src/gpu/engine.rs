@@ -103,11 +103,6 @@ impl GpuEngine {
         }
     }
 
-    /// Whether collide runs three threads per particle.
-    pub fn collide_split(&self) -> Option<bool> {
-        self.bufs.as_ref().map(|(_, g)| g.split)
-    }
-
     /// Current ping-pong state.
     pub fn state(&self) -> State {
         self.state
@@ -345,6 +340,10 @@ impl Engine for GpuEngine {
         let f = r.submit(&self.ctx, &b.pos[self.state.pos].buffer, &b.vel[self.state.vel].buffer, b.n, cam, view)?;
         self.ctx.take_error()?;
         Ok(f)
+    }
+
+    fn collide_split(&self) -> Option<bool> {
+        self.bufs.as_ref().filter(|(b, _)| b.grid.strategy == crate::grid::GridStrategy::Sort).map(|(_, g)| g.split)
     }
 
     fn sync(&mut self) -> Result<(), SimError> {

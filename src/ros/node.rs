@@ -111,26 +111,19 @@ fn sub<M: Message + 'static>(node: &mut Node, ns: &str, base: &str, ty: &str, qo
 pub fn run(args: RunArgs) -> Result<(), NodeError> {
     let scene = args.scene.resolve()?;
     let qos_choice: CloudQos = args.qos.parse().map_err(NodeError::Setting)?;
+    // The command-line settings pass the same checks as the ROS parameters they become.
+    for (name, v) in [(rp::PUBLISH_RATE, args.publish_rate), (rp::REALTIME_FACTOR, args.realtime_factor), (rp::IMAGE_RATE, args.image_rate)]
+    {
+        ParamUpdate::try_from((name, &ros2_client::ParameterValue::Double(v))).map_err(NodeError::Setting)?;
+    }
+    rp::check_frame_id(&args.frame_id).map_err(NodeError::Setting)?;
     let settings = Settings {
-        publish_rate: rp::ParamUpdate::try_from((rp::PUBLISH_RATE, &ros2_client::ParameterValue::Double(args.publish_rate)))
-            .map(|u| if let ParamUpdate::PublishRate(r) = u { r } else { 30.0 })
-            .map_err(NodeError::Setting)?,
-        realtime_factor: match ParamUpdate::try_from((rp::REALTIME_FACTOR, &ros2_client::ParameterValue::Double(args.realtime_factor))) {
-            Ok(ParamUpdate::RealtimeFactor(r)) => r,
-            Ok(_) => 1.0,
-            Err(e) => return Err(NodeError::Setting(e)),
-        },
-        frame_id: {
-            rp::check_frame_id(&args.frame_id).map_err(NodeError::Setting)?;
-            args.frame_id.clone()
-        },
+        publish_rate: args.publish_rate,
+        realtime_factor: args.realtime_factor,
+        frame_id: args.frame_id.clone(),
         fields: args.fields.parse().map_err(|e| NodeError::Setting(format!("fields: {e}")))?,
         ball_radius: 10,
-        image_rate: match ParamUpdate::try_from((rp::IMAGE_RATE, &ros2_client::ParameterValue::Double(args.image_rate))) {
-            Ok(ParamUpdate::ImageRate(r)) => r,
-            Ok(_) => 0.0,
-            Err(e) => return Err(NodeError::Setting(e)),
-        },
+        image_rate: args.image_rate,
     };
     let (camera, color_by_speed) = args.camera.camera(&scene.params)?;
 
