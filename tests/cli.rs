@@ -39,6 +39,13 @@ fn bad_input_exits_non_zero_with_the_field_named() {
     std::fs::write(&cfg, "dt: 0.001\nstiffness: [1, 2]\n").unwrap();
     fails_naming(&sim(&["--config", cfg.to_str().unwrap()]), "stiffness");
     fails_naming(&["render", "--backend", "cpu", "--particles", "8", "--width", "0", "--out", "/tmp/x.png"], "image width");
+    // The node's settings are refused before any DDS traffic starts.
+    fails_naming(&["run", "--backend", "cpu", "--publish-rate", "0"], "publish_rate");
+    fails_naming(&["run", "--backend", "cpu", "--realtime-factor", "nan"], "realtime_factor");
+    fails_naming(&["run", "--backend", "cpu", "--image-rate=-1"], "image_rate");
+    fails_naming(&["run", "--backend", "cpu", "--frame-id", "a b"], "frame_id");
+    fails_naming(&["run", "--backend", "cpu", "--qos", "fast"], "qos");
+    fails_naming(&["run", "--backend", "cpu", "--fields", "xyz"], "fields");
 }
 
 #[test]
