@@ -1,14 +1,16 @@
 #!/usr/bin/env bash
 # Here, before a device call: builds the release binary and the GPU test binaries and copies them
-# into devbin/ (ignored by git; name it and .gl in the call's carry). Downloads the Vulkan loader
+# into devbin/ (ignored by git; name it and .gl in the call's carry), stripped to fit the carry limit. Downloads the Vulkan loader
 # packages into .gl/ once (device README).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release
-cargo test --release --no-run --test gpu_vs_cpu --test physics 2>&1 | grep -o 'target/release/deps/[a-z_]*-[0-9a-f]*' > /tmp/testbins
+cargo test --release --no-run --test gpu_vs_cpu --test physics --test render 2>&1 | grep -o 'target/release/deps/[a-z_]*-[0-9a-f]*' > /tmp/testbins
 mkdir -p devbin
-cp target/release/particle_sim devbin/
-while read -r b; do cp "$b" "devbin/$(basename "$b" | sed 's/-[0-9a-f]*$//')"; done < /tmp/testbins
+strip -o devbin/particle_sim target/release/particle_sim
+while read -r b; do strip -o "devbin/$(basename "$b" | sed 's/-[0-9a-f]*$//')" "$b"; done < /tmp/testbins
+# Earlier versions to rerun on the same card in the same call: PREV=<binary> (devbin/particle_sim_prev).
+if [ -n "${PREV:-}" ]; then strip -o devbin/particle_sim_prev "$PREV"; fi
 if [ ! -d .gl ] || [ -z "$(ls .gl/*.deb 2>/dev/null)" ]; then
   mkdir -p .gl /tmp/amd64/partial
   o='-oAPT::Architecture=amd64 -oAPT::Architectures=amd64 -oDir::State::Lists=/tmp/amd64'

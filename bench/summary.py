@@ -3,13 +3,20 @@
 import json
 import sys
 
-for path in sys.argv[1:]:
-    d = json.load(open(path))
-    print(f"== {path}")
+
+def table(name, d):
+    print(f"== {name}")
     for r in d["results"]:
         st = " ".join(f"{n}={t * 1000:.1f}us" for n, t in (r["stage_ms"] or []) if t > 0)
-        split = {True: "split", False: "1/p", None: "-"}[r.get("collide_split")]
+        split = r.get("collide_threads") or {True: "split", False: "1/p", None: "-"}[r.get("collide_split")]
         print(f'{r["particles"]:>9} {r["strategy"]:>6} {r["order"]:>6} {split:>5} {r["steps_per_second"]:>9.0f} steps/s '
               f'{r["particle_steps_per_second"] / 1e9:6.2f} Gp-steps/s {r["bytes_per_particle"]:5.0f} B/p | {st}')
     for e in d["errors"]:
         print("error:", e)
+
+
+for path in sys.argv[1:]:
+    d = json.load(open(path))
+    # One sweep, or {label: sweep} (bench/device.sh's sweeps.json).
+    for name, sweep in ([(path, d)] if "results" in d else d.items()):
+        table(name, sweep)

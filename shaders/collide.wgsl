@@ -4,8 +4,12 @@
 // cell_start[i] .. cell_start[i + 1]) or the atomic grid's slots.
 // Rust: src/stages/collide.rs. CPU twins: src/cpu/collide.rs, then src/cpu/integrate.rs.
 
-// Collide runs small workgroups: more of them to spread over the multiprocessors at small counts.
-const WG_COLLIDE: u32 = 64u;
+// Threads per workgroup of the one-thread-per-particle collides, a pipeline constant (64 unless
+// the Rust side asks otherwise): small workgroups spread over more multiprocessors at small counts.
+override WG_COLLIDE: u32 = 64u;
+// Whether the sorted collide also does the next step's hash stage (count + rank); when false the
+// hash stage runs on its own each step.
+override NEXT_HASH: bool = true;
 
 @group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read> vel: array<vec4<f32>>;
@@ -34,9 +38,15 @@ fn collide_index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
 // gives no force).
 fn range_force(first: u32, last: u32, p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     var f = vec3<f32>(0.0);
+    let cd = 2.0 * params.particle_radius;
     for (var j = first; j < last; j++) {
-        f += collide_spheres(p, pos[j].xyz, v, vel[j].xyz, params.particle_radius,
-                             params.particle_radius, params.attraction);
+        // The neighbour's velocity is read only for a contact: most candidates are not touching.
+        let q = pos[j].xyz;
+        let rel = q - p;
+        if (dot(rel, rel) < cd * cd) {
+            f += collide_spheres(p, q, v, vel[j].xyz, params.particle_radius, params.particle_radius,
+                                 params.attraction);
+        }
     }
     return f;
 }
@@ -50,23 +60,40 @@ fn finish(i: u32, p: vec3<f32>, v: vec3<f32>, f: vec3<f32>) -> vec3<f32> {
     return b.p;
 }
 
-// Contacts with the 9 cells of the neighbourhood's slab z (-1, 0, 1). Linear order: the cells
-// x-1, x, x+1 of a row are adjacent in sorted order unless the row wraps, so each row is one range.
-fn slab_force(c: vec3<i32>, z: i32, p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+// Contacts with the 3 cells x-1, x, x+1 of row (y, z) of the neighbourhood. Linear order: they
+// are adjacent in sorted order unless the row wraps, so the row is one range.
+fn row_force(c: vec3<i32>, y: i32, z: i32, p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    if (params.cell_order == 0u && c.x >= 1 && c.x + 1 < i32(params.grid_size.x)) {
+        let h = cell_hash(c + vec3<i32>(-1, y, z));
+        return range_force(cell_begin(h), cell_begin(h + 3u), p, v);
+    }
     var f = vec3<f32>(0.0);
-    let rows = params.cell_order == 0u && c.x >= 1 && c.x + 1 < i32(params.grid_size.x);
-    for (var y = -1; y <= 1; y++) {
-        if (rows) {
-            let h = cell_hash(c + vec3<i32>(-1, y, z));
-            f += range_force(cell_begin(h), cell_begin(h + 3u), p, v);
-        } else {
-            for (var x = -1; x <= 1; x++) {
-                let h = cell_hash(c + vec3<i32>(x, y, z));
-                f += range_force(cell_begin(h), cell_begin(h + 1u), p, v);
-            }
-        }
+    for (var x = -1; x <= 1; x++) {
+        let h = cell_hash(c + vec3<i32>(x, y, z));
+        f += range_force(cell_begin(h), cell_begin(h + 1u), p, v);
     }
     return f;
+}
+
+// Contacts with part `part` of `parts` (1, 3 or 9) equal parts of the 9 rows (z, then y).
+fn part_force(c: vec3<i32>, part: u32, parts: u32, p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    let rows = 9u / parts;
+    var f = vec3<f32>(0.0);
+    for (var r = part * rows; r < (part + 1u) * rows; r++) {
+        f += row_force(c, i32(r % 3u) - 1, i32(r / 3u) - 1, p, v);
+    }
+    return f;
+}
+
+// The end of the sorted collide: the Euler step, then the next step's hash stage (this particle
+// stays at index i).
+fn finish_sorted(i: u32, p: vec3<f32>, v: vec3<f32>, f: vec3<f32>) {
+    let q = finish(i, p, v, f);
+    if (NEXT_HASH) {
+        let h = cell_hash(cell_coord(q));
+        next_hashes[i] = h;
+        next_ranks[i] = atomicAdd(&next_counts[h], 1u);
+    }
 }
 
 @compute @workgroup_size(WG_COLLIDE)
@@ -78,45 +105,51 @@ fn collide_sorted(@builtin(global_invocation_id) gid: vec3<u32>,
     }
     let p = pos[i].xyz;
     let v = vel[i].xyz;
-    let c = cell_coord(p);
-    var f = vec3<f32>(0.0);
-    for (var z = -1; z <= 1; z++) {
-        f += slab_force(c, z, p, v);
-    }
-    // The next step's hash stage: this particle stays at index i.
-    let h = cell_hash(cell_coord(finish(i, p, v, f)));
-    next_hashes[i] = h;
-    next_ranks[i] = atomicAdd(&next_counts[h], 1u);
+    finish_sorted(i, p, v, part_force(cell_coord(p), 0u, 1u, p, v));
 }
 
-// The same with three threads per particle, one for each z slab of the neighbourhood, summed in
-// workgroup memory: three times the threads in flight, for counts too small to fill the GPU.
-const SPLIT_PARTICLES: u32 = 64u;
-var<workgroup> slab_sums: array<vec3<f32>, 192>;
+// The same with `parts` threads per particle, each summing a part of the neighbourhood, added up
+// in workgroup memory: more threads in flight and shorter chains of dependent loads, for counts
+// too small to fill the GPU.
+var<workgroup> part_sums: array<vec3<f32>, 256>;
 
-@compute @workgroup_size(192)
-fn collide_sorted_split(@builtin(local_invocation_index) lid: u32,
-                        @builtin(workgroup_id) wid: vec3<u32>,
-                        @builtin(num_workgroups) nwg: vec3<u32>) {
-    let slot = lid / 3u;
-    let i = (wid.x + wid.y * nwg.x) * SPLIT_PARTICLES + slot;
-    let valid = i < params.num_particles;
+fn collide_split(lid: u32, wid: vec3<u32>, nwg: vec3<u32>, parts: u32, per_group: u32) {
+    let slot = lid / parts;
+    let i = (wid.x + wid.y * nwg.x) * per_group + slot;
+    let valid = slot < per_group && i < params.num_particles;
     var p = vec3<f32>(0.0);
     var v = vec3<f32>(0.0);
     var f = vec3<f32>(0.0);
     if (valid) {
         p = pos[i].xyz;
         v = vel[i].xyz;
-        f = slab_force(cell_coord(p), i32(lid % 3u) - 1, p, v);
+        f = part_force(cell_coord(p), lid % parts, parts, p, v);
     }
-    slab_sums[lid] = f;
+    part_sums[lid] = f;
     workgroupBarrier();
-    if (valid && lid % 3u == 0u) {
-        let total = slab_sums[lid] + slab_sums[lid + 1u] + slab_sums[lid + 2u];
-        let h = cell_hash(cell_coord(finish(i, p, v, total)));
-        next_hashes[i] = h;
-        next_ranks[i] = atomicAdd(&next_counts[h], 1u);
+    if (valid && lid % parts == 0u) {
+        var total = vec3<f32>(0.0);
+        for (var k = 0u; k < parts; k++) {
+            total += part_sums[lid + k];
+        }
+        finish_sorted(i, p, v, total);
     }
+}
+
+// Three threads per particle, one per z slab: 64 particles per workgroup.
+@compute @workgroup_size(192)
+fn collide_slabs(@builtin(local_invocation_index) lid: u32,
+                 @builtin(workgroup_id) wid: vec3<u32>,
+                 @builtin(num_workgroups) nwg: vec3<u32>) {
+    collide_split(lid, wid, nwg, 3u, 64u);
+}
+
+// Nine threads per particle, one per row: 28 particles per workgroup.
+@compute @workgroup_size(252)
+fn collide_rows(@builtin(local_invocation_index) lid: u32,
+                @builtin(workgroup_id) wid: vec3<u32>,
+                @builtin(num_workgroups) nwg: vec3<u32>) {
+    collide_split(lid, wid, nwg, 9u, 28u);
 }
 
 @compute @workgroup_size(WG_COLLIDE)

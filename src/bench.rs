@@ -59,8 +59,10 @@ pub struct BenchResult {
     pub bytes_per_particle: f64,
     /// Atomic grid overflow in the last step.
     pub grid_overflow: u32,
-    /// GPU sorted grid: whether collide ran three threads per particle.
-    pub collide_split: Option<bool>,
+    /// GPU sorted grid: threads per particle of collide.
+    pub collide_threads: Option<crate::stages::collide::CollideThreads>,
+    /// The `PARTICLE_SIM_*` benchmark knobs that were set (`NAME=value`).
+    pub knobs: Vec<String>,
 }
 
 /// Runs one configuration from the `grid` reset.
@@ -76,7 +78,7 @@ pub fn run(cfg: &BenchConfig) -> Result<BenchResult, SimError> {
     let u = sim.uniforms();
     let stage_ms = sim.engine_mut().profile_stages(&u, 20)?.map(|v| v.into_iter().map(|(n, t)| (n.to_string(), t)).collect());
     let snap = sim.snapshot()?;
-    let collide_split = sim.engine_mut().collide_split();
+    let collide_threads = sim.engine_mut().collide_threads();
     let grid = *sim.grid();
     let backend = sim.backend_name();
     let bytes =
@@ -96,7 +98,8 @@ pub fn run(cfg: &BenchConfig) -> Result<BenchResult, SimError> {
         stage_ms,
         bytes_per_particle: bytes / cfg.particles as f64,
         grid_overflow: snap.grid_overflow,
-        collide_split,
+        collide_threads,
+        knobs: std::env::vars().filter(|(k, _)| k.starts_with("PARTICLE_SIM_")).map(|(k, v)| format!("{k}={v}")).collect(),
     })
 }
 
@@ -115,28 +118,32 @@ pub fn cuda_scene(n: u32) -> SimParams {
 /// Counts of the sweep.
 pub const SWEEP_COUNTS: [u32; 6] = [16_384, 65_536, 262_144, 1 << 20, 1 << 22, 1 << 24];
 
-/// Every (count, strategy, order) up to `max_particles`; failures are reported, not fatal.
-pub fn sweep(base: &BenchConfig, max_particles: u32) -> Vec<Result<BenchResult, String>> {
+/// Every count of `counts` with every strategy and order (or only `base`'s); failures are
+/// reported, not fatal.
+pub fn sweep(base: &BenchConfig, counts: std::ops::RangeInclusive<u32>, all_grids: bool) -> Vec<Result<BenchResult, String>> {
     let mut out = Vec::new();
-    for &n in SWEEP_COUNTS.iter().filter(|&&n| n <= max_particles) {
-        for strategy in [GridStrategy::Sort, GridStrategy::Atomic] {
-            for order in [CellOrder::Linear, CellOrder::Morton] {
-                // Fewer steps for the largest counts (each still runs for seconds on a fast GPU).
-                let steps = base.steps.min(((4.0e9 / n as f64) as u32).max(200));
-                let cfg = BenchConfig {
-                    params: cuda_scene(n),
-                    particles: n,
-                    steps,
-                    warmup: base.warmup.min(steps / 4),
-                    grid: GridOptions { strategy, order, ..base.grid },
-                    backend: base.backend,
-                };
-                let r = run(&cfg).map_err(|e| format!("{n} {strategy:?} {order:?}: {e}"));
-                if let Err(e) = &r {
-                    log::error!("{e}");
-                }
-                out.push(r);
+    let grids: Vec<(GridStrategy, CellOrder)> = if all_grids {
+        [GridStrategy::Sort, GridStrategy::Atomic].into_iter().flat_map(|s| [(s, CellOrder::Linear), (s, CellOrder::Morton)]).collect()
+    } else {
+        vec![(base.grid.strategy, base.grid.order)]
+    };
+    for &n in SWEEP_COUNTS.iter().filter(|n| counts.contains(n)) {
+        for &(strategy, order) in &grids {
+            // Fewer steps for the largest counts (each still runs for seconds on a fast GPU).
+            let steps = base.steps.min(((4.0e9 / n as f64) as u32).max(200));
+            let cfg = BenchConfig {
+                params: cuda_scene(n),
+                particles: n,
+                steps,
+                warmup: base.warmup.min(steps / 4),
+                grid: GridOptions { strategy, order, ..base.grid },
+                backend: base.backend,
+            };
+            let r = run(&cfg).map_err(|e| format!("{n} {strategy:?} {order:?}: {e}"));
+            if let Err(e) = &r {
+                log::error!("{e}");
             }
+            out.push(r);
         }
     }
     out

@@ -115,6 +115,12 @@ pub struct BenchArgs {
     /// Largest count of the sweep.
     #[arg(long, default_value_t = 1 << 24)]
     pub sweep_max: u32,
+    /// Smallest count of the sweep.
+    #[arg(long, default_value_t = 0)]
+    pub sweep_min: u32,
+    /// Sweep only the given --grid and --order (default: every strategy and order).
+    #[arg(long)]
+    pub sweep_one_grid: bool,
 }
 
 /// Camera and image options (`render`, and the node's `image` topic).

@@ -102,8 +102,8 @@ pub trait Engine: Send {
         cam: &crate::render::Camera,
         view: &crate::render::SceneView,
     ) -> Result<crate::render::PendingFrame, SimError>;
-    /// Whether collide runs three threads per particle (GPU sorted grid only).
-    fn collide_split(&self) -> Option<bool> {
+    /// Threads per particle of the sorted collide (GPU sorted grid only).
+    fn collide_threads(&self) -> Option<crate::stages::collide::CollideThreads> {
         None
     }
     /// Waits until all submitted work is done (benchmarks).

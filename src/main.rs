@@ -121,7 +121,7 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode> {
         grid: scene.grid,
     };
     let results: Vec<Result<bench::BenchResult, String>> = if a.sweep {
-        bench::sweep(&cfg, a.sweep_max)
+        bench::sweep(&cfg, a.sweep_min..=a.sweep_max, !a.sweep_one_grid)
     } else {
         let cfg = BenchConfig {
             params: if scene_args.preset == Preset::CudaSample && a.scene.set.is_empty() && a.scene.config.is_none() {

@@ -13,13 +13,19 @@ use particle_sim::grid::{CellOrder, GridConfig, GridStrategy};
 use particle_sim::layout::SimUniforms;
 use particle_sim::params::{Preset, SimParams};
 use particle_sim::sim::{GridOptions, Simulation};
+use particle_sim::stages::collide::CollideThreads;
+use particle_sim::stages::Tuning;
 
 const N: u32 = 4096;
 
 fn gpu() -> GpuEngine {
+    gpu_tuned(Tuning::default())
+}
+
+fn gpu_tuned(tuning: Tuning) -> GpuEngine {
     let ctx = GpuContext::for_tests().expect("a wgpu adapter: CI installs Mesa lavapipe (mesa-vulkan-drivers)");
     eprintln!("adapter: {}", ctx.adapter_name());
-    GpuEngine::with_context(ctx).unwrap()
+    GpuEngine::with_tuning(ctx, tuning).unwrap()
 }
 
 /// The cuda-sample block after 150 CPU steps: collapsing, many contacts, some at the collider.
@@ -80,7 +86,7 @@ fn cell_sets(counts: &[u32], m: u32, slots: &[u32]) -> Vec<Vec<u32>> {
         .collect()
 }
 
-fn sort_stages(order: CellOrder, split: bool) {
+fn sort_stages(order: CellOrder) {
     let (p, state) = scene();
     let grid = GridConfig::new(&p, N, GridStrategy::Sort, order, 8);
     let u = SimUniforms::new(&p, &grid, Vec3::new(0.002, 0.0, 0.0), N);
@@ -125,28 +131,31 @@ fn sort_stages(order: CellOrder, split: bool) {
     let sorted_hash: Vec<u32> = sids.iter().map(|&i| ghash[i as usize]).collect();
     assert!(sorted_hash.windows(2).all(|w| w[0] <= w[1]), "in cell order");
 
-    // collide + integrate on the sorted state, writing pos[0], vel[0]; both variants
+    // collide + integrate on the sorted state, writing pos[0], vel[0]; every variant, the last
+    // one's fused hash checked below (each run's counts are cleared before the next).
     let cb = pl.collide.bind(&ctx.device, b, 1, 1);
-    run(ctx, |pass| pl.collide.encode(pass, &cb, b, !split));
-    let other = (b.pos[0].read(ctx).unwrap(), b.vel[0].read(ctx).unwrap());
-    // The fused hash of the first run is undone: its counts are cleared before the second run.
-    b.counts.write(ctx, 0, &vec![0u32; cells]);
-    run(ctx, |pass| pl.collide.encode(pass, &cb, b, split));
+    let mut outs = Vec::new();
+    for t in CollideThreads::ALL {
+        b.counts.write(ctx, 0, &vec![0u32; cells]);
+        run(ctx, |pass| pl.collide.encode(pass, &cb, b, t));
+        outs.push((t, b.pos[0].read(ctx).unwrap(), b.vel[0].read(ctx).unwrap()));
+    }
     let (mut opos, mut ovel) = (vec![Vec4::ZERO; N as usize], vec![Vec4::ZERO; N as usize]);
     cpu::collide::collide_sorted(&u, &spos, &svel, &starts, &mut ovel);
     let dv: Vec<Vec4> = ovel.iter().zip(&svel).map(|(a, b)| *a - *b).collect();
     cpu::integrate::integrate_into(&u, &spos, &mut opos, &mut ovel);
     let changed = dv.iter().filter(|d| d.length() > 0.0).count();
     assert!(changed > N as usize / 4, "only {changed} particles in contact");
-    let (gpos, gvel) = (b.pos[0].read(ctx).unwrap(), b.vel[0].read(ctx).unwrap());
     let tol = 1e-5 * max_abs(&dv) + 1e-7 * max_abs(&svel) + 1e-9;
-    assert!(max_diff(&gvel, &ovel) <= tol, "collide velocities: {} > {tol}", max_diff(&gvel, &ovel));
-    assert!(max_diff(&gpos, &opos) <= 1e-6 + tol * p.dt, "integrated positions: {}", max_diff(&gpos, &opos));
-    assert!(max_diff(&other.1, &ovel) <= tol && max_diff(&other.0, &opos) <= 1e-6 + tol * p.dt, "other collide variant");
+    for (t, gpos, gvel) in &outs {
+        assert!(max_diff(gvel, &ovel) <= tol, "{t:?} collide velocities: {} > {tol}", max_diff(gvel, &ovel));
+        assert!(max_diff(gpos, &opos) <= 1e-6 + tol * p.dt, "{t:?} integrated positions: {}", max_diff(gpos, &opos));
+    }
+    let gpos = &outs[outs.len() - 1].1;
 
     // collide also did the next step's hash stage on its new positions
     let (mut nh, mut nr, mut nc) = (vec![0; N as usize], vec![0; N as usize], vec![0; cells]);
-    cpu::hash::hash_count(&u, &gpos, &mut nh, &mut nr, &mut nc);
+    cpu::hash::hash_count(&u, gpos, &mut nh, &mut nr, &mut nc);
     assert_eq!(b.hashes.read(ctx).unwrap(), nh, "next hashes");
     assert_eq!(b.counts.read(ctx).unwrap(), nc, "next counts");
     assert_ranks_permute(&nh, &b.ranks.read(ctx).unwrap(), &nc);
@@ -154,17 +163,12 @@ fn sort_stages(order: CellOrder, split: bool) {
 
 #[test]
 fn sort_stages_linear() {
-    sort_stages(CellOrder::Linear, false);
-}
-
-#[test]
-fn sort_stages_linear_split_collide() {
-    sort_stages(CellOrder::Linear, true);
+    sort_stages(CellOrder::Linear);
 }
 
 #[test]
 fn sort_stages_morton() {
-    sort_stages(CellOrder::Morton, true);
+    sort_stages(CellOrder::Morton);
 }
 
 #[test]
@@ -192,7 +196,7 @@ fn atomic_stages() {
         assert_eq!(overflow, 0);
         assert_eq!(cell_sets(&gcount, m, &gslots), cell_sets(&counts, m, &slots), "slots up to order");
         let cb = pl.collide.bind(&ctx.device, b, 0, 0);
-        run(ctx, |pass| pl.collide.encode(pass, &cb, b, false));
+        run(ctx, |pass| pl.collide.encode(pass, &cb, b, CollideThreads::One));
         let (mut opos, mut out) = (vec![Vec4::ZERO; N as usize], vec![Vec4::ZERO; N as usize]);
         cpu::collide::collide_slots(&u, &state.pos, &state.vel, &gcount, &gslots, &mut out);
         let dv: Vec<Vec4> = out.iter().zip(&state.vel).map(|(a, b)| *a - *b).collect();
@@ -233,42 +237,50 @@ fn multi_level_scan() {
 #[test]
 fn whole_steps_agree_for_every_strategy_and_order() {
     let (p, state) = scene();
-    for strategy in [GridStrategy::Sort, GridStrategy::Atomic] {
-        for order in [CellOrder::Linear, CellOrder::Morton] {
-            let grid = GridConfig::new(&p, N, strategy, order, 8);
-            let u = SimUniforms::new(&p, &grid, Vec3::ZERO, N);
-            let mut c = CpuEngine::new();
-            c.load(&grid, &state).unwrap();
-            c.step(&u, 10).unwrap();
-            let mut g = gpu();
-            g.load(&grid, &state).unwrap();
-            // Both collide variants (one thread per particle, three); the atomic grid has one.
-            let split = order == CellOrder::Morton;
-            g.set_collide_split(split);
-            assert_eq!(g.collide_split(), (strategy == GridStrategy::Sort).then_some(split), "the atomic grid has one collide");
-            g.step(&u, 10).unwrap();
-            let (cs, gs) = (c.snapshot((10, 0.0)).unwrap(), g.snapshot((10, 0.0)).unwrap());
-            let (a, b) = (cs.by_id(), gs.by_id());
-            let moved = max_diff(&a.pos, &state.pos);
-            let d = max_diff(&a.pos, &b.pos);
-            assert!(d <= 1e-4 * moved.max(1e-3), "{strategy:?}/{order:?}: positions differ by {d} (moved {moved})");
-            assert!(max_diff(&a.vel, &b.vel) <= 1e-3 * max_abs(&a.vel), "{strategy:?}/{order:?}: velocities");
-            let mut ids = gs.ids.clone();
-            ids.sort();
-            assert_eq!(ids, (0..N).collect::<Vec<_>>(), "ids stay a permutation");
-            // The asynchronous, double-buffered readback gives the same state.
-            assert!(g.request_snapshot((10, 0.0)).unwrap());
-            let t0 = std::time::Instant::now();
-            let snap = loop {
-                if let Some(s) = g.poll_snapshot().unwrap() {
-                    break s;
-                }
-                assert!(t0.elapsed().as_secs() < 30, "readback never completed");
-                std::thread::sleep(std::time::Duration::from_millis(1));
-            };
-            assert_eq!(snap.particles, gs.particles);
-            assert_eq!(snap.ids, gs.ids);
-        }
+    // Every strategy and order, and every kernel choice the bench measures: each collide
+    // variant (one, three, nine threads per particle), wide workgroups, the hash stage unfused.
+    let t = |threads, wg_collide, next_hash| Tuning { wg_collide, next_hash, threads: Some(threads) };
+    let (one, slabs, rows) = (CollideThreads::One, CollideThreads::Slabs, CollideThreads::Rows);
+    let cases = [
+        (GridStrategy::Sort, CellOrder::Linear, t(one, 64, true)),
+        (GridStrategy::Sort, CellOrder::Linear, t(rows, 64, true)),
+        (GridStrategy::Sort, CellOrder::Morton, t(slabs, 64, true)),
+        (GridStrategy::Sort, CellOrder::Linear, t(one, 256, false)),
+        (GridStrategy::Atomic, CellOrder::Linear, t(one, 64, true)),
+        (GridStrategy::Atomic, CellOrder::Morton, t(one, 256, true)),
+    ];
+    for (strategy, order, tuning) in cases {
+        let grid = GridConfig::new(&p, N, strategy, order, 8);
+        let u = SimUniforms::new(&p, &grid, Vec3::ZERO, N);
+        let mut c = CpuEngine::new();
+        c.load(&grid, &state).unwrap();
+        c.step(&u, 10).unwrap();
+        let mut g = gpu_tuned(tuning);
+        g.load(&grid, &state).unwrap();
+        let threads = tuning.threads.filter(|_| strategy == GridStrategy::Sort);
+        assert_eq!(g.collide_threads(), threads, "the atomic grid has one collide");
+        g.step(&u, 10).unwrap();
+        let (cs, gs) = (c.snapshot((10, 0.0)).unwrap(), g.snapshot((10, 0.0)).unwrap());
+        let (a, b) = (cs.by_id(), gs.by_id());
+        let moved = max_diff(&a.pos, &state.pos);
+        let d = max_diff(&a.pos, &b.pos);
+        assert!(d <= 1e-4 * moved.max(1e-3), "{strategy:?}/{order:?}/{tuning:?}: positions differ by {d} (moved {moved})");
+        assert!(max_diff(&a.vel, &b.vel) <= 1e-3 * max_abs(&a.vel), "{strategy:?}/{order:?}/{tuning:?}: velocities");
+        let mut ids = gs.ids.clone();
+        ids.sort();
+        assert_eq!(ids, (0..N).collect::<Vec<_>>(), "ids stay a permutation");
+        // The asynchronous, double-buffered readback gives the same state.
+        assert!(g.request_snapshot((10, 0.0)).unwrap());
+        let t0 = std::time::Instant::now();
+        let snap = loop {
+            if let Some(s) = g.poll_snapshot().unwrap() {
+                break s;
+            }
+            assert!(t0.elapsed().as_secs() < 30, "readback never completed");
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        };
+        assert_eq!(snap.particles, gs.particles);
+        assert_eq!(snap.ids, gs.ids);
     }
 }
 

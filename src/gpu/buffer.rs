@@ -49,6 +49,18 @@ pub fn layout_for(device: &wgpu::Device, label: &str, visibility: wgpu::ShaderSt
 
 /// A compute pipeline for one entry point with an explicit layout.
 pub fn pipeline(device: &wgpu::Device, module: &wgpu::ShaderModule, entry: &str, bgl: &wgpu::BindGroupLayout) -> wgpu::ComputePipeline {
+    pipeline_with(device, module, entry, bgl, &[])
+}
+
+/// [`pipeline`] with values for the shader's `override` constants. Workgroup memory is not
+/// zeroed first: every stage writes its workgroup arrays before reading them.
+pub fn pipeline_with(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    entry: &str,
+    bgl: &wgpu::BindGroupLayout,
+    constants: &[(&str, f64)],
+) -> wgpu::ComputePipeline {
     let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(entry),
         bind_group_layouts: &[Some(bgl)],
@@ -59,7 +71,7 @@ pub fn pipeline(device: &wgpu::Device, module: &wgpu::ShaderModule, entry: &str,
         layout: Some(&pl),
         module,
         entry_point: Some(entry),
-        compilation_options: Default::default(),
+        compilation_options: wgpu::PipelineCompilationOptions { constants, zero_initialize_workgroup_memory: false },
         cache: None,
     })
 }

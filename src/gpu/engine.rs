@@ -14,7 +14,8 @@ use crate::gpu::buffers::SimBuffers;
 use crate::gpu::context::GpuContext;
 use crate::grid::GridConfig;
 use crate::layout::SimUniforms;
-use crate::stages::{State, StepBindings, StepPipeline, STAGE_NAMES};
+use crate::stages::collide::CollideThreads;
+use crate::stages::{State, StepBindings, StepPipeline, Tuning, STAGE_NAMES};
 
 /// Steps recorded per submission (bounds the command buffer size).
 const STEPS_PER_SUBMIT: u32 = 512;
@@ -60,9 +61,15 @@ impl GpuEngine {
         Self::with_context(GpuContext::new()?)
     }
 
-    /// Uses an open context.
+    /// Uses an open context, with the default kernels unless `PARTICLE_SIM_*` variables say
+    /// otherwise ([`Tuning::from_env`]).
     pub fn with_context(ctx: GpuContext) -> Result<Self, SimError> {
-        let pipeline = StepPipeline::new(&ctx.device);
+        Self::with_tuning(ctx, Tuning::from_env())
+    }
+
+    /// Uses an open context and these kernel choices.
+    pub fn with_tuning(ctx: GpuContext, tuning: Tuning) -> Result<Self, SimError> {
+        let pipeline = StepPipeline::new(&ctx.device, tuning);
         ctx.take_error()?;
         let rb = || Readback { buffer: None, state: Arc::new(Mutex::new(MapState::Free)), tag: (0, 0.0), n: 0, seq: 0 };
         Ok(Self {
@@ -94,12 +101,11 @@ impl GpuEngine {
         &self.pipeline
     }
 
-    /// Chooses the collide variant: three threads per particle (`true`) or one. The default
-    /// depends on the count ([`crate::stages::collide::SPLIT_MAX_PARTICLES`]);
-    /// `PARTICLE_SIM_COLLIDE_SPLIT=0|1` overrides it.
-    pub fn set_collide_split(&mut self, split: bool) {
+    /// Chooses the sorted collide's variant. The default depends on the count
+    /// ([`CollideThreads::default_for`]); `PARTICLE_SIM_COLLIDE=one|slabs|rows` overrides it.
+    pub fn set_collide_threads(&mut self, threads: CollideThreads) {
         if let Some((_, g)) = self.bufs.as_mut() {
-            g.split = split;
+            g.threads = threads;
         }
     }
 
@@ -222,12 +228,7 @@ impl Engine for GpuEngine {
         b.vel[0].write(&self.ctx, 0, &particles.vel);
         let ids: Vec<u32> = (0..n as u32).collect();
         b.ids[0].write(&self.ctx, 0, &ids);
-        let mut g = self.pipeline.bind(&self.ctx.device, &b);
-        match std::env::var("PARTICLE_SIM_COLLIDE_SPLIT").as_deref() {
-            Ok("0") => g.split = false,
-            Ok("1") => g.split = true,
-            _ => {}
-        }
+        let g = self.pipeline.bind(&self.ctx.device, &b);
         self.ctx.take_error()?;
         self.bufs = Some((b, g));
         self.state = State::default();
@@ -342,8 +343,8 @@ impl Engine for GpuEngine {
         Ok(f)
     }
 
-    fn collide_split(&self) -> Option<bool> {
-        self.bufs.as_ref().filter(|(b, _)| b.grid.strategy == crate::grid::GridStrategy::Sort).map(|(_, g)| g.split)
+    fn collide_threads(&self) -> Option<CollideThreads> {
+        self.bufs.as_ref().filter(|(b, _)| b.grid.strategy == crate::grid::GridStrategy::Sort).map(|(_, g)| g.threads)
     }
 
     fn sync(&mut self) -> Result<(), SimError> {

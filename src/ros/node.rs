@@ -451,6 +451,7 @@ impl Loop {
                 let sps = (self.sim.step_count() - window_steps) as f64 / secs;
                 let rtf = (self.sim.sim_time() - window_sim) / secs;
                 let rate = (pubs - window_pub) as f64 / secs;
+                log::debug!("stats: {sps:.1} steps/s, {rate:.1} clouds/s, realtime factor {rtf:.3}");
                 self.publish_stats(sps, rate, rtf);
                 // Steps per loop turn: about 4 ms of the measured step rate, so inputs, publishing
                 // and signals are served every few ms. (GPU steps are queued, not waited for, so

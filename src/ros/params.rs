@@ -30,7 +30,7 @@ pub const BALL_RADIUS: &str = "ball_radius";
 /// Largest publish rate, Hz.
 pub const MAX_PUBLISH_RATE: f64 = 1000.0;
 /// Largest realtime factor.
-pub const MAX_REALTIME_FACTOR: f64 = 1000.0;
+pub const MAX_REALTIME_FACTOR: f64 = 1.0e5;
 
 /// QoS choice of the cloud.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -7,28 +7,80 @@ use crate::gpu::buffer::{self, Bind};
 use crate::gpu::buffers::SimBuffers;
 use crate::gpu::shaders;
 use crate::grid::GridStrategy;
+use crate::stages::Tuning;
 
-/// Threads per workgroup of collide (`WG_COLLIDE` in `shaders/collide.wgsl`).
-pub const WG_COLLIDE: u64 = 64;
+/// Default threads per workgroup of the one-thread-per-particle collides (the `WG_COLLIDE`
+/// pipeline constant of `shaders/collide.wgsl`).
+pub const WG_COLLIDE: u32 = 64;
 
-/// Particles per workgroup of `collide_sorted_split` (`SPLIT_PARTICLES`, 3 threads each).
-pub const SPLIT_PARTICLES: u64 = 64;
+/// How many threads share one particle's neighbourhood in the sorted collide.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CollideThreads {
+    /// One thread sums all 27 cells (`collide_sorted`).
+    One,
+    /// Three threads, one per z slab of 9 cells (`collide_slabs`).
+    Slabs,
+    /// Nine threads, one per row of 3 cells (`collide_rows`).
+    Rows,
+}
 
-/// Counts up to this use the split collide by default (measured in BENCHMARKS.md).
+impl CollideThreads {
+    /// Every variant.
+    pub const ALL: [Self; 3] = [Self::One, Self::Slabs, Self::Rows];
+
+    /// The default for `n` particles (measured in BENCHMARKS.md): split the neighbourhood while
+    /// one thread per particle cannot fill the GPU.
+    pub fn default_for(n: u32) -> Self {
+        if n <= SPLIT_MAX_PARTICLES {
+            Self::Slabs
+        } else {
+            Self::One
+        }
+    }
+
+    /// `one`, `slabs` or `rows`.
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|t| t.name() == s)
+    }
+
+    /// The name `parse` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::One => "one",
+            Self::Slabs => "slabs",
+            Self::Rows => "rows",
+        }
+    }
+
+    /// Particles per workgroup (`collide_split`'s `per_group`); `wg` is the one-thread size.
+    fn particles_per_group(self, wg: u32) -> u32 {
+        match self {
+            Self::One => wg,
+            Self::Slabs => 64,
+            Self::Rows => 28,
+        }
+    }
+}
+
+/// Counts up to this split the neighbourhood by default (measured in BENCHMARKS.md).
 pub const SPLIT_MAX_PARTICLES: u32 = 1 << 18;
 
 /// The collide stage.
 pub struct Collide {
-    sorted: wgpu::ComputePipeline,
-    sorted_split: wgpu::ComputePipeline,
+    sorted: [wgpu::ComputePipeline; 3],
     slots: wgpu::ComputePipeline,
     sorted_bgl: wgpu::BindGroupLayout,
     slots_bgl: wgpu::BindGroupLayout,
+    /// Threads per workgroup of the one-thread collides.
+    wg: u32,
+    /// Whether the sorted collide does the next step's hash (`NEXT_HASH`).
+    pub next_hash: bool,
 }
 
 impl Collide {
-    /// Compiles the stage.
-    pub fn new(device: &wgpu::Device) -> Self {
+    /// Compiles the stage with `tuning`'s pipeline constants.
+    pub fn new(device: &wgpu::Device, tuning: &Tuning) -> Self {
         let m = shaders::module(device, "collide");
         let sorted_bgl = buffer::layout(
             device,
@@ -59,12 +111,22 @@ impl Collide {
                 (7, Bind::ReadWrite),
             ],
         );
+        let constants = [("WG_COLLIDE", tuning.wg_collide as f64), ("NEXT_HASH", tuning.next_hash as u32 as f64)];
+        let sorted = CollideThreads::ALL.map(|t| {
+            let entry = match t {
+                CollideThreads::One => "collide_sorted",
+                CollideThreads::Slabs => "collide_slabs",
+                CollideThreads::Rows => "collide_rows",
+            };
+            buffer::pipeline_with(device, &m, entry, &sorted_bgl, &constants)
+        });
         Self {
-            sorted: buffer::pipeline(device, &m, "collide_sorted", &sorted_bgl),
-            sorted_split: buffer::pipeline(device, &m, "collide_sorted_split", &sorted_bgl),
-            slots: buffer::pipeline(device, &m, "collide_slots", &slots_bgl),
+            sorted,
+            slots: buffer::pipeline_with(device, &m, "collide_slots", &slots_bgl, &constants[..1]),
             sorted_bgl,
             slots_bgl,
+            wg: tuning.wg_collide,
+            next_hash: tuning.next_hash,
         }
     }
 
@@ -105,23 +167,20 @@ impl Collide {
         }
     }
 
-    /// Records the dispatch; `split` picks three threads per particle (sorted grid only).
-    pub fn encode(&self, pass: &mut wgpu::ComputePass, bg: &wgpu::BindGroup, b: &SimBuffers, split: bool) {
+    /// Records the dispatch; `threads` picks the sorted collide's variant.
+    pub fn encode(&self, pass: &mut wgpu::ComputePass, bg: &wgpu::BindGroup, b: &SimBuffers, threads: CollideThreads) {
         pass.set_bind_group(0, bg, &[]);
-        let (x, y) = match b.grid.strategy {
-            GridStrategy::Sort if split => {
-                pass.set_pipeline(&self.sorted_split);
-                buffer::groups(b.n as u64, SPLIT_PARTICLES)
-            }
+        let per_group = match b.grid.strategy {
             GridStrategy::Sort => {
-                pass.set_pipeline(&self.sorted);
-                buffer::groups(b.n as u64, WG_COLLIDE)
+                pass.set_pipeline(&self.sorted[threads as usize]);
+                threads.particles_per_group(self.wg)
             }
             GridStrategy::Atomic => {
                 pass.set_pipeline(&self.slots);
-                buffer::groups(b.n as u64, WG_COLLIDE)
+                self.wg
             }
         };
+        let (x, y) = buffer::groups(b.n as u64, per_group as u64);
         pass.dispatch_workgroups(x, y, 1);
     }
 }

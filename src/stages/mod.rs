@@ -44,6 +44,42 @@ impl State {
     }
 }
 
+/// Kernel choices of the GPU step. The defaults are the measured fastest (BENCHMARKS.md);
+/// benchmarks override them with `PARTICLE_SIM_WG_COLLIDE=<threads>`, `PARTICLE_SIM_NEXT_HASH=0`
+/// and `PARTICLE_SIM_COLLIDE=one|slabs|rows` ([`Tuning::from_env`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Tuning {
+    /// Threads per workgroup of the one-thread-per-particle collides.
+    pub wg_collide: u32,
+    /// The sorted collide does the next step's hash (else the hash stage runs every step).
+    pub next_hash: bool,
+    /// Threads per particle of the sorted collide; `None`: by count
+    /// ([`collide::CollideThreads::default_for`]).
+    pub threads: Option<collide::CollideThreads>,
+}
+
+impl Default for Tuning {
+    fn default() -> Self {
+        Self { wg_collide: collide::WG_COLLIDE, next_hash: true, threads: None }
+    }
+}
+
+impl Tuning {
+    /// The defaults with the `PARTICLE_SIM_*` overrides that are set.
+    pub fn from_env() -> Self {
+        let var = |k: &str| std::env::var(k).ok();
+        let d = Self::default();
+        Self {
+            wg_collide: var("PARTICLE_SIM_WG_COLLIDE")
+                .and_then(|s| s.parse().ok())
+                .filter(|w| (1..=256).contains(w))
+                .unwrap_or(d.wg_collide),
+            next_hash: var("PARTICLE_SIM_NEXT_HASH").map_or(d.next_hash, |s| s != "0"),
+            threads: var("PARTICLE_SIM_COLLIDE").and_then(|s| collide::CollideThreads::parse(&s)),
+        }
+    }
+}
+
 /// The compiled stages.
 pub struct StepPipeline {
     /// Hash and grid build.
@@ -54,12 +90,14 @@ pub struct StepPipeline {
     pub reorder: reorder::Reorder,
     /// Contacts and integration.
     pub collide: collide::Collide,
+    /// What they were compiled with.
+    pub tuning: Tuning,
 }
 
 /// Bind groups of every stage for every state, and the collide variant.
 pub struct StepBindings {
-    /// Three threads per particle in collide (sorted grid).
-    pub split: bool,
+    /// Threads per particle of the sorted collide.
+    pub threads: collide::CollideThreads,
     hash: [hash::HashBindings; 2],
     scan: scan::ScanBindings,
     /// `[p][v][i]`.
@@ -73,12 +111,13 @@ type StageFn<'a> = Box<dyn Fn(&mut wgpu::ComputePass) + 'a>;
 
 impl StepPipeline {
     /// Compiles every stage.
-    pub fn new(device: &wgpu::Device) -> Self {
+    pub fn new(device: &wgpu::Device, tuning: Tuning) -> Self {
         Self {
             hash: hash::Hash::new(device),
             scan: scan::Scan::new(device),
             reorder: reorder::Reorder::new(device),
-            collide: collide::Collide::new(device),
+            collide: collide::Collide::new(device, &tuning),
+            tuning,
         }
     }
 
@@ -99,7 +138,7 @@ impl StepPipeline {
             }
         }
         StepBindings {
-            split: b.n <= collide::SPLIT_MAX_PARTICLES,
+            threads: self.tuning.threads.unwrap_or(collide::CollideThreads::default_for(b.n)),
             hash: [self.hash.bind(device, b, 0), self.hash.bind(device, b, 1)],
             scan: self.scan.bind(device, b),
             reorder,
@@ -113,6 +152,8 @@ impl StepPipeline {
         let mut out: Vec<(&'static str, StageFn<'a>)> = Vec::new();
         if !hashed || b.grid.strategy == GridStrategy::Atomic {
             out.push(("hash", Box::new(move |pass| self.hash.encode(pass, &g.hash[s.pos], b))));
+        } else if !self.collide.next_hash {
+            out.push(("hash", Box::new(move |pass| self.hash.encode_build(pass, &g.hash[s.pos], b))));
         }
         if b.grid.strategy == GridStrategy::Sort {
             out.push(("scan", Box::new(move |pass| self.scan.encode(pass, &g.scan))));
@@ -120,7 +161,7 @@ impl StepPipeline {
             out.push(("reorder", Box::new(move |pass| self.reorder.encode(pass, &g.reorder[k], b.n))));
         }
         let k = s.pos * 2 + s.vel;
-        out.push(("collide", Box::new(move |pass| self.collide.encode(pass, &g.collide[k], b, g.split))));
+        out.push(("collide", Box::new(move |pass| self.collide.encode(pass, &g.collide[k], b, g.threads))));
         out
     }
 
