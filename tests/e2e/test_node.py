@@ -11,7 +11,7 @@ from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters, DescribeParameters
 from std_msgs.msg import Float32, String, UInt32
 
-from conftest import points
+from conftest import RELIABLE, points
 
 R = 0.02  # default preset particle radius
 BOX_MIN = np.array([-0.8, -0.8, 0.0])
@@ -334,3 +334,29 @@ def test_image_and_camera_info(ros, start_node):
     # Off by parameter, on again; a bad rate is refused.
     assert set_param(ros, "image_rate", 0.0).successful
     assert not set_param(ros, "image_rate", -1.0).successful
+
+
+def rss_mb(pid):
+    for line in open(f"/proc/{pid}/status"):
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024.0
+    raise AssertionError("no VmRSS")
+
+
+def test_reliable_qos_memory_stays_flat(ros, start_node):
+    # 65,536 points (786 KB a cloud) at 60 Hz to a reliable subscriber: the node holds at most
+    # its KeepLast depth of acknowledged clouds (the unpatched RustDDS held 6 s of them, ~280 MB).
+    from sensor_msgs.msg import PointCloud2
+    node = start_node("--backend", "cpu", "--preset", "cuda-sample", "--particles", "65536", "--qos", "reliable",
+                      "--publish-rate", "60", "--realtime-factor", "1")
+    got = [0]
+    ros.node.create_subscription(PointCloud2, "/particles", lambda m: got.__setitem__(0, got[0] + 1), RELIABLE)
+    ros.spin_until(lambda: got[0] >= 1, 30, "a reliable cloud")
+    first, peak, n0 = rss_mb(node.proc.pid), 0.0, got[0]
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 14.0:
+        ros.spin_for(0.5)
+        peak = max(peak, rss_mb(node.proc.pid))
+    rate = (got[0] - n0) / (time.monotonic() - t0)
+    assert rate > 5, f"reliable clouds arrive at {rate:.1f} Hz"
+    assert peak - first < 40, f"node RSS grew from {first:.0f} to {peak:.0f} MB in 14 s"
