@@ -240,6 +240,9 @@ pub struct RunArgs {
     /// Camera and image of the `image` topic.
     #[command(flatten)]
     pub camera: CameraArgs,
+    /// What followed `--ros-args` (split off before parsing, see `ros::ros_args`).
+    #[arg(skip)]
+    pub ros: crate::ros::ros_args::RosArgs,
 }
 
 /// A validated scene: parameters, count, backend and grid options.

@@ -13,13 +13,22 @@ use particle_sim::sim::{open_engine, Simulation};
 use particle_sim::stats::{Stats, CSV_HEADER};
 
 fn main() -> ExitCode {
+    // `--ros-args ...` (as `ros2 run` and `launch_ros` pass them) are split off first.
+    let (argv, ros) = match particle_sim::ros::ros_args::split(std::env::args()) {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let level = ros.log_level.clone().unwrap_or_else(|| "info".into());
     env_logger::Builder::from_env(
         env_logger::Env::default()
-            .default_filter_or("info,rustdds=warn,rustdds::network::udp_sender=error,wgpu_core=warn,wgpu_hal=warn,naga=warn"),
+            .default_filter_or(format!("{level},rustdds=warn,rustdds::network::udp_sender=error,wgpu_core=warn,wgpu_hal=warn,naga=warn")),
     )
     .format_timestamp_millis()
     .init();
-    match run() {
+    match run(argv, ros) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
@@ -28,8 +37,13 @@ fn main() -> ExitCode {
     }
 }
 
-fn run() -> Result<ExitCode> {
-    let cli = Cli::parse();
+fn run(argv: Vec<String>, ros: particle_sim::ros::ros_args::RosArgs) -> Result<ExitCode> {
+    let mut cli = Cli::parse_from(argv);
+    if let Some(Command::Run(a)) = &mut cli.command {
+        a.ros = ros;
+    } else if cli.command.is_none() {
+        cli.run.ros = ros;
+    }
     match cli.command {
         Some(Command::Simulate(a)) => simulate(a),
         Some(Command::Bench(a)) => bench_cmd(a),

@@ -46,6 +46,16 @@ fn bad_input_exits_non_zero_with_the_field_named() {
     fails_naming(&["run", "--backend", "cpu", "--frame-id", "a b"], "frame_id");
     fails_naming(&["run", "--backend", "cpu", "--qos", "fast"], "qos");
     fails_naming(&["run", "--backend", "cpu", "--fields", "xyz"], "fields");
+    // ... and so are the same settings given as `--ros-args -p`, and bad ROS arguments.
+    let ros = |a: &[&'static str]| [&["run", "--backend", "cpu", "--ros-args"][..], a].concat();
+    fails_naming(&ros(&["-p", "publish_rate:=0"]), "publish_rate");
+    fails_naming(&ros(&["-p", "qos:=fast"]), "qos");
+    fails_naming(&ros(&["-p", "dt:=-1"]), "dt");
+    fails_naming(&ros(&["-p", "gravity:=[0,1]"]), "gravity");
+    fails_naming(&ros(&["-p", "bogus:=1"]), "bogus");
+    fails_naming(&ros(&["-p", "ball_radius:=0"]), "ball_radius");
+    fails_naming(&ros(&["--params-file", "p.yaml"]), "--params-file");
+    fails_naming(&ros(&["-r", "particles"]), "from:=to");
 }
 
 #[test]

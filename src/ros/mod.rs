@@ -1,12 +1,14 @@
 /*!
 The ROS 2 node (ros2-client, pure-Rust DDS). The only module that knows ros2-client and wire
-types: [`msgs`] mirrors the messages, [`params`] the node's parameters, `node` runs the loop.
+types: [`msgs`] mirrors the messages, [`params`] the node's parameters, [`ros_args`] the
+`--ros-args` command line, `node` runs the loop.
 */
 
 pub mod msgs;
 mod node;
 pub mod param_services;
 pub mod params;
+pub mod ros_args;
 
 pub use node::run;
 

@@ -18,6 +18,7 @@ use ros2_client::{ros2, rosout, Context, Message, Name, Node, NodeName, NodeOpti
 
 use super::msgs::{self, type_name};
 use super::params::{self as rp, CloudQos, ParamUpdate};
+use super::ros_args::{self, RosArgs};
 use super::NodeError;
 use crate::cli::RunArgs;
 use crate::engine::Snapshot;
@@ -85,30 +86,88 @@ fn ros_err(e: impl std::fmt::Debug) -> NodeError {
     NodeError::Ros(format!("{e:?}"))
 }
 
-/// Absolute name `<node namespace>/<sub>/<base>` (ros2-client joins a relative name to the root
-/// namespace with a double slash, so names are resolved here).
-fn name(node_ns: &str, sub: &str, base: &str) -> Result<Name, NodeError> {
-    let mut ns = node_ns.trim_end_matches('/').to_string();
-    if !sub.is_empty() {
-        ns = format!("{ns}/{sub}");
-    }
-    if ns.is_empty() {
-        ns = "/".into();
-    }
-    if !ns.starts_with('/') {
-        ns = format!("/{ns}");
-    }
-    Name::new(&ns, base).map_err(ros_err)
+/// Topic names of this node: `<namespace>/<sub>/<base>` after the `--ros-args` remappings
+/// (ros2-client joins a relative name to the root namespace with a double slash, so names are
+/// resolved here).
+struct Names<'a> {
+    namespace: &'a str,
+    node: &'a str,
+    ros: &'a RosArgs,
 }
 
-fn sub<M: Message + 'static>(node: &mut Node, ns: &str, base: &str, ty: &str, qos: &QosProfile) -> Result<Subscription<M>, NodeError> {
-    let node_ns = node.namespace().to_string();
-    let topic = node.create_topic(&name(&node_ns, ns, base)?, type_name(ty), qos).map_err(ros_err)?;
-    node.create_subscription::<M>(&topic, Some(qos.clone())).map_err(ros_err)
+impl Names<'_> {
+    fn topic(&self, sub: &str, base: &str) -> Result<Name, NodeError> {
+        let rel = if sub.is_empty() { base.to_string() } else { format!("{sub}/{base}") };
+        let full = self.ros.remap_topic(self.namespace, self.node, &ros_args::resolve(self.namespace, self.node, &rel));
+        let (ns, base) = full.rsplit_once('/').unwrap_or(("", &full));
+        Name::new(if ns.is_empty() { "/" } else { ns }, base).map_err(ros_err)
+    }
+
+    fn sub<M: Message + 'static>(
+        &self,
+        node: &mut Node,
+        sub: &str,
+        base: &str,
+        ty: &str,
+        qos: &QosProfile,
+    ) -> Result<Subscription<M>, NodeError> {
+        let topic = node.create_topic(&self.topic(sub, base)?, type_name(ty), qos).map_err(ros_err)?;
+        node.create_subscription::<M>(&topic, Some(qos.clone())).map_err(ros_err)
+    }
+}
+
+/// Folds `--ros-args` into the settings: `__ns`/`__node`, and each `-p` into the command-line
+/// setting or `--set` it stands for, so it passes the same checks.
+fn apply_ros_args(mut args: RunArgs) -> Result<(RunArgs, Option<u32>), NodeError> {
+    use ros2_client::ParameterValue as V;
+    let ros = args.ros.clone();
+    if let Some(ns) = ros.namespace {
+        args.namespace = ns;
+    }
+    if let Some(n) = ros.node_name {
+        args.node_name = n;
+    }
+    let mut ball_radius = None;
+    for (name, v) in &ros.params {
+        let bad = |why: String| NodeError::Setting(format!("--ros-args -p {name}: {why}"));
+        let num = |v: &V| match v {
+            V::Double(x) => Ok(*x),
+            V::Integer(i) => Ok(*i as f64),
+            _ => Err(bad("expected a number".into())),
+        };
+        let text = |v: &V| match v {
+            V::String(s) => Ok(s.clone()),
+            _ => Err(bad("expected a string".into())),
+        };
+        match name.as_str() {
+            rp::PUBLISH_RATE => args.publish_rate = num(v)?,
+            rp::REALTIME_FACTOR => args.realtime_factor = num(v)?,
+            rp::IMAGE_RATE => args.image_rate = num(v)?,
+            rp::QOS => args.qos = text(v)?,
+            rp::FRAME_ID => args.frame_id = text(v)?,
+            rp::FIELDS => args.fields = text(v)?,
+            rp::BALL_RADIUS => match ParamUpdate::try_from((name.as_str(), v)).map_err(bad)? {
+                ParamUpdate::BallRadius(r) => ball_radius = Some(r),
+                _ => unreachable!("ball_radius parses to BallRadius"),
+            },
+            _ => {
+                let value = match v {
+                    V::DoubleArray(a) => a.iter().map(f64::to_string).collect::<Vec<_>>().join(","),
+                    other => num(other)?.to_string(),
+                };
+                if !PARAMS.iter().any(|s| s.name == name) {
+                    return Err(bad("unknown parameter".into()));
+                }
+                args.scene.set.push(format!("{name}={value}"));
+            }
+        }
+    }
+    Ok((args, ball_radius))
 }
 
 /// Runs the node until SIGINT/SIGTERM (or `--duration`).
 pub fn run(args: RunArgs) -> Result<(), NodeError> {
+    let (args, ball_radius) = apply_ros_args(args)?;
     let scene = args.scene.resolve()?;
     let qos_choice: CloudQos = args.qos.parse().map_err(NodeError::Setting)?;
     // The command-line settings pass the same checks as the ROS parameters they become.
@@ -122,7 +181,7 @@ pub fn run(args: RunArgs) -> Result<(), NodeError> {
         realtime_factor: args.realtime_factor,
         frame_id: args.frame_id.clone(),
         fields: args.fields.parse().map_err(|e| NodeError::Setting(format!("fields: {e}")))?,
-        ball_radius: 10,
+        ball_radius: ball_radius.unwrap_or(10),
         image_rate: args.image_rate,
     };
     let (camera, color_by_speed) = args.camera.camera(&scene.params)?;
@@ -182,7 +241,8 @@ pub fn run(args: RunArgs) -> Result<(), NodeError> {
         }));
     let mut node = ctx.new_node(NodeName::new(&args.namespace, &args.node_name).map_err(ros_err)?, opts).map_err(ros_err)?;
 
-    // Topics. Names are relative to the node's namespace.
+    // Topics. Names are relative to the node's namespace, then remapped.
+    let names = Names { namespace: &args.namespace, node: &args.node_name, ros: &args.ros };
     let cloud_qos = match qos_choice {
         CloudQos::Sensor => QosProfile::subscription_default().durability(Durability::Volatile).history(History::KeepLast { depth: 5 }),
         CloudQos::Reliable => QosProfile::publisher_default()
@@ -194,30 +254,30 @@ pub fn run(args: RunArgs) -> Result<(), NodeError> {
         .reliability_reliable(WhenFull::Wait(Duration::from_millis(10)))
         .durability(Durability::Volatile)
         .history(History::KeepLast { depth: 10 });
-    let cloud_topic = node.create_topic(&name(&args.namespace, "", "particles")?, type_name("PointCloud2"), &cloud_qos).map_err(ros_err)?;
+    let cloud_topic = node.create_topic(&names.topic("", "particles")?, type_name("PointCloud2"), &cloud_qos).map_err(ros_err)?;
     let cloud_pub: Publisher<msgs::PointCloud2> = node.create_publisher(&cloud_topic, Some(cloud_qos.clone())).map_err(ros_err)?;
-    let stats_topic = node.create_topic(&name(&args.namespace, "", "stats")?, type_name("SimStats"), &reliable).map_err(ros_err)?;
+    let stats_topic = node.create_topic(&names.topic("", "stats")?, type_name("SimStats"), &reliable).map_err(ros_err)?;
     let stats_pub: Publisher<msgs::SimStats> = node.create_publisher(&stats_topic, Some(reliable.clone())).map_err(ros_err)?;
-    let image_topic = node.create_topic(&name(&args.namespace, "", "image")?, type_name("Image"), &cloud_qos).map_err(ros_err)?;
+    let image_topic = node.create_topic(&names.topic("", "image")?, type_name("Image"), &cloud_qos).map_err(ros_err)?;
     let image_pub: Publisher<msgs::Image> = node.create_publisher(&image_topic, Some(cloud_qos.clone())).map_err(ros_err)?;
-    let info_topic = node.create_topic(&name(&args.namespace, "", "camera_info")?, type_name("CameraInfo"), &cloud_qos).map_err(ros_err)?;
+    let info_topic = node.create_topic(&names.topic("", "camera_info")?, type_name("CameraInfo"), &cloud_qos).map_err(ros_err)?;
     let info_pub: Publisher<msgs::CameraInfo> = node.create_publisher(&info_topic, Some(cloud_qos.clone())).map_err(ros_err)?;
     let mut scalars = Vec::new();
     let mut vectors = Vec::new();
     for spec in PARAMS {
         match spec.kind {
-            ParamKind::Scalar => scalars.push((spec.name, sub(&mut node, "params", spec.name, "Float32", &reliable)?)),
-            ParamKind::Vec3 => vectors.push((spec.name, sub(&mut node, "params", spec.name, "Vector3", &reliable)?)),
+            ParamKind::Scalar => scalars.push((spec.name, names.sub(&mut node, "params", spec.name, "Float32", &reliable)?)),
+            ParamKind::Vec3 => vectors.push((spec.name, names.sub(&mut node, "params", spec.name, "Vector3", &reliable)?)),
         }
     }
     let subs = Subs {
-        pose: sub(&mut node, "collider", "pose", "Pose", &reliable)?,
+        pose: names.sub(&mut node, "collider", "pose", "Pose", &reliable)?,
         scalars,
         vectors,
-        all: sub(&mut node, "", "params", "SimParams", &reliable)?,
-        reset: sub(&mut node, "", "reset", "String", &reliable)?,
-        drop_ball: sub(&mut node, "", "drop_ball", "Point", &reliable)?,
-        count: sub(&mut node, "", "particle_count", "UInt32", &reliable)?,
+        all: names.sub(&mut node, "", "params", "SimParams", &reliable)?,
+        reset: names.sub(&mut node, "", "reset", "String", &reliable)?,
+        drop_ball: names.sub(&mut node, "", "drop_ball", "Point", &reliable)?,
+        count: names.sub(&mut node, "", "particle_count", "UInt32", &reliable)?,
     };
 
     let param_services = super::param_services::ParamServices::new(&mut node)?;

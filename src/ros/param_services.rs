@@ -89,14 +89,9 @@ impl ParamServices {
             let _ = self.set_atomic.send_response(id, rcl::SetParametersAtomicallyResponse { result: result(outcome) });
         }
         while let Ok(Some((id, req))) = self.list.receive_request() {
-            let mut names: Vec<String> = node
-                .list_parameters()
-                .into_iter()
-                .filter(|n| req.prefixes.is_empty() || req.prefixes.iter().any(|p| n.starts_with(p.as_str())))
-                .collect();
-            names.sort();
-            let _ =
-                self.list.send_response(id, rcl::ListParametersResponse { result: rcl::ListParametersResult { names, prefixes: vec![] } });
+            let all = node.list_parameters();
+            let (names, prefixes) = rp::list_names(all.iter().map(String::as_str), &req.prefixes, req.depth);
+            let _ = self.list.send_response(id, rcl::ListParametersResponse { result: rcl::ListParametersResult { names, prefixes } });
         }
         while let Ok(Some((id, req))) = self.describe.receive_request() {
             let values = req.names.iter().map(|n| raw::ParameterDescriptor::from(describe(n, &value(n)))).collect();

@@ -165,6 +165,26 @@ pub fn accept(accepted: &Arc<Mutex<SimParams>>, update: &ParamUpdate) -> Result<
     Ok(())
 }
 
+/// `list_parameters` as rclcpp answers it: with no prefixes, every name with fewer than `depth`
+/// separators (`.`; depth 0: all); with prefixes, each name equal to one or below it by fewer than
+/// `depth` levels. Returns the names (sorted) and the prefixes of the dotted ones among them.
+pub fn list_names<'a>(names: impl IntoIterator<Item = &'a str>, prefixes: &[String], depth: u64) -> (Vec<String>, Vec<String>) {
+    let dots = |s: &str| s.matches('.').count() as u64;
+    let within = |s: &str| depth == 0 || dots(s) < depth;
+    let mut out: Vec<String> = names
+        .into_iter()
+        .filter(|n| {
+            (prefixes.is_empty() && within(n))
+                || prefixes.iter().any(|p| *n == p.as_str() || (n.starts_with(&format!("{p}.")) && within(&n[p.len()..])))
+        })
+        .map(str::to_string)
+        .collect();
+    out.sort();
+    let mut found: Vec<String> = out.iter().filter_map(|n| n.rsplit_once('.').map(|(p, _)| p.to_string())).collect();
+    found.dedup();
+    (out, found)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -211,5 +231,18 @@ mod tests {
         let mut q = Preset::Default.params();
         q.set_many(&m.values()).unwrap();
         assert_eq!(q, p);
+    }
+
+    #[test]
+    fn list_names_follows_rclcpp() {
+        let all = ["dt", "gravity", "cam.eye", "cam.lens.fov"];
+        let list = |prefixes: &[&str], depth| list_names(all, &prefixes.iter().map(|s| s.to_string()).collect::<Vec<_>>(), depth);
+        assert_eq!(list(&[], 0).0, ["cam.eye", "cam.lens.fov", "dt", "gravity"]);
+        assert_eq!(list(&[], 1).0, ["dt", "gravity"]);
+        assert_eq!(list(&[], 2), (vec!["cam.eye".into(), "dt".into(), "gravity".into()], vec!["cam".into()]));
+        assert_eq!(list(&["cam"], 0).0, ["cam.eye", "cam.lens.fov"]);
+        // The prefix's own separator counts, as in rclcpp.
+        assert_eq!(list(&["cam"], 2).0, ["cam.eye"]);
+        assert_eq!(list(&["dt", "gra"], 0).0, ["dt"]);
     }
 }

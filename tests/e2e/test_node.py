@@ -9,6 +9,7 @@ import pytest
 from geometry_msgs.msg import Point, Pose, Vector3
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters, DescribeParameters
+from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import Float32, String, UInt32
 
 from conftest import RELIABLE, points
@@ -269,6 +270,22 @@ def test_namespace_name_and_reliable_qos(ros, start_node):
     assert get_param(ros, "qos", node="/demo/sim1") == "reliable"
     pub = ros.publisher(Float32, "/demo/params/drag")
     ros.publish_until(pub, Float32(data=2.5), lambda: get_param(ros, "drag", node="/demo/sim1") == 2.5, 10, "drag via the namespaced topic")
+
+
+def test_ros_args_remap_name_namespace_and_parameters(ros, start_node):
+    # What `ros2 run` / launch_ros pass: node name, namespace, a topic remap, parameters.
+    start_node(*CPU, "--ros-args", "-r", "__node:=sim2", "-r", "__ns:=/lab", "-r", "particles:=cloud",
+               "-p", "publish_rate:=8.0", "-p", "gravity:=[0.0, 0.0, 0.0]", "-p", "frame_id:=lab_world")
+    from sensor_msgs.msg import PointCloud2
+    clouds = []
+    ros.node.create_subscription(PointCloud2, "/lab/cloud", lambda m: clouds.append(m), qos_profile_sensor_data)
+    ros.spin_until(lambda: clouds, 30, "a cloud on the remapped /lab/cloud")
+    assert clouds[-1].header.frame_id == "lab_world"
+    assert ("sim2", "/lab") in ros.node.get_node_names_and_namespaces()
+    assert get_param(ros, "publish_rate", node="/lab/sim2") == 8.0
+    assert get_param(ros, "gravity", node="/lab/sim2") == [0.0, 0.0, 0.0]
+    topics = dict(ros.node.get_topic_names_and_types())
+    assert "/lab/cloud" in topics and "/lab/particles" not in topics and "/lab/stats" in topics
 
 
 def test_params_message_is_applied_atomically(ros, start_node):

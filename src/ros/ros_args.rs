@@ -1,0 +1,180 @@
+/*!
+The ROS command-line arguments after `--ros-args` (up to `--` or the end), as rclcpp reads them,
+so that `ros2 run`/`launch_ros` can start the node: `-r`/`--remap` `from:=to` (topics, `__ns`,
+`__node`; `node:from:=to` for this node only), `-p`/`--param` `name:=value`, `--log-level LEVEL`.
+`--params-file` and `--enclave` are refused with the reason.
+*/
+
+use ros2_client::ParameterValue as RosValue;
+
+/// What `--ros-args` asked for.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RosArgs {
+    /// `__ns:=`.
+    pub namespace: Option<String>,
+    /// `__node:=` (or `__name:=`).
+    pub node_name: Option<String>,
+    /// Topic remappings `(from, to)`, in order (the first match wins).
+    pub remaps: Vec<(String, String)>,
+    /// `-p name:=value`, in order.
+    pub params: Vec<(String, RosValue)>,
+    /// `--log-level`.
+    pub log_level: Option<String>,
+}
+
+/// Splits the command line into the program's own arguments and the ROS ones.
+pub fn split(args: impl IntoIterator<Item = String>) -> Result<(Vec<String>, RosArgs), String> {
+    let (mut own, mut ros, mut ros_args) = (Vec::new(), Vec::new(), false);
+    for a in args {
+        match a.as_str() {
+            "--ros-args" => ros_args = true,
+            "--" if ros_args => ros_args = false,
+            _ if ros_args => ros.push(a),
+            _ => own.push(a),
+        }
+    }
+    let mut out = RosArgs::default();
+    let mut it = ros.into_iter();
+    while let Some(flag) = it.next() {
+        let mut value = || it.next().ok_or_else(|| format!("--ros-args: {flag} needs a value"));
+        match flag.as_str() {
+            "-r" | "--remap" => remap(&mut out, &value()?)?,
+            "-p" | "--param" => {
+                let v = value()?;
+                let (name, val) = v.split_once(":=").ok_or_else(|| format!("--ros-args -p '{v}': expected name:=value"))?;
+                out.params.push((name.to_string(), parse_value(val)));
+            }
+            "--log-level" => out.log_level = Some(value()?),
+            "--params-file" => return Err("--ros-args --params-file is not supported: use --config FILE.json or -p name:=value".into()),
+            "-e" | "--enclave" => return Err("--ros-args --enclave: security enclaves are not supported".into()),
+            other => return Err(format!("--ros-args: unknown argument '{other}'")),
+        }
+    }
+    Ok((own, out))
+}
+
+fn remap(out: &mut RosArgs, rule: &str) -> Result<(), String> {
+    let (from, to) = rule.split_once(":=").ok_or_else(|| format!("--ros-args -r '{rule}': expected from:=to"))?;
+    // `node:from:=to` applies to that node only; this process has one node, so the prefix must
+    // name it (checked when the node name is known, see `for_node`).
+    let (node, from) = match from.split_once(':') {
+        Some((n, f)) => (Some(n), f),
+        None => (None, from),
+    };
+    if from.is_empty() || to.is_empty() {
+        return Err(format!("--ros-args -r '{rule}': empty name"));
+    }
+    let from = match node {
+        Some(n) => format!("{n}:{from}"),
+        None => from.to_string(),
+    };
+    match from.as_str() {
+        "__ns" => out.namespace = Some(if to.starts_with('/') { to.to_string() } else { format!("/{to}") }),
+        "__node" | "__name" => out.node_name = Some(to.to_string()),
+        _ => out.remaps.push((from, to.to_string())),
+    }
+    Ok(())
+}
+
+/// A parameter value as `ros2 run ... -p` writes it (YAML scalars and flat lists).
+fn parse_value(s: &str) -> RosValue {
+    let s = s.trim();
+    if let Some(inner) = s.strip_prefix('[').and_then(|r| r.strip_suffix(']')) {
+        let items: Vec<&str> = inner.split(',').map(str::trim).filter(|x| !x.is_empty()).collect();
+        if let Ok(v) = items.iter().map(|x| x.parse::<f64>()).collect::<Result<Vec<_>, _>>() {
+            return RosValue::DoubleArray(v);
+        }
+        return RosValue::StringArray(items.iter().map(|x| x.trim_matches(['"', '\'']).to_string()).collect());
+    }
+    match s {
+        "true" | "True" => return RosValue::Boolean(true),
+        "false" | "False" => return RosValue::Boolean(false),
+        _ => {}
+    }
+    if let Ok(i) = s.parse::<i64>() {
+        return RosValue::Integer(i);
+    }
+    if let Ok(f) = s.parse::<f64>() {
+        return RosValue::Double(f);
+    }
+    RosValue::String(s.trim_matches(['"', '\'']).to_string())
+}
+
+/// Resolves `name` the way rclcpp does: absolute as is, `~/x` under the node, relative under the
+/// namespace.
+pub fn resolve(namespace: &str, node: &str, name: &str) -> String {
+    let ns = namespace.trim_end_matches('/');
+    if name.starts_with('/') {
+        name.to_string()
+    } else if let Some(rest) = name.strip_prefix("~/") {
+        format!("{ns}/{node}/{rest}")
+    } else {
+        format!("{ns}/{name}")
+    }
+}
+
+impl RosArgs {
+    /// The topic name `resolved` (absolute) after the remappings that apply to node `node`.
+    pub fn remap_topic(&self, namespace: &str, node: &str, resolved: &str) -> String {
+        for (from, to) in &self.remaps {
+            let from = match from.split_once(':') {
+                Some((n, f)) if n == node => f,
+                Some(_) => continue,
+                None => from.as_str(),
+            };
+            if resolve(namespace, node, from) == resolved {
+                return resolve(namespace, node, to);
+            }
+        }
+        resolved.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(s: &str) -> Vec<String> {
+        s.split_whitespace().map(String::from).collect()
+    }
+
+    #[test]
+    fn splits_and_parses_what_launch_ros_passes() {
+        let (own, r) = split(args(
+            "particle_sim run --particles 10 --ros-args -r __node:=sim -r __ns:=demo -r particles:=/cloud \
+             -p publish_rate:=10 -p gravity:=[0,0,-9.81] -p qos:=reliable --log-level debug -- --fields rgb",
+        ))
+        .unwrap();
+        assert_eq!(own, args("particle_sim run --particles 10 --fields rgb"));
+        assert_eq!((r.node_name.as_deref(), r.namespace.as_deref()), (Some("sim"), Some("/demo")));
+        assert_eq!(r.remaps, vec![("particles".to_string(), "/cloud".to_string())]);
+        assert_eq!(r.params[0], ("publish_rate".into(), RosValue::Integer(10)));
+        assert_eq!(r.params[1], ("gravity".into(), RosValue::DoubleArray(vec![0.0, 0.0, -9.81])));
+        assert_eq!(r.params[2], ("qos".into(), RosValue::String("reliable".into())));
+        assert_eq!(r.log_level.as_deref(), Some("debug"));
+    }
+
+    #[test]
+    fn remaps_resolve_like_rclcpp() {
+        let (_, r) = split(args("x --ros-args -r particles:=cloud -r other:stats:=/s -r sim:collider/pose:=~/pose")).unwrap();
+        assert_eq!(r.remap_topic("/demo", "sim", "/demo/particles"), "/demo/cloud");
+        assert_eq!(r.remap_topic("/demo", "sim", "/demo/stats"), "/demo/stats", "rule for another node");
+        assert_eq!(r.remap_topic("/demo", "sim", "/demo/collider/pose"), "/demo/sim/pose");
+        assert_eq!(r.remap_topic("/", "sim", "/particles"), "/cloud");
+    }
+
+    #[test]
+    fn bad_ros_args_are_refused_with_the_reason() {
+        for (a, why) in [
+            ("x --ros-args -r particles", "expected from:=to"),
+            ("x --ros-args -p dt", "expected name:=value"),
+            ("x --ros-args -p", "needs a value"),
+            ("x --ros-args --params-file p.yaml", "not supported"),
+            ("x --ros-args --bogus", "unknown argument"),
+            ("x --ros-args -r :=b", "empty name"),
+        ] {
+            let e = split(args(a)).unwrap_err();
+            assert!(e.contains(why), "{a}: {e}");
+        }
+    }
+}
