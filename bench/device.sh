@@ -34,6 +34,19 @@ if [ "${2:-}" = image ]; then
 cat "$OUT/image.txt"
 fi
 B=devbin/particle_sim
+# Every sweep so far into one file, after each sweep (a call cut short still returns them).
+collect() {
+python3 - "$OUT/sweeps.json" /tmp/sweeps/*.json <<'PY'
+import json, sys, os
+out = {}
+for p in sys.argv[2:]:
+    try:
+        out[os.path.basename(p)[:-5]] = json.load(open(p))
+    except Exception as e:
+        out[os.path.basename(p)[:-5]] = {"results": [], "errors": [f"unreadable: {e}"]}
+json.dump(out, open(sys.argv[1], "w"), indent=1)
+PY
+}
 # sweep LABEL TIMEOUT [env NAME=VALUE...] -- bench args
 sweep() {
   local label=$1 t=$2; shift 2
@@ -42,6 +55,7 @@ sweep() {
   echo "== $label: ${envs[*]} $*" >> "$OUT/sweep.log"
   env "${envs[@]}" timeout "$t" "$B" bench --backend gpu --sweep --json "$@" > "/tmp/sweeps/$label.json" 2>> "$OUT/sweep.log"
   echo "$label exit $?"
+  collect
 }
 one=(--sweep-one-grid --grid sort --order linear)
 if [ "$what" = full ] || [ "$what" = all ]; then
@@ -58,14 +72,4 @@ if [ "$what" = variants ] || [ "$what" = all ]; then
     B=devbin/particle_sim_prev sweep prev 150 -- --sweep-max 16777216
   fi
 fi
-python3 - "$OUT/sweeps.json" /tmp/sweeps/*.json <<'PY'
-import json, sys, os
-out = {}
-for p in sys.argv[2:]:
-    try:
-        out[os.path.basename(p)[:-5]] = json.load(open(p))
-    except Exception as e:
-        out[os.path.basename(p)[:-5]] = {"results": [], "errors": [f"unreadable: {e}"]}
-json.dump(out, open(sys.argv[1], "w"), indent=1)
-PY
 python3 bench/summary.py "$OUT/sweeps.json" | tee "$OUT/summary.txt"
