@@ -32,10 +32,10 @@ impl CollideThreads {
     /// The default for `n` particles (measured in BENCHMARKS.md): split the neighbourhood while
     /// one thread per particle cannot fill the GPU.
     pub fn default_for(n: u32) -> Self {
-        if n <= SPLIT_MAX_PARTICLES {
-            Self::Slabs
-        } else {
-            Self::One
+        match n {
+            0..=ROWS_MAX_PARTICLES => Self::Rows,
+            0..=SPLIT_MAX_PARTICLES => Self::Slabs,
+            _ => Self::One,
         }
     }
 
@@ -65,6 +65,9 @@ impl CollideThreads {
 
 /// Counts up to this split the neighbourhood by default (measured in BENCHMARKS.md).
 pub const SPLIT_MAX_PARTICLES: u32 = 1 << 18;
+
+/// Counts up to this split it by rows (nine threads per particle) by default.
+pub const ROWS_MAX_PARTICLES: u32 = 1 << 16;
 
 /// The collide stage.
 pub struct Collide {
@@ -182,5 +185,18 @@ impl Collide {
         };
         let (x, y) = buffer::groups(b.n as u64, per_group as u64);
         pass.dispatch_workgroups(x, y, 1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_variant_follows_the_measured_crossovers() {
+        // BENCHMARKS.md, H200: rows fastest up to 65,536, slabs at 262,144, one thread above.
+        let picks = [16_384, 65_536, 65_537, 262_144, 1 << 20].map(CollideThreads::default_for);
+        use CollideThreads::*;
+        assert_eq!(picks, [Rows, Rows, Slabs, Slabs, One]);
     }
 }
