@@ -172,13 +172,14 @@ def main():
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--soak", type=float, default=120.0, help="seconds of the memory run (0: skip)")
     ap.add_argument("--only", default="", help="run only cases whose 'points/qos' contains this, e.g. 1048576/sensor")
+    ap.add_argument("--big-rtf", type=float, default=2.0, help="realtime factor of the 1,048,576 case (2: 4 steps/s)")
     a = ap.parse_args()
     results, dom = [], 60
     # cuda-sample scene (dt 0.5): realtime factor 50 asks for 100 steps/s at 65,536 particles,
     # 2 for 4 steps/s at 1,048,576 (what this machine's CPUs sustain while publishing).
     # The 1M scene keeps the sample's density in a larger box (as `bench --sweep` does).
     big = ("--set", "world_min=-4,-4,-4", "--set", "world_max=4,4,4")
-    for points, rate, rtf, box in [(65_536, 60, 50, ()), (1_048_576, 10, 2, big)]:
+    for points, rate, rtf, box in [(65_536, 60, 50, ()), (1_048_576, 10, a.big_rtf, big)]:
         for qos in ["sensor", "reliable"]:
             if a.only and a.only not in f"{points}/{qos}" or a.only.startswith("soak"):
                 continue
