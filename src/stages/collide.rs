@@ -32,10 +32,12 @@ impl CollideThreads {
     /// The default for `n` particles (measured in BENCHMARKS.md): split the neighbourhood while
     /// one thread per particle cannot fill the GPU.
     pub fn default_for(n: u32) -> Self {
-        match n {
-            0..=ROWS_MAX_PARTICLES => Self::Rows,
-            0..=SPLIT_MAX_PARTICLES => Self::Slabs,
-            _ => Self::One,
+        if n <= ROWS_MAX_PARTICLES {
+            Self::Rows
+        } else if n <= SPLIT_MAX_PARTICLES {
+            Self::Slabs
+        } else {
+            Self::One
         }
     }
 
