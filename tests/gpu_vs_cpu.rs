@@ -326,3 +326,13 @@ fn oversized_counts_are_refused_with_the_limit() {
     assert_eq!(sim.len(), 16);
     let _ = g.load(&grid, &Particles { pos: vec![Vec4::ZERO; 16], vel: vec![Vec4::ZERO; 16] });
 }
+
+#[test]
+fn collide_variant_by_adapter_and_count() {
+    // A software adapter runs one thread per particle; a GPU picks by count.
+    let (p, state) = scene();
+    let mut g = gpu();
+    g.load(&GridConfig::new(&p, N, GridStrategy::Sort, CellOrder::Linear, 8), &state).unwrap();
+    let want = if g.context().info.device_type == wgpu::DeviceType::Cpu { CollideThreads::One } else { CollideThreads::default_for(N) };
+    assert_eq!(g.collide_threads(), Some(want), "on {}", g.context().adapter_name());
+}

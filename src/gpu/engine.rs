@@ -67,8 +67,13 @@ impl GpuEngine {
         Self::with_tuning(ctx, Tuning::from_env())
     }
 
-    /// Uses an open context and these kernel choices.
-    pub fn with_tuning(ctx: GpuContext, tuning: Tuning) -> Result<Self, SimError> {
+    /// Uses an open context and these kernel choices. A software adapter (lavapipe) gets one
+    /// thread per particle unless told otherwise: its "threads" are SIMD lanes of the same few
+    /// cores, so splitting a particle's neighbourhood only adds work (BENCHMARKS.md).
+    pub fn with_tuning(ctx: GpuContext, mut tuning: Tuning) -> Result<Self, SimError> {
+        if ctx.info.device_type == wgpu::DeviceType::Cpu {
+            tuning.threads = tuning.threads.or(Some(CollideThreads::One));
+        }
         let pipeline = StepPipeline::new(&ctx.device, tuning);
         ctx.take_error()?;
         let rb = || Readback { buffer: None, state: Arc::new(Mutex::new(MapState::Free)), tag: (0, 0.0), n: 0, seq: 0 };
