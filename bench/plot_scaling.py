@@ -5,8 +5,8 @@ file of bench/device.sh's sweeps.json takes the sweep's label after a colon. Nee
 
     .venv/bin/pip install matplotlib
     .venv/bin/python bench/plot_scaling.py bench/results/h100_opt_sweep.json bench/results/h100_opt_call_baseline_sweep.json docs/scaling_h100.png
-    .venv/bin/python bench/plot_scaling.py --card H200 --tbps 4.3 --names "this version,previous" \\
-        bench/results/h200_final/sweeps.json:full bench/results/h200_final/sweeps.json:prev docs/scaling_h200.png
+    .venv/bin/python bench/plot_scaling.py --card H200 --tbps 4.3 --names "session 2" \\
+        bench/results/h200_session2/sweeps.json:full - docs/scaling_h200.png
 """
 import argparse
 import json
@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 ap = argparse.ArgumentParser()
 ap.add_argument("new")
-ap.add_argument("old")
+ap.add_argument("old", help="an earlier sweep, or - for none")
 ap.add_argument("out")
 ap.add_argument("--card", default="H100")
 ap.add_argument("--tbps", type=float, default=3.0, help="the card's copy rate, TB/s (the floor line)")
@@ -34,6 +34,8 @@ def results(spec):
 
 fig, ax = plt.subplots(figsize=(8, 5), dpi=110)
 for spec, style, tag in zip([a.new, a.old], ["-o", ":x"], a.names.split(",")):
+    if spec == "-":
+        continue
     runs = {}
     for r in results(spec):
         runs.setdefault((r["strategy"], r["order"]), []).append((r["particles"], r["particle_steps_per_second"]))
