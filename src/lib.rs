@@ -13,13 +13,15 @@ compute shaders with a CPU reference, published as a ROS 2 node.
 - [`cpu`]: the CPU reference. One file per shader stage, same stem: `cpu/hash.rs` ↔ `shaders/hash.wgsl`.
 - [`gpu`]: wgpu device, buffers, shader sources and the GPU engine.
 - [`stages`]: the Rust wrapper of each shader stage (same stem again) and the `StepPipeline`
-  that records whole steps. Stateless; the buffers are `gpu::buffers::SimBuffers`.
+  that records whole steps. Stateless; the buffers are `gpu::buffers::SimBuffers`. The kernel
+  choices (collide threads per particle, workgroup size, fused hash) are `stages::Tuning`.
 - [`scene`]: resets (`grid`, `random`) and the ball drop.
 - [`sim`]: [`sim::Simulation`], the single entry point for the CLI and the node.
 - [`ply`], [`stats`]: state files and summary statistics.
 - [`pointcloud`]: particles → PointCloud2 bytes (pure; no DDS).
 - [`render`]: offscreen sphere-impostor images of the particles (`shaders/render.wgsl`).
-- [`ros`]: the ROS 2 node. The only module that knows ros2-client and wire types.
+- [`ros`]: the ROS 2 node. The only module that knows ros2-client and wire types; `--ros-args`
+  are read by `ros::ros_args`. It runs on RustDDS 0.15.1 with one patch (`vendor/rustdds`).
 - [`cli`], [`mod@bench`]: command-line front end and the benchmark driver.
 
 ## Invariants
