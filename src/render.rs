@@ -247,21 +247,8 @@ impl Renderer {
         }
     }
 
-    /// Renders `n` particles from `pos`/`vel` (storage buffers of vec4) and reads the image back,
-    /// waiting for it.
-    pub fn render(
-        &self,
-        ctx: &GpuContext,
-        pos: &wgpu::Buffer,
-        vel: &wgpu::Buffer,
-        n: u32,
-        cam: &Camera,
-        view: &SceneView,
-    ) -> Result<Frame, SimError> {
-        self.submit(ctx, pos, vel, n, cam, view)?.wait()
-    }
-
-    /// Records and submits the frame and its readback; the image arrives later
+    /// Records and submits a frame of `n` particles from `pos`/`vel` (storage buffers of vec4) and
+    /// its readback; the image arrives later
     /// ([`PendingFrame::poll`]), so stepping is never stalled by it.
     pub fn submit(
         &self,

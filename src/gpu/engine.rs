@@ -106,14 +106,6 @@ impl GpuEngine {
         &self.pipeline
     }
 
-    /// Chooses the sorted collide's variant. The default depends on the count
-    /// ([`CollideThreads::default_for`]); `PARTICLE_SIM_COLLIDE=one|slabs|rows` overrides it.
-    pub fn set_collide_threads(&mut self, threads: CollideThreads) {
-        if let Some((_, g)) = self.bufs.as_mut() {
-            g.threads = threads;
-        }
-    }
-
     /// Current ping-pong state.
     pub fn state(&self) -> State {
         self.state

@@ -79,8 +79,6 @@ pub struct Collide {
     slots_bgl: wgpu::BindGroupLayout,
     /// Threads per workgroup of the one-thread collides.
     wg: u32,
-    /// Whether the sorted collide does the next step's hash (`NEXT_HASH`).
-    pub next_hash: bool,
 }
 
 impl Collide {
@@ -131,7 +129,6 @@ impl Collide {
             sorted_bgl,
             slots_bgl,
             wg: tuning.wg_collide,
-            next_hash: tuning.next_hash,
         }
     }
 

@@ -152,7 +152,7 @@ impl StepPipeline {
         let mut out: Vec<(&'static str, StageFn<'a>)> = Vec::new();
         if !hashed || b.grid.strategy == GridStrategy::Atomic {
             out.push(("hash", Box::new(move |pass| self.hash.encode(pass, &g.hash[s.pos], b))));
-        } else if !self.collide.next_hash {
+        } else if !self.tuning.next_hash {
             out.push(("hash", Box::new(move |pass| self.hash.encode_build(pass, &g.hash[s.pos], b))));
         }
         if b.grid.strategy == GridStrategy::Sort {
