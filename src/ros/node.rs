@@ -130,36 +130,24 @@ fn apply_ros_args(mut args: RunArgs) -> Result<(RunArgs, Option<u32>), NodeError
     let mut ball_radius = None;
     for (name, v) in &ros.params {
         let bad = |why: String| NodeError::Setting(format!("--ros-args -p {name}: {why}"));
-        let num = |v: &V| match v {
-            V::Double(x) => Ok(*x),
-            V::Integer(i) => Ok(*i as f64),
-            _ => Err(bad("expected a number".into())),
-        };
-        let text = |v: &V| match v {
-            V::String(s) => Ok(s.clone()),
-            _ => Err(bad("expected a string".into())),
-        };
-        match name.as_str() {
-            rp::PUBLISH_RATE => args.publish_rate = num(v)?,
-            rp::REALTIME_FACTOR => args.realtime_factor = num(v)?,
-            rp::IMAGE_RATE => args.image_rate = num(v)?,
-            rp::QOS => args.qos = text(v)?,
-            rp::FRAME_ID => args.frame_id = text(v)?,
-            rp::FIELDS => args.fields = text(v)?,
-            rp::BALL_RADIUS => match ParamUpdate::try_from((name.as_str(), v)).map_err(bad)? {
-                ParamUpdate::BallRadius(r) => ball_radius = Some(r),
-                _ => unreachable!("ball_radius parses to BallRadius"),
-            },
-            _ => {
-                let value = match v {
-                    V::DoubleArray(a) => a.iter().map(f64::to_string).collect::<Vec<_>>().join(","),
-                    other => num(other)?.to_string(),
-                };
-                if !PARAMS.iter().any(|s| s.name == name) {
-                    return Err(bad("unknown parameter".into()));
-                }
-                args.scene.set.push(format!("{name}={value}"));
+        if name == rp::QOS {
+            // Read-only once the node runs, so not a parameter update: the start setting.
+            match v {
+                V::String(s) => args.qos = s.clone(),
+                _ => return Err(bad("expected a string".into())),
             }
+            continue;
+        }
+        // The parameter services' parser; the settings then pass the command-line checks.
+        match ParamUpdate::try_from((name.as_str(), v)).map_err(bad)? {
+            ParamUpdate::Model(n, ParamValue::Scalar(x)) => args.scene.set.push(format!("{n}={x}")),
+            ParamUpdate::Model(n, ParamValue::Vec3([x, y, z])) => args.scene.set.push(format!("{n}={x},{y},{z}")),
+            ParamUpdate::PublishRate(x) => args.publish_rate = x,
+            ParamUpdate::RealtimeFactor(x) => args.realtime_factor = x,
+            ParamUpdate::ImageRate(x) => args.image_rate = x,
+            ParamUpdate::FrameId(f) => args.frame_id = f,
+            ParamUpdate::Fields(f) => args.fields = f.to_string(),
+            ParamUpdate::BallRadius(r) => ball_radius = Some(r),
         }
     }
     Ok((args, ball_radius))

@@ -71,7 +71,8 @@ pub enum ParamUpdate {
     ImageRate(f64),
 }
 
-fn positive(name: &str, v: &RosValue, max: f64) -> Result<f64, String> {
+/// A double (or an integer, as `-p name:=10` gives) that is finite.
+fn number(name: &str, v: &RosValue) -> Result<f64, String> {
     let x = match v {
         RosValue::Double(x) => *x,
         RosValue::Integer(i) => *i as f64,
@@ -80,6 +81,11 @@ fn positive(name: &str, v: &RosValue, max: f64) -> Result<f64, String> {
     if !x.is_finite() {
         return Err(format!("{name}: value must be finite"));
     }
+    Ok(x)
+}
+
+fn positive(name: &str, v: &RosValue, max: f64) -> Result<f64, String> {
+    let x = number(name, v)?;
     if x <= 0.0 || x > max {
         return Err(format!("{name}: {x} is out of range (0, {max}]"));
     }
@@ -126,10 +132,9 @@ impl TryFrom<(&str, &RosValue)> for ParamUpdate {
                 RosValue::Integer(i) => Err(format!("ball_radius: {i} is out of range [1, {MAX_BALL_RADIUS}]")),
                 _ => Err("ball_radius: expected an integer".into()),
             },
-            IMAGE_RATE => match value {
-                RosValue::Double(x) if x.is_finite() && (0.0..=MAX_PUBLISH_RATE).contains(x) => Ok(Self::ImageRate(*x)),
-                RosValue::Double(x) => Err(format!("image_rate: {x} is out of range [0, {MAX_PUBLISH_RATE}] (0: off)")),
-                _ => Err("image_rate: expected a double".into()),
+            IMAGE_RATE => match number(name, value)? {
+                x if (0.0..=MAX_PUBLISH_RATE).contains(&x) => Ok(Self::ImageRate(x)),
+                x => Err(format!("image_rate: {x} is out of range [0, {MAX_PUBLISH_RATE}] (0: off)")),
             },
             QOS => Err("qos is fixed when the node starts (use --qos)".into()),
             other => Err(format!("unknown parameter '{other}'")),
@@ -198,6 +203,9 @@ mod tests {
             validate(&acc, "gravity", &RosValue::DoubleArray(vec![0.0, 0.0, 0.0])).unwrap(),
             ParamUpdate::Model("gravity", ParamValue::Vec3([0.0; 3]))
         );
+        // Integers (as `-p image_rate:=5` gives) count as doubles for every rate.
+        assert_eq!(validate(&acc, IMAGE_RATE, &RosValue::Integer(5)).unwrap(), ParamUpdate::ImageRate(5.0));
+        assert_eq!(validate(&acc, PUBLISH_RATE, &RosValue::Integer(5)).unwrap(), ParamUpdate::PublishRate(5.0));
         for (name, v) in [
             ("dt", RosValue::Double(f64::NAN)),
             ("dt", RosValue::Double(-1.0)),
@@ -212,6 +220,9 @@ mod tests {
             (FRAME_ID, RosValue::String("a b".into())),
             (FIELDS, RosValue::String("speed,nope".into())),
             (BALL_RADIUS, RosValue::Integer(0)),
+            (IMAGE_RATE, RosValue::Double(-1.0)),
+            (IMAGE_RATE, RosValue::Double(f64::NAN)),
+            (IMAGE_RATE, RosValue::String("5".into())),
             (QOS, RosValue::String("reliable".into())),
             ("bogus", RosValue::Double(1.0)),
         ] {

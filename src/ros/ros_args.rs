@@ -55,23 +55,15 @@ pub fn split(args: impl IntoIterator<Item = String>) -> Result<(Vec<String>, Ros
 
 fn remap(out: &mut RosArgs, rule: &str) -> Result<(), String> {
     let (from, to) = rule.split_once(":=").ok_or_else(|| format!("--ros-args -r '{rule}': expected from:=to"))?;
-    // `node:from:=to` applies to that node only; this process has one node, so the prefix must
-    // name it (checked when the node name is known, see `for_node`).
-    let (node, from) = match from.split_once(':') {
-        Some((n, f)) => (Some(n), f),
-        None => (None, from),
-    };
-    if from.is_empty() || to.is_empty() {
+    // `node:from:=to` applies to node `node` only ([`RosArgs::remap_topic`] checks it).
+    let name = from.split_once(':').map_or(from, |(_, f)| f);
+    if name.is_empty() || to.is_empty() {
         return Err(format!("--ros-args -r '{rule}': empty name"));
     }
-    let from = match node {
-        Some(n) => format!("{n}:{from}"),
-        None => from.to_string(),
-    };
-    match from.as_str() {
+    match from {
         "__ns" => out.namespace = Some(if to.starts_with('/') { to.to_string() } else { format!("/{to}") }),
         "__node" | "__name" => out.node_name = Some(to.to_string()),
-        _ => out.remaps.push((from, to.to_string())),
+        _ => out.remaps.push((from.to_string(), to.to_string())),
     }
     Ok(())
 }
