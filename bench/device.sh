@@ -23,11 +23,12 @@ grep "test result" "$OUT/tests.log"
 if [ "${2:-}" = image ]; then
 # The node's image topic vs its stepping (issue 5): steps/s with image_rate 0 and 30 Hz at
 # 65,536 particles, 1280x720, free-running (realtime factor far above what the GPU does), next to
-# the frame time `render` measures. Loopback-only DDS; nobody subscribes.
+# the frame time `render` measures. DDS in a loopback-only network namespace (tests/e2e/netns.sh,
+# needs iproute2 there); nobody subscribes.
 {
   devbin/particle_sim render --preset cuda-sample --backend gpu --particles 65536 --steps 200 --width 1280 --height 720 --out /tmp/frame.png 2>&1 | tail -1
   for rate in 0 30 0 30; do
-    ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST RUST_LOG=warn,particle_sim::ros::node=debug timeout 30 devbin/particle_sim run --backend gpu \
+    ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST RUST_LOG=warn,particle_sim::ros::node=debug timeout 30 bash tests/e2e/netns.sh devbin/particle_sim run --backend gpu \
       --preset cuda-sample --particles 65536 --realtime-factor 100000 --publish-rate 30 --image-rate $rate \
       --width 1280 --height 720 --duration 12 2>&1 | grep -o "stats: [0-9.]*" | tail -8 | awk -v r=$rate '{s+=$2; n++} END {printf "image_rate %s: %.0f steps/s (mean of the last %d stats windows)\n", r, s/n, n}'
   done
