@@ -132,3 +132,15 @@ fn auto_prefers_the_cpu_to_a_software_adapter() {
     assert!(out.status.success(), "{err}");
     assert_eq!(err.contains("on cpu ("), software, "{err}");
 }
+
+#[test]
+fn a_bad_benchmark_knob_is_named_and_ignored() {
+    let out = bin()
+        .env("PARTICLE_SIM_COLLIDE", "bogus")
+        .args(["bench", "--backend", "gpu", "--particles", "256", "--steps", "2", "--warmup", "0"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("ignoring PARTICLE_SIM_COLLIDE='bogus': expected one, slabs or rows"), "{err}");
+}

@@ -65,19 +65,33 @@ impl Default for Tuning {
 }
 
 impl Tuning {
-    /// The defaults with the `PARTICLE_SIM_*` overrides that are set.
+    /// The defaults with the `PARTICLE_SIM_*` overrides that are set (a value that does not
+    /// parse is ignored with a warning naming it).
     pub fn from_env() -> Self {
-        let var = |k: &str| std::env::var(k).ok();
         let d = Self::default();
+        let wg = knob("PARTICLE_SIM_WG_COLLIDE", "1..=256", |s| s.parse().ok().filter(|w| (1..=256).contains(w)));
+        let next_hash = knob("PARTICLE_SIM_NEXT_HASH", "0 or 1", |s| match s {
+            "0" => Some(false),
+            "1" => Some(true),
+            _ => None,
+        });
         Self {
-            wg_collide: var("PARTICLE_SIM_WG_COLLIDE")
-                .and_then(|s| s.parse().ok())
-                .filter(|w| (1..=256).contains(w))
-                .unwrap_or(d.wg_collide),
-            next_hash: var("PARTICLE_SIM_NEXT_HASH").map_or(d.next_hash, |s| s != "0"),
-            threads: var("PARTICLE_SIM_COLLIDE").and_then(|s| collide::CollideThreads::parse(&s)),
+            wg_collide: wg.unwrap_or(d.wg_collide),
+            next_hash: next_hash.unwrap_or(d.next_hash),
+            threads: knob("PARTICLE_SIM_COLLIDE", "one, slabs or rows", collide::CollideThreads::parse),
         }
     }
+}
+
+/// The value of benchmark knob `name`, if set and `parse` takes it; a value it refuses is
+/// reported (expecting `what`) and ignored.
+fn knob<T>(name: &str, what: &str, parse: impl Fn(&str) -> Option<T>) -> Option<T> {
+    let v = std::env::var(name).ok()?;
+    let out = parse(&v);
+    if out.is_none() {
+        log::warn!("ignoring {name}='{v}': expected {what}");
+    }
+    out
 }
 
 /// The compiled stages.
