@@ -33,32 +33,34 @@ fn rust_offset(member: &str) -> usize {
     }
 }
 
-#[test]
-fn sim_uniforms_match_naga_layout() {
+/// naga's layout of struct `name` in common.wgsl: (size, (member, offset) in order).
+fn wgsl_struct(name: &str) -> (usize, Vec<(String, usize)>) {
     let module = naga::front::wgsl::parse_str(COMMON).expect("common.wgsl parses");
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).expect("layout");
-    let (handle, ty) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some("SimUniforms")).expect("SimUniforms in common.wgsl");
-    let naga::TypeInner::Struct { members, span } = &ty.inner else { panic!("not a struct") };
-    assert_eq!(*span as usize, size_of::<SimUniforms>(), "struct size");
-    assert_eq!(layouter[handle].size as usize, size_of::<SimUniforms>());
+    let (handle, ty) =
+        module.types.iter().find(|(_, t)| t.name.as_deref() == Some(name)).unwrap_or_else(|| panic!("{name} in common.wgsl"));
+    let naga::TypeInner::Struct { members, span } = &ty.inner else { panic!("{name} is not a struct") };
+    assert_eq!(layouter[handle].size, *span, "{name}: layouter and struct span agree");
+    (*span as usize, members.iter().map(|m| (m.name.clone().unwrap(), m.offset as usize)).collect())
+}
+
+#[test]
+fn sim_uniforms_match_naga_layout() {
+    let (size, members) = wgsl_struct("SimUniforms");
+    assert_eq!(size, size_of::<SimUniforms>(), "struct size");
     // Every Rust field is a WGSL member: 4-byte fields, so the sizes agree only if counts do.
     assert_eq!(members.len(), 22);
-    for m in members {
-        let name = m.name.as_deref().unwrap();
-        assert_eq!(m.offset as usize, rust_offset(name), "offset of {name}");
+    for (name, offset) in members {
+        assert_eq!(offset, rust_offset(&name), "offset of {name}");
     }
     assert_eq!(size_of::<SimUniforms>() % 16, 0, "uniform structs are 16-byte multiples");
 }
 
 #[test]
 fn render_uniforms_match_naga_layout() {
-    let module = naga::front::wgsl::parse_str(COMMON).expect("common.wgsl parses");
-    let mut layouter = naga::proc::Layouter::default();
-    layouter.update(module.to_ctx()).expect("layout");
-    let (_, ty) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some("RenderUniforms")).expect("RenderUniforms");
-    let naga::TypeInner::Struct { members, span } = &ty.inner else { panic!("not a struct") };
-    assert_eq!(*span as usize, size_of::<RenderUniforms>());
+    let (size, members) = wgsl_struct("RenderUniforms");
+    assert_eq!(size, size_of::<RenderUniforms>());
     let rust = |m: &str| match m {
         "view_proj" => offset_of!(RenderUniforms, view_proj),
         "camera_right" => offset_of!(RenderUniforms, camera_right),
@@ -78,8 +80,7 @@ fn render_uniforms_match_naga_layout() {
         other => panic!("WGSL member '{other}' of RenderUniforms has no Rust mirror"),
     };
     assert_eq!(members.len(), 15);
-    for m in members {
-        let name = m.name.as_deref().unwrap();
-        assert_eq!(m.offset as usize, rust(name), "offset of {name}");
+    for (name, offset) in members {
+        assert_eq!(offset, rust(&name), "offset of {name}");
     }
 }
