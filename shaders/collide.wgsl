@@ -18,17 +18,13 @@ override NEXT_HASH: bool = true;
 @group(0) @binding(5) var<storage, read> slots: array<u32>;
 @group(0) @binding(6) var<storage, read_write> pos_out: array<vec4<f32>>;
 @group(0) @binding(7) var<storage, read_write> vel_out: array<vec4<f32>>;
-// Sorted grid only: the next step's count + rank (the hash stage fused into collide), and the
-// scan's block offsets.
+// Sorted grid only: the next step's count + rank + block total (the hash stage fused into
+// collide).
 @group(0) @binding(8) var<storage, read_write> next_counts: array<atomic<u32>>;
 @group(0) @binding(9) var<storage, read_write> next_hashes: array<u32>;
 @group(0) @binding(10) var<storage, read_write> next_ranks: array<u32>;
-@group(0) @binding(11) var<storage, read> block_offsets: array<u32>;
+@group(0) @binding(11) var<storage, read_write> next_block_totals: array<atomic<u32>>;
 
-// Absolute start of cell h.
-fn cell_begin(h: u32) -> u32 {
-    return cell_start[h] + block_offsets[h / SCAN_BLOCK];
-}
 
 fn collide_index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
     return gid.x + gid.y * nwg.x * WG_COLLIDE;
@@ -65,12 +61,12 @@ fn finish(i: u32, p: vec3<f32>, v: vec3<f32>, f: vec3<f32>) -> vec3<f32> {
 fn row_force(c: vec3<i32>, y: i32, z: i32, p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     if (params.cell_order == 0u && c.x >= 1 && c.x + 1 < i32(params.grid_size.x)) {
         let h = cell_hash(c + vec3<i32>(-1, y, z));
-        return range_force(cell_begin(h), cell_begin(h + 3u), p, v);
+        return range_force(cell_start[h], cell_start[h + 3u], p, v);
     }
     var f = vec3<f32>(0.0);
     for (var x = -1; x <= 1; x++) {
         let h = cell_hash(c + vec3<i32>(x, y, z));
-        f += range_force(cell_begin(h), cell_begin(h + 1u), p, v);
+        f += range_force(cell_start[h], cell_start[h + 1u], p, v);
     }
     return f;
 }
@@ -93,6 +89,7 @@ fn finish_sorted(i: u32, p: vec3<f32>, v: vec3<f32>, f: vec3<f32>) {
         let h = cell_hash(cell_coord(q));
         next_hashes[i] = h;
         next_ranks[i] = atomicAdd(&next_counts[h], 1u);
+        atomicAdd(&next_block_totals[h / SCAN_BLOCK], 1u);
     }
 }
 

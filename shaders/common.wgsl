@@ -54,8 +54,7 @@ struct SimUniforms {
 // Threads per workgroup of every per-element stage.
 const WG: u32 = 256u;
 
-// Elements per block of the scan. The scan leaves block-local starts; the absolute start of cell
-// h is cell_start[h] + block_offsets[h / SCAN_BLOCK] (see scan.wgsl).
+// Cells per block of the scan; the hash counts particles per block too (see scan.wgsl).
 const SCAN_BLOCK: u32 = 1024u;
 
 // Dispatches are 2D when one dimension would exceed 65535 workgroups.

@@ -8,14 +8,19 @@
 @group(0) @binding(4) var<storage, read_write> ranks: array<u32>;
 @group(0) @binding(5) var<storage, read_write> slots: array<u32>;
 @group(0) @binding(6) var<storage, read_write> overflow: atomic<u32>;
+// Counting sort: particles per block of SCAN_BLOCK cells, the scan's reduction (scan.wgsl).
+@group(0) @binding(7) var<storage, read_write> block_totals: array<atomic<u32>>;
 
-// Zero every cell counter (and the overflow counter).
+// Zero every cell counter, block total and the overflow counter.
 @compute @workgroup_size(WG)
 fn clear_cells(@builtin(global_invocation_id) gid: vec3<u32>,
                @builtin(num_workgroups) nwg: vec3<u32>) {
     let i = flat_index(gid, nwg);
     if (i < params.num_cells) {
         atomicStore(&counts[i], 0u);
+    }
+    if (i < arrayLength(&block_totals)) {
+        atomicStore(&block_totals[i], 0u);
     }
     if (i == 0u) {
         atomicStore(&overflow, 0u);
@@ -33,6 +38,7 @@ fn hash_count(@builtin(global_invocation_id) gid: vec3<u32>,
     let h = cell_hash(cell_coord(pos[i].xyz));
     hashes[i] = h;
     ranks[i] = atomicAdd(&counts[h], 1u);
+    atomicAdd(&block_totals[h / SCAN_BLOCK], 1u);
 }
 
 // Atomic grid: take the next slot of the cell; a full cell counts an overflow, writes nothing.

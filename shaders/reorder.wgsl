@@ -1,7 +1,8 @@
 // Stage reorder: the counting sort's scatter. Each particle moves to cell_start[hash] + rank,
 // carrying position, velocity and id: the state ends in cell order. It also zeroes its cell's
 // counter for the next step (every non-empty cell has a particle to do it; the scan has read the
-// counts already, and collide uses cell_start[h + 1] as the end), so no pass clears all cells.
+// counts already, and collide uses cell_start[h + 1] as the end), so no pass clears all cells;
+// the first threads zero the block totals (the dispatch covers max(particles, blocks) threads).
 // Rust: src/stages/reorder.rs. CPU twin: src/cpu/reorder.rs.
 
 @group(0) @binding(1) var<storage, read> hashes: array<u32>;
@@ -14,17 +15,20 @@
 @group(0) @binding(8) var<storage, read_write> vel_out: array<vec4<f32>>;
 @group(0) @binding(9) var<storage, read_write> ids_out: array<u32>;
 @group(0) @binding(10) var<storage, read_write> counts: array<atomic<u32>>;
-@group(0) @binding(11) var<storage, read> block_offsets: array<u32>;
+@group(0) @binding(11) var<storage, read_write> block_totals: array<u32>;
 
 @compute @workgroup_size(WG)
 fn reorder(@builtin(global_invocation_id) gid: vec3<u32>,
            @builtin(num_workgroups) nwg: vec3<u32>) {
     let i = flat_index(gid, nwg);
+    if (i < arrayLength(&block_totals)) {
+        block_totals[i] = 0u;
+    }
     if (i >= params.num_particles) {
         return;
     }
     let h = hashes[i];
-    let dst = cell_start[h] + block_offsets[h / SCAN_BLOCK] + ranks[i];
+    let dst = cell_start[h] + ranks[i];
     pos_out[dst] = pos_in[i];
     vel_out[dst] = vel_in[i];
     ids_out[dst] = ids_in[i];

@@ -1,24 +1,31 @@
-// Stage scan: exclusive prefix sum of the cell counts = each cell's start in sorted order
-// (its end is the next cell's start). Multi-level: each workgroup scans a block of SCAN_BLOCK
-// (= WG * SCAN_PER_THREAD) elements and writes the block's total; the totals are scanned the same
-// way and added back, except into the bottom level: its consumers (reorder, collide) add the
-// block's offset themselves, which saves a pass over every cell.
+// Stage scan: exclusive prefix sum of the cell counts = each cell's start in sorted order (its end
+// is the next cell's start). Reduce-then-scan with the reduction done by the hash: the stage that
+// counts particles per cell also counts them per block of SCAN_BLOCK cells (block_totals). Each
+// workgroup of scan_cells then scans one block and adds the total of the blocks before it, which
+// it sums itself when there are at most FEW_BLOCKS blocks (the whole scan is one dispatch), or
+// reads from an exclusive scan of the totals (scan_blocks + add_offsets, multi-level) when there
+// are more.
 // Rust: src/stages/scan.rs. CPU twin: src/cpu/scan.rs.
 
 const SCAN_PER_THREAD: u32 = 4u;
 
+// Up to this many blocks each workgroup sums the totals before its block itself (at most
+// FEW_BLOCKS / WG loads per thread). Mirror: stages::scan::FEW_BLOCKS.
+const FEW_BLOCKS: u32 = 4096u;
+
 @group(0) @binding(1) var<storage, read> scan_in: array<u32>;
 @group(0) @binding(2) var<storage, read_write> scan_out: array<u32>;
 @group(0) @binding(3) var<storage, read_write> block_sums: array<u32>;
+// scan_cells: the per-block totals (few blocks) or their exclusive scan (many).
+@group(0) @binding(4) var<storage, read> block_offsets: array<u32>;
 
-var<workgroup> partial: array<u32, WG>;
+// (sum of the totals before the block, thread's run) per thread, scanned.
+var<workgroup> partial: array<vec2<u32>, WG>;
 
-@compute @workgroup_size(WG)
-fn scan_blocks(@builtin(local_invocation_index) lid: u32,
-               @builtin(workgroup_id) wid: vec3<u32>,
-               @builtin(num_workgroups) nwg: vec3<u32>) {
+// One block of `scan_in` into `scan_out`, plus `offset_part` (each thread's share of the
+// block's offset, summed over the workgroup). Returns the block's total.
+fn scan_block(lid: u32, block: u32, offset_part: u32) -> u32 {
     let n = arrayLength(&scan_in);
-    let block = wid.x + wid.y * nwg.x;
     let base = block * SCAN_BLOCK + lid * SCAN_PER_THREAD;
     var v: array<u32, 4>;
     var run = 0u;
@@ -27,27 +34,55 @@ fn scan_blocks(@builtin(local_invocation_index) lid: u32,
         v[k] = run;
         run += x;
     }
-    partial[lid] = run;
+    partial[lid] = vec2<u32>(offset_part, run);
     workgroupBarrier();
-    // Hillis-Steele inclusive scan of the per-thread totals.
+    // Hillis-Steele inclusive scan of the per-thread values.
     for (var off = 1u; off < WG; off <<= 1u) {
-        let t = select(0u, partial[lid - min(off, lid)], lid >= off);
+        let t = select(vec2<u32>(0u), partial[lid - min(off, lid)], lid >= off);
         workgroupBarrier();
         partial[lid] += t;
         workgroupBarrier();
     }
-    let excl = partial[lid] - run;
+    let excl = partial[WG - 1u].x + partial[lid].y - run;
     for (var k = 0u; k < SCAN_PER_THREAD; k++) {
         if (base + k < n) {
             scan_out[base + k] = excl + v[k];
         }
     }
-    if (lid == WG - 1u && block < arrayLength(&block_sums)) {
-        block_sums[block] = partial[lid];
+    return partial[WG - 1u].y;
+}
+
+// The cell starts, absolute, in one pass over the counts.
+@compute @workgroup_size(WG)
+fn scan_cells(@builtin(local_invocation_index) lid: u32,
+              @builtin(workgroup_id) wid: vec3<u32>,
+              @builtin(num_workgroups) nwg: vec3<u32>) {
+    let block = wid.x + wid.y * nwg.x;
+    let blocks = arrayLength(&block_offsets);
+    var part = 0u;
+    if (blocks <= FEW_BLOCKS) {
+        // block_offsets holds the totals: sum those before this block.
+        for (var k = lid; k < min(block, blocks); k += WG) {
+            part += block_offsets[k];
+        }
+    } else if (lid == 0u && block < blocks) {
+        part = block_offsets[block];
+    }
+    scan_block(lid, block, part);
+}
+
+// One level of the totals' scan: block-local scan, and each block's total into block_sums.
+@compute @workgroup_size(WG)
+fn scan_blocks(@builtin(local_invocation_index) lid: u32,
+               @builtin(workgroup_id) wid: vec3<u32>,
+               @builtin(num_workgroups) nwg: vec3<u32>) {
+    let block = wid.x + wid.y * nwg.x;
+    let total = scan_block(lid, block, 0u);
+    if (lid == 0u && block < arrayLength(&block_sums)) {
+        block_sums[block] = total;
     }
 }
 
-@group(0) @binding(4) var<storage, read> block_offsets: array<u32>;
 @group(0) @binding(5) var<storage, read_write> scan_data: array<u32>;
 
 // Adds the scanned total of the blocks before each element's block.

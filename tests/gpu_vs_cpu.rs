@@ -6,7 +6,7 @@ use glam::{Vec3, Vec4};
 
 use particle_sim::cpu::{self, CpuEngine};
 use particle_sim::engine::{Engine, Particles};
-use particle_sim::gpu::buffers::SimBuffers;
+use particle_sim::gpu::buffers::{SimBuffers, SCAN_BLOCK};
 use particle_sim::gpu::context::GpuContext;
 use particle_sim::gpu::engine::GpuEngine;
 use particle_sim::grid::{CellOrder, GridConfig, GridStrategy};
@@ -59,10 +59,9 @@ fn assert_ranks_permute(hashes: &[u32], ranks: &[u32], counts: &[u32]) {
     }
 }
 
-/// The scan leaves block-local starts; consumers add the block offsets.
-fn absolute_starts(ctx: &GpuContext, b: &SimBuffers) -> Vec<u32> {
-    let offsets = b.scan_levels[0].scanned.read(ctx).unwrap();
-    b.starts.read(ctx).unwrap().iter().enumerate().map(|(h, s)| s + offsets[h / 1024]).collect()
+/// Particles per block of cells, as the hash counts them for the scan.
+fn block_totals(counts: &[u32]) -> Vec<u32> {
+    counts.chunks(SCAN_BLOCK as usize).map(|c| c.iter().sum()).collect()
 }
 
 fn max_diff(a: &[Vec4], b: &[Vec4]) -> f32 {
@@ -106,6 +105,7 @@ fn sort_stages(order: CellOrder) {
     assert_eq!(gcount, counts, "cell counts");
     assert_ranks_permute(&ghash, &grank, &counts);
     assert!(counts.iter().any(|&c| c >= 2), "scene should have shared cells");
+    assert_eq!(b.block_totals().read(ctx).unwrap(), block_totals(&counts), "block totals");
 
     // scan: cell starts, and the sentinel after the last cell
     let sb = pl.scan.bind(&ctx.device, b);
@@ -113,11 +113,11 @@ fn sort_stages(order: CellOrder) {
     let mut starts = vec![0; cells + 1];
     assert_eq!(cpu::scan::exclusive_scan(&gcount, &mut starts[..cells]), N);
     starts[cells] = N;
-    assert_eq!(absolute_starts(ctx, b), starts, "cell starts");
+    assert_eq!(b.starts.read(ctx).unwrap(), starts, "cell starts");
 
     // reorder (the GPU's ranks, so the result is deterministic); it zeroes the used counters
     let rb = pl.reorder.bind(&ctx.device, b, (0, 0, 0));
-    run(ctx, |pass| pl.reorder.encode(pass, &rb, N));
+    run(ctx, |pass| pl.reorder.encode(pass, &rb, b));
     let ids: Vec<u32> = (0..N).collect();
     let src = cpu::reorder::Unsorted { hashes: &ghash, ranks: &grank, starts: &starts, pos: &state.pos, vel: &state.vel, ids: &ids };
     let (mut spos, mut svel, mut sids) = (vec![Vec4::ZERO; N as usize], vec![Vec4::ZERO; N as usize], vec![0; N as usize]);
@@ -125,6 +125,7 @@ fn sort_stages(order: CellOrder) {
     cpu::reorder::reorder(&src, &mut ccount, &mut spos, &mut svel, &mut sids);
     assert!(ccount.iter().all(|&c| c == 0));
     assert!(b.counts.read(ctx).unwrap().iter().all(|&c| c == 0), "reorder zeroes the counters");
+    assert!(b.block_totals().read(ctx).unwrap().iter().all(|&c| c == 0), "and the block totals");
     assert_eq!(b.pos[1].read(ctx).unwrap(), spos, "sorted positions");
     assert_eq!(b.vel[1].read(ctx).unwrap(), svel, "sorted velocities");
     assert_eq!(b.ids[1].read(ctx).unwrap(), sids, "sorted ids");
@@ -137,6 +138,7 @@ fn sort_stages(order: CellOrder) {
     let mut outs = Vec::new();
     for t in CollideThreads::ALL {
         b.counts.write(ctx, 0, &vec![0u32; cells]);
+        b.block_totals().write(ctx, 0, &vec![0u32; b.block_totals().len as usize]);
         run(ctx, |pass| pl.collide.encode(pass, &cb, b, t));
         outs.push((t, b.pos[0].read(ctx).unwrap(), b.vel[0].read(ctx).unwrap()));
     }
@@ -158,6 +160,7 @@ fn sort_stages(order: CellOrder) {
     cpu::hash::hash_count(&u, gpos, &mut nh, &mut nr, &mut nc);
     assert_eq!(b.hashes.read(ctx).unwrap(), nh, "next hashes");
     assert_eq!(b.counts.read(ctx).unwrap(), nc, "next counts");
+    assert_eq!(b.block_totals().read(ctx).unwrap(), block_totals(&nc), "next block totals");
     assert_ranks_permute(&nh, &b.ranks.read(ctx).unwrap(), &nc);
 }
 
@@ -209,29 +212,34 @@ fn atomic_stages() {
 }
 
 #[test]
-fn multi_level_scan() {
-    // A grid of 2^21 cells: three scan levels (2048 block sums, then 2, then 1).
-    let mut p = Preset::CudaSample.params();
-    p.world_min = Vec3::splat(-8.0);
-    p.world_max = Vec3::splat(8.0);
-    let grid = GridConfig::new(&p, 1 << 19, GridStrategy::Sort, CellOrder::Linear, 8);
-    assert_eq!(grid.num_cells(), 1 << 21);
+fn scan_few_and_many_blocks() {
+    // 2^21 cells: 2048 blocks, one dispatch that sums the totals itself; 2^23 cells: 8192
+    // blocks, the totals scanned first in levels (8192 totals, then 8, then 1).
     let g = gpu();
     let ctx = g.context();
-    let b = SimBuffers::new(ctx, &grid, 1).unwrap();
-    assert_eq!(b.scan_levels.len(), 3);
-    let counts: Vec<u32> = (0..grid.num_cells()).map(|i| (i.wrapping_mul(2654435761) >> 29) % 5).collect();
-    b.counts.write(ctx, 0, &counts);
-    let sb = g.pipeline().scan.bind(&ctx.device, &b);
-    run(ctx, |pass| g.pipeline().scan.encode(pass, &sb));
-    let mut want = vec![0; counts.len()];
-    let total = cpu::scan::exclusive_scan(&counts, &mut want);
-    let got = absolute_starts(ctx, &b);
-    let first_bad = got.iter().zip(&want).position(|(a, b)| a != b);
-    assert!(first_bad.is_none(), "starts differ from element {first_bad:?}");
-    assert_eq!(got[want.len()], 1, "the sentinel (one particle) is left alone");
-    assert_eq!(b.starts.read(ctx).unwrap()[1024], 0, "the bottom level stays block-local");
-    assert_eq!(b.scan_levels[2].sums.read(ctx).unwrap(), vec![total]);
+    for (log2, levels) in [(21, 1), (23, 3)] {
+        let mut p = Preset::CudaSample.params();
+        p.world_min = Vec3::splat(-8.0);
+        p.world_max = Vec3::splat(8.0);
+        let grid = GridConfig::new(&p, 1 << (log2 - 2), GridStrategy::Sort, CellOrder::Linear, 8);
+        assert_eq!(grid.num_cells(), 1 << log2);
+        let b = SimBuffers::new(ctx, &grid, 1).unwrap();
+        assert_eq!(b.scan_levels.len(), levels);
+        let counts: Vec<u32> = (0..grid.num_cells()).map(|i| (i.wrapping_mul(2654435761) >> 29) % 5).collect();
+        b.counts.write(ctx, 0, &counts);
+        b.block_totals().write(ctx, 0, &block_totals(&counts));
+        let sb = g.pipeline().scan.bind(&ctx.device, &b);
+        run(ctx, |pass| g.pipeline().scan.encode(pass, &sb));
+        let mut want = vec![0; counts.len()];
+        let total = cpu::scan::exclusive_scan(&counts, &mut want);
+        let got = b.starts.read(ctx).unwrap();
+        let first_bad = got.iter().zip(&want).position(|(a, b)| a != b);
+        assert!(first_bad.is_none(), "2^{log2} cells: starts differ from element {first_bad:?}");
+        assert_eq!(got[want.len()], 1, "the sentinel (one particle) is left alone");
+        if levels > 1 {
+            assert_eq!(b.scan_levels[levels - 1].sums.read(ctx).unwrap(), vec![total]);
+        }
+    }
 }
 
 #[test]

@@ -19,12 +19,14 @@ use crate::layout::SimUniforms;
 /// Elements per block of the scan (`SCAN_BLOCK` in `shaders/scan.wgsl`).
 pub const SCAN_BLOCK: u64 = 1024;
 
-/// One level of the multi-level scan: the block totals of the level below, and their scan.
-/// `scan_levels[0].scanned` holds the block offsets that the consumers of the bottom level add.
+/// One level of the scan of the block totals: `scan_levels[0].sums` are the particles per block
+/// of [`SCAN_BLOCK`] cells (counted by the hash), `scan_levels[0].scanned` their exclusive scan
+/// when there are more than [`crate::stages::scan::FEW_BLOCKS`] blocks; each level above holds
+/// the block totals of the level below and their scan.
 pub struct ScanLevel {
-    /// Block totals written by the level below.
+    /// Block totals of the level below (level 0: of the cells).
     pub sums: GpuVec<u32>,
-    /// Their exclusive scan (unused at the top level, which has one block).
+    /// Their exclusive scan (unused at the top level, and at level 0 when the blocks are few).
     pub scanned: GpuVec<u32>,
 }
 
@@ -55,7 +57,7 @@ pub struct SimBuffers {
     pub slots: GpuVec<u32>,
     /// Atomic grid: particles that found their cell full.
     pub overflow: GpuVec<u32>,
-    /// Levels above the first of the scan.
+    /// The block totals and, for many blocks, the levels of their scan.
     pub scan_levels: Vec<ScanLevel>,
 }
 
@@ -76,12 +78,11 @@ impl SimBuffers {
             GridStrategy::Sort => 1,
         };
         let mut scan_levels = Vec::new();
-        let mut len = cells.div_ceil(SCAN_BLOCK);
+        let blocks = cells.div_ceil(SCAN_BLOCK);
+        let mut len = blocks;
         loop {
-            // One extra scanned element (0, never written) serves the starts' sentinel.
-            scan_levels
-                .push(ScanLevel { sums: GpuVec::new(ctx, "scan sums", len)?, scanned: GpuVec::new(ctx, "scan sums scanned", len + 1)? });
-            if len <= 1 {
+            scan_levels.push(ScanLevel { sums: GpuVec::new(ctx, "scan sums", len)?, scanned: GpuVec::new(ctx, "scan sums scanned", len)? });
+            if len <= 1 || blocks <= crate::stages::scan::FEW_BLOCKS {
                 break;
             }
             len = len.div_ceil(SCAN_BLOCK);
@@ -109,6 +110,11 @@ impl SimBuffers {
             overflow: GpuVec::new(ctx, "overflow", 1)?,
             scan_levels,
         })
+    }
+
+    /// Particles per block of cells, counted by the hash for the scan.
+    pub fn block_totals(&self) -> &GpuVec<u32> {
+        &self.scan_levels[0].sums
     }
 
     /// Binding of the uniforms.

@@ -98,7 +98,7 @@ impl Collide {
                 (8, Bind::ReadWrite),
                 (9, Bind::ReadWrite),
                 (10, Bind::ReadWrite),
-                (11, Bind::Read),
+                (11, Bind::ReadWrite),
             ],
         );
         let slots_bgl = buffer::layout(
@@ -149,7 +149,7 @@ impl Collide {
                     (8, b.counts.bind()),
                     (9, b.hashes.bind()),
                     (10, b.ranks.bind()),
-                    (11, b.scan_levels[0].scanned.bind()),
+                    (11, b.block_totals().bind()),
                 ],
             ),
             GridStrategy::Atomic => buffer::bind_group(

@@ -7,7 +7,8 @@ use crate::gpu::buffers::SimBuffers;
 use crate::gpu::shaders;
 use crate::grid::GridStrategy;
 
-/// The hash stage: `clear_cells`, then `hash_count` (sort) or `hash_slots` (atomic).
+/// The hash stage: `clear_cells`, then `hash_count` (sort: also the scan's block totals) or
+/// `hash_slots` (atomic).
 pub struct Hash {
     clear: wgpu::ComputePipeline,
     count: wgpu::ComputePipeline,
@@ -27,11 +28,12 @@ impl Hash {
     /// Compiles the stage.
     pub fn new(device: &wgpu::Device) -> Self {
         let m = shaders::module(device, "hash");
-        let clear_bgl = buffer::layout(device, "clear_cells", &[(0, Bind::Uniform), (2, Bind::ReadWrite), (6, Bind::ReadWrite)]);
+        let clear_bgl =
+            buffer::layout(device, "clear_cells", &[(0, Bind::Uniform), (2, Bind::ReadWrite), (6, Bind::ReadWrite), (7, Bind::ReadWrite)]);
         let count_bgl = buffer::layout(
             device,
             "hash_count",
-            &[(0, Bind::Uniform), (1, Bind::Read), (2, Bind::ReadWrite), (3, Bind::ReadWrite), (4, Bind::ReadWrite)],
+            &[(0, Bind::Uniform), (1, Bind::Read), (2, Bind::ReadWrite), (3, Bind::ReadWrite), (4, Bind::ReadWrite), (7, Bind::ReadWrite)],
         );
         let slots_bgl = buffer::layout(
             device,
@@ -50,14 +52,25 @@ impl Hash {
 
     /// Bind groups for positions `pos[p]`.
     pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, p: usize) -> HashBindings {
-        let clear =
-            buffer::bind_group(device, "clear_cells", &self.clear_bgl, &[(0, b.uniforms()), (2, b.counts.bind()), (6, b.overflow.bind())]);
+        let clear = buffer::bind_group(
+            device,
+            "clear_cells",
+            &self.clear_bgl,
+            &[(0, b.uniforms()), (2, b.counts.bind()), (6, b.overflow.bind()), (7, b.block_totals().bind())],
+        );
         let build = match b.grid.strategy {
             GridStrategy::Sort => buffer::bind_group(
                 device,
                 "hash_count",
                 &self.count_bgl,
-                &[(0, b.uniforms()), (1, b.pos[p].bind()), (2, b.counts.bind()), (3, b.hashes.bind()), (4, b.ranks.bind())],
+                &[
+                    (0, b.uniforms()),
+                    (1, b.pos[p].bind()),
+                    (2, b.counts.bind()),
+                    (3, b.hashes.bind()),
+                    (4, b.ranks.bind()),
+                    (7, b.block_totals().bind()),
+                ],
             ),
             GridStrategy::Atomic => buffer::bind_group(
                 device,

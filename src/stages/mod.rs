@@ -2,9 +2,9 @@
 The GPU step: one Rust wrapper per shader stage (same stem as its `.wgsl`), and
 [`StepPipeline`], which owns the compiled stages (no state) and records whole steps.
 
-One step of the counting sort: scan (cell starts, block-local), reorder (scatter into cell
-order; zeroes the used counters), collide (contacts, the Euler step, and the next step's count +
-rank). The hash stage itself runs only for the first step after the positions or the uniforms
+One step of the counting sort: scan (cell starts; one dispatch up to `scan::FEW_BLOCKS` blocks),
+reorder (scatter into cell order; zeroes the used counters and the block totals), collide
+(contacts, the Euler step, and the next step's count + rank + block total). The hash stage itself runs only for the first step after the positions or the uniforms
 changed. One step of the atomic grid: hash (clear, then slots), collide. Integrate is fused into
 collide: the sample's order (integrate, hash, sort, reorder, collide) shifted by half a step.
 Many steps go into one compute pass; wgpu puts the barriers between dispatches.
@@ -172,7 +172,7 @@ impl StepPipeline {
         if b.grid.strategy == GridStrategy::Sort {
             out.push(("scan", Box::new(move |pass| self.scan.encode(pass, &g.scan))));
             let k = (s.pos * 2 + s.vel) * 2 + s.ids;
-            out.push(("reorder", Box::new(move |pass| self.reorder.encode(pass, &g.reorder[k], b.n))));
+            out.push(("reorder", Box::new(move |pass| self.reorder.encode(pass, &g.reorder[k], b))));
         }
         let k = s.pos * 2 + s.vel;
         out.push(("collide", Box::new(move |pass| self.collide.encode(pass, &g.collide[k], b, g.threads))));

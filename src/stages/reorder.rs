@@ -18,8 +18,7 @@ impl Reorder {
         let m = shaders::module(device, "reorder");
         let mut entries = vec![(0, Bind::Uniform)];
         entries.extend((1..=6).map(|i| (i, Bind::Read)));
-        entries.extend((7..=10).map(|i| (i, Bind::ReadWrite)));
-        entries.push((11, Bind::Read));
+        entries.extend((7..=11).map(|i| (i, Bind::ReadWrite)));
         let bgl = buffer::layout(device, "reorder", &entries);
         Self { pipeline: buffer::pipeline(device, &m, "reorder", &bgl), bgl }
     }
@@ -42,16 +41,17 @@ impl Reorder {
                 (8, b.vel[1 - v].bind()),
                 (9, b.ids[1 - i].bind()),
                 (10, b.counts.bind()),
-                (11, b.scan_levels[0].scanned.bind()),
+                (11, b.block_totals().bind()),
             ],
         )
     }
 
-    /// Records the dispatch.
-    pub fn encode(&self, pass: &mut wgpu::ComputePass, bg: &wgpu::BindGroup, n: u32) {
+    /// Records the dispatch: a thread per particle, and at least one per block total (it
+    /// zeroes them).
+    pub fn encode(&self, pass: &mut wgpu::ComputePass, bg: &wgpu::BindGroup, b: &SimBuffers) {
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, bg, &[]);
-        let (x, y) = buffer::groups(n as u64, 256);
+        let (x, y) = buffer::groups((b.n as u64).max(b.block_totals().len), 256);
         pass.dispatch_workgroups(x, y, 1);
     }
 }

@@ -1,83 +1,90 @@
 /*!
-Rust side of `shaders/scan.wgsl`: the multi-level exclusive scan of the cell counts into the
-cell starts. The bottom level is left block-local: the start of cell `h` is
-`starts[h] + scan_levels[0].scanned[h / SCAN_BLOCK]`.
+Rust side of `shaders/scan.wgsl`: the exclusive scan of the cell counts into absolute cell starts.
+The hash stage has counted the particles per block of cells (`SimBuffers::block_totals`); with at
+most [`FEW_BLOCKS`] blocks the scan is the one `scan_cells` dispatch, with more the totals are
+scanned first (multi-level `scan_blocks` up, `add_offsets` down).
 */
 
 use crate::gpu::buffer::{self, Bind, GpuVec};
 use crate::gpu::buffers::{SimBuffers, SCAN_BLOCK};
 use crate::gpu::shaders;
 
+/// Up to this many blocks of cells the scan is one dispatch (`FEW_BLOCKS` in `scan.wgsl`).
+pub const FEW_BLOCKS: u64 = 4096;
+
 /// The scan stage.
 pub struct Scan {
+    cells: wgpu::ComputePipeline,
     blocks: wgpu::ComputePipeline,
     add: wgpu::ComputePipeline,
+    cells_bgl: wgpu::BindGroupLayout,
     blocks_bgl: wgpu::BindGroupLayout,
     add_bgl: wgpu::BindGroupLayout,
 }
 
-/// Bind groups of every level, bottom first.
+/// Bind groups of every pass.
 pub struct ScanBindings {
-    /// (bind group, elements) of each `scan_blocks` pass, bottom up.
+    /// (bind group, elements) of each `scan_blocks` pass over the totals, bottom up.
     up: Vec<(wgpu::BindGroup, u64)>,
     /// (bind group, elements) of each `add_offsets` pass, top down.
     down: Vec<(wgpu::BindGroup, u64)>,
+    /// (bind group, cells) of `scan_cells`.
+    cells: (wgpu::BindGroup, u64),
 }
 
 impl Scan {
     /// Compiles the stage.
     pub fn new(device: &wgpu::Device) -> Self {
         let m = shaders::module(device, "scan");
+        let cells_bgl = buffer::layout(device, "scan_cells", &[(1, Bind::Read), (2, Bind::ReadWrite), (4, Bind::Read)]);
         let blocks_bgl = buffer::layout(device, "scan_blocks", &[(1, Bind::Read), (2, Bind::ReadWrite), (3, Bind::ReadWrite)]);
         let add_bgl = buffer::layout(device, "add_offsets", &[(4, Bind::Read), (5, Bind::ReadWrite)]);
         Self {
+            cells: buffer::pipeline(device, &m, "scan_cells", &cells_bgl),
             blocks: buffer::pipeline(device, &m, "scan_blocks", &blocks_bgl),
             add: buffer::pipeline(device, &m, "add_offsets", &add_bgl),
+            cells_bgl,
             blocks_bgl,
             add_bgl,
         }
     }
 
-    /// Bind groups scanning `input` into `output` (as many elements as `input` has).
-    pub fn bind_arrays(&self, device: &wgpu::Device, input: &GpuVec<u32>, output: &GpuVec<u32>, b: &SimBuffers) -> ScanBindings {
-        let mut up = Vec::new();
-        let mut down = Vec::new();
-        let (mut src, mut dst) = (input, output);
-        for level in &b.scan_levels {
-            // `output` may be longer than `input` (the starts' sentinel): bind as many as `input`.
-            let n = src.len;
-            up.push((
-                buffer::bind_group(
-                    device,
-                    "scan_blocks",
-                    &self.blocks_bgl,
-                    &[(1, src.bind()), (2, dst.bind_len(n)), (3, level.sums.bind())],
-                ),
-                n,
-            ));
-            if level.sums.len <= 1 {
-                break;
-            }
-            // The bottom level keeps block-local starts (its consumers add the offsets).
-            if !std::ptr::eq(dst, output) {
-                down.push((
-                    buffer::bind_group(device, "add_offsets", &self.add_bgl, &[(4, level.scanned.bind()), (5, dst.bind_len(n))]),
+    /// Bind groups scanning `b.counts` into `b.starts` (the sentinel `starts[cells]` is left
+    /// alone), with the block totals in `b.scan_levels[0].sums`.
+    pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers) -> ScanBindings {
+        let (mut up, mut down) = (Vec::new(), Vec::new());
+        let levels = &b.scan_levels;
+        let blocks = levels[0].sums.len;
+        // Few blocks: scan_cells sums the totals itself; many: it reads their scan.
+        let offsets = if blocks <= FEW_BLOCKS { &levels[0].sums } else { &levels[0].scanned };
+        if blocks > FEW_BLOCKS {
+            let (mut src, mut dst): (&GpuVec<u32>, &GpuVec<u32>) = (&levels[0].sums, &levels[0].scanned);
+            for level in &levels[1..] {
+                let n = src.len;
+                up.push((
+                    buffer::bind_group(device, "scan_blocks", &self.blocks_bgl, &[(1, src.bind()), (2, dst.bind()), (3, level.sums.bind())]),
                     n,
                 ));
+                if level.sums.len <= 1 {
+                    break;
+                }
+                down.push((buffer::bind_group(device, "add_offsets", &self.add_bgl, &[(4, level.scanned.bind()), (5, dst.bind())]), n));
+                src = &level.sums;
+                dst = &level.scanned;
             }
-            src = &level.sums;
-            dst = &level.scanned;
+            down.reverse();
         }
-        down.reverse();
-        ScanBindings { up, down }
+        let cells = b.counts.len;
+        let bg = buffer::bind_group(
+            device,
+            "scan_cells",
+            &self.cells_bgl,
+            &[(1, b.counts.bind()), (2, b.starts.bind_len(cells)), (4, offsets.bind())],
+        );
+        ScanBindings { up, down, cells: (bg, cells) }
     }
 
-    /// Bind groups for counts -> starts (the sentinel `starts[cells]` is left alone).
-    pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers) -> ScanBindings {
-        self.bind_arrays(device, &b.counts, &b.starts, b)
-    }
-
-    /// Records every level.
+    /// Records every pass.
     pub fn encode(&self, pass: &mut wgpu::ComputePass, bg: &ScanBindings) {
         pass.set_pipeline(&self.blocks);
         for (g, len) in &bg.up {
@@ -91,5 +98,9 @@ impl Scan {
             let (x, y) = buffer::groups(*len, 256);
             pass.dispatch_workgroups(x, y, 1);
         }
+        pass.set_pipeline(&self.cells);
+        pass.set_bind_group(0, &bg.cells.0, &[]);
+        let (x, y) = buffer::groups(bg.cells.1, SCAN_BLOCK);
+        pass.dispatch_workgroups(x, y, 1);
     }
 }
