@@ -91,6 +91,14 @@ pub trait Engine: Send {
     fn poll_snapshot(&mut self) -> Result<Option<Snapshot>, SimError>;
     /// Copies the current state out, waiting for it.
     fn snapshot(&mut self, tag: (u64, f64)) -> Result<Snapshot, SimError>;
+    /// About `max` positions spread over the storage order (all of them when there are fewer),
+    /// waiting for them: enough to see where the particles are without copying them all.
+    fn sample_positions(&mut self, max: usize) -> Result<Vec<glam::Vec4>, SimError>;
+    /// Moves the loaded particles (ids kept) onto another grid for the same count.
+    fn regrid(&mut self, grid: &GridConfig) -> Result<(), SimError> {
+        let state = self.snapshot((0, 0.0))?.by_id();
+        self.load(grid, &state)
+    }
     /// Renders the current state (the GPU engine straight from its buffers; the CPU engine
     /// uploads the particles to a GPU first, so it needs an adapter too).
     fn render(&mut self, cam: &crate::render::Camera, view: &crate::render::SceneView) -> Result<crate::render::Frame, SimError> {

@@ -4,7 +4,7 @@ settings, the step counter and the scene logic, and drives an [`Engine`] (GPU or
 Every setter validates first and changes nothing on error.
 */
 
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use log::{info, warn};
 
 use crate::cpu::CpuEngine;
@@ -81,18 +81,37 @@ pub struct Simulation {
     sim_time: f64,
     collider_velocity: Vec3,
     rng: SceneRng,
+    /// Step of the last refit of a folded grid.
+    fitted_at: u64,
 }
+
+/// A folded grid is refitted to the particles every this many steps.
+pub const REFIT_STEPS: u64 = 250;
+
+/// Positions a refit looks at.
+pub const REFIT_SAMPLE: usize = 1 << 16;
 
 impl Simulation {
     /// A simulation of `n` particles in the `grid` reset.
     pub fn new(engine: Box<dyn Engine>, params: SimParams, n: u32, grid_opts: GridOptions, seed: u64) -> Result<Self, SimError> {
         params.validate()?;
         let grid = GridConfig::new(&params, n, grid_opts.strategy, grid_opts.order, grid_opts.max_per_cell);
-        let mut sim =
-            Self { params, grid_opts, grid, engine, n: 0, step: 0, sim_time: 0.0, collider_velocity: Vec3::ZERO, rng: SceneRng::new(seed) };
+        let mut sim = Self {
+            params,
+            grid_opts,
+            grid,
+            engine,
+            n: 0,
+            step: 0,
+            sim_time: 0.0,
+            collider_velocity: Vec3::ZERO,
+            rng: SceneRng::new(seed),
+            fitted_at: 0,
+        };
         let state = scene::reset(ResetKind::Grid, &sim.params, n as usize, &mut sim.rng);
         sim.load(state)?;
-        info!("simulation: {n} particles on {}, grid {:?} {:?} {:?}", sim.engine.name(), grid.size, grid.strategy, grid.order);
+        let g = sim.grid;
+        info!("simulation: {n} particles on {}, grid {:?} {:?} {:?}", sim.engine.name(), g.size, g.strategy, g.order);
         Ok(sim)
     }
 
@@ -154,30 +173,61 @@ impl Simulation {
         Ok(())
     }
 
+    /// The grid for parameters `p` fitted to the particles at `pos`.
+    fn fitted_grid(&self, p: &SimParams, pos: &[Vec4]) -> GridConfig {
+        let o = &self.grid_opts;
+        GridConfig::fitted(p, pos.len() as u32, o.strategy, o.order, o.max_per_cell, pos)
+    }
+
     /// Replaces the whole state (particle count from `state`).
     pub fn load(&mut self, state: Particles) -> Result<(), SimError> {
         state.check()?;
         let n = state.len() as u64;
-        let grid = GridConfig::new(&self.params, n as u32, self.grid_opts.strategy, self.grid_opts.order, self.grid_opts.max_per_cell);
+        let grid = self.fitted_grid(&self.params, &state.pos);
         self.check_count(n, &grid)?;
         self.engine.load(&grid, &state)?;
         self.grid = grid;
         self.n = n as u32;
+        self.fitted_at = self.step;
         Ok(())
     }
 
-    /// Sets every parameter at once; a new radius or box re-derives the grid (positions kept).
+    /// Sets every parameter at once; a new radius or box re-derives the grid (particles and their
+    /// ids kept).
     pub fn set_params(&mut self, next: SimParams) -> Result<(), SimError> {
         let mut p = self.params;
         p.replace(next)?;
-        let grid = GridConfig::new(&p, self.n, self.grid_opts.strategy, self.grid_opts.order, self.grid_opts.max_per_cell);
-        if grid != self.grid {
+        let o = self.grid_opts;
+        let unfitted = |q: &SimParams| GridConfig::new(q, self.n, o.strategy, o.order, o.max_per_cell);
+        if unfitted(&p) != unfitted(&self.params) {
+            let state = self.snapshot()?.by_id();
+            let grid = self.fitted_grid(&p, &state.pos);
             self.check_count(self.n as u64, &grid)?;
-            let state = self.snapshot()?.particles;
             self.engine.load(&grid, &state)?;
             self.grid = grid;
+            self.fitted_at = self.step;
         }
         self.params = p;
+        Ok(())
+    }
+
+    /// Refits a folded grid to where the particles are now (see [`GridConfig::fitted`], on a
+    /// sample of [`REFIT_SAMPLE`] positions): moves them onto the new grid when it would stack
+    /// at least 10 % fewer candidates.
+    fn refit(&mut self) -> Result<(), SimError> {
+        self.fitted_at = self.step;
+        let pos = self.engine.sample_positions(REFIT_SAMPLE)?;
+        let o = &self.grid_opts;
+        let grid = GridConfig::fitted(&self.params, self.n, o.strategy, o.order, o.max_per_cell, &pos);
+        if grid == self.grid {
+            return Ok(());
+        }
+        let (was, now) = (self.grid.fold_cost(&self.params, &pos), grid.fold_cost(&self.params, &pos));
+        if now < 0.9 * was {
+            info!("step {}: grid {:?} -> {:?} (estimated candidates x{was:.2} -> x{now:.2})", self.step, self.grid.size, grid.size);
+            self.engine.regrid(&grid)?;
+            self.grid = grid;
+        }
         Ok(())
     }
 
@@ -228,15 +278,21 @@ impl Simulation {
         Ok(ball.len())
     }
 
-    /// Runs `steps` steps.
+    /// Runs `steps` steps; a folded grid is refitted every [`REFIT_STEPS`].
     pub fn step(&mut self, steps: u32) -> Result<(), SimError> {
-        if steps == 0 {
-            return Ok(());
+        let mut left = steps as u64;
+        while left > 0 {
+            let folded = self.grid.is_folded(&self.params);
+            let k = if folded { left.min((self.fitted_at + REFIT_STEPS).saturating_sub(self.step).max(1)) } else { left };
+            let u = self.uniforms();
+            self.engine.step(&u, k as u32)?;
+            self.step += k;
+            self.sim_time += k as f64 * self.params.dt as f64;
+            left -= k;
+            if folded && self.step >= self.fitted_at + REFIT_STEPS {
+                self.refit()?;
+            }
         }
-        let u = self.uniforms();
-        self.engine.step(&u, steps)?;
-        self.step += steps as u64;
-        self.sim_time += steps as f64 * self.params.dt as f64;
         Ok(())
     }
 

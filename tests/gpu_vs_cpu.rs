@@ -293,6 +293,36 @@ fn whole_steps_agree_for_every_strategy_and_order() {
 }
 
 #[test]
+fn regrid_keeps_the_particles_and_steps_like_a_fresh_load() {
+    // The scene on its grid, moved to another of the same cell count (the refit of a folded
+    // grid): nothing is lost, and the next steps match the CPU engine regridded the same way.
+    let (p, state) = scene();
+    let grid = GridConfig::new(&p, N, GridStrategy::Sort, CellOrder::Linear, 8);
+    let mut other = grid;
+    other.size = glam::UVec3::new(grid.size.x * 2, grid.size.y / 2, grid.size.z);
+    assert_eq!(other.num_cells(), grid.num_cells());
+    let u = SimUniforms::new(&p, &other, Vec3::ZERO, N);
+    let mut c = CpuEngine::new();
+    let mut g = gpu();
+    for e in [&mut c as &mut dyn Engine, &mut g as &mut dyn Engine] {
+        e.load(&grid, &state).unwrap();
+        e.step(&SimUniforms::new(&p, &grid, Vec3::ZERO, N), 3).unwrap();
+        let before = e.snapshot((0, 0.0)).unwrap().by_id();
+        e.regrid(&other).unwrap();
+        let after = e.snapshot((0, 0.0)).unwrap().by_id();
+        assert_eq!(before.pos, after.pos, "{}: positions by id kept", e.name());
+        assert_eq!(before.vel, after.vel, "{}: velocities by id kept", e.name());
+        e.step(&u, 10).unwrap();
+        let sample = e.sample_positions(1000).unwrap();
+        assert!(sample.len() >= 256 && sample.len() <= 1024, "{}: {} sampled", e.name(), sample.len());
+    }
+    let (a, b) = (c.snapshot((0, 0.0)).unwrap().by_id(), g.snapshot((0, 0.0)).unwrap().by_id());
+    let moved = max_diff(&a.pos, &state.pos);
+    let d = max_diff(&a.pos, &b.pos);
+    assert!(d <= 1e-4 * moved.max(1e-3), "positions differ by {d} after the regrid (moved {moved})");
+}
+
+#[test]
 fn new_uniforms_rehash_the_grid() {
     // Shift the box by 1.5 cells after 5 steps: same grid size, other cells. A step that reused the
     // hashes computed under the old uniforms would sort by the old cells and miss contacts.

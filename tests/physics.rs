@@ -169,3 +169,31 @@ fn default_scene_settles_within_seconds() {
     assert!(s.ke_per_particle < 1e-3 * 9.81 * 0.3, "ke/particle {} after 3 s", s.ke_per_particle);
     assert!(s.min.z >= p.world_min.z + p.particle_radius - 1e-6);
 }
+
+#[test]
+fn a_folded_grid_follows_the_particles() {
+    // A column 4 x 4 cells wide and 256 tall in a box of 256 cells a side (cap 2^18 cells): the
+    // grid fitted at load keeps the height and folds the floor. The column topples into a floor
+    // layer within 1000 steps; the refits fold the height instead.
+    let mut p = Preset::CudaSample.params();
+    p.world_min = Vec3::splat(-4.0);
+    p.world_max = Vec3::splat(4.0);
+    let d = 2.0 * p.particle_radius;
+    let pos: Vec<Vec4> = (0..4096)
+        .map(|i: u32| {
+            // A perfect stack would stand; a lateral jitter of up to 0.2 cells topples it.
+            let j = |k: u32| ((i.wrapping_mul(2654435761).wrapping_add(k) >> 16) % 1000) as f32 / 1000.0 - 0.5;
+            Vec3::new((i % 4) as f32 + 0.4 * j(1), (i / 16) as f32, ((i / 4) % 4) as f32 + 0.4 * j(7)) * d + Vec3::new(0.0, -3.99, 0.0)
+        })
+        .map(|q| q.extend(0.0))
+        .collect();
+    let mut sim = Simulation::new(Box::new(CpuEngine::new()), p, 4096, GridOptions::default(), 1).unwrap();
+    sim.load(Particles { vel: vec![Vec4::ZERO; pos.len()], pos }).unwrap();
+    let g0 = *sim.grid();
+    assert!(g0.is_folded(&p) && g0.size.y == 256, "fitted to the column: {:?}", g0.size);
+    sim.step(1000).unwrap();
+    let g1 = *sim.grid();
+    let now = sim.snapshot().unwrap().particles.pos;
+    assert!(g1.size.y < g0.size.y, "refitted to the layer: {:?} -> {:?}", g0.size, g1.size);
+    assert!(g1.fold_cost(&p, &now) < 0.5 * g0.fold_cost(&p, &now), "{} vs {}", g1.fold_cost(&p, &now), g0.fold_cost(&p, &now));
+}

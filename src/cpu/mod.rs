@@ -145,6 +145,24 @@ impl Engine for CpuEngine {
         Ok(())
     }
 
+    fn sample_positions(&mut self, max: usize) -> Result<Vec<Vec4>, SimError> {
+        let stride = self.pos.len().div_ceil(max.max(1)).max(1);
+        Ok(self.pos.iter().step_by(stride).copied().collect())
+    }
+
+    fn regrid(&mut self, grid: &GridConfig) -> Result<(), SimError> {
+        // Each step rebuilds the grid from scratch; only the cell arrays follow the cell count.
+        let cells = grid.num_cells() as usize;
+        self.grid = Some(*grid);
+        self.counts = vec![0; cells];
+        self.starts = vec![0; cells + 1];
+        self.starts[cells] = self.pos.len() as u32;
+        if grid.strategy == GridStrategy::Atomic {
+            self.slots = vec![0; cells * grid.max_per_cell as usize];
+        }
+        Ok(())
+    }
+
     fn request_snapshot(&mut self, tag: (u64, f64)) -> Result<bool, SimError> {
         if self.pending.len() >= 2 {
             return Ok(false);

@@ -353,6 +353,38 @@ impl Engine for GpuEngine {
         self.profile(u, iterations)
     }
 
+    fn sample_positions(&mut self, max: usize) -> Result<Vec<Vec4>, SimError> {
+        // Up to `max / CHUNK` runs of CHUNK consecutive particles, evenly spaced.
+        const CHUNK: u64 = 256;
+        let (b, _) = self.loaded()?;
+        let n = b.n as u64;
+        let runs = (max as u64 / CHUNK).max(1).min(n.div_ceil(CHUNK));
+        let len = CHUNK.min(n);
+        let dst = staging(&self.ctx.device, runs * len * 16);
+        let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+        for r in 0..runs {
+            let start = (r * n / runs).min(n - len);
+            enc.copy_buffer_to_buffer(&b.pos[self.state.pos].buffer, start * 16, &dst, r * len * 16, len * 16);
+        }
+        self.ctx.queue.submit([enc.finish()]);
+        let bytes = buffer::map_blocking(&self.ctx, &dst)?;
+        Ok(bytemuck::cast_slice(&bytes).to_vec())
+    }
+
+    fn regrid(&mut self, grid: &GridConfig) -> Result<(), SimError> {
+        // Same cells, same strategy: the buffers and bindings fit as they are; the new uniforms
+        // make the next step hash again. Otherwise through a copy and a reload.
+        let (b, _) = self.bufs.as_mut().ok_or_else(|| SimError::State("engine not loaded".into()))?;
+        let g = b.grid;
+        if grid.num_cells() == g.num_cells() && grid.strategy == g.strategy && grid.max_per_cell == g.max_per_cell {
+            b.grid = *grid;
+            self.hashed = false;
+            return Ok(());
+        }
+        let state = self.snapshot((0, 0.0))?.by_id();
+        self.load(grid, &state)
+    }
+
     fn snapshot(&mut self, tag: (u64, f64)) -> Result<Snapshot, SimError> {
         let n = self.loaded()?.0.n as u64;
         let dst = staging(&self.ctx.device, 36 * n + 4);
