@@ -72,6 +72,6 @@ if [ "$what" = variants ] || [ "$what" = all ]; then
 fi
 # The previous version (when carried), same card, same call.
 if [ -x devbin/particle_sim_prev ]; then
-  B=devbin/particle_sim_prev sweep prev 150 -- --sweep-max 16777216
+  B=devbin/particle_sim_prev sweep prev 150 -- "${one[@]}" --sweep-max 16777216
 fi
 python3 bench/summary.py "$OUT/sweeps.json" | tee "$OUT/summary.txt"

@@ -10,7 +10,8 @@ def table(name, d):
         st = " ".join(f"{n}={t * 1000:.1f}us" for n, t in (r["stage_ms"] or []) if t > 0)
         split = r.get("collide_threads") or {True: "split", False: "1/p", None: "-"}[r.get("collide_split")]
         print(f'{r["particles"]:>9} {r["strategy"]:>6} {r["order"]:>6} {split:>5} {r["steps_per_second"]:>9.0f} steps/s '
-              f'{r["particle_steps_per_second"] / 1e9:6.2f} Gp-steps/s {r["bytes_per_particle"]:5.0f} B/p | {st}')
+              f'{r["particle_steps_per_second"] / 1e9:6.2f} Gp-steps/s {r["bytes_per_particle"]:5.0f} B/p '
+              f'{"x".join(map(str, r["grid"])):>13} | {st}')
     for e in d["errors"]:
         print("error:", e)
 
