@@ -7,7 +7,8 @@ compute shaders with a CPU reference, published as a ROS 2 node.
 ## Code map
 
 - [`params`]: the model's parameters — names, units, ranges, presets, validation. One place.
-- [`grid`]: the loose uniform grid (cell = diameter, power-of-two wrapped dims, order, strategy).
+- [`grid`]: the loose uniform grid (cell = diameter, power-of-two wrapped dims, order, strategy),
+  and, when the box has more cells than the cap, which axes to fold for where the particles are.
 - [`layout`]: every `#[repr(C)]` struct shared with WGSL, mirroring `shaders/common.wgsl`.
 - [`engine`]: the [`engine::Engine`] trait both backends implement, and the particle data.
 - [`cpu`]: the CPU reference. One file per shader stage, same stem: `cpu/hash.rs` ↔ `shaders/hash.wgsl`.
@@ -16,7 +17,8 @@ compute shaders with a CPU reference, published as a ROS 2 node.
   that records whole steps. Stateless; the buffers are `gpu::buffers::SimBuffers`. The kernel
   choices (collide threads per particle, workgroup size, fused hash) are `stages::Tuning`.
 - [`scene`]: resets (`grid`, `random`) and the ball drop.
-- [`sim`]: [`sim::Simulation`], the single entry point for the CLI and the node.
+- [`sim`]: [`sim::Simulation`], the single entry point for the CLI and the node; it refits a
+  folded grid to the particles every `sim::REFIT_STEPS`.
 - [`ply`], [`stats`]: state files and summary statistics.
 - [`pointcloud`]: particles → PointCloud2 bytes (pure; no DDS).
 - [`render`]: offscreen sphere-impostor images of the particles (`shaders/render.wgsl`).
@@ -26,7 +28,8 @@ compute shaders with a CPU reference, published as a ROS 2 node.
 
 ## Invariants
 
-- Stage order of one step (both backends): hash (count + rank, or clear + slots), scan, reorder
+- Stage order of one step (both backends): hash (count + rank, or clear + slots; on the GPU also
+  the scan's per-block totals), scan, reorder
   (sorted grid only), collide, integrate. The GPU fuses integrate and the next step's hash into
   collide (`stages/mod.rs` says when the hash stage still runs); the CPU twin of each stage
   computes the same thing on the same layout, so a test can name the first stage where GPU and
