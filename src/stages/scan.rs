@@ -62,7 +62,12 @@ impl Scan {
             for level in &levels[1..] {
                 let n = src.len;
                 up.push((
-                    buffer::bind_group(device, "scan_blocks", &self.blocks_bgl, &[(1, src.bind()), (2, dst.bind()), (3, level.sums.bind())]),
+                    buffer::bind_group(
+                        device,
+                        "scan_blocks",
+                        &self.blocks_bgl,
+                        &[(1, src.bind()), (2, dst.bind()), (3, level.sums.bind())],
+                    ),
                     n,
                 ));
                 if level.sums.len <= 1 {
