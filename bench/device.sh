@@ -17,7 +17,7 @@ uname -r >> "$OUT/gpu.txt"
 # Correctness on the real driver first: every stage and kernel variant against the CPU twin, the
 # physics, the renderer.
 for t in devbin/gpu_vs_cpu devbin/physics devbin/render; do
-  [ -x "$t" ] && { echo "== $t"; timeout 120 "$t" --test-threads=1 2>&1 | grep -E "^test |test result|panicked|assert"; }
+  [ -x "$t" ] && { echo "== $t"; timeout 90 "$t" --test-threads=1 2>&1 | grep -E "^test |test result|panicked|assert"; }
 done > "$OUT/tests.log" 2>&1
 grep "test result" "$OUT/tests.log"
 if [ "${2:-}" = image ]; then
@@ -62,7 +62,7 @@ sweep() {
 one=(--sweep-one-grid --grid sort --order linear)
 if [ "$what" = full ] || [ "$what" = all ]; then
   # Every count x strategy x order with the defaults.
-  sweep full 240 -- --sweep-max 16777216
+  sweep full 170 -- --sweep-max 16777216
 fi
 if [ "$what" = variants ] || [ "$what" = collide ] || [ "$what" = all ]; then
   # Each kernel choice forced, sorted grid in linear order.
@@ -74,6 +74,6 @@ if [ "$what" = variants ] || [ "$what" = all ]; then
 fi
 # The previous version (when carried), same card, same call.
 if [ -x devbin/particle_sim_prev ]; then
-  B=devbin/particle_sim_prev sweep prev 150 -- "${one[@]}" --sweep-max 16777216
+  B=devbin/particle_sim_prev sweep prev 90 -- "${one[@]}" --sweep-max 16777216
 fi
 python3 bench/summary.py "$OUT/sweeps.json" | tee "$OUT/summary.txt"
