@@ -95,10 +95,7 @@ pub trait Engine: Send {
     /// waiting for them: enough to see where the particles are without copying them all.
     fn sample_positions(&mut self, max: usize) -> Result<Vec<glam::Vec4>, SimError>;
     /// Moves the loaded particles (ids kept) onto another grid for the same count.
-    fn regrid(&mut self, grid: &GridConfig) -> Result<(), SimError> {
-        let state = self.snapshot((0, 0.0))?.by_id();
-        self.load(grid, &state)
-    }
+    fn regrid(&mut self, grid: &GridConfig) -> Result<(), SimError>;
     /// Renders the current state (the GPU engine straight from its buffers; the CPU engine
     /// uploads the particles to a GPU first, so it needs an adapter too).
     fn render(&mut self, cam: &crate::render::Camera, view: &crate::render::SceneView) -> Result<crate::render::Frame, SimError> {

@@ -85,27 +85,42 @@ impl GridConfig {
     /// it is one, else the one with the most cells (room for the particles to move). A box of
     /// more than 2^20 cells on an axis keeps the default.
     pub fn fitted(p: &SimParams, n: u32, strategy: GridStrategy, order: CellOrder, max_per_cell: u32, pos: &[Vec4]) -> Self {
-        let mut grid = Self::new(p, n, strategy, order, max_per_cell);
-        let full = Self::unfolded(p);
-        if grid.size == full || pos.is_empty() || full.max_element() > 1 << 20 {
-            return grid;
+        let grid = Self::new(p, n, strategy, order, max_per_cell);
+        match FoldCosts::for_fit(p, &grid, pos) {
+            Some(costs) => grid.best_fold(n, &costs),
+            None => grid,
         }
-        let costs = FoldCosts::of(p, full, pos);
+    }
+
+    /// This grid refitted to the particles at `pos` (a sample of the `n`): the [`Self::fitted`]
+    /// grid with its estimated cost and this grid's, `(grid, was, now)`, when it would stack at
+    /// least [`REFIT_GAIN`] fewer candidates; `None` to keep this one.
+    pub fn refitted(&self, p: &SimParams, n: u32, pos: &[Vec4]) -> Option<(Self, f64, f64)> {
+        let default = Self::new(p, n, self.strategy, self.order, self.max_per_cell);
+        let costs = FoldCosts::for_fit(p, &default, pos)?;
+        let grid = default.best_fold(n, &costs);
+        let (was, now) = (costs.cost(self.size), costs.cost(grid.size));
+        (grid != *self && now < (1.0 - REFIT_GAIN) * was).then_some((grid, was, now))
+    }
+
+    /// `self` (the default for `n`) with the fold of lowest cost, see [`Self::fitted`].
+    fn best_fold(mut self, n: u32, costs: &FoldCosts) -> Self {
+        let full = costs.full;
         let cap = Self::cell_cap(n);
         let bits = |a: u32| 2..=a.trailing_zeros();
         let sizes: Vec<UVec3> = bits(full.x)
             .flat_map(|x| bits(full.y).flat_map(move |y| bits(full.z).map(move |z| UVec3::new(1 << x, 1 << y, 1 << z))))
             .filter(|s| (s.x as u64) * (s.y as u64) * (s.z as u64) <= cap)
             .collect();
-        let lowest = sizes.iter().map(|&s| costs.cost(s)).fold(costs.cost(grid.size), f64::min);
-        if costs.cost(grid.size) > 1.02 * lowest {
+        let lowest = sizes.iter().map(|&s| costs.cost(s)).fold(costs.cost(self.size), f64::min);
+        if costs.cost(self.size) > 1.02 * lowest {
             let good = sizes.into_iter().filter(|&s| costs.cost(s) <= 1.02 * lowest);
             // Most cells, then the least folded axis largest (balanced folds).
             if let Some(s) = good.max_by_key(|s| (s.x as u64 * s.y as u64 * s.z as u64, s.min_element())) {
-                grid.size = s;
+                self.size = s;
             }
         }
-        grid
+        self
     }
 
     /// Estimated candidates per particle of this grid relative to an unfolded one, for the
@@ -147,14 +162,26 @@ impl GridConfig {
     }
 }
 
+/// A refit moves to another fold only when it stacks at least this fraction fewer candidates.
+pub const REFIT_GAIN: f64 = 0.1;
+
 /// Per axis, the fold cost of each power-of-two size: occupancy histogram of the particles over
 /// the unfolded cells, folded modulo the size (see [`GridConfig::fold_cost`]).
 struct FoldCosts {
+    /// The unfolded grid's cells per axis.
+    full: UVec3,
     /// `[axis][log2 size]`.
     by_bits: [Vec<f64>; 3],
 }
 
 impl FoldCosts {
+    /// The costs for fitting `default`'s grid, or `None` when there is nothing to fit: the box is
+    /// not folded, there are no positions, or an axis has more than 2^20 cells.
+    fn for_fit(p: &SimParams, default: &GridConfig, pos: &[Vec4]) -> Option<Self> {
+        let full = GridConfig::unfolded(p);
+        (default.size != full && !pos.is_empty() && full.max_element() <= 1 << 20).then(|| Self::of(p, full, pos))
+    }
+
     fn of(p: &SimParams, full: UVec3, pos: &[Vec4]) -> Self {
         let inv = 1.0 / (2.0 * p.particle_radius);
         let by_bits = [0, 1, 2].map(|a| {
@@ -182,7 +209,7 @@ impl FoldCosts {
             }
             out
         });
-        Self { by_bits }
+        Self { full, by_bits }
     }
 
     fn cost(&self, size: UVec3) -> f64 {
@@ -257,6 +284,11 @@ mod tests {
         assert!((d.fold_cost(&p, &layer) - 2.0).abs() < 0.05, "x folded once doubles the candidates: {}", d.fold_cost(&p, &layer));
         assert!((f.fold_cost(&p, &layer) - 1.0).abs() < 1e-9, "{}", f.fold_cost(&p, &layer));
         assert!(f.is_folded(&p) && d.is_folded(&p));
+        // Refitting the default moves to the fitted grid (estimated x2 -> x1); the fitted one stays.
+        let (g, was, now) = d.refitted(&p, n, &layer).expect("a refit");
+        assert_eq!(g, f);
+        assert!((was - 2.0).abs() < 0.05 && (now - 1.0).abs() < 1e-9, "{was} -> {now}");
+        assert_eq!(f.refitted(&p, n, &layer), None);
     }
 
     #[test]

@@ -211,19 +211,12 @@ impl Simulation {
         Ok(())
     }
 
-    /// Refits a folded grid to where the particles are now (see [`GridConfig::fitted`], on a
-    /// sample of [`REFIT_SAMPLE`] positions): moves them onto the new grid when it would stack
-    /// at least 10 % fewer candidates.
+    /// Refits a folded grid to where the particles are now ([`GridConfig::refitted`], on a
+    /// sample of [`REFIT_SAMPLE`] positions), moving them onto the new grid if it gains enough.
     fn refit(&mut self) -> Result<(), SimError> {
         self.fitted_at = self.step;
         let pos = self.engine.sample_positions(REFIT_SAMPLE)?;
-        let o = &self.grid_opts;
-        let grid = GridConfig::fitted(&self.params, self.n, o.strategy, o.order, o.max_per_cell, &pos);
-        if grid == self.grid {
-            return Ok(());
-        }
-        let (was, now) = (self.grid.fold_cost(&self.params, &pos), grid.fold_cost(&self.params, &pos));
-        if now < 0.9 * was {
+        if let Some((grid, was, now)) = self.grid.refitted(&self.params, self.n, &pos) {
             info!("step {}: grid {:?} -> {:?} (estimated candidates x{was:.2} -> x{now:.2})", self.step, self.grid.size, grid.size);
             self.engine.regrid(&grid)?;
             self.grid = grid;
