@@ -1,0 +1,87 @@
+//! Counts the candidates per particle (particles in the 27 neighbour cells, aliases included) of
+//! several grid folds along a CPU run of the cuda-sample scene, next to the fold-cost estimate
+//! (`GridConfig::fold_cost`) and the fitted grid. BENCHMARKS.md (third round) quotes its output,
+//! `bench/results/fold_probe_1m.txt`:
+//!     cargo run --release --example fold_probe -- 1048576 2300
+use glam::UVec3;
+use particle_sim::bench::cuda_scene;
+use particle_sim::cpu::CpuEngine;
+use particle_sim::sim::{GridOptions, Simulation};
+use std::collections::HashMap;
+
+fn cands(pos: &[glam::Vec4], min: glam::Vec3, inv: f32, size: UVec3) -> f64 {
+    let wrap = |c: glam::IVec3| -> u64 {
+        let w = c.as_uvec3() & (size - UVec3::ONE);
+        ((w.z as u64 * size.y as u64) + w.y as u64) * size.x as u64 + w.x as u64
+    };
+    let mut counts: HashMap<u64, u32> = HashMap::new();
+    let cell = |p: &glam::Vec4| ((p.truncate() - min) * inv).floor().as_ivec3();
+    for p in pos {
+        *counts.entry(wrap(cell(p))).or_default() += 1;
+    }
+    let mut total = 0u64;
+    for p in pos {
+        let c = cell(p);
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    total += *counts.get(&wrap(c + glam::IVec3::new(dx, dy, dz))).unwrap_or(&0) as u64;
+                }
+            }
+        }
+    }
+    total as f64 / pos.len() as f64
+}
+
+fn main() {
+    let n: u32 = std::env::args().nth(1).unwrap().parse().unwrap();
+    let last: u32 = std::env::args().nth(2).unwrap().parse().unwrap();
+    let p = cuda_scene(n);
+    let mut sim = Simulation::new(Box::new(CpuEngine::new()), p, n, GridOptions::default(), 42).unwrap();
+    let g = *sim.grid();
+    let inv = 1.0 / g.cell_size;
+    let full = ((p.world_max - p.world_min) * inv).ceil().as_uvec3();
+    let big = UVec3::new(full.x.next_power_of_two(), full.y.next_power_of_two(), full.z.next_power_of_two());
+    let cap = particle_sim::grid::GridConfig::cell_cap(n) as u32;
+    println!("n {n} grid {:?} box cells {:?} cap {cap}", g.size, full);
+    let mut variants: Vec<(String, UVec3)> = vec![("current".into(), g.size), ("nofold".into(), big * 2)];
+    for y in [32u32, 64, 128, 256] {
+        if y > big.y {
+            continue;
+        }
+        // fold y to `y`, then x/z longest-first to the cap
+        let mut s = UVec3::new(big.x, y, big.z);
+        while (s.x as u64 * s.y as u64 * s.z as u64) > cap as u64 {
+            if s.x >= s.z {
+                s.x /= 2
+            } else {
+                s.z /= 2
+            }
+        }
+        variants.push((format!("y{y}"), s));
+    }
+    let mut done = 0;
+    for t in [0u32, 300, 800, 1300, 1800, 2300, 3300, 5000] {
+        if t > last {
+            break;
+        }
+        sim.step(t - done).unwrap();
+        done = t;
+        let s = sim.snapshot().unwrap();
+        let pos = &s.by_id().pos;
+        let ymax = pos.iter().map(|q| q.y).fold(f32::MIN, f32::max);
+        let g = *sim.grid();
+        let fc = g.fold_cost(&p, pos);
+        let fit = particle_sim::grid::GridConfig::fitted(&p, n, g.strategy, g.order, 8, pos);
+        println!(
+            "  sim grid {:?} est x{fc:.2} real {:.1}; fitted now {:?} est x{:.2}",
+            g.size,
+            cands(pos, p.world_min, inv, g.size),
+            fit.size,
+            fit.fold_cost(&p, pos)
+        );
+        let line: Vec<String> =
+            variants.iter().map(|(name, size)| format!("{name}{:?}={:.1}", size.to_array(), cands(pos, p.world_min, inv, *size))).collect();
+        println!("step {t} top y {:.2}: {}", ymax - p.world_min.y, line.join(" "));
+    }
+}
