@@ -13,7 +13,7 @@ use particle_sim::grid::{CellOrder, GridConfig, GridStrategy};
 use particle_sim::layout::SimUniforms;
 use particle_sim::params::{Preset, SimParams};
 use particle_sim::sim::{GridOptions, Simulation};
-use particle_sim::stages::collide::CollideThreads;
+use particle_sim::stages::collide::{Collide, CollideThreads};
 use particle_sim::stages::Tuning;
 
 const N: u32 = 4096;
@@ -134,17 +134,41 @@ fn sort_stages(order: CellOrder) {
 
     // collide + integrate on the sorted state, writing pos[0], vel[0]; every variant, the last
     // one's fused hash checked below (each run's counts are cleared before the next).
-    let cb = pl.collide.bind(&ctx.device, b, 1, 1);
-    let mut outs = Vec::new();
-    for t in CollideThreads::ALL {
-        b.counts.write(ctx, 0, &vec![0u32; cells]);
-        b.block_totals().write(ctx, 0, &vec![0u32; b.block_totals().len as usize]);
-        run(ctx, |pass| pl.collide.encode(pass, &cb, b, t));
-        outs.push((t, b.pos[0].read(ctx).unwrap(), b.vel[0].read(ctx).unwrap()));
-    }
     let (mut opos, mut ovel) = (vec![Vec4::ZERO; N as usize], vec![Vec4::ZERO; N as usize]);
     cpu::collide::collide_sorted(&u, &spos, &svel, &starts, &mut ovel);
     let dv: Vec<Vec4> = ovel.iter().zip(&svel).map(|(a, b)| *a - *b).collect();
+    let run_collide = |collide: &Collide, t| {
+        b.counts.write(ctx, 0, &vec![0u32; cells]);
+        b.block_totals().write(ctx, 0, &vec![0u32; b.block_totals().len as usize]);
+        let cb = collide.bind(&ctx.device, b, 1, 1);
+        run(ctx, |pass| collide.encode(pass, &cb, b, t));
+        (t, b.pos[0].read(ctx).unwrap(), b.vel[0].read(ctx).unwrap())
+    };
+    let tuned = |tile_fallback| Collide::new(&ctx.device, &Tuning { tile: true, tile_fallback, ..Tuning::default() });
+    let (tiled, tile_only) = (tuned(true), tuned(false));
+    let mut outs = Vec::new();
+    for t in CollideThreads::ALL {
+        // (The plain run goes last: its fused hash is checked below.)
+        let (_, tpos, tvel) = run_collide(&tiled, t);
+        let (_, _, alone) = run_collide(&tile_only, t);
+        let plain = run_collide(&pl.collide, t);
+        // The neighbour tile changes where the positions are read from, not the sums: same bits.
+        assert!(tpos == plain.1 && tvel == plain.2, "{t:?} with the neighbour tile differs");
+        // What the tile alone holds: in linear order nearly every particle's contacts (all but
+        // those of ranges that wrap or overflow a tile row); in Morton order the tile is off.
+        // Counted over the particles with a contact force (the CPU's dv), the collider's alone
+        // included (it never comes from the tile).
+        let touched: Vec<usize> = (0..N as usize).filter(|&k| dv[k] != Vec4::ZERO).collect();
+        let same = touched.iter().filter(|&&k| alone[k] == plain.2[k]).count();
+        let covered = same as f64 / touched.len() as f64;
+        eprintln!("{order:?} {t:?}: the tile alone is right for {same} of {} particles in contact", touched.len());
+        if order == CellOrder::Linear {
+            assert!(covered > 0.8, "{t:?}: the tile alone is right for only {same} of {}", touched.len());
+        } else {
+            assert!(covered < 0.1, "{t:?}: the tile is off in Morton order, yet {same} of {} right", touched.len());
+        }
+        outs.push(plain);
+    }
     cpu::integrate::integrate_into(&u, &spos, &mut opos, &mut ovel);
     let changed = dv.iter().filter(|d| d.length() > 0.0).count();
     assert!(changed > N as usize / 4, "only {changed} particles in contact");
@@ -246,16 +270,19 @@ fn scan_few_and_many_blocks() {
 fn whole_steps_agree_for_every_strategy_and_order() {
     let (p, state) = scene();
     // Every strategy and order, and every kernel choice the bench measures: each collide
-    // variant (one, three, nine threads per particle), wide workgroups, the hash stage unfused.
-    let t = |threads, wg_collide, next_hash| Tuning { wg_collide, next_hash, threads: Some(threads) };
+    // variant (one, three, nine threads per particle) with and without the neighbour tile, wide
+    // workgroups, the hash stage unfused.
+    let t = |threads, wg_collide, next_hash, tile| Tuning { wg_collide, next_hash, threads: Some(threads), tile, ..Tuning::default() };
     let (one, slabs, rows) = (CollideThreads::One, CollideThreads::Slabs, CollideThreads::Rows);
     let cases = [
-        (GridStrategy::Sort, CellOrder::Linear, t(one, 64, true)),
-        (GridStrategy::Sort, CellOrder::Linear, t(rows, 64, true)),
-        (GridStrategy::Sort, CellOrder::Morton, t(slabs, 64, true)),
-        (GridStrategy::Sort, CellOrder::Linear, t(one, 256, false)),
-        (GridStrategy::Atomic, CellOrder::Linear, t(one, 64, true)),
-        (GridStrategy::Atomic, CellOrder::Morton, t(one, 256, true)),
+        (GridStrategy::Sort, CellOrder::Linear, t(one, 64, true, false)),
+        (GridStrategy::Sort, CellOrder::Linear, t(one, 64, true, true)),
+        (GridStrategy::Sort, CellOrder::Linear, t(rows, 64, true, true)),
+        (GridStrategy::Sort, CellOrder::Linear, t(slabs, 64, true, true)),
+        (GridStrategy::Sort, CellOrder::Morton, t(slabs, 64, true, false)),
+        (GridStrategy::Sort, CellOrder::Linear, t(one, 256, false, true)),
+        (GridStrategy::Atomic, CellOrder::Linear, t(one, 64, true, false)),
+        (GridStrategy::Atomic, CellOrder::Morton, t(one, 256, true, true)),
     ];
     for (strategy, order, tuning) in cases {
         let grid = GridConfig::new(&p, N, strategy, order, 8);

@@ -45,8 +45,8 @@ impl State {
 }
 
 /// Kernel choices of the GPU step. The defaults are the measured fastest (BENCHMARKS.md);
-/// benchmarks override them with `PARTICLE_SIM_WG_COLLIDE=<threads>`, `PARTICLE_SIM_NEXT_HASH=0`
-/// and `PARTICLE_SIM_COLLIDE=one|slabs|rows` ([`Tuning::from_env`]).
+/// benchmarks override them with `PARTICLE_SIM_WG_COLLIDE=<threads>`, `PARTICLE_SIM_NEXT_HASH=0`,
+/// `PARTICLE_SIM_COLLIDE=one|slabs|rows` and `PARTICLE_SIM_TILE=0|1` ([`Tuning::from_env`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Tuning {
     /// Threads per workgroup of the one-thread-per-particle collides.
@@ -56,11 +56,16 @@ pub struct Tuning {
     /// Threads per particle of the sorted collide; `None`: by count
     /// ([`collide::CollideThreads::default_for`]).
     pub threads: Option<collide::CollideThreads>,
+    /// The sorted collide reads its neighbours' positions from a workgroup tile (linear order).
+    pub tile: bool,
+    /// Ranges outside the tile are read from the positions buffer; false only in tests, to see
+    /// what the tile covers (the result is then wrong wherever it does not).
+    pub tile_fallback: bool,
 }
 
 impl Default for Tuning {
     fn default() -> Self {
-        Self { wg_collide: collide::WG_COLLIDE, next_hash: true, threads: None }
+        Self { wg_collide: collide::WG_COLLIDE, next_hash: true, threads: None, tile: false, tile_fallback: true }
     }
 }
 
@@ -70,15 +75,17 @@ impl Tuning {
     pub fn from_env() -> Self {
         let d = Self::default();
         let wg = knob("PARTICLE_SIM_WG_COLLIDE", "1..=256", |s| s.parse().ok().filter(|w| (1..=256).contains(w)));
-        let next_hash = knob("PARTICLE_SIM_NEXT_HASH", "0 or 1", |s| match s {
+        let flag = |s: &str| match s {
             "0" => Some(false),
             "1" => Some(true),
             _ => None,
-        });
+        };
         Self {
             wg_collide: wg.unwrap_or(d.wg_collide),
-            next_hash: next_hash.unwrap_or(d.next_hash),
+            next_hash: knob("PARTICLE_SIM_NEXT_HASH", "0 or 1", flag).unwrap_or(d.next_hash),
             threads: knob("PARTICLE_SIM_COLLIDE", "one, slabs or rows", collide::CollideThreads::parse),
+            tile: knob("PARTICLE_SIM_TILE", "0 or 1", flag).unwrap_or(d.tile),
+            tile_fallback: d.tile_fallback,
         }
     }
 }
