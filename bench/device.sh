@@ -74,13 +74,15 @@ if [ "$what" = variants ] || [ "$what" = collide ] || [ "$what" = all ]; then
 fi
 if [ "$what" = tile ]; then
   # The neighbour tile (PARTICLE_SIM_TILE) on and off: defaults, each collide variant, 128-thread
-  # workgroups.
+  # workgroups; the scan with 8 and 16 cells per thread (PARTICLE_SIM_SCAN_RUN).
   sweep new 120 -- "${one[@]}" --sweep-max 16777216
   sweep tile 120 PARTICLE_SIM_TILE=1 -- "${one[@]}" --sweep-max 16777216
   for c in one slabs rows; do
     sweep "tile_$c" 60 PARTICLE_SIM_TILE=1 PARTICLE_SIM_COLLIDE=$c -- "${one[@]}" --sweep-max 1048576
     sweep "collide_$c" 60 PARTICLE_SIM_COLLIDE=$c -- "${one[@]}" --sweep-max 1048576
   done
+  for r in 8 16; do sweep "scan_$r" 120 PARTICLE_SIM_SCAN_RUN=$r -- "${one[@]}" --sweep-max 16777216; done
+  sweep tile_scan16 120 PARTICLE_SIM_TILE=1 PARTICLE_SIM_SCAN_RUN=16 -- "${one[@]}" --sweep-max 16777216
   sweep tile_wg128 90 PARTICLE_SIM_TILE=1 PARTICLE_SIM_WG_COLLIDE=128 PARTICLE_SIM_COLLIDE=one -- "${one[@]}" --sweep-min 262144
 fi
 if [ "$what" = variants ] || [ "$what" = all ]; then

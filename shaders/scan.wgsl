@@ -7,7 +7,10 @@
 // are more.
 // Rust: src/stages/scan.rs. CPU twin: src/cpu/scan.rs.
 
-const SCAN_PER_THREAD: u32 = 4u;
+// Cells per thread, a pipeline constant: 4 (one SCAN_BLOCK per workgroup) in scan_blocks; 4, 8 or
+// 16 in scan_cells, whose workgroups then scan 1, 2 or 4 consecutive blocks at once (more bytes
+// in flight per round of barriers, fewer workgroups).
+override SCAN_RUN: u32 = 4u;
 
 // Up to this many blocks each workgroup sums the totals before its block itself (at most
 // FEW_BLOCKS / WG loads per thread). Mirror: stages::scan::FEW_BLOCKS.
@@ -22,14 +25,14 @@ const FEW_BLOCKS: u32 = 4096u;
 // (sum of the totals before the block, thread's run) per thread, scanned.
 var<workgroup> partial: array<vec2<u32>, WG>;
 
-// One block of `scan_in` into `scan_out`, plus `offset_part` (each thread's share of the
-// block's offset, summed over the workgroup). Returns the block's total.
-fn scan_block(lid: u32, block: u32, offset_part: u32) -> u32 {
+// Run `group` (WG * SCAN_RUN elements) of `scan_in` into `scan_out`, plus `offset_part` (each
+// thread's share of the run's offset, summed over the workgroup). Returns the run's total.
+fn scan_block(lid: u32, group: u32, offset_part: u32) -> u32 {
     let n = arrayLength(&scan_in);
-    let base = block * SCAN_BLOCK + lid * SCAN_PER_THREAD;
-    var v: array<u32, 4>;
+    let base = group * WG * SCAN_RUN + lid * SCAN_RUN;
+    var v: array<u32, 16>;
     var run = 0u;
-    for (var k = 0u; k < SCAN_PER_THREAD; k++) {
+    for (var k = 0u; k < SCAN_RUN; k++) {
         let x = select(0u, scan_in[min(base + k, n - 1u)], base + k < n);
         v[k] = run;
         run += x;
@@ -44,7 +47,7 @@ fn scan_block(lid: u32, block: u32, offset_part: u32) -> u32 {
         workgroupBarrier();
     }
     let excl = partial[WG - 1u].x + partial[lid].y - run;
-    for (var k = 0u; k < SCAN_PER_THREAD; k++) {
+    for (var k = 0u; k < SCAN_RUN; k++) {
         if (base + k < n) {
             scan_out[base + k] = excl + v[k];
         }
@@ -57,7 +60,9 @@ fn scan_block(lid: u32, block: u32, offset_part: u32) -> u32 {
 fn scan_cells(@builtin(local_invocation_index) lid: u32,
               @builtin(workgroup_id) wid: vec3<u32>,
               @builtin(num_workgroups) nwg: vec3<u32>) {
-    let block = wid.x + wid.y * nwg.x;
+    let group = wid.x + wid.y * nwg.x;
+    // The first block of the workgroup's run.
+    let block = group * (SCAN_RUN / 4u);
     let blocks = arrayLength(&block_offsets);
     var part = 0u;
     if (blocks <= FEW_BLOCKS) {
@@ -68,7 +73,7 @@ fn scan_cells(@builtin(local_invocation_index) lid: u32,
     } else if (lid == 0u && block < blocks) {
         part = block_offsets[block];
     }
-    scan_block(lid, block, part);
+    scan_block(lid, group, part);
 }
 
 // One level of the totals' scan: block-local scan, and each block's total into block_sums.

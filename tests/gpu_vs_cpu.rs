@@ -14,6 +14,7 @@ use particle_sim::layout::SimUniforms;
 use particle_sim::params::{Preset, SimParams};
 use particle_sim::sim::{GridOptions, Simulation};
 use particle_sim::stages::collide::{Collide, CollideThreads};
+use particle_sim::stages::scan::Scan;
 use particle_sim::stages::Tuning;
 
 const N: u32 = 4096;
@@ -238,10 +239,12 @@ fn atomic_stages() {
 #[test]
 fn scan_few_and_many_blocks() {
     // 2^21 cells: 2048 blocks, one dispatch that sums the totals itself; 2^23 cells: 8192
-    // blocks, the totals scanned first in levels (8192 totals, then 8, then 1).
+    // blocks, the totals scanned first in levels (8192 totals, then 8, then 1). Each with 4, 8
+    // and 16 cells per thread (1, 2, 4 blocks per workgroup).
     let g = gpu();
     let ctx = g.context();
-    for (log2, levels) in [(21, 1), (23, 3)] {
+    for (log2, levels, per_thread) in [(21, 1, 4), (21, 1, 8), (21, 1, 16), (23, 3, 4), (23, 3, 16)] {
+        let scan = Scan::new(&ctx.device, per_thread);
         let mut p = Preset::CudaSample.params();
         p.world_min = Vec3::splat(-8.0);
         p.world_max = Vec3::splat(8.0);
@@ -252,13 +255,13 @@ fn scan_few_and_many_blocks() {
         let counts: Vec<u32> = (0..grid.num_cells()).map(|i| (i.wrapping_mul(2654435761) >> 29) % 5).collect();
         b.counts.write(ctx, 0, &counts);
         b.block_totals().write(ctx, 0, &block_totals(&counts));
-        let sb = g.pipeline().scan.bind(&ctx.device, &b);
-        run(ctx, |pass| g.pipeline().scan.encode(pass, &sb));
+        let sb = scan.bind(&ctx.device, &b);
+        run(ctx, |pass| scan.encode(pass, &sb));
         let mut want = vec![0; counts.len()];
         let total = cpu::scan::exclusive_scan(&counts, &mut want);
         let got = b.starts.read(ctx).unwrap();
         let first_bad = got.iter().zip(&want).position(|(a, b)| a != b);
-        assert!(first_bad.is_none(), "2^{log2} cells: starts differ from element {first_bad:?}");
+        assert!(first_bad.is_none(), "2^{log2} cells, {per_thread} per thread: starts differ from element {first_bad:?}");
         assert_eq!(got[want.len()], 1, "the sentinel (one particle) is left alone");
         if levels > 1 {
             assert_eq!(b.scan_levels[levels - 1].sums.read(ctx).unwrap(), vec![total]);
@@ -271,7 +274,7 @@ fn whole_steps_agree_for_every_strategy_and_order() {
     let (p, state) = scene();
     // Every strategy and order, and every kernel choice the bench measures: each collide
     // variant (one, three, nine threads per particle) with and without the neighbour tile, wide
-    // workgroups, the hash stage unfused.
+    // workgroups, the hash stage unfused, the wide scan.
     let t = |threads, wg_collide, next_hash, tile| Tuning { wg_collide, next_hash, threads: Some(threads), tile, ..Tuning::default() };
     let (one, slabs, rows) = (CollideThreads::One, CollideThreads::Slabs, CollideThreads::Rows);
     let cases = [
@@ -281,6 +284,7 @@ fn whole_steps_agree_for_every_strategy_and_order() {
         (GridStrategy::Sort, CellOrder::Linear, t(slabs, 64, true, true)),
         (GridStrategy::Sort, CellOrder::Morton, t(slabs, 64, true, false)),
         (GridStrategy::Sort, CellOrder::Linear, t(one, 256, false, true)),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { scan_run: 16, ..t(one, 64, true, true) }),
         (GridStrategy::Atomic, CellOrder::Linear, t(one, 64, true, false)),
         (GridStrategy::Atomic, CellOrder::Morton, t(one, 256, true, true)),
     ];

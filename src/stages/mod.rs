@@ -46,7 +46,8 @@ impl State {
 
 /// Kernel choices of the GPU step. The defaults are the measured fastest (BENCHMARKS.md);
 /// benchmarks override them with `PARTICLE_SIM_WG_COLLIDE=<threads>`, `PARTICLE_SIM_NEXT_HASH=0`,
-/// `PARTICLE_SIM_COLLIDE=one|slabs|rows` and `PARTICLE_SIM_TILE=0|1` ([`Tuning::from_env`]).
+/// `PARTICLE_SIM_COLLIDE=one|slabs|rows`, `PARTICLE_SIM_TILE=0|1` and `PARTICLE_SIM_SCAN_RUN=4|8|16`
+/// ([`Tuning::from_env`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Tuning {
     /// Threads per workgroup of the one-thread-per-particle collides.
@@ -61,11 +62,13 @@ pub struct Tuning {
     /// Ranges outside the tile are read from the positions buffer; false only in tests, to see
     /// what the tile covers (the result is then wrong wherever it does not).
     pub tile_fallback: bool,
+    /// Cells per thread of the scan over the cells (4, 8 or 16).
+    pub scan_run: u32,
 }
 
 impl Default for Tuning {
     fn default() -> Self {
-        Self { wg_collide: collide::WG_COLLIDE, next_hash: true, threads: None, tile: false, tile_fallback: true }
+        Self { wg_collide: collide::WG_COLLIDE, next_hash: true, threads: None, tile: false, tile_fallback: true, scan_run: 4 }
     }
 }
 
@@ -86,6 +89,8 @@ impl Tuning {
             threads: knob("PARTICLE_SIM_COLLIDE", "one, slabs or rows", collide::CollideThreads::parse),
             tile: knob("PARTICLE_SIM_TILE", "0 or 1", flag).unwrap_or(d.tile),
             tile_fallback: d.tile_fallback,
+            scan_run: knob("PARTICLE_SIM_SCAN_RUN", "4, 8 or 16", |s| s.parse().ok().filter(|r| [4, 8, 16].contains(r)))
+                .unwrap_or(d.scan_run),
         }
     }
 }
@@ -135,7 +140,7 @@ impl StepPipeline {
     pub fn new(device: &wgpu::Device, tuning: Tuning) -> Self {
         Self {
             hash: hash::Hash::new(device),
-            scan: scan::Scan::new(device),
+            scan: scan::Scan::new(device, tuning.scan_run),
             reorder: reorder::Reorder::new(device),
             collide: collide::Collide::new(device, &tuning),
             tuning,

@@ -20,6 +20,8 @@ pub struct Scan {
     cells_bgl: wgpu::BindGroupLayout,
     blocks_bgl: wgpu::BindGroupLayout,
     add_bgl: wgpu::BindGroupLayout,
+    /// Cells per thread of `scan_cells`.
+    run: u32,
 }
 
 /// Bind groups of every pass.
@@ -33,14 +35,16 @@ pub struct ScanBindings {
 }
 
 impl Scan {
-    /// Compiles the stage.
-    pub fn new(device: &wgpu::Device) -> Self {
+    /// Compiles the stage; `scan_cells` with `run` cells per thread (4, 8 or 16:
+    /// [`crate::stages::Tuning::scan_run`]).
+    pub fn new(device: &wgpu::Device, run: u32) -> Self {
         let m = shaders::module(device, "scan");
         let cells_bgl = buffer::layout(device, "scan_cells", &[(1, Bind::Read), (2, Bind::ReadWrite), (4, Bind::Read)]);
         let blocks_bgl = buffer::layout(device, "scan_blocks", &[(1, Bind::Read), (2, Bind::ReadWrite), (3, Bind::ReadWrite)]);
         let add_bgl = buffer::layout(device, "add_offsets", &[(4, Bind::Read), (5, Bind::ReadWrite)]);
         Self {
-            cells: buffer::pipeline(device, &m, "scan_cells", &cells_bgl),
+            cells: buffer::pipeline_with(device, &m, "scan_cells", &cells_bgl, &[("SCAN_RUN", run as f64)]),
+            run,
             blocks: buffer::pipeline(device, &m, "scan_blocks", &blocks_bgl),
             add: buffer::pipeline(device, &m, "add_offsets", &add_bgl),
             cells_bgl,
@@ -105,7 +109,7 @@ impl Scan {
         }
         pass.set_pipeline(&self.cells);
         pass.set_bind_group(0, &bg.cells.0, &[]);
-        let (x, y) = buffer::groups(bg.cells.1, SCAN_BLOCK);
+        let (x, y) = buffer::groups(bg.cells.1, SCAN_BLOCK * self.run as u64 / 4);
         pass.dispatch_workgroups(x, y, 1);
     }
 }
