@@ -34,7 +34,9 @@ override NEXT_HASH: bool = true;
 override TILE: u32 = 0u;
 // Test hook: false skips the ranges outside the tile, so a test can see what the tile covers.
 override TILE_FALLBACK: bool = true;
-var<workgroup> tile: array<vec4<f32>, 9u * TILE + 1u>;
+// (Named: naga 30 cannot specialise an unnamed override-expression array size.)
+override TILE_SLOTS: u32 = 9u * TILE + 1u;
+var<workgroup> tile: array<vec4<f32>, TILE_SLOTS>;
 // Row r = (dz + 1) * 3 + (dy + 1) of the tile: first particle, number held.
 var<workgroup> tile_rows: array<vec2<u32>, 9>;
 
