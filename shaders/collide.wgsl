@@ -25,86 +25,51 @@ override NEXT_HASH: bool = true;
 @group(0) @binding(10) var<storage, read_write> next_ranks: array<u32>;
 @group(0) @binding(11) var<storage, read_write> next_block_totals: array<atomic<u32>>;
 
-// The neighbour tile of the sorted collide in linear order (0: none). A workgroup's particles
-// span cells a..b in the sorted order, so the 9 neighbour rows (dy, dz) of all of them lie in the
-// cells a-1..b+1 shifted by dy*gx + dz*gx*gy: the workgroup copies the positions of those 9
-// ranges, up to TILE particles each, into workgroup memory once, coalesced, and a row range
-// that lies inside its copy is read from there instead of from `pos` (any other range, e.g.
-// one that wraps, from `pos`: the result is the same either way).
-override TILE: u32 = 0u;
-// Test hook: false skips the ranges outside the tile, so a test can see what the tile covers.
-override TILE_FALLBACK: bool = true;
-// (Named: naga 30 cannot specialise an unnamed override-expression array size.)
-override TILE_SLOTS: u32 = 9u * TILE + 1u;
-var<workgroup> tile: array<vec4<f32>, TILE_SLOTS>;
-// Row r = (dz + 1) * 3 + (dy + 1) of the tile: first particle, number held.
-var<workgroup> tile_rows: array<vec2<u32>, 9>;
+// Candidates per iteration of the contact loop, 1 or 4: with 4 their position loads issue back to
+// back, one wait for four (the sums keep their order, so the result is the same bits).
+override BATCH: u32 = 1u;
+// Whether a thread loads the bounds of all its rows before the first contact (independent loads
+// in flight together) instead of row by row.
+override PREFETCH: bool = false;
 
 
 fn collide_index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
     return gid.x + gid.y * nwg.x * WG_COLLIDE;
 }
 
-// Fills the tile for the workgroup's particles first..first+count (see TILE); every thread of
-// the workgroup calls it (it has barriers).
-fn load_tile(lid: u32, threads: u32, first: u32, count: u32) {
-    if (lid < 9u) {
-        var row = vec2<u32>(0u);
-        if (params.cell_order == 0u && count > 0u) {
-            let a = i32(cell_hash(cell_coord(pos[first].xyz)));
-            let b = i32(cell_hash(cell_coord(pos[first + count - 1u].xyz)));
-            let gx = i32(params.grid_size.x);
-            let shift = (i32(lid % 3u) - 1) * gx + (i32(lid / 3u) - 1) * gx * i32(params.grid_size.y);
-            let cells = i32(params.num_cells);
-            let s = cell_start[clamp(a + shift - 1, 0, cells)];
-            let e = cell_start[clamp(b + shift + 2, 0, cells)];
-            row = vec2<u32>(s, min(e - s, TILE));
-        }
-        tile_rows[lid] = row;
-    }
-    workgroupBarrier();
-    for (var r = 0u; r < 9u; r++) {
-        let row = tile_rows[r];
-        for (var t = lid; t < row.y; t += threads) {
-            tile[r * TILE + t] = pos[row.x + t];
-        }
-    }
-    workgroupBarrier();
-}
-
-// Contacts with particles first..last of neighbour row r (the particle itself is among them: its
-// zero distance gives no force).
-fn range_force(first: u32, last: u32, r: u32, p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+// Contacts with particles first..last (the particle itself is among them: its zero distance
+// gives no force).
+fn range_force(first: u32, last: u32, p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     var f = vec3<f32>(0.0);
-    let cd = 2.0 * params.particle_radius;
-    if (TILE > 0u) {
-        let row = tile_rows[r];
-        if (first >= row.x && last <= row.x + row.y) {
-            let base = r * TILE - row.x;
-            for (var j = first; j < last; j++) {
-                let q = tile[base + j].xyz;
-                let rel = q - p;
-                if (dot(rel, rel) < cd * cd) {
-                    f += collide_spheres(p, q, v, vel[j].xyz, params.particle_radius,
-                                         params.particle_radius, params.attraction);
-                }
-            }
-            return f;
-        }
-        if (!TILE_FALLBACK) {
-            return f;
+    var j = first;
+    if (BATCH == 4u) {
+        for (; j + 4u <= last; j += 4u) {
+            let q0 = pos[j].xyz;
+            let q1 = pos[j + 1u].xyz;
+            let q2 = pos[j + 2u].xyz;
+            let q3 = pos[j + 3u].xyz;
+            f += contact(p, v, q0, j);
+            f += contact(p, v, q1, j + 1u);
+            f += contact(p, v, q2, j + 2u);
+            f += contact(p, v, q3, j + 3u);
         }
     }
-    for (var j = first; j < last; j++) {
-        // The neighbour's velocity is read only for a contact: most candidates are not touching.
-        let q = pos[j].xyz;
-        let rel = q - p;
-        if (dot(rel, rel) < cd * cd) {
-            f += collide_spheres(p, q, v, vel[j].xyz, params.particle_radius, params.particle_radius,
-                                 params.attraction);
-        }
+    for (; j < last; j++) {
+        f += contact(p, v, pos[j].xyz, j);
     }
     return f;
+}
+
+// Contact with particle j at q. Its velocity is read only for a contact: most candidates are not
+// touching.
+fn contact(p: vec3<f32>, v: vec3<f32>, q: vec3<f32>, j: u32) -> vec3<f32> {
+    let rel = q - p;
+    let cd = 2.0 * params.particle_radius;
+    if (dot(rel, rel) < cd * cd) {
+        return collide_spheres(p, q, v, vel[j].xyz, params.particle_radius, params.particle_radius,
+                               params.attraction);
+    }
+    return vec3<f32>(0.0);
 }
 
 fn finish(i: u32, p: vec3<f32>, v: vec3<f32>, f: vec3<f32>) -> vec3<f32> {
@@ -116,18 +81,28 @@ fn finish(i: u32, p: vec3<f32>, v: vec3<f32>, f: vec3<f32>) -> vec3<f32> {
     return b.p;
 }
 
-// Contacts with the 3 cells x-1, x, x+1 of row (y, z) of the neighbourhood. Linear order: they
-// are adjacent in sorted order unless the row wraps, so the row is one range.
+// Whether row (y, z) of the neighbourhood of cell c is one range: in linear order the 3 cells
+// x-1, x, x+1 are adjacent in sorted order unless the row wraps.
+fn row_is_range(c: vec3<i32>) -> bool {
+    return params.cell_order == 0u && c.x >= 1 && c.x + 1 < i32(params.grid_size.x);
+}
+
+// That range: the particles of cells x-1 .. x+1 of row (y, z).
+fn row_range(c: vec3<i32>, y: i32, z: i32) -> vec2<u32> {
+    let h = cell_hash(c + vec3<i32>(-1, y, z));
+    return vec2<u32>(cell_start[h], cell_start[h + 3u]);
+}
+
+// Contacts with the 3 cells x-1, x, x+1 of row (y, z) of the neighbourhood.
 fn row_force(c: vec3<i32>, y: i32, z: i32, p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
-    let r = u32((z + 1) * 3 + y + 1);
-    if (params.cell_order == 0u && c.x >= 1 && c.x + 1 < i32(params.grid_size.x)) {
-        let h = cell_hash(c + vec3<i32>(-1, y, z));
-        return range_force(cell_start[h], cell_start[h + 3u], r, p, v);
+    if (row_is_range(c)) {
+        let b = row_range(c, y, z);
+        return range_force(b.x, b.y, p, v);
     }
     var f = vec3<f32>(0.0);
     for (var x = -1; x <= 1; x++) {
         let h = cell_hash(c + vec3<i32>(x, y, z));
-        f += range_force(cell_start[h], cell_start[h + 1u], r, p, v);
+        f += range_force(cell_start[h], cell_start[h + 1u], p, v);
     }
     return f;
 }
@@ -136,6 +111,17 @@ fn row_force(c: vec3<i32>, y: i32, z: i32, p: vec3<f32>, v: vec3<f32>) -> vec3<f
 fn part_force(c: vec3<i32>, part: u32, parts: u32, p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     let rows = 9u / parts;
     var f = vec3<f32>(0.0);
+    if (PREFETCH && rows > 1u && row_is_range(c)) {
+        var bounds: array<vec2<u32>, 9>;
+        for (var k = 0u; k < rows; k++) {
+            let r = part * rows + k;
+            bounds[k] = row_range(c, i32(r % 3u) - 1, i32(r / 3u) - 1);
+        }
+        for (var k = 0u; k < rows; k++) {
+            f += range_force(bounds[k].x, bounds[k].y, p, v);
+        }
+        return f;
+    }
     for (var r = part * rows; r < (part + 1u) * rows; r++) {
         f += row_force(c, i32(r % 3u) - 1, i32(r / 3u) - 1, p, v);
     }
@@ -154,24 +140,13 @@ fn finish_sorted(i: u32, p: vec3<f32>, v: vec3<f32>, f: vec3<f32>) {
     }
 }
 
-// The particles of workgroup `wid` with `per_group` particles each: first, count.
-fn group_particles(wid: vec3<u32>, nwg: vec3<u32>, per_group: u32) -> vec2<u32> {
-    let first = (wid.x + wid.y * nwg.x) * per_group;
-    return vec2<u32>(first, min(per_group, max(params.num_particles, first) - first));
-}
-
 @compute @workgroup_size(WG_COLLIDE)
-fn collide_sorted(@builtin(local_invocation_index) lid: u32,
-                  @builtin(workgroup_id) wid: vec3<u32>,
+fn collide_sorted(@builtin(global_invocation_id) gid: vec3<u32>,
                   @builtin(num_workgroups) nwg: vec3<u32>) {
-    let g = group_particles(wid, nwg, WG_COLLIDE);
-    if (TILE > 0u) {
-        load_tile(lid, WG_COLLIDE, g.x, g.y);
-    }
-    if (lid >= g.y) {
+    let i = collide_index(gid, nwg);
+    if (i >= params.num_particles) {
         return;
     }
-    let i = g.x + lid;
     let p = pos[i].xyz;
     let v = vel[i].xyz;
     finish_sorted(i, p, v, part_force(cell_coord(p), 0u, 1u, p, v));
@@ -183,13 +158,9 @@ fn collide_sorted(@builtin(local_invocation_index) lid: u32,
 var<workgroup> part_sums: array<vec3<f32>, 256>;
 
 fn collide_split(lid: u32, wid: vec3<u32>, nwg: vec3<u32>, parts: u32, per_group: u32) {
-    let g = group_particles(wid, nwg, per_group);
-    if (TILE > 0u) {
-        load_tile(lid, parts * per_group, g.x, g.y);
-    }
     let slot = lid / parts;
-    let i = g.x + slot;
-    let valid = slot < g.y;
+    let i = (wid.x + wid.y * nwg.x) * per_group + slot;
+    let valid = slot < per_group && i < params.num_particles;
     var p = vec3<f32>(0.0);
     var v = vec3<f32>(0.0);
     var f = vec3<f32>(0.0);

@@ -30,11 +30,15 @@ var<workgroup> partial: array<vec2<u32>, WG>;
 fn scan_block(lid: u32, group: u32, offset_part: u32) -> u32 {
     let n = arrayLength(&scan_in);
     let base = group * WG * SCAN_RUN + lid * SCAN_RUN;
-    var v: array<u32, 16>;
+    // The thread's run: kept in registers when it is 4 long; a longer run is read again below
+    // (a private array indexed in a loop may live in slow local memory).
+    var v: array<u32, 4>;
     var run = 0u;
     for (var k = 0u; k < SCAN_RUN; k++) {
         let x = select(0u, scan_in[min(base + k, n - 1u)], base + k < n);
-        v[k] = run;
+        if (SCAN_RUN == 4u) {
+            v[k & 3u] = x;
+        }
         run += x;
     }
     partial[lid] = vec2<u32>(offset_part, run);
@@ -46,10 +50,15 @@ fn scan_block(lid: u32, group: u32, offset_part: u32) -> u32 {
         partial[lid] += t;
         workgroupBarrier();
     }
-    let excl = partial[WG - 1u].x + partial[lid].y - run;
+    var excl = partial[WG - 1u].x + partial[lid].y - run;
     for (var k = 0u; k < SCAN_RUN; k++) {
         if (base + k < n) {
-            scan_out[base + k] = excl + v[k];
+            scan_out[base + k] = excl;
+            if (SCAN_RUN == 4u) {
+                excl += v[k & 3u];
+            } else {
+                excl += scan_in[base + k];
+            }
         }
     }
     return partial[WG - 1u].y;

@@ -145,28 +145,16 @@ fn sort_stages(order: CellOrder) {
         run(ctx, |pass| collide.encode(pass, &cb, b, t));
         (t, b.pos[0].read(ctx).unwrap(), b.vel[0].read(ctx).unwrap())
     };
-    let tuned = |tile_fallback| Collide::new(&ctx.device, &Tuning { tile: true, tile_fallback, ..Tuning::default() });
-    let (tiled, tile_only) = (tuned(true), tuned(false));
+    // Candidates four at a time, row bounds loaded first, both: same sums in the same order.
+    let tuned = |batch, prefetch| Collide::new(&ctx.device, &Tuning { batch, prefetch, ..Tuning::default() });
+    let variants = [tuned(4, false), tuned(1, true), tuned(4, true)];
     let mut outs = Vec::new();
     for t in CollideThreads::ALL {
         // (The plain run goes last: its fused hash is checked below.)
-        let (_, tpos, tvel) = run_collide(&tiled, t);
-        let (_, _, alone) = run_collide(&tile_only, t);
+        let tuned_outs: Vec<_> = variants.iter().map(|c| run_collide(c, t)).collect();
         let plain = run_collide(&pl.collide, t);
-        // The neighbour tile changes where the positions are read from, not the sums: same bits.
-        assert!(tpos == plain.1 && tvel == plain.2, "{t:?} with the neighbour tile differs");
-        // What the tile alone holds: in linear order nearly every particle's contacts (all but
-        // those of ranges that wrap or overflow a tile row); in Morton order the tile is off.
-        // Counted over the particles with a contact force (the CPU's dv), the collider's alone
-        // included (it never comes from the tile).
-        let touched: Vec<usize> = (0..N as usize).filter(|&k| dv[k] != Vec4::ZERO).collect();
-        let same = touched.iter().filter(|&&k| alone[k] == plain.2[k]).count();
-        let covered = same as f64 / touched.len() as f64;
-        eprintln!("{order:?} {t:?}: the tile alone is right for {same} of {} particles in contact", touched.len());
-        if order == CellOrder::Linear {
-            assert!(covered > 0.8, "{t:?}: the tile alone is right for only {same} of {}", touched.len());
-        } else {
-            assert!(covered < 0.1, "{t:?}: the tile is off in Morton order, yet {same} of {} right", touched.len());
+        for (k, (_, tpos, tvel)) in tuned_outs.iter().enumerate() {
+            assert!(*tpos == plain.1 && *tvel == plain.2, "{t:?}: tuned collide {k} differs from the plain one");
         }
         outs.push(plain);
     }
@@ -273,21 +261,22 @@ fn scan_few_and_many_blocks() {
 fn whole_steps_agree_for_every_strategy_and_order() {
     let (p, state) = scene();
     // Every strategy and order, and every kernel choice the bench measures: each collide
-    // variant (one, three, nine threads per particle) with and without the neighbour tile, wide
-    // workgroups, the hash stage unfused, the wide scan.
-    let t = |threads, wg_collide, next_hash, tile| Tuning { wg_collide, next_hash, threads: Some(threads), tile, ..Tuning::default() };
+    // variant (one, three, nine threads per particle), candidates four at a time, row bounds
+    // loaded first, wide workgroups, the hash stage unfused, the wide scan.
+    let t = |threads, wg_collide, next_hash| Tuning { wg_collide, next_hash, threads: Some(threads), ..Tuning::default() };
     let (one, slabs, rows) = (CollideThreads::One, CollideThreads::Slabs, CollideThreads::Rows);
     let cases = [
-        (GridStrategy::Sort, CellOrder::Linear, t(one, 64, true, false)),
-        (GridStrategy::Sort, CellOrder::Linear, t(one, 64, true, true)),
-        (GridStrategy::Sort, CellOrder::Linear, t(rows, 64, true, true)),
-        (GridStrategy::Sort, CellOrder::Linear, t(slabs, 64, true, true)),
-        (GridStrategy::Sort, CellOrder::Morton, t(slabs, 64, true, false)),
-        (GridStrategy::Sort, CellOrder::Linear, t(one, 256, false, true)),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { scan_run: 16, ..t(one, 64, true, true) }),
-        (GridStrategy::Atomic, CellOrder::Linear, t(one, 64, true, false)),
-        (GridStrategy::Atomic, CellOrder::Morton, t(one, 256, true, true)),
+        (GridStrategy::Sort, CellOrder::Linear, t(one, 64, true)),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { batch: 4, prefetch: true, ..t(one, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { batch: 4, ..t(rows, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { prefetch: true, ..t(slabs, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Morton, Tuning { batch: 4, prefetch: true, ..t(slabs, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, t(one, 256, false)),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { scan_run: 16, ..t(one, 64, true) }),
+        (GridStrategy::Atomic, CellOrder::Linear, t(one, 64, true)),
+        (GridStrategy::Atomic, CellOrder::Morton, t(one, 256, true)),
     ];
+
     for (strategy, order, tuning) in cases {
         let grid = GridConfig::new(&p, N, strategy, order, 8);
         let u = SimUniforms::new(&p, &grid, Vec3::ZERO, N);

@@ -65,11 +65,6 @@ impl CollideThreads {
     }
 }
 
-/// Particles per neighbour row of the tile (`TILE` in `shaders/collide.wgsl`) beyond the
-/// workgroup's own: a row range is its particles' cells shifted, plus one cell either side, and
-/// holds about as many particles as the workgroup where the density does not change much.
-pub const TILE_MARGIN: u32 = 32;
-
 /// Counts up to this split the neighbourhood by default (measured in BENCHMARKS.md).
 pub const SPLIT_MAX_PARTICLES: u32 = 1 << 18;
 
@@ -126,12 +121,11 @@ impl Collide {
                 CollideThreads::Slabs => "collide_slabs",
                 CollideThreads::Rows => "collide_rows",
             };
-            let tile = if tuning.tile { t.particles_per_group(tuning.wg_collide) + TILE_MARGIN } else { 0 };
             let constants = [
                 wg,
                 ("NEXT_HASH", tuning.next_hash as u32 as f64),
-                ("TILE", tile as f64),
-                ("TILE_FALLBACK", tuning.tile_fallback as u32 as f64),
+                ("BATCH", tuning.batch as f64),
+                ("PREFETCH", tuning.prefetch as u32 as f64),
             ];
             buffer::pipeline_with(device, &m, entry, &sorted_bgl, &constants)
         });

@@ -46,7 +46,8 @@ impl State {
 
 /// Kernel choices of the GPU step. The defaults are the measured fastest (BENCHMARKS.md);
 /// benchmarks override them with `PARTICLE_SIM_WG_COLLIDE=<threads>`, `PARTICLE_SIM_NEXT_HASH=0`,
-/// `PARTICLE_SIM_COLLIDE=one|slabs|rows`, `PARTICLE_SIM_TILE=0|1` and `PARTICLE_SIM_SCAN_RUN=4|8|16`
+/// `PARTICLE_SIM_COLLIDE=one|slabs|rows`, `PARTICLE_SIM_BATCH=1|4`, `PARTICLE_SIM_PREFETCH=0|1` and
+/// `PARTICLE_SIM_SCAN_RUN=4|8|16`
 /// ([`Tuning::from_env`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Tuning {
@@ -57,18 +58,17 @@ pub struct Tuning {
     /// Threads per particle of the sorted collide; `None`: by count
     /// ([`collide::CollideThreads::default_for`]).
     pub threads: Option<collide::CollideThreads>,
-    /// The sorted collide reads its neighbours' positions from a workgroup tile (linear order).
-    pub tile: bool,
-    /// Ranges outside the tile are read from the positions buffer; false only in tests, to see
-    /// what the tile covers (the result is then wrong wherever it does not).
-    pub tile_fallback: bool,
+    /// Candidates per iteration of the sorted collide's contact loop (1 or 4).
+    pub batch: u32,
+    /// The sorted collide loads the bounds of all of a thread's rows before the first contact.
+    pub prefetch: bool,
     /// Cells per thread of the scan over the cells (4, 8 or 16).
     pub scan_run: u32,
 }
 
 impl Default for Tuning {
     fn default() -> Self {
-        Self { wg_collide: collide::WG_COLLIDE, next_hash: true, threads: None, tile: false, tile_fallback: true, scan_run: 4 }
+        Self { wg_collide: collide::WG_COLLIDE, next_hash: true, threads: None, batch: 1, prefetch: false, scan_run: 4 }
     }
 }
 
@@ -87,8 +87,8 @@ impl Tuning {
             wg_collide: wg.unwrap_or(d.wg_collide),
             next_hash: knob("PARTICLE_SIM_NEXT_HASH", "0 or 1", flag).unwrap_or(d.next_hash),
             threads: knob("PARTICLE_SIM_COLLIDE", "one, slabs or rows", collide::CollideThreads::parse),
-            tile: knob("PARTICLE_SIM_TILE", "0 or 1", flag).unwrap_or(d.tile),
-            tile_fallback: d.tile_fallback,
+            batch: knob("PARTICLE_SIM_BATCH", "1 or 4", |s| s.parse().ok().filter(|b| [1, 4].contains(b))).unwrap_or(d.batch),
+            prefetch: knob("PARTICLE_SIM_PREFETCH", "0 or 1", flag).unwrap_or(d.prefetch),
             scan_run: knob("PARTICLE_SIM_SCAN_RUN", "4, 8 or 16", |s| s.parse().ok().filter(|r| [4, 8, 16].contains(r)))
                 .unwrap_or(d.scan_run),
         }
