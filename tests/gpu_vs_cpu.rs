@@ -262,13 +262,14 @@ fn whole_steps_agree_for_every_strategy_and_order() {
     let (p, state) = scene();
     // Every strategy and order, and every kernel choice the bench measures: each collide
     // variant (one, three, nine threads per particle), candidates four at a time, row bounds
-    // loaded first, wide workgroups, the hash stage unfused, the wide scan.
+    // loaded first, the inverseSqrt contact, wide workgroups, the hash stage unfused, the wide scan.
     let t = |threads, wg_collide, next_hash| Tuning { wg_collide, next_hash, threads: Some(threads), ..Tuning::default() };
     let (one, slabs, rows) = (CollideThreads::One, CollideThreads::Slabs, CollideThreads::Rows);
     let cases = [
         (GridStrategy::Sort, CellOrder::Linear, t(one, 64, true)),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { batch: 4, prefetch: true, ..t(one, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { batch: 4, ..t(rows, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { batch: 4, rsqrt: true, ..t(rows, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { rsqrt: true, ..t(one, 64, true) }),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { prefetch: true, ..t(slabs, 64, true) }),
         (GridStrategy::Sort, CellOrder::Morton, Tuning { batch: 4, prefetch: true, ..t(slabs, 64, true) }),
         (GridStrategy::Sort, CellOrder::Linear, t(one, 256, false)),

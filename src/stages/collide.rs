@@ -126,6 +126,7 @@ impl Collide {
                 ("NEXT_HASH", tuning.next_hash as u32 as f64),
                 ("BATCH", tuning.batch as f64),
                 ("PREFETCH", tuning.prefetch as u32 as f64),
+                ("RSQRT", tuning.rsqrt as u32 as f64),
             ];
             buffer::pipeline_with(device, &m, entry, &sorted_bgl, &constants)
         });

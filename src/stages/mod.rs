@@ -46,8 +46,8 @@ impl State {
 
 /// Kernel choices of the GPU step. The defaults are the measured fastest (BENCHMARKS.md);
 /// benchmarks override them with `PARTICLE_SIM_WG_COLLIDE=<threads>`, `PARTICLE_SIM_NEXT_HASH=0`,
-/// `PARTICLE_SIM_COLLIDE=one|slabs|rows`, `PARTICLE_SIM_BATCH=1|4`, `PARTICLE_SIM_PREFETCH=0|1` and
-/// `PARTICLE_SIM_SCAN_RUN=4|8|16`
+/// `PARTICLE_SIM_COLLIDE=one|slabs|rows`, `PARTICLE_SIM_BATCH=1|4`, `PARTICLE_SIM_PREFETCH=0|1`,
+/// `PARTICLE_SIM_RSQRT=0|1` and `PARTICLE_SIM_SCAN_RUN=4|8|16`
 /// ([`Tuning::from_env`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Tuning {
@@ -62,13 +62,15 @@ pub struct Tuning {
     pub batch: u32,
     /// The sorted collide loads the bounds of all of a thread's rows before the first contact.
     pub prefetch: bool,
+    /// The sorted collide's contacts take distance and normal from one `inverseSqrt`.
+    pub rsqrt: bool,
     /// Cells per thread of the scan over the cells (4, 8 or 16).
     pub scan_run: u32,
 }
 
 impl Default for Tuning {
     fn default() -> Self {
-        Self { wg_collide: collide::WG_COLLIDE, next_hash: true, threads: None, batch: 1, prefetch: false, scan_run: 4 }
+        Self { wg_collide: collide::WG_COLLIDE, next_hash: true, threads: None, batch: 1, prefetch: false, rsqrt: false, scan_run: 4 }
     }
 }
 
@@ -89,6 +91,7 @@ impl Tuning {
             threads: knob("PARTICLE_SIM_COLLIDE", "one, slabs or rows", collide::CollideThreads::parse),
             batch: knob("PARTICLE_SIM_BATCH", "1 or 4", |s| s.parse().ok().filter(|b| [1, 4].contains(b))).unwrap_or(d.batch),
             prefetch: knob("PARTICLE_SIM_PREFETCH", "0 or 1", flag).unwrap_or(d.prefetch),
+            rsqrt: knob("PARTICLE_SIM_RSQRT", "0 or 1", flag).unwrap_or(d.rsqrt),
             scan_run: knob("PARTICLE_SIM_SCAN_RUN", "4, 8 or 16", |s| s.parse().ok().filter(|r| [4, 8, 16].contains(r)))
                 .unwrap_or(d.scan_run),
         }
