@@ -74,15 +74,14 @@ if [ "$what" = variants ] || [ "$what" = collide ] || [ "$what" = all ]; then
 fi
 if [ "$what" = batch ]; then
   # The contact loop four candidates at a time (PARTICLE_SIM_BATCH=4), the row bounds loaded
-  # first (PARTICLE_SIM_PREFETCH=1), both; the inverseSqrt contact; the scan with 8 and 16 cells
-  # per thread.
+  # first (PARTICLE_SIM_PREFETCH=1), both; the inverseSqrt contact; the scan with 16 cells per
+  # thread.
   sweep new 120 -- "${one[@]}" --sweep-max 16777216
   sweep batch4 120 PARTICLE_SIM_BATCH=4 -- "${one[@]}" --sweep-max 16777216
   sweep prefetch 120 PARTICLE_SIM_PREFETCH=1 -- "${one[@]}" --sweep-max 16777216
   sweep batch4_prefetch 120 PARTICLE_SIM_BATCH=4 PARTICLE_SIM_PREFETCH=1 -- "${one[@]}" --sweep-max 16777216
-  for r in 8 16; do sweep "scan_$r" 120 PARTICLE_SIM_SCAN_RUN=$r -- "${one[@]}" --sweep-max 16777216; done
+  sweep scan_16 120 PARTICLE_SIM_SCAN_RUN=16 -- "${one[@]}" --sweep-max 16777216
   sweep rsqrt 120 PARTICLE_SIM_RSQRT=1 -- "${one[@]}" --sweep-max 16777216
-  sweep batch4_prefetch_slabs 60 PARTICLE_SIM_BATCH=4 PARTICLE_SIM_PREFETCH=1 PARTICLE_SIM_COLLIDE=slabs -- "${one[@]}" --sweep-max 1048576
 fi
 if [ "$what" = variants ] || [ "$what" = all ]; then
   for w in 128 256; do sweep "wg_$w" 90 PARTICLE_SIM_WG_COLLIDE=$w PARTICLE_SIM_COLLIDE=one -- "${one[@]}" --sweep-min 262144; done
