@@ -79,9 +79,9 @@ if [ "$what" = batch ]; then
   sweep new 120 -- "${one[@]}" --sweep-max 16777216
   sweep batch4 120 PARTICLE_SIM_BATCH=4 -- "${one[@]}" --sweep-max 16777216
   sweep prefetch 120 PARTICLE_SIM_PREFETCH=1 -- "${one[@]}" --sweep-max 16777216
+  sweep rsqrt 120 PARTICLE_SIM_RSQRT=1 -- "${one[@]}" --sweep-max 16777216
   sweep batch4_prefetch 120 PARTICLE_SIM_BATCH=4 PARTICLE_SIM_PREFETCH=1 -- "${one[@]}" --sweep-max 16777216
   sweep scan_16 120 PARTICLE_SIM_SCAN_RUN=16 -- "${one[@]}" --sweep-max 16777216
-  sweep rsqrt 120 PARTICLE_SIM_RSQRT=1 -- "${one[@]}" --sweep-max 16777216
 fi
 if [ "$what" = variants ] || [ "$what" = all ]; then
   for w in 128 256; do sweep "wg_$w" 90 PARTICLE_SIM_WG_COLLIDE=$w PARTICLE_SIM_COLLIDE=one -- "${one[@]}" --sweep-min 262144; done
