@@ -273,7 +273,7 @@ fn whole_steps_agree_for_every_strategy_and_order() {
         (GridStrategy::Sort, CellOrder::Linear, Tuning { prefetch: true, ..t(slabs, 64, true) }),
         (GridStrategy::Sort, CellOrder::Morton, Tuning { batch: 4, prefetch: true, ..t(slabs, 64, true) }),
         (GridStrategy::Sort, CellOrder::Linear, t(one, 256, false)),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { scan_run: 16, ..t(one, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { scan_run: Some(16), ..t(one, 64, true) }),
         (GridStrategy::Atomic, CellOrder::Linear, t(one, 64, true)),
         (GridStrategy::Atomic, CellOrder::Morton, t(one, 256, true)),
     ];
@@ -392,6 +392,10 @@ fn collide_variant_by_adapter_and_count() {
     let (p, state) = scene();
     let mut g = gpu();
     g.load(&GridConfig::new(&p, N, GridStrategy::Sort, CellOrder::Linear, 8), &state).unwrap();
-    let want = if g.context().info.device_type == wgpu::DeviceType::Cpu { CollideThreads::One } else { CollideThreads::default_for(N) };
+    let cpu = g.context().info.device_type == wgpu::DeviceType::Cpu;
+    let want = if cpu { CollideThreads::One } else { CollideThreads::default_for(N) };
     assert_eq!(g.collide_threads(), Some(want), "on {}", g.context().adapter_name());
+    // And the scan's cells per thread by adapter (when PARTICLE_SIM_SCAN_RUN does not force it).
+    let run = if cpu { Some(particle_sim::stages::scan::CPU_SCAN_RUN) } else { None };
+    assert_eq!(g.pipeline().tuning.scan_run, run, "on {}", g.context().adapter_name());
 }

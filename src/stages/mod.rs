@@ -64,13 +64,14 @@ pub struct Tuning {
     pub prefetch: bool,
     /// The sorted collide's contacts take distance and normal from one `inverseSqrt`.
     pub rsqrt: bool,
-    /// Cells per thread of the scan over the cells (4, 8 or 16).
-    pub scan_run: u32,
+    /// Cells per thread of the scan over the cells (4, 8 or 16); `None`: by adapter (see
+    /// `GpuEngine::with_tuning`), else [`scan::SCAN_RUN`].
+    pub scan_run: Option<u32>,
 }
 
 impl Default for Tuning {
     fn default() -> Self {
-        Self { wg_collide: collide::WG_COLLIDE, next_hash: true, threads: None, batch: 1, prefetch: false, rsqrt: false, scan_run: 4 }
+        Self { wg_collide: collide::WG_COLLIDE, next_hash: true, threads: None, batch: 1, prefetch: false, rsqrt: false, scan_run: None }
     }
 }
 
@@ -92,8 +93,7 @@ impl Tuning {
             batch: knob("PARTICLE_SIM_BATCH", "1 or 4", |s| s.parse().ok().filter(|b| [1, 4].contains(b))).unwrap_or(d.batch),
             prefetch: knob("PARTICLE_SIM_PREFETCH", "0 or 1", flag).unwrap_or(d.prefetch),
             rsqrt: knob("PARTICLE_SIM_RSQRT", "0 or 1", flag).unwrap_or(d.rsqrt),
-            scan_run: knob("PARTICLE_SIM_SCAN_RUN", "4, 8 or 16", |s| s.parse().ok().filter(|r| [4, 8, 16].contains(r)))
-                .unwrap_or(d.scan_run),
+            scan_run: knob("PARTICLE_SIM_SCAN_RUN", "4, 8 or 16", |s| s.parse().ok().filter(|r| [4, 8, 16].contains(r))),
         }
     }
 }
@@ -143,7 +143,7 @@ impl StepPipeline {
     pub fn new(device: &wgpu::Device, tuning: Tuning) -> Self {
         Self {
             hash: hash::Hash::new(device),
-            scan: scan::Scan::new(device, tuning.scan_run),
+            scan: scan::Scan::new(device, tuning.scan_run.unwrap_or(scan::SCAN_RUN)),
             reorder: reorder::Reorder::new(device),
             collide: collide::Collide::new(device, &tuning),
             tuning,

@@ -9,6 +9,14 @@ use crate::gpu::buffer::{self, Bind, GpuVec};
 use crate::gpu::buffers::{SimBuffers, SCAN_BLOCK};
 use crate::gpu::shaders;
 
+/// Cells per thread of `scan_cells` on a GPU (measured in BENCHMARKS.md: 8 and 16 were slower on
+/// the H100).
+pub const SCAN_RUN: u32 = 4;
+
+/// Cells per thread of `scan_cells` on a software adapter, where the scan's cost is its rounds of
+/// workgroup barriers (lavapipe: 7.1 → 3.0–3.8 ms per scan at 16,384 and 65,536 particles).
+pub const CPU_SCAN_RUN: u32 = 16;
+
 /// Up to this many blocks of cells the scan is one dispatch (`FEW_BLOCKS` in `scan.wgsl`).
 pub const FEW_BLOCKS: u64 = 4096;
 
