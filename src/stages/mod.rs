@@ -58,7 +58,9 @@ pub struct Tuning {
     /// Threads per particle of the sorted collide; `None`: by count
     /// ([`collide::CollideThreads::default_for`]).
     pub threads: Option<collide::CollideThreads>,
-    /// Candidates per iteration of the sorted collide's contact loop (1 or 4).
+    /// Candidates per iteration of the sorted collide's contact loop (1 or 4). This knob,
+    /// `prefetch` and `rsqrt` are off: not yet measured on a GPU (BENCHMARKS.md, fourth round;
+    /// `bench/device.sh batch`), slower or no faster on lavapipe.
     pub batch: u32,
     /// The sorted collide loads the bounds of all of a thread's rows before the first contact.
     pub prefetch: bool,
