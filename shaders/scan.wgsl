@@ -71,7 +71,7 @@ fn scan_cells(@builtin(local_invocation_index) lid: u32,
               @builtin(num_workgroups) nwg: vec3<u32>) {
     let group = wid.x + wid.y * nwg.x;
     // The first block of the workgroup's run.
-    let block = group * (SCAN_RUN / 4u);
+    let block = group * WG * SCAN_RUN / SCAN_BLOCK;
     let blocks = arrayLength(&block_offsets);
     var part = 0u;
     if (blocks <= FEW_BLOCKS) {

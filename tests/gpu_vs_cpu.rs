@@ -277,7 +277,6 @@ fn whole_steps_agree_for_every_strategy_and_order() {
         (GridStrategy::Atomic, CellOrder::Linear, t(one, 64, true)),
         (GridStrategy::Atomic, CellOrder::Morton, t(one, 256, true)),
     ];
-
     for (strategy, order, tuning) in cases {
         let grid = GridConfig::new(&p, N, strategy, order, 8);
         let u = SimUniforms::new(&p, &grid, Vec3::ZERO, N);

@@ -17,6 +17,9 @@ pub const SCAN_RUN: u32 = 4;
 /// workgroup barriers (lavapipe: 7.1 → 3.0–3.8 ms per scan at 16,384 and 65,536 particles).
 pub const CPU_SCAN_RUN: u32 = 16;
 
+/// Threads per workgroup of every scan pass (`WG` in `common.wgsl`).
+const WG: u64 = 256;
+
 /// Up to this many blocks of cells the scan is one dispatch (`FEW_BLOCKS` in `scan.wgsl`).
 pub const FEW_BLOCKS: u64 = 4096;
 
@@ -112,12 +115,12 @@ impl Scan {
         pass.set_pipeline(&self.add);
         for (g, len) in &bg.down {
             pass.set_bind_group(0, g, &[]);
-            let (x, y) = buffer::groups(*len, 256);
+            let (x, y) = buffer::groups(*len, WG);
             pass.dispatch_workgroups(x, y, 1);
         }
         pass.set_pipeline(&self.cells);
         pass.set_bind_group(0, &bg.cells.0, &[]);
-        let (x, y) = buffer::groups(bg.cells.1, SCAN_BLOCK * self.run as u64 / 4);
+        let (x, y) = buffer::groups(bg.cells.1, WG * self.run as u64);
         pass.dispatch_workgroups(x, y, 1);
     }
 }
