@@ -81,8 +81,14 @@ impl Tuning {
     /// The defaults with the `PARTICLE_SIM_*` overrides that are set (a value that does not
     /// parse is ignored with a warning naming it).
     pub fn from_env() -> Self {
+        Self::from_vars(|name| std::env::var(name).ok())
+    }
+
+    /// [`Self::from_env`] with the variables looked up by `var`.
+    fn from_vars(var: impl Fn(&str) -> Option<String>) -> Self {
+        let var = &var;
         let d = Self::default();
-        let wg = knob("PARTICLE_SIM_WG_COLLIDE", "1..=256", |s| s.parse().ok().filter(|w| (1..=256).contains(w)));
+        let wg = knob(var, "PARTICLE_SIM_WG_COLLIDE", "1..=256", |s| s.parse().ok().filter(|w| (1..=256).contains(w)));
         let flag = |s: &str| match s {
             "0" => Some(false),
             "1" => Some(true),
@@ -90,20 +96,20 @@ impl Tuning {
         };
         Self {
             wg_collide: wg.unwrap_or(d.wg_collide),
-            next_hash: knob("PARTICLE_SIM_NEXT_HASH", "0 or 1", flag).unwrap_or(d.next_hash),
-            threads: knob("PARTICLE_SIM_COLLIDE", "one, slabs or rows", collide::CollideThreads::parse),
-            batch: knob("PARTICLE_SIM_BATCH", "1 or 4", |s| s.parse().ok().filter(|b| [1, 4].contains(b))).unwrap_or(d.batch),
-            prefetch: knob("PARTICLE_SIM_PREFETCH", "0 or 1", flag).unwrap_or(d.prefetch),
-            rsqrt: knob("PARTICLE_SIM_RSQRT", "0 or 1", flag).unwrap_or(d.rsqrt),
-            scan_run: knob("PARTICLE_SIM_SCAN_RUN", "4, 8 or 16", |s| s.parse().ok().filter(|r| [4, 8, 16].contains(r))),
+            next_hash: knob(var, "PARTICLE_SIM_NEXT_HASH", "0 or 1", flag).unwrap_or(d.next_hash),
+            threads: knob(var, "PARTICLE_SIM_COLLIDE", "one, slabs or rows", collide::CollideThreads::parse),
+            batch: knob(var, "PARTICLE_SIM_BATCH", "1 or 4", |s| s.parse().ok().filter(|b| [1, 4].contains(b))).unwrap_or(d.batch),
+            prefetch: knob(var, "PARTICLE_SIM_PREFETCH", "0 or 1", flag).unwrap_or(d.prefetch),
+            rsqrt: knob(var, "PARTICLE_SIM_RSQRT", "0 or 1", flag).unwrap_or(d.rsqrt),
+            scan_run: knob(var, "PARTICLE_SIM_SCAN_RUN", "4, 8 or 16", |s| s.parse().ok().filter(|r| [4, 8, 16].contains(r))),
         }
     }
 }
 
-/// The value of benchmark knob `name`, if set and `parse` takes it; a value it refuses is
+/// The value of benchmark knob `name` (looked up by `var`), if set and `parse` takes it; a value it refuses is
 /// reported (expecting `what`) and ignored.
-fn knob<T>(name: &str, what: &str, parse: impl Fn(&str) -> Option<T>) -> Option<T> {
-    let v = std::env::var(name).ok()?;
+fn knob<T>(var: &dyn Fn(&str) -> Option<String>, name: &str, what: &str, parse: impl Fn(&str) -> Option<T>) -> Option<T> {
+    let v = var(name)?;
     let out = parse(&v);
     if out.is_none() {
         log::warn!("ignoring {name}='{v}': expected {what}");
@@ -242,5 +248,50 @@ impl StepPipeline {
             f(&mut pass);
         }
         s.next(b.grid.strategy)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tuning(vars: &[(&str, &str)]) -> Tuning {
+        Tuning::from_vars(|name| vars.iter().find(|(k, _)| *k == name).map(|(_, v)| v.to_string()))
+    }
+
+    #[test]
+    fn knobs_take_their_values_and_ignore_bad_ones() {
+        assert_eq!(tuning(&[]), Tuning::default());
+        let set = tuning(&[
+            ("PARTICLE_SIM_WG_COLLIDE", "128"),
+            ("PARTICLE_SIM_NEXT_HASH", "0"),
+            ("PARTICLE_SIM_COLLIDE", "slabs"),
+            ("PARTICLE_SIM_BATCH", "4"),
+            ("PARTICLE_SIM_PREFETCH", "1"),
+            ("PARTICLE_SIM_RSQRT", "1"),
+            ("PARTICLE_SIM_SCAN_RUN", "16"),
+        ]);
+        let want = Tuning {
+            wg_collide: 128,
+            next_hash: false,
+            threads: Some(collide::CollideThreads::Slabs),
+            batch: 4,
+            prefetch: true,
+            rsqrt: true,
+            scan_run: Some(16),
+        };
+        assert_eq!(set, want);
+        // Out of range, the wrong kind, empty: each ignored, the default kept.
+        let bad = tuning(&[
+            ("PARTICLE_SIM_WG_COLLIDE", "0"),
+            ("PARTICLE_SIM_NEXT_HASH", "yes"),
+            ("PARTICLE_SIM_COLLIDE", "two"),
+            ("PARTICLE_SIM_BATCH", "3"),
+            ("PARTICLE_SIM_PREFETCH", ""),
+            ("PARTICLE_SIM_RSQRT", "2"),
+            ("PARTICLE_SIM_SCAN_RUN", "NaN"),
+        ]);
+        assert_eq!(bad, Tuning::default());
+        assert_eq!(tuning(&[("PARTICLE_SIM_WG_COLLIDE", "257"), ("PARTICLE_SIM_SCAN_RUN", "5")]), Tuning::default());
     }
 }
