@@ -145,9 +145,18 @@ fn sort_stages(order: CellOrder) {
         run(ctx, |pass| collide.encode(pass, &cb, b, t));
         (t, b.pos[0].read(ctx).unwrap(), b.vel[0].read(ctx).unwrap())
     };
-    // Candidates four at a time, row bounds loaded first, both: same sums in the same order.
-    let tuned = |batch, prefetch| Collide::new(&ctx.device, &Tuning { batch, prefetch, ..Tuning::default() });
-    let variants = [tuned(4, false), tuned(1, true), tuned(4, true)];
+    // Candidates four at a time, row bounds loaded first, contacts listed first (16, and 2 to add
+    // up full lists early), every cell visited (no cull), and mixes: same sums in the same order (the culled candidates add exactly
+    // zero).
+    let tuned = |batch, prefetch, list, cull| Collide::new(&ctx.device, &Tuning { batch, prefetch, list, cull, ..Tuning::default() });
+    let variants = [
+        tuned(4, false, 0, true),
+        tuned(1, true, 0, true),
+        tuned(4, true, 0, true),
+        tuned(1, false, 16, true),
+        tuned(4, true, 2, false),
+        tuned(1, false, 0, false),
+    ];
     let mut outs = Vec::new();
     for t in CollideThreads::ALL {
         // (The plain run goes last: its fused hash is checked below.)
@@ -262,11 +271,14 @@ fn whole_steps_agree_for_every_strategy_and_order() {
     let (p, state) = scene();
     // Every strategy and order, and every kernel choice the bench measures: each collide
     // variant (one, three, nine threads per particle), candidates four at a time, row bounds
-    // loaded first, the inverseSqrt contact, wide workgroups, the hash stage unfused, the wide scan.
+    // loaded first, the inverseSqrt contact, contacts listed first, no cull, wide workgroups, the hash stage unfused, the wide scan.
     let t = |threads, wg_collide, next_hash| Tuning { wg_collide, next_hash, threads: Some(threads), ..Tuning::default() };
     let (one, slabs, rows) = (CollideThreads::One, CollideThreads::Slabs, CollideThreads::Rows);
     let cases = [
         (GridStrategy::Sort, CellOrder::Linear, t(one, 64, true)),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { cull: false, ..t(rows, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { list: 16, ..t(one, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Morton, Tuning { list: 3, ..t(rows, 64, true) }),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { batch: 4, prefetch: true, ..t(one, 64, true) }),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { batch: 4, rsqrt: true, ..t(rows, 64, true) }),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { rsqrt: true, ..t(one, 64, true) }),
@@ -276,6 +288,7 @@ fn whole_steps_agree_for_every_strategy_and_order() {
         (GridStrategy::Sort, CellOrder::Linear, Tuning { scan_run: Some(16), ..t(one, 64, true) }),
         (GridStrategy::Atomic, CellOrder::Linear, t(one, 64, true)),
         (GridStrategy::Atomic, CellOrder::Morton, t(one, 256, true)),
+        (GridStrategy::Atomic, CellOrder::Linear, Tuning { cull: false, ..t(one, 64, true) }),
     ];
     for (strategy, order, tuning) in cases {
         let grid = GridConfig::new(&p, N, strategy, order, 8);

@@ -13,6 +13,9 @@ use crate::stages::Tuning;
 /// pipeline constant of `shaders/collide.wgsl`).
 pub const WG_COLLIDE: u32 = 64;
 
+/// Capacity of the collide's contact list (`listed` in `shaders/collide.wgsl`).
+pub const LIST_MAX: u32 = 16;
+
 /// How many threads share one particle's neighbourhood in the sorted collide.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -115,6 +118,7 @@ impl Collide {
             ],
         );
         let wg = ("WG_COLLIDE", tuning.wg_collide as f64);
+        let cull = ("CULL", tuning.cull as u32 as f64);
         let sorted = CollideThreads::ALL.map(|t| {
             let entry = match t {
                 CollideThreads::One => "collide_sorted",
@@ -127,12 +131,14 @@ impl Collide {
                 ("BATCH", tuning.batch as f64),
                 ("PREFETCH", tuning.prefetch as u32 as f64),
                 ("RSQRT", tuning.rsqrt as u32 as f64),
+                ("LIST", tuning.list as f64),
+                cull,
             ];
             buffer::pipeline_with(device, &m, entry, &sorted_bgl, &constants)
         });
         Self {
             sorted,
-            slots: buffer::pipeline_with(device, &m, "collide_slots", &slots_bgl, &[wg]),
+            slots: buffer::pipeline_with(device, &m, "collide_slots", &slots_bgl, &[wg, cull]),
             sorted_bgl,
             slots_bgl,
             wg: tuning.wg_collide,

@@ -47,7 +47,7 @@ impl State {
 /// Kernel choices of the GPU step. The defaults are the measured fastest (BENCHMARKS.md);
 /// benchmarks override them with `PARTICLE_SIM_WG_COLLIDE=<threads>`, `PARTICLE_SIM_NEXT_HASH=0`,
 /// `PARTICLE_SIM_COLLIDE=one|slabs|rows`, `PARTICLE_SIM_BATCH=1|4`, `PARTICLE_SIM_PREFETCH=0|1`,
-/// `PARTICLE_SIM_RSQRT=0|1` and `PARTICLE_SIM_SCAN_RUN=4|8|16`
+/// `PARTICLE_SIM_RSQRT=0|1`, `PARTICLE_SIM_LIST=0..16`, `PARTICLE_SIM_CULL=0|1` and `PARTICLE_SIM_SCAN_RUN=4|8|16`
 /// ([`Tuning::from_env`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Tuning {
@@ -66,6 +66,12 @@ pub struct Tuning {
     pub prefetch: bool,
     /// The sorted collide's contacts take distance and normal from one `inverseSqrt`.
     pub rsqrt: bool,
+    /// The sorted collide lists up to this many of a thread's contacts first and computes their
+    /// forces after (0: no list; at most [`collide::LIST_MAX`]).
+    pub list: u32,
+    /// The collides skip the neighbour cells (and the end cells of a row) that no contact can
+    /// reach (the `CULL` pipeline constant; same result, fewer candidates).
+    pub cull: bool,
     /// Cells per thread of the scan over the cells (4, 8 or 16); `None`: by adapter (see
     /// `GpuEngine::with_tuning`), else [`scan::SCAN_RUN`].
     pub scan_run: Option<u32>,
@@ -73,7 +79,17 @@ pub struct Tuning {
 
 impl Default for Tuning {
     fn default() -> Self {
-        Self { wg_collide: collide::WG_COLLIDE, next_hash: true, threads: None, batch: 1, prefetch: false, rsqrt: false, scan_run: None }
+        Self {
+            wg_collide: collide::WG_COLLIDE,
+            next_hash: true,
+            threads: None,
+            batch: 1,
+            prefetch: false,
+            rsqrt: false,
+            list: 0,
+            cull: true,
+            scan_run: None,
+        }
     }
 }
 
@@ -101,6 +117,8 @@ impl Tuning {
             batch: knob(var, "PARTICLE_SIM_BATCH", "1 or 4", |s| s.parse().ok().filter(|b| [1, 4].contains(b))).unwrap_or(d.batch),
             prefetch: knob(var, "PARTICLE_SIM_PREFETCH", "0 or 1", flag).unwrap_or(d.prefetch),
             rsqrt: knob(var, "PARTICLE_SIM_RSQRT", "0 or 1", flag).unwrap_or(d.rsqrt),
+            list: knob(var, "PARTICLE_SIM_LIST", "0..=16", |s| s.parse().ok().filter(|l| *l <= collide::LIST_MAX)).unwrap_or(d.list),
+            cull: knob(var, "PARTICLE_SIM_CULL", "0 or 1", flag).unwrap_or(d.cull),
             scan_run: knob(var, "PARTICLE_SIM_SCAN_RUN", "4, 8 or 16", |s| s.parse().ok().filter(|r| [4, 8, 16].contains(r))),
         }
     }
@@ -269,6 +287,8 @@ mod tests {
             ("PARTICLE_SIM_BATCH", "4"),
             ("PARTICLE_SIM_PREFETCH", "1"),
             ("PARTICLE_SIM_RSQRT", "1"),
+            ("PARTICLE_SIM_LIST", "16"),
+            ("PARTICLE_SIM_CULL", "0"),
             ("PARTICLE_SIM_SCAN_RUN", "16"),
         ]);
         let want = Tuning {
@@ -278,6 +298,8 @@ mod tests {
             batch: 4,
             prefetch: true,
             rsqrt: true,
+            list: 16,
+            cull: false,
             scan_run: Some(16),
         };
         assert_eq!(set, want);
@@ -289,6 +311,8 @@ mod tests {
             ("PARTICLE_SIM_BATCH", "3"),
             ("PARTICLE_SIM_PREFETCH", ""),
             ("PARTICLE_SIM_RSQRT", "2"),
+            ("PARTICLE_SIM_LIST", "17"),
+            ("PARTICLE_SIM_CULL", "on"),
             ("PARTICLE_SIM_SCAN_RUN", "NaN"),
         ]);
         assert_eq!(bad, Tuning::default());
