@@ -1,7 +1,8 @@
 // Stage reorder: the counting sort's scatter. Each particle moves to cell_start[hash] + rank,
-// carrying position, velocity and id: the state ends in cell order. It also zeroes its cell's
-// counter for the next step (every non-empty cell has a particle to do it; the scan has read the
-// counts already, and collide uses cell_start[h + 1] as the end), so no pass clears all cells;
+// carrying position, velocity and id: the state ends in cell order. The cell's first particle
+// (rank 0) also zeroes the cell's counter for the next step (every non-empty cell has one; the
+// scan has read the counts already, and collide uses cell_start[h + 1] as the end), so no pass
+// clears all cells, and one plain store per cell replaces an atomic store per particle;
 // the first threads zero the block totals (the dispatch covers max(particles, blocks) threads).
 // Rust: src/stages/reorder.rs. CPU twin: src/cpu/reorder.rs.
 
@@ -14,7 +15,7 @@
 @group(0) @binding(7) var<storage, read_write> pos_out: array<vec4<f32>>;
 @group(0) @binding(8) var<storage, read_write> vel_out: array<vec4<f32>>;
 @group(0) @binding(9) var<storage, read_write> ids_out: array<u32>;
-@group(0) @binding(10) var<storage, read_write> counts: array<atomic<u32>>;
+@group(0) @binding(10) var<storage, read_write> counts: array<u32>;
 @group(0) @binding(11) var<storage, read_write> block_totals: array<u32>;
 
 @compute @workgroup_size(WG)
@@ -28,9 +29,12 @@ fn reorder(@builtin(global_invocation_id) gid: vec3<u32>,
         return;
     }
     let h = hashes[i];
-    let dst = cell_start[h] + ranks[i];
+    let rank = ranks[i];
+    let dst = cell_start[h] + rank;
     pos_out[dst] = pos_in[i];
     vel_out[dst] = vel_in[i];
     ids_out[dst] = ids_in[i];
-    atomicStore(&counts[h], 0u);
+    if (rank == 0u) {
+        counts[h] = 0u;
+    }
 }
