@@ -14,12 +14,15 @@ fi
 export WGPU_ADAPTER_NAME=nvidia XDG_RUNTIME_DIR=/tmp RUST_LOG=info
 nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.max.sm --format=csv | tee "$OUT/gpu.txt"
 uname -r >> "$OUT/gpu.txt"
-# Correctness on the real driver first: every stage and kernel variant against the CPU twin, the
-# physics, the renderer.
+# Correctness on the real driver: every stage and kernel variant against the CPU twin, the
+# physics, the renderer. First, except in the cull mode (a short device budget: its sweeps first).
+tests() {
 for t in devbin/gpu_vs_cpu devbin/physics devbin/render; do
   [ -x "$t" ] && { echo "== $t"; timeout 90 "$t" --test-threads=1 2>&1 | grep -E "^test |test result|panicked|assert"; }
 done > "$OUT/tests.log" 2>&1
 grep "test result" "$OUT/tests.log"
+}
+[ "$what" = cull ] || tests
 if [ "${2:-}" = image ]; then
 # The node's image topic vs its stepping (issue 5): steps/s with image_rate 0 and 30 Hz at
 # 65,536 particles, 1280x720, free-running (realtime factor far above what the GPU does), next to
@@ -84,26 +87,31 @@ if [ "$what" = batch ]; then
   sweep scan_16 120 PARTICLE_SIM_SCAN_RUN=16 -- "${one[@]}" --sweep-max 16777216
 fi
 if [ "$what" = cull ]; then
-  # Fifth round: the unreachable cells skipped (default) against every cell visited, twice each
-  # (alternating); contacts listed first (16); the fourth round's knobs on top of the cull; each
-  # collide variant forced; every grid with the defaults.
-  sweep new 120 -- "${one[@]}" --sweep-max 16777216
-  sweep nocull 120 PARTICLE_SIM_CULL=0 -- "${one[@]}" --sweep-max 16777216
-  sweep list16 120 PARTICLE_SIM_LIST=16 -- "${one[@]}" --sweep-max 16777216
-  sweep list16_nocull 120 PARTICLE_SIM_LIST=16 PARTICLE_SIM_CULL=0 -- "${one[@]}" --sweep-max 16777216
-  sweep rsqrt 120 PARTICLE_SIM_RSQRT=1 -- "${one[@]}" --sweep-max 16777216
-  sweep list16_rsqrt 120 PARTICLE_SIM_LIST=16 PARTICLE_SIM_RSQRT=1 -- "${one[@]}" --sweep-max 16777216
-  sweep batch4 120 PARTICLE_SIM_BATCH=4 -- "${one[@]}" --sweep-max 16777216
-  sweep prefetch 120 PARTICLE_SIM_PREFETCH=1 -- "${one[@]}" --sweep-max 16777216
-  sweep scan_16 120 PARTICLE_SIM_SCAN_RUN=16 -- "${one[@]}" --sweep-max 16777216
+  # Fifth round, most wanted first (a call cut short keeps what it swept): the unreachable cells
+  # skipped (default) against every cell visited; contacts listed first (16); the previous
+  # version; each again (alternating); the knobs on top; each collide variant forced; the tests on
+  # this driver; every grid with the defaults.
+  s=("${one[@]}" --sweep-max 16777216)
+  sweep new 120 -- "${s[@]}"
+  sweep nocull 120 PARTICLE_SIM_CULL=0 -- "${s[@]}"
+  sweep list16 120 PARTICLE_SIM_LIST=16 -- "${s[@]}"
+  B=devbin/particle_sim_prev sweep prev 90 -- "${s[@]}"
+  sweep list16_rsqrt 120 PARTICLE_SIM_LIST=16 PARTICLE_SIM_RSQRT=1 -- "${s[@]}"
+  sweep new_2 120 -- "${s[@]}"
+  sweep nocull_2 120 PARTICLE_SIM_CULL=0 -- "${s[@]}"
+  sweep list16_2 120 PARTICLE_SIM_LIST=16 -- "${s[@]}"
   for c in one slabs rows; do
     sweep "collide_$c" 60 PARTICLE_SIM_COLLIDE=$c -- "${one[@]}" --sweep-max 1048576
     sweep "collide_${c}_list16" 60 PARTICLE_SIM_COLLIDE=$c PARTICLE_SIM_LIST=16 -- "${one[@]}" --sweep-max 1048576
   done
-  sweep new_2 120 -- "${one[@]}" --sweep-max 16777216
-  sweep nocull_2 120 PARTICLE_SIM_CULL=0 -- "${one[@]}" --sweep-max 16777216
-  sweep list16_2 120 PARTICLE_SIM_LIST=16 -- "${one[@]}" --sweep-max 16777216
+  sweep rsqrt 120 PARTICLE_SIM_RSQRT=1 -- "${s[@]}"
+  sweep batch4 120 PARTICLE_SIM_BATCH=4 -- "${s[@]}"
+  sweep prefetch 120 PARTICLE_SIM_PREFETCH=1 -- "${s[@]}"
+  sweep scan_16 120 PARTICLE_SIM_SCAN_RUN=16 -- "${s[@]}"
+  tests
   sweep full 170 -- --sweep-max 16777216
+  python3 bench/summary.py "$OUT/sweeps.json" > "$OUT/summary.txt"
+  exit 0
 fi
 if [ "$what" = variants ] || [ "$what" = all ]; then
   for w in 128 256; do sweep "wg_$w" 90 PARTICLE_SIM_WG_COLLIDE=$w PARTICLE_SIM_COLLIDE=one -- "${one[@]}" --sweep-min 262144; done
