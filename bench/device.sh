@@ -89,13 +89,14 @@ fi
 if [ "$what" = cull ]; then
   # Fifth round, most wanted first (a call cut short keeps what it swept): the unreachable cells
   # skipped (default) against every cell visited; contacts listed first (16); the previous
-  # version; each again (alternating); the knobs on top; each collide variant forced; the tests on
+  # version; the scan without subgroups; each again (alternating); the knobs on top; each collide variant forced; the tests on
   # this driver; every grid with the defaults.
   s=("${one[@]}" --sweep-max 16777216)
   sweep new 120 -- "${s[@]}"
   sweep nocull 120 PARTICLE_SIM_CULL=0 -- "${s[@]}"
   sweep list16 120 PARTICLE_SIM_LIST=16 -- "${s[@]}"
   B=devbin/particle_sim_prev sweep prev 90 -- "${s[@]}"
+  sweep nosubgroups 120 PARTICLE_SIM_SUBGROUPS=0 -- "${s[@]}"
   sweep list16_rsqrt 120 PARTICLE_SIM_LIST=16 PARTICLE_SIM_RSQRT=1 -- "${s[@]}"
   sweep new_2 120 -- "${s[@]}"
   sweep nocull_2 120 PARTICLE_SIM_CULL=0 -- "${s[@]}"

@@ -5,6 +5,7 @@
 // it sums itself when there are at most FEW_BLOCKS blocks (the whole scan is one dispatch), or
 // reads from an exclusive scan of the totals (scan_blocks + add_offsets, multi-level) when there
 // are more.
+// The workgroup-wide step (group_scan) comes from scan_subgroup.wgsl or scan_portable.wgsl.
 // Rust: src/stages/scan.rs. CPU twin: src/cpu/scan.rs.
 
 // Cells per thread, a pipeline constant: 4 (one SCAN_BLOCK per workgroup) in scan_blocks; 4, 8 or
@@ -22,14 +23,17 @@ const FEW_BLOCKS: u32 = 4096u;
 // scan_cells: the per-block totals (few blocks) or their exclusive scan (many).
 @group(0) @binding(4) var<storage, read> block_offsets: array<u32>;
 
-// (sum of the totals before the block, thread's run) per thread, scanned.
-var<workgroup> partial: array<vec2<u32>, WG>;
+// A workgroup's inclusive scan at one invocation, and the workgroup's total.
+struct GroupScan {
+    incl: vec2<u32>,
+    total: vec2<u32>,
+}
 
 // Run `group` (WG * SCAN_RUN elements) of `scan_in` into `scan_out`, plus `offset_part` (each
 // thread's share of the run's offset, summed over the workgroup). Returns the run's total.
-fn scan_block(lid: u32, group: u32, offset_part: u32) -> u32 {
+fn scan_block(inv: Invocation, group: u32, offset_part: u32) -> u32 {
     let n = arrayLength(&scan_in);
-    let base = group * WG * SCAN_RUN + lid * SCAN_RUN;
+    let base = group * WG * SCAN_RUN + scan_rank(inv) * SCAN_RUN;
     // The thread's run: kept in registers when it is 4 long; a longer run is read again below
     // (a private array indexed in a loop may live in slow local memory).
     var v: array<u32, 4>;
@@ -41,16 +45,9 @@ fn scan_block(lid: u32, group: u32, offset_part: u32) -> u32 {
         }
         run += x;
     }
-    partial[lid] = vec2<u32>(offset_part, run);
-    workgroupBarrier();
-    // Hillis-Steele inclusive scan of the per-thread values.
-    for (var off = 1u; off < WG; off <<= 1u) {
-        let t = select(vec2<u32>(0u), partial[lid - min(off, lid)], lid >= off);
-        workgroupBarrier();
-        partial[lid] += t;
-        workgroupBarrier();
-    }
-    var excl = partial[WG - 1u].x + partial[lid].y - run;
+    // (sum of the totals before the block, thread's run), scanned over the workgroup.
+    let s = group_scan(inv, vec2<u32>(offset_part, run));
+    var excl = s.total.x + s.incl.y - run;
     for (var k = 0u; k < SCAN_RUN; k++) {
         if (base + k < n) {
             scan_out[base + k] = excl;
@@ -61,15 +58,14 @@ fn scan_block(lid: u32, group: u32, offset_part: u32) -> u32 {
             }
         }
     }
-    return partial[WG - 1u].y;
+    return s.total.y;
 }
 
 // The cell starts, absolute, in one pass over the counts.
 @compute @workgroup_size(WG)
-fn scan_cells(@builtin(local_invocation_index) lid: u32,
-              @builtin(workgroup_id) wid: vec3<u32>,
-              @builtin(num_workgroups) nwg: vec3<u32>) {
-    let group = wid.x + wid.y * nwg.x;
+fn scan_cells(inv: Invocation) {
+    let lid = inv.lid;
+    let group = inv.wid.x + inv.wid.y * inv.nwg.x;
     // The first block of the workgroup's run.
     let block = group * WG * SCAN_RUN / SCAN_BLOCK;
     let blocks = arrayLength(&block_offsets);
@@ -82,17 +78,15 @@ fn scan_cells(@builtin(local_invocation_index) lid: u32,
     } else if (lid == 0u && block < blocks) {
         part = block_offsets[block];
     }
-    scan_block(lid, group, part);
+    scan_block(inv, group, part);
 }
 
 // One level of the totals' scan: block-local scan, and each block's total into block_sums.
 @compute @workgroup_size(WG)
-fn scan_blocks(@builtin(local_invocation_index) lid: u32,
-               @builtin(workgroup_id) wid: vec3<u32>,
-               @builtin(num_workgroups) nwg: vec3<u32>) {
-    let block = wid.x + wid.y * nwg.x;
-    let total = scan_block(lid, block, 0u);
-    if (lid == 0u && block < arrayLength(&block_sums)) {
+fn scan_blocks(inv: Invocation) {
+    let block = inv.wid.x + inv.wid.y * inv.nwg.x;
+    let total = scan_block(inv, block, 0u);
+    if (inv.lid == 0u && block < arrayLength(&block_sums)) {
         block_sums[block] = total;
     }
 }

@@ -47,7 +47,7 @@ impl State {
 /// Kernel choices of the GPU step. The defaults are the measured fastest (BENCHMARKS.md);
 /// benchmarks override them with `PARTICLE_SIM_WG_COLLIDE=<threads>`, `PARTICLE_SIM_NEXT_HASH=0`,
 /// `PARTICLE_SIM_COLLIDE=one|slabs|rows`, `PARTICLE_SIM_BATCH=1|4`, `PARTICLE_SIM_PREFETCH=0|1`,
-/// `PARTICLE_SIM_RSQRT=0|1`, `PARTICLE_SIM_LIST=0..16`, `PARTICLE_SIM_CULL=0|1` and `PARTICLE_SIM_SCAN_RUN=4|8|16`
+/// `PARTICLE_SIM_RSQRT=0|1`, `PARTICLE_SIM_LIST=0..16`, `PARTICLE_SIM_CULL=0|1`, `PARTICLE_SIM_SCAN_RUN=4|8|16` and `PARTICLE_SIM_SUBGROUPS=0|1`
 /// ([`Tuning::from_env`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Tuning {
@@ -75,6 +75,9 @@ pub struct Tuning {
     /// Cells per thread of the scan over the cells (4, 8 or 16); `None`: by adapter (see
     /// `GpuEngine::with_tuning`), else [`scan::SCAN_RUN`].
     pub scan_run: Option<u32>,
+    /// The scan's workgroup step uses subgroup operations (`GpuEngine::with_tuning` turns this
+    /// off where the device has none).
+    pub subgroups: bool,
 }
 
 impl Default for Tuning {
@@ -89,6 +92,7 @@ impl Default for Tuning {
             list: 0,
             cull: true,
             scan_run: None,
+            subgroups: true,
         }
     }
 }
@@ -120,6 +124,7 @@ impl Tuning {
             list: knob(var, "PARTICLE_SIM_LIST", "0..=16", |s| s.parse().ok().filter(|l| *l <= collide::LIST_MAX)).unwrap_or(d.list),
             cull: knob(var, "PARTICLE_SIM_CULL", "0 or 1", flag).unwrap_or(d.cull),
             scan_run: knob(var, "PARTICLE_SIM_SCAN_RUN", "4, 8 or 16", |s| s.parse().ok().filter(|r| [4, 8, 16].contains(r))),
+            subgroups: knob(var, "PARTICLE_SIM_SUBGROUPS", "0 or 1", flag).unwrap_or(d.subgroups),
         }
     }
 }
@@ -169,7 +174,7 @@ impl StepPipeline {
     pub fn new(device: &wgpu::Device, tuning: Tuning) -> Self {
         Self {
             hash: hash::Hash::new(device),
-            scan: scan::Scan::new(device, tuning.scan_run.unwrap_or(scan::SCAN_RUN)),
+            scan: scan::Scan::new(device, tuning.scan_run.unwrap_or(scan::SCAN_RUN), tuning.subgroups),
             reorder: reorder::Reorder::new(device),
             collide: collide::Collide::new(device, &tuning),
             tuning,
@@ -290,6 +295,7 @@ mod tests {
             ("PARTICLE_SIM_LIST", "16"),
             ("PARTICLE_SIM_CULL", "0"),
             ("PARTICLE_SIM_SCAN_RUN", "16"),
+            ("PARTICLE_SIM_SUBGROUPS", "0"),
         ]);
         let want = Tuning {
             wg_collide: 128,
@@ -301,6 +307,7 @@ mod tests {
             list: 16,
             cull: false,
             scan_run: Some(16),
+            subgroups: false,
         };
         assert_eq!(set, want);
         // Out of range, the wrong kind, empty: each ignored, the default kept.
@@ -314,6 +321,7 @@ mod tests {
             ("PARTICLE_SIM_LIST", "17"),
             ("PARTICLE_SIM_CULL", "on"),
             ("PARTICLE_SIM_SCAN_RUN", "NaN"),
+            ("PARTICLE_SIM_SUBGROUPS", "yes"),
         ]);
         assert_eq!(bad, Tuning::default());
         assert_eq!(tuning(&[("PARTICLE_SIM_WG_COLLIDE", "257"), ("PARTICLE_SIM_SCAN_RUN", "5")]), Tuning::default());

@@ -47,9 +47,11 @@ pub struct ScanBindings {
 
 impl Scan {
     /// Compiles the stage; `scan_cells` with `run` cells per thread (4, 8 or 16:
-    /// [`crate::stages::Tuning::scan_run`]).
-    pub fn new(device: &wgpu::Device, run: u32) -> Self {
-        let m = shaders::module(device, "scan");
+    /// [`crate::stages::Tuning::scan_run`]), the workgroup-wide step with subgroup operations
+    /// when `subgroups` (the device must have them: `GpuContext::subgroups`).
+    pub fn new(device: &wgpu::Device, run: u32, subgroups: bool) -> Self {
+        let helper = if subgroups { "scan_subgroup" } else { "scan_portable" };
+        let m = shaders::module_with(device, "scan", Some(helper));
         let cells_bgl = buffer::layout(device, "scan_cells", &[(1, Bind::Read), (2, Bind::ReadWrite), (4, Bind::Read)]);
         let blocks_bgl = buffer::layout(device, "scan_blocks", &[(1, Bind::Read), (2, Bind::ReadWrite), (3, Bind::ReadWrite)]);
         let add_bgl = buffer::layout(device, "add_offsets", &[(4, Bind::Read), (5, Bind::ReadWrite)]);
