@@ -87,19 +87,20 @@ if [ "$what" = batch ]; then
   sweep scan_16 120 PARTICLE_SIM_SCAN_RUN=16 -- "${one[@]}" --sweep-max 16777216
 fi
 if [ "$what" = cull ]; then
-  # Fifth round, most wanted first (a call cut short keeps what it swept): the unreachable cells
-  # skipped (default) against every cell visited; contacts listed first (16); the previous
-  # version; the scan without subgroups; each again (alternating); the knobs on top; each collide variant forced; the tests on
-  # this driver; every grid with the defaults.
+  # Fifth round, most wanted first (a call cut short keeps what it swept): the defaults (the
+  # knobs off); the unreachable cells skipped; contacts listed first (16); both; the scan with
+  # subgroups; the previous version; each again (alternating); the fourth round's knobs; each
+  # collide variant forced with and without the list; the tests on this driver; every grid.
   s=("${one[@]}" --sweep-max 16777216)
   sweep new 120 -- "${s[@]}"
-  sweep nocull 120 PARTICLE_SIM_CULL=0 -- "${s[@]}"
+  sweep cull 120 PARTICLE_SIM_CULL=1 -- "${s[@]}"
   sweep list16 120 PARTICLE_SIM_LIST=16 -- "${s[@]}"
+  sweep list16_cull 120 PARTICLE_SIM_LIST=16 PARTICLE_SIM_CULL=1 -- "${s[@]}"
+  sweep subgroups 120 PARTICLE_SIM_SUBGROUPS=1 -- "${s[@]}"
   B=devbin/particle_sim_prev sweep prev 90 -- "${s[@]}"
-  sweep nosubgroups 120 PARTICLE_SIM_SUBGROUPS=0 -- "${s[@]}"
   sweep list16_rsqrt 120 PARTICLE_SIM_LIST=16 PARTICLE_SIM_RSQRT=1 -- "${s[@]}"
   sweep new_2 120 -- "${s[@]}"
-  sweep nocull_2 120 PARTICLE_SIM_CULL=0 -- "${s[@]}"
+  sweep cull_2 120 PARTICLE_SIM_CULL=1 -- "${s[@]}"
   sweep list16_2 120 PARTICLE_SIM_LIST=16 -- "${s[@]}"
   for c in one slabs rows; do
     sweep "collide_$c" 60 PARTICLE_SIM_COLLIDE=$c -- "${one[@]}" --sweep-max 1048576

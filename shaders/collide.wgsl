@@ -34,7 +34,7 @@ override PREFETCH: bool = false;
 // Whether the neighbour cells a contact cannot reach are skipped: with cells one diameter wide,
 // the contact sphere around a particle misses on average 6.4 of its 27 cells (the far parts of the
 // 12 edge and 8 corner cells), whose particles cost a load and a test each and add exactly zero.
-override CULL: bool = true;
+override CULL: bool = false;
 
 // A particle's cell and where it lies in it (0..1 per axis, in cells), and how far its contacts
 // reach (squared, in cells, with a margin for the rounding of positions into cells).

@@ -146,8 +146,8 @@ fn sort_stages(order: CellOrder) {
         (t, b.pos[0].read(ctx).unwrap(), b.vel[0].read(ctx).unwrap())
     };
     // Candidates four at a time, row bounds loaded first, contacts listed first (16, and 2 to add
-    // up full lists early), every cell visited (no cull), and mixes: same sums in the same order (the culled candidates add exactly
-    // zero).
+    // up full lists early), the unreachable cells skipped (cull), and mixes: same sums in the
+    // same order as the plain collide (the culled candidates add exactly zero).
     let tuned = |batch, prefetch, list, cull| Collide::new(&ctx.device, &Tuning { batch, prefetch, list, cull, ..Tuning::default() });
     let variants = [
         tuned(4, false, 0, true),
@@ -280,14 +280,15 @@ fn whole_steps_agree_for_every_strategy_and_order() {
     let (p, state) = scene();
     // Every strategy and order, and every kernel choice the bench measures: each collide
     // variant (one, three, nine threads per particle), candidates four at a time, row bounds
-    // loaded first, the inverseSqrt contact, contacts listed first, no cull, wide workgroups, the hash stage unfused, the wide scan, the scan without subgroups.
+    // loaded first, the inverseSqrt contact, contacts listed first, the cull, wide workgroups, the
+    // hash stage unfused, the wide scan, the scan with subgroups.
     let t = |threads, wg_collide, next_hash| Tuning { wg_collide, next_hash, threads: Some(threads), ..Tuning::default() };
     let (one, slabs, rows) = (CollideThreads::One, CollideThreads::Slabs, CollideThreads::Rows);
     let cases = [
         (GridStrategy::Sort, CellOrder::Linear, t(one, 64, true)),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { cull: false, ..t(rows, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { list: 16, ..t(one, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Morton, Tuning { list: 3, ..t(rows, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { cull: true, ..t(rows, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { list: 16, cull: true, ..t(one, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Morton, Tuning { list: 3, cull: true, ..t(rows, 64, true) }),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { batch: 4, prefetch: true, ..t(one, 64, true) }),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { batch: 4, rsqrt: true, ..t(rows, 64, true) }),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { rsqrt: true, ..t(one, 64, true) }),
@@ -295,10 +296,10 @@ fn whole_steps_agree_for_every_strategy_and_order() {
         (GridStrategy::Sort, CellOrder::Morton, Tuning { batch: 4, prefetch: true, ..t(slabs, 64, true) }),
         (GridStrategy::Sort, CellOrder::Linear, t(one, 256, false)),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { scan_run: Some(16), ..t(one, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { subgroups: false, ..t(slabs, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { subgroups: true, ..t(slabs, 64, true) }),
         (GridStrategy::Atomic, CellOrder::Linear, t(one, 64, true)),
         (GridStrategy::Atomic, CellOrder::Morton, t(one, 256, true)),
-        (GridStrategy::Atomic, CellOrder::Linear, Tuning { cull: false, ..t(one, 64, true) }),
+        (GridStrategy::Atomic, CellOrder::Linear, Tuning { cull: true, ..t(one, 64, true) }),
     ];
     for (strategy, order, tuning) in cases {
         let grid = GridConfig::new(&p, N, strategy, order, 8);

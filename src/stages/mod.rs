@@ -59,8 +59,9 @@ pub struct Tuning {
     /// ([`collide::CollideThreads::default_for`]).
     pub threads: Option<collide::CollideThreads>,
     /// Candidates per iteration of the sorted collide's contact loop (1 or 4). This knob,
-    /// `prefetch` and `rsqrt` are off: not yet measured on a GPU (BENCHMARKS.md, fourth round;
-    /// `bench/device.sh batch`), slower or no faster on lavapipe.
+    /// `prefetch`, `rsqrt`, `list`, `cull` and `subgroups` are off: not yet measured on a GPU
+    /// (BENCHMARKS.md, fourth and fifth rounds; `bench/device.sh cull` measures them all),
+    /// slower or no faster on lavapipe.
     pub batch: u32,
     /// The sorted collide loads the bounds of all of a thread's rows before the first contact.
     pub prefetch: bool,
@@ -70,13 +71,14 @@ pub struct Tuning {
     /// forces after (0: no list; at most [`collide::LIST_MAX`]).
     pub list: u32,
     /// The collides skip the neighbour cells (and the end cells of a row) that no contact can
-    /// reach (the `CULL` pipeline constant; same result, fewer candidates).
+    /// reach (the `CULL` pipeline constant; same result, ~23% fewer candidates; 4–6% slower on
+    /// lavapipe).
     pub cull: bool,
     /// Cells per thread of the scan over the cells (4, 8 or 16); `None`: by adapter (see
     /// `GpuEngine::with_tuning`), else [`scan::SCAN_RUN`].
     pub scan_run: Option<u32>,
-    /// The scan's workgroup step uses subgroup operations (`GpuEngine::with_tuning` turns this
-    /// off where the device has none).
+    /// The scan's workgroup step uses subgroup operations where the device has them
+    /// (`GpuEngine::with_tuning` turns this off where it has none).
     pub subgroups: bool,
 }
 
@@ -90,9 +92,9 @@ impl Default for Tuning {
             prefetch: false,
             rsqrt: false,
             list: 0,
-            cull: true,
+            cull: false,
             scan_run: None,
-            subgroups: true,
+            subgroups: false,
         }
     }
 }
@@ -293,9 +295,9 @@ mod tests {
             ("PARTICLE_SIM_PREFETCH", "1"),
             ("PARTICLE_SIM_RSQRT", "1"),
             ("PARTICLE_SIM_LIST", "16"),
-            ("PARTICLE_SIM_CULL", "0"),
+            ("PARTICLE_SIM_CULL", "1"),
             ("PARTICLE_SIM_SCAN_RUN", "16"),
-            ("PARTICLE_SIM_SUBGROUPS", "0"),
+            ("PARTICLE_SIM_SUBGROUPS", "1"),
         ]);
         let want = Tuning {
             wg_collide: 128,
@@ -305,9 +307,9 @@ mod tests {
             prefetch: true,
             rsqrt: true,
             list: 16,
-            cull: false,
+            cull: true,
             scan_run: Some(16),
-            subgroups: false,
+            subgroups: true,
         };
         assert_eq!(set, want);
         // Out of range, the wrong kind, empty: each ignored, the default kept.
