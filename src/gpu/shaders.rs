@@ -14,27 +14,29 @@ pub const STAGES: &[(&str, &str)] = &[
     ("collide", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/collide.wgsl"))),
 ];
 
-/// Helper files that a stage's wrapper puts before the stage file (one of each pair): the scan's
-/// workgroup-wide step without and with subgroup operations.
-pub const HELPERS: &[(&str, &str)] = &[
-    ("scan_portable", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/scan_portable.wgsl"))),
-    ("scan_subgroup", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/scan_subgroup.wgsl"))),
+/// Helper files that a stage's wrapper puts before the stage file, as (helper, stage, source): the
+/// scan's workgroup-wide step without and with subgroup operations (the wrapper picks one).
+pub const HELPERS: &[(&str, &str, &str)] = &[
+    ("scan_portable", "scan", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/scan_portable.wgsl"))),
+    ("scan_subgroup", "scan", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/scan_subgroup.wgsl"))),
 ];
 
 /// The render shader (its Rust side is `src/render.rs`).
 pub const RENDER: (&str, &str) = ("render", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/render.wgsl")));
 
 fn file(stem: &str) -> &'static str {
+    let helpers = HELPERS.iter().map(|(h, _, b)| (*h, *b));
     STAGES
         .iter()
-        .chain(HELPERS)
-        .chain(std::iter::once(&RENDER))
+        .copied()
+        .chain(helpers)
+        .chain(std::iter::once(RENDER))
         .find(|(s, _)| *s == stem)
-        .map(|(_, b)| *b)
+        .map(|(_, b)| b)
         .unwrap_or_else(|| panic!("no shader file '{stem}'"))
 }
 
-/// Full source of a stage: common prelude + stage file.
+/// Full source of a stage without helpers: common prelude + stage file.
 pub fn source(stem: &str) -> String {
     source_with(stem, None)
 }
