@@ -2,7 +2,9 @@
 Rust side of `shaders/scan.wgsl`: the exclusive scan of the cell counts into absolute cell starts.
 The hash stage has counted the particles per block of cells (`SimBuffers::block_totals`); with at
 most [`FEW_BLOCKS`] blocks the scan is the one `scan_cells` dispatch, with more the totals are
-scanned first (multi-level `scan_blocks` up, `add_offsets` down).
+scanned first (multi-level `scan_blocks` up, `add_offsets` down). The workgroup-wide step of
+both scan passes comes from `shaders/scan_subgroup.wgsl` (subgroup operations) or
+`shaders/scan_portable.wgsl`, put before `scan.wgsl` ([`Scan::new`]).
 */
 
 use crate::gpu::buffer::{self, Bind, GpuVec};
