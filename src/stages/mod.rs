@@ -47,8 +47,8 @@ impl State {
 /// Kernel choices of the GPU step. The defaults are the measured fastest (BENCHMARKS.md);
 /// benchmarks override them with `PARTICLE_SIM_WG_COLLIDE=<threads>`, `PARTICLE_SIM_NEXT_HASH=0`,
 /// `PARTICLE_SIM_COLLIDE=one|slabs|rows`, `PARTICLE_SIM_BATCH=1|4`, `PARTICLE_SIM_PREFETCH=0|1`,
-/// `PARTICLE_SIM_RSQRT=0|1`, `PARTICLE_SIM_LIST=0..16`, `PARTICLE_SIM_CULL=0|1`, `PARTICLE_SIM_SCAN_RUN=4|8|16` and `PARTICLE_SIM_SUBGROUPS=0|1`
-/// ([`Tuning::from_env`]).
+/// `PARTICLE_SIM_RSQRT=0|1`, `PARTICLE_SIM_LIST=0..16`, `PARTICLE_SIM_CULL=0|1`,
+/// `PARTICLE_SIM_SCAN_RUN=4|8|16` and `PARTICLE_SIM_SUBGROUPS=0|1` ([`Tuning::from_env`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Tuning {
     /// Threads per workgroup of the one-thread-per-particle collides.
