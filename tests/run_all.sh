@@ -23,5 +23,6 @@ echo "== rclpy end to end (loopback-only network namespace)"
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp ROS_DISTRO=kilted ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST PYTHONUNBUFFERED=1
 export ROS_LOG_DIR=$PWD/target/ros-logs
 mkdir -p "$ROS_LOG_DIR"
-bash tests/e2e/netns.sh .venv/bin/python -m pytest -v -p no:cacheprovider tests/e2e
+# A hung test fails the run (the 16 take ~2 min) instead of holding CI to its limit.
+timeout -k 10 900 bash tests/e2e/netns.sh .venv/bin/python -m pytest -v -p no:cacheprovider tests/e2e
 echo "== all tests passed in $(( $(date +%s) - t0 )) s"
