@@ -144,8 +144,12 @@ fn row_is_range(c: vec3<i32>) -> bool {
     return params.cell_order == 0u && c.x >= 1 && c.x + 1 < i32(params.grid_size.x);
 }
 
-// That range: the particles of cells x-1 .. x+1 of row (y, z), without an end cell out of reach.
+// That range: the particles of cells x-1 .. x+1 of row (y, z), without an end cell out of reach
+// (empty when the whole row is).
 fn row_range(h: Home, y: i32, z: i32) -> vec2<u32> {
+    if (!reaches(h, vec3<i32>(0, y, z))) {
+        return vec2<u32>(0u);
+    }
     let first = cell_hash(h.c + vec3<i32>(-1, y, z));
     let lo = first + select(1u, 0u, reaches(h, vec3<i32>(-1, y, z)));
     let hi = first + select(2u, 3u, reaches(h, vec3<i32>(1, y, z)));
@@ -155,9 +159,6 @@ fn row_range(h: Home, y: i32, z: i32) -> vec2<u32> {
 // Adds the contacts with the cells x-1, x, x+1 of row (y, z) of the neighbourhood that are within
 // reach to *f.
 fn row_force(h: Home, y: i32, z: i32, p: vec3<f32>, v: vec3<f32>, f: ptr<function, vec3<f32>>) {
-    if (!reaches(h, vec3<i32>(0, y, z))) {
-        return;
-    }
     if (row_is_range(h.c)) {
         let b = row_range(h, y, z);
         range_force(b.x, b.y, p, v, f);
@@ -180,12 +181,7 @@ fn part_force(h: Home, part: u32, parts: u32, p: vec3<f32>, v: vec3<f32>) -> vec
         var bounds: array<vec2<u32>, 9>;
         for (var k = 0u; k < rows; k++) {
             let r = part * rows + k;
-            let y = i32(r % 3u) - 1;
-            let z = i32(r / 3u) - 1;
-            bounds[k] = vec2<u32>(0u);
-            if (reaches(h, vec3<i32>(0, y, z))) {
-                bounds[k] = row_range(h, y, z);
-            }
+            bounds[k] = row_range(h, i32(r % 3u) - 1, i32(r / 3u) - 1);
         }
         for (var k = 0u; k < rows; k++) {
             range_force(bounds[k].x, bounds[k].y, p, v, &f);

@@ -36,11 +36,6 @@ fn file(stem: &str) -> &'static str {
         .unwrap_or_else(|| panic!("no shader file '{stem}'"))
 }
 
-/// Full source of a stage without helpers: common prelude + stage file.
-pub fn source(stem: &str) -> String {
-    source_with(stem, None)
-}
-
 /// Full source of a stage with `helper` between the prelude and the stage file. (naga 30 takes
 /// subgroup operations without `enable subgroups;`, which it refuses, and checks them against
 /// the device's features.)
