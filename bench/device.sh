@@ -89,7 +89,7 @@ fi
 if [ "$what" = cull ]; then
   # Fifth round, most wanted first (a call cut short keeps what it swept): the defaults (the
   # knobs off); the unreachable cells skipped; contacts listed first (16); both; the scan with
-  # subgroups; the previous version; each again (alternating); the fourth round's knobs; each
+  # subgroups; those combined; the previous version; each again (alternating); the fourth round's knobs; each
   # collide variant forced with and without the list; the tests on this driver; every grid.
   s=("${one[@]}" --sweep-max 16777216)
   sweep new 120 -- "${s[@]}"
@@ -97,6 +97,8 @@ if [ "$what" = cull ]; then
   sweep list16 120 PARTICLE_SIM_LIST=16 -- "${s[@]}"
   sweep list16_cull 120 PARTICLE_SIM_LIST=16 PARTICLE_SIM_CULL=1 -- "${s[@]}"
   sweep subgroups 120 PARTICLE_SIM_SUBGROUPS=1 -- "${s[@]}"
+  sweep list16_cull_subgroups 120 PARTICLE_SIM_LIST=16 PARTICLE_SIM_CULL=1 PARTICLE_SIM_SUBGROUPS=1 -- "${s[@]}"
+  sweep cull_subgroups 120 PARTICLE_SIM_CULL=1 PARTICLE_SIM_SUBGROUPS=1 -- "${s[@]}"
   B=devbin/particle_sim_prev sweep prev 90 -- "${s[@]}"
   sweep list16_rsqrt 120 PARTICLE_SIM_LIST=16 PARTICLE_SIM_RSQRT=1 -- "${s[@]}"
   sweep new_2 120 -- "${s[@]}"
