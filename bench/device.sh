@@ -99,11 +99,20 @@ if [ "$what" = cull ]; then
   sweep subgroups 120 PARTICLE_SIM_SUBGROUPS=1 -- "${s[@]}"
   sweep list16_cull_subgroups 120 PARTICLE_SIM_LIST=16 PARTICLE_SIM_CULL=1 PARTICLE_SIM_SUBGROUPS=1 -- "${s[@]}"
   sweep cull_subgroups 120 PARTICLE_SIM_CULL=1 PARTICLE_SIM_SUBGROUPS=1 -- "${s[@]}"
+  # Sixth round: the split collides' threads part-major (they run up to 262,144 by default;
+  # slabs forced at 1M too).
+  m=("${one[@]}" --sweep-max 1048576)
+  sweep part_major 90 PARTICLE_SIM_PART_MAJOR=1 -- "${m[@]}"
+  sweep part_major_cull 90 PARTICLE_SIM_PART_MAJOR=1 PARTICLE_SIM_CULL=1 -- "${m[@]}"
+  sweep part_major_list16 90 PARTICLE_SIM_PART_MAJOR=1 PARTICLE_SIM_LIST=16 -- "${m[@]}"
+  sweep collide_slabs_part_major 60 PARTICLE_SIM_COLLIDE=slabs PARTICLE_SIM_PART_MAJOR=1 -- "${m[@]}"
+  sweep collide_rows_part_major 60 PARTICLE_SIM_COLLIDE=rows PARTICLE_SIM_PART_MAJOR=1 -- "${m[@]}"
   B=devbin/particle_sim_prev sweep prev 90 -- "${s[@]}"
   sweep list16_rsqrt 120 PARTICLE_SIM_LIST=16 PARTICLE_SIM_RSQRT=1 -- "${s[@]}"
   sweep new_2 120 -- "${s[@]}"
   sweep cull_2 120 PARTICLE_SIM_CULL=1 -- "${s[@]}"
   sweep list16_2 120 PARTICLE_SIM_LIST=16 -- "${s[@]}"
+  sweep part_major_2 90 PARTICLE_SIM_PART_MAJOR=1 -- "${m[@]}"
   for c in one slabs rows; do
     sweep "collide_$c" 60 PARTICLE_SIM_COLLIDE=$c -- "${one[@]}" --sweep-max 1048576
     sweep "collide_${c}_list16" 60 PARTICLE_SIM_COLLIDE=$c PARTICLE_SIM_LIST=16 -- "${one[@]}" --sweep-max 1048576

@@ -226,24 +226,36 @@ fn collide_sorted(@builtin(global_invocation_id) gid: vec3<u32>,
 // too small to fill the GPU.
 var<workgroup> part_sums: array<vec3<f32>, 256>;
 
+// Whether a split collide's threads are part-major (thread = part * per_group + slot: the lanes
+// of a warp take neighbouring particles at the same part of their neighbourhoods, whose row
+// ranges lie side by side in memory, and the finishing threads are the first per_group) instead
+// of particle-major (thread = slot * parts + part). The same sums in the same order either way.
+override PART_MAJOR: bool = false;
+
+// Where part `part` of the particle in slot `slot` sums (its thread and its part_sums entry).
+fn part_thread(slot: u32, part: u32, parts: u32, per_group: u32) -> u32 {
+    return select(slot * parts + part, part * per_group + slot, PART_MAJOR);
+}
+
 fn collide_split(lid: u32, wid: vec3<u32>, nwg: vec3<u32>, parts: u32, per_group: u32) {
-    let slot = lid / parts;
+    let slot = select(lid / parts, lid % per_group, PART_MAJOR);
+    let part = select(lid % parts, lid / per_group, PART_MAJOR);
     let i = (wid.x + wid.y * nwg.x) * per_group + slot;
-    let valid = slot < per_group && i < params.num_particles;
+    let valid = part < parts && slot < per_group && i < params.num_particles;
     var p = vec3<f32>(0.0);
     var v = vec3<f32>(0.0);
     var f = vec3<f32>(0.0);
     if (valid) {
         p = pos[i].xyz;
         v = vel[i].xyz;
-        f = part_force(home(p), lid % parts, parts, p, v);
+        f = part_force(home(p), part, parts, p, v);
     }
     part_sums[lid] = f;
     workgroupBarrier();
-    if (valid && lid % parts == 0u) {
+    if (valid && part == 0u) {
         var total = vec3<f32>(0.0);
         for (var k = 0u; k < parts; k++) {
-            total += part_sums[lid + k];
+            total += part_sums[part_thread(slot, k, parts, per_group)];
         }
         finish_sorted(i, p, v, total);
     }

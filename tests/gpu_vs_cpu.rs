@@ -146,16 +146,19 @@ fn sort_stages(order: CellOrder) {
         (t, b.pos[0].read(ctx).unwrap(), b.vel[0].read(ctx).unwrap())
     };
     // Candidates four at a time, row bounds loaded first, contacts listed first (16, and 2 to add
-    // up full lists early), the unreachable cells skipped (cull), and mixes: same sums in the
-    // same order as the plain collide (the culled candidates add exactly zero).
-    let tuned = |batch, prefetch, list, cull| Collide::new(&ctx.device, &Tuning { batch, prefetch, list, cull, ..Tuning::default() });
+    // up full lists early), the unreachable cells skipped (cull), the split collides' threads
+    // part-major, and mixes: same sums in the same order as the plain collide (the culled
+    // candidates add exactly zero).
+    let tuned = |batch, prefetch, list, cull, part_major| {
+        Collide::new(&ctx.device, &Tuning { batch, prefetch, list, cull, part_major, ..Tuning::default() })
+    };
     let variants = [
-        tuned(4, false, 0, true),
-        tuned(1, true, 0, true),
-        tuned(4, true, 0, true),
-        tuned(1, false, 16, true),
-        tuned(4, true, 2, false),
-        tuned(1, false, 0, false),
+        tuned(4, false, 0, true, false),
+        tuned(1, true, 0, true, true),
+        tuned(4, true, 0, true, false),
+        tuned(1, false, 16, true, true),
+        tuned(4, true, 2, false, false),
+        tuned(1, false, 0, false, true),
     ];
     let mut outs = Vec::new();
     for t in CollideThreads::ALL {
@@ -297,6 +300,8 @@ fn whole_steps_agree_for_every_strategy_and_order() {
         (GridStrategy::Sort, CellOrder::Linear, t(one, 256, false)),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { scan_run: Some(16), ..t(one, 64, true) }),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { subgroups: true, ..t(slabs, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { part_major: true, cull: true, ..t(slabs, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Morton, Tuning { part_major: true, list: 16, ..t(rows, 64, true) }),
         (GridStrategy::Atomic, CellOrder::Linear, t(one, 64, true)),
         (GridStrategy::Atomic, CellOrder::Morton, t(one, 256, true)),
         (GridStrategy::Atomic, CellOrder::Linear, Tuning { cull: true, ..t(one, 64, true) }),

@@ -133,6 +133,7 @@ impl Collide {
                 ("RSQRT", tuning.rsqrt as u32 as f64),
                 ("LIST", tuning.list as f64),
                 cull,
+                ("PART_MAJOR", tuning.part_major as u32 as f64),
             ];
             buffer::pipeline_with(device, &m, entry, &sorted_bgl, &constants)
         });

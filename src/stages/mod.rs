@@ -48,7 +48,8 @@ impl State {
 /// benchmarks override them with `PARTICLE_SIM_WG_COLLIDE=<threads>`, `PARTICLE_SIM_NEXT_HASH=0`,
 /// `PARTICLE_SIM_COLLIDE=one|slabs|rows`, `PARTICLE_SIM_BATCH=1|4`, `PARTICLE_SIM_PREFETCH=0|1`,
 /// `PARTICLE_SIM_RSQRT=0|1`, `PARTICLE_SIM_LIST=0..16`, `PARTICLE_SIM_CULL=0|1`,
-/// `PARTICLE_SIM_SCAN_RUN=4|8|16` and `PARTICLE_SIM_SUBGROUPS=0|1` ([`Tuning::from_env`]).
+/// `PARTICLE_SIM_PART_MAJOR=0|1`, `PARTICLE_SIM_SCAN_RUN=4|8|16` and `PARTICLE_SIM_SUBGROUPS=0|1`
+/// ([`Tuning::from_env`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Tuning {
     /// Threads per workgroup of the one-thread-per-particle collides.
@@ -59,7 +60,7 @@ pub struct Tuning {
     /// ([`collide::CollideThreads::default_for`]).
     pub threads: Option<collide::CollideThreads>,
     /// Candidates per iteration of the sorted collide's contact loop (1 or 4). This knob,
-    /// `prefetch`, `rsqrt`, `list`, `cull` and `subgroups` are off: not yet measured on a GPU
+    /// `prefetch`, `rsqrt`, `list`, `cull`, `part_major` and `subgroups` are off: not yet measured on a GPU
     /// (BENCHMARKS.md, fourth and fifth rounds; `bench/device.sh cull` measures them all),
     /// slower or no faster on lavapipe.
     pub batch: u32,
@@ -74,6 +75,10 @@ pub struct Tuning {
     /// reach (the `CULL` pipeline constant; same result, ~23% fewer candidates; 4–6% slower on
     /// lavapipe).
     pub cull: bool,
+    /// The split collides' threads are part-major: the lanes of a warp take neighbouring
+    /// particles at the same part of their neighbourhoods (the `PART_MAJOR` pipeline constant;
+    /// same result).
+    pub part_major: bool,
     /// Cells per thread of the scan over the cells (4, 8 or 16); `None`: by adapter (see
     /// `GpuEngine::with_tuning`), else [`scan::SCAN_RUN`].
     pub scan_run: Option<u32>,
@@ -93,6 +98,7 @@ impl Default for Tuning {
             rsqrt: false,
             list: 0,
             cull: false,
+            part_major: false,
             scan_run: None,
             subgroups: false,
         }
@@ -125,6 +131,7 @@ impl Tuning {
             rsqrt: knob(var, "PARTICLE_SIM_RSQRT", "0 or 1", flag).unwrap_or(d.rsqrt),
             list: knob(var, "PARTICLE_SIM_LIST", "0..=16", |s| s.parse().ok().filter(|l| *l <= collide::LIST_MAX)).unwrap_or(d.list),
             cull: knob(var, "PARTICLE_SIM_CULL", "0 or 1", flag).unwrap_or(d.cull),
+            part_major: knob(var, "PARTICLE_SIM_PART_MAJOR", "0 or 1", flag).unwrap_or(d.part_major),
             scan_run: knob(var, "PARTICLE_SIM_SCAN_RUN", "4, 8 or 16", |s| s.parse().ok().filter(|r| [4, 8, 16].contains(r))),
             subgroups: knob(var, "PARTICLE_SIM_SUBGROUPS", "0 or 1", flag).unwrap_or(d.subgroups),
         }
@@ -296,6 +303,7 @@ mod tests {
             ("PARTICLE_SIM_RSQRT", "1"),
             ("PARTICLE_SIM_LIST", "16"),
             ("PARTICLE_SIM_CULL", "1"),
+            ("PARTICLE_SIM_PART_MAJOR", "1"),
             ("PARTICLE_SIM_SCAN_RUN", "16"),
             ("PARTICLE_SIM_SUBGROUPS", "1"),
         ]);
@@ -308,6 +316,7 @@ mod tests {
             rsqrt: true,
             list: 16,
             cull: true,
+            part_major: true,
             scan_run: Some(16),
             subgroups: true,
         };
@@ -322,6 +331,7 @@ mod tests {
             ("PARTICLE_SIM_RSQRT", "2"),
             ("PARTICLE_SIM_LIST", "17"),
             ("PARTICLE_SIM_CULL", "on"),
+            ("PARTICLE_SIM_PART_MAJOR", "-1"),
             ("PARTICLE_SIM_SCAN_RUN", "NaN"),
             ("PARTICLE_SIM_SUBGROUPS", "yes"),
         ]);
