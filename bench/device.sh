@@ -87,41 +87,42 @@ if [ "$what" = batch ]; then
   sweep scan_16 120 PARTICLE_SIM_SCAN_RUN=16 -- "${one[@]}" --sweep-max 16777216
 fi
 if [ "$what" = cull ]; then
-  # Fifth round, most wanted first (a call cut short keeps what it swept): the defaults (the
-  # knobs off); the unreachable cells skipped; contacts listed first (16); both; the scan with
-  # subgroups; those combined; the previous version; each again (alternating); the fourth round's knobs; each
-  # collide variant forced with and without the list; the tests on this driver; every grid.
+  # Fifth and sixth rounds, most wanted first (a call cut short keeps what it swept): the
+  # defaults (the knobs off); each new knob alone (the part-major split collides only where they
+  # run, up to 1M); all four together; the previous version; each again (alternating); the
+  # pairs; the tests on this driver; the fourth round's knobs; each collide variant forced with
+  # and without the list; every grid.
   s=("${one[@]}" --sweep-max 16777216)
+  m=("${one[@]}" --sweep-max 1048576)
+  all4=(PARTICLE_SIM_LIST=16 PARTICLE_SIM_CULL=1 PARTICLE_SIM_SUBGROUPS=1 PARTICLE_SIM_PART_MAJOR=1)
   sweep new 120 -- "${s[@]}"
   sweep cull 120 PARTICLE_SIM_CULL=1 -- "${s[@]}"
   sweep list16 120 PARTICLE_SIM_LIST=16 -- "${s[@]}"
-  sweep list16_cull 120 PARTICLE_SIM_LIST=16 PARTICLE_SIM_CULL=1 -- "${s[@]}"
-  sweep subgroups 120 PARTICLE_SIM_SUBGROUPS=1 -- "${s[@]}"
-  sweep list16_cull_subgroups 120 PARTICLE_SIM_LIST=16 PARTICLE_SIM_CULL=1 PARTICLE_SIM_SUBGROUPS=1 -- "${s[@]}"
-  sweep cull_subgroups 120 PARTICLE_SIM_CULL=1 PARTICLE_SIM_SUBGROUPS=1 -- "${s[@]}"
-  # Sixth round: the split collides' threads part-major (they run up to 262,144 by default;
-  # slabs forced at 1M too).
-  m=("${one[@]}" --sweep-max 1048576)
   sweep part_major 90 PARTICLE_SIM_PART_MAJOR=1 -- "${m[@]}"
-  sweep part_major_cull 90 PARTICLE_SIM_PART_MAJOR=1 PARTICLE_SIM_CULL=1 -- "${m[@]}"
-  sweep part_major_list16 90 PARTICLE_SIM_PART_MAJOR=1 PARTICLE_SIM_LIST=16 -- "${m[@]}"
-  sweep collide_slabs_part_major 60 PARTICLE_SIM_COLLIDE=slabs PARTICLE_SIM_PART_MAJOR=1 -- "${m[@]}"
-  sweep collide_rows_part_major 60 PARTICLE_SIM_COLLIDE=rows PARTICLE_SIM_PART_MAJOR=1 -- "${m[@]}"
+  sweep subgroups 120 PARTICLE_SIM_SUBGROUPS=1 -- "${s[@]}"
+  sweep all4 120 "${all4[@]}" -- "${s[@]}"
   B=devbin/particle_sim_prev sweep prev 90 -- "${s[@]}"
-  sweep list16_rsqrt 120 PARTICLE_SIM_LIST=16 PARTICLE_SIM_RSQRT=1 -- "${s[@]}"
   sweep new_2 120 -- "${s[@]}"
   sweep cull_2 120 PARTICLE_SIM_CULL=1 -- "${s[@]}"
   sweep list16_2 120 PARTICLE_SIM_LIST=16 -- "${s[@]}"
   sweep part_major_2 90 PARTICLE_SIM_PART_MAJOR=1 -- "${m[@]}"
-  for c in one slabs rows; do
-    sweep "collide_$c" 60 PARTICLE_SIM_COLLIDE=$c -- "${one[@]}" --sweep-max 1048576
-    sweep "collide_${c}_list16" 60 PARTICLE_SIM_COLLIDE=$c PARTICLE_SIM_LIST=16 -- "${one[@]}" --sweep-max 1048576
-  done
+  sweep all4_2 120 "${all4[@]}" -- "${s[@]}"
+  sweep list16_cull 120 PARTICLE_SIM_LIST=16 PARTICLE_SIM_CULL=1 -- "${s[@]}"
+  sweep cull_subgroups 120 PARTICLE_SIM_CULL=1 PARTICLE_SIM_SUBGROUPS=1 -- "${s[@]}"
+  sweep part_major_cull 90 PARTICLE_SIM_PART_MAJOR=1 PARTICLE_SIM_CULL=1 -- "${m[@]}"
+  sweep part_major_list16 90 PARTICLE_SIM_PART_MAJOR=1 PARTICLE_SIM_LIST=16 -- "${m[@]}"
+  sweep collide_slabs_part_major 60 PARTICLE_SIM_COLLIDE=slabs PARTICLE_SIM_PART_MAJOR=1 -- "${m[@]}"
+  sweep collide_rows_part_major 60 PARTICLE_SIM_COLLIDE=rows PARTICLE_SIM_PART_MAJOR=1 -- "${m[@]}"
+  tests
+  sweep list16_rsqrt 120 PARTICLE_SIM_LIST=16 PARTICLE_SIM_RSQRT=1 -- "${s[@]}"
   sweep rsqrt 120 PARTICLE_SIM_RSQRT=1 -- "${s[@]}"
   sweep batch4 120 PARTICLE_SIM_BATCH=4 -- "${s[@]}"
   sweep prefetch 120 PARTICLE_SIM_PREFETCH=1 -- "${s[@]}"
   sweep scan_16 120 PARTICLE_SIM_SCAN_RUN=16 -- "${s[@]}"
-  tests
+  for c in one slabs rows; do
+    sweep "collide_$c" 60 PARTICLE_SIM_COLLIDE=$c -- "${m[@]}"
+    sweep "collide_${c}_list16" 60 PARTICLE_SIM_COLLIDE=$c PARTICLE_SIM_LIST=16 -- "${m[@]}"
+  done
   sweep full 170 -- --sweep-max 16777216
   python3 bench/summary.py "$OUT/sweeps.json" > "$OUT/summary.txt"
   exit 0
