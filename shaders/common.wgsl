@@ -89,10 +89,6 @@ fn cell_hash(c: vec3<i32>) -> u32 {
     return (w.z * params.grid_size.y + w.y) * params.grid_size.x + w.x;
 }
 
-// Whether collide_spheres takes the distance and the normal from one inverseSqrt instead of a
-// sqrt and a division (a pipeline constant; a few ulp from the CPU twin, not the same bits).
-override RSQRT: bool = false;
-
 // The sample's collideSpheres with time-step-free coefficients: acceleration of A from B.
 // Twin: cpu::collide::collide_spheres.
 fn collide_spheres(pa: vec3<f32>, pb: vec3<f32>, va: vec3<f32>, vb: vec3<f32>,
@@ -103,16 +99,8 @@ fn collide_spheres(pa: vec3<f32>, pb: vec3<f32>, va: vec3<f32>, vb: vec3<f32>,
     if (d2 >= cd * cd || d2 == 0.0) {
         return vec3<f32>(0.0);
     }
-    var dist: f32;
-    var n: vec3<f32>;
-    if (RSQRT) {
-        let inv = inverseSqrt(d2);
-        dist = d2 * inv;
-        n = rel * inv;
-    } else {
-        dist = sqrt(d2);
-        n = rel / dist;
-    }
+    let dist = sqrt(d2);
+    let n = rel / dist;
     let rv = vb - va;
     let tv = rv - dot(rv, n) * n;
     return -params.stiffness * (cd - dist) * n + params.damping * rv + params.shear * tv

@@ -13,7 +13,7 @@ use particle_sim::grid::{CellOrder, GridConfig, GridStrategy};
 use particle_sim::layout::SimUniforms;
 use particle_sim::params::{Preset, SimParams};
 use particle_sim::sim::{GridOptions, Simulation};
-use particle_sim::stages::collide::{Collide, CollideThreads};
+use particle_sim::stages::collide::CollideThreads;
 use particle_sim::stages::scan::Scan;
 use particle_sim::stages::Tuning;
 
@@ -138,38 +138,14 @@ fn sort_stages(order: CellOrder) {
     let (mut opos, mut ovel) = (vec![Vec4::ZERO; N as usize], vec![Vec4::ZERO; N as usize]);
     cpu::collide::collide_sorted(&u, &spos, &svel, &starts, &mut ovel);
     let dv: Vec<Vec4> = ovel.iter().zip(&svel).map(|(a, b)| *a - *b).collect();
-    let run_collide = |collide: &Collide, t| {
+    let run_collide = |t| {
         b.counts.write(ctx, 0, &vec![0u32; cells]);
         b.block_totals().write(ctx, 0, &vec![0u32; b.block_totals().len as usize]);
-        let cb = collide.bind(&ctx.device, b, 1, 1);
-        run(ctx, |pass| collide.encode(pass, &cb, b, t));
+        let cb = pl.collide.bind(&ctx.device, b, 1, 1);
+        run(ctx, |pass| pl.collide.encode(pass, &cb, b, t));
         (t, b.pos[0].read(ctx).unwrap(), b.vel[0].read(ctx).unwrap())
     };
-    // Candidates four at a time, row bounds loaded first, contacts listed first (16, and 2 to add
-    // up full lists early), the unreachable cells skipped (cull), the split collides' threads
-    // part-major, and mixes: same sums in the same order as the plain collide (the culled
-    // candidates add exactly zero).
-    let tuned = |batch, prefetch, list, cull, part_major| {
-        Collide::new(&ctx.device, &Tuning { batch, prefetch, list, cull, part_major, ..Tuning::default() })
-    };
-    let variants = [
-        tuned(4, false, 0, true, false),
-        tuned(1, true, 0, true, true),
-        tuned(4, true, 0, true, false),
-        tuned(1, false, 16, true, true),
-        tuned(4, true, 2, false, false),
-        tuned(1, false, 0, false, true),
-    ];
-    let mut outs = Vec::new();
-    for t in CollideThreads::ALL {
-        // (The plain run goes last: its fused hash is checked below.)
-        let tuned_outs: Vec<_> = variants.iter().map(|c| run_collide(c, t)).collect();
-        let plain = run_collide(&pl.collide, t);
-        for (k, (_, tpos, tvel)) in tuned_outs.iter().enumerate() {
-            assert!(*tpos == plain.1 && *tvel == plain.2, "{t:?}: tuned collide {k} differs from the plain one");
-        }
-        outs.push(plain);
-    }
+    let outs: Vec<_> = CollideThreads::ALL.into_iter().map(run_collide).collect();
     cpu::integrate::integrate_into(&u, &spos, &mut opos, &mut ovel);
     let changed = dv.iter().filter(|d| d.length() > 0.0).count();
     assert!(changed > N as usize / 4, "only {changed} particles in contact");
@@ -282,29 +258,21 @@ fn scan_few_and_many_blocks() {
 fn whole_steps_agree_for_every_strategy_and_order() {
     let (p, state) = scene();
     // Every strategy and order, and every kernel choice the bench measures: each collide
-    // variant (one, three, nine threads per particle), candidates four at a time, row bounds
-    // loaded first, the inverseSqrt contact, contacts listed first, the cull, wide workgroups, the
-    // hash stage unfused, the wide scan, the scan with subgroups.
+    // variant (one, three, nine threads per particle) in each order, wide workgroups, the hash
+    // stage unfused, the wide scan, the scan with subgroups.
     let t = |threads, wg_collide, next_hash| Tuning { wg_collide, next_hash, threads: Some(threads), ..Tuning::default() };
     let (one, slabs, rows) = (CollideThreads::One, CollideThreads::Slabs, CollideThreads::Rows);
     let cases = [
         (GridStrategy::Sort, CellOrder::Linear, t(one, 64, true)),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { cull: true, ..t(rows, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { list: 16, cull: true, ..t(one, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Morton, Tuning { list: 3, cull: true, ..t(rows, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { batch: 4, prefetch: true, ..t(one, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { batch: 4, rsqrt: true, ..t(rows, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { rsqrt: true, ..t(one, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { prefetch: true, ..t(slabs, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Morton, Tuning { batch: 4, prefetch: true, ..t(slabs, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, t(slabs, 64, true)),
+        (GridStrategy::Sort, CellOrder::Linear, t(rows, 64, true)),
+        (GridStrategy::Sort, CellOrder::Morton, t(slabs, 64, true)),
+        (GridStrategy::Sort, CellOrder::Morton, t(rows, 64, true)),
         (GridStrategy::Sort, CellOrder::Linear, t(one, 256, false)),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { scan_run: Some(16), ..t(one, 64, true) }),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { subgroups: true, ..t(slabs, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { part_major: true, cull: true, ..t(slabs, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Morton, Tuning { part_major: true, list: 16, ..t(rows, 64, true) }),
         (GridStrategy::Atomic, CellOrder::Linear, t(one, 64, true)),
         (GridStrategy::Atomic, CellOrder::Morton, t(one, 256, true)),
-        (GridStrategy::Atomic, CellOrder::Linear, Tuning { cull: true, ..t(one, 64, true) }),
     ];
     for (strategy, order, tuning) in cases {
         let grid = GridConfig::new(&p, N, strategy, order, 8);

@@ -13,9 +13,6 @@ use crate::stages::Tuning;
 /// pipeline constant of `shaders/collide.wgsl`).
 pub const WG_COLLIDE: u32 = 64;
 
-/// Capacity of the collide's contact list (`listed` in `shaders/collide.wgsl`).
-pub const LIST_MAX: u32 = 16;
-
 /// How many threads share one particle's neighbourhood in the sorted collide.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -118,28 +115,18 @@ impl Collide {
             ],
         );
         let wg = ("WG_COLLIDE", tuning.wg_collide as f64);
-        let cull = ("CULL", tuning.cull as u32 as f64);
         let sorted = CollideThreads::ALL.map(|t| {
             let entry = match t {
                 CollideThreads::One => "collide_sorted",
                 CollideThreads::Slabs => "collide_slabs",
                 CollideThreads::Rows => "collide_rows",
             };
-            let constants = [
-                wg,
-                ("NEXT_HASH", tuning.next_hash as u32 as f64),
-                ("BATCH", tuning.batch as f64),
-                ("PREFETCH", tuning.prefetch as u32 as f64),
-                ("RSQRT", tuning.rsqrt as u32 as f64),
-                ("LIST", tuning.list as f64),
-                cull,
-                ("PART_MAJOR", tuning.part_major as u32 as f64),
-            ];
+            let constants = [wg, ("NEXT_HASH", tuning.next_hash as u32 as f64)];
             buffer::pipeline_with(device, &m, entry, &sorted_bgl, &constants)
         });
         Self {
             sorted,
-            slots: buffer::pipeline_with(device, &m, "collide_slots", &slots_bgl, &[wg, cull]),
+            slots: buffer::pipeline_with(device, &m, "collide_slots", &slots_bgl, &[wg]),
             sorted_bgl,
             slots_bgl,
             wg: tuning.wg_collide,

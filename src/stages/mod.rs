@@ -46,10 +46,8 @@ impl State {
 
 /// Kernel choices of the GPU step. The defaults are the measured fastest (BENCHMARKS.md);
 /// benchmarks override them with `PARTICLE_SIM_WG_COLLIDE=<threads>`, `PARTICLE_SIM_NEXT_HASH=0`,
-/// `PARTICLE_SIM_COLLIDE=one|slabs|rows`, `PARTICLE_SIM_BATCH=1|4`, `PARTICLE_SIM_PREFETCH=0|1`,
-/// `PARTICLE_SIM_RSQRT=0|1`, `PARTICLE_SIM_LIST=0..16`, `PARTICLE_SIM_CULL=0|1`,
-/// `PARTICLE_SIM_PART_MAJOR=0|1`, `PARTICLE_SIM_SCAN_RUN=4|8|16` and `PARTICLE_SIM_SUBGROUPS=0|1`
-/// ([`Tuning::from_env`]).
+/// `PARTICLE_SIM_COLLIDE=one|slabs|rows`, `PARTICLE_SIM_SCAN_RUN=4|8|16` and
+/// `PARTICLE_SIM_SUBGROUPS=0|1` ([`Tuning::from_env`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Tuning {
     /// Threads per workgroup of the one-thread-per-particle collides.
@@ -59,49 +57,18 @@ pub struct Tuning {
     /// Threads per particle of the sorted collide; `None`: by count
     /// ([`collide::CollideThreads::default_for`]).
     pub threads: Option<collide::CollideThreads>,
-    /// Candidates per iteration of the sorted collide's contact loop (1 or 4). This knob,
-    /// `prefetch`, `rsqrt`, `list`, `cull`, `part_major` and `subgroups` are off: not yet measured on a GPU
-    /// (BENCHMARKS.md, fourth and fifth rounds; `bench/device.sh cull` measures them all),
-    /// slower or no faster on lavapipe.
-    pub batch: u32,
-    /// The sorted collide loads the bounds of all of a thread's rows before the first contact.
-    pub prefetch: bool,
-    /// The sorted collide's contacts take distance and normal from one `inverseSqrt`.
-    pub rsqrt: bool,
-    /// The sorted collide lists up to this many of a thread's contacts first and computes their
-    /// forces after (0: no list; at most [`collide::LIST_MAX`]).
-    pub list: u32,
-    /// The collides skip the neighbour cells (and the end cells of a row) that no contact can
-    /// reach (the `CULL` pipeline constant; same result, ~23% fewer candidates; 4–6% slower on
-    /// lavapipe).
-    pub cull: bool,
-    /// The split collides' threads are part-major: the lanes of a warp take neighbouring
-    /// particles at the same part of their neighbourhoods (the `PART_MAJOR` pipeline constant;
-    /// same result).
-    pub part_major: bool,
     /// Cells per thread of the scan over the cells (4, 8 or 16); `None`: by adapter (see
     /// `GpuEngine::with_tuning`), else [`scan::SCAN_RUN`].
     pub scan_run: Option<u32>,
     /// The scan's workgroup step uses subgroup operations where the device has them
-    /// (`GpuEngine::with_tuning` turns this off where it has none).
+    /// (`GpuEngine::with_tuning` turns this off where it has none). Off: no faster than the
+    /// portable step on the H100 or on lavapipe (BENCHMARKS.md, fifth round).
     pub subgroups: bool,
 }
 
 impl Default for Tuning {
     fn default() -> Self {
-        Self {
-            wg_collide: collide::WG_COLLIDE,
-            next_hash: true,
-            threads: None,
-            batch: 1,
-            prefetch: false,
-            rsqrt: false,
-            list: 0,
-            cull: false,
-            part_major: false,
-            scan_run: None,
-            subgroups: false,
-        }
+        Self { wg_collide: collide::WG_COLLIDE, next_hash: true, threads: None, scan_run: None, subgroups: false }
     }
 }
 
@@ -126,12 +93,6 @@ impl Tuning {
             wg_collide: wg.unwrap_or(d.wg_collide),
             next_hash: knob(var, "PARTICLE_SIM_NEXT_HASH", "0 or 1", flag).unwrap_or(d.next_hash),
             threads: knob(var, "PARTICLE_SIM_COLLIDE", "one, slabs or rows", collide::CollideThreads::parse),
-            batch: knob(var, "PARTICLE_SIM_BATCH", "1 or 4", |s| s.parse().ok().filter(|b| [1, 4].contains(b))).unwrap_or(d.batch),
-            prefetch: knob(var, "PARTICLE_SIM_PREFETCH", "0 or 1", flag).unwrap_or(d.prefetch),
-            rsqrt: knob(var, "PARTICLE_SIM_RSQRT", "0 or 1", flag).unwrap_or(d.rsqrt),
-            list: knob(var, "PARTICLE_SIM_LIST", "0..=16", |s| s.parse().ok().filter(|l| *l <= collide::LIST_MAX)).unwrap_or(d.list),
-            cull: knob(var, "PARTICLE_SIM_CULL", "0 or 1", flag).unwrap_or(d.cull),
-            part_major: knob(var, "PARTICLE_SIM_PART_MAJOR", "0 or 1", flag).unwrap_or(d.part_major),
             scan_run: knob(var, "PARTICLE_SIM_SCAN_RUN", "4, 8 or 16", |s| s.parse().ok().filter(|r| [4, 8, 16].contains(r))),
             subgroups: knob(var, "PARTICLE_SIM_SUBGROUPS", "0 or 1", flag).unwrap_or(d.subgroups),
         }
@@ -298,12 +259,6 @@ mod tests {
             ("PARTICLE_SIM_WG_COLLIDE", "128"),
             ("PARTICLE_SIM_NEXT_HASH", "0"),
             ("PARTICLE_SIM_COLLIDE", "slabs"),
-            ("PARTICLE_SIM_BATCH", "4"),
-            ("PARTICLE_SIM_PREFETCH", "1"),
-            ("PARTICLE_SIM_RSQRT", "1"),
-            ("PARTICLE_SIM_LIST", "16"),
-            ("PARTICLE_SIM_CULL", "1"),
-            ("PARTICLE_SIM_PART_MAJOR", "1"),
             ("PARTICLE_SIM_SCAN_RUN", "16"),
             ("PARTICLE_SIM_SUBGROUPS", "1"),
         ]);
@@ -311,12 +266,6 @@ mod tests {
             wg_collide: 128,
             next_hash: false,
             threads: Some(collide::CollideThreads::Slabs),
-            batch: 4,
-            prefetch: true,
-            rsqrt: true,
-            list: 16,
-            cull: true,
-            part_major: true,
             scan_run: Some(16),
             subgroups: true,
         };
@@ -326,12 +275,6 @@ mod tests {
             ("PARTICLE_SIM_WG_COLLIDE", "0"),
             ("PARTICLE_SIM_NEXT_HASH", "yes"),
             ("PARTICLE_SIM_COLLIDE", "two"),
-            ("PARTICLE_SIM_BATCH", "3"),
-            ("PARTICLE_SIM_PREFETCH", ""),
-            ("PARTICLE_SIM_RSQRT", "2"),
-            ("PARTICLE_SIM_LIST", "17"),
-            ("PARTICLE_SIM_CULL", "on"),
-            ("PARTICLE_SIM_PART_MAJOR", "-1"),
             ("PARTICLE_SIM_SCAN_RUN", "NaN"),
             ("PARTICLE_SIM_SUBGROUPS", "yes"),
         ]);
