@@ -5,7 +5,6 @@
 // it sums itself when there are at most FEW_BLOCKS blocks (the whole scan is one dispatch), or
 // reads from an exclusive scan of the totals (scan_blocks + add_offsets, multi-level) when there
 // are more.
-// The workgroup-wide step (group_scan) comes from scan_subgroup.wgsl or scan_portable.wgsl.
 // Rust: src/stages/scan.rs. CPU twin: src/cpu/scan.rs.
 
 // Cells per thread, a pipeline constant: 4 (one SCAN_BLOCK per workgroup) in scan_blocks; 4, 8 or
@@ -23,17 +22,42 @@ const FEW_BLOCKS: u32 = 4096u;
 // scan_cells: the per-block totals (few blocks) or their exclusive scan (many).
 @group(0) @binding(4) var<storage, read> block_offsets: array<u32>;
 
+// An invocation of the scan passes.
+struct Invocation {
+    @builtin(local_invocation_index) lid: u32,
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+}
+
 // A workgroup's inclusive scan at one invocation, and the workgroup's total.
 struct GroupScan {
     incl: vec2<u32>,
     total: vec2<u32>,
 }
 
+var<workgroup> partial: array<vec2<u32>, WG>;
+
+// Inclusive scan of x over the workgroup in invocation order, and the workgroup's total:
+// Hillis-Steele over workgroup memory (8 rounds of two barriers for 256 threads; a subgroup scan
+// with one barrier was no faster on the H100 or on lavapipe, BENCHMARKS.md, fifth round).
+fn group_scan(inv: Invocation, x: vec2<u32>) -> GroupScan {
+    let lid = inv.lid;
+    partial[lid] = x;
+    workgroupBarrier();
+    for (var off = 1u; off < WG; off <<= 1u) {
+        let t = select(vec2<u32>(0u), partial[lid - min(off, lid)], lid >= off);
+        workgroupBarrier();
+        partial[lid] += t;
+        workgroupBarrier();
+    }
+    return GroupScan(partial[lid], partial[WG - 1u]);
+}
+
 // Run `group` (WG * SCAN_RUN elements) of `scan_in` into `scan_out`, plus `offset_part` (each
 // thread's share of the run's offset, summed over the workgroup). Returns the run's total.
 fn scan_block(inv: Invocation, group: u32, offset_part: u32) -> u32 {
     let n = arrayLength(&scan_in);
-    let base = group * WG * SCAN_RUN + scan_rank(inv) * SCAN_RUN;
+    let base = group * WG * SCAN_RUN + inv.lid * SCAN_RUN;
     // The thread's run: kept in registers when it is 4 long; a longer run is read again below
     // (a private array indexed in a loop may live in slow local memory).
     var v: array<u32, 4>;

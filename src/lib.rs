@@ -15,10 +15,8 @@ compute shaders with a CPU reference, published as a ROS 2 node.
 - [`gpu`]: wgpu device, buffers, shader sources and the GPU engine.
 - [`stages`]: the Rust wrapper of each shader stage (same stem again) and the `StepPipeline`
   that records whole steps. Stateless; the buffers are `gpu::buffers::SimBuffers`. The kernel
-  choices (collide threads per particle, workgroup size, fused hash, scan width, subgroups)
-  are `stages::Tuning`. The scan's workgroup step has two files,
-  `scan_subgroup.wgsl` (subgroup operations, where the device has them) and `scan_portable.wgsl`;
-  `stages/scan.rs` puts one before `scan.wgsl`.
+  choices (collide threads per particle, workgroup size, fused hash, scan width) are
+  `stages::Tuning`.
 - [`scene`]: resets (`grid`, `random`) and the ball drop.
 - [`sim`]: [`sim::Simulation`], the single entry point for the CLI and the node; it refits a
   folded grid to the particles every `sim::REFIT_STEPS`.

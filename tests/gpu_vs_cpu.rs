@@ -216,17 +216,12 @@ fn atomic_stages() {
 fn scan_few_and_many_blocks() {
     // 2^21 cells: 2048 blocks, one dispatch that sums the totals itself; 2^23 cells: 8192
     // blocks, the totals scanned first in levels (8192 totals, then 8, then 1). Each with 4, 8
-    // and 16 cells per thread (1, 2, 4 blocks per workgroup), the workgroup step with and without
-    // subgroup operations (lavapipe has them, in subgroups of 8 lanes; NVIDIA, 32).
+    // and 16 cells per thread (1, 2, 4 blocks per workgroup).
     let g = gpu();
     let ctx = g.context();
-    if ctx.info.device_type == wgpu::DeviceType::Cpu {
-        assert!(ctx.subgroups, "lavapipe has subgroups: CI tests both paths");
-    }
-    let cases = [(21, 1, 4, false), (21, 1, 8, false), (21, 1, 16, true), (23, 3, 4, true), (23, 3, 16, false), (21, 1, 4, true)];
-    for (log2, levels, per_thread, subgroups) in cases {
-        let subgroups = subgroups && ctx.subgroups;
-        let scan = Scan::new(&ctx.device, per_thread, subgroups);
+    let cases = [(21, 1, 4), (21, 1, 8), (21, 1, 16), (23, 3, 4), (23, 3, 16)];
+    for (log2, levels, per_thread) in cases {
+        let scan = Scan::new(&ctx.device, per_thread);
         let mut p = Preset::CudaSample.params();
         p.world_min = Vec3::splat(-8.0);
         p.world_max = Vec3::splat(8.0);
@@ -243,10 +238,7 @@ fn scan_few_and_many_blocks() {
         let total = cpu::scan::exclusive_scan(&counts, &mut want);
         let got = b.starts.read(ctx).unwrap();
         let first_bad = got.iter().zip(&want).position(|(a, b)| a != b);
-        assert!(
-            first_bad.is_none(),
-            "2^{log2} cells, {per_thread} per thread, subgroups {subgroups}: starts differ from element {first_bad:?}"
-        );
+        assert!(first_bad.is_none(), "2^{log2} cells, {per_thread} per thread: starts differ from element {first_bad:?}");
         assert_eq!(got[want.len()], 1, "the sentinel (one particle) is left alone");
         if levels > 1 {
             assert_eq!(b.scan_levels[levels - 1].sums.read(ctx).unwrap(), vec![total]);
@@ -259,7 +251,7 @@ fn whole_steps_agree_for_every_strategy_and_order() {
     let (p, state) = scene();
     // Every strategy and order, and every kernel choice the bench measures: each collide
     // variant (one, three, nine threads per particle) in each order, wide workgroups, the hash
-    // stage unfused, the wide scan, the scan with subgroups.
+    // stage unfused, the wide scan.
     let t = |threads, wg_collide, next_hash| Tuning { wg_collide, next_hash, threads: Some(threads), ..Tuning::default() };
     let (one, slabs, rows) = (CollideThreads::One, CollideThreads::Slabs, CollideThreads::Rows);
     let cases = [
@@ -270,7 +262,6 @@ fn whole_steps_agree_for_every_strategy_and_order() {
         (GridStrategy::Sort, CellOrder::Morton, t(rows, 64, true)),
         (GridStrategy::Sort, CellOrder::Linear, t(one, 256, false)),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { scan_run: Some(16), ..t(one, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { subgroups: true, ..t(slabs, 64, true) }),
         (GridStrategy::Atomic, CellOrder::Linear, t(one, 64, true)),
         (GridStrategy::Atomic, CellOrder::Morton, t(one, 256, true)),
     ];

@@ -21,8 +21,6 @@ pub struct GpuContext {
     pub limits: wgpu::Limits,
     /// Whether timestamp queries are available (per-stage timing in `bench`).
     pub timestamps: bool,
-    /// Whether the device has subgroup operations (the scan's subgroup path).
-    pub subgroups: bool,
     /// Errors the device reported outside an error scope (validation, out of memory).
     pub errors: Arc<Mutex<Vec<String>>>,
 }
@@ -73,10 +71,9 @@ impl GpuContext {
         let adapter = adapters.remove(0);
         let info = adapter.get_info();
         let limits = adapter.limits();
-        let wanted = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::SUBGROUP;
+        let wanted = wgpu::Features::TIMESTAMP_QUERY;
         let required_features = adapter.features() & wanted;
         let timestamps = required_features.contains(wgpu::Features::TIMESTAMP_QUERY);
-        let subgroups = required_features.contains(wgpu::Features::SUBGROUP);
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("particle_sim"),
@@ -95,11 +92,8 @@ impl GpuContext {
             }
         }));
         device.set_device_lost_callback(|reason, msg| log::error!("GPU device lost ({reason:?}): {msg}"));
-        info!(
-            "GPU adapter: {} ({:?}, {:?}, driver {} {}; subgroups {subgroups})",
-            info.name, info.device_type, info.backend, info.driver, info.driver_info
-        );
-        Ok(Self { device, queue, info, limits, timestamps, subgroups, errors })
+        info!("GPU adapter: {} ({:?}, {:?}, driver {} {})", info.name, info.device_type, info.backend, info.driver, info.driver_info);
+        Ok(Self { device, queue, info, limits, timestamps, errors })
     }
 
     /// Adapter name as shown to users.

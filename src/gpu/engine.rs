@@ -70,10 +70,8 @@ impl GpuEngine {
     /// Uses an open context and these kernel choices. A software adapter (lavapipe) gets one
     /// thread per particle and 16 cells per scan thread unless told otherwise: its "threads" are
     /// SIMD lanes of the same few cores, so splitting a particle's neighbourhood only adds work,
-    /// and each round of workgroup barriers is expensive (BENCHMARKS.md). Subgroup operations are
-    /// used only where the device has them.
+    /// and each round of workgroup barriers is expensive (BENCHMARKS.md).
     pub fn with_tuning(ctx: GpuContext, mut tuning: Tuning) -> Result<Self, SimError> {
-        tuning.subgroups &= ctx.subgroups;
         if ctx.info.device_type == wgpu::DeviceType::Cpu {
             tuning.threads = tuning.threads.or(Some(CollideThreads::One));
             tuning.scan_run = tuning.scan_run.or(Some(crate::stages::scan::CPU_SCAN_RUN));

@@ -46,8 +46,8 @@ impl State {
 
 /// Kernel choices of the GPU step. The defaults are the measured fastest (BENCHMARKS.md);
 /// benchmarks override them with `PARTICLE_SIM_WG_COLLIDE=<threads>`, `PARTICLE_SIM_NEXT_HASH=0`,
-/// `PARTICLE_SIM_COLLIDE=one|slabs|rows`, `PARTICLE_SIM_SCAN_RUN=4|8|16` and
-/// `PARTICLE_SIM_SUBGROUPS=0|1` ([`Tuning::from_env`]).
+/// `PARTICLE_SIM_COLLIDE=one|slabs|rows` and `PARTICLE_SIM_SCAN_RUN=4|8|16`
+/// ([`Tuning::from_env`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Tuning {
     /// Threads per workgroup of the one-thread-per-particle collides.
@@ -60,15 +60,11 @@ pub struct Tuning {
     /// Cells per thread of the scan over the cells (4, 8 or 16); `None`: by adapter (see
     /// `GpuEngine::with_tuning`), else [`scan::SCAN_RUN`].
     pub scan_run: Option<u32>,
-    /// The scan's workgroup step uses subgroup operations where the device has them
-    /// (`GpuEngine::with_tuning` turns this off where it has none). Off: no faster than the
-    /// portable step on the H100 or on lavapipe (BENCHMARKS.md, fifth round).
-    pub subgroups: bool,
 }
 
 impl Default for Tuning {
     fn default() -> Self {
-        Self { wg_collide: collide::WG_COLLIDE, next_hash: true, threads: None, scan_run: None, subgroups: false }
+        Self { wg_collide: collide::WG_COLLIDE, next_hash: true, threads: None, scan_run: None }
     }
 }
 
@@ -94,7 +90,6 @@ impl Tuning {
             next_hash: knob(var, "PARTICLE_SIM_NEXT_HASH", "0 or 1", flag).unwrap_or(d.next_hash),
             threads: knob(var, "PARTICLE_SIM_COLLIDE", "one, slabs or rows", collide::CollideThreads::parse),
             scan_run: knob(var, "PARTICLE_SIM_SCAN_RUN", "4, 8 or 16", |s| s.parse().ok().filter(|r| [4, 8, 16].contains(r))),
-            subgroups: knob(var, "PARTICLE_SIM_SUBGROUPS", "0 or 1", flag).unwrap_or(d.subgroups),
         }
     }
 }
@@ -144,7 +139,7 @@ impl StepPipeline {
     pub fn new(device: &wgpu::Device, tuning: Tuning) -> Self {
         Self {
             hash: hash::Hash::new(device),
-            scan: scan::Scan::new(device, tuning.scan_run.unwrap_or(scan::SCAN_RUN), tuning.subgroups),
+            scan: scan::Scan::new(device, tuning.scan_run.unwrap_or(scan::SCAN_RUN)),
             reorder: reorder::Reorder::new(device),
             collide: collide::Collide::new(device, &tuning),
             tuning,
@@ -260,15 +255,8 @@ mod tests {
             ("PARTICLE_SIM_NEXT_HASH", "0"),
             ("PARTICLE_SIM_COLLIDE", "slabs"),
             ("PARTICLE_SIM_SCAN_RUN", "16"),
-            ("PARTICLE_SIM_SUBGROUPS", "1"),
         ]);
-        let want = Tuning {
-            wg_collide: 128,
-            next_hash: false,
-            threads: Some(collide::CollideThreads::Slabs),
-            scan_run: Some(16),
-            subgroups: true,
-        };
+        let want = Tuning { wg_collide: 128, next_hash: false, threads: Some(collide::CollideThreads::Slabs), scan_run: Some(16) };
         assert_eq!(set, want);
         // Out of range, the wrong kind, empty: each ignored, the default kept.
         let bad = tuning(&[
@@ -276,7 +264,6 @@ mod tests {
             ("PARTICLE_SIM_NEXT_HASH", "yes"),
             ("PARTICLE_SIM_COLLIDE", "two"),
             ("PARTICLE_SIM_SCAN_RUN", "NaN"),
-            ("PARTICLE_SIM_SUBGROUPS", "yes"),
         ]);
         assert_eq!(bad, Tuning::default());
         assert_eq!(tuning(&[("PARTICLE_SIM_WG_COLLIDE", "257"), ("PARTICLE_SIM_SCAN_RUN", "5")]), Tuning::default());

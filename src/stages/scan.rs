@@ -2,9 +2,7 @@
 Rust side of `shaders/scan.wgsl`: the exclusive scan of the cell counts into absolute cell starts.
 The hash stage has counted the particles per block of cells (`SimBuffers::block_totals`); with at
 most [`FEW_BLOCKS`] blocks the scan is the one `scan_cells` dispatch, with more the totals are
-scanned first (multi-level `scan_blocks` up, `add_offsets` down). The workgroup-wide step of
-both scan passes comes from `shaders/scan_subgroup.wgsl` (subgroup operations) or
-`shaders/scan_portable.wgsl`, put before `scan.wgsl` ([`Scan::new`]).
+scanned first (multi-level `scan_blocks` up, `add_offsets` down).
 */
 
 use crate::gpu::buffer::{self, Bind, GpuVec};
@@ -49,11 +47,9 @@ pub struct ScanBindings {
 
 impl Scan {
     /// Compiles the stage; `scan_cells` with `run` cells per thread (4, 8 or 16:
-    /// [`crate::stages::Tuning::scan_run`]), the workgroup-wide step with subgroup operations
-    /// when `subgroups` (the device must have them: `GpuContext::subgroups`).
-    pub fn new(device: &wgpu::Device, run: u32, subgroups: bool) -> Self {
-        let helper = if subgroups { "scan_subgroup" } else { "scan_portable" };
-        let m = shaders::module_with(device, "scan", Some(helper));
+    /// [`crate::stages::Tuning::scan_run`]).
+    pub fn new(device: &wgpu::Device, run: u32) -> Self {
+        let m = shaders::module(device, "scan");
         let cells_bgl = buffer::layout(device, "scan_cells", &[(1, Bind::Read), (2, Bind::ReadWrite), (4, Bind::Read)]);
         let blocks_bgl = buffer::layout(device, "scan_blocks", &[(1, Bind::Read), (2, Bind::ReadWrite), (3, Bind::ReadWrite)]);
         let add_bgl = buffer::layout(device, "add_offsets", &[(4, Bind::Read), (5, Bind::ReadWrite)]);
