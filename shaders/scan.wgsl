@@ -22,42 +22,14 @@ const FEW_BLOCKS: u32 = 4096u;
 // scan_cells: the per-block totals (few blocks) or their exclusive scan (many).
 @group(0) @binding(4) var<storage, read> block_offsets: array<u32>;
 
-// An invocation of the scan passes.
-struct Invocation {
-    @builtin(local_invocation_index) lid: u32,
-    @builtin(workgroup_id) wid: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-}
-
-// A workgroup's inclusive scan at one invocation, and the workgroup's total.
-struct GroupScan {
-    incl: vec2<u32>,
-    total: vec2<u32>,
-}
-
+// (sum of the totals before the block, thread's run) per thread, scanned.
 var<workgroup> partial: array<vec2<u32>, WG>;
-
-// Inclusive scan of x over the workgroup in invocation order, and the workgroup's total:
-// Hillis-Steele over workgroup memory (8 rounds of two barriers for 256 threads; a subgroup scan
-// with one barrier was no faster on the H100 or on lavapipe, BENCHMARKS.md, fifth round).
-fn group_scan(inv: Invocation, x: vec2<u32>) -> GroupScan {
-    let lid = inv.lid;
-    partial[lid] = x;
-    workgroupBarrier();
-    for (var off = 1u; off < WG; off <<= 1u) {
-        let t = select(vec2<u32>(0u), partial[lid - min(off, lid)], lid >= off);
-        workgroupBarrier();
-        partial[lid] += t;
-        workgroupBarrier();
-    }
-    return GroupScan(partial[lid], partial[WG - 1u]);
-}
 
 // Run `group` (WG * SCAN_RUN elements) of `scan_in` into `scan_out`, plus `offset_part` (each
 // thread's share of the run's offset, summed over the workgroup). Returns the run's total.
-fn scan_block(inv: Invocation, group: u32, offset_part: u32) -> u32 {
+fn scan_block(lid: u32, group: u32, offset_part: u32) -> u32 {
     let n = arrayLength(&scan_in);
-    let base = group * WG * SCAN_RUN + inv.lid * SCAN_RUN;
+    let base = group * WG * SCAN_RUN + lid * SCAN_RUN;
     // The thread's run: kept in registers when it is 4 long; a longer run is read again below
     // (a private array indexed in a loop may live in slow local memory).
     var v: array<u32, 4>;
@@ -69,9 +41,16 @@ fn scan_block(inv: Invocation, group: u32, offset_part: u32) -> u32 {
         }
         run += x;
     }
-    // (sum of the totals before the block, thread's run), scanned over the workgroup.
-    let s = group_scan(inv, vec2<u32>(offset_part, run));
-    var excl = s.total.x + s.incl.y - run;
+    partial[lid] = vec2<u32>(offset_part, run);
+    workgroupBarrier();
+    // Hillis-Steele inclusive scan of the per-thread values.
+    for (var off = 1u; off < WG; off <<= 1u) {
+        let t = select(vec2<u32>(0u), partial[lid - min(off, lid)], lid >= off);
+        workgroupBarrier();
+        partial[lid] += t;
+        workgroupBarrier();
+    }
+    var excl = partial[WG - 1u].x + partial[lid].y - run;
     for (var k = 0u; k < SCAN_RUN; k++) {
         if (base + k < n) {
             scan_out[base + k] = excl;
@@ -82,14 +61,15 @@ fn scan_block(inv: Invocation, group: u32, offset_part: u32) -> u32 {
             }
         }
     }
-    return s.total.y;
+    return partial[WG - 1u].y;
 }
 
 // The cell starts, absolute, in one pass over the counts.
 @compute @workgroup_size(WG)
-fn scan_cells(inv: Invocation) {
-    let lid = inv.lid;
-    let group = inv.wid.x + inv.wid.y * inv.nwg.x;
+fn scan_cells(@builtin(local_invocation_index) lid: u32,
+              @builtin(workgroup_id) wid: vec3<u32>,
+              @builtin(num_workgroups) nwg: vec3<u32>) {
+    let group = wid.x + wid.y * nwg.x;
     // The first block of the workgroup's run.
     let block = group * WG * SCAN_RUN / SCAN_BLOCK;
     let blocks = arrayLength(&block_offsets);
@@ -102,15 +82,17 @@ fn scan_cells(inv: Invocation) {
     } else if (lid == 0u && block < blocks) {
         part = block_offsets[block];
     }
-    scan_block(inv, group, part);
+    scan_block(lid, group, part);
 }
 
 // One level of the totals' scan: block-local scan, and each block's total into block_sums.
 @compute @workgroup_size(WG)
-fn scan_blocks(inv: Invocation) {
-    let block = inv.wid.x + inv.wid.y * inv.nwg.x;
-    let total = scan_block(inv, block, 0u);
-    if (inv.lid == 0u && block < arrayLength(&block_sums)) {
+fn scan_blocks(@builtin(local_invocation_index) lid: u32,
+               @builtin(workgroup_id) wid: vec3<u32>,
+               @builtin(num_workgroups) nwg: vec3<u32>) {
+    let block = wid.x + wid.y * nwg.x;
+    let total = scan_block(lid, block, 0u);
+    if (lid == 0u && block < arrayLength(&block_sums)) {
         block_sums[block] = total;
     }
 }

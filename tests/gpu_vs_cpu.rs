@@ -219,8 +219,7 @@ fn scan_few_and_many_blocks() {
     // and 16 cells per thread (1, 2, 4 blocks per workgroup).
     let g = gpu();
     let ctx = g.context();
-    let cases = [(21, 1, 4), (21, 1, 8), (21, 1, 16), (23, 3, 4), (23, 3, 16)];
-    for (log2, levels, per_thread) in cases {
+    for (log2, levels, per_thread) in [(21, 1, 4), (21, 1, 8), (21, 1, 16), (23, 3, 4), (23, 3, 16)] {
         let scan = Scan::new(&ctx.device, per_thread);
         let mut p = Preset::CudaSample.params();
         p.world_min = Vec3::splat(-8.0);

@@ -7,9 +7,10 @@ fn every_stage_parses_and_validates() {
     for (stem, _) in STAGES.iter().chain(std::iter::once(&RENDER)) {
         let src = source(stem);
         let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{stem}.wgsl: {}", e.emit_to_string(&src)));
-        let mut v = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default());
-        v.validate(&module).unwrap_or_else(|e| panic!("{stem}.wgsl: {}", e.emit_to_string(&src)));
-        assert!(!module.entry_points.is_empty(), "{stem}.wgsl has no entry point");
+        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("{stem}.wgsl: {}", e.emit_to_string(&src)));
+        assert!(!module.entry_points.is_empty(), "{stem} has no entry point");
     }
 }
 

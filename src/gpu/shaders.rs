@@ -17,23 +17,18 @@ pub const STAGES: &[(&str, &str)] = &[
 /// The render shader (its Rust side is `src/render.rs`).
 pub const RENDER: (&str, &str) = ("render", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/render.wgsl")));
 
-fn file(stem: &str) -> &'static str {
-    STAGES
-        .iter()
-        .copied()
-        .chain(std::iter::once(RENDER))
-        .find(|(s, _)| *s == stem)
-        .map(|(_, b)| b)
-        .unwrap_or_else(|| panic!("no shader file '{stem}'"))
-}
-
-/// Full source of a stage: the prelude, then the stage file.
+/// Full source of a stage: common prelude + stage file.
 pub fn source(stem: &str) -> String {
-    format!("{COMMON}\n{}", file(stem))
+    let body = STAGES
+        .iter()
+        .chain(std::iter::once(&RENDER))
+        .find(|(s, _)| *s == stem)
+        .map(|(_, b)| *b)
+        .unwrap_or_else(|| panic!("no shader stage '{stem}'"));
+    format!("{COMMON}\n{body}")
 }
 
 /// Compiles a stage into a module.
 pub fn module(device: &wgpu::Device, stem: &str) -> wgpu::ShaderModule {
-    let source = source(stem);
-    device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(stem), source: wgpu::ShaderSource::Wgsl(source.into()) })
+    device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(stem), source: wgpu::ShaderSource::Wgsl(source(stem).into()) })
 }
