@@ -4,10 +4,11 @@
 # packages into .gl/ once (device README).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release
+cargo build --release --bins --examples
 cargo test --release --no-run --test gpu_vs_cpu --test physics --test render 2>&1 | grep -o 'target/release/deps/[a-z_]*-[0-9a-f]*' > /tmp/testbins
 mkdir -p devbin
 strip -o devbin/particle_sim target/release/particle_sim
+strip -o devbin/pipeline_stats target/release/examples/pipeline_stats
 while read -r b; do strip -o "devbin/$(basename "$b" | sed 's/-[0-9a-f]*$//')" "$b"; done < /tmp/testbins
 # Earlier versions to rerun on the same card in the same call: PREV=<binary> (devbin/particle_sim_prev).
 if [ -n "${PREV:-}" ]; then strip -o devbin/particle_sim_prev "$PREV"; fi

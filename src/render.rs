@@ -219,7 +219,7 @@ fn render_pipeline(
 impl Renderer {
     /// Compiles the pipelines.
     pub fn new(device: &wgpu::Device) -> Self {
-        let module = crate::gpu::shaders::module(device, "render");
+        let module = crate::gpu::shaders::module(device, "render", true);
         let bgl = buffer::layout_for(
             device,
             "render",

@@ -220,7 +220,7 @@ fn scan_few_and_many_blocks() {
     let g = gpu();
     let ctx = g.context();
     for (log2, levels, per_thread) in [(21, 1, 4), (21, 1, 8), (21, 1, 16), (23, 3, 4), (23, 3, 16)] {
-        let scan = Scan::new(&ctx.device, per_thread);
+        let scan = Scan::new(&ctx.device, &Tuning { scan_run: Some(per_thread), ..Tuning::default() });
         let mut p = Preset::CudaSample.params();
         p.world_min = Vec3::splat(-8.0);
         p.world_max = Vec3::splat(8.0);
@@ -250,7 +250,7 @@ fn whole_steps_agree_for_every_strategy_and_order() {
     let (p, state) = scene();
     // Every strategy and order, and every kernel choice the bench measures: each collide
     // variant (one, three, nine threads per particle) in each order, wide workgroups, the hash
-    // stage unfused, the wide scan.
+    // stage unfused, the wide scan, the loops without wgpu's iteration counter.
     let t = |threads, wg_collide, next_hash| Tuning { wg_collide, next_hash, threads: Some(threads), ..Tuning::default() };
     let (one, slabs, rows) = (CollideThreads::One, CollideThreads::Slabs, CollideThreads::Rows);
     let cases = [
@@ -261,6 +261,9 @@ fn whole_steps_agree_for_every_strategy_and_order() {
         (GridStrategy::Sort, CellOrder::Morton, t(rows, 64, true)),
         (GridStrategy::Sort, CellOrder::Linear, t(one, 256, false)),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { scan_run: Some(16), ..t(one, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { loop_bounds: false, ..t(rows, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { loop_bounds: false, ..t(one, 64, true) }),
+        (GridStrategy::Atomic, CellOrder::Linear, Tuning { loop_bounds: false, ..t(one, 64, true) }),
         (GridStrategy::Atomic, CellOrder::Linear, t(one, 64, true)),
         (GridStrategy::Atomic, CellOrder::Morton, t(one, 256, true)),
     ];

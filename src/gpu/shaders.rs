@@ -28,7 +28,20 @@ pub fn source(stem: &str) -> String {
     format!("{COMMON}\n{body}")
 }
 
-/// Compiles a stage into a module.
-pub fn module(device: &wgpu::Device, stem: &str) -> wgpu::ShaderModule {
-    device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(stem), source: wgpu::ShaderSource::Wgsl(source(stem).into()) })
+/// Compiles a stage into a module. With `loop_bounds` false, naga's translation leaves out the
+/// 64-bit iteration counter it otherwise adds to every loop (wgpu's guard against infinite loops
+/// in untrusted shaders) and the zero-divisor guard of integer division; buffer bounds checks
+/// stay. Sound for these shaders: every loop runs over a finite range (a particle range, a
+/// workgroup, a fixed count), and every integer divisor is a nonzero constant.
+pub fn module(device: &wgpu::Device, stem: &str, loop_bounds: bool) -> wgpu::ShaderModule {
+    let desc = wgpu::ShaderModuleDescriptor { label: Some(stem), source: wgpu::ShaderSource::Wgsl(source(stem).into()) };
+    if loop_bounds {
+        return device.create_shader_module(desc);
+    }
+    let mut checks = wgpu::ShaderRuntimeChecks::checked();
+    checks.force_loop_bounding = false;
+    checks.int_div_checks = false;
+    // SAFETY: the shaders are this crate's own, compiled in; see above for why neither guard can
+    // trigger in them.
+    unsafe { device.create_shader_module_trusted(desc, checks) }
 }

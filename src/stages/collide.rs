@@ -84,7 +84,7 @@ pub struct Collide {
 impl Collide {
     /// Compiles the stage with `tuning`'s pipeline constants.
     pub fn new(device: &wgpu::Device, tuning: &Tuning) -> Self {
-        let m = shaders::module(device, "collide");
+        let m = shaders::module(device, "collide", tuning.loop_bounds);
         let sorted_bgl = buffer::layout(
             device,
             "collide_sorted",

@@ -6,6 +6,7 @@ use crate::gpu::buffer::{self, Bind};
 use crate::gpu::buffers::SimBuffers;
 use crate::gpu::shaders;
 use crate::grid::GridStrategy;
+use crate::stages::Tuning;
 
 /// The hash stage: `clear_cells`, then `hash_count` (sort: also the scan's block totals) or
 /// `hash_slots` (atomic).
@@ -26,8 +27,8 @@ pub struct HashBindings {
 
 impl Hash {
     /// Compiles the stage.
-    pub fn new(device: &wgpu::Device) -> Self {
-        let m = shaders::module(device, "hash");
+    pub fn new(device: &wgpu::Device, tuning: &Tuning) -> Self {
+        let m = shaders::module(device, "hash", tuning.loop_bounds);
         let clear_bgl =
             buffer::layout(device, "clear_cells", &[(0, Bind::Uniform), (2, Bind::ReadWrite), (6, Bind::ReadWrite), (7, Bind::ReadWrite)]);
         let count_bgl = buffer::layout(

@@ -46,8 +46,8 @@ impl State {
 
 /// Kernel choices of the GPU step. The defaults are the measured fastest (BENCHMARKS.md);
 /// benchmarks override them with `PARTICLE_SIM_WG_COLLIDE=<threads>`, `PARTICLE_SIM_NEXT_HASH=0`,
-/// `PARTICLE_SIM_COLLIDE=one|slabs|rows` and `PARTICLE_SIM_SCAN_RUN=4|8|16`
-/// ([`Tuning::from_env`]).
+/// `PARTICLE_SIM_COLLIDE=one|slabs|rows`, `PARTICLE_SIM_SCAN_RUN=4|8|16` and
+/// `PARTICLE_SIM_LOOP_BOUNDS=0|1` ([`Tuning::from_env`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Tuning {
     /// Threads per workgroup of the one-thread-per-particle collides.
@@ -60,11 +60,13 @@ pub struct Tuning {
     /// Cells per thread of the scan over the cells (4, 8 or 16); `None`: by adapter (see
     /// `GpuEngine::with_tuning`), else [`scan::SCAN_RUN`].
     pub scan_run: Option<u32>,
+    /// The stages' loops keep wgpu's iteration counter (see [`crate::gpu::shaders::module`]).
+    pub loop_bounds: bool,
 }
 
 impl Default for Tuning {
     fn default() -> Self {
-        Self { wg_collide: collide::WG_COLLIDE, next_hash: true, threads: None, scan_run: None }
+        Self { wg_collide: collide::WG_COLLIDE, next_hash: true, threads: None, scan_run: None, loop_bounds: true }
     }
 }
 
@@ -79,7 +81,7 @@ impl Tuning {
     fn from_vars(var: impl Fn(&str) -> Option<String>) -> Self {
         let var = &var;
         let d = Self::default();
-        let wg = knob(var, "PARTICLE_SIM_WG_COLLIDE", "1..=256", |s| s.parse().ok().filter(|w| (1..=256).contains(w)));
+        let wg = knob(var, "PARTICLE_SIM_WG_COLLIDE", "1..=1024", |s| s.parse().ok().filter(|w| (1..=1024).contains(w)));
         let flag = |s: &str| match s {
             "0" => Some(false),
             "1" => Some(true),
@@ -90,6 +92,7 @@ impl Tuning {
             next_hash: knob(var, "PARTICLE_SIM_NEXT_HASH", "0 or 1", flag).unwrap_or(d.next_hash),
             threads: knob(var, "PARTICLE_SIM_COLLIDE", "one, slabs or rows", collide::CollideThreads::parse),
             scan_run: knob(var, "PARTICLE_SIM_SCAN_RUN", "4, 8 or 16", |s| s.parse().ok().filter(|r| [4, 8, 16].contains(r))),
+            loop_bounds: knob(var, "PARTICLE_SIM_LOOP_BOUNDS", "0 or 1", flag).unwrap_or(d.loop_bounds),
         }
     }
 }
@@ -138,9 +141,9 @@ impl StepPipeline {
     /// Compiles every stage.
     pub fn new(device: &wgpu::Device, tuning: Tuning) -> Self {
         Self {
-            hash: hash::Hash::new(device),
-            scan: scan::Scan::new(device, tuning.scan_run.unwrap_or(scan::SCAN_RUN)),
-            reorder: reorder::Reorder::new(device),
+            hash: hash::Hash::new(device, &tuning),
+            scan: scan::Scan::new(device, &tuning),
+            reorder: reorder::Reorder::new(device, &tuning),
             collide: collide::Collide::new(device, &tuning),
             tuning,
         }
@@ -255,8 +258,15 @@ mod tests {
             ("PARTICLE_SIM_NEXT_HASH", "0"),
             ("PARTICLE_SIM_COLLIDE", "slabs"),
             ("PARTICLE_SIM_SCAN_RUN", "16"),
+            ("PARTICLE_SIM_LOOP_BOUNDS", "0"),
         ]);
-        let want = Tuning { wg_collide: 128, next_hash: false, threads: Some(collide::CollideThreads::Slabs), scan_run: Some(16) };
+        let want = Tuning {
+            wg_collide: 128,
+            next_hash: false,
+            threads: Some(collide::CollideThreads::Slabs),
+            scan_run: Some(16),
+            loop_bounds: false,
+        };
         assert_eq!(set, want);
         // Out of range, the wrong kind, empty: each ignored, the default kept.
         let bad = tuning(&[
@@ -264,8 +274,9 @@ mod tests {
             ("PARTICLE_SIM_NEXT_HASH", "yes"),
             ("PARTICLE_SIM_COLLIDE", "two"),
             ("PARTICLE_SIM_SCAN_RUN", "NaN"),
+            ("PARTICLE_SIM_LOOP_BOUNDS", "2"),
         ]);
         assert_eq!(bad, Tuning::default());
-        assert_eq!(tuning(&[("PARTICLE_SIM_WG_COLLIDE", "257"), ("PARTICLE_SIM_SCAN_RUN", "5")]), Tuning::default());
+        assert_eq!(tuning(&[("PARTICLE_SIM_WG_COLLIDE", "1025"), ("PARTICLE_SIM_SCAN_RUN", "5")]), Tuning::default());
     }
 }

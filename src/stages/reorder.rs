@@ -5,6 +5,7 @@ Rust side of `shaders/reorder.wgsl`: the counting sort's scatter into cell order
 use crate::gpu::buffer::{self, Bind};
 use crate::gpu::buffers::SimBuffers;
 use crate::gpu::shaders;
+use crate::stages::Tuning;
 
 /// The reorder stage.
 pub struct Reorder {
@@ -14,8 +15,8 @@ pub struct Reorder {
 
 impl Reorder {
     /// Compiles the stage.
-    pub fn new(device: &wgpu::Device) -> Self {
-        let m = shaders::module(device, "reorder");
+    pub fn new(device: &wgpu::Device, tuning: &Tuning) -> Self {
+        let m = shaders::module(device, "reorder", tuning.loop_bounds);
         let mut entries = vec![(0, Bind::Uniform)];
         entries.extend((1..=6).map(|i| (i, Bind::Read)));
         entries.extend((7..=11).map(|i| (i, Bind::ReadWrite)));

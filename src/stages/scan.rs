@@ -8,6 +8,7 @@ scanned first (multi-level `scan_blocks` up, `add_offsets` down).
 use crate::gpu::buffer::{self, Bind, GpuVec};
 use crate::gpu::buffers::{SimBuffers, SCAN_BLOCK};
 use crate::gpu::shaders;
+use crate::stages::Tuning;
 
 /// Cells per thread of `scan_cells` on a GPU (measured in BENCHMARKS.md: 8 and 16 were slower on
 /// the H100).
@@ -48,8 +49,9 @@ pub struct ScanBindings {
 impl Scan {
     /// Compiles the stage; `scan_cells` with `run` cells per thread (4, 8 or 16:
     /// [`crate::stages::Tuning::scan_run`]).
-    pub fn new(device: &wgpu::Device, run: u32) -> Self {
-        let m = shaders::module(device, "scan");
+    pub fn new(device: &wgpu::Device, tuning: &Tuning) -> Self {
+        let run = tuning.scan_run.unwrap_or(SCAN_RUN);
+        let m = shaders::module(device, "scan", tuning.loop_bounds);
         let cells_bgl = buffer::layout(device, "scan_cells", &[(1, Bind::Read), (2, Bind::ReadWrite), (4, Bind::Read)]);
         let blocks_bgl = buffer::layout(device, "scan_blocks", &[(1, Bind::Read), (2, Bind::ReadWrite), (3, Bind::ReadWrite)]);
         let add_bgl = buffer::layout(device, "add_offsets", &[(4, Bind::Read), (5, Bind::ReadWrite)]);
