@@ -84,6 +84,8 @@ if [ "$what" = stats ]; then
   # defaults against the loops without naga's counter and the one-thread collide in workgroups
   # of 512 and 1024 (a register cap of 128 and 64), each twice, interleaved.
   devbin/pipeline_stats /tmp/reps > "$OUT/pipeline_stats.txt" 2>&1; echo "pipeline_stats exit $?"
+  echo "== PARTICLE_SIM_WG_COLLIDE=1024" >> "$OUT/pipeline_stats.txt"
+  PARTICLE_SIM_WG_COLLIDE=1024 devbin/pipeline_stats | grep collide >> "$OUT/pipeline_stats.txt" 2>&1
   [ -d /tmp/reps ] && tar czf "$OUT/reps.tar.gz" -C /tmp reps
   grep -iE "register|spill|occupancy" "$OUT/pipeline_stats.txt" | grep -E "collide_sorted|collide_slabs" | head -20
   for r in 1 2; do

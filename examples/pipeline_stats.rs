@@ -7,7 +7,10 @@
 //! stdout; with `OUT_DIR`, each internal representation in `OUT_DIR/<entry>.<bounds>.<name>.txt`.
 //! The adapter is the first whose name contains `WGPU_ADAPTER_NAME` (any if unset). Each stage's
 //! SPIR-V is made as wgpu makes it (naga, the same bounds policies, default pipeline constants),
-//! with and without naga's loop counter (`PARTICLE_SIM_LOOP_BOUNDS`).
+//! with and without naga's loop counter (`PARTICLE_SIM_LOOP_BOUNDS`), and with and without
+//! robust buffer access where `VK_EXT_pipeline_robustness` can turn it off per pipeline (wgpu
+//! always opens the device with it). `PARTICLE_SIM_WG_COLLIDE` sets the collides' workgroup
+//! size, as for the engine.
 
 use std::ffi::CStr;
 
@@ -27,7 +30,10 @@ fn spirv(stem: &str, entry: &str, loop_bounds: bool) -> Result<Vec<u32>, String>
     let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
         .validate(&module)
         .map_err(|e| format!("{e:?}"))?;
-    let constants = naga::back::PipelineConstants::default();
+    let mut constants = naga::back::PipelineConstants::default();
+    if let Some(wg) = std::env::var("PARTICLE_SIM_WG_COLLIDE").ok().filter(|_| stem == "collide") {
+        constants.insert("WG_COLLIDE".to_string(), wg.parse::<f64>().map_err(|e| format!("PARTICLE_SIM_WG_COLLIDE: {e}"))?);
+    }
     let (module, info) =
         naga::back::pipeline_constants::process_overrides(&module, &info, Some((naga::ShaderStage::Compute, entry)), &constants)
             .map_err(|e| format!("{e:?}"))?;
