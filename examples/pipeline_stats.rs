@@ -25,8 +25,14 @@ const ENTRIES: &[(&str, &[&str])] = &[
     ("collide", &["collide_sorted", "collide_slabs", "collide_rows", "collide_slots"]),
 ];
 
-fn spirv(stem: &str, entry: &str, loop_bounds: bool) -> Result<Vec<u32>, String> {
-    let module = naga::front::wgsl::parse_str(&shaders::source(stem)).map_err(|e| e.to_string())?;
+/// SPIR-V of one entry point as wgpu would make it; `linear_only` drops the Morton branch of
+/// `cell_hash` (the what-if of a cell order fixed at compile time).
+fn spirv(stem: &str, entry: &str, loop_bounds: bool, linear_only: bool) -> Result<Vec<u32>, String> {
+    let mut source = shaders::source(stem);
+    if linear_only {
+        source = source.replace("params.cell_order == 1u", "false");
+    }
+    let module = naga::front::wgsl::parse_str(&source).map_err(|e| e.to_string())?;
     let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
         .validate(&module)
         .map_err(|e| format!("{e:?}"))?;
@@ -135,15 +141,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let sets = [set];
         let layout = unsafe { device.create_pipeline_layout(&vk::PipelineLayoutCreateInfo::default().set_layouts(&sets), None)? };
         for &name in entries {
-            let variants = [(true, true), (false, true), (true, false), (false, false)];
-            for (loop_bounds, robust) in variants.into_iter().filter(|&(_, r)| r || has_pipeline_robustness) {
-                let bounds = match (loop_bounds, robust) {
-                    (true, true) => "bounded",
-                    (false, true) => "unbounded",
-                    (true, false) => "bounded_norobust",
-                    (false, false) => "unbounded_norobust",
-                };
-                let words = spirv(stem, name, loop_bounds)?;
+            // (loop counter, robust access, Morton branch, label)
+            let variants = [
+                (true, true, true, "bounded"),
+                (false, true, true, "unbounded"),
+                (true, false, true, "bounded_norobust"),
+                (false, false, true, "unbounded_norobust"),
+                (true, true, false, "bounded_linear"),
+                (false, true, false, "unbounded_linear"),
+            ];
+            for (loop_bounds, robust, morton, bounds) in variants.into_iter().filter(|v| v.1 || has_pipeline_robustness) {
+                let words = spirv(stem, name, loop_bounds, !morton)?;
                 let module = unsafe { device.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None)? };
                 let entry_name = std::ffi::CString::new(name)?;
                 let stage =
