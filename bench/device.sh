@@ -81,8 +81,9 @@ if [ "$what" = variants ] || [ "$what" = all ]; then
 fi
 if [ "$what" = stats ]; then
   # What the driver compiled (registers, instructions: examples/pipeline_stats.rs), then the
-  # defaults against the loops without naga's counter and the one-thread collide in workgroups
-  # of 512 and 1024 (a register cap of 128 and 64), each twice, interleaved.
+  # defaults against the contact mask, the loops without naga's counter (each twice,
+  # interleaved) and the one-thread collide in workgroups of 1024 and 512 (a register cap of
+  # 64 and 128).
   devbin/pipeline_stats /tmp/reps > "$OUT/pipeline_stats.txt" 2>&1; echo "pipeline_stats exit $?"
   echo "== PARTICLE_SIM_WG_COLLIDE=1024" >> "$OUT/pipeline_stats.txt"
   PARTICLE_SIM_WG_COLLIDE=1024 devbin/pipeline_stats | grep collide >> "$OUT/pipeline_stats.txt" 2>&1
@@ -90,12 +91,13 @@ if [ "$what" = stats ]; then
   grep -iE "register|spill|occupancy" "$OUT/pipeline_stats.txt" | grep -E "collide_sorted|collide_slabs" | head -20
   for r in 1 2; do
     sweep "new_$r" 120 -- "${one[@]}" --sweep-max 16777216
+    sweep "mask_$r" 120 PARTICLE_SIM_MASK=1 -- "${one[@]}" --sweep-max 16777216
     sweep "unbounded_$r" 120 PARTICLE_SIM_LOOP_BOUNDS=0 -- "${one[@]}" --sweep-max 16777216
+    [ $r = 1 ] && for w in 1024 512; do
+      sweep "wg_$w" 60 PARTICLE_SIM_WG_COLLIDE=$w PARTICLE_SIM_COLLIDE=one -- "${one[@]}" --sweep-min 1048576
+    done
   done
-  for w in 512 1024; do
-    sweep "wg_$w" 60 PARTICLE_SIM_WG_COLLIDE=$w PARTICLE_SIM_COLLIDE=one -- "${one[@]}" --sweep-min 1048576
-    sweep "wg_${w}_unbounded" 60 PARTICLE_SIM_WG_COLLIDE=$w PARTICLE_SIM_COLLIDE=one PARTICLE_SIM_LOOP_BOUNDS=0 -- "${one[@]}" --sweep-min 1048576
-  done
+  sweep mask_unbounded 120 PARTICLE_SIM_MASK=1 PARTICLE_SIM_LOOP_BOUNDS=0 -- "${one[@]}" --sweep-max 16777216
 fi
 # The previous version (when carried), same card, same call.
 if [ -x devbin/particle_sim_prev ]; then

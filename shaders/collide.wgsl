@@ -29,11 +29,35 @@ fn collide_index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
     return gid.x + gid.y * nwg.x * WG_COLLIDE;
 }
 
+// Whether range_force first marks the touching candidates of up to 32 at a time in a bit mask,
+// then computes the marked contacts (BENCHMARKS.md, seventh round): a warp then runs the contact
+// code as often as its lane with the most contacts in the chunk, not at nearly every candidate.
+override CONTACT_MASK: bool = false;
+
 // Adds the contacts with particles first..last to *f (the particle itself is among them: its zero
 // distance gives no force). A neighbour's velocity is read only for a contact: most candidates
-// are not touching. One running sum in candidate order.
+// are not touching. One running sum in candidate order (the same with or without the mask).
 fn range_force(first: u32, last: u32, p: vec3<f32>, v: vec3<f32>, f: ptr<function, vec3<f32>>) {
     let cd = 2.0 * params.particle_radius;
+    if (CONTACT_MASK) {
+        for (var base = first; base < last; base += 32u) {
+            var mask = 0u;
+            for (var j = base; j < min(last, base + 32u); j++) {
+                let rel = pos[j].xyz - p;
+                let d2 = dot(rel, rel);
+                if (d2 < cd * cd && d2 > 0.0) {
+                    mask |= 1u << (j - base);
+                }
+            }
+            while (mask != 0u) {
+                let j = base + firstTrailingBit(mask);
+                mask &= mask - 1u;
+                *f += collide_spheres(p, pos[j].xyz, v, vel[j].xyz, params.particle_radius,
+                                      params.particle_radius, params.attraction);
+            }
+        }
+        return;
+    }
     for (var j = first; j < last; j++) {
         let q = pos[j].xyz;
         let rel = q - p;

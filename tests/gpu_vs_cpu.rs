@@ -13,7 +13,7 @@ use particle_sim::grid::{CellOrder, GridConfig, GridStrategy};
 use particle_sim::layout::SimUniforms;
 use particle_sim::params::{Preset, SimParams};
 use particle_sim::sim::{GridOptions, Simulation};
-use particle_sim::stages::collide::CollideThreads;
+use particle_sim::stages::collide::{Collide, CollideThreads};
 use particle_sim::stages::scan::Scan;
 use particle_sim::stages::Tuning;
 
@@ -154,6 +154,16 @@ fn sort_stages(order: CellOrder) {
         assert!(max_diff(gvel, &ovel) <= tol, "{t:?} collide velocities: {} > {tol}", max_diff(gvel, &ovel));
         assert!(max_diff(gpos, &opos) <= 1e-6 + tol * p.dt, "{t:?} integrated positions: {}", max_diff(gpos, &opos));
     }
+    // The contact mask computes the same contacts in the same order: the same bits, each variant.
+    let masked = Collide::new(&ctx.device, &Tuning { contact_mask: true, ..pl.tuning });
+    for (t, gpos, gvel) in &outs {
+        b.counts.write(ctx, 0, &vec![0u32; cells]);
+        b.block_totals().write(ctx, 0, &vec![0u32; b.block_totals().len as usize]);
+        let cb = masked.bind(&ctx.device, b, 1, 1);
+        run(ctx, |pass| masked.encode(pass, &cb, b, *t));
+        assert_eq!(&b.vel[0].read(ctx).unwrap(), gvel, "{t:?} masked collide velocities");
+        assert_eq!(&b.pos[0].read(ctx).unwrap(), gpos, "{t:?} masked collide positions");
+    }
     let gpos = &outs[outs.len() - 1].1;
 
     // collide also did the next step's hash stage on its new positions
@@ -250,7 +260,7 @@ fn whole_steps_agree_for_every_strategy_and_order() {
     let (p, state) = scene();
     // Every strategy and order, and every kernel choice the bench measures: each collide
     // variant (one, three, nine threads per particle) in each order, wide workgroups, the hash
-    // stage unfused, the wide scan, the loops without wgpu's iteration counter.
+    // stage unfused, the wide scan, the loops without wgpu's iteration counter, the contact mask.
     let t = |threads, wg_collide, next_hash| Tuning { wg_collide, next_hash, threads: Some(threads), ..Tuning::default() };
     let (one, slabs, rows) = (CollideThreads::One, CollideThreads::Slabs, CollideThreads::Rows);
     let cases = [
@@ -263,6 +273,7 @@ fn whole_steps_agree_for_every_strategy_and_order() {
         (GridStrategy::Sort, CellOrder::Linear, Tuning { scan_run: Some(16), ..t(one, 64, true) }),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { loop_bounds: false, ..t(rows, 64, true) }),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { loop_bounds: false, ..t(one, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: true, ..t(slabs, 64, true) }),
         (GridStrategy::Atomic, CellOrder::Linear, Tuning { loop_bounds: false, ..t(one, 64, true) }),
         (GridStrategy::Atomic, CellOrder::Linear, t(one, 64, true)),
         (GridStrategy::Atomic, CellOrder::Morton, t(one, 256, true)),
