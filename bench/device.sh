@@ -17,7 +17,10 @@ uname -r >> "$OUT/gpu.txt"
 # Correctness on the real driver: every stage and kernel variant against the CPU twin, the
 # physics, the renderer.
 tests() {
-for t in devbin/gpu_vs_cpu devbin/physics devbin/render; do
+local bins="devbin/gpu_vs_cpu devbin/physics devbin/render"
+# The stats mode (a short budget) checks only the stages against the CPU.
+[ "$what" = stats ] && bins=devbin/gpu_vs_cpu
+for t in $bins; do
   [ -x "$t" ] && { echo "== $t"; timeout 90 "$t" --test-threads=1 2>&1 | grep -E "^test |test result|panicked|assert"; }
 done > "$OUT/tests.log" 2>&1
 grep "test result" "$OUT/tests.log"
