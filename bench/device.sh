@@ -92,15 +92,17 @@ if [ "$what" = stats ]; then
   PARTICLE_SIM_WG_COLLIDE=1024 devbin/pipeline_stats | grep collide >> "$OUT/pipeline_stats.txt" 2>&1
   [ -d /tmp/reps ] && tar czf "$OUT/reps.tar.gz" -C /tmp reps
   grep -iE "register|spill|occupancy" "$OUT/pipeline_stats.txt" | grep -E "collide_sorted|collide_slabs" | head -20
+  # Most wanted first: a call cut short still returns every finished sweep.
+  top=16777216
   for r in 1 2; do
-    sweep "new_$r" 120 -- "${one[@]}" --sweep-max 16777216
-    sweep "mask_$r" 120 PARTICLE_SIM_MASK=1 -- "${one[@]}" --sweep-max 16777216
-    sweep "unbounded_$r" 120 PARTICLE_SIM_LOOP_BOUNDS=0 -- "${one[@]}" --sweep-max 16777216
-    [ $r = 1 ] && for w in 1024 512; do
-      sweep "wg_$w" 60 PARTICLE_SIM_WG_COLLIDE=$w PARTICLE_SIM_COLLIDE=one -- "${one[@]}" --sweep-min 1048576
-    done
+    sweep "new_$r" 120 -- "${one[@]}" --sweep-max $top
+    sweep "mask_$r" 120 PARTICLE_SIM_MASK=1 -- "${one[@]}" --sweep-max $top
+    sweep "unbounded_$r" 120 PARTICLE_SIM_LOOP_BOUNDS=0 -- "${one[@]}" --sweep-max $top
+    w=$((r == 1 ? 1024 : 512))
+    sweep "wg_$w" 60 PARTICLE_SIM_WG_COLLIDE=$w PARTICLE_SIM_COLLIDE=one -- "${one[@]}" --sweep-min 1048576 --sweep-max 4194304
+    top=4194304
   done
-  sweep mask_unbounded 120 PARTICLE_SIM_MASK=1 PARTICLE_SIM_LOOP_BOUNDS=0 -- "${one[@]}" --sweep-max 16777216
+  sweep mask_unbounded 120 PARTICLE_SIM_MASK=1 PARTICLE_SIM_LOOP_BOUNDS=0 -- "${one[@]}" --sweep-max 4194304
 fi
 # The previous version (when carried), same card, same call.
 if [ -x devbin/particle_sim_prev ]; then
