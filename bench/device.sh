@@ -25,7 +25,8 @@ for t in $bins; do
 done > "$OUT/tests.log" 2>&1
 grep "test result" "$OUT/tests.log"
 }
-tests
+# (The stats mode runs them after its first round: a short budget wants its numbers first.)
+[ "$what" = stats ] || tests
 if [ "${2:-}" = image ]; then
 # The node's image topic vs its stepping (issue 5): steps/s with image_rate 0 and 30 Hz at
 # 65,536 particles, 1280x720, free-running (realtime factor far above what the GPU does), next to
@@ -101,6 +102,7 @@ if [ "$what" = stats ]; then
     w=$((r == 1 ? 1024 : 512))
     sweep "wg_$w" 60 PARTICLE_SIM_WG_COLLIDE=$w PARTICLE_SIM_COLLIDE=one -- "${one[@]}" --sweep-min 1048576 --sweep-max 4194304
     top=4194304
+    [ $r = 1 ] && tests
   done
   sweep mask_unbounded 120 PARTICLE_SIM_MASK=1 PARTICLE_SIM_LOOP_BOUNDS=0 -- "${one[@]}" --sweep-max 4194304
 fi
