@@ -94,7 +94,7 @@ if [ "$what" = stats ]; then
   [ -d /tmp/reps ] && tar czf "$OUT/reps.tar.gz" -C /tmp reps
   grep -iE "register|spill|occupancy" "$OUT/pipeline_stats.txt" | grep -E "collide_sorted|collide_slabs" | head -20
   # Most wanted first: a call cut short still returns every finished sweep.
-  top=16777216
+  top=${TOP:-16777216}
   for r in 1 2; do
     sweep "new_$r" 120 -- "${one[@]}" --sweep-max $top
     sweep "mask_$r" 120 PARTICLE_SIM_MASK=1 -- "${one[@]}" --sweep-max $top
