@@ -270,6 +270,7 @@ fn whole_steps_agree_for_every_strategy_and_order() {
         (GridStrategy::Sort, CellOrder::Morton, t(slabs, 64, true)),
         (GridStrategy::Sort, CellOrder::Morton, t(rows, 64, true)),
         (GridStrategy::Sort, CellOrder::Linear, t(one, 256, false)),
+        (GridStrategy::Sort, CellOrder::Linear, t(one, 1024, true)),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { scan_run: Some(16), ..t(one, 64, true) }),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { loop_bounds: false, ..t(rows, 64, true) }),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { loop_bounds: false, ..t(one, 64, true) }),
