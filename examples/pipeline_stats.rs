@@ -43,17 +43,21 @@ fn spirv(stem: &str, entry: &str, loop_bounds: bool, linear_only: bool) -> Resul
     let (module, info) =
         naga::back::pipeline_constants::process_overrides(&module, &info, Some((naga::ShaderStage::Compute, entry)), &constants)
             .map_err(|e| format!("{e:?}"))?;
-    // wgpu-hal's Vulkan options on a device with robustBufferAccess2 (NVIDIA's, lavapipe's).
+    // wgpu-hal's Vulkan options on a Vulkan 1.3 device with robustBufferAccess2 (NVIDIA's,
+    // lavapipe's), as the engine's pipelines get them: no workgroup zeroing
+    // (`buffer::pipeline_with`), and without the loop counter no integer-division guard either
+    // (`shaders::module`).
     let options = naga::back::spv::Options {
-        lang_version: (1, 3),
+        lang_version: (1, 6),
         bounds_check_policies: naga::proc::BoundsCheckPolicies {
             index: naga::proc::BoundsCheckPolicy::Restrict,
             buffer: naga::proc::BoundsCheckPolicy::Unchecked,
             image_load: naga::proc::BoundsCheckPolicy::Unchecked,
             binding_array: naga::proc::BoundsCheckPolicy::Unchecked,
         },
-        zero_initialize_workgroup_memory: naga::back::spv::ZeroInitializeWorkgroupMemoryMode::Polyfill,
+        zero_initialize_workgroup_memory: naga::back::spv::ZeroInitializeWorkgroupMemoryMode::None,
         force_loop_bounding: loop_bounds,
+        emit_int_div_checks: loop_bounds,
         ..Default::default()
     };
     let pipeline = naga::back::spv::PipelineOptions { shader_stage: naga::ShaderStage::Compute, entry_point: entry.to_string() };
@@ -88,7 +92,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out_dir = std::env::args().nth(1).map(std::path::PathBuf::from);
     let want = std::env::var("WGPU_ADAPTER_NAME").unwrap_or_default().to_lowercase();
     let entry = unsafe { ash::Entry::load()? };
-    let app = vk::ApplicationInfo::default().api_version(vk::API_VERSION_1_2);
+    let app = vk::ApplicationInfo::default().api_version(vk::API_VERSION_1_3);
     let instance = unsafe { entry.create_instance(&vk::InstanceCreateInfo::default().application_info(&app), None)? };
     let physical = unsafe { instance.enumerate_physical_devices()? }
         .into_iter()
