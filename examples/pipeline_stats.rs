@@ -9,8 +9,9 @@
 //! SPIR-V is made as wgpu makes it (naga, the same bounds policies, default pipeline constants),
 //! with and without naga's loop counter (`PARTICLE_SIM_LOOP_BOUNDS`), and with and without
 //! robust buffer access where `VK_EXT_pipeline_robustness` can turn it off per pipeline (wgpu
-//! always opens the device with it). `PARTICLE_SIM_WG_COLLIDE` sets the collides' workgroup
-//! size, as for the engine.
+//! always opens the device with it). `PARTICLE_SIM_WG_COLLIDE`, `PARTICLE_SIM_MASK` and
+//! `PARTICLE_SIM_PREFETCH` set the collides' pipeline constants as for the engine (unset: the
+//! shader's defaults, so the mask is off where the engine's one-thread collide has it on).
 
 use std::ffi::CStr;
 
@@ -25,6 +26,10 @@ const ENTRIES: &[(&str, &[&str])] = &[
     ("collide", &["collide_sorted", "collide_slabs", "collide_rows", "collide_slots"]),
 ];
 
+/// The engine's knobs that set a collide pipeline constant (`stages::Tuning`), here numbers.
+const COLLIDE_KNOBS: [(&str, &str); 3] =
+    [("PARTICLE_SIM_WG_COLLIDE", "WG_COLLIDE"), ("PARTICLE_SIM_MASK", "CONTACT_MASK"), ("PARTICLE_SIM_PREFETCH", "PREFETCH")];
+
 /// SPIR-V of one entry point as wgpu would make it; `linear_only` drops the Morton branch of
 /// `cell_hash` (the what-if of a cell order fixed at compile time).
 fn spirv(stem: &str, entry: &str, loop_bounds: bool, linear_only: bool) -> Result<Vec<u32>, String> {
@@ -37,8 +42,10 @@ fn spirv(stem: &str, entry: &str, loop_bounds: bool, linear_only: bool) -> Resul
         .validate(&module)
         .map_err(|e| format!("{e:?}"))?;
     let mut constants = naga::back::PipelineConstants::default();
-    if let Some(wg) = std::env::var("PARTICLE_SIM_WG_COLLIDE").ok().filter(|_| stem == "collide") {
-        constants.insert("WG_COLLIDE".to_string(), wg.parse::<f64>().map_err(|e| format!("PARTICLE_SIM_WG_COLLIDE: {e}"))?);
+    for (var, name) in COLLIDE_KNOBS {
+        if let Some(v) = std::env::var(var).ok().filter(|_| stem == "collide") {
+            constants.insert(name.to_string(), v.parse::<f64>().map_err(|e| format!("{var}: {e}"))?);
+        }
     }
     let (module, info) =
         naga::back::pipeline_constants::process_overrides(&module, &info, Some((naga::ShaderStage::Compute, entry)), &constants)

@@ -121,16 +121,14 @@ fn integrate_body(p0: vec3<f32>, v0: vec3<f32>) -> Body {
     var p = p0 + v * params.dt;
     let lo = params.world_min + vec3<f32>(params.particle_radius);
     let hi = params.world_max - vec3<f32>(params.particle_radius);
-    for (var a = 0; a < 3; a++) {
-        if (p[a] > hi[a]) {
-            p[a] = hi[a];
-            v[a] *= -params.wall_restitution;
-        }
-        if (p[a] < lo[a]) {
-            p[a] = lo[a];
-            v[a] *= -params.wall_restitution;
-        }
-    }
+    // Per axis as whole-vector selects: a loop over the axes indexing p[a] compiles, with
+    // naga's loop counter, to local memory on NVIDIA (BENCHMARKS.md, eighth round).
+    let above = p > hi;
+    p = select(p, hi, above);
+    v = select(v, v * -params.wall_restitution, above);
+    let below = p < lo;
+    p = select(p, lo, below);
+    v = select(v, v * -params.wall_restitution, below);
     return Body(p, v);
 }
 

@@ -90,7 +90,8 @@ fn sort_stages(order: CellOrder) {
     let (p, state) = scene();
     let grid = GridConfig::new(&p, N, GridStrategy::Sort, order, 8);
     let u = SimUniforms::new(&p, &grid, Vec3::new(0.002, 0.0, 0.0), N);
-    let mut g = gpu();
+    // The plain contact loop in every variant (the mask is checked against it below).
+    let mut g = gpu_tuned(Tuning { contact_mask: Some(false), ..Tuning::default() });
     g.load(&grid, &state).unwrap();
     g.write_uniforms(&u).unwrap();
     let (ctx, b, pl) = (g.context(), g.buffers().unwrap(), g.pipeline());
@@ -154,15 +155,19 @@ fn sort_stages(order: CellOrder) {
         assert!(max_diff(gvel, &ovel) <= tol, "{t:?} collide velocities: {} > {tol}", max_diff(gvel, &ovel));
         assert!(max_diff(gpos, &opos) <= 1e-6 + tol * p.dt, "{t:?} integrated positions: {}", max_diff(gpos, &opos));
     }
-    // The contact mask computes the same contacts in the same order: the same bits, each variant.
-    let masked = Collide::new(&ctx.device, &Tuning { contact_mask: true, ..pl.tuning });
-    for (t, gpos, gvel) in &outs {
-        b.counts.write(ctx, 0, &vec![0u32; cells]);
-        b.block_totals().write(ctx, 0, &vec![0u32; b.block_totals().len as usize]);
-        let cb = masked.bind(&ctx.device, b, 1, 1);
-        run(ctx, |pass| masked.encode(pass, &cb, b, *t));
-        assert_eq!(&b.vel[0].read(ctx).unwrap(), gvel, "{t:?} masked collide velocities");
-        assert_eq!(&b.pos[0].read(ctx).unwrap(), gpos, "{t:?} masked collide positions");
+    // The contact mask and the row bounds loaded first compute the same contacts in the same
+    // order: the same bits, each variant, with and without the loop counter.
+    for (mask, prefetch, loop_bounds) in [(true, false, false), (false, true, false), (true, true, false), (true, true, true)] {
+        let tuning = Tuning { contact_mask: Some(mask), prefetch, loop_bounds, ..pl.tuning };
+        let other = Collide::new(&ctx.device, &tuning);
+        for (t, gpos, gvel) in &outs {
+            b.counts.write(ctx, 0, &vec![0u32; cells]);
+            b.block_totals().write(ctx, 0, &vec![0u32; b.block_totals().len as usize]);
+            let cb = other.bind(&ctx.device, b, 1, 1);
+            run(ctx, |pass| other.encode(pass, &cb, b, *t));
+            assert_eq!(&b.vel[0].read(ctx).unwrap(), gvel, "{t:?} {tuning:?}: collide velocities");
+            assert_eq!(&b.pos[0].read(ctx).unwrap(), gpos, "{t:?} {tuning:?}: collide positions");
+        }
     }
     let gpos = &outs[outs.len() - 1].1;
 
@@ -260,7 +265,8 @@ fn whole_steps_agree_for_every_strategy_and_order() {
     let (p, state) = scene();
     // Every strategy and order, and every kernel choice the bench measures: each collide
     // variant (one, three, nine threads per particle) in each order, wide workgroups, the hash
-    // stage unfused, the wide scan, the loops without wgpu's iteration counter, the contact mask.
+    // stage unfused, the wide scan, the loops with wgpu's iteration counter, the contact mask on
+    // and off, the row bounds loaded first.
     let t = |threads, wg_collide, next_hash| Tuning { wg_collide, next_hash, threads: Some(threads), ..Tuning::default() };
     let (one, slabs, rows) = (CollideThreads::One, CollideThreads::Slabs, CollideThreads::Rows);
     let cases = [
@@ -272,10 +278,12 @@ fn whole_steps_agree_for_every_strategy_and_order() {
         (GridStrategy::Sort, CellOrder::Linear, t(one, 256, false)),
         (GridStrategy::Sort, CellOrder::Linear, t(one, 1024, true)),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { scan_run: Some(16), ..t(one, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { loop_bounds: false, ..t(rows, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { loop_bounds: false, ..t(one, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: true, ..t(slabs, 64, true) }),
-        (GridStrategy::Atomic, CellOrder::Linear, Tuning { loop_bounds: false, ..t(one, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { loop_bounds: true, ..t(rows, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { loop_bounds: true, contact_mask: Some(false), ..t(one, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), ..t(slabs, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), ..t(one, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), prefetch: true, ..t(one, 64, true) }),
+        (GridStrategy::Atomic, CellOrder::Linear, Tuning { loop_bounds: true, ..t(one, 64, true) }),
         (GridStrategy::Atomic, CellOrder::Linear, t(one, 64, true)),
         (GridStrategy::Atomic, CellOrder::Morton, t(one, 256, true)),
     ];

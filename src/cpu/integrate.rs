@@ -3,7 +3,7 @@ CPU twin of `integrate_body` in `shaders/common.wgsl` (run by the collide shader
 contacts): Euler step with gravity, drag and the box walls.
 */
 
-use glam::Vec4;
+use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
 use crate::layout::SimUniforms;
@@ -17,16 +17,12 @@ pub fn integrate_one(u: &SimUniforms, pos: &mut Vec4, vel: &mut Vec4) {
     let mut p = pos.truncate() + v * u.dt;
     let lo = u.world_min + u.particle_radius;
     let hi = u.world_max - u.particle_radius;
-    for a in 0..3 {
-        if p[a] > hi[a] {
-            p[a] = hi[a];
-            v[a] *= -u.wall_restitution;
-        }
-        if p[a] < lo[a] {
-            p[a] = lo[a];
-            v[a] *= -u.wall_restitution;
-        }
-    }
+    let above = p.cmpgt(hi);
+    p = Vec3::select(above, hi, p);
+    v = Vec3::select(above, v * -u.wall_restitution, v);
+    let below = p.cmplt(lo);
+    p = Vec3::select(below, lo, p);
+    v = Vec3::select(below, v * -u.wall_restitution, v);
     *pos = p.extend(0.0);
     *vel = v.extend(0.0);
 }

@@ -68,13 +68,15 @@ impl GpuEngine {
     }
 
     /// Uses an open context and these kernel choices. A software adapter (lavapipe) gets one
-    /// thread per particle and 16 cells per scan thread unless told otherwise: its "threads" are
-    /// SIMD lanes of the same few cores, so splitting a particle's neighbourhood only adds work,
-    /// and each round of workgroup barriers is expensive (BENCHMARKS.md).
+    /// thread per particle, 16 cells per scan thread and the plain contact loop unless told
+    /// otherwise: its "threads" are SIMD lanes of the same few cores, so splitting a particle's
+    /// neighbourhood only adds work, each round of workgroup barriers is expensive, and the
+    /// contact mask measured 5–22% slower there (BENCHMARKS.md).
     pub fn with_tuning(ctx: GpuContext, mut tuning: Tuning) -> Result<Self, SimError> {
         if ctx.info.device_type == wgpu::DeviceType::Cpu {
             tuning.threads = tuning.threads.or(Some(CollideThreads::One));
             tuning.scan_run = tuning.scan_run.or(Some(crate::stages::scan::CPU_SCAN_RUN));
+            tuning.contact_mask = tuning.contact_mask.or(Some(false));
         }
         let pipeline = StepPipeline::new(&ctx.device, tuning);
         ctx.take_error()?;

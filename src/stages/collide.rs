@@ -121,7 +121,13 @@ impl Collide {
                 CollideThreads::Slabs => "collide_slabs",
                 CollideThreads::Rows => "collide_rows",
             };
-            let constants = [wg, ("NEXT_HASH", tuning.next_hash as u32 as f64), ("CONTACT_MASK", tuning.contact_mask as u32 as f64)];
+            let mask = tuning.contact_mask.unwrap_or(t == CollideThreads::One);
+            let constants = [
+                wg,
+                ("NEXT_HASH", tuning.next_hash as u32 as f64),
+                ("CONTACT_MASK", mask as u32 as f64),
+                ("PREFETCH", tuning.prefetch as u32 as f64),
+            ];
             buffer::pipeline_with(device, &m, entry, &sorted_bgl, &constants)
         });
         Self {
