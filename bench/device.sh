@@ -107,26 +107,23 @@ if [ "$what" = stats ]; then
   sweep mask_unbounded 120 PARTICLE_SIM_MASK=1 PARTICLE_SIM_LOOP_BOUNDS=0 -- "${one[@]}" --sweep-max 4194304
 fi
 if [ "$what" = round8 ]; then
-  # Eighth round (BENCHMARKS.md): what the driver compiled now (defaults, then the collides with
-  # the mask and the row bounds first), then the new defaults (no loop counter, the mask in the
-  # one-thread collide, integrate without local memory) against the previous version and each
-  # knob, twice, interleaved; the forced collide variants; every grid; the tests.
+  # Eighth round (BENCHMARKS.md): what the driver compiled now, then the new defaults (no loop
+  # counter, the mask in the one-thread collide, integrate without local memory) against the
+  # previous version and each knob, the most wanted first (a machine taken back returns
+  # nothing, so the call is short); every grid; the GPU-vs-CPU tests.
   devbin/pipeline_stats > "$OUT/pipeline_stats.txt" 2>&1; echo "pipeline_stats exit $?"
-  echo "== PARTICLE_SIM_MASK=1 PARTICLE_SIM_PREFETCH=1" >> "$OUT/pipeline_stats.txt"
-  PARTICLE_SIM_MASK=1 PARTICLE_SIM_PREFETCH=1 devbin/pipeline_stats 2>&1 | grep collide >> "$OUT/pipeline_stats.txt"
   grep -E "collide_sorted (bounded|unbounded) .*(Register|Local)" "$OUT/pipeline_stats.txt"
   for r in 1 2; do
     sweep "new_$r" 120 -- "${one[@]}" --sweep-max 16777216
     [ -x devbin/particle_sim_prev ] && B=devbin/particle_sim_prev sweep "prev_$r" 120 -- "${one[@]}" --sweep-max 16777216
-    sweep "bounded_$r" 120 PARTICLE_SIM_LOOP_BOUNDS=1 -- "${one[@]}" --sweep-max 4194304
-    sweep "nomask_$r" 120 PARTICLE_SIM_MASK=0 -- "${one[@]}" --sweep-min 262144 --sweep-max 4194304
     sweep "prefetch_$r" 120 PARTICLE_SIM_PREFETCH=1 -- "${one[@]}" --sweep-min 262144 --sweep-max 16777216
-    sweep "prefetch_nomask_$r" 120 PARTICLE_SIM_PREFETCH=1 PARTICLE_SIM_MASK=0 -- "${one[@]}" --sweep-min 262144 --sweep-max 4194304
+    sweep "bounded_$r" 120 PARTICLE_SIM_LOOP_BOUNDS=1 -- "${one[@]}" --sweep-max 4194304
   done
-  sweep mask_all 60 PARTICLE_SIM_MASK=1 -- "${one[@]}" --sweep-max 262144
-  for c in one slabs rows; do sweep "collide_$c" 60 PARTICLE_SIM_COLLIDE=$c -- "${one[@]}" --sweep-max 1048576; done
+  sweep nomask 120 PARTICLE_SIM_MASK=0 -- "${one[@]}" --sweep-min 262144 --sweep-max 4194304
+  sweep prefetch_nomask 120 PARTICLE_SIM_PREFETCH=1 PARTICLE_SIM_MASK=0 -- "${one[@]}" --sweep-min 1048576 --sweep-max 4194304
+  sweep collide_one 60 PARTICLE_SIM_COLLIDE=one -- "${one[@]}" --sweep-min 65536 --sweep-max 262144
   sweep full 170 -- --sweep-max 16777216
-  tests
+  what=stats; tests; what=round8
 fi
 # The previous version (when carried), same card, same call.
 if [ "$what" != round8 ] && [ -x devbin/particle_sim_prev ]; then
