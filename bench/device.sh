@@ -110,19 +110,19 @@ if [ "$what" = round8 ]; then
   # Eighth round (BENCHMARKS.md): what the driver compiled now, then the new defaults (no loop
   # counter, the mask in the one-thread collide, integrate without local memory) against the
   # previous version and each knob, the most wanted first (a machine taken back returns
-  # nothing, so the call is short); every grid; the GPU-vs-CPU tests.
+  # nothing, so the call is short); every grid; the GPU-vs-CPU tests. (Session 8's call also
+  # swept the row bounds loaded first, PARTICLE_SIM_PREFETCH=1, with and without the mask: the
+  # knob is deleted, slower.)
   devbin/pipeline_stats > "$OUT/pipeline_stats.txt" 2>&1; echo "pipeline_stats exit $?"
   grep -E "collide_sorted (bounded|unbounded) .*(Register|Local)" "$OUT/pipeline_stats.txt"
   # SHORT=1 (a short budget): one round, no extras.
   for r in $([ -n "${SHORT:-}" ] && echo 1 || echo 1 2); do
     sweep "new_$r" 120 -- "${one[@]}" --sweep-max 16777216
     [ -x devbin/particle_sim_prev ] && B=devbin/particle_sim_prev sweep "prev_$r" 120 -- "${one[@]}" --sweep-max 16777216
-    sweep "prefetch_$r" 120 PARTICLE_SIM_PREFETCH=1 -- "${one[@]}" --sweep-min 262144 --sweep-max 16777216
     sweep "bounded_$r" 120 PARTICLE_SIM_LOOP_BOUNDS=1 -- "${one[@]}" --sweep-max 4194304
   done
   [ -z "${SHORT:-}" ] && {
   sweep nomask 120 PARTICLE_SIM_MASK=0 -- "${one[@]}" --sweep-min 262144 --sweep-max 4194304
-  sweep prefetch_nomask 120 PARTICLE_SIM_PREFETCH=1 PARTICLE_SIM_MASK=0 -- "${one[@]}" --sweep-min 1048576 --sweep-max 4194304
   sweep collide_one 60 PARTICLE_SIM_COLLIDE=one -- "${one[@]}" --sweep-min 65536 --sweep-max 262144
   sweep full 170 -- --sweep-max 16777216
   }

@@ -9,9 +9,9 @@
 //! SPIR-V is made as wgpu makes it (naga, the same bounds policies, default pipeline constants),
 //! with and without naga's loop counter (`PARTICLE_SIM_LOOP_BOUNDS`), and with and without
 //! robust buffer access where `VK_EXT_pipeline_robustness` can turn it off per pipeline (wgpu
-//! always opens the device with it). `PARTICLE_SIM_WG_COLLIDE`, `PARTICLE_SIM_MASK` and
-//! `PARTICLE_SIM_PREFETCH` set the collides' pipeline constants as for the engine (unset: the
-//! shader's defaults, so the mask is off where the engine's one-thread collide has it on).
+//! always opens the device with it). `PARTICLE_SIM_WG_COLLIDE` and `PARTICLE_SIM_MASK` set the
+//! collides' pipeline constants as for the engine (unset: the shader's defaults, so the mask is
+//! off where the engine's one-thread collide has it on).
 
 use std::ffi::CStr;
 
@@ -27,8 +27,7 @@ const ENTRIES: &[(&str, &[&str])] = &[
 ];
 
 /// The engine's knobs that set a collide pipeline constant (`stages::Tuning`), here numbers.
-const COLLIDE_KNOBS: [(&str, &str); 3] =
-    [("PARTICLE_SIM_WG_COLLIDE", "WG_COLLIDE"), ("PARTICLE_SIM_MASK", "CONTACT_MASK"), ("PARTICLE_SIM_PREFETCH", "PREFETCH")];
+const COLLIDE_KNOBS: [(&str, &str); 2] = [("PARTICLE_SIM_WG_COLLIDE", "WG_COLLIDE"), ("PARTICLE_SIM_MASK", "CONTACT_MASK")];
 
 /// SPIR-V of one entry point as wgpu would make it; `linear_only` drops the Morton branch of
 /// `cell_hash` (the what-if of a cell order fixed at compile time).

@@ -91,29 +91,11 @@ fn row_force(c: vec3<i32>, y: i32, z: i32, p: vec3<f32>, v: vec3<f32>, f: ptr<fu
     }
 }
 
-// Whether the one-thread collide loads the bounds of all 9 rows before its first candidate (18
-// independent loads in flight together) instead of row by row, where every row is one range
-// (linear order, the cell not at the grid's x edge). The same contacts in the same order.
-override PREFETCH: bool = false;
-
 // Contacts with part `part` of `parts` (1, 3 or 9) equal parts of the 9 rows (z, then y), summed
 // in candidate order.
 fn part_force(c: vec3<i32>, part: u32, parts: u32, p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     let rows = 9u / parts;
     var f = vec3<f32>(0.0);
-    if (PREFETCH && parts == 1u && params.cell_order == 0u && c.x >= 1 && c.x + 1 < i32(params.grid_size.x)) {
-        var first: array<u32, 9>;
-        var last: array<u32, 9>;
-        for (var r = 0u; r < 9u; r++) {
-            let h = cell_hash(c + vec3<i32>(-1, i32(r % 3u) - 1, i32(r / 3u) - 1));
-            first[r] = cell_start[h];
-            last[r] = cell_start[h + 3u];
-        }
-        for (var r = 0u; r < 9u; r++) {
-            range_force(first[r], last[r], p, v, &f);
-        }
-        return f;
-    }
     for (var r = part * rows; r < (part + 1u) * rows; r++) {
         row_force(c, i32(r % 3u) - 1, i32(r / 3u) - 1, p, v, &f);
     }

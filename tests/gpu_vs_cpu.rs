@@ -155,10 +155,10 @@ fn sort_stages(order: CellOrder) {
         assert!(max_diff(gvel, &ovel) <= tol, "{t:?} collide velocities: {} > {tol}", max_diff(gvel, &ovel));
         assert!(max_diff(gpos, &opos) <= 1e-6 + tol * p.dt, "{t:?} integrated positions: {}", max_diff(gpos, &opos));
     }
-    // The contact mask and the row bounds loaded first compute the same contacts in the same
-    // order: the same bits, each variant, with and without the loop counter.
-    for (mask, prefetch, loop_bounds) in [(true, false, false), (false, true, false), (true, true, false), (true, true, true)] {
-        let tuning = Tuning { contact_mask: Some(mask), prefetch, loop_bounds, ..pl.tuning };
+    // The contact mask computes the same contacts in the same order: the same bits, each
+    // variant, with and without the loop counter.
+    for loop_bounds in [false, true] {
+        let tuning = Tuning { contact_mask: Some(true), loop_bounds, ..pl.tuning };
         let other = Collide::new(&ctx.device, &tuning);
         for (t, gpos, gvel) in &outs {
             b.counts.write(ctx, 0, &vec![0u32; cells]);
@@ -266,7 +266,7 @@ fn whole_steps_agree_for_every_strategy_and_order() {
     // Every strategy and order, and every kernel choice the bench measures: each collide
     // variant (one, three, nine threads per particle) in each order, wide workgroups, the hash
     // stage unfused, the wide scan, the loops with wgpu's iteration counter, the contact mask on
-    // and off, the row bounds loaded first.
+    // and off.
     let t = |threads, wg_collide, next_hash| Tuning { wg_collide, next_hash, threads: Some(threads), ..Tuning::default() };
     let (one, slabs, rows) = (CollideThreads::One, CollideThreads::Slabs, CollideThreads::Rows);
     let cases = [
@@ -282,7 +282,6 @@ fn whole_steps_agree_for_every_strategy_and_order() {
         (GridStrategy::Sort, CellOrder::Linear, Tuning { loop_bounds: true, contact_mask: Some(false), ..t(one, 64, true) }),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), ..t(slabs, 64, true) }),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), ..t(one, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), prefetch: true, ..t(one, 64, true) }),
         (GridStrategy::Atomic, CellOrder::Linear, Tuning { loop_bounds: true, ..t(one, 64, true) }),
         (GridStrategy::Atomic, CellOrder::Linear, t(one, 64, true)),
         (GridStrategy::Atomic, CellOrder::Morton, t(one, 256, true)),

@@ -122,12 +122,7 @@ impl Collide {
                 CollideThreads::Rows => "collide_rows",
             };
             let mask = tuning.contact_mask.unwrap_or(t == CollideThreads::One);
-            let constants = [
-                wg,
-                ("NEXT_HASH", tuning.next_hash as u32 as f64),
-                ("CONTACT_MASK", mask as u32 as f64),
-                ("PREFETCH", tuning.prefetch as u32 as f64),
-            ];
+            let constants = [wg, ("NEXT_HASH", tuning.next_hash as u32 as f64), ("CONTACT_MASK", mask as u32 as f64)];
             buffer::pipeline_with(device, &m, entry, &sorted_bgl, &constants)
         });
         Self {
