@@ -406,4 +406,7 @@ fn collide_variant_by_adapter_and_count() {
     // And the scan's cells per thread by adapter (when PARTICLE_SIM_SCAN_RUN does not force it).
     let run = if cpu { Some(particle_sim::stages::scan::CPU_SCAN_RUN) } else { None };
     assert_eq!(g.pipeline().tuning.scan_run, run, "on {}", g.context().adapter_name());
+    // And the contact mask: off on a software adapter, by collide variant on a GPU.
+    let mask = if cpu { Some(false) } else { None };
+    assert_eq!(g.pipeline().tuning.contact_mask, mask, "on {}", g.context().adapter_name());
 }

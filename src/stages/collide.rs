@@ -71,6 +71,12 @@ pub const SPLIT_MAX_PARTICLES: u32 = 1 << 18;
 /// Counts up to this split it by rows (nine threads per particle) by default.
 pub const ROWS_MAX_PARTICLES: u32 = 1 << 16;
 
+/// Whether variant `t` marks its contacts in a bit mask first: as `tuning` says, else only the
+/// one-thread collide (H200: −7…−11% collide at >= 1M there; the split collides gain nothing).
+fn contact_mask(tuning: &Tuning, t: CollideThreads) -> bool {
+    tuning.contact_mask.unwrap_or(t == CollideThreads::One)
+}
+
 /// The collide stage.
 pub struct Collide {
     sorted: [wgpu::ComputePipeline; 3],
@@ -121,8 +127,7 @@ impl Collide {
                 CollideThreads::Slabs => "collide_slabs",
                 CollideThreads::Rows => "collide_rows",
             };
-            let mask = tuning.contact_mask.unwrap_or(t == CollideThreads::One);
-            let constants = [wg, ("NEXT_HASH", tuning.next_hash as u32 as f64), ("CONTACT_MASK", mask as u32 as f64)];
+            let constants = [wg, ("NEXT_HASH", tuning.next_hash as u32 as f64), ("CONTACT_MASK", contact_mask(tuning, t) as u32 as f64)];
             buffer::pipeline_with(device, &m, entry, &sorted_bgl, &constants)
         });
         Self {
@@ -199,5 +204,15 @@ mod tests {
         let picks = [16_384, 65_536, 65_537, 262_144, 1 << 20].map(CollideThreads::default_for);
         use CollideThreads::*;
         assert_eq!(picks, [Rows, Rows, Slabs, Slabs, One]);
+    }
+
+    #[test]
+    fn contact_mask_by_variant_unless_forced() {
+        let by_variant = CollideThreads::ALL.map(|t| contact_mask(&Tuning::default(), t));
+        assert_eq!(by_variant, [true, false, false]);
+        for forced in [false, true] {
+            let tuning = Tuning { contact_mask: Some(forced), ..Tuning::default() };
+            assert!(CollideThreads::ALL.iter().all(|&t| contact_mask(&tuning, t) == forced));
+        }
     }
 }
