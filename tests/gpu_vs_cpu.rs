@@ -410,3 +410,12 @@ fn collide_variant_by_adapter_and_count() {
     let mask = if cpu { Some(false) } else { None };
     assert_eq!(g.pipeline().tuning.contact_mask, mask, "on {}", g.context().adapter_name());
 }
+
+#[test]
+fn collide_workgroup_over_the_device_limit_is_refused() {
+    let ctx = GpuContext::for_tests().expect("a wgpu adapter");
+    let limit = ctx.limits.max_compute_invocations_per_workgroup.min(ctx.limits.max_compute_workgroup_size_x);
+    let err = GpuEngine::with_tuning(ctx, Tuning { wg_collide: limit + 1, ..Tuning::default() }).err().expect("refused");
+    let text = err.to_string();
+    assert!(text.contains("collide workgroup") && text.contains(&limit.to_string()), "{text}");
+}

@@ -73,6 +73,13 @@ impl GpuEngine {
     /// neighbourhood only adds work, each round of workgroup barriers is expensive, and the
     /// contact mask measured 5–22% slower there (BENCHMARKS.md).
     pub fn with_tuning(ctx: GpuContext, mut tuning: Tuning) -> Result<Self, SimError> {
+        // `PARTICLE_SIM_WG_COLLIDE` allows up to 1024; a device may allow fewer (and the driver
+        // may not say so at pipeline creation).
+        let limit = ctx.limits.max_compute_invocations_per_workgroup.min(ctx.limits.max_compute_workgroup_size_x);
+        if tuning.wg_collide > limit {
+            let why = format!("threads per workgroup on {}", ctx.adapter_name());
+            return Err(SimError::TooLarge { what: "collide workgroup", value: tuning.wg_collide.into(), limit: limit.into(), why });
+        }
         if ctx.info.device_type == wgpu::DeviceType::Cpu {
             tuning.threads = tuning.threads.or(Some(CollideThreads::One));
             tuning.scan_run = tuning.scan_run.or(Some(crate::stages::scan::CPU_SCAN_RUN));
