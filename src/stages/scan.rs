@@ -47,8 +47,8 @@ pub struct ScanBindings {
 }
 
 impl Scan {
-    /// Compiles the stage; `scan_cells` with `run` cells per thread (4, 8 or 16:
-    /// [`crate::stages::Tuning::scan_run`]).
+    /// Compiles the stage with `tuning`'s loop counter choice; `scan_cells` with
+    /// [`crate::stages::Tuning::scan_run`] cells per thread (4, 8 or 16; unset: [`SCAN_RUN`]).
     pub fn new(device: &wgpu::Device, tuning: &Tuning) -> Self {
         let run = tuning.scan_run.unwrap_or(SCAN_RUN);
         let m = shaders::module(device, "scan", tuning.loop_bounds);
