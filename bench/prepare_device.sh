@@ -9,6 +9,7 @@ cargo test --release --no-run --test gpu_vs_cpu --test physics --test render 2>&
 mkdir -p devbin
 strip -o devbin/particle_sim target/release/particle_sim
 strip -o devbin/pipeline_stats target/release/examples/pipeline_stats
+strip -o devbin/state_dump target/release/examples/state_dump
 while read -r b; do strip -o "devbin/$(basename "$b" | sed 's/-[0-9a-f]*$//')" "$b"; done < /tmp/testbins
 # Earlier versions to rerun on the same card in the same call: PREV=<binary> (devbin/particle_sim_prev).
 if [ -n "${PREV:-}" ]; then strip -o devbin/particle_sim_prev "$PREV"; fi

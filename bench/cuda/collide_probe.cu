@@ -1,0 +1,237 @@
+// The one-thread sorted collide of shaders/collide.wgsl (linear cell order, the contact mask,
+// the fused integrate and next-step hash) written in CUDA, to time and profile (ncu) the same
+// algorithm on the same particles as the wgpu engine: a state written by
+// examples/state_dump.rs. Variants leave parts out, so their differences place the time
+// (BENCHMARKS.md, ninth round). Not part of the product: a measuring tool for the device.
+//   nvcc -O3 -arch=sm_90 -o collide_probe bench/cuda/collide_probe.cu
+//   ./collide_probe STATE [MODE]   (MODE given: only that variant, for ncu)
+#include <algorithm>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <vector>
+
+// Mirror of layout::SimUniforms / SimUniforms in shaders/common.wgsl (144 bytes).
+struct U {
+  float gravity[3]; float dt;
+  float world_min[3]; float radius;
+  float world_max[3]; float drag;
+  float cc[3]; float cr;
+  float cv[3]; float wall;
+  uint32_t grid[3]; uint32_t n;
+  uint32_t bits[3]; uint32_t num_cells;
+  float stiffness, damping, shear, attraction, inv_cell;
+  uint32_t max_per_cell, cell_order, pad;
+};
+static_assert(sizeof(U) == 144, "SimUniforms is 144 bytes");
+
+__constant__ U u;
+
+#define CK(x) do { cudaError_t e = (x); if (e != cudaSuccess) { \
+  fprintf(stderr, "%s:%d %s\n", __FILE__, __LINE__, cudaGetErrorString(e)); exit(1); } } while (0)
+
+__device__ __forceinline__ float3 sub(float3 a, float3 b) { return make_float3(a.x - b.x, a.y - b.y, a.z - b.z); }
+__device__ __forceinline__ float3 add(float3 a, float3 b) { return make_float3(a.x + b.x, a.y + b.y, a.z + b.z); }
+__device__ __forceinline__ float3 mul(float3 a, float s) { return make_float3(a.x * s, a.y * s, a.z * s); }
+__device__ __forceinline__ float dot3(float3 a, float3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+__device__ __forceinline__ float3 xyz(float4 a) { return make_float3(a.x, a.y, a.z); }
+
+__device__ __forceinline__ float3 spheres(float3 pa, float3 pb, float3 va, float3 vb, float ra, float rb, float att) {
+  float3 rel = sub(pb, pa);
+  float d2 = dot3(rel, rel), cd = ra + rb;
+  if (d2 >= cd * cd || d2 == 0.0f) return make_float3(0, 0, 0);
+  float dist = sqrtf(d2);
+  float3 n = mul(rel, 1.0f / dist);
+  float3 rv = sub(vb, va);
+  float3 tv = sub(rv, mul(n, dot3(rv, n)));
+  return add(add(add(mul(n, -u.stiffness * (cd - dist)), mul(rv, u.damping)), mul(tv, u.shear)), mul(rel, att));
+}
+
+__device__ __forceinline__ int3 cell_of(float3 p) {
+  return make_int3((int)floorf((p.x - u.world_min[0]) * u.inv_cell), (int)floorf((p.y - u.world_min[1]) * u.inv_cell),
+                   (int)floorf((p.z - u.world_min[2]) * u.inv_cell));
+}
+__device__ __forceinline__ uint32_t hash_of(int3 c) {
+  uint32_t x = (uint32_t)c.x & (u.grid[0] - 1), y = (uint32_t)c.y & (u.grid[1] - 1), z = (uint32_t)c.z & (u.grid[2] - 1);
+  return (z * u.grid[1] + y) * u.grid[0] + x;
+}
+
+// Modes: 0 as the wgpu default at >= 1M (mask, next hash); 1 the plain candidate loop; 2 mask
+// without the next hash; 3 candidates tested and masked, no contact force; 4 the row bounds
+// only; 5 the particle's own load, integrate and stores only.
+template <int MODE>
+__device__ __forceinline__ void range_force(uint32_t first, uint32_t last, const float4* __restrict__ pos,
+                                            const float4* __restrict__ vel, float3 p, float3 v, float3& f) {
+  float cd = 2.0f * u.radius;
+  if (MODE == 4) { f.x += (float)(last - first); return; }
+  if (MODE == 1) {
+    for (uint32_t j = first; j < last; j++) {
+      float3 q = xyz(pos[j]); float3 rel = sub(q, p);
+      if (dot3(rel, rel) < cd * cd) f = add(f, spheres(p, q, v, xyz(vel[j]), u.radius, u.radius, u.attraction));
+    }
+    return;
+  }
+  for (uint32_t base = first; base < last; base += 32) {
+    uint32_t mask = 0, end = min(last, base + 32);
+    for (uint32_t j = base; j < end; j++) {
+      float3 rel = sub(xyz(pos[j]), p); float d2 = dot3(rel, rel);
+      if (d2 < cd * cd && d2 > 0.0f) mask |= 1u << (j - base);
+    }
+    if (MODE == 3) { f.x += (float)__popc(mask); continue; }
+    while (mask) {
+      uint32_t j = base + __ffs(mask) - 1; mask &= mask - 1;
+      f = add(f, spheres(p, xyz(pos[j]), v, xyz(vel[j]), u.radius, u.radius, u.attraction));
+    }
+  }
+}
+
+template <int MODE>
+__global__ void collide(const float4* __restrict__ pos, const float4* __restrict__ vel, const uint32_t* __restrict__ start,
+                        float4* pos_out, float4* vel_out, uint32_t* next_counts, uint32_t* next_hashes, uint32_t* next_ranks,
+                        uint32_t* next_blocks) {
+  uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i >= u.n) return;
+  float3 p = xyz(pos[i]), v = xyz(vel[i]);
+  float3 f = make_float3(0, 0, 0);
+  if (MODE != 5) {
+    int3 c = cell_of(p);
+    for (int r = 0; r < 9; r++) {
+      int y = r % 3 - 1, z = r / 3 - 1;
+      if (c.x >= 1 && c.x + 1 < (int)u.grid[0]) {
+        uint32_t h = hash_of(make_int3(c.x - 1, c.y + y, c.z + z));
+        range_force<MODE>(start[h], start[h + 3], pos, vel, p, v, f);
+      } else {
+        for (int x = -1; x <= 1; x++) {
+          uint32_t h = hash_of(make_int3(c.x + x, c.y + y, c.z + z));
+          range_force<MODE>(start[h], start[h + 1], pos, vel, p, v, f);
+        }
+      }
+    }
+  }
+  float3 fc = spheres(p, make_float3(u.cc[0], u.cc[1], u.cc[2]), v, make_float3(u.cv[0], u.cv[1], u.cv[2]), u.radius, u.cr, 0.0f);
+  float3 nv = add(v, mul(add(f, fc), u.dt));
+  nv = mul(add(nv, mul(make_float3(u.gravity[0], u.gravity[1], u.gravity[2]), u.dt)), u.drag);
+  float3 np = add(p, mul(nv, u.dt));
+  float* pp = &np.x; float* vv = &nv.x;
+#pragma unroll
+  for (int a = 0; a < 3; a++) {
+    float hi = u.world_max[a] - u.radius, lo = u.world_min[a] + u.radius;
+    if (pp[a] > hi) { pp[a] = hi; vv[a] *= -u.wall; }
+    if (pp[a] < lo) { pp[a] = lo; vv[a] *= -u.wall; }
+  }
+  pos_out[i] = make_float4(np.x, np.y, np.z, 0.0f);
+  vel_out[i] = make_float4(nv.x, nv.y, nv.z, 0.0f);
+  if (MODE == 0 || MODE == 1) {
+    uint32_t h = hash_of(cell_of(np));
+    next_hashes[i] = h;
+    next_ranks[i] = atomicAdd(&next_counts[h], 1u);
+    atomicAdd(&next_blocks[h / 1024], 1u);
+  }
+}
+
+typedef void (*Kernel)(const float4*, const float4*, const uint32_t*, float4*, float4*, uint32_t*, uint32_t*, uint32_t*, uint32_t*);
+static const Kernel kernels[6] = {collide<0>, collide<1>, collide<2>, collide<3>, collide<4>, collide<5>};
+static const char* names[6] = {"mask + next hash (wgpu default)", "plain loop + next hash", "mask, no next hash",
+                               "candidates masked, no contact force", "row bounds only", "own particle only"};
+
+int main(int argc, char** argv) {
+  if (argc < 2) { fprintf(stderr, "usage: collide_probe STATE [MODE]\n"); return 2; }
+  FILE* fp = fopen(argv[1], "rb");
+  if (!fp) { perror(argv[1]); return 1; }
+  char magic[8]; uint32_t n = 0, ub = 0; U h;
+  if (fread(magic, 1, 8, fp) != 8 || memcmp(magic, "PSIMDMP1", 8) || fread(&n, 4, 1, fp) != 1 || fread(&ub, 4, 1, fp) != 1 ||
+      ub != sizeof(U) || fread(&h, sizeof(U), 1, fp) != 1 || h.cell_order != 0 || h.n != n) {
+    fprintf(stderr, "%s: not a linear-order state dump\n", argv[1]); return 1;
+  }
+  std::vector<float> p4(4 * (size_t)n), v4(4 * (size_t)n);
+  if (fread(p4.data(), 16, n, fp) != n || fread(v4.data(), 16, n, fp) != n) { fprintf(stderr, "short file\n"); return 1; }
+  fclose(fp);
+  // The grid of the next step, as reorder builds it: a counting sort by cell (stable).
+  auto cell = [&](const float* q, int a) { return (int)floorf((q[a] - h.world_min[a]) * h.inv_cell); };
+  auto hash = [&](int x, int y, int z) {
+    return (((uint32_t)z & (h.grid[2] - 1)) * h.grid[1] + ((uint32_t)y & (h.grid[1] - 1))) * h.grid[0] + ((uint32_t)x & (h.grid[0] - 1));
+  };
+  std::vector<uint32_t> hs(n), start(h.num_cells + 1, 0);
+  for (uint32_t i = 0; i < n; i++) { const float* q = &p4[4 * (size_t)i]; hs[i] = hash(cell(q, 0), cell(q, 1), cell(q, 2)); start[hs[i] + 1]++; }
+  for (uint32_t c = 0; c < h.num_cells; c++) start[c + 1] += start[c];
+  std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+  std::vector<float> sp(p4.size()), sv(v4.size());
+  for (uint32_t i = 0; i < n; i++) {
+    uint32_t d = fill[hs[i]]++;
+    memcpy(&sp[4 * (size_t)d], &p4[4 * (size_t)i], 16); memcpy(&sv[4 * (size_t)d], &v4[4 * (size_t)i], 16);
+  }
+  // The work: candidates (particles in the 9 row ranges) and contacts per particle, and how
+  // much of it a warp of 32 consecutive particles runs in lockstep (per row, the longest range
+  // and the most contacts among its lanes, against their mean).
+  double cand = 0, cont = 0, cand_max = 0, cont_max = 0;
+  float cd2 = 4.0f * h.radius * h.radius;
+  for (uint32_t w = 0; w < n; w += 32) {
+    for (int r = 0; r < 9; r++) {
+      uint32_t lmax = 0, kmax = 0;
+      for (uint32_t i = w; i < std::min(n, w + 32); i++) {
+        const float* q = &sp[4 * (size_t)i];
+        int cx = cell(q, 0), cy = cell(q, 1) + r % 3 - 1, cz = cell(q, 2) + r / 3 - 1;
+        uint32_t len = 0, k = 0;
+        for (int x = -1; x <= 1; x++) {
+          uint32_t c = hash(cx + x, cy, cz);
+          for (uint32_t j = start[c]; j < start[c + 1]; j++) {
+            const float* o = &sp[4 * (size_t)j];
+            float dx = o[0] - q[0], dy = o[1] - q[1], dz = o[2] - q[2], d2 = dx * dx + dy * dy + dz * dz;
+            k += d2 < cd2 && d2 > 0.0f;
+          }
+          len += start[c + 1] - start[c];
+        }
+        cand += len; cont += k; lmax = std::max(lmax, len); kmax = std::max(kmax, k);
+      }
+      cand_max += 32.0 * lmax; cont_max += 32.0 * kmax;
+    }
+  }
+  printf("n %u grid %u x %u x %u: %.2f candidates, %.2f contacts per particle; lockstep per warp row: %.2f candidate and %.2f contact trips per particle\n",
+         n, h.grid[0], h.grid[1], h.grid[2], cand / n, cont / n, cand_max / n, cont_max / n);
+
+  CK(cudaMemcpyToSymbol(u, &h, sizeof(U)));
+  float4 *pos, *vel, *pos_out, *vel_out; uint32_t *st, *counts, *hashes, *ranks, *blocks;
+  size_t nb = 16 * (size_t)n;
+  CK(cudaMalloc(&pos, nb)); CK(cudaMalloc(&vel, nb)); CK(cudaMalloc(&pos_out, nb)); CK(cudaMalloc(&vel_out, nb));
+  CK(cudaMalloc(&st, 4 * start.size())); CK(cudaMalloc(&counts, 4 * (size_t)h.num_cells));
+  CK(cudaMalloc(&hashes, 4 * (size_t)n)); CK(cudaMalloc(&ranks, 4 * (size_t)n));
+  size_t nblocks = h.num_cells / 1024 + 1;
+  CK(cudaMalloc(&blocks, 4 * nblocks));
+  CK(cudaMemcpy(pos, sp.data(), nb, cudaMemcpyHostToDevice)); CK(cudaMemcpy(vel, sv.data(), nb, cudaMemcpyHostToDevice));
+  CK(cudaMemcpy(st, start.data(), 4 * start.size(), cudaMemcpyHostToDevice));
+  int only = argc > 2 ? atoi(argv[2]) : -1;
+  cudaEvent_t e0, e1; CK(cudaEventCreate(&e0)); CK(cudaEventCreate(&e1));
+  for (int m = 0; m < 6; m++) {
+    if (only >= 0 && m != only) continue;
+    for (int wg : {64, 128, 256}) {
+      if (only >= 0 && wg != 64) continue;
+      std::vector<float> t;
+      for (int it = 0; it < (only >= 0 ? 3 : 23); it++) {
+        CK(cudaMemsetAsync(counts, 0, 4 * (size_t)h.num_cells)); CK(cudaMemsetAsync(blocks, 0, 4 * nblocks));
+        CK(cudaEventRecord(e0));
+        kernels[m]<<<(n + wg - 1) / wg, wg>>>(pos, vel, st, pos_out, vel_out, counts, hashes, ranks, blocks);
+        CK(cudaEventRecord(e1)); CK(cudaEventSynchronize(e1)); CK(cudaGetLastError());
+        float ms; CK(cudaEventElapsedTime(&ms, e0, e1));
+        if (it >= 3) t.push_back(ms * 1000.0f);
+      }
+      if (t.empty()) continue;
+      std::sort(t.begin(), t.end());
+      printf("  mode %d, %3d threads: median %8.1f us, min %8.1f us  (%s)\n", m, wg, t[t.size() / 2], t[0], names[m]);
+    }
+  }
+  // Check mode 0 against the plain loop: the same sums in the same order.
+  if (only < 0) {
+    std::vector<float> a(4 * (size_t)n), b(4 * (size_t)n);
+    CK(cudaMemsetAsync(counts, 0, 4 * (size_t)h.num_cells));
+    collide<0><<<(n + 63) / 64, 64>>>(pos, vel, st, pos_out, vel_out, counts, hashes, ranks, blocks);
+    CK(cudaMemcpy(a.data(), vel_out, nb, cudaMemcpyDeviceToHost));
+    CK(cudaMemsetAsync(counts, 0, 4 * (size_t)h.num_cells));
+    collide<1><<<(n + 63) / 64, 64>>>(pos, vel, st, pos_out, vel_out, counts, hashes, ranks, blocks);
+    CK(cudaMemcpy(b.data(), vel_out, nb, cudaMemcpyDeviceToHost));
+    size_t diff = 0;
+    for (size_t k = 0; k < a.size(); k++) diff += a[k] != b[k];
+    printf("  mode 0 vs mode 1 velocities: %zu of %zu floats differ\n", diff, a.size());
+  }
+  return 0;
+}
