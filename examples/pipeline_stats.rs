@@ -9,7 +9,7 @@
 //! SPIR-V is made as wgpu makes it (naga, the same bounds policies, default pipeline constants),
 //! with and without naga's loop counter (`PARTICLE_SIM_LOOP_BOUNDS`), and with and without
 //! robust buffer access where `VK_EXT_pipeline_robustness` can turn it off per pipeline (wgpu
-//! always opens the device with it). `PARTICLE_SIM_WG_COLLIDE` and `PARTICLE_SIM_CONTACTS` set the
+//! always opens the device with it). `PARTICLE_SIM_WG_COLLIDE` and `PARTICLE_SIM_MASK` set the
 //! collides' pipeline constants as for the engine (unset: the shader's defaults, so the mask is
 //! off where the engine's one-thread collide has it on).
 
@@ -17,7 +17,6 @@ use std::ffi::CStr;
 
 use ash::vk;
 use particle_sim::gpu::shaders;
-use particle_sim::stages::collide::ContactLoop;
 
 /// The compute entry points of each stage file.
 const ENTRIES: &[(&str, &[&str])] = &[
@@ -28,14 +27,7 @@ const ENTRIES: &[(&str, &[&str])] = &[
 ];
 
 /// The engine's knobs that set a collide pipeline constant (`stages::Tuning`), here numbers.
-/// A knob's value as its pipeline constant's number.
-type KnobValue = fn(&str) -> Option<f64>;
-
-/// The collide's pipeline constants the `PARTICLE_SIM_*` knobs set, and each value's number.
-const COLLIDE_KNOBS: [(&str, &str, KnobValue); 2] = [
-    ("PARTICLE_SIM_WG_COLLIDE", "WG_COLLIDE", |v| v.parse().ok()),
-    ("PARTICLE_SIM_CONTACTS", "CONTACTS", |v| ContactLoop::parse(v).map(|c| c as u32 as f64)),
-];
+const COLLIDE_KNOBS: [(&str, &str); 2] = [("PARTICLE_SIM_WG_COLLIDE", "WG_COLLIDE"), ("PARTICLE_SIM_MASK", "CONTACT_MASK")];
 
 /// SPIR-V of one entry point as wgpu would make it; `linear_only` drops the Morton branch of
 /// `cell_hash` (the what-if of a cell order fixed at compile time).
@@ -49,9 +41,9 @@ fn spirv(stem: &str, entry: &str, loop_bounds: bool, linear_only: bool) -> Resul
         .validate(&module)
         .map_err(|e| format!("{e:?}"))?;
     let mut constants = naga::back::PipelineConstants::default();
-    for (var, name, value) in COLLIDE_KNOBS {
+    for (var, name) in COLLIDE_KNOBS {
         if let Some(v) = std::env::var(var).ok().filter(|_| stem == "collide") {
-            constants.insert(name.to_string(), value(&v).ok_or(format!("{var}: '{v}'"))?);
+            constants.insert(name.to_string(), v.parse::<f64>().map_err(|e| format!("{var}: {e}"))?);
         }
     }
     let (module, info) =

@@ -29,83 +29,17 @@ fn collide_index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
     return gid.x + gid.y * nwg.x * WG_COLLIDE;
 }
 
-// How range_force goes through its candidates (the Rust side's `ContactLoop`; BENCHMARKS.md,
-// seventh and ninth rounds). 0: one loop, the contact code in its branch, which a warp runs
-// whenever one of its lanes touches. 1: marks the touching candidates of up to 32 at a time in a
-// bit mask, then computes the marked contacts: a warp runs the contact code as often as its lane
-// with the most contacts in the chunk. 2: lists the touching candidates of all the rows in
-// workgroup memory, then computes them two at a time: a warp runs the contact code as often as
-// its lane with the most contacts in its whole neighbourhood, with two contacts' loads in
-// flight. 3: the list, the candidates read two at a time. The same sums in the same order,
-// whichever.
-override CONTACTS: u32 = 0u;
-
-// The contact list: slot k of the thread at k * list_stride + list_thread; a thread that fills
-// its LIST_SLOTS / list_stride slots computes them before it goes on.
-const LIST_SLOTS: u32 = 1024u;
-var<workgroup> contact_list: array<u32, LIST_SLOTS>;
-var<private> list_thread: u32;
-var<private> list_stride: u32;
-var<private> list_len: u32;
-
-fn contact(p: vec3<f32>, v: vec3<f32>, q: vec3<f32>, w: vec3<f32>) -> vec3<f32> {
-    return collide_spheres(p, q, v, w, params.particle_radius, params.particle_radius, params.attraction);
-}
-
-// Adds the listed contacts to *f, in list order, and empties the list.
-fn list_flush(p: vec3<f32>, v: vec3<f32>, f: ptr<function, vec3<f32>>) {
-    var k = 0u;
-    for (; k + 1u < list_len; k += 2u) {
-        let a = contact_list[k * list_stride + list_thread];
-        let b = contact_list[(k + 1u) * list_stride + list_thread];
-        let qa = pos[a].xyz;
-        let qb = pos[b].xyz;
-        let wa = vel[a].xyz;
-        let wb = vel[b].xyz;
-        *f += contact(p, v, qa, wa);
-        *f += contact(p, v, qb, wb);
-    }
-    if (k < list_len) {
-        let a = contact_list[k * list_stride + list_thread];
-        *f += contact(p, v, pos[a].xyz, vel[a].xyz);
-    }
-    list_len = 0u;
-}
-
-// Lists candidate j at squared distance d2 if it touches (computing the list first when full).
-fn list_push(j: u32, d2: f32, p: vec3<f32>, v: vec3<f32>, f: ptr<function, vec3<f32>>) {
-    let cd = 2.0 * params.particle_radius;
-    if (d2 < cd * cd && d2 > 0.0) {
-        if (list_len == LIST_SLOTS / list_stride) {
-            list_flush(p, v, f);
-        }
-        contact_list[list_len * list_stride + list_thread] = j;
-        list_len += 1u;
-    }
-}
+// Whether range_force first marks the touching candidates of up to 32 at a time in a bit mask,
+// then computes the marked contacts (BENCHMARKS.md, seventh round): a warp then runs the contact
+// code as often as its lane with the most contacts in the chunk, not at nearly every candidate.
+override CONTACT_MASK: bool = false;
 
 // Adds the contacts with particles first..last to *f (the particle itself is among them: its zero
-// distance gives no force), or lists them (CONTACTS 2, 3). A neighbour's velocity is read only for a
-// contact: most candidates are not touching.
+// distance gives no force). A neighbour's velocity is read only for a contact: most candidates
+// are not touching. One running sum in candidate order (the same with or without the mask).
 fn range_force(first: u32, last: u32, p: vec3<f32>, v: vec3<f32>, f: ptr<function, vec3<f32>>) {
     let cd = 2.0 * params.particle_radius;
-    if (CONTACTS >= 2u) {
-        var j = first;
-        if (CONTACTS == 3u) {
-            for (; j + 1u < last; j += 2u) {
-                let ra = pos[j].xyz - p;
-                let rb = pos[j + 1u].xyz - p;
-                list_push(j, dot(ra, ra), p, v, f);
-                list_push(j + 1u, dot(rb, rb), p, v, f);
-            }
-        }
-        for (; j < last; j++) {
-            let rel = pos[j].xyz - p;
-            list_push(j, dot(rel, rel), p, v, f);
-        }
-        return;
-    }
-    if (CONTACTS == 1u) {
+    if (CONTACT_MASK) {
         for (var base = first; base < last; base += 32u) {
             var mask = 0u;
             for (var j = base; j < min(last, base + 32u); j++) {
@@ -118,7 +52,8 @@ fn range_force(first: u32, last: u32, p: vec3<f32>, v: vec3<f32>, f: ptr<functio
             while (mask != 0u) {
                 let j = base + firstTrailingBit(mask);
                 mask &= mask - 1u;
-                *f += contact(p, v, pos[j].xyz, vel[j].xyz);
+                *f += collide_spheres(p, pos[j].xyz, v, vel[j].xyz, params.particle_radius,
+                                      params.particle_radius, params.attraction);
             }
         }
         return;
@@ -127,7 +62,8 @@ fn range_force(first: u32, last: u32, p: vec3<f32>, v: vec3<f32>, f: ptr<functio
         let q = pos[j].xyz;
         let rel = q - p;
         if (dot(rel, rel) < cd * cd) {
-            *f += contact(p, v, q, vel[j].xyz);
+            *f += collide_spheres(p, q, v, vel[j].xyz, params.particle_radius, params.particle_radius,
+                                  params.attraction);
         }
     }
 }
@@ -156,29 +92,67 @@ fn row_force(c: vec3<i32>, y: i32, z: i32, p: vec3<f32>, v: vec3<f32>, f: ptr<fu
 }
 
 // Contacts with part `part` of `parts` (1, 3 or 9) equal parts of the 9 rows (z, then y), summed
-// in candidate order (the caller has set list_thread and list_stride).
+// in candidate order.
 fn part_force(c: vec3<i32>, part: u32, parts: u32, p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     let rows = 9u / parts;
     var f = vec3<f32>(0.0);
-    list_len = 0u;
     for (var r = part * rows; r < (part + 1u) * rows; r++) {
         row_force(c, i32(r % 3u) - 1, i32(r / 3u) - 1, p, v, &f);
-    }
-    if (CONTACTS >= 2u) {
-        list_flush(p, v, &f);
     }
     return f;
 }
 
+// The next step's block totals are counted in workgroup memory first, for the BLOCK_WINDOW
+// blocks from the one before the workgroup's first particle's: sorted particles move little
+// in a step, so nearly all of a workgroup's land there, and one atomic per block and workgroup
+// replaces one per particle on the same few addresses (BENCHMARKS.md, ninth round: the hash
+// stage's atomics took 520 us at 4M on an H100). The others count directly.
+const BLOCK_WINDOW: u32 = 4u;
+var<workgroup> window_totals: array<atomic<u32>, BLOCK_WINDOW>;
+
+// The first block of the window of the workgroup whose first particle is `first`.
+fn window_base(first: u32) -> u32 {
+    let h = cell_hash(cell_coord(pos[min(first, params.num_particles - 1u)].xyz));
+    return max(h / SCAN_BLOCK, 1u) - 1u;
+}
+
+// Empties the window (every thread of the workgroup calls it, before any finish_sorted).
+fn window_begin(lid: u32) {
+    if (NEXT_HASH) {
+        if (lid < BLOCK_WINDOW) {
+            atomicStore(&window_totals[lid], 0u);
+        }
+        workgroupBarrier();
+    }
+}
+
+// Adds the window to the block totals (every thread calls it, after every finish_sorted).
+fn window_end(lid: u32, base: u32) {
+    if (NEXT_HASH) {
+        workgroupBarrier();
+        if (lid < BLOCK_WINDOW) {
+            let c = atomicLoad(&window_totals[lid]);
+            if (c > 0u) {
+                atomicAdd(&next_block_totals[base + lid], c);
+            }
+        }
+    }
+}
+
 // The end of the sorted collide: the Euler step, then the next step's hash stage (this particle
-// stays at index i).
-fn finish_sorted(i: u32, p: vec3<f32>, v: vec3<f32>, f: vec3<f32>) {
+// stays at index i), its block counted in the window from `base`.
+fn finish_sorted(i: u32, p: vec3<f32>, v: vec3<f32>, f: vec3<f32>, base: u32) {
     let q = finish(i, p, v, f);
     if (NEXT_HASH) {
         let h = cell_hash(cell_coord(q));
         next_hashes[i] = h;
         next_ranks[i] = atomicAdd(&next_counts[h], 1u);
-        atomicAdd(&next_block_totals[h / SCAN_BLOCK], 1u);
+        let k = h / SCAN_BLOCK - base;
+        if (k < BLOCK_WINDOW) {
+            atomicAdd(&window_totals[k], 1u);
+        } else {
+            atomicAdd(&next_block_totals[h / SCAN_BLOCK], 1u);
+        }
     }
 }
 
@@ -187,14 +161,14 @@ fn collide_sorted(@builtin(global_invocation_id) gid: vec3<u32>,
                   @builtin(local_invocation_index) lid: u32,
                   @builtin(num_workgroups) nwg: vec3<u32>) {
     let i = collide_index(gid, nwg);
-    if (i >= params.num_particles) {
-        return;
+    let base = window_base(i - lid);
+    window_begin(lid);
+    if (i < params.num_particles) {
+        let p = pos[i].xyz;
+        let v = vel[i].xyz;
+        finish_sorted(i, p, v, part_force(cell_coord(p), 0u, 1u, p, v), base);
     }
-    list_thread = lid;
-    list_stride = WG_COLLIDE;
-    let p = pos[i].xyz;
-    let v = vel[i].xyz;
-    finish_sorted(i, p, v, part_force(cell_coord(p), 0u, 1u, p, v));
+    window_end(lid, base);
 }
 
 // The same with `parts` threads per particle, each summing a part of the neighbourhood, added up
@@ -210,8 +184,8 @@ fn collide_split(lid: u32, wid: vec3<u32>, nwg: vec3<u32>, parts: u32, per_group
     let part = lid / per_group;
     let i = (wid.x + wid.y * nwg.x) * per_group + slot;
     let valid = part < parts && i < params.num_particles;
-    list_thread = lid;
-    list_stride = parts * per_group;
+    let base = window_base(i - slot);
+    window_begin(lid);
     var p = vec3<f32>(0.0);
     var v = vec3<f32>(0.0);
     var f = vec3<f32>(0.0);
@@ -227,8 +201,9 @@ fn collide_split(lid: u32, wid: vec3<u32>, nwg: vec3<u32>, parts: u32, per_group
         for (var k = 0u; k < parts; k++) {
             total += part_sums[k * per_group + slot];
         }
-        finish_sorted(i, p, v, total);
+        finish_sorted(i, p, v, total, base);
     }
+    window_end(lid, base);
 }
 
 // Three threads per particle, one per z slab: 64 particles per workgroup.
@@ -266,7 +241,8 @@ fn collide_slots(@builtin(global_invocation_id) gid: vec3<u32>,
                 let k_end = min(counts[h], m);
                 for (var k = 0u; k < k_end; k++) {
                     let j = slots[h * m + k];
-                    f += contact(p, v, pos[j].xyz, vel[j].xyz);
+                    f += collide_spheres(p, pos[j].xyz, v, vel[j].xyz, params.particle_radius,
+                                         params.particle_radius, params.attraction);
                 }
             }
         }

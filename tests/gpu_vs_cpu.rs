@@ -13,7 +13,7 @@ use particle_sim::grid::{CellOrder, GridConfig, GridStrategy};
 use particle_sim::layout::SimUniforms;
 use particle_sim::params::{Preset, SimParams};
 use particle_sim::sim::{GridOptions, Simulation};
-use particle_sim::stages::collide::{Collide, CollideThreads, ContactLoop};
+use particle_sim::stages::collide::{Collide, CollideThreads};
 use particle_sim::stages::scan::Scan;
 use particle_sim::stages::Tuning;
 
@@ -90,8 +90,8 @@ fn sort_stages(order: CellOrder) {
     let (p, state) = scene();
     let grid = GridConfig::new(&p, N, GridStrategy::Sort, order, 8);
     let u = SimUniforms::new(&p, &grid, Vec3::new(0.002, 0.0, 0.0), N);
-    // The plain contact loop in every variant (the mask and the list are checked against it below).
-    let mut g = gpu_tuned(Tuning { contacts: Some(ContactLoop::Plain), ..Tuning::default() });
+    // The plain contact loop in every variant (the mask is checked against it below).
+    let mut g = gpu_tuned(Tuning { contact_mask: Some(false), ..Tuning::default() });
     g.load(&grid, &state).unwrap();
     g.write_uniforms(&u).unwrap();
     let (ctx, b, pl) = (g.context(), g.buffers().unwrap(), g.pipeline());
@@ -155,12 +155,10 @@ fn sort_stages(order: CellOrder) {
         assert!(max_diff(gvel, &ovel) <= tol, "{t:?} collide velocities: {} > {tol}", max_diff(gvel, &ovel));
         assert!(max_diff(gpos, &opos) <= 1e-6 + tol * p.dt, "{t:?} integrated positions: {}", max_diff(gpos, &opos));
     }
-    // The contact mask and the contact list compute the same contacts in the same order: the
-    // same bits, each variant, with and without the loop counter; the list also in workgroups
-    // of 1024 threads (one slot each: computed at every contact).
-    let loops = [ContactLoop::Mask, ContactLoop::List, ContactLoop::List2].into_iter().flat_map(|c| [(c, false, 64), (c, true, 64)]);
-    for (contacts, loop_bounds, wg_collide) in loops.chain([(ContactLoop::List, false, 1024), (ContactLoop::List2, false, 1024)]) {
-        let tuning = Tuning { contacts: Some(contacts), loop_bounds, wg_collide, ..pl.tuning };
+    // The contact mask computes the same contacts in the same order: the same bits, each
+    // variant, with and without the loop counter.
+    for loop_bounds in [false, true] {
+        let tuning = Tuning { contact_mask: Some(true), loop_bounds, ..pl.tuning };
         let other = Collide::new(&ctx.device, &tuning);
         for (t, gpos, gvel) in &outs {
             b.counts.write(ctx, 0, &vec![0u32; cells]);
@@ -281,11 +279,9 @@ fn whole_steps_agree_for_every_strategy_and_order() {
         (GridStrategy::Sort, CellOrder::Linear, t(one, 1024, true)),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { scan_run: Some(16), ..t(one, 64, true) }),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { loop_bounds: true, ..t(rows, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { loop_bounds: true, contacts: Some(ContactLoop::Plain), ..t(one, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { contacts: Some(ContactLoop::Mask), ..t(slabs, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { contacts: Some(ContactLoop::Mask), ..t(one, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { contacts: Some(ContactLoop::List), ..t(one, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { contacts: Some(ContactLoop::List2), ..t(rows, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { loop_bounds: true, contact_mask: Some(false), ..t(one, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), ..t(slabs, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), ..t(one, 64, true) }),
         (GridStrategy::Atomic, CellOrder::Linear, Tuning { loop_bounds: true, ..t(one, 64, true) }),
         (GridStrategy::Atomic, CellOrder::Linear, t(one, 64, true)),
         (GridStrategy::Atomic, CellOrder::Morton, t(one, 256, true)),
@@ -410,9 +406,9 @@ fn collide_variant_by_adapter_and_count() {
     // And the scan's cells per thread by adapter (when PARTICLE_SIM_SCAN_RUN does not force it).
     let run = if cpu { Some(particle_sim::stages::scan::CPU_SCAN_RUN) } else { None };
     assert_eq!(g.pipeline().tuning.scan_run, run, "on {}", g.context().adapter_name());
-    // And the contact loop: the plain one on a software adapter, by collide variant on a GPU.
-    let contacts = if cpu { Some(ContactLoop::Plain) } else { None };
-    assert_eq!(g.pipeline().tuning.contacts, contacts, "on {}", g.context().adapter_name());
+    // And the contact mask: off on a software adapter, by collide variant on a GPU.
+    let mask = if cpu { Some(false) } else { None };
+    assert_eq!(g.pipeline().tuning.contact_mask, mask, "on {}", g.context().adapter_name());
 }
 
 #[test]

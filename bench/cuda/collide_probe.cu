@@ -59,7 +59,8 @@ __device__ __forceinline__ uint32_t hash_of(int3 c) {
 
 // Modes: 0 as the wgpu default at >= 1M (mask, next hash); 1 the plain candidate loop; 2 mask
 // without the next hash; 3 candidates tested and masked, no contact force; 4 the row bounds
-// only; 5 the particle's own load, integrate and stores only.
+// only; 5 the particle's own load, integrate and stores only; 6 as 0 without the block total;
+// 7 as 0 without the rank (the block total only).
 template <int MODE>
 __device__ __forceinline__ void range_force(uint32_t first, uint32_t last, const float4* __restrict__ pos,
                                             const float4* __restrict__ vel, float3 p, float3 v, float3& f) {
@@ -122,18 +123,19 @@ __global__ void collide(const float4* __restrict__ pos, const float4* __restrict
   }
   pos_out[i] = make_float4(np.x, np.y, np.z, 0.0f);
   vel_out[i] = make_float4(nv.x, nv.y, nv.z, 0.0f);
-  if (MODE == 0 || MODE == 1) {
+  if (MODE == 0 || MODE == 1 || MODE >= 6) {
     uint32_t h = hash_of(cell_of(np));
     next_hashes[i] = h;
-    next_ranks[i] = atomicAdd(&next_counts[h], 1u);
-    atomicAdd(&next_blocks[h / 1024], 1u);
+    if (MODE != 7) next_ranks[i] = atomicAdd(&next_counts[h], 1u);
+    if (MODE != 6) atomicAdd(&next_blocks[h / 1024], 1u);
   }
 }
 
 typedef void (*Kernel)(const float4*, const float4*, const uint32_t*, float4*, float4*, uint32_t*, uint32_t*, uint32_t*, uint32_t*);
-static const Kernel kernels[6] = {collide<0>, collide<1>, collide<2>, collide<3>, collide<4>, collide<5>};
-static const char* names[6] = {"mask + next hash (wgpu default)", "plain loop + next hash", "mask, no next hash",
-                               "candidates masked, no contact force", "row bounds only", "own particle only"};
+static const Kernel kernels[8] = {collide<0>, collide<1>, collide<2>, collide<3>, collide<4>, collide<5>, collide<6>, collide<7>};
+static const char* names[8] = {"mask + next hash (wgpu default)", "plain loop + next hash", "mask, no next hash",
+                               "candidates masked, no contact force", "row bounds only", "own particle only",
+                               "mask + next hash without the block total", "mask + next hash without the rank"};
 
 int main(int argc, char** argv) {
   if (argc < 2) { fprintf(stderr, "usage: collide_probe STATE [MODE]\n"); return 2; }
@@ -202,9 +204,9 @@ int main(int argc, char** argv) {
   CK(cudaMemcpy(st, start.data(), 4 * start.size(), cudaMemcpyHostToDevice));
   int only = argc > 2 ? atoi(argv[2]) : -1;
   cudaEvent_t e0, e1; CK(cudaEventCreate(&e0)); CK(cudaEventCreate(&e1));
-  for (int m = 0; m < 6; m++) {
+  for (int m = 0; m < 8; m++) {
     if (only >= 0 && m != only) continue;
-    for (int wg : {64, 128, 256}) {
+    for (int wg : {64, 256}) {
       if (only >= 0 && wg != 64) continue;
       std::vector<float> t;
       for (int it = 0; it < (only >= 0 ? 3 : 23); it++) {

@@ -83,7 +83,7 @@ impl GpuEngine {
         if ctx.info.device_type == wgpu::DeviceType::Cpu {
             tuning.threads = tuning.threads.or(Some(CollideThreads::One));
             tuning.scan_run = tuning.scan_run.or(Some(crate::stages::scan::CPU_SCAN_RUN));
-            tuning.contacts = tuning.contacts.or(Some(crate::stages::collide::ContactLoop::Plain));
+            tuning.contact_mask = tuning.contact_mask.or(Some(false));
         }
         let pipeline = StepPipeline::new(&ctx.device, tuning);
         ctx.take_error()?;

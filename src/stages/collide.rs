@@ -71,35 +71,10 @@ pub const SPLIT_MAX_PARTICLES: u32 = 1 << 18;
 /// Counts up to this split it by rows (nine threads per particle) by default.
 pub const ROWS_MAX_PARTICLES: u32 = 1 << 16;
 
-/// How the sorted collides go through a range of candidates (`CONTACTS` in
-/// `shaders/collide.wgsl`): the same sums in the same order, at different costs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ContactLoop {
-    /// One loop, the contact code in its branch.
-    Plain,
-    /// The touching candidates of up to 32 marked in a bit mask, then computed.
-    Mask,
-    /// The touching candidates of the whole neighbourhood listed in workgroup memory, then
-    /// computed two at a time.
-    List,
-    /// The list, the candidates read two at a time.
-    List2,
-}
-
-impl ContactLoop {
-    /// Every variant.
-    pub const ALL: [Self; 4] = [Self::Plain, Self::Mask, Self::List, Self::List2];
-
-    /// `plain`, `mask`, `list` or `list2`.
-    pub fn parse(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|c| format!("{c:?}").to_lowercase() == s)
-    }
-
-    /// As `tuning` says, else by variant: the mask in the one-thread collide (H200: −7…−11%
-    /// collide at >= 1M there), the plain loop in the split ones (the mask gains nothing there).
-    pub fn for_variant(tuning: &Tuning, t: CollideThreads) -> Self {
-        tuning.contacts.unwrap_or(if t == CollideThreads::One { Self::Mask } else { Self::Plain })
-    }
+/// Whether variant `t` marks its contacts in a bit mask first: as `tuning` says, else only the
+/// one-thread collide (H200: −7…−11% collide at >= 1M there; the split collides gain nothing).
+fn contact_mask(tuning: &Tuning, t: CollideThreads) -> bool {
+    tuning.contact_mask.unwrap_or(t == CollideThreads::One)
 }
 
 /// The collide stage.
@@ -152,8 +127,7 @@ impl Collide {
                 CollideThreads::Slabs => "collide_slabs",
                 CollideThreads::Rows => "collide_rows",
             };
-            let constants =
-                [wg, ("NEXT_HASH", tuning.next_hash as u32 as f64), ("CONTACTS", ContactLoop::for_variant(tuning, t) as u32 as f64)];
+            let constants = [wg, ("NEXT_HASH", tuning.next_hash as u32 as f64), ("CONTACT_MASK", contact_mask(tuning, t) as u32 as f64)];
             buffer::pipeline_with(device, &m, entry, &sorted_bgl, &constants)
         });
         Self {
@@ -233,14 +207,12 @@ mod tests {
     }
 
     #[test]
-    fn contact_loop_by_variant_unless_forced() {
-        let by_variant = CollideThreads::ALL.map(|t| ContactLoop::for_variant(&Tuning::default(), t));
-        assert_eq!(by_variant, [ContactLoop::Mask, ContactLoop::Plain, ContactLoop::Plain]);
-        for forced in ContactLoop::ALL {
-            let tuning = Tuning { contacts: Some(forced), ..Tuning::default() };
-            assert!(CollideThreads::ALL.iter().all(|&t| ContactLoop::for_variant(&tuning, t) == forced));
+    fn contact_mask_by_variant_unless_forced() {
+        let by_variant = CollideThreads::ALL.map(|t| contact_mask(&Tuning::default(), t));
+        assert_eq!(by_variant, [true, false, false]);
+        for forced in [false, true] {
+            let tuning = Tuning { contact_mask: Some(forced), ..Tuning::default() };
+            assert!(CollideThreads::ALL.iter().all(|&t| contact_mask(&tuning, t) == forced));
         }
-        assert_eq!(ContactLoop::ALL.map(|c| ContactLoop::parse(&format!("{c:?}").to_lowercase())), ContactLoop::ALL.map(Some));
-        assert_eq!(ContactLoop::parse("Mask"), None);
     }
 }

@@ -47,7 +47,7 @@ impl State {
 /// Kernel choices of the GPU step. The defaults are the measured fastest (BENCHMARKS.md);
 /// benchmarks override them with `PARTICLE_SIM_WG_COLLIDE=<threads>`, `PARTICLE_SIM_NEXT_HASH=0`,
 /// `PARTICLE_SIM_COLLIDE=one|slabs|rows`, `PARTICLE_SIM_SCAN_RUN=4|8|16`,
-/// `PARTICLE_SIM_LOOP_BOUNDS=0|1` and `PARTICLE_SIM_CONTACTS=plain|mask|list|list2` ([`Tuning::from_env`]).
+/// `PARTICLE_SIM_LOOP_BOUNDS=0|1` and `PARTICLE_SIM_MASK=0|1` ([`Tuning::from_env`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Tuning {
     /// Threads per workgroup of the one-thread-per-particle collides.
@@ -62,14 +62,14 @@ pub struct Tuning {
     pub scan_run: Option<u32>,
     /// The stages' loops keep wgpu's iteration counter (see [`crate::gpu::shaders::module`]).
     pub loop_bounds: bool,
-    /// How the sorted collides go through their candidates; `None`: by variant
-    /// ([`collide::ContactLoop::for_variant`]).
-    pub contacts: Option<collide::ContactLoop>,
+    /// The sorted collides mark a chunk's contacts in a bit mask before computing them; `None`:
+    /// the one-thread collide does, the split ones do not (measured, BENCHMARKS.md).
+    pub contact_mask: Option<bool>,
 }
 
 impl Default for Tuning {
     fn default() -> Self {
-        Self { wg_collide: collide::WG_COLLIDE, next_hash: true, threads: None, scan_run: None, loop_bounds: false, contacts: None }
+        Self { wg_collide: collide::WG_COLLIDE, next_hash: true, threads: None, scan_run: None, loop_bounds: false, contact_mask: None }
     }
 }
 
@@ -96,7 +96,7 @@ impl Tuning {
             threads: knob(var, "PARTICLE_SIM_COLLIDE", "one, slabs or rows", collide::CollideThreads::parse),
             scan_run: knob(var, "PARTICLE_SIM_SCAN_RUN", "4, 8 or 16", |s| s.parse().ok().filter(|r| [4, 8, 16].contains(r))),
             loop_bounds: knob(var, "PARTICLE_SIM_LOOP_BOUNDS", "0 or 1", flag).unwrap_or(d.loop_bounds),
-            contacts: knob(var, "PARTICLE_SIM_CONTACTS", "plain, mask, list or list2", collide::ContactLoop::parse).or(d.contacts),
+            contact_mask: knob(var, "PARTICLE_SIM_MASK", "0 or 1", flag).or(d.contact_mask),
         }
     }
 }
@@ -263,7 +263,7 @@ mod tests {
             ("PARTICLE_SIM_COLLIDE", "slabs"),
             ("PARTICLE_SIM_SCAN_RUN", "16"),
             ("PARTICLE_SIM_LOOP_BOUNDS", "1"),
-            ("PARTICLE_SIM_CONTACTS", "list"),
+            ("PARTICLE_SIM_MASK", "0"),
         ]);
         let want = Tuning {
             wg_collide: 128,
@@ -271,7 +271,7 @@ mod tests {
             threads: Some(collide::CollideThreads::Slabs),
             scan_run: Some(16),
             loop_bounds: true,
-            contacts: Some(collide::ContactLoop::List),
+            contact_mask: Some(false),
         };
         assert_eq!(set, want);
         // Out of range, the wrong kind, empty: each ignored, the default kept.
@@ -281,7 +281,7 @@ mod tests {
             ("PARTICLE_SIM_COLLIDE", "two"),
             ("PARTICLE_SIM_SCAN_RUN", "NaN"),
             ("PARTICLE_SIM_LOOP_BOUNDS", "2"),
-            ("PARTICLE_SIM_CONTACTS", "1"),
+            ("PARTICLE_SIM_MASK", "on"),
         ]);
         assert_eq!(bad, Tuning::default());
         assert_eq!(tuning(&[("PARTICLE_SIM_WG_COLLIDE", "1025"), ("PARTICLE_SIM_SCAN_RUN", "5")]), Tuning::default());
