@@ -25,28 +25,21 @@ const FEW_BLOCKS: u32 = 4096u;
 // (sum of the totals before the block, thread's run) per thread, scanned.
 var<workgroup> partial: array<vec2<u32>, WG>;
 
-// The most cells per thread (SCAN_RUN's largest value).
-const MAX_RUN: u32 = 16u;
-
-// The thread's run of `group` (WG * SCAN_RUN elements of `scan_in`), zero past the end. Kept in
-// registers: every loop over it has a fixed trip count, which the driver unrolls (without
-// naga's loop counter, the default; BENCHMARKS.md, ninth round).
-fn load_run(lid: u32, group: u32, v: ptr<function, array<u32, MAX_RUN>>) {
+// Run `group` (WG * SCAN_RUN elements) of `scan_in` into `scan_out`, plus `offset_part` (each
+// thread's share of the run's offset, summed over the workgroup). Returns the run's total.
+fn scan_block(lid: u32, group: u32, offset_part: u32) -> u32 {
     let n = arrayLength(&scan_in);
     let base = group * WG * SCAN_RUN + lid * SCAN_RUN;
-    for (var k = 0u; k < SCAN_RUN; k++) {
-        (*v)[k] = select(0u, scan_in[min(base + k, n - 1u)], base + k < n);
-    }
-}
-
-// Scans the runs `v` of `group` into `scan_out`, plus `offset_part` (each thread's share of the
-// group's offset, summed over the workgroup). Returns the group's total.
-fn scan_block(lid: u32, group: u32, offset_part: u32, v: ptr<function, array<u32, MAX_RUN>>) -> u32 {
-    let n = arrayLength(&scan_in);
-    let base = group * WG * SCAN_RUN + lid * SCAN_RUN;
+    // The thread's run: kept in registers when it is 4 long; a longer run is read again below
+    // (a private array indexed in a loop may live in slow local memory).
+    var v: array<u32, 4>;
     var run = 0u;
     for (var k = 0u; k < SCAN_RUN; k++) {
-        run += (*v)[k];
+        let x = select(0u, scan_in[min(base + k, n - 1u)], base + k < n);
+        if (SCAN_RUN == 4u) {
+            v[k & 3u] = x;
+        }
+        run += x;
     }
     partial[lid] = vec2<u32>(offset_part, run);
     workgroupBarrier();
@@ -61,8 +54,12 @@ fn scan_block(lid: u32, group: u32, offset_part: u32, v: ptr<function, array<u32
     for (var k = 0u; k < SCAN_RUN; k++) {
         if (base + k < n) {
             scan_out[base + k] = excl;
+            if (SCAN_RUN == 4u) {
+                excl += v[k & 3u];
+            } else {
+                excl += scan_in[base + k];
+            }
         }
-        excl += (*v)[k];
     }
     return partial[WG - 1u].y;
 }
@@ -73,27 +70,19 @@ fn scan_cells(@builtin(local_invocation_index) lid: u32,
               @builtin(workgroup_id) wid: vec3<u32>,
               @builtin(num_workgroups) nwg: vec3<u32>) {
     let group = wid.x + wid.y * nwg.x;
-    // The counts first: their loads are in flight while the offset is summed.
-    var v: array<u32, MAX_RUN>;
-    load_run(lid, group, &v);
     // The first block of the workgroup's run.
     let block = group * WG * SCAN_RUN / SCAN_BLOCK;
     let blocks = arrayLength(&block_offsets);
     var part = 0u;
     if (blocks <= FEW_BLOCKS) {
-        // block_offsets holds the totals: sum those before this block (a fixed number of
-        // rounds, unrolled, every load independent).
-        let before = min(block, blocks);
-        for (var r = 0u; r < FEW_BLOCKS / WG; r++) {
-            let k = lid + r * WG;
-            if (k < before) {
-                part += block_offsets[k];
-            }
+        // block_offsets holds the totals: sum those before this block.
+        for (var k = lid; k < min(block, blocks); k += WG) {
+            part += block_offsets[k];
         }
     } else if (lid == 0u && block < blocks) {
         part = block_offsets[block];
     }
-    scan_block(lid, group, part, &v);
+    scan_block(lid, group, part);
 }
 
 // One level of the totals' scan: block-local scan, and each block's total into block_sums.
@@ -102,9 +91,7 @@ fn scan_blocks(@builtin(local_invocation_index) lid: u32,
                @builtin(workgroup_id) wid: vec3<u32>,
                @builtin(num_workgroups) nwg: vec3<u32>) {
     let block = wid.x + wid.y * nwg.x;
-    var v: array<u32, MAX_RUN>;
-    load_run(lid, block, &v);
-    let total = scan_block(lid, block, 0u, &v);
+    let total = scan_block(lid, block, 0u);
     if (lid == 0u && block < arrayLength(&block_sums)) {
         block_sums[block] = total;
     }

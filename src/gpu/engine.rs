@@ -20,6 +20,14 @@ use crate::stages::{State, StepBindings, StepPipeline, Tuning, STAGE_NAMES};
 /// Steps recorded per submission (bounds the command buffer size).
 const STEPS_PER_SUBMIT: u32 = 512;
 
+/// Steps of the first submission when the GPU has none queued; each next one doubles, up to
+/// [`STEPS_PER_SUBMIT`]: the GPU starts after a few steps' recording, not after 512 steps'
+/// (BENCHMARKS.md, ninth round).
+const FIRST_SUBMIT: u32 = 4;
+
+/// Step submissions queued at most; the next waits for the oldest.
+const QUEUED_SUBMITS: usize = 2;
+
 #[derive(Clone, Debug, PartialEq)]
 enum MapState {
     Free,
@@ -44,8 +52,8 @@ pub struct GpuEngine {
     state: State,
     readback: [Readback; 2],
     seq: u64,
-    /// The last step submission; the next one waits for it, so at most two are queued.
-    in_flight: Option<wgpu::SubmissionIndex>,
+    /// The queued step submissions, oldest first (at most [`QUEUED_SUBMITS`]).
+    in_flight: std::collections::VecDeque<wgpu::SubmissionIndex>,
     /// Whether hashes, ranks and counts are those of the current positions and uniforms (the
     /// sorted grid's collide computes them for the next step).
     hashed: bool,
@@ -95,7 +103,7 @@ impl GpuEngine {
             state: State::default(),
             readback: [rb(), rb()],
             seq: 0,
-            in_flight: None,
+            in_flight: Default::default(),
             hashed: false,
             uniforms: None,
             renderer: None,
@@ -262,22 +270,29 @@ impl Engine for GpuEngine {
 
     fn step(&mut self, u: &SimUniforms, steps: u32) -> Result<(), SimError> {
         self.write_uniforms(u)?;
+        if self.ctx.device.poll(wgpu::PollType::Poll).map(|s| s.is_queue_empty()).unwrap_or(false) {
+            self.in_flight.clear();
+        }
+        // An idle GPU gets a short first submission, a busy one full ones.
+        let mut chunk = if self.in_flight.is_empty() { FIRST_SUBMIT } else { STEPS_PER_SUBMIT };
         let mut left = steps;
         while left > 0 {
-            let chunk = left.min(STEPS_PER_SUBMIT);
+            let n = left.min(chunk);
             let (b, g) = self.loaded()?;
             let mut enc = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("steps") });
-            let s = self.pipeline.encode_steps(&mut enc, g, b, self.state, chunk, self.hashed);
+            let s = self.pipeline.encode_steps(&mut enc, g, b, self.state, n, self.hashed);
             self.hashed = true;
-            if let Some(prev) = self.in_flight.take() {
+            if self.in_flight.len() >= QUEUED_SUBMITS {
+                let oldest = self.in_flight.pop_front();
                 self.ctx
                     .device
-                    .poll(wgpu::PollType::Wait { submission_index: Some(prev), timeout: None })
+                    .poll(wgpu::PollType::Wait { submission_index: oldest, timeout: None })
                     .map_err(|e| SimError::Gpu(e.to_string()))?;
             }
-            self.in_flight = Some(self.ctx.queue.submit([enc.finish()]));
+            self.in_flight.push_back(self.ctx.queue.submit([enc.finish()]));
             self.state = s;
-            left -= chunk;
+            left -= n;
+            chunk = (chunk * 2).min(STEPS_PER_SUBMIT);
         }
         self.ctx.take_error()
     }
