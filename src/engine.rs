@@ -59,6 +59,24 @@ pub struct Snapshot {
     pub sim_time: f64,
 }
 
+/// Positions from [`Engine::sample_positions`], read or on their way.
+pub enum Sample {
+    /// Read.
+    Ready(Vec<glam::Vec4>),
+    /// Being copied back from the GPU.
+    Pending(crate::gpu::buffer::PendingRead),
+}
+
+impl Sample {
+    /// The positions, waiting for them.
+    pub fn wait(self) -> Result<Vec<glam::Vec4>, SimError> {
+        match self {
+            Self::Ready(pos) => Ok(pos),
+            Self::Pending(read) => Ok(bytemuck::cast_slice(&read.wait()?).to_vec()),
+        }
+    }
+}
+
 impl Snapshot {
     /// The particles ordered by id.
     pub fn by_id(&self) -> Particles {
@@ -92,8 +110,9 @@ pub trait Engine: Send {
     /// Copies the current state out, waiting for it.
     fn snapshot(&mut self, tag: (u64, f64)) -> Result<Snapshot, SimError>;
     /// About `max` positions spread over the storage order (all of them when there are fewer),
-    /// waiting for them: enough to see where the particles are without copying them all.
-    fn sample_positions(&mut self, max: usize) -> Result<Vec<glam::Vec4>, SimError>;
+    /// as they are now: enough to see where the particles are without copying them all. The
+    /// GPU engine returns at once; steps run meanwhile do not change the sample.
+    fn sample_positions(&mut self, max: usize) -> Result<Sample, SimError>;
     /// Moves the loaded particles (ids kept) onto another grid for the same count.
     fn regrid(&mut self, grid: &GridConfig) -> Result<(), SimError>;
     /// Renders the current state (the GPU engine straight from its buffers; the CPU engine

@@ -91,6 +91,11 @@ pub const REFIT_STEPS: u64 = 250;
 /// Positions a refit looks at.
 pub const REFIT_SAMPLE: usize = 1 << 16;
 
+/// Steps that run while a refit's sample comes back and the fold is chosen (the GPU would idle
+/// otherwise; BENCHMARKS.md, ninth round): the new grid applies this many steps after the
+/// positions it was chosen for.
+pub const REFIT_LAG: u64 = 16;
+
 impl Simulation {
     /// A simulation of `n` particles in the `grid` reset.
     pub fn new(engine: Box<dyn Engine>, params: SimParams, n: u32, grid_opts: GridOptions, seed: u64) -> Result<Self, SimError> {
@@ -211,11 +216,10 @@ impl Simulation {
         Ok(())
     }
 
-    /// Refits a folded grid to where the particles are now ([`GridConfig::refitted`], on a
-    /// sample of [`REFIT_SAMPLE`] positions), moving them onto the new grid if it gains enough.
-    fn refit(&mut self) -> Result<(), SimError> {
-        self.fitted_at = self.step;
-        let pos = self.engine.sample_positions(REFIT_SAMPLE)?;
+    /// Refits a folded grid to where the particles were at `sample` ([`GridConfig::refitted`],
+    /// on [`REFIT_SAMPLE`] positions), moving them onto the new grid if it gains enough.
+    fn refit(&mut self, sample: crate::engine::Sample) -> Result<(), SimError> {
+        let pos = sample.wait()?;
         if let Some((grid, was, now)) = self.grid.refitted(&self.params, self.n, &pos) {
             info!("step {}: grid {:?} -> {:?} (estimated candidates x{was:.2} -> x{now:.2})", self.step, self.grid.size, grid.size);
             self.engine.regrid(&grid)?;
@@ -271,7 +275,8 @@ impl Simulation {
         Ok(ball.len())
     }
 
-    /// Runs `steps` steps; a folded grid is refitted every [`REFIT_STEPS`].
+    /// Runs `steps` steps; a folded grid is refitted every [`REFIT_STEPS`] (on the positions
+    /// [`REFIT_LAG`] steps before).
     pub fn step(&mut self, steps: u32) -> Result<(), SimError> {
         let mut left = steps as u64;
         while left > 0 {
@@ -283,7 +288,16 @@ impl Simulation {
             self.sim_time += k as f64 * self.params.dt as f64;
             left -= k;
             if folded && self.step >= self.fitted_at + REFIT_STEPS {
-                self.refit()?;
+                self.fitted_at = self.step;
+                let sample = self.engine.sample_positions(REFIT_SAMPLE)?;
+                let lag = left.min(REFIT_LAG);
+                if lag > 0 {
+                    self.engine.step(&u, lag as u32)?;
+                    self.step += lag;
+                    self.sim_time += lag as f64 * self.params.dt as f64;
+                    left -= lag;
+                }
+                self.refit(sample)?;
             }
         }
         Ok(())

@@ -342,8 +342,14 @@ fn regrid_keeps_the_particles_and_steps_like_a_fresh_load() {
         assert_eq!(before.pos, after.pos, "{}: positions by id kept", e.name());
         assert_eq!(before.vel, after.vel, "{}: velocities by id kept", e.name());
         e.step(&u, 10).unwrap();
-        let sample = e.sample_positions(1000).unwrap();
+        let sample = e.sample_positions(1000).unwrap().wait().unwrap();
         assert!(sample.len() >= 256 && sample.len() <= 1024, "{}: {} sampled", e.name(), sample.len());
+        // A sample is of the positions when it was asked for, whatever steps follow.
+        let now = e.snapshot((0, 0.0)).unwrap().particles.pos;
+        let sample = e.sample_positions(usize::MAX).unwrap();
+        e.step(&u, 5).unwrap();
+        assert_eq!(sample.wait().unwrap(), now, "{}: the sample of all positions", e.name());
+        assert_ne!(e.snapshot((0, 0.0)).unwrap().particles.pos, now, "{}: the steps moved them", e.name());
     }
     let (a, b) = (c.snapshot((0, 0.0)).unwrap().by_id(), g.snapshot((0, 0.0)).unwrap().by_id());
     let moved = max_diff(&a.pos, &state.pos);

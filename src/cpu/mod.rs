@@ -13,7 +13,7 @@ use std::collections::VecDeque;
 
 use glam::Vec4;
 
-use crate::engine::{Engine, Particles, Snapshot};
+use crate::engine::{Engine, Particles, Sample, Snapshot};
 use crate::error::SimError;
 use crate::grid::{GridConfig, GridStrategy};
 use crate::layout::SimUniforms;
@@ -145,9 +145,9 @@ impl Engine for CpuEngine {
         Ok(())
     }
 
-    fn sample_positions(&mut self, max: usize) -> Result<Vec<Vec4>, SimError> {
+    fn sample_positions(&mut self, max: usize) -> Result<Sample, SimError> {
         let stride = self.pos.len().div_ceil(max.max(1)).max(1);
-        Ok(self.pos.iter().step_by(stride).copied().collect())
+        Ok(Sample::Ready(self.pos.iter().step_by(stride).copied().collect()))
     }
 
     fn regrid(&mut self, grid: &GridConfig) -> Result<(), SimError> {

@@ -177,6 +177,35 @@ pub fn map_blocking(ctx: &GpuContext, staging: &wgpu::Buffer) -> Result<Vec<u8>,
     Ok(out)
 }
 
+/// A readback on its way: `staging` mapped once submission `after` (which copied into it) is done.
+pub struct PendingRead {
+    device: wgpu::Device,
+    staging: wgpu::Buffer,
+    after: wgpu::SubmissionIndex,
+    done: std::sync::mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
+}
+
+impl PendingRead {
+    /// Maps `staging` when submission `after` has run (returns at once).
+    pub fn new(ctx: &GpuContext, staging: wgpu::Buffer, after: wgpu::SubmissionIndex) -> Self {
+        let (tx, done) = std::sync::mpsc::channel();
+        staging.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        Self { device: ctx.device.clone(), staging, after, done }
+    }
+
+    /// The bytes, waiting for the copy's submission only (not for what was queued after it).
+    pub fn wait(self) -> Result<Vec<u8>, SimError> {
+        let gpu = |e: String| SimError::Gpu(e);
+        self.device.poll(wgpu::PollType::Wait { submission_index: Some(self.after), timeout: None }).map_err(|e| gpu(e.to_string()))?;
+        self.done.recv().map_err(|_| gpu("map callback dropped".into()))?.map_err(|e| gpu(e.to_string()))?;
+        let out = self.staging.get_mapped_range(..).map_err(|e| gpu(e.to_string()))?.to_vec();
+        self.staging.unmap();
+        Ok(out)
+    }
+}
+
 /// Workgroup counts for `threads` threads of 256, split over x and y when x would exceed the
 /// 65,535 limit (shaders rebuild the flat index with `flat_index`).
 pub fn groups(threads: u64, per_group: u64) -> (u32, u32) {

@@ -7,7 +7,7 @@ use std::sync::{Arc, Mutex};
 
 use glam::Vec4;
 
-use crate::engine::{Engine, Particles, Snapshot};
+use crate::engine::{Engine, Particles, Sample, Snapshot};
 use crate::error::SimError;
 use crate::gpu::buffer;
 use crate::gpu::buffers::SimBuffers;
@@ -379,7 +379,7 @@ impl Engine for GpuEngine {
         self.profile(u, iterations)
     }
 
-    fn sample_positions(&mut self, max: usize) -> Result<Vec<Vec4>, SimError> {
+    fn sample_positions(&mut self, max: usize) -> Result<Sample, SimError> {
         // Up to `max / CHUNK` runs of CHUNK consecutive particles, evenly spaced.
         const CHUNK: u64 = 256;
         let (b, _) = self.loaded()?;
@@ -392,9 +392,8 @@ impl Engine for GpuEngine {
             let start = (r * n / runs).min(n - len);
             enc.copy_buffer_to_buffer(&b.pos[self.state.pos].buffer, start * 16, &dst, r * len * 16, len * 16);
         }
-        self.ctx.queue.submit([enc.finish()]);
-        let bytes = buffer::map_blocking(&self.ctx, &dst)?;
-        Ok(bytemuck::cast_slice(&bytes).to_vec())
+        let copied = self.ctx.queue.submit([enc.finish()]);
+        Ok(Sample::Pending(buffer::PendingRead::new(&self.ctx, dst, copied)))
     }
 
     fn regrid(&mut self, grid: &GridConfig) -> Result<(), SimError> {
