@@ -344,17 +344,19 @@ fn regrid_keeps_the_particles_and_steps_like_a_fresh_load() {
         e.step(&u, 10).unwrap();
         let sample = e.sample_positions(1000).unwrap().wait().unwrap();
         assert!(sample.len() >= 256 && sample.len() <= 1024, "{}: {} sampled", e.name(), sample.len());
-        // A sample is of the positions when it was asked for, whatever steps follow.
+    }
+    let (a, b) = (c.snapshot((0, 0.0)).unwrap().by_id(), g.snapshot((0, 0.0)).unwrap().by_id());
+    let moved = max_diff(&a.pos, &state.pos);
+    let d = max_diff(&a.pos, &b.pos);
+    assert!(d <= 1e-4 * moved.max(1e-3), "positions differ by {d} after the regrid (moved {moved})");
+    // A sample is of the positions when it was asked for, whatever steps follow.
+    for e in [&mut c as &mut dyn Engine, &mut g as &mut dyn Engine] {
         let now = e.snapshot((0, 0.0)).unwrap().particles.pos;
         let sample = e.sample_positions(usize::MAX).unwrap();
         e.step(&u, 5).unwrap();
         assert_eq!(sample.wait().unwrap(), now, "{}: the sample of all positions", e.name());
         assert_ne!(e.snapshot((0, 0.0)).unwrap().particles.pos, now, "{}: the steps moved them", e.name());
     }
-    let (a, b) = (c.snapshot((0, 0.0)).unwrap().by_id(), g.snapshot((0, 0.0)).unwrap().by_id());
-    let moved = max_diff(&a.pos, &state.pos);
-    let d = max_diff(&a.pos, &b.pos);
-    assert!(d <= 1e-4 * moved.max(1e-3), "positions differ by {d} after the regrid (moved {moved})");
 }
 
 #[test]
