@@ -21,7 +21,6 @@ override NEXT_HASH: bool = true;
 // Sorted grid only: the next step's count + rank + block total (the hash stage fused into
 // collide).
 @group(0) @binding(8) var<storage, read_write> next_counts: array<atomic<u32>>;
-@group(0) @binding(9) var<storage, read_write> next_hashes: array<u32>;
 @group(0) @binding(10) var<storage, read_write> next_ranks: array<u32>;
 @group(0) @binding(11) var<storage, read_write> next_block_totals: array<atomic<u32>>;
 
@@ -145,7 +144,6 @@ fn finish_sorted(i: u32, p: vec3<f32>, v: vec3<f32>, f: vec3<f32>, base: u32) {
     let q = finish(i, p, v, f);
     if (NEXT_HASH) {
         let h = cell_hash(cell_coord(q));
-        next_hashes[i] = h;
         next_ranks[i] = atomicAdd(&next_counts[h], 1u);
         let k = h / SCAN_BLOCK - base;
         if (k < BLOCK_WINDOW) {

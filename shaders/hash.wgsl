@@ -4,7 +4,6 @@
 
 @group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read_write> counts: array<atomic<u32>>;
-@group(0) @binding(3) var<storage, read_write> hashes: array<u32>;
 @group(0) @binding(4) var<storage, read_write> ranks: array<u32>;
 @group(0) @binding(5) var<storage, read_write> slots: array<u32>;
 @group(0) @binding(6) var<storage, read_write> overflow: atomic<u32>;
@@ -27,7 +26,7 @@ fn clear_cells(@builtin(global_invocation_id) gid: vec3<u32>,
     }
 }
 
-// Counting sort, pass 1: the hash of each particle and its rank within its cell.
+// Counting sort, pass 1: each particle's rank within its cell (reorder computes the hash again).
 @compute @workgroup_size(WG)
 fn hash_count(@builtin(global_invocation_id) gid: vec3<u32>,
               @builtin(num_workgroups) nwg: vec3<u32>) {
@@ -36,7 +35,6 @@ fn hash_count(@builtin(global_invocation_id) gid: vec3<u32>,
         return;
     }
     let h = cell_hash(cell_coord(pos[i].xyz));
-    hashes[i] = h;
     ranks[i] = atomicAdd(&counts[h], 1u);
     atomicAdd(&block_totals[h / SCAN_BLOCK], 1u);
 }

@@ -44,8 +44,6 @@ pub struct SimBuffers {
     pub vel: [GpuVec<Vec4>; 2],
     /// Particle ids, following `pos`.
     pub ids: [GpuVec<u32>; 2],
-    /// Cell hash per particle.
-    pub hashes: GpuVec<u32>,
     /// Rank within the cell per particle.
     pub ranks: GpuVec<u32>,
     /// Particles per cell.
@@ -66,7 +64,7 @@ impl SimBuffers {
     pub fn bytes_for(n: u64, grid: &GridConfig) -> u64 {
         let cells = grid.num_cells() as u64;
         let slots = if grid.strategy == GridStrategy::Atomic { cells * grid.max_per_cell as u64 } else { 1 };
-        n * (2 * 16 + 2 * 16 + 2 * 4 + 4 + 4) + cells * 8 + slots * 4 + cells.div_ceil(SCAN_BLOCK) * 8
+        n * (2 * 16 + 2 * 16 + 2 * 4 + 4) + cells * 8 + slots * 4 + cells.div_ceil(SCAN_BLOCK) * 8
     }
 
     /// Allocates for `n` particles.
@@ -102,7 +100,6 @@ impl SimBuffers {
             pos: [GpuVec::new(ctx, "pos", n64)?, GpuVec::new(ctx, "pos", n64)?],
             vel: [GpuVec::new(ctx, "vel", n64)?, GpuVec::new(ctx, "vel", n64)?],
             ids: [GpuVec::new(ctx, "ids", n64)?, GpuVec::new(ctx, "ids", n64)?],
-            hashes: GpuVec::new(ctx, "hashes", n64)?,
             ranks: GpuVec::new(ctx, "ranks", n64)?,
             counts: GpuVec::new(ctx, "cell counts", cells)?,
             starts,

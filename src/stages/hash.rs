@@ -34,7 +34,7 @@ impl Hash {
         let count_bgl = buffer::layout(
             device,
             "hash_count",
-            &[(0, Bind::Uniform), (1, Bind::Read), (2, Bind::ReadWrite), (3, Bind::ReadWrite), (4, Bind::ReadWrite), (7, Bind::ReadWrite)],
+            &[(0, Bind::Uniform), (1, Bind::Read), (2, Bind::ReadWrite), (4, Bind::ReadWrite), (7, Bind::ReadWrite)],
         );
         let slots_bgl = buffer::layout(
             device,
@@ -64,14 +64,7 @@ impl Hash {
                 device,
                 "hash_count",
                 &self.count_bgl,
-                &[
-                    (0, b.uniforms()),
-                    (1, b.pos[p].bind()),
-                    (2, b.counts.bind()),
-                    (3, b.hashes.bind()),
-                    (4, b.ranks.bind()),
-                    (7, b.block_totals().bind()),
-                ],
+                &[(0, b.uniforms()), (1, b.pos[p].bind()), (2, b.counts.bind()), (4, b.ranks.bind()), (7, b.block_totals().bind())],
             ),
             GridStrategy::Atomic => buffer::bind_group(
                 device,

@@ -18,7 +18,7 @@ impl Reorder {
     pub fn new(device: &wgpu::Device, tuning: &Tuning) -> Self {
         let m = shaders::module(device, "reorder", tuning.loop_bounds);
         let mut entries = vec![(0, Bind::Uniform)];
-        entries.extend((1..=6).map(|i| (i, Bind::Read)));
+        entries.extend((2..=6).map(|i| (i, Bind::Read)));
         entries.extend((7..=11).map(|i| (i, Bind::ReadWrite)));
         let bgl = buffer::layout(device, "reorder", &entries);
         Self { pipeline: buffer::pipeline(device, &m, "reorder", &bgl), bgl }
@@ -32,7 +32,6 @@ impl Reorder {
             &self.bgl,
             &[
                 (0, b.uniforms()),
-                (1, b.hashes.bind()),
                 (2, b.ranks.bind()),
                 (3, b.starts.bind()),
                 (4, b.pos[p].bind()),
