@@ -54,7 +54,7 @@ pub struct GpuEngine {
     seq: u64,
     /// The queued step submissions, oldest first (at most [`QUEUED_SUBMITS`]).
     in_flight: std::collections::VecDeque<wgpu::SubmissionIndex>,
-    /// Whether hashes, ranks and counts are those of the current positions and uniforms (the
+    /// Whether the ranks and counts are those of the current positions and uniforms (the
     /// sorted grid's collide computes them for the next step).
     hashed: bool,
     /// Uniforms last written.
