@@ -26,7 +26,9 @@ done > "$OUT/tests.log" 2>&1
 grep "test result" "$OUT/tests.log"
 }
 # (The stats mode runs them after its first round: a short budget wants its numbers first.)
-case $what in stats|round8|probe9|round10|round11|round12|round13|round14) ;; *) tests ;; esac
+# The rounds' own modes run their tests and the previous version where they need them.
+rounds=" round8 probe9 round10 round11 round12 round13 round14 "
+case "$rounds stats " in *" $what "*) ;; *) tests ;; esac
 if [ "${2:-}" = image ]; then
 # The node's image topic vs its stepping (issue 5): steps/s with image_rate 0 and 30 Hz at
 # 65,536 particles, 1280x720, free-running (realtime factor far above what the GPU does), next to
@@ -231,7 +233,7 @@ if [ "$what" = round14 ]; then
   tests
 fi
 # The previous version (when carried), same card, same call.
-if [ "$what" != round8 ] && [ "$what" != probe9 ] && [ "$what" != round10 ] && [ "$what" != round11 ] && [ "$what" != round12 ] && [ "$what" != round13 ] && [ "$what" != round14 ] && [ -x devbin/particle_sim_prev ]; then
+if [[ "$rounds" != *" $what "* ]] && [ -x devbin/particle_sim_prev ]; then
   B=devbin/particle_sim_prev sweep prev 90 -- "${one[@]}" --sweep-max 16777216
 fi
 python3 bench/summary.py "$OUT/sweeps.json" | tee "$OUT/summary.txt"

@@ -72,7 +72,8 @@ impl Sample {
     pub fn wait(self) -> Result<Vec<glam::Vec4>, SimError> {
         match self {
             Self::Ready(pos) => Ok(pos),
-            Self::Pending(read) => Ok(bytemuck::cast_slice(&read.wait()?).to_vec()),
+            // (Collected, not cast: a Vec<u8> need not be aligned for Vec4.)
+            Self::Pending(read) => Ok(bytemuck::pod_collect_to_vec(&read.wait()?)),
         }
     }
 }

@@ -279,26 +279,31 @@ impl Simulation {
     /// [`REFIT_LAG`] steps before).
     pub fn step(&mut self, steps: u32) -> Result<(), SimError> {
         let mut left = steps as u64;
+        // A refit's sample, asked for REFIT_LAG steps before it is used.
+        let mut sample = None;
         while left > 0 {
             let folded = self.grid.is_folded(&self.params);
-            let k = if folded { left.min((self.fitted_at + REFIT_STEPS).saturating_sub(self.step).max(1)) } else { left };
+            let k = if sample.is_some() {
+                left.min(REFIT_LAG)
+            } else if folded {
+                left.min((self.fitted_at + REFIT_STEPS).saturating_sub(self.step).max(1))
+            } else {
+                left
+            };
             let u = self.uniforms();
             self.engine.step(&u, k as u32)?;
             self.step += k;
             self.sim_time += k as f64 * self.params.dt as f64;
             left -= k;
-            if folded && self.step >= self.fitted_at + REFIT_STEPS {
+            if let Some(s) = sample.take() {
+                self.refit(s)?;
+            } else if folded && self.step >= self.fitted_at + REFIT_STEPS {
                 self.fitted_at = self.step;
-                let sample = self.engine.sample_positions(REFIT_SAMPLE)?;
-                let lag = left.min(REFIT_LAG);
-                if lag > 0 {
-                    self.engine.step(&u, lag as u32)?;
-                    self.step += lag;
-                    self.sim_time += lag as f64 * self.params.dt as f64;
-                    left -= lag;
-                }
-                self.refit(sample)?;
+                sample = Some(self.engine.sample_positions(REFIT_SAMPLE)?);
             }
+        }
+        if let Some(s) = sample {
+            self.refit(s)?;
         }
         Ok(())
     }

@@ -159,20 +159,14 @@ pub fn read_buffer(ctx: &GpuContext, src: &wgpu::Buffer, size: u64) -> Result<Ve
     });
     let mut enc = ctx.device.create_command_encoder(&Default::default());
     enc.copy_buffer_to_buffer(src, 0, &staging, 0, size);
-    ctx.queue.submit([enc.finish()]);
-    map_blocking(ctx, &staging)
+    let copied = ctx.queue.submit([enc.finish()]);
+    map_blocking(ctx, staging, copied)
 }
 
-/// Maps a MAP_READ buffer, waits, and copies its bytes out.
-pub fn map_blocking(ctx: &GpuContext, staging: &wgpu::Buffer) -> Result<Vec<u8>, SimError> {
-    let (tx, rx) = std::sync::mpsc::channel();
-    staging.map_async(wgpu::MapMode::Read, .., move |r| {
-        let _ = tx.send(r);
-    });
-    ctx.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| SimError::Gpu(e.to_string()))?;
-    rx.recv().map_err(|_| SimError::Gpu("map callback dropped".into()))?.map_err(|e| SimError::Gpu(e.to_string()))?;
-    let out = staging.get_mapped_range(..).map_err(|e| SimError::Gpu(e.to_string()))?.to_vec();
-    staging.unmap();
+/// The bytes of MAP_READ buffer `staging` once submission `after` (which filled it) has run,
+/// waiting for them.
+pub fn map_blocking(ctx: &GpuContext, staging: wgpu::Buffer, after: wgpu::SubmissionIndex) -> Result<Vec<u8>, SimError> {
+    let out = PendingRead::new(ctx, staging, after).wait()?;
     ctx.take_error()?;
     Ok(out)
 }

@@ -415,8 +415,8 @@ impl Engine for GpuEngine {
         let dst = staging(&self.ctx.device, 36 * n + 4);
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
         self.encode_copy(&mut enc, &dst)?;
-        self.ctx.queue.submit([enc.finish()]);
-        let bytes = buffer::map_blocking(&self.ctx, &dst)?;
+        let copied = self.ctx.queue.submit([enc.finish()]);
+        let bytes = buffer::map_blocking(&self.ctx, dst, copied)?;
         Ok(self.decode(&bytes, n, tag))
     }
 }
