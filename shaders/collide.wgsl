@@ -1,7 +1,7 @@
 // Stage collide (+ integrate): DEM contacts over the 27 neighbour cells plus the collider sphere,
 // then the Euler step of the particle with its new velocity. Reads pos/vel, writes pos_out/vel_out
-// (never in place: neighbours still read pos/vel). Two grids: sorted (cell i spans
-// cell_start[i] .. cell_start[i + 1]) or the atomic grid's slots.
+// (never in place: neighbours still read pos/vel), each particle's id carried in pos.w. Two
+// grids: sorted (cell i spans cell_start[i] .. cell_start[i + 1]) or the atomic grid's slots.
 // Rust: src/stages/collide.rs. CPU twins: src/cpu/collide.rs, then src/cpu/integrate.rs.
 
 // Threads per workgroup of the one-thread-per-particle collides, a pipeline constant (64 unless
@@ -18,10 +18,9 @@ override NEXT_HASH: bool = true;
 @group(0) @binding(5) var<storage, read> slots: array<u32>;
 @group(0) @binding(6) var<storage, read_write> pos_out: array<vec4<f32>>;
 @group(0) @binding(7) var<storage, read_write> vel_out: array<vec4<f32>>;
-// Sorted grid only: the next step's count + rank + block total (the hash stage fused into
-// collide).
+// Sorted grid only: the next step's count + block total (the hash stage fused into collide; the
+// rank goes into vel_out's w).
 @group(0) @binding(8) var<storage, read_write> next_counts: array<atomic<u32>>;
-@group(0) @binding(10) var<storage, read_write> next_ranks: array<u32>;
 @group(0) @binding(11) var<storage, read_write> next_block_totals: array<atomic<u32>>;
 
 fn collide_index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
@@ -67,13 +66,12 @@ fn range_force(first: u32, last: u32, p: vec3<f32>, v: vec3<f32>, f: ptr<functio
     }
 }
 
-fn finish(i: u32, p: vec3<f32>, v: vec3<f32>, f: vec3<f32>) -> vec3<f32> {
+// The particle after the step: the contacts' acceleration `f` plus the collider's, then the
+// Euler step.
+fn advance(p: vec3<f32>, v: vec3<f32>, f: vec3<f32>) -> Body {
     let fc = collide_spheres(p, params.collider_center, v, params.collider_velocity,
                              params.particle_radius, params.collider_radius, 0.0);
-    let b = integrate_body(p, v + params.dt * (f + fc));
-    pos_out[i] = vec4<f32>(b.p, 0.0);
-    vel_out[i] = vec4<f32>(b.v, 0.0);
-    return b.p;
+    return integrate_body(p, v + params.dt * (f + fc));
 }
 
 // Adds the contacts with the cells x-1, x, x+1 of row (y, z) of the neighbourhood of cell c to
@@ -139,12 +137,13 @@ fn window_end(lid: u32, base: u32) {
 }
 
 // The end of the sorted collide: the Euler step, then the next step's hash stage (this particle
-// stays at index i), its block counted in the window from `base`.
-fn finish_sorted(i: u32, p: vec3<f32>, v: vec3<f32>, f: vec3<f32>, base: u32) {
-    let q = finish(i, p, v, f);
+// stays at index i), its block counted in the window from `base`; `id` is pos[i].w.
+fn finish_sorted(i: u32, p: vec3<f32>, v: vec3<f32>, f: vec3<f32>, id: f32, base: u32) {
+    let b = advance(p, v, f);
+    var rank = 0u;
     if (NEXT_HASH) {
-        let h = cell_hash(cell_coord(q));
-        next_ranks[i] = atomicAdd(&next_counts[h], 1u);
+        let h = cell_hash(cell_coord(b.p));
+        rank = atomicAdd(&next_counts[h], 1u);
         let k = h / SCAN_BLOCK - base;
         if (k < BLOCK_WINDOW) {
             atomicAdd(&window_totals[k], 1u);
@@ -152,6 +151,8 @@ fn finish_sorted(i: u32, p: vec3<f32>, v: vec3<f32>, f: vec3<f32>, base: u32) {
             atomicAdd(&next_block_totals[h / SCAN_BLOCK], 1u);
         }
     }
+    pos_out[i] = vec4<f32>(b.p, id);
+    vel_out[i] = vec4<f32>(b.v, bitcast<f32>(rank));
 }
 
 @compute @workgroup_size(WG_COLLIDE)
@@ -162,9 +163,10 @@ fn collide_sorted(@builtin(global_invocation_id) gid: vec3<u32>,
     let base = window_base(i - lid);
     window_begin(lid);
     if (i < params.num_particles) {
-        let p = pos[i].xyz;
+        let p4 = pos[i];
+        let p = p4.xyz;
         let v = vel[i].xyz;
-        finish_sorted(i, p, v, part_force(cell_coord(p), 0u, 1u, p, v), base);
+        finish_sorted(i, p, v, part_force(cell_coord(p), 0u, 1u, p, v), p4.w, base);
     }
     window_end(lid, base);
 }
@@ -184,11 +186,13 @@ fn collide_split(lid: u32, wid: vec3<u32>, nwg: vec3<u32>, parts: u32, per_group
     let valid = part < parts && i < params.num_particles;
     let base = window_base(i - slot);
     window_begin(lid);
+    var p4 = vec4<f32>(0.0);
     var p = vec3<f32>(0.0);
     var v = vec3<f32>(0.0);
     var f = vec3<f32>(0.0);
     if (valid) {
-        p = pos[i].xyz;
+        p4 = pos[i];
+        p = p4.xyz;
         v = vel[i].xyz;
         f = part_force(cell_coord(p), part, parts, p, v);
     }
@@ -199,7 +203,7 @@ fn collide_split(lid: u32, wid: vec3<u32>, nwg: vec3<u32>, parts: u32, per_group
         for (var k = 0u; k < parts; k++) {
             total += part_sums[k * per_group + slot];
         }
-        finish_sorted(i, p, v, total, base);
+        finish_sorted(i, p, v, total, p4.w, base);
     }
     window_end(lid, base);
 }
@@ -227,7 +231,8 @@ fn collide_slots(@builtin(global_invocation_id) gid: vec3<u32>,
     if (i >= params.num_particles) {
         return;
     }
-    let p = pos[i].xyz;
+    let p4 = pos[i];
+    let p = p4.xyz;
     let v = vel[i].xyz;
     let c = cell_coord(p);
     let m = params.max_per_cell;
@@ -245,5 +250,7 @@ fn collide_slots(@builtin(global_invocation_id) gid: vec3<u32>,
             }
         }
     }
-    finish(i, p, v, f);
+    let b = advance(p, v, f);
+    pos_out[i] = vec4<f32>(b.p, p4.w);
+    vel_out[i] = vec4<f32>(b.v, 0.0);
 }

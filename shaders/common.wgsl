@@ -51,6 +51,12 @@ struct SimUniforms {
 
 @group(0) @binding(0) var<uniform> params: SimUniforms;
 
+// The particle state, one vec4<f32> per particle in each of two arrays: pos = (x, y, z, id) and
+// vel = (vx, vy, vz, rank), the id and the rank as u32 bits (bitcast). The id follows the
+// particle through every scatter; the rank is its place within its cell for the counting sort's
+// next scatter (written by the hash stage or the fused collide, read by reorder). Mirror:
+// gpu::buffers::{pack_state, unpack_state}.
+
 // Threads per workgroup of every per-element stage.
 const WG: u32 = 256u;
 

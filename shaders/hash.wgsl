@@ -4,7 +4,8 @@
 
 @group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read_write> counts: array<atomic<u32>>;
-@group(0) @binding(4) var<storage, read_write> ranks: array<u32>;
+// Counting sort: the rank goes into the velocity's w (see common.wgsl's state layout).
+@group(0) @binding(4) var<storage, read_write> vel: array<vec4<f32>>;
 @group(0) @binding(5) var<storage, read_write> slots: array<u32>;
 @group(0) @binding(6) var<storage, read_write> overflow: atomic<u32>;
 // Counting sort: particles per block of SCAN_BLOCK cells, the scan's reduction (scan.wgsl).
@@ -35,7 +36,7 @@ fn hash_count(@builtin(global_invocation_id) gid: vec3<u32>,
         return;
     }
     let h = cell_hash(cell_coord(pos[i].xyz));
-    ranks[i] = atomicAdd(&counts[h], 1u);
+    vel[i].w = bitcast<f32>(atomicAdd(&counts[h], 1u));
     atomicAdd(&block_totals[h / SCAN_BLOCK], 1u);
 }
 

@@ -6,7 +6,7 @@ use glam::{Vec3, Vec4};
 
 use particle_sim::cpu::{self, CpuEngine};
 use particle_sim::engine::{Engine, Particles};
-use particle_sim::gpu::buffers::{SimBuffers, SCAN_BLOCK};
+use particle_sim::gpu::buffers::{ranks_of, unpack_state, SimBuffers, SCAN_BLOCK};
 use particle_sim::gpu::context::GpuContext;
 use particle_sim::gpu::engine::GpuEngine;
 use particle_sim::grid::{CellOrder, GridConfig, GridStrategy};
@@ -102,7 +102,8 @@ fn sort_stages(order: CellOrder) {
     run(ctx, |pass| pl.hash.encode(pass, &hb, b));
     let (mut hashes, mut ranks, mut counts) = (vec![0; N as usize], vec![0; N as usize], vec![0; cells]);
     cpu::hash::hash_count(&u, &state.pos, &mut hashes, &mut ranks, &mut counts);
-    let (grank, gcount) = (b.ranks.read(ctx).unwrap(), b.counts.read(ctx).unwrap());
+    // (The ranks live in the velocities' w.)
+    let (grank, gcount) = (ranks_of(&b.vel[0].read(ctx).unwrap()), b.counts.read(ctx).unwrap());
     assert_eq!(gcount, counts, "cell counts");
     assert_ranks_permute(&hashes, &grank, &counts);
     assert!(counts.iter().any(|&c| c >= 2), "scene should have shared cells");
@@ -117,7 +118,7 @@ fn sort_stages(order: CellOrder) {
     assert_eq!(b.starts.read(ctx).unwrap(), starts, "cell starts");
 
     // reorder (the GPU's ranks, so the result is deterministic); it zeroes the used counters
-    let rb = pl.reorder.bind(&ctx.device, b, (0, 0, 0));
+    let rb = pl.reorder.bind(&ctx.device, b, (0, 0));
     run(ctx, |pass| pl.reorder.encode(pass, &rb, b));
     let ids: Vec<u32> = (0..N).collect();
     let src = cpu::reorder::Unsorted { hashes: &hashes, ranks: &grank, starts: &starts, pos: &state.pos, vel: &state.vel, ids: &ids };
@@ -127,9 +128,11 @@ fn sort_stages(order: CellOrder) {
     assert!(ccount.iter().all(|&c| c == 0));
     assert!(b.counts.read(ctx).unwrap().iter().all(|&c| c == 0), "reorder zeroes the counters");
     assert!(b.block_totals().read(ctx).unwrap().iter().all(|&c| c == 0), "and the block totals");
-    assert_eq!(b.pos[1].read(ctx).unwrap(), spos, "sorted positions");
-    assert_eq!(b.vel[1].read(ctx).unwrap(), svel, "sorted velocities");
-    assert_eq!(b.ids[1].read(ctx).unwrap(), sids, "sorted ids");
+    // The ids travel in the positions' w (the ranks in the velocities').
+    let (sorted, gids) = unpack_state(&b.pos[1].read(ctx).unwrap(), &b.vel[1].read(ctx).unwrap());
+    assert_eq!(sorted.pos, spos, "sorted positions");
+    assert_eq!(sorted.vel, svel, "sorted velocities");
+    assert_eq!(gids, sids, "sorted ids");
     let sorted_hash: Vec<u32> = sids.iter().map(|&i| hashes[i as usize]).collect();
     assert!(sorted_hash.windows(2).all(|w| w[0] <= w[1]), "in cell order");
 
@@ -143,7 +146,9 @@ fn sort_stages(order: CellOrder) {
         b.block_totals().write(ctx, 0, &vec![0u32; b.block_totals().len as usize]);
         let cb = pl.collide.bind(&ctx.device, b, 1, 1);
         run(ctx, |pass| pl.collide.encode(pass, &cb, b, t));
-        (t, b.pos[0].read(ctx).unwrap(), b.vel[0].read(ctx).unwrap())
+        let (out, ids) = unpack_state(&b.pos[0].read(ctx).unwrap(), &b.vel[0].read(ctx).unwrap());
+        assert_eq!(ids, sids, "{t:?}: collide keeps each particle's id");
+        (t, out.pos, out.vel)
     };
     let outs: Vec<_> = CollideThreads::ALL.into_iter().map(run_collide).collect();
     cpu::integrate::integrate_into(&u, &spos, &mut opos, &mut ovel);
@@ -164,8 +169,9 @@ fn sort_stages(order: CellOrder) {
             b.block_totals().write(ctx, 0, &vec![0u32; b.block_totals().len as usize]);
             let cb = other.bind(&ctx.device, b, 1, 1);
             run(ctx, |pass| other.encode(pass, &cb, b, *t));
-            assert_eq!(&b.vel[0].read(ctx).unwrap(), gvel, "{t:?} {tuning:?}: collide velocities");
-            assert_eq!(&b.pos[0].read(ctx).unwrap(), gpos, "{t:?} {tuning:?}: collide positions");
+            let (out, _) = unpack_state(&b.pos[0].read(ctx).unwrap(), &b.vel[0].read(ctx).unwrap());
+            assert_eq!(&out.vel, gvel, "{t:?} {tuning:?}: collide velocities");
+            assert_eq!(&out.pos, gpos, "{t:?} {tuning:?}: collide positions");
         }
     }
     let gpos = &outs[outs.len() - 1].1;
@@ -175,7 +181,7 @@ fn sort_stages(order: CellOrder) {
     cpu::hash::hash_count(&u, gpos, &mut nh, &mut nr, &mut nc);
     assert_eq!(b.counts.read(ctx).unwrap(), nc, "next counts");
     assert_eq!(b.block_totals().read(ctx).unwrap(), block_totals(&nc), "next block totals");
-    assert_ranks_permute(&nh, &b.ranks.read(ctx).unwrap(), &nc);
+    assert_ranks_permute(&nh, &ranks_of(&b.vel[0].read(ctx).unwrap()), &nc);
 }
 
 #[test]
@@ -219,9 +225,10 @@ fn atomic_stages() {
         let dv: Vec<Vec4> = out.iter().zip(&state.vel).map(|(a, b)| *a - *b).collect();
         cpu::integrate::integrate_into(&u, &state.pos, &mut opos, &mut out);
         let tol = 1e-5 * max_abs(&dv) + 1e-7 * max_abs(&state.vel) + 1e-9;
-        let gout = b.vel[1].read(ctx).unwrap();
-        assert!(max_diff(&b.pos[1].read(ctx).unwrap(), &opos) <= 1e-6 + tol * p.dt, "collide_slots positions");
-        assert!(max_diff(&gout, &out) <= tol, "collide_slots: {} > {tol}", max_diff(&gout, &out));
+        let (g, ids) = unpack_state(&b.pos[1].read(ctx).unwrap(), &b.vel[1].read(ctx).unwrap());
+        assert_eq!(ids, (0..N).collect::<Vec<_>>(), "the atomic grid keeps particles (and ids) in place");
+        assert!(max_diff(&g.pos, &opos) <= 1e-6 + tol * p.dt, "collide_slots positions");
+        assert!(max_diff(&g.vel, &out) <= tol, "collide_slots: {} > {tol}", max_diff(&g.vel, &out));
     }
 }
 
@@ -424,4 +431,27 @@ fn collide_workgroup_over_the_device_limit_is_refused() {
     let err = GpuEngine::with_tuning(ctx, Tuning { wg_collide: limit + 1, ..Tuning::default() }).err().expect("refused");
     let text = err.to_string();
     assert!(text.contains("collide workgroup") && text.contains(&limit.to_string()), "{text}");
+}
+
+#[test]
+fn a_write_keeps_the_ids_of_the_slots_it_overwrites() {
+    // The GPU keeps each particle's id in its position's w: a write of positions must not
+    // overwrite them (sorted steps have moved the ids away from storage order first).
+    let (p, state) = scene();
+    let grid = GridConfig::new(&p, N, GridStrategy::Sort, CellOrder::Linear, 8);
+    let u = SimUniforms::new(&p, &grid, Vec3::ZERO, N);
+    let mut g = gpu();
+    g.load(&grid, &state).unwrap();
+    g.step(&u, 3).unwrap();
+    let before = g.snapshot((0, 0.0)).unwrap();
+    assert_ne!(before.ids, (0..N).collect::<Vec<_>>(), "sorted steps permute the storage order");
+    let k = 100;
+    let new = Particles { pos: state.pos[..k].iter().rev().copied().collect(), vel: state.vel[k..2 * k].to_vec() };
+    g.write(10, &new).unwrap();
+    let after = g.snapshot((0, 0.0)).unwrap();
+    assert_eq!(after.ids, before.ids, "ids kept");
+    assert_eq!(after.particles.pos[10..10 + k], new.pos[..], "written positions");
+    assert_eq!(after.particles.vel[10..10 + k], new.vel[..], "written velocities");
+    assert_eq!(after.particles.pos[..10], before.particles.pos[..10], "the rest untouched");
+    assert_eq!(after.particles.pos[10 + k..], before.particles.pos[10 + k..], "the rest untouched");
 }

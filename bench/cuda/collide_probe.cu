@@ -131,6 +131,108 @@ __global__ void collide(const float4* __restrict__ pos, const float4* __restrict
   }
 }
 
+// Modes 8-11, each as mode 6 (the next step's rank, no block total: the wgpu engine counts
+// block totals per workgroup) with the contact mask: 8 positions and velocities interleaved
+// (one 32-byte record per particle, so a contact's velocity shares the sector of the position
+// the test loaded); 9 the contacts of each z slab's three rows computed after all three rows
+// are masked, in one loop (a lane takes its next contact from the first row with one left: the
+// same sum in the same order, but a warp runs it as often as its lane with the most contacts in
+// the slab, not the sum of each row's most); 10 the same over all nine rows; 11 = 9 + 8.
+template <bool AOS>
+__device__ __forceinline__ float4 ld_pos(const float4* __restrict__ pos, const float4* __restrict__ body, uint32_t j) {
+  return AOS ? body[2 * (size_t)j] : pos[j];
+}
+template <bool AOS>
+__device__ __forceinline__ float4 ld_vel(const float4* __restrict__ vel, const float4* __restrict__ body, uint32_t j) {
+  return AOS ? body[2 * (size_t)j + 1] : vel[j];
+}
+
+template <bool AOS, int D>
+__device__ __forceinline__ void flush(uint32_t (&fst)[D], uint32_t (&msk)[D], const float4* __restrict__ pos,
+                                      const float4* __restrict__ vel, const float4* __restrict__ body, float3 p, float3 v, float3& f) {
+  while (true) {
+    uint32_t j = 0; bool any = false;
+#pragma unroll
+    for (int k = 0; k < D; k++) {
+      if (!any && msk[k]) { j = fst[k] + __ffs(msk[k]) - 1; msk[k] &= msk[k] - 1; any = true; }
+    }
+    if (!any) break;
+    f = add(f, spheres(p, xyz(ld_pos<AOS>(pos, body, j)), v, xyz(ld_vel<AOS>(vel, body, j)), u.radius, u.radius, u.attraction));
+  }
+}
+
+template <bool AOS, int D>
+__global__ void collide_d(const float4* __restrict__ pos, const float4* __restrict__ vel, const float4* __restrict__ body,
+                          const uint32_t* __restrict__ start, float4* pos_out, float4* vel_out, uint32_t* next_counts,
+                          uint32_t* next_ranks, float4* body_out) {
+  uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i >= u.n) return;
+  float3 p = xyz(ld_pos<AOS>(pos, body, i)), v = xyz(ld_vel<AOS>(vel, body, i));
+  float3 f = make_float3(0, 0, 0);
+  float cd = 2.0f * u.radius;
+  int3 c = cell_of(p);
+  bool inner = c.x >= 1 && c.x + 1 < (int)u.grid[0];
+  for (int g = 0; g < 9; g += D) {
+    uint32_t fst[D], msk[D];
+#pragma unroll
+    for (int k = 0; k < D; k++) { fst[k] = 0; msk[k] = 0; }
+#pragma unroll
+    for (int k = 0; k < D; k++) {
+      int r = g + k, y = r % 3 - 1, z = r / 3 - 1;
+      uint32_t a, b;
+      if (inner) {
+        uint32_t h = hash_of(make_int3(c.x - 1, c.y + y, c.z + z));
+        a = start[h]; b = start[h + 3];
+      } else {
+        a = b = 0;
+      }
+      if (inner && b - a <= 32) {
+        fst[k] = a;
+        uint32_t m = 0;
+        for (uint32_t j = a; j < b; j++) {
+          float3 rel = sub(xyz(ld_pos<AOS>(pos, body, j)), p); float d2 = dot3(rel, rel);
+          if (d2 < cd * cd && d2 > 0.0f) m |= 1u << (j - a);
+        }
+        msk[k] = m;
+      } else {
+        // A long row or the box's x edge: the deferred rows first, then this row at once.
+        flush<AOS, D>(fst, msk, pos, vel, body, p, v, f);
+        for (int x = inner ? -1 : -1; x <= (inner ? -1 : 1); x++) {
+          uint32_t lo, hi;
+          if (inner) { lo = a; hi = b; } else {
+            uint32_t h = hash_of(make_int3(c.x + x, c.y + y, c.z + z)); lo = start[h]; hi = start[h + 1];
+          }
+          for (uint32_t j = lo; j < hi; j++) {
+            float3 q = xyz(ld_pos<AOS>(pos, body, j)); float3 rel = sub(q, p);
+            if (dot3(rel, rel) < cd * cd) f = add(f, spheres(p, q, v, xyz(ld_vel<AOS>(vel, body, j)), u.radius, u.radius, u.attraction));
+          }
+        }
+      }
+    }
+    flush<AOS, D>(fst, msk, pos, vel, body, p, v, f);
+  }
+  float3 fc = spheres(p, make_float3(u.cc[0], u.cc[1], u.cc[2]), v, make_float3(u.cv[0], u.cv[1], u.cv[2]), u.radius, u.cr, 0.0f);
+  float3 nv = add(v, mul(add(f, fc), u.dt));
+  nv = mul(add(nv, mul(make_float3(u.gravity[0], u.gravity[1], u.gravity[2]), u.dt)), u.drag);
+  float3 np = add(p, mul(nv, u.dt));
+  float* pp = &np.x; float* vv = &nv.x;
+#pragma unroll
+  for (int a = 0; a < 3; a++) {
+    float hi = u.world_max[a] - u.radius, lo = u.world_min[a] + u.radius;
+    if (pp[a] > hi) { pp[a] = hi; vv[a] *= -u.wall; }
+    if (pp[a] < lo) { pp[a] = lo; vv[a] *= -u.wall; }
+  }
+  if (AOS) {
+    body_out[2 * (size_t)i] = make_float4(np.x, np.y, np.z, 0.0f);
+    body_out[2 * (size_t)i + 1] = make_float4(nv.x, nv.y, nv.z, 0.0f);
+  } else {
+    pos_out[i] = make_float4(np.x, np.y, np.z, 0.0f);
+    vel_out[i] = make_float4(nv.x, nv.y, nv.z, 0.0f);
+  }
+  uint32_t h = hash_of(cell_of(np));
+  next_ranks[i] = atomicAdd(&next_counts[h], 1u);
+}
+
 typedef void (*Kernel)(const float4*, const float4*, const uint32_t*, float4*, float4*, uint32_t*, uint32_t*, uint32_t*, uint32_t*);
 static const Kernel kernels[8] = {collide<0>, collide<1>, collide<2>, collide<3>, collide<4>, collide<5>, collide<6>, collide<7>};
 static const char* names[8] = {"mask + next hash (wgpu default)", "plain loop + next hash", "mask, no next hash",
@@ -166,9 +268,10 @@ int main(int argc, char** argv) {
   // The work: candidates (particles in the 9 row ranges) and contacts per particle, and how
   // much of it a warp of 32 consecutive particles runs in lockstep (per row, the longest range
   // and the most contacts among its lanes, against their mean).
-  double cand = 0, cont = 0, cand_max = 0, cont_max = 0;
+  double cand = 0, cont = 0, cand_max = 0, cont_max = 0, slab_max = 0, hood_max = 0;
   float cd2 = 4.0f * h.radius * h.radius;
   for (uint32_t w = 0; w < n; w += 32) {
+    std::vector<uint32_t> slab(32 * 3, 0);
     for (int r = 0; r < 9; r++) {
       uint32_t lmax = 0, kmax = 0;
       for (uint32_t i = w; i < std::min(n, w + 32); i++) {
@@ -185,12 +288,19 @@ int main(int argc, char** argv) {
           len += start[c + 1] - start[c];
         }
         cand += len; cont += k; lmax = std::max(lmax, len); kmax = std::max(kmax, k);
+        slab[3 * (i - w) + r / 3] += k;
       }
       cand_max += 32.0 * lmax; cont_max += 32.0 * kmax;
     }
+    uint32_t hmax = 0, smax[3] = {0, 0, 0};
+    for (uint32_t l = 0; l < 32; l++) {
+      hmax = std::max(hmax, slab[3 * l] + slab[3 * l + 1] + slab[3 * l + 2]);
+      for (int z = 0; z < 3; z++) smax[z] = std::max(smax[z], slab[3 * l + z]);
+    }
+    slab_max += 32.0 * (smax[0] + smax[1] + smax[2]); hood_max += 32.0 * hmax;
   }
-  printf("n %u grid %u x %u x %u: %.2f candidates, %.2f contacts per particle; lockstep per warp row: %.2f candidate and %.2f contact trips per particle\n",
-         n, h.grid[0], h.grid[1], h.grid[2], cand / n, cont / n, cand_max / n, cont_max / n);
+  printf("n %u grid %u x %u x %u: %.2f candidates, %.2f contacts per particle; lockstep per warp row: %.2f candidate and %.2f contact trips per particle; contacts deferred per slab %.2f, per neighbourhood %.2f trips\n",
+         n, h.grid[0], h.grid[1], h.grid[2], cand / n, cont / n, cand_max / n, cont_max / n, slab_max / n, hood_max / n);
 
   CK(cudaMemcpyToSymbol(u, &h, sizeof(U)));
   float4 *pos, *vel, *pos_out, *vel_out; uint32_t *st, *counts, *hashes, *ranks, *blocks;
@@ -202,24 +312,62 @@ int main(int argc, char** argv) {
   CK(cudaMalloc(&blocks, 4 * nblocks));
   CK(cudaMemcpy(pos, sp.data(), nb, cudaMemcpyHostToDevice)); CK(cudaMemcpy(vel, sv.data(), nb, cudaMemcpyHostToDevice));
   CK(cudaMemcpy(st, start.data(), 4 * start.size(), cudaMemcpyHostToDevice));
+  // The interleaved copy for modes 8 and 11: position then velocity per particle.
+  float4 *body, *body_out;
+  {
+    std::vector<float> b(8 * (size_t)n);
+    for (size_t k = 0; k < n; k++) { memcpy(&b[8 * k], &sp[4 * k], 16); memcpy(&b[8 * k + 4], &sv[4 * k], 16); }
+    CK(cudaMalloc(&body, 2 * nb)); CK(cudaMalloc(&body_out, 2 * nb));
+    CK(cudaMemcpy(body, b.data(), 2 * nb, cudaMemcpyHostToDevice));
+  }
   int only = argc > 2 ? atoi(argv[2]) : -1;
   cudaEvent_t e0, e1; CK(cudaEventCreate(&e0)); CK(cudaEventCreate(&e1));
-  for (int m = 0; m < 8; m++) {
+  typedef void (*KernelD)(const float4*, const float4*, const float4*, const uint32_t*, float4*, float4*, uint32_t*, uint32_t*, float4*);
+  static const KernelD dkernels[4] = {collide_d<true, 1>, collide_d<false, 3>, collide_d<false, 9>, collide_d<true, 3>};
+  static const char* dnames[4] = {"as 6, pos and vel interleaved", "as 6, contacts per z slab", "as 6, contacts per neighbourhood",
+                                  "as 6, contacts per z slab, interleaved"};
+  auto launch = [&](int m, int wg) {
+    if (m < 8) kernels[m]<<<(n + wg - 1) / wg, wg>>>(pos, vel, st, pos_out, vel_out, counts, hashes, ranks, blocks);
+    else dkernels[m - 8]<<<(n + wg - 1) / wg, wg>>>(pos, vel, body, st, pos_out, vel_out, counts, ranks, body_out);
+  };
+  for (int m = 0; m < 12; m++) {
     if (only >= 0 && m != only) continue;
     for (int wg : {64, 256}) {
       if (only >= 0 && wg != 64) continue;
+      if (m >= 8 && wg != 64) continue;
       std::vector<float> t;
       for (int it = 0; it < (only >= 0 ? 3 : 23); it++) {
         CK(cudaMemsetAsync(counts, 0, 4 * (size_t)h.num_cells)); CK(cudaMemsetAsync(blocks, 0, 4 * nblocks));
         CK(cudaEventRecord(e0));
-        kernels[m]<<<(n + wg - 1) / wg, wg>>>(pos, vel, st, pos_out, vel_out, counts, hashes, ranks, blocks);
+        launch(m, wg);
         CK(cudaEventRecord(e1)); CK(cudaEventSynchronize(e1)); CK(cudaGetLastError());
         float ms; CK(cudaEventElapsedTime(&ms, e0, e1));
         if (it >= 3) t.push_back(ms * 1000.0f);
       }
       if (t.empty()) continue;
       std::sort(t.begin(), t.end());
-      printf("  mode %d, %3d threads: median %8.1f us, min %8.1f us  (%s)\n", m, wg, t[t.size() / 2], t[0], names[m]);
+      printf("  mode %d, %3d threads: median %8.1f us, min %8.1f us  (%s)\n", m, wg, t[t.size() / 2], t[0], m < 8 ? names[m] : dnames[m - 8]);
+    }
+  }
+  // Modes 8-11 against mode 6: the same velocities bit for bit (the same sums in the same order).
+  if (only < 0) {
+    std::vector<float> ref(4 * (size_t)n), got(8 * (size_t)n);
+    CK(cudaMemsetAsync(counts, 0, 4 * (size_t)h.num_cells)); CK(cudaMemsetAsync(blocks, 0, 4 * nblocks));
+    launch(6, 64);
+    CK(cudaMemcpy(ref.data(), vel_out, nb, cudaMemcpyDeviceToHost));
+    for (int m = 8; m < 12; m++) {
+      CK(cudaMemsetAsync(counts, 0, 4 * (size_t)h.num_cells));
+      launch(m, 64);
+      bool aos = m == 8 || m == 11;
+      size_t diff = 0;
+      if (aos) {
+        CK(cudaMemcpy(got.data(), body_out, 2 * nb, cudaMemcpyDeviceToHost));
+        for (size_t k = 0; k < n; k++) for (int c = 0; c < 4; c++) diff += got[8 * k + 4 + c] != ref[4 * k + c];
+      } else {
+        CK(cudaMemcpy(got.data(), vel_out, nb, cudaMemcpyDeviceToHost));
+        for (size_t k = 0; k < ref.size(); k++) diff += got[k] != ref[k];
+      }
+      printf("  mode %d vs mode 6 velocities: %zu of %zu floats differ\n", m, diff, ref.size());
     }
   }
   // Check mode 0 against the plain loop: the same sums in the same order.

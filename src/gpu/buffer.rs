@@ -145,12 +145,27 @@ impl<T: Pod> GpuVec<T> {
 
     /// Reads the whole buffer back, blocking (tests and one-off reads only).
     pub fn read(&self, ctx: &GpuContext) -> Result<Vec<T>, SimError> {
-        read_buffer(ctx, &self.buffer, self.bytes()).map(|b| bytemuck::cast_slice(&b).to_vec())
+        self.read_range(ctx, 0, self.len)
+    }
+
+    /// Reads elements `start..start + len` back, blocking.
+    pub fn read_range(&self, ctx: &GpuContext, start: u64, len: u64) -> Result<Vec<T>, SimError> {
+        let size = std::mem::size_of::<T>() as u64;
+        if len == 0 {
+            return Ok(Vec::new());
+        }
+        // (Collected, not cast: a Vec<u8> need not be aligned for T.)
+        read_buffer_at(ctx, &self.buffer, start * size, len * size).map(|b| bytemuck::pod_collect_to_vec(&b))
     }
 }
 
 /// Copies `size` bytes of `src` into a fresh staging buffer and maps it, blocking.
 pub fn read_buffer(ctx: &GpuContext, src: &wgpu::Buffer, size: u64) -> Result<Vec<u8>, SimError> {
+    read_buffer_at(ctx, src, 0, size)
+}
+
+/// [`read_buffer`] from byte `offset` of `src`.
+fn read_buffer_at(ctx: &GpuContext, src: &wgpu::Buffer, offset: u64, size: u64) -> Result<Vec<u8>, SimError> {
     let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("readback"),
         size,
@@ -158,7 +173,7 @@ pub fn read_buffer(ctx: &GpuContext, src: &wgpu::Buffer, size: u64) -> Result<Ve
         mapped_at_creation: false,
     });
     let mut enc = ctx.device.create_command_encoder(&Default::default());
-    enc.copy_buffer_to_buffer(src, 0, &staging, 0, size);
+    enc.copy_buffer_to_buffer(src, offset, &staging, 0, size);
     let copied = ctx.queue.submit([enc.finish()]);
     map_blocking(ctx, staging, copied)
 }

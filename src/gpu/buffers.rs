@@ -2,13 +2,17 @@
 The simulation's storage buffers on the GPU (the state, separate from the stateless
 [`crate::stages::StepPipeline`]).
 
-State is `pos[p]`, `vel[v]`, `ids[i]` for ping-pong indices [`crate::stages::State`]: the
-counting sort scatters into the other buffers and collide (+ integrate) writes the new positions
-and velocities back, so only `ids` flips; the atomic grid does not move particles, and collide
-writes into the other position and velocity buffers.
+State is `pos[p]`, `vel[v]` for ping-pong indices [`crate::stages::State`]: the counting sort
+scatters into the other buffers and collide (+ integrate) writes the new positions and
+velocities back; the atomic grid does not move particles, and collide writes into the other
+position and velocity buffers. Each particle's id rides in its position's w and its rank within
+its cell (for the next scatter) in its velocity's w, as u32 bits (`shaders/common.wgsl`):
+[`pack_pos`] and [`unpack_state`] convert.
 */
 
 use glam::Vec4;
+
+use crate::engine::Particles;
 
 use crate::error::SimError;
 use crate::gpu::buffer::GpuVec;
@@ -38,14 +42,10 @@ pub struct SimBuffers {
     pub grid: GridConfig,
     /// `SimUniforms`.
     pub uniforms: wgpu::Buffer,
-    /// Positions, ping-pong.
+    /// Positions (w: particle id), ping-pong.
     pub pos: [GpuVec<Vec4>; 2],
-    /// Velocities, ping-pong.
+    /// Velocities (w: rank within the cell), ping-pong.
     pub vel: [GpuVec<Vec4>; 2],
-    /// Particle ids, following `pos`.
-    pub ids: [GpuVec<u32>; 2],
-    /// Rank within the cell per particle.
-    pub ranks: GpuVec<u32>,
     /// Particles per cell.
     pub counts: GpuVec<u32>,
     /// Start of each cell in sorted order, and the sentinel `starts[cells] = n`, so cell `h`
@@ -64,7 +64,7 @@ impl SimBuffers {
     pub fn bytes_for(n: u64, grid: &GridConfig) -> u64 {
         let cells = grid.num_cells() as u64;
         let slots = if grid.strategy == GridStrategy::Atomic { cells * grid.max_per_cell as u64 } else { 1 };
-        n * (2 * 16 + 2 * 16 + 2 * 4 + 4) + cells * 8 + slots * 4 + cells.div_ceil(SCAN_BLOCK) * 8
+        n * (2 * 16 + 2 * 16) + cells * 8 + slots * 4 + cells.div_ceil(SCAN_BLOCK) * 8
     }
 
     /// Allocates for `n` particles.
@@ -99,8 +99,6 @@ impl SimBuffers {
             uniforms,
             pos: [GpuVec::new(ctx, "pos", n64)?, GpuVec::new(ctx, "pos", n64)?],
             vel: [GpuVec::new(ctx, "vel", n64)?, GpuVec::new(ctx, "vel", n64)?],
-            ids: [GpuVec::new(ctx, "ids", n64)?, GpuVec::new(ctx, "ids", n64)?],
-            ranks: GpuVec::new(ctx, "ranks", n64)?,
             counts: GpuVec::new(ctx, "cell counts", cells)?,
             starts,
             slots: GpuVec::new(ctx, "cell slots", slots)?,
@@ -117,5 +115,41 @@ impl SimBuffers {
     /// Binding of the uniforms.
     pub fn uniforms(&self) -> wgpu::BindingResource<'_> {
         self.uniforms.as_entire_binding()
+    }
+}
+
+/// Positions as the GPU stores them: `ids[k]`'s bits in the w of `pos[k]`.
+pub fn pack_pos(pos: &[Vec4], ids: &[u32]) -> Vec<Vec4> {
+    pos.iter().zip(ids).map(|(p, &id)| p.truncate().extend(f32::from_bits(id))).collect()
+}
+
+/// The stored state split again: positions and velocities with w = 0, and the id of each slot.
+pub fn unpack_state(pos: &[Vec4], vel: &[Vec4]) -> (Particles, Vec<u32>) {
+    let ids = pos.iter().map(|p| p.w.to_bits()).collect();
+    let xyz = |v: &[Vec4]| v.iter().map(|q| q.truncate().extend(0.0)).collect();
+    (Particles { pos: xyz(pos), vel: xyz(vel) }, ids)
+}
+
+/// The ranks the hash stage (or the fused collide) wrote into the velocities' w.
+pub fn ranks_of(vel: &[Vec4]) -> Vec<u32> {
+    vel.iter().map(|v| v.w.to_bits()).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ids_survive_packing_even_as_subnormal_and_nan_bits() {
+        // Small ids are subnormal floats, large ones NaN patterns: the bits must come back.
+        let ids = [0u32, 1, 7, 0x007f_ffff, 0x7fc0_0001, 0xffff_ffff];
+        let pos: Vec<Vec4> = (0..ids.len()).map(|k| Vec4::new(k as f32, -1.5, 2.0, 0.0)).collect();
+        let vel: Vec<Vec4> = pos.iter().map(|p| (p.truncate() * 2.0).extend(f32::from_bits(3))).collect();
+        let packed = pack_pos(&pos, &ids);
+        let (back, got) = unpack_state(&packed, &vel);
+        assert_eq!(got, ids);
+        assert_eq!(back.pos, pos);
+        assert!(back.vel.iter().zip(&vel).all(|(a, b)| a.truncate() == b.truncate() && a.w == 0.0));
+        assert_eq!(ranks_of(&vel), vec![3; ids.len()]);
     }
 }

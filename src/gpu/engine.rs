@@ -10,7 +10,7 @@ use glam::Vec4;
 use crate::engine::{Engine, Particles, Sample, Snapshot};
 use crate::error::SimError;
 use crate::gpu::buffer;
-use crate::gpu::buffers::SimBuffers;
+use crate::gpu::buffers::{self, SimBuffers};
 use crate::gpu::context::GpuContext;
 use crate::grid::GridConfig;
 use crate::layout::SimUniforms;
@@ -173,7 +173,7 @@ impl GpuEngine {
             self.ctx.queue.submit([enc.finish()]);
             self.state = s;
             let raw = buffer::read_buffer(&self.ctx, &resolve, count as u64 * 8)?;
-            let t: &[u64] = bytemuck::cast_slice(&raw);
+            let t: Vec<u64> = bytemuck::pod_collect_to_vec(&raw);
             for (k, sum) in sums.iter_mut().enumerate() {
                 if t[2 * k + 1] > t[2 * k] {
                     *sum += (t[2 * k + 1] - t[2 * k]) as f64 * period * 1e-6;
@@ -185,30 +185,29 @@ impl GpuEngine {
 
     fn decode(&self, bytes: &[u8], n: u64, tag: (u64, f64)) -> Snapshot {
         let n = n as usize;
-        let pos: &[Vec4] = bytemuck::cast_slice(&bytes[..16 * n]);
-        let vel: &[Vec4] = bytemuck::cast_slice(&bytes[16 * n..32 * n]);
-        let ids: &[u32] = bytemuck::cast_slice(&bytes[32 * n..36 * n]);
-        let overflow: &[u32] = bytemuck::cast_slice(&bytes[36 * n..36 * n + 4]);
-        Snapshot {
-            particles: Particles { pos: pos.to_vec(), vel: vel.to_vec() },
-            ids: ids.to_vec(),
-            grid_overflow: overflow[0],
-            step: tag.0,
-            sim_time: tag.1,
-        }
+        // (Collected, not cast: a Vec<u8> need not be aligned for Vec4.)
+        let pos: Vec<Vec4> = bytemuck::pod_collect_to_vec(&bytes[..16 * n]);
+        let vel: Vec<Vec4> = bytemuck::pod_collect_to_vec(&bytes[16 * n..32 * n]);
+        let overflow = u32::from_le_bytes([0, 1, 2, 3].map(|k| bytes[32 * n + k]));
+        let (particles, ids) = buffers::unpack_state(&pos, &vel);
+        Snapshot { particles, ids, grid_overflow: overflow, step: tag.0, sim_time: tag.1 }
     }
 
-    /// Records copies of the state into `dst` (layout: pos, vel, ids, overflow).
+    /// Records copies of the state into `dst` (layout: pos, vel, overflow; `snapshot_bytes`).
     fn encode_copy(&self, enc: &mut wgpu::CommandEncoder, dst: &wgpu::Buffer) -> Result<u64, SimError> {
         let (b, _) = self.loaded()?;
         let n = b.n as u64;
         let s = self.state;
         enc.copy_buffer_to_buffer(&b.pos[s.pos].buffer, 0, dst, 0, 16 * n);
         enc.copy_buffer_to_buffer(&b.vel[s.vel].buffer, 0, dst, 16 * n, 16 * n);
-        enc.copy_buffer_to_buffer(&b.ids[s.ids].buffer, 0, dst, 32 * n, 4 * n);
-        enc.copy_buffer_to_buffer(&b.overflow.buffer, 0, dst, 36 * n, 4);
+        enc.copy_buffer_to_buffer(&b.overflow.buffer, 0, dst, 32 * n, 4);
         Ok(n)
     }
+}
+
+/// Bytes of a snapshot's staging buffer for `n` particles (see `encode_copy`).
+fn snapshot_bytes(n: u64) -> u64 {
+    32 * n + 4
 }
 
 fn staging(device: &wgpu::Device, size: u64) -> wgpu::Buffer {
@@ -240,10 +239,9 @@ impl Engine for GpuEngine {
         }
         self.bufs = None;
         let b = SimBuffers::new(&self.ctx, grid, n as u32)?;
-        b.pos[0].write(&self.ctx, 0, &particles.pos);
-        b.vel[0].write(&self.ctx, 0, &particles.vel);
         let ids: Vec<u32> = (0..n as u32).collect();
-        b.ids[0].write(&self.ctx, 0, &ids);
+        b.pos[0].write(&self.ctx, 0, &buffers::pack_pos(&particles.pos, &ids));
+        b.vel[0].write(&self.ctx, 0, &particles.vel);
         let g = self.pipeline.bind(&self.ctx.device, &b);
         self.ctx.take_error()?;
         self.bufs = Some((b, g));
@@ -262,7 +260,10 @@ impl Engine for GpuEngine {
         if start + particles.len() > b.n as usize {
             return Err(SimError::State(format!("write of {} particles into {}", start + particles.len(), b.n)));
         }
-        b.pos[self.state.pos].write(&self.ctx, start as u64, &particles.pos);
+        // The slots keep their ids: read them (in the positions' w) first.
+        let pos = &b.pos[self.state.pos];
+        let ids: Vec<u32> = pos.read_range(&self.ctx, start as u64, particles.len() as u64)?.iter().map(|p| p.w.to_bits()).collect();
+        pos.write(&self.ctx, start as u64, &buffers::pack_pos(&particles.pos, &ids));
         b.vel[self.state.vel].write(&self.ctx, start as u64, &particles.vel);
         self.hashed = false;
         Ok(())
@@ -302,7 +303,7 @@ impl Engine for GpuEngine {
             return Ok(false);
         };
         let n = self.loaded()?.0.n as u64;
-        let size = 36 * n + 4;
+        let size = snapshot_bytes(n);
         let need_new = self.readback[k].buffer.as_ref().map(|b| b.size() < size).unwrap_or(true);
         if need_new {
             self.readback[k].buffer = Some(staging(&self.ctx.device, size));
@@ -346,7 +347,7 @@ impl Engine for GpuEngine {
         let Some(k) = best else { return Ok(None) };
         let r = &self.readback[k];
         let buf = r.buffer.as_ref().ok_or_else(|| SimError::Gpu("no staging buffer".into()))?;
-        let size = 36 * r.n + 4;
+        let size = snapshot_bytes(r.n);
         let bytes = buf.get_mapped_range(..size).map_err(|e| SimError::Gpu(e.to_string()))?.to_vec();
         buf.unmap();
         let snap = self.decode(&bytes, r.n, r.tag);
@@ -412,7 +413,7 @@ impl Engine for GpuEngine {
 
     fn snapshot(&mut self, tag: (u64, f64)) -> Result<Snapshot, SimError> {
         let n = self.loaded()?.0.n as u64;
-        let dst = staging(&self.ctx.device, 36 * n + 4);
+        let dst = staging(&self.ctx.device, snapshot_bytes(n));
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
         self.encode_copy(&mut enc, &dst)?;
         let copied = self.ctx.queue.submit([enc.finish()]);

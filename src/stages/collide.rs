@@ -102,7 +102,6 @@ impl Collide {
                 (6, Bind::ReadWrite),
                 (7, Bind::ReadWrite),
                 (8, Bind::ReadWrite),
-                (10, Bind::ReadWrite),
                 (11, Bind::ReadWrite),
             ],
         );
@@ -153,7 +152,6 @@ impl Collide {
                     (6, b.pos[1 - p].bind()),
                     (7, b.vel[1 - v].bind()),
                     (8, b.counts.bind()),
-                    (10, b.ranks.bind()),
                     (11, b.block_totals().bind()),
                 ],
             ),

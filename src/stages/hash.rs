@@ -51,7 +51,8 @@ impl Hash {
         }
     }
 
-    /// Bind groups for positions `pos[p]`.
+    /// Bind groups for the state in `pos[p]`, `vel[p]` (the counting sort's ranks go into the
+    /// velocities' w).
     pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, p: usize) -> HashBindings {
         let clear = buffer::bind_group(
             device,
@@ -64,7 +65,7 @@ impl Hash {
                 device,
                 "hash_count",
                 &self.count_bgl,
-                &[(0, b.uniforms()), (1, b.pos[p].bind()), (2, b.counts.bind()), (4, b.ranks.bind()), (7, b.block_totals().bind())],
+                &[(0, b.uniforms()), (1, b.pos[p].bind()), (2, b.counts.bind()), (4, b.vel[p].bind()), (7, b.block_totals().bind())],
             ),
             GridStrategy::Atomic => buffer::bind_group(
                 device,

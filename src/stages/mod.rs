@@ -21,25 +21,22 @@ use crate::grid::GridStrategy;
 /// Names of the timed stages, in order (per-stage timing in `bench`).
 pub const STAGE_NAMES: [&str; 4] = ["hash", "scan", "reorder", "collide"];
 
-/// Ping-pong indices of the state: positions in `pos[pos]`, velocities in `vel[vel]`, particle
-/// ids in `ids[ids]`.
+/// Ping-pong indices of the state: positions (and ids) in `pos[pos]`, velocities in `vel[vel]`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct State {
     /// Index of the position buffer.
     pub pos: usize,
     /// Index of the velocity buffer.
     pub vel: usize,
-    /// Index of the id buffer.
-    pub ids: usize,
 }
 
 impl State {
     /// The state after one step of `strategy`.
     pub fn next(self, strategy: GridStrategy) -> Self {
         match strategy {
-            // reorder: (p, v, i) -> (1-p, 1-v, 1-i); collide: back into (p, v).
-            GridStrategy::Sort => Self { ids: 1 - self.ids, ..self },
-            GridStrategy::Atomic => Self { pos: 1 - self.pos, vel: 1 - self.vel, ids: self.ids },
+            // reorder: (p, v) -> (1-p, 1-v); collide: back into (p, v).
+            GridStrategy::Sort => self,
+            GridStrategy::Atomic => Self { pos: 1 - self.pos, vel: 1 - self.vel },
         }
     }
 }
@@ -132,7 +129,7 @@ pub struct StepBindings {
     pub threads: collide::CollideThreads,
     hash: [hash::HashBindings; 2],
     scan: scan::ScanBindings,
-    /// `[p][v][i]`.
+    /// `[p][v]`.
     reorder: Vec<wgpu::BindGroup>,
     /// `[p][v]`: reads the buffers the strategy's collide reads in that state.
     collide: Vec<wgpu::BindGroup>,
@@ -159,9 +156,7 @@ impl StepPipeline {
         let mut collide = Vec::new();
         for p in 0..2 {
             for v in 0..2 {
-                for i in 0..2 {
-                    reorder.push(self.reorder.bind(device, b, (p, v, i)));
-                }
+                reorder.push(self.reorder.bind(device, b, (p, v)));
                 collide.push(match b.grid.strategy {
                     // After the scatter the sorted state is in (1-p, 1-v).
                     GridStrategy::Sort => self.collide.bind(device, b, 1 - p, 1 - v),
@@ -189,7 +184,7 @@ impl StepPipeline {
         }
         if b.grid.strategy == GridStrategy::Sort {
             out.push(("scan", Box::new(move |pass| self.scan.encode(pass, &g.scan))));
-            let k = (s.pos * 2 + s.vel) * 2 + s.ids;
+            let k = s.pos * 2 + s.vel;
             out.push(("reorder", Box::new(move |pass| self.reorder.encode(pass, &g.reorder[k], b))));
         }
         let k = s.pos * 2 + s.vel;

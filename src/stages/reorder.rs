@@ -18,28 +18,25 @@ impl Reorder {
     pub fn new(device: &wgpu::Device, tuning: &Tuning) -> Self {
         let m = shaders::module(device, "reorder", tuning.loop_bounds);
         let mut entries = vec![(0, Bind::Uniform)];
-        entries.extend((2..=6).map(|i| (i, Bind::Read)));
-        entries.extend((7..=11).map(|i| (i, Bind::ReadWrite)));
+        entries.extend([3, 4, 5].map(|i| (i, Bind::Read)));
+        entries.extend([7, 8, 10, 11].map(|i| (i, Bind::ReadWrite)));
         let bgl = buffer::layout(device, "reorder", &entries);
         Self { pipeline: buffer::pipeline(device, &m, "reorder", &bgl), bgl }
     }
 
-    /// Bind group scattering `pos[p]`, `vel[v]`, `ids[i]` into `pos[1-p]`, `vel[1-v]`, `ids[1-i]`.
-    pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, (p, v, i): (usize, usize, usize)) -> wgpu::BindGroup {
+    /// Bind group scattering `pos[p]`, `vel[v]` into `pos[1-p]`, `vel[1-v]`.
+    pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, (p, v): (usize, usize)) -> wgpu::BindGroup {
         buffer::bind_group(
             device,
             "reorder",
             &self.bgl,
             &[
                 (0, b.uniforms()),
-                (2, b.ranks.bind()),
                 (3, b.starts.bind()),
                 (4, b.pos[p].bind()),
                 (5, b.vel[v].bind()),
-                (6, b.ids[i].bind()),
                 (7, b.pos[1 - p].bind()),
                 (8, b.vel[1 - v].bind()),
-                (9, b.ids[1 - i].bind()),
                 (10, b.counts.bind()),
                 (11, b.block_totals().bind()),
             ],
