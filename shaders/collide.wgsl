@@ -88,11 +88,97 @@ fn row_force(c: vec3<i32>, y: i32, z: i32, p: vec3<f32>, v: vec3<f32>, f: ptr<fu
     }
 }
 
+// Whether the contacts of a z slab's three rows are computed after all three rows are tested
+// (slab_force), not after each row: a warp then runs the contact code as often as its lane with
+// the most contacts in the slab, not the sum over the rows of each row's most (BENCHMARKS.md,
+// tenth round). Needs the contact mask; the same sum in the same order.
+override CONTACT_DEFER: bool = false;
+
+// The touching candidates of one row, marked: candidate first + k touches when bit k is set.
+struct RowMask {
+    first: u32,
+    mask: u32,
+}
+
+// When row (y, z) of cell c's neighbourhood is one range of at most 32 candidates (linear order,
+// not wrapped), tests them into *m and returns true; otherwise does nothing and returns false.
+fn row_mask(c: vec3<i32>, y: i32, z: i32, p: vec3<f32>, m: ptr<function, RowMask>) -> bool {
+    if (params.cell_order != 0u || c.x < 1 || c.x + 1 >= i32(params.grid_size.x)) {
+        return false;
+    }
+    let h = cell_hash(c + vec3<i32>(-1, y, z));
+    let first = cell_start[h];
+    let last = cell_start[h + 3u];
+    if (last - first > 32u) {
+        return false;
+    }
+    let cd = 2.0 * params.particle_radius;
+    var mask = 0u;
+    for (var j = first; j < last; j++) {
+        let rel = pos[j].xyz - p;
+        let d2 = dot(rel, rel);
+        if (d2 < cd * cd && d2 > 0.0) {
+            mask |= 1u << (j - first);
+        }
+    }
+    *m = RowMask(first, mask);
+    return true;
+}
+
+// Adds the marked contacts of a, b, d (in that order, each in candidate order) to *f, clearing
+// the marks: one loop, each lane taking its next contact from the first row with one left.
+fn flush_rows(a: ptr<function, RowMask>, b: ptr<function, RowMask>, d: ptr<function, RowMask>,
+              p: vec3<f32>, v: vec3<f32>, f: ptr<function, vec3<f32>>) {
+    loop {
+        var j = 0u;
+        if ((*a).mask != 0u) {
+            j = (*a).first + firstTrailingBit((*a).mask);
+            (*a).mask &= (*a).mask - 1u;
+        } else if ((*b).mask != 0u) {
+            j = (*b).first + firstTrailingBit((*b).mask);
+            (*b).mask &= (*b).mask - 1u;
+        } else if ((*d).mask != 0u) {
+            j = (*d).first + firstTrailingBit((*d).mask);
+            (*d).mask &= (*d).mask - 1u;
+        } else {
+            break;
+        }
+        *f += collide_spheres(p, pos[j].xyz, v, vel[j].xyz, params.particle_radius, params.particle_radius,
+                              params.attraction);
+    }
+}
+
+// Contacts with the three rows of z slab z, deferred (CONTACT_DEFER); a row that is not one short
+// range (wrapped, Morton order, over 32 candidates) is done at once, after the rows before it.
+fn slab_force(c: vec3<i32>, z: i32, p: vec3<f32>, v: vec3<f32>, f: ptr<function, vec3<f32>>) {
+    var a = RowMask(0u, 0u);
+    var b = a;
+    var d = a;
+    if (!row_mask(c, -1, z, p, &a)) {
+        row_force(c, -1, z, p, v, f);
+    }
+    if (!row_mask(c, 0, z, p, &b)) {
+        flush_rows(&a, &b, &d, p, v, f);
+        row_force(c, 0, z, p, v, f);
+    }
+    if (!row_mask(c, 1, z, p, &d)) {
+        flush_rows(&a, &b, &d, p, v, f);
+        row_force(c, 1, z, p, v, f);
+    }
+    flush_rows(&a, &b, &d, p, v, f);
+}
+
 // Contacts with part `part` of `parts` (1, 3 or 9) equal parts of the 9 rows (z, then y), summed
 // in candidate order.
 fn part_force(c: vec3<i32>, part: u32, parts: u32, p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     let rows = 9u / parts;
     var f = vec3<f32>(0.0);
+    if (CONTACT_DEFER && rows >= 3u) {
+        for (var z = part * rows / 3u; z < (part + 1u) * rows / 3u; z++) {
+            slab_force(c, i32(z) - 1, p, v, &f);
+        }
+        return f;
+    }
     for (var r = part * rows; r < (part + 1u) * rows; r++) {
         row_force(c, i32(r % 3u) - 1, i32(r / 3u) - 1, p, v, &f);
     }

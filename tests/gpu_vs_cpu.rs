@@ -160,9 +160,9 @@ fn sort_stages(order: CellOrder) {
         assert!(max_diff(gpos, &opos) <= 1e-6 + tol * p.dt, "{t:?} integrated positions: {}", max_diff(gpos, &opos));
     }
     // The contact mask computes the same contacts in the same order: the same bits, each
-    // variant, with and without the loop counter.
-    for loop_bounds in [false, true] {
-        let tuning = Tuning { contact_mask: Some(true), loop_bounds, ..pl.tuning };
+    // variant, with and without the loop counter, and with a slab's contacts deferred.
+    for (loop_bounds, contact_defer) in [(false, false), (true, false), (false, true)] {
+        let tuning = Tuning { contact_mask: Some(true), loop_bounds, contact_defer, ..pl.tuning };
         let other = Collide::new(&ctx.device, &tuning);
         for (t, gpos, gvel) in &outs {
             b.counts.write(ctx, 0, &vec![0u32; cells]);

@@ -125,7 +125,13 @@ impl Collide {
                 CollideThreads::Slabs => "collide_slabs",
                 CollideThreads::Rows => "collide_rows",
             };
-            let constants = [wg, ("NEXT_HASH", tuning.next_hash as u32 as f64), ("CONTACT_MASK", contact_mask(tuning, t) as u32 as f64)];
+            let mask = contact_mask(tuning, t);
+            let constants = [
+                wg,
+                ("NEXT_HASH", tuning.next_hash as u32 as f64),
+                ("CONTACT_MASK", mask as u32 as f64),
+                ("CONTACT_DEFER", (mask && tuning.contact_defer) as u32 as f64),
+            ];
             buffer::pipeline_with(device, &m, entry, &sorted_bgl, &constants)
         });
         Self {

@@ -44,7 +44,8 @@ impl State {
 /// Kernel choices of the GPU step. The defaults are the measured fastest (BENCHMARKS.md);
 /// benchmarks override them with `PARTICLE_SIM_WG_COLLIDE=<threads>`, `PARTICLE_SIM_NEXT_HASH=0`,
 /// `PARTICLE_SIM_COLLIDE=one|slabs|rows`, `PARTICLE_SIM_SCAN_RUN=4|8|16`,
-/// `PARTICLE_SIM_LOOP_BOUNDS=0|1` and `PARTICLE_SIM_MASK=0|1` ([`Tuning::from_env`]).
+/// `PARTICLE_SIM_LOOP_BOUNDS=0|1`, `PARTICLE_SIM_MASK=0|1` and `PARTICLE_SIM_DEFER=0|1`
+/// ([`Tuning::from_env`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Tuning {
     /// Threads per workgroup of the one-thread-per-particle collides.
@@ -62,11 +63,22 @@ pub struct Tuning {
     /// The sorted collides mark a chunk's contacts in a bit mask before computing them; `None`:
     /// the one-thread collide does, the split ones do not (measured, BENCHMARKS.md).
     pub contact_mask: Option<bool>,
+    /// The collides that mask their contacts compute a z slab's after testing all three of its
+    /// rows (`CONTACT_DEFER` in `collide.wgsl`; the one-thread and slabs collides).
+    pub contact_defer: bool,
 }
 
 impl Default for Tuning {
     fn default() -> Self {
-        Self { wg_collide: collide::WG_COLLIDE, next_hash: true, threads: None, scan_run: None, loop_bounds: false, contact_mask: None }
+        Self {
+            wg_collide: collide::WG_COLLIDE,
+            next_hash: true,
+            threads: None,
+            scan_run: None,
+            loop_bounds: false,
+            contact_mask: None,
+            contact_defer: false,
+        }
     }
 }
 
@@ -94,6 +106,7 @@ impl Tuning {
             scan_run: knob(var, "PARTICLE_SIM_SCAN_RUN", "4, 8 or 16", |s| s.parse().ok().filter(|r| [4, 8, 16].contains(r))),
             loop_bounds: knob(var, "PARTICLE_SIM_LOOP_BOUNDS", "0 or 1", flag).unwrap_or(d.loop_bounds),
             contact_mask: knob(var, "PARTICLE_SIM_MASK", "0 or 1", flag).or(d.contact_mask),
+            contact_defer: knob(var, "PARTICLE_SIM_DEFER", "0 or 1", flag).unwrap_or(d.contact_defer),
         }
     }
 }
@@ -259,6 +272,7 @@ mod tests {
             ("PARTICLE_SIM_SCAN_RUN", "16"),
             ("PARTICLE_SIM_LOOP_BOUNDS", "1"),
             ("PARTICLE_SIM_MASK", "0"),
+            ("PARTICLE_SIM_DEFER", "1"),
         ]);
         let want = Tuning {
             wg_collide: 128,
@@ -267,6 +281,7 @@ mod tests {
             scan_run: Some(16),
             loop_bounds: true,
             contact_mask: Some(false),
+            contact_defer: true,
         };
         assert_eq!(set, want);
         // Out of range, the wrong kind, empty: each ignored, the default kept.
@@ -277,6 +292,7 @@ mod tests {
             ("PARTICLE_SIM_SCAN_RUN", "NaN"),
             ("PARTICLE_SIM_LOOP_BOUNDS", "2"),
             ("PARTICLE_SIM_MASK", "on"),
+            ("PARTICLE_SIM_DEFER", "yes"),
         ]);
         assert_eq!(bad, Tuning::default());
         assert_eq!(tuning(&[("PARTICLE_SIM_WG_COLLIDE", "1025"), ("PARTICLE_SIM_SCAN_RUN", "5")]), Tuning::default());
