@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <unordered_map>
 #include <vector>
 
 // Mirror of layout::SimUniforms / SimUniforms in shaders/common.wgsl (144 bytes).
@@ -301,6 +302,37 @@ int main(int argc, char** argv) {
   }
   printf("n %u grid %u x %u x %u: %.2f candidates, %.2f contacts per particle; lockstep per warp row: %.2f candidate and %.2f contact trips per particle; contacts deferred per slab %.2f, per neighbourhood %.2f trips\n",
          n, h.grid[0], h.grid[1], h.grid[2], cand / n, cont / n, cand_max / n, cont_max / n, slab_max / n, hood_max / n);
+  // Candidates per particle on other grids for the same state (cells wrapped modulo the size,
+  // any size): what more cells, or a fold that is not a power of two, would save.
+  {
+    int box[3];
+    for (int a = 0; a < 3; a++) box[a] = (int)ceilf((h.world_max[a] - h.world_min[a]) * h.inv_cell);
+    auto cands = [&](int gx, int gy, int gz) {
+      auto wrap = [](int c, int g) { return (uint64_t)(((c % g) + g) % g); };
+      auto key = [&](int x, int y, int z) { return (wrap(z, gz) * gy + wrap(y, gy)) * gx + wrap(x, gx); };
+      std::unordered_map<uint64_t, uint32_t> m; m.reserve(2 * (size_t)n);
+      for (uint32_t i = 0; i < n; i++) { const float* q = &sp[4 * (size_t)i]; m[key(cell(q, 0), cell(q, 1), cell(q, 2))]++; }
+      double t = 0;
+      for (uint32_t i = 0; i < n; i++) {
+        const float* q = &sp[4 * (size_t)i];
+        int cx = cell(q, 0), cy = cell(q, 1), cz = cell(q, 2);
+        for (int dz = -1; dz <= 1; dz++) for (int dy = -1; dy <= 1; dy++) for (int dx = -1; dx <= 1; dx++) {
+          auto it = m.find(key(cx + dx, cy + dy, cz + dz)); if (it != m.end()) t += it->second;
+        }
+      }
+      printf("  grid %d x %d x %d (%.1f cells per particle): %.2f candidates per particle\n", gx, gy, gz, (double)gx * gy * gz / n, t / n);
+    };
+    int gx = h.grid[0], gy = h.grid[1], gz = h.grid[2];
+    cands(gx, gy, gz);
+    cands(box[0], box[1], box[2]);
+    // Each axis of the current grid grown by 1.5x and 2x in turn (up to the box; not at 16M,
+    // where each count takes half a minute).
+    for (int a = 0; a < 3 && n <= (1u << 22); a++) for (int f2 : {3, 4}) {
+      int g[3] = {gx, gy, gz};
+      g[a] = std::min(box[a], g[a] * f2 / 2);
+      if (g[a] != (int)h.grid[a]) cands(g[0], g[1], g[2]);
+    }
+  }
 
   CK(cudaMemcpyToSymbol(u, &h, sizeof(U)));
   float4 *pos, *vel, *pos_out, *vel_out; uint32_t *st, *counts, *hashes, *ranks, *blocks;
