@@ -236,14 +236,17 @@ if [ "$what" = probe10 ]; then
   # Tenth round, first call (BENCHMARKS.md): the CUDA twin's new modes (8-11: positions and
   # velocities interleaved, contacts deferred over a z slab or the whole neighbourhood) against
   # mode 6 on the engine's states at 1M, 4M (mid-collapse and later) and 16M; then this version
-  # (id and rank packed into w), its slab-deferred contacts (PARTICLE_SIM_DEFER=1) and the
-  # previous version (devbin/particle_sim_prev), twice, interleaved; the GPU-vs-CPU tests.
+  # (id and rank packed into w, the scan in one dispatch), its slab-deferred contacts
+  # (PARTICLE_SIM_DEFER=1), devbin/particle_sim_pack (the packing without the scan change, when
+  # carried) and the previous version (devbin/particle_sim_prev), twice, interleaved; the
+  # GPU-vs-CPU tests.
   mv "$OUT/gpu.txt" "$OUT/probe.txt"
   cuda_probe 1048576:1300 4194304:714 4194304:1800 16777216:178
   grep -E "==|^n |stage|mode (6|8|9|10|11)" "$OUT/probe.txt"
   for r in 1 2; do
     sweep "new_$r" 120 -- "${one[@]}" --sweep-max 16777216
     sweep "defer_$r" 120 PARTICLE_SIM_DEFER=1 -- "${one[@]}" --sweep-min 262144 --sweep-max 16777216
+    [ -x devbin/particle_sim_pack ] && B=devbin/particle_sim_pack sweep "pack_$r" 120 -- "${one[@]}" --sweep-max 16777216
     B=devbin/particle_sim_prev sweep "prev_$r" 120 -- "${one[@]}" --sweep-max 16777216
   done
   what=stats; tests; what=probe10
