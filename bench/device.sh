@@ -241,13 +241,15 @@ if [ "$what" = probe10 ]; then
   # carried) and the previous version (devbin/particle_sim_prev), twice, interleaved; the
   # GPU-vs-CPU tests.
   mv "$OUT/gpu.txt" "$OUT/probe.txt"
-  cuda_probe 1048576:1300 4194304:714 4194304:1800 16777216:178
-  grep -E "==|^n |stage|mode (6|8|9|10|11)" "$OUT/probe.txt"
+  cuda_probe 1048576:1300 4194304:714 16777216:178
+  grep -E "==|^n |stage|mode (6|8|9|10|11)|grid .* candidates" "$OUT/probe.txt"
+  # (The second round from 1M only: a call has 10 minutes.)
   for r in 1 2; do
-    sweep "new_$r" 120 -- "${one[@]}" --sweep-max 16777216
-    sweep "defer_$r" 120 PARTICLE_SIM_DEFER=1 -- "${one[@]}" --sweep-min 262144 --sweep-max 16777216
-    [ -x devbin/particle_sim_pack ] && B=devbin/particle_sim_pack sweep "pack_$r" 120 -- "${one[@]}" --sweep-max 16777216
-    B=devbin/particle_sim_prev sweep "prev_$r" 120 -- "${one[@]}" --sweep-max 16777216
+    min=$([ $r = 1 ] && echo 16384 || echo 1048576)
+    sweep "new_$r" 120 -- "${one[@]}" --sweep-min $min --sweep-max 16777216
+    sweep "defer_$r" 120 PARTICLE_SIM_DEFER=1 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
+    [ -x devbin/particle_sim_pack ] && B=devbin/particle_sim_pack sweep "pack_$r" 120 -- "${one[@]}" --sweep-min $min --sweep-max 16777216
+    B=devbin/particle_sim_prev sweep "prev_$r" 120 -- "${one[@]}" --sweep-min $min --sweep-max 16777216
   done
   what=stats; tests; what=probe10
 fi
