@@ -235,13 +235,13 @@ fi
 if [ "$what" = probe10 ]; then
   # Tenth round, first call (BENCHMARKS.md): the CUDA twin's new modes (8-11: positions and
   # velocities interleaved, contacts deferred over a z slab or the whole neighbourhood) against
-  # mode 6 on the engine's states at 1M, 4M (mid-collapse and later) and 16M; then this version
+  # mode 6 on the engine's states at 1M and 4M (mid-collapse); then this version
   # (id and rank packed into w, the scan in one dispatch), its slab-deferred contacts
   # (PARTICLE_SIM_DEFER=1), devbin/particle_sim_pack (the packing without the scan change, when
   # carried) and the previous version (devbin/particle_sim_prev), twice, interleaved; the
   # GPU-vs-CPU tests.
   mv "$OUT/gpu.txt" "$OUT/probe.txt"
-  cuda_probe 1048576:1300 4194304:714 16777216:178
+  cuda_probe 1048576:1300 4194304:714
   grep -E "==|^n |stage|mode (6|8|9|10|11)|grid .* candidates" "$OUT/probe.txt"
   # (The second round from 1M only: a call has 10 minutes.)
   for r in 1 2; do
