@@ -58,6 +58,21 @@ __device__ __forceinline__ uint32_t hash_of(int3 c) {
   return (z * u.grid[1] + y) * u.grid[0] + x;
 }
 
+// The collider's acceleration added to f, then the Euler step with the walls: (np, nv).
+__device__ __forceinline__ void advance(float3 p, float3 v, float3 f, float3& np, float3& nv) {
+  float3 fc = spheres(p, make_float3(u.cc[0], u.cc[1], u.cc[2]), v, make_float3(u.cv[0], u.cv[1], u.cv[2]), u.radius, u.cr, 0.0f);
+  nv = add(v, mul(add(f, fc), u.dt));
+  nv = mul(add(nv, mul(make_float3(u.gravity[0], u.gravity[1], u.gravity[2]), u.dt)), u.drag);
+  np = add(p, mul(nv, u.dt));
+  float* pp = &np.x; float* vv = &nv.x;
+#pragma unroll
+  for (int a = 0; a < 3; a++) {
+    float hi = u.world_max[a] - u.radius, lo = u.world_min[a] + u.radius;
+    if (pp[a] > hi) { pp[a] = hi; vv[a] *= -u.wall; }
+    if (pp[a] < lo) { pp[a] = lo; vv[a] *= -u.wall; }
+  }
+}
+
 // Modes: 0 as the wgpu default at >= 1M (mask, next hash); 1 the plain candidate loop; 2 mask
 // without the next hash; 3 candidates tested and masked, no contact force; 4 the row bounds
 // only; 5 the particle's own load, integrate and stores only; 6 as 0 without the block total;
@@ -111,17 +126,8 @@ __global__ void collide(const float4* __restrict__ pos, const float4* __restrict
       }
     }
   }
-  float3 fc = spheres(p, make_float3(u.cc[0], u.cc[1], u.cc[2]), v, make_float3(u.cv[0], u.cv[1], u.cv[2]), u.radius, u.cr, 0.0f);
-  float3 nv = add(v, mul(add(f, fc), u.dt));
-  nv = mul(add(nv, mul(make_float3(u.gravity[0], u.gravity[1], u.gravity[2]), u.dt)), u.drag);
-  float3 np = add(p, mul(nv, u.dt));
-  float* pp = &np.x; float* vv = &nv.x;
-#pragma unroll
-  for (int a = 0; a < 3; a++) {
-    float hi = u.world_max[a] - u.radius, lo = u.world_min[a] + u.radius;
-    if (pp[a] > hi) { pp[a] = hi; vv[a] *= -u.wall; }
-    if (pp[a] < lo) { pp[a] = lo; vv[a] *= -u.wall; }
-  }
+  float3 np, nv;
+  advance(p, v, f, np, nv);
   pos_out[i] = make_float4(np.x, np.y, np.z, 0.0f);
   vel_out[i] = make_float4(nv.x, nv.y, nv.z, 0.0f);
   if (MODE == 0 || MODE == 1 || MODE >= 6) {
@@ -212,17 +218,8 @@ __global__ void collide_d(const float4* __restrict__ pos, const float4* __restri
     }
     flush<AOS, D>(fst, msk, pos, vel, body, p, v, f);
   }
-  float3 fc = spheres(p, make_float3(u.cc[0], u.cc[1], u.cc[2]), v, make_float3(u.cv[0], u.cv[1], u.cv[2]), u.radius, u.cr, 0.0f);
-  float3 nv = add(v, mul(add(f, fc), u.dt));
-  nv = mul(add(nv, mul(make_float3(u.gravity[0], u.gravity[1], u.gravity[2]), u.dt)), u.drag);
-  float3 np = add(p, mul(nv, u.dt));
-  float* pp = &np.x; float* vv = &nv.x;
-#pragma unroll
-  for (int a = 0; a < 3; a++) {
-    float hi = u.world_max[a] - u.radius, lo = u.world_min[a] + u.radius;
-    if (pp[a] > hi) { pp[a] = hi; vv[a] *= -u.wall; }
-    if (pp[a] < lo) { pp[a] = lo; vv[a] *= -u.wall; }
-  }
+  float3 np, nv;
+  advance(p, v, f, np, nv);
   if (AOS) {
     body_out[2 * (size_t)i] = make_float4(np.x, np.y, np.z, 0.0f);
     body_out[2 * (size_t)i + 1] = make_float4(nv.x, nv.y, nv.z, 0.0f);
