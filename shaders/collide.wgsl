@@ -50,8 +50,7 @@ fn range_force(first: u32, last: u32, p: vec3<f32>, v: vec3<f32>, f: ptr<functio
             while (mask != 0u) {
                 let j = base + firstTrailingBit(mask);
                 mask &= mask - 1u;
-                *f += collide_spheres(p, pos[j].xyz, v, vel[j].xyz, params.particle_radius,
-                                      params.particle_radius, params.attraction);
+                *f += contact_force(j, p, v);
             }
         }
         return;
@@ -88,16 +87,24 @@ fn row_force(c: vec3<i32>, y: i32, z: i32, p: vec3<f32>, v: vec3<f32>, f: ptr<fu
     }
 }
 
-// Whether the contacts of a z slab's three rows are computed after all three rows are tested
-// (slab_force), not after each row: a warp then runs the contact code as often as its lane with
-// the most contacts in the slab, not the sum over the rows of each row's most (BENCHMARKS.md,
-// tenth round). Needs the contact mask; the same sum in the same order.
-override CONTACT_DEFER: bool = false;
+// How far the marked contacts wait (needs the contact mask; the same sum in the same order):
+// 0 computed after each row's test, as in range_force; 1 after a z slab's three rows are tested
+// (slab_force); 2 after all nine rows are (hood_force; the one-thread collide). A warp then runs
+// the contact code as often as its lane with the most contacts in the slab or neighbourhood,
+// not the sum over the rows of each row's most (BENCHMARKS.md, tenth round).
+override CONTACT_DEFER: u32 = 0u;
 
 // The touching candidates of one row, marked: candidate first + k touches when bit k is set.
 struct RowMask {
     first: u32,
     mask: u32,
+}
+
+// The marks of a z slab's three rows, y = -1, 0, 1.
+struct Slab {
+    a: RowMask,
+    b: RowMask,
+    d: RowMask,
 }
 
 // When row (y, z) of cell c's neighbourhood is one range of at most 32 candidates (linear order,
@@ -125,47 +132,129 @@ fn row_mask(c: vec3<i32>, y: i32, z: i32, p: vec3<f32>, m: ptr<function, RowMask
     return true;
 }
 
-// Adds the marked contacts of a, b, d (in that order, each in candidate order) to *f, clearing
-// the marks: one loop, each lane taking its next contact from the first row with one left.
-fn flush_rows(a: ptr<function, RowMask>, b: ptr<function, RowMask>, d: ptr<function, RowMask>,
-              p: vec3<f32>, v: vec3<f32>, f: ptr<function, vec3<f32>>) {
+// The first marked contact of *s (rows in order) into *j, its mark cleared; false if none is left.
+fn next_contact(s: ptr<function, Slab>, j: ptr<function, u32>) -> bool {
+    let a = (*s).a;
+    if (a.mask != 0u) {
+        *j = a.first + firstTrailingBit(a.mask);
+        (*s).a.mask = a.mask & (a.mask - 1u);
+        return true;
+    }
+    let b = (*s).b;
+    if (b.mask != 0u) {
+        *j = b.first + firstTrailingBit(b.mask);
+        (*s).b.mask = b.mask & (b.mask - 1u);
+        return true;
+    }
+    let d = (*s).d;
+    if (d.mask != 0u) {
+        *j = d.first + firstTrailingBit(d.mask);
+        (*s).d.mask = d.mask & (d.mask - 1u);
+        return true;
+    }
+    return false;
+}
+
+fn contact_force(j: u32, p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    return collide_spheres(p, pos[j].xyz, v, vel[j].xyz, params.particle_radius, params.particle_radius,
+                           params.attraction);
+}
+
+// Adds the marked contacts of s0, s1, s2 (in that order) to *f, clearing the marks: one loop,
+// each lane taking its next contact from the first row with one left.
+fn flush(s0: ptr<function, Slab>, s1: ptr<function, Slab>, s2: ptr<function, Slab>, p: vec3<f32>, v: vec3<f32>,
+         f: ptr<function, vec3<f32>>) {
+    // (Nested ifs, not && over the calls: naga 30's SPIR-V writer fails on short-circuit calls.)
     loop {
         var j = 0u;
-        if ((*a).mask != 0u) {
-            j = (*a).first + firstTrailingBit((*a).mask);
-            (*a).mask &= (*a).mask - 1u;
-        } else if ((*b).mask != 0u) {
-            j = (*b).first + firstTrailingBit((*b).mask);
-            (*b).mask &= (*b).mask - 1u;
-        } else if ((*d).mask != 0u) {
-            j = (*d).first + firstTrailingBit((*d).mask);
-            (*d).mask &= (*d).mask - 1u;
-        } else {
-            break;
+        if (!next_contact(s0, &j)) {
+            if (!next_contact(s1, &j)) {
+                if (!next_contact(s2, &j)) {
+                    break;
+                }
+            }
         }
-        *f += collide_spheres(p, pos[j].xyz, v, vel[j].xyz, params.particle_radius, params.particle_radius,
-                              params.attraction);
+        *f += contact_force(j, p, v);
     }
 }
 
-// Contacts with the three rows of z slab z, deferred (CONTACT_DEFER); a row that is not one short
-// range (wrapped, Morton order, over 32 candidates) is done at once, after the rows before it.
+// No marks. (A function, not a const: naga 30's SPIR-V writer fails on a const of struct type.)
+fn no_slab() -> Slab {
+    return Slab(RowMask(0u, 0u), RowMask(0u, 0u), RowMask(0u, 0u));
+}
+
+// Adds the marked contacts of rows a, b, d (in that order) to *f.
+fn flush_rows(a: RowMask, b: RowMask, d: RowMask, p: vec3<f32>, v: vec3<f32>, f: ptr<function, vec3<f32>>) {
+    var s = Slab(a, b, d);
+    var none0 = no_slab();
+    var none1 = no_slab();
+    flush(&s, &none0, &none1, p, v, f);
+}
+
+// Contacts with the three rows of z slab z, deferred to the slab's end; a row that is not one
+// short range (wrapped, Morton order, over 32 candidates) is done at once, after the rows before
+// it. (Rows in their own variables: naga 30's SPIR-V writer fails on a pointer to a struct
+// member passed to a function.)
 fn slab_force(c: vec3<i32>, z: i32, p: vec3<f32>, v: vec3<f32>, f: ptr<function, vec3<f32>>) {
-    var a = RowMask(0u, 0u);
-    var b = a;
-    var d = a;
+    let none = RowMask(0u, 0u);
+    var a = none;
+    var b = none;
+    var d = none;
     if (!row_mask(c, -1, z, p, &a)) {
         row_force(c, -1, z, p, v, f);
     }
     if (!row_mask(c, 0, z, p, &b)) {
-        flush_rows(&a, &b, &d, p, v, f);
+        flush_rows(a, none, none, p, v, f);
+        a = none;
         row_force(c, 0, z, p, v, f);
     }
     if (!row_mask(c, 1, z, p, &d)) {
-        flush_rows(&a, &b, &d, p, v, f);
+        flush_rows(a, b, none, p, v, f);
+        a = none;
+        b = none;
         row_force(c, 1, z, p, v, f);
     }
-    flush_rows(&a, &b, &d, p, v, f);
+    flush_rows(a, b, d, p, v, f);
+}
+
+// Marks z slab z's three rows into *s when each is one short range; else leaves *s empty.
+fn slab_mask(c: vec3<i32>, z: i32, p: vec3<f32>, s: ptr<function, Slab>) -> bool {
+    var a = RowMask(0u, 0u);
+    var b = a;
+    var d = a;
+    if (!row_mask(c, -1, z, p, &a)) {
+        return false;
+    }
+    if (!row_mask(c, 0, z, p, &b)) {
+        return false;
+    }
+    if (!row_mask(c, 1, z, p, &d)) {
+        return false;
+    }
+    *s = Slab(a, b, d);
+    return true;
+}
+
+// Contacts with all nine rows, deferred to the end; a slab with a row that is not one short range
+// is done as slab_force does, after the slabs before it.
+fn hood_force(c: vec3<i32>, p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    var f = vec3<f32>(0.0);
+    var s0 = no_slab();
+    var s1 = no_slab();
+    var s2 = no_slab();
+    if (!slab_mask(c, -1, p, &s0)) {
+        slab_force(c, -1, p, v, &f);
+    }
+    if (!slab_mask(c, 0, p, &s1)) {
+        flush(&s0, &s1, &s2, p, v, &f);
+        slab_force(c, 0, p, v, &f);
+    }
+    if (!slab_mask(c, 1, p, &s2)) {
+        flush(&s0, &s1, &s2, p, v, &f);
+        slab_force(c, 1, p, v, &f);
+    }
+    flush(&s0, &s1, &s2, p, v, &f);
+    return f;
 }
 
 // Contacts with part `part` of `parts` (1, 3 or 9) equal parts of the 9 rows (z, then y), summed
@@ -173,7 +262,10 @@ fn slab_force(c: vec3<i32>, z: i32, p: vec3<f32>, v: vec3<f32>, f: ptr<function,
 fn part_force(c: vec3<i32>, part: u32, parts: u32, p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     let rows = 9u / parts;
     var f = vec3<f32>(0.0);
-    if (CONTACT_DEFER && rows >= 3u) {
+    if (CONTACT_DEFER == 2u && rows == 9u) {
+        return hood_force(c, p, v);
+    }
+    if (CONTACT_DEFER >= 1u && rows >= 3u) {
         for (var z = part * rows / 3u; z < (part + 1u) * rows / 3u; z++) {
             slab_force(c, i32(z) - 1, p, v, &f);
         }

@@ -163,8 +163,9 @@ fn sort_stages(order: CellOrder) {
         assert!(max_diff(gpos, &opos) <= 1e-6 + tol * p.dt, "{t:?} integrated positions: {}", max_diff(gpos, &opos));
     }
     // The contact mask computes the same contacts in the same order: the same bits, each
-    // variant, with and without the loop counter, and with a slab's contacts deferred.
-    for (loop_bounds, contact_defer) in [(false, false), (true, false), (false, true)] {
+    // variant, with and without the loop counter, and with the contacts deferred per slab and
+    // per neighbourhood.
+    for (loop_bounds, contact_defer) in [(false, 0), (true, 0), (false, 1), (false, 2)] {
         let tuning = Tuning { contact_mask: Some(true), loop_bounds, contact_defer, ..pl.tuning };
         let other = Collide::new(&ctx.device, &tuning);
         for (t, gpos, gvel) in &outs {
@@ -274,7 +275,7 @@ fn whole_steps_agree_for_every_strategy_and_order() {
     // Every strategy and order, and every kernel choice the bench measures: each collide
     // variant (one, three, nine threads per particle) in each order, wide workgroups, the hash
     // stage unfused, the wide scan, the loops with wgpu's iteration counter, the contact mask on
-    // and off.
+    // and off, the contacts deferred per slab and per neighbourhood.
     let t = |threads, wg_collide, next_hash| Tuning { wg_collide, next_hash, threads: Some(threads), ..Tuning::default() };
     let (one, slabs, rows) = (CollideThreads::One, CollideThreads::Slabs, CollideThreads::Rows);
     let cases = [
@@ -290,6 +291,10 @@ fn whole_steps_agree_for_every_strategy_and_order() {
         (GridStrategy::Sort, CellOrder::Linear, Tuning { loop_bounds: true, contact_mask: Some(false), ..t(one, 64, true) }),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), ..t(slabs, 64, true) }),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), ..t(one, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), contact_defer: 1, ..t(slabs, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), contact_defer: 1, ..t(one, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), contact_defer: 2, ..t(one, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Morton, Tuning { contact_mask: Some(true), contact_defer: 2, ..t(one, 64, true) }),
         (GridStrategy::Atomic, CellOrder::Linear, Tuning { loop_bounds: true, ..t(one, 64, true) }),
         (GridStrategy::Atomic, CellOrder::Linear, t(one, 64, true)),
         (GridStrategy::Atomic, CellOrder::Morton, t(one, 256, true)),

@@ -130,7 +130,7 @@ impl Collide {
                 wg,
                 ("NEXT_HASH", tuning.next_hash as u32 as f64),
                 ("CONTACT_MASK", mask as u32 as f64),
-                ("CONTACT_DEFER", (mask && tuning.contact_defer) as u32 as f64),
+                ("CONTACT_DEFER", if mask { tuning.contact_defer as f64 } else { 0.0 }),
             ];
             buffer::pipeline_with(device, &m, entry, &sorted_bgl, &constants)
         });

@@ -44,7 +44,7 @@ impl State {
 /// Kernel choices of the GPU step. The defaults are the measured fastest (BENCHMARKS.md);
 /// benchmarks override them with `PARTICLE_SIM_WG_COLLIDE=<threads>`, `PARTICLE_SIM_NEXT_HASH=0`,
 /// `PARTICLE_SIM_COLLIDE=one|slabs|rows`, `PARTICLE_SIM_SCAN_RUN=4|8|16`,
-/// `PARTICLE_SIM_LOOP_BOUNDS=0|1`, `PARTICLE_SIM_MASK=0|1` and `PARTICLE_SIM_DEFER=0|1`
+/// `PARTICLE_SIM_LOOP_BOUNDS=0|1`, `PARTICLE_SIM_MASK=0|1` and `PARTICLE_SIM_DEFER=0|1|2`
 /// ([`Tuning::from_env`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Tuning {
@@ -63,9 +63,10 @@ pub struct Tuning {
     /// The sorted collides mark a chunk's contacts in a bit mask before computing them; `None`:
     /// the one-thread collide does, the split ones do not (measured, BENCHMARKS.md).
     pub contact_mask: Option<bool>,
-    /// The collides that mask their contacts compute a z slab's after testing all three of its
-    /// rows (`CONTACT_DEFER` in `collide.wgsl`; the one-thread and slabs collides).
-    pub contact_defer: bool,
+    /// How long the collides that mask their contacts defer computing them: 0 each row's, 1 a
+    /// z slab's until its three rows are tested, 2 the whole neighbourhood's (the one-thread
+    /// collide; the slabs collide defers per slab). `CONTACT_DEFER` in `collide.wgsl`.
+    pub contact_defer: u32,
 }
 
 impl Default for Tuning {
@@ -77,7 +78,7 @@ impl Default for Tuning {
             scan_run: None,
             loop_bounds: false,
             contact_mask: None,
-            contact_defer: false,
+            contact_defer: 0,
         }
     }
 }
@@ -106,7 +107,7 @@ impl Tuning {
             scan_run: knob(var, "PARTICLE_SIM_SCAN_RUN", "4, 8 or 16", |s| s.parse().ok().filter(|r| [4, 8, 16].contains(r))),
             loop_bounds: knob(var, "PARTICLE_SIM_LOOP_BOUNDS", "0 or 1", flag).unwrap_or(d.loop_bounds),
             contact_mask: knob(var, "PARTICLE_SIM_MASK", "0 or 1", flag).or(d.contact_mask),
-            contact_defer: knob(var, "PARTICLE_SIM_DEFER", "0 or 1", flag).unwrap_or(d.contact_defer),
+            contact_defer: knob(var, "PARTICLE_SIM_DEFER", "0, 1 or 2", |s| s.parse().ok().filter(|d| *d <= 2)).unwrap_or(d.contact_defer),
         }
     }
 }
@@ -272,7 +273,7 @@ mod tests {
             ("PARTICLE_SIM_SCAN_RUN", "16"),
             ("PARTICLE_SIM_LOOP_BOUNDS", "1"),
             ("PARTICLE_SIM_MASK", "0"),
-            ("PARTICLE_SIM_DEFER", "1"),
+            ("PARTICLE_SIM_DEFER", "2"),
         ]);
         let want = Tuning {
             wg_collide: 128,
@@ -281,7 +282,7 @@ mod tests {
             scan_run: Some(16),
             loop_bounds: true,
             contact_mask: Some(false),
-            contact_defer: true,
+            contact_defer: 2,
         };
         assert_eq!(set, want);
         // Out of range, the wrong kind, empty: each ignored, the default kept.
@@ -292,7 +293,7 @@ mod tests {
             ("PARTICLE_SIM_SCAN_RUN", "NaN"),
             ("PARTICLE_SIM_LOOP_BOUNDS", "2"),
             ("PARTICLE_SIM_MASK", "on"),
-            ("PARTICLE_SIM_DEFER", "yes"),
+            ("PARTICLE_SIM_DEFER", "3"),
         ]);
         assert_eq!(bad, Tuning::default());
         assert_eq!(tuning(&[("PARTICLE_SIM_WG_COLLIDE", "1025"), ("PARTICLE_SIM_SCAN_RUN", "5")]), Tuning::default());
