@@ -241,11 +241,14 @@ if [ "$what" = probe10 ]; then
   # or the whole neighbourhood) against mode 6 on the engine's states at 1M and 4M, then the
   # sweeps again from 1M.
   mv "$OUT/gpu.txt" "$OUT/probe.txt"
-  sweep new_1 120 -- "${one[@]}" --sweep-max 16777216
-  B=devbin/particle_sim_prev sweep prev_1 120 -- "${one[@]}" --sweep-max 16777216
+  # (>= 1M first, the counts of the floor target; then below.)
+  sweep new_1 120 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
+  B=devbin/particle_sim_prev sweep prev_1 120 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
   what=stats; tests; what=probe10
   sweep defer_1 120 PARTICLE_SIM_DEFER=1 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
   sweep hood_1 120 PARTICLE_SIM_DEFER=2 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
+  sweep new_small 120 -- "${one[@]}" --sweep-max 262144
+  B=devbin/particle_sim_prev sweep prev_small 120 -- "${one[@]}" --sweep-max 262144
   [ -x devbin/particle_sim_pack ] && B=devbin/particle_sim_pack sweep pack_1 120 -- "${one[@]}" --sweep-max 16777216
   cuda_probe 1048576:1300 4194304:714
   grep -E "==|^n |stage|mode (6|8|9|10|11)|grid .* candidates" "$OUT/probe.txt"
