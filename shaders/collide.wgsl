@@ -332,7 +332,7 @@ fn finish_sorted(i: u32, p: vec3<f32>, v: vec3<f32>, f: vec3<f32>, id: f32, base
         }
     }
     pos_out[i] = vec4<f32>(b.p, id);
-    vel_out[i] = vec4<f32>(b.v, bitcast<f32>(rank));
+    vel_out[i] = vec4<f32>(b.v, tag(rank));
 }
 
 @compute @workgroup_size(WG_COLLIDE)

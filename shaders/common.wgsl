@@ -52,10 +52,22 @@ struct SimUniforms {
 @group(0) @binding(0) var<uniform> params: SimUniforms;
 
 // The particle state, one vec4<f32> per particle in each of two arrays: pos = (x, y, z, id) and
-// vel = (vx, vy, vz, rank), the id and the rank as u32 bits (bitcast). The id follows the
-// particle through every scatter; the rank is its place within its cell for the counting sort's
-// next scatter (written by the hash stage or the fused collide, read by reorder). Mirror:
-// gpu::buffers::{pack_state, unpack_state}.
+// vel = (vx, vy, vz, rank), the id and the rank stored by tag(). The id follows the particle
+// through every scatter; the rank is its place within its cell for the counting sort's next
+// scatter (written by the hash stage or the fused collide, read by reorder). Mirror:
+// gpu::buffers::{pack_pos, unpack_state, ranks_of}.
+
+// A u32 below 2^29 as a w component: its bits with bit 30 set, a normal float (exponent 128 to
+// 191), so no flushing of subnormals on the way can change it. Mirror: gpu::buffers::TAG_BIT.
+const TAG_BIT: u32 = 0x40000000u;
+
+fn tag(x: u32) -> f32 {
+    return bitcast<f32>(x | TAG_BIT);
+}
+
+fn untag(w: f32) -> u32 {
+    return bitcast<u32>(w) & ~TAG_BIT;
+}
 
 // Threads per workgroup of every per-element stage.
 const WG: u32 = 256u;

@@ -37,7 +37,7 @@ fn hash_count(@builtin(global_invocation_id) gid: vec3<u32>,
         return;
     }
     let h = cell_hash(cell_coord(pos[i].xyz));
-    vel[i].w = bitcast<f32>(atomicAdd(&counts[h], 1u));
+    vel[i].w = tag(atomicAdd(&counts[h], 1u));
     atomicAdd(&block_totals[h / SCAN_BLOCK], 1u);
     atomicAdd(&block_totals[super_total(h / SCAN_BLOCK)], 1u);
 }

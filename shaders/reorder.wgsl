@@ -1,5 +1,6 @@
 // Stage reorder: the counting sort's scatter. Each particle moves to cell_start[hash] + rank,
-// carrying its position (w: its id) and velocity (w: the rank): the state ends in cell order.
+// carrying its position (w: its id) and velocity (w: the rank; common.wgsl's tag): the state
+// ends in cell order.
 // The hash is computed again from the position (the same bits as the stage that ranked it: the
 // same position, uniforms and function), which costs less than storing it there and loading it
 // here. The cell's first particle (rank 0) also zeroes the cell's counter for the next step
@@ -30,7 +31,7 @@ fn reorder(@builtin(global_invocation_id) gid: vec3<u32>,
     let p = pos_in[i];
     let v = vel_in[i];
     let h = cell_hash(cell_coord(p.xyz));
-    let rank = bitcast<u32>(v.w);
+    let rank = untag(v.w);
     let dst = cell_start[h] + rank;
     pos_out[dst] = p;
     vel_out[dst] = v;

@@ -102,21 +102,42 @@ impl SimBuffers {
     }
 }
 
-/// Positions as the GPU stores them: `ids[k]`'s bits in the w of `pos[k]`.
+/// Bit 30, set in the bits of an id or rank stored as a w component: for a value below 2^29 the
+/// float is then normal (exponent 128 to 191), which no flushing of subnormals can change
+/// (`TAG_BIT` in `shaders/common.wgsl`). Ids and ranks are below 2^29 (a storage buffer holds
+/// at most 2^27 vec4s on the devices we know).
+pub const TAG_BIT: u32 = 1 << 30;
+
+/// An id or rank (below 2^29) as a w component.
+fn tag(x: u32) -> f32 {
+    debug_assert!(x < TAG_BIT / 2);
+    f32::from_bits(x | TAG_BIT)
+}
+
+/// The id or rank of a w component.
+fn untag(w: f32) -> u32 {
+    w.to_bits() & !TAG_BIT
+}
+
+/// Positions as the GPU stores them: `ids[k]` in the w of `pos[k]`.
 pub fn pack_pos(pos: &[Vec4], ids: &[u32]) -> Vec<Vec4> {
-    pos.iter().zip(ids).map(|(p, &id)| p.truncate().extend(f32::from_bits(id))).collect()
+    pos.iter().zip(ids).map(|(p, &id)| p.truncate().extend(tag(id))).collect()
 }
 
 /// The stored state split again: positions and velocities with w = 0, and the id of each slot.
 pub fn unpack_state(pos: &[Vec4], vel: &[Vec4]) -> (Particles, Vec<u32>) {
-    let ids = pos.iter().map(|p| p.w.to_bits()).collect();
     let xyz = |v: &[Vec4]| v.iter().map(|q| q.truncate().extend(0.0)).collect();
-    (Particles { pos: xyz(pos), vel: xyz(vel) }, ids)
+    (Particles { pos: xyz(pos), vel: xyz(vel) }, ids_of(pos))
+}
+
+/// The ids stored in these positions' w.
+pub fn ids_of(pos: &[Vec4]) -> Vec<u32> {
+    pos.iter().map(|p| untag(p.w)).collect()
 }
 
 /// The ranks the hash stage (or the fused collide) wrote into the velocities' w.
 pub fn ranks_of(vel: &[Vec4]) -> Vec<u32> {
-    vel.iter().map(|v| v.w.to_bits()).collect()
+    vel.iter().map(|v| untag(v.w)).collect()
 }
 
 #[cfg(test)]
@@ -124,12 +145,14 @@ mod tests {
     use super::*;
 
     #[test]
-    fn ids_survive_packing_even_as_subnormal_and_nan_bits() {
-        // Small ids are subnormal floats, large ones NaN patterns: the bits must come back.
-        let ids = [0u32, 1, 7, 0x007f_ffff, 0x7fc0_0001, 0xffff_ffff];
+    fn ids_survive_packing_as_normal_floats() {
+        // Every id below 2^29 comes back, and is stored as a normal finite float (a subnormal
+        // could be flushed to zero on the way).
+        let ids = [0u32, 1, 7, 0x007f_ffff, 0x0080_0000, (1 << 27) + 5, (1 << 29) - 1];
         let pos: Vec<Vec4> = (0..ids.len()).map(|k| Vec4::new(k as f32, -1.5, 2.0, 0.0)).collect();
-        let vel: Vec<Vec4> = pos.iter().map(|p| (p.truncate() * 2.0).extend(f32::from_bits(3))).collect();
+        let vel: Vec<Vec4> = pos.iter().map(|p| (p.truncate() * 2.0).extend(tag(3))).collect();
         let packed = pack_pos(&pos, &ids);
+        assert!(packed.iter().all(|p| p.w.is_normal()), "{packed:?}");
         let (back, got) = unpack_state(&packed, &vel);
         assert_eq!(got, ids);
         assert_eq!(back.pos, pos);

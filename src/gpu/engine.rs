@@ -262,7 +262,7 @@ impl Engine for GpuEngine {
         }
         // The slots keep their ids: read them (in the positions' w) first.
         let pos = &b.pos[self.state.pos];
-        let ids: Vec<u32> = pos.read_range(&self.ctx, start as u64, particles.len() as u64)?.iter().map(|p| p.w.to_bits()).collect();
+        let ids = buffers::ids_of(&pos.read_range(&self.ctx, start as u64, particles.len() as u64)?);
         pos.write(&self.ctx, start as u64, &buffers::pack_pos(&particles.pos, &ids));
         b.vel[self.state.vel].write(&self.ctx, start as u64, &particles.vel);
         self.hashed = false;
