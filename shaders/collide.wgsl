@@ -309,7 +309,6 @@ fn window_end(lid: u32, base: u32) {
             let c = atomicLoad(&window_totals[lid]);
             if (c > 0u) {
                 atomicAdd(&next_block_totals[base + lid], c);
-                atomicAdd(&next_block_totals[super_total(base + lid)], c);
             }
         }
     }
@@ -328,7 +327,6 @@ fn finish_sorted(i: u32, p: vec3<f32>, v: vec3<f32>, f: vec3<f32>, id: f32, base
             atomicAdd(&window_totals[k], 1u);
         } else {
             atomicAdd(&next_block_totals[h / SCAN_BLOCK], 1u);
-            atomicAdd(&next_block_totals[super_total(h / SCAN_BLOCK)], 1u);
         }
     }
     pos_out[i] = vec4<f32>(b.p, id);

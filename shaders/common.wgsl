@@ -75,15 +75,6 @@ const WG: u32 = 256u;
 // Cells per block of the scan; the hash counts particles per block too (see scan.wgsl).
 const SCAN_BLOCK: u32 = 1024u;
 
-// Blocks per super-block: the scan's totals array holds the particles of each block, then those
-// of each super-block of SUPER_BLOCK blocks (see scan.wgsl). Mirror: gpu::buffers::SUPER_BLOCK.
-const SUPER_BLOCK: u32 = 64u;
-
-// Index in the totals array of the total of the super-block holding `block`.
-fn super_total(block: u32) -> u32 {
-    return params.num_cells / SCAN_BLOCK + block / SUPER_BLOCK;
-}
-
 // Dispatches are 2D when one dimension would exceed 65535 workgroups.
 fn flat_index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
     return gid.x + gid.y * nwg.x * WG;

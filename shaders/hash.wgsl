@@ -8,8 +8,7 @@
 @group(0) @binding(4) var<storage, read_write> vel: array<vec4<f32>>;
 @group(0) @binding(5) var<storage, read_write> slots: array<u32>;
 @group(0) @binding(6) var<storage, read_write> overflow: atomic<u32>;
-// Counting sort: particles per block of SCAN_BLOCK cells and per super-block, the scan's
-// reduction (scan.wgsl).
+// Counting sort: particles per block of SCAN_BLOCK cells, the scan's reduction (scan.wgsl).
 @group(0) @binding(7) var<storage, read_write> block_totals: array<atomic<u32>>;
 
 // Zero every cell counter, block total and the overflow counter.
@@ -39,7 +38,6 @@ fn hash_count(@builtin(global_invocation_id) gid: vec3<u32>,
     let h = cell_hash(cell_coord(pos[i].xyz));
     vel[i].w = tag(atomicAdd(&counts[h], 1u));
     atomicAdd(&block_totals[h / SCAN_BLOCK], 1u);
-    atomicAdd(&block_totals[super_total(h / SCAN_BLOCK)], 1u);
 }
 
 // Atomic grid: take the next slot of the cell; a full cell counts an overflow, writes nothing.

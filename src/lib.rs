@@ -35,7 +35,7 @@ compute shaders with a CPU reference, published as a ROS 2 node.
 ## Invariants
 
 - Stage order of one step (both backends): hash (count + rank, or clear + slots; on the GPU also
-  the scan's per-block and per-super-block totals), scan (one dispatch), reorder
+  the scan's per-block totals), scan, reorder
   (sorted grid only), collide, integrate. The GPU fuses integrate and the next step's hash into
   collide (`stages/mod.rs` says when the hash stage still runs); the CPU twin of each stage
   computes the same thing on the same layout, so a test can name the first stage where GPU and

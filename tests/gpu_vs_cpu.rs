@@ -6,7 +6,7 @@ use glam::{Vec3, Vec4};
 
 use particle_sim::cpu::{self, CpuEngine};
 use particle_sim::engine::{Engine, Particles};
-use particle_sim::gpu::buffers::{ranks_of, unpack_state, SimBuffers, SCAN_BLOCK, SUPER_BLOCK};
+use particle_sim::gpu::buffers::{ranks_of, unpack_state, SimBuffers, SCAN_BLOCK};
 use particle_sim::gpu::context::GpuContext;
 use particle_sim::gpu::engine::GpuEngine;
 use particle_sim::grid::{CellOrder, GridConfig, GridStrategy};
@@ -61,11 +61,8 @@ fn assert_ranks_permute(hashes: &[u32], ranks: &[u32], counts: &[u32]) {
 }
 
 /// Particles per block of cells, as the hash counts them for the scan.
-/// The scan's totals of these counts: per block of cells, then per super-block of blocks.
-fn totals(counts: &[u32]) -> Vec<u32> {
-    let blocks: Vec<u32> = counts.chunks(SCAN_BLOCK as usize).map(|c| c.iter().sum()).collect();
-    let supers: Vec<u32> = blocks.chunks(SUPER_BLOCK as usize).map(|c| c.iter().sum()).collect();
-    [blocks, supers].concat()
+fn block_totals(counts: &[u32]) -> Vec<u32> {
+    counts.chunks(SCAN_BLOCK as usize).map(|c| c.iter().sum()).collect()
 }
 
 fn max_diff(a: &[Vec4], b: &[Vec4]) -> f32 {
@@ -110,7 +107,7 @@ fn sort_stages(order: CellOrder) {
     assert_eq!(gcount, counts, "cell counts");
     assert_ranks_permute(&hashes, &grank, &counts);
     assert!(counts.iter().any(|&c| c >= 2), "scene should have shared cells");
-    assert_eq!(b.totals.read(ctx).unwrap(), totals(&counts), "block and super-block totals");
+    assert_eq!(b.block_totals().read(ctx).unwrap(), block_totals(&counts), "block totals");
 
     // scan: cell starts, and the sentinel after the last cell
     let sb = pl.scan.bind(&ctx.device, b);
@@ -130,7 +127,7 @@ fn sort_stages(order: CellOrder) {
     cpu::reorder::reorder(&src, &mut ccount, &mut spos, &mut svel, &mut sids);
     assert!(ccount.iter().all(|&c| c == 0));
     assert!(b.counts.read(ctx).unwrap().iter().all(|&c| c == 0), "reorder zeroes the counters");
-    assert!(b.totals.read(ctx).unwrap().iter().all(|&c| c == 0), "and the block totals");
+    assert!(b.block_totals().read(ctx).unwrap().iter().all(|&c| c == 0), "and the block totals");
     // The ids travel in the positions' w (the ranks in the velocities').
     let (sorted, gids) = unpack_state(&b.pos[1].read(ctx).unwrap(), &b.vel[1].read(ctx).unwrap());
     assert_eq!(sorted.pos, spos, "sorted positions");
@@ -146,7 +143,7 @@ fn sort_stages(order: CellOrder) {
     let dv: Vec<Vec4> = ovel.iter().zip(&svel).map(|(a, b)| *a - *b).collect();
     let run_collide = |t| {
         b.counts.write(ctx, 0, &vec![0u32; cells]);
-        b.totals.write(ctx, 0, &vec![0u32; b.totals.len as usize]);
+        b.block_totals().write(ctx, 0, &vec![0u32; b.block_totals().len as usize]);
         let cb = pl.collide.bind(&ctx.device, b, 1, 1);
         run(ctx, |pass| pl.collide.encode(pass, &cb, b, t));
         let (out, ids) = unpack_state(&b.pos[0].read(ctx).unwrap(), &b.vel[0].read(ctx).unwrap());
@@ -170,7 +167,7 @@ fn sort_stages(order: CellOrder) {
         let other = Collide::new(&ctx.device, &tuning);
         for (t, gpos, gvel) in &outs {
             b.counts.write(ctx, 0, &vec![0u32; cells]);
-            b.totals.write(ctx, 0, &vec![0u32; b.totals.len as usize]);
+            b.block_totals().write(ctx, 0, &vec![0u32; b.block_totals().len as usize]);
             let cb = other.bind(&ctx.device, b, 1, 1);
             run(ctx, |pass| other.encode(pass, &cb, b, *t));
             let (out, _) = unpack_state(&b.pos[0].read(ctx).unwrap(), &b.vel[0].read(ctx).unwrap());
@@ -184,7 +181,7 @@ fn sort_stages(order: CellOrder) {
     let (mut nh, mut nr, mut nc) = (vec![0; N as usize], vec![0; N as usize], vec![0; cells]);
     cpu::hash::hash_count(&u, gpos, &mut nh, &mut nr, &mut nc);
     assert_eq!(b.counts.read(ctx).unwrap(), nc, "next counts");
-    assert_eq!(b.totals.read(ctx).unwrap(), totals(&nc), "next block and super-block totals");
+    assert_eq!(b.block_totals().read(ctx).unwrap(), block_totals(&nc), "next block totals");
     assert_ranks_permute(&nh, &ranks_of(&b.vel[0].read(ctx).unwrap()), &nc);
 }
 
@@ -237,17 +234,13 @@ fn atomic_stages() {
 }
 
 #[test]
-fn scan_in_one_dispatch_for_few_and_many_blocks() {
-    // 2^21 cells: 2,048 blocks in 32 super-blocks; 2^24: 16,384 in 256, one per thread; 2^25
-    // (where the device binds 128 MiB + 4 bytes: not lavapipe): 32,768 in 512, two per thread.
-    // Each with 4, 8 and 16 cells per thread (1, 2, 4 blocks per workgroup).
+fn scan_few_and_many_blocks() {
+    // 2^21 cells: 2048 blocks, one dispatch that sums the totals itself; 2^23 cells: 8192
+    // blocks, the totals scanned first in levels (8192 totals, then 8, then 1). Each with 4, 8
+    // and 16 cells per thread (1, 2, 4 blocks per workgroup).
     let g = gpu();
     let ctx = g.context();
-    let mut sizes = vec![(21, 4), (21, 8), (21, 16), (24, 4), (24, 16)];
-    if ctx.max_binding() > (4u64 << 25) {
-        sizes.push((25, 4));
-    }
-    for (log2, per_thread) in sizes {
+    for (log2, levels, per_thread) in [(21, 1, 4), (21, 1, 8), (21, 1, 16), (23, 3, 4), (23, 3, 16)] {
         let scan = Scan::new(&ctx.device, &Tuning { scan_run: Some(per_thread), ..Tuning::default() });
         let mut p = Preset::CudaSample.params();
         p.world_min = Vec3::splat(-8.0);
@@ -255,17 +248,21 @@ fn scan_in_one_dispatch_for_few_and_many_blocks() {
         let grid = GridConfig::new(&p, 1 << (log2 - 2), GridStrategy::Sort, CellOrder::Linear, 8);
         assert_eq!(grid.num_cells(), 1 << log2);
         let b = SimBuffers::new(ctx, &grid, 1).unwrap();
+        assert_eq!(b.scan_levels.len(), levels);
         let counts: Vec<u32> = (0..grid.num_cells()).map(|i| (i.wrapping_mul(2654435761) >> 29) % 5).collect();
         b.counts.write(ctx, 0, &counts);
-        b.totals.write(ctx, 0, &totals(&counts));
+        b.block_totals().write(ctx, 0, &block_totals(&counts));
         let sb = scan.bind(&ctx.device, &b);
         run(ctx, |pass| scan.encode(pass, &sb));
         let mut want = vec![0; counts.len()];
-        cpu::scan::exclusive_scan(&counts, &mut want);
+        let total = cpu::scan::exclusive_scan(&counts, &mut want);
         let got = b.starts.read(ctx).unwrap();
         let first_bad = got.iter().zip(&want).position(|(a, b)| a != b);
         assert!(first_bad.is_none(), "2^{log2} cells, {per_thread} per thread: starts differ from element {first_bad:?}");
         assert_eq!(got[want.len()], 1, "the sentinel (one particle) is left alone");
+        if levels > 1 {
+            assert_eq!(b.scan_levels[levels - 1].sums.read(ctx).unwrap(), vec![total]);
+        }
     }
 }
 

@@ -20,16 +20,18 @@ use crate::gpu::context::GpuContext;
 use crate::grid::{GridConfig, GridStrategy};
 use crate::layout::SimUniforms;
 
-/// Elements per block of the scan (`SCAN_BLOCK` in `shaders/common.wgsl`).
+/// Elements per block of the scan (`SCAN_BLOCK` in `shaders/scan.wgsl`).
 pub const SCAN_BLOCK: u64 = 1024;
 
-/// Blocks per super-block of the scan's totals (`SUPER_BLOCK` in `shaders/common.wgsl`).
-pub const SUPER_BLOCK: u64 = 64;
-
-/// Length of the scan's totals for `cells` cells: one per block, then one per super-block.
-pub fn totals_len(cells: u64) -> u64 {
-    let blocks = cells.div_ceil(SCAN_BLOCK);
-    blocks + blocks.div_ceil(SUPER_BLOCK)
+/// One level of the scan of the block totals: `scan_levels[0].sums` are the particles per block
+/// of [`SCAN_BLOCK`] cells (counted by the hash), `scan_levels[0].scanned` their exclusive scan
+/// when there are more than [`crate::stages::scan::FEW_BLOCKS`] blocks; each level above holds
+/// the block totals of the level below and their scan.
+pub struct ScanLevel {
+    /// Block totals of the level below (level 0: of the cells).
+    pub sums: GpuVec<u32>,
+    /// Their exclusive scan (unused at the top level, and at level 0 when the blocks are few).
+    pub scanned: GpuVec<u32>,
 }
 
 /// Every buffer of one simulation.
@@ -53,9 +55,8 @@ pub struct SimBuffers {
     pub slots: GpuVec<u32>,
     /// Atomic grid: particles that found their cell full.
     pub overflow: GpuVec<u32>,
-    /// Particles per block of [`SCAN_BLOCK`] cells, then per super-block of [`SUPER_BLOCK`]
-    /// blocks (counted by the hash for the scan; [`totals_len`]).
-    pub totals: GpuVec<u32>,
+    /// The block totals and, for many blocks, the levels of their scan.
+    pub scan_levels: Vec<ScanLevel>,
 }
 
 impl SimBuffers {
@@ -63,7 +64,7 @@ impl SimBuffers {
     pub fn bytes_for(n: u64, grid: &GridConfig) -> u64 {
         let cells = grid.num_cells() as u64;
         let slots = if grid.strategy == GridStrategy::Atomic { cells * grid.max_per_cell as u64 } else { 1 };
-        n * (2 * 16 + 2 * 16) + cells * 8 + slots * 4 + totals_len(cells) * 4
+        n * (2 * 16 + 2 * 16) + cells * 8 + slots * 4 + cells.div_ceil(SCAN_BLOCK) * 8
     }
 
     /// Allocates for `n` particles.
@@ -74,6 +75,16 @@ impl SimBuffers {
             GridStrategy::Atomic => cells * grid.max_per_cell as u64,
             GridStrategy::Sort => 1,
         };
+        let mut scan_levels = Vec::new();
+        let blocks = cells.div_ceil(SCAN_BLOCK);
+        let mut len = blocks;
+        loop {
+            scan_levels.push(ScanLevel { sums: GpuVec::new(ctx, "scan sums", len)?, scanned: GpuVec::new(ctx, "scan sums scanned", len)? });
+            if len <= 1 || blocks <= crate::stages::scan::FEW_BLOCKS {
+                break;
+            }
+            len = len.div_ceil(SCAN_BLOCK);
+        }
         let uniforms = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("uniforms"),
             size: std::mem::size_of::<SimUniforms>() as u64,
@@ -92,8 +103,13 @@ impl SimBuffers {
             starts,
             slots: GpuVec::new(ctx, "cell slots", slots)?,
             overflow: GpuVec::new(ctx, "overflow", 1)?,
-            totals: GpuVec::new(ctx, "scan totals", totals_len(cells))?,
+            scan_levels,
         })
+    }
+
+    /// Particles per block of cells, counted by the hash for the scan.
+    pub fn block_totals(&self) -> &GpuVec<u32> {
+        &self.scan_levels[0].sums
     }
 
     /// Binding of the uniforms.

@@ -158,7 +158,7 @@ impl Collide {
                     (6, b.pos[1 - p].bind()),
                     (7, b.vel[1 - v].bind()),
                     (8, b.counts.bind()),
-                    (11, b.totals.bind()),
+                    (11, b.block_totals().bind()),
                 ],
             ),
             GridStrategy::Atomic => buffer::bind_group(

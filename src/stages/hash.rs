@@ -58,14 +58,14 @@ impl Hash {
             device,
             "clear_cells",
             &self.clear_bgl,
-            &[(0, b.uniforms()), (2, b.counts.bind()), (6, b.overflow.bind()), (7, b.totals.bind())],
+            &[(0, b.uniforms()), (2, b.counts.bind()), (6, b.overflow.bind()), (7, b.block_totals().bind())],
         );
         let build = match b.grid.strategy {
             GridStrategy::Sort => buffer::bind_group(
                 device,
                 "hash_count",
                 &self.count_bgl,
-                &[(0, b.uniforms()), (1, b.pos[p].bind()), (2, b.counts.bind()), (4, b.vel[p].bind()), (7, b.totals.bind())],
+                &[(0, b.uniforms()), (1, b.pos[p].bind()), (2, b.counts.bind()), (4, b.vel[p].bind()), (7, b.block_totals().bind())],
             ),
             GridStrategy::Atomic => buffer::bind_group(
                 device,

@@ -2,7 +2,7 @@
 The GPU step: one Rust wrapper per shader stage (same stem as its `.wgsl`), and
 [`StepPipeline`], which owns the compiled stages (no state) and records whole steps.
 
-One step of the counting sort: scan (cell starts, one dispatch),
+One step of the counting sort: scan (cell starts; one dispatch up to `scan::FEW_BLOCKS` blocks),
 reorder (scatter into cell order; zeroes the used counters and the block totals), collide
 (contacts, the Euler step, and the next step's count + rank + block total). The hash stage itself runs only for the first step after the positions or the uniforms
 changed. One step of the atomic grid: hash (clear, then slots), collide. Integrate is fused into

@@ -38,7 +38,7 @@ impl Reorder {
                 (7, b.pos[1 - p].bind()),
                 (8, b.vel[1 - v].bind()),
                 (10, b.counts.bind()),
-                (11, b.totals.bind()),
+                (11, b.block_totals().bind()),
             ],
         )
     }
@@ -48,7 +48,7 @@ impl Reorder {
     pub fn encode(&self, pass: &mut wgpu::ComputePass, bg: &wgpu::BindGroup, b: &SimBuffers) {
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, bg, &[]);
-        let (x, y) = buffer::groups((b.n as u64).max(b.totals.len), 256);
+        let (x, y) = buffer::groups((b.n as u64).max(b.block_totals().len), 256);
         pass.dispatch_workgroups(x, y, 1);
     }
 }

@@ -1,11 +1,12 @@
 /*!
-Rust side of `shaders/scan.wgsl`: the exclusive scan of the cell counts into absolute cell starts,
-one `scan_cells` dispatch. The hash stage has counted the particles per block of cells and per
-super-block (`SimBuffers::totals`); each workgroup sums those before its block itself.
+Rust side of `shaders/scan.wgsl`: the exclusive scan of the cell counts into absolute cell starts.
+The hash stage has counted the particles per block of cells (`SimBuffers::block_totals`); with at
+most [`FEW_BLOCKS`] blocks the scan is the one `scan_cells` dispatch, with more the totals are
+scanned first (multi-level `scan_blocks` up, `add_offsets` down).
 */
 
-use crate::gpu::buffer::{self, Bind};
-use crate::gpu::buffers::SimBuffers;
+use crate::gpu::buffer::{self, Bind, GpuVec};
+use crate::gpu::buffers::{SimBuffers, SCAN_BLOCK};
 use crate::gpu::shaders;
 use crate::stages::Tuning;
 
@@ -17,51 +18,111 @@ pub const SCAN_RUN: u32 = 4;
 /// workgroup barriers (lavapipe: 7.1 → 3.0–3.8 ms per scan at 16,384 and 65,536 particles).
 pub const CPU_SCAN_RUN: u32 = 16;
 
-/// Threads per workgroup of the scan (`WG` in `common.wgsl`).
+/// Threads per workgroup of every scan pass (`WG` in `common.wgsl`).
 const WG: u64 = 256;
+
+/// Up to this many blocks of cells the scan is one dispatch (`FEW_BLOCKS` in `scan.wgsl`).
+pub const FEW_BLOCKS: u64 = 4096;
 
 /// The scan stage.
 pub struct Scan {
     cells: wgpu::ComputePipeline,
-    bgl: wgpu::BindGroupLayout,
+    blocks: wgpu::ComputePipeline,
+    add: wgpu::ComputePipeline,
+    cells_bgl: wgpu::BindGroupLayout,
+    blocks_bgl: wgpu::BindGroupLayout,
+    add_bgl: wgpu::BindGroupLayout,
     /// Cells per thread of `scan_cells`.
     run: u32,
 }
 
-/// The bind group of `scan_cells` and the number of cells it scans.
+/// Bind groups of every pass.
 pub struct ScanBindings {
-    group: wgpu::BindGroup,
-    cells: u64,
+    /// (bind group, elements) of each `scan_blocks` pass over the totals, bottom up.
+    up: Vec<(wgpu::BindGroup, u64)>,
+    /// (bind group, elements) of each `add_offsets` pass, top down.
+    down: Vec<(wgpu::BindGroup, u64)>,
+    /// (bind group, cells) of `scan_cells`.
+    cells: (wgpu::BindGroup, u64),
 }
 
 impl Scan {
-    /// Compiles the stage with `tuning`'s loop counter choice and
+    /// Compiles the stage with `tuning`'s loop counter choice; `scan_cells` with
     /// [`crate::stages::Tuning::scan_run`] cells per thread (4, 8 or 16; unset: [`SCAN_RUN`]).
     pub fn new(device: &wgpu::Device, tuning: &Tuning) -> Self {
         let run = tuning.scan_run.unwrap_or(SCAN_RUN);
         let m = shaders::module(device, "scan", tuning.loop_bounds);
-        let bgl = buffer::layout(device, "scan_cells", &[(1, Bind::Read), (2, Bind::ReadWrite), (4, Bind::Read)]);
-        Self { cells: buffer::pipeline_with(device, &m, "scan_cells", &bgl, &[("SCAN_RUN", run as f64)]), bgl, run }
+        let cells_bgl = buffer::layout(device, "scan_cells", &[(1, Bind::Read), (2, Bind::ReadWrite), (4, Bind::Read)]);
+        let blocks_bgl = buffer::layout(device, "scan_blocks", &[(1, Bind::Read), (2, Bind::ReadWrite), (3, Bind::ReadWrite)]);
+        let add_bgl = buffer::layout(device, "add_offsets", &[(4, Bind::Read), (5, Bind::ReadWrite)]);
+        Self {
+            cells: buffer::pipeline_with(device, &m, "scan_cells", &cells_bgl, &[("SCAN_RUN", run as f64)]),
+            run,
+            blocks: buffer::pipeline(device, &m, "scan_blocks", &blocks_bgl),
+            add: buffer::pipeline(device, &m, "add_offsets", &add_bgl),
+            cells_bgl,
+            blocks_bgl,
+            add_bgl,
+        }
     }
 
-    /// The bind group scanning `b.counts` into `b.starts` (the sentinel `starts[cells]` is left
-    /// alone) with the totals in `b.totals`.
+    /// Bind groups scanning `b.counts` into `b.starts` (the sentinel `starts[cells]` is left
+    /// alone), with the block totals in `b.scan_levels[0].sums`.
     pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers) -> ScanBindings {
+        let (mut up, mut down) = (Vec::new(), Vec::new());
+        let levels = &b.scan_levels;
+        let blocks = levels[0].sums.len;
+        // Few blocks: scan_cells sums the totals itself; many: it reads their scan.
+        let offsets = if blocks <= FEW_BLOCKS { &levels[0].sums } else { &levels[0].scanned };
+        if blocks > FEW_BLOCKS {
+            let (mut src, mut dst): (&GpuVec<u32>, &GpuVec<u32>) = (&levels[0].sums, &levels[0].scanned);
+            for level in &levels[1..] {
+                let n = src.len;
+                up.push((
+                    buffer::bind_group(
+                        device,
+                        "scan_blocks",
+                        &self.blocks_bgl,
+                        &[(1, src.bind()), (2, dst.bind()), (3, level.sums.bind())],
+                    ),
+                    n,
+                ));
+                if level.sums.len <= 1 {
+                    break;
+                }
+                down.push((buffer::bind_group(device, "add_offsets", &self.add_bgl, &[(4, level.scanned.bind()), (5, dst.bind())]), n));
+                src = &level.sums;
+                dst = &level.scanned;
+            }
+            down.reverse();
+        }
         let cells = b.counts.len;
-        let group = buffer::bind_group(
+        let bg = buffer::bind_group(
             device,
             "scan_cells",
-            &self.bgl,
-            &[(1, b.counts.bind()), (2, b.starts.bind_len(cells)), (4, b.totals.bind())],
+            &self.cells_bgl,
+            &[(1, b.counts.bind()), (2, b.starts.bind_len(cells)), (4, offsets.bind())],
         );
-        ScanBindings { group, cells }
+        ScanBindings { up, down, cells: (bg, cells) }
     }
 
-    /// Records the dispatch.
+    /// Records every pass.
     pub fn encode(&self, pass: &mut wgpu::ComputePass, bg: &ScanBindings) {
+        pass.set_pipeline(&self.blocks);
+        for (g, len) in &bg.up {
+            pass.set_bind_group(0, g, &[]);
+            let (x, y) = buffer::groups(*len, SCAN_BLOCK);
+            pass.dispatch_workgroups(x, y, 1);
+        }
+        pass.set_pipeline(&self.add);
+        for (g, len) in &bg.down {
+            pass.set_bind_group(0, g, &[]);
+            let (x, y) = buffer::groups(*len, WG);
+            pass.dispatch_workgroups(x, y, 1);
+        }
         pass.set_pipeline(&self.cells);
-        pass.set_bind_group(0, &bg.group, &[]);
-        let (x, y) = buffer::groups(bg.cells, WG * self.run as u64);
+        pass.set_bind_group(0, &bg.cells.0, &[]);
+        let (x, y) = buffer::groups(bg.cells.1, WG * self.run as u64);
         pass.dispatch_workgroups(x, y, 1);
     }
 }
