@@ -233,15 +233,14 @@ if [ "$what" = round14 ]; then
   tests
 fi
 if [ "$what" = probe10 ]; then
-  # Tenth round (BENCHMARKS.md), most wanted first (a call cut short returns what finished):
-  # this version (id and rank packed into w, the scan in one dispatch) against the previous one
-  # (devbin/particle_sim_prev), the GPU-vs-CPU tests, its contacts deferred per slab and per
-  # neighbourhood (PARTICLE_SIM_DEFER=1, 2), devbin/particle_sim_pack (the packing without the scan change), the CUDA
-  # twin's new modes (8-11: positions and velocities interleaved, contacts deferred over a z slab
-  # or the whole neighbourhood) against mode 6 on the engine's states at 1M and 4M, then the
-  # sweeps again from 1M.
+  # Tenth round (BENCHMARKS.md; prepared in session 10, which got no device call), most wanted
+  # first (a call cut short returns what finished): this version (id and rank packed into w)
+  # against the previous one (PREV=<binary of 527766c> bash bench/prepare_device.sh:
+  # devbin/particle_sim_prev) from 1M, the GPU-vs-CPU tests, the contacts deferred per slab
+  # and per neighbourhood (PARTICLE_SIM_DEFER=1, 2), the smaller counts, the CUDA twin's modes
+  # 8-11 (positions and velocities interleaved, contacts deferred over a z slab or the whole
+  # neighbourhood) against mode 6 on the engine's states at 1M and 4M, then the sweeps again.
   mv "$OUT/gpu.txt" "$OUT/probe.txt"
-  # (>= 1M first, the counts of the floor target; then below.)
   sweep new_1 120 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
   B=devbin/particle_sim_prev sweep prev_1 120 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
   what=stats; tests; what=probe10
@@ -249,7 +248,6 @@ if [ "$what" = probe10 ]; then
   sweep hood_1 120 PARTICLE_SIM_DEFER=2 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
   sweep new_small 120 -- "${one[@]}" --sweep-max 262144
   B=devbin/particle_sim_prev sweep prev_small 120 -- "${one[@]}" --sweep-max 262144
-  [ -x devbin/particle_sim_pack ] && B=devbin/particle_sim_pack sweep pack_1 120 -- "${one[@]}" --sweep-max 16777216
   cuda_probe 1048576:1300 4194304:714
   grep -E "==|^n |stage|mode (6|8|9|10|11)|grid .* candidates" "$OUT/probe.txt"
   sweep new_2 120 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
