@@ -164,7 +164,6 @@ fn contact_force(j: u32, p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
 // each lane taking its next contact from the first row with one left.
 fn flush(s0: ptr<function, Slab>, s1: ptr<function, Slab>, s2: ptr<function, Slab>, p: vec3<f32>, v: vec3<f32>,
          f: ptr<function, vec3<f32>>) {
-    // (Nested ifs, not && over the calls: naga 30's SPIR-V writer fails on short-circuit calls.)
     loop {
         var j = 0u;
         if (!next_contact(s0, &j)) {
@@ -178,7 +177,7 @@ fn flush(s0: ptr<function, Slab>, s1: ptr<function, Slab>, s2: ptr<function, Sla
     }
 }
 
-// No marks. (A function, not a const: naga 30's SPIR-V writer fails on a const of struct type.)
+// No marks.
 fn no_slab() -> Slab {
     return Slab(RowMask(0u, 0u), RowMask(0u, 0u), RowMask(0u, 0u));
 }
@@ -193,8 +192,8 @@ fn flush_rows(a: RowMask, b: RowMask, d: RowMask, p: vec3<f32>, v: vec3<f32>, f:
 
 // Contacts with the three rows of z slab z, deferred to the slab's end; a row that is not one
 // short range (wrapped, Morton order, over 32 candidates) is done at once, after the rows before
-// it. (Rows in their own variables: naga 30's SPIR-V writer fails on a pointer to a struct
-// member passed to a function.)
+// it. (The rows are in their own variables: naga 30's SPIR-V writer panicked on an earlier form
+// that passed pointers to a struct's members to row_mask.)
 fn slab_force(c: vec3<i32>, z: i32, p: vec3<f32>, v: vec3<f32>, f: ptr<function, vec3<f32>>) {
     let none = RowMask(0u, 0u);
     var a = none;

@@ -40,7 +40,8 @@ compute shaders with a CPU reference, published as a ROS 2 node.
   collide (`stages/mod.rs` says when the hash stage still runs); the CPU twin of each stage
   computes the same thing on the same layout, so a test can name the first stage where GPU and
   CPU diverge.
-- Particles are stored in cell order after a sorted step; `ids` follow them. Nothing outside an
+- Particles are stored in cell order after a sorted step; `ids` follow them (on the GPU inside the
+  positions' w, the ranks inside the velocities' w: `gpu::buffers::pack_pos`). Nothing outside an
   engine relies on storage order.
 - Parameters are validated before they reach an engine; a refused change leaves everything as it
   was. The node never panics in its loop and never publishes a non-finite point.
