@@ -39,14 +39,7 @@ fn range_force(first: u32, last: u32, p: vec3<f32>, v: vec3<f32>, f: ptr<functio
     let cd = 2.0 * params.particle_radius;
     if (CONTACT_MASK) {
         for (var base = first; base < last; base += 32u) {
-            var mask = 0u;
-            for (var j = base; j < min(last, base + 32u); j++) {
-                let rel = pos[j].xyz - p;
-                let d2 = dot(rel, rel);
-                if (d2 < cd * cd && d2 > 0.0) {
-                    mask |= 1u << (j - base);
-                }
-            }
+            var mask = mark(base, min(last, base + 32u), p);
             while (mask != 0u) {
                 let j = base + firstTrailingBit(mask);
                 mask &= mask - 1u;
@@ -65,6 +58,21 @@ fn range_force(first: u32, last: u32, p: vec3<f32>, v: vec3<f32>, f: ptr<functio
     }
 }
 
+// The touching candidates among particles first..last (at most 32) of the particle at p (itself
+// excluded): bit j - first for candidate j.
+fn mark(first: u32, last: u32, p: vec3<f32>) -> u32 {
+    let cd = 2.0 * params.particle_radius;
+    var mask = 0u;
+    for (var j = first; j < last; j++) {
+        let rel = pos[j].xyz - p;
+        let d2 = dot(rel, rel);
+        if (d2 < cd * cd && d2 > 0.0) {
+            mask |= 1u << (j - first);
+        }
+    }
+    return mask;
+}
+
 // The particle after the step: the contacts' acceleration `f` plus the collider's, then the
 // Euler step.
 fn advance(p: vec3<f32>, v: vec3<f32>, f: vec3<f32>) -> Body {
@@ -74,9 +82,9 @@ fn advance(p: vec3<f32>, v: vec3<f32>, f: vec3<f32>) -> Body {
 }
 
 // Adds the contacts with the cells x-1, x, x+1 of row (y, z) of the neighbourhood of cell c to
-// *f. In linear order the three cells are one range of the sorted particles unless the row wraps.
+// *f.
 fn row_force(c: vec3<i32>, y: i32, z: i32, p: vec3<f32>, v: vec3<f32>, f: ptr<function, vec3<f32>>) {
-    if (params.cell_order == 0u && c.x >= 1 && c.x + 1 < i32(params.grid_size.x)) {
+    if (rows_contiguous(c)) {
         let first = cell_hash(c + vec3<i32>(-1, y, z));
         range_force(cell_start[first], cell_start[first + 3u], p, v, f);
         return;
@@ -107,10 +115,16 @@ struct Slab {
     d: RowMask,
 }
 
-// When row (y, z) of cell c's neighbourhood is one range of at most 32 candidates (linear order,
-// not wrapped), tests them into *m and returns true; otherwise does nothing and returns false.
+// Whether the cells x-1, x, x+1 of each row of cell c's neighbourhood are one range of the
+// sorted particles: linear order, and the rows do not wrap.
+fn rows_contiguous(c: vec3<i32>) -> bool {
+    return params.cell_order == 0u && c.x >= 1 && c.x + 1 < i32(params.grid_size.x);
+}
+
+// When row (y, z) of cell c's neighbourhood is one range of at most 32 candidates, marks them
+// into *m and returns true; otherwise does nothing and returns false.
 fn row_mask(c: vec3<i32>, y: i32, z: i32, p: vec3<f32>, m: ptr<function, RowMask>) -> bool {
-    if (params.cell_order != 0u || c.x < 1 || c.x + 1 >= i32(params.grid_size.x)) {
+    if (!rows_contiguous(c)) {
         return false;
     }
     let h = cell_hash(c + vec3<i32>(-1, y, z));
@@ -119,16 +133,7 @@ fn row_mask(c: vec3<i32>, y: i32, z: i32, p: vec3<f32>, m: ptr<function, RowMask
     if (last - first > 32u) {
         return false;
     }
-    let cd = 2.0 * params.particle_radius;
-    var mask = 0u;
-    for (var j = first; j < last; j++) {
-        let rel = pos[j].xyz - p;
-        let d2 = dot(rel, rel);
-        if (d2 < cd * cd && d2 > 0.0) {
-            mask |= 1u << (j - first);
-        }
-    }
-    *m = RowMask(first, mask);
+    *m = RowMask(first, mark(first, last, p));
     return true;
 }
 

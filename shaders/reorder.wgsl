@@ -1,9 +1,8 @@
 // Stage reorder: the counting sort's scatter. Each particle moves to cell_start[hash] + rank,
 // carrying its position (w: its id) and velocity (w: the rank; common.wgsl's tag): the state
-// ends in cell order.
-// The hash is computed again from the position (the same bits as the stage that ranked it: the
-// same position, uniforms and function), which costs less than storing it there and loading it
-// here. The cell's first particle (rank 0) also zeroes the cell's counter for the next step
+// ends in cell order. The hash is computed again from the position (the same bits as the stage
+// that ranked it: the same position, uniforms and function), which costs less than storing it
+// there and loading it here. The cell's first particle (rank 0) also zeroes the cell's counter for the next step
 // (every non-empty cell has one; the scan has read the counts already, and collide uses
 // cell_start[h + 1] as the end), so no pass clears all cells, and one plain store per cell
 // replaces an atomic store per particle; the first threads zero the block totals (the dispatch

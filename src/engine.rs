@@ -74,10 +74,7 @@ impl Sample {
             Self::Ready(pos) => Ok(pos),
             // (Collected, not cast: a Vec<u8> need not be aligned for Vec4. The GPU's w holds
             // the id: cleared.)
-            Self::Pending(read) => {
-                let pos: Vec<Vec4> = bytemuck::pod_collect_to_vec(&read.wait()?);
-                Ok(pos.into_iter().map(|p| p.truncate().extend(0.0)).collect())
-            }
+            Self::Pending(read) => Ok(crate::gpu::buffers::without_w(&bytemuck::pod_collect_to_vec(&read.wait()?))),
         }
     }
 }

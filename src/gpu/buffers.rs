@@ -6,8 +6,8 @@ State is `pos[p]`, `vel[v]` for ping-pong indices [`crate::stages::State`]: the 
 scatters into the other buffers and collide (+ integrate) writes the new positions and
 velocities back; the atomic grid does not move particles, and collide writes into the other
 position and velocity buffers. Each particle's id rides in its position's w and its rank within
-its cell (for the next scatter) in its velocity's w, as u32 bits (`shaders/common.wgsl`):
-[`pack_pos`] and [`unpack_state`] convert.
+its cell (for the next scatter) in its velocity's w, tagged as normal floats
+(`shaders/common.wgsl`): [`pack_pos`] and [`unpack_state`] convert.
 */
 
 use glam::Vec4;
@@ -142,8 +142,12 @@ pub fn pack_pos(pos: &[Vec4], ids: &[u32]) -> Vec<Vec4> {
 
 /// The stored state split again: positions and velocities with w = 0, and the id of each slot.
 pub fn unpack_state(pos: &[Vec4], vel: &[Vec4]) -> (Particles, Vec<u32>) {
-    let xyz = |v: &[Vec4]| v.iter().map(|q| q.truncate().extend(0.0)).collect();
-    (Particles { pos: xyz(pos), vel: xyz(vel) }, ids_of(pos))
+    (Particles { pos: without_w(pos), vel: without_w(vel) }, ids_of(pos))
+}
+
+/// The vectors with w = 0 (the id or rank the GPU keeps there dropped).
+pub fn without_w(v: &[Vec4]) -> Vec<Vec4> {
+    v.iter().map(|q| q.truncate().extend(0.0)).collect()
 }
 
 /// The ids stored in these positions' w.
