@@ -27,7 +27,7 @@ grep "test result" "$OUT/tests.log"
 }
 # (The stats mode runs them after its first round: a short budget wants its numbers first.)
 # The rounds' own modes run their tests and the previous version where they need them.
-rounds=" round8 probe9 round10 round11 round12 round13 round14 probe10 "
+rounds=" round8 probe9 round10 round11 round12 round13 round14 probe10 probe10b "
 case "$rounds stats " in *" $what "*) ;; *) tests ;; esac
 if [ "${2:-}" = image ]; then
 # The node's image topic vs its stepping (issue 5): steps/s with image_rate 0 and 30 Hz at
@@ -246,6 +246,10 @@ if [ "$what" = probe10 ]; then
   what=stats; tests; what=probe10
   sweep defer_1 120 PARTICLE_SIM_DEFER=1 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
   sweep hood_1 120 PARTICLE_SIM_DEFER=2 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
+fi
+if [ "$what" = probe10b ]; then
+  # The tenth round's second call: the smaller counts, the CUDA twin, the sweeps again.
+  mv "$OUT/gpu.txt" "$OUT/probe.txt"
   sweep new_small 120 -- "${one[@]}" --sweep-max 262144
   B=devbin/particle_sim_prev sweep prev_small 120 -- "${one[@]}" --sweep-max 262144
   cuda_probe 1048576:1300 4194304:714

@@ -11,7 +11,9 @@ use std::collections::HashMap;
 
 fn cands(pos: &[glam::Vec4], min: glam::Vec3, inv: f32, size: UVec3) -> f64 {
     let wrap = |c: glam::IVec3| -> u64 {
-        let w = c.as_uvec3() & (size - UVec3::ONE);
+        // Modulo, so sizes that are not powers of two can be probed too.
+        let w =
+            UVec3::new(c.x.rem_euclid(size.x as i32) as u32, c.y.rem_euclid(size.y as i32) as u32, c.z.rem_euclid(size.z as i32) as u32);
         ((w.z as u64 * size.y as u64) + w.y as u64) * size.x as u64 + w.x as u64
     };
     let mut counts: HashMap<u64, u32> = HashMap::new();
@@ -61,7 +63,12 @@ fn main() {
         variants.push((format!("y{y}"), s));
     }
     let mut done = 0;
-    for t in [0u32, 300, 800, 1300, 1800, 2300, 3300, 5000] {
+    // Checkpoints: the third argument (comma-separated steps) or these.
+    let steps: Vec<u32> = std::env::args()
+        .nth(3)
+        .map(|a| a.split(',').map(|t| t.parse().unwrap()).collect())
+        .unwrap_or(vec![0, 300, 800, 1300, 1800, 2300, 3300, 5000]);
+    for t in steps {
         if t > last {
             break;
         }
@@ -80,6 +87,17 @@ fn main() {
             fit.size,
             fit.fold_cost(&p, pos)
         );
+        // Sizes that are not powers of two (wrapped modulo): the box's own cells, and the box's
+        // x and z with y cut to the particles' span (plus one cell each side), then to the cap.
+        let lo = pos.iter().map(|q| ((q.y - p.world_min.y) * inv).floor() as i32).min().unwrap_or(0);
+        let hi = pos.iter().map(|q| ((q.y - p.world_min.y) * inv).floor() as i32).max().unwrap_or(0);
+        let span = ((hi - lo + 3) as u32).clamp(4, full.y);
+        let capped = UVec3::new(full.x, (cap as u64 / (full.x as u64 * full.z as u64)).max(4) as u32, full.z);
+        let mut variants = variants.clone();
+        variants.push(("box".into(), full));
+        variants.push(("span".into(), UVec3::new(full.x, span, full.z)));
+        variants.push(("boxcap".into(), capped));
+        variants.push(("spancap".into(), UVec3::new(full.x, span.min(capped.y), full.z)));
         let line: Vec<String> =
             variants.iter().map(|(name, size)| format!("{name}{:?}={:.1}", size.to_array(), cands(pos, p.world_min, inv, *size))).collect();
         println!("step {t} top y {:.2}: {}", ymax - p.world_min.y, line.join(" "));

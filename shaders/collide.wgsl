@@ -81,16 +81,16 @@ fn advance(p: vec3<f32>, v: vec3<f32>, f: vec3<f32>) -> Body {
     return integrate_body(p, v + params.dt * (f + fc));
 }
 
-// Adds the contacts with the cells x-1, x, x+1 of row (y, z) of the neighbourhood of cell c to
-// *f.
+// Adds the contacts with the cells x-1, x, x+1 of row (y, z) of the neighbourhood of wrapped
+// cell c to *f.
 fn row_force(c: vec3<i32>, y: i32, z: i32, p: vec3<f32>, v: vec3<f32>, f: ptr<function, vec3<f32>>) {
     if (rows_contiguous(c)) {
-        let first = cell_hash(c + vec3<i32>(-1, y, z));
+        let first = near_hash(c, vec3<i32>(-1, y, z));
         range_force(cell_start[first], cell_start[first + 3u], p, v, f);
         return;
     }
     for (var x = -1; x <= 1; x++) {
-        let h = cell_hash(c + vec3<i32>(x, y, z));
+        let h = near_hash(c, vec3<i32>(x, y, z));
         range_force(cell_start[h], cell_start[h + 1u], p, v, f);
     }
 }
@@ -115,19 +115,19 @@ struct Slab {
     d: RowMask,
 }
 
-// Whether the cells x-1, x, x+1 of each row of cell c's neighbourhood are one range of the
-// sorted particles: linear order, and the rows do not wrap.
+// Whether the cells x-1, x, x+1 of each row of wrapped cell c's neighbourhood are one range of
+// the sorted particles: linear order, and the rows do not wrap.
 fn rows_contiguous(c: vec3<i32>) -> bool {
     return params.cell_order == 0u && c.x >= 1 && c.x + 1 < i32(params.grid_size.x);
 }
 
-// When row (y, z) of cell c's neighbourhood is one range of at most 32 candidates, marks them
-// into *m and returns true; otherwise does nothing and returns false.
+// When row (y, z) of wrapped cell c's neighbourhood is one range of at most 32 candidates, marks
+// them into *m and returns true; otherwise does nothing and returns false.
 fn row_mask(c: vec3<i32>, y: i32, z: i32, p: vec3<f32>, m: ptr<function, RowMask>) -> bool {
     if (!rows_contiguous(c)) {
         return false;
     }
-    let h = cell_hash(c + vec3<i32>(-1, y, z));
+    let h = near_hash(c, vec3<i32>(-1, y, z));
     let first = cell_start[h];
     let last = cell_start[h + 3u];
     if (last - first > 32u) {
@@ -348,7 +348,7 @@ fn collide_sorted(@builtin(global_invocation_id) gid: vec3<u32>,
         let p4 = pos[i];
         let p = p4.xyz;
         let v = vel[i].xyz;
-        finish_sorted(i, p, v, part_force(cell_coord(p), 0u, 1u, p, v), p4.w, base);
+        finish_sorted(i, p, v, part_force(wrap_cell(cell_coord(p)), 0u, 1u, p, v), p4.w, base);
     }
     window_end(lid, base);
 }
@@ -376,7 +376,7 @@ fn collide_split(lid: u32, wid: vec3<u32>, nwg: vec3<u32>, parts: u32, per_group
         p4 = pos[i];
         p = p4.xyz;
         v = vel[i].xyz;
-        f = part_force(cell_coord(p), part, parts, p, v);
+        f = part_force(wrap_cell(cell_coord(p)), part, parts, p, v);
     }
     part_sums[lid] = f;
     workgroupBarrier();
@@ -416,13 +416,13 @@ fn collide_slots(@builtin(global_invocation_id) gid: vec3<u32>,
     let p4 = pos[i];
     let p = p4.xyz;
     let v = vel[i].xyz;
-    let c = cell_coord(p);
+    let c = wrap_cell(cell_coord(p));
     let m = params.max_per_cell;
     var f = vec3<f32>(0.0);
     for (var z = -1; z <= 1; z++) {
         for (var y = -1; y <= 1; y++) {
             for (var x = -1; x <= 1; x++) {
-                let h = cell_hash(c + vec3<i32>(x, y, z));
+                let h = near_hash(c, vec3<i32>(x, y, z));
                 let k_end = min(counts[h], m);
                 for (var k = 0u; k < k_end; k++) {
                     let j = slots[h * m + k];

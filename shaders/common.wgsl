@@ -23,7 +23,7 @@ struct SimUniforms {
     collider_velocity: vec3<f32>,
     // Fraction of the normal speed kept at a wall.
     wall_restitution: f32,
-    // Grid cells per axis (powers of two; coordinates wrap with & (size-1)).
+    // Grid cells per axis (>= 4; powers of two for the Morton order); coordinates wrap modulo.
     grid_size: vec3<u32>,
     // Number of particles.
     num_particles: u32,
@@ -98,13 +98,37 @@ fn morton(c: vec3<u32>, bits: vec3<u32>) -> u32 {
     return h;
 }
 
-// Wrapped hash of a cell. Twin: cpu::hash::cell_hash.
-fn cell_hash(c: vec3<i32>) -> u32 {
-    let w = vec3<u32>(c) & (params.grid_size - vec3<u32>(1u));
+// A cell's coordinates wrapped into the grid, c mod grid_size per axis (for c >= -grid_size;
+// a particle in the box has c >= 0). Twin: cpu::hash::wrap_cell.
+fn wrap_cell(c: vec3<i32>) -> vec3<i32> {
+    return vec3<i32>(vec3<u32>(c + vec3<i32>(params.grid_size)) % params.grid_size);
+}
+
+// The wrapped cell at offset d (components -1, 0 or 1) from wrapped cell w: wrap_cell(w + d)
+// without the divisions.
+fn near_cell(w: vec3<i32>, d: vec3<i32>) -> vec3<i32> {
+    let s = vec3<i32>(params.grid_size);
+    let c = w + d;
+    return select(select(c, c - s, c >= s), c + s, c < vec3<i32>(0));
+}
+
+// Hash of a wrapped cell: the linear index (z*Gy + y)*Gx + x or the Morton index.
+fn wrapped_hash(w: vec3<i32>) -> u32 {
+    let u = vec3<u32>(w);
     if (params.cell_order == 1u) {
-        return morton(w, params.grid_bits);
+        return morton(u, params.grid_bits);
     }
-    return (w.z * params.grid_size.y + w.y) * params.grid_size.x + w.x;
+    return (u.z * params.grid_size.y + u.y) * params.grid_size.x + u.x;
+}
+
+// Hash of a cell. Twin: cpu::hash::cell_hash.
+fn cell_hash(c: vec3<i32>) -> u32 {
+    return wrapped_hash(wrap_cell(c));
+}
+
+// Hash of the cell at offset d from wrapped cell w.
+fn near_hash(w: vec3<i32>, d: vec3<i32>) -> u32 {
+    return wrapped_hash(near_cell(w, d));
 }
 
 // The sample's collideSpheres with time-step-free coefficients: acceleration of A from B.

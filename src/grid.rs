@@ -1,15 +1,20 @@
 /*!
 The loose uniform grid: cell size, dimensions, cell order and build strategy.
 
-The cell is one particle diameter. Dimensions are powers of two per axis and cell coordinates wrap
-with `& (size-1)`, as in the CUDA sample, so the grid need not cover the box: when the box spans
-more cells than [`GridConfig::cell_cap`] allows, axes are halved and far-apart cells share a hash.
+The cell is one particle diameter. Cell coordinates wrap modulo the grid's size per axis (the CUDA
+sample's `& (size-1)` for its powers of two), so the grid need not cover the box: when the box
+spans more cells than [`GridConfig::cell_cap`] allows, axes are shortened and far-apart cells share
+a hash. With the linear order a size can be any number of cells (a fold into 101 cells stacks a
+pile 101 cells tall onto nothing; the powers of two on each side, 64 and 128, would stack it or
+leave another axis folded); the Morton order keeps powers of two.
 Collisions stay correct (distances are checked), only the candidate lists grow, so which axes to
 fold depends on where the particles are: [`GridConfig::fitted`] picks the sizes that stack the
 fewest particles onto each other (a settled pile folds along gravity, a falling block across it),
 and the simulation refits as the particles move. Without particles the longest axes are halved.
 An axis is never smaller than 4 cells, so the 27 neighbours of a cell are distinct.
 */
+
+use std::collections::HashMap;
 
 use glam::{UVec3, Vec4};
 use serde::{Deserialize, Serialize};
@@ -41,7 +46,7 @@ pub enum CellOrder {
 /// Grid settings derived from the parameters and the particle count.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GridConfig {
-    /// Cells per axis, each a power of two >= 4.
+    /// Cells per axis, each >= 4 (powers of two for the Morton order).
     pub size: UVec3,
     /// Edge of a cell (one particle diameter), m.
     pub cell_size: f32,
@@ -59,22 +64,23 @@ pub const DEFAULT_MAX_PER_CELL: u32 = 8;
 
 impl GridConfig {
     /// Grid for these parameters and `n` particles, not knowing where they are: the box's cells,
-    /// the longest axes halved down to the cap.
+    /// the longest axes halved (rounded up) down to the cap.
     pub fn new(p: &SimParams, n: u32, strategy: GridStrategy, order: CellOrder, max_per_cell: u32) -> Self {
         let cell_size = 2.0 * p.particle_radius;
-        let mut size = Self::unfolded(p);
+        let mut size = Self::unfolded(p, order);
         let cap = Self::cell_cap(n);
         while (size.x as u64) * (size.y as u64) * (size.z as u64) > cap {
             let m = size.max_element();
             if m <= 4 {
                 break;
             }
+            let half = m.div_ceil(2).max(4);
             if size.x == m {
-                size.x /= 2;
+                size.x = half;
             } else if size.y == m {
-                size.y /= 2;
+                size.y = half;
             } else {
-                size.z /= 2;
+                size.z = half;
             }
         }
         Self { size, cell_size, order, strategy, max_per_cell: max_per_cell.max(1) }
@@ -103,18 +109,54 @@ impl GridConfig {
         (grid != *self && now < (1.0 - REFIT_GAIN) * was).then_some((grid, was, now))
     }
 
-    /// `self` (the default for `n`) with the fold of lowest cost, see [`Self::fitted`].
+    /// `self` (the default for `n`) with the fold of lowest cost, see [`Self::fitted`]. The sizes
+    /// tried per axis: the powers of two; with the linear order also the box's cells divided by
+    /// 1 to [`FOLD_LAYERS`], rounded up (every fold that stacks the box that many times), and,
+    /// given two axes, the third's largest size within the cap.
     fn best_fold(mut self, n: u32, costs: &FoldCosts) -> Self {
         let full = costs.full;
         let cap = Self::cell_cap(n);
-        let bits = |a: u32| 2..=a.trailing_zeros();
-        let sizes: Vec<UVec3> = bits(full.x)
-            .flat_map(|x| bits(full.y).flat_map(move |y| bits(full.z).map(move |z| UVec3::new(1 << x, 1 << y, 1 << z))))
-            .filter(|s| (s.x as u64) * (s.y as u64) * (s.z as u64) <= cap)
-            .collect();
-        let lowest = sizes.iter().map(|&s| costs.cost(s)).fold(costs.cost(self.size), f64::min);
-        if costs.cost(self.size) > 1.02 * lowest {
-            let good = sizes.into_iter().filter(|&s| costs.cost(s) <= 1.02 * lowest);
+        let linear = self.order == CellOrder::Linear;
+        let top = |a: usize| if linear { full[a] } else { full[a].next_power_of_two() };
+        let tried: [Vec<u32>; 3] = [0, 1, 2].map(|a| {
+            let mut m: Vec<u32> = (2..=top(a).ilog2()).map(|b| 1 << b).collect();
+            if linear {
+                m.extend((1..=FOLD_LAYERS).map(|k| full[a].div_ceil(k)));
+            }
+            m.retain(|&s| s >= 4 && s <= top(a));
+            m.sort_unstable();
+            m.dedup();
+            m
+        });
+        let mut sizes = Vec::new();
+        for &x in &tried[0] {
+            for &y in &tried[1] {
+                for &z in &tried[2] {
+                    sizes.push(UVec3::new(x, y, z));
+                }
+            }
+        }
+        if linear {
+            for c in 0..3 {
+                let (a, b) = ((c + 1) % 3, (c + 2) % 3);
+                for &sa in &tried[a] {
+                    for &sb in &tried[b] {
+                        let mut s = UVec3::ZERO;
+                        (s[a], s[b]) = (sa, sb);
+                        s[c] = (cap / (sa as u64 * sb as u64)).min(top(c) as u64) as u32;
+                        sizes.push(s);
+                    }
+                }
+            }
+        }
+        sizes.retain(|s| s.min_element() >= 4 && (s.x as u64) * (s.y as u64) * (s.z as u64) <= cap);
+        let mut cache: [HashMap<u32, f64>; 3] = Default::default();
+        let mut cost = |s: UVec3| -> f64 { (0..3).map(|a| *cache[a].entry(s[a]).or_insert_with(|| costs.axis(a, s[a]))).product() };
+        let now = cost(self.size);
+        let scored: Vec<(UVec3, f64)> = sizes.into_iter().map(|s| (s, cost(s))).collect();
+        let lowest = scored.iter().map(|s| s.1).fold(now, f64::min);
+        if now > 1.02 * lowest {
+            let good = scored.into_iter().filter(|s| s.1 <= 1.02 * lowest).map(|s| s.0);
             // Most cells, then the least folded axis largest (balanced folds).
             if let Some(s) = good.max_by_key(|s| (s.x as u64 * s.y as u64 * s.z as u64, s.min_element())) {
                 self.size = s;
@@ -128,7 +170,7 @@ impl GridConfig {
     /// cell times those in it and its two neighbours, summed, after and before folding the
     /// axis's occupancy to the grid's size; the axes multiplied (as if independent).
     pub fn fold_cost(&self, p: &SimParams, pos: &[Vec4]) -> f64 {
-        let full = Self::unfolded(p);
+        let full = Self::unfolded(p, CellOrder::Linear);
         if full.max_element() > 1 << 20 {
             return 1.0;
         }
@@ -137,13 +179,22 @@ impl GridConfig {
 
     /// Whether the grid wraps inside the box (some far-apart cells share a hash).
     pub fn is_folded(&self, p: &SimParams) -> bool {
-        self.size != Self::unfolded(p)
+        self.size.cmplt(Self::unfolded(p, CellOrder::Linear)).any()
     }
 
-    /// Cells per axis (powers of two) of a grid covering the box.
-    fn unfolded(p: &SimParams) -> UVec3 {
+    /// Cells per axis of a grid covering the box (at least 4; the Morton order's rounded up to
+    /// powers of two).
+    fn unfolded(p: &SimParams, order: CellOrder) -> UVec3 {
         let cells = ((p.world_max - p.world_min) / (2.0 * p.particle_radius)).ceil();
-        UVec3::new(pow2(cells.x), pow2(cells.y), pow2(cells.z))
+        let axis = |c: f32| {
+            let c = c.clamp(4.0, (1u32 << 30) as f32) as u32;
+            if order == CellOrder::Morton {
+                c.next_power_of_two()
+            } else {
+                c
+            }
+        };
+        UVec3::new(axis(cells.x), axis(cells.y), axis(cells.z))
     }
 
     /// Most cells a grid for `n` particles gets: 2^18 (the sample's 64^3) or 4 per particle.
@@ -156,7 +207,7 @@ impl GridConfig {
         self.size.x * self.size.y * self.size.z
     }
 
-    /// log2 of the size per axis.
+    /// log2 of the size per axis (for the Morton order, whose sizes are powers of two).
     pub fn bits(&self) -> UVec3 {
         UVec3::new(self.size.x.trailing_zeros(), self.size.y.trailing_zeros(), self.size.z.trailing_zeros())
     }
@@ -165,26 +216,32 @@ impl GridConfig {
 /// A refit moves to another fold only when it stacks at least this fraction fewer candidates.
 pub const REFIT_GAIN: f64 = 0.1;
 
-/// Per axis, the fold cost of each power-of-two size: occupancy histogram of the particles over
-/// the unfolded cells, folded modulo the size (see [`GridConfig::fold_cost`]).
+/// The most times a fitted fold of the linear order stacks the box's cells on an axis (its sizes
+/// `ceil(cells / k)`, k up to this, are the ones tried besides the powers of two).
+pub const FOLD_LAYERS: u32 = 64;
+
+/// Per axis, the occupancy histogram of the particles over the box's cells, from which the fold
+/// cost of any size follows: the histogram folded modulo the size (see [`GridConfig::fold_cost`]).
 struct FoldCosts {
-    /// The unfolded grid's cells per axis.
+    /// The box's cells per axis.
     full: UVec3,
-    /// `[axis][log2 size]`.
-    by_bits: [Vec<f64>; 3],
+    /// `[axis][cell]`: particles per cell layer.
+    hist: [Vec<f64>; 3],
+    /// `[axis]`: the unfolded axis's pairs (at least 1).
+    base: [f64; 3],
 }
 
 impl FoldCosts {
     /// The costs for fitting `default`'s grid, or `None` when there is nothing to fit: the box is
     /// not folded, there are no positions, or an axis has more than 2^20 cells.
     fn for_fit(p: &SimParams, default: &GridConfig, pos: &[Vec4]) -> Option<Self> {
-        let full = GridConfig::unfolded(p);
-        (default.size != full && !pos.is_empty() && full.max_element() <= 1 << 20).then(|| Self::of(p, full, pos))
+        let full = GridConfig::unfolded(p, CellOrder::Linear);
+        (default.is_folded(p) && !pos.is_empty() && full.max_element() <= 1 << 20).then(|| Self::of(p, full, pos))
     }
 
     fn of(p: &SimParams, full: UVec3, pos: &[Vec4]) -> Self {
         let inv = 1.0 / (2.0 * p.particle_radius);
-        let by_bits = [0, 1, 2].map(|a| {
+        let hist = [0, 1, 2].map(|a| {
             let len = full[a] as usize;
             let mut hist = vec![0f64; len];
             for q in pos {
@@ -193,32 +250,38 @@ impl FoldCosts {
                     hist[(c.max(0.0) as usize).min(len - 1)] += 1.0;
                 }
             }
-            // Particles in a cell times those within one cell of it, with the axis wrapped at
-            // `hist.len()` cells.
-            let pairs = |h: &[f64]| -> f64 {
-                let m = h.len();
-                (0..m).map(|k| h[k] * (h[(k + m - 1) % m] + h[k] + h[(k + 1) % m])).sum()
-            };
-            let base = pairs(&hist).max(1.0);
-            let mut out = vec![f64::INFINITY; len.trailing_zeros() as usize + 1];
-            let mut folded = hist;
-            for bits in (0..out.len()).rev() {
-                out[bits] = pairs(&folded) / base;
-                let half = folded.len() / 2;
-                folded = (0..half).map(|k| folded[k] + folded[k + half]).collect();
-            }
-            out
+            hist
         });
-        Self { full, by_bits }
+        let base = [0, 1, 2].map(|a| pairs(&hist[a]).max(1.0));
+        Self { full, hist, base }
+    }
+
+    /// Axis `a` folded to `size` cells: its pairs relative to the unfolded axis's. A size that
+    /// is not a power of two and the Morton order's larger powers of two fold the same way,
+    /// cell `k` onto `k mod size`.
+    fn axis(&self, a: usize, size: u32) -> f64 {
+        let h = &self.hist[a];
+        let m = size as usize;
+        if m >= h.len() {
+            return pairs(h).max(1.0) / self.base[a];
+        }
+        let mut folded = vec![0f64; m];
+        for (k, &c) in h.iter().enumerate() {
+            folded[k % m] += c;
+        }
+        pairs(&folded) / self.base[a]
     }
 
     fn cost(&self, size: UVec3) -> f64 {
-        (0..3).map(|a| self.by_bits[a][size[a].trailing_zeros() as usize]).product()
+        (0..3).map(|a| self.axis(a, size[a])).product()
     }
 }
 
-fn pow2(cells: f32) -> u32 {
-    (cells.max(4.0).min((1u32 << 30) as f32) as u32).next_power_of_two()
+/// Particles in each cell times those within one cell of it, summed, the axis wrapped at
+/// `h.len()` cells.
+fn pairs(h: &[f64]) -> f64 {
+    let m = h.len();
+    (0..m).map(|k| h[k] * (h[(k + m - 1) % m] + h[k] + h[(k + 1) % m])).sum()
 }
 
 #[cfg(test)]
@@ -289,6 +352,32 @@ mod tests {
         assert_eq!(g, f);
         assert!((was - 2.0).abs() < 0.05 && (now - 1.0).abs() < 1e-9, "{was} -> {now}");
         assert_eq!(f.refitted(&p, n, &layer), None);
+    }
+
+    #[test]
+    fn a_pile_folds_into_a_size_that_is_not_a_power_of_two() {
+        // The bench's 4M box (407 cells per axis, cap 2^24 cells) with a floor pile 90 cells
+        // tall. Powers of two within the cap stack it: y 64 folds the pile, y 128 leaves room
+        // only for 256 x 512 in x and z. 407 x 101 x 407 (the most y within the cap) holds it
+        // unstacked; the fit may take a few more cells that stack it by under 2 %.
+        let mut p = Preset::CudaSample.params();
+        p.world_min = glam::Vec3::splat(-6.35);
+        p.world_max = glam::Vec3::splat(6.35);
+        let n = 1 << 22;
+        let pile = lattice(glam::Vec3::splat(-6.35), glam::Vec3::new(6.35, -6.35 + 90.0 / 32.0, 6.35));
+        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, &pile);
+        assert!(f.size.y >= 90 && !f.size.y.is_power_of_two(), "{:?}", f.size);
+        assert!(f.num_cells() as u64 <= GridConfig::cell_cap(n));
+        assert!(f.fold_cost(&p, &pile) < 1.02, "{:?}: {}", f.size, f.fold_cost(&p, &pile));
+        let exact = GridConfig { size: UVec3::new(407, 101, 407), ..f };
+        assert!((exact.fold_cost(&p, &pile) - 1.0).abs() < 1e-9, "{}", exact.fold_cost(&p, &pile));
+        for size in [UVec3::new(512, 64, 512), UVec3::new(256, 128, 512)] {
+            let g = GridConfig { size, ..f };
+            assert!(g.fold_cost(&p, &pile) > 1.3, "{size}: {}", g.fold_cost(&p, &pile));
+        }
+        // The Morton order keeps powers of two.
+        let m = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Morton, 8, &pile);
+        assert!(m.size.to_array().iter().all(|s| s.is_power_of_two()), "{:?}", m.size);
     }
 
     #[test]

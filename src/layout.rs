@@ -35,7 +35,7 @@ pub struct SimUniforms {
     pub collider_velocity: Vec3,
     /// Fraction of the normal speed kept at a wall.
     pub wall_restitution: f32,
-    /// Grid cells per axis (powers of two; coordinates wrap with `& (size-1)`).
+    /// Grid cells per axis (>= 4; powers of two for the Morton order); coordinates wrap modulo.
     pub grid_size: UVec3,
     /// Number of particles.
     pub num_particles: u32,

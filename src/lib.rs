@@ -7,7 +7,7 @@ compute shaders with a CPU reference, published as a ROS 2 node.
 ## Code map
 
 - [`params`]: the model's parameters — names, units, ranges, presets, validation. One place.
-- [`grid`]: the loose uniform grid (cell = diameter, power-of-two wrapped dims, order, strategy),
+- [`grid`]: the loose uniform grid (cell = diameter, dims wrapped modulo, order, strategy),
   and, when the box has more cells than the cap, which axes to fold for where the particles are.
 - [`layout`]: every `#[repr(C)]` struct shared with WGSL, mirroring `shaders/common.wgsl`.
 - [`engine`]: the [`engine::Engine`] trait both backends implement, and the particle data.

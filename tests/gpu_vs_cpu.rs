@@ -332,6 +332,42 @@ fn whole_steps_agree_for_every_strategy_and_order() {
 }
 
 #[test]
+fn folds_that_are_not_powers_of_two_agree() {
+    // Grids smaller than the box on every axis, in sizes that are not powers of two: coordinates
+    // wrap modulo, so far cells share hashes and rows wrap inside the box. Whole steps of each
+    // collide variant (and the atomic grid) against the CPU twin.
+    let (p, state) = scene();
+    let t = |threads, mask, defer| Tuning { threads: Some(threads), contact_mask: Some(mask), contact_defer: defer, ..Tuning::default() };
+    let (one, slabs, rows) = (CollideThreads::One, CollideThreads::Slabs, CollideThreads::Rows);
+    for size in [glam::UVec3::new(40, 13, 24), glam::UVec3::new(5, 61, 7)] {
+        for (strategy, tuning) in [
+            (GridStrategy::Sort, t(one, true, 0)),
+            (GridStrategy::Sort, t(one, false, 0)),
+            (GridStrategy::Sort, t(slabs, true, 1)),
+            (GridStrategy::Sort, t(rows, true, 0)),
+            (GridStrategy::Sort, t(one, true, 2)),
+            (GridStrategy::Atomic, t(one, false, 0)),
+        ] {
+            let mut grid = GridConfig::new(&p, N, strategy, CellOrder::Linear, 64);
+            grid.size = size;
+            assert!(grid.is_folded(&p));
+            let u = SimUniforms::new(&p, &grid, Vec3::ZERO, N);
+            let mut c = CpuEngine::new();
+            c.load(&grid, &state).unwrap();
+            c.step(&u, 10).unwrap();
+            let mut g = gpu_tuned(tuning);
+            g.load(&grid, &state).unwrap();
+            g.step(&u, 10).unwrap();
+            let (a, b) = (c.snapshot((10, 0.0)).unwrap().by_id(), g.snapshot((10, 0.0)).unwrap().by_id());
+            let moved = max_diff(&a.pos, &state.pos);
+            let d = max_diff(&a.pos, &b.pos);
+            assert!(d <= 1e-4 * moved.max(1e-3), "{size}/{strategy:?}/{tuning:?}: positions differ by {d} (moved {moved})");
+            assert!(max_diff(&a.vel, &b.vel) <= 1e-3 * max_abs(&a.vel), "{size}/{strategy:?}/{tuning:?}: velocities");
+        }
+    }
+}
+
+#[test]
 fn regrid_keeps_the_particles_and_steps_like_a_fresh_load() {
     // The scene on its grid, moved to another of the same cell count (the refit of a folded
     // grid): nothing is lost, and the next steps match the CPU engine regridded the same way.

@@ -24,5 +24,6 @@ export RMW_IMPLEMENTATION=rmw_fastrtps_cpp ROS_DISTRO=kilted ROS_AUTOMATIC_DISCO
 export ROS_LOG_DIR=$PWD/target/ros-logs
 mkdir -p "$ROS_LOG_DIR"
 # A hung test fails the run (the 16 take ~2 min) instead of holding CI to its limit.
-timeout -k 10 900 bash tests/e2e/netns.sh .venv/bin/python -m pytest -v -p no:cacheprovider tests/e2e
+# A test past 120 s dumps every thread's stack (pytest's faulthandler) so a hang shows where.
+timeout -k 10 900 bash tests/e2e/netns.sh .venv/bin/python -m pytest -v -p no:cacheprovider -o faulthandler_timeout=120 tests/e2e
 echo "== all tests passed in $(( $(date +%s) - t0 )) s"

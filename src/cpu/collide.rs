@@ -6,7 +6,7 @@ CPU twin of `shaders/collide.wgsl`: DEM contacts over the 27 neighbour cells plu
 use glam::{IVec3, Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
-use super::hash::{cell_coord, cell_hash};
+use super::hash::{cell_coord, cell_hash, wrap_cell};
 use crate::layout::SimUniforms;
 
 /// The sample's `collideSpheres` with the time-step-free coefficients: the acceleration of A from
@@ -43,7 +43,7 @@ pub fn collider_force(u: &SimUniforms, p: Vec3, v: Vec3) -> Vec3 {
 /// Visits the 27 neighbour cells of `p`'s cell in the shaders' order (z, then y, then x).
 #[inline]
 fn for_neighbour_cells(u: &SimUniforms, p: Vec3, mut f: impl FnMut(u32)) {
-    let c = cell_coord(u, p);
+    let c = wrap_cell(u, cell_coord(u, p));
     for z in -1..=1 {
         for y in -1..=1 {
             for x in -1..=1 {
@@ -59,7 +59,7 @@ fn for_neighbour_cells(u: &SimUniforms, p: Vec3, mut f: impl FnMut(u32)) {
 /// particles all come before the cell's own in sorted order.
 #[inline]
 fn for_neighbour_ranges(u: &SimUniforms, p: Vec3, starts: &[u32], forward_only: bool, mut f: impl FnMut(usize, usize)) {
-    let c = cell_coord(u, p);
+    let c = wrap_cell(u, cell_coord(u, p));
     let g = u.grid_size.as_ivec3();
     if u.cell_order == 0 && c.cmpge(IVec3::ONE).all() && c.cmplt(g - 1).all() {
         // Interior cell of the linear order: no coordinate wraps, rows are at fixed offsets.

@@ -14,11 +14,24 @@ pub fn cell_coord(u: &SimUniforms, p: Vec3) -> IVec3 {
     ((p - u.world_min) * u.inv_cell_size).floor().as_ivec3()
 }
 
-/// Hash of a cell: wrap each coordinate with `& (size-1)`, then the linear index
+/// A cell's coordinates wrapped into the grid: `c mod size` per axis, for `c >= -size` (a
+/// particle in the box has `c >= 0`; below that the result is still a cell of the grid).
+#[inline]
+pub fn wrap_cell(u: &SimUniforms, c: IVec3) -> IVec3 {
+    let s = u.grid_size;
+    UVec3::new(
+        (c.x.wrapping_add(s.x as i32) as u32) % s.x,
+        (c.y.wrapping_add(s.y as i32) as u32) % s.y,
+        (c.z.wrapping_add(s.z as i32) as u32) % s.z,
+    )
+    .as_ivec3()
+}
+
+/// Hash of a cell: its coordinates wrapped ([`wrap_cell`]), then the linear index
 /// `(z*Gy + y)*Gx + x` or the Morton index.
 #[inline]
 pub fn cell_hash(u: &SimUniforms, c: IVec3) -> u32 {
-    let w = UVec3::new((c.x as u32) & (u.grid_size.x - 1), (c.y as u32) & (u.grid_size.y - 1), (c.z as u32) & (u.grid_size.z - 1));
+    let w = wrap_cell(u, c).as_uvec3();
     if u.cell_order == 1 {
         morton(w, u.grid_bits)
     } else {
@@ -91,6 +104,26 @@ mod tests {
         assert_eq!(cell_hash(&u, IVec3::new(1, 2, 3)), 3 * 64 * 64 + 2 * 64 + 1);
         assert_eq!(cell_hash(&u, IVec3::new(-1, 64, 0)), 63);
         assert_eq!(cell_coord(&u, Vec3::new(-1.0, -1.0 + 1.5 / 32.0, 0.99)), IVec3::new(0, 1, 63));
+    }
+
+    #[test]
+    fn sizes_that_are_not_powers_of_two_wrap_modulo() {
+        let mut u = uniforms(CellOrder::Linear);
+        u.grid_size = UVec3::new(5, 7, 6);
+        assert_eq!(wrap_cell(&u, IVec3::new(-1, 7, 13)), IVec3::new(4, 0, 1));
+        assert_eq!(wrap_cell(&u, IVec3::new(-5, 20, 0)), IVec3::new(0, 6, 0));
+        assert_eq!(cell_hash(&u, IVec3::new(6, -1, 5)), (5 * 7 + 6) * 5 + 1);
+        // Every cell of the grid is one hash of 0..cells.
+        let mut seen = [false; 5 * 7 * 6];
+        for z in 0..6 {
+            for y in 0..7 {
+                for x in 0..5 {
+                    let h = cell_hash(&u, IVec3::new(x + 5, y - 7, z + 12)) as usize;
+                    assert!(!seen[h]);
+                    seen[h] = true;
+                }
+            }
+        }
     }
 
     #[test]
