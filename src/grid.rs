@@ -64,7 +64,8 @@ pub const DEFAULT_MAX_PER_CELL: u32 = 8;
 
 impl GridConfig {
     /// Grid for these parameters and `n` particles, not knowing where they are: the box's cells,
-    /// the longest axes halved (rounded up) down to the cap.
+    /// the longest axes halved (rounded up) down to the cap; with the linear order the last cut
+    /// stops at the cap (407^3 cells into 2^24: 204 x 204 x 403).
     pub fn new(p: &SimParams, n: u32, strategy: GridStrategy, order: CellOrder, max_per_cell: u32) -> Self {
         let cell_size = 2.0 * p.particle_radius;
         let mut size = Self::unfolded(p, order);
@@ -74,14 +75,17 @@ impl GridConfig {
             if m <= 4 {
                 break;
             }
-            let half = m.div_ceil(2).max(4);
-            if size.x == m {
-                size.x = half;
+            let a = if size.x == m {
+                0
             } else if size.y == m {
-                size.y = half;
+                1
             } else {
-                size.z = half;
-            }
+                2
+            };
+            let half = m.div_ceil(2).max(4);
+            // The linear order takes the last cut only as far as the cap needs.
+            let within = (cap / (size.x as u64 * size.y as u64 * size.z as u64 / m as u64)) as u32;
+            size[a] = if order == CellOrder::Linear && within >= half { within } else { half };
         }
         Self { size, cell_size, order, strategy, max_per_cell: max_per_cell.max(1) }
     }
@@ -369,6 +373,8 @@ mod tests {
         assert!(f.size.y >= 90 && !f.size.y.is_power_of_two(), "{:?}", f.size);
         assert!(f.num_cells() as u64 <= GridConfig::cell_cap(n));
         assert!(f.fold_cost(&p, &pile) < 1.02, "{:?}: {}", f.size, f.fold_cost(&p, &pile));
+        assert_eq!(GridConfig::new(&p, n, GridStrategy::Sort, CellOrder::Linear, 8).size, UVec3::new(204, 204, 403));
+        assert_eq!(GridConfig::new(&p, n, GridStrategy::Sort, CellOrder::Morton, 8).size, UVec3::splat(256));
         let exact = GridConfig { size: UVec3::new(407, 101, 407), ..f };
         assert!((exact.fold_cost(&p, &pile) - 1.0).abs() < 1e-9, "{}", exact.fold_cost(&p, &pile));
         for size in [UVec3::new(512, 64, 512), UVec3::new(256, 128, 512)] {
