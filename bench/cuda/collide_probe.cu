@@ -53,8 +53,18 @@ __device__ __forceinline__ int3 cell_of(float3 p) {
   return make_int3((int)floorf((p.x - u.world_min[0]) * u.inv_cell), (int)floorf((p.y - u.world_min[1]) * u.inv_cell),
                    (int)floorf((p.z - u.world_min[2]) * u.inv_cell));
 }
+// The cell wrapped into the grid, modulo per axis (common.wgsl's wrap_cell; c >= -grid).
+__device__ __forceinline__ int3 wrap_of(int3 c) {
+  return make_int3((int)((uint32_t)(c.x + (int)u.grid[0]) % u.grid[0]), (int)((uint32_t)(c.y + (int)u.grid[1]) % u.grid[1]),
+                   (int)((uint32_t)(c.z + (int)u.grid[2]) % u.grid[2]));
+}
+// Hash of a wrapped cell's neighbour c (each coordinate at most one cell outside the grid),
+// wrapped by selects (common.wgsl's near_cell).
 __device__ __forceinline__ uint32_t hash_of(int3 c) {
-  uint32_t x = (uint32_t)c.x & (u.grid[0] - 1), y = (uint32_t)c.y & (u.grid[1] - 1), z = (uint32_t)c.z & (u.grid[2] - 1);
+  int gx = u.grid[0], gy = u.grid[1], gz = u.grid[2];
+  uint32_t x = c.x < 0 ? c.x + gx : (c.x >= gx ? c.x - gx : c.x);
+  uint32_t y = c.y < 0 ? c.y + gy : (c.y >= gy ? c.y - gy : c.y);
+  uint32_t z = c.z < 0 ? c.z + gz : (c.z >= gz ? c.z - gz : c.z);
   return (z * u.grid[1] + y) * u.grid[0] + x;
 }
 
@@ -112,7 +122,7 @@ __global__ void collide(const float4* __restrict__ pos, const float4* __restrict
   float3 p = xyz(pos[i]), v = xyz(vel[i]);
   float3 f = make_float3(0, 0, 0);
   if (MODE != 5) {
-    int3 c = cell_of(p);
+    int3 c = wrap_of(cell_of(p));
     for (int r = 0; r < 9; r++) {
       int y = r % 3 - 1, z = r / 3 - 1;
       if (c.x >= 1 && c.x + 1 < (int)u.grid[0]) {
@@ -131,7 +141,7 @@ __global__ void collide(const float4* __restrict__ pos, const float4* __restrict
   pos_out[i] = make_float4(np.x, np.y, np.z, 0.0f);
   vel_out[i] = make_float4(nv.x, nv.y, nv.z, 0.0f);
   if (MODE == 0 || MODE == 1 || MODE >= 6) {
-    uint32_t h = hash_of(cell_of(np));
+    uint32_t h = hash_of(wrap_of(cell_of(np)));
     next_hashes[i] = h;
     if (MODE != 7) next_ranks[i] = atomicAdd(&next_counts[h], 1u);
     if (MODE != 6) atomicAdd(&next_blocks[h / 1024], 1u);
@@ -177,7 +187,7 @@ __global__ void collide_d(const float4* __restrict__ pos, const float4* __restri
   float3 p = xyz(ld_pos<AOS>(pos, body, i)), v = xyz(ld_vel<AOS>(vel, body, i));
   float3 f = make_float3(0, 0, 0);
   float cd = 2.0f * u.radius;
-  int3 c = cell_of(p);
+  int3 c = wrap_of(cell_of(p));
   bool inner = c.x >= 1 && c.x + 1 < (int)u.grid[0];
   for (int g = 0; g < 9; g += D) {
     uint32_t fst[D], msk[D];
@@ -227,7 +237,7 @@ __global__ void collide_d(const float4* __restrict__ pos, const float4* __restri
     pos_out[i] = make_float4(np.x, np.y, np.z, 0.0f);
     vel_out[i] = make_float4(nv.x, nv.y, nv.z, 0.0f);
   }
-  uint32_t h = hash_of(cell_of(np));
+  uint32_t h = hash_of(wrap_of(cell_of(np)));
   next_ranks[i] = atomicAdd(&next_counts[h], 1u);
 }
 
@@ -251,9 +261,8 @@ int main(int argc, char** argv) {
   fclose(fp);
   // The grid of the next step, as reorder builds it: a counting sort by cell (stable).
   auto cell = [&](const float* q, int a) { return (int)floorf((q[a] - h.world_min[a]) * h.inv_cell); };
-  auto hash = [&](int x, int y, int z) {
-    return (((uint32_t)z & (h.grid[2] - 1)) * h.grid[1] + ((uint32_t)y & (h.grid[1] - 1))) * h.grid[0] + ((uint32_t)x & (h.grid[0] - 1));
-  };
+  auto wrap = [](int c, uint32_t g) { return (uint32_t)(((c % (int)g) + (int)g) % (int)g); };
+  auto hash = [&](int x, int y, int z) { return (wrap(z, h.grid[2]) * h.grid[1] + wrap(y, h.grid[1])) * h.grid[0] + wrap(x, h.grid[0]); };
   std::vector<uint32_t> hs(n), start(h.num_cells + 1, 0);
   for (uint32_t i = 0; i < n; i++) { const float* q = &p4[4 * (size_t)i]; hs[i] = hash(cell(q, 0), cell(q, 1), cell(q, 2)); start[hs[i] + 1]++; }
   for (uint32_t c = 0; c < h.num_cells; c++) start[c + 1] += start[c];
