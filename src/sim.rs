@@ -83,10 +83,21 @@ pub struct Simulation {
     rng: SceneRng,
     /// Step of the last refit of a folded grid.
     fitted_at: u64,
+    /// Steps between refits ([`REFIT_STEPS`], or `PARTICLE_SIM_REFIT_STEPS` for benchmarks).
+    refit_steps: u64,
 }
 
-/// A folded grid is refitted to the particles every this many steps.
-pub const REFIT_STEPS: u64 = 250;
+/// A folded grid is refitted to the particles every this many steps. 250 until session 11:
+/// the CPU twin's 4M run (`examples/fold_probe.rs`, BENCHMARKS.md eleventh round) stacked 52
+/// candidates per particle at step 400 with 250, 41 with 100, while the collapse changes the
+/// best fold every ~100 steps.
+pub const REFIT_STEPS: u64 = 100;
+
+/// [`REFIT_STEPS`], or `PARTICLE_SIM_REFIT_STEPS` (looked up by `var`) when it is a count >= 1.
+fn refit_steps(var: &dyn Fn(&str) -> Option<String>) -> u64 {
+    crate::stages::knob(var, "PARTICLE_SIM_REFIT_STEPS", "a step count >= 1", |s| s.parse().ok().filter(|&k: &u64| k >= 1))
+        .unwrap_or(REFIT_STEPS)
+}
 
 /// Positions a refit looks at.
 pub const REFIT_SAMPLE: usize = 1 << 16;
@@ -112,6 +123,7 @@ impl Simulation {
             collider_velocity: Vec3::ZERO,
             rng: SceneRng::new(seed),
             fitted_at: 0,
+            refit_steps: refit_steps(&|k| std::env::var(k).ok()),
         };
         let state = scene::reset(ResetKind::Grid, &sim.params, n as usize, &mut sim.rng);
         sim.load(state)?;
@@ -286,7 +298,7 @@ impl Simulation {
             let k = if sample.is_some() {
                 left.min(REFIT_LAG)
             } else if folded {
-                left.min((self.fitted_at + REFIT_STEPS).saturating_sub(self.step).max(1))
+                left.min((self.fitted_at + self.refit_steps).saturating_sub(self.step).max(1))
             } else {
                 left
             };
@@ -297,7 +309,7 @@ impl Simulation {
             left -= k;
             if let Some(s) = sample.take() {
                 self.refit(s)?;
-            } else if folded && self.step >= self.fitted_at + REFIT_STEPS {
+            } else if folded && self.step >= self.fitted_at + self.refit_steps {
                 self.fitted_at = self.step;
                 sample = Some(self.engine.sample_positions(REFIT_SAMPLE)?);
             }
@@ -339,5 +351,20 @@ impl Simulation {
     /// A finished asynchronous copy, if any.
     pub fn poll_snapshot(&mut self) -> Result<Option<Snapshot>, SimError> {
         self.engine.poll_snapshot()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_refit_knob_takes_counts_and_ignores_bad_ones() {
+        let with = |v: &'static str| refit_steps(&move |k| (k == "PARTICLE_SIM_REFIT_STEPS").then(|| v.to_string()));
+        assert_eq!(refit_steps(&|_| None), REFIT_STEPS);
+        assert_eq!(with("40"), 40);
+        assert_eq!(with("0"), REFIT_STEPS);
+        assert_eq!(with("-3"), REFIT_STEPS);
+        assert_eq!(with("many"), REFIT_STEPS);
     }
 }

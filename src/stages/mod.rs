@@ -114,7 +114,7 @@ impl Tuning {
 
 /// The value of benchmark knob `name` (looked up by `var`), if set and `parse` takes it; a value it refuses is
 /// reported (expecting `what`) and ignored.
-fn knob<T>(var: &dyn Fn(&str) -> Option<String>, name: &str, what: &str, parse: impl Fn(&str) -> Option<T>) -> Option<T> {
+pub(crate) fn knob<T>(var: &dyn Fn(&str) -> Option<String>, name: &str, what: &str, parse: impl Fn(&str) -> Option<T>) -> Option<T> {
     let v = var(name)?;
     let out = parse(&v);
     if out.is_none() {
