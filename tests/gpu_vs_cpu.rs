@@ -118,7 +118,7 @@ fn sort_stages(order: CellOrder) {
     assert_eq!(b.starts.read(ctx).unwrap(), starts, "cell starts");
 
     // reorder (the GPU's ranks, so the result is deterministic); it zeroes the used counters
-    let rb = pl.reorder.bind(&ctx.device, b, (0, 0));
+    let rb = pl.reorder.bind(&ctx.device, b, 0);
     run(ctx, |pass| pl.reorder.encode(pass, &rb, b));
     let ids: Vec<u32> = (0..N).collect();
     let src = cpu::reorder::Unsorted { hashes: &hashes, ranks: &grank, starts: &starts, pos: &state.pos, vel: &state.vel, ids: &ids };
@@ -144,7 +144,7 @@ fn sort_stages(order: CellOrder) {
     let run_collide = |t| {
         b.counts.write(ctx, 0, &vec![0u32; cells]);
         b.block_totals().write(ctx, 0, &vec![0u32; b.block_totals().len as usize]);
-        let cb = pl.collide.bind(&ctx.device, b, 1, 1);
+        let cb = pl.collide.bind(&ctx.device, b, 1);
         run(ctx, |pass| pl.collide.encode(pass, &cb, b, t));
         let (out, ids) = unpack_state(&b.pos[0].read(ctx).unwrap(), &b.vel[0].read(ctx).unwrap());
         assert_eq!(ids, sids, "{t:?}: collide keeps each particle's id");
@@ -168,7 +168,7 @@ fn sort_stages(order: CellOrder) {
         for (t, gpos, gvel) in &outs {
             b.counts.write(ctx, 0, &vec![0u32; cells]);
             b.block_totals().write(ctx, 0, &vec![0u32; b.block_totals().len as usize]);
-            let cb = other.bind(&ctx.device, b, 1, 1);
+            let cb = other.bind(&ctx.device, b, 1);
             run(ctx, |pass| other.encode(pass, &cb, b, *t));
             let (out, _) = unpack_state(&b.pos[0].read(ctx).unwrap(), &b.vel[0].read(ctx).unwrap());
             assert_eq!(&out.vel, gvel, "{t:?} {tuning:?}: collide velocities");
@@ -219,7 +219,7 @@ fn atomic_stages() {
         }
         assert_eq!(overflow, 0);
         assert_eq!(cell_sets(&gcount, m, &gslots), cell_sets(&counts, m, &slots), "slots up to order");
-        let cb = pl.collide.bind(&ctx.device, b, 0, 0);
+        let cb = pl.collide.bind(&ctx.device, b, 0);
         run(ctx, |pass| pl.collide.encode(pass, &cb, b, CollideThreads::One));
         let (mut opos, mut out) = (vec![Vec4::ZERO; N as usize], vec![Vec4::ZERO; N as usize]);
         cpu::collide::collide_slots(&u, &state.pos, &state.vel, &gcount, &gslots, &mut out);

@@ -198,8 +198,8 @@ impl GpuEngine {
         let (b, _) = self.loaded()?;
         let n = b.n as u64;
         let s = self.state;
-        enc.copy_buffer_to_buffer(&b.pos[s.pos].buffer, 0, dst, 0, 16 * n);
-        enc.copy_buffer_to_buffer(&b.vel[s.vel].buffer, 0, dst, 16 * n, 16 * n);
+        enc.copy_buffer_to_buffer(&b.pos[s.0].buffer, 0, dst, 0, 16 * n);
+        enc.copy_buffer_to_buffer(&b.vel[s.0].buffer, 0, dst, 16 * n, 16 * n);
         enc.copy_buffer_to_buffer(&b.overflow.buffer, 0, dst, 32 * n, 4);
         Ok(n)
     }
@@ -261,10 +261,10 @@ impl Engine for GpuEngine {
             return Err(SimError::State(format!("write of {} particles into {}", start + particles.len(), b.n)));
         }
         // The slots keep their ids: read them (in the positions' w) first.
-        let pos = &b.pos[self.state.pos];
+        let pos = &b.pos[self.state.0];
         let ids = buffers::ids_of(&pos.read_range(&self.ctx, start as u64, particles.len() as u64)?);
         pos.write(&self.ctx, start as u64, &buffers::pack_pos(&particles.pos, &ids));
-        b.vel[self.state.vel].write(&self.ctx, start as u64, &particles.vel);
+        b.vel[self.state.0].write(&self.ctx, start as u64, &particles.vel);
         self.hashed = false;
         Ok(())
     }
@@ -362,7 +362,7 @@ impl Engine for GpuEngine {
     ) -> Result<crate::render::PendingFrame, SimError> {
         let r = self.renderer.get_or_insert_with(|| crate::render::Renderer::new(&self.ctx.device));
         let (b, _) = self.bufs.as_ref().ok_or_else(|| SimError::State("engine not loaded".into()))?;
-        let f = r.submit(&self.ctx, &b.pos[self.state.pos].buffer, &b.vel[self.state.vel].buffer, b.n, cam, view)?;
+        let f = r.submit(&self.ctx, &b.pos[self.state.0].buffer, &b.vel[self.state.0].buffer, b.n, cam, view)?;
         self.ctx.take_error()?;
         Ok(f)
     }
@@ -391,7 +391,7 @@ impl Engine for GpuEngine {
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
         for r in 0..runs {
             let start = (r * n / runs).min(n - len);
-            enc.copy_buffer_to_buffer(&b.pos[self.state.pos].buffer, start * 16, &dst, r * len * 16, len * 16);
+            enc.copy_buffer_to_buffer(&b.pos[self.state.0].buffer, start * 16, &dst, r * len * 16, len * 16);
         }
         let copied = self.ctx.queue.submit([enc.finish()]);
         Ok(Sample::Pending(buffer::PendingRead::new(&self.ctx, dst, copied)))

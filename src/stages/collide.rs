@@ -143,8 +143,8 @@ impl Collide {
         }
     }
 
-    /// Bind group reading `pos[p]`, `vel[v]` and writing `pos[1-p]`, `vel[1-v]`.
-    pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, p: usize, v: usize) -> wgpu::BindGroup {
+    /// Bind group reading state `i` (`pos[i]`, `vel[i]`) and writing state `1-i`.
+    pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, i: usize) -> wgpu::BindGroup {
         match b.grid.strategy {
             GridStrategy::Sort => buffer::bind_group(
                 device,
@@ -152,11 +152,11 @@ impl Collide {
                 &self.sorted_bgl,
                 &[
                     (0, b.uniforms()),
-                    (1, b.pos[p].bind()),
-                    (2, b.vel[v].bind()),
+                    (1, b.pos[i].bind()),
+                    (2, b.vel[i].bind()),
                     (4, b.starts.bind()),
-                    (6, b.pos[1 - p].bind()),
-                    (7, b.vel[1 - v].bind()),
+                    (6, b.pos[1 - i].bind()),
+                    (7, b.vel[1 - i].bind()),
                     (8, b.counts.bind()),
                     (11, b.block_totals().bind()),
                 ],
@@ -167,12 +167,12 @@ impl Collide {
                 &self.slots_bgl,
                 &[
                     (0, b.uniforms()),
-                    (1, b.pos[p].bind()),
-                    (2, b.vel[v].bind()),
+                    (1, b.pos[i].bind()),
+                    (2, b.vel[i].bind()),
                     (3, b.counts.bind()),
                     (5, b.slots.bind()),
-                    (6, b.pos[1 - p].bind()),
-                    (7, b.vel[1 - v].bind()),
+                    (6, b.pos[1 - i].bind()),
+                    (7, b.vel[1 - i].bind()),
                 ],
             ),
         }

@@ -21,22 +21,18 @@ use crate::grid::GridStrategy;
 /// Names of the timed stages, in order (per-stage timing in `bench`).
 pub const STAGE_NAMES: [&str; 4] = ["hash", "scan", "reorder", "collide"];
 
-/// Ping-pong indices of the state: positions (and ids) in `pos[pos]`, velocities in `vel[vel]`.
+/// Ping-pong index of the state: positions (with the ids) in `pos[i]`, velocities (with the
+/// ranks) in `vel[i]`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct State {
-    /// Index of the position buffer.
-    pub pos: usize,
-    /// Index of the velocity buffer.
-    pub vel: usize,
-}
+pub struct State(pub usize);
 
 impl State {
     /// The state after one step of `strategy`.
     pub fn next(self, strategy: GridStrategy) -> Self {
         match strategy {
-            // reorder: (p, v) -> (1-p, 1-v); collide: back into (p, v).
+            // reorder: i -> 1-i; collide: back into i.
             GridStrategy::Sort => self,
-            GridStrategy::Atomic => Self { pos: 1 - self.pos, vel: 1 - self.vel },
+            GridStrategy::Atomic => Self(1 - self.0),
         }
     }
 }
@@ -143,10 +139,10 @@ pub struct StepBindings {
     pub threads: collide::CollideThreads,
     hash: [hash::HashBindings; 2],
     scan: scan::ScanBindings,
-    /// `[p][v]`.
-    reorder: Vec<wgpu::BindGroup>,
-    /// `[p][v]`: reads the buffers the strategy's collide reads in that state.
-    collide: Vec<wgpu::BindGroup>,
+    /// By state.
+    reorder: [wgpu::BindGroup; 2],
+    /// By state: reads the buffers the strategy's collide reads in that state.
+    collide: [wgpu::BindGroup; 2],
 }
 
 /// Records one stage into a pass; the profiled path gives each stage its own pass.
@@ -166,18 +162,12 @@ impl StepPipeline {
 
     /// Bind groups for these buffers.
     pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers) -> StepBindings {
-        let mut reorder = Vec::new();
-        let mut collide = Vec::new();
-        for p in 0..2 {
-            for v in 0..2 {
-                reorder.push(self.reorder.bind(device, b, (p, v)));
-                collide.push(match b.grid.strategy {
-                    // After the scatter the sorted state is in (1-p, 1-v).
-                    GridStrategy::Sort => self.collide.bind(device, b, 1 - p, 1 - v),
-                    GridStrategy::Atomic => self.collide.bind(device, b, p, v),
-                });
-            }
-        }
+        let reorder = [0, 1].map(|i| self.reorder.bind(device, b, i));
+        let collide = [0, 1].map(|i| match b.grid.strategy {
+            // After the scatter the sorted state is in 1-i.
+            GridStrategy::Sort => self.collide.bind(device, b, 1 - i),
+            GridStrategy::Atomic => self.collide.bind(device, b, i),
+        });
         StepBindings {
             threads: self.tuning.threads.unwrap_or(collide::CollideThreads::default_for(b.n)),
             hash: [self.hash.bind(device, b, 0), self.hash.bind(device, b, 1)],
@@ -192,17 +182,15 @@ impl StepPipeline {
     fn stages<'a>(&'a self, g: &'a StepBindings, b: &'a SimBuffers, s: State, hashed: bool) -> Vec<(&'static str, StageFn<'a>)> {
         let mut out: Vec<(&'static str, StageFn<'a>)> = Vec::new();
         if !hashed || b.grid.strategy == GridStrategy::Atomic {
-            out.push(("hash", Box::new(move |pass| self.hash.encode(pass, &g.hash[s.pos], b))));
+            out.push(("hash", Box::new(move |pass| self.hash.encode(pass, &g.hash[s.0], b))));
         } else if !self.tuning.next_hash {
-            out.push(("hash", Box::new(move |pass| self.hash.encode_build(pass, &g.hash[s.pos], b))));
+            out.push(("hash", Box::new(move |pass| self.hash.encode_build(pass, &g.hash[s.0], b))));
         }
         if b.grid.strategy == GridStrategy::Sort {
             out.push(("scan", Box::new(move |pass| self.scan.encode(pass, &g.scan))));
-            let k = s.pos * 2 + s.vel;
-            out.push(("reorder", Box::new(move |pass| self.reorder.encode(pass, &g.reorder[k], b))));
+            out.push(("reorder", Box::new(move |pass| self.reorder.encode(pass, &g.reorder[s.0], b))));
         }
-        let k = s.pos * 2 + s.vel;
-        out.push(("collide", Box::new(move |pass| self.collide.encode(pass, &g.collide[k], b, g.threads))));
+        out.push(("collide", Box::new(move |pass| self.collide.encode(pass, &g.collide[s.0], b, g.threads))));
         out
     }
 

@@ -24,8 +24,8 @@ impl Reorder {
         Self { pipeline: buffer::pipeline(device, &m, "reorder", &bgl), bgl }
     }
 
-    /// Bind group scattering `pos[p]`, `vel[v]` into `pos[1-p]`, `vel[1-v]`.
-    pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, (p, v): (usize, usize)) -> wgpu::BindGroup {
+    /// Bind group scattering state `i` (`pos[i]`, `vel[i]`) into state `1-i`.
+    pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, i: usize) -> wgpu::BindGroup {
         buffer::bind_group(
             device,
             "reorder",
@@ -33,10 +33,10 @@ impl Reorder {
             &[
                 (0, b.uniforms()),
                 (3, b.starts.bind()),
-                (4, b.pos[p].bind()),
-                (5, b.vel[v].bind()),
-                (7, b.pos[1 - p].bind()),
-                (8, b.vel[1 - v].bind()),
+                (4, b.pos[i].bind()),
+                (5, b.vel[i].bind()),
+                (7, b.pos[1 - i].bind()),
+                (8, b.vel[1 - i].bind()),
                 (10, b.counts.bind()),
                 (11, b.block_totals().bind()),
             ],
