@@ -5,7 +5,7 @@
 use glam::{Vec3, Vec4};
 
 use particle_sim::cpu::{self, CpuEngine};
-use particle_sim::engine::{Engine, Particles};
+use particle_sim::engine::{Engine, Particles, Snapshot};
 use particle_sim::gpu::buffers::{ranks_of, unpack_state, SimBuffers, SCAN_BLOCK};
 use particle_sim::gpu::context::GpuContext;
 use particle_sim::gpu::engine::GpuEngine;
@@ -266,6 +266,26 @@ fn scan_few_and_many_blocks() {
     }
 }
 
+/// Ten steps from `state` on `grid` by the CPU twin and by a GPU engine with `tuning` agree
+/// (positions to 1e-4 of how far they moved, velocities to 1e-3 of the largest); returns the
+/// GPU engine and its snapshot.
+fn ten_steps_agree(p: &SimParams, grid: &GridConfig, state: &Particles, tuning: Tuning, what: &str) -> (GpuEngine, Snapshot) {
+    let u = SimUniforms::new(p, grid, Vec3::ZERO, N);
+    let mut c = CpuEngine::new();
+    c.load(grid, state).unwrap();
+    c.step(&u, 10).unwrap();
+    let mut g = gpu_tuned(tuning);
+    g.load(grid, state).unwrap();
+    g.step(&u, 10).unwrap();
+    let gs = g.snapshot((10, 0.0)).unwrap();
+    let (a, b) = (c.snapshot((10, 0.0)).unwrap().by_id(), gs.by_id());
+    let moved = max_diff(&a.pos, &state.pos);
+    let d = max_diff(&a.pos, &b.pos);
+    assert!(d <= 1e-4 * moved.max(1e-3), "{what}: positions differ by {d} (moved {moved})");
+    assert!(max_diff(&a.vel, &b.vel) <= 1e-3 * max_abs(&a.vel), "{what}: velocities");
+    (g, gs)
+}
+
 #[test]
 fn whole_steps_agree_for_every_strategy_and_order() {
     let (p, state) = scene();
@@ -298,21 +318,9 @@ fn whole_steps_agree_for_every_strategy_and_order() {
     ];
     for (strategy, order, tuning) in cases {
         let grid = GridConfig::new(&p, N, strategy, order, 8);
-        let u = SimUniforms::new(&p, &grid, Vec3::ZERO, N);
-        let mut c = CpuEngine::new();
-        c.load(&grid, &state).unwrap();
-        c.step(&u, 10).unwrap();
-        let mut g = gpu_tuned(tuning);
-        g.load(&grid, &state).unwrap();
+        let (mut g, gs) = ten_steps_agree(&p, &grid, &state, tuning, &format!("{strategy:?}/{order:?}/{tuning:?}"));
         let threads = tuning.threads.filter(|_| strategy == GridStrategy::Sort);
         assert_eq!(g.collide_threads(), threads, "the atomic grid has one collide");
-        g.step(&u, 10).unwrap();
-        let (cs, gs) = (c.snapshot((10, 0.0)).unwrap(), g.snapshot((10, 0.0)).unwrap());
-        let (a, b) = (cs.by_id(), gs.by_id());
-        let moved = max_diff(&a.pos, &state.pos);
-        let d = max_diff(&a.pos, &b.pos);
-        assert!(d <= 1e-4 * moved.max(1e-3), "{strategy:?}/{order:?}/{tuning:?}: positions differ by {d} (moved {moved})");
-        assert!(max_diff(&a.vel, &b.vel) <= 1e-3 * max_abs(&a.vel), "{strategy:?}/{order:?}/{tuning:?}: velocities");
         let mut ids = gs.ids.clone();
         ids.sort();
         assert_eq!(ids, (0..N).collect::<Vec<_>>(), "ids stay a permutation");
@@ -351,18 +359,7 @@ fn folds_that_are_not_powers_of_two_agree() {
             let mut grid = GridConfig::new(&p, N, strategy, CellOrder::Linear, 64);
             grid.size = size;
             assert!(grid.is_folded(&p));
-            let u = SimUniforms::new(&p, &grid, Vec3::ZERO, N);
-            let mut c = CpuEngine::new();
-            c.load(&grid, &state).unwrap();
-            c.step(&u, 10).unwrap();
-            let mut g = gpu_tuned(tuning);
-            g.load(&grid, &state).unwrap();
-            g.step(&u, 10).unwrap();
-            let (a, b) = (c.snapshot((10, 0.0)).unwrap().by_id(), g.snapshot((10, 0.0)).unwrap().by_id());
-            let moved = max_diff(&a.pos, &state.pos);
-            let d = max_diff(&a.pos, &b.pos);
-            assert!(d <= 1e-4 * moved.max(1e-3), "{size}/{strategy:?}/{tuning:?}: positions differ by {d} (moved {moved})");
-            assert!(max_diff(&a.vel, &b.vel) <= 1e-3 * max_abs(&a.vel), "{size}/{strategy:?}/{tuning:?}: velocities");
+            ten_steps_agree(&p, &grid, &state, tuning, &format!("{size}/{strategy:?}/{tuning:?}"));
         }
     }
 }
