@@ -206,6 +206,22 @@ impl GridConfig {
         (1u64 << 18).max(4 * (n as u64).next_power_of_two())
     }
 
+    /// Refuses a grid the hash cannot index: an axis under 4 cells, a Morton order whose sizes
+    /// are not powers of two, or more cells than a u32 counts. (The constructors make none.)
+    pub fn check(&self) -> Result<(), crate::error::SimError> {
+        let bad = |why: String| Err(crate::error::SimError::State(format!("grid {:?}: {why}", self.size.to_array())));
+        if self.size.min_element() < 4 {
+            return bad("every axis needs at least 4 cells".into());
+        }
+        if self.order == CellOrder::Morton && !self.size.to_array().iter().all(|s| s.is_power_of_two()) {
+            return bad("the Morton order needs powers of two".into());
+        }
+        if (self.size.x as u64) * (self.size.y as u64) * (self.size.z as u64) >= u32::MAX as u64 {
+            return bad("more cells than a u32 counts".into());
+        }
+        Ok(())
+    }
+
     /// Total number of cells.
     pub fn num_cells(&self) -> u32 {
         self.size.x * self.size.y * self.size.z
@@ -384,6 +400,25 @@ mod tests {
         // The Morton order keeps powers of two.
         let m = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Morton, 8, &pile);
         assert!(m.size.to_array().iter().all(|s| s.is_power_of_two()), "{:?}", m.size);
+    }
+
+    #[test]
+    fn grids_the_hash_cannot_index_are_refused() {
+        let g = GridConfig::new(&Preset::CudaSample.params(), 16384, GridStrategy::Sort, CellOrder::Linear, 8);
+        assert!(g.check().is_ok());
+        assert!(GridConfig { size: UVec3::new(5, 7, 6), ..g }.check().is_ok());
+        let morton = GridConfig { size: UVec3::new(8, 12, 8), order: CellOrder::Morton, ..g };
+        assert!(morton.check().unwrap_err().to_string().contains("powers of two"));
+        assert!(GridConfig { size: UVec3::new(3, 64, 64), ..g }.check().unwrap_err().to_string().contains("at least 4"));
+        assert!(GridConfig { size: UVec3::splat(1 << 11), ..g }.check().unwrap_err().to_string().contains("u32"));
+        // An engine refuses it and keeps what it had.
+        let mut e = crate::cpu::CpuEngine::new();
+        let p = crate::engine::Particles { pos: vec![glam::Vec4::ZERO; 4], vel: vec![glam::Vec4::ZERO; 4] };
+        use crate::engine::Engine;
+        e.load(&g, &p).unwrap();
+        assert!(e.regrid(&morton).is_err());
+        assert!(e.load(&morton, &p).is_err());
+        assert_eq!(e.snapshot((0, 0.0)).unwrap().by_id().pos.len(), 4);
     }
 
     #[test]

@@ -104,6 +104,7 @@ impl Engine for CpuEngine {
     }
 
     fn load(&mut self, grid: &GridConfig, particles: &Particles) -> Result<(), SimError> {
+        grid.check()?;
         let n = particles.len();
         let cells = grid.num_cells() as usize;
         self.grid = Some(*grid);
@@ -152,6 +153,7 @@ impl Engine for CpuEngine {
 
     fn regrid(&mut self, grid: &GridConfig) -> Result<(), SimError> {
         // Each step rebuilds the grid from scratch; only the cell arrays follow the cell count.
+        grid.check()?;
         let cells = grid.num_cells() as usize;
         self.grid = Some(*grid);
         self.counts = vec![0; cells];

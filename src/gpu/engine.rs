@@ -232,6 +232,7 @@ impl Engine for GpuEngine {
     }
 
     fn load(&mut self, grid: &GridConfig, particles: &Particles) -> Result<(), SimError> {
+        grid.check()?;
         let n = particles.len() as u64;
         let (limit, why) = self.max_particles(grid);
         if n > limit {
@@ -400,6 +401,7 @@ impl Engine for GpuEngine {
     fn regrid(&mut self, grid: &GridConfig) -> Result<(), SimError> {
         // Same cells, same strategy: the buffers and bindings fit as they are; the new uniforms
         // make the next step hash again. Otherwise through a copy and a reload.
+        grid.check()?;
         let (b, _) = self.bufs.as_mut().ok_or_else(|| SimError::State("engine not loaded".into()))?;
         let g = b.grid;
         if grid.num_cells() == g.num_cells() && grid.strategy == g.strategy && grid.max_per_cell == g.max_per_cell {
