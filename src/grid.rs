@@ -93,7 +93,7 @@ impl GridConfig {
     /// The grid of [`Self::new`] with the folded axes picked for the particles at `pos`: of the
     /// sizes within the cap whose [`Self::fold_cost`] is within 2 % of the lowest, the default if
     /// it is one, else the one with the most cells (room for the particles to move). A box of
-    /// more than 2^20 cells on an axis keeps the default.
+    /// more than 2^16 cells on an axis keeps the default.
     pub fn fitted(p: &SimParams, n: u32, strategy: GridStrategy, order: CellOrder, max_per_cell: u32, pos: &[Vec4]) -> Self {
         let grid = Self::new(p, n, strategy, order, max_per_cell);
         match FoldCosts::for_fit(p, &grid, pos) {
@@ -253,10 +253,12 @@ struct FoldCosts {
 
 impl FoldCosts {
     /// The costs for fitting `default`'s grid, or `None` when there is nothing to fit: the box is
-    /// not folded, there are no positions, or an axis has more than 2^20 cells.
+    /// not folded, there are no positions, or an axis has more than 2^16 cells (a fit costs
+    /// about `FOLD_LAYERS` passes over each axis's cells; 2^16 cells are 2 km at the sample's
+    /// radius).
     fn for_fit(p: &SimParams, default: &GridConfig, pos: &[Vec4]) -> Option<Self> {
         let full = GridConfig::unfolded(p, CellOrder::Linear);
-        (default.is_folded(p) && !pos.is_empty() && full.max_element() <= 1 << 20).then(|| Self::of(p, full, pos))
+        (default.is_folded(p) && !pos.is_empty() && full.max_element() <= 1 << 16).then(|| Self::of(p, full, pos))
     }
 
     fn of(p: &SimParams, full: UVec3, pos: &[Vec4]) -> Self {
@@ -326,6 +328,15 @@ mod tests {
         assert!(g.num_cells() as u64 <= GridConfig::cell_cap(16384));
         assert!(g.size.min_element() >= 4);
         assert!(g.size.max_element() < 512);
+        // A box of 2^17 cells a side is not fitted (2^16 is): the default stays.
+        let pos = vec![Vec4::new(0.0, -1000.0, 0.0, 0.0); 64];
+        for (half, fits) in [(2048.0, false), (1024.0, true)] {
+            p.world_min = glam::Vec3::splat(-half);
+            p.world_max = glam::Vec3::splat(half);
+            let d = GridConfig::new(&p, 1 << 20, GridStrategy::Sort, CellOrder::Linear, 8);
+            assert!(d.is_folded(&p));
+            assert_eq!(FoldCosts::for_fit(&p, &d, &pos).is_some(), fits, "{half}");
+        }
     }
 
     /// The cuda-sample parameters in a box of 256 cells per axis (8 m).
