@@ -277,6 +277,7 @@ if [ "$what" = probe11 ]; then
   grep "test result" "$OUT/tests.log"
   sweep defer_1 120 PARTICLE_SIM_DEFER=1 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
   sweep hood_1 120 PARTICLE_SIM_DEFER=2 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
+  sweep unroll_1 120 PARTICLE_SIM_UNROLL=1 -- "${one[@]}" --sweep-max 16777216
   sweep full 170 -- --sweep-max 16777216
   B=devbin/particle_sim_pack sweep pack_defer_1 120 PARTICLE_SIM_DEFER=1 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
   for r in 3 4; do
@@ -289,6 +290,7 @@ if [ "$what" = probe11 ]; then
   grep -E "==|^n |stage|mode (6|8|9|10|11)|grid .* candidates" "$OUT/probe.txt" | tail -60
   sweep defer_2 120 PARTICLE_SIM_DEFER=1 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
   sweep hood_2 120 PARTICLE_SIM_DEFER=2 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
+  sweep unroll_2 120 PARTICLE_SIM_UNROLL=1 -- "${one[@]}" --sweep-max 16777216
 fi
 # The previous version (when carried), same card, same call.
 if [[ "$rounds" != *" $what "* ]] && [ -x devbin/particle_sim_prev ]; then

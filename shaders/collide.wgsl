@@ -58,15 +58,37 @@ fn range_force(first: u32, last: u32, p: vec3<f32>, v: vec3<f32>, f: ptr<functio
     }
 }
 
+// Whether mark loads four candidates before it tests them (four loads in flight per thread: the
+// collide waits on its candidate loads, BENCHMARKS.md ninth round); the same mask either way.
+override MARK_UNROLL: bool = false;
+
+// Whether the particle at q touches the one at p (not itself: distance zero).
+fn touches(q: vec4<f32>, p: vec3<f32>, cd2: f32) -> bool {
+    let rel = q.xyz - p;
+    let d2 = dot(rel, rel);
+    return d2 < cd2 && d2 > 0.0;
+}
+
 // The touching candidates among particles first..last (at most 32) of the particle at p (itself
 // excluded): bit j - first for candidate j.
 fn mark(first: u32, last: u32, p: vec3<f32>) -> u32 {
     let cd = 2.0 * params.particle_radius;
+    let cd2 = cd * cd;
     var mask = 0u;
-    for (var j = first; j < last; j++) {
-        let rel = pos[j].xyz - p;
-        let d2 = dot(rel, rel);
-        if (d2 < cd * cd && d2 > 0.0) {
+    var j = first;
+    if (MARK_UNROLL) {
+        for (; j + 4u <= last; j += 4u) {
+            let a = pos[j];
+            let b = pos[j + 1u];
+            let c = pos[j + 2u];
+            let d = pos[j + 3u];
+            let k = j - first;
+            mask |= (select(0u, 1u, touches(a, p, cd2)) | select(0u, 2u, touches(b, p, cd2)) |
+                     select(0u, 4u, touches(c, p, cd2)) | select(0u, 8u, touches(d, p, cd2))) << k;
+        }
+    }
+    for (; j < last; j++) {
+        if (touches(pos[j], p, cd2)) {
             mask |= 1u << (j - first);
         }
     }

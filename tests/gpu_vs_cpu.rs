@@ -160,10 +160,12 @@ fn sort_stages(order: CellOrder) {
         assert!(max_diff(gpos, &opos) <= 1e-6 + tol * p.dt, "{t:?} integrated positions: {}", max_diff(gpos, &opos));
     }
     // The contact mask computes the same contacts in the same order: the same bits, each
-    // variant, with and without the loop counter, and with the contacts deferred per slab and
-    // per neighbourhood.
-    for (loop_bounds, contact_defer) in [(false, 0), (true, 0), (false, 1), (false, 2)] {
-        let tuning = Tuning { contact_mask: Some(true), loop_bounds, contact_defer, ..pl.tuning };
+    // variant, with and without the loop counter, with the contacts deferred per slab and per
+    // neighbourhood, and with the candidates tested four at a time.
+    for (loop_bounds, contact_defer, mark_unroll) in
+        [(false, 0, false), (true, 0, false), (false, 1, false), (false, 2, false), (false, 0, true), (false, 2, true)]
+    {
+        let tuning = Tuning { contact_mask: Some(true), loop_bounds, contact_defer, mark_unroll, ..pl.tuning };
         let other = Collide::new(&ctx.device, &tuning);
         for (t, gpos, gvel) in &outs {
             b.counts.write(ctx, 0, &vec![0u32; cells]);
@@ -312,6 +314,7 @@ fn whole_steps_agree_for_every_strategy_and_order() {
         (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), contact_defer: 1, ..t(one, 64, true) }),
         (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), contact_defer: 2, ..t(one, 64, true) }),
         (GridStrategy::Sort, CellOrder::Morton, Tuning { contact_mask: Some(true), contact_defer: 2, ..t(one, 64, true) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), mark_unroll: true, ..t(one, 64, true) }),
         (GridStrategy::Atomic, CellOrder::Linear, Tuning { loop_bounds: true, ..t(one, 64, true) }),
         (GridStrategy::Atomic, CellOrder::Linear, t(one, 64, true)),
         (GridStrategy::Atomic, CellOrder::Morton, t(one, 256, true)),

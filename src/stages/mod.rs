@@ -40,8 +40,8 @@ impl State {
 /// Kernel choices of the GPU step. The defaults are the measured fastest (BENCHMARKS.md);
 /// benchmarks override them with `PARTICLE_SIM_WG_COLLIDE=<threads>`, `PARTICLE_SIM_NEXT_HASH=0`,
 /// `PARTICLE_SIM_COLLIDE=one|slabs|rows`, `PARTICLE_SIM_SCAN_RUN=4|8|16`,
-/// `PARTICLE_SIM_LOOP_BOUNDS=0|1`, `PARTICLE_SIM_MASK=0|1` and `PARTICLE_SIM_DEFER=0|1|2`
-/// ([`Tuning::from_env`]).
+/// `PARTICLE_SIM_LOOP_BOUNDS=0|1`, `PARTICLE_SIM_MASK=0|1`, `PARTICLE_SIM_DEFER=0|1|2` and
+/// `PARTICLE_SIM_UNROLL=0|1` ([`Tuning::from_env`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Tuning {
     /// Threads per workgroup of the one-thread-per-particle collides.
@@ -63,6 +63,9 @@ pub struct Tuning {
     /// z slab's until its three rows are tested, 2 the whole neighbourhood's (the one-thread
     /// collide; the slabs collide defers per slab). `CONTACT_DEFER` in `collide.wgsl`.
     pub contact_defer: u32,
+    /// The mask's candidate test loads four candidates at a time (`MARK_UNROLL` in
+    /// `collide.wgsl`).
+    pub mark_unroll: bool,
 }
 
 impl Default for Tuning {
@@ -75,6 +78,7 @@ impl Default for Tuning {
             loop_bounds: false,
             contact_mask: None,
             contact_defer: 0,
+            mark_unroll: false,
         }
     }
 }
@@ -104,6 +108,7 @@ impl Tuning {
             loop_bounds: knob(var, "PARTICLE_SIM_LOOP_BOUNDS", "0 or 1", flag).unwrap_or(d.loop_bounds),
             contact_mask: knob(var, "PARTICLE_SIM_MASK", "0 or 1", flag).or(d.contact_mask),
             contact_defer: knob(var, "PARTICLE_SIM_DEFER", "0, 1 or 2", |s| s.parse().ok().filter(|d| *d <= 2)).unwrap_or(d.contact_defer),
+            mark_unroll: knob(var, "PARTICLE_SIM_UNROLL", "0 or 1", flag).unwrap_or(d.mark_unroll),
         }
     }
 }
@@ -262,6 +267,7 @@ mod tests {
             ("PARTICLE_SIM_LOOP_BOUNDS", "1"),
             ("PARTICLE_SIM_MASK", "0"),
             ("PARTICLE_SIM_DEFER", "2"),
+            ("PARTICLE_SIM_UNROLL", "1"),
         ]);
         let want = Tuning {
             wg_collide: 128,
@@ -271,6 +277,7 @@ mod tests {
             loop_bounds: true,
             contact_mask: Some(false),
             contact_defer: 2,
+            mark_unroll: true,
         };
         assert_eq!(set, want);
         // Out of range, the wrong kind, empty: each ignored, the default kept.
@@ -282,6 +289,7 @@ mod tests {
             ("PARTICLE_SIM_LOOP_BOUNDS", "2"),
             ("PARTICLE_SIM_MASK", "on"),
             ("PARTICLE_SIM_DEFER", "3"),
+            ("PARTICLE_SIM_UNROLL", "4"),
         ]);
         assert_eq!(bad, Tuning::default());
         assert_eq!(tuning(&[("PARTICLE_SIM_WG_COLLIDE", "1025"), ("PARTICLE_SIM_SCAN_RUN", "5")]), Tuning::default());
