@@ -287,8 +287,8 @@ impl Simulation {
         Ok(ball.len())
     }
 
-    /// Runs `steps` steps; a folded grid is refitted every [`REFIT_STEPS`] (on the positions
-    /// [`REFIT_LAG`] steps before).
+    /// Runs `steps` steps; a folded grid is refitted every [`REFIT_STEPS`] (or
+    /// `PARTICLE_SIM_REFIT_STEPS`; on the positions [`REFIT_LAG`] steps before).
     pub fn step(&mut self, steps: u32) -> Result<(), SimError> {
         let mut left = steps as u64;
         // A refit's sample, asked for REFIT_LAG steps before it is used.
