@@ -1,0 +1,32 @@
+//! Host time of one grid fit (`GridConfig::fitted`, the refit's work) on a sample of
+//! `sim::REFIT_SAMPLE` positions spread over the lower 3 m of the bench's 1M, 4M and 16M boxes.
+//! BENCHMARKS.md (eleventh round) quotes it, `bench/results/fit_time.txt`:
+//!     cargo run --release --example fit_time
+use particle_sim::grid::{CellOrder, GridConfig, GridStrategy};
+
+fn main() {
+    for (n, half) in [(1u32 << 20, 4.0f32), (1 << 22, 6.35), (1 << 24, 10.08)] {
+        let mut p = particle_sim::params::Preset::CudaSample.params();
+        p.world_min = glam::Vec3::splat(-half);
+        p.world_max = glam::Vec3::splat(half);
+        let mut s = 12345u32;
+        let mut r = || {
+            s = s.wrapping_mul(1664525).wrapping_add(1013904223);
+            (s >> 8) as f32 / (1u32 << 24) as f32
+        };
+        let pos: Vec<glam::Vec4> = (0..particle_sim::sim::REFIT_SAMPLE)
+            .map(|_| glam::Vec4::new(-half + 2.0 * half * r(), -half + 3.0 * r(), -half + 2.0 * half * r(), 0.0))
+            .collect();
+        let t = std::time::Instant::now();
+        let runs = 10;
+        let mut g = GridConfig::new(&p, n, GridStrategy::Sort, CellOrder::Linear, 8);
+        for _ in 0..runs {
+            g = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, &pos);
+        }
+        println!(
+            "{n} particles: fitted {:?} in {:.2} ms (mean of {runs})",
+            g.size.to_array(),
+            t.elapsed().as_secs_f64() * 1e3 / runs as f64
+        );
+    }
+}
