@@ -261,7 +261,8 @@ if [ "$what" = probe10b ]; then
 fi
 if [ "$what" = probe11 ]; then
   # Eleventh round (session 11): this version (grid sizes that are not powers of two, refits
-  # every 100 steps; refit250 = every 250 as before) against
+  # every 100 steps; refit250 = every 250 as before; session 12: the fit weighs the scan's
+  # cells, cellcost0 = candidates only as before) against
   # the packing alone (devbin/particle_sim_pack, 6eaa0f7) and the version before it
   # (devbin/particle_sim_prev, 527766c), interleaved, every count; the tests on the NVIDIA
   # driver; the deferred contacts; all four grids; the CUDA twin; the rounds again.
@@ -271,6 +272,7 @@ if [ "$what" = probe11 ]; then
     B=devbin/particle_sim_pack sweep "pack_$r" 120 -- "${one[@]}" --sweep-max 16777216
     B=devbin/particle_sim_prev sweep "prev_$r" 120 -- "${one[@]}" --sweep-max 16777216
     sweep "refit250_$r" 120 PARTICLE_SIM_REFIT_STEPS=250 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
+    sweep "cellcost0_$r" 120 PARTICLE_SIM_CELL_COST=0 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
   done
   what=stats; tests; what=probe11
   timeout 120 devbin/physics --test-threads=1 2>&1 | grep -E "test result|panicked" >> "$OUT/tests.log"

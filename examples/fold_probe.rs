@@ -79,13 +79,21 @@ fn main() {
         let ymax = pos.iter().map(|q| q.y).fold(f32::MIN, f32::max);
         let g = *sim.grid();
         let fc = g.fold_cost(&p, pos);
-        let fit = particle_sim::grid::GridConfig::fitted(&p, n, g.strategy, g.order, 8, pos);
+        let fit = particle_sim::grid::GridConfig::fitted(&p, n, g.strategy, g.order, 8, particle_sim::grid::CELL_COST, pos);
+        // Estimated (GridConfig::candidates, on every position) and counted candidates per
+        // particle, and cells per particle.
+        let per = |g: &particle_sim::grid::GridConfig| g.num_cells() as f64 / n as f64;
         println!(
-            "  sim grid {:?} est x{fc:.2} real {:.1}; fitted now {:?} est x{:.2}",
+            "  sim grid {:?} ({:.2} cells/particle) est x{fc:.2} = {:.1} real {:.1}; fitted now {:?} ({:.2} cells/particle) est x{:.2} = {:.1} real {:.1}",
             g.size,
+            per(&g),
+            g.candidates(&p, n, pos),
             cands(pos, p.world_min, inv, g.size),
             fit.size,
-            fit.fold_cost(&p, pos)
+            per(&fit),
+            fit.fold_cost(&p, pos),
+            fit.candidates(&p, n, pos),
+            cands(pos, p.world_min, inv, fit.size)
         );
         // Sizes that are not powers of two (wrapped modulo): the box's own cells, and the box's
         // x and z with y cut to the particles' span (plus one cell each side), then to the cap.

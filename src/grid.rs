@@ -90,26 +90,38 @@ impl GridConfig {
         Self { size, cell_size, order, strategy, max_per_cell: max_per_cell.max(1) }
     }
 
-    /// The grid of [`Self::new`] with the folded axes picked for the particles at `pos`: of the
-    /// sizes within the cap whose [`Self::fold_cost`] is within 2 % of the lowest, the default if
-    /// it is one, else the one with the most cells (room for the particles to move). A box of
-    /// more than 2^16 cells on an axis keeps the default.
-    pub fn fitted(p: &SimParams, n: u32, strategy: GridStrategy, order: CellOrder, max_per_cell: u32, pos: &[Vec4]) -> Self {
+    /// The grid of [`Self::new`] with the folded axes picked for the particles at `pos` (all `n`
+    /// of them or a sample). Each size within the cap is scored by its estimated candidates per
+    /// particle ([`Self::candidates`]) plus, for the sorted grid, `cell_cost` per cell per
+    /// particle ([`CELL_COST`]: the scan reads and writes every cell each step); of the sizes
+    /// scoring within 2 % of the lowest, the default if it is one, else the one with the most
+    /// cells (room for the particles to move). A box of more than 2^16 cells on an axis keeps
+    /// the default.
+    pub fn fitted(
+        p: &SimParams,
+        n: u32,
+        strategy: GridStrategy,
+        order: CellOrder,
+        max_per_cell: u32,
+        cell_cost: f64,
+        pos: &[Vec4],
+    ) -> Self {
         let grid = Self::new(p, n, strategy, order, max_per_cell);
-        match FoldCosts::for_fit(p, &grid, pos) {
-            Some(costs) => grid.best_fold(n, &costs),
+        match FoldCosts::for_fit(p, &grid, n, pos) {
+            Some(costs) => grid.best_fold(n, &costs, cell_cost),
             None => grid,
         }
     }
 
     /// This grid refitted to the particles at `pos` (a sample of the `n`): the [`Self::fitted`]
-    /// grid with its estimated cost and this grid's, `(grid, was, now)`, when it would stack at
-    /// least [`REFIT_GAIN`] fewer candidates; `None` to keep this one.
-    pub fn refitted(&self, p: &SimParams, n: u32, pos: &[Vec4]) -> Option<(Self, f64, f64)> {
+    /// grid with this grid's score and its own (candidates-equivalent per particle), `(grid,
+    /// was, now)`, when it would score at least [`REFIT_GAIN`] lower; `None` to keep this one.
+    pub fn refitted(&self, p: &SimParams, n: u32, cell_cost: f64, pos: &[Vec4]) -> Option<(Self, f64, f64)> {
         let default = Self::new(p, n, self.strategy, self.order, self.max_per_cell);
-        let costs = FoldCosts::for_fit(p, &default, pos)?;
-        let grid = default.best_fold(n, &costs);
-        let (was, now) = (costs.cost(self.size), costs.cost(grid.size));
+        let costs = FoldCosts::for_fit(p, &default, n, pos)?;
+        let grid = default.best_fold(n, &costs, cell_cost);
+        let weight = default.cell_weight(cell_cost);
+        let (was, now) = (costs.score(self.size, n, weight), costs.score(grid.size, n, weight));
         (grid != *self && now < (1.0 - REFIT_GAIN) * was).then_some((grid, was, now))
     }
 
@@ -117,8 +129,9 @@ impl GridConfig {
     /// tried per axis: the powers of two; with the linear order also the box's cells divided by
     /// 1 to [`FOLD_LAYERS`], rounded up (every fold that stacks the box that many times), and,
     /// given two axes, the third's largest size within the cap.
-    fn best_fold(mut self, n: u32, costs: &FoldCosts) -> Self {
+    fn best_fold(mut self, n: u32, costs: &FoldCosts, cell_cost: f64) -> Self {
         let full = costs.full;
+        let weight = self.cell_weight(cell_cost);
         let cap = Self::cell_cap(n);
         let linear = self.order == CellOrder::Linear;
         let top = |a: usize| if linear { full[a] } else { full[a].next_power_of_two() };
@@ -155,18 +168,44 @@ impl GridConfig {
         }
         sizes.retain(|s| s.min_element() >= 4 && (s.x as u64) * (s.y as u64) * (s.z as u64) <= cap);
         let mut cache: [HashMap<u32, f64>; 3] = Default::default();
-        let mut cost = |s: UVec3| -> f64 { (0..3).map(|a| *cache[a].entry(s[a]).or_insert_with(|| costs.axis(a, s[a]))).product() };
+        let mut cost = |s: UVec3| -> f64 {
+            let rel: f64 = (0..3).map(|a| *cache[a].entry(s[a]).or_insert_with(|| costs.axis(a, s[a]))).product();
+            costs.weighted(rel, s, n, weight)
+        };
         let now = cost(self.size);
         let scored: Vec<(UVec3, f64)> = sizes.into_iter().map(|s| (s, cost(s))).collect();
         let lowest = scored.iter().map(|s| s.1).fold(now, f64::min);
         if now > 1.02 * lowest {
             let good = scored.into_iter().filter(|s| s.1 <= 1.02 * lowest).map(|s| s.0);
             // Most cells, then the least folded axis largest (balanced folds).
-            if let Some(s) = good.max_by_key(|s| (s.x as u64 * s.y as u64 * s.z as u64, s.min_element())) {
+            if let Some(s) = good.max_by_key(|s| (cells(*s) as u64, s.min_element())) {
                 self.size = s;
             }
         }
         self
+    }
+
+    /// The weight of a cell per particle in a fit's score: `cell_cost` for the sorted grid, none
+    /// for the atomic grid (its slots overflow where the fold stacks particles).
+    fn cell_weight(&self, cell_cost: f64) -> f64 {
+        if self.strategy == GridStrategy::Sort {
+            cell_cost
+        } else {
+            0.0
+        }
+    }
+
+    /// Estimated candidates per particle (particles in the 27 neighbour cells, itself and the
+    /// fold's aliases included) of this grid for `n` particles distributed as those at `pos` (all
+    /// or a sample): the unfolded grid's, from the occupancy per axis as if the axes were
+    /// independent, times [`Self::fold_cost`].
+    pub fn candidates(&self, p: &SimParams, n: u32, pos: &[Vec4]) -> f64 {
+        let full = Self::unfolded(p, CellOrder::Linear);
+        if full.max_element() > 1 << 20 || pos.is_empty() {
+            return f64::NAN;
+        }
+        let costs = FoldCosts::of(p, full, n, pos);
+        costs.c0 * costs.cost(self.size)
     }
 
     /// Estimated candidates per particle of this grid relative to an unfolded one, for the
@@ -178,7 +217,7 @@ impl GridConfig {
         if full.max_element() > 1 << 20 {
             return 1.0;
         }
-        FoldCosts::of(p, full, pos).cost(self.size)
+        FoldCosts::of(p, full, pos.len() as u32, pos).cost(self.size)
     }
 
     /// Whether the grid wraps inside the box (some far-apart cells share a hash).
@@ -233,8 +272,20 @@ impl GridConfig {
     }
 }
 
-/// A refit moves to another fold only when it stacks at least this fraction fewer candidates.
+/// A refit moves to another fold only when it scores at least this fraction lower.
 pub const REFIT_GAIN: f64 = 0.1;
+
+/// What a cell of the sorted grid costs a step, in candidates of the collide, per particle: the
+/// scan reads each cell's count and writes its start every step. Session 9 on the H200 (stage
+/// times over the work counted on the host): the scan 6.7 ps per cell at 1M and 5.7 at 4M, the
+/// collide 4.9 and 2.7 ps per candidate; 1.5 leans to candidates, whose count the fit estimates
+/// less surely. A grid of 4 cells per particle then weighs as 6 candidates.
+pub const CELL_COST: f64 = 1.5;
+
+/// Cells of a grid of `size` cells per axis.
+fn cells(size: UVec3) -> f64 {
+    size.x as f64 * size.y as f64 * size.z as f64
+}
 
 /// The most times a fitted fold of the linear order stacks the box's cells on an axis (its sizes
 /// `ceil(cells / k)`, k up to this, are the ones tried besides the powers of two).
@@ -249,6 +300,9 @@ struct FoldCosts {
     hist: [Vec<f64>; 3],
     /// `[axis]`: the unfolded axis's pairs (at least 1).
     base: [f64; 3],
+    /// Estimated candidates per particle of the unfolded grid for the `n` particles the
+    /// positions stand for.
+    c0: f64,
 }
 
 impl FoldCosts {
@@ -256,12 +310,13 @@ impl FoldCosts {
     /// not folded, there are no positions, or an axis has more than 2^16 cells (a fit costs
     /// about `FOLD_LAYERS` passes over each axis's cells; 2^16 cells are 2 km at the sample's
     /// radius).
-    fn for_fit(p: &SimParams, default: &GridConfig, pos: &[Vec4]) -> Option<Self> {
+    fn for_fit(p: &SimParams, default: &GridConfig, n: u32, pos: &[Vec4]) -> Option<Self> {
         let full = GridConfig::unfolded(p, CellOrder::Linear);
-        (default.is_folded(p) && !pos.is_empty() && full.max_element() <= 1 << 16).then(|| Self::of(p, full, pos))
+        (default.is_folded(p) && !pos.is_empty() && full.max_element() <= 1 << 16).then(|| Self::of(p, full, n, pos))
     }
 
-    fn of(p: &SimParams, full: UVec3, pos: &[Vec4]) -> Self {
+    /// The costs of the box of `full` cells for `n` particles distributed as those at `pos`.
+    fn of(p: &SimParams, full: UVec3, n: u32, pos: &[Vec4]) -> Self {
         let inv = 1.0 / (2.0 * p.particle_radius);
         let hist = [0, 1, 2].map(|a| {
             let len = full[a] as usize;
@@ -275,7 +330,13 @@ impl FoldCosts {
             hist
         });
         let base = [0, 1, 2].map(|a| pairs(&hist[a]).max(1.0));
-        Self { full, hist, base }
+        // The `s` positions' candidates per particle if the axes were independent (exact for a
+        // lattice block): `s` times the chance per axis that two of them are within a cell of
+        // each other (itself included). Those other than itself scale to the `n` particles.
+        let s = hist[0].iter().sum::<f64>().max(1.0);
+        let own = s * base.iter().map(|b| b / (s * s)).product::<f64>();
+        let c0 = 1.0 + (own - 1.0).max(0.0) * n as f64 / s;
+        Self { full, hist, base, c0 }
     }
 
     /// Axis `a` folded to `size` cells: its pairs relative to the unfolded axis's. A size that
@@ -296,6 +357,17 @@ impl FoldCosts {
 
     fn cost(&self, size: UVec3) -> f64 {
         (0..3).map(|a| self.axis(a, size[a])).product()
+    }
+
+    /// A fit's score of `size` for `n` particles: estimated candidates per particle plus
+    /// `weight` per cell per particle.
+    fn score(&self, size: UVec3, n: u32, weight: f64) -> f64 {
+        self.weighted(self.cost(size), size, n, weight)
+    }
+
+    /// The score of `size` whose [`Self::cost`] is `rel`.
+    fn weighted(&self, rel: f64, size: UVec3, n: u32, weight: f64) -> f64 {
+        self.c0 * rel + weight * cells(size) / n.max(1) as f64
     }
 }
 
@@ -335,7 +407,7 @@ mod tests {
             p.world_max = glam::Vec3::splat(half);
             let d = GridConfig::new(&p, 1 << 20, GridStrategy::Sort, CellOrder::Linear, 8);
             assert!(d.is_folded(&p));
-            assert_eq!(FoldCosts::for_fit(&p, &d, &pos).is_some(), fits, "{half}");
+            assert_eq!(FoldCosts::for_fit(&p, &d, 1 << 20, &pos).is_some(), fits, "{half}");
         }
     }
 
@@ -371,7 +443,7 @@ mod tests {
         let n = 1 << 20;
         let layer = lattice(glam::Vec3::new(-4.0, -4.0, -4.0), glam::Vec3::new(4.0, -3.75, 4.0));
         let d = GridConfig::new(&p, n, GridStrategy::Sort, CellOrder::Linear, 8);
-        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, &layer);
+        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, 0.0, &layer);
         assert_eq!(d.size, UVec3::new(128, 128, 256));
         assert!(f.num_cells() as u64 <= GridConfig::cell_cap(n));
         assert_eq!((f.size.x, f.size.z), (256, 256), "{:?}", f.size);
@@ -379,10 +451,57 @@ mod tests {
         assert!((f.fold_cost(&p, &layer) - 1.0).abs() < 1e-9, "{}", f.fold_cost(&p, &layer));
         assert!(f.is_folded(&p) && d.is_folded(&p));
         // Refitting the default moves to the fitted grid (estimated x2 -> x1); the fitted one stays.
-        let (g, was, now) = d.refitted(&p, n, &layer).expect("a refit");
+        let (g, was, now) = d.refitted(&p, n, 0.0, &layer).expect("a refit");
         assert_eq!(g, f);
-        assert!((was - 2.0).abs() < 0.05 && (now - 1.0).abs() < 1e-9, "{was} -> {now}");
-        assert_eq!(f.refitted(&p, n, &layer), None);
+        assert!((was / now - 2.0).abs() < 0.05, "{was} -> {now}");
+        assert_eq!(f.refitted(&p, n, 0.0, &layer), None);
+    }
+
+    #[test]
+    fn candidates_are_estimated_from_the_occupancy_per_axis() {
+        // A lattice block of 20 x 10 x 30 cells: per axis k layers give (3k - 2) / k neighbour
+        // layers on average, and a block's candidates are their product (axes independent).
+        let p = big_box();
+        let block = lattice(glam::Vec3::splat(-4.0), glam::Vec3::splat(-4.0) + glam::Vec3::new(20.0, 10.0, 30.0) / 32.0);
+        let s = block.len() as u32;
+        assert_eq!(s, 6000);
+        let unfolded = GridConfig { size: UVec3::splat(256), ..GridConfig::new(&p, s, GridStrategy::Sort, CellOrder::Linear, 8) };
+        let exact = (58.0 / 20.0) * (28.0 / 10.0) * (88.0 / 30.0);
+        let est = unfolded.candidates(&p, s, &block);
+        assert!((est - exact).abs() < 1e-9, "{est} vs {exact}");
+        // The same positions as a sample of twice as many particles: twice the others.
+        let twice = unfolded.candidates(&p, 2 * s, &block);
+        assert!((twice - (1.0 + 2.0 * (exact - 1.0))).abs() < 1e-9, "{twice}");
+        // Folding x onto 10 cells stacks the block twice along x: the fold's cost times as many.
+        let folded = GridConfig { size: UVec3::new(10, 256, 256), ..unfolded };
+        let f = folded.candidates(&p, s, &block);
+        assert!((f - exact * folded.fold_cost(&p, &block)).abs() < 1e-9 && f > 1.9 * exact, "{f}");
+    }
+
+    #[test]
+    fn the_sorted_grids_fit_weighs_its_cells() {
+        // The settled layer of a_settled_layer_folds_the_vertical_axis (8 cells thick, 256 x 256):
+        // candidates alone take the most cells that leave it unstacked (the cap, y 64); with
+        // each cell weighed the fit takes fewer cells in y (the scan's work), x and z unfolded,
+        // at a few % more candidates (the wrap puts the layer's top next to its bottom) and a
+        // lower score. The atomic grid ignores the weight (its slots would overflow).
+        let p = big_box();
+        let n = 1 << 19;
+        let layer = lattice(glam::Vec3::new(-4.0, -4.0, -4.0), glam::Vec3::new(4.0, -3.75, 4.0));
+        assert_eq!(layer.len(), n as usize);
+        let fit = |strategy, cost| GridConfig::fitted(&p, n, strategy, CellOrder::Linear, 8, cost, &layer);
+        let (plain, weighed) = (fit(GridStrategy::Sort, 0.0), fit(GridStrategy::Sort, CELL_COST));
+        assert_eq!(plain.num_cells() as u64, GridConfig::cell_cap(n), "{:?}", plain.size);
+        assert_eq!((weighed.size.x, weighed.size.z), (256, 256), "{:?}", weighed.size);
+        assert!(weighed.size.y >= 8 && weighed.num_cells() <= plain.num_cells() / 2, "{:?}", weighed.size);
+        assert!(weighed.fold_cost(&p, &layer) < 1.15, "{}", weighed.fold_cost(&p, &layer));
+        let score = |g: &GridConfig| g.candidates(&p, n, &layer) + CELL_COST * g.num_cells() as f64 / n as f64;
+        assert!(score(&weighed) < score(&plain), "{} vs {}", score(&weighed), score(&plain));
+        assert_eq!(fit(GridStrategy::Atomic, CELL_COST).size, fit(GridStrategy::Atomic, 0.0).size);
+        // Refitting the plain fit with the weight moves to the weighed one.
+        let (g, was, now) = plain.refitted(&p, n, CELL_COST, &layer).expect("a refit");
+        assert_eq!(g, weighed);
+        assert!((was - score(&plain)).abs() < 1e-6 && (now - score(&weighed)).abs() < 1e-6, "{was} -> {now}");
     }
 
     #[test]
@@ -396,7 +515,7 @@ mod tests {
         p.world_max = glam::Vec3::splat(6.35);
         let n = 1 << 22;
         let pile = lattice(glam::Vec3::splat(-6.35), glam::Vec3::new(6.35, -6.35 + 90.0 / 32.0, 6.35));
-        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, &pile);
+        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, 0.0, &pile);
         assert!(f.size.y >= 90 && !f.size.y.is_power_of_two(), "{:?}", f.size);
         assert!(f.num_cells() as u64 <= GridConfig::cell_cap(n));
         assert!(f.fold_cost(&p, &pile) < 1.02, "{:?}: {}", f.size, f.fold_cost(&p, &pile));
@@ -409,7 +528,7 @@ mod tests {
             assert!(g.fold_cost(&p, &pile) > 1.3, "{size}: {}", g.fold_cost(&p, &pile));
         }
         // The Morton order keeps powers of two.
-        let m = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Morton, 8, &pile);
+        let m = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Morton, 8, 0.0, &pile);
         assert!(m.size.to_array().iter().all(|s| s.is_power_of_two()), "{:?}", m.size);
     }
 
@@ -439,17 +558,17 @@ mod tests {
         let p = big_box();
         let n = 1 << 20;
         let block = lattice(glam::Vec3::splat(-4.0), glam::Vec3::splat(-4.0 + 102.0 / 32.0));
-        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, &block);
+        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, 0.0, &block);
         assert_eq!(f, GridConfig::new(&p, n, GridStrategy::Sort, CellOrder::Linear, 8));
         assert!((f.fold_cost(&p, &block) - 1.0).abs() < 1e-9);
         // A block twice as tall: folding y to 128 would stack it, x or z does not.
         let tall = lattice(glam::Vec3::splat(-4.0), glam::Vec3::new(-4.0 + 102.0 / 32.0, 4.0, -4.0 + 102.0 / 32.0));
-        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, &tall);
+        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, 0.0, &tall);
         assert_eq!(f.size.y, 256, "{:?}", f.size);
         assert!((f.fold_cost(&p, &tall) - 1.0).abs() < 1e-9);
         // The sample's box is not folded at all: nothing to fit.
         let q = Preset::CudaSample.params();
-        let g = GridConfig::fitted(&q, 16384, GridStrategy::Sort, CellOrder::Linear, 8, &tall);
+        let g = GridConfig::fitted(&q, 16384, GridStrategy::Sort, CellOrder::Linear, 8, 0.0, &tall);
         assert_eq!(g, GridConfig::new(&q, 16384, GridStrategy::Sort, CellOrder::Linear, 8));
         assert!(!g.is_folded(&q));
     }

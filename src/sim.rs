@@ -11,7 +11,7 @@ use crate::cpu::CpuEngine;
 use crate::engine::{Engine, Particles, Snapshot};
 use crate::error::SimError;
 use crate::gpu::engine::GpuEngine;
-use crate::grid::{CellOrder, GridConfig, GridStrategy, DEFAULT_MAX_PER_CELL};
+use crate::grid::{CellOrder, GridConfig, GridStrategy, CELL_COST, DEFAULT_MAX_PER_CELL};
 use crate::layout::SimUniforms;
 use crate::params::SimParams;
 use crate::scene::{self, ResetKind, SceneRng};
@@ -85,6 +85,8 @@ pub struct Simulation {
     fitted_at: u64,
     /// Steps between refits ([`REFIT_STEPS`], or `PARTICLE_SIM_REFIT_STEPS` for benchmarks).
     refit_steps: u64,
+    /// A cell's weight in a fit ([`CELL_COST`], or `PARTICLE_SIM_CELL_COST` for benchmarks).
+    cell_cost: f64,
 }
 
 /// A folded grid is refitted to the particles every this many steps. 250 until session 11:
@@ -97,6 +99,15 @@ pub const REFIT_STEPS: u64 = 100;
 fn refit_steps(var: &dyn Fn(&str) -> Option<String>) -> u64 {
     crate::stages::knob(var, "PARTICLE_SIM_REFIT_STEPS", "a step count >= 1", |s| s.parse().ok().filter(|&k: &u64| k >= 1))
         .unwrap_or(REFIT_STEPS)
+}
+
+/// [`CELL_COST`], or `PARTICLE_SIM_CELL_COST` (looked up by `var`) when it is a number in 0..=100
+/// (0: the fit weighs candidates only, as before session 12).
+fn cell_cost(var: &dyn Fn(&str) -> Option<String>) -> f64 {
+    crate::stages::knob(var, "PARTICLE_SIM_CELL_COST", "a number in 0..=100", |s| {
+        s.parse().ok().filter(|c: &f64| (0.0..=100.0).contains(c))
+    })
+    .unwrap_or(CELL_COST)
 }
 
 /// Positions a refit looks at.
@@ -124,6 +135,7 @@ impl Simulation {
             rng: SceneRng::new(seed),
             fitted_at: 0,
             refit_steps: refit_steps(&|k| std::env::var(k).ok()),
+            cell_cost: cell_cost(&|k| std::env::var(k).ok()),
         };
         let state = scene::reset(ResetKind::Grid, &sim.params, n as usize, &mut sim.rng);
         sim.load(state)?;
@@ -193,7 +205,7 @@ impl Simulation {
     /// The grid for parameters `p` fitted to the particles at `pos`.
     fn fitted_grid(&self, p: &SimParams, pos: &[Vec4]) -> GridConfig {
         let o = &self.grid_opts;
-        GridConfig::fitted(p, pos.len() as u32, o.strategy, o.order, o.max_per_cell, pos)
+        GridConfig::fitted(p, pos.len() as u32, o.strategy, o.order, o.max_per_cell, self.cell_cost, pos)
     }
 
     /// Replaces the whole state (particle count from `state`).
@@ -232,8 +244,8 @@ impl Simulation {
     /// on [`REFIT_SAMPLE`] positions), moving them onto the new grid if it gains enough.
     fn refit(&mut self, sample: crate::engine::Sample) -> Result<(), SimError> {
         let pos = sample.wait()?;
-        if let Some((grid, was, now)) = self.grid.refitted(&self.params, self.n, &pos) {
-            info!("step {}: grid {:?} -> {:?} (estimated candidates x{was:.2} -> x{now:.2})", self.step, self.grid.size, grid.size);
+        if let Some((grid, was, now)) = self.grid.refitted(&self.params, self.n, self.cell_cost, &pos) {
+            info!("step {}: grid {:?} -> {:?} (score {was:.1} -> {now:.1} candidates per particle)", self.step, self.grid.size, grid.size);
             self.engine.regrid(&grid)?;
             self.grid = grid;
         }
@@ -366,5 +378,16 @@ mod tests {
         assert_eq!(with("0"), REFIT_STEPS);
         assert_eq!(with("-3"), REFIT_STEPS);
         assert_eq!(with("many"), REFIT_STEPS);
+    }
+
+    #[test]
+    fn the_cell_cost_knob_takes_weights_and_ignores_bad_ones() {
+        let with = |v: &'static str| cell_cost(&move |k| (k == "PARTICLE_SIM_CELL_COST").then(|| v.to_string()));
+        assert_eq!(cell_cost(&|_| None), CELL_COST);
+        assert_eq!(with("0"), 0.0);
+        assert_eq!(with("2.5"), 2.5);
+        for bad in ["-1", "101", "NaN", "inf", "heavy"] {
+            assert_eq!(with(bad), CELL_COST, "{bad}");
+        }
     }
 }

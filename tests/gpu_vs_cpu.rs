@@ -369,39 +369,56 @@ fn folds_that_are_not_powers_of_two_agree() {
 
 #[test]
 fn regrid_keeps_the_particles_and_steps_like_a_fresh_load() {
-    // The scene on its grid, moved to another of the same cell count (the refit of a folded
-    // grid): nothing is lost, and the next steps match the CPU engine regridded the same way.
+    // The scene on its grid, moved to another (the refit of a folded grid) of the same cell
+    // count, of fewer and of more cells: nothing is lost, the GPU keeps its particles in their
+    // slots (no reload through the host: only the cell buffers are replaced), and the next steps
+    // match the CPU engine regridded the same way.
     let (p, state) = scene();
     let grid = GridConfig::new(&p, N, GridStrategy::Sort, CellOrder::Linear, 8);
-    let mut other = grid;
-    other.size = glam::UVec3::new(grid.size.x * 2, grid.size.y / 2, grid.size.z);
-    assert_eq!(other.num_cells(), grid.num_cells());
-    let u = SimUniforms::new(&p, &other, Vec3::ZERO, N);
-    let mut c = CpuEngine::new();
-    let mut g = gpu();
-    for e in [&mut c as &mut dyn Engine, &mut g as &mut dyn Engine] {
-        e.load(&grid, &state).unwrap();
-        e.step(&SimUniforms::new(&p, &grid, Vec3::ZERO, N), 3).unwrap();
-        let before = e.snapshot((0, 0.0)).unwrap().by_id();
-        e.regrid(&other).unwrap();
-        let after = e.snapshot((0, 0.0)).unwrap().by_id();
-        assert_eq!(before.pos, after.pos, "{}: positions by id kept", e.name());
-        assert_eq!(before.vel, after.vel, "{}: velocities by id kept", e.name());
-        e.step(&u, 10).unwrap();
-        let sample = e.sample_positions(1000).unwrap().wait().unwrap();
-        assert!(sample.len() >= 256 && sample.len() <= 1024, "{}: {} sampled", e.name(), sample.len());
-    }
-    let (a, b) = (c.snapshot((0, 0.0)).unwrap().by_id(), g.snapshot((0, 0.0)).unwrap().by_id());
-    let moved = max_diff(&a.pos, &state.pos);
-    let d = max_diff(&a.pos, &b.pos);
-    assert!(d <= 1e-4 * moved.max(1e-3), "positions differ by {d} after the regrid (moved {moved})");
-    // A sample is of the positions when it was asked for, whatever steps follow.
-    for e in [&mut c as &mut dyn Engine, &mut g as &mut dyn Engine] {
-        let now = e.snapshot((0, 0.0)).unwrap().particles.pos;
-        let sample = e.sample_positions(usize::MAX).unwrap();
-        e.step(&u, 5).unwrap();
-        assert_eq!(sample.wait().unwrap(), now, "{}: the sample of all positions", e.name());
-        assert_ne!(e.snapshot((0, 0.0)).unwrap().particles.pos, now, "{}: the steps moved them", e.name());
+    let s = grid.size;
+    for size in [glam::UVec3::new(s.x * 2, s.y / 2, s.z), glam::UVec3::new(s.x, s.y / 2 + 3, s.z), glam::UVec3::new(s.x * 2, s.y, s.z)] {
+        let other = GridConfig { size, ..grid };
+        let u = SimUniforms::new(&p, &other, Vec3::ZERO, N);
+        let mut c = CpuEngine::new();
+        let mut g = gpu();
+        for e in [&mut c as &mut dyn Engine, &mut g as &mut dyn Engine] {
+            e.load(&grid, &state).unwrap();
+            e.step(&SimUniforms::new(&p, &grid, Vec3::ZERO, N), 3).unwrap();
+            let before = e.snapshot((0, 0.0)).unwrap().by_id();
+            e.regrid(&other).unwrap();
+            let after = e.snapshot((0, 0.0)).unwrap().by_id();
+            assert_eq!(before.pos, after.pos, "{size}, {}: positions by id kept", e.name());
+            assert_eq!(before.vel, after.vel, "{size}, {}: velocities by id kept", e.name());
+        }
+        // The GPU's stored state: sorted by cell, not by id (a reload would store it by id), and
+        // kept so; the cell buffers sized for the new grid.
+        let mut h = gpu();
+        let stored = |e: &GpuEngine| e.buffers().unwrap().pos[e.state().0].read(e.context()).unwrap();
+        h.load(&grid, &state).unwrap();
+        h.step(&SimUniforms::new(&p, &grid, Vec3::ZERO, N), 3).unwrap();
+        let slots = stored(&h);
+        assert_ne!(unpack_state(&slots, &slots).1, (0..N).collect::<Vec<u32>>(), "{size}: sorted by the steps");
+        h.regrid(&other).unwrap();
+        assert_eq!(stored(&h), slots, "{size}: the GPU's slots kept");
+        let b = h.buffers().unwrap();
+        assert_eq!((b.counts.len, b.grid), (other.num_cells() as u64, other), "{size}: cell buffers for the new grid");
+        for e in [&mut c as &mut dyn Engine, &mut g as &mut dyn Engine] {
+            e.step(&u, 10).unwrap();
+            let sample = e.sample_positions(1000).unwrap().wait().unwrap();
+            assert!(sample.len() >= 256 && sample.len() <= 1024, "{}: {} sampled", e.name(), sample.len());
+        }
+        let (a, b) = (c.snapshot((0, 0.0)).unwrap().by_id(), g.snapshot((0, 0.0)).unwrap().by_id());
+        let moved = max_diff(&a.pos, &state.pos);
+        let d = max_diff(&a.pos, &b.pos);
+        assert!(d <= 1e-4 * moved.max(1e-3), "{size}: positions differ by {d} after the regrid (moved {moved})");
+        // A sample is of the positions when it was asked for, whatever steps follow.
+        for e in [&mut c as &mut dyn Engine, &mut g as &mut dyn Engine] {
+            let now = e.snapshot((0, 0.0)).unwrap().particles.pos;
+            let sample = e.sample_positions(usize::MAX).unwrap();
+            e.step(&u, 5).unwrap();
+            assert_eq!(sample.wait().unwrap(), now, "{}: the sample of all positions", e.name());
+            assert_ne!(e.snapshot((0, 0.0)).unwrap().particles.pos, now, "{}: the steps moved them", e.name());
+        }
     }
 }
 

@@ -70,6 +70,58 @@ impl SimBuffers {
     /// Allocates for `n` particles.
     pub fn new(ctx: &GpuContext, grid: &GridConfig, n: u32) -> Result<Self, SimError> {
         let n64 = n as u64;
+        let uniforms = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("uniforms"),
+            size: std::mem::size_of::<SimUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let cells = CellBuffers::new(ctx, grid, n)?;
+        Ok(Self {
+            n,
+            grid: *grid,
+            uniforms,
+            pos: [GpuVec::new(ctx, "pos", n64)?, GpuVec::new(ctx, "pos", n64)?],
+            vel: [GpuVec::new(ctx, "vel", n64)?, GpuVec::new(ctx, "vel", n64)?],
+            counts: cells.counts,
+            starts: cells.starts,
+            slots: cells.slots,
+            overflow: GpuVec::new(ctx, "overflow", 1)?,
+            scan_levels: cells.scan_levels,
+        })
+    }
+
+    /// New cell buffers for `grid` (its cells per axis may differ; the same strategy), the
+    /// particles kept where they are: a refit to another number of cells costs an allocation,
+    /// not a copy of the state through the host. On an error nothing changes.
+    pub fn regrid(&mut self, ctx: &GpuContext, grid: &GridConfig) -> Result<(), SimError> {
+        let cells = CellBuffers::new(ctx, grid, self.n)?;
+        (self.counts, self.starts, self.slots, self.scan_levels) = (cells.counts, cells.starts, cells.slots, cells.scan_levels);
+        self.grid = *grid;
+        Ok(())
+    }
+
+    /// Particles per block of cells, counted by the hash for the scan.
+    pub fn block_totals(&self) -> &GpuVec<u32> {
+        &self.scan_levels[0].sums
+    }
+
+    /// Binding of the uniforms.
+    pub fn uniforms(&self) -> wgpu::BindingResource<'_> {
+        self.uniforms.as_entire_binding()
+    }
+}
+
+/// The buffers sized by the grid's cells ([`SimBuffers`] documents them).
+struct CellBuffers {
+    counts: GpuVec<u32>,
+    starts: GpuVec<u32>,
+    slots: GpuVec<u32>,
+    scan_levels: Vec<ScanLevel>,
+}
+
+impl CellBuffers {
+    fn new(ctx: &GpuContext, grid: &GridConfig, n: u32) -> Result<Self, SimError> {
         let cells = grid.num_cells() as u64;
         let slots = match grid.strategy {
             GridStrategy::Atomic => cells * grid.max_per_cell as u64,
@@ -85,36 +137,9 @@ impl SimBuffers {
             }
             len = len.div_ceil(SCAN_BLOCK);
         }
-        let uniforms = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("uniforms"),
-            size: std::mem::size_of::<SimUniforms>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
         let starts = GpuVec::new(ctx, "cell starts", cells + 1)?;
         starts.write(ctx, cells, &[n]);
-        Ok(Self {
-            n,
-            grid: *grid,
-            uniforms,
-            pos: [GpuVec::new(ctx, "pos", n64)?, GpuVec::new(ctx, "pos", n64)?],
-            vel: [GpuVec::new(ctx, "vel", n64)?, GpuVec::new(ctx, "vel", n64)?],
-            counts: GpuVec::new(ctx, "cell counts", cells)?,
-            starts,
-            slots: GpuVec::new(ctx, "cell slots", slots)?,
-            overflow: GpuVec::new(ctx, "overflow", 1)?,
-            scan_levels,
-        })
-    }
-
-    /// Particles per block of cells, counted by the hash for the scan.
-    pub fn block_totals(&self) -> &GpuVec<u32> {
-        &self.scan_levels[0].sums
-    }
-
-    /// Binding of the uniforms.
-    pub fn uniforms(&self) -> wgpu::BindingResource<'_> {
-        self.uniforms.as_entire_binding()
+        Ok(Self { counts: GpuVec::new(ctx, "cell counts", cells)?, starts, slots: GpuVec::new(ctx, "cell slots", slots)?, scan_levels })
     }
 }
 

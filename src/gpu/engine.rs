@@ -399,12 +399,22 @@ impl Engine for GpuEngine {
     }
 
     fn regrid(&mut self, grid: &GridConfig) -> Result<(), SimError> {
-        // Same cells, same strategy: the buffers and bindings fit as they are; the new uniforms
-        // make the next step hash again. Otherwise through a copy and a reload.
+        // Same strategy: the particles stay where they are, the cell buffers are replaced when
+        // the cell count changes (and bound again), and the new uniforms make the next step hash
+        // again. Another strategy goes through a copy and a reload.
         grid.check()?;
-        let (b, _) = self.bufs.as_mut().ok_or_else(|| SimError::State("engine not loaded".into()))?;
+        let (limit, why) = self.max_particles(grid);
+        let (b, bindings) = self.bufs.as_mut().ok_or_else(|| SimError::State("engine not loaded".into()))?;
         let g = b.grid;
-        if grid.num_cells() == g.num_cells() && grid.strategy == g.strategy && grid.max_per_cell == g.max_per_cell {
+        if grid.strategy == g.strategy && grid.max_per_cell == g.max_per_cell {
+            if b.n as u64 > limit {
+                return Err(SimError::TooLarge { what: "particle count", value: b.n.into(), limit, why });
+            }
+            if grid.num_cells() != g.num_cells() {
+                b.regrid(&self.ctx, grid)?;
+                *bindings = self.pipeline.bind(&self.ctx.device, b);
+                self.ctx.take_error()?;
+            }
             b.grid = *grid;
             self.hashed = false;
             return Ok(());
