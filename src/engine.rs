@@ -59,22 +59,26 @@ pub struct Snapshot {
     pub sim_time: f64,
 }
 
-/// Positions from [`Engine::sample_positions`], read or on their way.
+/// Particles from [`Engine::sample`], read or on their way.
 pub enum Sample {
     /// Read.
-    Ready(Vec<glam::Vec4>),
-    /// Being copied back from the GPU.
+    Ready(Particles),
+    /// Being copied back from the GPU: the positions, then the velocities.
     Pending(crate::gpu::buffer::PendingRead),
 }
 
 impl Sample {
-    /// The positions, waiting for them.
-    pub fn wait(self) -> Result<Vec<glam::Vec4>, SimError> {
+    /// The particles, waiting for them.
+    pub fn wait(self) -> Result<Particles, SimError> {
         match self {
-            Self::Ready(pos) => Ok(pos),
+            Self::Ready(p) => Ok(p),
             // (Collected, not cast: a Vec<u8> need not be aligned for Vec4. The GPU's w holds
-            // the id: cleared.)
-            Self::Pending(read) => Ok(crate::gpu::buffers::without_w(&bytemuck::pod_collect_to_vec(&read.wait()?))),
+            // the id or rank: cleared.)
+            Self::Pending(read) => {
+                let mut pos = crate::gpu::buffers::without_w(&bytemuck::pod_collect_to_vec(&read.wait()?));
+                let vel = pos.split_off(pos.len() / 2);
+                Ok(Particles { pos, vel })
+            }
         }
     }
 }
@@ -111,10 +115,11 @@ pub trait Engine: Send {
     fn poll_snapshot(&mut self) -> Result<Option<Snapshot>, SimError>;
     /// Copies the current state out, waiting for it.
     fn snapshot(&mut self, tag: (u64, f64)) -> Result<Snapshot, SimError>;
-    /// About `max` positions spread over the storage order (all of them when there are fewer),
-    /// as they are now: enough to see where the particles are without copying them all. The
-    /// GPU engine returns at once; steps run meanwhile do not change the sample.
-    fn sample_positions(&mut self, max: usize) -> Result<Sample, SimError>;
+    /// About `max` particles spread over the storage order (all of them when there are fewer),
+    /// as they are now: enough to see where the particles are and where they go without
+    /// copying them all. The GPU engine returns at once; steps run meanwhile do not change the
+    /// sample.
+    fn sample(&mut self, max: usize) -> Result<Sample, SimError>;
     /// Moves the loaded particles (ids kept) onto another grid for the same count.
     fn regrid(&mut self, grid: &GridConfig) -> Result<(), SimError>;
     /// Renders the current state (the GPU engine straight from its buffers; the CPU engine

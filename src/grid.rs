@@ -282,6 +282,19 @@ pub const REFIT_GAIN: f64 = 0.1;
 /// less surely. A grid of 4 cells per particle then weighs as 6 candidates.
 pub const CELL_COST: f64 = 1.5;
 
+/// The points a fit looks at for `particles`: each where it is and where it would be `horizon`
+/// seconds on at its velocity (kept in the box), so that a grid fitted now leaves room for where
+/// the particles go before the next refit. (Fitted to the positions alone, the CPU twin's 4M
+/// run with weighed cells folded the pile's height to 26 cells at step ~600, which the
+/// collapse had outgrown by step 714: 65 candidates per particle against the 42 of a grid
+/// fitted then; BENCHMARKS.md, twelfth round.)
+pub fn fit_points(p: &SimParams, particles: &crate::engine::Particles, horizon: f32) -> Vec<Vec4> {
+    let ahead = particles.pos.iter().zip(&particles.vel).map(|(q, v)| {
+        (q.truncate() + horizon * v.truncate()).clamp(p.world_min, p.world_max).extend(0.0)
+    });
+    particles.pos.iter().copied().chain(ahead).collect()
+}
+
 /// Cells of a grid of `size` cells per axis.
 fn cells(size: UVec3) -> f64 {
     size.x as f64 * size.y as f64 * size.z as f64

@@ -4,7 +4,7 @@ settings, the step counter and the scene logic, and drives an [`Engine`] (GPU or
 Every setter validates first and changes nothing on error.
 */
 
-use glam::{Vec3, Vec4};
+use glam::Vec3;
 use log::{info, warn};
 
 use crate::cpu::CpuEngine;
@@ -202,17 +202,24 @@ impl Simulation {
         Ok(())
     }
 
-    /// The grid for parameters `p` fitted to the particles at `pos`.
-    fn fitted_grid(&self, p: &SimParams, pos: &[Vec4]) -> GridConfig {
+    /// The grid for parameters `p` fitted to `particles` (where they are and where they go
+    /// before the next refit).
+    fn fitted_grid(&self, p: &SimParams, particles: &Particles) -> GridConfig {
         let o = &self.grid_opts;
-        GridConfig::fitted(p, pos.len() as u32, o.strategy, o.order, o.max_per_cell, self.cell_cost, pos)
+        let points = crate::grid::fit_points(p, particles, self.fit_horizon(p));
+        GridConfig::fitted(p, particles.len() as u32, o.strategy, o.order, o.max_per_cell, self.cell_cost, &points)
+    }
+
+    /// How far ahead a fit looks, s: until the grid it picks is refitted.
+    fn fit_horizon(&self, p: &SimParams) -> f32 {
+        (self.refit_steps + REFIT_LAG) as f32 * p.dt
     }
 
     /// Replaces the whole state (particle count from `state`).
     pub fn load(&mut self, state: Particles) -> Result<(), SimError> {
         state.check()?;
         let n = state.len() as u64;
-        let grid = self.fitted_grid(&self.params, &state.pos);
+        let grid = self.fitted_grid(&self.params, &state);
         self.check_count(n, &grid)?;
         self.engine.load(&grid, &state)?;
         self.grid = grid;
@@ -230,7 +237,7 @@ impl Simulation {
         let unfitted = |q: &SimParams| GridConfig::new(q, self.n, o.strategy, o.order, o.max_per_cell);
         if unfitted(&p) != unfitted(&self.params) {
             let state = self.snapshot()?.by_id();
-            let grid = self.fitted_grid(&p, &state.pos);
+            let grid = self.fitted_grid(&p, &state);
             self.check_count(self.n as u64, &grid)?;
             self.engine.load(&grid, &state)?;
             self.grid = grid;
@@ -241,10 +248,11 @@ impl Simulation {
     }
 
     /// Refits a folded grid to where the particles were at `sample` ([`GridConfig::refitted`],
-    /// on [`REFIT_SAMPLE`] positions), moving them onto the new grid if it gains enough.
+    /// on [`REFIT_SAMPLE`] particles, where they were and where they go), moving them onto the
+    /// new grid if it gains enough.
     fn refit(&mut self, sample: crate::engine::Sample) -> Result<(), SimError> {
-        let pos = sample.wait()?;
-        if let Some((grid, was, now)) = self.grid.refitted(&self.params, self.n, self.cell_cost, &pos) {
+        let points = crate::grid::fit_points(&self.params, &sample.wait()?, self.fit_horizon(&self.params));
+        if let Some((grid, was, now)) = self.grid.refitted(&self.params, self.n, self.cell_cost, &points) {
             info!("step {}: grid {:?} -> {:?} (score {was:.1} -> {now:.1} candidates per particle)", self.step, self.grid.size, grid.size);
             self.engine.regrid(&grid)?;
             self.grid = grid;
@@ -323,7 +331,7 @@ impl Simulation {
                 self.refit(s)?;
             } else if folded && self.step >= self.fitted_at + self.refit_steps {
                 self.fitted_at = self.step;
-                sample = Some(self.engine.sample_positions(REFIT_SAMPLE)?);
+                sample = Some(self.engine.sample(REFIT_SAMPLE)?);
             }
         }
         if let Some(s) = sample {

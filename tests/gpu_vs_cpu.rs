@@ -404,8 +404,9 @@ fn regrid_keeps_the_particles_and_steps_like_a_fresh_load() {
         assert_eq!((b.counts.len, b.grid), (other.num_cells() as u64, other), "{size}: cell buffers for the new grid");
         for e in [&mut c as &mut dyn Engine, &mut g as &mut dyn Engine] {
             e.step(&u, 10).unwrap();
-            let sample = e.sample_positions(1000).unwrap().wait().unwrap();
+            let sample = e.sample(1000).unwrap().wait().unwrap();
             assert!(sample.len() >= 256 && sample.len() <= 1024, "{}: {} sampled", e.name(), sample.len());
+            assert_eq!(sample.vel.len(), sample.len(), "{}: a velocity per position", e.name());
         }
         let (a, b) = (c.snapshot((0, 0.0)).unwrap().by_id(), g.snapshot((0, 0.0)).unwrap().by_id());
         let moved = max_diff(&a.pos, &state.pos);
@@ -413,11 +414,12 @@ fn regrid_keeps_the_particles_and_steps_like_a_fresh_load() {
         assert!(d <= 1e-4 * moved.max(1e-3), "{size}: positions differ by {d} after the regrid (moved {moved})");
         // A sample is of the positions when it was asked for, whatever steps follow.
         for e in [&mut c as &mut dyn Engine, &mut g as &mut dyn Engine] {
-            let now = e.snapshot((0, 0.0)).unwrap().particles.pos;
-            let sample = e.sample_positions(usize::MAX).unwrap();
+            let now = e.snapshot((0, 0.0)).unwrap().particles;
+            let sample = e.sample(usize::MAX).unwrap();
             e.step(&u, 5).unwrap();
-            assert_eq!(sample.wait().unwrap(), now, "{}: the sample of all positions", e.name());
-            assert_ne!(e.snapshot((0, 0.0)).unwrap().particles.pos, now, "{}: the steps moved them", e.name());
+            let got = sample.wait().unwrap();
+            assert_eq!((got.pos, got.vel), (now.pos.clone(), now.vel), "{}: the sample of all particles", e.name());
+            assert_ne!(e.snapshot((0, 0.0)).unwrap().particles.pos, now.pos, "{}: the steps moved them", e.name());
         }
     }
 }

@@ -146,9 +146,10 @@ impl Engine for CpuEngine {
         Ok(())
     }
 
-    fn sample_positions(&mut self, max: usize) -> Result<Sample, SimError> {
+    fn sample(&mut self, max: usize) -> Result<Sample, SimError> {
         let stride = self.pos.len().div_ceil(max.max(1)).max(1);
-        Ok(Sample::Ready(self.pos.iter().step_by(stride).copied().collect()))
+        let every = |v: &[glam::Vec4]| v.iter().step_by(stride).copied().collect();
+        Ok(Sample::Ready(Particles { pos: every(&self.pos), vel: every(&self.vel) }))
     }
 
     fn regrid(&mut self, grid: &GridConfig) -> Result<(), SimError> {

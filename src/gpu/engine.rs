@@ -381,18 +381,22 @@ impl Engine for GpuEngine {
         self.profile(u, iterations)
     }
 
-    fn sample_positions(&mut self, max: usize) -> Result<Sample, SimError> {
-        // Up to `max / CHUNK` runs of CHUNK consecutive particles, evenly spaced.
+    fn sample(&mut self, max: usize) -> Result<Sample, SimError> {
+        // Up to `max / CHUNK` runs of CHUNK consecutive particles, evenly spaced: their
+        // positions, then their velocities.
         const CHUNK: u64 = 256;
         let (b, _) = self.loaded()?;
         let n = b.n as u64;
         let runs = (max as u64 / CHUNK).max(1).min(n.div_ceil(CHUNK));
         let len = CHUNK.min(n);
-        let dst = staging(&self.ctx.device, runs * len * 16);
+        let half = runs * len * 16;
+        let dst = staging(&self.ctx.device, 2 * half);
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
         for r in 0..runs {
             let start = (r * n / runs).min(n - len);
-            enc.copy_buffer_to_buffer(&b.pos[self.state.0].buffer, start * 16, &dst, r * len * 16, len * 16);
+            for (k, src) in [&b.pos[self.state.0], &b.vel[self.state.0]].into_iter().enumerate() {
+                enc.copy_buffer_to_buffer(&src.buffer, start * 16, &dst, k as u64 * half + r * len * 16, len * 16);
+            }
         }
         let copied = self.ctx.queue.submit([enc.finish()]);
         Ok(Sample::Pending(buffer::PendingRead::new(&self.ctx, dst, copied)))
