@@ -289,9 +289,11 @@ pub const CELL_COST: f64 = 1.5;
 /// collapse had outgrown by step 714: 65 candidates per particle against the 42 of a grid
 /// fitted then; BENCHMARKS.md, twelfth round.)
 pub fn fit_points(p: &SimParams, particles: &crate::engine::Particles, horizon: f32) -> Vec<Vec4> {
-    let ahead = particles.pos.iter().zip(&particles.vel).map(|(q, v)| {
-        (q.truncate() + horizon * v.truncate()).clamp(p.world_min, p.world_max).extend(0.0)
-    });
+    let ahead = particles
+        .pos
+        .iter()
+        .zip(&particles.vel)
+        .map(|(q, v)| (q.truncate() + horizon * v.truncate()).clamp(p.world_min, p.world_max).extend(0.0));
     particles.pos.iter().copied().chain(ahead).collect()
 }
 
@@ -515,6 +517,35 @@ mod tests {
         let (g, was, now) = plain.refitted(&p, n, CELL_COST, &layer).expect("a refit");
         assert_eq!(g, weighed);
         assert!((was - score(&plain)).abs() < 1e-6 && (now - score(&weighed)).abs() < 1e-6, "{was} -> {now}");
+    }
+
+    #[test]
+    fn a_fit_leaves_room_for_where_the_particles_go() {
+        // The settled layer again, every other row of it (in z) rising 40 cells within the
+        // horizon. Fitted to where it is, the weighed grid folds y close to the layer's 8 cells,
+        // which stacks the risen rows onto the staying ones; fitted to fit_points (where the
+        // particles are and where they go), y holds both.
+        let p = big_box();
+        let n = 1 << 19;
+        let layer = lattice(glam::Vec3::new(-4.0, -4.0, -4.0), glam::Vec3::new(4.0, -3.75, 4.0));
+        let horizon = 0.5;
+        let rise = glam::Vec4::new(0.0, 40.0 / 32.0 / horizon, 0.0, 0.0);
+        let odd_row = |q: &Vec4| ((q.z - p.world_min.z) * 32.0) as i32 % 2 == 1;
+        let vel: Vec<Vec4> = layer.iter().map(|q| if odd_row(q) { rise } else { Vec4::ZERO }).collect();
+        let moving = crate::engine::Particles { pos: layer.clone(), vel: vel.clone() };
+        let points = fit_points(&p, &moving, horizon);
+        let later: Vec<Vec4> = layer.iter().zip(&vel).map(|(q, v)| *q + *v * horizon).collect();
+        assert_eq!((points.len(), &points[layer.len()..]), (2 * layer.len(), &later[..]));
+        let fit = |pos: &[Vec4]| GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, CELL_COST, pos);
+        let (now, ahead) = (fit(&layer), fit(&points));
+        assert!(now.fold_cost(&p, &later) > 1.3, "{:?}: {}", now.size, now.fold_cost(&p, &later));
+        assert!(ahead.fold_cost(&p, &later) < 1.1 && ahead.fold_cost(&p, &layer) < 1.1, "{:?}", ahead.size);
+        // At rest, the points count each particle twice: the same grid.
+        let still = crate::engine::Particles { pos: layer.clone(), vel: vec![Vec4::ZERO; layer.len()] };
+        assert_eq!(fit(&fit_points(&p, &still, horizon)), now);
+        // Kept in the box.
+        let away = crate::engine::Particles { pos: layer.clone(), vel: vec![Vec4::new(0.0, -100.0, 0.0, 0.0); layer.len()] };
+        assert!(fit_points(&p, &away, horizon).iter().all(|q| q.y >= p.world_min.y));
     }
 
     #[test]
