@@ -273,6 +273,7 @@ if [ "$what" = probe11 ]; then
     B=devbin/particle_sim_prev sweep "prev_$r" 120 -- "${one[@]}" --sweep-max 16777216
     sweep "refit250_$r" 120 PARTICLE_SIM_REFIT_STEPS=250 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
     sweep "cellcost0_$r" 120 PARTICLE_SIM_CELL_COST=0 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
+    sweep "refit25_$r" 120 PARTICLE_SIM_REFIT_STEPS=25 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
   done
   what=stats; tests; what=probe11
   timeout 120 devbin/physics --test-threads=1 2>&1 | grep -E "test result|panicked" >> "$OUT/tests.log"
@@ -307,6 +308,7 @@ if [ "$what" = probe12 ]; then
     sweep "new_$r" 120 -- "${one[@]}" --sweep-max 16777216
     B=devbin/particle_sim_pack sweep "pack_$r" 120 -- "${one[@]}" --sweep-max 16777216
     sweep "cellcost0_$r" 120 PARTICLE_SIM_CELL_COST=0 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
+    sweep "refit25_$r" 120 PARTICLE_SIM_REFIT_STEPS=25 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
   done
   B=devbin/particle_sim_prev sweep prev_1 120 -- "${one[@]}" --sweep-max 16777216
   sweep refit250_1 120 PARTICLE_SIM_REFIT_STEPS=250 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
