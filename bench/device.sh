@@ -301,18 +301,19 @@ if [[ "$rounds" != *" $what "* ]] && [ -x devbin/particle_sim_prev ]; then
 fi
 python3 bench/summary.py "$OUT/sweeps.json" | tee "$OUT/summary.txt"
 if [ "$what" = probe12 ]; then
-  # probe11 for a short budget (~4 min): the A/Bs of sessions 10-12 once or twice each, the
-  # stage tests, all four grids; no CUDA twin.
+  # probe11 for a short budget, most wanted first (a call cut short still returns every sweep
+  # done): the A/Bs of sessions 10-12, the stage tests on the NVIDIA driver, the deferral and
+  # unrolling, all four grids; no CUDA twin.
   mv "$OUT/gpu.txt" "$OUT/probe.txt"
   for r in 1 2; do
     sweep "new_$r" 120 -- "${one[@]}" --sweep-max 16777216
     B=devbin/particle_sim_pack sweep "pack_$r" 120 -- "${one[@]}" --sweep-max 16777216
     sweep "cellcost0_$r" 120 PARTICLE_SIM_CELL_COST=0 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
     sweep "refit25_$r" 120 PARTICLE_SIM_REFIT_STEPS=25 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
+    if [ $r = 1 ]; then what=stats; tests; what=probe12; fi
   done
   B=devbin/particle_sim_prev sweep prev_1 120 -- "${one[@]}" --sweep-max 16777216
   sweep refit250_1 120 PARTICLE_SIM_REFIT_STEPS=250 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
-  what=stats; tests; what=probe12
   sweep defer_1 120 PARTICLE_SIM_DEFER=1 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
   sweep hood_1 120 PARTICLE_SIM_DEFER=2 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
   sweep unroll_1 120 PARTICLE_SIM_UNROLL=1 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
