@@ -262,7 +262,7 @@ fi
 if [ "$what" = probe11 ]; then
   # Eleventh round (session 11): this version (grid sizes that are not powers of two, refits
   # every 100 steps; refit250 = every 250 as before; session 12: the fit weighs the scan's
-  # cells, cellcost0 = candidates only as before) against
+  # cells when asked, cellcost15 = weighed at 1.5 candidates per cell per particle) against
   # the packing alone (devbin/particle_sim_pack, 6eaa0f7) and the version before it
   # (devbin/particle_sim_prev, 527766c), interleaved, every count; the tests on the NVIDIA
   # driver; the deferred contacts; all four grids; the CUDA twin; the rounds again.
@@ -272,7 +272,7 @@ if [ "$what" = probe11 ]; then
     B=devbin/particle_sim_pack sweep "pack_$r" 120 -- "${one[@]}" --sweep-max 16777216
     B=devbin/particle_sim_prev sweep "prev_$r" 120 -- "${one[@]}" --sweep-max 16777216
     sweep "refit250_$r" 120 PARTICLE_SIM_REFIT_STEPS=250 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
-    sweep "cellcost0_$r" 120 PARTICLE_SIM_CELL_COST=0 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
+    sweep "cellcost15_$r" 120 PARTICLE_SIM_CELL_COST=1.5 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
     sweep "refit25_$r" 120 PARTICLE_SIM_REFIT_STEPS=25 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
   done
   what=stats; tests; what=probe11
@@ -308,7 +308,7 @@ if [ "$what" = probe12 ]; then
   for r in 1 2; do
     sweep "new_$r" 120 -- "${one[@]}" --sweep-max 16777216
     B=devbin/particle_sim_pack sweep "pack_$r" 120 -- "${one[@]}" --sweep-max 16777216
-    sweep "cellcost0_$r" 120 PARTICLE_SIM_CELL_COST=0 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
+    sweep "cellcost15_$r" 120 PARTICLE_SIM_CELL_COST=1.5 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
     sweep "refit25_$r" 120 PARTICLE_SIM_REFIT_STEPS=25 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
     if [ $r = 1 ]; then what=stats; tests; what=probe12; fi
   done

@@ -21,7 +21,7 @@ fn main() {
         let runs = 10;
         let mut g = GridConfig::new(&p, n, GridStrategy::Sort, CellOrder::Linear, 8);
         for _ in 0..runs {
-            g = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, particle_sim::grid::CELL_COST, &pos);
+            g = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, 0.0, &pos);
         }
         println!(
             "{n} particles: fitted {:?} in {:.2} ms (mean of {runs})",

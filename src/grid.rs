@@ -279,15 +279,16 @@ pub const REFIT_GAIN: f64 = 0.1;
 /// scan reads each cell's count and writes its start every step. Session 9 on the H200 (stage
 /// times over the work counted on the host): the scan 6.7 ps per cell at 1M and 5.7 at 4M, the
 /// collide 4.9 and 2.7 ps per candidate; 1.5 leans to candidates, whose count the fit estimates
-/// less surely. A grid of 4 cells per particle then weighs as 6 candidates.
+/// less surely. A grid of 4 cells per particle then weighs as 6 candidates. The simulation
+/// weighs cells only when asked ([`crate::sim::cell_cost`] says why).
 pub const CELL_COST: f64 = 1.5;
 
 /// The points a fit looks at for `particles`: each where it is and where it would be `horizon`
 /// seconds on at its velocity (kept in the box), so that a grid fitted now leaves room for where
-/// the particles go before the next refit. (Fitted to the positions alone, the CPU twin's 4M
-/// run with weighed cells folded the pile's height to 26 cells at step ~600, which the
-/// collapse had outgrown by step 714: 65 candidates per particle against the 42 of a grid
-/// fitted then; BENCHMARKS.md, twelfth round.)
+/// the particles go before the next refit (a layer rising off the floor, say). On the bench's
+/// 4M scene it changed nothing measurable (the CPU twin's candidates at steps 400-600: 41.2,
+/// 28.1, 34.9 against 41.2, 28.1, 35.3 fitted to the positions alone; BENCHMARKS.md, twelfth
+/// round): the collapse's particles turn faster than a straight line follows.
 pub fn fit_points(p: &SimParams, particles: &crate::engine::Particles, horizon: f32) -> Vec<Vec4> {
     let ahead = particles
         .pos

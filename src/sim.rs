@@ -11,7 +11,7 @@ use crate::cpu::CpuEngine;
 use crate::engine::{Engine, Particles, Snapshot};
 use crate::error::SimError;
 use crate::gpu::engine::GpuEngine;
-use crate::grid::{CellOrder, GridConfig, GridStrategy, CELL_COST, DEFAULT_MAX_PER_CELL};
+use crate::grid::{CellOrder, GridConfig, GridStrategy, DEFAULT_MAX_PER_CELL};
 use crate::layout::SimUniforms;
 use crate::params::SimParams;
 use crate::scene::{self, ResetKind, SceneRng};
@@ -85,7 +85,7 @@ pub struct Simulation {
     fitted_at: u64,
     /// Steps between refits ([`REFIT_STEPS`], or `PARTICLE_SIM_REFIT_STEPS` for benchmarks).
     refit_steps: u64,
-    /// A cell's weight in a fit ([`CELL_COST`], or `PARTICLE_SIM_CELL_COST` for benchmarks).
+    /// A cell's weight in a fit (none, or `PARTICLE_SIM_CELL_COST` for benchmarks).
     cell_cost: f64,
 }
 
@@ -101,13 +101,18 @@ fn refit_steps(var: &dyn Fn(&str) -> Option<String>) -> u64 {
         .unwrap_or(REFIT_STEPS)
 }
 
-/// [`CELL_COST`], or `PARTICLE_SIM_CELL_COST` (looked up by `var`) when it is a number in 0..=100
-/// (0: the fit weighs candidates only, as before session 12).
-fn cell_cost(var: &dyn Fn(&str) -> Option<String>) -> f64 {
+/// The weight of a cell per particle in the simulation's fits: none (candidates only), or
+/// `PARTICLE_SIM_CELL_COST` (looked up by `var`; [`crate::grid::CELL_COST`] is what a cell
+/// costs) when it is a number in 0..=100. Off by default: on the CPU twin's 4M run with 1.5
+/// the fits took grids of 1-2 cells per particle that the collapse outgrew before the next
+/// refit (63 candidates per particle at step 500 against 28 without, even refitting every 25
+/// steps), while at 1M they saved 2.4 cells per particle for 0-2 % more candidates
+/// (BENCHMARKS.md, twelfth round).
+pub fn cell_cost(var: &dyn Fn(&str) -> Option<String>) -> f64 {
     crate::stages::knob(var, "PARTICLE_SIM_CELL_COST", "a number in 0..=100", |s| {
         s.parse().ok().filter(|c: &f64| (0.0..=100.0).contains(c))
     })
-    .unwrap_or(CELL_COST)
+    .unwrap_or(0.0)
 }
 
 /// Positions a refit looks at.
@@ -391,11 +396,11 @@ mod tests {
     #[test]
     fn the_cell_cost_knob_takes_weights_and_ignores_bad_ones() {
         let with = |v: &'static str| cell_cost(&move |k| (k == "PARTICLE_SIM_CELL_COST").then(|| v.to_string()));
-        assert_eq!(cell_cost(&|_| None), CELL_COST);
+        assert_eq!(cell_cost(&|_| None), 0.0);
         assert_eq!(with("0"), 0.0);
         assert_eq!(with("2.5"), 2.5);
         for bad in ["-1", "101", "NaN", "inf", "heavy"] {
-            assert_eq!(with(bad), CELL_COST, "{bad}");
+            assert_eq!(with(bad), 0.0, "{bad}");
         }
     }
 }
