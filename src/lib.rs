@@ -19,7 +19,8 @@ compute shaders with a CPU reference, published as a ROS 2 node.
   counter, the contact mask) are `stages::Tuning`.
 - [`scene`]: resets (`grid`, `random`) and the ball drop.
 - [`sim`]: [`sim::Simulation`], the single entry point for the CLI and the node; it refits a
-  folded grid to the particles every `sim::REFIT_STEPS` (`PARTICLE_SIM_REFIT_STEPS` for benchmarks).
+  folded grid to the particles every `sim::REFIT_STEPS` (`PARTICLE_SIM_REFIT_STEPS` for benchmarks;
+  `PARTICLE_SIM_CELL_COST` weighs its cells too).
 - [`ply`], [`stats`]: state files and summary statistics.
 - [`pointcloud`]: particles → PointCloud2 bytes (pure; no DDS).
 - [`render`]: offscreen sphere-impostor images of the particles (`shaders/render.wgsl`).
