@@ -115,7 +115,7 @@ pub fn cell_cost(var: &dyn Fn(&str) -> Option<String>) -> f64 {
     .unwrap_or(0.0)
 }
 
-/// Positions a refit looks at.
+/// Particles a refit samples.
 pub const REFIT_SAMPLE: usize = 1 << 16;
 
 /// Steps that run while a refit's sample comes back and the fold is chosen (the GPU would idle
