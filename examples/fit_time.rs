@@ -1,5 +1,6 @@
-//! Host time of one grid fit (`GridConfig::fitted`, the refit's work) on a sample of
-//! `sim::REFIT_SAMPLE` positions spread over the lower 3 m of the bench's 1M, 4M and 16M boxes.
+//! Host time of one grid fit (the refit's work: `grid::fit_points` and `GridConfig::fitted`) on a
+//! sample of `sim::REFIT_SAMPLE` particles spread over the lower 3 m of the bench's 1M, 4M and
+//! 16M boxes, moving at up to 0.05 m/s in each axis.
 //! BENCHMARKS.md (eleventh round) quotes it, `bench/results/fit_time.txt`:
 //!     cargo run --release --example fit_time
 use particle_sim::grid::{CellOrder, GridConfig, GridStrategy};
@@ -17,11 +18,15 @@ fn main() {
         let pos: Vec<glam::Vec4> = (0..particle_sim::sim::REFIT_SAMPLE)
             .map(|_| glam::Vec4::new(-half + 2.0 * half * r(), -half + 3.0 * r(), -half + 2.0 * half * r(), 0.0))
             .collect();
+        let vel = pos.iter().map(|_| 0.1 * glam::Vec4::new(r() - 0.5, r() - 0.5, r() - 0.5, 0.0)).collect();
+        let sample = particle_sim::engine::Particles { pos, vel };
+        let horizon = (particle_sim::sim::REFIT_STEPS + particle_sim::sim::REFIT_LAG) as f32 * p.dt;
         let t = std::time::Instant::now();
         let runs = 10;
         let mut g = GridConfig::new(&p, n, GridStrategy::Sort, CellOrder::Linear, 8);
         for _ in 0..runs {
-            g = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, 0.0, &pos);
+            let points = particle_sim::grid::fit_points(&p, &sample, horizon);
+            g = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, 0.0, &points);
         }
         println!(
             "{n} particles: fitted {:?} in {:.2} ms (mean of {runs})",
