@@ -302,21 +302,23 @@ fi
 python3 bench/summary.py "$OUT/sweeps.json" | tee "$OUT/summary.txt"
 if [ "$what" = probe12 ]; then
   # probe11 for a short budget, most wanted first (a call cut short still returns every sweep
-  # done): the A/Bs of sessions 10-12, the stage tests on the NVIDIA driver, the deferral and
-  # unrolling, all four grids; no CUDA twin.
+  # done): the A/Bs of sessions 10-12 once, the stage tests on the NVIDIA driver, the version
+  # before, the deferral and unrolling, the A/Bs again, all four grids; no CUDA twin.
   mv "$OUT/gpu.txt" "$OUT/probe.txt"
-  for r in 1 2; do
-    sweep "new_$r" 120 -- "${one[@]}" --sweep-max 16777216
-    B=devbin/particle_sim_pack sweep "pack_$r" 120 -- "${one[@]}" --sweep-max 16777216
-    sweep "cellcost15_$r" 120 PARTICLE_SIM_CELL_COST=1.5 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
-    sweep "refit25_$r" 120 PARTICLE_SIM_REFIT_STEPS=25 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
-    if [ $r = 1 ]; then what=stats; tests; what=probe12; fi
-  done
+  ab() {
+    sweep "new_$1" 120 -- "${one[@]}" --sweep-max 16777216
+    B=devbin/particle_sim_pack sweep "pack_$1" 120 -- "${one[@]}" --sweep-max 16777216
+    sweep "cellcost15_$1" 120 PARTICLE_SIM_CELL_COST=1.5 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
+    sweep "refit25_$1" 120 PARTICLE_SIM_REFIT_STEPS=25 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
+  }
+  ab 1
+  what=stats; tests; what=probe12
   B=devbin/particle_sim_prev sweep prev_1 120 -- "${one[@]}" --sweep-max 16777216
-  sweep refit250_1 120 PARTICLE_SIM_REFIT_STEPS=250 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
   sweep defer_1 120 PARTICLE_SIM_DEFER=1 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
   sweep hood_1 120 PARTICLE_SIM_DEFER=2 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
   sweep unroll_1 120 PARTICLE_SIM_UNROLL=1 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
+  sweep refit250_1 120 PARTICLE_SIM_REFIT_STEPS=250 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
+  ab 2
   sweep full 170 -- --sweep-max 16777216
   python3 bench/summary.py "$OUT/sweeps.json" > "$OUT/summary.txt" 2>&1
 fi
