@@ -82,7 +82,15 @@ fn main() {
         // Fitted as the simulation does: where they are and where they go by the next refit.
         let horizon = (particle_sim::sim::REFIT_STEPS + particle_sim::sim::REFIT_LAG) as f32 * p.dt;
         let points = particle_sim::grid::fit_points(&p, &s.by_id(), horizon);
-        let fit = particle_sim::grid::GridConfig::fitted(&p, n, g.strategy, g.order, 8, particle_sim::sim::cell_cost(&|k| std::env::var(k).ok()), &points);
+        let fit = particle_sim::grid::GridConfig::fitted(
+            &p,
+            n,
+            g.strategy,
+            g.order,
+            8,
+            particle_sim::sim::cell_cost(&|k| std::env::var(k).ok()),
+            &points,
+        );
         // Estimated (GridConfig::candidates, on every position) and counted candidates per
         // particle, and cells per particle.
         let per = |g: &particle_sim::grid::GridConfig| g.num_cells() as f64 / n as f64;
