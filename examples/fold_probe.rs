@@ -36,6 +36,8 @@ fn cands(pos: &[glam::Vec4], min: glam::Vec3, inv: f32, size: UVec3) -> f64 {
 }
 
 fn main() {
+    // RUST_LOG=info shows the simulation's refits.
+    env_logger::init();
     let n: u32 = std::env::args().nth(1).unwrap().parse().unwrap();
     let last: u32 = std::env::args().nth(2).unwrap().parse().unwrap();
     let p = cuda_scene(n);

@@ -346,12 +346,15 @@ impl FoldCosts {
             hist
         });
         let base = [0, 1, 2].map(|a| pairs(&hist[a]).max(1.0));
-        // The `s` positions' candidates per particle if the axes were independent (exact for a
-        // lattice block): `s` times the chance per axis that two of them are within a cell of
-        // each other (itself included). Those other than itself scale to the `n` particles.
+        // The candidates per particle of `n` particles distributed as the `s` positions, if the
+        // axes were independent (exact for a lattice block of all the particles): `n` times the
+        // chance per axis that two of them are within a cell of each other, itself included.
+        // Per axis, the `n` pairs of a particle with itself, plus the other pairs the positions
+        // have, scaled from the s(s-1) pairs of distinct positions to the n(n-1).
         let s = hist[0].iter().sum::<f64>().max(1.0);
-        let own = s * base.iter().map(|b| b / (s * s)).product::<f64>();
-        let c0 = 1.0 + (own - 1.0).max(0.0) * n as f64 / s;
+        let nf = (n as f64).max(1.0);
+        let chance = |b: f64| (nf + (b - s).max(0.0) * nf * (nf - 1.0) / (s * (s - 1.0)).max(1.0)) / (nf * nf);
+        let c0 = nf * base.iter().map(|&b| chance(b)).product::<f64>();
         Self { full, hist, base, c0 }
     }
 
@@ -485,9 +488,22 @@ mod tests {
         let exact = (58.0 / 20.0) * (28.0 / 10.0) * (88.0 / 30.0);
         let est = unfolded.candidates(&p, s, &block);
         assert!((est - exact).abs() < 1e-9, "{est} vs {exact}");
-        // The same positions as a sample of twice as many particles: twice the others.
-        let twice = unfolded.candidates(&p, 2 * s, &block);
-        assert!((twice - (1.0 + 2.0 * (exact - 1.0))).abs() < 1e-9, "{twice}");
+        // A random sixteenth of a block 16 times larger (80 x 40 x 30 cells) estimates the
+        // block's own candidates to within 5 % (the sample's pairs are 1/256 of the block's).
+        let big = lattice(glam::Vec3::splat(-4.0), glam::Vec3::splat(-4.0) + glam::Vec3::new(80.0, 40.0, 30.0) / 32.0);
+        let mut seed = 7u32;
+        let sample: Vec<Vec4> = big
+            .iter()
+            .filter(|_| {
+                seed = seed.wrapping_mul(1664525).wrapping_add(1013904223);
+                seed >> 28 == 0
+            })
+            .copied()
+            .collect();
+        assert!((sample.len() as f64 / big.len() as f64 * 16.0 - 1.0).abs() < 0.05, "{}", sample.len());
+        let exact_big = (238.0 / 80.0) * (118.0 / 40.0) * (88.0 / 30.0);
+        let est = unfolded.candidates(&p, big.len() as u32, &sample);
+        assert!((est / exact_big - 1.0).abs() < 0.05, "{est} vs {exact_big}");
         // Folding x onto 10 cells stacks the block twice along x: the fold's cost times as many.
         let folded = GridConfig { size: UVec3::new(10, 256, 256), ..unfolded };
         let f = folded.candidates(&p, s, &block);
