@@ -103,11 +103,11 @@ fn refit_steps(var: &dyn Fn(&str) -> Option<String>) -> u64 {
 
 /// The weight of a cell per particle in the simulation's fits: none (candidates only), or
 /// `PARTICLE_SIM_CELL_COST` (looked up by `var`; [`crate::grid::CELL_COST`] is what a cell
-/// costs) when it is a number in 0..=100. Off by default: on the CPU twin's 4M run with 1.5
-/// the fits took grids of 1-2 cells per particle that the collapse outgrew before the next
-/// refit (63 candidates per particle at step 500 against 28 without, even refitting every 25
-/// steps), while at 1M they saved 2.4 cells per particle for 0-2 % more candidates
-/// (BENCHMARKS.md, twelfth round).
+/// costs) when it is a number in 0..=100. Off until a GPU measures it: on the CPU twin's runs
+/// of the bench scene at 1M and 4M it changed neither the grids' candidates nor, past the
+/// refit gain's margin, their cells (BENCHMARKS.md, twelfth round; a first version, whose
+/// estimate from a sample took about one candidate per particle, folded the 4M collapse into
+/// grids it outgrew).
 pub fn cell_cost(var: &dyn Fn(&str) -> Option<String>) -> f64 {
     crate::stages::knob(var, "PARTICLE_SIM_CELL_COST", "a number in 0..=100", |s| {
         s.parse().ok().filter(|c: &f64| (0.0..=100.0).contains(c))
