@@ -77,13 +77,13 @@ fn main() {
         sim.step(t - done).unwrap();
         done = t;
         let s = sim.snapshot().unwrap();
-        let pos = &s.by_id().pos;
+        let state = s.by_id();
+        let pos = &state.pos;
         let ymax = pos.iter().map(|q| q.y).fold(f32::MIN, f32::max);
         let g = *sim.grid();
         let fc = g.fold_cost(&p, pos);
         // Fitted as the simulation does: where they are and where they go by the next refit.
-        let horizon = (particle_sim::sim::REFIT_STEPS + particle_sim::sim::REFIT_LAG) as f32 * p.dt;
-        let points = particle_sim::grid::fit_points(&p, &s.by_id(), horizon);
+        let points = particle_sim::grid::fit_points(&p, &state, sim.fit_horizon(&p));
         let fit = particle_sim::grid::GridConfig::fitted(
             &p,
             n,

@@ -198,7 +198,8 @@ impl GridConfig {
     /// Estimated candidates per particle (particles in the 27 neighbour cells, itself and the
     /// fold's aliases included) of this grid for `n` particles distributed as those at `pos` (all
     /// or a sample): the unfolded grid's, from the occupancy per axis as if the axes were
-    /// independent, times [`Self::fold_cost`].
+    /// independent, times [`Self::fold_cost`]. NaN without positions or for a box of more than
+    /// 2^20 cells on an axis (which [`Self::fold_cost`] does not histogram either).
     pub fn candidates(&self, p: &SimParams, n: u32, pos: &[Vec4]) -> f64 {
         let full = Self::unfolded(p, CellOrder::Linear);
         if full.max_element() > 1 << 20 || pos.is_empty() {

@@ -215,8 +215,8 @@ impl Simulation {
         GridConfig::fitted(p, particles.len() as u32, o.strategy, o.order, o.max_per_cell, self.cell_cost, &points)
     }
 
-    /// How far ahead a fit looks, s: until the grid it picks is refitted.
-    fn fit_horizon(&self, p: &SimParams) -> f32 {
+    /// How far ahead a fit for parameters `p` looks, s: until the grid it picks is refitted.
+    pub fn fit_horizon(&self, p: &SimParams) -> f32 {
         (self.refit_steps + REFIT_LAG) as f32 * p.dt
     }
 
