@@ -368,6 +368,44 @@ fn folds_that_are_not_powers_of_two_agree() {
 }
 
 #[test]
+fn a_refused_regrid_changes_nothing() {
+    // A grid the hash cannot index (Morton sizes that are not powers of two) and one whose cell
+    // buffers no storage binding holds (2^27 cells: 512 MiB of starts, 4 GiB of atomic slots)
+    // are refused with a clear error; the GPU keeps its grid, its state slot for slot and
+    // steps on as before.
+    let (p, state) = scene();
+    for strategy in [GridStrategy::Sort, GridStrategy::Atomic] {
+        let grid = GridConfig::new(&p, N, strategy, CellOrder::Linear, 8);
+        let mut g = gpu();
+        g.load(&grid, &state).unwrap();
+        g.step(&SimUniforms::new(&p, &grid, Vec3::ZERO, N), 3).unwrap();
+        let stored = |e: &GpuEngine| {
+            let b = e.buffers().unwrap();
+            (b.pos[e.state().0].read(e.context()).unwrap(), b.vel[e.state().0].read(e.context()).unwrap(), b.grid)
+        };
+        let before = stored(&g);
+        let morton = GridConfig { size: glam::UVec3::new(8, 12, 8), order: CellOrder::Morton, ..grid };
+        let huge = GridConfig { size: glam::UVec3::new(512, 512, 512), strategy: GridStrategy::Atomic, ..grid };
+        for (bad, says) in [(morton, "powers of two"), (huge, "exceeds the limit")] {
+            if bad.strategy != strategy {
+                continue;
+            }
+            let err = g.regrid(&bad).unwrap_err().to_string();
+            assert!(err.contains(says), "{strategy:?}: {err}");
+            assert_eq!(stored(&g), before, "{strategy:?}: kept after {err}");
+        }
+        let u = SimUniforms::new(&p, &grid, Vec3::ZERO, N);
+        let mut c = CpuEngine::new();
+        c.load(&grid, &state).unwrap();
+        c.step(&u, 13).unwrap();
+        g.step(&u, 10).unwrap();
+        let (a, b) = (c.snapshot((0, 0.0)).unwrap().by_id(), g.snapshot((0, 0.0)).unwrap().by_id());
+        let d = max_diff(&a.pos, &b.pos);
+        assert!(d <= 1e-4 * max_diff(&a.pos, &state.pos).max(1e-3), "{strategy:?}: positions differ by {d} after a refused regrid");
+    }
+}
+
+#[test]
 fn regrid_keeps_the_particles_and_steps_like_a_fresh_load() {
     // The scene on its grid, moved to another (the refit of a folded grid) of the same cell
     // count, of fewer and of more cells: nothing is lost, the GPU keeps its particles in their
