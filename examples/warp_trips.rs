@@ -2,7 +2,8 @@
 //! in lockstep, on the CPU twin's state of the bench scene at given steps: per row (what the
 //! collide does now: each of the 9 row loops runs as long as its lane with the longest range)
 //! against flattened (one loop over a lane's 9 rows back to back: as long as its lane with the
-//! most candidates in all), and the same for the contacts (per row, per neighbourhood):
+//! most candidates in all), and the same for the contacts (per row, per z slab, per
+//! neighbourhood: `PARTICLE_SIM_DEFER` 0, 1, 2):
 //!     cargo run --release --example warp_trips -- N STEP[,STEP...]
 //! The CUDA twin (`bench/cuda/collide_probe.cu`) prints the per-row figures on the GPU's state.
 use particle_sim::bench::cuda_scene;
@@ -41,7 +42,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             fill[h as usize] += 1;
         }
         let cd2 = 4.0 * u.particle_radius * u.particle_radius;
-        let (mut cand, mut cont, mut row_c, mut flat_c, mut row_k, mut hood_k) = (0u64, 0u64, 0u64, 0u64, 0u64, 0u64);
+        let (mut cand, mut cont, mut row_c, mut flat_c) = (0u64, 0u64, 0u64, 0u64);
+        let (mut row_k, mut slab_k, mut hood_k) = (0u64, 0u64, 0u64);
         for w in sorted.chunks(32) {
             // Per lane and row: range length and contacts.
             let mut len = [[0u32; 9]; 32];
@@ -68,16 +70,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             row_k += per_row(&k) * lanes as u64;
             flat_c += len[..lanes].iter().map(sum).max().unwrap() * lanes as u64;
             hood_k += k[..lanes].iter().map(sum).max().unwrap() * lanes as u64;
+            let slab = |a: &[u32; 9], z: usize| (a[3 * z] + a[3 * z + 1] + a[3 * z + 2]) as u64;
+            slab_k += (0..3).map(|z| k[..lanes].iter().map(|a| slab(a, z)).max().unwrap()).sum::<u64>() * lanes as u64;
         }
         let per = |x: u64| x as f64 / n as f64;
         println!(
-            "n {n} step {t} grid {:?}: {:.2} candidates, {:.2} contacts per particle; lockstep trips per particle: candidates per row {:.2}, flattened {:.2}; contacts per row {:.2}, per neighbourhood {:.2}",
+            "n {n} step {t} grid {:?}: {:.2} candidates, {:.2} contacts per particle; lockstep trips per particle: candidates per row {:.2}, flattened {:.2}; contacts per row {:.2}, per slab {:.2}, per neighbourhood {:.2}",
             sim.grid().size,
             per(cand),
             per(cont),
             per(row_c),
             per(flat_c),
             per(row_k),
+            per(slab_k),
             per(hood_k)
         );
     }
