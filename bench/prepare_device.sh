@@ -11,8 +11,17 @@ strip -o devbin/particle_sim target/release/particle_sim
 strip -o devbin/pipeline_stats target/release/examples/pipeline_stats
 strip -o devbin/state_dump target/release/examples/state_dump
 while read -r b; do strip -o "devbin/$(basename "$b" | sed 's/-[0-9a-f]*$//')" "$b"; done < /tmp/testbins
-# Earlier versions to rerun on the same card in the same call: PREV=<binary> (devbin/particle_sim_prev).
+# Earlier versions to rerun on the same card in the same call: PREV=<binary> (devbin/particle_sim_prev),
+# or REVS="NAME=COMMIT ...": each commit's release binary, built in a worktree (/tmp/psim-COMMIT)
+# with its own target dir (target/revs), to devbin/particle_sim_NAME. The sessions 10-12 probes:
+#   REVS="prev=527766c pack=6eaa0f7" bash bench/prepare_device.sh
 if [ -n "${PREV:-}" ]; then strip -o devbin/particle_sim_prev "$PREV"; fi
+for nr in ${REVS:-}; do
+  name=${nr%%=*} rev=${nr#*=} wt=/tmp/psim-${nr#*=}
+  [ -d "$wt" ] || { git worktree prune; git worktree add --detach "$wt" "$rev"; }
+  (cd "$wt" && CARGO_TARGET_DIR="$OLDPWD/target/revs" cargo build --release --bin particle_sim)
+  strip -o "devbin/particle_sim_$name" target/revs/release/particle_sim
+done
 if [ ! -d .gl ] || [ -z "$(ls .gl/*.deb 2>/dev/null)" ]; then
   mkdir -p .gl /tmp/amd64/partial
   o='-oAPT::Architecture=amd64 -oAPT::Architectures=amd64 -oDir::State::Lists=/tmp/amd64'
