@@ -132,19 +132,44 @@ pub struct CameraInfo {
     pub roi: RegionOfInterest,
 }
 
-/// geometry_msgs/Point.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Point {
-    /// x.
-    pub x: f64,
-    /// y.
-    pub y: f64,
-    /// z.
-    pub z: f64,
+/// A message of three f64 components (geometry_msgs/Point and /Vector3: the same layout, two
+/// DDS types).
+macro_rules! xyz_message {
+    ($(#[$doc:meta])* $name:ident) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+        pub struct $name {
+            /// x.
+            pub x: f64,
+            /// y.
+            pub y: f64,
+            /// z.
+            pub z: f64,
+        }
+
+        impl From<glam::Vec3> for $name {
+            fn from(v: glam::Vec3) -> Self {
+                Self { x: v.x as f64, y: v.y as f64, z: v.z as f64 }
+            }
+        }
+
+        impl $name {
+            /// As f64 components.
+            pub fn to_array(self) -> [f64; 3] {
+                [self.x, self.y, self.z]
+            }
+        }
+    };
 }
 
-/// geometry_msgs/Vector3 (same layout as Point).
-pub type Vector3 = Point;
+xyz_message!(
+    /// geometry_msgs/Point.
+    Point
+);
+xyz_message!(
+    /// geometry_msgs/Vector3.
+    Vector3
+);
 
 /// geometry_msgs/Quaternion.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -247,50 +272,44 @@ pub struct SimParams {
     pub world_max: Point,
 }
 
-impl Message for PointCloud2 {}
-impl Message for Image {}
-impl Message for CameraInfo {}
-impl Message for Point {}
-impl Message for Pose {}
-impl Message for Float32 {}
-impl Message for UInt32 {}
-impl Message for StringMsg {}
-impl Message for SimStats {}
-impl Message for SimParams {}
-
 /// Package of the custom messages.
 pub const MSG_PACKAGE: &str = "particle_sim_msgs";
 
-/// DDS type names.
-pub fn type_name(t: &str) -> MessageTypeName {
-    let (pkg, name) = match t {
-        "PointCloud2" => ("sensor_msgs", "PointCloud2"),
-        "Image" => ("sensor_msgs", "Image"),
-        "CameraInfo" => ("sensor_msgs", "CameraInfo"),
-        "Point" => ("geometry_msgs", "Point"),
-        "Vector3" => ("geometry_msgs", "Vector3"),
-        "Pose" => ("geometry_msgs", "Pose"),
-        "Float32" => ("std_msgs", "Float32"),
-        "UInt32" => ("std_msgs", "UInt32"),
-        "String" => ("std_msgs", "String"),
-        "SimStats" => (MSG_PACKAGE, "SimStats"),
-        "SimParams" => (MSG_PACKAGE, "SimParams"),
-        other => panic!("no message type {other}"),
+/// A message with its ROS 2 type (package, name): the DDS type name comes from the Rust type, so a
+/// topic cannot be created with another message's name.
+pub trait Typed: Message {
+    /// (package, message name).
+    const TYPE: (&'static str, &'static str);
+
+    /// The DDS type name.
+    fn type_name() -> MessageTypeName {
+        MessageTypeName::new(Self::TYPE.0, Self::TYPE.1)
+    }
+}
+
+macro_rules! typed {
+    ($($t:ty => $pkg:expr, $name:literal;)*) => {
+        $(
+            impl Message for $t {}
+            impl Typed for $t {
+                const TYPE: (&'static str, &'static str) = ($pkg, $name);
+            }
+        )*
     };
-    MessageTypeName::new(pkg, name)
 }
 
-impl From<glam::Vec3> for Point {
-    fn from(v: glam::Vec3) -> Self {
-        Self { x: v.x as f64, y: v.y as f64, z: v.z as f64 }
-    }
-}
-
-impl Point {
-    /// As f64 components.
-    pub fn to_array(self) -> [f64; 3] {
-        [self.x, self.y, self.z]
-    }
+typed! {
+    PointCloud2 => "sensor_msgs", "PointCloud2";
+    Image => "sensor_msgs", "Image";
+    CameraInfo => "sensor_msgs", "CameraInfo";
+    Point => "geometry_msgs", "Point";
+    Vector3 => "geometry_msgs", "Vector3";
+    Pose => "geometry_msgs", "Pose";
+    Float32 => "std_msgs", "Float32";
+    UInt32 => "std_msgs", "UInt32";
+    StringMsg => "std_msgs", "String";
+    SimStats => MSG_PACKAGE, "SimStats";
+    SimParams => MSG_PACKAGE, "SimParams";
 }
 
 impl From<&crate::params::SimParams> for SimParams {

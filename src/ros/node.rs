@@ -14,9 +14,9 @@ use glam::Vec3;
 use log::{error, info, warn};
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::qos::{Durability, History, WhenFull};
-use ros2_client::{ros2, rosout, Context, Message, Name, Node, NodeName, NodeOptions, Publisher, QosProfile, Subscription};
+use ros2_client::{ros2, rosout, Context, Name, Node, NodeName, NodeOptions, Publisher, QosProfile, Subscription};
 
-use super::msgs::{self, type_name};
+use super::msgs::{self, Typed};
 use super::params::{self as rp, CloudQos, ParamUpdate};
 use super::ros_args::{self, RosArgs};
 use super::NodeError;
@@ -103,16 +103,14 @@ impl Names<'_> {
         Name::new(if ns.is_empty() { "/" } else { ns }, base).map_err(ros_err)
     }
 
-    fn sub<M: Message + 'static>(
-        &self,
-        node: &mut Node,
-        sub: &str,
-        base: &str,
-        ty: &str,
-        qos: &QosProfile,
-    ) -> Result<Subscription<M>, NodeError> {
-        let topic = node.create_topic(&self.topic(sub, base)?, type_name(ty), qos).map_err(ros_err)?;
+    fn sub<M: Typed + 'static>(&self, node: &mut Node, sub: &str, base: &str, qos: &QosProfile) -> Result<Subscription<M>, NodeError> {
+        let topic = node.create_topic(&self.topic(sub, base)?, M::type_name(), qos).map_err(ros_err)?;
         node.create_subscription::<M>(&topic, Some(qos.clone())).map_err(ros_err)
+    }
+
+    fn publisher<M: Typed>(&self, node: &mut Node, base: &str, qos: &QosProfile) -> Result<Publisher<M>, NodeError> {
+        let topic = node.create_topic(&self.topic("", base)?, M::type_name(), qos).map_err(ros_err)?;
+        node.create_publisher(&topic, Some(qos.clone())).map_err(ros_err)
     }
 }
 
@@ -242,30 +240,26 @@ pub fn run(args: RunArgs) -> Result<(), NodeError> {
         .reliability_reliable(WhenFull::Wait(Duration::from_millis(10)))
         .durability(Durability::Volatile)
         .history(History::KeepLast { depth: 10 });
-    let cloud_topic = node.create_topic(&names.topic("", "particles")?, type_name("PointCloud2"), &cloud_qos).map_err(ros_err)?;
-    let cloud_pub: Publisher<msgs::PointCloud2> = node.create_publisher(&cloud_topic, Some(cloud_qos.clone())).map_err(ros_err)?;
-    let stats_topic = node.create_topic(&names.topic("", "stats")?, type_name("SimStats"), &reliable).map_err(ros_err)?;
-    let stats_pub: Publisher<msgs::SimStats> = node.create_publisher(&stats_topic, Some(reliable.clone())).map_err(ros_err)?;
-    let image_topic = node.create_topic(&names.topic("", "image")?, type_name("Image"), &cloud_qos).map_err(ros_err)?;
-    let image_pub: Publisher<msgs::Image> = node.create_publisher(&image_topic, Some(cloud_qos.clone())).map_err(ros_err)?;
-    let info_topic = node.create_topic(&names.topic("", "camera_info")?, type_name("CameraInfo"), &cloud_qos).map_err(ros_err)?;
-    let info_pub: Publisher<msgs::CameraInfo> = node.create_publisher(&info_topic, Some(cloud_qos.clone())).map_err(ros_err)?;
+    let cloud_pub: Publisher<msgs::PointCloud2> = names.publisher(&mut node, "particles", &cloud_qos)?;
+    let stats_pub: Publisher<msgs::SimStats> = names.publisher(&mut node, "stats", &reliable)?;
+    let image_pub: Publisher<msgs::Image> = names.publisher(&mut node, "image", &cloud_qos)?;
+    let info_pub: Publisher<msgs::CameraInfo> = names.publisher(&mut node, "camera_info", &cloud_qos)?;
     let mut scalars = Vec::new();
     let mut vectors = Vec::new();
     for spec in PARAMS {
         match spec.kind {
-            ParamKind::Scalar => scalars.push((spec.name, names.sub(&mut node, "params", spec.name, "Float32", &reliable)?)),
-            ParamKind::Vec3 => vectors.push((spec.name, names.sub(&mut node, "params", spec.name, "Vector3", &reliable)?)),
+            ParamKind::Scalar => scalars.push((spec.name, names.sub(&mut node, "params", spec.name, &reliable)?)),
+            ParamKind::Vec3 => vectors.push((spec.name, names.sub(&mut node, "params", spec.name, &reliable)?)),
         }
     }
     let subs = Subs {
-        pose: names.sub(&mut node, "collider", "pose", "Pose", &reliable)?,
+        pose: names.sub(&mut node, "collider", "pose", &reliable)?,
         scalars,
         vectors,
-        all: names.sub(&mut node, "", "params", "SimParams", &reliable)?,
-        reset: names.sub(&mut node, "", "reset", "String", &reliable)?,
-        drop_ball: names.sub(&mut node, "", "drop_ball", "Point", &reliable)?,
-        count: names.sub(&mut node, "", "particle_count", "UInt32", &reliable)?,
+        all: names.sub(&mut node, "", "params", &reliable)?,
+        reset: names.sub(&mut node, "", "reset", &reliable)?,
+        drop_ball: names.sub(&mut node, "", "drop_ball", &reliable)?,
+        count: names.sub(&mut node, "", "particle_count", &reliable)?,
     };
 
     let param_services = super::param_services::ParamServices::new(&mut node)?;
