@@ -25,10 +25,11 @@ compute shaders with a CPU reference, published as a ROS 2 node.
 - [`pointcloud`]: particles → PointCloud2 bytes (pure; no DDS).
 - [`render`]: offscreen sphere-impostor images of the particles (`shaders/render.wgsl`).
 - [`ros`]: the ROS 2 node. The only module that knows ros2-client and wire types; `--ros-args`
-  are read by `ros::ros_args`. It runs on RustDDS 0.15.1 with one patch (`vendor/rustdds`).
+  are read by `ros::ros_args`; a message's DDS type name comes from its Rust type
+  (`ros::msgs::Typed`). It runs on RustDDS 0.15.1 with one patch (`vendor/rustdds`).
 - [`cli`], [`mod@bench`]: command-line front end and the benchmark driver. Beside them,
   `examples/fold_probe.rs` (candidates per particle of each grid fold, CPU), `examples/fit_time.rs`
-  (host time of one grid fit),
+  (host time of one grid fit), `examples/warp_trips.rs` (the work a warp runs in lockstep, CPU),
   `examples/pipeline_stats.rs` (what the Vulkan driver compiled of each stage) and
   `examples/state_dump.rs` with `bench/cuda/collide_probe.cu` (the one-thread collide in CUDA on
   the engine's state, parts left out, for timing and Nsight Compute) measure what the bench
