@@ -7,7 +7,8 @@
 //!     cargo run --release --example warp_trips -- N STEP[,STEP...]
 //! The CUDA twin (`bench/cuda/collide_probe.cu`) prints the per-row figures on the GPU's state.
 use particle_sim::bench::cuda_scene;
-use particle_sim::cpu::hash::{cell_coord, cell_hash};
+use particle_sim::cpu::hash::{cell_coord, cell_hash, hash_count};
+use particle_sim::cpu::scan::exclusive_scan;
 use particle_sim::cpu::CpuEngine;
 use particle_sim::sim::{GridOptions, Simulation};
 
@@ -25,21 +26,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         done = done.max(t);
         let u = sim.uniforms();
         let snap = sim.snapshot()?;
-        // The next step's sorted order, as reorder builds it (stable counting sort by cell).
+        // The next step's sorted order, as the CPU twin's stages build it (hash and rank, scan,
+        // reorder).
         let pos = &snap.particles.pos;
-        let hashes: Vec<u32> = pos.iter().map(|q| cell_hash(&u, cell_coord(&u, q.truncate()))).collect();
+        let (mut hashes, mut ranks) = (vec![0u32; pos.len()], vec![0u32; pos.len()]);
+        let mut counts = vec![0u32; u.num_cells as usize];
+        hash_count(&u, pos, &mut hashes, &mut ranks, &mut counts);
         let mut start = vec![0u32; u.num_cells as usize + 1];
-        for &h in &hashes {
-            start[h as usize + 1] += 1;
-        }
-        for c in 0..u.num_cells as usize {
-            start[c + 1] += start[c];
-        }
-        let mut fill = start.clone();
+        start[u.num_cells as usize] = exclusive_scan(&counts, &mut start);
         let mut sorted = vec![glam::Vec4::ZERO; pos.len()];
-        for (q, &h) in pos.iter().zip(&hashes) {
-            sorted[fill[h as usize] as usize] = *q;
-            fill[h as usize] += 1;
+        for ((q, &h), &r) in pos.iter().zip(&hashes).zip(&ranks) {
+            sorted[(start[h as usize] + r) as usize] = *q;
         }
         let cd2 = 4.0 * u.particle_radius * u.particle_radius;
         let (mut cand, mut cont, mut row_c, mut flat_c) = (0u64, 0u64, 0u64, 0u64);
