@@ -17,7 +17,8 @@ while read -r b; do strip -o "devbin/$(basename "$b" | sed 's/-[0-9a-f]*$//')" "
 #   REVS="prev=527766c pack=6eaa0f7" bash bench/prepare_device.sh
 if [ -n "${PREV:-}" ]; then strip -o devbin/particle_sim_prev "$PREV"; fi
 for nr in ${REVS:-}; do
-  name=${nr%%=*} rev=${nr#*=} wt=/tmp/psim-${nr#*=}
+  name=${nr%%=*} rev=${nr#*=}
+  wt=/tmp/psim-$rev
   [ -d "$wt" ] || { git worktree prune; git worktree add --detach "$wt" "$rev"; }
   (cd "$wt" && CARGO_TARGET_DIR="$OLDPWD/target/revs" cargo build --release --bin particle_sim)
   strip -o "devbin/particle_sim_$name" target/revs/release/particle_sim

@@ -20,7 +20,7 @@ fn main() {
             .collect();
         let vel = pos.iter().map(|_| 0.1 * glam::Vec4::new(r() - 0.5, r() - 0.5, r() - 0.5, 0.0)).collect();
         let sample = particle_sim::engine::Particles { pos, vel };
-        let horizon = (particle_sim::sim::REFIT_STEPS + particle_sim::sim::REFIT_LAG) as f32 * p.dt;
+        let horizon = particle_sim::sim::fit_horizon(particle_sim::sim::REFIT_STEPS, &p);
         let t = std::time::Instant::now();
         let runs = 10;
         let mut g = GridConfig::new(&p, n, GridStrategy::Sort, CellOrder::Linear, 8);

@@ -115,6 +115,12 @@ pub fn cell_cost(var: &dyn Fn(&str) -> Option<String>) -> f64 {
     .unwrap_or(0.0)
 }
 
+/// How far ahead a fit looks for parameters `p` when refits come every `refit_steps`, s: until
+/// the grid it picks is refitted (the sample is [`REFIT_LAG`] steps old when it is used).
+pub fn fit_horizon(refit_steps: u64, p: &SimParams) -> f32 {
+    (refit_steps + REFIT_LAG) as f32 * p.dt
+}
+
 /// Particles a refit samples.
 pub const REFIT_SAMPLE: usize = 1 << 16;
 
@@ -217,7 +223,7 @@ impl Simulation {
 
     /// How far ahead a fit for parameters `p` looks, s: until the grid it picks is refitted.
     pub fn fit_horizon(&self, p: &SimParams) -> f32 {
-        (self.refit_steps + REFIT_LAG) as f32 * p.dt
+        fit_horizon(self.refit_steps, p)
     }
 
     /// Replaces the whole state (particle count from `state`).
