@@ -295,11 +295,6 @@ if [ "$what" = probe11 ]; then
   sweep hood_2 120 PARTICLE_SIM_DEFER=2 -- "${one[@]}" --sweep-min 1048576 --sweep-max 16777216
   sweep unroll_2 120 PARTICLE_SIM_UNROLL=1 -- "${one[@]}" --sweep-max 16777216
 fi
-# The previous version (when carried), same card, same call.
-if [[ "$rounds" != *" $what "* ]] && [ -x devbin/particle_sim_prev ]; then
-  B=devbin/particle_sim_prev sweep prev 90 -- "${one[@]}" --sweep-max 16777216
-fi
-python3 bench/summary.py "$OUT/sweeps.json" | tee "$OUT/summary.txt"
 if [ "$what" = probe13 ]; then
   # The last minutes of a budget: at >= 1M only, this version, the one before sessions 10-12,
   # the deferral to the neighbourhood, the packing alone, the deferral per slab; no tests.
@@ -312,6 +307,11 @@ if [ "$what" = probe13 ]; then
   sweep defer_1 60 PARTICLE_SIM_DEFER=1 -- "${big[@]}"
   sweep new_2 60 -- "${big[@]}"
 fi
+# The previous version (when carried), same card, same call.
+if [[ "$rounds" != *" $what "* ]] && [ -x devbin/particle_sim_prev ]; then
+  B=devbin/particle_sim_prev sweep prev 90 -- "${one[@]}" --sweep-max 16777216
+fi
+python3 bench/summary.py "$OUT/sweeps.json" | tee "$OUT/summary.txt"
 if [ "$what" = probe12 ]; then
   # probe11 for a short budget, most wanted first (a call cut short still returns every sweep
   # done): the A/Bs of sessions 10-12 once, the stage tests on the NVIDIA driver, the version
