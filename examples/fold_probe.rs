@@ -108,6 +108,28 @@ fn main() {
             fit.candidates(&p, n, pos),
             cands(pos, p.world_min, inv, fit.size)
         );
+        // The fit from a refit's sample as each engine takes it from the sorted storage order:
+        // every k-th particle (the CPU engine) or runs of 256 consecutive ones (the GPU engine);
+        // "est" is the fit's own score on its points (the sample where it is and where it goes).
+        let sorted = &s.particles;
+        let m = particle_sim::sim::REFIT_SAMPLE;
+        let k = sorted.pos.len().div_ceil(m).max(1);
+        let runs = (m / 256).min(sorted.pos.len().div_ceil(256));
+        let len = 256.min(sorted.pos.len());
+        let starts: Vec<usize> = (0..runs).map(|r| (r * sorted.pos.len() / runs).min(sorted.pos.len() - len)).collect();
+        let samples = [
+            ("every-k-th", (0..sorted.pos.len()).step_by(k).collect::<Vec<_>>()),
+            ("runs-of-256", starts.iter().flat_map(|&a| a..a + len).collect()),
+        ];
+        for (name, idx) in samples {
+            let sample = particle_sim::engine::Particles {
+                pos: idx.iter().map(|&i| sorted.pos[i]).collect(),
+                vel: idx.iter().map(|&i| sorted.vel[i]).collect(),
+            };
+            let points = particle_sim::grid::fit_points(&p, &sample, sim.fit_horizon(&p));
+            let f = particle_sim::grid::GridConfig::fitted(&p, n, g.strategy, g.order, 8, 0.0, &points);
+            println!("  fit on {} {name}: {:?} est {:.1} real {:.1}", idx.len(), f.size, f.candidates(&p, n, &points), cands(pos, p.world_min, inv, f.size));
+        }
         // Sizes that are not powers of two (wrapped modulo): the box's own cells, and the box's
         // x and z with y cut to the particles' span (plus one cell each side), then to the cap.
         let lo = pos.iter().map(|q| ((q.y - p.world_min.y) * inv).floor() as i32).min().unwrap_or(0);
