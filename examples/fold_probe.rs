@@ -128,7 +128,13 @@ fn main() {
             };
             let points = particle_sim::grid::fit_points(&p, &sample, sim.fit_horizon(&p));
             let f = particle_sim::grid::GridConfig::fitted(&p, n, g.strategy, g.order, 8, 0.0, &points);
-            println!("  fit on {} {name}: {:?} est {:.1} real {:.1}", idx.len(), f.size, f.candidates(&p, n, &points), cands(pos, p.world_min, inv, f.size));
+            println!(
+                "  fit on {} {name}: {:?} est {:.1} real {:.1}",
+                idx.len(),
+                f.size,
+                f.candidates(&p, n, &points),
+                cands(pos, p.world_min, inv, f.size)
+            );
         }
         // Sizes that are not powers of two (wrapped modulo): the box's own cells, and the box's
         // x and z with y cut to the particles' span (plus one cell each side), then to the cap.
