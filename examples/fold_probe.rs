@@ -84,15 +84,8 @@ fn main() {
         let fc = g.fold_cost(&p, pos);
         // Fitted as the simulation does: where they are and where they go by the next refit.
         let points = particle_sim::grid::fit_points(&p, &state, sim.fit_horizon(&p));
-        let fit = particle_sim::grid::GridConfig::fitted(
-            &p,
-            n,
-            g.strategy,
-            g.order,
-            8,
-            particle_sim::sim::cell_cost(&|k| std::env::var(k).ok()),
-            &points,
-        );
+        let cell_cost = particle_sim::sim::cell_cost(&|k| std::env::var(k).ok());
+        let fit = particle_sim::grid::GridConfig::fitted(&p, n, g.strategy, g.order, 8, cell_cost, &points);
         // Estimated (GridConfig::candidates, on every position) and counted candidates per
         // particle, and cells per particle.
         let per = |g: &particle_sim::grid::GridConfig| g.num_cells() as f64 / n as f64;
@@ -112,14 +105,10 @@ fn main() {
         // every k-th particle (the CPU engine) or runs of 256 consecutive ones (the GPU engine);
         // "est" is the fit's own score on its points (the sample where it is and where it goes).
         let sorted = &s.particles;
-        let m = particle_sim::sim::REFIT_SAMPLE;
-        let k = sorted.pos.len().div_ceil(m).max(1);
-        let runs = (m / 256).min(sorted.pos.len().div_ceil(256));
-        let len = 256.min(sorted.pos.len());
-        let starts: Vec<usize> = (0..runs).map(|r| (r * sorted.pos.len() / runs).min(sorted.pos.len() - len)).collect();
-        let samples = [
-            ("every-k-th", (0..sorted.pos.len()).step_by(k).collect::<Vec<_>>()),
-            ("runs-of-256", starts.iter().flat_map(|&a| a..a + len).collect()),
+        let (n_all, m) = (sorted.pos.len(), particle_sim::sim::REFIT_SAMPLE);
+        let samples: [(&str, Vec<usize>); 2] = [
+            ("every-k-th", (0..n_all).step_by(particle_sim::engine::sample_stride(n_all, m)).collect()),
+            ("runs-of-256", particle_sim::engine::sample_runs(n_all as u64, m as u64).flatten().map(|i| i as usize).collect()),
         ];
         for (name, idx) in samples {
             let sample = particle_sim::engine::Particles {
@@ -127,7 +116,7 @@ fn main() {
                 vel: idx.iter().map(|&i| sorted.vel[i]).collect(),
             };
             let points = particle_sim::grid::fit_points(&p, &sample, sim.fit_horizon(&p));
-            let f = particle_sim::grid::GridConfig::fitted(&p, n, g.strategy, g.order, 8, 0.0, &points);
+            let f = particle_sim::grid::GridConfig::fitted(&p, n, g.strategy, g.order, 8, cell_cost, &points);
             println!(
                 "  fit on {} {name}: {:?} est {:.1} real {:.1}",
                 idx.len(),

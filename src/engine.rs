@@ -59,6 +59,27 @@ pub struct Snapshot {
     pub sim_time: f64,
 }
 
+/// The storage slots of a refit sample of up to `max` of `n` particles as the CPU engine takes
+/// it: every k-th.
+pub fn sample_stride(n: usize, max: usize) -> usize {
+    n.div_ceil(max.max(1)).max(1)
+}
+
+/// Consecutive particles per run of the GPU engine's refit sample.
+pub const SAMPLE_RUN: u64 = 256;
+
+/// The storage slots of a refit sample of up to `max` of `n` particles as the GPU engine takes
+/// it (one buffer copy per run, no gather pass): up to `max / SAMPLE_RUN` runs of `SAMPLE_RUN`
+/// consecutive particles, evenly spaced.
+pub fn sample_runs(n: u64, max: u64) -> impl Iterator<Item = std::ops::Range<u64>> {
+    let runs = (max / SAMPLE_RUN).max(1).min(n.div_ceil(SAMPLE_RUN));
+    let len = SAMPLE_RUN.min(n);
+    (0..runs).map(move |r| {
+        let start = (r * n / runs).min(n - len);
+        start..start + len
+    })
+}
+
 /// Particles from [`Engine::sample`], read or on their way.
 pub enum Sample {
     /// Read.

@@ -10,7 +10,8 @@ compute shaders with a CPU reference, published as a ROS 2 node.
 - [`grid`]: the loose uniform grid (cell = diameter, dims wrapped modulo, order, strategy),
   and, when the box has more cells than the cap, which axes to fold for where the particles are.
 - [`layout`]: every `#[repr(C)]` struct shared with WGSL, mirroring `shaders/common.wgsl`.
-- [`engine`]: the [`engine::Engine`] trait both backends implement, and the particle data.
+- [`engine`]: the [`engine::Engine`] trait both backends implement, the particle data, and each
+  backend's refit-sample rule (`sample_stride`, `sample_runs`).
 - [`cpu`]: the CPU reference. One file per shader stage, same stem: `cpu/hash.rs` ↔ `shaders/hash.wgsl`.
 - [`gpu`]: wgpu device, buffers, shader sources and the GPU engine.
 - [`stages`]: the Rust wrapper of each shader stage (same stem again) and the `StepPipeline`

@@ -440,11 +440,18 @@ fn regrid_keeps_the_particles_and_steps_like_a_fresh_load() {
         assert_eq!(stored(&h), slots, "{size}: the GPU's slots kept");
         let b = h.buffers().unwrap();
         assert_eq!((b.counts.len, b.grid), (other.num_cells() as u64, other), "{size}: cell buffers for the new grid");
-        for e in [&mut c as &mut dyn Engine, &mut g as &mut dyn Engine] {
+        // Each engine samples the storage slots its rule names: every k-th (CPU), runs (GPU).
+        let stride: Vec<u64> = (0..N as u64).step_by(particle_sim::engine::sample_stride(N as usize, 1000)).collect();
+        let runs: Vec<u64> = particle_sim::engine::sample_runs(N as u64, 1000).flatten().collect();
+        for (e, slots) in [(&mut c as &mut dyn Engine, stride), (&mut g as &mut dyn Engine, runs)] {
             e.step(&u, 10).unwrap();
+            let now = e.snapshot((0, 0.0)).unwrap().particles;
             let sample = e.sample(1000).unwrap().wait().unwrap();
             assert!(sample.len() >= 256 && sample.len() <= 1024, "{}: {} sampled", e.name(), sample.len());
             assert_eq!(sample.vel.len(), sample.len(), "{}: a velocity per position", e.name());
+            let at = |v: &[Vec4]| slots.iter().map(|&i| v[i as usize].truncate()).collect::<Vec<_>>();
+            let xyz = |v: &[Vec4]| v.iter().map(|q| q.truncate()).collect::<Vec<_>>();
+            assert_eq!((xyz(&sample.pos), xyz(&sample.vel)), (at(&now.pos), at(&now.vel)), "{}: the slots of its rule", e.name());
         }
         let (a, b) = (c.snapshot((0, 0.0)).unwrap().by_id(), g.snapshot((0, 0.0)).unwrap().by_id());
         let moved = max_diff(&a.pos, &state.pos);

@@ -147,7 +147,7 @@ impl Engine for CpuEngine {
     }
 
     fn sample(&mut self, max: usize) -> Result<Sample, SimError> {
-        let stride = self.pos.len().div_ceil(max.max(1)).max(1);
+        let stride = crate::engine::sample_stride(self.pos.len(), max);
         let every = |v: &[glam::Vec4]| v.iter().step_by(stride).copied().collect();
         Ok(Sample::Ready(Particles { pos: every(&self.pos), vel: every(&self.vel) }))
     }

@@ -382,21 +382,19 @@ impl Engine for GpuEngine {
     }
 
     fn sample(&mut self, max: usize) -> Result<Sample, SimError> {
-        // Up to `max / CHUNK` runs of CHUNK consecutive particles, evenly spaced: their
-        // positions, then their velocities.
-        const CHUNK: u64 = 256;
+        // The runs of `engine::sample_runs`: their positions, then their velocities.
         let (b, _) = self.loaded()?;
-        let n = b.n as u64;
-        let runs = (max as u64 / CHUNK).max(1).min(n.div_ceil(CHUNK));
-        let len = CHUNK.min(n);
-        let half = runs * len * 16;
+        let runs: Vec<_> = crate::engine::sample_runs(b.n as u64, max as u64).collect();
+        let half = runs.iter().map(|r| r.end - r.start).sum::<u64>() * 16;
         let dst = staging(&self.ctx.device, 2 * half);
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
-        for r in 0..runs {
-            let start = (r * n / runs).min(n - len);
+        let mut at = 0;
+        for run in runs {
+            let len = (run.end - run.start) * 16;
             for (k, src) in [&b.pos[self.state.0], &b.vel[self.state.0]].into_iter().enumerate() {
-                enc.copy_buffer_to_buffer(&src.buffer, start * 16, &dst, k as u64 * half + r * len * 16, len * 16);
+                enc.copy_buffer_to_buffer(&src.buffer, run.start * 16, &dst, k as u64 * half + at, len);
             }
+            at += len;
         }
         let copied = self.ctx.queue.submit([enc.finish()]);
         Ok(Sample::Pending(buffer::PendingRead::new(&self.ctx, dst, copied)))
