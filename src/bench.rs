@@ -1,7 +1,8 @@
 /*!
 The benchmark driver behind `particle_sim bench`: steps/s and particle-steps/s of one
-configuration, per-stage GPU times where the adapter has timestamp queries, and the sweep of
-issue 4 (counts x grid strategies x cell orders).
+configuration, per-stage GPU times where the adapter has timestamp queries, and the sweep
+(counts x grid strategies x cell orders). Kernel choices other than the defaults come in as
+[`EngineOptions::tuning`] and are reported with each result.
 */
 
 use std::time::Instant;
@@ -9,9 +10,11 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::error::SimError;
+use crate::gpu::engine::GpuEngine;
 use crate::grid::{CellOrder, GridStrategy};
 use crate::params::{Preset, SimParams};
-use crate::sim::{open_engine, BackendChoice, GridOptions, Simulation};
+use crate::sim::{open_engine, EngineOptions, GridOptions, Simulation};
+use crate::stages::Tuning;
 
 /// What to measure.
 #[derive(Clone, Debug)]
@@ -24,8 +27,8 @@ pub struct BenchConfig {
     pub steps: u32,
     /// Untimed steps first.
     pub warmup: u32,
-    /// Backend.
-    pub backend: BackendChoice,
+    /// Backend, tuning and adapter.
+    pub engine: EngineOptions,
     /// Grid options.
     pub grid: GridOptions,
 }
@@ -61,28 +64,33 @@ pub struct BenchResult {
     pub grid_overflow: u32,
     /// GPU sorted grid: threads per particle of collide.
     pub collide_threads: Option<crate::stages::collide::CollideThreads>,
-    /// The `PARTICLE_SIM_*` benchmark knobs that were set (`NAME=value`).
-    pub knobs: Vec<String>,
+    /// The kernel choices it ran with.
+    pub tuning: Tuning,
+    /// Steps between refits of a folded grid.
+    pub refit_steps: u64,
 }
 
 /// Runs one configuration from the `grid` reset.
 pub fn run(cfg: &BenchConfig) -> Result<BenchResult, SimError> {
-    let engine = open_engine(cfg.backend)?;
+    let engine = open_engine(&cfg.engine)?;
     let mut sim = Simulation::new(engine, cfg.params, cfg.particles, cfg.grid, 42)?;
     sim.step(cfg.warmup)?;
-    sim.engine_mut().sync()?;
+    sim.sync()?;
     let t0 = Instant::now();
     sim.step(cfg.steps)?;
-    sim.engine_mut().sync()?;
+    sim.sync()?;
     let seconds = t0.elapsed().as_secs_f64();
     let u = sim.uniforms();
-    let stage_ms = sim.engine_mut().profile_stages(&u, 20)?.map(|v| v.into_iter().map(|(n, t)| (n.to_string(), t)).collect());
-    let snap = sim.snapshot()?;
-    let collide_threads = sim.engine_mut().collide_threads();
     let grid = *sim.grid();
     let backend = sim.backend_name();
-    let bytes =
-        if backend.starts_with("gpu") { crate::gpu::buffers::SimBuffers::bytes_for(cfg.particles as u64, &grid) as f64 } else { 0.0 };
+    let (stage_ms, collide_threads, bytes) = match sim.gpu_mut() {
+        Some(g) => {
+            let st = g.profile_stages(&u, 20)?.map(|v| v.into_iter().map(|(n, t)| (n.to_string(), t)).collect());
+            (st, g.collide_threads(), GpuEngine::bytes_for(cfg.particles as u64, &grid) as f64)
+        }
+        None => (None, None, 0.0),
+    };
+    let snap = sim.snapshot()?;
     let ext = cfg.params.world_max - cfg.params.world_min;
     Ok(BenchResult {
         backend,
@@ -99,7 +107,8 @@ pub fn run(cfg: &BenchConfig) -> Result<BenchResult, SimError> {
         bytes_per_particle: bytes / cfg.particles as f64,
         grid_overflow: snap.grid_overflow,
         collide_threads,
-        knobs: std::env::vars().filter(|(k, _)| k.starts_with("PARTICLE_SIM_")).map(|(k, v)| format!("{k}={v}")).collect(),
+        tuning: cfg.engine.tuning,
+        refit_steps: cfg.grid.refit_steps,
     })
 }
 
@@ -137,7 +146,7 @@ pub fn sweep(base: &BenchConfig, counts: std::ops::RangeInclusive<u32>, all_grid
                 steps,
                 warmup: base.warmup.min(steps / 4),
                 grid: GridOptions { strategy, order, ..base.grid },
-                backend: base.backend,
+                engine: base.engine.clone(),
             };
             let r = run(&cfg).map_err(|e| format!("{n} {strategy:?} {order:?}: {e}"));
             if let Err(e) = &r {

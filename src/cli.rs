@@ -10,7 +10,7 @@ use clap::{Args, Parser, Subcommand};
 use crate::error::{ParamError, SimError};
 use crate::grid::{CellOrder, GridStrategy, DEFAULT_MAX_PER_CELL};
 use crate::params::{Preset, SimParams};
-use crate::sim::{BackendChoice, GridOptions};
+use crate::sim::{BackendChoice, EngineOptions, GridOptions};
 
 /// particle_sim: GPU particle simulation (CUDA `particles` sample DEM) as a ROS 2 node.
 #[derive(Parser, Debug)]
@@ -57,6 +57,10 @@ pub struct SceneArgs {
     /// Backend.
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: BackendChoice,
+    /// The GPU adapter whose name contains this (any case; default: `WGPU_ADAPTER_NAME`, else
+    /// the best one).
+    #[arg(long)]
+    pub adapter: Option<String>,
     /// Grid build strategy.
     #[arg(long, value_enum, default_value = "sort")]
     pub grid: GridStrategy,
@@ -121,6 +125,29 @@ pub struct BenchArgs {
     /// Sweep only the given --grid and --order (default: every strategy and order).
     #[arg(long)]
     pub sweep_one_grid: bool,
+    /// A kernel choice other than the measured default, NAME=VALUE (repeatable): wg_collide,
+    /// threads (one|slabs|rows), scan_run (4|8|16), loop_bounds, contact_mask (true|false), and
+    /// refit_steps (steps between refits of a folded grid).
+    #[arg(long = "tuning", value_name = "NAME=VALUE")]
+    pub tuning: Vec<String>,
+}
+
+impl BenchArgs {
+    /// Applies each `--tuning` to the engine and grid options; the first bad one is refused
+    /// with its name and what it takes.
+    pub fn apply_tuning(&self, engine: &mut EngineOptions, grid: &mut GridOptions) -> Result<(), SimError> {
+        for kv in &self.tuning {
+            let bad = |why: String| SimError::from(ParamError::Config(format!("--tuning '{kv}': {why}")));
+            let (k, v) = kv.split_once('=').ok_or_else(|| bad("expected NAME=VALUE".into()))?;
+            let (k, v) = (k.trim(), v.trim());
+            if k == "refit_steps" {
+                grid.refit_steps = v.parse().ok().filter(|s| *s >= 1).ok_or_else(|| bad("expected a step count >= 1".into()))?;
+            } else {
+                engine.tuning.set(k, v).map_err(bad)?;
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Camera and image options (`render`, and the node's `image` topic).
@@ -252,8 +279,8 @@ pub struct SceneConfig {
     pub params: SimParams,
     /// Particle count.
     pub particles: u32,
-    /// Backend.
-    pub backend: BackendChoice,
+    /// Backend (the default tuning) and adapter.
+    pub engine: EngineOptions,
     /// Grid options.
     pub grid: GridOptions,
     /// Seed.
@@ -287,8 +314,8 @@ impl SceneArgs {
         Ok(SceneConfig {
             params,
             particles,
-            backend: self.backend,
-            grid: GridOptions { strategy: self.grid, order: self.order, max_per_cell: self.max_per_cell },
+            engine: EngineOptions { backend: self.backend, adapter: self.adapter.clone(), ..EngineOptions::default() },
+            grid: GridOptions { strategy: self.grid, order: self.order, max_per_cell: self.max_per_cell, ..GridOptions::default() },
             seed: self.seed,
         })
     }

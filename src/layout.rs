@@ -11,6 +11,13 @@ use glam::{Mat4, UVec3, Vec3};
 use crate::grid::{CellOrder, GridConfig};
 use crate::params::SimParams;
 
+/// Cells per block of the scan; the hash counts particles per block too (`SCAN_BLOCK` in
+/// `shaders/common.wgsl` and `shaders/scan.wgsl`). Shared by the buffers and the stages.
+pub const SCAN_BLOCK: u64 = 1024;
+
+/// Up to this many blocks of cells the scan is one dispatch (`FEW_BLOCKS` in `scan.wgsl`).
+pub const FEW_BLOCKS: u64 = 4096;
+
 /// Uniforms of every stage (`SimUniforms` in `common.wgsl`, binding 0 of group 0).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]

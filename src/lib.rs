@@ -61,6 +61,7 @@ pub mod gpu;
 pub mod grid;
 pub mod layout;
 pub mod params;
+pub mod particles;
 pub mod ply;
 pub mod pointcloud;
 pub mod render;

@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use clap::Parser;
 
 use particle_sim::bench::{self, BenchConfig};
-use particle_sim::cli::{BenchArgs, Cli, Command, SimulateArgs};
+use particle_sim::cli::{BenchArgs, Cli, Command, SceneArgs, SceneConfig, SimulateArgs};
 use particle_sim::params::Preset;
 use particle_sim::sim::{open_engine, Simulation};
 use particle_sim::stats::{Stats, CSV_HEADER};
@@ -57,11 +57,21 @@ fn run(argv: Vec<String>, ros: particle_sim::ros::ros_args::RosArgs) -> Result<E
     }
 }
 
+/// The scene of `args`, the adapter defaulting to wgpu's `WGPU_ADAPTER_NAME` (read here, the
+/// front end, so the library reads no environment of its own).
+fn resolve(args: &SceneArgs) -> Result<SceneConfig> {
+    let mut scene = args.resolve()?;
+    if scene.engine.adapter.is_none() {
+        scene.engine.adapter = std::env::var("WGPU_ADAPTER_NAME").ok().filter(|s| !s.is_empty());
+    }
+    Ok(scene)
+}
+
 fn simulate(a: SimulateArgs) -> Result<ExitCode> {
-    let scene = a.scene.resolve()?;
+    let scene = resolve(&a.scene)?;
     let loaded = a.load.as_ref().map(|p| particle_sim::ply::load(p)).transpose()?;
     let n = loaded.as_ref().map(|s| s.len() as u32).unwrap_or(scene.particles);
-    let engine = open_engine(scene.backend)?;
+    let engine = open_engine(&scene.engine)?;
     let mut sim = Simulation::new(engine, scene.params, n, scene.grid, scene.seed)?;
     if let Some(state) = loaded {
         sim.load(state)?;
@@ -125,13 +135,14 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode> {
     if !std::env::args().any(|x| x == "--preset") {
         scene_args.preset = Preset::CudaSample;
     }
-    let scene = scene_args.resolve()?;
+    let mut scene = resolve(&scene_args)?;
+    a.apply_tuning(&mut scene.engine, &mut scene.grid)?;
     let cfg = BenchConfig {
         params: scene.params,
         particles: scene.particles,
         steps: a.steps,
         warmup: a.warmup,
-        backend: scene.backend,
+        engine: scene.engine.clone(),
         grid: scene.grid,
     };
     let results: Vec<Result<bench::BenchResult, String>> = if a.sweep {
@@ -172,11 +183,11 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode> {
 }
 
 fn render_cmd(a: particle_sim::cli::RenderArgs) -> Result<ExitCode> {
-    let scene = a.scene.resolve()?;
+    let scene = resolve(&a.scene)?;
     let loaded = a.load.as_ref().map(|p| particle_sim::ply::load(p)).transpose()?;
     let n = loaded.as_ref().map(|s| s.len() as u32).unwrap_or(scene.particles);
     let (cam, by_speed) = a.camera.camera(&scene.params)?;
-    let mut sim = Simulation::new(open_engine(scene.backend)?, scene.params, n, scene.grid, scene.seed)?;
+    let mut sim = Simulation::new(open_engine(&scene.engine)?, scene.params, n, scene.grid, scene.seed)?;
     if let Some(state) = loaded {
         sim.load(state)?;
     }
@@ -202,7 +213,7 @@ fn render_cmd(a: particle_sim::cli::RenderArgs) -> Result<ExitCode> {
         done += chunk;
     }
     // Frame cost: the steps finished first; the first frame builds the pipelines, so time the next.
-    sim.engine_mut().sync()?;
+    sim.sync()?;
     let img = sim.render(&cam, by_speed)?;
     let t0 = std::time::Instant::now();
     let frames = 5;

@@ -184,6 +184,17 @@ pub fn spec_of(name: &str) -> Option<&'static ParamSpec> {
 }
 
 impl SimParams {
+    /// The "up" axis and its sign: against the largest component of gravity (+z when there is
+    /// no gravity).
+    pub fn up_axis(&self) -> (usize, f32) {
+        let g = self.gravity;
+        if g == Vec3::ZERO {
+            return (2, 1.0);
+        }
+        let a = g.abs().max_position();
+        (a, -g[a].signum())
+    }
+
     fn slot(&mut self, name: &str) -> Option<Slot<'_>> {
         Some(match name {
             "dt" => Slot::S(&mut self.dt),

@@ -9,8 +9,8 @@ use std::path::Path;
 
 use glam::Vec4;
 
-use crate::engine::Particles;
 use crate::error::PlyError;
+use crate::particles::Particles;
 
 /// Largest vertex count we accept from a file (the CPU backend's limit).
 pub const MAX_VERTICES: u64 = crate::cpu::MAX_PARTICLES;

@@ -14,6 +14,7 @@ use crate::gpu::buffer::{self, Bind};
 use crate::gpu::context::GpuContext;
 use crate::layout::RenderUniforms;
 use crate::params::SimParams;
+use crate::particles::Particles;
 
 /// Colour format of the image (RGBA8, read back as RGB8).
 const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
@@ -43,7 +44,7 @@ impl Camera {
     pub fn default_for(p: &SimParams, width: u32, height: u32) -> Self {
         let center = (p.world_min + p.world_max) * 0.5;
         let ext = p.world_max - p.world_min;
-        let (a, sign) = crate::scene::up_axis(p);
+        let (a, sign) = p.up_axis();
         let mut up = Vec3::ZERO;
         up[a] = sign;
         let mut dir = Vec3::ZERO;
@@ -405,7 +406,7 @@ impl PendingFrame {
 /// Speed at the top of the colour map: the speed of a fall from the top of the box to the
 /// bottom, `sqrt(2 |g| h)` (1 m/s without gravity).
 pub fn speed_scale(p: &SimParams) -> f32 {
-    let (a, _) = crate::scene::up_axis(p);
+    let (a, _) = p.up_axis();
     let h = p.world_max[a] - p.world_min[a];
     let v = (2.0 * p.gravity.length() * h).sqrt();
     if v > 0.0 && v.is_finite() {
@@ -415,26 +416,39 @@ pub fn speed_scale(p: &SimParams) -> f32 {
     }
 }
 
-/// Storage buffers of particles uploaded for rendering (the CPU backend's path).
-pub struct Uploaded {
-    /// Positions.
-    pub pos: wgpu::Buffer,
-    /// Velocities.
-    pub vel: wgpu::Buffer,
+/// A renderer on a device of its own, drawing particles from host memory: the path of an
+/// engine that has no GPU buffers (the CPU backend). It needs a Vulkan, Metal or DX12 driver
+/// all the same; a software one (Mesa lavapipe) does.
+pub struct HostRenderer {
+    ctx: GpuContext,
+    renderer: Renderer,
 }
 
-impl Uploaded {
-    /// Uploads positions and velocities.
-    pub fn new(ctx: &GpuContext, p: &crate::engine::Particles) -> Self {
+impl HostRenderer {
+    /// Opens a device for rendering, saying what to install when there is none.
+    pub fn open() -> Result<Self, SimError> {
+        let ctx = GpuContext::new(None).map_err(|e| {
+            SimError::NoAdapter(format!(
+                "rendering needs a Vulkan, Metal or DX12 driver, also on the CPU backend ({e}); on Debian or Ubuntu \
+                 `apt install mesa-vulkan-drivers` gives a software one"
+            ))
+        })?;
+        let renderer = Renderer::new(&ctx.device);
+        Ok(Self { ctx, renderer })
+    }
+
+    /// Uploads the particles and submits a frame of them.
+    pub fn submit(&self, p: &Particles, cam: &Camera, view: &SceneView) -> Result<PendingFrame, SimError> {
         use wgpu::util::DeviceExt;
         let mk = |label, data: &[glam::Vec4]| {
             let data: &[u8] = if data.is_empty() { &[0u8; 16] } else { bytemuck::cast_slice(data) };
-            ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            self.ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(label),
                 contents: data,
                 usage: wgpu::BufferUsages::STORAGE,
             })
         };
-        Self { pos: mk("render pos", &p.pos), vel: mk("render vel", &p.vel) }
+        let (pos, vel) = (mk("render pos", &p.pos), mk("render vel", &p.vel));
+        self.renderer.submit(&self.ctx, &pos, &vel, p.len() as u32, cam, view)
     }
 }

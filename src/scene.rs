@@ -7,9 +7,9 @@ use glam::{Vec3, Vec4};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
-use crate::engine::Particles;
 use crate::error::ParamError;
 use crate::params::SimParams;
+use crate::particles::Particles;
 
 /// Which reset.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -77,16 +77,6 @@ pub fn reset(kind: ResetKind, p: &SimParams, n: usize, rng: &mut SceneRng) -> Pa
     Particles { vel: vec![Vec4::ZERO; n], pos }
 }
 
-/// The "up" axis: against the largest component of gravity (z when there is no gravity).
-pub fn up_axis(p: &SimParams) -> (usize, f32) {
-    let g = p.gravity;
-    if g == Vec3::ZERO {
-        return (2, 1.0);
-    }
-    let a = g.abs().max_position();
-    (a, -g[a].signum())
-}
-
 /// The sample's ball: lattice points of spacing 2r within 2r*`ball_radius` of the centre, at most
 /// `max` of them. A NaN coordinate of `center` is chosen as the sample does: random across the box,
 /// or at the top (just under the upper wall) along the up axis. Returns the particles; the caller
@@ -105,7 +95,7 @@ pub fn drop_ball(p: &SimParams, center: [f32; 3], ball_radius: u32, max: usize, 
     let r = p.particle_radius;
     let spacing = 2.0 * r;
     let tr = r + spacing * ball_radius as f32;
-    let (up, sign) = up_axis(p);
+    let (up, sign) = p.up_axis();
     let mut c = Vec3::ZERO;
     for a in 0..3 {
         let (lo, hi) = (p.world_min[a] + tr, p.world_max[a] - tr);

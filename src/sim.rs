@@ -8,13 +8,16 @@ use glam::Vec3;
 use log::{info, warn};
 
 use crate::cpu::CpuEngine;
-use crate::engine::{Engine, Particles, Snapshot};
+use crate::engine::Engine;
 use crate::error::SimError;
 use crate::gpu::engine::GpuEngine;
-use crate::grid::{CellOrder, GridConfig, GridStrategy, DEFAULT_MAX_PER_CELL};
+use crate::grid::{CellOrder, GridConfig, GridStrategy, RefitSchedule, DEFAULT_MAX_PER_CELL, REFIT_SAMPLE, REFIT_STEPS};
 use crate::layout::SimUniforms;
 use crate::params::SimParams;
+use crate::particles::{Particles, Snapshot};
+use crate::render::{Camera, Frame, HostRenderer, PendingFrame, Renderer, SceneView};
 use crate::scene::{self, ResetKind, SceneRng};
+use crate::stages::Tuning;
 
 /// Which backend to run on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Default)]
@@ -29,6 +32,17 @@ pub enum BackendChoice {
     Cpu,
 }
 
+/// How to open the engine: the backend, the GPU kernels' tuning, and which adapter.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EngineOptions {
+    /// Backend.
+    pub backend: BackendChoice,
+    /// Kernel choices of the GPU engine (the defaults are the measured fastest).
+    pub tuning: Tuning,
+    /// The GPU adapter whose name contains this (any case); `None`: the best one.
+    pub adapter: Option<String>,
+}
+
 /// Grid build options.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GridOptions {
@@ -38,20 +52,23 @@ pub struct GridOptions {
     pub order: CellOrder,
     /// Slots per cell of the atomic grid.
     pub max_per_cell: u32,
+    /// Steps between refits of a folded grid ([`REFIT_STEPS`]).
+    pub refit_steps: u64,
 }
 
 impl Default for GridOptions {
     fn default() -> Self {
-        Self { strategy: GridStrategy::Sort, order: CellOrder::Linear, max_per_cell: DEFAULT_MAX_PER_CELL }
+        Self { strategy: GridStrategy::Sort, order: CellOrder::Linear, max_per_cell: DEFAULT_MAX_PER_CELL, refit_steps: REFIT_STEPS }
     }
 }
 
-/// Opens the engine for a backend choice.
-pub fn open_engine(choice: BackendChoice) -> Result<Box<dyn Engine>, SimError> {
-    match choice {
+/// Opens the engine these options ask for.
+pub fn open_engine(o: &EngineOptions) -> Result<Box<dyn Engine>, SimError> {
+    let gpu = || GpuEngine::new(o.tuning, o.adapter.as_deref());
+    match o.backend {
         BackendChoice::Cpu => Ok(Box::new(CpuEngine::new())),
-        BackendChoice::Gpu => Ok(Box::new(GpuEngine::new()?)),
-        BackendChoice::Auto => match GpuEngine::new() {
+        BackendChoice::Gpu => Ok(Box::new(gpu()?)),
+        BackendChoice::Auto => match gpu() {
             // A software rasterizer (Mesa llvmpipe) runs this several times slower than the CPU
             // reference on the same cores (BENCHMARKS.md): take the CPU then.
             Ok(e) if e.context().info.device_type == wgpu::DeviceType::Cpu => {
@@ -81,53 +98,12 @@ pub struct Simulation {
     sim_time: f64,
     collider_velocity: Vec3,
     rng: SceneRng,
-    /// Step of the last refit of a folded grid.
-    fitted_at: u64,
-    /// Steps between refits ([`REFIT_STEPS`], or `PARTICLE_SIM_REFIT_STEPS` for benchmarks).
-    refit_steps: u64,
-    /// A cell's weight in a fit (none, or `PARTICLE_SIM_CELL_COST` for benchmarks).
-    cell_cost: f64,
+    refits: RefitSchedule,
+    /// Draws the GPU engine's buffers (made on first use).
+    renderer: Option<Renderer>,
+    /// Draws another engine's particles from host memory (opened on first use).
+    host_renderer: Option<HostRenderer>,
 }
-
-/// A folded grid is refitted to the particles every this many steps. 250 until session 11:
-/// the CPU twin's 4M run (`examples/fold_probe.rs`, BENCHMARKS.md eleventh round) stacked 52
-/// candidates per particle at step 400 with 250, 41 with 100, while the collapse changes the
-/// best fold every ~100 steps.
-pub const REFIT_STEPS: u64 = 100;
-
-/// [`REFIT_STEPS`], or `PARTICLE_SIM_REFIT_STEPS` (looked up by `var`) when it is a count >= 1.
-fn refit_steps(var: &dyn Fn(&str) -> Option<String>) -> u64 {
-    crate::stages::knob(var, "PARTICLE_SIM_REFIT_STEPS", "a step count >= 1", |s| s.parse().ok().filter(|&k: &u64| k >= 1))
-        .unwrap_or(REFIT_STEPS)
-}
-
-/// The weight of a cell per particle in the simulation's fits: none (candidates only), or
-/// `PARTICLE_SIM_CELL_COST` (looked up by `var`; [`crate::grid::CELL_COST`] is what a cell
-/// costs) when it is a number in 0..=100. Off until a GPU measures it: on the CPU twin's runs
-/// of the bench scene at 1M and 4M it changed neither the grids' candidates nor, past the
-/// refit gain's margin, their cells (BENCHMARKS.md, twelfth round; a first version, whose
-/// estimate from a sample took about one candidate per particle, folded the 4M collapse into
-/// grids it outgrew).
-pub fn cell_cost(var: &dyn Fn(&str) -> Option<String>) -> f64 {
-    crate::stages::knob(var, "PARTICLE_SIM_CELL_COST", "a number in 0..=100", |s| {
-        s.parse().ok().filter(|c: &f64| (0.0..=100.0).contains(c))
-    })
-    .unwrap_or(0.0)
-}
-
-/// How far ahead a fit looks for parameters `p` when refits come every `refit_steps`, s: until
-/// the grid it picks is refitted (the sample is [`REFIT_LAG`] steps old when it is used).
-pub fn fit_horizon(refit_steps: u64, p: &SimParams) -> f32 {
-    (refit_steps + REFIT_LAG) as f32 * p.dt
-}
-
-/// Particles a refit samples.
-pub const REFIT_SAMPLE: usize = 1 << 16;
-
-/// Steps that run while a refit's sample comes back and the fold is chosen (the GPU would idle
-/// otherwise; BENCHMARKS.md, ninth round): the new grid applies this many steps after the
-/// positions it was chosen for.
-pub const REFIT_LAG: u64 = 16;
 
 impl Simulation {
     /// A simulation of `n` particles in the `grid` reset.
@@ -144,9 +120,9 @@ impl Simulation {
             sim_time: 0.0,
             collider_velocity: Vec3::ZERO,
             rng: SceneRng::new(seed),
-            fitted_at: 0,
-            refit_steps: refit_steps(&|k| std::env::var(k).ok()),
-            cell_cost: cell_cost(&|k| std::env::var(k).ok()),
+            refits: RefitSchedule::new(grid_opts.refit_steps),
+            renderer: None,
+            host_renderer: None,
         };
         let state = scene::reset(ResetKind::Grid, &sim.params, n as usize, &mut sim.rng);
         sim.load(state)?;
@@ -190,9 +166,15 @@ impl Simulation {
         self.engine.name()
     }
 
-    /// The engine (benchmarks and tests).
-    pub fn engine_mut(&mut self) -> &mut dyn Engine {
-        self.engine.as_mut()
+    /// The GPU engine, when this runs on one: for what only it has (stage times, the collide
+    /// variant, buffer sizes), which the bench reports.
+    pub fn gpu_mut(&mut self) -> Option<&mut GpuEngine> {
+        self.engine.as_any_mut().downcast_mut::<GpuEngine>()
+    }
+
+    /// Waits until the engine has done all the steps asked of it (timing).
+    pub fn sync(&mut self) -> Result<(), SimError> {
+        self.engine.sync()
     }
 
     /// The uniforms the next step uses.
@@ -213,17 +195,10 @@ impl Simulation {
         Ok(())
     }
 
-    /// The grid for parameters `p` fitted to `particles` (where they are and where they go
-    /// before the next refit).
+    /// The grid for parameters `p` fitted to where `particles` are.
     fn fitted_grid(&self, p: &SimParams, particles: &Particles) -> GridConfig {
         let o = &self.grid_opts;
-        let points = crate::grid::fit_points(p, particles, self.fit_horizon(p));
-        GridConfig::fitted(p, particles.len() as u32, o.strategy, o.order, o.max_per_cell, self.cell_cost, &points)
-    }
-
-    /// How far ahead a fit for parameters `p` looks, s: until the grid it picks is refitted.
-    pub fn fit_horizon(&self, p: &SimParams) -> f32 {
-        fit_horizon(self.refit_steps, p)
+        GridConfig::fitted(p, particles.len() as u32, o.strategy, o.order, o.max_per_cell, &particles.pos)
     }
 
     /// Replaces the whole state (particle count from `state`).
@@ -235,7 +210,7 @@ impl Simulation {
         self.engine.load(&grid, &state)?;
         self.grid = grid;
         self.n = n as u32;
-        self.fitted_at = self.step;
+        self.refits.fitted_at = self.step;
         Ok(())
     }
 
@@ -252,18 +227,16 @@ impl Simulation {
             self.check_count(self.n as u64, &grid)?;
             self.engine.load(&grid, &state)?;
             self.grid = grid;
-            self.fitted_at = self.step;
+            self.refits.fitted_at = self.step;
         }
         self.params = p;
         Ok(())
     }
 
     /// Refits a folded grid to where the particles were at `sample` ([`GridConfig::refitted`],
-    /// on [`REFIT_SAMPLE`] particles, where they were and where they go), moving them onto the
-    /// new grid if it gains enough.
+    /// on [`REFIT_SAMPLE`] particles), moving them onto the new grid if it gains enough.
     fn refit(&mut self, sample: crate::engine::Sample) -> Result<(), SimError> {
-        let points = crate::grid::fit_points(&self.params, &sample.wait()?, self.fit_horizon(&self.params));
-        if let Some((grid, was, now)) = self.grid.refitted(&self.params, self.n, self.cell_cost, &points) {
+        if let Some((grid, was, now)) = self.grid.refitted(&self.params, self.n, &sample.wait()?.pos) {
             info!("step {}: grid {:?} -> {:?} (score {was:.1} -> {now:.1} candidates per particle)", self.step, self.grid.size, grid.size);
             self.engine.regrid(&grid)?;
             self.grid = grid;
@@ -318,21 +291,15 @@ impl Simulation {
         Ok(ball.len())
     }
 
-    /// Runs `steps` steps; a folded grid is refitted every [`REFIT_STEPS`] (or
-    /// `PARTICLE_SIM_REFIT_STEPS`; on the positions [`REFIT_LAG`] steps before).
+    /// Runs `steps` steps; a folded grid is refitted as [`RefitSchedule`] says (on the positions
+    /// [`crate::grid::REFIT_LAG`] steps before).
     pub fn step(&mut self, steps: u32) -> Result<(), SimError> {
         let mut left = steps as u64;
         // A refit's sample, asked for REFIT_LAG steps before it is used.
         let mut sample = None;
         while left > 0 {
             let folded = self.grid.is_folded(&self.params);
-            let k = if sample.is_some() {
-                left.min(REFIT_LAG)
-            } else if folded {
-                left.min((self.fitted_at + self.refit_steps).saturating_sub(self.step).max(1))
-            } else {
-                left
-            };
+            let k = self.refits.chunk(self.step, left, folded, sample.is_some());
             let u = self.uniforms();
             self.engine.step(&u, k as u32)?;
             self.step += k;
@@ -340,8 +307,7 @@ impl Simulation {
             left -= k;
             if let Some(s) = sample.take() {
                 self.refit(s)?;
-            } else if folded && self.step >= self.fitted_at + self.refit_steps {
-                self.fitted_at = self.step;
+            } else if self.refits.take_due(self.step, folded) {
                 sample = Some(self.engine.sample(REFIT_SAMPLE)?);
             }
         }
@@ -351,22 +317,32 @@ impl Simulation {
         Ok(())
     }
 
-    /// What a frame shows besides the particles; `color_by_speed` maps 0 to
+    /// Renders the current state, waiting for the image; `color_by_speed` maps 0 to
     /// [`crate::render::speed_scale`] onto the colour map.
-    fn scene_view(&self, color_by_speed: bool) -> crate::render::SceneView {
-        crate::render::SceneView::of(&self.params, color_by_speed.then(|| crate::render::speed_scale(&self.params)))
+    pub fn render(&mut self, cam: &Camera, color_by_speed: bool) -> Result<Frame, SimError> {
+        self.render_submit(cam, color_by_speed)?.wait()
     }
 
-    /// Renders the current state, waiting for the image.
-    pub fn render(&mut self, cam: &crate::render::Camera, color_by_speed: bool) -> Result<crate::render::Frame, SimError> {
-        let view = self.scene_view(color_by_speed);
-        self.engine.render(cam, &view)
-    }
-
-    /// Submits a frame of the current state; poll the result, it never blocks the stepping.
-    pub fn render_submit(&mut self, cam: &crate::render::Camera, color_by_speed: bool) -> Result<crate::render::PendingFrame, SimError> {
-        let view = self.scene_view(color_by_speed);
-        self.engine.render_submit(cam, &view)
+    /// Submits a frame of the current state; poll the result, it never blocks the stepping. The
+    /// GPU engine's frame is drawn from its buffers; another engine's particles are copied to a
+    /// renderer of their own (which needs a GPU driver all the same).
+    pub fn render_submit(&mut self, cam: &Camera, color_by_speed: bool) -> Result<PendingFrame, SimError> {
+        let view = SceneView::of(&self.params, color_by_speed.then(|| crate::render::speed_scale(&self.params)));
+        if let Some(g) = self.engine.as_any_mut().downcast_mut::<GpuEngine>() {
+            let (ctx, pos, vel, n) = g.render_source()?;
+            let r = self.renderer.get_or_insert_with(|| Renderer::new(&ctx.device));
+            let f = r.submit(ctx, pos, vel, n, cam, &view)?;
+            ctx.take_error()?;
+            return Ok(f);
+        }
+        let particles = self.snapshot()?.particles;
+        if self.host_renderer.is_none() {
+            self.host_renderer = Some(HostRenderer::open()?);
+        }
+        match &self.host_renderer {
+            Some(r) => r.submit(&particles, cam, &view),
+            None => Err(SimError::NoAdapter("no renderer".into())),
+        }
     }
 
     /// Copies the current state out, waiting for it.
@@ -382,31 +358,5 @@ impl Simulation {
     /// A finished asynchronous copy, if any.
     pub fn poll_snapshot(&mut self) -> Result<Option<Snapshot>, SimError> {
         self.engine.poll_snapshot()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_refit_knob_takes_counts_and_ignores_bad_ones() {
-        let with = |v: &'static str| refit_steps(&move |k| (k == "PARTICLE_SIM_REFIT_STEPS").then(|| v.to_string()));
-        assert_eq!(refit_steps(&|_| None), REFIT_STEPS);
-        assert_eq!(with("40"), 40);
-        assert_eq!(with("0"), REFIT_STEPS);
-        assert_eq!(with("-3"), REFIT_STEPS);
-        assert_eq!(with("many"), REFIT_STEPS);
-    }
-
-    #[test]
-    fn the_cell_cost_knob_takes_weights_and_ignores_bad_ones() {
-        let with = |v: &'static str| cell_cost(&move |k| (k == "PARTICLE_SIM_CELL_COST").then(|| v.to_string()));
-        assert_eq!(cell_cost(&|_| None), 0.0);
-        assert_eq!(with("0"), 0.0);
-        assert_eq!(with("2.5"), 2.5);
-        for bad in ["-1", "101", "NaN", "inf", "heavy"] {
-            assert_eq!(with(bad), 0.0, "{bad}");
-        }
     }
 }

@@ -4,7 +4,7 @@ Summary statistics of a state (the `--stats` CSV and the ROS `stats` message).
 
 use glam::Vec3;
 
-use crate::engine::Particles;
+use crate::particles::Particles;
 
 /// Column names of the stats CSV.
 pub const CSV_HEADER: &str = "step,sim_time,com_x,com_y,com_z,min_x,min_y,min_z,max_x,max_y,max_z,ke_per_particle,max_speed";

@@ -124,7 +124,7 @@ fn no_adapter_with_backend_gpu_is_a_clear_error() {
 
 #[test]
 fn auto_prefers_the_cpu_to_a_software_adapter() {
-    let ctx = particle_sim::gpu::context::GpuContext::new().expect("an adapter (lavapipe in CI)");
+    let ctx = particle_sim::gpu::context::GpuContext::new(None).expect("an adapter (lavapipe in CI)");
     let software = ctx.info.device_type == wgpu::DeviceType::Cpu;
     drop(ctx);
     let out = bin().args(["simulate", "--backend", "auto", "--steps", "1", "--particles", "64"]).env("RUST_LOG", "info").output().unwrap();
@@ -134,13 +134,39 @@ fn auto_prefers_the_cpu_to_a_software_adapter() {
 }
 
 #[test]
-fn a_bad_benchmark_knob_is_named_and_ignored() {
+fn bench_tuning_is_explicit_and_a_bad_one_is_refused() {
+    let bench = |extra: &[&str]| {
+        let mut args = vec!["bench", "--backend", "gpu", "--particles", "256", "--steps", "2", "--warmup", "0", "--json"];
+        args.extend_from_slice(extra);
+        bin().args(args).output().unwrap()
+    };
+    // A stray variable of the old knobs changes nothing: the library reads no environment.
     let out = bin()
-        .env("PARTICLE_SIM_COLLIDE", "bogus")
-        .args(["bench", "--backend", "gpu", "--particles", "256", "--steps", "2", "--warmup", "0"])
+        .env("PARTICLE_SIM_COLLIDE", "slabs")
+        .env("PARTICLE_SIM_REFIT_STEPS", "7")
+        .args(["bench", "--backend", "gpu", "--particles", "256", "--steps", "2", "--warmup", "0", "--json"])
         .output()
         .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{err}");
-    assert!(err.contains("ignoring PARTICLE_SIM_COLLIDE='bogus': expected one, slabs or rows"), "{err}");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let r = &json["results"][0];
+    assert_eq!(r["tuning"]["threads"], serde_json::Value::Null, "{r}");
+    assert_eq!(r["refit_steps"], 100, "{r}");
+    // `--tuning` sets them, and the result says so.
+    let out = bench(&["--tuning", "threads=slabs", "--tuning", "refit_steps=7"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let r = &json["results"][0];
+    assert_eq!((r["tuning"]["threads"].as_str(), r["refit_steps"].as_u64()), (Some("slabs"), Some(7)), "{r}");
+    // A bad name or value is refused before anything runs, naming it and what it takes.
+    for (arg, needle) in [
+        ("threads=two", "expected one, slabs or rows"),
+        ("defer=1", "unknown tuning 'defer'"),
+        ("refit_steps=0", "expected a step count >= 1"),
+        ("wg_collide", "expected NAME=VALUE"),
+    ] {
+        let out = bench(&["--tuning", arg]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(needle), "{arg}: {err}");
+    }
 }

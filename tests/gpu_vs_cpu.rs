@@ -5,13 +5,15 @@
 use glam::{Vec3, Vec4};
 
 use particle_sim::cpu::{self, CpuEngine};
-use particle_sim::engine::{Engine, Particles, Snapshot};
-use particle_sim::gpu::buffers::{ranks_of, unpack_state, SimBuffers, SCAN_BLOCK};
+use particle_sim::engine::Engine;
+use particle_sim::gpu::buffers::{ranks_of, unpack_state, SimBuffers};
 use particle_sim::gpu::context::GpuContext;
 use particle_sim::gpu::engine::GpuEngine;
 use particle_sim::grid::{CellOrder, GridConfig, GridStrategy};
 use particle_sim::layout::SimUniforms;
+use particle_sim::layout::SCAN_BLOCK;
 use particle_sim::params::{Preset, SimParams};
+use particle_sim::particles::{Particles, Snapshot};
 use particle_sim::sim::{GridOptions, Simulation};
 use particle_sim::stages::collide::{Collide, CollideThreads};
 use particle_sim::stages::scan::Scan;
@@ -160,12 +162,9 @@ fn sort_stages(order: CellOrder) {
         assert!(max_diff(gpos, &opos) <= 1e-6 + tol * p.dt, "{t:?} integrated positions: {}", max_diff(gpos, &opos));
     }
     // The contact mask computes the same contacts in the same order: the same bits, each
-    // variant, with and without the loop counter, with the contacts deferred per slab and per
-    // neighbourhood, and with the candidates tested four at a time.
-    for (loop_bounds, contact_defer, mark_unroll) in
-        [(false, 0, false), (true, 0, false), (false, 1, false), (false, 2, false), (false, 0, true), (false, 2, true)]
-    {
-        let tuning = Tuning { contact_mask: Some(true), loop_bounds, contact_defer, mark_unroll, ..pl.tuning };
+    // variant, with and without the loop counter.
+    for loop_bounds in [false, true] {
+        let tuning = Tuning { contact_mask: Some(true), loop_bounds, ..pl.tuning };
         let other = Collide::new(&ctx.device, &tuning);
         for (t, gpos, gvel) in &outs {
             b.counts.write(ctx, 0, &vec![0u32; cells]);
@@ -292,32 +291,27 @@ fn ten_steps_agree(p: &SimParams, grid: &GridConfig, state: &Particles, tuning: 
 fn whole_steps_agree_for_every_strategy_and_order() {
     let (p, state) = scene();
     // Every strategy and order, and every kernel choice the bench measures: each collide
-    // variant (one, three, nine threads per particle) in each order, wide workgroups, the hash
-    // stage unfused, the wide scan, the loops with wgpu's iteration counter, the contact mask on
-    // and off, the contacts deferred per slab and per neighbourhood.
-    let t = |threads, wg_collide, next_hash| Tuning { wg_collide, next_hash, threads: Some(threads), ..Tuning::default() };
+    // variant (one, three, nine threads per particle) in each order, wide workgroups, the wide
+    // scan, the loops with wgpu's iteration counter, the contact mask on and off.
+    let t = |threads, wg_collide| Tuning { wg_collide, threads: Some(threads), ..Tuning::default() };
     let (one, slabs, rows) = (CollideThreads::One, CollideThreads::Slabs, CollideThreads::Rows);
     let cases = [
-        (GridStrategy::Sort, CellOrder::Linear, t(one, 64, true)),
-        (GridStrategy::Sort, CellOrder::Linear, t(slabs, 64, true)),
-        (GridStrategy::Sort, CellOrder::Linear, t(rows, 64, true)),
-        (GridStrategy::Sort, CellOrder::Morton, t(slabs, 64, true)),
-        (GridStrategy::Sort, CellOrder::Morton, t(rows, 64, true)),
-        (GridStrategy::Sort, CellOrder::Linear, t(one, 256, false)),
-        (GridStrategy::Sort, CellOrder::Linear, t(one, 1024, true)),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { scan_run: Some(16), ..t(one, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { loop_bounds: true, ..t(rows, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { loop_bounds: true, contact_mask: Some(false), ..t(one, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), ..t(slabs, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), ..t(one, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), contact_defer: 1, ..t(slabs, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), contact_defer: 1, ..t(one, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), contact_defer: 2, ..t(one, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Morton, Tuning { contact_mask: Some(true), contact_defer: 2, ..t(one, 64, true) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), mark_unroll: true, ..t(one, 64, true) }),
-        (GridStrategy::Atomic, CellOrder::Linear, Tuning { loop_bounds: true, ..t(one, 64, true) }),
-        (GridStrategy::Atomic, CellOrder::Linear, t(one, 64, true)),
-        (GridStrategy::Atomic, CellOrder::Morton, t(one, 256, true)),
+        (GridStrategy::Sort, CellOrder::Linear, t(one, 64)),
+        (GridStrategy::Sort, CellOrder::Linear, t(slabs, 64)),
+        (GridStrategy::Sort, CellOrder::Linear, t(rows, 64)),
+        (GridStrategy::Sort, CellOrder::Morton, t(slabs, 64)),
+        (GridStrategy::Sort, CellOrder::Morton, t(rows, 64)),
+        (GridStrategy::Sort, CellOrder::Linear, t(one, 256)),
+        (GridStrategy::Sort, CellOrder::Linear, t(one, 1024)),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { scan_run: Some(16), ..t(one, 64) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { loop_bounds: true, ..t(rows, 64) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { loop_bounds: true, contact_mask: Some(false), ..t(one, 64) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), ..t(slabs, 64) }),
+        (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), ..t(one, 64) }),
+        (GridStrategy::Sort, CellOrder::Morton, Tuning { contact_mask: Some(true), ..t(one, 64) }),
+        (GridStrategy::Atomic, CellOrder::Linear, Tuning { loop_bounds: true, ..t(one, 64) }),
+        (GridStrategy::Atomic, CellOrder::Linear, t(one, 64)),
+        (GridStrategy::Atomic, CellOrder::Morton, t(one, 256)),
     ];
     for (strategy, order, tuning) in cases {
         let grid = GridConfig::new(&p, N, strategy, order, 8);
@@ -348,16 +342,15 @@ fn folds_that_are_not_powers_of_two_agree() {
     // wrap modulo, so far cells share hashes and rows wrap inside the box. Whole steps of each
     // collide variant (and the atomic grid) against the CPU twin.
     let (p, state) = scene();
-    let t = |threads, mask, defer| Tuning { threads: Some(threads), contact_mask: Some(mask), contact_defer: defer, ..Tuning::default() };
+    let t = |threads, mask| Tuning { threads: Some(threads), contact_mask: Some(mask), ..Tuning::default() };
     let (one, slabs, rows) = (CollideThreads::One, CollideThreads::Slabs, CollideThreads::Rows);
     for size in [glam::UVec3::new(40, 13, 24), glam::UVec3::new(5, 61, 7)] {
         for (strategy, tuning) in [
-            (GridStrategy::Sort, t(one, true, 0)),
-            (GridStrategy::Sort, t(one, false, 0)),
-            (GridStrategy::Sort, t(slabs, true, 1)),
-            (GridStrategy::Sort, t(rows, true, 0)),
-            (GridStrategy::Sort, t(one, true, 2)),
-            (GridStrategy::Atomic, t(one, false, 0)),
+            (GridStrategy::Sort, t(one, true)),
+            (GridStrategy::Sort, t(one, false)),
+            (GridStrategy::Sort, t(slabs, true)),
+            (GridStrategy::Sort, t(rows, true)),
+            (GridStrategy::Atomic, t(one, false)),
         ] {
             let mut grid = GridConfig::new(&p, N, strategy, CellOrder::Linear, 64);
             grid.size = size;

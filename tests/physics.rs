@@ -3,12 +3,13 @@
 use glam::{Vec3, Vec4};
 
 use particle_sim::cpu::CpuEngine;
-use particle_sim::engine::{Engine, Particles};
+use particle_sim::engine::Engine;
 use particle_sim::gpu::context::GpuContext;
 use particle_sim::gpu::engine::GpuEngine;
 use particle_sim::grid::{CellOrder, GridConfig, GridStrategy};
 use particle_sim::layout::SimUniforms;
 use particle_sim::params::{Preset, SimParams};
+use particle_sim::particles::Particles;
 use particle_sim::sim::{GridOptions, Simulation};
 use particle_sim::stats::Stats;
 
@@ -81,7 +82,7 @@ fn wall_bounce_keeps_wall_restitution_of_the_normal_speed() {
         let mut e: Box<dyn Engine> = if backend == "cpu" {
             Box::new(CpuEngine::new())
         } else {
-            Box::new(GpuEngine::with_context(GpuContext::for_tests().unwrap()).unwrap())
+            Box::new(GpuEngine::with_tuning(GpuContext::for_tests().unwrap(), Default::default()).unwrap())
         };
         e.load(&grid, &state).unwrap();
         e.step(&u, 100).unwrap();
@@ -151,7 +152,7 @@ fn cuda_sample_block_collapses_and_comes_to_rest_cpu() {
 fn cuda_sample_block_collapses_and_comes_to_rest_gpu() {
     // Fewer particles on the software adapter; the same scene density and box.
     let p = Preset::CudaSample.params();
-    let e = GpuEngine::with_context(GpuContext::for_tests().unwrap()).unwrap();
+    let e = GpuEngine::with_tuning(GpuContext::for_tests().unwrap(), Default::default()).unwrap();
     let mut sim = Simulation::new(Box::new(e), p, 4096, GridOptions::default(), 1).unwrap();
     collapse(&mut sim, 2500);
 }

@@ -10,11 +10,12 @@
 use glam::Vec3;
 
 use particle_sim::cpu::CpuEngine;
-use particle_sim::engine::{Engine, Particles};
+use particle_sim::engine::Engine;
 use particle_sim::gpu::context::GpuContext;
 use particle_sim::gpu::engine::GpuEngine;
-use particle_sim::grid::{CellOrder, GridStrategy};
+use particle_sim::grid::{CellOrder, GridStrategy, REFIT_STEPS};
 use particle_sim::params::{Preset, SimParams};
+use particle_sim::particles::Particles;
 use particle_sim::sim::{GridOptions, Simulation};
 use particle_sim::stages::collide::CollideThreads;
 use particle_sim::stages::Tuning;
@@ -62,7 +63,7 @@ fn gpu(threads: Option<CollideThreads>, mask: Option<bool>) -> Box<dyn Engine> {
     Box::new(GpuEngine::with_tuning(ctx, Tuning { threads, contact_mask: mask, ..Tuning::default() }).unwrap())
 }
 
-const SORT: GridOptions = GridOptions { strategy: GridStrategy::Sort, order: CellOrder::Linear, max_per_cell: 8 };
+const SORT: GridOptions = GridOptions { strategy: GridStrategy::Sort, order: CellOrder::Linear, max_per_cell: 8, refit_steps: REFIT_STEPS };
 
 #[test]
 fn cpu_reference_is_pinned() {

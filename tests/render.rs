@@ -1,19 +1,20 @@
-//! Offscreen rendering on the software adapter: pixels against the camera's projection.
+//! Offscreen rendering on the software adapter: pixels against the camera's projection, from
+//! host particles (any engine) and, through the facade, from the GPU engine's buffers and from
+//! the CPU engine.
 
 use glam::{Vec3, Vec4};
 
-use particle_sim::engine::{Engine, Particles};
 use particle_sim::gpu::context::GpuContext;
 use particle_sim::gpu::engine::GpuEngine;
-use particle_sim::grid::{CellOrder, GridConfig, GridStrategy};
 use particle_sim::params::Preset;
-use particle_sim::render::{Camera, SceneView};
+use particle_sim::particles::Particles;
+use particle_sim::render::{Camera, Frame, HostRenderer, SceneView};
+use particle_sim::sim::Simulation;
+use particle_sim::stages::Tuning;
 
-fn engine_with(p: &particle_sim::params::SimParams, particles: &Particles) -> GpuEngine {
-    let mut e = GpuEngine::with_context(GpuContext::for_tests().expect("a wgpu adapter (lavapipe in CI)")).unwrap();
-    let grid = GridConfig::new(p, particles.len() as u32, GridStrategy::Sort, CellOrder::Linear, 8);
-    e.load(&grid, particles).unwrap();
-    e
+/// Draws host particles (the renderer the CPU backend uses).
+fn draw(particles: &Particles, cam: &Camera, view: &SceneView) -> Result<Frame, particle_sim::error::SimError> {
+    HostRenderer::open().expect("a wgpu adapter (lavapipe in CI)").submit(particles, cam, view)?.wait()
 }
 
 fn bare_view(radius: f32, max_speed: Option<f32>) -> SceneView {
@@ -22,9 +23,8 @@ fn bare_view(radius: f32, max_speed: Option<f32>) -> SceneView {
 
 #[test]
 fn one_particle_lights_its_pixel_and_not_the_corners() {
-    let p = Preset::CudaSample.params();
     let at = Vec3::new(0.1, -0.2, 0.3);
-    let mut e = engine_with(&p, &Particles { pos: vec![at.extend(0.0)], vel: vec![Vec4::ZERO] });
+    let one = Particles { pos: vec![at.extend(0.0)], vel: vec![Vec4::ZERO] };
     let cam = Camera {
         eye: at + Vec3::new(0.3, 0.4, 1.5),
         target: at + Vec3::new(0.05, 0.0, 0.0),
@@ -33,7 +33,7 @@ fn one_particle_lights_its_pixel_and_not_the_corners() {
         width: 160,
         height: 120,
     };
-    let f = e.render(&cam, &bare_view(0.05, None)).unwrap();
+    let f = draw(&one, &cam, &bare_view(0.05, None)).unwrap();
     assert_eq!((f.width, f.height, f.rgb.len()), (160, 120, 160 * 120 * 3));
     let (x, y) = cam.project(at).unwrap();
     assert!(f.is_lit(x as u32, y as u32, 10), "pixel {x},{y} of the particle is {:?}", f.pixel(x as u32, y as u32));
@@ -50,46 +50,46 @@ fn one_particle_lights_its_pixel_and_not_the_corners() {
 
 #[test]
 fn the_nearer_sphere_wins_the_depth_test() {
-    let p = Preset::CudaSample.params();
     let (near, far) = (Vec3::new(0.0, 0.0, 0.5), Vec3::new(0.0, 0.0, 0.0));
     // Drawn far-last, so only the depth test puts the near (fast, red) one in front.
     let parts = Particles { pos: vec![near.extend(0.0), far.extend(0.0)], vel: vec![Vec4::new(1.0, 0.0, 0.0, 0.0), Vec4::ZERO] };
-    let mut e = engine_with(&p, &parts);
     let cam = Camera { eye: Vec3::new(0.0, 0.0, 2.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 30.0, width: 64, height: 64 };
-    let f = e.render(&cam, &bare_view(0.1, Some(1.0))).unwrap();
+    let f = draw(&parts, &cam, &bare_view(0.1, Some(1.0))).unwrap();
     let c = f.pixel(32, 32);
     assert!(c[0] > c[2], "centre pixel {c:?} should be the red (near) sphere, not the blue one");
 }
 
 #[test]
-fn a_collapsed_block_fills_a_stated_share_of_the_default_view() {
+fn a_block_fills_a_stated_share_of_the_default_view_on_either_engine() {
     let p = Preset::CudaSample.params();
-    let mut sim = particle_sim::sim::Simulation::new(
-        Box::new(GpuEngine::with_context(GpuContext::for_tests().unwrap()).unwrap()),
-        p,
-        4096,
-        Default::default(),
-        1,
-    )
-    .unwrap();
+    let gpu = GpuEngine::with_tuning(GpuContext::for_tests().unwrap(), Tuning::default()).unwrap();
+    let cpu = particle_sim::cpu::CpuEngine::new();
     let cam = Camera::default_for(&p, 320, 240);
-    let f = sim.render(&cam, true).unwrap();
-    let lit = (0..240).flat_map(|y| (0..320).map(move |x| (x, y))).filter(|&(x, y)| f.is_lit(x, y, 10)).count() as f64 / (320.0 * 240.0);
-    // A 16^3 block of 1/64-radius spheres in the corner of the box, seen from 1.25 box diagonals:
-    // a few percent of the frame, plus the box outline.
-    assert!((0.005..0.25).contains(&lit), "lit fraction {lit}");
+    let mut frames = Vec::new();
+    for engine in [Box::new(gpu) as Box<dyn particle_sim::engine::Engine>, Box::new(cpu)] {
+        let mut sim = Simulation::new(engine, p, 4096, Default::default(), 1).unwrap();
+        let f = sim.render(&cam, true).unwrap();
+        let lit =
+            (0..240).flat_map(|y| (0..320).map(move |x| (x, y))).filter(|&(x, y)| f.is_lit(x, y, 10)).count() as f64 / (320.0 * 240.0);
+        // A 16^3 block of 1/64-radius spheres in the corner of the box, seen from 1.25 box
+        // diagonals: a few percent of the frame, plus the box outline.
+        assert!((0.005..0.25).contains(&lit), "{}: lit fraction {lit}", sim.backend_name());
+        frames.push(f.rgb);
+    }
+    // The same particles drawn from the GPU's buffers and from host memory.
+    assert_eq!(frames[0], frames[1], "the engines' frames of the same state differ");
 }
 
 #[test]
 fn bad_sizes_are_clear_errors() {
     let p = Preset::CudaSample.params();
-    let mut e = engine_with(&p, &Particles { pos: vec![Vec4::ZERO], vel: vec![Vec4::ZERO] });
-    let max = e.context().limits.max_texture_dimension_2d;
+    let one = Particles { pos: vec![Vec4::ZERO], vel: vec![Vec4::ZERO] };
+    let max = GpuContext::for_tests().unwrap().limits.max_texture_dimension_2d;
     for (w, h) in [(0, 10), (10, 0), (max + 1, 10)] {
         let cam = Camera { width: w, height: h, ..Camera::default_for(&p, 10, 10) };
-        let err = e.render(&cam, &bare_view(0.1, None)).unwrap_err().to_string();
+        let err = draw(&one, &cam, &bare_view(0.1, None)).unwrap_err().to_string();
         assert!(err.contains("image") && err.contains(&max.to_string()), "{err}");
     }
     let cam = Camera { eye: Vec3::ZERO, target: Vec3::ZERO, ..Camera::default_for(&p, 10, 10) };
-    assert!(e.render(&cam, &bare_view(0.1, None)).is_err());
+    assert!(draw(&one, &cam, &bare_view(0.1, None)).is_err());
 }

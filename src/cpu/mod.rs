@@ -13,10 +13,11 @@ use std::collections::VecDeque;
 
 use glam::Vec4;
 
-use crate::engine::{Engine, Particles, Sample, Snapshot};
+use crate::engine::{Engine, Sample};
 use crate::error::SimError;
 use crate::grid::{GridConfig, GridStrategy};
 use crate::layout::SimUniforms;
+use crate::particles::{Particles, Snapshot};
 
 /// Largest particle count of the CPU backend (64 Mi: about 3 GiB of state and scratch).
 pub const MAX_PARTICLES: u64 = 1 << 26;
@@ -39,8 +40,6 @@ pub struct CpuEngine {
     slots: Vec<u32>,
     overflow: u32,
     pending: VecDeque<Snapshot>,
-    /// A GPU for rendering, opened on first use.
-    renderer: Option<(crate::gpu::context::GpuContext, crate::render::Renderer)>,
 }
 
 impl CpuEngine {
@@ -149,7 +148,7 @@ impl Engine for CpuEngine {
     fn sample(&mut self, max: usize) -> Result<Sample, SimError> {
         let stride = crate::engine::sample_stride(self.pos.len(), max);
         let every = |v: &[glam::Vec4]| v.iter().step_by(stride).copied().collect();
-        Ok(Sample::Ready(Particles { pos: every(&self.pos), vel: every(&self.vel) }))
+        Ok(Sample::ready(Particles { pos: every(&self.pos), vel: every(&self.vel) }))
     }
 
     fn regrid(&mut self, grid: &GridConfig) -> Result<(), SimError> {
@@ -183,30 +182,26 @@ impl Engine for CpuEngine {
         Ok(self.copy(tag))
     }
 
-    fn render_submit(
-        &mut self,
-        cam: &crate::render::Camera,
-        view: &crate::render::SceneView,
-    ) -> Result<crate::render::PendingFrame, SimError> {
-        let n = self.pos.len() as u32;
-        let (ctx, r, up) = self.upload_for_render()?;
-        r.submit(ctx, &up.pos, &up.vel, n, cam, view)
+    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
+        self
     }
 }
 
-impl CpuEngine {
-    /// Opens a GPU for rendering on first use and uploads the particles to it.
-    #[allow(clippy::type_complexity)]
-    fn upload_for_render(
-        &mut self,
-    ) -> Result<(&crate::gpu::context::GpuContext, &crate::render::Renderer, crate::render::Uploaded), SimError> {
-        if self.renderer.is_none() {
-            let ctx = crate::gpu::context::GpuContext::new()?;
-            let r = crate::render::Renderer::new(&ctx.device);
-            self.renderer = Some((ctx, r));
-        }
-        let (ctx, r) = self.renderer.as_ref().ok_or_else(|| SimError::Gpu("no renderer".into()))?;
-        let up = crate::render::Uploaded::new(ctx, &Particles { pos: self.pos.clone(), vel: self.vel.clone() });
-        Ok((ctx, r, up))
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::CellOrder;
+    use crate::params::Preset;
+
+    #[test]
+    fn a_grid_the_hash_cannot_index_is_refused_and_changes_nothing() {
+        let g = GridConfig::new(&Preset::CudaSample.params(), 16384, GridStrategy::Sort, CellOrder::Linear, 8);
+        let morton = GridConfig { size: glam::UVec3::new(8, 12, 8), order: CellOrder::Morton, ..g };
+        let mut e = CpuEngine::new();
+        let p = Particles { pos: vec![Vec4::ZERO; 4], vel: vec![Vec4::ZERO; 4] };
+        e.load(&g, &p).unwrap();
+        assert!(e.regrid(&morton).is_err());
+        assert!(e.load(&morton, &p).is_err());
+        assert_eq!(e.snapshot((0, 0.0)).unwrap().by_id().pos.len(), 4);
     }
 }

@@ -12,20 +12,17 @@ its cell (for the next scatter) in its velocity's w, tagged as normal floats
 
 use glam::Vec4;
 
-use crate::engine::Particles;
+use crate::particles::Particles;
 
 use crate::error::SimError;
 use crate::gpu::buffer::GpuVec;
 use crate::gpu::context::GpuContext;
 use crate::grid::{GridConfig, GridStrategy};
-use crate::layout::SimUniforms;
-
-/// Elements per block of the scan (`SCAN_BLOCK` in `shaders/scan.wgsl`).
-pub const SCAN_BLOCK: u64 = 1024;
+use crate::layout::{SimUniforms, FEW_BLOCKS, SCAN_BLOCK};
 
 /// One level of the scan of the block totals: `scan_levels[0].sums` are the particles per block
 /// of [`SCAN_BLOCK`] cells (counted by the hash), `scan_levels[0].scanned` their exclusive scan
-/// when there are more than [`crate::stages::scan::FEW_BLOCKS`] blocks; each level above holds
+/// when there are more than [`FEW_BLOCKS`] blocks; each level above holds
 /// the block totals of the level below and their scan.
 pub struct ScanLevel {
     /// Block totals of the level below (level 0: of the cells).
@@ -132,7 +129,7 @@ impl CellBuffers {
         let mut len = blocks;
         loop {
             scan_levels.push(ScanLevel { sums: GpuVec::new(ctx, "scan sums", len)?, scanned: GpuVec::new(ctx, "scan sums scanned", len)? });
-            if len <= 1 || blocks <= crate::stages::scan::FEW_BLOCKS {
+            if len <= 1 || blocks <= FEW_BLOCKS {
                 break;
             }
             len = len.div_ceil(SCAN_BLOCK);

@@ -26,26 +26,27 @@ pub struct GpuContext {
 }
 
 impl GpuContext {
-    /// Opens the best adapter: `WGPU_ADAPTER_NAME` if set, else a discrete GPU, else any
-    /// (integrated, virtual, CPU such as lavapipe). `WGPU_BACKEND` limits the backends.
-    pub fn new() -> Result<Self, SimError> {
-        pollster::block_on(Self::open(false))
+    /// Opens the best adapter: the first whose name contains `adapter` (any case) if given,
+    /// else a discrete GPU, else any (integrated, virtual, CPU such as lavapipe). wgpu's own
+    /// `WGPU_BACKEND` limits the backends.
+    pub fn new(adapter: Option<&str>) -> Result<Self, SimError> {
+        pollster::block_on(Self::open(false, adapter))
     }
 
     /// For tests: the fallback (software) adapter if there is one, else whatever [`Self::new`]
     /// would open. Logs the adapter.
     pub fn for_tests() -> Result<Self, SimError> {
-        pollster::block_on(Self::open(true))
+        pollster::block_on(Self::open(true, None))
     }
 
-    async fn open(prefer_software: bool) -> Result<Self, SimError> {
+    async fn open(prefer_software: bool, adapter: Option<&str>) -> Result<Self, SimError> {
         let desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
         let instance = wgpu::Instance::new(desc);
         let mut adapters = instance.enumerate_adapters(wgpu::Backends::all()).await;
         if adapters.is_empty() {
             return Err(SimError::NoAdapter("no Vulkan, Metal or DX12 adapter".into()));
         }
-        let wanted = std::env::var("WGPU_ADAPTER_NAME").ok().map(|s| s.to_lowercase());
+        let wanted = adapter.map(str::to_lowercase);
         let rank = |a: &wgpu::Adapter| -> i32 {
             let i = a.get_info();
             if let Some(w) = &wanted {

@@ -7,13 +7,14 @@ use std::sync::{Arc, Mutex};
 
 use glam::Vec4;
 
-use crate::engine::{Engine, Particles, Sample, Snapshot};
+use crate::engine::{Engine, Sample};
 use crate::error::SimError;
 use crate::gpu::buffer;
 use crate::gpu::buffers::{self, SimBuffers};
 use crate::gpu::context::GpuContext;
 use crate::grid::GridConfig;
 use crate::layout::SimUniforms;
+use crate::particles::{Particles, Snapshot};
 use crate::stages::collide::CollideThreads;
 use crate::stages::{State, StepBindings, StepPipeline, Tuning, STAGE_NAMES};
 
@@ -59,20 +60,13 @@ pub struct GpuEngine {
     hashed: bool,
     /// Uniforms last written.
     uniforms: Option<SimUniforms>,
-    /// The renderer, made on first use.
-    renderer: Option<crate::render::Renderer>,
 }
 
 impl GpuEngine {
-    /// Opens the default adapter and compiles the stages.
-    pub fn new() -> Result<Self, SimError> {
-        Self::with_context(GpuContext::new()?)
-    }
-
-    /// Uses an open context, with the default kernels unless `PARTICLE_SIM_*` variables say
-    /// otherwise ([`Tuning::from_env`]).
-    pub fn with_context(ctx: GpuContext) -> Result<Self, SimError> {
-        Self::with_tuning(ctx, Tuning::from_env())
+    /// Opens the best adapter (or the one whose name contains `adapter`) and compiles the
+    /// stages with `tuning`.
+    pub fn new(tuning: Tuning, adapter: Option<&str>) -> Result<Self, SimError> {
+        Self::with_tuning(GpuContext::new(adapter)?, tuning)
     }
 
     /// Uses an open context and these kernel choices. A software adapter (lavapipe) gets one
@@ -81,7 +75,7 @@ impl GpuEngine {
     /// neighbourhood only adds work, each round of workgroup barriers is expensive, and the
     /// contact mask measured 5–22% slower there (BENCHMARKS.md).
     pub fn with_tuning(ctx: GpuContext, mut tuning: Tuning) -> Result<Self, SimError> {
-        // `PARTICLE_SIM_WG_COLLIDE` allows up to 1024; a device may allow fewer (and the driver
+        // `Tuning::set` allows up to 1024; a device may allow fewer (and the driver
         // may not say so at pipeline creation).
         let limit = ctx.limits.max_compute_invocations_per_workgroup.min(ctx.limits.max_compute_workgroup_size_x);
         if tuning.wg_collide > limit {
@@ -106,7 +100,6 @@ impl GpuEngine {
             in_flight: Default::default(),
             hashed: false,
             uniforms: None,
-            renderer: None,
         })
     }
 
@@ -147,7 +140,7 @@ impl GpuEngine {
 
     /// Runs one profiled step per iteration and returns the mean GPU time of each stage in ms
     /// (None without timestamp queries).
-    fn profile(&mut self, u: &SimUniforms, iterations: u32) -> Result<Option<Vec<(&'static str, f64)>>, SimError> {
+    pub fn profile_stages(&mut self, u: &SimUniforms, iterations: u32) -> Result<Option<Vec<(&'static str, f64)>>, SimError> {
         if !self.ctx.timestamps {
             return Ok(None);
         }
@@ -356,29 +349,9 @@ impl Engine for GpuEngine {
         Ok(Some(snap))
     }
 
-    fn render_submit(
-        &mut self,
-        cam: &crate::render::Camera,
-        view: &crate::render::SceneView,
-    ) -> Result<crate::render::PendingFrame, SimError> {
-        let r = self.renderer.get_or_insert_with(|| crate::render::Renderer::new(&self.ctx.device));
-        let (b, _) = self.bufs.as_ref().ok_or_else(|| SimError::State("engine not loaded".into()))?;
-        let f = r.submit(&self.ctx, &b.pos[self.state.0].buffer, &b.vel[self.state.0].buffer, b.n, cam, view)?;
-        self.ctx.take_error()?;
-        Ok(f)
-    }
-
-    fn collide_threads(&self) -> Option<CollideThreads> {
-        self.bufs.as_ref().filter(|(b, _)| b.grid.strategy == crate::grid::GridStrategy::Sort).map(|(_, g)| g.threads)
-    }
-
     fn sync(&mut self) -> Result<(), SimError> {
         self.ctx.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| SimError::Gpu(e.to_string()))?;
         self.ctx.take_error()
-    }
-
-    fn profile_stages(&mut self, u: &SimUniforms, iterations: u32) -> Result<Option<Vec<(&'static str, f64)>>, SimError> {
-        self.profile(u, iterations)
     }
 
     fn sample(&mut self, max: usize) -> Result<Sample, SimError> {
@@ -397,7 +370,14 @@ impl Engine for GpuEngine {
             at += len;
         }
         let copied = self.ctx.queue.submit([enc.finish()]);
-        Ok(Sample::Pending(buffer::PendingRead::new(&self.ctx, dst, copied)))
+        let read = buffer::PendingRead::new(&self.ctx, dst, copied);
+        Ok(Sample::later(move || {
+            // (Collected, not cast: a Vec<u8> need not be aligned for Vec4. The w holds the id
+            // or the rank: cleared.)
+            let mut pos = buffers::without_w(&bytemuck::pod_collect_to_vec(&read.wait()?));
+            let vel = pos.split_off(pos.len() / 2);
+            Ok(Particles { pos, vel })
+        }))
     }
 
     fn regrid(&mut self, grid: &GridConfig) -> Result<(), SimError> {
@@ -433,5 +413,28 @@ impl Engine for GpuEngine {
         let copied = self.ctx.queue.submit([enc.finish()]);
         let bytes = buffer::map_blocking(&self.ctx, dst, copied)?;
         Ok(self.decode(&bytes, n, tag))
+    }
+
+    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
+        self
+    }
+}
+
+impl GpuEngine {
+    /// The device and the current state's buffers (positions with ids, velocities), for a
+    /// renderer that draws straight from them.
+    pub fn render_source(&self) -> Result<(&GpuContext, &wgpu::Buffer, &wgpu::Buffer, u32), SimError> {
+        let (b, _) = self.loaded()?;
+        Ok((&self.ctx, &b.pos[self.state.0].buffer, &b.vel[self.state.0].buffer, b.n))
+    }
+
+    /// Threads per particle of the sorted collide (sorted grid only).
+    pub fn collide_threads(&self) -> Option<CollideThreads> {
+        self.bufs.as_ref().filter(|(b, _)| b.grid.strategy == crate::grid::GridStrategy::Sort).map(|(_, g)| g.threads)
+    }
+
+    /// Bytes of GPU buffers for `n` particles on `grid`.
+    pub fn bytes_for(n: u64, grid: &GridConfig) -> u64 {
+        SimBuffers::bytes_for(n, grid)
     }
 }

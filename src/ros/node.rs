@@ -21,8 +21,8 @@ use super::params::{self as rp, CloudQos, ParamUpdate};
 use super::ros_args::{self, RosArgs};
 use super::NodeError;
 use crate::cli::RunArgs;
-use crate::engine::Snapshot;
 use crate::params::{ParamKind, ParamValue, SimParams, PARAMS};
+use crate::particles::Snapshot;
 use crate::pointcloud::{self, CloudFields};
 use crate::scene::ResetKind;
 use crate::sim::{open_engine, Simulation};
@@ -178,7 +178,7 @@ pub fn run(args: RunArgs) -> Result<(), NodeError> {
         signal_hook::flag::register(sig, term.clone()).map_err(|e| NodeError::Ros(e.to_string()))?;
     }
 
-    let engine = open_engine(scene.backend)?;
+    let engine = open_engine(&scene.engine)?;
     let sim = Simulation::new(engine, scene.params, scene.particles, scene.grid, scene.seed)?;
 
     // DDS participant.

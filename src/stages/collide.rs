@@ -125,14 +125,7 @@ impl Collide {
                 CollideThreads::Slabs => "collide_slabs",
                 CollideThreads::Rows => "collide_rows",
             };
-            let mask = contact_mask(tuning, t);
-            let constants = [
-                wg,
-                ("NEXT_HASH", tuning.next_hash as u32 as f64),
-                ("CONTACT_MASK", mask as u32 as f64),
-                ("CONTACT_DEFER", if mask { tuning.contact_defer as f64 } else { 0.0 }),
-                ("MARK_UNROLL", tuning.mark_unroll as u32 as f64),
-            ];
+            let constants = [wg, ("CONTACT_MASK", contact_mask(tuning, t) as u32 as f64)];
             buffer::pipeline_with(device, &m, entry, &sorted_bgl, &constants)
         });
         Self {

@@ -84,12 +84,6 @@ impl Hash {
         pass.set_bind_group(0, &bg.clear, &[]);
         let (x, y) = buffer::groups(b.grid.num_cells() as u64, 256);
         pass.dispatch_workgroups(x, y, 1);
-        self.encode_build(pass, bg, b);
-    }
-
-    /// Records the build alone, for counters that are zero already (the counting sort's reorder
-    /// zeroes them).
-    pub fn encode_build(&self, pass: &mut wgpu::ComputePass, bg: &HashBindings, b: &SimBuffers) {
         pass.set_pipeline(match b.grid.strategy {
             GridStrategy::Sort => &self.count,
             GridStrategy::Atomic => &self.slots,

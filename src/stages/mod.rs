@@ -2,10 +2,10 @@
 The GPU step: one Rust wrapper per shader stage (same stem as its `.wgsl`), and
 [`StepPipeline`], which owns the compiled stages (no state) and records whole steps.
 
-One step of the counting sort: scan (cell starts; one dispatch up to `scan::FEW_BLOCKS` blocks),
+One step of the counting sort: scan (cell starts; one dispatch up to `layout::FEW_BLOCKS` blocks),
 reorder (scatter into cell order; zeroes the used counters and the block totals), collide
-(contacts, the Euler step, and the next step's count + rank + block total). The hash stage itself runs only for the first step after the positions or the uniforms
-changed. One step of the atomic grid: hash (clear, then slots), collide. Integrate is fused into
+(contacts, the Euler step, and the next step's count + rank + block total). The hash stage
+itself runs only for the first step after the positions or the uniforms changed. One step of the atomic grid: hash (clear, then slots), collide. Integrate is fused into
 collide: the sample's order (integrate, hash, sort, reorder, collide) shifted by half a step.
 Many steps go into one compute pass; wgpu puts the barriers between dispatches.
 */
@@ -37,17 +37,13 @@ impl State {
     }
 }
 
-/// Kernel choices of the GPU step. The defaults are the measured fastest (BENCHMARKS.md);
-/// benchmarks override them with `PARTICLE_SIM_WG_COLLIDE=<threads>`, `PARTICLE_SIM_NEXT_HASH=0`,
-/// `PARTICLE_SIM_COLLIDE=one|slabs|rows`, `PARTICLE_SIM_SCAN_RUN=4|8|16`,
-/// `PARTICLE_SIM_LOOP_BOUNDS=0|1`, `PARTICLE_SIM_MASK=0|1`, `PARTICLE_SIM_DEFER=0|1|2` and
-/// `PARTICLE_SIM_UNROLL=0|1` ([`Tuning::from_env`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Kernel choices of the GPU step, passed by the caller (`GpuEngine::with_tuning`); the
+/// defaults are the measured fastest (BENCHMARKS.md says where each was measured). Only the
+/// bench front end sets others (`bench --tuning name=value`, [`Tuning::set`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub struct Tuning {
     /// Threads per workgroup of the one-thread-per-particle collides.
     pub wg_collide: u32,
-    /// The sorted collide does the next step's hash (else the hash stage runs every step).
-    pub next_hash: bool,
     /// Threads per particle of the sorted collide; `None`: by count
     /// ([`collide::CollideThreads::default_for`]).
     pub threads: Option<collide::CollideThreads>,
@@ -56,72 +52,47 @@ pub struct Tuning {
     pub scan_run: Option<u32>,
     /// The stages' loops keep wgpu's iteration counter (see [`crate::gpu::shaders::module`]).
     pub loop_bounds: bool,
-    /// The sorted collides mark a chunk's contacts in a bit mask before computing them; `None`:
-    /// the one-thread collide does, the split ones do not (measured, BENCHMARKS.md).
+    /// The sorted collides mark a chunk's contacts in a bit mask before computing them
+    /// (`CONTACT_MASK` in `collide.wgsl`); `None`: the one-thread collide does, the split ones
+    /// do not.
     pub contact_mask: Option<bool>,
-    /// How long the collides that mask their contacts defer computing them: 0 each row's, 1 a
-    /// z slab's until its three rows are tested, 2 the whole neighbourhood's (the one-thread
-    /// collide; the slabs collide defers per slab). `CONTACT_DEFER` in `collide.wgsl`.
-    pub contact_defer: u32,
-    /// The mask's candidate test loads four candidates at a time (`MARK_UNROLL` in
-    /// `collide.wgsl`).
-    pub mark_unroll: bool,
 }
 
 impl Default for Tuning {
     fn default() -> Self {
-        Self {
-            wg_collide: collide::WG_COLLIDE,
-            next_hash: true,
-            threads: None,
-            scan_run: None,
-            loop_bounds: false,
-            contact_mask: None,
-            contact_defer: 0,
-            mark_unroll: false,
-        }
+        Self { wg_collide: collide::WG_COLLIDE, threads: None, scan_run: None, loop_bounds: false, contact_mask: None }
     }
 }
 
 impl Tuning {
-    /// The defaults with the `PARTICLE_SIM_*` overrides that are set (a value that does not
-    /// parse is ignored with a warning naming it).
-    pub fn from_env() -> Self {
-        Self::from_vars(|name| std::env::var(name).ok())
-    }
+    /// The names [`Self::set`] takes, with the values each accepts.
+    pub const NAMES: [(&'static str, &'static str); 5] = [
+        ("wg_collide", "1..=1024"),
+        ("threads", "one, slabs or rows"),
+        ("scan_run", "4, 8 or 16"),
+        ("loop_bounds", "true or false"),
+        ("contact_mask", "true or false"),
+    ];
 
-    /// [`Self::from_env`] with the variables looked up by `var`.
-    fn from_vars(var: impl Fn(&str) -> Option<String>) -> Self {
-        let var = &var;
-        let d = Self::default();
-        let wg = knob(var, "PARTICLE_SIM_WG_COLLIDE", "1..=1024", |s| s.parse().ok().filter(|w| (1..=1024).contains(w)));
-        let flag = |s: &str| match s {
-            "0" => Some(false),
-            "1" => Some(true),
-            _ => None,
+    /// Sets one choice by name from text; an unknown name or a value out of range is refused
+    /// with what it takes, changing nothing.
+    pub fn set(&mut self, name: &str, value: &str) -> Result<(), String> {
+        let what = Self::NAMES.iter().find(|(n, _)| *n == name).map(|(_, w)| *w);
+        let Some(what) = what else {
+            let names: Vec<&str> = Self::NAMES.iter().map(|(n, _)| *n).collect();
+            return Err(format!("unknown tuning '{name}' (known: {})", names.join(", ")));
         };
-        Self {
-            wg_collide: wg.unwrap_or(d.wg_collide),
-            next_hash: knob(var, "PARTICLE_SIM_NEXT_HASH", "0 or 1", flag).unwrap_or(d.next_hash),
-            threads: knob(var, "PARTICLE_SIM_COLLIDE", "one, slabs or rows", collide::CollideThreads::parse),
-            scan_run: knob(var, "PARTICLE_SIM_SCAN_RUN", "4, 8 or 16", |s| s.parse().ok().filter(|r| [4, 8, 16].contains(r))),
-            loop_bounds: knob(var, "PARTICLE_SIM_LOOP_BOUNDS", "0 or 1", flag).unwrap_or(d.loop_bounds),
-            contact_mask: knob(var, "PARTICLE_SIM_MASK", "0 or 1", flag).or(d.contact_mask),
-            contact_defer: knob(var, "PARTICLE_SIM_DEFER", "0, 1 or 2", |s| s.parse().ok().filter(|d| *d <= 2)).unwrap_or(d.contact_defer),
-            mark_unroll: knob(var, "PARTICLE_SIM_UNROLL", "0 or 1", flag).unwrap_or(d.mark_unroll),
+        let bad = || format!("tuning {name}='{value}': expected {what}");
+        let flag = || value.parse::<bool>().map_err(|_| bad());
+        match name {
+            "wg_collide" => self.wg_collide = value.parse().ok().filter(|w| (1..=1024).contains(w)).ok_or_else(bad)?,
+            "threads" => self.threads = Some(collide::CollideThreads::parse(value).ok_or_else(bad)?),
+            "scan_run" => self.scan_run = Some(value.parse().ok().filter(|r| [4, 8, 16].contains(r)).ok_or_else(bad)?),
+            "loop_bounds" => self.loop_bounds = flag()?,
+            _ => self.contact_mask = Some(flag()?),
         }
+        Ok(())
     }
-}
-
-/// The value of benchmark knob `name` (looked up by `var`), if set and `parse` takes it; a value it refuses is
-/// reported (expecting `what`) and ignored.
-pub(crate) fn knob<T>(var: &dyn Fn(&str) -> Option<String>, name: &str, what: &str, parse: impl Fn(&str) -> Option<T>) -> Option<T> {
-    let v = var(name)?;
-    let out = parse(&v);
-    if out.is_none() {
-        log::warn!("ignoring {name}='{v}': expected {what}");
-    }
-    out
 }
 
 /// The compiled stages.
@@ -188,8 +159,6 @@ impl StepPipeline {
         let mut out: Vec<(&'static str, StageFn<'a>)> = Vec::new();
         if !hashed || b.grid.strategy == GridStrategy::Atomic {
             out.push(("hash", Box::new(move |pass| self.hash.encode(pass, &g.hash[s.0], b))));
-        } else if !self.tuning.next_hash {
-            out.push(("hash", Box::new(move |pass| self.hash.encode_build(pass, &g.hash[s.0], b))));
         }
         if b.grid.strategy == GridStrategy::Sort {
             out.push(("scan", Box::new(move |pass| self.scan.encode(pass, &g.scan))));
@@ -252,46 +221,34 @@ impl StepPipeline {
 mod tests {
     use super::*;
 
-    fn tuning(vars: &[(&str, &str)]) -> Tuning {
-        Tuning::from_vars(|name| vars.iter().find(|(k, _)| *k == name).map(|(_, v)| v.to_string()))
-    }
-
     #[test]
-    fn knobs_take_their_values_and_ignore_bad_ones() {
-        assert_eq!(tuning(&[]), Tuning::default());
-        let set = tuning(&[
-            ("PARTICLE_SIM_WG_COLLIDE", "128"),
-            ("PARTICLE_SIM_NEXT_HASH", "0"),
-            ("PARTICLE_SIM_COLLIDE", "slabs"),
-            ("PARTICLE_SIM_SCAN_RUN", "16"),
-            ("PARTICLE_SIM_LOOP_BOUNDS", "1"),
-            ("PARTICLE_SIM_MASK", "0"),
-            ("PARTICLE_SIM_DEFER", "2"),
-            ("PARTICLE_SIM_UNROLL", "1"),
-        ]);
+    fn tuning_takes_its_values_by_name_and_refuses_bad_ones() {
+        let mut t = Tuning::default();
+        for (k, v) in [("wg_collide", "128"), ("threads", "slabs"), ("scan_run", "16"), ("loop_bounds", "true"), ("contact_mask", "false")]
+        {
+            t.set(k, v).unwrap();
+        }
         let want = Tuning {
             wg_collide: 128,
-            next_hash: false,
             threads: Some(collide::CollideThreads::Slabs),
             scan_run: Some(16),
             loop_bounds: true,
             contact_mask: Some(false),
-            contact_defer: 2,
-            mark_unroll: true,
         };
-        assert_eq!(set, want);
-        // Out of range, the wrong kind, empty: each ignored, the default kept.
-        let bad = tuning(&[
-            ("PARTICLE_SIM_WG_COLLIDE", "0"),
-            ("PARTICLE_SIM_NEXT_HASH", "yes"),
-            ("PARTICLE_SIM_COLLIDE", "two"),
-            ("PARTICLE_SIM_SCAN_RUN", "NaN"),
-            ("PARTICLE_SIM_LOOP_BOUNDS", "2"),
-            ("PARTICLE_SIM_MASK", "on"),
-            ("PARTICLE_SIM_DEFER", "3"),
-            ("PARTICLE_SIM_UNROLL", "4"),
-        ]);
-        assert_eq!(bad, Tuning::default());
-        assert_eq!(tuning(&[("PARTICLE_SIM_WG_COLLIDE", "1025"), ("PARTICLE_SIM_SCAN_RUN", "5")]), Tuning::default());
+        assert_eq!(t, want);
+        // Out of range, the wrong kind, unknown: each refused with its name, nothing changed.
+        for (k, v) in [
+            ("wg_collide", "0"),
+            ("wg_collide", "1025"),
+            ("threads", "two"),
+            ("scan_run", "5"),
+            ("loop_bounds", "2"),
+            ("contact_mask", "on"),
+            ("defer", "1"),
+        ] {
+            let e = t.set(k, v).unwrap_err();
+            assert!(e.contains(k), "{k}={v}: {e}");
+            assert_eq!(t, want);
+        }
     }
 }

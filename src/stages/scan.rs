@@ -1,13 +1,14 @@
 /*!
 Rust side of `shaders/scan.wgsl`: the exclusive scan of the cell counts into absolute cell starts.
 The hash stage has counted the particles per block of cells (`SimBuffers::block_totals`); with at
-most [`FEW_BLOCKS`] blocks the scan is the one `scan_cells` dispatch, with more the totals are
+most [`crate::layout::FEW_BLOCKS`] blocks the scan is the one `scan_cells` dispatch, with more the totals are
 scanned first (multi-level `scan_blocks` up, `add_offsets` down).
 */
 
 use crate::gpu::buffer::{self, Bind, GpuVec};
-use crate::gpu::buffers::{SimBuffers, SCAN_BLOCK};
+use crate::gpu::buffers::SimBuffers;
 use crate::gpu::shaders;
+use crate::layout::{FEW_BLOCKS, SCAN_BLOCK};
 use crate::stages::Tuning;
 
 /// Cells per thread of `scan_cells` on a GPU (measured in BENCHMARKS.md: 8 and 16 were slower on
@@ -20,9 +21,6 @@ pub const CPU_SCAN_RUN: u32 = 16;
 
 /// Threads per workgroup of every scan pass (`WG` in `common.wgsl`).
 const WG: u64 = 256;
-
-/// Up to this many blocks of cells the scan is one dispatch (`FEW_BLOCKS` in `scan.wgsl`).
-pub const FEW_BLOCKS: u64 = 4096;
 
 /// The scan stage.
 pub struct Scan {

@@ -1,127 +1,89 @@
 /*!
-The loose uniform grid: cell size, dimensions, cell order and build strategy.
-
-The cell is one particle diameter. Cell coordinates wrap modulo the grid's size per axis (the CUDA
-sample's `& (size-1)` for its powers of two), so the grid need not cover the box: when the box
-spans more cells than [`GridConfig::cell_cap`] allows, axes are shortened and far-apart cells share
-a hash. With the linear order a size can be any number of cells (a fold into 101 cells stacks a
-pile 101 cells tall onto nothing; the powers of two on each side, 64 and 128, would stack it or
-leave another axis folded); the Morton order keeps powers of two.
-Collisions stay correct (distances are checked), only the candidate lists grow, so which axes to
-fold depends on where the particles are: [`GridConfig::fitted`] picks the sizes that stack the
-fewest particles onto each other (a settled pile folds along gravity, a falling block across it),
-and the simulation refits as the particles move. Without particles the longest axes are halved.
-An axis is never smaller than 4 cells, so the 27 neighbours of a cell are distinct.
+The fold fit: which axes of a grid capped below the box's cells to fold for where the particles
+are ([`GridConfig::fitted`], [`GridConfig::refitted`]), and when the simulation refits
+([`RefitSchedule`]). The estimate is per axis: each axis's occupancy histogram folded modulo a
+size gives that axis's neighbour pairs, and the axes multiply as if independent.
 */
 
 use std::collections::HashMap;
 
 use glam::{UVec3, Vec4};
-use serde::{Deserialize, Serialize};
 
+use super::{CellOrder, GridConfig, GridStrategy};
 use crate::params::SimParams;
 
-/// How the grid is built each step.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum GridStrategy {
-    /// Counting sort by cell (count + rank, prefix scan, scatter): particles end in cell order.
-    #[default]
-    Sort,
-    /// The whitepaper's fixed slots per cell, filled with atomics; overflow is counted.
-    Atomic,
+/// A folded grid is refitted to the particles every this many steps: the collapse of the bench's
+/// 4M block changes its best fold about every 100 steps (on the CPU twin, 52 candidates per
+/// particle at step 400 with refits every 250 steps, 41 with 100).
+pub const REFIT_STEPS: u64 = 100;
+
+/// Particles a refit samples.
+pub const REFIT_SAMPLE: usize = 1 << 16;
+
+/// Steps that run while a refit's sample comes back and the fold is chosen (the GPU would idle
+/// otherwise): the new grid applies this many steps after the positions it was chosen for.
+pub const REFIT_LAG: u64 = 16;
+
+/// When a folded grid is refitted: every `every` steps a sample is asked for, and used
+/// [`REFIT_LAG`] steps later.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RefitSchedule {
+    /// Steps between refits (at least 1).
+    pub every: u64,
+    /// Step of the last fit.
+    pub fitted_at: u64,
 }
 
-/// Order of cells in memory.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum CellOrder {
-    /// `z*Gy*Gx + y*Gx + x`, the sample's hash.
-    #[default]
-    Linear,
-    /// Bit-interleaved (Z-order) cell index.
-    Morton,
-}
-
-/// Grid settings derived from the parameters and the particle count.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GridConfig {
-    /// Cells per axis, each >= 4 (powers of two for the Morton order).
-    pub size: UVec3,
-    /// Edge of a cell (one particle diameter), m.
-    pub cell_size: f32,
-    /// Cell order.
-    pub order: CellOrder,
-    /// Build strategy.
-    pub strategy: GridStrategy,
-    /// Slots per cell for [`GridStrategy::Atomic`].
-    pub max_per_cell: u32,
-}
-
-/// Default slots per cell of the atomic grid. The sample used 4; a settled pile with overlaps
-/// puts up to 5 or 6 particle centres in one cell, so 8 keeps overflow at zero for stable scenes.
-pub const DEFAULT_MAX_PER_CELL: u32 = 8;
-
-impl GridConfig {
-    /// Grid for these parameters and `n` particles, not knowing where they are: the box's cells,
-    /// the longest axes halved (rounded up) down to the cap; with the linear order the last cut
-    /// stops at the cap (407^3 cells into 2^24: 204 x 204 x 403).
-    pub fn new(p: &SimParams, n: u32, strategy: GridStrategy, order: CellOrder, max_per_cell: u32) -> Self {
-        let cell_size = 2.0 * p.particle_radius;
-        let mut size = Self::unfolded(p, order);
-        let cap = Self::cell_cap(n);
-        while (size.x as u64) * (size.y as u64) * (size.z as u64) > cap {
-            let m = size.max_element();
-            if m <= 4 {
-                break;
-            }
-            let a = if size.x == m {
-                0
-            } else if size.y == m {
-                1
-            } else {
-                2
-            };
-            let half = m.div_ceil(2).max(4);
-            // The linear order takes the last cut only as far as the cap needs.
-            let within = (cap / (size.x as u64 * size.y as u64 * size.z as u64 / m as u64)) as u32;
-            size[a] = if order == CellOrder::Linear && within >= half { within } else { half };
-        }
-        Self { size, cell_size, order, strategy, max_per_cell: max_per_cell.max(1) }
+impl RefitSchedule {
+    /// Refits every `every` steps (at least 1), the last fit at step 0.
+    pub fn new(every: u64) -> Self {
+        Self { every: every.max(1), fitted_at: 0 }
     }
 
+    /// Steps to run next, of `left`, from step `step`: up to the lag while a sample is on its
+    /// way, up to the next refit of a folded grid, else all.
+    pub fn chunk(&self, step: u64, left: u64, folded: bool, sampling: bool) -> u64 {
+        if sampling {
+            left.min(REFIT_LAG)
+        } else if folded {
+            left.min((self.fitted_at + self.every).saturating_sub(step).max(1))
+        } else {
+            left
+        }
+    }
+
+    /// Whether a folded grid at `step` is due for a sample (then counted as fitted).
+    pub fn take_due(&mut self, step: u64, folded: bool) -> bool {
+        let due = folded && step >= self.fitted_at + self.every;
+        if due {
+            self.fitted_at = step;
+        }
+        due
+    }
+}
+
+impl GridConfig {
     /// The grid of [`Self::new`] with the folded axes picked for the particles at `pos` (all `n`
     /// of them or a sample). Each size within the cap is scored by its estimated candidates per
-    /// particle ([`Self::candidates`]) plus, for the sorted grid, `cell_cost` per cell per
-    /// particle ([`CELL_COST`]: the scan reads and writes every cell each step); of the sizes
-    /// scoring within 2 % of the lowest, the default if it is one, else the one with the most
-    /// cells (room for the particles to move). A box of more than 2^16 cells on an axis keeps
-    /// the default.
-    pub fn fitted(
-        p: &SimParams,
-        n: u32,
-        strategy: GridStrategy,
-        order: CellOrder,
-        max_per_cell: u32,
-        cell_cost: f64,
-        pos: &[Vec4],
-    ) -> Self {
+    /// particle ([`Self::candidates`]); of the sizes scoring within 2 % of the lowest, the
+    /// default if it is one, else the one with the most cells (room for the particles to move).
+    /// A box of more than 2^16 cells on an axis keeps the default.
+    pub fn fitted(p: &SimParams, n: u32, strategy: GridStrategy, order: CellOrder, max_per_cell: u32, pos: &[Vec4]) -> Self {
         let grid = Self::new(p, n, strategy, order, max_per_cell);
         match FoldCosts::for_fit(p, &grid, n, pos) {
-            Some(costs) => grid.best_fold(n, &costs, cell_cost),
+            Some(costs) => grid.best_fold(n, &costs),
             None => grid,
         }
     }
 
     /// This grid refitted to the particles at `pos` (a sample of the `n`): the [`Self::fitted`]
-    /// grid with this grid's score and its own (candidates-equivalent per particle), `(grid,
+    /// grid with this grid's score and its own (estimated candidates per particle), `(grid,
     /// was, now)`, when it would score at least [`REFIT_GAIN`] lower; `None` to keep this one.
-    pub fn refitted(&self, p: &SimParams, n: u32, cell_cost: f64, pos: &[Vec4]) -> Option<(Self, f64, f64)> {
+    pub fn refitted(&self, p: &SimParams, n: u32, pos: &[Vec4]) -> Option<(Self, f64, f64)> {
         let default = Self::new(p, n, self.strategy, self.order, self.max_per_cell);
         let costs = FoldCosts::for_fit(p, &default, n, pos)?;
-        let grid = default.best_fold(n, &costs, cell_cost);
-        let weight = default.cell_weight(cell_cost);
-        let (was, now) = (costs.score(self.size, n, weight), costs.score(grid.size, n, weight));
+        let grid = default.best_fold(n, &costs);
+        let (was, now) = (costs.score(self.size), costs.score(grid.size));
         (grid != *self && now < (1.0 - REFIT_GAIN) * was).then_some((grid, was, now))
     }
 
@@ -129,9 +91,8 @@ impl GridConfig {
     /// tried per axis: the powers of two; with the linear order also the box's cells divided by
     /// 1 to [`FOLD_LAYERS`], rounded up (every fold that stacks the box that many times), and,
     /// given two axes, the third's largest size within the cap.
-    fn best_fold(mut self, n: u32, costs: &FoldCosts, cell_cost: f64) -> Self {
+    fn best_fold(mut self, n: u32, costs: &FoldCosts) -> Self {
         let full = costs.full;
-        let weight = self.cell_weight(cell_cost);
         let cap = Self::cell_cap(n);
         let linear = self.order == CellOrder::Linear;
         let top = |a: usize| if linear { full[a] } else { full[a].next_power_of_two() };
@@ -170,7 +131,7 @@ impl GridConfig {
         let mut cache: [HashMap<u32, f64>; 3] = Default::default();
         let mut cost = |s: UVec3| -> f64 {
             let rel: f64 = (0..3).map(|a| *cache[a].entry(s[a]).or_insert_with(|| costs.axis(a, s[a]))).product();
-            costs.weighted(rel, s, n, weight)
+            costs.c0 * rel
         };
         let now = cost(self.size);
         let scored: Vec<(UVec3, f64)> = sizes.into_iter().map(|s| (s, cost(s))).collect();
@@ -183,16 +144,6 @@ impl GridConfig {
             }
         }
         self
-    }
-
-    /// The weight of a cell per particle in a fit's score: `cell_cost` for the sorted grid, none
-    /// for the atomic grid (its slots overflow where the fold stacks particles).
-    fn cell_weight(&self, cell_cost: f64) -> f64 {
-        if self.strategy == GridStrategy::Sort {
-            cell_cost
-        } else {
-            0.0
-        }
     }
 
     /// Estimated candidates per particle (particles in the 27 neighbour cells, itself and the
@@ -220,84 +171,10 @@ impl GridConfig {
         }
         FoldCosts::of(p, full, pos.len() as u32, pos).cost(self.size)
     }
-
-    /// Whether the grid wraps inside the box (some far-apart cells share a hash).
-    pub fn is_folded(&self, p: &SimParams) -> bool {
-        self.size.cmplt(Self::unfolded(p, CellOrder::Linear)).any()
-    }
-
-    /// Cells per axis of a grid covering the box (at least 4; the Morton order's rounded up to
-    /// powers of two).
-    fn unfolded(p: &SimParams, order: CellOrder) -> UVec3 {
-        let cells = ((p.world_max - p.world_min) / (2.0 * p.particle_radius)).ceil();
-        let axis = |c: f32| {
-            let c = c.clamp(4.0, (1u32 << 30) as f32) as u32;
-            if order == CellOrder::Morton {
-                c.next_power_of_two()
-            } else {
-                c
-            }
-        };
-        UVec3::new(axis(cells.x), axis(cells.y), axis(cells.z))
-    }
-
-    /// Most cells a grid for `n` particles gets: 2^18 (the sample's 64^3) or 4 per particle.
-    pub fn cell_cap(n: u32) -> u64 {
-        (1u64 << 18).max(4 * (n as u64).next_power_of_two())
-    }
-
-    /// Refuses a grid the hash cannot index: an axis under 4 cells, a Morton order whose sizes
-    /// are not powers of two, or more cells than a u32 counts. (The constructors make none.)
-    pub fn check(&self) -> Result<(), crate::error::SimError> {
-        let bad = |why: String| Err(crate::error::SimError::State(format!("grid {:?}: {why}", self.size.to_array())));
-        if self.size.min_element() < 4 {
-            return bad("every axis needs at least 4 cells".into());
-        }
-        if self.order == CellOrder::Morton && !self.size.to_array().iter().all(|s| s.is_power_of_two()) {
-            return bad("the Morton order needs powers of two".into());
-        }
-        if (self.size.x as u64) * (self.size.y as u64) * (self.size.z as u64) >= u32::MAX as u64 {
-            return bad("more cells than a u32 counts".into());
-        }
-        Ok(())
-    }
-
-    /// Total number of cells.
-    pub fn num_cells(&self) -> u32 {
-        self.size.x * self.size.y * self.size.z
-    }
-
-    /// log2 of the size per axis (for the Morton order, whose sizes are powers of two).
-    pub fn bits(&self) -> UVec3 {
-        UVec3::new(self.size.x.trailing_zeros(), self.size.y.trailing_zeros(), self.size.z.trailing_zeros())
-    }
 }
 
 /// A refit moves to another fold only when it scores at least this fraction lower.
 pub const REFIT_GAIN: f64 = 0.1;
-
-/// What a cell of the sorted grid costs a step, in candidates of the collide, per particle: the
-/// scan reads each cell's count and writes its start every step. Session 9 on the H200 (stage
-/// times over the work counted on the host): the scan 6.7 ps per cell at 1M and 5.7 at 4M, the
-/// collide 4.9 and 2.7 ps per candidate; 1.5 leans to candidates, whose count the fit estimates
-/// less surely. A grid of 4 cells per particle then weighs as 6 candidates. The simulation
-/// weighs cells only when asked ([`crate::sim::cell_cost`] says why).
-pub const CELL_COST: f64 = 1.5;
-
-/// The points a fit looks at for `particles`: each where it is and where it would be `horizon`
-/// seconds on at its velocity (kept in the box), so that a grid fitted now leaves room for where
-/// the particles go before the next refit (a layer rising off the floor, say). On the bench's
-/// 4M scene it changed nothing measurable (the CPU twin's candidates at steps 400-600: 41.2,
-/// 28.1, 34.9 against 41.2, 28.1, 35.3 fitted to the positions alone; BENCHMARKS.md, twelfth
-/// round): the collapse's particles turn faster than a straight line follows.
-pub fn fit_points(p: &SimParams, particles: &crate::engine::Particles, horizon: f32) -> Vec<Vec4> {
-    let ahead = particles
-        .pos
-        .iter()
-        .zip(&particles.vel)
-        .map(|(q, v)| (q.truncate() + horizon * v.truncate()).clamp(p.world_min, p.world_max).extend(0.0));
-    particles.pos.iter().copied().chain(ahead).collect()
-}
 
 /// Cells of a grid of `size` cells per axis.
 fn cells(size: UVec3) -> f64 {
@@ -379,15 +256,9 @@ impl FoldCosts {
         (0..3).map(|a| self.axis(a, size[a])).product()
     }
 
-    /// A fit's score of `size` for `n` particles: estimated candidates per particle plus
-    /// `weight` per cell per particle.
-    fn score(&self, size: UVec3, n: u32, weight: f64) -> f64 {
-        self.weighted(self.cost(size), size, n, weight)
-    }
-
-    /// The score of `size` whose [`Self::cost`] is `rel`.
-    fn weighted(&self, rel: f64, size: UVec3, n: u32, weight: f64) -> f64 {
-        self.c0 * rel + weight * cells(size) / n.max(1) as f64
+    /// A fit's score of `size`: estimated candidates per particle.
+    fn score(&self, size: UVec3) -> f64 {
+        self.c0 * self.cost(size)
     }
 }
 
@@ -402,14 +273,6 @@ fn pairs(h: &[f64]) -> f64 {
 mod tests {
     use super::*;
     use crate::params::Preset;
-
-    #[test]
-    fn cuda_sample_grid_is_64_cubed() {
-        let g = GridConfig::new(&Preset::CudaSample.params(), 16384, GridStrategy::Sort, CellOrder::Linear, 8);
-        assert_eq!(g.size, UVec3::splat(64));
-        assert_eq!(g.cell_size, 1.0 / 32.0);
-        assert_eq!(g.bits(), UVec3::splat(6));
-    }
 
     #[test]
     fn large_boxes_are_capped_and_wrap() {
@@ -463,7 +326,7 @@ mod tests {
         let n = 1 << 20;
         let layer = lattice(glam::Vec3::new(-4.0, -4.0, -4.0), glam::Vec3::new(4.0, -3.75, 4.0));
         let d = GridConfig::new(&p, n, GridStrategy::Sort, CellOrder::Linear, 8);
-        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, 0.0, &layer);
+        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, &layer);
         assert_eq!(d.size, UVec3::new(128, 128, 256));
         assert!(f.num_cells() as u64 <= GridConfig::cell_cap(n));
         assert_eq!((f.size.x, f.size.z), (256, 256), "{:?}", f.size);
@@ -471,10 +334,10 @@ mod tests {
         assert!((f.fold_cost(&p, &layer) - 1.0).abs() < 1e-9, "{}", f.fold_cost(&p, &layer));
         assert!(f.is_folded(&p) && d.is_folded(&p));
         // Refitting the default moves to the fitted grid (estimated x2 -> x1); the fitted one stays.
-        let (g, was, now) = d.refitted(&p, n, 0.0, &layer).expect("a refit");
+        let (g, was, now) = d.refitted(&p, n, &layer).expect("a refit");
         assert_eq!(g, f);
         assert!((was / now - 2.0).abs() < 0.05, "{was} -> {now}");
-        assert_eq!(f.refitted(&p, n, 0.0, &layer), None);
+        assert_eq!(f.refitted(&p, n, &layer), None);
     }
 
     #[test]
@@ -512,61 +375,6 @@ mod tests {
     }
 
     #[test]
-    fn the_sorted_grids_fit_weighs_its_cells() {
-        // The settled layer of a_settled_layer_folds_the_vertical_axis (8 cells thick, 256 x 256):
-        // candidates alone take the most cells that leave it unstacked (the cap, y 64); with
-        // each cell weighed the fit takes fewer cells in y (the scan's work), x and z unfolded,
-        // at a few % more candidates (the wrap puts the layer's top next to its bottom) and a
-        // lower score. The atomic grid ignores the weight (its slots would overflow).
-        let p = big_box();
-        let n = 1 << 19;
-        let layer = lattice(glam::Vec3::new(-4.0, -4.0, -4.0), glam::Vec3::new(4.0, -3.75, 4.0));
-        assert_eq!(layer.len(), n as usize);
-        let fit = |strategy, cost| GridConfig::fitted(&p, n, strategy, CellOrder::Linear, 8, cost, &layer);
-        let (plain, weighed) = (fit(GridStrategy::Sort, 0.0), fit(GridStrategy::Sort, CELL_COST));
-        assert_eq!(plain.num_cells() as u64, GridConfig::cell_cap(n), "{:?}", plain.size);
-        assert_eq!((weighed.size.x, weighed.size.z), (256, 256), "{:?}", weighed.size);
-        assert!(weighed.size.y >= 8 && weighed.num_cells() <= plain.num_cells() / 2, "{:?}", weighed.size);
-        assert!(weighed.fold_cost(&p, &layer) < 1.15, "{}", weighed.fold_cost(&p, &layer));
-        let score = |g: &GridConfig| g.candidates(&p, n, &layer) + CELL_COST * g.num_cells() as f64 / n as f64;
-        assert!(score(&weighed) < score(&plain), "{} vs {}", score(&weighed), score(&plain));
-        assert_eq!(fit(GridStrategy::Atomic, CELL_COST).size, fit(GridStrategy::Atomic, 0.0).size);
-        // Refitting the plain fit with the weight moves to the weighed one.
-        let (g, was, now) = plain.refitted(&p, n, CELL_COST, &layer).expect("a refit");
-        assert_eq!(g, weighed);
-        assert!((was - score(&plain)).abs() < 1e-6 && (now - score(&weighed)).abs() < 1e-6, "{was} -> {now}");
-    }
-
-    #[test]
-    fn a_fit_leaves_room_for_where_the_particles_go() {
-        // The settled layer again, every other row of it (in z) rising 40 cells within the
-        // horizon. Fitted to where it is, the weighed grid folds y close to the layer's 8 cells,
-        // which stacks the risen rows onto the staying ones; fitted to fit_points (where the
-        // particles are and where they go), y holds both.
-        let p = big_box();
-        let n = 1 << 19;
-        let layer = lattice(glam::Vec3::new(-4.0, -4.0, -4.0), glam::Vec3::new(4.0, -3.75, 4.0));
-        let horizon = 0.5;
-        let rise = glam::Vec4::new(0.0, 40.0 / 32.0 / horizon, 0.0, 0.0);
-        let odd_row = |q: &Vec4| ((q.z - p.world_min.z) * 32.0) as i32 % 2 == 1;
-        let vel: Vec<Vec4> = layer.iter().map(|q| if odd_row(q) { rise } else { Vec4::ZERO }).collect();
-        let moving = crate::engine::Particles { pos: layer.clone(), vel: vel.clone() };
-        let points = fit_points(&p, &moving, horizon);
-        let later: Vec<Vec4> = layer.iter().zip(&vel).map(|(q, v)| *q + *v * horizon).collect();
-        assert_eq!((points.len(), &points[layer.len()..]), (2 * layer.len(), &later[..]));
-        let fit = |pos: &[Vec4]| GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, CELL_COST, pos);
-        let (now, ahead) = (fit(&layer), fit(&points));
-        assert!(now.fold_cost(&p, &later) > 1.3, "{:?}: {}", now.size, now.fold_cost(&p, &later));
-        assert!(ahead.fold_cost(&p, &later) < 1.1 && ahead.fold_cost(&p, &layer) < 1.1, "{:?}", ahead.size);
-        // At rest, the points count each particle twice: the same grid.
-        let still = crate::engine::Particles { pos: layer.clone(), vel: vec![Vec4::ZERO; layer.len()] };
-        assert_eq!(fit(&fit_points(&p, &still, horizon)), now);
-        // Kept in the box.
-        let away = crate::engine::Particles { pos: layer.clone(), vel: vec![Vec4::new(0.0, -100.0, 0.0, 0.0); layer.len()] };
-        assert!(fit_points(&p, &away, horizon).iter().all(|q| q.y >= p.world_min.y));
-    }
-
-    #[test]
     fn a_pile_folds_into_a_size_that_is_not_a_power_of_two() {
         // The bench's 4M box (407 cells per axis, cap 2^24 cells) with a floor pile 90 cells
         // tall. Powers of two within the cap stack it: y 64 folds the pile, y 128 leaves room
@@ -577,7 +385,7 @@ mod tests {
         p.world_max = glam::Vec3::splat(6.35);
         let n = 1 << 22;
         let pile = lattice(glam::Vec3::splat(-6.35), glam::Vec3::new(6.35, -6.35 + 90.0 / 32.0, 6.35));
-        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, 0.0, &pile);
+        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, &pile);
         assert!(f.size.y >= 90 && !f.size.y.is_power_of_two(), "{:?}", f.size);
         assert!(f.num_cells() as u64 <= GridConfig::cell_cap(n));
         assert!(f.fold_cost(&p, &pile) < 1.02, "{:?}: {}", f.size, f.fold_cost(&p, &pile));
@@ -590,27 +398,8 @@ mod tests {
             assert!(g.fold_cost(&p, &pile) > 1.3, "{size}: {}", g.fold_cost(&p, &pile));
         }
         // The Morton order keeps powers of two.
-        let m = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Morton, 8, 0.0, &pile);
+        let m = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Morton, 8, &pile);
         assert!(m.size.to_array().iter().all(|s| s.is_power_of_two()), "{:?}", m.size);
-    }
-
-    #[test]
-    fn grids_the_hash_cannot_index_are_refused() {
-        let g = GridConfig::new(&Preset::CudaSample.params(), 16384, GridStrategy::Sort, CellOrder::Linear, 8);
-        assert!(g.check().is_ok());
-        assert!(GridConfig { size: UVec3::new(5, 7, 6), ..g }.check().is_ok());
-        let morton = GridConfig { size: UVec3::new(8, 12, 8), order: CellOrder::Morton, ..g };
-        assert!(morton.check().unwrap_err().to_string().contains("powers of two"));
-        assert!(GridConfig { size: UVec3::new(3, 64, 64), ..g }.check().unwrap_err().to_string().contains("at least 4"));
-        assert!(GridConfig { size: UVec3::splat(1 << 11), ..g }.check().unwrap_err().to_string().contains("u32"));
-        // An engine refuses it and keeps what it had.
-        let mut e = crate::cpu::CpuEngine::new();
-        let p = crate::engine::Particles { pos: vec![glam::Vec4::ZERO; 4], vel: vec![glam::Vec4::ZERO; 4] };
-        use crate::engine::Engine;
-        e.load(&g, &p).unwrap();
-        assert!(e.regrid(&morton).is_err());
-        assert!(e.load(&morton, &p).is_err());
-        assert_eq!(e.snapshot((0, 0.0)).unwrap().by_id().pos.len(), 4);
     }
 
     #[test]
@@ -620,18 +409,39 @@ mod tests {
         let p = big_box();
         let n = 1 << 20;
         let block = lattice(glam::Vec3::splat(-4.0), glam::Vec3::splat(-4.0 + 102.0 / 32.0));
-        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, 0.0, &block);
+        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, &block);
         assert_eq!(f, GridConfig::new(&p, n, GridStrategy::Sort, CellOrder::Linear, 8));
         assert!((f.fold_cost(&p, &block) - 1.0).abs() < 1e-9);
         // A block twice as tall: folding y to 128 would stack it, x or z does not.
         let tall = lattice(glam::Vec3::splat(-4.0), glam::Vec3::new(-4.0 + 102.0 / 32.0, 4.0, -4.0 + 102.0 / 32.0));
-        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, 0.0, &tall);
+        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, &tall);
         assert_eq!(f.size.y, 256, "{:?}", f.size);
         assert!((f.fold_cost(&p, &tall) - 1.0).abs() < 1e-9);
         // The sample's box is not folded at all: nothing to fit.
         let q = Preset::CudaSample.params();
-        let g = GridConfig::fitted(&q, 16384, GridStrategy::Sort, CellOrder::Linear, 8, 0.0, &tall);
+        let g = GridConfig::fitted(&q, 16384, GridStrategy::Sort, CellOrder::Linear, 8, &tall);
         assert_eq!(g, GridConfig::new(&q, 16384, GridStrategy::Sort, CellOrder::Linear, 8));
         assert!(!g.is_folded(&q));
+    }
+
+    #[test]
+    fn refits_come_every_so_many_steps_and_a_sample_runs_the_lag() {
+        let mut r = RefitSchedule::new(100);
+        // Unfolded: everything at once, never due.
+        assert_eq!(r.chunk(0, 1000, false, false), 1000);
+        assert!(!r.take_due(500, false));
+        // Folded: up to the next refit, then due once.
+        assert_eq!(r.chunk(0, 1000, true, false), 100);
+        assert_eq!(r.chunk(60, 1000, true, false), 40);
+        assert!(!r.take_due(99, true));
+        assert!(r.take_due(100, true));
+        assert_eq!(r.fitted_at, 100);
+        assert!(!r.take_due(100, true));
+        // While the sample is on its way: the lag.
+        assert_eq!(r.chunk(100, 1000, true, true), REFIT_LAG);
+        assert_eq!(r.chunk(100, 5, true, true), 5);
+        // Past due (a long chunk): one step, never zero.
+        assert_eq!(r.chunk(250, 1000, true, false), 1);
+        assert_eq!(RefitSchedule::new(0).every, 1);
     }
 }

@@ -7,9 +7,9 @@
 //! stdout; with `OUT_DIR`, each internal representation in `OUT_DIR/<entry>.<bounds>.<name>.txt`.
 //! The adapter is the first whose name contains `WGPU_ADAPTER_NAME` (any if unset). Each stage's
 //! SPIR-V is made as wgpu makes it (naga, the same bounds policies, default pipeline constants),
-//! with and without naga's loop counter (`PARTICLE_SIM_LOOP_BOUNDS`), and with and without
+//! with and without naga's loop counter (`the engine's `loop_bounds` tuning`), and with and without
 //! robust buffer access where `VK_EXT_pipeline_robustness` can turn it off per pipeline (wgpu
-//! always opens the device with it). `PARTICLE_SIM_WG_COLLIDE` and `PARTICLE_SIM_MASK` set the
+//! always opens the device with it). the variables `WG_COLLIDE` and `CONTACT_MASK` set the
 //! collides' pipeline constants as for the engine (unset: the shader's defaults, so the mask is
 //! off where the engine's one-thread collide has it on).
 
@@ -26,8 +26,8 @@ const ENTRIES: &[(&str, &[&str])] = &[
     ("collide", &["collide_sorted", "collide_slabs", "collide_rows", "collide_slots"]),
 ];
 
-/// The engine's knobs that set a collide pipeline constant (`stages::Tuning`), here numbers.
-const COLLIDE_KNOBS: [(&str, &str); 2] = [("PARTICLE_SIM_WG_COLLIDE", "WG_COLLIDE"), ("PARTICLE_SIM_MASK", "CONTACT_MASK")];
+/// The variables that set a collide pipeline constant here (as `stages::Tuning` does), numbers.
+const COLLIDE_KNOBS: [(&str, &str); 2] = [("WG_COLLIDE", "WG_COLLIDE"), ("CONTACT_MASK", "CONTACT_MASK")];
 
 /// SPIR-V of one entry point as wgpu would make it; `linear_only` drops the Morton branch of
 /// `cell_hash` (the what-if of a cell order fixed at compile time).

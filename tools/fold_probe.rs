@@ -82,10 +82,8 @@ fn main() {
         let ymax = pos.iter().map(|q| q.y).fold(f32::MIN, f32::max);
         let g = *sim.grid();
         let fc = g.fold_cost(&p, pos);
-        // Fitted as the simulation does: where they are and where they go by the next refit.
-        let points = particle_sim::grid::fit_points(&p, &state, sim.fit_horizon(&p));
-        let cell_cost = particle_sim::sim::cell_cost(&|k| std::env::var(k).ok());
-        let fit = particle_sim::grid::GridConfig::fitted(&p, n, g.strategy, g.order, 8, cell_cost, &points);
+        // Fitted as the simulation does, to where they are.
+        let fit = particle_sim::grid::GridConfig::fitted(&p, n, g.strategy, g.order, 8, pos);
         // Estimated (GridConfig::candidates, on every position) and counted candidates per
         // particle, and cells per particle.
         let per = |g: &particle_sim::grid::GridConfig| g.num_cells() as f64 / n as f64;
@@ -103,20 +101,16 @@ fn main() {
         );
         // The fit from a refit's sample as each engine takes it from the sorted storage order:
         // every k-th particle (the CPU engine) or runs of 256 consecutive ones (the GPU engine);
-        // "est" is the fit's own score on its points (the sample where it is and where it goes).
+        // "est" is the fit's own score on its sample.
         let sorted = &s.particles;
-        let (n_all, m) = (sorted.pos.len(), particle_sim::sim::REFIT_SAMPLE);
+        let (n_all, m) = (sorted.pos.len(), particle_sim::grid::REFIT_SAMPLE);
         let samples: [(&str, Vec<usize>); 2] = [
             ("every-k-th", (0..n_all).step_by(particle_sim::engine::sample_stride(n_all, m)).collect()),
             ("runs-of-256", particle_sim::engine::sample_runs(n_all as u64, m as u64).flatten().map(|i| i as usize).collect()),
         ];
         for (name, idx) in samples {
-            let sample = particle_sim::engine::Particles {
-                pos: idx.iter().map(|&i| sorted.pos[i]).collect(),
-                vel: idx.iter().map(|&i| sorted.vel[i]).collect(),
-            };
-            let points = particle_sim::grid::fit_points(&p, &sample, sim.fit_horizon(&p));
-            let f = particle_sim::grid::GridConfig::fitted(&p, n, g.strategy, g.order, 8, cell_cost, &points);
+            let points: Vec<glam::Vec4> = idx.iter().map(|&i| sorted.pos[i]).collect();
+            let f = particle_sim::grid::GridConfig::fitted(&p, n, g.strategy, g.order, 8, &points);
             println!(
                 "  fit on {} {name}: {:?} est {:.1} real {:.1}",
                 idx.len(),

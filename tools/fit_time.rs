@@ -15,18 +15,14 @@ fn main() {
             s = s.wrapping_mul(1664525).wrapping_add(1013904223);
             (s >> 8) as f32 / (1u32 << 24) as f32
         };
-        let pos: Vec<glam::Vec4> = (0..particle_sim::sim::REFIT_SAMPLE)
+        let pos: Vec<glam::Vec4> = (0..particle_sim::grid::REFIT_SAMPLE)
             .map(|_| glam::Vec4::new(-half + 2.0 * half * r(), -half + 3.0 * r(), -half + 2.0 * half * r(), 0.0))
             .collect();
-        let vel = pos.iter().map(|_| 0.1 * glam::Vec4::new(r() - 0.5, r() - 0.5, r() - 0.5, 0.0)).collect();
-        let sample = particle_sim::engine::Particles { pos, vel };
-        let horizon = particle_sim::sim::fit_horizon(particle_sim::sim::REFIT_STEPS, &p);
         let t = std::time::Instant::now();
         let runs = 10;
         let mut g = GridConfig::new(&p, n, GridStrategy::Sort, CellOrder::Linear, 8);
         for _ in 0..runs {
-            let points = particle_sim::grid::fit_points(&p, &sample, horizon);
-            g = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, 0.0, &points);
+            g = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, &pos);
         }
         println!(
             "{n} particles: fitted {:?} in {:.2} ms (mean of {runs})",
