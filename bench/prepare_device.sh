@@ -4,17 +4,16 @@
 # packages into .gl/ once (device README).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release --bins --examples
+cargo build --release --bins
 cargo test --release --no-run --test gpu_vs_cpu --test physics --test render 2>&1 | grep -o 'target/release/deps/[a-z_]*-[0-9a-f]*' > /tmp/testbins
 mkdir -p devbin
 strip -o devbin/particle_sim target/release/particle_sim
-strip -o devbin/pipeline_stats target/release/examples/pipeline_stats
-strip -o devbin/state_dump target/release/examples/state_dump
 while read -r b; do strip -o "devbin/$(basename "$b" | sed 's/-[0-9a-f]*$//')" "$b"; done < /tmp/testbins
 # Earlier versions to rerun on the same card in the same call: PREV=<binary> (devbin/particle_sim_prev),
 # or REVS="NAME=COMMIT ...": each commit's release binary, built in a worktree (/tmp/psim-COMMIT)
-# with its own target dir (target/revs), to devbin/particle_sim_NAME. The sessions 10-12 probes:
-#   REVS="prev=527766c pack=6eaa0f7" bash bench/prepare_device.sh
+# with its own target dir (target/revs), to devbin/particle_sim_NAME; `bench/device.sh ab` runs
+# devbin/particle_sim_prev against this one:
+#   REVS="prev=COMMIT" bash bench/prepare_device.sh
 if [ -n "${PREV:-}" ]; then strip -o devbin/particle_sim_prev "$PREV"; fi
 for nr in ${REVS:-}; do
   name=${nr%%=*} rev=${nr#*=}

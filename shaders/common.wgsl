@@ -164,7 +164,7 @@ fn integrate_body(p0: vec3<f32>, v0: vec3<f32>) -> Body {
     let lo = params.world_min + vec3<f32>(params.particle_radius);
     let hi = params.world_max - vec3<f32>(params.particle_radius);
     // Per axis as whole-vector selects: a loop over the axes indexing p[a] compiles, with
-    // naga's loop counter, to local memory on NVIDIA (BENCHMARKS.md, eighth round).
+    // naga's loop counter, to local memory on NVIDIA (docs/journal.md).
     let above = p > hi;
     p = select(p, hi, above);
     v = select(v, v * -params.wall_restitution, above);

@@ -10,7 +10,10 @@ use clap::{Args, Parser, Subcommand};
 use crate::error::{ParamError, SimError};
 use crate::grid::{CellOrder, GridStrategy, DEFAULT_MAX_PER_CELL};
 use crate::params::{Preset, SimParams};
-use crate::sim::{BackendChoice, EngineOptions, GridOptions};
+use crate::ros::ros_args::RosArgs;
+use crate::ros::settings::SETTINGS;
+use crate::ros::NodeConfig;
+use crate::sim::{BackendChoice, EngineOptions, GridOptions, SceneConfig};
 
 /// particle_sim: GPU particle simulation (CUDA `particles` sample DEM) as a ROS 2 node.
 #[derive(Parser, Debug)]
@@ -243,48 +246,57 @@ pub struct RunArgs {
     /// Node namespace.
     #[arg(long, default_value = "/")]
     pub namespace: String,
-    /// Frame of the cloud.
-    #[arg(long, default_value = "world")]
-    pub frame_id: String,
-    /// Cloud publish rate, Hz.
-    #[arg(long, default_value_t = 30.0)]
-    pub publish_rate: f64,
-    /// Simulated seconds per wall-clock second.
-    #[arg(long, default_value_t = 1.0)]
-    pub realtime_factor: f64,
-    /// QoS of the cloud: sensor (best effort, keep last 5) or reliable (keep last 10).
-    #[arg(long, default_value = "sensor")]
-    pub qos: String,
-    /// Extra cloud fields, comma-separated: speed, rgb.
-    #[arg(long, default_value = "")]
-    pub fields: String,
+    /// Node settings (`--publish-rate`, `--qos`, ...: one option per row of
+    /// `ros::settings::SETTINGS`).
+    #[command(flatten)]
+    pub settings: SettingArgs,
     /// Stop after this many seconds (0: run until Ctrl-C).
     #[arg(long, default_value_t = 0.0)]
     pub duration: f64,
-    /// Rate of the `image` and `camera_info` topics, Hz (0: off).
-    #[arg(long, default_value_t = 0.0)]
-    pub image_rate: f64,
     /// Camera and image of the `image` topic.
     #[command(flatten)]
     pub camera: CameraArgs,
-    /// What followed `--ros-args` (split off before parsing, see `ros::ros_args`).
-    #[arg(skip)]
-    pub ros: crate::ros::ros_args::RosArgs,
 }
 
-/// A validated scene: parameters, count, backend and grid options.
-#[derive(Clone, Debug)]
-pub struct SceneConfig {
-    /// Parameters.
-    pub params: SimParams,
-    /// Particle count.
-    pub particles: u32,
-    /// Backend (the default tuning) and adapter.
-    pub engine: EngineOptions,
-    /// Grid options.
-    pub grid: GridOptions,
-    /// Seed.
-    pub seed: u64,
+impl RunArgs {
+    /// The node's configuration for `scene` (resolved from [`Self::scene`]) and the
+    /// `--ros-args` that followed the command line.
+    pub fn config(&self, scene: SceneConfig, ros: RosArgs) -> Result<NodeConfig, crate::ros::NodeError> {
+        let camera = self.camera.camera(&scene.params)?;
+        NodeConfig::new(scene, &self.settings.0, self.namespace.clone(), self.node_name.clone(), self.duration, camera, ros)
+    }
+}
+
+/// The node settings given on the command line, `(name, text)`: one option per row of
+/// [`SETTINGS`] (`--publish-rate` for `publish_rate`), with its description, range and default
+/// from the row, so the command line has no definition of its own.
+#[derive(Clone, Debug, Default)]
+pub struct SettingArgs(pub Vec<(&'static str, String)>);
+
+impl clap::FromArgMatches for SettingArgs {
+    fn from_arg_matches(m: &clap::ArgMatches) -> Result<Self, clap::Error> {
+        let given = SETTINGS.iter().filter_map(|s| m.get_one::<String>(s.name).map(|v| (s.name, v.clone()))).collect();
+        Ok(Self(given))
+    }
+
+    fn update_from_arg_matches(&mut self, m: &clap::ArgMatches) -> Result<(), clap::Error> {
+        *self = Self::from_arg_matches(m)?;
+        Ok(())
+    }
+}
+
+impl Args for SettingArgs {
+    fn augment_args(mut cmd: clap::Command) -> clap::Command {
+        for s in SETTINGS {
+            let help = format!("{}: {} (default {:?})", s.describe(), s.constraints(), s.default);
+            cmd = cmd.arg(clap::Arg::new(s.name).long(s.flag()).value_name("VALUE").help(help));
+        }
+        cmd
+    }
+
+    fn augment_args_for_update(cmd: clap::Command) -> clap::Command {
+        Self::augment_args(cmd)
+    }
 }
 
 impl SceneArgs {
@@ -333,6 +345,13 @@ pub fn params_table() -> String {
     for s in PARAMS {
         let (a, b) = (d.get(s.name).map(show).unwrap_or_default(), c.get(s.name).map(show).unwrap_or_default());
         out += &format!("{:<18} {:<7} {:<22} {:<22} {} (range {}..{})\n", s.name, s.unit, a, b, s.description, s.min, s.max);
+    }
+    out += &format!(
+        "\nnode settings (ROS parameters of `run`; on the command line --NAME with - for _)\n{:<18} {:<9} {:<9} {}\n",
+        "name", "unit", "default", "description"
+    );
+    for s in SETTINGS {
+        out += &format!("{:<18} {:<9} {:<9} {} ({})\n", s.name, s.unit, format!("{:?}", s.default), s.description, s.constraints());
     }
     out
 }

@@ -7,8 +7,10 @@ use anyhow::{Context, Result};
 use clap::Parser;
 
 use particle_sim::bench::{self, BenchConfig};
-use particle_sim::cli::{BenchArgs, Cli, Command, SceneArgs, SceneConfig, SimulateArgs};
+use particle_sim::cli::{BenchArgs, Cli, Command, RunArgs, SceneArgs, SimulateArgs};
 use particle_sim::params::Preset;
+use particle_sim::ros::ros_args::RosArgs;
+use particle_sim::sim::SceneConfig;
 use particle_sim::sim::{open_engine, Simulation};
 use particle_sim::stats::{Stats, CSV_HEADER};
 
@@ -37,13 +39,8 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(argv: Vec<String>, ros: particle_sim::ros::ros_args::RosArgs) -> Result<ExitCode> {
-    let mut cli = Cli::parse_from(argv);
-    if let Some(Command::Run(a)) = &mut cli.command {
-        a.ros = ros;
-    } else if cli.command.is_none() {
-        cli.run.ros = ros;
-    }
+fn run(argv: Vec<String>, ros: RosArgs) -> Result<ExitCode> {
+    let cli = Cli::parse_from(argv);
     match cli.command {
         Some(Command::Simulate(a)) => simulate(a),
         Some(Command::Bench(a)) => bench_cmd(a),
@@ -52,8 +49,8 @@ fn run(argv: Vec<String>, ros: particle_sim::ros::ros_args::RosArgs) -> Result<E
             print!("{}", particle_sim::cli::params_table());
             Ok(ExitCode::SUCCESS)
         }
-        Some(Command::Run(a)) => particle_sim::ros::run(a).map(|_| ExitCode::SUCCESS).map_err(Into::into),
-        None => particle_sim::ros::run(cli.run).map(|_| ExitCode::SUCCESS).map_err(Into::into),
+        Some(Command::Run(a)) => run_node(&a, ros),
+        None => run_node(&cli.run, ros),
     }
 }
 
@@ -65,6 +62,12 @@ fn resolve(args: &SceneArgs) -> Result<SceneConfig> {
         scene.engine.adapter = std::env::var("WGPU_ADAPTER_NAME").ok().filter(|s| !s.is_empty());
     }
     Ok(scene)
+}
+
+fn run_node(a: &RunArgs, ros: RosArgs) -> Result<ExitCode> {
+    let cfg = a.config(resolve(&a.scene)?, ros)?;
+    particle_sim::ros::run(cfg)?;
+    Ok(ExitCode::SUCCESS)
 }
 
 fn simulate(a: SimulateArgs) -> Result<ExitCode> {

@@ -85,7 +85,7 @@ impl Preset {
                 world_min: Vec3::new(-0.8, -0.8, 0.0),
                 world_max: Vec3::new(0.8, 0.8, 1.6),
             },
-            // The sample's values through the mapping of issue 2: stiffness = spring/dt_seed, ...
+            // The sample's values, mapped onto this integrator: stiffness = spring/dt_seed, ...
             Preset::CudaSample => SimParams {
                 dt: 0.5,
                 gravity: Vec3::new(0.0, -0.0003, 0.0),

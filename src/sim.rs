@@ -62,6 +62,21 @@ impl Default for GridOptions {
     }
 }
 
+/// A validated scene: parameters, count, backend and grid options.
+#[derive(Clone, Debug)]
+pub struct SceneConfig {
+    /// Parameters.
+    pub params: SimParams,
+    /// Particle count.
+    pub particles: u32,
+    /// Backend (the default tuning) and adapter.
+    pub engine: EngineOptions,
+    /// Grid options.
+    pub grid: GridOptions,
+    /// Seed.
+    pub seed: u64,
+}
+
 /// Opens the engine these options ask for.
 pub fn open_engine(o: &EngineOptions) -> Result<Box<dyn Engine>, SimError> {
     let gpu = || GpuEngine::new(o.tuning, o.adapter.as_deref());

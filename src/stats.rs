@@ -26,6 +26,13 @@ pub struct Stats {
     pub finite: bool,
 }
 
+impl Default for Stats {
+    /// The statistics of no particles.
+    fn default() -> Self {
+        Self { com: Vec3::ZERO, min: Vec3::ZERO, max: Vec3::ZERO, ke_per_particle: 0.0, max_speed: 0.0, finite: true }
+    }
+}
+
 impl Stats {
     /// Computes the statistics (in f64 sums).
     pub fn of(p: &Particles) -> Self {

@@ -23,7 +23,7 @@ const STEPS_PER_SUBMIT: u32 = 512;
 
 /// Steps of the first submission when the GPU has none queued; each next one doubles, up to
 /// [`STEPS_PER_SUBMIT`]: the GPU starts after a few steps' recording, not after 512 steps'
-/// (BENCHMARKS.md, ninth round).
+/// (BENCHMARKS.md, "Why each default").
 const FIRST_SUBMIT: u32 = 4;
 
 /// Step submissions queued at most; the next waits for the oldest.

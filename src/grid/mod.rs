@@ -10,7 +10,7 @@ leave another axis folded); the Morton order keeps powers of two.
 Collisions stay correct (distances are checked), only the candidate lists grow, so which axes to
 fold depends on where the particles are: [`GridConfig::fitted`] picks the sizes that stack the
 fewest particles onto each other (a settled pile folds along gravity, a falling block across it),
-and the simulation refits as the particles move ([`fit`]: the fit and its schedule). Without
+and the simulation refits as the particles move (`grid/fit.rs`: the fit and its schedule). Without
 particles the longest axes are halved. An axis is never smaller than 4 cells, so the 27
 neighbours of a cell are distinct.
 */

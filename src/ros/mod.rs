@@ -1,15 +1,25 @@
 /*!
 The ROS 2 node (ros2-client, pure-Rust DDS). The only module that knows ros2-client and wire
-types: [`msgs`] mirrors the messages, [`params`] the node's parameters, [`ros_args`] the
-`--ros-args` command line, `node` runs the loop.
+types: [`msgs`] mirrors the messages; [`settings`] defines each node setting once and
+[`params`] applies parameter changes (model and settings) to their one store; [`config`] is the
+validated start configuration, [`ros_args`] the `--ros-args` command line; `node` sets up and
+runs the loop, with [`pacing`] (realtime clock, stats window), `publish` (cloud thread, camera,
+stats), `inputs` (subscriptions), `topics` (names, QoS) and [`param_services`].
 */
 
+pub mod config;
+mod inputs;
 pub mod msgs;
 mod node;
+pub mod pacing;
 pub mod param_services;
 pub mod params;
+mod publish;
 pub mod ros_args;
+pub mod settings;
+mod topics;
 
+pub use config::NodeConfig;
 pub use node::run;
 
 /// Errors that stop the node at start (in the loop, errors are logged and the node goes on).

@@ -312,6 +312,56 @@ typed! {
     SimParams => MSG_PACKAGE, "SimParams";
 }
 
+impl PointCloud2 {
+    /// The message of an encoded cloud (one row, dense).
+    pub fn new(header: Header, c: crate::pointcloud::Cloud) -> Self {
+        Self {
+            header,
+            height: 1,
+            width: c.width,
+            fields: c.fields.iter().map(PointField::from).collect(),
+            is_bigendian: false,
+            point_step: c.point_step,
+            row_step: c.row_step,
+            data: c.data,
+            is_dense: true,
+        }
+    }
+}
+
+impl From<&crate::pointcloud::Field> for PointField {
+    fn from(f: &crate::pointcloud::Field) -> Self {
+        Self { name: f.name.to_string(), offset: f.offset, datatype: f.datatype, count: f.count }
+    }
+}
+
+impl Image {
+    /// An `rgb8` image of a rendered frame.
+    pub fn rgb8(header: Header, f: crate::render::Frame) -> Self {
+        Self { header, height: f.height, width: f.width, encoding: "rgb8".into(), is_bigendian: 0, step: 3 * f.width, data: f.rgb }
+    }
+}
+
+impl CameraInfo {
+    /// The pinhole model of a camera (no distortion; rectified = raw).
+    pub fn of(header: Header, c: &crate::render::Camera) -> Self {
+        let (fx, fy, cx, cy) = c.intrinsics();
+        Self {
+            header,
+            height: c.height,
+            width: c.width,
+            distortion_model: "plumb_bob".into(),
+            d: vec![0.0; 5],
+            k: [fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0],
+            r: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+            p: [fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0],
+            binning_x: 0,
+            binning_y: 0,
+            roi: RegionOfInterest::default(),
+        }
+    }
+}
+
 impl From<&crate::params::SimParams> for SimParams {
     fn from(p: &crate::params::SimParams) -> Self {
         Self {

@@ -1,21 +1,22 @@
 /*!
 The six rcl_interfaces parameter services, served by the node loop instead of ros2-client's
-built-in ones so that `describe_parameters` carries each parameter's description, unit and range
-(ros2-client 0.12 answers with the type only). Values live in ros2-client's parameter store;
-every change goes through `Node::set_parameter`, i.e. the same validator and set action as the
-parameter topics.
+built-in ones: values come from the one store (the simulation and the node settings), every
+change goes through [`params::apply`] (a set validated as one, all or nothing), and
+`describe_parameters` carries each parameter's description, unit and range from its one
+definition ([`PARAMS`], [`SETTINGS`]). ros2-client's parameter store mirrors each accepted change
+so that it goes out on `/parameter_events`.
 */
-
-use std::sync::Mutex;
 
 use ros2_client::parameters::{raw, NumericRange, ParameterDescriptor, ParameterType, ParameterValue};
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::rcl_interfaces as rcl;
 use ros2_client::{Name, Node, QosProfile, Server, ServiceMapping, ServiceTypeName};
 
-use super::params::{self as rp};
+use super::params;
+use super::settings::{self, NodeSettings, SETTINGS};
 use super::NodeError;
-use crate::params::{ParamKind, SimParams, PARAMS};
+use crate::params::{ParamKind, PARAMS};
+use crate::sim::Simulation;
 
 /// The servers of one node.
 pub struct ParamServices {
@@ -29,6 +30,16 @@ pub struct ParamServices {
 
 fn err(e: impl std::fmt::Debug) -> NodeError {
     NodeError::Ros(format!("parameter services: {e:?}"))
+}
+
+/// Copies accepted changes into ros2-client's store, which publishes them on
+/// `/parameter_events`.
+pub fn mirror(node: &Node, changed: &[(&'static str, ParameterValue)]) {
+    for (name, v) in changed {
+        if let Err(e) = node.set_parameter(name, v.clone()) {
+            log::error!("parameter events out of step for {name}: {e}");
+        }
+    }
 }
 
 impl ParamServices {
@@ -61,42 +72,54 @@ impl ParamServices {
         })
     }
 
-    /// Answers every waiting request (never blocks).
-    pub fn serve(&self, node: &Node, accepted: &Mutex<SimParams>) {
-        let value = |n: &str| node.get_parameter(n).unwrap_or(ParameterValue::NotSet);
+    /// Answers every waiting request (never blocks). Returns the refusals, for the log.
+    pub fn serve(&self, node: &Node, sim: &mut Simulation, current: &mut NodeSettings) -> Vec<String> {
+        let mut refused = Vec::new();
+        // The store's value; names it does not hold (ros2-client's own `use_sim_time`) from
+        // ros2-client.
+        let value = |sim: &Simulation, current: &NodeSettings, n: &str| match params::value_of(sim.params(), current, n) {
+            ParameterValue::NotSet => node.get_parameter(n).unwrap_or(ParameterValue::NotSet),
+            v => v,
+        };
         while let Ok(Some((id, req))) = self.get.receive_request() {
-            let values = req.names.iter().map(|n| raw::ParameterValue::from(value(n))).collect();
+            let values = req.names.iter().map(|n| raw::ParameterValue::from(value(sim, current, n))).collect();
             let _ = self.get.send_response(id, rcl::GetParametersResponse { values });
         }
         while let Ok(Some((id, req))) = self.types.receive_request() {
-            let values = req.names.iter().map(|n| value(n).to_parameter_type() as u8).collect();
+            let values = req.names.iter().map(|n| value(sim, current, n).to_parameter_type() as u8).collect();
             let _ = self.types.send_response(id, rcl::GetParameterTypesResponse { values });
         }
+        let mut set = |changes: Vec<(String, ParameterValue)>| -> Result<(), String> {
+            match params::apply(sim, current, &changes) {
+                Ok(changed) => {
+                    mirror(node, &changed);
+                    Ok(())
+                }
+                Err(e) => {
+                    refused.push(format!("set_parameters refused: {e}"));
+                    Err(e)
+                }
+            }
+        };
         while let Ok(Some((id, req))) = self.set.receive_request() {
-            let results = req.parameter.into_iter().map(|p| result(node.set_parameter(&p.name, p.value.into()))).collect();
+            // Each on its own, in order (rclcpp's set_parameters).
+            let results = req.parameter.into_iter().map(|p| result(set(vec![(p.name, p.value.into())]))).collect();
             let _ = self.set.send_response(id, rcl::SetParametersResponse { results });
         }
         while let Ok(Some((id, req))) = self.set_atomic.receive_request() {
-            // All checked before any is set.
-            let check: Result<(), String> = req.parameter.iter().try_for_each(|p| {
-                let v: ParameterValue = p.value.clone().into();
-                if !node.has_parameter(&p.name) {
-                    return Err(format!("unknown parameter '{}'", p.name));
-                }
-                rp::validate(accepted, &p.name, &v).map(|_| ())
-            });
-            let outcome = check.and_then(|_| req.parameter.into_iter().try_for_each(|p| node.set_parameter(&p.name, p.value.into())));
-            let _ = self.set_atomic.send_response(id, rcl::SetParametersAtomicallyResponse { result: result(outcome) });
+            let changes = req.parameter.into_iter().map(|p| (p.name, p.value.into())).collect();
+            let _ = self.set_atomic.send_response(id, rcl::SetParametersAtomicallyResponse { result: result(set(changes)) });
         }
         while let Ok(Some((id, req))) = self.list.receive_request() {
             let all = node.list_parameters();
-            let (names, prefixes) = rp::list_names(all.iter().map(String::as_str), &req.prefixes, req.depth);
+            let (names, prefixes) = params::list_names(all.iter().map(String::as_str), &req.prefixes, req.depth);
             let _ = self.list.send_response(id, rcl::ListParametersResponse { result: rcl::ListParametersResult { names, prefixes } });
         }
         while let Ok(Some((id, req))) = self.describe.receive_request() {
-            let values = req.names.iter().map(|n| raw::ParameterDescriptor::from(describe(n, &value(n)))).collect();
+            let values = req.names.iter().map(|n| raw::ParameterDescriptor::from(describe(n, &value(sim, current, n)))).collect();
             let _ = self.describe.send_response(id, rcl::DescribeParametersResponse { values });
         }
+        refused
     }
 }
 
@@ -107,7 +130,7 @@ fn result(r: Result<(), String>) -> raw::SetParametersResult {
     }
 }
 
-/// Description, unit and range of a parameter (model parameters from [`PARAMS`]).
+/// Description, unit and range of a parameter, from its one definition.
 pub fn describe(name: &str, value: &ParameterValue) -> ParameterDescriptor {
     let mut d = ParameterDescriptor::from_value(name, value);
     if let Some(spec) = PARAMS.iter().find(|s| s.name == name) {
@@ -125,24 +148,18 @@ pub fn describe(name: &str, value: &ParameterValue) -> ParameterDescriptor {
         d.additional_constraints += " (relations between parameters are checked too: see `particle_sim params`)";
         return d;
     }
-    let (description, constraints, read_only) = match name {
-        rp::PUBLISH_RATE => ("rate of the particles cloud [Hz]", format!("(0, {}]", rp::MAX_PUBLISH_RATE), false),
-        rp::REALTIME_FACTOR => ("simulated seconds per wall-clock second", format!("(0, {}]", rp::MAX_REALTIME_FACTOR), false),
-        rp::QOS => {
-            ("QoS of the cloud: sensor (best effort, keep last 5) or reliable (keep last 10)", "fixed at start (--qos)".into(), true)
-        }
-        rp::FRAME_ID => ("frame_id of the cloud", "letters, digits, _ / - .".into(), false),
-        rp::FIELDS => ("extra cloud fields: '', 'speed', 'rgb' or 'speed,rgb'", String::new(), false),
-        rp::BALL_RADIUS => ("radius of the drop_ball ball [particles]", format!("[1, {}]", crate::scene::MAX_BALL_RADIUS), false),
-        rp::IMAGE_RATE => ("rate of the image and camera_info topics [Hz], 0: off", format!("[0, {}]", rp::MAX_PUBLISH_RATE), false),
-        _ => return ParameterDescriptor::unknown(name),
+    let Some(row) = SETTINGS.iter().find(|s| s.name == name) else {
+        return ParameterDescriptor::unknown(name);
     };
-    d.description = description.into();
-    d.additional_constraints = constraints;
-    d.read_only = read_only;
-    if value.to_parameter_type() == ParameterType::Double && name != rp::QOS {
-        let max = if name == rp::REALTIME_FACTOR { rp::MAX_REALTIME_FACTOR } else { rp::MAX_PUBLISH_RATE };
-        d.range = NumericRange::FloatingPointRange { from_value: 0.0, to_value: max, step: 0.0 };
+    d.description = row.describe();
+    d.additional_constraints = row.constraints();
+    d.read_only = row.read_only;
+    match row.kind {
+        settings::Kind::Double { min, max, .. } if value.to_parameter_type() == ParameterType::Double => {
+            d.range = NumericRange::FloatingPointRange { from_value: min, to_value: max, step: 0.0 };
+        }
+        settings::Kind::Integer { min, max } => d.range = NumericRange::IntegerRange { from_value: min, to_value: max, step: 1 },
+        _ => {}
     }
     d
 }

@@ -1,145 +1,112 @@
 /*!
 ROS 2 parameters of the node: the model parameters under their model names (vec3 values as
-double arrays of 3) plus the node settings. One parse, [`ParamUpdate::try_from`], serves the
-parameter validator, the set action and the parameter topics, so every path agrees.
+double arrays of 3) and the node settings ([`super::settings`]). Their one store is what runs:
+the [`Simulation`]'s parameters and the node's [`NodeSettings`]. Every path (the parameter
+services, the `params` topics, `--ros-args -p`) goes through [`apply`]: the whole set validated as
+one, then applied all or nothing; ros2-client's own parameter store only mirrors the result so
+that it announces it on `/parameter_events`.
 */
-
-use std::sync::{Arc, Mutex};
 
 use ros2_client::ParameterValue as RosValue;
 
+use super::settings::{self, NodeSettings};
 use crate::params::{ParamKind, ParamValue, SimParams, PARAMS};
-use crate::pointcloud::CloudFields;
-use crate::scene::MAX_BALL_RADIUS;
+use crate::sim::Simulation;
 
-/// Node setting: cloud publish rate, Hz.
-pub const PUBLISH_RATE: &str = "publish_rate";
-/// Node setting: simulated seconds per wall-clock second.
-pub const REALTIME_FACTOR: &str = "realtime_factor";
-/// Node setting: QoS of the cloud (fixed at start).
-pub const QOS: &str = "qos";
-/// Node setting: frame of the cloud.
-pub const FRAME_ID: &str = "frame_id";
-/// Node setting: optional cloud fields.
-pub const FIELDS: &str = "fields";
-/// Node setting: rate of the `image` and `camera_info` topics, Hz (0: off).
-pub const IMAGE_RATE: &str = "image_rate";
-/// Node setting: ball radius of `drop_ball`, particles.
-pub const BALL_RADIUS: &str = "ball_radius";
-
-/// Largest publish rate, Hz.
-pub const MAX_PUBLISH_RATE: f64 = 1000.0;
-/// Largest realtime factor.
-pub const MAX_REALTIME_FACTOR: f64 = 1.0e5;
-
-/// QoS choice of the cloud.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum CloudQos {
-    /// Best effort, keep last 5.
-    Sensor,
-    /// Reliable, keep last 10.
-    Reliable,
-}
-
-impl std::str::FromStr for CloudQos {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "sensor" => Ok(Self::Sensor),
-            "reliable" => Ok(Self::Reliable),
-            o => Err(format!("qos: unknown '{o}' (expected sensor or reliable)")),
-        }
-    }
-}
-
-/// A validated change of one parameter.
+/// A parsed change of one parameter.
 #[derive(Clone, Debug, PartialEq)]
-pub enum ParamUpdate {
+pub enum Change {
     /// A model parameter.
     Model(&'static str, ParamValue),
-    /// Cloud rate, Hz.
-    PublishRate(f64),
-    /// Realtime factor.
-    RealtimeFactor(f64),
-    /// Cloud frame.
-    FrameId(String),
-    /// Cloud fields.
-    Fields(CloudFields),
-    /// Ball radius, particles.
-    BallRadius(u32),
-    /// Image rate, Hz (0: off).
-    ImageRate(f64),
+    /// A node setting (checked by its row, in the row's type).
+    Setting(&'static str, RosValue),
 }
 
-/// A double (or an integer, as `-p name:=10` gives) that is finite.
-fn number(name: &str, v: &RosValue) -> Result<f64, String> {
-    let x = match v {
-        RosValue::Double(x) => *x,
-        RosValue::Integer(i) => *i as f64,
-        _ => return Err(format!("{name}: expected a double")),
-    };
-    if !x.is_finite() {
-        return Err(format!("{name}: value must be finite"));
-    }
-    Ok(x)
-}
-
-fn positive(name: &str, v: &RosValue, max: f64) -> Result<f64, String> {
-    let x = number(name, v)?;
-    if x <= 0.0 || x > max {
-        return Err(format!("{name}: {x} is out of range (0, {max}]"));
-    }
-    Ok(x)
-}
-
-/// Valid frame ids: non-empty, letters, digits, `_`, `/`, `-`, `.`.
-pub fn check_frame_id(s: &str) -> Result<(), String> {
-    if s.is_empty() || s.len() > 256 || !s.chars().all(|c| c.is_ascii_alphanumeric() || "_/-.".contains(c)) {
-        return Err(format!("frame_id: '{s}' must be 1-256 characters of letters, digits, _ / - ."));
-    }
-    Ok(())
-}
-
-impl TryFrom<(&str, &RosValue)> for ParamUpdate {
-    type Error = String;
-
-    /// Parses and range-checks one value (relations between model parameters are checked
-    /// against the current set by [`validate`]).
-    fn try_from((name, value): (&str, &RosValue)) -> Result<Self, String> {
-        if let Some(spec) = PARAMS.iter().find(|s| s.name == name) {
-            let v = match (spec.kind, value) {
-                (ParamKind::Scalar, RosValue::Double(x)) => ParamValue::Scalar(*x),
-                (ParamKind::Scalar, RosValue::Integer(i)) => ParamValue::Scalar(*i as f64),
-                (ParamKind::Vec3, RosValue::DoubleArray(a)) if a.len() == 3 => ParamValue::Vec3([a[0], a[1], a[2]]),
-                (ParamKind::Scalar, _) => return Err(format!("{name}: expected a double")),
-                (ParamKind::Vec3, _) => return Err(format!("{name}: expected a double array of 3")),
-            };
-            return Ok(Self::Model(spec.name, v));
-        }
-        match name {
-            PUBLISH_RATE => Ok(Self::PublishRate(positive(name, value, MAX_PUBLISH_RATE)?)),
-            REALTIME_FACTOR => Ok(Self::RealtimeFactor(positive(name, value, MAX_REALTIME_FACTOR)?)),
-            FRAME_ID => match value {
-                RosValue::String(s) => check_frame_id(s).map(|_| Self::FrameId(s.clone())),
-                _ => Err("frame_id: expected a string".into()),
-            },
-            FIELDS => match value {
-                RosValue::String(s) => s.parse().map(Self::Fields).map_err(|e| format!("fields: {e}")),
-                _ => Err("fields: expected a string".into()),
-            },
-            BALL_RADIUS => match value {
-                RosValue::Integer(i) if (1..=MAX_BALL_RADIUS as i64).contains(i) => Ok(Self::BallRadius(*i as u32)),
-                RosValue::Integer(i) => Err(format!("ball_radius: {i} is out of range [1, {MAX_BALL_RADIUS}]")),
-                _ => Err("ball_radius: expected an integer".into()),
-            },
-            IMAGE_RATE => match number(name, value)? {
-                x if (0.0..=MAX_PUBLISH_RATE).contains(&x) => Ok(Self::ImageRate(x)),
-                x => Err(format!("image_rate: {x} is out of range [0, {MAX_PUBLISH_RATE}] (0: off)")),
-            },
-            QOS => Err("qos is fixed when the node starts (use --qos)".into()),
-            other => Err(format!("unknown parameter '{other}'")),
+impl Change {
+    /// The name it changes.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Model(n, _) | Self::Setting(n, _) => n,
         }
     }
+}
+
+/// Parses and range-checks one value (relations between model parameters are checked when the
+/// whole set is applied).
+pub fn parse(name: &str, value: &RosValue) -> Result<Change, String> {
+    if let Some(spec) = PARAMS.iter().find(|s| s.name == name) {
+        let v = match (spec.kind, value) {
+            (ParamKind::Scalar, RosValue::Double(x)) => ParamValue::Scalar(*x),
+            (ParamKind::Scalar, RosValue::Integer(i)) => ParamValue::Scalar(*i as f64),
+            (ParamKind::Vec3, RosValue::DoubleArray(a)) if a.len() == 3 => ParamValue::Vec3([a[0], a[1], a[2]]),
+            (ParamKind::Scalar, _) => return Err(format!("{name}: expected a double (an integer such as 1 is written 1.0)")),
+            (ParamKind::Vec3, _) => return Err(format!("{name}: expected a double array of 3")),
+        };
+        return Ok(Change::Model(spec.name, v));
+    }
+    let row = settings::setting(name).ok_or_else(|| format!("unknown parameter '{}'", short(name)))?;
+    Ok(Change::Setting(row.name, row.check(value)?))
+}
+
+/// At most 64 characters of a user's string, for a reply or a log line.
+pub fn short(s: &str) -> String {
+    match s.char_indices().nth(64) {
+        Some((i, _)) => format!("{}... ({} bytes)", &s[..i], s.len()),
+        None => s.to_string(),
+    }
+}
+
+/// The model parameters and settings after `changes`, all validated together; `starting` lets
+/// read-only settings change. Nothing is applied.
+pub fn validate(
+    params: &SimParams,
+    current: &NodeSettings,
+    changes: &[(String, RosValue)],
+    starting: bool,
+) -> Result<(SimParams, NodeSettings, Vec<Change>), String> {
+    let mut s = current.clone();
+    let mut models = Vec::new();
+    let mut parsed = Vec::with_capacity(changes.len());
+    for (name, v) in changes {
+        let c = parse(name, v)?;
+        match &c {
+            Change::Model(n, v) => models.push((*n, *v)),
+            Change::Setting(n, v) => s.set(n, v, starting)?,
+        }
+        parsed.push(c);
+    }
+    // Each value's range, then the relations of the result (the box, the stability).
+    let mut p = *params;
+    p.set_many(&models).map_err(|e| e.to_string())?;
+    Ok((p, s, parsed))
+}
+
+/// Applies `changes` to the simulation and the settings as one: all, or (with the reason)
+/// none. Returns what changed, each name with its value as the store now has it.
+pub fn apply(
+    sim: &mut Simulation,
+    current: &mut NodeSettings,
+    changes: &[(String, RosValue)],
+) -> Result<Vec<(&'static str, RosValue)>, String> {
+    let (p, s, parsed) = validate(sim.params(), current, changes, false)?;
+    if parsed.iter().any(|c| matches!(c, Change::Model(..))) {
+        sim.set_params(p).map_err(|e| e.to_string())?;
+    }
+    *current = s;
+    Ok(parsed.iter().map(|c| (c.name(), value_of(sim.params(), current, c.name()))).collect())
+}
+
+/// The ROS value of a parameter or setting in the store (`NotSet` if there is none).
+pub fn value_of(params: &SimParams, current: &NodeSettings, name: &str) -> RosValue {
+    match params.get(name) {
+        Ok(v) => ros_value(v),
+        Err(_) => current.get(name).cloned().unwrap_or(RosValue::NotSet),
+    }
+}
+
+/// Every parameter name: the model's, then the settings'.
+pub fn names() -> impl Iterator<Item = &'static str> {
+    PARAMS.iter().map(|s| s.name).chain(settings::SETTINGS.iter().map(|s| s.name))
 }
 
 /// The ROS value of a model parameter.
@@ -148,26 +115,6 @@ pub fn ros_value(v: ParamValue) -> RosValue {
         ParamValue::Scalar(x) => RosValue::Double(x),
         ParamValue::Vec3(a) => RosValue::DoubleArray(a.to_vec()),
     }
-}
-
-/// Checks a change against the accepted model parameters (`accepted`), without applying it.
-pub fn validate(accepted: &Mutex<SimParams>, name: &str, value: &RosValue) -> Result<ParamUpdate, String> {
-    let update = ParamUpdate::try_from((name, value))?;
-    if let ParamUpdate::Model(n, v) = update {
-        let mut p = *accepted.lock().map_err(|_| "parameter lock poisoned".to_string())?;
-        p.set(n, v).map_err(|e| e.to_string())?;
-    }
-    Ok(update)
-}
-
-/// Applies a validated change to `accepted` (the single source of truth of the model
-/// parameters that the simulation loop follows).
-pub fn accept(accepted: &Arc<Mutex<SimParams>>, update: &ParamUpdate) -> Result<(), String> {
-    if let ParamUpdate::Model(n, v) = update {
-        let mut p = accepted.lock().map_err(|_| "parameter lock poisoned".to_string())?;
-        p.set(n, *v).map_err(|e| e.to_string())?;
-    }
-    Ok(())
 }
 
 /// `list_parameters` as rclcpp answers it: with no prefixes, every name with fewer than `depth`
@@ -194,18 +141,21 @@ pub fn list_names<'a>(names: impl IntoIterator<Item = &'a str>, prefixes: &[Stri
 mod tests {
     use super::*;
     use crate::params::Preset;
+    use settings::{BALL_RADIUS, FRAME_ID, IMAGE_RATE, PUBLISH_RATE, QOS};
+
+    fn set(changes: &[(&str, RosValue)]) -> Result<(SimParams, NodeSettings, Vec<Change>), String> {
+        let changes: Vec<(String, RosValue)> = changes.iter().map(|(n, v)| (n.to_string(), v.clone())).collect();
+        validate(&Preset::Default.params(), &NodeSettings::default(), &changes, false)
+    }
 
     #[test]
     fn one_parse_for_every_path() {
-        let acc = Mutex::new(Preset::Default.params());
-        assert_eq!(validate(&acc, "dt", &RosValue::Double(1e-4)).unwrap(), ParamUpdate::Model("dt", ParamValue::Scalar(1e-4)));
+        assert_eq!(parse("dt", &RosValue::Double(1e-4)).unwrap(), Change::Model("dt", ParamValue::Scalar(1e-4)));
         assert_eq!(
-            validate(&acc, "gravity", &RosValue::DoubleArray(vec![0.0, 0.0, 0.0])).unwrap(),
-            ParamUpdate::Model("gravity", ParamValue::Vec3([0.0; 3]))
+            parse("gravity", &RosValue::DoubleArray(vec![0.0, 0.0, 0.0])).unwrap(),
+            Change::Model("gravity", ParamValue::Vec3([0.0; 3]))
         );
-        // Integers (as `-p image_rate:=5` gives) count as doubles for every rate.
-        assert_eq!(validate(&acc, IMAGE_RATE, &RosValue::Integer(5)).unwrap(), ParamUpdate::ImageRate(5.0));
-        assert_eq!(validate(&acc, PUBLISH_RATE, &RosValue::Integer(5)).unwrap(), ParamUpdate::PublishRate(5.0));
+        assert_eq!(parse(IMAGE_RATE, &RosValue::Integer(5)).unwrap(), Change::Setting(IMAGE_RATE, RosValue::Double(5.0)));
         for (name, v) in [
             ("dt", RosValue::Double(f64::NAN)),
             ("dt", RosValue::Double(-1.0)),
@@ -214,22 +164,38 @@ mod tests {
             ("gravity", RosValue::Double(1.0)),
             ("stiffness", RosValue::Double(1e9)), // unstable at the default dt
             (PUBLISH_RATE, RosValue::Double(0.0)),
-            (PUBLISH_RATE, RosValue::Double(f64::INFINITY)),
-            (REALTIME_FACTOR, RosValue::Double(-2.0)),
-            (FRAME_ID, RosValue::String("".into())),
             (FRAME_ID, RosValue::String("a b".into())),
-            (FIELDS, RosValue::String("speed,nope".into())),
             (BALL_RADIUS, RosValue::Integer(0)),
-            (IMAGE_RATE, RosValue::Double(-1.0)),
-            (IMAGE_RATE, RosValue::Double(f64::NAN)),
-            (IMAGE_RATE, RosValue::String("5".into())),
             (QOS, RosValue::String("reliable".into())),
             ("bogus", RosValue::Double(1.0)),
         ] {
-            let err = validate(&acc, name, &v).unwrap_err();
+            let err = set(&[(name, v)]).unwrap_err();
             assert!(err.contains(name), "{name}: {err}");
         }
-        assert_eq!(*acc.lock().unwrap(), Preset::Default.params(), "validation changes nothing");
+    }
+
+    #[test]
+    fn a_set_is_validated_as_one() {
+        // Each valid alone, unstable together: refused as a whole.
+        assert!(set(&[("dt", RosValue::Double(0.0005))]).is_ok());
+        let err = set(&[("dt", RosValue::Double(0.002)), ("stiffness", RosValue::Double(1e6))]).unwrap_err();
+        assert!(err.contains("dt") || err.contains("stiffness"), "{err}");
+        // Valid only together: a box moved as a whole.
+        let (p, ..) =
+            set(&[("world_min", RosValue::DoubleArray(vec![5.0, 5.0, 5.0])), ("world_max", RosValue::DoubleArray(vec![6.6, 6.6, 6.6]))])
+                .unwrap();
+        assert_eq!(p.world_min, glam::Vec3::splat(5.0));
+        // A good setting with a bad one: neither.
+        assert!(set(&[(PUBLISH_RATE, RosValue::Double(5.0)), (FRAME_ID, RosValue::String("".into()))]).is_err());
+    }
+
+    #[test]
+    fn an_unbounded_user_string_is_never_echoed_whole() {
+        let name = "n".repeat(1 << 20);
+        let err = set(&[(name.as_str(), RosValue::Double(1.0))]).unwrap_err();
+        assert!(err.len() < 200, "{} bytes", err.len());
+        let err = set(&[(FRAME_ID, RosValue::String("f".repeat(1 << 20)))]).unwrap_err();
+        assert!(err.len() < 200, "{} bytes", err.len());
     }
 
     #[test]

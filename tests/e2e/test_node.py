@@ -228,12 +228,13 @@ def test_graph_rosout_describe_and_clean_exit(ros, start_node):
     node = start_node(*CPU)
     ros.listen()
     ros.spin_until(lambda: ("particle_sim", "/") in ros.node.get_node_names_and_namespaces(), 10, "node in the graph")
-    topics = dict(ros.node.get_topic_names_and_types())
-    for name, ty in [("/particles", "sensor_msgs/msg/PointCloud2"), ("/stats", "particle_sim_msgs/msg/SimStats"),
-                     ("/collider/pose", "geometry_msgs/msg/Pose"), ("/params", "particle_sim_msgs/msg/SimParams"),
-                     ("/params/dt", "std_msgs/msg/Float32"), ("/params/gravity", "geometry_msgs/msg/Vector3"),
-                     ("/reset", "std_msgs/msg/String"), ("/drop_ball", "geometry_msgs/msg/Point"), ("/particle_count", "std_msgs/msg/UInt32")]:
-        assert ty in topics.get(name, []), (name, topics.get(name))
+    want = [("/particles", "sensor_msgs/msg/PointCloud2"), ("/stats", "particle_sim_msgs/msg/SimStats"),
+            ("/collider/pose", "geometry_msgs/msg/Pose"), ("/params", "particle_sim_msgs/msg/SimParams"),
+            ("/params/dt", "std_msgs/msg/Float32"), ("/params/gravity", "geometry_msgs/msg/Vector3"),
+            ("/reset", "std_msgs/msg/String"), ("/drop_ball", "geometry_msgs/msg/Point"), ("/particle_count", "std_msgs/msg/UInt32")]
+    # Each endpoint is discovered on its own: wait until the graph lists them all.
+    listed = lambda: all(ty in dict(ros.node.get_topic_names_and_types()).get(name, []) for name, ty in want)
+    ros.spin_until(listed, 15, f"every topic of the node in the graph ({dict(ros.node.get_topic_names_and_types())})")
     ros.spin_until(lambda: any("particles" in l.msg and l.name.endswith("particle_sim") for l in logs), 10, "the status line on /rosout")
     d = call(ros, DescribeParameters, "/particle_sim/describe_parameters", DescribeParameters.Request(names=["dt", "gravity"]))
     assert [x.type for x in d.descriptors] == [ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_DOUBLE_ARRAY]
@@ -266,7 +267,8 @@ def test_sigterm_exits_cleanly(ros, start_node):
 def test_namespace_name_and_reliable_qos(ros, start_node):
     start_node(*CPU, "--namespace", "/demo", "--node-name", "sim1", "--qos", "reliable", "--publish-rate", "10")
     ros.listen(ns="/demo", qos="reliable")
-    assert ("sim1", "/demo") in ros.node.get_node_names_and_namespaces()
+    # Discovery lists the node some time after its first cloud: wait for it, never read once.
+    ros.spin_until(lambda: ("sim1", "/demo") in ros.node.get_node_names_and_namespaces(), 15, "node /demo/sim1 in the graph")
     assert get_param(ros, "qos", node="/demo/sim1") == "reliable"
     pub = ros.publisher(Float32, "/demo/params/drag")
     ros.publish_until(pub, Float32(data=2.5), lambda: get_param(ros, "drag", node="/demo/sim1") == 2.5, 10, "drag via the namespaced topic")
@@ -281,11 +283,12 @@ def test_ros_args_remap_name_namespace_and_parameters(ros, start_node):
     ros.node.create_subscription(PointCloud2, "/lab/cloud", lambda m: clouds.append(m), qos_profile_sensor_data)
     ros.spin_until(lambda: clouds, 30, "a cloud on the remapped /lab/cloud")
     assert clouds[-1].header.frame_id == "lab_world"
-    assert ("sim2", "/lab") in ros.node.get_node_names_and_namespaces()
+    ros.spin_until(lambda: ("sim2", "/lab") in ros.node.get_node_names_and_namespaces(), 15, "node /lab/sim2 in the graph")
     assert get_param(ros, "publish_rate", node="/lab/sim2") == 8.0
     assert get_param(ros, "gravity", node="/lab/sim2") == [0.0, 0.0, 0.0]
+    ros.spin_until(lambda: "/lab/stats" in dict(ros.node.get_topic_names_and_types()), 15, "/lab/stats in the graph")
     topics = dict(ros.node.get_topic_names_and_types())
-    assert "/lab/cloud" in topics and "/lab/particles" not in topics and "/lab/stats" in topics
+    assert "/lab/cloud" in topics and "/lab/particles" not in topics
 
 
 def test_params_message_is_applied_atomically(ros, start_node):

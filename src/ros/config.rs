@@ -1,0 +1,119 @@
+/*!
+[`NodeConfig`]: everything the node starts with, validated before anything is opened. The front
+end fills it (scene, the settings given on the command line, names, camera); `--ros-args`
+(`__ns`, `__node`, `-p`) then apply on top, through the same checks as the parameter services.
+*/
+
+use ros2_client::ParameterValue as RosValue;
+
+use super::params;
+use super::ros_args::RosArgs;
+use super::settings::{self, NodeSettings};
+use super::NodeError;
+use crate::render::Camera;
+use crate::sim::SceneConfig;
+
+/// A validated node configuration.
+#[derive(Clone, Debug)]
+pub struct NodeConfig {
+    /// The scene (model parameters after every `-p`).
+    pub scene: SceneConfig,
+    /// The node settings after the command line and every `-p`.
+    pub settings: NodeSettings,
+    /// Namespace (`/` or `/a/b`).
+    pub namespace: String,
+    /// Node name.
+    pub node_name: String,
+    /// Stop after this many seconds (0: run until SIGINT/SIGTERM).
+    pub duration: f64,
+    /// The camera of the `image` topic, and whether it colours by speed.
+    pub camera: (Camera, bool),
+    /// The rest of `--ros-args` (remappings).
+    pub ros: RosArgs,
+}
+
+impl NodeConfig {
+    /// Applies the settings given as command-line text (`(name, text)`), then `ros`'s names
+    /// and `-p` values, each checked; the first bad one is the error, naming it.
+    pub fn new(
+        mut scene: SceneConfig,
+        given: &[(&'static str, String)],
+        namespace: String,
+        node_name: String,
+        duration: f64,
+        camera: (Camera, bool),
+        ros: RosArgs,
+    ) -> Result<Self, NodeError> {
+        let mut s = NodeSettings::default();
+        for (name, text) in given {
+            let row = settings::setting(name).ok_or_else(|| NodeError::Setting(format!("unknown setting '{name}'")))?;
+            let v = row.parse(text).map_err(NodeError::Setting)?;
+            s.set(name, &v, true).map_err(|e| NodeError::Setting(format!("--{}: {e}", row.flag())))?;
+        }
+        let ps: Vec<(String, RosValue)> = ros.params.clone();
+        let (p, s, _) = params::validate(&scene.params, &s, &ps, true).map_err(|e| NodeError::Setting(format!("--ros-args -p: {e}")))?;
+        scene.params = p;
+        if !(duration >= 0.0 && duration.is_finite()) {
+            return Err(NodeError::Setting(format!("--duration {duration}: expected seconds >= 0")));
+        }
+        let namespace = ros.namespace.clone().unwrap_or(namespace);
+        let node_name = ros.node_name.clone().unwrap_or(node_name);
+        Ok(Self { scene, settings: s, namespace, node_name, duration, camera, ros })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Preset;
+    use crate::sim::{EngineOptions, GridOptions};
+    use settings::{CloudQos, PUBLISH_RATE, QOS};
+
+    fn scene() -> SceneConfig {
+        SceneConfig {
+            params: Preset::Default.params(),
+            particles: 64,
+            engine: EngineOptions::default(),
+            grid: GridOptions::default(),
+            seed: 1,
+        }
+    }
+
+    fn config(given: &[(&'static str, &str)], ros: RosArgs) -> Result<NodeConfig, NodeError> {
+        let given: Vec<(&'static str, String)> = given.iter().map(|(n, t)| (*n, t.to_string())).collect();
+        let cam = Camera::default_for(&Preset::Default.params(), 16, 16);
+        NodeConfig::new(scene(), &given, "/".into(), "particle_sim".into(), 0.0, (cam, true), ros)
+    }
+
+    #[test]
+    fn ros_args_apply_over_the_command_line_through_the_same_checks() {
+        let ros = RosArgs {
+            namespace: Some("/demo".into()),
+            node_name: Some("sim1".into()),
+            params: vec![
+                (PUBLISH_RATE.into(), RosValue::Integer(10)),
+                (QOS.into(), RosValue::String("reliable".into())),
+                ("gravity".into(), RosValue::DoubleArray(vec![0.0, 0.0, 0.0])),
+            ],
+            ..RosArgs::default()
+        };
+        let c = config(&[(PUBLISH_RATE, "5")], ros).unwrap();
+        assert_eq!((c.settings.publish_rate(), c.settings.qos()), (10.0, CloudQos::Reliable));
+        assert_eq!(c.scene.params.gravity, glam::Vec3::ZERO);
+        assert_eq!((c.namespace.as_str(), c.node_name.as_str()), ("/demo", "sim1"));
+        assert_eq!(config(&[(PUBLISH_RATE, "5")], RosArgs::default()).unwrap().settings.publish_rate(), 5.0);
+    }
+
+    #[test]
+    fn a_bad_setting_is_refused_naming_where_it_came_from() {
+        let e = config(&[(PUBLISH_RATE, "0")], RosArgs::default()).unwrap_err().to_string();
+        assert!(e.contains("--publish-rate") && e.contains("out of range"), "{e}");
+        let e = config(&[(PUBLISH_RATE, "fast")], RosArgs::default()).unwrap_err().to_string();
+        assert!(e.contains("--publish-rate"), "{e}");
+        let ros = RosArgs { params: vec![("bogus".into(), RosValue::Double(1.0))], ..RosArgs::default() };
+        let e = config(&[], ros).unwrap_err().to_string();
+        assert!(e.contains("--ros-args -p") && e.contains("bogus"), "{e}");
+        let ros = RosArgs { params: vec![("dt".into(), RosValue::Double(-1.0))], ..RosArgs::default() };
+        assert!(config(&[], ros).unwrap_err().to_string().contains("dt"));
+    }
+}

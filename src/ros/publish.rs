@@ -1,0 +1,163 @@
+/*!
+What the node publishes: the cloud (encoded and written on a thread of its own, so a slow DDS
+write never delays the stepping; one job in flight, newer frames win), the camera topics
+(`image` + `camera_info` with one stamp), and the stats message.
+*/
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::{self, Receiver, SyncSender, TrySendError};
+use std::sync::Arc;
+use std::time::{Duration, Instant, SystemTime};
+
+use log::{error, warn};
+use ros2_client::Publisher;
+
+use super::msgs;
+use super::NodeError;
+use crate::particles::Snapshot;
+use crate::pointcloud::{self, CloudFields};
+use crate::render::{Camera, PendingFrame};
+use crate::sim::Simulation;
+use crate::stats::Stats;
+
+/// One cloud for the publisher thread.
+struct CloudJob {
+    snap: Snapshot,
+    stamp: SystemTime,
+    frame_id: String,
+    fields: CloudFields,
+}
+
+/// The cloud publisher thread and its queue.
+pub struct Clouds {
+    tx: Option<SyncSender<CloudJob>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+    /// Clouds written so far.
+    pub published: Arc<AtomicU64>,
+}
+
+impl Clouds {
+    /// Starts the thread that writes to `publisher`.
+    pub fn start(publisher: Publisher<msgs::PointCloud2>) -> Result<Self, NodeError> {
+        let (tx, rx) = mpsc::sync_channel::<CloudJob>(1);
+        let published = Arc::new(AtomicU64::new(0));
+        let count = published.clone();
+        let thread = std::thread::Builder::new()
+            .name("cloud-publisher".into())
+            .spawn(move || write_clouds(rx, publisher, count))
+            .map_err(|e| NodeError::Ros(e.to_string()))?;
+        Ok(Self { tx: Some(tx), thread: Some(thread), published })
+    }
+
+    /// Queues a cloud of `snap` unless one is waiting already (the newer one is dropped then:
+    /// the writer is behind). Never blocks.
+    pub fn send(&self, snap: Snapshot, stamp: SystemTime, frame_id: &str, fields: CloudFields) {
+        let Some(tx) = &self.tx else { return };
+        match tx.try_send(CloudJob { snap, stamp, frame_id: frame_id.to_string(), fields }) {
+            Ok(()) | Err(TrySendError::Full(_)) => {}
+            Err(TrySendError::Disconnected(_)) => error!("cloud publisher stopped"),
+        }
+    }
+
+    /// Ends the thread, waiting at most 1 s for a write in progress (a large cloud can take
+    /// long; the process ends with the thread then).
+    pub fn stop(mut self) {
+        self.tx = None;
+        let Some(thread) = self.thread.take() else { return };
+        let t0 = Instant::now();
+        while !thread.is_finished() && t0.elapsed() < Duration::from_secs(1) {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        if thread.is_finished() {
+            let _ = thread.join();
+        } else {
+            warn!("cloud publisher still writing at exit; not waiting for it");
+        }
+    }
+}
+
+fn write_clouds(rx: Receiver<CloudJob>, publisher: Publisher<msgs::PointCloud2>, count: Arc<AtomicU64>) {
+    while let Ok(job) = rx.recv() {
+        let p = &job.snap.particles;
+        match pointcloud::encode(&p.pos, &p.vel, job.fields) {
+            Ok(c) => {
+                let header = msgs::Header { stamp: msgs::Time::from_system(job.stamp), frame_id: job.frame_id };
+                match publisher.publish(msgs::PointCloud2::new(header, c)) {
+                    Ok(()) => {
+                        count.fetch_add(1, Ordering::Relaxed);
+                    }
+                    Err(e) => log::debug!("cloud not written: {e:?}"),
+                }
+            }
+            Err(e) => error!("{e}"),
+        }
+    }
+}
+
+/// The camera topics.
+pub struct Camera3d {
+    image: Publisher<msgs::Image>,
+    info: Publisher<msgs::CameraInfo>,
+    camera: Camera,
+    color_by_speed: bool,
+    /// A frame on its way back from the GPU, with its stamp.
+    pending: Option<(PendingFrame, msgs::Time)>,
+}
+
+impl Camera3d {
+    /// Frame of the image (an optical frame: x right, y down, z forward).
+    pub const FRAME: &'static str = "particle_sim_camera";
+
+    /// The topics for this camera.
+    pub fn new(image: Publisher<msgs::Image>, info: Publisher<msgs::CameraInfo>, camera: Camera, color_by_speed: bool) -> Self {
+        Self { image, info, camera, color_by_speed, pending: None }
+    }
+
+    /// Submits a frame of the current state unless one is still on its way.
+    pub fn request(&mut self, sim: &mut Simulation) -> Result<(), crate::error::SimError> {
+        if self.pending.is_some() {
+            return Ok(());
+        }
+        let stamp = msgs::Time::from_system(SystemTime::now());
+        let p = sim.render_submit(&self.camera, self.color_by_speed)?;
+        self.pending = Some((p, stamp));
+        Ok(())
+    }
+
+    /// Publishes `image` + `camera_info` (same stamp) when the submitted frame has come back.
+    pub fn poll(&mut self) -> Result<(), crate::error::SimError> {
+        let Some((pending, stamp)) = &self.pending else { return Ok(()) };
+        let stamp = *stamp;
+        let frame = pending.poll();
+        if !matches!(frame, Ok(None)) {
+            self.pending = None;
+        }
+        if let Some(f) = frame? {
+            let header = msgs::Header { stamp, frame_id: Self::FRAME.into() };
+            if let Err(e) = self.image.publish(msgs::Image::rgb8(header.clone(), f)) {
+                log::debug!("image not written: {e:?}");
+            }
+            let _ = self.info.publish(msgs::CameraInfo::of(header, &self.camera));
+        }
+        Ok(())
+    }
+}
+
+/// The stats message of the simulation now, with the window's rates and the last cloud's
+/// statistics (and grid overflow).
+pub fn stats_message(sim: &Simulation, rates: &super::pacing::Rates, last: Option<(Stats, u32)>) -> msgs::SimStats {
+    let (st, overflow) = last.unwrap_or((Stats::default(), 0));
+    msgs::SimStats {
+        stamp: msgs::Time::from_system(SystemTime::now()),
+        step: sim.step_count(),
+        sim_time: sim.sim_time(),
+        particle_count: sim.len(),
+        steps_per_second: rates.steps_per_second,
+        publish_rate: rates.clouds_per_second,
+        realtime_factor: rates.realtime_factor,
+        kinetic_energy: st.ke_per_particle,
+        max_speed: st.max_speed as f64,
+        grid_overflow: overflow,
+        backend: sim.backend_name(),
+    }
+}

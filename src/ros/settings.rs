@@ -1,0 +1,393 @@
+/*!
+The node's own settings (cloud rate, realtime factor, QoS, frame, ...): each defined once, in
+[`SETTINGS`], with its name, type, range, default, unit, description and whether it is
+read-only. The command line (`--publish-rate`), `--ros-args -p`, the parameter declarations,
+`describe_parameters` and every validation read that row; [`NodeSettings`] holds the values.
+Adding a setting is one row here, plus the code that uses its value.
+*/
+
+use ros2_client::ParameterValue as RosValue;
+
+use crate::pointcloud::CloudFields;
+use crate::scene::MAX_BALL_RADIUS;
+
+/// Cloud publish rate, Hz.
+pub const PUBLISH_RATE: &str = "publish_rate";
+/// Simulated seconds per wall-clock second.
+pub const REALTIME_FACTOR: &str = "realtime_factor";
+/// QoS of the cloud (fixed at start).
+pub const QOS: &str = "qos";
+/// Frame of the cloud.
+pub const FRAME_ID: &str = "frame_id";
+/// Optional cloud fields.
+pub const FIELDS: &str = "fields";
+/// Ball radius of `drop_ball`, particles.
+pub const BALL_RADIUS: &str = "ball_radius";
+/// Rate of the `image` and `camera_info` topics, Hz (0: off).
+pub const IMAGE_RATE: &str = "image_rate";
+
+/// The type and range of a setting.
+#[derive(Clone, Copy, Debug)]
+pub enum Kind {
+    /// A finite double in `min..=max` (`min` itself excluded when `open_min`).
+    Double {
+        /// Lower bound.
+        min: f64,
+        /// Upper bound.
+        max: f64,
+        /// Whether `min` itself is refused.
+        open_min: bool,
+    },
+    /// An integer in `min..=max`.
+    Integer {
+        /// Lower bound.
+        min: i64,
+        /// Upper bound.
+        max: i64,
+    },
+    /// A string that `check` accepts; `what` says which.
+    Text {
+        /// Refuses a bad value with the reason.
+        check: fn(&str) -> Result<(), String>,
+        /// The accepted values, for the description.
+        what: &'static str,
+    },
+}
+
+/// One node setting.
+#[derive(Clone, Copy, Debug)]
+pub struct Setting {
+    /// Parameter name (`--` + the name with `-` for `_` on the command line).
+    pub name: &'static str,
+    /// Type and range.
+    pub kind: Kind,
+    /// Default, as the command line writes it.
+    pub default: &'static str,
+    /// Unit ("" if none).
+    pub unit: &'static str,
+    /// What it does.
+    pub description: &'static str,
+    /// Fixed once the node runs.
+    pub read_only: bool,
+}
+
+/// Largest publish and image rate, Hz.
+pub const MAX_RATE: f64 = 1000.0;
+
+/// Every node setting.
+pub const SETTINGS: &[Setting] = &[
+    Setting {
+        name: PUBLISH_RATE,
+        kind: Kind::Double { min: 0.0, max: MAX_RATE, open_min: true },
+        default: "30",
+        unit: "Hz",
+        description: "rate of the particles cloud",
+        read_only: false,
+    },
+    Setting {
+        name: REALTIME_FACTOR,
+        kind: Kind::Double { min: 0.0, max: 1.0e5, open_min: true },
+        default: "1",
+        unit: "",
+        description: "simulated seconds per wall-clock second",
+        read_only: false,
+    },
+    Setting {
+        name: QOS,
+        kind: Kind::Text { check: check_qos, what: "sensor or reliable" },
+        default: "sensor",
+        unit: "",
+        description: "QoS of the cloud: sensor (best effort, keep last 5) or reliable (keep last 10)",
+        read_only: true,
+    },
+    Setting {
+        name: FRAME_ID,
+        kind: Kind::Text { check: check_frame_id, what: "1-256 characters of letters, digits, _ / - ." },
+        default: "world",
+        unit: "",
+        description: "frame_id of the cloud",
+        read_only: false,
+    },
+    Setting {
+        name: FIELDS,
+        kind: Kind::Text { check: check_fields, what: "'', 'speed', 'rgb' or 'speed,rgb'" },
+        default: "",
+        unit: "",
+        description: "extra cloud fields",
+        read_only: false,
+    },
+    Setting {
+        name: BALL_RADIUS,
+        kind: Kind::Integer { min: 1, max: MAX_BALL_RADIUS as i64 },
+        default: "10",
+        unit: "particles",
+        description: "radius of the drop_ball ball",
+        read_only: false,
+    },
+    Setting {
+        name: IMAGE_RATE,
+        kind: Kind::Double { min: 0.0, max: MAX_RATE, open_min: false },
+        default: "0",
+        unit: "Hz",
+        description: "rate of the image and camera_info topics, 0: off",
+        read_only: false,
+    },
+];
+
+/// The row of setting `name`.
+pub fn setting(name: &str) -> Option<&'static Setting> {
+    SETTINGS.iter().find(|s| s.name == name)
+}
+
+/// QoS choice of the cloud.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CloudQos {
+    /// Best effort, keep last 5.
+    Sensor,
+    /// Reliable, keep last 10.
+    Reliable,
+}
+
+impl std::str::FromStr for CloudQos {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "sensor" => Ok(Self::Sensor),
+            "reliable" => Ok(Self::Reliable),
+            o => Err(format!("unknown '{o}' (expected sensor or reliable)")),
+        }
+    }
+}
+
+fn check_qos(s: &str) -> Result<(), String> {
+    s.parse::<CloudQos>().map(|_| ())
+}
+
+fn check_fields(s: &str) -> Result<(), String> {
+    s.parse::<CloudFields>().map(|_| ())
+}
+
+/// Valid frame ids: non-empty, letters, digits, `_`, `/`, `-`, `.`, at most 256 characters
+/// (a longer one is not echoed back).
+pub fn check_frame_id(s: &str) -> Result<(), String> {
+    if s.is_empty() || s.len() > 256 {
+        return Err(format!("a frame id of {} characters: expected 1-256", s.len()));
+    }
+    if !s.chars().all(|c| c.is_ascii_alphanumeric() || "_/-.".contains(c)) {
+        return Err(format!("'{s}' must be letters, digits, _ / - ."));
+    }
+    Ok(())
+}
+
+impl Setting {
+    /// Checks a value against the row (an integer is taken for a double, as `-p rate:=10`
+    /// gives it) and returns it in the row's own type; errors name the setting.
+    pub fn check(&self, v: &RosValue) -> Result<RosValue, String> {
+        let name = self.name;
+        match (self.kind, v) {
+            (Kind::Double { min, max, open_min }, RosValue::Double(_) | RosValue::Integer(_)) => {
+                let x = match v {
+                    RosValue::Integer(i) => *i as f64,
+                    RosValue::Double(x) => *x,
+                    _ => unreachable!(),
+                };
+                if !x.is_finite() {
+                    return Err(format!("{name}: value must be finite"));
+                }
+                let low = if open_min { x <= min } else { x < min };
+                if low || x > max {
+                    let open = if open_min { "(" } else { "[" };
+                    return Err(format!("{name}: {x} is out of range {open}{min}, {max}]"));
+                }
+                Ok(RosValue::Double(x))
+            }
+            (Kind::Integer { min, max }, RosValue::Integer(i)) => {
+                if !(min..=max).contains(i) {
+                    return Err(format!("{name}: {i} is out of range [{min}, {max}]"));
+                }
+                Ok(RosValue::Integer(*i))
+            }
+            (Kind::Text { check, .. }, RosValue::String(s)) => check(s).map(|_| v.clone()).map_err(|e| format!("{name}: {e}")),
+            (Kind::Double { .. }, _) => Err(format!("{name}: expected a double")),
+            (Kind::Integer { .. }, _) => Err(format!("{name}: expected an integer")),
+            (Kind::Text { .. }, _) => Err(format!("{name}: expected a string")),
+        }
+    }
+
+    /// The value of command-line text in the row's type (not yet range-checked).
+    pub fn parse(&self, text: &str) -> Result<RosValue, String> {
+        let bad = |what: &str| format!("--{}: '{text}' is not {what}", self.flag());
+        match self.kind {
+            Kind::Double { .. } => text.trim().parse().map(RosValue::Double).map_err(|_| bad("a number")),
+            Kind::Integer { .. } => text.trim().parse().map(RosValue::Integer).map_err(|_| bad("an integer")),
+            Kind::Text { .. } => Ok(RosValue::String(text.to_string())),
+        }
+    }
+
+    /// The command-line flag, without the dashes.
+    pub fn flag(&self) -> String {
+        self.name.replace('_', "-")
+    }
+
+    /// Description with the unit, for `--help` and `describe_parameters`.
+    pub fn describe(&self) -> String {
+        if self.unit.is_empty() {
+            self.description.to_string()
+        } else {
+            format!("{} [{}]", self.description, self.unit)
+        }
+    }
+
+    /// The accepted values in words.
+    pub fn constraints(&self) -> String {
+        let fixed = if self.read_only { " (fixed when the node starts)" } else { "" };
+        let range = match self.kind {
+            Kind::Double { min, max, open_min } => format!("{}{min}, {max}]", if open_min { "(" } else { "[" }),
+            Kind::Integer { min, max } => format!("[{min}, {max}]"),
+            Kind::Text { what, .. } => what.to_string(),
+        };
+        range + fixed
+    }
+}
+
+/// The values of every setting, in [`SETTINGS`] order, each checked by its row.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NodeSettings {
+    values: Vec<RosValue>,
+}
+
+impl Default for NodeSettings {
+    /// Every default (each row's default passes its own check: a unit test says so).
+    fn default() -> Self {
+        let values = SETTINGS.iter().map(|s| s.parse(s.default).and_then(|v| s.check(&v)).unwrap_or(RosValue::NotSet)).collect();
+        Self { values }
+    }
+}
+
+impl NodeSettings {
+    /// The value of setting `name`.
+    pub fn get(&self, name: &str) -> Option<&RosValue> {
+        SETTINGS.iter().position(|s| s.name == name).map(|k| &self.values[k])
+    }
+
+    /// Sets `name` after its row's check; an unknown name or a bad value changes nothing.
+    /// Read-only settings are refused unless `starting`.
+    pub fn set(&mut self, name: &str, v: &RosValue, starting: bool) -> Result<(), String> {
+        let k = SETTINGS.iter().position(|s| s.name == name).ok_or_else(|| format!("unknown parameter '{name}'"))?;
+        let row = &SETTINGS[k];
+        if row.read_only && !starting {
+            return Err(format!("{name} is fixed when the node starts (--{} or -p {name}:=...)", row.flag()));
+        }
+        self.values[k] = row.check(v)?;
+        Ok(())
+    }
+
+    fn double(&self, name: &str) -> f64 {
+        match self.get(name) {
+            Some(RosValue::Double(x)) => *x,
+            _ => 0.0,
+        }
+    }
+
+    fn text(&self, name: &str) -> &str {
+        match self.get(name) {
+            Some(RosValue::String(s)) => s,
+            _ => "",
+        }
+    }
+
+    /// Cloud rate, Hz.
+    pub fn publish_rate(&self) -> f64 {
+        self.double(PUBLISH_RATE)
+    }
+
+    /// Simulated seconds per wall-clock second.
+    pub fn realtime_factor(&self) -> f64 {
+        self.double(REALTIME_FACTOR)
+    }
+
+    /// Image rate, Hz (0: off).
+    pub fn image_rate(&self) -> f64 {
+        self.double(IMAGE_RATE)
+    }
+
+    /// QoS of the cloud.
+    pub fn qos(&self) -> CloudQos {
+        self.text(QOS).parse().unwrap_or(CloudQos::Sensor)
+    }
+
+    /// Frame of the cloud.
+    pub fn frame_id(&self) -> &str {
+        self.text(FRAME_ID)
+    }
+
+    /// Extra cloud fields.
+    pub fn fields(&self) -> CloudFields {
+        self.text(FIELDS).parse().unwrap_or_default()
+    }
+
+    /// Radius of the drop_ball ball, particles.
+    pub fn ball_radius(&self) -> u32 {
+        match self.get(BALL_RADIUS) {
+            Some(RosValue::Integer(i)) => *i as u32,
+            _ => 1,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_default_passes_its_own_check() {
+        let d = NodeSettings::default();
+        for (s, v) in SETTINGS.iter().zip(&d.values) {
+            assert_ne!(*v, RosValue::NotSet, "{}: default '{}'", s.name, s.default);
+        }
+        assert_eq!((d.publish_rate(), d.realtime_factor(), d.image_rate(), d.ball_radius()), (30.0, 1.0, 0.0, 10));
+        assert_eq!((d.qos(), d.frame_id(), d.fields()), (CloudQos::Sensor, "world", CloudFields::default()));
+    }
+
+    #[test]
+    fn values_are_checked_by_their_row_and_a_refusal_changes_nothing() {
+        let mut s = NodeSettings::default();
+        // Integers count as doubles for every rate.
+        s.set(PUBLISH_RATE, &RosValue::Integer(5), false).unwrap();
+        s.set(IMAGE_RATE, &RosValue::Double(2.5), false).unwrap();
+        s.set(FIELDS, &RosValue::String("speed,rgb".into()), false).unwrap();
+        s.set(QOS, &RosValue::String("reliable".into()), true).unwrap();
+        let before = s.clone();
+        assert_eq!((s.publish_rate(), s.image_rate(), s.qos()), (5.0, 2.5, CloudQos::Reliable));
+        let long = "x".repeat(100_000);
+        for (name, v) in [
+            (PUBLISH_RATE, RosValue::Double(0.0)),
+            (PUBLISH_RATE, RosValue::Double(f64::INFINITY)),
+            (PUBLISH_RATE, RosValue::String("5".into())),
+            (REALTIME_FACTOR, RosValue::Double(-2.0)),
+            (FRAME_ID, RosValue::String("".into())),
+            (FRAME_ID, RosValue::String("a b".into())),
+            (FRAME_ID, RosValue::String(long)),
+            (FIELDS, RosValue::String("speed,nope".into())),
+            (BALL_RADIUS, RosValue::Integer(0)),
+            (BALL_RADIUS, RosValue::Double(3.0)),
+            (IMAGE_RATE, RosValue::Double(-1.0)),
+            (IMAGE_RATE, RosValue::Double(f64::NAN)),
+            (QOS, RosValue::String("sensor".into())),
+            ("bogus", RosValue::Double(1.0)),
+        ] {
+            let err = s.set(name, &v, false).unwrap_err();
+            assert!(err.contains(name) && err.len() < 200, "{name}: {err}");
+        }
+        assert_eq!(s, before);
+    }
+
+    #[test]
+    fn command_line_text_takes_the_rows_type() {
+        let rate = setting(PUBLISH_RATE).unwrap();
+        assert_eq!(rate.parse("12.5").unwrap(), RosValue::Double(12.5));
+        assert!(rate.parse("fast").unwrap_err().contains("--publish-rate"));
+        assert_eq!(setting(BALL_RADIUS).unwrap().parse("4").unwrap(), RosValue::Integer(4));
+        assert_eq!(setting(FIELDS).unwrap().parse("rgb").unwrap(), RosValue::String("rgb".into()));
+    }
+}
