@@ -9,6 +9,8 @@ find_package(geometry_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SimStats.msg"
   "msg/SimParams.msg"
+  "srv/DropBall.srv"
+  "srv/SetParticleCount.srv"
   DEPENDENCIES builtin_interfaces geometry_msgs
 )
 

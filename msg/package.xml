@@ -3,7 +3,7 @@
 <package format="3">
   <name>particle_sim_msgs</name>
   <version>0.1.0</version>
-  <description>Messages of the particle_sim node: simulation statistics and the model parameters.</description>
+  <description>Messages and services of the particle_sim node: simulation statistics, the model parameters, ball drops and the particle count.</description>
   <maintainer email="particle_sim@example.invalid">particle_sim developers</maintainer>
   <license>MIT OR Apache-2.0</license>
 

@@ -10,7 +10,6 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::error::SimError;
-use crate::gpu::engine::GpuEngine;
 use crate::grid::{CellOrder, GridStrategy};
 use crate::params::{Preset, SimParams};
 use crate::sim::{open_engine, EngineOptions, GridOptions, Simulation};
@@ -86,7 +85,7 @@ pub fn run(cfg: &BenchConfig) -> Result<BenchResult, SimError> {
     let (stage_ms, collide_threads, bytes) = match sim.gpu_mut() {
         Some(g) => {
             let st = g.profile_stages(&u, 20)?.map(|v| v.into_iter().map(|(n, t)| (n.to_string(), t)).collect());
-            (st, g.collide_threads(), GpuEngine::bytes_for(cfg.particles as u64, &grid) as f64)
+            (st, g.collide_threads(), g.buffer_bytes() as f64)
         }
         None => (None, None, 0.0),
     };

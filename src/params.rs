@@ -214,12 +214,13 @@ impl SimParams {
         })
     }
 
-    /// The current value of a parameter.
+    /// The current value of a parameter, as the user wrote it: the shortest decimal that is this
+    /// f32 (`-9.81`, not `-9.8100004196167`).
     pub fn get(&self, name: &str) -> Result<ParamValue, ParamError> {
         let mut copy = *self;
         match copy.slot(name) {
-            Some(Slot::S(v)) => Ok(ParamValue::Scalar(*v as f64)),
-            Some(Slot::V(v)) => Ok(ParamValue::Vec3([v.x as f64, v.y as f64, v.z as f64])),
+            Some(Slot::S(v)) => Ok(ParamValue::Scalar(shortest(*v))),
+            Some(Slot::V(v)) => Ok(ParamValue::Vec3([shortest(v.x), shortest(v.y), shortest(v.z)])),
             None => Err(ParamError::Unknown(name.to_string())),
         }
     }
@@ -383,9 +384,29 @@ fn check_range(spec: &ParamSpec, v: f64) -> Result<(), ParamError> {
     Ok(())
 }
 
+/// The shortest decimal of `x` (Rust's `Display` of an f32 prints it), as an f64: the value a
+/// user wrote, where `x as f64` shows the f32's binary noise (`-9.8100004196167` for `-9.81`).
+pub fn shortest(x: f32) -> f64 {
+    x.to_string().parse().unwrap_or(x as f64)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn values_read_back_as_written() {
+        let mut p = Preset::Default.params();
+        p.set("gravity", ParamValue::Vec3([0.0, 0.0, -9.81])).unwrap();
+        p.set("dt", ParamValue::Scalar(0.0005)).unwrap();
+        assert_eq!(p.get("gravity").unwrap(), ParamValue::Vec3([0.0, 0.0, -9.81]));
+        assert_eq!(p.get("dt").unwrap(), ParamValue::Scalar(0.0005));
+        assert_eq!(shortest(0.1), 0.1);
+        // Always the same f32 back.
+        for x in [f32::MAX, f32::MIN_POSITIVE, 1e-45, -9.81, 1.0 / 3.0, 12345.678] {
+            assert_eq!(shortest(x) as f32, x, "{x}");
+        }
+    }
 
     #[test]
     fn presets_are_valid() {
@@ -431,7 +452,7 @@ mod tests {
         p.set_str("gravity", "0,0,0").unwrap();
         assert_eq!(p.gravity, Vec3::ZERO);
         p.set_str("dt", "0.0002").unwrap();
-        assert_eq!(p.get("dt").unwrap(), ParamValue::Scalar(0.0002f32 as f64));
+        assert_eq!(p.get("dt").unwrap(), ParamValue::Scalar(0.0002), "the value as written, not the f32's noise");
     }
 
     #[test]

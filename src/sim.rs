@@ -290,6 +290,13 @@ impl Simulation {
         self.engine.load(&self.grid, &state)
     }
 
+    /// Sets the step count and the simulated time back to 0 (the particles stay).
+    pub fn restart_time(&mut self) {
+        self.step = 0;
+        self.sim_time = 0.0;
+        self.refits.fitted_at = 0;
+    }
+
     /// Changes the particle count (re-allocating) and starts again from the `grid` reset.
     pub fn set_particle_count(&mut self, n: u32) -> Result<(), SimError> {
         let grid = GridConfig::new(&self.params, n, self.grid_opts.strategy, self.grid_opts.order, self.grid_opts.max_per_cell);

@@ -433,8 +433,8 @@ impl GpuEngine {
         self.bufs.as_ref().filter(|(b, _)| b.grid.strategy == crate::grid::GridStrategy::Sort).map(|(_, g)| g.threads)
     }
 
-    /// Bytes of GPU buffers for `n` particles on `grid`.
-    pub fn bytes_for(n: u64, grid: &GridConfig) -> u64 {
-        SimBuffers::bytes_for(n, grid)
+    /// Bytes of the GPU buffers the loaded state takes (0 before a load).
+    pub fn buffer_bytes(&self) -> u64 {
+        self.bufs.as_ref().map_or(0, |(b, _)| SimBuffers::bytes_for(b.n as u64, &b.grid))
     }
 }

@@ -1,15 +1,17 @@
 /*!
 [`NodeConfig`]: everything the node starts with, validated before anything is opened. The front
-end fills it (scene, the settings given on the command line, names, camera); `--ros-args`
-(`__ns`, `__node`, `-p`) then apply on top, through the same checks as the parameter services.
+end fills it (scene, the settings given on the command line, names, camera); `--ros-args` then
+apply on top (`__ns`, `__node`; each `--params-file` in order, then each `-p`, as rcl orders
+them), through the same checks as the parameter services. An unknown parameter or a bad value
+is refused at start, naming the file, the key and the reason.
 */
 
 use ros2_client::ParameterValue as RosValue;
 
-use super::params;
 use super::ros_args::RosArgs;
 use super::settings::{self, NodeSettings};
 use super::NodeError;
+use super::{params, params_file};
 use crate::render::Camera;
 use crate::sim::SceneConfig;
 
@@ -50,14 +52,28 @@ impl NodeConfig {
             let v = row.parse(text).map_err(NodeError::Setting)?;
             s.set(name, &v, true).map_err(|e| NodeError::Setting(format!("--{}: {e}", row.flag())))?;
         }
-        let ps: Vec<(String, RosValue)> = ros.params.clone();
-        let (p, s, _) = params::validate(&scene.params, &s, &ps, true).map_err(|e| NodeError::Setting(format!("--ros-args -p: {e}")))?;
+        let namespace = ros.namespace.clone().unwrap_or(namespace);
+        let node_name = ros.node_name.clone().unwrap_or(node_name);
+        let fq = format!("{}/{node_name}", namespace.trim_end_matches('/'));
+        // Each file's entries alone first, so an error names its file and key; then everything
+        // (the files in order, then -p) as one set.
+        let mut all: Vec<(String, RosValue)> = Vec::new();
+        for path in &ros.params_files {
+            for e in params_file::read(path, &fq).map_err(NodeError::Setting)? {
+                params::parse(&e.name, &e.value)
+                    .map_err(|why| NodeError::Setting(format!("--params-file {}: {}: {why}", path.display(), e.origin)))?;
+                all.push((e.name, e.value));
+            }
+        }
+        for (name, v) in &ros.params {
+            params::parse(name, v).map_err(|why| NodeError::Setting(format!("--ros-args -p: {why}")))?;
+            all.push((name.clone(), v.clone()));
+        }
+        let (p, s, _) = params::validate(&scene.params, &s, &all, true).map_err(|e| NodeError::Setting(format!("--ros-args: {e}")))?;
         scene.params = p;
         if !(duration >= 0.0 && duration.is_finite()) {
             return Err(NodeError::Setting(format!("--duration {duration}: expected seconds >= 0")));
         }
-        let namespace = ros.namespace.clone().unwrap_or(namespace);
-        let node_name = ros.node_name.clone().unwrap_or(node_name);
         Ok(Self { scene, settings: s, namespace, node_name, duration, camera, ros })
     }
 }

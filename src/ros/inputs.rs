@@ -11,13 +11,14 @@ use log::info;
 use ros2_client::{Node, ParameterValue as RosValue, QosProfile, Subscription};
 
 use super::msgs;
-use super::node::Loop;
-use super::param_services::mirror;
+use super::param_services::{mirror, ParamServices};
 use super::params::{self, short};
+use super::settings::NodeSettings;
 use super::topics::Names;
 use super::NodeError;
 use crate::params::{ParamKind, PARAMS};
 use crate::scene::ResetKind;
+use crate::sim::Simulation;
 
 /// A collider that got no pose for this long stops moving.
 pub const POSE_TIMEOUT: Duration = Duration::from_millis(250);
@@ -59,107 +60,102 @@ impl Inputs {
     }
 }
 
-impl Loop {
-    /// Applies everything that arrived: parameter requests first, then the topics.
-    pub(super) fn drain_inputs(&mut self) {
-        for refusal in self.services.serve(&self.node, &mut self.sim, &mut self.settings) {
-            self.warn(refusal);
-        }
-        while let Ok(Some((m, _))) = self.inputs.pose.take() {
-            self.on_pose(m);
-        }
-        let mut sets: Vec<(String, RosValue)> = Vec::new();
-        for (name, s) in &self.inputs.scalars {
-            while let Ok(Some((m, _))) = s.take() {
-                sets.push((name.to_string(), RosValue::Double(m.data as f64)));
+/// What draining the inputs did, for the loop to act on.
+#[derive(Default)]
+pub struct Drained {
+    /// Refusals, to log and send to `/rosout`.
+    pub refused: Vec<String>,
+    /// The particle count changed (snapshots asked for before are of the old state).
+    pub recounted: bool,
+}
+
+impl Inputs {
+    /// Applies everything that arrived, parameter requests (`services`) first, then the topics,
+    /// to the one store (`sim`, `settings`; `node` mirrors accepted parameter changes).
+    pub fn drain(&mut self, services: &ParamServices, node: &Node, sim: &mut Simulation, settings: &mut NodeSettings) -> Drained {
+        let mut out = Drained { refused: services.serve(node, sim, settings), recounted: false };
+        while let Ok(Some((m, _))) = self.pose.take() {
+            if let Err(e) = self.on_pose(m, node, sim, settings) {
+                out.refused.push(e);
             }
         }
-        for (name, s) in &self.inputs.vectors {
+        let mut sets: Vec<(String, Vec<(String, RosValue)>)> = Vec::new();
+        for (name, s) in &self.scalars {
             while let Ok(Some((m, _))) = s.take() {
-                sets.push((name.to_string(), RosValue::DoubleArray(m.to_array().to_vec())));
+                sets.push((format!("params/{name}"), vec![(name.to_string(), RosValue::Double(m.data as f64))]));
             }
         }
-        for (name, v) in sets {
-            self.set_params(&format!("params/{name}"), vec![(name, v)]);
+        for (name, s) in &self.vectors {
+            while let Ok(Some((m, _))) = s.take() {
+                sets.push((format!("params/{name}"), vec![(name.to_string(), RosValue::DoubleArray(m.to_array().to_vec()))]));
+            }
         }
-        while let Ok(Some((m, _))) = self.inputs.all.take() {
-            let changes = m.values().into_iter().map(|(n, v)| (n.to_string(), params::ros_value(v))).collect();
-            self.set_params("params", changes);
+        while let Ok(Some((m, _))) = self.all.take() {
+            sets.push(("params".into(), m.values().into_iter().map(|(n, v)| (n.to_string(), params::ros_value(v))).collect()));
         }
-        while let Ok(Some((m, _))) = self.inputs.reset.take() {
-            match m
-                .data
-                .parse::<ResetKind>()
-                .map_err(|e| e.to_string())
-                .and_then(|k| self.sim.reset(k).map(|_| k).map_err(|e| e.to_string()))
-            {
+        for (via, changes) in sets {
+            // All of a message or none of it, through the same apply as the services.
+            match params::apply(sim, settings, &changes) {
+                Ok(changed) => mirror(node, &changed),
+                Err(e) => out.refused.push(format!("{via} rejected: {e}")),
+            }
+        }
+        while let Ok(Some((m, _))) = self.reset.take() {
+            match m.data.parse::<ResetKind>().map_err(|e| e.to_string()).and_then(|k| sim.reset(k).map(|_| k).map_err(|e| e.to_string())) {
                 Ok(k) => info!("reset {k:?}"),
-                Err(e) => self.warn(format!("reset '{}' rejected: {}", short(&m.data), short(&e))),
+                Err(e) => out.refused.push(format!("reset '{}' rejected: {}", short(&m.data), short(&e))),
             }
         }
-        while let Ok(Some((m, _))) = self.inputs.drop_ball.take() {
-            let c = [m.x as f32, m.y as f32, m.z as f32];
-            match self.sim.drop_ball(c, self.settings.ball_radius()) {
+        while let Ok(Some((m, _))) = self.drop_ball.take() {
+            match sim.drop_ball([m.x as f32, m.y as f32, m.z as f32], settings.ball_radius()) {
                 Ok(k) => info!("dropped a ball of {k} particles"),
-                Err(e) => self.warn(format!("drop_ball rejected: {e}")),
+                Err(e) => out.refused.push(format!("drop_ball rejected: {e}")),
             }
         }
-        while let Ok(Some((m, _))) = self.inputs.count.take() {
-            match self.sim.set_particle_count(m.data) {
+        while let Ok(Some((m, _))) = self.count.take() {
+            match sim.set_particle_count(m.data) {
                 Ok(()) => {
-                    self.pending.clear();
+                    out.recounted = true;
                     info!("particle count now {}", m.data);
                 }
-                Err(e) => self.warn(format!("particle_count rejected: {e}")),
+                Err(e) => out.refused.push(format!("particle_count rejected: {e}")),
             }
         }
-        self.stop_a_stale_collider();
+        self.stop_a_stale_collider(sim);
+        out
     }
 
-    /// Applies a set of parameter changes as one (the `params` topics).
-    fn set_params(&mut self, via: &str, changes: Vec<(String, RosValue)>) {
-        match params::apply(&mut self.sim, &mut self.settings, &changes) {
-            Ok(changed) => mirror(&self.node, &changed),
-            Err(e) => self.warn(format!("{via} rejected: {e}")),
-        }
-    }
-
-    fn on_pose(&mut self, m: msgs::Pose) {
+    fn on_pose(&mut self, m: msgs::Pose, node: &Node, sim: &mut Simulation, settings: &NodeSettings) -> Result<(), String> {
         let p = m.position;
         if ![p.x, p.y, p.z].iter().all(|v| v.is_finite() && v.abs() < f32::MAX as f64) {
-            self.warn("collider/pose rejected: position must be finite".into());
-            return;
+            return Err("collider/pose rejected: position must be finite".into());
         }
         let c = Vec3::new(p.x as f32, p.y as f32, p.z as f32);
-        let now_sim = self.sim.sim_time();
-        let mut v = self.sim.collider_velocity();
-        if let Some((last, t, _)) = self.inputs.last_pose {
+        let now_sim = sim.sim_time();
+        let mut v = sim.collider_velocity();
+        if let Some((last, t, _)) = self.last_pose {
             let dts = now_sim - t;
             if dts > 0.0 {
                 v = (c - last) / dts as f32;
             }
         }
         // Bound the collider's speed: half a particle radius per step, so it cannot tunnel.
-        let vmax = 0.5 * self.sim.params().particle_radius / self.sim.params().dt;
+        let vmax = 0.5 * sim.params().particle_radius / sim.params().dt;
         if v.length() > vmax {
             v = v.normalize() * vmax;
         }
-        match self.sim.set_collider(c, v) {
-            Ok(()) => {
-                let center = params::value_of(self.sim.params(), &self.settings, "collider_center");
-                mirror(&self.node, &[("collider_center", center)]);
-                self.inputs.last_pose = Some((c, now_sim, Instant::now()));
-            }
-            Err(e) => self.warn(format!("collider/pose rejected: {e}")),
-        }
+        sim.set_collider(c, v).map_err(|e| format!("collider/pose rejected: {e}"))?;
+        mirror(node, &[("collider_center", params::value_of(sim.params(), settings, "collider_center"))]);
+        self.last_pose = Some((c, now_sim, Instant::now()));
+        Ok(())
     }
 
     /// A collider whose poses stopped coming stops moving (its velocity enters the contacts).
-    fn stop_a_stale_collider(&mut self) {
-        if let Some((_, _, wall)) = self.inputs.last_pose {
-            if wall.elapsed() > POSE_TIMEOUT && self.sim.collider_velocity() != Vec3::ZERO {
-                let c = self.sim.params().collider_center;
-                let _ = self.sim.set_collider(c, Vec3::ZERO);
+    fn stop_a_stale_collider(&self, sim: &mut Simulation) {
+        if let Some((_, _, wall)) = self.last_pose {
+            if wall.elapsed() > POSE_TIMEOUT && sim.collider_velocity() != Vec3::ZERO {
+                let c = sim.params().collider_center;
+                let _ = sim.set_collider(c, Vec3::ZERO);
             }
         }
     }

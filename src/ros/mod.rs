@@ -7,13 +7,16 @@ runs the loop, with [`pacing`] (realtime clock, stats window), `publish` (cloud 
 stats), `inputs` (subscriptions), `topics` (names, QoS) and [`param_services`].
 */
 
+mod commands;
 pub mod config;
+pub mod control;
 mod inputs;
 pub mod msgs;
 mod node;
 pub mod pacing;
 pub mod param_services;
 pub mod params;
+pub mod params_file;
 mod publish;
 pub mod ros_args;
 pub mod settings;

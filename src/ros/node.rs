@@ -13,9 +13,11 @@ use log::{error, info, warn};
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::{ros2, rosout, Context, Node, NodeName, NodeOptions, Publisher};
 
+use super::commands::Commands;
 use super::config::NodeConfig;
+use super::control::Control;
 use super::inputs::Inputs;
-use super::pacing::{Rates, RealtimeClock, StatsWindow};
+use super::pacing::{self, Rates, RealtimeClock, StatsWindow};
 use super::param_services::ParamServices;
 use super::params;
 use super::publish::{stats_message, Camera3d, Clouds};
@@ -29,26 +31,6 @@ use crate::stats::Stats;
 /// Stats message rate, Hz.
 const STATS_RATE: f64 = 2.0;
 
-/// Domain id from `ROS_DOMAIN_ID` (0 when unset), as rclcpp reads it.
-fn domain_id() -> Result<u16, NodeError> {
-    match std::env::var("ROS_DOMAIN_ID") {
-        Ok(s) if !s.trim().is_empty() => s
-            .trim()
-            .parse::<u16>()
-            .ok()
-            .filter(|d| *d <= 232)
-            .ok_or_else(|| NodeError::Setting(format!("ROS_DOMAIN_ID '{}' must be an integer 0..=232", params::short(&s)))),
-        _ => Ok(0),
-    }
-}
-
-/// Whether discovery stays on this host: `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` (or `OFF`),
-/// or the older `ROS_LOCALHOST_ONLY=1`.
-fn localhost_only() -> bool {
-    let range = std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE").unwrap_or_default().to_uppercase();
-    range == "LOCALHOST" || range == "OFF" || std::env::var("ROS_LOCALHOST_ONLY").map(|v| v == "1").unwrap_or(false)
-}
-
 /// Runs the node until SIGINT/SIGTERM (or the configured duration).
 pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
     // Termination flag first, so a signal during set-up is not lost.
@@ -59,8 +41,8 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
     let s = &cfg.scene;
     let sim = Simulation::new(open_engine(&s.engine)?, s.params, s.particles, s.grid, s.seed)?;
 
-    let mut dpb = DomainParticipantBuilder::new(domain_id()?);
-    if localhost_only() {
+    let mut dpb = DomainParticipantBuilder::new(topics::domain_id()?);
+    if topics::localhost_only() {
         dpb = dpb.with_only_networks([std::net::IpAddr::from([127, 0, 0, 1])]);
     }
     let ctx = Context::from_domain_participant(dpb.build().map_err(ros_err)?).map_err(ros_err)?;
@@ -76,13 +58,16 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
     let (cloud_qos, reliable) = (topics::cloud_qos(cfg.settings.qos()), topics::reliable());
     let clouds = Clouds::start(names.publisher(&mut node, "particles", &cloud_qos)?)?;
     let stats_pub = names.publisher(&mut node, "stats", &reliable)?;
+    let clock_pub = names.publisher(&mut node, "/clock", &topics::clock())?;
     let (image, info) = (names.publisher(&mut node, "image", &cloud_qos)?, names.publisher(&mut node, "camera_info", &cloud_qos)?);
     let camera = Camera3d::new(image, info, cfg.camera.0, cfg.camera.1);
     let inputs = Inputs::new(&names, &mut node, &reliable)?;
     let services = ParamServices::new(&mut node)?;
-    spawn_spinner(&mut node)?;
+    let control = Control::new(&names, &mut node)?;
+    let commands = Commands::new(&names, &mut node)?;
+    topics::spawn_spinner(&mut node)?;
 
-    let status = status_line(&cfg, &node, &sim);
+    let status = super::publish::status_line(&cfg, &node.fully_qualified_name(), &sim);
     info!("{status}");
     rosout!(node, ros2::LogLevel::Info, "{}", status);
     let fq = node.fully_qualified_name();
@@ -92,8 +77,11 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
         settings: cfg.settings.clone(),
         inputs,
         services,
+        control,
+        commands,
         clouds,
         stats_pub,
+        clock_pub,
         camera,
         pending: VecDeque::new(),
         last_stats: None,
@@ -106,57 +94,60 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
     result
 }
 
-/// Runs discovery and parameter events on a thread of their own.
-fn spawn_spinner(node: &mut Node) -> Result<(), NodeError> {
-    let spinner = node.spinner().map_err(ros_err)?;
-    std::thread::Builder::new()
-        .name("ros-spinner".into())
-        .spawn(move || {
-            if let Err(e) = smol::block_on(spinner.spin()) {
-                error!("ROS spinner stopped: {e:?}");
-            }
-        })
-        .map(|_| ())
-        .map_err(|e| NodeError::Ros(e.to_string()))
-}
-
-/// What the node publishes and listens to, in one line.
-fn status_line(cfg: &NodeConfig, node: &Node, sim: &Simulation) -> String {
-    let ns = if cfg.namespace == "/" { String::new() } else { cfg.namespace.trim_end_matches('/').to_string() };
-    let s = &cfg.settings;
-    format!(
-        "{}: {} particles on {}; publishing {ns}/particles (PointCloud2, {:?} QoS, {} Hz, frame '{}') and {ns}/stats; \
-         subscribed to {ns}/collider/pose, {ns}/params[/<name>], {ns}/reset, {ns}/drop_ball, {ns}/particle_count",
-        node.fully_qualified_name(),
-        sim.len(),
-        sim.backend_name(),
-        s.qos(),
-        s.publish_rate(),
-        s.frame_id()
-    )
-}
-
 /// The running node's state.
-pub(super) struct Loop {
-    pub(super) sim: Simulation,
-    pub(super) node: Node,
+struct Loop {
+    sim: Simulation,
+    node: Node,
     /// The node settings in force (the parameters' other half is the simulation's).
-    pub(super) settings: NodeSettings,
-    pub(super) inputs: Inputs,
-    pub(super) services: ParamServices,
+    settings: NodeSettings,
+    inputs: Inputs,
+    services: ParamServices,
+    /// Playing, paused, stopped; a step request in progress.
+    control: Control,
+    /// reset, drop_ball, set_particle_count as services.
+    commands: Commands,
     clouds: Clouds,
     stats_pub: Publisher<msgs::SimStats>,
+    clock_pub: Publisher<msgs::Clock>,
     camera: Camera3d,
-    /// (step, wall-clock time) of requested snapshots.
-    pub(super) pending: VecDeque<(u64, SystemTime)>,
+    /// (step, stamp) of requested snapshots.
+    pending: VecDeque<(u64, msgs::Time)>,
     last_stats: Option<(Stats, u32)>,
 }
 
 impl Loop {
     /// Logs a warning and sends it to `/rosout`.
-    pub(super) fn warn(&self, msg: String) {
+    fn warn(&self, msg: String) {
         warn!("{msg}");
         rosout!(self.node, ros2::LogLevel::Warn, "{}", msg);
+    }
+
+    /// The stamp of the state at simulated time `sim_time`: that time under `use_sim_time`,
+    /// else the wall time now.
+    fn stamp(&self, sim_time: f64) -> msgs::Time {
+        if self.settings.use_sim_time() {
+            msgs::Time::from_secs(sim_time)
+        } else {
+            msgs::Time::from_system(SystemTime::now())
+        }
+    }
+
+    /// Applies every input (parameter and control services, commands, topics); true when a
+    /// client asked the simulator to quit. A change a reply promised moves `next_pub` to now.
+    fn serve_inputs(&mut self, next_pub: &mut Instant) -> bool {
+        let drained = self.inputs.drain(&self.services, &self.node, &mut self.sim, &mut self.settings);
+        let served = self.control.serve(&mut self.sim);
+        let done = self.commands.serve(&mut self.sim, self.settings.ball_radius());
+        for r in drained.refused.into_iter().chain(served.refused).chain(done.refused) {
+            self.warn(r);
+        }
+        if drained.recounted || served.restarted || done.recounted {
+            self.pending.clear();
+        }
+        if done.changed {
+            *next_pub = Instant::now();
+        }
+        served.quit
     }
 
     fn run(&mut self, term: &AtomicBool, duration: f64) -> Result<(), NodeError> {
@@ -164,37 +155,62 @@ impl Loop {
         let mut clock = RealtimeClock::new(start, self.sim.sim_time(), self.settings.realtime_factor());
         let mut window = StatsWindow::new(start, self.sim.step_count(), self.sim.sim_time(), 0);
         let mut chunk: u64 = 1;
-        let (mut next_pub, mut next_image) = (start, start);
+        let (mut next_pub, mut next_image, mut next_clock) = (start, start, start);
         let mut next_stats = start + Duration::from_secs_f64(1.0 / STATS_RATE);
         let over = |start: Instant| duration > 0.0 && start.elapsed().as_secs_f64() >= duration;
         while !term.load(Ordering::Relaxed) && !over(start) {
-            self.drain_inputs();
+            if self.serve_inputs(&mut next_pub) {
+                info!("quitting (set_simulation_state)");
+                break;
+            }
             let now = Instant::now();
-            clock.set_factor(now, self.sim.sim_time(), self.settings.realtime_factor());
-            let due = clock.due(now, self.sim.sim_time(), self.sim.params().dt as f64, chunk);
+            let playing = self.control.playing();
+            let due = if playing {
+                clock.set_factor(now, self.sim.sim_time(), self.settings.realtime_factor());
+                clock.due(now, self.sim.sim_time(), self.sim.params().dt as f64, chunk)
+            } else {
+                // Paused: only asked-for steps, as fast as the turn allows; wall time does not
+                // accumulate a backlog.
+                clock = RealtimeClock::new(now, self.sim.sim_time(), self.settings.realtime_factor());
+                self.control.steps_due(chunk.max(64))
+            };
             if due > 0 {
-                if let Err(e) = self.sim.step(due.min(u32::MAX as u64) as u32) {
+                let failed = self.sim.step(due.min(u32::MAX as u64) as u32).err().map(|e| e.to_string());
+                if let Some(e) = &failed {
                     error!("step failed: {e}");
                     std::thread::sleep(Duration::from_millis(50));
+                }
+                if !playing && self.control.stepped(&mut self.sim, due, failed) {
+                    // The next cloud shows the state the reply promised.
+                    next_pub = now;
                 }
             }
             let now = Instant::now();
             if now >= next_pub {
                 match self.sim.request_snapshot() {
-                    Ok(true) => self.pending.push_back((self.sim.step_count(), SystemTime::now())),
+                    Ok(true) => self.pending.push_back((self.sim.step_count(), self.stamp(self.sim.sim_time()))),
                     Ok(false) => {}
                     Err(e) => error!("readback: {e}"),
                 }
-                next_pub = next_after(next_pub, now, self.settings.publish_rate());
+                next_pub = pacing::next_after(next_pub, now, self.settings.publish_rate());
             }
             if let Err(e) = self.camera.poll() {
                 self.image_failed(e);
             }
+            if self.settings.clock_rate() > 0.0 && now >= next_clock {
+                // The time of the state the simulation holds, paused or not.
+                let clock = msgs::Clock { clock: msgs::Time::from_secs(self.sim.sim_time()) };
+                if let Err(e) = self.clock_pub.publish(clock) {
+                    log::debug!("clock not written: {e:?}");
+                }
+                next_clock = pacing::next_after(next_clock, now, self.settings.clock_rate());
+            }
             if self.settings.image_rate() > 0.0 && now >= next_image {
-                if let Err(e) = self.camera.request(&mut self.sim) {
+                let stamp = self.stamp(self.sim.sim_time());
+                if let Err(e) = self.camera.request(&mut self.sim, stamp) {
                     self.image_failed(e);
                 }
-                next_image = next_after(next_image, now, self.settings.image_rate());
+                next_image = pacing::next_after(next_image, now, self.settings.image_rate());
             }
             match self.sim.poll_snapshot() {
                 Ok(Some(s)) => self.on_snapshot(s),
@@ -207,7 +223,8 @@ impl Loop {
                 chunk = rates.chunk();
                 next_stats = now + Duration::from_secs_f64(1.0 / STATS_RATE);
             }
-            std::thread::sleep(clock.idle(Instant::now(), self.sim.sim_time()));
+            let idle = if playing { clock.idle(Instant::now(), self.sim.sim_time()) } else { Duration::from_millis(1) };
+            std::thread::sleep(idle);
         }
         Ok(())
     }
@@ -223,7 +240,7 @@ impl Loop {
                 self.pending.pop_front();
                 t
             }
-            _ => SystemTime::now(),
+            _ => self.stamp(s.sim_time),
         };
         let stats = Stats::of(&s.particles);
         self.last_stats = Some((stats, s.grid_overflow));
@@ -244,19 +261,9 @@ impl Loop {
 
     fn publish_stats(&mut self, rates: &Rates) {
         log::debug!("stats: {rates:?}");
-        if let Err(e) = self.stats_pub.publish(stats_message(&self.sim, rates, self.last_stats)) {
+        let stamp = self.stamp(self.sim.sim_time());
+        if let Err(e) = self.stats_pub.publish(stats_message(&self.sim, stamp, rates, self.last_stats)) {
             log::debug!("stats not written: {e:?}");
         }
-    }
-}
-
-/// The next time of a periodic event at `rate` Hz after `due` (not in the past of `now`).
-fn next_after(due: Instant, now: Instant, rate: f64) -> Instant {
-    let period = Duration::from_secs_f64(1.0 / rate.max(1e-3));
-    let next = due + period;
-    if next < now {
-        now + period
-    } else {
-        next
     }
 }

@@ -113,6 +113,17 @@ impl Rates {
     }
 }
 
+/// The next time of a periodic event at `rate` Hz after `due` (not in the past of `now`).
+pub fn next_after(due: Instant, now: Instant, rate: f64) -> Instant {
+    let period = Duration::from_secs_f64(1.0 / rate.max(1e-3));
+    let next = due + period;
+    if next < now {
+        now + period
+    } else {
+        next
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -167,5 +178,15 @@ mod tests {
         let r = w.roll(t0 + Duration::from_millis(1500), 1100, 0.6, 18);
         assert_eq!((r.steps_per_second, r.chunk()), (0.0, 1));
         assert_eq!(Rates { steps_per_second: 1e12, ..r }.chunk(), 1 << 16);
+    }
+
+    #[test]
+    fn periodic_events_keep_their_phase_and_never_fall_behind() {
+        let t0 = Instant::now();
+        let ms = Duration::from_millis;
+        // On time: one period after the last due time (no drift from a late turn).
+        assert_eq!(next_after(t0, t0 + ms(3), 100.0), t0 + ms(10));
+        // A stall of several periods: one period from now, not a burst to catch up.
+        assert_eq!(next_after(t0, t0 + ms(35), 100.0), t0 + ms(45));
     }
 }

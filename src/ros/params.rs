@@ -39,6 +39,7 @@ pub fn parse(name: &str, value: &RosValue) -> Result<Change, String> {
             (ParamKind::Scalar, RosValue::Double(x)) => ParamValue::Scalar(*x),
             (ParamKind::Scalar, RosValue::Integer(i)) => ParamValue::Scalar(*i as f64),
             (ParamKind::Vec3, RosValue::DoubleArray(a)) if a.len() == 3 => ParamValue::Vec3([a[0], a[1], a[2]]),
+            (ParamKind::Vec3, RosValue::IntegerArray(a)) if a.len() == 3 => ParamValue::Vec3([a[0] as f64, a[1] as f64, a[2] as f64]),
             (ParamKind::Scalar, _) => return Err(format!("{name}: expected a double (an integer such as 1 is written 1.0)")),
             (ParamKind::Vec3, _) => return Err(format!("{name}: expected a double array of 3")),
         };

@@ -7,7 +7,7 @@ write never delays the stepping; one job in flight, newer frames win), the camer
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{self, Receiver, SyncSender, TrySendError};
 use std::sync::Arc;
-use std::time::{Duration, Instant, SystemTime};
+use std::time::{Duration, Instant};
 
 use log::{error, warn};
 use ros2_client::Publisher;
@@ -23,7 +23,7 @@ use crate::stats::Stats;
 /// One cloud for the publisher thread.
 struct CloudJob {
     snap: Snapshot,
-    stamp: SystemTime,
+    stamp: msgs::Time,
     frame_id: String,
     fields: CloudFields,
 }
@@ -51,7 +51,7 @@ impl Clouds {
 
     /// Queues a cloud of `snap` unless one is waiting already (the newer one is dropped then:
     /// the writer is behind). Never blocks.
-    pub fn send(&self, snap: Snapshot, stamp: SystemTime, frame_id: &str, fields: CloudFields) {
+    pub fn send(&self, snap: Snapshot, stamp: msgs::Time, frame_id: &str, fields: CloudFields) {
         let Some(tx) = &self.tx else { return };
         match tx.try_send(CloudJob { snap, stamp, frame_id: frame_id.to_string(), fields }) {
             Ok(()) | Err(TrySendError::Full(_)) => {}
@@ -81,7 +81,7 @@ fn write_clouds(rx: Receiver<CloudJob>, publisher: Publisher<msgs::PointCloud2>,
         let p = &job.snap.particles;
         match pointcloud::encode(&p.pos, &p.vel, job.fields) {
             Ok(c) => {
-                let header = msgs::Header { stamp: msgs::Time::from_system(job.stamp), frame_id: job.frame_id };
+                let header = msgs::Header { stamp: job.stamp, frame_id: job.frame_id };
                 match publisher.publish(msgs::PointCloud2::new(header, c)) {
                     Ok(()) => {
                         count.fetch_add(1, Ordering::Relaxed);
@@ -113,12 +113,11 @@ impl Camera3d {
         Self { image, info, camera, color_by_speed, pending: None }
     }
 
-    /// Submits a frame of the current state unless one is still on its way.
-    pub fn request(&mut self, sim: &mut Simulation) -> Result<(), crate::error::SimError> {
+    /// Submits a frame of the current state, stamped `stamp`, unless one is still on its way.
+    pub fn request(&mut self, sim: &mut Simulation, stamp: msgs::Time) -> Result<(), crate::error::SimError> {
         if self.pending.is_some() {
             return Ok(());
         }
-        let stamp = msgs::Time::from_system(SystemTime::now());
         let p = sim.render_submit(&self.camera, self.color_by_speed)?;
         self.pending = Some((p, stamp));
         Ok(())
@@ -143,12 +142,28 @@ impl Camera3d {
     }
 }
 
+/// What the node publishes and listens to, in one line.
+pub fn status_line(cfg: &super::config::NodeConfig, fq: &str, sim: &Simulation) -> String {
+    let ns = if cfg.namespace == "/" { String::new() } else { cfg.namespace.trim_end_matches('/').to_string() };
+    let s = &cfg.settings;
+    format!(
+        "{}: {} particles on {}; publishing {ns}/particles (PointCloud2, {:?} QoS, {} Hz, frame '{}') and {ns}/stats; \
+         subscribed to {ns}/collider/pose, {ns}/params[/<name>], {ns}/reset, {ns}/drop_ball, {ns}/particle_count",
+        fq,
+        sim.len(),
+        sim.backend_name(),
+        s.qos(),
+        s.publish_rate(),
+        s.frame_id()
+    )
+}
+
 /// The stats message of the simulation now, with the window's rates and the last cloud's
 /// statistics (and grid overflow).
-pub fn stats_message(sim: &Simulation, rates: &super::pacing::Rates, last: Option<(Stats, u32)>) -> msgs::SimStats {
+pub fn stats_message(sim: &Simulation, stamp: msgs::Time, rates: &super::pacing::Rates, last: Option<(Stats, u32)>) -> msgs::SimStats {
     let (st, overflow) = last.unwrap_or((Stats::default(), 0));
     msgs::SimStats {
-        stamp: msgs::Time::from_system(SystemTime::now()),
+        stamp,
         step: sim.step_count(),
         sim_time: sim.sim_time(),
         particle_count: sim.len(),

@@ -1,8 +1,9 @@
 /*!
 The ROS command-line arguments after `--ros-args` (up to `--` or the end), as rclcpp reads them,
 so that `ros2 run`/`launch_ros` can start the node: `-r`/`--remap` `from:=to` (topics, `__ns`,
-`__node`; `node:from:=to` for this node only), `-p`/`--param` `name:=value`, `--log-level LEVEL`.
-`--params-file` and `--enclave` are refused with the reason.
+`__node`; `node:from:=to` for this node only), `-p`/`--param` `name:=value`, `--params-file FILE`
+(read by `ros::params_file`; several apply in order, `-p` after them), `--log-level LEVEL`.
+`--enclave` is refused with the reason.
 */
 
 use ros2_client::ParameterValue as RosValue;
@@ -18,6 +19,8 @@ pub struct RosArgs {
     pub remaps: Vec<(String, String)>,
     /// `-p name:=value`, in order.
     pub params: Vec<(String, RosValue)>,
+    /// `--params-file FILE`, in order.
+    pub params_files: Vec<std::path::PathBuf>,
     /// `--log-level`.
     pub log_level: Option<String>,
 }
@@ -45,7 +48,7 @@ pub fn split(args: impl IntoIterator<Item = String>) -> Result<(Vec<String>, Ros
                 out.params.push((name.to_string(), parse_value(val)));
             }
             "--log-level" => out.log_level = Some(value()?),
-            "--params-file" => return Err("--ros-args --params-file is not supported: use --config FILE.json or -p name:=value".into()),
+            "--params-file" => out.params_files.push(value()?.into()),
             "-e" | "--enclave" => return Err("--ros-args --enclave: security enclaves are not supported".into()),
             other => return Err(format!("--ros-args: unknown argument '{other}'")),
         }
@@ -134,7 +137,8 @@ mod tests {
     fn splits_and_parses_what_launch_ros_passes() {
         let (own, r) = split(args(
             "particle_sim run --particles 10 --ros-args -r __node:=sim -r __ns:=demo -r particles:=/cloud \
-             -p publish_rate:=10 -p gravity:=[0,0,-9.81] -p qos:=reliable --log-level debug -- --fields rgb",
+             -p publish_rate:=10 -p gravity:=[0,0,-9.81] -p qos:=reliable --params-file /tmp/a.yaml --log-level debug \
+             --params-file b.yaml -- --fields rgb",
         ))
         .unwrap();
         assert_eq!(own, args("particle_sim run --particles 10 --fields rgb"));
@@ -144,6 +148,7 @@ mod tests {
         assert_eq!(r.params[1], ("gravity".into(), RosValue::DoubleArray(vec![0.0, 0.0, -9.81])));
         assert_eq!(r.params[2], ("qos".into(), RosValue::String("reliable".into())));
         assert_eq!(r.log_level.as_deref(), Some("debug"));
+        assert_eq!(r.params_files, vec![std::path::PathBuf::from("/tmp/a.yaml"), "b.yaml".into()]);
     }
 
     #[test]
@@ -161,7 +166,8 @@ mod tests {
             ("x --ros-args -r particles", "expected from:=to"),
             ("x --ros-args -p dt", "expected name:=value"),
             ("x --ros-args -p", "needs a value"),
-            ("x --ros-args --params-file p.yaml", "not supported"),
+            ("x --ros-args --params-file", "needs a value"),
+            ("x --ros-args --enclave e", "not supported"),
             ("x --ros-args --bogus", "unknown argument"),
             ("x --ros-args -r :=b", "empty name"),
         ] {

@@ -25,6 +25,10 @@ pub const FIELDS: &str = "fields";
 pub const BALL_RADIUS: &str = "ball_radius";
 /// Rate of the `image` and `camera_info` topics, Hz (0: off).
 pub const IMAGE_RATE: &str = "image_rate";
+/// Stamp with the simulation time (ROS's standard parameter; ros2-client declares it too).
+pub const USE_SIM_TIME: &str = "use_sim_time";
+/// Rate of `/clock`, Hz (0: off).
+pub const CLOCK_RATE: &str = "clock_rate";
 
 /// The type and range of a setting.
 #[derive(Clone, Copy, Debug)]
@@ -45,6 +49,8 @@ pub enum Kind {
         /// Upper bound.
         max: i64,
     },
+    /// `true` or `false`.
+    Bool,
     /// A string that `check` accepts; `what` says which.
     Text {
         /// Refuses a bad value with the reason.
@@ -132,6 +138,22 @@ pub const SETTINGS: &[Setting] = &[
         description: "rate of the image and camera_info topics, 0: off",
         read_only: false,
     },
+    Setting {
+        name: USE_SIM_TIME,
+        kind: Kind::Bool,
+        default: "false",
+        unit: "",
+        description: "use the simulation time for stamps, as every ROS node's use_sim_time",
+        read_only: false,
+    },
+    Setting {
+        name: CLOCK_RATE,
+        kind: Kind::Double { min: 0.0, max: MAX_RATE, open_min: false },
+        default: "100",
+        unit: "Hz",
+        description: "rate of /clock (rosgraph_msgs/Clock, the simulation time; also while paused), 0: off",
+        read_only: false,
+    },
 ];
 
 /// The row of setting `name`.
@@ -208,6 +230,8 @@ impl Setting {
                 Ok(RosValue::Integer(*i))
             }
             (Kind::Text { check, .. }, RosValue::String(s)) => check(s).map(|_| v.clone()).map_err(|e| format!("{name}: {e}")),
+            (Kind::Bool, RosValue::Boolean(b)) => Ok(RosValue::Boolean(*b)),
+            (Kind::Bool, _) => Err(format!("{name}: expected a bool (true or false)")),
             (Kind::Double { .. }, _) => Err(format!("{name}: expected a double")),
             (Kind::Integer { .. }, _) => Err(format!("{name}: expected an integer")),
             (Kind::Text { .. }, _) => Err(format!("{name}: expected a string")),
@@ -221,6 +245,7 @@ impl Setting {
             Kind::Double { .. } => text.trim().parse().map(RosValue::Double).map_err(|_| bad("a number")),
             Kind::Integer { .. } => text.trim().parse().map(RosValue::Integer).map_err(|_| bad("an integer")),
             Kind::Text { .. } => Ok(RosValue::String(text.to_string())),
+            Kind::Bool => text.trim().parse().map(RosValue::Boolean).map_err(|_| bad("true or false")),
         }
     }
 
@@ -245,6 +270,7 @@ impl Setting {
             Kind::Double { min, max, open_min } => format!("{}{min}, {max}]", if open_min { "(" } else { "[" }),
             Kind::Integer { min, max } => format!("[{min}, {max}]"),
             Kind::Text { what, .. } => what.to_string(),
+            Kind::Bool => "true or false".to_string(),
         };
         range + fixed
     }
@@ -311,6 +337,11 @@ impl NodeSettings {
         self.double(IMAGE_RATE)
     }
 
+    /// `/clock` rate, Hz (0: off).
+    pub fn clock_rate(&self) -> f64 {
+        self.double(CLOCK_RATE)
+    }
+
     /// QoS of the cloud.
     pub fn qos(&self) -> CloudQos {
         self.text(QOS).parse().unwrap_or(CloudQos::Sensor)
@@ -324,6 +355,11 @@ impl NodeSettings {
     /// Extra cloud fields.
     pub fn fields(&self) -> CloudFields {
         self.text(FIELDS).parse().unwrap_or_default()
+    }
+
+    /// Whether stamps carry the simulation time.
+    pub fn use_sim_time(&self) -> bool {
+        matches!(self.get(USE_SIM_TIME), Some(RosValue::Boolean(true)))
     }
 
     /// Radius of the drop_ball ball, particles.

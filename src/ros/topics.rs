@@ -1,11 +1,13 @@
 /*!
-Topic names and QoS of the node. Names are relative to the node's namespace, then remapped by
+The node's place in the DDS graph: the participant's environment (`ROS_DOMAIN_ID`, the discovery
+range), the spinner thread, and topic names and QoS. Names are relative to the node's namespace, then remapped by
 `--ros-args -r` (ros2-client joins a relative name to the root namespace with a double slash,
 so they are resolved here).
 */
 
 use std::time::Duration;
 
+use log::error;
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{Name, Node, Publisher, QosProfile, Subscription};
 
@@ -28,6 +30,15 @@ pub fn cloud_qos(q: CloudQos) -> QosProfile {
             .durability(Durability::Volatile)
             .history(History::KeepLast { depth: 10 }),
     }
+}
+
+/// `/clock`: reliable, volatile, keep last 1, so that rclcpp's `ClockQoS` (best effort, keep
+/// last 1, what a `use_sim_time` node subscribes with) and reliable subscribers both match.
+pub fn clock() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::Wait(Duration::from_millis(10)))
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 1 })
 }
 
 /// rclpy's default: reliable, volatile, keep last 10 (inputs and stats).
@@ -68,4 +79,38 @@ impl Names<'_> {
         let topic = node.create_topic(&self.topic("", base)?, M::type_name(), qos).map_err(ros_err)?;
         node.create_publisher(&topic, Some(qos.clone())).map_err(ros_err)
     }
+}
+
+/// Domain id from `ROS_DOMAIN_ID` (0 when unset), as rclcpp reads it.
+pub fn domain_id() -> Result<u16, NodeError> {
+    match std::env::var("ROS_DOMAIN_ID") {
+        Ok(s) if !s.trim().is_empty() => s
+            .trim()
+            .parse::<u16>()
+            .ok()
+            .filter(|d| *d <= 232)
+            .ok_or_else(|| NodeError::Setting(format!("ROS_DOMAIN_ID '{}' must be an integer 0..=232", super::params::short(&s)))),
+        _ => Ok(0),
+    }
+}
+
+/// Whether discovery stays on this host: `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` (or `OFF`),
+/// or the older `ROS_LOCALHOST_ONLY=1`.
+pub fn localhost_only() -> bool {
+    let range = std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE").unwrap_or_default().to_uppercase();
+    range == "LOCALHOST" || range == "OFF" || std::env::var("ROS_LOCALHOST_ONLY").map(|v| v == "1").unwrap_or(false)
+}
+
+/// Runs discovery and parameter events on a thread of their own.
+pub fn spawn_spinner(node: &mut Node) -> Result<(), NodeError> {
+    let spinner = node.spinner().map_err(ros_err)?;
+    std::thread::Builder::new()
+        .name("ros-spinner".into())
+        .spawn(move || {
+            if let Err(e) = smol::block_on(spinner.spin()) {
+                error!("ROS spinner stopped: {e:?}");
+            }
+        })
+        .map(|_| ())
+        .map_err(|e| NodeError::Ros(e.to_string()))
 }

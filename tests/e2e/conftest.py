@@ -60,6 +60,7 @@ class Ros:
     """One rclpy context on the test's domain, with helpers that always time out."""
 
     def __init__(self, domain):
+        self.domain = domain
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx, domain_id=domain)
         self.node = rclpy.create_node("e2e_tester", context=self.ctx)
@@ -92,9 +93,8 @@ class Ros:
     def publisher(self, ty, topic):
         pub = self.node.create_publisher(ty, topic, RELIABLE)
         self.spin_until(lambda: pub.get_subscription_count() > 0, 15, f"node to subscribe {topic}")
-        # Matching is seen here first; give the node's side time to match this writer too
-        # (a volatile message sent before that is lost).
-        self.spin_for(0.5)
+        # (The node's side may match this writer later: a volatile message sent before is lost,
+        # so every test republishes until it sees the effect: `publish_until`.)
         return pub
 
     def publish_until(self, pub, msg, pred, timeout, what):

@@ -11,6 +11,7 @@ from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters, DescribeParameters
 from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import Float32, String, UInt32
+from std_srvs.srv import Trigger
 
 from conftest import RELIABLE, points
 
@@ -48,7 +49,8 @@ def set_param(ros, name, value, node="/particle_sim"):
 def get_param(ros, name, node="/particle_sim"):
     v = call(ros, GetParameters, f"{node}/get_parameters", GetParameters.Request(names=[name])).values[0]
     return {ParameterType.PARAMETER_DOUBLE: lambda: v.double_value, ParameterType.PARAMETER_DOUBLE_ARRAY: lambda: list(v.double_array_value),
-            ParameterType.PARAMETER_STRING: lambda: v.string_value, ParameterType.PARAMETER_INTEGER: lambda: v.integer_value}[v.type]()
+            ParameterType.PARAMETER_STRING: lambda: v.string_value, ParameterType.PARAMETER_INTEGER: lambda: v.integer_value,
+            ParameterType.PARAMETER_BOOL: lambda: v.bool_value}[v.type]()
 
 
 def test_cloud_fields_rate_and_content_on_the_gpu(ros, start_node):
@@ -80,7 +82,7 @@ def test_cloud_fields_rate_and_content_on_the_gpu(ros, start_node):
 def test_stats_agree_with_the_cloud(ros, start_node):
     start_node(*CPU, "--publish-rate", "10")
     ros.listen()
-    ros.spin_for(1.5)
+    ros.spin_until(lambda: len(ros.stats) >= 3, 10, "three stats messages")
     s = ros.stats
     assert len(s) >= 2
     assert s[-1].particle_count == ros.clouds[-1][1].width == 4096
@@ -93,8 +95,7 @@ def test_stats_agree_with_the_cloud(ros, start_node):
 def test_a_moving_collider_empties_its_volume(ros, start_node):
     start_node(*CPU, "--publish-rate", "15")
     ros.listen()
-    reset = ros.publisher(String, "/reset")
-    reset.publish(String(data="random"))
+    assert call(ros, Trigger, "/reset_random", Trigger.Request()).success
     ros.wait_sim_time(1.5)
     target = np.array([0.0, 0.0, 0.06])
     radius = 0.15
@@ -121,16 +122,23 @@ def com_z(ros):
     return float(points(ros.next_cloud())[:, 2].mean())
 
 
+def random_reset(ros):
+    """Resets the particles at random through the service; the height of the first cloud of the
+    new state (spread over the 1.6 m box: its mean far above a settled pile's)."""
+    t = time.monotonic()
+    assert call(ros, Trigger, "/reset_random", Trigger.Request()).success
+    spread = lambda m: points(m)[:, 2].mean() > 0.5
+    ros.spin_until(lambda: any(rt > t and spread(m) for rt, m in ros.clouds), 10, "a cloud of the random reset")
+    return float(points(next(m for rt, m in ros.clouds if rt > t and spread(m)))[:, 2].mean())
+
+
 def test_gravity_zero_by_topic_and_by_service(ros, start_node):
     start_node(*CPU, "--publish-rate", "15")
     ros.listen()
-    reset = ros.publisher(String, "/reset")
     grav = ros.publisher(Vector3, "/params/gravity")
     # Topic: gravity 0, random reset: the cloud stays where it is.
     ros.publish_until(grav, Vector3(x=0.0, y=0.0, z=0.0), lambda: get_param(ros, "gravity") == [0.0, 0.0, 0.0], 10, "gravity 0 in the parameter store")
-    reset.publish(String(data="random"))
-    ros.spin_for(0.5)
-    z0 = com_z(ros)
+    z0 = random_reset(ros)
     ros.wait_sim_time(0.5)
     assert abs(com_z(ros) - z0) < 0.02, "without gravity the cloud does not fall"
     # Service: gravity back on: it falls.
@@ -139,9 +147,7 @@ def test_gravity_zero_by_topic_and_by_service(ros, start_node):
     assert com_z(ros) < z0 - 0.3
     # Service: gravity 0 again, sideways push via service: it moves along +x, not down.
     assert set_param(ros, "gravity", [0.0, 0.0, 0.0]).successful
-    reset.publish(String(data="random"))
-    ros.spin_for(0.5)
-    z1 = com_z(ros)
+    z1 = random_reset(ros)
     ros.wait_sim_time(0.5)
     assert abs(com_z(ros) - z1) < 0.02
     assert get_param(ros, "gravity") == [0.0, 0.0, 0.0]
@@ -156,33 +162,43 @@ def lattice_check(p, n):
 
 
 def test_reset_grid_drop_ball_and_particle_count(ros, start_node):
+    from particle_sim_msgs.srv import DropBall, SetParticleCount
+    from simulation_interfaces.msg import SimulationState
+    from simulation_interfaces.srv import SetSimulationState
+    from std_srvs.srv import Trigger
     start_node(*CPU, "--publish-rate", "15")
     ros.listen()
-    reset = ros.publisher(String, "/reset")
-    # Nearly stop simulated time, so the lattice is seen as it was made (its jittered contacts
-    # push particles apart over a few ms of simulated time).
-    assert set_param(ros, "realtime_factor", 0.002).successful
-    assert set_param(ros, "gravity", [0.0, 0.0, 0.0]).successful
-    ros.publish_until(reset, String(data="grid"), lambda: lattice_check(points(ros.clouds[-1][1]), 4096)[0] < 0.05, 10, "the grid reset")
-    p = points(ros.next_cloud())
+    # Paused, the state each command makes is seen exactly as it was made.
+    paused = SetSimulationState.Request(state=SimulationState(state=SimulationState.STATE_PAUSED))
+    assert call(ros, SetSimulationState, "/set_simulation_state", paused).result.result == 1
+
+    def cloud_after(t, pred, what):
+        ros.spin_until(lambda: any(rt > t and pred(m) for rt, m in ros.clouds), 10, what)
+        return next(m for rt, m in ros.clouds if rt > t and pred(m))
+
+    r = call(ros, Trigger, "/reset_grid", Trigger.Request())
+    assert r.success, r.message
+    p = points(cloud_after(time.monotonic(), lambda m: lattice_check(points(m), 4096)[0] < 0.05, "the grid reset"))
     near, cells, s = lattice_check(p, 4096)
-    assert near < 0.05, f"points are {near} spacings off the lattice"
     assert len(cells) == 4096 and all(0 <= c < s for v in cells for c in v)
-    # drop_ball: lattice points within 5 spacings of the centre.
+    # drop_ball: lattice points within 5 spacings of the centre, counted in the reply and the cloud.
     assert set_param(ros, "ball_radius", 5).successful
-    ball = ros.publisher(Point, "/drop_ball")
-    centre = np.array([0.0, 0.0, 1.0])
-    ball.publish(Point(x=0.0, y=0.0, z=1.0))
     expected = sum(1 for x in range(-5, 6) for y in range(-5, 6) for z in range(-5, 6) if x * x + y * y + z * z <= 25)
-    ros.spin_for(0.5)
-    q = points(ros.next_cloud())
-    in_ball = int((np.linalg.norm(q[:, :3] - centre, axis=1) <= 2 * R * 5 + 0.1 * R).sum())
-    assert in_ball == expected, f"{in_ball} particles in the ball, expected {expected}"
-    # particle_count
-    assert set_param(ros, "realtime_factor", 1.0).successful
-    count = ros.publisher(UInt32, "/particle_count")
-    ros.publish_until(count, UInt32(data=1000), lambda: ros.clouds[-1][1].width == 1000, 10, "clouds of 1000 points")
+    centre = np.array([0.0, 0.0, 1.0])
+    r = call(ros, DropBall, "/drop_ball", DropBall.Request(center=Point(x=0.0, y=0.0, z=1.0)))
+    assert r.success and r.particles == expected, (r.success, r.message, r.particles)
+    in_ball = lambda m: int((np.linalg.norm(points(m)[:, :3] - centre, axis=1) <= 2 * R * 5 + 0.1 * R).sum())
+    cloud_after(time.monotonic() - 0.05, lambda m: in_ball(m) == expected, f"a cloud with {expected} particles in the ball")
+    # particle_count, by the service; a refused count says why and changes nothing.
+    r = call(ros, SetParticleCount, "/set_particle_count", SetParticleCount.Request(count=0))
+    assert not r.success and "particle count" in r.message, r
+    r = call(ros, SetParticleCount, "/set_particle_count", SetParticleCount.Request(count=1000))
+    assert r.success, r.message
+    cloud_after(time.monotonic() - 0.05, lambda m: m.width == 1000, "clouds of 1000 points")
     ros.spin_until(lambda: ros.stats[-1].particle_count == 1000, 10, "stats of 1000 particles")
+    # The topics stay, fire-and-forget, for compatibility.
+    count = ros.publisher(UInt32, "/particle_count")
+    ros.publish_until(count, UInt32(data=1200), lambda: ros.clouds[-1][1].width == 1200, 10, "clouds of 1200 points (topic)")
 
 
 def test_bad_input_is_rejected_and_the_node_keeps_publishing(ros, start_node):
@@ -207,8 +223,7 @@ def test_bad_input_is_rejected_and_the_node_keeps_publishing(ros, start_node):
     for ty, topic, msg, what in bad:
         pub = ros.publisher(ty, topic)
         n_logs = len(logs)
-        pub.publish(msg)
-        ros.spin_until(lambda: any(what in l.msg and "rejected" in l.msg for l in logs[n_logs:]), 10, f"a rejection of {topic} on /rosout")
+        ros.publish_until(pub, msg, lambda: any(what in l.msg and "rejected" in l.msg for l in logs[n_logs:]), 10, f"a rejection of {topic} on /rosout")
     for name, value in [("dt", -1.0), ("dt", float("nan")), ("world_min", [1.0, 1.0]), ("publish_rate", 0.0), ("qos", "reliable"), ("fields", "bogus")]:
         r = set_param(ros, name, value)
         assert not r.successful and name in r.reason, (name, r.reason)
@@ -293,6 +308,9 @@ def test_ros_args_remap_name_namespace_and_parameters(ros, start_node):
 
 def test_params_message_is_applied_atomically(ros, start_node):
     from particle_sim_msgs.msg import SimParams
+    from rcl_interfaces.msg import Log
+    logs = []
+    ros.node.create_subscription(Log, "/rosout", lambda m: logs.append(m), 100)
     start_node(*CPU)
     ros.listen()
     pub = ros.publisher(SimParams, "/params")
@@ -307,13 +325,12 @@ def test_params_message_is_applied_atomically(ros, start_node):
     m.world_min.z, m.world_max.z = 1.0, 2.6
     m.drag = 1.5
     ros.publish_until(pub, m, lambda: get_param(ros, "world_min")[2] == 1.0 and get_param(ros, "drag") == 1.5, 10, "the params message")
-    ros.spin_for(0.5)
-    assert points(ros.next_cloud())[:, 2].min() >= 1.0 + R - 1e-4
-    # A message with one bad value changes nothing.
+    ros.spin_until(lambda: points(ros.clouds[-1][1])[:, 2].min() >= 1.0 + R - 1e-4, 10, "a cloud in the moved box")
+    # A message with one bad value changes nothing (its refusal is on /rosout).
     m.dt = float("nan")
     m.drag = 3.0
-    pub.publish(m)
-    ros.spin_for(1.0)
+    n_logs = len(logs)
+    ros.publish_until(pub, m, lambda: any("params rejected" in l.msg for l in logs[n_logs:]), 10, "the refusal on /rosout")
     assert get_param(ros, "drag") == 1.5
 
 
