@@ -304,7 +304,7 @@ impl SceneArgs {
     pub fn resolve(&self) -> Result<SceneConfig, SimError> {
         let mut params = self.preset.params();
         if let Some(path) = &self.config {
-            let text = std::fs::read_to_string(path).map_err(|e| ParamError::Config(format!("{}: {e}", path.display())))?;
+            let text = read_config(path)?;
             let json = path.extension().is_some_and(|e| e == "json");
             params.apply_config_text(&text, json).map_err(|e| match e {
                 ParamError::Config(m) => ParamError::Config(format!("{}: {m}", path.display())),
@@ -318,7 +318,7 @@ impl SceneArgs {
         params.validate()?;
         let particles = self.particles.unwrap_or(self.preset.particles());
         if particles == 0 {
-            return Err(SimError::TooLarge { what: "particle count", value: 0, limit: 0, why: "must be at least 1".into() });
+            return Err(ParamError::Range { name: "particle count", value: 0.0, range: "at least 1".into() }.into());
         }
         if self.max_per_cell == 0 || self.max_per_cell > 64 {
             return Err(ParamError::Range { name: "max_per_cell", value: self.max_per_cell as f64, range: "[1, 64]".into() }.into());
@@ -331,6 +331,44 @@ impl SceneArgs {
             seed: self.seed,
         })
     }
+}
+
+/// Largest `--config` file read, bytes (a parameters file is a few hundred).
+pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
+
+/// Deepest nesting of brackets or indentation levels a `--config` file may have (its values are
+/// at most one level deep; a parser takes quadratic time on deep nesting).
+pub const MAX_CONFIG_DEPTH: usize = 32;
+
+/// Reads a `--config` file within [`MAX_CONFIG_BYTES`] and [`MAX_CONFIG_DEPTH`], before any
+/// parsing (a file that never ends, `/dev/zero`, is refused after the bound).
+pub fn read_config(path: &std::path::Path) -> Result<String, ParamError> {
+    use std::io::Read;
+    let shown = path.display();
+    let bad = |why: String| ParamError::Config(format!("{shown}: {why}"));
+    let f = std::fs::File::open(path).map_err(|e| bad(e.to_string()))?;
+    let mut bytes = Vec::new();
+    f.take(MAX_CONFIG_BYTES + 1).read_to_end(&mut bytes).map_err(|e| bad(e.to_string()))?;
+    if bytes.len() as u64 > MAX_CONFIG_BYTES {
+        return Err(bad(format!("larger than {MAX_CONFIG_BYTES} bytes")));
+    }
+    let text = String::from_utf8(bytes).map_err(|_| bad("not UTF-8 text".into()))?;
+    let (mut depth, mut deepest) = (0usize, 0usize);
+    for c in text.chars() {
+        match c {
+            '[' | '{' => {
+                depth += 1;
+                deepest = deepest.max(depth);
+            }
+            ']' | '}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    let indent = text.lines().map(|l| l.len() - l.trim_start().len()).max().unwrap_or(0);
+    if deepest > MAX_CONFIG_DEPTH || indent > 2 * MAX_CONFIG_DEPTH {
+        return Err(bad(format!("nested deeper than {MAX_CONFIG_DEPTH} levels")));
+    }
+    Ok(text)
 }
 
 /// The parameter table, as `particle_sim params` prints it.

@@ -61,6 +61,9 @@ pub enum SimError {
         "no GPU adapter found ({0}); use --backend cpu, or install a Vulkan driver such as Mesa lavapipe (apt install mesa-vulkan-drivers)"
     )]
     NoAdapter(String),
+    /// Rendering cannot run here (the reason says what to install).
+    #[error("{0}")]
+    Render(String),
     /// The device refused to open.
     #[error("could not open the GPU device: {0}")]
     RequestDevice(String),

@@ -14,7 +14,22 @@ use particle_sim::sim::SceneConfig;
 use particle_sim::sim::{open_engine, Simulation};
 use particle_sim::stats::{Stats, CSV_HEADER};
 
+/// The Vulkan and windowing libraries warn when `XDG_RUNTIME_DIR` is unset or not a directory
+/// (none is needed offscreen): give them a private one then.
+fn ensure_runtime_dir() {
+    let ok = std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| std::path::Path::new(&d).is_dir());
+    if !ok {
+        let dir = std::env::temp_dir().join(format!("particle_sim-xdg-{}", std::process::id()));
+        if std::fs::create_dir_all(&dir).is_ok() {
+            use std::os::unix::fs::PermissionsExt;
+            let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
+            std::env::set_var("XDG_RUNTIME_DIR", &dir);
+        }
+    }
+}
+
 fn main() -> ExitCode {
+    ensure_runtime_dir();
     // `--ros-args ...` (as `ros2 run` and `launch_ros` pass them) are split off first.
     let (argv, ros) = match particle_sim::ros::ros_args::split(std::env::args()) {
         Ok(x) => x,
@@ -24,10 +39,12 @@ fn main() -> ExitCode {
         }
     };
     let level = ros.log_level.clone().unwrap_or_else(|| "info".into());
-    env_logger::Builder::from_env(
-        env_logger::Env::default()
-            .default_filter_or(format!("{level},rustdds=warn,rustdds::network::udp_sender=error,wgpu_core=warn,wgpu_hal=warn,naga=warn")),
-    )
+    // The DDS libraries' per-topic lines and ros2-client's ROS_DISTRO check (no ROS install is
+    // needed) stay out of the default log.
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(format!(
+        "{level},rustdds=warn,rustdds::network::udp_sender=error,ros2_client::context=warn,ros2_client::distributions=error,\
+         wgpu_core=warn,wgpu_hal=warn,naga=warn"
+    )))
     .format_timestamp_millis()
     .init();
     match run(argv, ros) {
@@ -72,6 +89,10 @@ fn run_node(a: &RunArgs, ros: RosArgs) -> Result<ExitCode> {
 
 fn simulate(a: SimulateArgs) -> Result<ExitCode> {
     let scene = resolve(&a.scene)?;
+    // Where the run ends must be writable before it starts.
+    if let Some(p) = &a.save {
+        particle_sim::ply::check_writable(p).context("--save")?;
+    }
     let loaded = a.load.as_ref().map(|p| particle_sim::ply::load(p)).transpose()?;
     let n = loaded.as_ref().map(|s| s.len() as u32).unwrap_or(scene.particles);
     let engine = open_engine(&scene.engine)?;
@@ -110,6 +131,10 @@ fn simulate(a: SimulateArgs) -> Result<ExitCode> {
         }
     }
     bar.finish_and_clear();
+    // A write error the buffer held back (a full disk) fails the run, not the drop.
+    if let (Some(f), Some(p)) = (csv.as_mut(), &a.stats) {
+        f.flush().with_context(|| format!("--stats {}", p.display()))?;
+    }
     let snap = sim.snapshot()?;
     let secs = t0.elapsed().as_secs_f64();
     let st = Stats::of(&snap.particles);

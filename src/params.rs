@@ -163,7 +163,8 @@ use ParamKind::{Scalar as S, Vec3 as V};
 
 /// Every model parameter, in documentation order.
 pub const PARAMS: &[ParamSpec] = &[
-    spec("dt", S, "s", 0.0, 1.0, true, "time step of one simulation step"),
+    // (The floor keeps time advancing: a denormal dt would stop it while looking valid.)
+    spec("dt", S, "s", 1.0e-6, 1.0, false, "time step of one simulation step"),
     spec("gravity", V, "m/s^2", -1000.0, 1000.0, false, "gravity vector"),
     spec("drag", S, "1/s", 0.0, 1000.0, false, "linear drag: v *= exp(-drag*dt) each step"),
     spec("wall_restitution", S, "1", 0.0, 1.0, false, "fraction of the normal speed kept at a wall"),

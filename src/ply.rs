@@ -15,8 +15,36 @@ use crate::particles::Particles;
 /// Largest vertex count we accept from a file (the CPU backend's limit).
 pub const MAX_VERTICES: u64 = crate::cpu::MAX_PARTICLES;
 
-/// Writes particles (in the given order) as binary little-endian PLY.
+/// The temporary file a save to `path` writes first: beside it, in the same directory (so the
+/// rename is atomic), named after it and this process.
+fn temp_path(path: &Path) -> std::path::PathBuf {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+}
+
+/// Checks that a file can be written at `path` (its directory exists and takes a new file),
+/// before a long run that ends by saving there.
+pub fn check_writable(path: &Path) -> Result<(), PlyError> {
+    let tmp = temp_path(path);
+    let r = std::fs::File::create(&tmp).map(drop);
+    let _ = std::fs::remove_file(&tmp);
+    r.map_err(|source| PlyError::Io { path: path.display().to_string(), source })
+}
+
+/// Writes particles (in the given order) as binary little-endian PLY: to a temporary file beside
+/// `path`, flushed and synced, then renamed over it, so a failed write (a full disk) leaves the
+/// file that was there intact.
 pub fn save(path: &Path, p: &Particles) -> Result<(), PlyError> {
+    let tmp = temp_path(path);
+    let r = write(&tmp, p)
+        .and_then(|_| std::fs::rename(&tmp, path).map_err(|source| PlyError::Io { path: path.display().to_string(), source }));
+    if r.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    r
+}
+
+fn write(path: &Path, p: &Particles) -> Result<(), PlyError> {
     let io = |source| PlyError::Io { path: path.display().to_string(), source };
     let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(io)?);
     write!(
@@ -34,13 +62,56 @@ pub fn save(path: &Path, p: &Particles) -> Result<(), PlyError> {
         }
     }
     out.write_all(&buf).map_err(io)?;
-    out.flush().map_err(io)
+    let f = out.into_inner().map_err(|e| io(e.into_error()))?;
+    f.sync_all().map_err(io)
 }
 
-/// Reads a PLY file.
+/// The header of a PLY file ends within this many bytes.
+pub const MAX_HEADER: u64 = 64 * 1024;
+
+/// Most bytes one vertex takes: binary, `MAX_PROPERTIES` doubles; ASCII, that many numbers of up
+/// to 32 characters and a separator each.
+const MAX_PROPERTIES: u64 = 64;
+
+/// Reads a PLY file: the header first (within [`MAX_HEADER`]), then no more of the body than the
+/// header declares, so a file that never ends (`/dev/zero`) or lies about its size is refused
+/// without reading or allocating past it.
 pub fn load(path: &Path) -> Result<Particles, PlyError> {
-    let bytes = std::fs::read(path).map_err(|source| PlyError::Io { path: path.display().to_string(), source })?;
+    use std::io::Read;
+    let io = |source| PlyError::Io { path: path.display().to_string(), source };
+    let mut r = std::io::BufReader::new(std::fs::File::open(path).map_err(io)?);
+    let mut bytes = Vec::new();
+    (&mut r).take(MAX_HEADER).read_to_end(&mut bytes).map_err(io)?;
+    let Some(end) = bytes.windows(11).position(|w| w == b"end_header\n") else {
+        return Err(fmt_err(format!("no end_header line in the first {MAX_HEADER} bytes")));
+    };
+    let header = std::str::from_utf8(&bytes[..end]).map_err(|_| fmt_err("header is not text"))?;
+    let (n, props) = declared(header);
+    let row = props.min(MAX_PROPERTIES) * if header.contains("format ascii") { 33 } else { 8 };
+    let body_limit = n.min(MAX_VERTICES) * row.max(1) + 1;
+    let have = (bytes.len() - end - 11) as u64;
+    (&mut r).take(body_limit.saturating_sub(have)).read_to_end(&mut bytes).map_err(io)?;
     parse(&bytes)
+}
+
+/// The vertex count and the number of vertex properties a header declares (0 if it does not
+/// say; `parse` then says what is wrong).
+fn declared(header: &str) -> (u64, u64) {
+    let mut n = 0;
+    let mut props = 0;
+    let mut in_vertex = false;
+    for w in header.lines().map(|l| l.split_whitespace().collect::<Vec<_>>()) {
+        match w.as_slice() {
+            ["element", "vertex", k] => {
+                n = k.parse().unwrap_or(0);
+                in_vertex = true;
+            }
+            ["element", ..] => in_vertex = false,
+            ["property", ..] if in_vertex => props += 1,
+            _ => {}
+        }
+    }
+    (n, props)
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -131,6 +202,19 @@ pub fn parse(bytes: &[u8]) -> Result<Particles, PlyError> {
         _ => return Err(fmt_err("vertex element needs properties x, y and z")),
     };
     let vel = [idx("vx"), idx("vy"), idx("vz")];
+    // The declared count against the body before allocating for it: a binary row is the sum of
+    // its property sizes, an ASCII one at least a digit and a separator per property.
+    let least = match format {
+        Format::BinaryLe => props.iter().map(|p| p.size).sum::<usize>(),
+        Format::Ascii => 2 * props.len(),
+    };
+    if (body.len() as u64) < n as u64 * least as u64 {
+        return Err(fmt_err(format!(
+            "truncated: the header declares {n} vertices (at least {} bytes) but the body holds {}",
+            n * least,
+            body.len()
+        )));
+    }
     let mut values = vec![0f64; props.len()];
     let mut out = Particles { pos: Vec::with_capacity(n), vel: Vec::with_capacity(n) };
     let mut push = |values: &[f64]| -> Result<(), PlyError> {
@@ -239,5 +323,19 @@ mod tests {
             "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 3\n";
         assert!(parse(short_ascii.as_bytes()).unwrap_err().to_string().contains("truncated"));
         assert!(load(Path::new("/nonexistent/x.ply")).unwrap_err().to_string().contains("/nonexistent/x.ply"));
+    }
+
+    #[test]
+    fn endless_or_lying_files_are_refused_before_reading_or_allocating_past_them() {
+        let t = std::time::Instant::now();
+        assert!(load(Path::new("/dev/zero")).unwrap_err().to_string().contains("no end_header"));
+        // 60 M vertices declared, 12 bytes of body: refused on the sizes, nothing allocated.
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("lie.ply");
+        let lie = "ply\nformat binary_little_endian 1.0\nelement vertex 60000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+        std::fs::write(&f, [lie.as_bytes(), &[0u8; 12]].concat()).unwrap();
+        let e = load(&f).unwrap_err().to_string();
+        assert!(e.contains("declares 60000000 vertices") && e.contains("holds 12"), "{e}");
+        assert!(t.elapsed().as_secs() < 2, "{:?}", t.elapsed());
     }
 }

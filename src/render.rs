@@ -428,7 +428,7 @@ impl HostRenderer {
     /// Opens a device for rendering, saying what to install when there is none.
     pub fn open() -> Result<Self, SimError> {
         let ctx = GpuContext::new(None).map_err(|e| {
-            SimError::NoAdapter(format!(
+            SimError::Render(format!(
                 "rendering needs a Vulkan, Metal or DX12 driver, also on the CPU backend ({e}); on Debian or Ubuntu \
                  `apt install mesa-vulkan-drivers` gives a software one"
             ))

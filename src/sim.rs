@@ -77,6 +77,18 @@ pub struct SceneConfig {
     pub seed: u64,
 }
 
+/// Refuses a particle count of 0 or beyond what `engine` can hold on `grid`, with the reason.
+fn check_count(engine: &dyn Engine, n: u64, grid: &GridConfig) -> Result<(), SimError> {
+    let (limit, why) = engine.max_particles(grid);
+    if n == 0 {
+        return Err(crate::error::ParamError::Range { name: "particle count", value: 0.0, range: format!("[1, {limit}]") }.into());
+    }
+    if n > limit {
+        return Err(SimError::TooLarge { what: "particle count", value: n, limit, why });
+    }
+    Ok(())
+}
+
 /// Opens the engine these options ask for.
 pub fn open_engine(o: &EngineOptions) -> Result<Box<dyn Engine>, SimError> {
     let gpu = || GpuEngine::new(o.tuning, o.adapter.as_deref());
@@ -121,10 +133,12 @@ pub struct Simulation {
 }
 
 impl Simulation {
-    /// A simulation of `n` particles in the `grid` reset.
+    /// A simulation of `n` particles in the `grid` reset (the count checked against the engine
+    /// before anything is allocated for it).
     pub fn new(engine: Box<dyn Engine>, params: SimParams, n: u32, grid_opts: GridOptions, seed: u64) -> Result<Self, SimError> {
         params.validate()?;
         let grid = GridConfig::new(&params, n, grid_opts.strategy, grid_opts.order, grid_opts.max_per_cell);
+        check_count(engine.as_ref(), n as u64, &grid)?;
         let mut sim = Self {
             params,
             grid_opts,
@@ -203,11 +217,7 @@ impl Simulation {
     }
 
     fn check_count(&self, n: u64, grid: &GridConfig) -> Result<(), SimError> {
-        let (limit, why) = self.engine.max_particles(grid);
-        if n == 0 || n > limit {
-            return Err(SimError::TooLarge { what: "particle count", value: n, limit, why: format!("must be 1..={limit}: {why}") });
-        }
-        Ok(())
+        check_count(self.engine.as_ref(), n, grid)
     }
 
     /// The grid for parameters `p` fitted to where `particles` are.

@@ -170,3 +170,65 @@ fn bench_tuning_is_explicit_and_a_bad_one_is_refused() {
         assert!(!out.status.success() && err.contains(needle), "{arg}: {err}");
     }
 }
+
+#[test]
+fn endless_huge_or_deep_input_files_are_refused_quickly() {
+    let dir = tempfile::tempdir().unwrap();
+    let deep = dir.path().join("deep.yaml");
+    std::fs::write(&deep, format!("dt: {}0.001{}\n", "[".repeat(100_000), "]".repeat(100_000))).unwrap();
+    let t = std::time::Instant::now();
+    for (args, needle) in [
+        (vec!["simulate", "--backend", "cpu", "--steps", "1", "--config", "/dev/zero"], "larger than"),
+        (vec!["simulate", "--backend", "cpu", "--steps", "1", "--load", "/dev/zero"], "no end_header"),
+        (vec!["simulate", "--backend", "cpu", "--steps", "1", "--config", deep.to_str().unwrap()], "nested deeper"),
+        // Refused before a single particle is allocated (68 GB would abort the process).
+        (vec!["simulate", "--backend", "cpu", "--steps", "1", "--particles", "4294967295"], "exceeds the limit"),
+        (vec!["simulate", "--backend", "cpu", "--steps", "1", "--particles", "0"], "at least 1"),
+        (vec!["simulate", "--backend", "cpu", "--steps", "1", "--set", "dt=1e-45"], "dt"),
+    ] {
+        let out = bin().args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(needle), "{args:?}: {err}");
+        assert!(!err.contains("exceeds the limit 0"), "{err}");
+    }
+    assert!(t.elapsed().as_secs() < 30, "{:?}", t.elapsed());
+}
+
+#[test]
+fn save_and_stats_fail_loudly_and_never_destroy_the_old_file() {
+    // --stats to a full device: the flush error is the run's error.
+    let out = bin().args(["simulate", "--backend", "cpu", "--particles", "64", "--steps", "20", "--stats", "/dev/full"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("/dev/full"), "{err}");
+    // --save into a directory that does not exist: refused before the run, not after it.
+    let t = std::time::Instant::now();
+    let out = bin()
+        .args(["simulate", "--backend", "cpu", "--particles", "64", "--steps", "100000000", "--save", "/nonexistent/dir/end.ply"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("--save"));
+    assert!(t.elapsed().as_secs() < 20, "the bad path was found only after the run: {:?}", t.elapsed());
+    // A full disk (a 64 KiB tmpfs; root, as CI runs) while replacing a good file keeps it whole.
+    let dir = tempfile::tempdir().unwrap();
+    let mnt = dir.path().join("small");
+    std::fs::create_dir(&mnt).unwrap();
+    let mounted = Command::new("mount").args(["-t", "tmpfs", "-o", "size=64k", "tmpfs", mnt.to_str().unwrap()]).status().unwrap();
+    assert!(mounted.success(), "mount a tmpfs (the tests run as root)");
+    let good = mnt.join("end.ply");
+    let ok = bin()
+        .args(["simulate", "--backend", "cpu", "--particles", "100", "--steps", "1", "--save", good.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
+    let before = std::fs::read(&good).unwrap();
+    let out = bin()
+        .args(["simulate", "--backend", "cpu", "--particles", "8000", "--steps", "1", "--save", good.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let after = std::fs::read(&good).unwrap();
+    let leftovers: Vec<_> = std::fs::read_dir(&mnt).unwrap().map(|e| e.unwrap().file_name()).collect();
+    let _ = Command::new("umount").arg(&mnt).status();
+    assert!(!out.status.success(), "8,000 particles (192 KB) do not fit in 64 KiB");
+    assert_eq!(after, before, "the old file changed");
+    assert_eq!(leftovers.len(), 1, "temporary files left: {leftovers:?}");
+}

@@ -22,6 +22,18 @@ use crate::particles::{Particles, Snapshot};
 /// Largest particle count of the CPU backend (64 Mi: about 3 GiB of state and scratch).
 pub const MAX_PARTICLES: u64 = 1 << 26;
 
+/// Host memory one particle takes, bytes, with everything around the engine: state and scratch
+/// (pos, vel twice: 64), ids, hashes, ranks (16), up to 4 cells of counts and starts (32), the
+/// reset it was loaded from and the snapshots in flight (32 each, up to 4).
+pub const BYTES_PER_PARTICLE: u64 = 240;
+
+/// Memory the system can still give (`MemAvailable`), bytes; `None` where it does not say.
+fn memory_available() -> Option<u64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    line.split_whitespace().nth(1)?.parse::<u64>().ok().map(|kb| kb * 1024)
+}
+
 /// CPU engine: state plus the scratch buffers of the grid build.
 #[derive(Default)]
 pub struct CpuEngine {
@@ -99,7 +111,18 @@ impl Engine for CpuEngine {
     }
 
     fn max_particles(&self, _grid: &GridConfig) -> (u64, String) {
-        (MAX_PARTICLES, "the CPU backend's limit".into())
+        // What is loaded now is freed by a reload: count it as available.
+        let held = self.pos.len() as u64 * BYTES_PER_PARTICLE;
+        match memory_available() {
+            Some(free) if (free + held) / BYTES_PER_PARTICLE < MAX_PARTICLES => (
+                (free + held) / BYTES_PER_PARTICLE,
+                format!(
+                    "about {BYTES_PER_PARTICLE} B per particle, {:.1} GiB of memory available",
+                    (free + held) as f64 / (1u64 << 30) as f64
+                ),
+            ),
+            _ => (MAX_PARTICLES, "the CPU backend's limit".into()),
+        }
     }
 
     fn load(&mut self, grid: &GridConfig, particles: &Particles) -> Result<(), SimError> {

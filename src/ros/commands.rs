@@ -7,8 +7,9 @@ the next published cloud shows it): `reset_grid` and `reset_random` (std_srvs/Tr
 
 use ros2_client::{Node, Server, ServiceMapping, ServiceTypeName};
 
-use super::msgs::{DropBallRequest, DropBallResponse, EmptyRequest, SetParticleCountRequest, TriggerResponse, MSG_PACKAGE};
+use super::msgs::MSG_PACKAGE;
 use super::params::short;
+use super::srvs::{DropBallRequest, DropBallResponse, EmptyRequest, SetParticleCountRequest, TriggerResponse};
 use super::topics::{reliable, ros_err, Names};
 use super::NodeError;
 use crate::scene::ResetKind;

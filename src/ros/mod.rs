@@ -20,6 +20,7 @@ pub mod params_file;
 mod publish;
 pub mod ros_args;
 pub mod settings;
+pub mod srvs;
 mod topics;
 
 pub use config::NodeConfig;

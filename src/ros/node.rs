@@ -31,6 +31,9 @@ use crate::stats::Stats;
 /// Stats message rate, Hz.
 const STATS_RATE: f64 = 2.0;
 
+/// A status line (rates, realtime factor achieved and asked) goes to the log this often.
+const STATUS_EVERY: Duration = Duration::from_secs(5);
+
 /// Runs the node until SIGINT/SIGTERM (or the configured duration).
 pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
     // Termination flag first, so a signal during set-up is not lost.
@@ -85,6 +88,7 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
         camera,
         pending: VecDeque::new(),
         last_stats: None,
+        status: StatsWindow::new(Instant::now(), 0, 0.0, 0),
     };
     let result = lp.run(&term, cfg.duration);
     let Loop { node, clouds, .. } = lp;
@@ -113,6 +117,8 @@ struct Loop {
     /// (step, stamp) of requested snapshots.
     pending: VecDeque<(u64, msgs::Time)>,
     last_stats: Option<(Stats, u32)>,
+    /// The window of the status line (its own, [`STATUS_EVERY`] long).
+    status: StatsWindow,
 }
 
 impl Loop {
@@ -231,17 +237,7 @@ impl Loop {
 
     /// Hands a finished copy to the cloud thread, stamped with the time it was asked for.
     fn on_snapshot(&mut self, s: Snapshot) {
-        while self.pending.front().is_some_and(|(step, _)| *step < s.step) {
-            self.pending.pop_front();
-        }
-        let stamp = match self.pending.front() {
-            Some((step, t)) if *step == s.step => {
-                let t = *t;
-                self.pending.pop_front();
-                t
-            }
-            _ => self.stamp(s.sim_time),
-        };
+        let stamp = super::publish::stamp_of(&mut self.pending, s.step).unwrap_or_else(|| self.stamp(s.sim_time));
         let stats = Stats::of(&s.particles);
         self.last_stats = Some((stats, s.grid_overflow));
         if !stats.finite {
@@ -261,6 +257,12 @@ impl Loop {
 
     fn publish_stats(&mut self, rates: &Rates) {
         log::debug!("stats: {rates:?}");
+        if self.status.age(Instant::now()) >= STATUS_EVERY {
+            let published = self.clouds.published.load(Ordering::Relaxed);
+            let r = self.status.roll(Instant::now(), self.sim.step_count(), self.sim.sim_time(), published);
+            let state = (!self.control.playing()).then(|| format!("{:?}", self.control.state).to_lowercase());
+            info!("{}", super::publish::status_report(&r, self.settings.realtime_factor(), state.as_deref()));
+        }
         let stamp = self.stamp(self.sim.sim_time());
         if let Err(e) = self.stats_pub.publish(stats_message(&self.sim, stamp, rates, self.last_stats)) {
             log::debug!("stats not written: {e:?}");

@@ -93,6 +93,11 @@ impl StatsWindow {
         Self { start: now, steps, sim, published }
     }
 
+    /// How long the window has run at `now`.
+    pub fn age(&self, now: Instant) -> Duration {
+        now.saturating_duration_since(self.start)
+    }
+
     /// The rates since the window's start, and a new window from `now`.
     pub fn roll(&mut self, now: Instant, steps: u64, sim: f64, published: u64) -> Rates {
         let secs = now.saturating_duration_since(self.start).as_secs_f64().max(1e-9);

@@ -138,7 +138,8 @@ pub fn describe(name: &str, value: &ParameterValue) -> ParameterDescriptor {
         let bounds = format!("{}{}, {}]", if spec.min_exclusive { "(" } else { "[" }, spec.min, spec.max);
         match spec.kind {
             ParamKind::Scalar => {
-                d.range = NumericRange::FloatingPointRange { from_value: spec.min as f64, to_value: spec.max as f64, step: 0.0 };
+                let (from_value, to_value) = (crate::params::shortest(spec.min), crate::params::shortest(spec.max));
+                d.range = NumericRange::FloatingPointRange { from_value, to_value, step: 0.0 };
                 if spec.min_exclusive {
                     d.additional_constraints = format!("{bounds}: the lower bound itself is excluded");
                 }

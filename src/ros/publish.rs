@@ -158,6 +158,32 @@ pub fn status_line(cfg: &super::config::NodeConfig, fq: &str, sim: &Simulation) 
     )
 }
 
+/// The stamp asked for with the snapshot of step `step`, taken from `pending` ((step, stamp) in
+/// the order asked; older entries are dropped); `None` for a snapshot nobody asked a stamp for.
+pub fn stamp_of(pending: &mut std::collections::VecDeque<(u64, msgs::Time)>, step: u64) -> Option<msgs::Time> {
+    while pending.front().is_some_and(|(s, _)| *s < step) {
+        pending.pop_front();
+    }
+    match pending.front() {
+        Some((s, t)) if *s == step => {
+            let t = *t;
+            pending.pop_front();
+            Some(t)
+        }
+        _ => None,
+    }
+}
+
+/// The periodic status line: rates over its window, the realtime factor achieved and asked, and
+/// the run state when not playing.
+pub fn status_report(r: &super::pacing::Rates, asked: f64, state: Option<&str>) -> String {
+    let state = state.map(|s| format!(" ({s})")).unwrap_or_default();
+    format!(
+        "{:.1} steps/s, realtime factor {:.2} (asked {asked}), {:.1} clouds/s{state}",
+        r.steps_per_second, r.realtime_factor, r.clouds_per_second
+    )
+}
+
 /// The stats message of the simulation now, with the window's rates and the last cloud's
 /// statistics (and grid overflow).
 pub fn stats_message(sim: &Simulation, stamp: msgs::Time, rates: &super::pacing::Rates, last: Option<(Stats, u32)>) -> msgs::SimStats {
@@ -174,5 +200,30 @@ pub fn stats_message(sim: &Simulation, stamp: msgs::Time, rates: &super::pacing:
         max_speed: st.max_speed as f64,
         grid_overflow: overflow,
         backend: sim.backend_name(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_snapshot_gets_the_stamp_asked_with_it() {
+        let t = |s: i32| msgs::Time { sec: s, nanosec: 0 };
+        let mut pending: std::collections::VecDeque<_> = [(10, t(1)), (20, t(2)), (30, t(3))].into();
+        // The copy of step 20 came back (10's was dropped as busy): 10 is gone, 20's stamp taken.
+        assert_eq!(stamp_of(&mut pending, 20), Some(t(2)));
+        assert_eq!(pending, [(30, t(3))]);
+        // A step nobody asked for (a state reset, say): no stamp, the newer request kept.
+        assert_eq!(stamp_of(&mut pending, 25), None);
+        assert_eq!(stamp_of(&mut pending, 30), Some(t(3)));
+        assert!(pending.is_empty());
+    }
+
+    #[test]
+    fn the_status_line_says_rates_factor_and_state() {
+        let r = super::super::pacing::Rates { steps_per_second: 1.0, clouds_per_second: 30.0, realtime_factor: 0.5 };
+        assert_eq!(status_report(&r, 1.0, None), "1.0 steps/s, realtime factor 0.50 (asked 1), 30.0 clouds/s");
+        assert!(status_report(&r, 1.0, Some("paused")).ends_with("(paused)"));
     }
 }

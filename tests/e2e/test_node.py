@@ -255,7 +255,7 @@ def test_graph_rosout_describe_and_clean_exit(ros, start_node):
     assert [x.type for x in d.descriptors] == [ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_DOUBLE_ARRAY]
     dt, grav = d.descriptors
     assert "time step" in dt.description and "[s]" in dt.description
-    assert [(r.from_value, r.to_value) for r in dt.floating_point_range] == [(0.0, 1.0)]
+    assert [(r.from_value, r.to_value) for r in dt.floating_point_range] == [(1e-06, 1.0)]
     assert "x, y, z" in grav.additional_constraints and "m/s^2" in grav.description
     q = call(ros, DescribeParameters, "/particle_sim/describe_parameters", DescribeParameters.Request(names=["qos", "publish_rate"])).descriptors
     assert q[0].read_only and not q[1].read_only and q[1].floating_point_range[0].to_value == 1000.0
@@ -381,11 +381,14 @@ def rss_mb(pid):
 
 
 def test_reliable_qos_memory_stays_flat(ros, start_node):
-    # 65,536 points (786 KB a cloud) at 60 Hz to a reliable subscriber: the node holds at most
-    # its KeepLast depth of acknowledged clouds (the unpatched RustDDS held 6 s of them, ~280 MB).
+    # 65,536 points (786 KB a cloud) at 30 Hz to a reliable subscriber: the node holds at most
+    # its KeepLast depth of acknowledged clouds (the unpatched RustDDS held 6 s of them, ~140 MB
+    # at this rate). (At 60 Hz the rclpy subscriber itself stalled inside Fast DDS's take in 2 of
+    # about 9 runs on 2 cores, the node publishing on with flat memory: the 256-byte fragments of
+    # vendor/rustdds at 190,000 a second; the large-cloud transport is its own issue.)
     from sensor_msgs.msg import PointCloud2
     node = start_node("--backend", "cpu", "--preset", "cuda-sample", "--particles", "65536", "--qos", "reliable",
-                      "--publish-rate", "60", "--realtime-factor", "1")
+                      "--publish-rate", "30", "--realtime-factor", "1")
     got = [0]
     ros.node.create_subscription(PointCloud2, "/particles", lambda m: got.__setitem__(0, got[0] + 1), RELIABLE)
     ros.spin_until(lambda: got[0] >= 1, 30, "a reliable cloud")
