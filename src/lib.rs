@@ -31,8 +31,11 @@ Layers point one way, top to bottom: front ends → [`sim`] → engines → mode
 - [`ros`]: the only module that knows ros2-client and wire types. `ros::settings` defines each
   node setting once; `ros::params` applies any set of changes to the one store (the
   simulation's parameters and the node settings) atomically; `ros::config` is the validated
-  start configuration; `node` sets up and runs the loop (`pacing`, `publish`, `inputs`,
-  `topics`, `param_services`). It runs on RustDDS 0.15.1 with one patch (`vendor/rustdds`).
+  start configuration (`ros::params_file` reads `--params-file`); `node` sets up and runs the
+  loop (`pacing`, `publish`, `inputs`, `topics`, `param_services`, `control`: the
+  simulation_interfaces services, `commands`: reset/drop/count services; wire types in `msgs`
+  and `srvs`). It runs on RustDDS 0.15.1 and ros2-client 0.12.1, each with one patch
+  (`vendor/*/PATCHED.md`). `ros_package/` is its colcon/ament package.
 
 What a change touches:
 - a new model parameter: its row in `params::PARAMS`, its field, slot and preset values in
