@@ -35,7 +35,8 @@ Layers point one way, top to bottom: front ends → [`sim`] → engines → mode
   loop (`pacing`, `publish`, `inputs`, `topics`, `param_services`, `control`: the
   simulation_interfaces services, `commands`: reset/drop/count services; wire types in `msgs`
   and `srvs`). It runs on RustDDS 0.15.1 and ros2-client 0.12.1, each with one patch
-  (`vendor/*/PATCHED.md`). `ros_package/` is its colcon/ament package.
+  (`vendor/rustdds/PATCHED.md`, `vendor/ros2-client/PATCHED.md`). `ros_package/` is its
+  colcon/ament package.
 
 What a change touches:
 - a new model parameter: its row in `params::PARAMS`, its field, slot and preset values in
