@@ -5,12 +5,12 @@ the next published cloud shows it): `reset_grid` and `reset_random` (std_srvs/Tr
 (particle_sim_msgs/SetParticleCount). The topics of the same commands stay, fire-and-forget.
 */
 
-use ros2_client::{Node, Server, ServiceMapping, ServiceTypeName};
+use ros2_client::{Node, Server};
 
 use super::msgs::MSG_PACKAGE;
 use super::params::short;
 use super::srvs::{DropBallRequest, DropBallResponse, EmptyRequest, SetParticleCountRequest, TriggerResponse};
-use super::topics::{reliable, ros_err, Names};
+use super::topics::{server, Names};
 use super::NodeError;
 use crate::scene::ResetKind;
 use crate::sim::Simulation;
@@ -37,24 +37,11 @@ pub struct Done {
 impl Commands {
     /// Creates the services under the node's namespace.
     pub fn new(names: &Names, node: &mut Node) -> Result<Self, NodeError> {
-        let qos = reliable();
-        macro_rules! server {
-            ($name:literal, $pkg:expr, $ty:literal) => {
-                node.create_server(
-                    ServiceMapping::Enhanced,
-                    &names.topic("", $name)?,
-                    &ServiceTypeName::new($pkg, $ty),
-                    qos.clone(),
-                    qos.clone(),
-                )
-                .map_err(ros_err)?
-            };
-        }
         Ok(Self {
-            reset_grid: server!("reset_grid", "std_srvs", "Trigger"),
-            reset_random: server!("reset_random", "std_srvs", "Trigger"),
-            drop_ball: server!("drop_ball", MSG_PACKAGE, "DropBall"),
-            count: server!("set_particle_count", MSG_PACKAGE, "SetParticleCount"),
+            reset_grid: server(node, &names.topic("", "reset_grid")?, "std_srvs", "Trigger")?,
+            reset_random: server(node, &names.topic("", "reset_random")?, "std_srvs", "Trigger")?,
+            drop_ball: server(node, &names.topic("", "drop_ball")?, MSG_PACKAGE, "DropBall")?,
+            count: server(node, &names.topic("", "set_particle_count")?, MSG_PACKAGE, "SetParticleCount")?,
         })
     }
 

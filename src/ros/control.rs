@@ -8,13 +8,13 @@ standard's `Result`: OK, or a code and the reason.
 */
 
 use ros2_client::service::RmwRequestId;
-use ros2_client::{Node, Server, ServiceMapping, ServiceTypeName};
+use ros2_client::{Node, Server};
 
 use super::srvs::{
     EmptyRequest, GetSimulationStateResponse, GetSimulatorFeaturesResponse, ResetSimulationRequest, ResultResponse,
     SetSimulationStateRequest, SimResult, SimulationState, SimulatorFeatures, StepSimulationRequest,
 };
-use super::topics::{reliable, ros_err, Names};
+use super::topics::{server, Names};
 use super::NodeError;
 use crate::scene::ResetKind;
 use crate::sim::Simulation;
@@ -78,25 +78,12 @@ pub struct Served {
 impl Control {
     /// Creates the services; the simulation starts playing.
     pub fn new(names: &Names, node: &mut Node) -> Result<Self, NodeError> {
-        let qos = reliable();
-        macro_rules! server {
-            ($name:literal, $ty:literal) => {
-                node.create_server(
-                    ServiceMapping::Enhanced,
-                    &names.topic("", $name)?,
-                    &ServiceTypeName::new("simulation_interfaces", $ty),
-                    qos.clone(),
-                    qos.clone(),
-                )
-                .map_err(ros_err)?
-            };
-        }
         Ok(Self {
-            features: server!("get_simulator_features", "GetSimulatorFeatures"),
-            get_state: server!("get_simulation_state", "GetSimulationState"),
-            set_state: server!("set_simulation_state", "SetSimulationState"),
-            reset: server!("reset_simulation", "ResetSimulation"),
-            step: server!("step_simulation", "StepSimulation"),
+            features: server(node, &names.topic("", "get_simulator_features")?, "simulation_interfaces", "GetSimulatorFeatures")?,
+            get_state: server(node, &names.topic("", "get_simulation_state")?, "simulation_interfaces", "GetSimulationState")?,
+            set_state: server(node, &names.topic("", "set_simulation_state")?, "simulation_interfaces", "SetSimulationState")?,
+            reset: server(node, &names.topic("", "reset_simulation")?, "simulation_interfaces", "ResetSimulation")?,
+            step: server(node, &names.topic("", "step_simulation")?, "simulation_interfaces", "StepSimulation")?,
             state: RunState::Playing,
             stepping: None,
         })

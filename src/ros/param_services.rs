@@ -8,9 +8,8 @@ so that it goes out on `/parameter_events`.
 */
 
 use ros2_client::parameters::{raw, NumericRange, ParameterDescriptor, ParameterType, ParameterValue};
-use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::rcl_interfaces as rcl;
-use ros2_client::{Name, Node, QosProfile, Server, ServiceMapping, ServiceTypeName};
+use ros2_client::{Name, Node, Server};
 
 use super::params;
 use super::settings::{self, NodeSettings, SETTINGS};
@@ -32,6 +31,15 @@ fn err(e: impl std::fmt::Debug) -> NodeError {
     NodeError::Ros(format!("parameter services: {e:?}"))
 }
 
+/// The rcl_interfaces service `name` under the node's fully qualified name `fq`.
+fn rcl<Req, Resp>(node: &mut Node, fq: &str, name: &str, ty: &str) -> Result<Server<Req, Resp>, NodeError>
+where
+    Req: ros2_client::Message + Clone + 'static,
+    Resp: ros2_client::Message + 'static,
+{
+    super::topics::server(node, &Name::new(fq, name).map_err(err)?, "rcl_interfaces", ty)
+}
+
 /// Copies accepted changes into ros2-client's store, which publishes them on
 /// `/parameter_events`.
 pub fn mirror(node: &Node, changed: &[(&'static str, ParameterValue)]) {
@@ -46,29 +54,13 @@ impl ParamServices {
     /// Creates the services under the node's fully qualified name.
     pub fn new(node: &mut Node) -> Result<Self, NodeError> {
         let fq = node.fully_qualified_name();
-        let qos = QosProfile::publisher_default()
-            .reliability_reliable(WhenFull::Wait(std::time::Duration::from_millis(10)))
-            .durability(Durability::Volatile)
-            .history(History::KeepLast { depth: 10 });
-        macro_rules! server {
-            ($name:literal, $ty:literal) => {
-                node.create_server(
-                    ServiceMapping::Enhanced,
-                    &Name::new(&fq, $name).map_err(err)?,
-                    &ServiceTypeName::new("rcl_interfaces", $ty),
-                    qos.clone(),
-                    qos.clone(),
-                )
-                .map_err(err)?
-            };
-        }
         Ok(Self {
-            get: server!("get_parameters", "GetParameters"),
-            types: server!("get_parameter_types", "GetParameterTypes"),
-            set: server!("set_parameters", "SetParameters"),
-            set_atomic: server!("set_parameters_atomically", "SetParametersAtomically"),
-            list: server!("list_parameters", "ListParameters"),
-            describe: server!("describe_parameters", "DescribeParameters"),
+            get: rcl(node, &fq, "get_parameters", "GetParameters")?,
+            types: rcl(node, &fq, "get_parameter_types", "GetParameterTypes")?,
+            set: rcl(node, &fq, "set_parameters", "SetParameters")?,
+            set_atomic: rcl(node, &fq, "set_parameters_atomically", "SetParametersAtomically")?,
+            list: rcl(node, &fq, "list_parameters", "ListParameters")?,
+            describe: rcl(node, &fq, "describe_parameters", "DescribeParameters")?,
         })
     }
 

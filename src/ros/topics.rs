@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use log::error;
 use ros2_client::qos::{Durability, History, WhenFull};
-use ros2_client::{Name, Node, Publisher, QosProfile, Subscription};
+use ros2_client::{Message, Name, Node, Publisher, QosProfile, Server, ServiceMapping, ServiceTypeName, Subscription};
 
 use super::msgs::Typed;
 use super::ros_args::{self, RosArgs};
@@ -47,6 +47,17 @@ pub fn reliable() -> QosProfile {
         .reliability_reliable(WhenFull::Wait(Duration::from_millis(10)))
         .durability(Durability::Volatile)
         .history(History::KeepLast { depth: 10 })
+}
+
+/// A service server at `name` of type `pkg/srv/ty`, [`reliable`] both ways (rclpy's default
+/// for services).
+pub fn server<Req, Resp>(node: &mut Node, name: &Name, pkg: &str, ty: &str) -> Result<Server<Req, Resp>, NodeError>
+where
+    Req: Message + Clone + 'static,
+    Resp: Message + 'static,
+{
+    let qos = reliable();
+    node.create_server(ServiceMapping::Enhanced, name, &ServiceTypeName::new(pkg, ty), qos.clone(), qos).map_err(ros_err)
 }
 
 /// Topic names of this node: `<namespace>/<sub>/<base>` after the remappings.
