@@ -2,7 +2,8 @@
 The node's own commands as services, each replying only once the change is in the simulation (so
 the next published cloud shows it): `reset_grid` and `reset_random` (std_srvs/Trigger),
 `drop_ball` (particle_sim_msgs/DropBall) and `set_particle_count`
-(particle_sim_msgs/SetParticleCount). The topics of the same commands stay, fire-and-forget.
+(particle_sim_msgs/SetParticleCount). The topics of the same commands stay, fire-and-forget,
+and call the same functions ([`reset`], [`drop_ball`], [`set_count`]).
 */
 
 use ros2_client::{Node, Server};
@@ -11,7 +12,7 @@ use super::msgs::MSG_PACKAGE;
 use super::params::short;
 use super::srvs::{DropBallRequest, DropBallResponse, EmptyRequest, SetParticleCountRequest, TriggerResponse};
 use super::topics::{server, Names};
-use super::NodeError;
+use super::{Effects, NodeError};
 use crate::scene::ResetKind;
 use crate::sim::Simulation;
 
@@ -23,15 +24,26 @@ pub struct Commands {
     count: Server<SetParticleCountRequest, TriggerResponse>,
 }
 
-/// What serving them did.
-#[derive(Default)]
-pub struct Done {
-    /// Refusals, to log.
-    pub refused: Vec<String>,
-    /// Something changed: publish the next cloud now.
-    pub changed: bool,
-    /// The particle count changed (snapshots asked for before are of the old state).
-    pub recounted: bool,
+/// Resets the particles (count kept). The one implementation behind the `reset` topic and the
+/// `reset_grid`/`reset_random` services.
+pub fn reset(sim: &mut Simulation, kind: ResetKind, out: &mut Effects) -> Result<String, String> {
+    sim.reset(kind).map_err(|e| e.to_string())?;
+    out.publish_now = true;
+    Ok(format!("reset {kind:?}"))
+}
+
+/// Drops a ball of `ball_radius` particles at `center`; returns the message and how many.
+pub fn drop_ball(sim: &mut Simulation, center: [f32; 3], ball_radius: u32, out: &mut Effects) -> Result<(String, u32), String> {
+    let k = sim.drop_ball(center, ball_radius).map_err(|e| short(&e.to_string()))?;
+    out.publish_now = true;
+    Ok((format!("dropped a ball of {k} particles"), k as u32))
+}
+
+/// Re-allocates for `count` particles from the grid reset.
+pub fn set_count(sim: &mut Simulation, count: u32, out: &mut Effects) -> Result<String, String> {
+    sim.set_particle_count(count).map_err(|e| e.to_string())?;
+    (out.publish_now, out.restarted) = (true, true);
+    Ok(format!("particle count now {count}"))
 }
 
 impl Commands {
@@ -46,36 +58,31 @@ impl Commands {
     }
 
     /// Answers every waiting request (never blocks); `ball_radius` is the node setting.
-    pub fn serve(&self, sim: &mut Simulation, ball_radius: u32) -> Done {
-        let mut out = Done::default();
-        let reply = |what: &str, r: Result<String, String>, out: &mut Done| match r {
-            Ok(m) => {
-                out.changed = true;
-                TriggerResponse { success: true, message: m }
-            }
-            Err(e) => {
+    pub fn serve(&self, sim: &mut Simulation, ball_radius: u32, out: &mut Effects) {
+        fn reply(what: &str, r: Result<String, String>, out: &mut Effects) -> TriggerResponse {
+            let success = r.is_ok();
+            let message = r.unwrap_or_else(|e| {
                 out.refused.push(format!("{what} refused: {e}"));
-                TriggerResponse { success: false, message: e }
-            }
-        };
+                e
+            });
+            TriggerResponse { success, message }
+        }
         for (server, kind) in [(&self.reset_grid, ResetKind::Grid), (&self.reset_random, ResetKind::Random)] {
             while let Ok(Some((id, _))) = server.receive_request() {
-                let r = sim.reset(kind).map(|_| format!("reset {kind:?}")).map_err(|e| e.to_string());
-                let _ = server.send_response(id, reply("reset", r, &mut out));
+                let r = reset(sim, kind, out);
+                let _ = server.send_response(id, reply("reset", r, out));
             }
         }
         while let Ok(Some((id, req))) = self.drop_ball.receive_request() {
             let c = req.center;
-            let r = sim.drop_ball([c.x as f32, c.y as f32, c.z as f32], ball_radius);
-            let n = *r.as_ref().unwrap_or(&0) as u32;
-            let t = reply("drop_ball", r.map(|k| format!("dropped a ball of {k} particles")).map_err(|e| short(&e.to_string())), &mut out);
-            let _ = self.drop_ball.send_response(id, DropBallResponse { success: t.success, message: t.message, particles: n });
+            let r = drop_ball(sim, [c.x as f32, c.y as f32, c.z as f32], ball_radius, out);
+            let particles = r.as_ref().map_or(0, |(_, k)| *k);
+            let t = reply("drop_ball", r.map(|(m, _)| m), out);
+            let _ = self.drop_ball.send_response(id, DropBallResponse { success: t.success, message: t.message, particles });
         }
         while let Ok(Some((id, req))) = self.count.receive_request() {
-            let r = sim.set_particle_count(req.count).map(|_| format!("{} particles", req.count)).map_err(|e| e.to_string());
-            out.recounted |= r.is_ok();
-            let _ = self.count.send_response(id, reply("set_particle_count", r, &mut out));
+            let r = set_count(sim, req.count, out);
+            let _ = self.count.send_response(id, reply("set_particle_count", r, out));
         }
-        out
     }
 }

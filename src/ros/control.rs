@@ -15,7 +15,7 @@ use super::srvs::{
     SetSimulationStateRequest, SimResult, SimulationState, SimulatorFeatures, StepSimulationRequest,
 };
 use super::topics::{server, Names};
-use super::NodeError;
+use super::{Effects, NodeError};
 use crate::scene::ResetKind;
 use crate::sim::Simulation;
 
@@ -64,17 +64,6 @@ pub struct Control {
     stepping: Option<(RmwRequestId, u64)>,
 }
 
-/// What serving the requests did, for the loop to act on.
-#[derive(Default)]
-pub struct Served {
-    /// Refusals, to log.
-    pub refused: Vec<String>,
-    /// The simulation time went back to 0 (snapshots asked for before are of the old run).
-    pub restarted: bool,
-    /// `STATE_QUITTING` was asked for: shut down.
-    pub quit: bool,
-}
-
 impl Control {
     /// Creates the services; the simulation starts playing.
     pub fn new(names: &Names, node: &mut Node) -> Result<Self, NodeError> {
@@ -120,8 +109,7 @@ impl Control {
     }
 
     /// Answers every waiting request (never blocks; a step request is answered when done).
-    pub fn serve(&mut self, sim: &mut Simulation) -> Served {
-        let mut out = Served::default();
+    pub fn serve(&mut self, sim: &mut Simulation, out: &mut Effects) {
         while let Ok(Some((id, _))) = self.features.receive_request() {
             let features = SimulatorFeatures {
                 features: FEATURES.to_vec(),
@@ -135,14 +123,14 @@ impl Control {
             let _ = self.get_state.send_response(id, reply);
         }
         while let Ok(Some((id, req))) = self.set_state.receive_request() {
-            let result = self.set(sim, req.state.state, &mut out);
+            let result = self.set(sim, req.state.state, out);
             if result.result != SimResult::OK {
                 out.refused.push(format!("set_simulation_state refused: {}", result.error_message));
             }
             let _ = self.set_state.send_response(id, ResultResponse { result });
         }
         while let Ok(Some((id, req))) = self.reset.receive_request() {
-            let result = restart(sim, req.scope, &mut out);
+            let result = restart(sim, req.scope, out);
             let _ = self.reset.send_response(id, ResultResponse { result });
         }
         while let Ok(Some((id, req))) = self.step.receive_request() {
@@ -168,11 +156,10 @@ impl Control {
                 }
             }
         }
-        out
     }
 
     /// Moves to state `target`.
-    fn set(&mut self, sim: &mut Simulation, target: u8, out: &mut Served) -> SimResult {
+    fn set(&mut self, sim: &mut Simulation, target: u8, out: &mut Effects) -> SimResult {
         if target == self.state.code() {
             return SimResult::refused(SimResult::ALREADY_IN_TARGET_STATE, "already in that state");
         }
@@ -199,7 +186,7 @@ impl Control {
 
 /// Resets what `scope` names (0 or 255: everything): the particles to the grid reset, the time
 /// to 0; nothing is ever spawned, so that scope has nothing to do.
-fn restart(sim: &mut Simulation, scope: u8, out: &mut Served) -> SimResult {
+fn restart(sim: &mut Simulation, scope: u8, out: &mut Effects) -> SimResult {
     let all = scope == 0 || scope == 255;
     if all || scope & SCOPE_STATE != 0 {
         if let Err(e) = sim.reset(ResetKind::Grid) {

@@ -10,12 +10,13 @@ use glam::Vec3;
 use log::info;
 use ros2_client::{Node, ParameterValue as RosValue, QosProfile, Subscription};
 
+use super::commands;
 use super::msgs;
-use super::param_services::{mirror, ParamServices};
+use super::param_services::mirror;
 use super::params::{self, short};
 use super::settings::NodeSettings;
 use super::topics::Names;
-use super::NodeError;
+use super::{Effects, NodeError};
 use crate::params::{ParamKind, PARAMS};
 use crate::scene::ResetKind;
 use crate::sim::Simulation;
@@ -60,20 +61,10 @@ impl Inputs {
     }
 }
 
-/// What draining the inputs did, for the loop to act on.
-#[derive(Default)]
-pub struct Drained {
-    /// Refusals, to log and send to `/rosout`.
-    pub refused: Vec<String>,
-    /// The particle count changed (snapshots asked for before are of the old state).
-    pub recounted: bool,
-}
-
 impl Inputs {
-    /// Applies everything that arrived, parameter requests (`services`) first, then the topics,
-    /// to the one store (`sim`, `settings`; `node` mirrors accepted parameter changes).
-    pub fn drain(&mut self, services: &ParamServices, node: &Node, sim: &mut Simulation, settings: &mut NodeSettings) -> Drained {
-        let mut out = Drained { refused: services.serve(node, sim, settings), recounted: false };
+    /// Applies every message that arrived to the one store (`sim`, `settings`; `node` mirrors
+    /// accepted parameter changes).
+    pub fn drain(&mut self, node: &Node, sim: &mut Simulation, settings: &mut NodeSettings, out: &mut Effects) {
         while let Ok(Some((m, _))) = self.pose.take() {
             if let Err(e) = self.on_pose(m, node, sim, settings) {
                 out.refused.push(e);
@@ -100,29 +91,22 @@ impl Inputs {
                 Err(e) => out.refused.push(format!("{via} rejected: {e}")),
             }
         }
+        let done = |what: &str, r: Result<String, String>, out: &mut Effects| match r {
+            Ok(m) => info!("{m}"),
+            Err(e) => out.refused.push(format!("{what} rejected: {e}")),
+        };
         while let Ok(Some((m, _))) = self.reset.take() {
-            match m.data.parse::<ResetKind>().map_err(|e| e.to_string()).and_then(|k| sim.reset(k).map(|_| k).map_err(|e| e.to_string())) {
-                Ok(k) => info!("reset {k:?}"),
-                Err(e) => out.refused.push(format!("reset '{}' rejected: {}", short(&m.data), short(&e))),
-            }
+            let r = m.data.parse::<ResetKind>().map_err(|e| e.to_string()).and_then(|k| commands::reset(sim, k, out));
+            done(&format!("reset '{}'", short(&m.data)), r.map_err(|e| short(&e)), out);
         }
         while let Ok(Some((m, _))) = self.drop_ball.take() {
-            match sim.drop_ball([m.x as f32, m.y as f32, m.z as f32], settings.ball_radius()) {
-                Ok(k) => info!("dropped a ball of {k} particles"),
-                Err(e) => out.refused.push(format!("drop_ball rejected: {e}")),
-            }
+            let r = commands::drop_ball(sim, [m.x as f32, m.y as f32, m.z as f32], settings.ball_radius(), out);
+            done("drop_ball", r.map(|(m, _)| m), out);
         }
         while let Ok(Some((m, _))) = self.count.take() {
-            match sim.set_particle_count(m.data) {
-                Ok(()) => {
-                    out.recounted = true;
-                    info!("particle count now {}", m.data);
-                }
-                Err(e) => out.refused.push(format!("particle_count rejected: {e}")),
-            }
+            done("particle_count", commands::set_count(sim, m.data, out), out);
         }
         self.stop_a_stale_collider(sim);
-        out
     }
 
     fn on_pose(&mut self, m: msgs::Pose, node: &Node, sim: &mut Simulation, settings: &NodeSettings) -> Result<(), String> {

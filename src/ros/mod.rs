@@ -26,6 +26,20 @@ mod topics;
 pub use config::NodeConfig;
 pub use node::run;
 
+/// What serving the node's inputs (topics, services) did, for the loop to act on.
+#[derive(Debug, Default)]
+pub struct Effects {
+    /// Refusals, to log and send to `/rosout`.
+    pub refused: Vec<String>,
+    /// The particles were replaced or the time went back: snapshots asked for before are of the
+    /// old state.
+    pub restarted: bool,
+    /// A reply promised a change: publish the next cloud now.
+    pub publish_now: bool,
+    /// `STATE_QUITTING` was asked for: shut down.
+    pub quit: bool,
+}
+
 /// Errors that stop the node at start (in the loop, errors are logged and the node goes on).
 #[derive(Debug, thiserror::Error)]
 pub enum NodeError {

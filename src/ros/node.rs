@@ -141,19 +141,20 @@ impl Loop {
     /// Applies every input (parameter and control services, commands, topics); true when a
     /// client asked the simulator to quit. A change a reply promised moves `next_pub` to now.
     fn serve_inputs(&mut self, next_pub: &mut Instant) -> bool {
-        let drained = self.inputs.drain(&self.services, &self.node, &mut self.sim, &mut self.settings);
-        let served = self.control.serve(&mut self.sim);
-        let done = self.commands.serve(&mut self.sim, self.settings.ball_radius());
-        for r in drained.refused.into_iter().chain(served.refused).chain(done.refused) {
+        let mut out = super::Effects { refused: self.services.serve(&self.node, &mut self.sim, &mut self.settings), ..Default::default() };
+        self.inputs.drain(&self.node, &mut self.sim, &mut self.settings, &mut out);
+        self.control.serve(&mut self.sim, &mut out);
+        self.commands.serve(&mut self.sim, self.settings.ball_radius(), &mut out);
+        for r in out.refused {
             self.warn(r);
         }
-        if drained.recounted || served.restarted || done.recounted {
+        if out.restarted {
             self.pending.clear();
         }
-        if done.changed {
+        if out.publish_now {
             *next_pub = Instant::now();
         }
-        served.quit
+        out.quit
     }
 
     fn run(&mut self, term: &AtomicBool, duration: f64) -> Result<(), NodeError> {
