@@ -236,6 +236,30 @@ def test_bad_input_is_rejected_and_the_node_keeps_publishing(ros, start_node):
     assert node.proc.poll() is None, "node still running"
 
 
+def test_large_service_replies_arrive_and_the_client_keeps_working(ros, start_node):
+    # Replies over one datagram (~64 KB) go out as DATA_FRAG with the request's identity inline;
+    # the vendored RustDDS wrote that inline QoS one byte off, so Fast DDS dropped every fragmented
+    # reply and, the stream being reliable, every later one to that client (PATCHED.md).
+    start_node(*CPU)
+    cli = ros.node.create_client(GetParameters, "/particle_sim/get_parameters")
+    ros.spin_until(cli.service_is_ready, 15, "get_parameters")
+
+    def get(names):
+        fut = cli.call_async(GetParameters.Request(names=names))
+        ros.spin_until(fut.done, 20, f"a reply of {len(names)} values")
+        return fut.result().values
+
+    frame = get(["frame_id"])[0].string_value
+    assert frame == "world"
+    for n in [10, 2000, 6000, 10]:  # ~0.5, 112 and 336 KB, then small again on the same client
+        values = get(["frame_id"] * n)
+        assert len(values) == n and all(v.string_value == frame for v in values)
+    # A 100,000-character value is refused with a short reason, and nothing changes.
+    r = set_param(ros, "frame_id", "x" * 100_000)
+    assert not r.successful and "frame" in r.reason and len(r.reason) < 300, r.reason[:300]
+    assert get(["frame_id"])[0].string_value == frame
+
+
 def test_graph_rosout_describe_and_clean_exit(ros, start_node):
     from rcl_interfaces.msg import Log
     logs = []
