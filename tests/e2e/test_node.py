@@ -1,8 +1,13 @@
 """The node as a ROS user sees it, through rclpy."""
 
 import math
+import os
 import signal
+import subprocess
+import sys
+import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -426,3 +431,42 @@ def test_reliable_qos_memory_stays_flat(ros, start_node):
     # And the reliable stream kept flowing. (With a CPU-bound process beside the suite, this
     # Python subscriber decodes 4.3-4.8 of the 30 clouds a second on 2 cores: its own ceiling.)
     assert rate > 2, f"reliable clouds arrive at {rate:.1f} Hz"
+
+
+def listener(domain, reliability):
+    """A cloud_listener.py process and the list its received clouds' sizes go into."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    proc = subprocess.Popen([sys.executable, str(Path(__file__).parent / "cloud_listener.py"), "/particles", reliability, "10"],
+                            stdout=subprocess.PIPE, text=True, env=env)
+    got = []
+    threading.Thread(target=lambda: [got.append(int(line.split()[1])) for line in proc.stdout], daemon=True).start()
+    return proc, got
+
+
+def test_a_frozen_reliable_reader_costs_at_most_its_history(ros, start_node, domain):
+    # 1,048,576 points (12 MB a cloud), reliable KeepLast 10, one reader SIGSTOPped: the node holds
+    # at most its depth of clouds for it (vendor/rustdds/PATCHED.md, KeepLast; before, the frozen
+    # reader's clouds piled up until its lease ran out, ~60 MB/s here), keeps publishing to the
+    # other reader, and the frozen one gets new clouds once resumed.
+    node = start_node("--backend", "cpu", "--preset", "cuda-sample", "--particles", "1048576", "--qos", "reliable",
+                      "--publish-rate", "5", "--realtime-factor", "0.001")
+    frozen, got = listener(domain, "reliable")
+    live, other = listener(domain, "reliable")
+    try:
+        ros.spin_until(lambda: len(got) >= 3 and len(other) >= 3, 60, "clouds at both readers")
+        cloud_mb = got[-1] / 2**20
+        frozen.send_signal(signal.SIGSTOP)
+        base, peak, n_other = rss_mb(node.proc.pid), 0.0, len(other)
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 12.0:
+            ros.spin_for(0.5)
+            peak = max(peak, rss_mb(node.proc.pid))
+        assert peak - base < 10 * cloud_mb + 40, f"RSS {base:.0f} -> {peak:.0f} MB with a frozen reader ({cloud_mb:.1f} MB clouds)"
+        assert len(other) - n_other >= 5, "the other reader starved while one was frozen"
+        n = len(got)
+        frozen.send_signal(signal.SIGCONT)
+        ros.spin_until(lambda: len(got) > n + 2, 60, "clouds at the resumed reader")
+        assert node.proc.poll() is None
+    finally:
+        frozen.kill()
+        live.kill()
