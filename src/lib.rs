@@ -26,7 +26,8 @@ Layers point one way, top to bottom: front ends → [`sim`] → engines → mode
 - Model: [`grid`] (the loose uniform grid; `grid/fit.rs` folds it for where the particles are and
   schedules refits), [`layout`] (every `#[repr(C)]` struct and constant shared with WGSL,
   mirroring `shaders/common.wgsl`), [`scene`] (resets, the ball drop), [`params`] (every model
-  parameter: name, unit, range, presets, validation), [`particles`] (the particle data every layer
+  parameter: name, unit, range, presets, validation; [`config_file`] reads the CLI's `--config`
+  into them), [`particles`] (the particle data every layer
   passes), [`ply`], [`stats`], [`pointcloud`] (particles → PointCloud2 bytes, no DDS), [`error`].
 - [`ros`]: the only module that knows ros2-client and wire types. `ros::settings` defines each
   node setting once; `ros::params` applies any set of changes to the one store (the
@@ -34,8 +35,8 @@ Layers point one way, top to bottom: front ends → [`sim`] → engines → mode
   start configuration (`ros::params_file` reads `--params-file`); `node` sets up and runs the
   loop (`pacing`, `publish`, `inputs`, `topics`, `param_services`, `control`: the
   simulation_interfaces services, `commands`: reset/drop/count services; wire types in `msgs`
-  and `srvs`). It runs on RustDDS 0.15.1 and ros2-client 0.12.1, each with one patch
-  (`vendor/rustdds/PATCHED.md`, `vendor/ros2-client/PATCHED.md`). `ros_package/` is its
+  and `srvs`). It runs on RustDDS 0.15.1 and ros2-client 0.12.1, patched where named in
+  `vendor/rustdds/PATCHED.md` and `vendor/ros2-client/PATCHED.md`. `ros_package/` is its
   colcon/ament package.
 
 What a change touches:
@@ -67,6 +68,7 @@ What a change touches:
 
 pub mod bench;
 pub mod cli;
+pub mod config_file;
 pub mod cpu;
 pub mod engine;
 pub mod error;

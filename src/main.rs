@@ -98,6 +98,7 @@ fn simulate(a: SimulateArgs) -> Result<ExitCode> {
     let engine = open_engine(&scene.engine)?;
     let mut sim = Simulation::new(engine, scene.params, n, scene.grid, scene.seed)?;
     if let Some(state) = loaded {
+        warn_misfit(&scene.params, &state);
         sim.load(state)?;
     }
     let mut csv = match &a.stats {
@@ -210,6 +211,13 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode> {
     Ok(if results.iter().any(|r| r.is_err()) { ExitCode::from(1) } else { ExitCode::SUCCESS })
 }
 
+/// Warns of a `--load`ed state that does not fit the scene.
+fn warn_misfit(p: &particle_sim::params::SimParams, state: &particle_sim::particles::Particles) {
+    for w in particle_sim::scene::misfit(p, state) {
+        log::warn!("--load: {w}");
+    }
+}
+
 fn render_cmd(a: particle_sim::cli::RenderArgs) -> Result<ExitCode> {
     let scene = resolve(&a.scene)?;
     let loaded = a.load.as_ref().map(|p| particle_sim::ply::load(p)).transpose()?;
@@ -217,6 +225,7 @@ fn render_cmd(a: particle_sim::cli::RenderArgs) -> Result<ExitCode> {
     let (cam, by_speed) = a.camera.camera(&scene.params)?;
     let mut sim = Simulation::new(open_engine(&scene.engine)?, scene.params, n, scene.grid, scene.seed)?;
     if let Some(state) = loaded {
+        warn_misfit(&scene.params, &state);
         sim.load(state)?;
     }
     if let Some(k) = a.every {

@@ -337,30 +337,13 @@ impl SimParams {
         }
         Ok(())
     }
+}
 
-    /// Applies a config file (YAML or JSON; by extension, YAML otherwise): a map of parameter
-    /// names to numbers or `[x, y, z]` lists. Unknown names and bad values are errors.
-    pub fn apply_config_text(&mut self, text: &str, json: bool) -> Result<(), ParamError> {
-        let map: std::collections::BTreeMap<String, serde_json::Value> = if json {
-            serde_json::from_str(text).map_err(|e| ParamError::Config(e.to_string()))?
-        } else {
-            serde_yaml_ng::from_str(text).map_err(|e| ParamError::Config(e.to_string()))?
-        };
-        let mut values = Vec::new();
-        for (name, value) in &map {
-            let spec = spec_of(name).ok_or_else(|| ParamError::Unknown(name.clone()))?;
-            let num = |v: &serde_json::Value| v.as_f64();
-            let v = match (spec.kind, value) {
-                (ParamKind::Scalar, v) if num(v).is_some() => ParamValue::Scalar(num(v).unwrap_or_default()),
-                (ParamKind::Vec3, serde_json::Value::Array(a)) if a.len() == 3 && a.iter().all(|c| num(c).is_some()) => {
-                    ParamValue::Vec3([num(&a[0]).unwrap_or_default(), num(&a[1]).unwrap_or_default(), num(&a[2]).unwrap_or_default()])
-                }
-                (ParamKind::Scalar, _) => return Err(ParamError::Kind { name: spec.name, expected: "a number" }),
-                (ParamKind::Vec3, _) => return Err(ParamError::Kind { name: spec.name, expected: "a list of three numbers [x, y, z]" }),
-            };
-            values.push((spec.name, v));
-        }
-        self.set_many(&values)
+/// At most 64 characters of a user's string, for a reply, an error or a log line.
+pub fn short(s: &str) -> String {
+    match s.char_indices().nth(64) {
+        Some((i, _)) => format!("{}... ({} bytes)", &s[..i], s.len()),
+        None => s.to_string(),
     }
 }
 
@@ -454,20 +437,6 @@ mod tests {
         assert_eq!(p.gravity, Vec3::ZERO);
         p.set_str("dt", "0.0002").unwrap();
         assert_eq!(p.get("dt").unwrap(), ParamValue::Scalar(0.0002), "the value as written, not the f32's noise");
-    }
-
-    #[test]
-    fn config_files() {
-        let mut p = SimParams::default();
-        p.apply_config_text("dt: 0.0001\ngravity: [0, 0, -1]\n", false).unwrap();
-        assert_eq!(p.gravity, Vec3::new(0.0, 0.0, -1.0));
-        p.apply_config_text(r#"{"drag": 2.0}"#, true).unwrap();
-        assert_eq!(p.drag, 2.0);
-        let before = p;
-        assert!(p.apply_config_text("dt: 0.0001\nbogus: 1\n", false).is_err());
-        assert!(p.apply_config_text("dt: [1, 2]\n", false).is_err());
-        assert!(p.apply_config_text("{not json", true).is_err());
-        assert_eq!(p, before);
     }
 }
 

@@ -135,6 +135,35 @@ pub fn drop_ball(p: &SimParams, center: [f32; 3], ball_radius: u32, max: usize, 
     Ok(Particles { vel: vec![Vec4::ZERO; pos.len()], pos })
 }
 
+/// What does not fit the scene `p` in a loaded state: how many particle centres lie outside the
+/// box (the first step moves them to its walls) and whether they can fit at all (more
+/// volume than random close packing allows). Empty when it fits.
+pub fn misfit(p: &SimParams, state: &Particles) -> Vec<String> {
+    let r = p.particle_radius;
+    let (lo, hi) = (p.world_min, p.world_max);
+    let outside = state.pos.iter().filter(|q| !(q.truncate().cmpge(lo).all() && q.truncate().cmple(hi).all())).count();
+    let mut out = Vec::new();
+    if outside > 0 {
+        out.push(format!(
+            "{outside} of {} particles lie outside the box {}..{} (radius {r} m): they are moved to its walls; \
+             was the state saved with another scene (--preset, --set world_min/world_max)?",
+            state.len(),
+            p.world_min,
+            p.world_max
+        ));
+    }
+    let packing = state.len() as f64 * (4.0 / 3.0) * std::f64::consts::PI * (r as f64).powi(3)
+        / (p.world_max - p.world_min).as_dvec3().element_product();
+    if packing > 0.64 {
+        out.push(format!(
+            "{} particles of radius {r} m fill {:.0}% of the box, more than random close packing (64%): they overlap and will explode",
+            state.len(),
+            packing * 100.0
+        ));
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -160,6 +189,21 @@ mod tests {
         let b = reset(ResetKind::Random, &p, 1000, &mut SceneRng::new(7));
         assert_eq!(a, b);
         assert!(a.pos.iter().all(|q| q.truncate().cmpge(p.world_min).all() && q.truncate().cmple(p.world_max).all()));
+    }
+
+    #[test]
+    fn a_state_from_another_scene_is_reported() {
+        let sample = Preset::CudaSample.params();
+        let state = reset(ResetKind::Random, &sample, 1000, &mut SceneRng::new(7));
+        assert!(misfit(&sample, &state).is_empty());
+        // The sample's box is [-1, 1]^3, the default scene's floor is z = 0: about half lie below.
+        let w = misfit(&SimParams::default(), &state);
+        let n: usize = w[0].split(' ').next().unwrap().parse().unwrap();
+        assert!(w.len() == 1 && (300..700).contains(&n), "{w:?}");
+        // Too many for the box.
+        let mut big = sample;
+        big.particle_radius = 0.2;
+        assert!(misfit(&big, &state).iter().any(|m| m.contains("close packing")));
     }
 
     #[test]

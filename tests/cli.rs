@@ -176,11 +176,14 @@ fn endless_huge_or_deep_input_files_are_refused_quickly() {
     let dir = tempfile::tempdir().unwrap();
     let deep = dir.path().join("deep.yaml");
     std::fs::write(&deep, format!("dt: {}0.001{}\n", "[".repeat(100_000), "]".repeat(100_000))).unwrap();
+    let twice = dir.path().join("twice.yaml");
+    std::fs::write(&twice, "dt: 0.0001\ndt: 0.0002\n").unwrap();
     let t = std::time::Instant::now();
     for (args, needle) in [
         (vec!["simulate", "--backend", "cpu", "--steps", "1", "--config", "/dev/zero"], "larger than"),
         (vec!["simulate", "--backend", "cpu", "--steps", "1", "--load", "/dev/zero"], "no end_header"),
         (vec!["simulate", "--backend", "cpu", "--steps", "1", "--config", deep.to_str().unwrap()], "nested deeper"),
+        (vec!["simulate", "--backend", "cpu", "--steps", "1", "--config", twice.to_str().unwrap()], "'dt' is given twice"),
         // Refused before a single particle is allocated (68 GB would abort the process).
         (vec!["simulate", "--backend", "cpu", "--steps", "1", "--particles", "4294967295"], "exceeds the limit"),
         (vec!["simulate", "--backend", "cpu", "--steps", "1", "--particles", "0"], "at least 1"),
@@ -231,4 +234,23 @@ fn save_and_stats_fail_loudly_and_never_destroy_the_old_file() {
     assert!(!out.status.success(), "8,000 particles (192 KB) do not fit in 64 KiB");
     assert_eq!(after, before, "the old file changed");
     assert_eq!(leftovers.len(), 1, "temporary files left: {leftovers:?}");
+}
+
+#[test]
+fn a_loaded_state_from_another_scene_is_reported() {
+    // The sample's state (box [-1, 1]^3) in the default scene (floor at z = 0): said, with the count.
+    let dir = tempfile::tempdir().unwrap();
+    let ply = dir.path().join("sample.ply");
+    let save = bin()
+        .args(["simulate", "--backend", "cpu", "--preset", "cuda-sample", "--particles", "512", "--steps", "1", "--save"])
+        .arg(&ply)
+        .output()
+        .unwrap();
+    assert!(save.status.success());
+    let same =
+        bin().args(["simulate", "--backend", "cpu", "--preset", "cuda-sample", "--steps", "1", "--load"]).arg(&ply).output().unwrap();
+    assert!(same.status.success() && !String::from_utf8_lossy(&same.stderr).contains("outside the box"));
+    let other = bin().args(["simulate", "--backend", "cpu", "--steps", "1", "--load"]).arg(&ply).output().unwrap();
+    let err = String::from_utf8_lossy(&other.stderr);
+    assert!(other.status.success() && err.contains("512 particles lie outside the box"), "{err}");
 }

@@ -49,13 +49,7 @@ pub fn parse(name: &str, value: &RosValue) -> Result<Change, String> {
     Ok(Change::Setting(row.name, row.check(value)?))
 }
 
-/// At most 64 characters of a user's string, for a reply or a log line.
-pub fn short(s: &str) -> String {
-    match s.char_indices().nth(64) {
-        Some((i, _)) => format!("{}... ({} bytes)", &s[..i], s.len()),
-        None => s.to_string(),
-    }
-}
+pub use crate::params::short;
 
 /// The model parameters and settings after `changes`, all validated together; `starting` lets
 /// read-only settings change. Nothing is applied.
