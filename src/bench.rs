@@ -12,7 +12,7 @@ use serde::Serialize;
 use crate::error::SimError;
 use crate::grid::{CellOrder, GridStrategy};
 use crate::params::{Preset, SimParams};
-use crate::sim::{open_engine, EngineOptions, GridOptions, Simulation};
+use crate::sim::{open_engine, open_engine_kind, EngineKind, EngineOptions, GridOptions, Simulation};
 use crate::stages::Tuning;
 
 /// What to measure.
@@ -126,8 +126,15 @@ pub fn cuda_scene(n: u32) -> SimParams {
 /// Counts of the sweep.
 pub const SWEEP_COUNTS: [u32; 6] = [16_384, 65_536, 262_144, 1 << 20, 1 << 22, 1 << 24];
 
+/// The sweep's default largest count on `engine`'s backend: all of [`SWEEP_COUNTS`] on a GPU,
+/// up to 262,144 on the CPU or a software adapter.
+pub fn default_sweep_max(engine: &EngineOptions) -> Result<u32, SimError> {
+    let (_, kind) = open_engine_kind(engine)?;
+    Ok(if kind == EngineKind::Gpu { 1 << 24 } else { 262_144 })
+}
+
 /// Every count of `counts` with every strategy and order (or only `base`'s); failures are
-/// reported, not fatal.
+/// reported, not fatal. A progress bar counts the cases on stderr.
 pub fn sweep(base: &BenchConfig, counts: std::ops::RangeInclusive<u32>, all_grids: bool) -> Vec<Result<BenchResult, String>> {
     let mut out = Vec::new();
     let grids: Vec<(GridStrategy, CellOrder)> = if all_grids {
@@ -135,8 +142,14 @@ pub fn sweep(base: &BenchConfig, counts: std::ops::RangeInclusive<u32>, all_grid
     } else {
         vec![(base.grid.strategy, base.grid.order)]
     };
+    let cases = SWEEP_COUNTS.iter().filter(|n| counts.contains(n)).count() * grids.len();
+    let bar = indicatif::ProgressBar::new(cases as u64);
+    if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} cases, {elapsed}: {msg}") {
+        bar.set_style(style);
+    }
     for &n in SWEEP_COUNTS.iter().filter(|n| counts.contains(n)) {
         for &(strategy, order) in &grids {
+            bar.set_message(format!("{n} particles {strategy:?}/{order:?}"));
             // Fewer steps for the largest counts (each still runs for seconds on a fast GPU).
             let steps = base.steps.min(((4.0e9 / n as f64) as u32).max(200));
             let cfg = BenchConfig {
@@ -152,7 +165,9 @@ pub fn sweep(base: &BenchConfig, counts: std::ops::RangeInclusive<u32>, all_grid
                 log::error!("{e}");
             }
             out.push(r);
+            bar.inc(1);
         }
     }
+    bar.finish_and_clear();
     out
 }

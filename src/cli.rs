@@ -119,9 +119,10 @@ pub struct BenchArgs {
     /// Run the sweep (counts x strategies x orders) of the cuda-sample scene.
     #[arg(long)]
     pub sweep: bool,
-    /// Largest count of the sweep.
-    #[arg(long, default_value_t = 1 << 24)]
-    pub sweep_max: u32,
+    /// Largest count of the sweep (default: 16,777,216 on a GPU, 262,144 on the CPU or a
+    /// software adapter, where larger counts take minutes each).
+    #[arg(long)]
+    pub sweep_max: Option<u32>,
     /// Smallest count of the sweep.
     #[arg(long, default_value_t = 0)]
     pub sweep_min: u32,
@@ -326,6 +327,7 @@ impl SceneArgs {
         Ok(SceneConfig {
             params,
             particles,
+            particles_given: self.particles.is_some(),
             engine: EngineOptions { backend: self.backend, adapter: self.adapter.clone(), ..EngineOptions::default() },
             grid: GridOptions { strategy: self.grid, order: self.order, max_per_cell: self.max_per_cell, ..GridOptions::default() },
             seed: self.seed,

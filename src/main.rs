@@ -11,7 +11,7 @@ use particle_sim::cli::{BenchArgs, Cli, Command, RunArgs, SceneArgs, SimulateArg
 use particle_sim::params::Preset;
 use particle_sim::ros::ros_args::RosArgs;
 use particle_sim::sim::SceneConfig;
-use particle_sim::sim::{open_engine, Simulation};
+use particle_sim::sim::Simulation;
 use particle_sim::stats::{Stats, CSV_HEADER};
 
 /// The Vulkan and windowing libraries warn when `XDG_RUNTIME_DIR` is unset or not a directory
@@ -94,9 +94,8 @@ fn simulate(a: SimulateArgs) -> Result<ExitCode> {
         particle_sim::ply::check_writable(p).context("--save")?;
     }
     let loaded = a.load.as_ref().map(|p| particle_sim::ply::load(p)).transpose()?;
-    let n = loaded.as_ref().map(|s| s.len() as u32).unwrap_or(scene.particles);
-    let engine = open_engine(&scene.engine)?;
-    let mut sim = Simulation::new(engine, scene.params, n, scene.grid, scene.seed)?;
+    let n = loaded.as_ref().map(|s| s.len() as u32);
+    let mut sim = scene.open(n)?;
     if let Some(state) = loaded {
         warn_misfit(&scene.params, &state);
         sim.load(state)?;
@@ -110,8 +109,7 @@ fn simulate(a: SimulateArgs) -> Result<ExitCode> {
         None => None,
     };
     let every = a.stats_every.max(1);
-    let bar = indicatif::ProgressBar::new(a.steps);
-    bar.set_style(indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} steps {per_sec} eta {eta}")?);
+    let bar = steps_bar(a.steps)?;
     let mut write_row = |sim: &mut Simulation| -> Result<()> {
         if let Some(f) = csv.as_mut() {
             let s = sim.snapshot()?;
@@ -142,7 +140,7 @@ fn simulate(a: SimulateArgs) -> Result<ExitCode> {
     log::info!(
         "{} steps of {} particles in {:.2} s ({:.0} steps/s) on {}; ke/particle {:.3e}, max speed {:.3e}",
         a.steps,
-        n,
+        sim.len(),
         secs,
         a.steps as f64 / secs,
         sim.backend_name(),
@@ -175,7 +173,11 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode> {
         grid: scene.grid,
     };
     let results: Vec<Result<bench::BenchResult, String>> = if a.sweep {
-        bench::sweep(&cfg, a.sweep_min..=a.sweep_max, !a.sweep_one_grid)
+        let max = match a.sweep_max {
+            Some(m) => m,
+            None => bench::default_sweep_max(&cfg.engine)?,
+        };
+        bench::sweep(&cfg, a.sweep_min..=max, !a.sweep_one_grid)
     } else {
         let cfg = BenchConfig {
             params: if scene_args.preset == Preset::CudaSample && a.scene.set.is_empty() && a.scene.config.is_none() {
@@ -211,6 +213,13 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode> {
     Ok(if results.iter().any(|r| r.is_err()) { ExitCode::from(1) } else { ExitCode::SUCCESS })
 }
 
+/// A progress bar of `steps` steps on stderr (hidden where stderr is not a terminal).
+fn steps_bar(steps: u64) -> Result<indicatif::ProgressBar> {
+    let bar = indicatif::ProgressBar::new(steps);
+    bar.set_style(indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} steps {per_sec} eta {eta}")?);
+    Ok(bar)
+}
+
 /// Warns of a `--load`ed state that does not fit the scene.
 fn warn_misfit(p: &particle_sim::params::SimParams, state: &particle_sim::particles::Particles) {
     for w in particle_sim::scene::misfit(p, state) {
@@ -221,9 +230,9 @@ fn warn_misfit(p: &particle_sim::params::SimParams, state: &particle_sim::partic
 fn render_cmd(a: particle_sim::cli::RenderArgs) -> Result<ExitCode> {
     let scene = resolve(&a.scene)?;
     let loaded = a.load.as_ref().map(|p| particle_sim::ply::load(p)).transpose()?;
-    let n = loaded.as_ref().map(|s| s.len() as u32).unwrap_or(scene.particles);
+    let n = loaded.as_ref().map(|s| s.len() as u32);
     let (cam, by_speed) = a.camera.camera(&scene.params)?;
-    let mut sim = Simulation::new(open_engine(&scene.engine)?, scene.params, n, scene.grid, scene.seed)?;
+    let mut sim = scene.open(n)?;
     if let Some(state) = loaded {
         warn_misfit(&scene.params, &state);
         sim.load(state)?;
@@ -234,6 +243,7 @@ fn render_cmd(a: particle_sim::cli::RenderArgs) -> Result<ExitCode> {
     }
     let mut done = 0u64;
     let mut frame = 0u64;
+    let bar = steps_bar(a.steps)?;
     loop {
         if let Some(k) = a.every {
             if done.is_multiple_of(k) {
@@ -245,10 +255,13 @@ fn render_cmd(a: particle_sim::cli::RenderArgs) -> Result<ExitCode> {
         if done >= a.steps {
             break;
         }
-        let chunk = a.every.map(|k| k - done % k).unwrap_or(a.steps - done).min(a.steps - done);
+        // At most 500 steps a call, so that the bar moves.
+        let chunk = a.every.map(|k| k - done % k).unwrap_or(a.steps - done).min(a.steps - done).min(500);
         sim.step(chunk as u32)?;
         done += chunk;
+        bar.set_position(done);
     }
+    bar.finish_and_clear();
     // Frame cost: the steps finished first; the first frame builds the pipelines, so time the next.
     sim.sync()?;
     let img = sim.render(&cam, by_speed)?;
@@ -261,7 +274,7 @@ fn render_cmd(a: particle_sim::cli::RenderArgs) -> Result<ExitCode> {
         "{}x{} image of {} particles: {:.2} ms per frame (render + readback) on {}",
         img.width,
         img.height,
-        n,
+        sim.len(),
         t0.elapsed().as_secs_f64() * 1e3 / frames as f64,
         sim.backend_name()
     );

@@ -69,6 +69,9 @@ pub struct SceneConfig {
     pub params: SimParams,
     /// Particle count.
     pub particles: u32,
+    /// Whether the count was asked for (else it is the preset's, and the CPU backend takes
+    /// [`CPU_DEFAULT_PARTICLES`]).
+    pub particles_given: bool,
     /// Backend (the default tuning) and adapter.
     pub engine: EngineOptions,
     /// Grid options.
@@ -91,10 +94,33 @@ fn check_count(engine: &dyn Engine, n: u64, grid: &GridConfig) -> Result<(), Sim
 
 /// Opens the engine these options ask for.
 pub fn open_engine(o: &EngineOptions) -> Result<Box<dyn Engine>, SimError> {
+    open_engine_kind(o).map(|(e, _)| e)
+}
+
+/// What [`open_engine`] opened.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EngineKind {
+    /// The CPU reference.
+    Cpu,
+    /// The GPU engine on a software adapter (Mesa lavapipe): slower than the CPU reference.
+    SoftwareGpu,
+    /// The GPU engine on a GPU.
+    Gpu,
+}
+
+/// [`open_engine`], and what it opened.
+pub fn open_engine_kind(o: &EngineOptions) -> Result<(Box<dyn Engine>, EngineKind), SimError> {
     let gpu = || GpuEngine::new(o.tuning, o.adapter.as_deref());
+    let cpu = || -> Result<(Box<dyn Engine>, EngineKind), SimError> { Ok((Box::new(CpuEngine::new()), EngineKind::Cpu)) };
+    let kind =
+        |e: &GpuEngine| if e.context().info.device_type == wgpu::DeviceType::Cpu { EngineKind::SoftwareGpu } else { EngineKind::Gpu };
     match o.backend {
-        BackendChoice::Cpu => Ok(Box::new(CpuEngine::new())),
-        BackendChoice::Gpu => Ok(Box::new(gpu()?)),
+        BackendChoice::Cpu => cpu(),
+        BackendChoice::Gpu => {
+            let e = gpu()?;
+            let k = kind(&e);
+            Ok((Box::new(e), k))
+        }
         BackendChoice::Auto => match gpu() {
             // A software rasterizer (Mesa llvmpipe) runs this several times slower than the CPU
             // reference on the same cores (BENCHMARKS.md): take the CPU then.
@@ -103,14 +129,40 @@ pub fn open_engine(o: &EngineOptions) -> Result<Box<dyn Engine>, SimError> {
                     "only a software GPU adapter ({}); running on the CPU backend, which is faster (--backend gpu to use it)",
                     e.context().info.name
                 );
-                Ok(Box::new(CpuEngine::new()))
+                cpu()
             }
-            Ok(e) => Ok(Box::new(e)),
+            Ok(e) => Ok((Box::new(e), EngineKind::Gpu)),
             Err(e) => {
                 warn!("no usable GPU ({e}); running on the CPU backend");
-                Ok(Box::new(CpuEngine::new()))
+                cpu()
             }
         },
+    }
+}
+
+/// The default scene's count on the CPU backend: about real time for the default `dt` (2,000
+/// steps/s) on 2 cores (BENCHMARKS.md, "CPU"), where the preset's 16,384 ran at 0.14-0.26x.
+pub const CPU_DEFAULT_PARTICLES: u32 = 4096;
+
+impl SceneConfig {
+    /// Opens the engine and a simulation of this scene: `n` particles (a loaded state's count)
+    /// if given, else the scene's count; where that is the preset's and the engine is the CPU
+    /// reference, [`CPU_DEFAULT_PARTICLES`] if fewer, said in the log.
+    pub fn open(&self, n: Option<u32>) -> Result<Simulation, SimError> {
+        let (engine, kind) = open_engine_kind(&self.engine)?;
+        let n = match n {
+            Some(n) => n,
+            None if kind == EngineKind::Cpu && !self.particles_given && self.particles > CPU_DEFAULT_PARTICLES => {
+                info!(
+                    "CPU backend: {CPU_DEFAULT_PARTICLES} particles instead of the preset's {} so that the scene runs in real time \
+                     on 2 cores (--particles to choose)",
+                    self.particles
+                );
+                CPU_DEFAULT_PARTICLES
+            }
+            None => self.particles,
+        };
+        Simulation::new(engine, self.params, n, self.grid, self.seed)
     }
 }
 

@@ -254,3 +254,55 @@ fn a_loaded_state_from_another_scene_is_reported() {
     let err = String::from_utf8_lossy(&other.stderr);
     assert!(other.status.success() && err.contains("512 particles lie outside the box"), "{err}");
 }
+
+#[test]
+fn the_cpu_backend_defaults_to_a_count_it_runs_in_real_time_and_says_so() {
+    let out = bin().env("RUST_LOG", "info").args(["simulate", "--backend", "cpu", "--steps", "1"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success() && err.contains("4096 particles instead of the preset's 16384") && err.contains("1 steps of 4096 particles"),
+        "{err}"
+    );
+    // A count asked for is kept.
+    let out =
+        bin().env("RUST_LOG", "info").args(["simulate", "--backend", "cpu", "--steps", "1", "--particles", "16384"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success() && err.contains("1 steps of 16384 particles") && !err.contains("instead of"), "{err}");
+}
+
+#[test]
+fn the_sweep_stops_at_a_count_the_cpu_finishes() {
+    let out = bin()
+        .args(["bench", "--backend", "cpu", "--sweep", "--sweep-one-grid", "--steps", "4", "--warmup", "0", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let counts: Vec<u64> = v["results"].as_array().unwrap().iter().map(|r| r["particles"].as_u64().unwrap()).collect();
+    assert_eq!(counts, [16_384, 65_536, 262_144]);
+}
+
+#[test]
+fn a_count_beyond_the_address_space_limit_is_refused_with_the_estimate() {
+    // Under `prlimit --as` (1.5 GB) 20,000,000 particles (4.8 GB) are refused before anything is
+    // allocated, naming the memory the limit leaves; without the check the allocation aborted.
+    let out = Command::new("prlimit")
+        .args([
+            "--as=1500000000",
+            env!("CARGO_BIN_EXE_particle_sim"),
+            "simulate",
+            "--backend",
+            "cpu",
+            "--particles",
+            "20000000",
+            "--steps",
+            "1",
+        ])
+        .env("RUST_LOG", "warn")
+        .output()
+        .expect("prlimit (util-linux)");
+    let err = String::from_utf8_lossy(&out.stderr);
+    // A clean refusal (exit 2, as every bad argument), not SIGABRT.
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("exceeds the limit") && err.contains("GiB of memory available"), "{err}");
+}

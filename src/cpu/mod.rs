@@ -27,11 +27,25 @@ pub const MAX_PARTICLES: u64 = 1 << 26;
 /// reset it was loaded from and the snapshots in flight (32 each, up to 4).
 pub const BYTES_PER_PARTICLE: u64 = 240;
 
-/// Memory the system can still give (`MemAvailable`), bytes; `None` where it does not say.
+/// Memory this process can still get, bytes: what the system has (`MemAvailable`), within the
+/// process's address-space limit (`ulimit -v`, `prlimit --as`) less what it maps already;
+/// `None` where neither says.
 fn memory_available() -> Option<u64> {
-    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    line.split_whitespace().nth(1)?.parse::<u64>().ok().map(|kb| kb * 1024)
+    let kb_field = |text: &str, key: &str| -> Option<u64> {
+        let line = text.lines().find(|l| l.starts_with(key))?;
+        line.split_whitespace().nth(1)?.parse::<u64>().ok().map(|kb| kb * 1024)
+    };
+    let system = std::fs::read_to_string("/proc/meminfo").ok().and_then(|t| kb_field(&t, "MemAvailable:"));
+    let limited = (|| {
+        let limits = std::fs::read_to_string("/proc/self/limits").ok()?;
+        let soft = limits.lines().find(|l| l.starts_with("Max address space"))?.split_whitespace().nth(3)?.parse::<u64>().ok()?;
+        let mapped = kb_field(&std::fs::read_to_string("/proc/self/status").ok()?, "VmSize:")?;
+        Some(soft.saturating_sub(mapped))
+    })();
+    match (system, limited) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    }
 }
 
 /// CPU engine: state plus the scratch buffers of the grid build.

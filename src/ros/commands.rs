@@ -39,8 +39,20 @@ pub fn drop_ball(sim: &mut Simulation, center: [f32; 3], ball_radius: u32, out: 
     Ok((format!("dropped a ball of {k} particles"), k as u32))
 }
 
-/// Re-allocates for `count` particles from the grid reset.
+/// Longest one step may take in the node: inputs and signals are served between steps.
+pub const MAX_STEP_SECONDS: f64 = 0.25;
+
+/// Re-allocates for `count` particles from the grid reset; refused when one step would take
+/// longer than [`MAX_STEP_SECONDS`] at the speed measured lately (`out.step_cost`).
 pub fn set_count(sim: &mut Simulation, count: u32, out: &mut Effects) -> Result<String, String> {
+    let step = count as f64 * out.step_cost;
+    if step > MAX_STEP_SECONDS {
+        return Err(format!(
+            "{count} particles: one step would take about {step:.2} s at the speed measured on {} (the node serves inputs and \
+             signals between steps, so it allows {MAX_STEP_SECONDS} s; the `simulate` command has no such limit)",
+            sim.backend_name()
+        ));
+    }
     sim.set_particle_count(count).map_err(|e| e.to_string())?;
     (out.publish_now, out.restarted) = (true, true);
     Ok(format!("particle count now {count}"))

@@ -89,6 +89,7 @@ mod tests {
         SceneConfig {
             params: Preset::Default.params(),
             particles: 64,
+            particles_given: true,
             engine: EngineOptions::default(),
             grid: GridOptions::default(),
             seed: 1,

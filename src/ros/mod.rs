@@ -38,6 +38,9 @@ pub struct Effects {
     pub publish_now: bool,
     /// `STATE_QUITTING` was asked for: shut down.
     pub quit: bool,
+    /// In: wall seconds one particle's step took lately (0: unknown), to refuse a count whose
+    /// step would stall the loop.
+    pub step_cost: f64,
 }
 
 /// Errors that stop the node at start (in the loop, errors are logged and the node goes on).

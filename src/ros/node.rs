@@ -25,7 +25,7 @@ use super::settings::NodeSettings;
 use super::topics::{self, ros_err, Names};
 use super::{msgs, NodeError};
 use crate::particles::Snapshot;
-use crate::sim::{open_engine, Simulation};
+use crate::sim::Simulation;
 use crate::stats::Stats;
 
 /// Stats message rate, Hz.
@@ -39,10 +39,11 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
     // Termination flag first, so a signal during set-up is not lost.
     let term = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        // A second signal while the first waits for a long step ends the process at once.
+        signal_hook::flag::register_conditional_shutdown(sig, 130, term.clone()).map_err(|e| NodeError::Ros(e.to_string()))?;
         signal_hook::flag::register(sig, term.clone()).map_err(|e| NodeError::Ros(e.to_string()))?;
     }
-    let s = &cfg.scene;
-    let sim = Simulation::new(open_engine(&s.engine)?, s.params, s.particles, s.grid, s.seed)?;
+    let sim = cfg.scene.open(None)?;
 
     let mut dpb = DomainParticipantBuilder::new(topics::domain_id()?);
     if topics::localhost_only() {
@@ -87,6 +88,8 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
         clock_pub,
         camera,
         pending: VecDeque::new(),
+        step_cost: 0.0,
+        restarted: false,
         last_stats: None,
         status: StatsWindow::new(Instant::now(), 0, 0.0, 0),
     };
@@ -116,6 +119,11 @@ struct Loop {
     camera: Camera3d,
     /// (step, stamp) of requested snapshots.
     pending: VecDeque<(u64, msgs::Time)>,
+    /// Wall seconds one particle's step took in the last `step` call (0: not measured; GPU
+    /// steps are queued, so theirs reads low).
+    step_cost: f64,
+    /// The particles were replaced since the last turn: the step rate measured before is not theirs.
+    restarted: bool,
     last_stats: Option<(Stats, u32)>,
     /// The window of the status line (its own, [`STATUS_EVERY`] long).
     status: StatsWindow,
@@ -141,7 +149,11 @@ impl Loop {
     /// Applies every input (parameter and control services, commands, topics); true when a
     /// client asked the simulator to quit. A change a reply promised moves `next_pub` to now.
     fn serve_inputs(&mut self, next_pub: &mut Instant) -> bool {
-        let mut out = super::Effects { refused: self.services.serve(&self.node, &mut self.sim, &mut self.settings), ..Default::default() };
+        let mut out = super::Effects {
+            refused: self.services.serve(&self.node, &mut self.sim, &mut self.settings),
+            step_cost: self.step_cost,
+            ..Default::default()
+        };
         self.inputs.drain(&self.node, &mut self.sim, &mut self.settings, &mut out);
         self.control.serve(&mut self.sim, &mut out);
         self.commands.serve(&mut self.sim, self.settings.ball_radius(), &mut out);
@@ -150,6 +162,7 @@ impl Loop {
         }
         if out.restarted {
             self.pending.clear();
+            self.restarted = true;
         }
         if out.publish_now {
             *next_pub = Instant::now();
@@ -170,6 +183,16 @@ impl Loop {
                 info!("quitting (set_simulation_state)");
                 break;
             }
+            if std::mem::take(&mut self.restarted) {
+                // One step per turn until the new count's rate is measured.
+                chunk = 1;
+                window = StatsWindow::new(
+                    Instant::now(),
+                    self.sim.step_count(),
+                    self.sim.sim_time(),
+                    self.clouds.published.load(Ordering::Relaxed),
+                );
+            }
             let now = Instant::now();
             let playing = self.control.playing();
             let due = if playing {
@@ -182,7 +205,9 @@ impl Loop {
                 self.control.steps_due(chunk.max(64))
             };
             if due > 0 {
+                let t = Instant::now();
                 let failed = self.sim.step(due.min(u32::MAX as u64) as u32).err().map(|e| e.to_string());
+                self.step_cost = t.elapsed().as_secs_f64() / (due as f64 * self.sim.len().max(1) as f64);
                 if let Some(e) = &failed {
                     error!("step failed: {e}");
                     std::thread::sleep(Duration::from_millis(50));
@@ -230,7 +255,11 @@ impl Loop {
                 chunk = rates.chunk();
                 next_stats = now + Duration::from_secs_f64(1.0 / STATS_RATE);
             }
-            let idle = if playing { clock.idle(Instant::now(), self.sim.sim_time()) } else { Duration::from_millis(1) };
+            let idle = if playing {
+                clock.idle(Instant::now(), self.sim.sim_time(), self.sim.params().dt as f64)
+            } else {
+                Duration::from_millis(1)
+            };
             std::thread::sleep(idle);
         }
         Ok(())
@@ -262,7 +291,8 @@ impl Loop {
             let published = self.clouds.published.load(Ordering::Relaxed);
             let r = self.status.roll(Instant::now(), self.sim.step_count(), self.sim.sim_time(), published);
             let state = (!self.control.playing()).then(|| format!("{:?}", self.control.state).to_lowercase());
-            info!("{}", super::publish::status_report(&r, self.settings.realtime_factor(), state.as_deref()));
+            let subscribers = self.clouds.subscribers(&self.node);
+            info!("{}", super::publish::status_report(&r, self.settings.realtime_factor(), subscribers, state.as_deref()));
         }
         let stamp = self.stamp(self.sim.sim_time());
         if let Err(e) = self.stats_pub.publish(stats_message(&self.sim, stamp, rates, self.last_stats)) {

@@ -51,14 +51,15 @@ impl RealtimeClock {
         (due as u64).min(chunk)
     }
 
-    /// How long to sleep at `now` with the simulation at `sim`: until it falls behind, at most
-    /// 2 ms, at least 0.2 ms; zero when it is behind already.
-    pub fn idle(&self, now: Instant, sim: f64) -> Duration {
-        let ahead = sim - self.target(now);
-        if ahead <= 0.0 {
+    /// How long to sleep at `now` with the simulation at `sim` stepping by `dt`: until the next
+    /// step is due, at most 2 ms, at least 0.2 ms; zero when one is due already. (Waiting only
+    /// while the simulation is ahead of the clock, as before, spun a core between steps.)
+    pub fn idle(&self, now: Instant, sim: f64, dt: f64) -> Duration {
+        let until_due = sim + dt - self.target(now);
+        if until_due <= 0.0 {
             return Duration::ZERO;
         }
-        Duration::from_secs_f64((ahead / self.factor).clamp(0.0002, 0.002))
+        Duration::from_secs_f64((until_due / self.factor).clamp(0.0002, 0.002))
     }
 }
 
@@ -163,13 +164,20 @@ mod tests {
     }
 
     #[test]
-    fn idle_waits_only_while_ahead() {
+    fn idle_waits_until_the_next_step_is_due() {
         let t0 = Instant::now();
         let c = RealtimeClock::new(t0, 0.0, 1.0);
-        assert_eq!(c.idle(t0, 0.0), Duration::ZERO);
-        assert_eq!(c.idle(t0, 0.001), Duration::from_secs_f64(0.001));
-        assert_eq!(c.idle(t0, 1.0), Duration::from_millis(2));
-        assert_eq!(c.idle(t0, 1e-6), Duration::from_secs_f64(0.0002));
+        // A step of 1 ms is due when the clock reaches sim + 1 ms.
+        assert_eq!(c.idle(t0, 0.0, 0.001), Duration::from_secs_f64(0.001));
+        assert_eq!(c.idle(t0 + Duration::from_micros(400), 0.0, 0.001), Duration::from_secs_f64(0.0006));
+        assert_eq!(c.idle(t0 + Duration::from_millis(1), 0.0, 0.001), Duration::ZERO);
+        assert_eq!(c.idle(t0 + Duration::from_millis(5), 0.0, 0.001), Duration::ZERO);
+        // Far ahead: at most 2 ms; almost due: at least 0.2 ms.
+        assert_eq!(c.idle(t0, 1.0, 0.001), Duration::from_millis(2));
+        assert_eq!(c.idle(t0 + Duration::from_micros(999), 0.0, 0.001), Duration::from_secs_f64(0.0002));
+        // At a slow factor the wait is in wall time: 1 ms of simulation is 10 ms at 0.1.
+        let slow = RealtimeClock::new(t0, 0.0, 0.1);
+        assert_eq!(slow.idle(t0, 0.0, 0.001), Duration::from_millis(2));
     }
 
     #[test]

@@ -34,6 +34,8 @@ pub struct Clouds {
     thread: Option<std::thread::JoinHandle<()>>,
     /// Clouds written so far.
     pub published: Arc<AtomicU64>,
+    /// The writer (shared with the thread), for its matched subscriber count.
+    publisher: Arc<Publisher<msgs::PointCloud2>>,
 }
 
 impl Clouds {
@@ -42,11 +44,18 @@ impl Clouds {
         let (tx, rx) = mpsc::sync_channel::<CloudJob>(1);
         let published = Arc::new(AtomicU64::new(0));
         let count = published.clone();
+        let publisher = Arc::new(publisher);
+        let writer = publisher.clone();
         let thread = std::thread::Builder::new()
             .name("cloud-publisher".into())
-            .spawn(move || write_clouds(rx, publisher, count))
+            .spawn(move || write_clouds(rx, &writer, count))
             .map_err(|e| NodeError::Ros(e.to_string()))?;
-        Ok(Self { tx: Some(tx), thread: Some(thread), published })
+        Ok(Self { tx: Some(tx), thread: Some(thread), published, publisher })
+    }
+
+    /// Subscribers matched to the cloud now (`node` made the publisher).
+    pub fn subscribers(&self, node: &ros2_client::Node) -> usize {
+        self.publisher.get_subscription_count(node)
     }
 
     /// Queues a cloud of `snap` unless one is waiting already (the newer one is dropped then:
@@ -76,7 +85,7 @@ impl Clouds {
     }
 }
 
-fn write_clouds(rx: Receiver<CloudJob>, publisher: Publisher<msgs::PointCloud2>, count: Arc<AtomicU64>) {
+fn write_clouds(rx: Receiver<CloudJob>, publisher: &Publisher<msgs::PointCloud2>, count: Arc<AtomicU64>) {
     while let Ok(job) = rx.recv() {
         let p = &job.snap.particles;
         match pointcloud::encode(&p.pos, &p.vel, job.fields) {
@@ -176,11 +185,14 @@ pub fn stamp_of(pending: &mut std::collections::VecDeque<(u64, msgs::Time)>, ste
 
 /// The periodic status line: rates over its window, the realtime factor achieved and asked, and
 /// the run state when not playing.
-pub fn status_report(r: &super::pacing::Rates, asked: f64, state: Option<&str>) -> String {
+pub fn status_report(r: &super::pacing::Rates, asked: f64, subscribers: usize, state: Option<&str>) -> String {
     let state = state.map(|s| format!(" ({s})")).unwrap_or_default();
     format!(
-        "{:.1} steps/s, realtime factor {:.2} (asked {asked}), {:.1} clouds/s{state}",
-        r.steps_per_second, r.realtime_factor, r.clouds_per_second
+        "{:.1} steps/s, realtime factor {:.2} (asked {asked}), {:.1} clouds/s to {subscribers} subscriber{}{state}",
+        r.steps_per_second,
+        r.realtime_factor,
+        r.clouds_per_second,
+        if subscribers == 1 { "" } else { "s" }
     )
 }
 
@@ -223,7 +235,8 @@ mod tests {
     #[test]
     fn the_status_line_says_rates_factor_and_state() {
         let r = super::super::pacing::Rates { steps_per_second: 1.0, clouds_per_second: 30.0, realtime_factor: 0.5 };
-        assert_eq!(status_report(&r, 1.0, None), "1.0 steps/s, realtime factor 0.50 (asked 1), 30.0 clouds/s");
-        assert!(status_report(&r, 1.0, Some("paused")).ends_with("(paused)"));
+        assert_eq!(status_report(&r, 1.0, 2, None), "1.0 steps/s, realtime factor 0.50 (asked 1), 30.0 clouds/s to 2 subscribers");
+        assert!(status_report(&r, 1.0, 1, None).ends_with("to 1 subscriber"));
+        assert!(status_report(&r, 1.0, 0, Some("paused")).ends_with("0 subscribers (paused)"));
     }
 }

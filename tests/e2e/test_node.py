@@ -308,6 +308,38 @@ def test_sigterm_exits_cleanly(ros, start_node):
     assert code == 0 and secs < 2.0, (code, secs)
 
 
+def test_a_count_too_slow_to_step_is_refused_before_anything_is_allocated(ros, start_node):
+    # 50,000,000 particles fit this machine's memory, but one CPU step of them takes seconds, and
+    # the node answers only between steps: refused with the estimate, the state unchanged.
+    from particle_sim_msgs.srv import SetParticleCount
+    node = start_node(*CPU)
+    ros.listen()
+    ros.spin_until(lambda: ros.stats[-1].steps_per_second > 0, 20, "stepping")
+    r = call(ros, SetParticleCount, "/set_particle_count", SetParticleCount.Request(count=50_000_000))
+    assert not r.success and "one step would take" in r.message, r.message
+    c = ros.next_cloud(after=time.monotonic())
+    assert c.width == 4096 and ros.stats[-1].particle_count == 4096
+    assert node.proc.poll() is None
+
+
+def test_a_second_signal_ends_a_long_step_at_once(ros, start_node):
+    # 300,000 particles asked for on the command line (overlapping in the default box): each CPU
+    # step takes about a second. The first SIGINT waits for the step to end; a second one ends
+    # the process then and there.
+    node = start_node("--backend", "cpu", "--particles", "300000")
+    t0 = time.monotonic()
+    while "publishing /particles" not in node.output() and time.monotonic() - t0 < 60:
+        time.sleep(0.1)
+    assert "publishing /particles" in node.output()
+    node.proc.send_signal(signal.SIGINT)
+    t1 = time.monotonic()
+    time.sleep(0.2)
+    if node.proc.poll() is None:
+        node.proc.send_signal(signal.SIGINT)
+    code = node.proc.wait(timeout=10)
+    assert time.monotonic() - t1 < 1.0 and code in (0, 130), (code, time.monotonic() - t1)
+
+
 def test_namespace_name_and_reliable_qos(ros, start_node):
     start_node(*CPU, "--namespace", "/demo", "--node-name", "sim1", "--qos", "reliable", "--publish-rate", "10")
     ros.listen(ns="/demo", qos="reliable")
@@ -428,6 +460,8 @@ def test_reliable_qos_memory_stays_flat(ros, start_node):
         peak = max(peak, rss_mb(node.proc.pid))
     rate = (got[0] - n0) / (time.monotonic() - t0)
     assert peak - first < 40, f"node RSS grew from {first:.0f} to {peak:.0f} MB in 14 s"
+    # The status line (every 5 s) counts the subscriber.
+    assert "clouds/s to 1 subscriber" in node.output(), node.output()[-500:]
     # And the reliable stream kept flowing. (With a CPU-bound process beside the suite, this
     # Python subscriber decodes 4.3-4.8 of the 30 clouds a second on 2 cores: its own ceiling.)
     assert rate > 2, f"reliable clouds arrive at {rate:.1f} Hz"
