@@ -15,6 +15,7 @@ fn sample_stats() -> msgs::SimStats {
         step: 9_876_543_210,
         sim_time: 12.5,
         particle_count: 16_384,
+        published_points: 4096,
         steps_per_second: 31_000.25,
         publish_rate: 29.5,
         realtime_factor: 0.75,

@@ -7,8 +7,10 @@ builtin_interfaces/Time stamp
 uint64 step
 # Simulated time, s.
 float64 sim_time
-# Number of particles.
+# Number of particles simulated.
 uint32 particle_count
+# Points in the last cloud published: particle_count, or cloud_max_points when there are more.
+uint32 published_points
 # Simulation steps per wall-clock second, measured over the last interval.
 float64 steps_per_second
 # Point clouds published per second, measured over the last interval.

@@ -238,6 +238,8 @@ pub struct SimStats {
     pub sim_time: f64,
     /// Particles.
     pub particle_count: u32,
+    /// Points in the last cloud published.
+    pub published_points: u32,
     /// Steps per wall-clock second.
     pub steps_per_second: f64,
     /// Clouds published per second.

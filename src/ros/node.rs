@@ -274,7 +274,7 @@ impl Loop {
             error!("state at step {} has non-finite values; cloud not published (unstable parameters?)", s.step);
             return;
         }
-        self.clouds.send(s, stamp, self.settings.frame_id(), self.settings.fields());
+        self.clouds.send(s, stamp, self.settings.frame_id(), self.settings.fields(), self.settings.cloud_max_points());
     }
 
     fn image_failed(&mut self, e: crate::error::SimError) {
@@ -295,7 +295,13 @@ impl Loop {
             info!("{}", super::publish::status_report(&r, self.settings.realtime_factor(), subscribers, state.as_deref()));
         }
         let stamp = self.stamp(self.sim.sim_time());
-        if let Err(e) = self.stats_pub.publish(stats_message(&self.sim, stamp, rates, self.last_stats)) {
+        if let Err(e) = self.stats_pub.publish(stats_message(
+            &self.sim,
+            stamp,
+            rates,
+            self.last_stats,
+            self.clouds.points.load(Ordering::Relaxed) as u32,
+        )) {
             log::debug!("stats not written: {e:?}");
         }
     }

@@ -26,6 +26,7 @@ struct CloudJob {
     stamp: msgs::Time,
     frame_id: String,
     fields: CloudFields,
+    max_points: usize,
 }
 
 /// The cloud publisher thread and its queue.
@@ -34,6 +35,8 @@ pub struct Clouds {
     thread: Option<std::thread::JoinHandle<()>>,
     /// Clouds written so far.
     pub published: Arc<AtomicU64>,
+    /// Points in the last cloud written.
+    pub points: Arc<AtomicU64>,
     /// The writer (shared with the thread), for its matched subscriber count.
     publisher: Arc<Publisher<msgs::PointCloud2>>,
 }
@@ -43,14 +46,15 @@ impl Clouds {
     pub fn start(publisher: Publisher<msgs::PointCloud2>) -> Result<Self, NodeError> {
         let (tx, rx) = mpsc::sync_channel::<CloudJob>(1);
         let published = Arc::new(AtomicU64::new(0));
-        let count = published.clone();
+        let points = Arc::new(AtomicU64::new(0));
+        let (count, width) = (published.clone(), points.clone());
         let publisher = Arc::new(publisher);
         let writer = publisher.clone();
         let thread = std::thread::Builder::new()
             .name("cloud-publisher".into())
-            .spawn(move || write_clouds(rx, &writer, count))
+            .spawn(move || write_clouds(rx, &writer, count, width))
             .map_err(|e| NodeError::Ros(e.to_string()))?;
-        Ok(Self { tx: Some(tx), thread: Some(thread), published, publisher })
+        Ok(Self { tx: Some(tx), thread: Some(thread), published, points, publisher })
     }
 
     /// Subscribers matched to the cloud now (`node` made the publisher).
@@ -60,9 +64,10 @@ impl Clouds {
 
     /// Queues a cloud of `snap` unless one is waiting already (the newer one is dropped then:
     /// the writer is behind). Never blocks.
-    pub fn send(&self, snap: Snapshot, stamp: msgs::Time, frame_id: &str, fields: CloudFields) {
+    /// At most `max_points` points ([`Snapshot::subset`]).
+    pub fn send(&self, snap: Snapshot, stamp: msgs::Time, frame_id: &str, fields: CloudFields, max_points: usize) {
         let Some(tx) = &self.tx else { return };
-        match tx.try_send(CloudJob { snap, stamp, frame_id: frame_id.to_string(), fields }) {
+        match tx.try_send(CloudJob { snap, stamp, frame_id: frame_id.to_string(), fields, max_points }) {
             Ok(()) | Err(TrySendError::Full(_)) => {}
             Err(TrySendError::Disconnected(_)) => error!("cloud publisher stopped"),
         }
@@ -85,15 +90,16 @@ impl Clouds {
     }
 }
 
-fn write_clouds(rx: Receiver<CloudJob>, publisher: &Publisher<msgs::PointCloud2>, count: Arc<AtomicU64>) {
+fn write_clouds(rx: Receiver<CloudJob>, publisher: &Publisher<msgs::PointCloud2>, count: Arc<AtomicU64>, width: Arc<AtomicU64>) {
     while let Ok(job) = rx.recv() {
-        let p = &job.snap.particles;
+        let p = job.snap.subset(job.max_points);
         match pointcloud::encode(&p.pos, &p.vel, job.fields) {
             Ok(c) => {
                 let header = msgs::Header { stamp: job.stamp, frame_id: job.frame_id };
                 match publisher.publish(msgs::PointCloud2::new(header, c)) {
                     Ok(()) => {
                         count.fetch_add(1, Ordering::Relaxed);
+                        width.store(p.len() as u64, Ordering::Relaxed);
                     }
                     Err(e) => log::debug!("cloud not written: {e:?}"),
                 }
@@ -198,13 +204,20 @@ pub fn status_report(r: &super::pacing::Rates, asked: f64, subscribers: usize, s
 
 /// The stats message of the simulation now, with the window's rates and the last cloud's
 /// statistics (and grid overflow).
-pub fn stats_message(sim: &Simulation, stamp: msgs::Time, rates: &super::pacing::Rates, last: Option<(Stats, u32)>) -> msgs::SimStats {
+pub fn stats_message(
+    sim: &Simulation,
+    stamp: msgs::Time,
+    rates: &super::pacing::Rates,
+    last: Option<(Stats, u32)>,
+    points: u32,
+) -> msgs::SimStats {
     let (st, overflow) = last.unwrap_or((Stats::default(), 0));
     msgs::SimStats {
         stamp,
         step: sim.step_count(),
         sim_time: sim.sim_time(),
         particle_count: sim.len(),
+        published_points: points,
         steps_per_second: rates.steps_per_second,
         publish_rate: rates.clouds_per_second,
         realtime_factor: rates.realtime_factor,

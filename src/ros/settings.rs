@@ -29,6 +29,12 @@ pub const IMAGE_RATE: &str = "image_rate";
 pub const USE_SIM_TIME: &str = "use_sim_time";
 /// Rate of `/clock`, Hz (0: off).
 pub const CLOCK_RATE: &str = "clock_rate";
+/// Most points a cloud carries (0: every particle).
+pub const CLOUD_MAX_POINTS: &str = "cloud_max_points";
+/// Default of [`CLOUD_MAX_POINTS`]: 1,048,576 points (12.6 MB a cloud), about what RViz draws
+/// interactively and what the loopback transport carries at tens of Hz here (BENCHMARKS.md,
+/// "Large clouds"); a 16 M-particle GPU simulation still publishes a usable cloud.
+pub const DEFAULT_CLOUD_MAX_POINTS: &str = "1048576";
 
 /// The type and range of a setting.
 #[derive(Clone, Copy, Debug)]
@@ -144,6 +150,14 @@ pub const SETTINGS: &[Setting] = &[
         default: "false",
         unit: "",
         description: "use the simulation time for stamps, as every ROS node's use_sim_time",
+        read_only: false,
+    },
+    Setting {
+        name: CLOUD_MAX_POINTS,
+        kind: Kind::Integer { min: 0, max: u32::MAX as i64 },
+        default: DEFAULT_CLOUD_MAX_POINTS,
+        unit: "points",
+        description: "most points a cloud carries, 0: all; more particles publish the same evenly spread subset (by id) every frame",
         read_only: false,
     },
     Setting {
@@ -367,6 +381,14 @@ impl NodeSettings {
         match self.get(BALL_RADIUS) {
             Some(RosValue::Integer(i)) => *i as u32,
             _ => 1,
+        }
+    }
+
+    /// Most points a cloud carries (0: all).
+    pub fn cloud_max_points(&self) -> usize {
+        match self.get(CLOUD_MAX_POINTS) {
+            Some(RosValue::Integer(i)) => *i as usize,
+            _ => 0,
         }
     }
 }

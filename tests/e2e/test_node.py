@@ -265,6 +265,26 @@ def test_large_service_replies_arrive_and_the_client_keeps_working(ros, start_no
     assert get(["frame_id"])[0].string_value == frame
 
 
+def test_cloud_max_points_publishes_the_same_even_subset_every_frame(ros, start_node):
+    start_node(*CPU, "--cloud-max-points", "1000", "--publish-rate", "30")
+    ros.listen()
+    ros.spin_until(lambda: len(ros.clouds) >= 12 and ros.stats[-1].published_points == 1000, 20, "subset clouds")
+    assert ros.stats[-1].particle_count == 4096
+    clouds = [points(m)[:, :3] for _, m in ros.clouds[-10:]]
+    assert all(c.shape == (1000, 3) for c in clouds)
+    # Consecutive frames pair up point by point (the same particles, moved a little); a subset
+    # that changed with the storage order would pair up particles ~0.5 m apart.
+    for a, b in zip(clouds, clouds[1:]):
+        step = np.linalg.norm(a - b, axis=1)
+        assert np.median(step) < 0.02, np.median(step)
+    # 0: every particle.
+    assert set_param(ros, "cloud_max_points", 0).successful
+    c = ros.next_cloud(after=time.monotonic())
+    assert c.width == 4096
+    ros.spin_until(lambda: ros.stats[-1].published_points == 4096, 10, "published_points 4096")
+    assert not set_param(ros, "cloud_max_points", -1).successful
+
+
 def test_graph_rosout_describe_and_clean_exit(ros, start_node):
     from rcl_interfaces.msg import Log
     logs = []
