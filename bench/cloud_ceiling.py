@@ -106,11 +106,15 @@ class Listener:
         self.proc.wait()
 
 
-def set_rate(ex, cli, rate):
-    p = Parameter(name="publish_rate", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(rate)))
+def set_param(ex, cli, p):
     fut = cli.call_async(SetParameters.Request(parameters=[p]))
     ex.spin_until_future_complete(fut, timeout_sec=10)
-    assert fut.done() and fut.result().results[0].successful, f"publish_rate {rate} not set"
+    return fut.done() and fut.result().results[0].successful
+
+
+def set_rate(ex, cli, rate):
+    p = Parameter(name="publish_rate", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(rate)))
+    assert set_param(ex, cli, p), f"publish_rate {rate} not set"
 
 
 def ceiling(name, binary, points, qos, domain, window, out):
@@ -136,6 +140,9 @@ def ceiling(name, binary, points, qos, domain, window, out):
             ex.spin_once(timeout_sec=0.1)
         if listener.count < 2:
             raise RuntimeError(f"{name} {points} {qos}: no clouds in 90 s")
+        # Every particle in the cloud (a binary without cloud_max_points refuses: it has no cap).
+        every = Parameter(name="cloud_max_points", value=ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=0))
+        set_param(ex, cli, every)
         for rate in ladder:
             set_rate(ex, cli, rate)
             t1 = time.monotonic()

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""PointCloud2 throughput: the particle_sim node -> an rclpy subscriber, next to an rclpy -> rclpy
-baseline of the same size, for both QoS. Measures received Hz, MB/s, loss, and the node's memory
-(RSS every second; flat = no growth). Run inside a loopback-only network namespace:
+"""PointCloud2 at fixed rates: the particle_sim node -> an rclpy subscriber, for both QoS, and the
+node's memory with a slow and then a departed subscriber (RSS every second; flat = no growth).
+(The transport's ceilings, beside the loopback's and the subscriber's, are bench/cloud_ceiling.py.) Run inside a loopback-only network namespace:
 
     bash tests/e2e/netns.sh .venv/bin/python bench/ros_bench.py --out target/ros_bench.json
 
@@ -14,14 +14,13 @@ import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy, qos_profile_sensor_data
-from sensor_msgs.msg import PointCloud2, PointField
+from sensor_msgs.msg import PointCloud2
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(os.environ.get("PARTICLE_SIM_BIN", ROOT / "target" / "release" / "particle_sim"))
@@ -120,52 +119,6 @@ def node_run(points, rate, qos, seconds, domain, slow=0.0, extra=(), leave_after
     }
 
 
-def baseline_run(points, rate, qos, seconds, domain):
-    """rclpy publisher (own thread) -> rclpy subscriber, same size and rate."""
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=domain)
-    pn = rclpy.create_node("bench_pub", context=ctx)
-    sn = rclpy.create_node("bench_sub", context=ctx)
-    pub = pn.create_publisher(PointCloud2, "/cloud", qos_of(qos))
-    rx = Receiver(sn, "/cloud", qos)
-    m = PointCloud2(height=1, width=points, point_step=12, row_step=12 * points, is_dense=True)
-    m.fields = [PointField(name=n, offset=4 * i, datatype=7, count=1) for i, n in enumerate("xyz")]
-    m.data = bytes(12 * points)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(sn)
-    stop = threading.Event()
-    sent = [0]
-
-    def publish():
-        period = 1.0 / rate
-        nxt = time.monotonic()
-        while not stop.is_set():
-            pub.publish(m)
-            sent[0] += 1
-            nxt += period
-            time.sleep(max(0.0, nxt - time.monotonic()))
-
-    t = threading.Thread(target=publish, daemon=True)
-    t.start()
-    t0 = time.monotonic()
-    while not rx.times and time.monotonic() - t0 < 30:
-        ex.spin_once(timeout_sec=0.05)
-    spin(ex, 1.0)
-    n0, b0, s0 = len(rx.times), rx.bytes, sent[0]
-    ts = time.monotonic()
-    spin(ex, seconds)
-    te = time.monotonic()
-    n1, b1, s1 = len(rx.times), rx.bytes, sent[0]
-    stop.set()
-    t.join()
-    ex.shutdown()
-    rclpy.shutdown(context=ctx)
-    got, secs = n1 - n0, te - ts
-    return {"source": "rclpy", "points": points, "qos": qos, "target_hz": rate, "seconds": round(secs, 2),
-            "received_hz": round(got / secs, 1), "MB_per_s": round((b1 - b0) / secs / 1e6, 1),
-            "loss": round(max(0.0, 1 - got / max(1, s1 - s0)), 3)}
-
-
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default=str(ROOT / "target" / "ros_bench.json"))
@@ -185,10 +138,6 @@ def main():
                 continue
             dom += 1
             r = node_run(points, rate, qos, a.seconds, dom, extra=("--realtime-factor", str(rtf), *box))
-            print(json.dumps(r), flush=True)
-            results.append(r)
-            dom += 1
-            r = baseline_run(points, rate, qos, a.seconds, dom)
             print(json.dumps(r), flush=True)
             results.append(r)
     if a.soak <= 0:

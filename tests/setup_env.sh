@@ -62,6 +62,10 @@ build_interfaces "$ROOT/msg" msgs 'from particle_sim_msgs.msg import SimStats, S
 # The standard simulator-control interfaces (no wheel ships them).
 build_interfaces "$ROOT/tests/interfaces/simulation_interfaces" simulation_interfaces \
   'from simulation_interfaces.srv import StepSimulation, SetSimulationState, GetSimulationState, ResetSimulation, GetSimulatorFeatures'
+# tf2_msgs/TFMessage (/tf, /tf_static): no wheel ships it either.
+build_interfaces "$ROOT/tests/interfaces/tf2_msgs" tf2_msgs 'from tf2_msgs.msg import TFMessage'
+# visualization_msgs/MarkerArray (markers): the same.
+build_interfaces "$ROOT/tests/interfaces/visualization_msgs" visualization_msgs 'from visualization_msgs.msg import MarkerArray'
 # colcon must not take the ROS wheels' share/*/package.xml (in .venv) or anything under target/
 # for packages of a workspace holding this repository.
 mkdir -p "$ROOT/target"

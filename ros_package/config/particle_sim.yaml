@@ -6,6 +6,6 @@
     realtime_factor: 1.0
     frame_id: world
     fields: rgb
-    qos: sensor
+    qos: reliable
     clock_rate: 100.0
     gravity: [0.0, 0.0, -9.81]

@@ -109,13 +109,13 @@ mod tests {
             node_name: Some("sim1".into()),
             params: vec![
                 (PUBLISH_RATE.into(), RosValue::Integer(10)),
-                (QOS.into(), RosValue::String("reliable".into())),
+                (QOS.into(), RosValue::String("sensor".into())),
                 ("gravity".into(), RosValue::DoubleArray(vec![0.0, 0.0, 0.0])),
             ],
             ..RosArgs::default()
         };
         let c = config(&[(PUBLISH_RATE, "5")], ros).unwrap();
-        assert_eq!((c.settings.publish_rate(), c.settings.qos()), (10.0, CloudQos::Reliable));
+        assert_eq!((c.settings.publish_rate(), c.settings.qos()), (10.0, CloudQos::Sensor));
         assert_eq!(c.scene.params.gravity, glam::Vec3::ZERO);
         assert_eq!((c.namespace.as_str(), c.node_name.as_str()), ("/demo", "sim1"));
         assert_eq!(config(&[(PUBLISH_RATE, "5")], RosArgs::default()).unwrap().settings.publish_rate(), 5.0);

@@ -4,13 +4,15 @@ types: [`msgs`] mirrors the messages; [`settings`] defines each node setting onc
 [`params`] applies parameter changes (model and settings) to their one store; [`config`] is the
 validated start configuration, [`ros_args`] the `--ros-args` command line; `node` sets up and
 runs the loop, with [`pacing`] (realtime clock, stats window), `publish` (cloud thread, camera,
-stats), `inputs` (subscriptions), `topics` (names, QoS) and [`param_services`].
+stats), `inputs` (subscriptions), `topics` (names, QoS), [`param_services`] and [`tf`] (the
+node's frames on `/tf_static`), [`markers`] (the collider and the box for RViz).
 */
 
 mod commands;
 pub mod config;
 pub mod control;
 mod inputs;
+pub mod markers;
 pub mod msgs;
 mod node;
 pub mod pacing;
@@ -21,6 +23,7 @@ mod publish;
 pub mod ros_args;
 pub mod settings;
 pub mod srvs;
+pub mod tf;
 mod topics;
 
 pub use config::NodeConfig;

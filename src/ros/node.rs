@@ -65,6 +65,8 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
     let clock_pub = names.publisher(&mut node, "/clock", &topics::clock())?;
     let (image, info) = (names.publisher(&mut node, "image", &cloud_qos)?, names.publisher(&mut node, "camera_info", &cloud_qos)?);
     let camera = Camera3d::new(image, info, cfg.camera.0, cfg.camera.1);
+    let tf_static = names.publisher(&mut node, "/tf_static", &topics::latched())?;
+    let markers = names.publisher(&mut node, "markers", &topics::latched())?;
     let inputs = Inputs::new(&names, &mut node, &reliable)?;
     let services = ParamServices::new(&mut node)?;
     let control = Control::new(&names, &mut node)?;
@@ -87,6 +89,10 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
         stats_pub,
         clock_pub,
         camera,
+        tf_static,
+        tf_parent: String::new(),
+        markers,
+        marked: None,
         pending: VecDeque::new(),
         step_cost: 0.0,
         restarted: false,
@@ -117,6 +123,14 @@ struct Loop {
     stats_pub: Publisher<msgs::SimStats>,
     clock_pub: Publisher<msgs::Clock>,
     camera: Camera3d,
+    /// The camera frame relative to the cloud's frame.
+    tf_static: Publisher<super::tf::TfMessage>,
+    /// The parent frame `/tf_static` was last written with.
+    tf_parent: String,
+    /// The collider and the box for RViz.
+    markers: Publisher<super::markers::MarkerArray>,
+    /// What `markers` last showed: collider centre and radius, box, frame.
+    marked: Option<([f32; 4], [f32; 6], String)>,
     /// (step, stamp) of requested snapshots.
     pending: VecDeque<(u64, msgs::Time)>,
     /// Wall seconds one particle's step took in the last `step` call (0: not measured; GPU
@@ -124,7 +138,8 @@ struct Loop {
     step_cost: f64,
     /// The particles were replaced since the last turn: the step rate measured before is not theirs.
     restarted: bool,
-    last_stats: Option<(Stats, u32)>,
+    /// The last statistics, the grid overflow, and when they were taken.
+    last_stats: Option<(Stats, u32, Instant)>,
     /// The window of the status line (its own, [`STATUS_EVERY`] long).
     status: StatsWindow,
 }
@@ -183,6 +198,10 @@ impl Loop {
                 info!("quitting (set_simulation_state)");
                 break;
             }
+            if self.tf_parent != self.settings.frame_id() {
+                self.publish_static_frames();
+            }
+            self.publish_markers_if_changed();
             if std::mem::take(&mut self.restarted) {
                 // One step per turn until the new count's rate is measured.
                 chunk = 1;
@@ -255,24 +274,58 @@ impl Loop {
                 chunk = rates.chunk();
                 next_stats = now + Duration::from_secs_f64(1.0 / STATS_RATE);
             }
-            let idle = if playing {
-                clock.idle(Instant::now(), self.sim.sim_time(), self.sim.params().dt as f64)
-            } else {
-                Duration::from_millis(1)
-            };
-            std::thread::sleep(idle);
+            // Sleep until the next step is due, but not past the next cloud, image, /clock or
+            // stats message (a turn every 2 ms missed high publish rates).
+            let now = Instant::now();
+            let step = if playing { clock.idle(now, self.sim.sim_time(), self.sim.params().dt as f64) } else { Duration::from_millis(1) };
+            let mut wake = next_pub.min(next_stats);
+            if self.settings.image_rate() > 0.0 {
+                wake = wake.min(next_image);
+            }
+            if self.settings.clock_rate() > 0.0 {
+                wake = wake.min(next_clock);
+            }
+            std::thread::sleep(step.min(wake.saturating_duration_since(now)));
         }
         Ok(())
+    }
+
+    /// `/tf_static`: the camera frame in the cloud's frame (again when `frame_id` changes).
+    fn publish_static_frames(&mut self) {
+        self.tf_parent = self.settings.frame_id().to_string();
+        let t = self.camera.transform(&self.tf_parent, self.stamp(self.sim.sim_time()));
+        if let Err(e) = self.tf_static.publish(super::tf::TfMessage { transforms: vec![t] }) {
+            log::debug!("tf_static not written: {e:?}");
+        }
+    }
+
+    /// `markers` again when the collider, the box or the frame changed.
+    fn publish_markers_if_changed(&mut self) {
+        let p = self.sim.params();
+        let (c, lo, hi) = (p.collider_center, p.world_min, p.world_max);
+        let now = Some(([c.x, c.y, c.z, p.collider_radius], [lo.x, lo.y, lo.z, hi.x, hi.y, hi.z], self.settings.frame_id().to_string()));
+        if now != self.marked {
+            let m = super::markers::scene_markers(p, self.settings.frame_id(), self.stamp(self.sim.sim_time()));
+            if let Err(e) = self.markers.publish(m) {
+                log::debug!("markers not written: {e:?}");
+            }
+            self.marked = now;
+        }
     }
 
     /// Hands a finished copy to the cloud thread, stamped with the time it was asked for.
     fn on_snapshot(&mut self, s: Snapshot) {
         let stamp = super::publish::stamp_of(&mut self.pending, s.step).unwrap_or_else(|| self.stamp(s.sim_time));
-        let stats = Stats::of(&s.particles);
-        self.last_stats = Some((stats, s.grid_overflow));
-        if !stats.finite {
-            error!("state at step {} has non-finite values; cloud not published (unstable parameters?)", s.step);
-            return;
+        // The statistics at the stats rate, not for every cloud (a pass over every particle: at
+        // 1 M a few ms of the loop's). A non-finite state is never published either way: the
+        // encoder refuses it.
+        if self.last_stats.is_none_or(|(_, _, at)| at.elapsed().as_secs_f64() >= 1.0 / STATS_RATE) {
+            let stats = Stats::of(&s.particles);
+            self.last_stats = Some((stats, s.grid_overflow, Instant::now()));
+            if !stats.finite {
+                error!("state at step {} has non-finite values; cloud not published (unstable parameters?)", s.step);
+                return;
+            }
         }
         self.clouds.send(s, stamp, self.settings.frame_id(), self.settings.fields(), self.settings.cloud_max_points());
     }
@@ -299,7 +352,7 @@ impl Loop {
             &self.sim,
             stamp,
             rates,
-            self.last_stats,
+            self.last_stats.map(|(st, overflow, _)| (st, overflow)),
             self.clouds.points.load(Ordering::Relaxed) as u32,
         )) {
             log::debug!("stats not written: {e:?}");

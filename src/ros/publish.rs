@@ -128,6 +128,11 @@ impl Camera3d {
         Self { image, info, camera, color_by_speed, pending: None }
     }
 
+    /// The camera's frame in `parent` (for `/tf_static`).
+    pub fn transform(&self, parent: &str, stamp: msgs::Time) -> super::tf::TransformStamped {
+        super::tf::camera_transform(&self.camera, parent, Self::FRAME, stamp)
+    }
+
     /// Submits a frame of the current state, stamped `stamp`, unless one is still on its way.
     pub fn request(&mut self, sim: &mut Simulation, stamp: msgs::Time) -> Result<(), crate::error::SimError> {
         if self.pending.is_some() {

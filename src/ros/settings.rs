@@ -107,9 +107,11 @@ pub const SETTINGS: &[Setting] = &[
     Setting {
         name: QOS,
         kind: Kind::Text { check: check_qos, what: "sensor or reliable" },
-        default: "sensor",
+        // Reliable: every common subscriber profile matches it (rclpy's default, the sensor-data
+        // profile, RViz's PointCloud2 default); best effort would match the sensor profile only.
+        default: "reliable",
         unit: "",
-        description: "QoS of the cloud: sensor (best effort, keep last 5) or reliable (keep last 10)",
+        description: "QoS of the cloud: reliable (keep last 10; every subscriber profile matches) or sensor (best effort, keep last 5)",
         read_only: true,
     },
     Setting {
@@ -358,7 +360,7 @@ impl NodeSettings {
 
     /// QoS of the cloud.
     pub fn qos(&self) -> CloudQos {
-        self.text(QOS).parse().unwrap_or(CloudQos::Sensor)
+        self.text(QOS).parse().unwrap_or(CloudQos::Reliable)
     }
 
     /// Frame of the cloud.
@@ -404,7 +406,7 @@ mod tests {
             assert_ne!(*v, RosValue::NotSet, "{}: default '{}'", s.name, s.default);
         }
         assert_eq!((d.publish_rate(), d.realtime_factor(), d.image_rate(), d.ball_radius()), (30.0, 1.0, 0.0, 10));
-        assert_eq!((d.qos(), d.frame_id(), d.fields()), (CloudQos::Sensor, "world", CloudFields::default()));
+        assert_eq!((d.qos(), d.frame_id(), d.fields()), (CloudQos::Reliable, "world", CloudFields::default()));
     }
 
     #[test]
@@ -414,9 +416,9 @@ mod tests {
         s.set(PUBLISH_RATE, &RosValue::Integer(5), false).unwrap();
         s.set(IMAGE_RATE, &RosValue::Double(2.5), false).unwrap();
         s.set(FIELDS, &RosValue::String("speed,rgb".into()), false).unwrap();
-        s.set(QOS, &RosValue::String("reliable".into()), true).unwrap();
+        s.set(QOS, &RosValue::String("sensor".into()), true).unwrap();
         let before = s.clone();
-        assert_eq!((s.publish_rate(), s.image_rate(), s.qos()), (5.0, 2.5, CloudQos::Reliable));
+        assert_eq!((s.publish_rate(), s.image_rate(), s.qos()), (5.0, 2.5, CloudQos::Sensor));
         let long = "x".repeat(100_000);
         for (name, v) in [
             (PUBLISH_RATE, RosValue::Double(0.0)),
@@ -431,7 +433,7 @@ mod tests {
             (BALL_RADIUS, RosValue::Double(3.0)),
             (IMAGE_RATE, RosValue::Double(-1.0)),
             (IMAGE_RATE, RosValue::Double(f64::NAN)),
-            (QOS, RosValue::String("sensor".into())),
+            (QOS, RosValue::String("reliable".into())),
             ("bogus", RosValue::Double(1.0)),
         ] {
             let err = s.set(name, &v, false).unwrap_err();

@@ -41,6 +41,15 @@ pub fn clock() -> QosProfile {
         .history(History::KeepLast { depth: 1 })
 }
 
+/// Latched: reliable, transient local, keep last 1 (`/tf_static`, as tf2's static broadcaster
+/// writes it), so a late subscriber gets the last message.
+pub fn latched() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::Wait(Duration::from_millis(10)))
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast { depth: 1 })
+}
+
 /// rclpy's default: reliable, volatile, keep last 10 (inputs and stats).
 pub fn reliable() -> QosProfile {
     QosProfile::publisher_default()

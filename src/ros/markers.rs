@@ -1,0 +1,206 @@
+/*!
+`visualization_msgs/MarkerArray` on `markers`: what the node simulates besides the particles, for
+RViz: the collider as a sphere (its radius, its pose at the state's stamp) and the box as a line
+list, in the cloud's frame. Written when one of them changes, latched (transient local), so a
+late RViz shows them too.
+*/
+
+use glam::Vec3;
+use ros2_client::Message;
+use serde::{Deserialize, Serialize};
+
+use super::msgs::{Header, Point, Pose, Quaternion, Time, Typed, Vector3};
+use crate::params::SimParams;
+
+/// std_msgs/ColorRGBA.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ColorRgba {
+    /// Red, 0-1.
+    pub r: f32,
+    /// Green, 0-1.
+    pub g: f32,
+    /// Blue, 0-1.
+    pub b: f32,
+    /// Alpha, 0-1.
+    pub a: f32,
+}
+
+/// builtin_interfaces/Duration.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Duration {
+    /// Seconds.
+    pub sec: i32,
+    /// Nanoseconds.
+    pub nanosec: u32,
+}
+
+/// sensor_msgs/CompressedImage (a marker's texture; unused here).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CompressedImage {
+    /// Header.
+    pub header: Header,
+    /// Format.
+    pub format: String,
+    /// Bytes.
+    #[serde(with = "serde_bytes")]
+    pub data: Vec<u8>,
+}
+
+/// visualization_msgs/UVCoordinate.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct UvCoordinate {
+    /// u.
+    pub u: f32,
+    /// v.
+    pub v: f32,
+}
+
+/// visualization_msgs/MeshFile.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MeshFile {
+    /// File name.
+    pub filename: String,
+    /// Bytes.
+    #[serde(with = "serde_bytes")]
+    pub data: Vec<u8>,
+}
+
+/// visualization_msgs/Marker (the fields in wire order).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Marker {
+    /// Stamp and frame.
+    pub header: Header,
+    /// Namespace.
+    pub ns: String,
+    /// Id within `ns`.
+    pub id: i32,
+    /// Shape ([`Marker::SPHERE`], [`Marker::LINE_LIST`]).
+    pub r#type: i32,
+    /// [`Marker::ADD`] or [`Marker::DELETE`].
+    pub action: i32,
+    /// Pose in the frame.
+    pub pose: Pose,
+    /// Size (a sphere's diameters; a line's width in x).
+    pub scale: Vector3,
+    /// Colour.
+    pub color: ColorRgba,
+    /// Lifetime (0: forever).
+    pub lifetime: Duration,
+    /// Re-transformed every frame.
+    pub frame_locked: bool,
+    /// Points of a line list.
+    pub points: Vec<Point>,
+    /// Per-point colours (none).
+    pub colors: Vec<ColorRgba>,
+    /// Texture (none).
+    pub texture_resource: String,
+    /// Texture (none).
+    pub texture: CompressedImage,
+    /// Texture coordinates (none).
+    pub uv_coordinates: Vec<UvCoordinate>,
+    /// Text (none).
+    pub text: String,
+    /// Mesh (none).
+    pub mesh_resource: String,
+    /// Mesh (none).
+    pub mesh_file: MeshFile,
+    /// Mesh materials.
+    pub mesh_use_embedded_materials: bool,
+}
+
+impl Marker {
+    /// A sphere.
+    pub const SPHERE: i32 = 2;
+    /// Pairs of points, a segment each.
+    pub const LINE_LIST: i32 = 5;
+    /// Add or modify.
+    pub const ADD: i32 = 0;
+    /// Delete this `ns`/`id`.
+    pub const DELETE: i32 = 2;
+}
+
+/// visualization_msgs/MarkerArray.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MarkerArray {
+    /// The markers.
+    pub markers: Vec<Marker>,
+}
+
+impl Message for MarkerArray {}
+impl Typed for MarkerArray {
+    const TYPE: (&'static str, &'static str) = ("visualization_msgs", "MarkerArray");
+}
+
+fn point(v: Vec3) -> Point {
+    Point { x: v.x as f64, y: v.y as f64, z: v.z as f64 }
+}
+
+/// The markers of the scene `p` in `frame` at `stamp`: namespace `colliders` (a sphere, deleted
+/// while its radius is 0) and `box` (its 12 edges).
+pub fn scene_markers(p: &SimParams, frame: &str, stamp: Time) -> MarkerArray {
+    let header = Header { stamp, frame_id: frame.to_string() };
+    let identity = Quaternion { w: 1.0, ..Quaternion::default() };
+    let d = 2.0 * p.collider_radius as f64;
+    let collider = Marker {
+        header: header.clone(),
+        ns: "colliders".into(),
+        id: 0,
+        r#type: Marker::SPHERE,
+        action: if p.collider_radius > 0.0 { Marker::ADD } else { Marker::DELETE },
+        pose: Pose { position: point(p.collider_center), orientation: identity },
+        scale: Vector3 { x: d, y: d, z: d },
+        color: ColorRgba { r: 0.9, g: 0.4, b: 0.1, a: 0.6 },
+        ..Marker::default()
+    };
+    let (lo, hi) = (p.world_min, p.world_max);
+    let corner =
+        |i: u32| Vec3::new([lo.x, hi.x][(i & 1) as usize], [lo.y, hi.y][(i >> 1 & 1) as usize], [lo.z, hi.z][(i >> 2 & 1) as usize]);
+    // Corners i and j share an edge when their indices differ in one bit.
+    let mut points = Vec::with_capacity(24);
+    for i in 0..8u32 {
+        for bit in [1u32, 2, 4] {
+            if i & bit == 0 {
+                points.extend([point(corner(i)), point(corner(i | bit))]);
+            }
+        }
+    }
+    let walls = Marker {
+        header,
+        ns: "box".into(),
+        id: 0,
+        r#type: Marker::LINE_LIST,
+        action: Marker::ADD,
+        pose: Pose { position: Point::default(), orientation: identity },
+        scale: Vector3 { x: 0.005, y: 0.0, z: 0.0 },
+        color: ColorRgba { r: 0.8, g: 0.8, b: 0.8, a: 1.0 },
+        points,
+        ..Marker::default()
+    };
+    MarkerArray { markers: vec![collider, walls] }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_collider_sphere_and_the_twelve_box_edges() {
+        let p = SimParams::default();
+        let m = scene_markers(&p, "world", Time::default());
+        let (sphere, walls) = (&m.markers[0], &m.markers[1]);
+        assert_eq!((sphere.r#type, sphere.action, sphere.header.frame_id.as_str()), (Marker::SPHERE, Marker::ADD, "world"));
+        assert_eq!(sphere.scale.x, 2.0 * p.collider_radius as f64);
+        assert_eq!(sphere.pose.position, point(p.collider_center));
+        assert_eq!(walls.points.len(), 24);
+        // Every edge is parallel to an axis and as long as the box on that axis.
+        let ext = p.world_max - p.world_min;
+        for e in walls.points.chunks(2) {
+            let d = Vec3::new((e[1].x - e[0].x) as f32, (e[1].y - e[0].y) as f32, (e[1].z - e[0].z) as f32);
+            let along = d.cmpgt(Vec3::ZERO);
+            assert!(along.bitmask().count_ones() == 1 && (d - Vec3::select(along, ext, Vec3::ZERO)).length() < 1e-6, "{d}");
+        }
+        let mut none = p;
+        none.collider_radius = 0.0;
+        assert_eq!(scene_markers(&none, "world", Time::default()).markers[0].action, Marker::DELETE);
+    }
+}

@@ -1,0 +1,80 @@
+/*!
+TF: the `tf2_msgs/TFMessage` wire types and the node's own frames on `/tf_static`: the camera of
+the `image` topic (an optical frame: x right, y down, z forward, as RViz's Camera display and
+`image_geometry` expect) relative to the cloud's frame.
+*/
+
+use glam::{Mat3, Quat, Vec3};
+use ros2_client::Message;
+use serde::{Deserialize, Serialize};
+
+use super::msgs::{Header, Quaternion, Time, Typed, Vector3};
+use crate::render::Camera;
+
+/// geometry_msgs/Transform.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Transform {
+    /// Translation, m.
+    pub translation: Vector3,
+    /// Rotation.
+    pub rotation: Quaternion,
+}
+
+/// geometry_msgs/TransformStamped: `child_frame_id`'s pose in `header.frame_id`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TransformStamped {
+    /// Stamp and parent frame.
+    pub header: Header,
+    /// Child frame.
+    pub child_frame_id: String,
+    /// The child's pose in the parent.
+    pub transform: Transform,
+}
+
+/// tf2_msgs/TFMessage.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TfMessage {
+    /// The transforms.
+    pub transforms: Vec<TransformStamped>,
+}
+
+impl Message for TfMessage {}
+impl Typed for TfMessage {
+    const TYPE: (&'static str, &'static str) = ("tf2_msgs", "TFMessage");
+}
+
+/// The optical frame of `camera` (x right, y down, z along the view) in the scene's frame.
+pub fn camera_transform(camera: &Camera, parent: &str, child: &str, stamp: Time) -> TransformStamped {
+    let z = (camera.target - camera.eye).normalize_or(Vec3::X);
+    let x = z.cross(camera.up).normalize_or(z.any_orthonormal_vector());
+    let y = z.cross(x);
+    let q = Quat::from_mat3(&Mat3::from_cols(x, y, z)).normalize();
+    TransformStamped {
+        header: Header { stamp, frame_id: parent.to_string() },
+        child_frame_id: child.to_string(),
+        transform: Transform {
+            translation: Vector3 { x: camera.eye.x as f64, y: camera.eye.y as f64, z: camera.eye.z as f64 },
+            rotation: Quaternion { x: q.x as f64, y: q.y as f64, z: q.z as f64, w: q.w as f64 },
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_optical_frame_looks_along_z_with_y_down() {
+        let camera =
+            Camera { eye: Vec3::new(2.0, 0.0, 1.0), target: Vec3::new(0.0, 0.0, 1.0), up: Vec3::Z, fov_y_deg: 45.0, width: 64, height: 48 };
+        let t = camera_transform(&camera, "world", "cam", Time::default());
+        let r = t.transform.rotation;
+        let q = Quat::from_xyzw(r.x as f32, r.y as f32, r.z as f32, r.w as f32);
+        // Forward (+z) points at the target (-x here), down (+y) is -z of the world, right is +y.
+        assert!((q * Vec3::Z - Vec3::NEG_X).length() < 1e-5);
+        assert!((q * Vec3::Y - Vec3::NEG_Z).length() < 1e-5);
+        assert!((q * Vec3::X - Vec3::Y).length() < 1e-5);
+        assert_eq!((t.header.frame_id.as_str(), t.child_frame_id.as_str()), ("world", "cam"));
+        assert_eq!(t.transform.translation, Vector3 { x: 2.0, y: 0.0, z: 1.0 });
+    }
+}

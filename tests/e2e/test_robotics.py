@@ -1,0 +1,97 @@
+"""What a robotics demo needs of the node, through rclpy: a cloud every common subscriber profile
+receives, the camera frame on /tf_static, and the RViz config of the package."""
+
+import time
+from pathlib import Path
+
+import yaml
+from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy, qos_profile_sensor_data
+from sensor_msgs.msg import PointCloud2
+
+from test_node import CPU
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_every_common_subscriber_profile_receives_the_default_cloud(ros, start_node):
+    # The default QoS, as a new user gets it: rclpy's default profile (reliable, depth 10), the
+    # sensor-data profile (best effort, depth 5) and RViz 2's PointCloud2 default (reliable, depth 5).
+    start_node(*CPU, "--publish-rate", "20")
+    profiles = {
+        "rclpy default": 10,
+        "sensor data": qos_profile_sensor_data,
+        "reliable depth 5": QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST),
+    }
+    got = {name: [] for name in profiles}
+    for name, qos in profiles.items():
+        ros.node.create_subscription(PointCloud2, "/particles", lambda m, name=name: got[name].append(m.width), qos)
+    ros.spin_until(lambda: all(len(v) >= 5 for v in got.values()), 30, f"clouds at every profile: { {k: len(v) for k, v in got.items()} }")
+    assert all(set(v) == {4096} for v in got.values())
+
+
+def test_the_rviz_config_parses_and_names_topics_the_node_publishes(ros, start_node):
+    cfg = yaml.safe_load((ROOT / "ros_package" / "rviz" / "particle_sim.rviz").read_text())
+    manager = cfg["Visualization Manager"]
+    displays = {d["Class"]: d for d in manager["Displays"]}
+    assert manager["Global Options"]["Fixed Frame"] == "world"
+    topics = {d["Topic"]["Value"]: d for d in displays.values() if "Topic" in d}
+    assert {"/particles", "/markers", "/image"} <= set(topics), topics
+    assert displays["rviz_default_plugins/MarkerArray"]["Topic"]["Durability Policy"] == "Transient Local"
+    cloud = displays["rviz_default_plugins/PointCloud2"]
+    assert cloud["Topic"]["Reliability Policy"] == "Reliable" and cloud["Color Transformer"] in ("RGB8", "Intensity")
+    start_node(*CPU, "--image-rate", "2", "--fields", "rgb")
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 20:
+        ros.spin_for(0.2)
+        published = {name for name, _ in ros.node.get_topic_names_and_types()}
+        if set(topics) <= published:
+            break
+    assert set(topics) <= published, f"{set(topics) - published} not published"
+
+
+def test_the_camera_frame_is_on_tf_static_for_a_late_subscriber(ros, start_node):
+    # Latched (transient local): a subscriber that comes after the node still gets it, and the
+    # optical frame's z axis points from the camera at the scene.
+    import numpy as np
+    from rclpy.qos import DurabilityPolicy
+    from tf2_msgs.msg import TFMessage
+    start_node(*CPU, "--frame-id", "map")
+    ros.listen()
+    got = []
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
+    ros.node.create_subscription(TFMessage, "/tf_static", got.append, latched)
+    ros.spin_until(lambda: got, 15, "/tf_static")
+    t = got[-1].transforms[0]
+    assert (t.header.frame_id, t.child_frame_id) == ("map", "particle_sim_camera")
+    q = t.transform.rotation
+    x, y, z, w = q.x, q.y, q.z, q.w
+    forward = np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+    eye = np.array([t.transform.translation.x, t.transform.translation.y, t.transform.translation.z])
+    # The default camera looks at the box's centre (0, 0, 0.8 m) from outside it.
+    to_scene = np.array([0.0, 0.0, 0.8]) - eye
+    assert np.dot(forward, to_scene / np.linalg.norm(to_scene)) > 0.95 and abs(math_norm(q) - 1) < 1e-6
+
+
+def math_norm(q):
+    return (q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w) ** 0.5
+
+
+def test_markers_show_the_collider_and_the_box_and_follow_a_change(ros, start_node):
+    from rclpy.qos import DurabilityPolicy
+    from visualization_msgs.msg import Marker, MarkerArray
+    from test_node import set_param
+    start_node(*CPU)
+    ros.listen()
+    got = []
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
+    ros.node.create_subscription(MarkerArray, "/markers", got.append, latched)
+    ros.spin_until(lambda: got, 15, "latched markers")
+    by_ns = {m.ns: m for m in got[-1].markers}
+    sphere, walls = by_ns["colliders"], by_ns["box"]
+    assert sphere.type == Marker.SPHERE and sphere.action == Marker.ADD and sphere.header.frame_id == "world"
+    assert walls.type == Marker.LINE_LIST and len(walls.points) == 24
+    zs = sorted({round(p.z, 3) for p in walls.points})
+    assert zs == [0.0, 1.6], zs
+    # A new radius is shown: the sphere's diameter follows.
+    assert set_param(ros, "collider_radius", 0.25).successful
+    ros.spin_until(lambda: any(m.ns == "colliders" and abs(m.scale.x - 0.5) < 1e-6 for m in got[-1].markers), 10, "the new radius")
