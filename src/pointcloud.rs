@@ -92,12 +92,25 @@ pub fn fields(extra: CloudFields) -> Vec<Field> {
 
 /// Encodes positions (and speeds) of particles; refuses non-finite values.
 pub fn encode(pos: &[Vec4], vel: &[Vec4], extra: CloudFields) -> Result<Cloud, NonFinite> {
-    if let Some(index) = pos.iter().zip(vel).position(|(p, v)| !p.truncate().is_finite() || !v.truncate().is_finite()) {
-        return Err(NonFinite { index });
-    }
     let fields = fields(extra);
     let point_step = 4 * fields.len() as u32;
     let max_speed = if extra.rgb { vel.iter().map(|v| v.truncate().length()).fold(0.0f32, f32::max) } else { 0.0 };
+    if !extra.speed && !extra.rgb && cfg!(target_endian = "little") {
+        // x y z only (the default): 12 bytes a point into a zeroed buffer, no growth checks:
+        // a quarter of the time of the general loop below at 1 M points (tools/cloud_cost.rs).
+        // The state is checked in the same pass.
+        let mut data = vec![0u8; pos.len() * 12];
+        for (index, ((out, p), v)) in data.chunks_exact_mut(12).zip(pos).zip(vel).enumerate() {
+            if !p.truncate().is_finite() || !v.truncate().is_finite() {
+                return Err(NonFinite { index });
+            }
+            out.copy_from_slice(bytemuck::cast_slice(&[p.x, p.y, p.z]));
+        }
+        return Ok(Cloud { width: pos.len() as u32, fields, point_step, row_step: point_step * pos.len() as u32, data });
+    }
+    if let Some(index) = pos.iter().zip(vel).position(|(p, v)| !p.truncate().is_finite() || !v.truncate().is_finite()) {
+        return Err(NonFinite { index });
+    }
     // Little-endian f32 words straight into the payload, one point at a time (no per-byte work).
     let mut data: Vec<u8> = Vec::with_capacity(pos.len() * point_step as usize);
     let mut point = [0f32; 5];
