@@ -108,11 +108,16 @@ fn part_force(c: vec3<i32>, part: u32, parts: u32, p: vec3<f32>, v: vec3<f32>) -
     return f;
 }
 
-// The particle after the step: the contacts' acceleration `f` plus the collider's, then the
-// Euler step.
+// The particle after the step: the contacts' acceleration `f` plus the colliders', then the
+// Euler step. (The parameter's sphere first, then the others in order: CPU twin
+// cpu::collide::collider_force.)
 fn advance(p: vec3<f32>, v: vec3<f32>, f: vec3<f32>) -> Body {
-    let fc = collide_spheres(p, params.collider_center, v, params.collider_velocity,
+    var fc = collide_spheres(p, params.collider_center, v, params.collider_velocity,
                              params.particle_radius, params.collider_radius, 0.0);
+    for (var k = 0u; k < min(params.num_colliders, 16u); k++) {
+        let c = params.colliders[k];
+        fc += collide_spheres(p, c.center, v, c.velocity, params.particle_radius, c.radius, 0.0);
+    }
     return integrate_body(p, v + params.dt * (f + fc));
 }
 

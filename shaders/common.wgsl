@@ -45,8 +45,22 @@ struct SimUniforms {
     max_per_cell: u32,
     // 0: linear hash, 1: Morton order.
     cell_order: u32,
-    // Padding to a multiple of 16 bytes.
-    _pad: u32,
+    // Spheres of `colliders` in use (robot links; the parameter's sphere above is apart).
+    num_colliders: u32,
+    // More collider spheres, each moving at its own velocity.
+    colliders: array<Collider, 16>,
+}
+
+// A collider sphere besides the parameter's. Mirror: layout::Collider.
+struct Collider {
+    // Centre, m.
+    center: vec3<f32>,
+    // Radius, m (0: none).
+    radius: f32,
+    // Velocity, m/s.
+    velocity: vec3<f32>,
+    // Padding to 32 bytes.
+    _pad: f32,
 }
 
 @group(0) @binding(0) var<uniform> params: SimUniforms;

@@ -64,13 +64,36 @@ pub struct SimUniforms {
     pub max_per_cell: u32,
     /// 0: linear hash, 1: Morton order.
     pub cell_order: u32,
-    /// Padding to a multiple of 16 bytes.
-    pub _pad: u32,
+    /// Spheres of `colliders` in use.
+    pub num_colliders: u32,
+    /// More collider spheres (robot links), besides the parameter's.
+    pub colliders: [Collider; MAX_COLLIDERS],
+}
+
+/// Most collider spheres besides the parameter's one.
+pub const MAX_COLLIDERS: usize = 16;
+
+/// A collider sphere besides the parameter's (`Collider` in common.wgsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct Collider {
+    /// Centre, m.
+    pub center: Vec3,
+    /// Radius, m (0: none).
+    pub radius: f32,
+    /// Velocity, m/s.
+    pub velocity: Vec3,
+    /// Padding to 32 bytes.
+    pub _pad: f32,
 }
 
 impl SimUniforms {
-    /// Packs the parameters, grid and collider velocity for the shaders.
-    pub fn new(p: &SimParams, grid: &GridConfig, collider_velocity: Vec3, n: u32) -> Self {
+    /// Packs the parameters, grid, the parameter collider's velocity and the other colliders
+    /// (at most [`MAX_COLLIDERS`]) for the shaders.
+    pub fn new(p: &SimParams, grid: &GridConfig, collider_velocity: Vec3, colliders: &[Collider], n: u32) -> Self {
+        let mut spheres = [Collider::default(); MAX_COLLIDERS];
+        let k = colliders.len().min(MAX_COLLIDERS);
+        spheres[..k].copy_from_slice(&colliders[..k]);
         Self {
             gravity: p.gravity,
             dt: p.dt,
@@ -96,7 +119,8 @@ impl SimUniforms {
                 CellOrder::Linear => 0,
                 CellOrder::Morton => 1,
             },
-            _pad: 0,
+            num_colliders: k as u32,
+            colliders: spheres,
         }
     }
 }

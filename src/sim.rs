@@ -12,7 +12,7 @@ use crate::engine::Engine;
 use crate::error::SimError;
 use crate::gpu::engine::GpuEngine;
 use crate::grid::{CellOrder, GridConfig, GridStrategy, RefitSchedule, DEFAULT_MAX_PER_CELL, REFIT_SAMPLE, REFIT_STEPS};
-use crate::layout::SimUniforms;
+use crate::layout::{Collider, SimUniforms, MAX_COLLIDERS};
 use crate::params::SimParams;
 use crate::particles::{Particles, Snapshot};
 use crate::render::{Camera, Frame, HostRenderer, PendingFrame, Renderer, SceneView};
@@ -176,6 +176,8 @@ pub struct Simulation {
     step: u64,
     sim_time: f64,
     collider_velocity: Vec3,
+    /// Collider spheres besides the parameter's (robot links).
+    colliders: Vec<Collider>,
     rng: SceneRng,
     refits: RefitSchedule,
     /// Draws the GPU engine's buffers (made on first use).
@@ -200,6 +202,7 @@ impl Simulation {
             step: 0,
             sim_time: 0.0,
             collider_velocity: Vec3::ZERO,
+            colliders: Vec::new(),
             rng: SceneRng::new(seed),
             refits: RefitSchedule::new(grid_opts.refit_steps),
             renderer: None,
@@ -260,7 +263,7 @@ impl Simulation {
 
     /// The uniforms the next step uses.
     pub fn uniforms(&self) -> SimUniforms {
-        SimUniforms::new(&self.params, &self.grid, self.collider_velocity, self.n)
+        SimUniforms::new(&self.params, &self.grid, self.collider_velocity, &self.colliders, self.n)
     }
 
     /// Largest particle count the engine can hold with the current grid settings.
@@ -344,6 +347,29 @@ impl Simulation {
     /// Collider velocity in force.
     pub fn collider_velocity(&self) -> Vec3 {
         self.collider_velocity
+    }
+
+    /// Sets the collider spheres besides the parameter's (at most [`MAX_COLLIDERS`]), each with
+    /// its centre, radius and velocity; refused (nothing changed) when one is not finite, a
+    /// radius is outside `collider_radius`'s range, or there are too many.
+    pub fn set_colliders(&mut self, spheres: &[Collider]) -> Result<(), SimError> {
+        let bad = |what: String| Err(SimError::Param(crate::error::ParamError::Config(what)));
+        if spheres.len() > MAX_COLLIDERS {
+            return bad(format!("{} collider spheres: at most {MAX_COLLIDERS}", spheres.len()));
+        }
+        let max_r = crate::params::spec_of("collider_radius").map_or(1.0e3, |s| s.max);
+        for (i, c) in spheres.iter().enumerate() {
+            if !c.center.is_finite() || !c.velocity.is_finite() || !(0.0..=max_r).contains(&c.radius) {
+                return bad(format!("collider sphere {i}: centre and velocity must be finite, radius in [0, {max_r}] m"));
+            }
+        }
+        self.colliders = spheres.to_vec();
+        Ok(())
+    }
+
+    /// The collider spheres besides the parameter's.
+    pub fn colliders(&self) -> &[Collider] {
+        &self.colliders
     }
 
     /// Resets the particles (count kept).

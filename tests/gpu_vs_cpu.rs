@@ -10,8 +10,8 @@ use particle_sim::gpu::buffers::{ranks_of, unpack_state, SimBuffers};
 use particle_sim::gpu::context::GpuContext;
 use particle_sim::gpu::engine::GpuEngine;
 use particle_sim::grid::{CellOrder, GridConfig, GridStrategy};
-use particle_sim::layout::SimUniforms;
 use particle_sim::layout::SCAN_BLOCK;
+use particle_sim::layout::{Collider, SimUniforms, MAX_COLLIDERS};
 use particle_sim::params::{Preset, SimParams};
 use particle_sim::particles::{Particles, Snapshot};
 use particle_sim::sim::{GridOptions, Simulation};
@@ -91,7 +91,7 @@ fn cell_sets(counts: &[u32], m: u32, slots: &[u32]) -> Vec<Vec<u32>> {
 fn sort_stages(order: CellOrder) {
     let (p, state) = scene();
     let grid = GridConfig::new(&p, N, GridStrategy::Sort, order, 8);
-    let u = SimUniforms::new(&p, &grid, Vec3::new(0.002, 0.0, 0.0), N);
+    let u = SimUniforms::new(&p, &grid, Vec3::new(0.002, 0.0, 0.0), &[], N);
     // The plain contact loop in every variant (the mask is checked against it below).
     let mut g = gpu_tuned(Tuning { contact_mask: Some(false), ..Tuning::default() });
     g.load(&grid, &state).unwrap();
@@ -201,7 +201,7 @@ fn atomic_stages() {
     for (m, order) in [(8, CellOrder::Linear), (8, CellOrder::Morton), (1, CellOrder::Linear)] {
         let (p, state) = scene();
         let grid = GridConfig::new(&p, N, GridStrategy::Atomic, order, m);
-        let u = SimUniforms::new(&p, &grid, Vec3::ZERO, N);
+        let u = SimUniforms::new(&p, &grid, Vec3::ZERO, &[], N);
         let mut g = gpu();
         g.load(&grid, &state).unwrap();
         g.write_uniforms(&u).unwrap();
@@ -271,7 +271,7 @@ fn scan_few_and_many_blocks() {
 /// (positions to 1e-4 of how far they moved, velocities to 1e-3 of the largest); returns the
 /// GPU engine and its snapshot.
 fn ten_steps_agree(p: &SimParams, grid: &GridConfig, state: &Particles, tuning: Tuning, what: &str) -> (GpuEngine, Snapshot) {
-    let u = SimUniforms::new(p, grid, Vec3::ZERO, N);
+    let u = SimUniforms::new(p, grid, Vec3::ZERO, &[], N);
     let mut c = CpuEngine::new();
     c.load(grid, state).unwrap();
     c.step(&u, 10).unwrap();
@@ -371,7 +371,7 @@ fn a_refused_regrid_changes_nothing() {
         let grid = GridConfig::new(&p, N, strategy, CellOrder::Linear, 8);
         let mut g = gpu();
         g.load(&grid, &state).unwrap();
-        g.step(&SimUniforms::new(&p, &grid, Vec3::ZERO, N), 3).unwrap();
+        g.step(&SimUniforms::new(&p, &grid, Vec3::ZERO, &[], N), 3).unwrap();
         let stored = |e: &GpuEngine| {
             let b = e.buffers().unwrap();
             (b.pos[e.state().0].read(e.context()).unwrap(), b.vel[e.state().0].read(e.context()).unwrap(), b.grid)
@@ -387,7 +387,7 @@ fn a_refused_regrid_changes_nothing() {
             assert!(err.contains(says), "{strategy:?}: {err}");
             assert_eq!(stored(&g), before, "{strategy:?}: kept after {err}");
         }
-        let u = SimUniforms::new(&p, &grid, Vec3::ZERO, N);
+        let u = SimUniforms::new(&p, &grid, Vec3::ZERO, &[], N);
         let mut c = CpuEngine::new();
         c.load(&grid, &state).unwrap();
         c.step(&u, 13).unwrap();
@@ -409,12 +409,12 @@ fn regrid_keeps_the_particles_and_steps_like_a_fresh_load() {
     let s = grid.size;
     for size in [glam::UVec3::new(s.x * 2, s.y / 2, s.z), glam::UVec3::new(s.x, s.y / 2 + 3, s.z), glam::UVec3::new(s.x * 2, s.y, s.z)] {
         let other = GridConfig { size, ..grid };
-        let u = SimUniforms::new(&p, &other, Vec3::ZERO, N);
+        let u = SimUniforms::new(&p, &other, Vec3::ZERO, &[], N);
         let mut c = CpuEngine::new();
         let mut g = gpu();
         for e in [&mut c as &mut dyn Engine, &mut g as &mut dyn Engine] {
             e.load(&grid, &state).unwrap();
-            e.step(&SimUniforms::new(&p, &grid, Vec3::ZERO, N), 3).unwrap();
+            e.step(&SimUniforms::new(&p, &grid, Vec3::ZERO, &[], N), 3).unwrap();
             let before = e.snapshot((0, 0.0)).unwrap().by_id();
             e.regrid(&other).unwrap();
             let after = e.snapshot((0, 0.0)).unwrap().by_id();
@@ -426,7 +426,7 @@ fn regrid_keeps_the_particles_and_steps_like_a_fresh_load() {
         let mut h = gpu();
         let stored = |e: &GpuEngine| e.buffers().unwrap().pos[e.state().0].read(e.context()).unwrap();
         h.load(&grid, &state).unwrap();
-        h.step(&SimUniforms::new(&p, &grid, Vec3::ZERO, N), 3).unwrap();
+        h.step(&SimUniforms::new(&p, &grid, Vec3::ZERO, &[], N), 3).unwrap();
         let slots = stored(&h);
         assert_ne!(unpack_state(&slots, &slots).1, (0..N).collect::<Vec<u32>>(), "{size}: sorted by the steps");
         h.regrid(&other).unwrap();
@@ -469,13 +469,13 @@ fn new_uniforms_rehash_the_grid() {
     let (p, state) = scene();
     for strategy in [GridStrategy::Sort, GridStrategy::Atomic] {
         let grid = GridConfig::new(&p, N, strategy, CellOrder::Linear, 8);
-        let u = SimUniforms::new(&p, &grid, Vec3::ZERO, N);
+        let u = SimUniforms::new(&p, &grid, Vec3::ZERO, &[], N);
         let shift = Vec3::splat(-1.5 * grid.cell_size);
         let mut q = p;
         q.world_min += shift;
         q.world_max += shift;
         assert_eq!(GridConfig::new(&q, N, strategy, CellOrder::Linear, 8), grid);
-        let u2 = SimUniforms::new(&q, &grid, Vec3::ZERO, N);
+        let u2 = SimUniforms::new(&q, &grid, Vec3::ZERO, &[], N);
         let mut c = CpuEngine::new();
         c.load(&grid, &state).unwrap();
         let mut g = gpu();
@@ -537,7 +537,7 @@ fn a_write_keeps_the_ids_of_the_slots_it_overwrites() {
     // overwrite them (sorted steps have moved the ids away from storage order first).
     let (p, state) = scene();
     let grid = GridConfig::new(&p, N, GridStrategy::Sort, CellOrder::Linear, 8);
-    let u = SimUniforms::new(&p, &grid, Vec3::ZERO, N);
+    let u = SimUniforms::new(&p, &grid, Vec3::ZERO, &[], N);
     let mut g = gpu();
     g.load(&grid, &state).unwrap();
     g.step(&u, 3).unwrap();
@@ -552,4 +552,42 @@ fn a_write_keeps_the_ids_of_the_slots_it_overwrites() {
     assert_eq!(after.particles.vel[10..10 + k], new.vel[..], "written velocities");
     assert_eq!(after.particles.pos[..10], before.particles.pos[..10], "the rest untouched");
     assert_eq!(after.particles.pos[10 + k..], before.particles.pos[10 + k..], "the rest untouched");
+}
+
+#[test]
+fn several_moving_colliders_agree_and_push() {
+    // Sixteen spheres (the most) among the particles besides the parameter's, moving; the CPU
+    // twin and the GPU agree step for step, and the spheres do push (the state differs from a
+    // run without them).
+    let (p, state) = scene();
+    let grid = GridConfig::new(&p, N, GridStrategy::Sort, CellOrder::Linear, 8);
+    let spheres: Vec<Collider> = (0..MAX_COLLIDERS)
+        .map(|k| {
+            let a = k as f32 * std::f32::consts::TAU / MAX_COLLIDERS as f32;
+            Collider {
+                center: Vec3::new(-0.8 + 0.15 * a.cos(), -0.95, -0.8 + 0.15 * a.sin()),
+                radius: 0.03 + 0.002 * k as f32,
+                velocity: Vec3::new(0.0, 0.003, 0.0),
+                _pad: 0.0,
+            }
+        })
+        .collect();
+    let u = SimUniforms::new(&p, &grid, Vec3::ZERO, &spheres, N);
+    assert_eq!(u.num_colliders, MAX_COLLIDERS as u32);
+    let mut c = CpuEngine::new();
+    c.load(&grid, &state).unwrap();
+    c.step(&u, 10).unwrap();
+    let mut g = gpu();
+    g.load(&grid, &state).unwrap();
+    g.step(&u, 10).unwrap();
+    let (a, b) = (c.snapshot((10, 0.0)).unwrap().by_id(), g.snapshot((10, 0.0)).unwrap().by_id());
+    let moved = max_diff(&a.pos, &state.pos);
+    let d = max_diff(&a.pos, &b.pos);
+    assert!(d <= 1e-4 * moved.max(1e-3), "positions differ by {d} (moved {moved})");
+    assert!(max_diff(&a.vel, &b.vel) <= 1e-3 * max_abs(&a.vel), "velocities");
+    let mut bare = CpuEngine::new();
+    bare.load(&grid, &state).unwrap();
+    bare.step(&SimUniforms::new(&p, &grid, Vec3::ZERO, &[], N), 10).unwrap();
+    let without = bare.snapshot((10, 0.0)).unwrap().by_id();
+    assert!(max_diff(&a.vel, &without.vel) > 10.0 * max_diff(&a.vel, &b.vel), "the spheres changed nothing");
 }

@@ -3,7 +3,7 @@
 use std::mem::{offset_of, size_of};
 
 use particle_sim::gpu::shaders::COMMON;
-use particle_sim::layout::{RenderUniforms, SimUniforms};
+use particle_sim::layout::{Collider, RenderUniforms, SimUniforms};
 
 fn rust_offset(member: &str) -> usize {
     match member {
@@ -28,7 +28,8 @@ fn rust_offset(member: &str) -> usize {
         "inv_cell_size" => offset_of!(SimUniforms, inv_cell_size),
         "max_per_cell" => offset_of!(SimUniforms, max_per_cell),
         "cell_order" => offset_of!(SimUniforms, cell_order),
-        "_pad" => offset_of!(SimUniforms, _pad),
+        "num_colliders" => offset_of!(SimUniforms, num_colliders),
+        "colliders" => offset_of!(SimUniforms, colliders),
         other => panic!("WGSL member '{other}' of SimUniforms has no Rust mirror"),
     }
 }
@@ -49,8 +50,9 @@ fn wgsl_struct(name: &str) -> (usize, Vec<(String, usize)>) {
 fn sim_uniforms_match_naga_layout() {
     let (size, members) = wgsl_struct("SimUniforms");
     assert_eq!(size, size_of::<SimUniforms>(), "struct size");
-    // Every Rust field is a WGSL member: 4-byte fields, so the sizes agree only if counts do.
-    assert_eq!(members.len(), 22);
+    // Every Rust field is a WGSL member: 4-byte fields and the collider array, so the sizes
+    // agree only if counts do.
+    assert_eq!(members.len(), 23);
     for (name, offset) in members {
         assert_eq!(offset, rust_offset(&name), "offset of {name}");
     }
@@ -80,6 +82,22 @@ fn render_uniforms_match_naga_layout() {
         other => panic!("WGSL member '{other}' of RenderUniforms has no Rust mirror"),
     };
     assert_eq!(members.len(), 15);
+    for (name, offset) in members {
+        assert_eq!(offset, rust(&name), "offset of {name}");
+    }
+}
+
+#[test]
+fn colliders_match_naga_layout() {
+    let (size, members) = wgsl_struct("Collider");
+    assert_eq!(size, size_of::<Collider>());
+    let rust = |m: &str| match m {
+        "center" => offset_of!(Collider, center),
+        "radius" => offset_of!(Collider, radius),
+        "velocity" => offset_of!(Collider, velocity),
+        "_pad" => offset_of!(Collider, _pad),
+        other => panic!("WGSL member '{other}' of Collider has no Rust mirror"),
+    };
     for (name, offset) in members {
         assert_eq!(offset, rust(&name), "offset of {name}");
     }

@@ -34,10 +34,15 @@ fn contact(u: &SimUniforms, pa: Vec3A, pb: Vec3A, va: Vec3A, vb: Vec3A, ra: f32,
     -u.stiffness * (cd - dist) * n + u.damping * rv + u.shear * tv + attraction * rel
 }
 
-/// The collider sphere's acceleration of a particle (attraction 0).
+/// The colliders' acceleration of a particle (attraction 0): the parameter's sphere, then the
+/// others in order, as `advance` in collide.wgsl sums them.
 #[inline]
 pub fn collider_force(u: &SimUniforms, p: Vec3, v: Vec3) -> Vec3 {
-    collide_spheres(u, p, u.collider_center, v, u.collider_velocity, u.particle_radius, u.collider_radius, 0.0)
+    let mut f = collide_spheres(u, p, u.collider_center, v, u.collider_velocity, u.particle_radius, u.collider_radius, 0.0);
+    for c in &u.colliders[..(u.num_colliders as usize).min(u.colliders.len())] {
+        f += collide_spheres(u, p, c.center, v, c.velocity, u.particle_radius, c.radius, 0.0);
+    }
+    f
 }
 
 /// Visits the 27 neighbour cells of `p`'s cell in the shaders' order (z, then y, then x).
@@ -164,7 +169,7 @@ mod tests {
     fn contact_is_antisymmetric_without_attraction() {
         let p = Preset::CudaSample.params();
         let g = GridConfig::new(&p, 2, GridStrategy::Sort, CellOrder::Linear, 4);
-        let u = SimUniforms::new(&p, &g, Vec3::ZERO, 2);
+        let u = SimUniforms::new(&p, &g, Vec3::ZERO, &[], 2);
         let (a, b) = (Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.02, 0.01, 0.0));
         let (va, vb) = (Vec3::new(0.01, 0.0, 0.003), Vec3::new(-0.02, 0.004, 0.0));
         let r = p.particle_radius;

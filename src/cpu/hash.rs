@@ -95,7 +95,7 @@ mod tests {
     fn uniforms(order: CellOrder) -> SimUniforms {
         let p = Preset::CudaSample.params();
         let g = GridConfig::new(&p, 16384, GridStrategy::Sort, order, 4);
-        SimUniforms::new(&p, &g, Vec3::ZERO, 4)
+        SimUniforms::new(&p, &g, Vec3::ZERO, &[], 4)
     }
 
     #[test]

@@ -49,7 +49,8 @@ impl Inputs {
             }
         }
         Ok(Self {
-            pose: names.sub(node, "collider", "pose", qos)?,
+            // Best effort: a reader that matches best-effort and reliable pose publishers.
+            pose: names.sub(node, "collider", "pose", &super::topics::best_effort())?,
             scalars,
             vectors,
             all: names.sub(node, "", "params", qos)?,

@@ -10,6 +10,7 @@ use ros2_client::Message;
 use serde::{Deserialize, Serialize};
 
 use super::msgs::{Header, Point, Pose, Quaternion, Time, Typed, Vector3};
+use crate::layout::{Collider, MAX_COLLIDERS};
 use crate::params::SimParams;
 
 /// std_msgs/ColorRGBA.
@@ -135,23 +136,32 @@ fn point(v: Vec3) -> Point {
     Point { x: v.x as f64, y: v.y as f64, z: v.z as f64 }
 }
 
-/// The markers of the scene `p` in `frame` at `stamp`: namespace `colliders` (a sphere, deleted
-/// while its radius is 0) and `box` (its 12 edges).
-pub fn scene_markers(p: &SimParams, frame: &str, stamp: Time) -> MarkerArray {
+/// The markers of the scene `p` with the spheres `extra` in `frame` at `stamp`: namespace
+/// `colliders` (id 0 the parameter's sphere, then `extra` from 1; a sphere of radius 0 is
+/// deleted) and `box` (its 12 edges). The ids of up to [`MAX_COLLIDERS`] extra spheres are
+/// always written, so a sphere that went away is deleted.
+pub fn scene_markers(p: &SimParams, extra: &[Collider], frame: &str, stamp: Time) -> MarkerArray {
     let header = Header { stamp, frame_id: frame.to_string() };
     let identity = Quaternion { w: 1.0, ..Quaternion::default() };
-    let d = 2.0 * p.collider_radius as f64;
-    let collider = Marker {
-        header: header.clone(),
-        ns: "colliders".into(),
-        id: 0,
-        r#type: Marker::SPHERE,
-        action: if p.collider_radius > 0.0 { Marker::ADD } else { Marker::DELETE },
-        pose: Pose { position: point(p.collider_center), orientation: identity },
-        scale: Vector3 { x: d, y: d, z: d },
-        color: ColorRgba { r: 0.9, g: 0.4, b: 0.1, a: 0.6 },
-        ..Marker::default()
+    let sphere = |id: i32, center: Vec3, radius: f32, color: ColorRgba| {
+        let d = 2.0 * radius as f64;
+        Marker {
+            header: header.clone(),
+            ns: "colliders".into(),
+            id,
+            r#type: Marker::SPHERE,
+            action: if radius > 0.0 { Marker::ADD } else { Marker::DELETE },
+            pose: Pose { position: point(center), orientation: identity },
+            scale: Vector3 { x: d, y: d, z: d },
+            color,
+            ..Marker::default()
+        }
     };
+    let mut markers = vec![sphere(0, p.collider_center, p.collider_radius, ColorRgba { r: 0.9, g: 0.4, b: 0.1, a: 0.6 })];
+    for k in 0..MAX_COLLIDERS {
+        let (c, r) = extra.get(k).map_or((Vec3::ZERO, 0.0), |s| (s.center, s.radius));
+        markers.push(sphere(k as i32 + 1, c, r, ColorRgba { r: 0.2, g: 0.6, b: 0.9, a: 0.6 }));
+    }
     let (lo, hi) = (p.world_min, p.world_max);
     let corner =
         |i: u32| Vec3::new([lo.x, hi.x][(i & 1) as usize], [lo.y, hi.y][(i >> 1 & 1) as usize], [lo.z, hi.z][(i >> 2 & 1) as usize]);
@@ -164,7 +174,7 @@ pub fn scene_markers(p: &SimParams, frame: &str, stamp: Time) -> MarkerArray {
             }
         }
     }
-    let walls = Marker {
+    markers.push(Marker {
         header,
         ns: "box".into(),
         id: 0,
@@ -175,8 +185,8 @@ pub fn scene_markers(p: &SimParams, frame: &str, stamp: Time) -> MarkerArray {
         color: ColorRgba { r: 0.8, g: 0.8, b: 0.8, a: 1.0 },
         points,
         ..Marker::default()
-    };
-    MarkerArray { markers: vec![collider, walls] }
+    });
+    MarkerArray { markers }
 }
 
 #[cfg(test)]
@@ -186,8 +196,13 @@ mod tests {
     #[test]
     fn the_collider_sphere_and_the_twelve_box_edges() {
         let p = SimParams::default();
-        let m = scene_markers(&p, "world", Time::default());
-        let (sphere, walls) = (&m.markers[0], &m.markers[1]);
+        let robot = [Collider { center: Vec3::new(0.1, 0.2, 0.3), radius: 0.05, ..Collider::default() }];
+        let m = scene_markers(&p, &robot, "world", Time::default());
+        let (sphere, walls) = (&m.markers[0], m.markers.last().unwrap());
+        assert_eq!(m.markers.len(), 2 + MAX_COLLIDERS);
+        let link = &m.markers[1];
+        assert_eq!((link.id, link.action, link.scale.x, link.pose.position), (1, Marker::ADD, 0.1f32 as f64, point(robot[0].center)));
+        assert!(m.markers[2..1 + MAX_COLLIDERS].iter().all(|s| s.action == Marker::DELETE));
         assert_eq!((sphere.r#type, sphere.action, sphere.header.frame_id.as_str()), (Marker::SPHERE, Marker::ADD, "world"));
         assert_eq!(sphere.scale.x, 2.0 * p.collider_radius as f64);
         assert_eq!(sphere.pose.position, point(p.collider_center));
@@ -201,6 +216,6 @@ mod tests {
         }
         let mut none = p;
         none.collider_radius = 0.0;
-        assert_eq!(scene_markers(&none, "world", Time::default()).markers[0].action, Marker::DELETE);
+        assert_eq!(scene_markers(&none, &[], "world", Time::default()).markers[0].action, Marker::DELETE);
     }
 }

@@ -8,6 +8,7 @@ stats), `inputs` (subscriptions), `topics` (names, QoS), [`param_services`] and 
 node's frames on `/tf_static`), [`markers`] (the collider and the box for RViz).
 */
 
+mod colliders;
 mod commands;
 pub mod config;
 pub mod control;

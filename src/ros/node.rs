@@ -13,6 +13,7 @@ use log::{error, info, warn};
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::{ros2, rosout, Context, Node, NodeName, NodeOptions, Publisher};
 
+use super::colliders::TfColliders;
 use super::commands::Commands;
 use super::config::NodeConfig;
 use super::control::Control;
@@ -68,6 +69,7 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
     let tf_static = names.publisher(&mut node, "/tf_static", &topics::latched())?;
     let markers = names.publisher(&mut node, "markers", &topics::latched())?;
     let inputs = Inputs::new(&names, &mut node, &reliable)?;
+    let tf_colliders = TfColliders::new(&names, &mut node)?;
     let services = ParamServices::new(&mut node)?;
     let control = Control::new(&names, &mut node)?;
     let commands = Commands::new(&names, &mut node)?;
@@ -82,6 +84,7 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
         node,
         settings: cfg.settings.clone(),
         inputs,
+        tf_colliders,
         services,
         control,
         commands,
@@ -114,6 +117,8 @@ struct Loop {
     /// The node settings in force (the parameters' other half is the simulation's).
     settings: NodeSettings,
     inputs: Inputs,
+    /// Collider spheres on TF frames.
+    tf_colliders: TfColliders,
     services: ParamServices,
     /// Playing, paused, stopped; a step request in progress.
     control: Control,
@@ -129,8 +134,8 @@ struct Loop {
     tf_parent: String,
     /// The collider and the box for RViz.
     markers: Publisher<super::markers::MarkerArray>,
-    /// What `markers` last showed: collider centre and radius, box, frame.
-    marked: Option<([f32; 4], [f32; 6], String)>,
+    /// What `markers` last showed: every sphere's centre and radius, the box, the frame.
+    marked: Option<(Vec<[f32; 4]>, [f32; 6], String)>,
     /// (step, stamp) of requested snapshots.
     pending: VecDeque<(u64, msgs::Time)>,
     /// Wall seconds one particle's step took in the last `step` call (0: not measured; GPU
@@ -170,6 +175,8 @@ impl Loop {
             ..Default::default()
         };
         self.inputs.drain(&self.node, &mut self.sim, &mut self.settings, &mut out);
+        let at = self.stamp(self.sim.sim_time());
+        self.tf_colliders.update(&mut self.sim, &self.settings, at.sec as f64 + at.nanosec as f64 * 1e-9, &mut out);
         self.control.serve(&mut self.sim, &mut out);
         self.commands.serve(&mut self.sim, self.settings.ball_radius(), &mut out);
         for r in out.refused {
@@ -303,9 +310,11 @@ impl Loop {
     fn publish_markers_if_changed(&mut self) {
         let p = self.sim.params();
         let (c, lo, hi) = (p.collider_center, p.world_min, p.world_max);
-        let now = Some(([c.x, c.y, c.z, p.collider_radius], [lo.x, lo.y, lo.z, hi.x, hi.y, hi.z], self.settings.frame_id().to_string()));
+        let spheres = std::iter::once([c.x, c.y, c.z, p.collider_radius])
+            .chain(self.sim.colliders().iter().map(|s| [s.center.x, s.center.y, s.center.z, s.radius]));
+        let now = Some((spheres.collect(), [lo.x, lo.y, lo.z, hi.x, hi.y, hi.z], self.settings.frame_id().to_string()));
         if now != self.marked {
-            let m = super::markers::scene_markers(p, self.settings.frame_id(), self.stamp(self.sim.sim_time()));
+            let m = super::markers::scene_markers(p, self.sim.colliders(), self.settings.frame_id(), self.stamp(self.sim.sim_time()));
             if let Err(e) = self.markers.publish(m) {
                 log::debug!("markers not written: {e:?}");
             }

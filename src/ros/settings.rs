@@ -29,6 +29,10 @@ pub const IMAGE_RATE: &str = "image_rate";
 pub const USE_SIM_TIME: &str = "use_sim_time";
 /// Rate of `/clock`, Hz (0: off).
 pub const CLOCK_RATE: &str = "clock_rate";
+/// TF frames that each carry a collider sphere (comma-separated, or a list in a params file).
+pub const COLLIDER_FRAMES: &str = "collider_frames";
+/// Radii of those spheres, m (one for all, or one per frame).
+pub const COLLIDER_RADII: &str = "collider_radii";
 /// Most points a cloud carries (0: every particle).
 pub const CLOUD_MAX_POINTS: &str = "cloud_max_points";
 /// Default of [`CLOUD_MAX_POINTS`]: 1,048,576 points (12.6 MB a cloud), about what RViz draws
@@ -155,6 +159,22 @@ pub const SETTINGS: &[Setting] = &[
         read_only: false,
     },
     Setting {
+        name: COLLIDER_FRAMES,
+        kind: Kind::Text { check: check_collider_frames, what: "up to 16 frame ids, comma-separated" },
+        default: "",
+        unit: "",
+        description: "TF frames that each carry a collider sphere at their origin, looked up in the cloud's frame at the state's time",
+        read_only: false,
+    },
+    Setting {
+        name: COLLIDER_RADII,
+        kind: Kind::Text { check: check_radii, what: "radii in [0, 1000] m, comma-separated: one for every frame, or one each" },
+        default: "0.05",
+        unit: "m",
+        description: "radii of the collider_frames spheres",
+        read_only: false,
+    },
+    Setting {
         name: CLOUD_MAX_POINTS,
         kind: Kind::Integer { min: 0, max: u32::MAX as i64 },
         default: DEFAULT_CLOUD_MAX_POINTS,
@@ -205,6 +225,33 @@ fn check_fields(s: &str) -> Result<(), String> {
     s.parse::<CloudFields>().map(|_| ())
 }
 
+/// The items of a comma-separated list (none for '').
+pub fn list(s: &str) -> Vec<&str> {
+    s.split(',').map(str::trim).filter(|x| !x.is_empty()).collect()
+}
+
+fn check_collider_frames(s: &str) -> Result<(), String> {
+    let frames = list(s);
+    if frames.len() > crate::layout::MAX_COLLIDERS {
+        return Err(format!("{} frames: at most {}", frames.len(), crate::layout::MAX_COLLIDERS));
+    }
+    frames.iter().try_for_each(|f| check_frame_id(f))
+}
+
+fn check_radii(s: &str) -> Result<(), String> {
+    let radii = list(s);
+    if radii.is_empty() || radii.len() > crate::layout::MAX_COLLIDERS {
+        return Err(format!("{} radii: expected 1 to {}", radii.len(), crate::layout::MAX_COLLIDERS));
+    }
+    for r in radii {
+        match r.parse::<f32>() {
+            Ok(x) if (0.0..=1000.0).contains(&x) => {}
+            _ => return Err(format!("'{}' is not a radius in [0, 1000] m", super::params::short(r))),
+        }
+    }
+    Ok(())
+}
+
 /// Valid frame ids: non-empty, letters, digits, `_`, `/`, `-`, `.`, at most 256 characters
 /// (a longer one is not echoed back).
 pub fn check_frame_id(s: &str) -> Result<(), String> {
@@ -246,6 +293,15 @@ impl Setting {
                 Ok(RosValue::Integer(*i))
             }
             (Kind::Text { check, .. }, RosValue::String(s)) => check(s).map(|_| v.clone()).map_err(|e| format!("{name}: {e}")),
+            // A list (a params file's YAML list) is its comma-separated text.
+            (Kind::Text { check, .. }, RosValue::StringArray(a)) => {
+                let s = a.join(",");
+                check(&s).map(|_| RosValue::String(s)).map_err(|e| format!("{name}: {e}"))
+            }
+            (Kind::Text { check, .. }, RosValue::DoubleArray(a)) => {
+                let s = a.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(",");
+                check(&s).map(|_| RosValue::String(s)).map_err(|e| format!("{name}: {e}"))
+            }
             (Kind::Bool, RosValue::Boolean(b)) => Ok(RosValue::Boolean(*b)),
             (Kind::Bool, _) => Err(format!("{name}: expected a bool (true or false)")),
             (Kind::Double { .. }, _) => Err(format!("{name}: expected a double")),
@@ -384,6 +440,17 @@ impl NodeSettings {
             Some(RosValue::Integer(i)) => *i as u32,
             _ => 1,
         }
+    }
+
+    /// The collider spheres on TF frames: (frame, radius) each; a frame without its own radius
+    /// takes the last one given.
+    pub fn collider_frames(&self) -> Vec<(String, f32)> {
+        let radii: Vec<f32> = list(self.text(COLLIDER_RADII)).iter().filter_map(|r| r.parse().ok()).collect();
+        list(self.text(COLLIDER_FRAMES))
+            .iter()
+            .enumerate()
+            .map(|(i, f)| (f.to_string(), radii.get(i).or(radii.last()).copied().unwrap_or(0.05)))
+            .collect()
     }
 
     /// Most points a cloud carries (0: all).

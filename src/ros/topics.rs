@@ -50,6 +50,22 @@ pub fn latched() -> QosProfile {
         .history(History::KeepLast { depth: 1 })
 }
 
+/// A reader of latched topics (`/tf_static`): reliable, transient local, keep last 100.
+pub fn latched_reader() -> QosProfile {
+    latched().history(History::KeepLast { depth: 100 })
+}
+
+/// `/tf` as tf2's listener reads it: reliable, volatile, keep last 100.
+pub fn tf() -> QosProfile {
+    reliable().history(History::KeepLast { depth: 100 })
+}
+
+/// Best effort, keep last 10: a reader that matches reliable and best-effort writers alike
+/// (`collider/pose`).
+pub fn best_effort() -> QosProfile {
+    QosProfile::subscription_default().durability(Durability::Volatile).history(History::KeepLast { depth: 10 })
+}
+
 /// rclpy's default: reliable, volatile, keep last 10 (inputs and stats).
 pub fn reliable() -> QosProfile {
     QosProfile::publisher_default()

@@ -86,12 +86,84 @@ def test_markers_show_the_collider_and_the_box_and_follow_a_change(ros, start_no
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
     ros.node.create_subscription(MarkerArray, "/markers", got.append, latched)
     ros.spin_until(lambda: got, 15, "latched markers")
-    by_ns = {m.ns: m for m in got[-1].markers}
-    sphere, walls = by_ns["colliders"], by_ns["box"]
+    by_id = {(m.ns, m.id): m for m in got[-1].markers}
+    sphere, walls = by_id[("colliders", 0)], by_id[("box", 0)]
     assert sphere.type == Marker.SPHERE and sphere.action == Marker.ADD and sphere.header.frame_id == "world"
     assert walls.type == Marker.LINE_LIST and len(walls.points) == 24
     zs = sorted({round(p.z, 3) for p in walls.points})
     assert zs == [0.0, 1.6], zs
     # A new radius is shown: the sphere's diameter follows.
     assert set_param(ros, "collider_radius", 0.25).successful
-    ros.spin_until(lambda: any(m.ns == "colliders" and abs(m.scale.x - 0.5) < 1e-6 for m in got[-1].markers), 10, "the new radius")
+    ros.spin_until(lambda: any(m.ns == "colliders" and m.id == 0 and abs(m.scale.x - 0.5) < 1e-6 for m in got[-1].markers), 10, "the new radius")
+
+
+def transform(parent, child, stamp, xyz):
+    from geometry_msgs.msg import TransformStamped
+    t = TransformStamped()
+    t.header.frame_id, t.header.stamp, t.child_frame_id = parent, stamp, child
+    t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = map(float, xyz)
+    t.transform.rotation.w = 1.0
+    return t
+
+
+def test_a_sphere_follows_a_moving_tf_frame_and_empties_its_volume(ros, start_node):
+    # A robot as a ROS user writes one: base fixed on /tf_static, its link moving on /tf. The
+    # node's sphere on `link` sweeps in from outside the box and pushes the particles out of
+    # where it stops; the markers show it there.
+    import numpy as np
+    from rclpy.qos import DurabilityPolicy
+    from std_srvs.srv import Trigger
+    from tf2_msgs.msg import TFMessage
+    from visualization_msgs.msg import MarkerArray
+    from conftest import points
+    from test_node import call
+    start_node(*CPU, "--publish-rate", "15", "--collider-frames", "link", "--collider-radii", "0.15")
+    ros.listen()
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
+    static = ros.node.create_publisher(TFMessage, "/tf_static", latched)
+    moving = ros.node.create_publisher(TFMessage, "/tf", QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST))
+    markers = []
+    ros.node.create_subscription(MarkerArray, "/markers", markers.append, latched)
+    static.publish(TFMessage(transforms=[transform("world", "base", ros.node.get_clock().now().to_msg(), [0.0, 0.0, 0.02])]))
+    assert call(ros, Trigger, "/reset_random", Trigger.Request()).success
+    ros.wait_sim_time(1.5)
+    target = np.array([0.0, 0.0, 0.06])
+    radius = 0.15
+    before = points(ros.next_cloud())
+    inside_before = int((np.linalg.norm(before[:, :3] - target, axis=1) < radius).sum())
+    assert inside_before > 40, f"only {inside_before} particles where the sphere goes"
+
+    def link_at(x):
+        # The link's origin in base (base is 2 cm up): the sphere's centre is at (x, 0, 0.06).
+        stamp = ros.node.get_clock().now().to_msg()
+        moving.publish(TFMessage(transforms=[transform("base", "link", stamp, [x, 0.0, 0.04])]))
+
+    for k in range(25):
+        link_at(-1.2 + 1.2 * (k + 1) / 25)
+        ros.spin_for(0.032)
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 1.0 or ros.stats[-1].sim_time < ros.stats[0].sim_time + 1.0:
+        link_at(0.0)  # held there, as a robot keeps publishing its state
+        ros.spin_for(0.05)
+        if time.monotonic() - t0 > 30:
+            break
+    ros.wait_sim_time(1.0)
+    link_at(0.0)
+    after = points(ros.next_cloud())
+    inside_after = int((np.linalg.norm(after[:, :3] - target, axis=1) < radius).sum())
+    assert inside_after <= 2, f"{inside_after} particles still inside the sphere (were {inside_before})"
+    ros.spin_until(lambda: markers and any(m.id == 1 and m.action == 0 and abs(m.pose.position.z - 0.06) < 1e-4 and abs(m.pose.position.x) < 1e-4
+                                           for m in markers[-1].markers), 10, "the sphere's marker at the link")
+
+
+def test_an_unknown_collider_frame_is_said_once(ros, start_node):
+    from rcl_interfaces.msg import Log
+    logs = []
+    ros.node.create_subscription(Log, "/rosout", logs.append, 100)
+    node = start_node(*CPU, "--collider-frames", "gripper")
+    ros.listen()
+    ros.spin_until(lambda: any("'gripper'" in m.msg for m in logs), 15, "the missing frame on /rosout")
+    ros.wait_sim_time(0.5)
+    said = [m.msg for m in logs if "'gripper'" in m.msg]
+    assert len(said) == 1 and "stays where it was" in said[0], said
+    assert node.output().count("'gripper'") == 1
