@@ -1,101 +1,157 @@
 /*!
-Collider spheres on a robot's TF frames (`collider_frames`, `collider_radii`): `/tf` and
-`/tf_static` fill a [`TfBuffer`]; every turn each sphere is placed at its frame's origin in the
-cloud's frame at the state's time, with the velocity of its motion. A frame that is unknown or
-stale leaves its sphere where it was, at rest, and says so once (until it is found again).
+Collider spheres on a robot (`collider_frames`, `collider_pose_topics`, `collider_radii`): `/tf`
+and `/tf_static` fill a [`TfBuffer`]; every turn each sphere is placed in the cloud's frame at
+its TF frame's origin (at the state's time) or at its topic's last `PoseStamped` (moved into the
+cloud's frame through TF when it is in another), with the velocity of its motion. A frame that
+is unknown or stale, or a pose that cannot be placed, leaves its sphere where it was, at rest,
+and says so once (until it is found again).
 */
 
 use std::collections::HashSet;
+use std::time::Instant;
 
 use glam::Vec3;
 use ros2_client::{Node, Subscription};
 
-use super::settings::NodeSettings;
+use super::inputs::POSE_TIMEOUT;
+use super::msgs::PoseStamped;
+use super::settings::{ColliderSource, NodeSettings};
 use super::tf::{TfBuffer, TfMessage};
 use super::topics::{self, Names};
 use super::{Effects, NodeError};
-use crate::layout::Collider;
+use crate::layout::{Collider, MAX_COLLIDERS};
 use crate::sim::Simulation;
 
-/// The TF subscriptions and the spheres they move.
+/// One sphere's last place: centre, simulated time, and when its source last spoke.
+type Last = Option<(Vec3, f64, Instant)>;
+
+/// The TF subscriptions, the pose topics, and the spheres they move.
 pub struct TfColliders {
     tf: Subscription<TfMessage>,
     tf_static: Subscription<TfMessage>,
     buffer: TfBuffer,
-    /// Per sphere: frame, where it was and at which simulated time (None: never found).
-    last: Vec<(String, Option<(Vec3, f64)>)>,
-    /// Frames said to be missing (said once).
+    /// The pose topics (fixed at start) and the newest pose of each.
+    poses: Vec<(String, Subscription<PoseStamped>, Option<PoseStamped>)>,
+    /// Per sphere: its source and where it was (None: never placed).
+    last: Vec<(ColliderSource, Last)>,
+    /// Sources said to be missing (said once).
     missing: HashSet<String>,
 }
 
 impl TfColliders {
-    /// Subscribes to `/tf` (reliable, keep last 100: tf2's listener) and `/tf_static` (latched).
-    pub fn new(names: &Names, node: &mut Node) -> Result<Self, NodeError> {
+    /// Subscribes to `/tf` (reliable, keep last 100: tf2's listener), `/tf_static` (latched)
+    /// and each of `settings`' pose topics (best effort: any publisher matches).
+    pub fn new(names: &Names, node: &mut Node, settings: &NodeSettings) -> Result<Self, NodeError> {
+        let mut poses = Vec::new();
+        for (source, _) in settings.collider_sources() {
+            if let ColliderSource::Topic(t) = source {
+                let sub = names.sub(node, "", &t, &topics::best_effort())?;
+                poses.push((t, sub, None));
+            }
+        }
         Ok(Self {
             tf: names.sub(node, "", "/tf", &topics::tf())?,
             tf_static: names.sub(node, "", "/tf_static", &topics::latched_reader())?,
             buffer: TfBuffer::default(),
+            poses,
             last: Vec::new(),
             missing: HashSet::new(),
         })
     }
 
-    /// Takes what TF said and moves the spheres to their frames at time `at` (the stamps' clock).
+    /// Takes what TF and the pose topics said and moves the spheres, their frames looked up at
+    /// time `at` (the stamps' clock).
     pub fn update(&mut self, sim: &mut Simulation, settings: &NodeSettings, at: f64, out: &mut Effects) {
-        let mut skipped = 0;
         while let Ok(Some((m, _))) = self.tf.take() {
-            skipped += self.buffer.insert(&m, false);
+            self.buffer.insert(&m, false);
         }
         while let Ok(Some((m, _))) = self.tf_static.take() {
-            skipped += self.buffer.insert(&m, true);
+            self.buffer.insert(&m, true);
         }
-        if skipped > 0 {
-            log::debug!("{skipped} TF transforms skipped (not finite, looped or too many frames)");
+        let mut fresh = HashSet::new();
+        for (topic, sub, newest) in &mut self.poses {
+            while let Ok(Some((m, _))) = sub.take() {
+                *newest = Some(m);
+                fresh.insert(topic.clone());
+            }
         }
-        let frames = settings.collider_frames();
-        if frames.is_empty() && sim.colliders().is_empty() {
+        let mut sources = settings.collider_sources();
+        sources.truncate(MAX_COLLIDERS);
+        if sources.is_empty() && sim.colliders().is_empty() {
             return;
         }
-        if self.last.iter().map(|(f, _)| f.as_str()).ne(frames.iter().map(|(f, _)| f.as_str())) {
-            self.last = frames.iter().map(|(f, _)| (f.clone(), None)).collect();
+        if self.last.iter().map(|(s, _)| s).ne(sources.iter().map(|(s, _)| s)) {
+            self.last = sources.iter().map(|(s, _)| (s.clone(), None)).collect();
         }
         let (now, p) = (sim.sim_time(), sim.params());
         let vmax = 0.5 * p.particle_radius / p.dt;
-        let mut spheres = Vec::with_capacity(frames.len());
-        for ((frame, radius), (_, last)) in frames.iter().zip(&mut self.last) {
-            match self.buffer.point_in(frame, Vec3::ZERO, settings.frame_id(), at) {
-                Ok(c) => {
+        let frame_id = settings.frame_id();
+        let mut spheres = Vec::with_capacity(sources.len());
+        for ((source, radius), (_, last)) in sources.iter().zip(&mut self.last) {
+            let (name, place) = match source {
+                ColliderSource::Frame(f) => (f.clone(), self.buffer.point_in(f, Vec3::ZERO, frame_id, at).map(Some)),
+                ColliderSource::Topic(t) => {
+                    let newest = self.poses.iter().find(|(n, ..)| n == t).and_then(|(_, _, m)| m.as_ref());
+                    let place = match newest {
+                        // Nothing yet, or nothing new: the sphere stays (stopping once stale).
+                        None => Ok(None),
+                        Some(_) if !fresh.contains(t) => Ok(None),
+                        Some(m) => pose_in(&self.buffer, m, frame_id).map(Some),
+                    };
+                    (format!("topic {t}"), place)
+                }
+            };
+            match place {
+                Ok(Some(c)) => {
                     let mut v = match *last {
-                        Some((l, t)) if now > t => (c - l) / (now - t) as f32,
-                        Some(_) => spheres_velocity(sim.colliders(), spheres.len()),
+                        Some((l, t, _)) if now > t => (c - l) / (now - t) as f32,
+                        Some(_) => sim.colliders().get(spheres.len()).map_or(Vec3::ZERO, |s| s.velocity),
                         None => Vec3::ZERO,
                     };
                     if v.length() > vmax {
                         v = v.normalize() * vmax;
                     }
-                    if self.missing.remove(frame) {
-                        log::info!("collider frame '{frame}' found again");
+                    if self.missing.remove(&name) {
+                        log::info!("collider {name} found again");
                     }
-                    *last = Some((c, now));
+                    *last = Some((c, now, Instant::now()));
                     spheres.push(Collider { center: c, radius: *radius, velocity: v, _pad: 0.0 });
                 }
+                Ok(None) => {
+                    // A topic that said nothing new: where it was, moving on until it goes quiet.
+                    let moving = last.is_some_and(|(_, _, w)| w.elapsed() < POSE_TIMEOUT);
+                    let v = if moving { sim.colliders().get(spheres.len()).map_or(Vec3::ZERO, |s| s.velocity) } else { Vec3::ZERO };
+                    let (c, r) = last.map_or((Vec3::ZERO, 0.0), |(c, ..)| (c, *radius));
+                    spheres.push(Collider { center: c, radius: r, velocity: v, _pad: 0.0 });
+                }
                 Err(e) => {
-                    if self.missing.insert(frame.clone()) {
-                        out.refused.push(format!("collider frame: {e}; its sphere stays where it was"));
+                    if self.missing.insert(name.clone()) {
+                        out.refused.push(format!("collider {name}: {e}; its sphere stays where it was"));
                     }
-                    // Where it was, at rest; a sphere never found is not there at all.
-                    let (c, r) = last.map_or((Vec3::ZERO, 0.0), |(c, _)| (c, *radius));
+                    // Where it was, at rest; a sphere never placed is not there at all.
+                    let (c, r) = last.map_or((Vec3::ZERO, 0.0), |(c, ..)| (c, *radius));
                     spheres.push(Collider { center: c, radius: r, velocity: Vec3::ZERO, _pad: 0.0 });
                 }
             }
         }
         if let Err(e) = sim.set_colliders(&spheres) {
-            out.refused.push(format!("collider frames: {e}"));
+            out.refused.push(format!("colliders: {e}"));
         }
     }
 }
 
-/// The velocity sphere `i` has now (zero if none).
-fn spheres_velocity(spheres: &[Collider], i: usize) -> Vec3 {
-    spheres.get(i).map_or(Vec3::ZERO, |c| c.velocity)
+/// A pose's position in `frame_id`: as it is when it is in that frame (or names none), else
+/// through TF at the pose's stamp.
+fn pose_in(buffer: &TfBuffer, m: &PoseStamped, frame_id: &str) -> Result<Vec3, String> {
+    let p = m.pose.position;
+    let c = Vec3::new(p.x as f32, p.y as f32, p.z as f32);
+    if !c.is_finite() || [p.x, p.y, p.z].iter().any(|v| v.abs() > 1e6) {
+        return Err("position must be finite (and within 1e6 m)".into());
+    }
+    let frame = m.header.frame_id.trim_start_matches('/');
+    if frame.is_empty() || frame == frame_id.trim_start_matches('/') {
+        return Ok(c);
+    }
+    let at = m.header.stamp.sec as f64 + m.header.stamp.nanosec as f64 * 1e-9;
+    buffer.point_in(frame, c, frame_id, at)
 }

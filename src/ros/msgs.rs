@@ -206,6 +206,15 @@ pub struct Pose {
     pub orientation: Quaternion,
 }
 
+/// geometry_msgs/PoseStamped.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PoseStamped {
+    /// Stamp and the pose's frame.
+    pub header: Header,
+    /// The pose.
+    pub pose: Pose,
+}
+
 /// std_msgs/Float32.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Float32 {
@@ -320,6 +329,7 @@ typed! {
     Point => "geometry_msgs", "Point";
     Vector3 => "geometry_msgs", "Vector3";
     Pose => "geometry_msgs", "Pose";
+    PoseStamped => "geometry_msgs", "PoseStamped";
     Float32 => "std_msgs", "Float32";
     UInt32 => "std_msgs", "UInt32";
     StringMsg => "std_msgs", "String";

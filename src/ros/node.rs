@@ -69,7 +69,7 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
     let tf_static = names.publisher(&mut node, "/tf_static", &topics::latched())?;
     let markers = names.publisher(&mut node, "markers", &topics::latched())?;
     let inputs = Inputs::new(&names, &mut node, &reliable)?;
-    let tf_colliders = TfColliders::new(&names, &mut node)?;
+    let tf_colliders = TfColliders::new(&names, &mut node, &cfg.settings)?;
     let services = ParamServices::new(&mut node)?;
     let control = Control::new(&names, &mut node)?;
     let commands = Commands::new(&names, &mut node)?;

@@ -31,6 +31,8 @@ pub const USE_SIM_TIME: &str = "use_sim_time";
 pub const CLOCK_RATE: &str = "clock_rate";
 /// TF frames that each carry a collider sphere (comma-separated, or a list in a params file).
 pub const COLLIDER_FRAMES: &str = "collider_frames";
+/// geometry_msgs/PoseStamped topics that each carry a collider sphere (fixed at start).
+pub const COLLIDER_POSE_TOPICS: &str = "collider_pose_topics";
 /// Radii of those spheres, m (one for all, or one per frame).
 pub const COLLIDER_RADII: &str = "collider_radii";
 /// Most points a cloud carries (0: every particle).
@@ -167,6 +169,14 @@ pub const SETTINGS: &[Setting] = &[
         read_only: false,
     },
     Setting {
+        name: COLLIDER_POSE_TOPICS,
+        kind: Kind::Text { check: check_pose_topics, what: "up to 16 topic names, comma-separated" },
+        default: "",
+        unit: "",
+        description: "geometry_msgs/PoseStamped topics that each carry a collider sphere (after the collider_frames ones; a pose in another frame is moved into the cloud's through TF)",
+        read_only: true,
+    },
+    Setting {
         name: COLLIDER_RADII,
         kind: Kind::Text { check: check_radii, what: "radii in [0, 1000] m, comma-separated: one for every frame, or one each" },
         default: "0.05",
@@ -225,6 +235,15 @@ fn check_fields(s: &str) -> Result<(), String> {
     s.parse::<CloudFields>().map(|_| ())
 }
 
+/// Where a collider sphere gets its position.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum ColliderSource {
+    /// A TF frame's origin.
+    Frame(String),
+    /// A geometry_msgs/PoseStamped topic.
+    Topic(String),
+}
+
 /// The items of a comma-separated list (none for '').
 pub fn list(s: &str) -> Vec<&str> {
     s.split(',').map(str::trim).filter(|x| !x.is_empty()).collect()
@@ -236,6 +255,19 @@ fn check_collider_frames(s: &str) -> Result<(), String> {
         return Err(format!("{} frames: at most {}", frames.len(), crate::layout::MAX_COLLIDERS));
     }
     frames.iter().try_for_each(|f| check_frame_id(f))
+}
+
+fn check_pose_topics(s: &str) -> Result<(), String> {
+    let topics = list(s);
+    if topics.len() > crate::layout::MAX_COLLIDERS {
+        return Err(format!("{} topics: at most {}", topics.len(), crate::layout::MAX_COLLIDERS));
+    }
+    for t in topics {
+        if t.len() > 256 || !t.chars().all(|c| c.is_ascii_alphanumeric() || "_/~".contains(c)) {
+            return Err(format!("'{}' is not a topic name (letters, digits, _ / ~)", super::params::short(t)));
+        }
+    }
+    Ok(())
 }
 
 fn check_radii(s: &str) -> Result<(), String> {
@@ -442,15 +474,13 @@ impl NodeSettings {
         }
     }
 
-    /// The collider spheres on TF frames: (frame, radius) each; a frame without its own radius
-    /// takes the last one given.
-    pub fn collider_frames(&self) -> Vec<(String, f32)> {
+    /// The collider spheres: (source, radius) each, the TF frames then the pose topics; a sphere
+    /// without its own radius takes the last one given.
+    pub fn collider_sources(&self) -> Vec<(ColliderSource, f32)> {
         let radii: Vec<f32> = list(self.text(COLLIDER_RADII)).iter().filter_map(|r| r.parse().ok()).collect();
-        list(self.text(COLLIDER_FRAMES))
-            .iter()
-            .enumerate()
-            .map(|(i, f)| (f.to_string(), radii.get(i).or(radii.last()).copied().unwrap_or(0.05)))
-            .collect()
+        let frames = list(self.text(COLLIDER_FRAMES)).into_iter().map(|f| ColliderSource::Frame(f.to_string()));
+        let topics = list(self.text(COLLIDER_POSE_TOPICS)).into_iter().map(|t| ColliderSource::Topic(t.to_string()));
+        frames.chain(topics).enumerate().map(|(i, s)| (s, radii.get(i).or(radii.last()).copied().unwrap_or(0.05))).collect()
     }
 
     /// Most points a cloud carries (0: all).

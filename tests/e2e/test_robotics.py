@@ -106,54 +106,80 @@ def transform(parent, child, stamp, xyz):
     return t
 
 
-def test_a_sphere_follows_a_moving_tf_frame_and_empties_its_volume(ros, start_node):
-    # A robot as a ROS user writes one: base fixed on /tf_static, its link moving on /tf. The
-    # node's sphere on `link` sweeps in from outside the box and pushes the particles out of
-    # where it stops; the markers show it there.
-    import numpy as np
+def latched():
     from rclpy.qos import DurabilityPolicy
+    return QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
+
+
+def sweep_empties(ros, move_to, target, radius=0.15):
+    """Randomly reset, then `move_to(x)` sweeps a sphere in from outside the box (x = -1.2) to
+    `target` over 0.8 s and holds it there (as a robot keeps publishing its state) for a second of
+    simulated time: the particles that were inside are pushed out."""
+    import numpy as np
     from std_srvs.srv import Trigger
-    from tf2_msgs.msg import TFMessage
-    from visualization_msgs.msg import MarkerArray
     from conftest import points
     from test_node import call
-    start_node(*CPU, "--publish-rate", "15", "--collider-frames", "link", "--collider-radii", "0.15")
-    ros.listen()
-    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
-    static = ros.node.create_publisher(TFMessage, "/tf_static", latched)
-    moving = ros.node.create_publisher(TFMessage, "/tf", QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST))
-    markers = []
-    ros.node.create_subscription(MarkerArray, "/markers", markers.append, latched)
-    static.publish(TFMessage(transforms=[transform("world", "base", ros.node.get_clock().now().to_msg(), [0.0, 0.0, 0.02])]))
     assert call(ros, Trigger, "/reset_random", Trigger.Request()).success
     ros.wait_sim_time(1.5)
-    target = np.array([0.0, 0.0, 0.06])
-    radius = 0.15
     before = points(ros.next_cloud())
     inside_before = int((np.linalg.norm(before[:, :3] - target, axis=1) < radius).sum())
     assert inside_before > 40, f"only {inside_before} particles where the sphere goes"
-
-    def link_at(x):
-        # The link's origin in base (base is 2 cm up): the sphere's centre is at (x, 0, 0.06).
-        stamp = ros.node.get_clock().now().to_msg()
-        moving.publish(TFMessage(transforms=[transform("base", "link", stamp, [x, 0.0, 0.04])]))
-
     for k in range(25):
-        link_at(-1.2 + 1.2 * (k + 1) / 25)
+        move_to(-1.2 + (target[0] + 1.2) * (k + 1) / 25)
         ros.spin_for(0.032)
-    t0 = time.monotonic()
-    while time.monotonic() - t0 < 1.0 or ros.stats[-1].sim_time < ros.stats[0].sim_time + 1.0:
-        link_at(0.0)  # held there, as a robot keeps publishing its state
+    t0, sim0 = time.monotonic(), ros.stats[-1].sim_time
+    while ros.stats[-1].sim_time < sim0 + 1.0 and time.monotonic() - t0 < 30:
+        move_to(target[0])
         ros.spin_for(0.05)
-        if time.monotonic() - t0 > 30:
-            break
-    ros.wait_sim_time(1.0)
-    link_at(0.0)
     after = points(ros.next_cloud())
     inside_after = int((np.linalg.norm(after[:, :3] - target, axis=1) < radius).sum())
     assert inside_after <= 2, f"{inside_after} particles still inside the sphere (were {inside_before})"
+
+
+def test_a_sphere_follows_a_moving_tf_frame_and_empties_its_volume(ros, start_node):
+    # A robot as a ROS user writes one: base fixed on /tf_static, its link moving on /tf. The
+    # node's sphere on `link` sweeps in and pushes the particles out; the markers show it there.
+    import numpy as np
+    from tf2_msgs.msg import TFMessage
+    from visualization_msgs.msg import MarkerArray
+    start_node(*CPU, "--publish-rate", "15", "--collider-frames", "link", "--collider-radii", "0.15")
+    ros.listen()
+    static = ros.node.create_publisher(TFMessage, "/tf_static", latched())
+    moving = ros.node.create_publisher(TFMessage, "/tf", QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST))
+    markers = []
+    ros.node.create_subscription(MarkerArray, "/markers", markers.append, latched())
+    static.publish(TFMessage(transforms=[transform("world", "base", ros.node.get_clock().now().to_msg(), [0.0, 0.0, 0.02])]))
+
+    def link_at(x):
+        # The link's origin in base (2 cm up): the sphere's centre at (x, 0, 0.06) in world.
+        moving.publish(TFMessage(transforms=[transform("base", "link", ros.node.get_clock().now().to_msg(), [x, 0.0, 0.04])]))
+
+    sweep_empties(ros, link_at, np.array([0.0, 0.0, 0.06]))
+    link_at(0.0)
     ros.spin_until(lambda: markers and any(m.id == 1 and m.action == 0 and abs(m.pose.position.z - 0.06) < 1e-4 and abs(m.pose.position.x) < 1e-4
                                            for m in markers[-1].markers), 10, "the sphere's marker at the link")
+
+
+def test_a_sphere_on_a_pose_stamped_topic_in_another_frame(ros, start_node):
+    # A gripper's pose in the `tool` frame (2 cm above `world` on /tf_static), on a best-effort
+    # topic: moved into the cloud's frame through TF.
+    import numpy as np
+    from geometry_msgs.msg import PoseStamped
+    from tf2_msgs.msg import TFMessage
+    start_node(*CPU, "--publish-rate", "15", "--collider-pose-topics", "/gripper_pose", "--collider-radii", "0.15")
+    ros.listen()
+    static = ros.node.create_publisher(TFMessage, "/tf_static", latched())
+    static.publish(TFMessage(transforms=[transform("world", "tool", ros.node.get_clock().now().to_msg(), [0.0, 0.0, 0.02])]))
+    pose = ros.node.create_publisher(PoseStamped, "/gripper_pose", qos_profile_sensor_data)
+    ros.spin_until(lambda: pose.get_subscription_count() > 0, 15, "the node on /gripper_pose")
+
+    def gripper_at(x):
+        m = PoseStamped()
+        m.header.frame_id, m.header.stamp = "tool", ros.node.get_clock().now().to_msg()
+        m.pose.position.x, m.pose.position.z, m.pose.orientation.w = float(x), 0.04, 1.0
+        pose.publish(m)
+
+    sweep_empties(ros, gripper_at, np.array([0.0, 0.0, 0.06]))
 
 
 def test_an_unknown_collider_frame_is_said_once(ros, start_node):
