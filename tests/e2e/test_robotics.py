@@ -193,3 +193,19 @@ def test_an_unknown_collider_frame_is_said_once(ros, start_node):
     said = [m.msg for m in logs if "'gripper'" in m.msg]
     assert len(said) == 1 and "stays where it was" in said[0], said
     assert node.output().count("'gripper'") == 1
+
+
+def test_the_robot_demo_runs_here(tmp_path, domain):
+    # examples/robot_demo.py as README runs it, shorter: frames written, the three spheres shown.
+    import json
+    import os
+    import subprocess
+    import sys
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    r = subprocess.run([sys.executable, str(ROOT / "examples" / "robot_demo.py"), "--seconds", "5", "--out", str(tmp_path)],
+                       capture_output=True, text=True, env=env, timeout=120)
+    line = next((x for x in r.stdout.splitlines() if x.startswith("{")), None)
+    assert r.returncode == 0 and line, r.stdout[-2000:] + r.stderr[-2000:]
+    summary = json.loads(line)
+    assert summary["frames"] >= 1 and summary["spheres_shown"] == 3, summary
+    assert sorted(p.name for p in tmp_path.glob("frame_*.png"))[0] == "frame_0000.png"
