@@ -68,6 +68,7 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
     let camera = Camera3d::new(image, info, cfg.camera.0, cfg.camera.1);
     let tf_static = names.publisher(&mut node, "/tf_static", &topics::latched())?;
     let markers = names.publisher(&mut node, "markers", &topics::latched())?;
+    let tf_pub = names.publisher(&mut node, "/tf", &topics::tf())?;
     let inputs = Inputs::new(&names, &mut node, &reliable)?;
     let tf_colliders = TfColliders::new(&names, &mut node, &cfg.settings)?;
     let services = ParamServices::new(&mut node)?;
@@ -96,6 +97,7 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
         tf_parent: String::new(),
         markers,
         marked: None,
+        tf_pub,
         pending: VecDeque::new(),
         step_cost: 0.0,
         restarted: false,
@@ -136,6 +138,8 @@ struct Loop {
     markers: Publisher<super::markers::MarkerArray>,
     /// What `markers` last showed: every sphere's centre and radius, the box, the frame.
     marked: Option<(Vec<[f32; 4]>, [f32; 6], String)>,
+    /// The spheres' poses, with every cloud when `collider_tf` is on.
+    tf_pub: Publisher<super::tf::TfMessage>,
     /// (step, stamp) of requested snapshots.
     pending: VecDeque<(u64, msgs::Time)>,
     /// Wall seconds one particle's step took in the last `step` call (0: not measured; GPU
@@ -245,6 +249,9 @@ impl Loop {
             }
             let now = Instant::now();
             if now >= next_pub {
+                if self.settings.collider_tf() {
+                    self.publish_collider_tf();
+                }
                 match self.sim.request_snapshot() {
                     Ok(true) => self.pending.push_back((self.sim.step_count(), self.stamp(self.sim.sim_time()))),
                     Ok(false) => {}
@@ -303,6 +310,16 @@ impl Loop {
         let t = self.camera.transform(&self.tf_parent, self.stamp(self.sim.sim_time()));
         if let Err(e) = self.tf_static.publish(super::tf::TfMessage { transforms: vec![t] }) {
             log::debug!("tf_static not written: {e:?}");
+        }
+    }
+
+    /// The spheres' poses on `/tf` in the cloud's frame, stamped as the state.
+    fn publish_collider_tf(&mut self) {
+        let centers: Vec<glam::Vec3> =
+            std::iter::once(self.sim.params().collider_center).chain(self.sim.colliders().iter().map(|c| c.center)).collect();
+        let m = super::tf::collider_transforms(&centers, self.settings.frame_id(), self.stamp(self.sim.sim_time()));
+        if let Err(e) = self.tf_pub.publish(m) {
+            log::debug!("tf not written: {e:?}");
         }
     }
 

@@ -35,6 +35,8 @@ pub const COLLIDER_FRAMES: &str = "collider_frames";
 pub const COLLIDER_POSE_TOPICS: &str = "collider_pose_topics";
 /// Radii of those spheres, m (one for all, or one per frame).
 pub const COLLIDER_RADII: &str = "collider_radii";
+/// Publish the collider spheres' poses on `/tf`.
+pub const COLLIDER_TF: &str = "collider_tf";
 /// Most points a cloud carries (0: every particle).
 pub const CLOUD_MAX_POINTS: &str = "cloud_max_points";
 /// Default of [`CLOUD_MAX_POINTS`]: 1,048,576 points (12.6 MB a cloud), about what RViz draws
@@ -182,6 +184,14 @@ pub const SETTINGS: &[Setting] = &[
         default: "0.05",
         unit: "m",
         description: "radii of the collider_frames spheres",
+        read_only: false,
+    },
+    Setting {
+        name: COLLIDER_TF,
+        kind: Kind::Bool,
+        default: "false",
+        unit: "",
+        description: "publish each collider sphere's pose on /tf (particle_sim_collider, particle_sim_collider_1..16) with every cloud",
         read_only: false,
     },
     Setting {
@@ -481,6 +491,11 @@ impl NodeSettings {
         let frames = list(self.text(COLLIDER_FRAMES)).into_iter().map(|f| ColliderSource::Frame(f.to_string()));
         let topics = list(self.text(COLLIDER_POSE_TOPICS)).into_iter().map(|t| ColliderSource::Topic(t.to_string()));
         frames.chain(topics).enumerate().map(|(i, s)| (s, radii.get(i).or(radii.last()).copied().unwrap_or(0.05))).collect()
+    }
+
+    /// Whether the spheres' poses go on `/tf`.
+    pub fn collider_tf(&self) -> bool {
+        matches!(self.get(COLLIDER_TF), Some(RosValue::Boolean(true)))
     }
 
     /// Most points a cloud carries (0: all).

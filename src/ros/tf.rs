@@ -62,6 +62,32 @@ pub fn camera_transform(camera: &Camera, parent: &str, child: &str, stamp: Time)
     }
 }
 
+/// The frame of collider sphere `k` on `/tf` (0: the parameter's `collider_center` sphere).
+pub fn collider_frame(k: usize) -> String {
+    if k == 0 {
+        "particle_sim_collider".into()
+    } else {
+        format!("particle_sim_collider_{k}")
+    }
+}
+
+/// The spheres' centres (the parameter's first) as transforms from `parent`, at `stamp`.
+pub fn collider_transforms(centers: &[Vec3], parent: &str, stamp: Time) -> TfMessage {
+    let transforms = centers
+        .iter()
+        .enumerate()
+        .map(|(k, c)| TransformStamped {
+            header: Header { stamp, frame_id: parent.to_string() },
+            child_frame_id: collider_frame(k),
+            transform: Transform {
+                translation: Vector3 { x: c.x as f64, y: c.y as f64, z: c.z as f64 },
+                rotation: Quaternion { w: 1.0, ..Quaternion::default() },
+            },
+        })
+        .collect();
+    TfMessage { transforms }
+}
+
 /// Frames a [`TfBuffer`] keeps (a TF tree of a robot has tens).
 pub const MAX_FRAMES: usize = 1024;
 /// Transforms kept per moving frame (at 100 Hz, the last 0.64 s).

@@ -4,6 +4,7 @@ receives, the camera frame on /tf_static, and the RViz config of the package."""
 import time
 from pathlib import Path
 
+import pytest
 import yaml
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import PointCloud2
@@ -209,3 +210,24 @@ def test_the_robot_demo_runs_here(tmp_path, domain):
     summary = json.loads(line)
     assert summary["frames"] >= 1 and summary["spheres_shown"] == 3, summary
     assert sorted(p.name for p in tmp_path.glob("frame_*.png"))[0] == "frame_0000.png"
+
+
+def test_collider_tf_puts_the_spheres_on_tf_when_asked(ros, start_node):
+    from tf2_msgs.msg import TFMessage
+    start_node(*CPU, "--publish-rate", "10")
+    ros.listen()
+    got = []
+    ros.node.create_subscription(TFMessage, "/tf", got.append, QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST))
+    ros.spin_for(1.0)
+    assert not got, "off by default"
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    from test_node import call
+    on = Parameter(name="collider_tf", value=ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=True))
+    assert call(ros, SetParameters, "/particle_sim/set_parameters", SetParameters.Request(parameters=[on])).results[0].successful
+    ros.spin_until(lambda: got, 10, "the spheres on /tf")
+    t = got[-1].transforms[0]
+    assert (t.header.frame_id, t.child_frame_id) == ("world", "particle_sim_collider")
+    from test_node import get_param
+    center = get_param(ros, "collider_center")
+    assert [t.transform.translation.x, t.transform.translation.y, t.transform.translation.z] == pytest.approx(center, abs=1e-6)
