@@ -15,9 +15,11 @@ import json
 import math
 import os
 import signal
+import struct
 import subprocess
 import sys
 import time
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +36,19 @@ RADII = [0.1, 0.09, 0.08]
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      history=HistoryPolicy.KEEP_LAST)
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+
+
+def write_png(path, rgb):
+    """An RGB8 image (H x W x 3 uint8) as PNG, with the standard library only."""
+    h, w, _ = rgb.shape
+    raw = b"".join(b"\x00" + rgb[y].tobytes() for y in range(h))
+
+    def chunk(kind, data):
+        c = struct.pack(">I", len(data)) + kind + data
+        return c + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+    png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
+    Path(path).write_bytes(png + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
 
 
 def tf(parent, child, stamp, xyz, yaw=0.0):
@@ -88,8 +103,7 @@ def main():
             while frames:
                 m = frames.pop(0)
                 img = np.frombuffer(bytes(m.data), dtype=np.uint8).reshape(m.height, m.width, 3)
-                from PIL import Image as Png
-                Png.fromarray(img).save(out / f"frame_{written:04d}.png")
+                write_png(out / f"frame_{written:04d}.png", img)
                 written += 1
         shown = sum(1 for m in (markers[-1].markers if markers else []) if m.ns == "colliders" and m.id > 0 and m.action == 0)
         inside = None

@@ -34,8 +34,9 @@ Layers point one way, top to bottom: front ends → [`sim`] → engines → mode
   simulation's parameters and the node settings) atomically; `ros::config` is the validated
   start configuration (`ros::params_file` reads `--params-file`); `node` sets up and runs the
   loop (`pacing`, `publish`, `inputs`, `topics`, `param_services`, `control`: the
-  simulation_interfaces services, `commands`: reset/drop/count services; wire types in `msgs`
-  and `srvs`). It runs on RustDDS 0.15.1 and ros2-client 0.12.1, patched where named in
+  simulation_interfaces services, `commands`: reset/drop/count services, `colliders`: the
+  spheres on TF frames and pose topics, `tf`: TF types, the node's frames and the TF buffer,
+  `markers`: the spheres and the box for RViz; wire types in `msgs` and `srvs`). It runs on RustDDS 0.15.1 and ros2-client 0.12.1, patched where named in
   `vendor/rustdds/PATCHED.md` and `vendor/ros2-client/PATCHED.md`. `ros_package/` is its
   colcon/ament package.
 

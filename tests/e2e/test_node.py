@@ -461,30 +461,30 @@ def rss_mb(pid):
     raise AssertionError("no VmRSS")
 
 
-def test_reliable_qos_memory_stays_flat(ros, start_node):
-    # 65,536 points (786 KB a cloud) at 30 Hz to a reliable subscriber: the node holds at most
-    # its KeepLast depth of acknowledged clouds (the unpatched RustDDS held 6 s of them, ~140 MB
-    # at this rate). (At 60 Hz the rclpy subscriber itself stalled inside Fast DDS's take in 2 of
-    # about 9 runs on 2 cores, the node publishing on with flat memory: the 256-byte fragments of
-    # vendor/rustdds at 190,000 a second; the large-cloud transport is its own issue.)
-    from sensor_msgs.msg import PointCloud2
+def test_reliable_qos_memory_stays_flat(ros, start_node, domain):
+    # 65,536 points (786 KB a cloud) at 15 Hz to a reliable subscriber in its own process: the
+    # node holds at most its KeepLast depth of clouds (the unpatched RustDDS held 6 s of them,
+    # ~70 MB at this rate). (The subscriber is a process of its own: an rclpy subscriber in this
+    # one stalled inside Fast DDS's take at 30-60 Hz in a few of many runs on 2 cores, which held
+    # the whole suite; now such a stall is this test's failure, not a hang.)
     node = start_node("--backend", "cpu", "--preset", "cuda-sample", "--particles", "65536", "--qos", "reliable",
-                      "--publish-rate", "30", "--realtime-factor", "1")
-    got = [0]
-    ros.node.create_subscription(PointCloud2, "/particles", lambda m: got.__setitem__(0, got[0] + 1), RELIABLE)
-    ros.spin_until(lambda: got[0] >= 1, 30, "a reliable cloud")
-    first, peak, n0 = rss_mb(node.proc.pid), 0.0, got[0]
-    t0 = time.monotonic()
-    while time.monotonic() - t0 < 14.0:
-        ros.spin_for(0.5)
-        peak = max(peak, rss_mb(node.proc.pid))
-    rate = (got[0] - n0) / (time.monotonic() - t0)
-    assert peak - first < 40, f"node RSS grew from {first:.0f} to {peak:.0f} MB in 14 s"
-    # The status line (every 5 s) counts the subscriber.
-    assert "clouds/s to 1 subscriber" in node.output(), node.output()[-500:]
-    # And the reliable stream kept flowing. (With a CPU-bound process beside the suite, this
-    # Python subscriber decodes 4.3-4.8 of the 30 clouds a second on 2 cores: its own ceiling.)
-    assert rate > 2, f"reliable clouds arrive at {rate:.1f} Hz"
+                      "--publish-rate", "15", "--realtime-factor", "1")
+    reader, got = listener(domain, "reliable")
+    try:
+        ros.spin_until(lambda: len(got) >= 1, 30, "a reliable cloud")
+        first, peak, n0 = rss_mb(node.proc.pid), 0.0, len(got)
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 14.0:
+            ros.spin_for(0.5)
+            peak = max(peak, rss_mb(node.proc.pid))
+        rate = (len(got) - n0) / (time.monotonic() - t0)
+        assert peak - first < 40, f"node RSS grew from {first:.0f} to {peak:.0f} MB in 14 s"
+        # The status line (every 5 s) counts the subscriber.
+        assert "clouds/s to 1 subscriber" in node.output(), node.output()[-500:]
+        # And the reliable stream kept flowing.
+        assert rate > 5, f"reliable clouds arrive at {rate:.1f} Hz"
+    finally:
+        reader.kill()
 
 
 def listener(domain, reliability):

@@ -209,7 +209,8 @@ def test_the_robot_demo_runs_here(tmp_path, domain):
     assert r.returncode == 0 and line, r.stdout[-2000:] + r.stderr[-2000:]
     summary = json.loads(line)
     assert summary["frames"] >= 1 and summary["spheres_shown"] == 3, summary
-    assert sorted(p.name for p in tmp_path.glob("frame_*.png"))[0] == "frame_0000.png"
+    first = tmp_path / "frame_0000.png"
+    assert first.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and first.stat().st_size > 1000
 
 
 def test_collider_tf_puts_the_spheres_on_tf_when_asked(ros, start_node):
