@@ -13,7 +13,7 @@ use std::time::Instant;
 use glam::Vec3;
 use ros2_client::{Node, Subscription};
 
-use super::inputs::POSE_TIMEOUT;
+use super::inputs::{motion_velocity, POSE_TIMEOUT};
 use super::msgs::PoseStamped;
 use super::settings::{ColliderSource, NodeSettings};
 use super::tf::{TfBuffer, TfMessage};
@@ -83,8 +83,7 @@ impl TfColliders {
         if self.last.iter().map(|(s, _)| s).ne(sources.iter().map(|(s, _)| s)) {
             self.last = sources.iter().map(|(s, _)| (s.clone(), None)).collect();
         }
-        let (now, p) = (sim.sim_time(), sim.params());
-        let vmax = 0.5 * p.particle_radius / p.dt;
+        let now = sim.sim_time();
         let frame_id = settings.frame_id();
         let mut spheres = Vec::with_capacity(sources.len());
         for ((source, radius), (_, last)) in sources.iter().zip(&mut self.last) {
@@ -103,14 +102,12 @@ impl TfColliders {
             };
             match place {
                 Ok(Some(c)) => {
-                    let mut v = match *last {
-                        Some((l, t, _)) if now > t => (c - l) / (now - t) as f32,
+                    // A sphere placed for the first time is at rest.
+                    let current = match last {
                         Some(_) => sim.colliders().get(spheres.len()).map_or(Vec3::ZERO, |s| s.velocity),
                         None => Vec3::ZERO,
                     };
-                    if v.length() > vmax {
-                        v = v.normalize() * vmax;
-                    }
+                    let v = motion_velocity(sim, c, last.map(|(l, t, _)| (l, t)), current);
                     if self.missing.remove(&name) {
                         log::info!("collider {name} found again");
                     }
@@ -152,6 +149,5 @@ fn pose_in(buffer: &TfBuffer, m: &PoseStamped, frame_id: &str) -> Result<Vec3, S
     if frame.is_empty() || frame == frame_id.trim_start_matches('/') {
         return Ok(c);
     }
-    let at = m.header.stamp.sec as f64 + m.header.stamp.nanosec as f64 * 1e-9;
-    buffer.point_in(frame, c, frame_id, at)
+    buffer.point_in(frame, c, frame_id, m.header.stamp.as_secs())
 }

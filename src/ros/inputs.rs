@@ -21,6 +21,22 @@ use crate::params::{ParamKind, PARAMS};
 use crate::scene::ResetKind;
 use crate::sim::Simulation;
 
+/// The velocity of a sphere now at `c` that was at `last` (centre, simulated time): its motion
+/// since then, or `otherwise` when there is none to measure; bounded to half a particle radius
+/// per step, so that it cannot tunnel. (`collider/pose` and the spheres on TF frames and topics.)
+pub fn motion_velocity(sim: &Simulation, c: Vec3, last: Option<(Vec3, f64)>, otherwise: Vec3) -> Vec3 {
+    let v = match last {
+        Some((l, t)) if sim.sim_time() > t => (c - l) / (sim.sim_time() - t) as f32,
+        _ => otherwise,
+    };
+    let vmax = 0.5 * sim.params().particle_radius / sim.params().dt;
+    if v.length() > vmax {
+        v.normalize() * vmax
+    } else {
+        v
+    }
+}
+
 /// A collider that got no pose for this long stops moving.
 pub const POSE_TIMEOUT: Duration = Duration::from_millis(250);
 
@@ -117,18 +133,7 @@ impl Inputs {
         }
         let c = Vec3::new(p.x as f32, p.y as f32, p.z as f32);
         let now_sim = sim.sim_time();
-        let mut v = sim.collider_velocity();
-        if let Some((last, t, _)) = self.last_pose {
-            let dts = now_sim - t;
-            if dts > 0.0 {
-                v = (c - last) / dts as f32;
-            }
-        }
-        // Bound the collider's speed: half a particle radius per step, so it cannot tunnel.
-        let vmax = 0.5 * sim.params().particle_radius / sim.params().dt;
-        if v.length() > vmax {
-            v = v.normalize() * vmax;
-        }
+        let v = motion_velocity(sim, c, self.last_pose.map(|(l, t, _)| (l, t)), sim.collider_velocity());
         sim.set_collider(c, v).map_err(|e| format!("collider/pose rejected: {e}"))?;
         mirror(node, &[("collider_center", params::value_of(sim.params(), settings, "collider_center"))]);
         self.last_pose = Some((c, now_sim, Instant::now()));

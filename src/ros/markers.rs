@@ -132,10 +132,6 @@ impl Typed for MarkerArray {
     const TYPE: (&'static str, &'static str) = ("visualization_msgs", "MarkerArray");
 }
 
-fn point(v: Vec3) -> Point {
-    Point { x: v.x as f64, y: v.y as f64, z: v.z as f64 }
-}
-
 /// The markers of the scene `p` with the spheres `extra` in `frame` at `stamp`: namespace
 /// `colliders` (id 0 the parameter's sphere, then `extra` from 1; a sphere of radius 0 is
 /// deleted) and `box` (its 12 edges). The ids of up to [`MAX_COLLIDERS`] extra spheres are
@@ -151,7 +147,7 @@ pub fn scene_markers(p: &SimParams, extra: &[Collider], frame: &str, stamp: Time
             id,
             r#type: Marker::SPHERE,
             action: if radius > 0.0 { Marker::ADD } else { Marker::DELETE },
-            pose: Pose { position: point(center), orientation: identity },
+            pose: Pose { position: Point::from(center), orientation: identity },
             scale: Vector3 { x: d, y: d, z: d },
             color,
             ..Marker::default()
@@ -170,7 +166,7 @@ pub fn scene_markers(p: &SimParams, extra: &[Collider], frame: &str, stamp: Time
     for i in 0..8u32 {
         for bit in [1u32, 2, 4] {
             if i & bit == 0 {
-                points.extend([point(corner(i)), point(corner(i | bit))]);
+                points.extend([Point::from(corner(i)), Point::from(corner(i | bit))]);
             }
         }
     }
@@ -201,11 +197,11 @@ mod tests {
         let (sphere, walls) = (&m.markers[0], m.markers.last().unwrap());
         assert_eq!(m.markers.len(), 2 + MAX_COLLIDERS);
         let link = &m.markers[1];
-        assert_eq!((link.id, link.action, link.scale.x, link.pose.position), (1, Marker::ADD, 0.1f32 as f64, point(robot[0].center)));
+        assert_eq!((link.id, link.action, link.scale.x, link.pose.position), (1, Marker::ADD, 0.1f32 as f64, Point::from(robot[0].center)));
         assert!(m.markers[2..1 + MAX_COLLIDERS].iter().all(|s| s.action == Marker::DELETE));
         assert_eq!((sphere.r#type, sphere.action, sphere.header.frame_id.as_str()), (Marker::SPHERE, Marker::ADD, "world"));
         assert_eq!(sphere.scale.x, 2.0 * p.collider_radius as f64);
-        assert_eq!(sphere.pose.position, point(p.collider_center));
+        assert_eq!(sphere.pose.position, Point::from(p.collider_center));
         assert_eq!(walls.points.len(), 24);
         // Every edge is parallel to an axis and as long as the box on that axis.
         let ext = p.world_max - p.world_min;

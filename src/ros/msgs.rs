@@ -28,6 +28,11 @@ impl Time {
         let d = std::time::Duration::try_from_secs_f64(t).unwrap_or_default();
         Self { sec: d.as_secs().min(i32::MAX as u64) as i32, nanosec: d.subsec_nanos() }
     }
+
+    /// As seconds.
+    pub fn as_secs(self) -> f64 {
+        self.sec as f64 + self.nanosec as f64 * 1e-9
+    }
 }
 
 /// rosgraph_msgs/Clock: the simulation time, on `/clock`.

@@ -179,8 +179,8 @@ impl Loop {
             ..Default::default()
         };
         self.inputs.drain(&self.node, &mut self.sim, &mut self.settings, &mut out);
-        let at = self.stamp(self.sim.sim_time());
-        self.tf_colliders.update(&mut self.sim, &self.settings, at.sec as f64 + at.nanosec as f64 * 1e-9, &mut out);
+        let at = self.stamp(self.sim.sim_time()).as_secs();
+        self.tf_colliders.update(&mut self.sim, &self.settings, at, &mut out);
         self.control.serve(&mut self.sim, &mut out);
         self.commands.serve(&mut self.sim, self.settings.ball_radius(), &mut out);
         for r in out.refused {

@@ -56,7 +56,7 @@ pub fn camera_transform(camera: &Camera, parent: &str, child: &str, stamp: Time)
         header: Header { stamp, frame_id: parent.to_string() },
         child_frame_id: child.to_string(),
         transform: Transform {
-            translation: Vector3 { x: camera.eye.x as f64, y: camera.eye.y as f64, z: camera.eye.z as f64 },
+            translation: camera.eye.into(),
             rotation: Quaternion { x: q.x as f64, y: q.y as f64, z: q.z as f64, w: q.w as f64 },
         },
     }
@@ -79,10 +79,7 @@ pub fn collider_transforms(centers: &[Vec3], parent: &str, stamp: Time) -> TfMes
         .map(|(k, c)| TransformStamped {
             header: Header { stamp, frame_id: parent.to_string() },
             child_frame_id: collider_frame(k),
-            transform: Transform {
-                translation: Vector3 { x: c.x as f64, y: c.y as f64, z: c.z as f64 },
-                rotation: Quaternion { w: 1.0, ..Quaternion::default() },
-            },
+            transform: Transform { translation: (*c).into(), rotation: Quaternion { w: 1.0, ..Quaternion::default() } },
         })
         .collect();
     TfMessage { transforms }
@@ -142,7 +139,7 @@ impl TfBuffer {
                 self.fixed.insert(child.to_string(), edge);
             } else {
                 let h = self.moving.entry(child.to_string()).or_default();
-                let stamp = t.header.stamp.sec as f64 + t.header.stamp.nanosec as f64 * 1e-9;
+                let stamp = t.header.stamp.as_secs();
                 // Kept in stamp order; an older stamp than the newest goes in its place.
                 let at = h.iter().rposition(|(s, _)| *s <= stamp).map_or(0, |i| i + 1);
                 h.insert(at, (stamp, edge));
