@@ -29,10 +29,16 @@ sweep() {
 import json, sys, os
 out = {}
 for p in sys.argv[2:]:
-    try:
-        out[os.path.basename(p)[:-5]] = json.load(open(p))
-    except Exception as e:
-        out[os.path.basename(p)[:-5]] = {"results": [], "errors": [f"unreadable: {e}"]}
+    # `bench --json` writes JSON Lines: a result, or {"error": ...}, per configuration.
+    runs = {"results": [], "errors": []}
+    for line in open(p):
+        try:
+            r = json.loads(line)
+        except Exception as e:
+            runs["errors"].append(f"unreadable line: {e}")
+            continue
+        (runs["errors"].append(r["error"]) if "error" in r else runs["results"].append(r))
+    out[os.path.basename(p)[:-5]] = runs
 json.dump(out, open(sys.argv[1], "w"), indent=1)
 PY
 }

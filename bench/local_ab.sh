@@ -11,7 +11,7 @@ for rep in 1 2; do
       for backend in cpu gpu; do
         if [ $backend = cpu ]; then steps=1000 warm=300; else steps=200 warm=50; fi
         "$b" bench --backend $backend --particles $n --steps $steps --warmup $warm --json 2>/dev/null \
-          | python3 -c "import json,sys; r=json.load(sys.stdin)['results'][0]; r.update(bin='$bin', rep=$rep); print(json.dumps(r))"
+          | python3 -c "import json,sys; r=json.loads(sys.stdin.readline()); r.update(bin='$bin', rep=$rep); print(json.dumps(r))"
       done
     done
   done

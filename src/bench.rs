@@ -133,9 +133,21 @@ pub fn default_sweep_max(engine: &EngineOptions) -> Result<u32, SimError> {
     Ok(if kind == EngineKind::Gpu { 1 << 24 } else { 262_144 })
 }
 
-/// Every count of `counts` with every strategy and order (or only `base`'s); failures are
-/// reported, not fatal. A progress bar counts the cases on stderr.
-pub fn sweep(base: &BenchConfig, counts: std::ops::RangeInclusive<u32>, all_grids: bool) -> Vec<Result<BenchResult, String>> {
+/// Particle-steps one sweep case runs at most on the CPU or a software adapter (a few seconds
+/// each there: the default sweep finishes in about a minute on 2 cores).
+pub const SLOW_CASE_PARTICLE_STEPS: f64 = 2.0e7;
+
+/// Every count of `counts` with every strategy and order (or only `base`'s), each result handed
+/// to `each` as soon as it is measured (a long sweep's output is never lost to a cut); failures
+/// are reported, not fatal. A progress bar (on a terminal) or a log line per case shows where it
+/// is.
+pub fn sweep(
+    base: &BenchConfig,
+    counts: std::ops::RangeInclusive<u32>,
+    all_grids: bool,
+    mut each: impl FnMut(&Result<BenchResult, String>),
+) -> Result<Vec<Result<BenchResult, String>>, SimError> {
+    let (_, kind) = open_engine_kind(&base.engine)?;
     let mut out = Vec::new();
     let grids: Vec<(GridStrategy, CellOrder)> = if all_grids {
         [GridStrategy::Sort, GridStrategy::Atomic].into_iter().flat_map(|s| [(s, CellOrder::Linear), (s, CellOrder::Morton)]).collect()
@@ -150,8 +162,13 @@ pub fn sweep(base: &BenchConfig, counts: std::ops::RangeInclusive<u32>, all_grid
     for &n in SWEEP_COUNTS.iter().filter(|n| counts.contains(n)) {
         for &(strategy, order) in &grids {
             bar.set_message(format!("{n} particles {strategy:?}/{order:?}"));
-            // Fewer steps for the largest counts (each still runs for seconds on a fast GPU).
-            let steps = base.steps.min(((4.0e9 / n as f64) as u32).max(200));
+            if bar.is_hidden() {
+                log::info!("sweep case {}/{cases}: {n} particles {strategy:?}/{order:?}", out.len() + 1);
+            }
+            // Fewer steps for the largest counts (each still runs for seconds on a fast GPU, and
+            // for a few seconds on the CPU).
+            let budget = if kind == EngineKind::Gpu { 4.0e9 } else { SLOW_CASE_PARTICLE_STEPS };
+            let steps = base.steps.min(((budget / n as f64) as u32).max(if kind == EngineKind::Gpu { 200 } else { 20 }));
             let cfg = BenchConfig {
                 params: cuda_scene(n),
                 particles: n,
@@ -164,10 +181,11 @@ pub fn sweep(base: &BenchConfig, counts: std::ops::RangeInclusive<u32>, all_grid
             if let Err(e) = &r {
                 log::error!("{e}");
             }
+            each(&r);
             out.push(r);
             bar.inc(1);
         }
     }
     bar.finish_and_clear();
-    out
+    Ok(out)
 }

@@ -45,9 +45,10 @@ pub enum Command {
 /// Scene options shared by every subcommand.
 #[derive(Args, Debug, Clone)]
 pub struct SceneArgs {
-    /// Named scene.
-    #[arg(long, value_enum, default_value = "default")]
-    pub preset: Preset,
+    /// Named scene [default: default; bench: cuda-sample, the scene of the sample it is
+    /// compared with].
+    #[arg(long, value_enum)]
+    pub preset: Option<Preset>,
     /// YAML or JSON file of parameters (name: value or [x, y, z]).
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -113,14 +114,16 @@ pub struct BenchArgs {
     /// Untimed steps first.
     #[arg(long, default_value_t = 300)]
     pub warmup: u32,
-    /// Print JSON.
+    /// Print JSON Lines: one object per configuration as soon as it is measured (the result, or
+    /// {"error": ...}).
     #[arg(long)]
     pub json: bool,
     /// Run the sweep (counts x strategies x orders) of the cuda-sample scene.
     #[arg(long)]
     pub sweep: bool,
     /// Largest count of the sweep (default: 16,777,216 on a GPU, 262,144 on the CPU or a
-    /// software adapter, where larger counts take minutes each).
+    /// software adapter, where larger counts take minutes each; there each case is also cut to
+    /// a few seconds of steps).
     #[arg(long)]
     pub sweep_max: Option<u32>,
     /// Smallest count of the sweep.
@@ -303,7 +306,8 @@ impl Args for SettingArgs {
 impl SceneArgs {
     /// Preset, then the config file, then each `--set`, each validated.
     pub fn resolve(&self) -> Result<SceneConfig, SimError> {
-        let mut params = self.preset.params();
+        let preset = self.preset.unwrap_or(Preset::Default);
+        let mut params = preset.params();
         if let Some(path) = &self.config {
             let text = read_config(path)?;
             let json = path.extension().is_some_and(|e| e == "json");
@@ -317,7 +321,7 @@ impl SceneArgs {
             params.set_str(k.trim(), v)?;
         }
         params.validate()?;
-        let particles = self.particles.unwrap_or(self.preset.particles());
+        let particles = self.particles.unwrap_or(preset.particles());
         if particles == 0 {
             return Err(ParamError::Range { name: "particle count", value: 0.0, range: "at least 1".into() }.into());
         }
@@ -343,34 +347,9 @@ pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
 pub const MAX_CONFIG_DEPTH: usize = 32;
 
 /// Reads a `--config` file within [`MAX_CONFIG_BYTES`] and [`MAX_CONFIG_DEPTH`], before any
-/// parsing (a file that never ends, `/dev/zero`, is refused after the bound).
+/// parsing (the same rule as the node's `--params-file`).
 pub fn read_config(path: &std::path::Path) -> Result<String, ParamError> {
-    use std::io::Read;
-    let shown = path.display();
-    let bad = |why: String| ParamError::Config(format!("{shown}: {why}"));
-    let f = std::fs::File::open(path).map_err(|e| bad(e.to_string()))?;
-    let mut bytes = Vec::new();
-    f.take(MAX_CONFIG_BYTES + 1).read_to_end(&mut bytes).map_err(|e| bad(e.to_string()))?;
-    if bytes.len() as u64 > MAX_CONFIG_BYTES {
-        return Err(bad(format!("larger than {MAX_CONFIG_BYTES} bytes")));
-    }
-    let text = String::from_utf8(bytes).map_err(|_| bad("not UTF-8 text".into()))?;
-    let (mut depth, mut deepest) = (0usize, 0usize);
-    for c in text.chars() {
-        match c {
-            '[' | '{' => {
-                depth += 1;
-                deepest = deepest.max(depth);
-            }
-            ']' | '}' => depth = depth.saturating_sub(1),
-            _ => {}
-        }
-    }
-    let indent = text.lines().map(|l| l.len() - l.trim_start().len()).max().unwrap_or(0);
-    if deepest > MAX_CONFIG_DEPTH || indent > 2 * MAX_CONFIG_DEPTH {
-        return Err(bad(format!("nested deeper than {MAX_CONFIG_DEPTH} levels")));
-    }
-    Ok(text)
+    crate::textfile::read_bounded(path, MAX_CONFIG_BYTES, MAX_CONFIG_DEPTH).map_err(|e| ParamError::Config(e.to_string()))
 }
 
 /// The parameter table, as `particle_sim params` prints it.

@@ -21,6 +21,7 @@ Layers point one way, top to bottom: front ends → [`sim`] → engines → mode
   sources, the GPU engine), [`stages`] (the Rust wrapper of each shader stage, same stem again,
   and the `StepPipeline` that records whole steps; the kernel choices are [`stages::Tuning`],
   passed by the caller).
+- [`realtime`]: the node's count on the CPU reference, measured at start.
 - [`render`]: sphere-impostor images, drawn from the GPU engine's buffers or from host particles
   on a device of its own (the CPU backend's path; it needs a Vulkan driver all the same).
 - Model: [`grid`] (the loose uniform grid; `grid/fit.rs` folds it for where the particles are and
@@ -28,7 +29,7 @@ Layers point one way, top to bottom: front ends → [`sim`] → engines → mode
   mirroring `shaders/common.wgsl`), [`scene`] (resets, the ball drop), [`params`] (every model
   parameter: name, unit, range, presets, validation; [`config_file`] reads the CLI's `--config`
   into them), [`particles`] (the particle data every layer
-  passes), [`ply`], [`stats`], [`pointcloud`] (particles → PointCloud2 bytes, no DDS), [`error`].
+  passes), [`ply`], [`stats`], [`textfile`] (bounded reads of the files users hand in), [`pointcloud`] (particles → PointCloud2 bytes, no DDS), [`error`].
 - [`ros`]: the only module that knows ros2-client and wire types. `ros::settings` defines each
   node setting once; `ros::params` applies any set of changes to the one store (the
   simulation's parameters and the node settings) atomically; `ros::config` is the validated
@@ -80,9 +81,11 @@ pub mod params;
 pub mod particles;
 pub mod ply;
 pub mod pointcloud;
+pub mod realtime;
 pub mod render;
 pub mod ros;
 pub mod scene;
 pub mod sim;
 pub mod stages;
 pub mod stats;
+pub mod textfile;

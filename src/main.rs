@@ -158,10 +158,8 @@ fn simulate(a: SimulateArgs) -> Result<ExitCode> {
 
 fn bench_cmd(a: BenchArgs) -> Result<ExitCode> {
     let mut scene_args = a.scene.clone();
-    // Benchmarks default to the sample's scene.
-    if !std::env::args().any(|x| x == "--preset") {
-        scene_args.preset = Preset::CudaSample;
-    }
+    // Benchmarks default to the sample's scene (its help says so).
+    let preset = *scene_args.preset.get_or_insert(Preset::CudaSample);
     let mut scene = resolve(&scene_args)?;
     a.apply_tuning(&mut scene.engine, &mut scene.grid)?;
     let cfg = BenchConfig {
@@ -172,28 +170,42 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode> {
         engine: scene.engine.clone(),
         grid: scene.grid,
     };
+    // --json: one line per configuration as soon as it is measured (JSON Lines): the result, or
+    // {"error": "..."}.
+    let json_line = |r: &Result<bench::BenchResult, String>| {
+        let v = match r {
+            Ok(r) => serde_json::to_value(r).unwrap_or_default(),
+            Err(e) => serde_json::json!({ "error": e }),
+        };
+        let mut out = std::io::stdout().lock();
+        let _ = writeln!(out, "{v}").and_then(|_| out.flush());
+    };
     let results: Vec<Result<bench::BenchResult, String>> = if a.sweep {
         let max = match a.sweep_max {
             Some(m) => m,
             None => bench::default_sweep_max(&cfg.engine)?,
         };
-        bench::sweep(&cfg, a.sweep_min..=max, !a.sweep_one_grid)
+        bench::sweep(&cfg, a.sweep_min..=max, !a.sweep_one_grid, |r| {
+            if a.json {
+                json_line(r)
+            }
+        })?
     } else {
         let cfg = BenchConfig {
-            params: if scene_args.preset == Preset::CudaSample && a.scene.set.is_empty() && a.scene.config.is_none() {
+            params: if preset == Preset::CudaSample && a.scene.set.is_empty() && a.scene.config.is_none() {
                 bench::cuda_scene(scene.particles)
             } else {
                 scene.params
             },
             ..cfg
         };
-        vec![bench::run(&cfg).map_err(|e| e.to_string())]
+        let r = bench::run(&cfg).map_err(|e| e.to_string());
+        if a.json {
+            json_line(&r);
+        }
+        vec![r]
     };
-    if a.json {
-        let ok: Vec<_> = results.iter().filter_map(|r| r.as_ref().ok()).collect();
-        let errors: Vec<_> = results.iter().filter_map(|r| r.as_ref().err()).collect();
-        println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "results": ok, "errors": errors }))?);
-    } else {
+    if !a.json {
         for r in &results {
             match r {
                 Ok(r) => {

@@ -22,9 +22,29 @@ fn temp_path(path: &Path) -> std::path::PathBuf {
     path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
 }
 
+/// Removes the temporaries of earlier saves to `path` whose process is gone (a save killed
+/// with `kill -9` leaves one behind, as large as the state). A live process's stays.
+fn reclaim_stale(path: &Path) {
+    let (Some(dir), Some(name)) = (path.parent(), path.file_name()) else { return };
+    let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
+    let prefix = format!(".{}.", name.to_string_lossy());
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let f = e.file_name().to_string_lossy().into_owned();
+        let pid = f.strip_prefix(&prefix).and_then(|r| r.strip_suffix(".tmp")).and_then(|p| p.parse::<u32>().ok());
+        if pid.is_some_and(|pid| pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists()) {
+            match std::fs::remove_file(e.path()) {
+                Ok(()) => log::info!("removed {} (left by an interrupted save)", e.path().display()),
+                Err(err) => log::debug!("{}: {err}", e.path().display()),
+            }
+        }
+    }
+}
+
 /// Checks that a file can be written at `path` (its directory exists and takes a new file),
-/// before a long run that ends by saving there.
+/// before a long run that ends by saving there; reclaims the temporaries of interrupted saves.
 pub fn check_writable(path: &Path) -> Result<(), PlyError> {
+    reclaim_stale(path);
     let tmp = temp_path(path);
     let r = std::fs::File::create(&tmp).map(drop);
     let _ = std::fs::remove_file(&tmp);
@@ -35,6 +55,7 @@ pub fn check_writable(path: &Path) -> Result<(), PlyError> {
 /// `path`, flushed and synced, then renamed over it, so a failed write (a full disk) leaves the
 /// file that was there intact.
 pub fn save(path: &Path, p: &Particles) -> Result<(), PlyError> {
+    reclaim_stale(path);
     let tmp = temp_path(path);
     let r = write(&tmp, p)
         .and_then(|_| std::fs::rename(&tmp, path).map_err(|source| PlyError::Io { path: path.display().to_string(), source }));
@@ -275,6 +296,23 @@ pub fn parse(bytes: &[u8]) -> Result<Particles, PlyError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_save_reclaims_the_temporaries_of_killed_saves_only() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("state.ply");
+        // pid 2^31-1 is above any pid_max: its process is gone. pid 1 (init) is alive.
+        let dead = dir.path().join(".state.ply.2147483647.tmp");
+        let live = dir.path().join(".state.ply.1.tmp");
+        let other = dir.path().join(".other.ply.2147483647.tmp");
+        for f in [&dead, &live, &other] {
+            std::fs::write(f, b"partial").unwrap();
+        }
+        save(&path, &sample()).unwrap();
+        assert!(!dead.exists(), "a dead process's temporary stays");
+        assert!(live.exists() && other.exists(), "a live process's or another file's temporary was removed");
+        assert_eq!(load(&path).unwrap().len(), 2);
+    }
 
     fn sample() -> Particles {
         Particles {

@@ -69,8 +69,8 @@ pub struct SceneConfig {
     pub params: SimParams,
     /// Particle count.
     pub particles: u32,
-    /// Whether the count was asked for (else it is the preset's, and the CPU backend takes
-    /// [`CPU_DEFAULT_PARTICLES`]).
+    /// Whether the count was asked for (else it is the preset's, and the node may take fewer on
+    /// the CPU backend: [`SceneConfig::open_realtime`]).
     pub particles_given: bool,
     /// Backend (the default tuning) and adapter.
     pub engine: EngineOptions,
@@ -140,29 +140,12 @@ pub fn open_engine_kind(o: &EngineOptions) -> Result<(Box<dyn Engine>, EngineKin
     }
 }
 
-/// The default scene's count on the CPU backend: about real time for the default `dt` (2,000
-/// steps/s) on 2 cores (BENCHMARKS.md, "CPU"), where the preset's 16,384 ran at 0.14-0.26x.
-pub const CPU_DEFAULT_PARTICLES: u32 = 4096;
-
 impl SceneConfig {
     /// Opens the engine and a simulation of this scene: `n` particles (a loaded state's count)
-    /// if given, else the scene's count; where that is the preset's and the engine is the CPU
-    /// reference, [`CPU_DEFAULT_PARTICLES`] if fewer, said in the log.
+    /// if given, else the scene's count.
     pub fn open(&self, n: Option<u32>) -> Result<Simulation, SimError> {
-        let (engine, kind) = open_engine_kind(&self.engine)?;
-        let n = match n {
-            Some(n) => n,
-            None if kind == EngineKind::Cpu && !self.particles_given && self.particles > CPU_DEFAULT_PARTICLES => {
-                info!(
-                    "CPU backend: {CPU_DEFAULT_PARTICLES} particles instead of the preset's {} so that the scene runs in real time \
-                     on 2 cores (--particles to choose)",
-                    self.particles
-                );
-                CPU_DEFAULT_PARTICLES
-            }
-            None => self.particles,
-        };
-        Simulation::new(engine, self.params, n, self.grid, self.seed)
+        let (engine, _) = open_engine_kind(&self.engine)?;
+        Simulation::new(engine, self.params, n.unwrap_or(self.particles), self.grid, self.seed)
     }
 }
 

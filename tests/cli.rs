@@ -148,15 +148,13 @@ fn bench_tuning_is_explicit_and_a_bad_one_is_refused() {
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let r = &json["results"][0];
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(r["tuning"]["threads"], serde_json::Value::Null, "{r}");
     assert_eq!(r["refit_steps"], 100, "{r}");
     // `--tuning` sets them, and the result says so.
     let out = bench(&["--tuning", "threads=slabs", "--tuning", "refit_steps=7"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let r = &json["results"][0];
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!((r["tuning"]["threads"].as_str(), r["refit_steps"].as_u64()), (Some("slabs"), Some(7)), "{r}");
     // A bad name or value is refused before anything runs, naming it and what it takes.
     for (arg, needle) in [
@@ -256,30 +254,47 @@ fn a_loaded_state_from_another_scene_is_reported() {
 }
 
 #[test]
-fn the_cpu_backend_defaults_to_a_count_it_runs_in_real_time_and_says_so() {
-    let out = bin().env("RUST_LOG", "info").args(["simulate", "--backend", "cpu", "--steps", "1"]).output().unwrap();
+fn the_sweep_stops_at_a_count_the_cpu_finishes_and_streams_json_lines() {
+    // The default steps (2,000): each case is cut to a few seconds on the CPU, one JSON line
+    // each as it is measured, a progress line each on a stderr that is no terminal.
+    let t0 = std::time::Instant::now();
+    let out = bin()
+        .env("RUST_LOG", "info")
+        .args(["bench", "--backend", "cpu", "--sweep", "--sweep-one-grid", "--warmup", "0", "--json"])
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        out.status.success() && err.contains("4096 particles instead of the preset's 16384") && err.contains("1 steps of 4096 particles"),
-        "{err}"
-    );
-    // A count asked for is kept.
-    let out =
-        bin().env("RUST_LOG", "info").args(["simulate", "--backend", "cpu", "--steps", "1", "--particles", "16384"]).output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success() && err.contains("1 steps of 16384 particles") && !err.contains("instead of"), "{err}");
+    assert!(out.status.success(), "{err}");
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let counts: Vec<u64> = lines.iter().map(|r| r["particles"].as_u64().unwrap()).collect();
+    assert_eq!(counts, [16_384, 65_536, 262_144]);
+    assert!(lines.iter().all(|r| r["steps"].as_u64().unwrap() as f64 * r["particles"].as_f64().unwrap() <= 2.0e7 + 262_144.0 * 20.0));
+    assert!(err.contains("sweep case 3/3"), "{err}");
+    assert!(t0.elapsed().as_secs() < 120, "{:?}", t0.elapsed());
 }
 
 #[test]
-fn the_sweep_stops_at_a_count_the_cpu_finishes() {
-    let out = bin()
-        .args(["bench", "--backend", "cpu", "--sweep", "--sweep-one-grid", "--steps", "4", "--warmup", "0", "--json"])
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let counts: Vec<u64> = v["results"].as_array().unwrap().iter().map(|r| r["particles"].as_u64().unwrap()).collect();
-    assert_eq!(counts, [16_384, 65_536, 262_144]);
+fn bench_defaults_to_the_cuda_sample_scene_and_takes_preset_default_in_either_spelling() {
+    let box_of = |extra: &[&str]| {
+        let mut args = vec!["bench", "--backend", "cpu", "--particles", "512", "--steps", "2", "--warmup", "0", "--json"];
+        args.extend_from_slice(extra);
+        let out = bin().args(args).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        r["box_size"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect::<Vec<_>>()
+    };
+    assert_eq!(box_of(&[]), [2.0, 2.0, 2.0], "the sample's box");
+    let default_box = [1.600000023841858, 1.600000023841858, 1.600000023841858];
+    assert_eq!(box_of(&["--preset", "default"]), default_box);
+    assert_eq!(box_of(&["--preset=default"]), default_box);
+}
+
+#[test]
+fn offline_commands_keep_the_presets_count_on_the_cpu() {
+    // Only the node picks a smaller count (measured at start); `simulate` runs the scene it is given.
+    let out = bin().env("RUST_LOG", "info").args(["simulate", "--backend", "cpu", "--steps", "1"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success() && err.contains("1 steps of 16384 particles") && !err.contains("CPU backend:"), "{err}");
 }
 
 #[test]

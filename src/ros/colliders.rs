@@ -3,12 +3,13 @@ Collider spheres on a robot (`collider_frames`, `collider_pose_topics`, `collide
 and `/tf_static` fill a [`TfBuffer`]; every turn each sphere is placed in the cloud's frame at
 its TF frame's origin (at the state's time) or at its topic's last `PoseStamped` (moved into the
 cloud's frame through TF when it is in another), with the velocity of its motion. A frame that
-is unknown or stale, or a pose that cannot be placed, leaves its sphere where it was, at rest,
-and says so once (until it is found again).
+is unknown or stale, or a pose that cannot be placed, leaves its sphere where it was, at rest;
+after [`LOST_AFTER`] of failing it is said lost (at most once per [`SAY_AGAIN`] per source), and
+found again when it comes back.
 */
 
-use std::collections::HashSet;
-use std::time::Instant;
+use std::collections::{HashMap, HashSet};
+use std::time::{Duration, Instant};
 
 use glam::Vec3;
 use ros2_client::{Node, Subscription};
@@ -16,7 +17,7 @@ use ros2_client::{Node, Subscription};
 use super::inputs::{motion_velocity, POSE_TIMEOUT};
 use super::msgs::PoseStamped;
 use super::settings::{ColliderSource, NodeSettings};
-use super::tf::{TfBuffer, TfMessage};
+use super::tf::{Inserted, TfBuffer, TfMessage, MAX_FRAMES};
 use super::topics::{self, Names};
 use super::{Effects, NodeError};
 use crate::layout::{Collider, MAX_COLLIDERS};
@@ -34,8 +35,24 @@ pub struct TfColliders {
     poses: Vec<(String, Subscription<PoseStamped>, Option<PoseStamped>)>,
     /// Per sphere: its source and where it was (None: never placed).
     last: Vec<(ColliderSource, Last)>,
-    /// Sources said to be missing (said once).
-    missing: HashSet<String>,
+    /// Sources failing now: since when, and when they were last said lost.
+    lost: HashMap<String, Lost>,
+    /// What TF said that was refused or evicted, once said (said once per run).
+    said_tf: (bool, bool),
+}
+
+/// A source fails this long before it is said lost: a frame whose stream comes just slower than
+/// [`super::tf::STALE`] flaps between stale and found, and says neither.
+pub const LOST_AFTER: Duration = Duration::from_secs(1);
+/// A source lost again within this long of being said lost is not said again.
+pub const SAY_AGAIN: Duration = Duration::from_secs(60);
+
+/// A failing source.
+#[derive(Clone, Copy, Debug)]
+struct Lost {
+    since: Instant,
+    /// When it was said lost (None: not yet).
+    said: Option<Instant>,
 }
 
 impl TfColliders {
@@ -55,7 +72,8 @@ impl TfColliders {
             buffer: TfBuffer::default(),
             poses,
             last: Vec::new(),
-            missing: HashSet::new(),
+            lost: HashMap::new(),
+            said_tf: (false, false),
         })
     }
 
@@ -63,10 +81,12 @@ impl TfColliders {
     /// time `at` (the stamps' clock).
     pub fn update(&mut self, sim: &mut Simulation, settings: &NodeSettings, at: f64, out: &mut Effects) {
         while let Ok(Some((m, _))) = self.tf.take() {
-            self.buffer.insert(&m, false);
+            let r = self.buffer.insert(&m, false, at);
+            self.say_tf(r, out);
         }
         while let Ok(Some((m, _))) = self.tf_static.take() {
-            self.buffer.insert(&m, true);
+            let r = self.buffer.insert(&m, true, at);
+            self.say_tf(r, out);
         }
         let mut fresh = HashSet::new();
         for (topic, sub, newest) in &mut self.poses {
@@ -82,22 +102,25 @@ impl TfColliders {
         }
         if self.last.iter().map(|(s, _)| s).ne(sources.iter().map(|(s, _)| s)) {
             self.last = sources.iter().map(|(s, _)| (s.clone(), None)).collect();
+            // Only the sources in use are remembered (ever-new names would grow it without end).
+            let names: HashSet<String> = sources.iter().map(|(s, _)| source_name(s)).collect();
+            self.lost.retain(|k, _| names.contains(k));
         }
         let now = sim.sim_time();
         let frame_id = settings.frame_id();
         let mut spheres = Vec::with_capacity(sources.len());
         for ((source, radius), (_, last)) in sources.iter().zip(&mut self.last) {
-            let (name, place) = match source {
-                ColliderSource::Frame(f) => (f.clone(), self.buffer.point_in(f, Vec3::ZERO, frame_id, at).map(Some)),
+            let name = source_name(source);
+            let place = match source {
+                ColliderSource::Frame(f) => self.buffer.point_in(f, Vec3::ZERO, frame_id, at).map(Some),
                 ColliderSource::Topic(t) => {
                     let newest = self.poses.iter().find(|(n, ..)| n == t).and_then(|(_, _, m)| m.as_ref());
-                    let place = match newest {
+                    match newest {
                         // Nothing yet, or nothing new: the sphere stays (stopping once stale).
                         None => Ok(None),
                         Some(_) if !fresh.contains(t) => Ok(None),
                         Some(m) => pose_in(&self.buffer, m, frame_id).map(Some),
-                    };
-                    (format!("topic {t}"), place)
+                    }
                 }
             };
             match place {
@@ -108,7 +131,7 @@ impl TfColliders {
                         None => Vec3::ZERO,
                     };
                     let v = motion_velocity(sim, c, last.map(|(l, t, _)| (l, t)), current);
-                    if self.missing.remove(&name) {
+                    if self.lost.remove(&name).is_some_and(|l| l.said.is_some()) {
                         log::info!("collider {name} found again");
                     }
                     *last = Some((c, now, Instant::now()));
@@ -122,7 +145,9 @@ impl TfColliders {
                     spheres.push(Collider { center: c, radius: r, velocity: v, _pad: 0.0 });
                 }
                 Err(e) => {
-                    if self.missing.insert(name.clone()) {
+                    let lost = self.lost.entry(name.clone()).or_insert(Lost { since: Instant::now(), said: None });
+                    if lost.since.elapsed() >= LOST_AFTER && lost.said.is_none_or(|t| t.elapsed() >= SAY_AGAIN) {
+                        lost.said = Some(Instant::now());
                         out.refused.push(format!("collider {name}: {e}; its sphere stays where it was"));
                     }
                     // Where it was, at rest; a sphere never placed is not there at all.
@@ -134,6 +159,30 @@ impl TfColliders {
         if let Err(e) = sim.set_colliders(&spheres) {
             out.refused.push(format!("colliders: {e}"));
         }
+    }
+}
+
+impl TfColliders {
+    /// Says once per run that TF transforms were refused, and once that frames were evicted.
+    fn say_tf(&mut self, r: Inserted, out: &mut Effects) {
+        if let (Some(why), false) = (r.why, self.said_tf.0) {
+            self.said_tf.0 = true;
+            out.refused.push(format!("TF: {why} (said once; later ones are skipped silently)"));
+        }
+        if r.evicted > 0 && !self.said_tf.1 {
+            self.said_tf.1 = true;
+            out.refused.push(format!(
+                "TF: more than {MAX_FRAMES} frames; the least recently updated ones that no collider uses are dropped (said once)"
+            ));
+        }
+    }
+}
+
+/// How a source is named in the log.
+fn source_name(s: &ColliderSource) -> String {
+    match s {
+        ColliderSource::Frame(f) => f.clone(),
+        ColliderSource::Topic(t) => format!("topic {t}"),
     }
 }
 

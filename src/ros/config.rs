@@ -124,7 +124,7 @@ mod tests {
     #[test]
     fn a_bad_setting_is_refused_naming_where_it_came_from() {
         let e = config(&[(PUBLISH_RATE, "0")], RosArgs::default()).unwrap_err().to_string();
-        assert!(e.contains("--publish-rate") && e.contains("out of range"), "{e}");
+        assert!(e.contains("--publish-rate") && e.contains("not in [0.001, 1000]"), "{e}");
         let e = config(&[(PUBLISH_RATE, "fast")], RosArgs::default()).unwrap_err().to_string();
         assert!(e.contains("--publish-rate"), "{e}");
         let ros = RosArgs { params: vec![("bogus".into(), RosValue::Double(1.0))], ..RosArgs::default() };

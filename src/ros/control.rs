@@ -47,9 +47,11 @@ pub const MAX_STEPS: u64 = 10_000_000;
 /// getting and setting the state, pausing, single and multiple steps.
 pub const FEATURES: [u16; 8] = [20, 21, 22, 24, 25, 26, 31, 32];
 
-/// Reset scopes (`ResetSimulation.srv`).
+/// Reset scopes (`ResetSimulation.srv`): the bits the standard defines, and all of them.
 const SCOPE_TIME: u8 = 1;
 const SCOPE_STATE: u8 = 2;
+const SCOPE_SPAWNED: u8 = 4;
+const SCOPE_ALL: u8 = 255;
 
 /// The servers and the run state.
 pub struct Control {
@@ -185,9 +187,17 @@ impl Control {
 }
 
 /// Resets what `scope` names (0 or 255: everything): the particles to the grid reset, the time
-/// to 0; nothing is ever spawned, so that scope has nothing to do.
+/// to 0; nothing is ever spawned, so that scope has nothing to do. A bit the standard does not
+/// define is answered `FEATURE_UNSUPPORTED`, and nothing is reset.
 fn restart(sim: &mut Simulation, scope: u8, out: &mut Effects) -> SimResult {
-    let all = scope == 0 || scope == 255;
+    let all = scope == 0 || scope == SCOPE_ALL;
+    let unknown = scope & !(SCOPE_TIME | SCOPE_STATE | SCOPE_SPAWNED);
+    if !all && unknown != 0 {
+        let why =
+            format!("reset scope {scope}: bits {unknown:#x} are not defined by ResetSimulation (1 time, 2 state, 4 spawned, 255 all)");
+        out.refused.push(format!("reset_simulation refused: {why}"));
+        return SimResult::refused(SimResult::FEATURE_UNSUPPORTED, why);
+    }
     if all || scope & SCOPE_STATE != 0 {
         if let Err(e) = sim.reset(ResetKind::Grid) {
             return SimResult::refused(SimResult::OPERATION_FAILED, e.to_string());

@@ -83,7 +83,7 @@ impl Inputs {
     /// accepted parameter changes).
     pub fn drain(&mut self, node: &Node, sim: &mut Simulation, settings: &mut NodeSettings, out: &mut Effects) {
         while let Ok(Some((m, _))) = self.pose.take() {
-            if let Err(e) = self.on_pose(m, node, sim, settings) {
+            if let Err(e) = self.on_pose(m, sim) {
                 out.refused.push(e);
             }
         }
@@ -126,7 +126,7 @@ impl Inputs {
         self.stop_a_stale_collider(sim);
     }
 
-    fn on_pose(&mut self, m: msgs::Pose, node: &Node, sim: &mut Simulation, settings: &NodeSettings) -> Result<(), String> {
+    fn on_pose(&mut self, m: msgs::Pose, sim: &mut Simulation) -> Result<(), String> {
         let p = m.position;
         if ![p.x, p.y, p.z].iter().all(|v| v.is_finite() && v.abs() < f32::MAX as f64) {
             return Err("collider/pose rejected: position must be finite".into());
@@ -135,7 +135,9 @@ impl Inputs {
         let now_sim = sim.sim_time();
         let v = motion_velocity(sim, c, self.last_pose.map(|(l, t, _)| (l, t)), sim.collider_velocity());
         sim.set_collider(c, v).map_err(|e| format!("collider/pose rejected: {e}"))?;
-        mirror(node, &[("collider_center", params::value_of(sim.params(), settings, "collider_center"))]);
+        // An input, not a parameter change: get_parameters reads the sphere where it is, and
+        // /parameter_events carries only changes made as parameters (one event per pose at
+        // 1 kHz would flood it).
         self.last_pose = Some((c, now_sim, Instant::now()));
         Ok(())
     }

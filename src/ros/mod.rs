@@ -13,6 +13,7 @@ mod commands;
 pub mod config;
 pub mod control;
 mod inputs;
+pub mod log_limit;
 pub mod markers;
 pub mod msgs;
 mod node;

@@ -18,6 +18,7 @@ use super::commands::Commands;
 use super::config::NodeConfig;
 use super::control::Control;
 use super::inputs::Inputs;
+use super::log_limit::LogLimit;
 use super::pacing::{self, Rates, RealtimeClock, StatsWindow};
 use super::param_services::ParamServices;
 use super::params;
@@ -44,7 +45,7 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
         signal_hook::flag::register_conditional_shutdown(sig, 130, term.clone()).map_err(|e| NodeError::Ros(e.to_string()))?;
         signal_hook::flag::register(sig, term.clone()).map_err(|e| NodeError::Ros(e.to_string()))?;
     }
-    let sim = cfg.scene.open(None)?;
+    let sim = cfg.scene.open_realtime(cfg.settings.realtime_factor() / cfg.scene.params.dt as f64)?;
 
     let mut dpb = DomainParticipantBuilder::new(topics::domain_id()?);
     if topics::localhost_only() {
@@ -103,6 +104,7 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
         restarted: false,
         last_stats: None,
         status: StatsWindow::new(Instant::now(), 0, 0.0, 0),
+        warnings: LogLimit::new(Instant::now()),
     };
     let result = lp.run(&term, cfg.duration);
     let Loop { node, clouds, .. } = lp;
@@ -151,13 +153,18 @@ struct Loop {
     last_stats: Option<(Stats, u32, Instant)>,
     /// The window of the status line (its own, [`STATUS_EVERY`] long).
     status: StatsWindow,
+    /// The warnings' rate bound.
+    warnings: LogLimit,
 }
 
 impl Loop {
-    /// Logs a warning and sends it to `/rosout`.
-    fn warn(&self, msg: String) {
-        warn!("{msg}");
-        rosout!(self.node, ros2::LogLevel::Warn, "{}", msg);
+    /// Logs a warning and sends it to `/rosout`, within the warnings' rate bound.
+    fn warn(&mut self, msg: String) {
+        let (say, held) = self.warnings.admit(Instant::now());
+        for m in held.into_iter().chain(say.then_some(msg)) {
+            warn!("{m}");
+            rosout!(self.node, ros2::LogLevel::Warn, "{}", m);
+        }
     }
 
     /// The stamp of the state at simulated time `sim_time`: that time under `use_sim_time`,
@@ -248,6 +255,10 @@ impl Loop {
                 }
             }
             let now = Instant::now();
+            // A rate just raised counts from now, not from the old period's end.
+            next_pub = pacing::at_most_one_period(next_pub, now, self.settings.publish_rate());
+            next_image = pacing::at_most_one_period(next_image, now, self.settings.image_rate());
+            next_clock = pacing::at_most_one_period(next_clock, now, self.settings.clock_rate());
             if now >= next_pub {
                 if self.settings.collider_tf() {
                     self.publish_collider_tf();

@@ -130,6 +130,12 @@ pub fn next_after(due: Instant, now: Instant, rate: f64) -> Instant {
     }
 }
 
+/// `due` brought forward to at most one period of `rate` from `now`, so that a new, faster rate
+/// takes effect at once instead of after the old period (a slower one waits its own period).
+pub fn at_most_one_period(due: Instant, now: Instant, rate: f64) -> Instant {
+    due.min(now + Duration::from_secs_f64(1.0 / rate.max(1e-3)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -201,5 +207,17 @@ mod tests {
         assert_eq!(next_after(t0, t0 + ms(3), 100.0), t0 + ms(10));
         // A stall of several periods: one period from now, not a burst to catch up.
         assert_eq!(next_after(t0, t0 + ms(35), 100.0), t0 + ms(45));
+    }
+
+    #[test]
+    fn a_faster_rate_takes_effect_at_once() {
+        let t0 = Instant::now();
+        let ms = Duration::from_millis;
+        // Due in 1,000 s at 1e-3 Hz; at 30 Hz it is due within 33 ms of now.
+        let due = next_after(t0, t0, 1e-3);
+        assert_eq!(due, t0 + Duration::from_secs(1000));
+        assert!(at_most_one_period(due, t0 + ms(5), 30.0) <= t0 + ms(5) + ms(34));
+        // An earlier deadline stays.
+        assert_eq!(at_most_one_period(t0 + ms(10), t0, 30.0), t0 + ms(10));
     }
 }

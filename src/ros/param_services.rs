@@ -151,6 +151,10 @@ pub fn describe(name: &str, value: &ParameterValue) -> ParameterDescriptor {
         settings::Kind::Double { min, max, .. } if value.to_parameter_type() == ParameterType::Double => {
             d.range = NumericRange::FloatingPointRange { from_value: min, to_value: max, step: 0.0 };
         }
+        settings::Kind::Rate { off } if value.to_parameter_type() == ParameterType::Double => {
+            let from_value = if off { 0.0 } else { settings::MIN_RATE };
+            d.range = NumericRange::FloatingPointRange { from_value, to_value: settings::MAX_RATE, step: 0.0 };
+        }
         settings::Kind::Integer { min, max } => d.range = NumericRange::IntegerRange { from_value: min, to_value: max, step: 1 },
         _ => {}
     }

@@ -70,6 +70,7 @@ pub fn validate(
         }
         parsed.push(c);
     }
+    s.check_relations()?;
     // Each value's range, then the relations of the result (the box, the stability).
     let mut p = *params;
     p.set_many(&models).map_err(|e| e.to_string())?;

@@ -6,7 +6,6 @@
 //! Entries for other nodes are skipped. Values keep their YAML type (an integer stays an integer,
 //! as rcl keeps it; the parameters take it where they take a double).
 
-use std::io::Read;
 use std::path::Path;
 
 use ros2_client::ParameterValue as RosValue;
@@ -32,18 +31,15 @@ pub struct Entry {
 
 /// The parameters that `path` gives node `fq_name` (`/ns/node`), in file order.
 pub fn read(path: &Path, fq_name: &str) -> Result<Vec<Entry>, String> {
-    let shown = path.display();
-    let file = std::fs::File::open(path).map_err(|e| format!("--params-file {shown}: {e}"))?;
-    let mut text = String::new();
-    file.take(MAX_FILE_BYTES + 1).read_to_string(&mut text).map_err(|e| format!("--params-file {shown}: {e}"))?;
-    if text.len() as u64 > MAX_FILE_BYTES {
-        return Err(format!("--params-file {shown}: larger than {MAX_FILE_BYTES} bytes"));
-    }
-    parse(&text, fq_name).map_err(|e| format!("--params-file {shown}: {e}"))
+    let text = crate::textfile::read_bounded(path, MAX_FILE_BYTES, MAX_DEPTH).map_err(|e| format!("--params-file {e}"))?;
+    parse(&text, fq_name).map_err(|e| format!("--params-file {}: {e}", path.display()))
 }
 
 /// The parameters that the YAML `text` gives node `fq_name`.
 pub fn parse(text: &str, fq_name: &str) -> Result<Vec<Entry>, String> {
+    if crate::textfile::nesting(text) > MAX_DEPTH {
+        return Err(format!("nested deeper than {MAX_DEPTH} levels"));
+    }
     let doc: Value = serde_yaml_ng::from_str(text).map_err(|e| format!("not YAML: {e}"))?;
     let Value::Mapping(top) = doc else {
         return Err("expected a mapping of node names to ros__parameters".into());
@@ -58,7 +54,7 @@ pub fn parse(text: &str, fq_name: &str) -> Result<Vec<Entry>, String> {
 fn key(k: &Value) -> Result<String, String> {
     match k {
         Value::String(s) => Ok(s.clone()),
-        other => Err(format!("a key must be a string, not {other:?}")),
+        other => Err(format!("a key must be a string, not {}", kind(other))),
     }
 }
 
@@ -127,7 +123,20 @@ fn value(v: &Value) -> Result<RosValue, String> {
             }
         }
         Value::Null => Err("no value (null)".into()),
-        other => Err(format!("unsupported value {other:?}")),
+        other => Err(format!("unsupported value ({})", kind(other))),
+    }
+}
+
+/// What kind of YAML value `v` is, for an error (never the value itself: it can be megabytes).
+fn kind(v: &Value) -> &'static str {
+    match v {
+        Value::Null => "null",
+        Value::Bool(_) => "a bool",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Sequence(_) => "a sequence",
+        Value::Mapping(_) => "a mapping",
+        Value::Tagged(_) => "a tagged value",
     }
 }
 
@@ -200,6 +209,14 @@ mod tests {
         }
         let deep = format!("/**:\n  ros__parameters:\n{}", (0..40).map(|k| format!("{}k{k}:\n", "  ".repeat(k + 2))).collect::<String>());
         assert!(parse(&deep, "/n").unwrap_err().contains("deeper"));
+        // Huge keys and tagged values are named by kind, never echoed.
+        let big = "x".repeat(500_000);
+        for text in
+            [format!("/**:\n  ros__parameters:\n    ? [{big}]\n    : 1\n"), format!("/**:\n  ros__parameters:\n    x: !tag {big}\n")]
+        {
+            let err = parse(&text, "/n").unwrap_err();
+            assert!(err.len() < 200, "{} bytes: {}", err.len(), &err[..100]);
+        }
     }
 
     #[test]

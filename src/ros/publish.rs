@@ -162,19 +162,24 @@ impl Camera3d {
     }
 }
 
-/// What the node publishes and listens to, in one line.
+/// What the node publishes and listens to, in one line, each topic as resolved (namespace,
+/// then `--ros-args -r` remappings).
 pub fn status_line(cfg: &super::config::NodeConfig, fq: &str, sim: &Simulation) -> String {
-    let ns = if cfg.namespace == "/" { String::new() } else { cfg.namespace.trim_end_matches('/').to_string() };
+    let names = super::topics::Names { namespace: &cfg.namespace, node: &cfg.node_name, ros: &cfg.ros };
+    let topic = |base: &str| names.topic("", base).map_or_else(|_| base.to_string(), |n| n.to_string());
     let s = &cfg.settings;
+    let inputs: Vec<String> = ["collider/pose", "params", "reset", "drop_ball", "particle_count"].iter().map(|b| topic(b)).collect();
     format!(
-        "{}: {} particles on {}; publishing {ns}/particles (PointCloud2, {:?} QoS, {} Hz, frame '{}') and {ns}/stats; \
-         subscribed to {ns}/collider/pose, {ns}/params[/<name>], {ns}/reset, {ns}/drop_ball, {ns}/particle_count",
+        "{}: {} particles on {}; publishing {} (PointCloud2, {:?} QoS, {} Hz, frame '{}') and {}; subscribed to {}",
         fq,
         sim.len(),
         sim.backend_name(),
+        topic("particles"),
         s.qos(),
         s.publish_rate(),
-        s.frame_id()
+        s.frame_id(),
+        topic("stats"),
+        inputs.join(", ")
     )
 }
 

@@ -47,13 +47,28 @@ pub fn split(args: impl IntoIterator<Item = String>) -> Result<(Vec<String>, Ros
                 let (name, val) = v.split_once(":=").ok_or_else(|| format!("--ros-args -p '{v}': expected name:=value"))?;
                 out.params.push((name.to_string(), parse_value(val)));
             }
-            "--log-level" => out.log_level = Some(value()?),
+            "--log-level" => out.log_level = Some(log_level(&value()?)?),
             "--params-file" => out.params_files.push(value()?.into()),
             "-e" | "--enclave" => return Err("--ros-args --enclave: security enclaves are not supported".into()),
             other => return Err(format!("--ros-args: unknown argument '{other}'")),
         }
     }
     Ok((own, out))
+}
+
+/// `--log-level LEVEL` as rcl takes it (`debug`, `info`, `warn`, `error`, `fatal`, any case),
+/// as the filter of the log (`fatal` is `error` there). rcl's `NAME:=LEVEL` for one logger is
+/// refused with the reason rather than taken for a level.
+pub fn log_level(text: &str) -> Result<String, String> {
+    match text.to_ascii_lowercase().as_str() {
+        l @ ("debug" | "info" | "warn" | "error") => Ok(l.to_string()),
+        "warning" => Ok("warn".into()),
+        "fatal" => Ok("error".into()),
+        _ if text.contains(":=") => {
+            Err(format!("--ros-args --log-level '{}': per-logger levels are not supported", crate::params::short(text)))
+        }
+        _ => Err(format!("--ros-args --log-level '{}': expected debug, info, warn, error or fatal", crate::params::short(text))),
+    }
 }
 
 fn remap(out: &mut RosArgs, rule: &str) -> Result<(), String> {
@@ -148,6 +163,7 @@ mod tests {
         assert_eq!(r.params[1], ("gravity".into(), RosValue::DoubleArray(vec![0.0, 0.0, -9.81])));
         assert_eq!(r.params[2], ("qos".into(), RosValue::String("reliable".into())));
         assert_eq!(r.log_level.as_deref(), Some("debug"));
+        assert_eq!(log_level("FATAL").unwrap(), "error");
         assert_eq!(r.params_files, vec![std::path::PathBuf::from("/tmp/a.yaml"), "b.yaml".into()]);
     }
 
@@ -170,6 +186,8 @@ mod tests {
             ("x --ros-args --enclave e", "not supported"),
             ("x --ros-args --bogus", "unknown argument"),
             ("x --ros-args -r :=b", "empty name"),
+            ("x --ros-args --log-level bogus", "expected debug, info"),
+            ("x --ros-args --log-level rcl:=debug", "per-logger"),
         ] {
             let e = split(args(a)).unwrap_err();
             assert!(e.contains(why), "{a}: {e}");

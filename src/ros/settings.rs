@@ -8,6 +8,7 @@ Adding a setting is one row here, plus the code that uses its value.
 
 use ros2_client::ParameterValue as RosValue;
 
+use crate::params::short;
 use crate::pointcloud::CloudFields;
 use crate::scene::MAX_BALL_RADIUS;
 
@@ -63,6 +64,12 @@ pub enum Kind {
         /// Upper bound.
         max: i64,
     },
+    /// A rate in Hz: 0 (off) when `off`, else within [`MIN_RATE`]..=[`MAX_RATE`] (a rate below
+    /// it, a denormal say, would be a period of years that looks valid).
+    Rate {
+        /// Whether 0 turns the output off.
+        off: bool,
+    },
     /// `true` or `false`.
     Bool,
     /// A string that `check` accepts; `what` says which.
@@ -93,12 +100,16 @@ pub struct Setting {
 
 /// Largest publish and image rate, Hz.
 pub const MAX_RATE: f64 = 1000.0;
+/// Smallest rate other than 0 (off), Hz: one message every 1,000 s.
+pub const MIN_RATE: f64 = 1.0e-3;
+/// Longest text a setting takes, bytes (16 frame names of 256 characters fit).
+pub const MAX_TEXT: usize = 16 * 1024;
 
 /// Every node setting.
 pub const SETTINGS: &[Setting] = &[
     Setting {
         name: PUBLISH_RATE,
-        kind: Kind::Double { min: 0.0, max: MAX_RATE, open_min: true },
+        kind: Kind::Rate { off: false },
         default: "30",
         unit: "Hz",
         description: "rate of the particles cloud",
@@ -148,7 +159,7 @@ pub const SETTINGS: &[Setting] = &[
     },
     Setting {
         name: IMAGE_RATE,
-        kind: Kind::Double { min: 0.0, max: MAX_RATE, open_min: false },
+        kind: Kind::Rate { off: true },
         default: "0",
         unit: "Hz",
         description: "rate of the image and camera_info topics, 0: off",
@@ -204,7 +215,7 @@ pub const SETTINGS: &[Setting] = &[
     },
     Setting {
         name: CLOCK_RATE,
-        kind: Kind::Double { min: 0.0, max: MAX_RATE, open_min: false },
+        kind: Kind::Rate { off: true },
         default: "100",
         unit: "Hz",
         description: "rate of /clock (rosgraph_msgs/Clock, the simulation time; also while paused), 0: off",
@@ -238,11 +249,11 @@ impl std::str::FromStr for CloudQos {
 }
 
 fn check_qos(s: &str) -> Result<(), String> {
-    s.parse::<CloudQos>().map(|_| ())
+    s.parse::<CloudQos>().map(|_| ()).map_err(|_| format!("'{}' is not sensor or reliable", short(s)))
 }
 
 fn check_fields(s: &str) -> Result<(), String> {
-    s.parse::<CloudFields>().map(|_| ())
+    s.parse::<CloudFields>().map(|_| ()).map_err(|_| format!("'{}' is not a list of speed, rgb", short(s)))
 }
 
 /// Where a collider sphere gets its position.
@@ -272,9 +283,26 @@ fn check_pose_topics(s: &str) -> Result<(), String> {
     if topics.len() > crate::layout::MAX_COLLIDERS {
         return Err(format!("{} topics: at most {}", topics.len(), crate::layout::MAX_COLLIDERS));
     }
-    for t in topics {
-        if t.len() > 256 || !t.chars().all(|c| c.is_ascii_alphanumeric() || "_/~".contains(c)) {
-            return Err(format!("'{}' is not a topic name (letters, digits, _ / ~)", super::params::short(t)));
+    topics.iter().try_for_each(|t| check_topic_name(t))
+}
+
+/// A topic name as ROS 2 takes it: at most 256 characters; absolute (`/a/b`), private (`~/a`) or
+/// relative (`a/b`); tokens of letters, digits and `_`, none empty and none starting with a digit.
+pub fn check_topic_name(t: &str) -> Result<(), String> {
+    let bad = |why: &str| Err(format!("'{}' is not a topic name: {why}", short(t)));
+    if t.len() > 256 {
+        return bad("longer than 256 characters");
+    }
+    let rest = t.strip_prefix("~/").or_else(|| t.strip_prefix('/')).unwrap_or(t);
+    for token in rest.split('/') {
+        if token.is_empty() {
+            return bad("an empty token ('//', or a '/' at the end)");
+        }
+        if !token.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+            return bad("tokens are letters, digits and _ (~ only as a leading '~/')");
+        }
+        if token.starts_with(|c: char| c.is_ascii_digit()) {
+            return bad("a token starts with a digit");
         }
     }
     Ok(())
@@ -288,7 +316,7 @@ fn check_radii(s: &str) -> Result<(), String> {
     for r in radii {
         match r.parse::<f32>() {
             Ok(x) if (0.0..=1000.0).contains(&x) => {}
-            _ => return Err(format!("'{}' is not a radius in [0, 1000] m", super::params::short(r))),
+            _ => return Err(format!("'{}' is not a radius in [0, 1000] m", short(r))),
         }
     }
     Ok(())
@@ -301,7 +329,7 @@ pub fn check_frame_id(s: &str) -> Result<(), String> {
         return Err(format!("a frame id of {} characters: expected 1-256", s.len()));
     }
     if !s.chars().all(|c| c.is_ascii_alphanumeric() || "_/-.".contains(c)) {
-        return Err(format!("'{s}' must be letters, digits, _ / - ."));
+        return Err(format!("'{}' must be letters, digits, _ / - .", short(s)));
     }
     Ok(())
 }
@@ -311,44 +339,50 @@ impl Setting {
     /// gives it) and returns it in the row's own type; errors name the setting.
     pub fn check(&self, v: &RosValue) -> Result<RosValue, String> {
         let name = self.name;
-        match (self.kind, v) {
-            (Kind::Double { min, max, open_min }, RosValue::Double(_) | RosValue::Integer(_)) => {
-                let x = match v {
-                    RosValue::Integer(i) => *i as f64,
-                    RosValue::Double(x) => *x,
-                    _ => unreachable!(),
-                };
-                if !x.is_finite() {
-                    return Err(format!("{name}: value must be finite"));
-                }
+        let number = match v {
+            RosValue::Integer(i) => Some(*i as f64),
+            RosValue::Double(x) => Some(*x),
+            _ => None,
+        };
+        match (self.kind, number, v) {
+            (Kind::Double { min, max, open_min }, Some(x), _) => {
                 let low = if open_min { x <= min } else { x < min };
-                if low || x > max {
+                if !x.is_finite() || low || x > max {
                     let open = if open_min { "(" } else { "[" };
-                    return Err(format!("{name}: {x} is out of range {open}{min}, {max}]"));
+                    return Err(format!("{name}: {x} is not a finite value in {open}{min}, {max}]"));
                 }
                 Ok(RosValue::Double(x))
             }
-            (Kind::Integer { min, max }, RosValue::Integer(i)) => {
+            (Kind::Rate { off }, Some(x), _) => {
+                if (off && x == 0.0) || (MIN_RATE..=MAX_RATE).contains(&x) {
+                    return Ok(RosValue::Double(x));
+                }
+                Err(format!("{name}: {x} Hz is {}in [{MIN_RATE}, {MAX_RATE}]", if off { "neither 0 (off) nor " } else { "not " }))
+            }
+            (Kind::Integer { min, max }, _, RosValue::Integer(i)) => {
                 if !(min..=max).contains(i) {
                     return Err(format!("{name}: {i} is out of range [{min}, {max}]"));
                 }
                 Ok(RosValue::Integer(*i))
             }
-            (Kind::Text { check, .. }, RosValue::String(s)) => check(s).map(|_| v.clone()).map_err(|e| format!("{name}: {e}")),
-            // A list (a params file's YAML list) is its comma-separated text.
-            (Kind::Text { check, .. }, RosValue::StringArray(a)) => {
-                let s = a.join(",");
-                check(&s).map(|_| RosValue::String(s)).map_err(|e| format!("{name}: {e}"))
+            (Kind::Text { check, .. }, _, RosValue::String(_) | RosValue::StringArray(_) | RosValue::DoubleArray(_)) => {
+                // A list (a params file's YAML list) is its comma-separated text.
+                let text = match v {
+                    RosValue::StringArray(a) => a.join(","),
+                    RosValue::DoubleArray(a) => a.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(","),
+                    RosValue::String(s) => s.clone(),
+                    _ => String::new(),
+                };
+                if text.len() > MAX_TEXT {
+                    return Err(format!("{name}: a value of {} bytes (at most {MAX_TEXT})", text.len()));
+                }
+                check(&text).map(|_| RosValue::String(text)).map_err(|e| format!("{name}: {e}"))
             }
-            (Kind::Text { check, .. }, RosValue::DoubleArray(a)) => {
-                let s = a.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(",");
-                check(&s).map(|_| RosValue::String(s)).map_err(|e| format!("{name}: {e}"))
-            }
-            (Kind::Bool, RosValue::Boolean(b)) => Ok(RosValue::Boolean(*b)),
-            (Kind::Bool, _) => Err(format!("{name}: expected a bool (true or false)")),
-            (Kind::Double { .. }, _) => Err(format!("{name}: expected a double")),
-            (Kind::Integer { .. }, _) => Err(format!("{name}: expected an integer")),
-            (Kind::Text { .. }, _) => Err(format!("{name}: expected a string")),
+            (Kind::Bool, _, RosValue::Boolean(b)) => Ok(RosValue::Boolean(*b)),
+            (Kind::Bool, ..) => Err(format!("{name}: expected a bool (true or false)")),
+            (Kind::Double { .. } | Kind::Rate { .. }, ..) => Err(format!("{name}: expected a double")),
+            (Kind::Integer { .. }, ..) => Err(format!("{name}: expected an integer")),
+            (Kind::Text { .. }, ..) => Err(format!("{name}: expected a string")),
         }
     }
 
@@ -356,7 +390,7 @@ impl Setting {
     pub fn parse(&self, text: &str) -> Result<RosValue, String> {
         let bad = |what: &str| format!("--{}: '{text}' is not {what}", self.flag());
         match self.kind {
-            Kind::Double { .. } => text.trim().parse().map(RosValue::Double).map_err(|_| bad("a number")),
+            Kind::Double { .. } | Kind::Rate { .. } => text.trim().parse().map(RosValue::Double).map_err(|_| bad("a number")),
             Kind::Integer { .. } => text.trim().parse().map(RosValue::Integer).map_err(|_| bad("an integer")),
             Kind::Text { .. } => Ok(RosValue::String(text.to_string())),
             Kind::Bool => text.trim().parse().map(RosValue::Boolean).map_err(|_| bad("true or false")),
@@ -383,6 +417,8 @@ impl Setting {
         let range = match self.kind {
             Kind::Double { min, max, open_min } => format!("{}{min}, {max}]", if open_min { "(" } else { "[" }),
             Kind::Integer { min, max } => format!("[{min}, {max}]"),
+            Kind::Rate { off: true } => format!("0 (off) or [{MIN_RATE}, {MAX_RATE}]"),
+            Kind::Rate { off: false } => format!("[{MIN_RATE}, {MAX_RATE}]"),
             Kind::Text { what, .. } => what.to_string(),
             Kind::Bool => "true or false".to_string(),
         };
@@ -419,6 +455,27 @@ impl NodeSettings {
             return Err(format!("{name} is fixed when the node starts (--{} or -p {name}:=...)", row.flag()));
         }
         self.values[k] = row.check(v)?;
+        Ok(())
+    }
+
+    /// Checks what one setting alone cannot: the spheres of `collider_frames` and
+    /// `collider_pose_topics` together fit the collider slots, and `collider_radii` gives one
+    /// radius for all of them or one each.
+    pub fn check_relations(&self) -> Result<(), String> {
+        let (frames, topics) = (list(self.text(COLLIDER_FRAMES)).len(), list(self.text(COLLIDER_POSE_TOPICS)).len());
+        let (spheres, radii) = (frames + topics, list(self.text(COLLIDER_RADII)).len());
+        if spheres > crate::layout::MAX_COLLIDERS {
+            return Err(format!(
+                "{COLLIDER_FRAMES} ({frames}) and {COLLIDER_POSE_TOPICS} ({topics}) carry {spheres} spheres: at most {}",
+                crate::layout::MAX_COLLIDERS
+            ));
+        }
+        if spheres > 0 && radii != 1 && radii != spheres {
+            return Err(format!(
+                "{COLLIDER_RADII} has {radii} radii for {spheres} spheres: give one for all or one each \
+                 (set both at once with set_parameters_atomically)"
+            ));
+        }
         Ok(())
     }
 

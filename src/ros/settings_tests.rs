@@ -58,16 +58,18 @@ fn collider_lists_come_as_text_or_as_lists() {
     let mut s = NodeSettings::default();
     // A params file's YAML lists (as launch_ros passes them) or comma-separated text.
     s.set(COLLIDER_FRAMES, &RosValue::StringArray(vec!["elbow".into(), "wrist".into()]), false).unwrap();
-    s.set(COLLIDER_RADII, &RosValue::DoubleArray(vec![0.1, 0.05]), false).unwrap();
+    s.set(COLLIDER_RADII, &RosValue::DoubleArray(vec![0.1, 0.05, 0.07]), false).unwrap();
     s.set(COLLIDER_POSE_TOPICS, &RosValue::String("/gripper_pose".into()), true).unwrap();
+    s.check_relations().unwrap();
     let want = [
         (ColliderSource::Frame("elbow".into()), 0.1),
         (ColliderSource::Frame("wrist".into()), 0.05),
-        (ColliderSource::Topic("/gripper_pose".into()), 0.05),
+        (ColliderSource::Topic("/gripper_pose".into()), 0.07),
     ];
     assert_eq!(s.collider_sources(), want);
     // One radius for every sphere.
     s.set(COLLIDER_RADII, &RosValue::String("0.2".into()), false).unwrap();
+    s.check_relations().unwrap();
     assert!(s.collider_sources().iter().all(|(_, r)| *r == 0.2));
     let before = s.clone();
     for (name, v) in [
@@ -82,4 +84,74 @@ fn collider_lists_come_as_text_or_as_lists() {
     // The pose topics are fixed at start.
     assert!(s.set(COLLIDER_POSE_TOPICS, &RosValue::String("/other".into()), false).is_err());
     assert_eq!(s, before);
+}
+
+#[test]
+fn more_spheres_than_slots_or_radii_that_fit_no_rule_are_refused() {
+    let mut s = NodeSettings::default();
+    let frames: Vec<String> = (0..16).map(|k| format!("f{k}")).collect();
+    s.set(COLLIDER_FRAMES, &RosValue::StringArray(frames), false).unwrap();
+    s.check_relations().unwrap();
+    // 16 frames and a pose topic: 17 spheres for 16 slots.
+    s.set(COLLIDER_POSE_TOPICS, &RosValue::String("/p".into()), true).unwrap();
+    let e = s.check_relations().unwrap_err();
+    assert!(e.contains("17 spheres") && e.contains("at most 16"), "{e}");
+    // 3 frames with 2 radii, 1 frame with 5: neither one for all nor one each.
+    let mut s = NodeSettings::default();
+    s.set(COLLIDER_FRAMES, &RosValue::String("a,b,c".into()), false).unwrap();
+    s.set(COLLIDER_RADII, &RosValue::String("0.1,0.2".into()), false).unwrap();
+    assert!(s.check_relations().unwrap_err().contains("2 radii for 3 spheres"));
+    s.set(COLLIDER_FRAMES, &RosValue::String("a".into()), false).unwrap();
+    s.set(COLLIDER_RADII, &RosValue::String("0.1,0.2,0.3,0.4,0.5".into()), false).unwrap();
+    assert!(s.check_relations().unwrap_err().contains("5 radii for 1 spheres"));
+}
+
+#[test]
+fn rates_are_zero_or_at_least_a_millihertz() {
+    let mut s = NodeSettings::default();
+    for (name, x) in
+        [(PUBLISH_RATE, 5e-324), (PUBLISH_RATE, 0.0), (PUBLISH_RATE, 1e-4), (IMAGE_RATE, 5e-324), (CLOCK_RATE, 1e-9), (CLOCK_RATE, 1001.0)]
+    {
+        let e = s.set(name, &RosValue::Double(x), false).unwrap_err();
+        assert!(e.contains(name) && e.contains("[0.001, 1000]"), "{name} {x}: {e}");
+    }
+    s.set(IMAGE_RATE, &RosValue::Double(0.0), false).unwrap();
+    s.set(CLOCK_RATE, &RosValue::Double(1e-3), false).unwrap();
+    s.set(PUBLISH_RATE, &RosValue::Integer(1000), false).unwrap();
+}
+
+#[test]
+fn megabyte_values_are_refused_without_being_echoed() {
+    let mut s = NodeSettings::default();
+    let huge = "q".repeat(1 << 20);
+    for name in [QOS, FIELDS, FRAME_ID, COLLIDER_FRAMES, COLLIDER_RADII] {
+        let e = s.set(name, &RosValue::String(huge.clone()), true).unwrap_err();
+        assert!(e.len() < 200, "{name}: {} bytes", e.len());
+    }
+    // Under the text bound, the echo is still cut.
+    for name in [QOS, FIELDS] {
+        let e = s.set(name, &RosValue::String("z".repeat(10_000)), true).unwrap_err();
+        assert!(e.len() < 200, "{name}: {} bytes", e.len());
+    }
+}
+
+#[test]
+fn pose_topics_follow_the_ros_name_rules() {
+    for ok in ["/a/b", "~/pose", "gripper_pose", "/robot_1/tool"] {
+        check_topic_name(ok).unwrap();
+    }
+    for (bad, why) in [
+        ("//x", "empty token"),
+        ("/z/", "empty token"),
+        ("a//b", "empty token"),
+        ("/1a", "digit"),
+        ("/a~b", "letters"),
+        ("/a b", "letters"),
+    ] {
+        let e = check_topic_name(bad).unwrap_err();
+        assert!(e.contains(why) && e.contains(bad), "{bad}: {e}");
+    }
+    let mut s = NodeSettings::default();
+    let e = s.set(COLLIDER_POSE_TOPICS, &RosValue::String("//x,~/y,/z/".into()), true).unwrap_err();
+    assert!(e.contains("'//x'"), "{e}");
 }

@@ -101,7 +101,8 @@ impl Names<'_> {
         let rel = if sub.is_empty() { base.to_string() } else { format!("{sub}/{base}") };
         let full = self.ros.remap_topic(self.namespace, self.node, &ros_args::resolve(self.namespace, self.node, &rel));
         let (ns, base) = full.rsplit_once('/').unwrap_or(("", &full));
-        Name::new(if ns.is_empty() { "/" } else { ns }, base).map_err(ros_err)
+        Name::new(if ns.is_empty() { "/" } else { ns }, base)
+            .map_err(|e| NodeError::Ros(format!("topic '{}' (from '{}'): {e:?}", super::params::short(&full), super::params::short(&rel))))
     }
 
     /// A subscription to `sub/base`.

@@ -39,7 +39,7 @@ def test_params_files_in_launch_ros_format_then_p(ros, start_node, tmp_path):
 
 
 def test_a_bad_parameter_file_is_refused_at_start_naming_file_key_and_reason(tmp_path):
-    for body, needle in [("bogus: 1", "unknown parameter 'bogus'"), ("publish_rate: -1.0", "out of range"),
+    for body, needle in [("bogus: 1", "unknown parameter 'bogus'"), ("publish_rate: -1.0", "is not in [0.001, 1000]"),
                          ("frame_id: 3", "expected a string"), ("dt: [1, x]", "one type")]:
         f = tmp_path / "bad.yaml"
         f.write_text(f"particle_sim:\n  ros__parameters:\n    {body}\n")

@@ -1,0 +1,76 @@
+/*!
+The node's particle count on the CPU reference: with no count given, the largest of a few that
+steps fast enough here, measured at start (2 cores run the preset's 16,384 at a fraction of real
+time; a fixed smaller default had no head-room under ordinary load). Offline commands
+(`simulate`, `render`, `bench`) keep the scene's count.
+*/
+
+use log::info;
+
+use crate::cpu::CpuEngine;
+use crate::error::SimError;
+use crate::scene::ResetKind;
+use crate::sim::{open_engine_kind, EngineKind, SceneConfig, Simulation};
+
+/// Counts the node tries on the CPU reference when none was given, largest first (the presets'
+/// 16,384 ran at 0.14-0.26x real time on 2 cores, BENCHMARKS.md "CPU").
+pub const CPU_PROBE_COUNTS: [u32; 5] = [16_384, 8_192, 4_096, 2_048, 1_024];
+/// Head-room a probed count must leave: its measured step rate at least this many times the rate
+/// asked (the node's other threads and the machine's other load take their share).
+pub const REALTIME_MARGIN: f64 = 1.25;
+/// Wall time of one probe.
+const PROBE_TIME: std::time::Duration = std::time::Duration::from_millis(150);
+
+impl SceneConfig {
+    /// [`Self::open`] for a run that must keep up with `steps_per_second` (the node): on the CPU
+    /// reference, with no count given, the largest of [`CPU_PROBE_COUNTS`] (up to the scene's)
+    /// whose measured step rate here has [`REALTIME_MARGIN`] (else the smallest), said in the log
+    /// with the figures.
+    pub fn open_realtime(&self, steps_per_second: f64) -> Result<Simulation, SimError> {
+        let (engine, kind) = open_engine_kind(&self.engine)?;
+        let counts: Vec<u32> = CPU_PROBE_COUNTS.into_iter().filter(|&n| n <= self.particles).collect();
+        if kind != EngineKind::Cpu || self.particles_given || counts.is_empty() {
+            return Simulation::new(engine, self.params, self.particles, self.grid, self.seed);
+        }
+        let mut sim = Simulation::new(engine, self.params, counts[0], self.grid, self.seed)?;
+        let (mut measured, mut fast) = (Vec::new(), false);
+        for (k, &n) in counts.iter().enumerate() {
+            if k > 0 {
+                sim = Simulation::new(Box::new(CpuEngine::new()), self.params, n, self.grid, self.seed)?;
+            }
+            let rate = probe_rate(&mut sim, PROBE_TIME)?;
+            measured.push(format!("{n}: {rate:.0}"));
+            fast = rate >= REALTIME_MARGIN * steps_per_second;
+            if fast {
+                break;
+            }
+        }
+        let why = if fast {
+            format!("the largest count measured here to step {REALTIME_MARGIN}x the {steps_per_second:.0} steps/s real time asks")
+        } else {
+            format!("the smallest tried; none steps the {steps_per_second:.0} steps/s real time asks here, so it runs slower")
+        };
+        info!(
+            "CPU backend: {} particles (the preset has {}), {why} (steps/s by count: {}; --particles to choose)",
+            sim.len(),
+            self.particles,
+            measured.join(", ")
+        );
+        sim.reset(ResetKind::Grid)?;
+        sim.restart_time();
+        Ok(sim)
+    }
+}
+
+/// Steps per second for about `time` of stepping from the state now (after a short warm-up).
+fn probe_rate(sim: &mut Simulation, time: std::time::Duration) -> Result<f64, SimError> {
+    sim.step(4)?;
+    sim.sync()?;
+    let (t0, mut steps) = (std::time::Instant::now(), 0u64);
+    while t0.elapsed() < time {
+        sim.step(4)?;
+        steps += 4;
+    }
+    sim.sync()?;
+    Ok(steps as f64 / t0.elapsed().as_secs_f64())
+}
