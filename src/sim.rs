@@ -5,7 +5,7 @@ Every setter validates first and changes nothing on error.
 */
 
 use glam::Vec3;
-use log::{info, warn};
+use log::info;
 
 use crate::cpu::CpuEngine;
 use crate::engine::Engine;
@@ -124,8 +124,9 @@ pub fn open_engine_kind(o: &EngineOptions) -> Result<(Box<dyn Engine>, EngineKin
         BackendChoice::Auto => match gpu() {
             // A software rasterizer (Mesa llvmpipe) runs this several times slower than the CPU
             // reference on the same cores (BENCHMARKS.md): take the CPU then.
+            // The normal state of a machine without a GPU: said, not warned about.
             Ok(e) if e.context().info.device_type == wgpu::DeviceType::Cpu => {
-                warn!(
+                info!(
                     "only a software GPU adapter ({}); running on the CPU backend, which is faster (--backend gpu to use it)",
                     e.context().info.name
                 );
@@ -133,7 +134,7 @@ pub fn open_engine_kind(o: &EngineOptions) -> Result<(Box<dyn Engine>, EngineKin
             }
             Ok(e) => Ok((Box::new(e), EngineKind::Gpu)),
             Err(e) => {
-                warn!("no usable GPU ({e}); running on the CPU backend");
+                info!("no usable GPU ({e}); running on the CPU backend");
                 cpu()
             }
         },

@@ -32,6 +32,9 @@ pub struct NodeConfig {
     pub camera: (Camera, bool),
     /// The rest of `--ros-args` (remappings).
     pub ros: RosArgs,
+    /// The DDS domain (`ROS_DOMAIN_ID`), checked here so a bad one is refused before the
+    /// simulation is allocated.
+    pub domain_id: u16,
 }
 
 impl NodeConfig {
@@ -74,7 +77,8 @@ impl NodeConfig {
         if !(duration >= 0.0 && duration.is_finite()) {
             return Err(NodeError::Setting(format!("--duration {duration}: expected seconds >= 0")));
         }
-        Ok(Self { scene, settings: s, namespace, node_name, duration, camera, ros })
+        let domain_id = super::topics::domain_id()?;
+        Ok(Self { scene, settings: s, namespace, node_name, duration, camera, ros, domain_id })
     }
 }
 

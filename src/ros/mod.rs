@@ -26,7 +26,7 @@ pub mod ros_args;
 pub mod settings;
 pub mod srvs;
 pub mod tf;
-mod topics;
+pub(crate) mod topics;
 
 pub use config::NodeConfig;
 pub use node::run;

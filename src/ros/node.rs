@@ -33,6 +33,9 @@ use crate::stats::Stats;
 /// Stats message rate, Hz.
 const STATS_RATE: f64 = 2.0;
 
+/// Most `markers` messages a second (RViz draws at its frame rate; each is every sphere).
+const MARKERS_RATE: f64 = 30.0;
+
 /// A status line (rates, realtime factor achieved and asked) goes to the log this often.
 const STATUS_EVERY: Duration = Duration::from_secs(5);
 
@@ -47,7 +50,7 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
     }
     let sim = cfg.scene.open_realtime(cfg.settings.realtime_factor() / cfg.scene.params.dt as f64)?;
 
-    let mut dpb = DomainParticipantBuilder::new(topics::domain_id()?);
+    let mut dpb = DomainParticipantBuilder::new(cfg.domain_id);
     if topics::localhost_only() {
         dpb = dpb.with_only_networks([std::net::IpAddr::from([127, 0, 0, 1])]);
     }
@@ -98,6 +101,7 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
         tf_parent: String::new(),
         markers,
         marked: None,
+        marked_at: None,
         tf_pub,
         pending: VecDeque::new(),
         step_cost: 0.0,
@@ -140,6 +144,8 @@ struct Loop {
     markers: Publisher<super::markers::MarkerArray>,
     /// What `markers` last showed: every sphere's centre and radius, the box, the frame.
     marked: Option<(Vec<[f32; 4]>, [f32; 6], String)>,
+    /// When `markers` was last written.
+    marked_at: Option<Instant>,
     /// The spheres' poses, with every cloud when `collider_tf` is on.
     tf_pub: Publisher<super::tf::TfMessage>,
     /// (step, stamp) of requested snapshots.
@@ -334,8 +340,12 @@ impl Loop {
         }
     }
 
-    /// `markers` again when the collider, the box or the frame changed.
+    /// `markers` again when the collider, the box or the frame changed, at most
+    /// [`MARKERS_RATE`] times a second (a sphere a robot moves changes every turn).
     fn publish_markers_if_changed(&mut self) {
+        if self.marked_at.is_some_and(|t| t.elapsed().as_secs_f64() < 1.0 / MARKERS_RATE) {
+            return;
+        }
         let p = self.sim.params();
         let (c, lo, hi) = (p.collider_center, p.world_min, p.world_max);
         let spheres = std::iter::once([c.x, c.y, c.z, p.collider_radius])
@@ -347,6 +357,7 @@ impl Loop {
                 log::debug!("markers not written: {e:?}");
             }
             self.marked = now;
+            self.marked_at = Some(Instant::now());
         }
     }
 
