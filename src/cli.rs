@@ -365,12 +365,18 @@ pub fn params_table() -> String {
         let (a, b) = (d.get(s.name).map(show).unwrap_or_default(), c.get(s.name).map(show).unwrap_or_default());
         out += &format!("{:<18} {:<7} {:<22} {:<22} {} (range {}..{})\n", s.name, s.unit, a, b, s.description, s.min, s.max);
     }
+    // Columns as wide as their longest entry, so that every row lines up.
+    let width = |f: fn(&crate::ros::settings::Setting) -> String, title: &str| {
+        SETTINGS.iter().map(f).chain([title.to_string()]).map(|x| x.len()).max().unwrap_or(0)
+    };
+    let (wn, wu, wd) =
+        (width(|s| s.name.into(), "name"), width(|s| s.unit.into(), "unit"), width(|s| format!("{:?}", s.default), "default"));
     out += &format!(
-        "\nnode settings (ROS parameters of `run`; on the command line --NAME with - for _)\n{:<18} {:<9} {:<9} {}\n",
+        "\nnode settings (ROS parameters of `run`; on the command line --NAME with - for _)\n{:<wn$} {:<wu$} {:<wd$} {}\n",
         "name", "unit", "default", "description"
     );
     for s in SETTINGS {
-        out += &format!("{:<18} {:<9} {:<9} {} ({})\n", s.name, s.unit, format!("{:?}", s.default), s.description, s.constraints());
+        out += &format!("{:<wn$} {:<wu$} {:<wd$} {} ({})\n", s.name, s.unit, format!("{:?}", s.default), s.description, s.constraints());
     }
     out
 }

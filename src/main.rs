@@ -150,6 +150,9 @@ fn simulate(a: SimulateArgs) -> Result<ExitCode> {
     if !st.finite {
         anyhow::bail!("the state became non-finite (unstable parameters?)");
     }
+    if let Some(w) = particle_sim::scene::divergence(sim.params(), st.max_speed) {
+        log::warn!("{w}");
+    }
     if let Some(p) = &a.save {
         particle_sim::ply::save(p, &snap.by_id())?;
     }

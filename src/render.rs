@@ -167,12 +167,25 @@ impl Frame {
 
     /// Writes a PNG file.
     pub fn save_png(&self, path: &std::path::Path) -> Result<(), SimError> {
-        let file = std::fs::File::create(path).map_err(|e| SimError::State(format!("{}: {e}", path.display())))?;
-        let mut enc = png::Encoder::new(std::io::BufWriter::new(file), self.width, self.height);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut w = enc.write_header().map_err(|e| SimError::State(format!("{}: {e}", path.display())))?;
-        w.write_image_data(&self.rgb).map_err(|e| SimError::State(format!("{}: {e}", path.display())))
+        // Written beside the destination, then renamed over it: a cut run leaves no half image.
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+        let bad = |e: &dyn std::fmt::Display| SimError::State(format!("{}: {e}", path.display()));
+        let write = || -> Result<(), SimError> {
+            let file = std::fs::File::create(&tmp).map_err(|e| bad(&e))?;
+            let mut enc = png::Encoder::new(std::io::BufWriter::new(file), self.width, self.height);
+            enc.set_color(png::ColorType::Rgb);
+            enc.set_depth(png::BitDepth::Eight);
+            let mut w = enc.write_header().map_err(|e| bad(&e))?;
+            w.write_image_data(&self.rgb).map_err(|e| bad(&e))?;
+            w.finish().map_err(|e| bad(&e))?;
+            std::fs::rename(&tmp, path).map_err(|e| bad(&e))
+        };
+        let r = write();
+        if r.is_err() {
+            let _ = std::fs::remove_file(&tmp);
+        }
+        r
     }
 }
 

@@ -164,10 +164,40 @@ pub fn misfit(p: &SimParams, state: &Particles) -> Vec<String> {
     out
 }
 
+/// Fastest speed a state of scene `p` can hold and still be resolved: two radii (one grid cell)
+/// per step; a particle faster than that can pass through another between two steps.
+pub fn max_resolved_speed(p: &SimParams) -> f32 {
+    2.0 * p.particle_radius / p.dt
+}
+
+/// Says so when a state's fastest particle (`max_speed`) moves beyond [`max_resolved_speed`]:
+/// the simulation has diverged (overlapping particles exploding, a state that does not fit the
+/// scene), though every value is still finite.
+pub fn divergence(p: &SimParams, max_speed: f32) -> Option<String> {
+    let limit = max_resolved_speed(p);
+    (max_speed > limit).then(|| {
+        format!(
+            "the simulation diverged: the fastest particle moves at {max_speed:.3e} (units of the scene per s), beyond the \
+             {limit:.3e} at which it crosses a grid cell per step; check the parameters (dt, stiffness) or the loaded state"
+        )
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::params::Preset;
+
+    #[test]
+    fn divergence_is_a_cell_per_step() {
+        let p = Preset::Default.params();
+        // 2 cm radius, 0.5 ms steps: 80 m/s; a fall through the box is ~6 m/s, an explosion 709.
+        assert_eq!(max_resolved_speed(&p), 80.0);
+        assert!(divergence(&p, 6.0).is_none());
+        assert!(divergence(&p, 709.0).unwrap().contains("diverged"));
+        let c = Preset::CudaSample.params();
+        assert!(divergence(&c, 0.035).is_none(), "a fall through the sample's box");
+    }
 
     #[test]
     fn grid_reset_is_the_lattice() {

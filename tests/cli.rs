@@ -321,3 +321,75 @@ fn a_count_beyond_the_address_space_limit_is_refused_with_the_estimate() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("exceeds the limit") && err.contains("GiB of memory available"), "{err}");
 }
+
+#[test]
+fn the_params_table_lines_up_in_every_row() {
+    let out = bin().arg("params").output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    for section in text.split("\n\n") {
+        let mut lines = section.lines().skip_while(|l| !l.starts_with("name"));
+        let header = lines.next().unwrap();
+        let cols: Vec<usize> = ["unit", "default", "description"].iter().map(|c| header.find(c).unwrap()).collect();
+        for row in lines {
+            for &c in &cols {
+                let b = row.as_bytes();
+                assert!(b[c - 1] == b' ' && (b[c] != b' ' || row[c..].starts_with("  ")), "column {c} of '{row}'");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_picture_of_the_same_scene_has_the_same_bytes() {
+    // docs/render_pictures.sh relies on it: the CPU reference repeats bit for bit and the PNG is
+    // written whole (to a temporary name, then renamed).
+    let dir = tempfile::tempdir().unwrap();
+    let render = |name: &str| {
+        let out = dir.path().join(name);
+        let r = bin()
+            .args([
+                "render",
+                "--preset",
+                "cuda-sample",
+                "--backend",
+                "cpu",
+                "--particles",
+                "2048",
+                "--steps",
+                "60",
+                "--width",
+                "96",
+                "--height",
+                "64",
+                "--out",
+            ])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        std::fs::read(out).unwrap()
+    };
+    let (a, b) = (render("a.png"), render("b.png"));
+    assert!(a.starts_with(b"\x89PNG") && a == b);
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2, "a temporary was left behind");
+}
+
+#[test]
+fn a_run_that_diverges_says_so() {
+    // A state packed far beyond close packing explodes: finite, but no longer a simulation.
+    let dir = tempfile::tempdir().unwrap();
+    let ply = dir.path().join("dense.ply");
+    let save = bin()
+        .args(["simulate", "--backend", "cpu", "--preset", "cuda-sample", "--particles", "2048", "--steps", "1", "--save"])
+        .arg(&ply)
+        .output()
+        .unwrap();
+    assert!(save.status.success());
+    let small_box = ["--set", "world_min=-0.1,-0.1,0", "--set", "world_max=0.1,0.1,0.2"];
+    let out = bin().args(["simulate", "--backend", "cpu", "--steps", "100"]).args(small_box).arg("--load").arg(&ply).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("will explode") && err.contains("the simulation diverged"), "{err}");
+    // A scene that settles says nothing of the kind.
+    let out = bin().args(["simulate", "--backend", "cpu", "--particles", "2048", "--steps", "300"]).output().unwrap();
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("diverged"));
+}

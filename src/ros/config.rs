@@ -72,7 +72,8 @@ impl NodeConfig {
             params::parse(name, v).map_err(|why| NodeError::Setting(format!("--ros-args -p: {why}")))?;
             all.push((name.clone(), v.clone()));
         }
-        let (p, s, _) = params::validate(&scene.params, &s, &all, true).map_err(|e| NodeError::Setting(format!("--ros-args: {e}")))?;
+        let from = if all.is_empty() { "" } else { "--ros-args: " };
+        let (p, s, _) = params::validate(&scene.params, &s, &all, true).map_err(|e| NodeError::Setting(format!("{from}{e}")))?;
         scene.params = p;
         if !(duration >= 0.0 && duration.is_finite()) {
             return Err(NodeError::Setting(format!("--duration {duration}: expected seconds >= 0")));

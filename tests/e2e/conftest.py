@@ -25,6 +25,9 @@ RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=
 
 def pytest_configure(config):
     assert os.environ.get("PARTICLE_SIM_IN_NETNS") == "1", "run the e2e tests through tests/e2e/netns.sh"
+    # The ROS wheels' lark imports two modules Python 3.11 deprecates: their noise, not ours.
+    for module in ("sre_parse", "sre_constants"):
+        config.addinivalue_line("filterwarnings", f"ignore:module '{module}' is deprecated:DeprecationWarning")
     assert BIN.exists(), f"{BIN} missing: cargo build --release first"
     LOGS.mkdir(parents=True, exist_ok=True)
 
