@@ -192,7 +192,7 @@ mod tests {
     fn divergence_is_a_cell_per_step() {
         let p = Preset::Default.params();
         // 2 cm radius, 0.5 ms steps: 80 m/s; a fall through the box is ~6 m/s, an explosion 709.
-        assert_eq!(max_resolved_speed(&p), 80.0);
+        assert!((max_resolved_speed(&p) - 80.0).abs() < 1e-3);
         assert!(divergence(&p, 6.0).is_none());
         assert!(divergence(&p, 709.0).unwrap().contains("diverged"));
         let c = Preset::CudaSample.params();

@@ -109,13 +109,13 @@ fn no_adapter_with_backend_gpu_is_a_clear_error() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
     assert!(err.contains("no GPU adapter"), "{err}");
-    // auto falls back to the CPU, saying so.
+    // auto falls back to the CPU, saying so (at info: a machine without a GPU is a normal one).
     let out = bin()
         .args(["simulate", "--backend", "auto", "--steps", "1", "--particles", "64"])
         .env("VK_ICD_FILENAMES", "/nonexistent.json")
         .env("VK_DRIVER_FILES", "/nonexistent.json")
         .env("WGPU_BACKEND", "vulkan")
-        .env("RUST_LOG", "warn")
+        .env("RUST_LOG", "info")
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
