@@ -4,7 +4,7 @@
 // grids: sorted (cell i spans cell_start[i] .. cell_start[i + 1]) or the atomic grid's slots.
 // The sorted collide also does the next step's hash stage (count + rank), so a sorted step is
 // scan, reorder, collide.
-// Rust: src/stages/collide.rs. CPU twins: src/cpu/collide.rs, then src/cpu/integrate.rs.
+// Rust: core/src/stages/collide.rs. CPU twins: core/src/cpu/collide.rs, then core/src/cpu/integrate.rs.
 
 // Threads per workgroup of the one-thread-per-particle collides (64 unless the Rust side asks
 // otherwise): small workgroups spread over more multiprocessors at small counts.

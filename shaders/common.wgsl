@@ -1,5 +1,5 @@
-// Shared by every stage: prepended to each stage's source by src/gpu/shaders.rs.
-// The one definition of each GPU struct; src/layout.rs mirrors it (checked by tests/layout.rs).
+// Shared by every stage: prepended to each stage's source by core/src/gpu/shaders.rs.
+// The one definition of each GPU struct; core/src/layout.rs mirrors it (checked by tests/layout.rs).
 
 // Uniforms of every stage. Mirror: layout::SimUniforms.
 struct SimUniforms {

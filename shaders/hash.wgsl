@@ -1,6 +1,6 @@
 // Stage hash: clear the cell counters, then hash each particle into its cell and build the grid:
 // count + rank (counting sort) or fixed slots (atomic grid).
-// Rust: src/stages/hash.rs. CPU twin: src/cpu/hash.rs.
+// Rust: core/src/stages/hash.rs. CPU twin: core/src/cpu/hash.rs.
 
 @group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read_write> counts: array<atomic<u32>>;

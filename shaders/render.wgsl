@@ -1,6 +1,6 @@
 // Stage render: particles as depth-correct sphere impostors (a camera-facing quad per particle,
 // ray-sphere intersection per pixel), the collider sphere the same way, and the box outline.
-// Rust: src/render.rs. CPU twin: none (tests/render.rs checks pixels against projections).
+// Rust: core/src/render.rs. CPU twin: none (tests/render.rs checks pixels against projections).
 
 @group(0) @binding(0) var<uniform> ru: RenderUniforms;
 @group(0) @binding(1) var<storage, read> rpos: array<vec4<f32>>;

@@ -7,7 +7,7 @@
 // cell_start[h + 1] as the end), so no pass clears all cells, and one plain store per cell
 // replaces an atomic store per particle; the first threads zero the block totals (the dispatch
 // covers max(particles, blocks) threads).
-// Rust: src/stages/reorder.rs. CPU twin: src/cpu/reorder.rs.
+// Rust: core/src/stages/reorder.rs. CPU twin: core/src/cpu/reorder.rs.
 
 @group(0) @binding(3) var<storage, read> cell_start: array<u32>;
 @group(0) @binding(4) var<storage, read> pos_in: array<vec4<f32>>;

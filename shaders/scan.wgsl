@@ -5,7 +5,7 @@
 // it sums itself when there are at most FEW_BLOCKS blocks (the whole scan is one dispatch), or
 // reads from an exclusive scan of the totals (scan_blocks + add_offsets, multi-level) when there
 // are more.
-// Rust: src/stages/scan.rs. CPU twin: src/cpu/scan.rs.
+// Rust: core/src/stages/scan.rs. CPU twin: core/src/cpu/scan.rs.
 
 // Cells per thread, a pipeline constant: 4 (one SCAN_BLOCK per workgroup) in scan_blocks; 4, 8 or
 // 16 in scan_cells, whose workgroups then scan 1, 2 or 4 consecutive blocks at once (more bytes

@@ -12,8 +12,7 @@ use serde::Serialize;
 use crate::error::SimError;
 use crate::grid::{CellOrder, GridStrategy};
 use crate::params::{Preset, SimParams};
-use crate::sim::{open_engine, open_engine_kind, EngineKind, EngineOptions, GridOptions, Simulation};
-use crate::stages::Tuning;
+use crate::sim::{open_engine, open_engine_kind, CollideThreads, EngineKind, EngineOptions, GridOptions, Simulation, Tuning};
 
 /// What to measure.
 #[derive(Clone, Debug)]
@@ -62,7 +61,7 @@ pub struct BenchResult {
     /// Atomic grid overflow in the last step.
     pub grid_overflow: u32,
     /// GPU sorted grid: threads per particle of collide.
-    pub collide_threads: Option<crate::stages::collide::CollideThreads>,
+    pub collide_threads: Option<CollideThreads>,
     /// The kernel choices it ran with.
     pub tuning: Tuning,
     /// Steps between refits of a folded grid.

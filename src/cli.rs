@@ -42,12 +42,35 @@ pub enum Command {
     Params,
 }
 
+/// A parser of one of the core's choices: its name ([`std::str::FromStr`]), with the names and
+/// their help listed in `--help`.
+fn choice<T>(values: &'static [(&'static str, &'static str)]) -> impl clap::builder::TypedValueParser<Value = T>
+where
+    T: std::str::FromStr<Err = String> + Clone + Send + Sync + 'static,
+{
+    use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+    PossibleValuesParser::new(values.iter().map(|(name, help)| PossibleValue::new(*name).help(*help))).try_map(|s: String| s.parse::<T>())
+}
+
+const PRESETS: &[(&str, &str)] = &[
+    ("default", "the node's scene: SI units, z up, 16,384 particles of 2 cm in a 1.6 m box on the ground"),
+    ("cuda-sample", "the CUDA sample's scene: dimensionless units, y up, box [-1,1]^3, 16,384 particles"),
+];
+const BACKENDS: &[(&str, &str)] = &[
+    ("auto", "a hardware GPU if there is one, else the CPU (a software adapter is slower than the CPU)"),
+    ("gpu", "wgpu; an error if there is no adapter"),
+    ("cpu", "the CPU reference"),
+];
+const GRIDS: &[(&str, &str)] =
+    &[("sort", "counting sort by cell: particles end in cell order"), ("atomic", "the whitepaper's fixed slots per cell")];
+const ORDERS: &[(&str, &str)] = &[("linear", "z*Gy*Gx + y*Gx + x, the sample's hash"), ("morton", "bit-interleaved (Z-order) cells")];
+
 /// Scene options shared by every subcommand.
 #[derive(Args, Debug, Clone)]
 pub struct SceneArgs {
     /// Named scene [default: default; bench: cuda-sample, the scene of the sample it is
     /// compared with].
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = choice::<Preset>(PRESETS))]
     pub preset: Option<Preset>,
     /// YAML or JSON file of parameters (name: value or [x, y, z]).
     #[arg(long)]
@@ -59,17 +82,17 @@ pub struct SceneArgs {
     #[arg(long)]
     pub particles: Option<u32>,
     /// Backend.
-    #[arg(long, value_enum, default_value = "auto")]
+    #[arg(long, value_parser = choice::<BackendChoice>(BACKENDS), default_value = "auto")]
     pub backend: BackendChoice,
     /// The GPU adapter whose name contains this (any case; default: `WGPU_ADAPTER_NAME`, else
     /// the best one).
     #[arg(long)]
     pub adapter: Option<String>,
     /// Grid build strategy.
-    #[arg(long, value_enum, default_value = "sort")]
+    #[arg(long, value_parser = choice::<GridStrategy>(GRIDS), default_value = "sort")]
     pub grid: GridStrategy,
     /// Cell order in memory.
-    #[arg(long, value_enum, default_value = "linear")]
+    #[arg(long, value_parser = choice::<CellOrder>(ORDERS), default_value = "linear")]
     pub order: CellOrder,
     /// Slots per cell of the atomic grid.
     #[arg(long, default_value_t = DEFAULT_MAX_PER_CELL)]

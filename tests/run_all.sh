@@ -11,13 +11,17 @@ export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp/particle_sim-xdg-$(id -u)}
 mkdir -p "$XDG_RUNTIME_DIR" && chmod 700 "$XDG_RUNTIME_DIR"
 
 echo "== lint"
-cargo fmt --check
-cargo clippy --release --all-targets -- -D warnings
-RUSTDOCFLAGS="-D warnings" cargo doc --release --no-deps --quiet
+cargo fmt --all --check
+cargo clippy --release --workspace --all-targets -- -D warnings
+RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps --quiet
+# The simulation core depends on no ROS, DDS or command-line crate: the layers hold by the compiler.
+if cargo tree --release -p particle_sim_core -e normal --prefix none | grep -E "^(ros2-client|rustdds|clap) "; then
+  echo "particle_sim_core depends on a ROS, DDS or CLI crate"; exit 1
+fi
 
-echo "== cargo test (unit, naga, GPU vs CPU on the software adapter, physics, wire)"
+echo "== cargo test (unit tests of both crates, naga, GPU vs CPU on the software adapter, physics, wire)"
 cargo build --release
-cargo test --release
+cargo test --release -p particle_sim_core -p particle_sim
 
 echo "== rclpy end to end (loopback-only network namespace)"
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp ROS_DISTRO=kilted ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST PYTHONUNBUFFERED=1

@@ -25,6 +25,7 @@ mod publish;
 pub mod ros_args;
 pub mod settings;
 pub mod srvs;
+pub mod text_checks;
 pub mod tf;
 pub(crate) mod topics;
 

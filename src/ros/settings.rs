@@ -8,7 +8,7 @@ Adding a setting is one row here, plus the code that uses its value.
 
 use ros2_client::ParameterValue as RosValue;
 
-use crate::params::short;
+use super::text_checks::{check_collider_frames, check_fields, check_frame_id, check_pose_topics, check_qos, check_radii, list};
 use crate::pointcloud::CloudFields;
 use crate::scene::MAX_BALL_RADIUS;
 
@@ -248,14 +248,6 @@ impl std::str::FromStr for CloudQos {
     }
 }
 
-fn check_qos(s: &str) -> Result<(), String> {
-    s.parse::<CloudQos>().map(|_| ()).map_err(|_| format!("'{}' is not sensor or reliable", short(s)))
-}
-
-fn check_fields(s: &str) -> Result<(), String> {
-    s.parse::<CloudFields>().map(|_| ()).map_err(|_| format!("'{}' is not a list of speed, rgb", short(s)))
-}
-
 /// Where a collider sphere gets its position.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum ColliderSource {
@@ -263,75 +255,6 @@ pub enum ColliderSource {
     Frame(String),
     /// A geometry_msgs/PoseStamped topic.
     Topic(String),
-}
-
-/// The items of a comma-separated list (none for '').
-pub fn list(s: &str) -> Vec<&str> {
-    s.split(',').map(str::trim).filter(|x| !x.is_empty()).collect()
-}
-
-fn check_collider_frames(s: &str) -> Result<(), String> {
-    let frames = list(s);
-    if frames.len() > crate::layout::MAX_COLLIDERS {
-        return Err(format!("{} frames: at most {}", frames.len(), crate::layout::MAX_COLLIDERS));
-    }
-    frames.iter().try_for_each(|f| check_frame_id(f))
-}
-
-fn check_pose_topics(s: &str) -> Result<(), String> {
-    let topics = list(s);
-    if topics.len() > crate::layout::MAX_COLLIDERS {
-        return Err(format!("{} topics: at most {}", topics.len(), crate::layout::MAX_COLLIDERS));
-    }
-    topics.iter().try_for_each(|t| check_topic_name(t))
-}
-
-/// A topic name as ROS 2 takes it: at most 256 characters; absolute (`/a/b`), private (`~/a`) or
-/// relative (`a/b`); tokens of letters, digits and `_`, none empty and none starting with a digit.
-pub fn check_topic_name(t: &str) -> Result<(), String> {
-    let bad = |why: &str| Err(format!("'{}' is not a topic name: {why}", short(t)));
-    if t.len() > 256 {
-        return bad("longer than 256 characters");
-    }
-    let rest = t.strip_prefix("~/").or_else(|| t.strip_prefix('/')).unwrap_or(t);
-    for token in rest.split('/') {
-        if token.is_empty() {
-            return bad("an empty token ('//', or a '/' at the end)");
-        }
-        if !token.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-            return bad("tokens are letters, digits and _ (~ only as a leading '~/')");
-        }
-        if token.starts_with(|c: char| c.is_ascii_digit()) {
-            return bad("a token starts with a digit");
-        }
-    }
-    Ok(())
-}
-
-fn check_radii(s: &str) -> Result<(), String> {
-    let radii = list(s);
-    if radii.is_empty() || radii.len() > crate::layout::MAX_COLLIDERS {
-        return Err(format!("{} radii: expected 1 to {}", radii.len(), crate::layout::MAX_COLLIDERS));
-    }
-    for r in radii {
-        match r.parse::<f32>() {
-            Ok(x) if (0.0..=1000.0).contains(&x) => {}
-            _ => return Err(format!("'{}' is not a radius in [0, 1000] m", short(r))),
-        }
-    }
-    Ok(())
-}
-
-/// Valid frame ids: non-empty, letters, digits, `_`, `/`, `-`, `.`, at most 256 characters
-/// (a longer one is not echoed back).
-pub fn check_frame_id(s: &str) -> Result<(), String> {
-    if s.is_empty() || s.len() > 256 {
-        return Err(format!("a frame id of {} characters: expected 1-256", s.len()));
-    }
-    if !s.chars().all(|c| c.is_ascii_alphanumeric() || "_/-.".contains(c)) {
-        return Err(format!("'{}' must be letters, digits, _ / - .", short(s)));
-    }
-    Ok(())
 }
 
 impl Setting {

@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 use crate::params::SimParams;
 
 /// How the grid is built each step.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum GridStrategy {
     /// Counting sort by cell (count + rank, prefix scan, scatter): particles end in cell order.
@@ -36,7 +36,7 @@ pub enum GridStrategy {
 }
 
 /// Order of cells in memory.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum CellOrder {
     /// `z*Gy*Gx + y*Gx + x`, the sample's hash.
@@ -44,6 +44,28 @@ pub enum CellOrder {
     Linear,
     /// Bit-interleaved (Z-order) cell index.
     Morton,
+}
+
+impl std::str::FromStr for GridStrategy {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim() {
+            "sort" => Ok(Self::Sort),
+            "atomic" => Ok(Self::Atomic),
+            other => Err(format!("'{}' is not one of sort, atomic", crate::params::short(other))),
+        }
+    }
+}
+
+impl std::str::FromStr for CellOrder {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim() {
+            "linear" => Ok(Self::Linear),
+            "morton" => Ok(Self::Morton),
+            other => Err(format!("'{}' is not one of linear, morton", crate::params::short(other))),
+        }
+    }
 }
 
 /// Grid settings derived from the parameters and the particle count.

@@ -54,7 +54,7 @@ impl Default for SimParams {
 }
 
 /// Named scenes: parameters plus the particle count they are meant for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Preset {
     /// The scene the ROS node starts with: SI units, z up (REP 103), 16,384 particles of 2 cm
@@ -64,6 +64,17 @@ pub enum Preset {
     Default,
     /// The CUDA sample's scene: dimensionless units, y up, box [-1,1]^3, 16,384 particles.
     CudaSample,
+}
+
+impl std::str::FromStr for Preset {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim() {
+            "default" => Ok(Self::Default),
+            "cuda-sample" => Ok(Self::CudaSample),
+            other => Err(format!("'{}' is not one of default, cuda-sample", crate::params::short(other))),
+        }
+    }
 }
 
 impl Preset {

@@ -17,10 +17,11 @@ use crate::params::SimParams;
 use crate::particles::{Particles, Snapshot};
 use crate::render::{Camera, Frame, HostRenderer, PendingFrame, Renderer, SceneView};
 use crate::scene::{self, ResetKind, SceneRng};
-use crate::stages::Tuning;
+pub use crate::stages::collide::CollideThreads;
+pub use crate::stages::Tuning;
 
 /// Which backend to run on.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum BackendChoice {
     /// A hardware GPU if there is one, else the CPU (saying so; a software adapter such as
     /// lavapipe is slower than the CPU backend, so `auto` leaves it to `--backend gpu`).
@@ -30,6 +31,18 @@ pub enum BackendChoice {
     Gpu,
     /// The CPU reference.
     Cpu,
+}
+
+impl std::str::FromStr for BackendChoice {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim() {
+            "auto" => Ok(Self::Auto),
+            "gpu" => Ok(Self::Gpu),
+            "cpu" => Ok(Self::Cpu),
+            other => Err(format!("'{}' is not one of auto, gpu, cpu", crate::params::short(other))),
+        }
+    }
 }
 
 /// How to open the engine: the backend, the GPU kernels' tuning, and which adapter.

@@ -12,7 +12,7 @@ use crate::params::SimParams;
 use crate::particles::Particles;
 
 /// Which reset.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ResetKind {
     /// Cube lattice of spacing 2r from the box corner, jittered by +-0.01r.
     Grid,

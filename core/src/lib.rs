@@ -1,0 +1,66 @@
+/*!
+# particle_sim_core
+
+The simulation: a uniform-grid DEM after NVIDIA's CUDA sample `particles` (S. Green), in wgpu
+compute shaders (`shaders/` at the repository root) with a CPU reference of the same stages. This
+crate knows no ROS, DDS or command line (its Cargo.toml names none of them); the node and the CLI
+(the `particle_sim` crate) sit on top of it.
+
+## Code map
+
+Layers point one way, top to bottom: [`sim`] → engines → model.
+
+- [`sim`]: [`sim::Simulation`], the one entry point of every front end. It owns the parameters,
+  the grid, the step counter and the scene logic; opens the engine ([`sim::EngineOptions`]:
+  backend, [`sim::Tuning`], adapter); reaches what only the GPU engine has (stage times,
+  rendering from its buffers) by downcasting, so the engine trait stays backend-free.
+  [`realtime`]: the node's count on the CPU reference, measured at start.
+- Engines: [`engine`] (the [`engine::Engine`] trait, which names no backend, and each backend's
+  refit-sample rule), [`cpu`] (the reference, one file per shader stage with the same stem:
+  `cpu/hash.rs` ↔ `shaders/hash.wgsl`; it needs no GPU), [`gpu`] (device, buffers, shader
+  sources, the GPU engine), [`stages`] (the Rust wrapper of each shader stage, same stem again,
+  and the `StepPipeline` that records whole steps; the kernel choices are [`stages::Tuning`],
+  passed by the caller).
+- [`render`]: sphere-impostor images, drawn from the GPU engine's buffers or from host particles
+  on a device of its own (the CPU backend's path; it needs a Vulkan driver all the same).
+- Model: [`grid`] (the loose uniform grid; `grid/fit.rs` folds it for where the particles are and
+  schedules refits), [`layout`] (every `#[repr(C)]` struct and constant shared with WGSL,
+  mirroring `shaders/common.wgsl`), [`scene`] (resets, the ball drop, divergence), [`params`]
+  (every model parameter: name, unit, range, presets, validation; [`config_file`] reads the
+  CLI's `--config` into them), [`particles`] (the particle data every layer passes), [`ply`],
+  [`stats`], [`pointcloud`] (particles → PointCloud2 bytes, no DDS), [`textfile`] (bounded reads
+  of the files users hand in), [`error`].
+
+## Invariants
+
+- Stage order of one step (both backends): hash (count + rank, or clear + slots; on the GPU also
+  the scan's per-block totals), scan, reorder (sorted grid only), collide, integrate. The GPU
+  fuses integrate and the next step's hash into collide (`stages/mod.rs` says when the hash
+  stage still runs); the CPU twin of each stage computes the same thing on the same layout, so a
+  test can name the first stage where GPU and CPU diverge.
+- Particles are stored in cell order after a sorted step; `ids` follow them (on the GPU inside the
+  positions' w, the ranks inside the velocities' w: `gpu::buffers::pack_pos`). Nothing outside an
+  engine relies on storage order.
+- Parameters are validated before they reach an engine; a refused change leaves everything as it
+  was. The library reads no environment variable: tuning and the adapter come from the caller.
+*/
+#![warn(missing_docs)]
+
+pub mod config_file;
+pub mod cpu;
+pub mod engine;
+pub mod error;
+pub mod gpu;
+pub mod grid;
+pub mod layout;
+pub mod params;
+pub mod particles;
+pub mod ply;
+pub mod pointcloud;
+pub mod realtime;
+pub mod render;
+pub mod scene;
+pub mod sim;
+pub mod stages;
+pub mod stats;
+pub mod textfile;

@@ -1,0 +1,91 @@
+/*!
+The checks of the node's text settings ([`super::settings`]): frame ids and topic names as ROS 2
+takes them, the comma-separated lists of the collider settings, the QoS and field choices. Each
+refusal names what is wrong and shortens what it echoes.
+*/
+
+use super::settings::CloudQos;
+use crate::params::short;
+use crate::pointcloud::CloudFields;
+
+/// `qos`: sensor or reliable.
+pub fn check_qos(s: &str) -> Result<(), String> {
+    s.parse::<CloudQos>().map(|_| ()).map_err(|_| format!("'{}' is not sensor or reliable", short(s)))
+}
+
+/// `fields`: a list of the optional cloud fields.
+pub fn check_fields(s: &str) -> Result<(), String> {
+    s.parse::<CloudFields>().map(|_| ()).map_err(|_| format!("'{}' is not a list of speed, rgb", short(s)))
+}
+
+/// The items of a comma-separated list (none for '').
+pub fn list(s: &str) -> Vec<&str> {
+    s.split(',').map(str::trim).filter(|x| !x.is_empty()).collect()
+}
+
+/// `collider_frames`: up to [`crate::layout::MAX_COLLIDERS`] frame ids.
+pub fn check_collider_frames(s: &str) -> Result<(), String> {
+    let frames = list(s);
+    if frames.len() > crate::layout::MAX_COLLIDERS {
+        return Err(format!("{} frames: at most {}", frames.len(), crate::layout::MAX_COLLIDERS));
+    }
+    frames.iter().try_for_each(|f| check_frame_id(f))
+}
+
+/// `collider_pose_topics`: up to [`crate::layout::MAX_COLLIDERS`] topic names.
+pub fn check_pose_topics(s: &str) -> Result<(), String> {
+    let topics = list(s);
+    if topics.len() > crate::layout::MAX_COLLIDERS {
+        return Err(format!("{} topics: at most {}", topics.len(), crate::layout::MAX_COLLIDERS));
+    }
+    topics.iter().try_for_each(|t| check_topic_name(t))
+}
+
+/// A topic name as ROS 2 takes it: at most 256 characters; absolute (`/a/b`), private (`~/a`) or
+/// relative (`a/b`); tokens of letters, digits and `_`, none empty and none starting with a digit.
+pub fn check_topic_name(t: &str) -> Result<(), String> {
+    let bad = |why: &str| Err(format!("'{}' is not a topic name: {why}", short(t)));
+    if t.len() > 256 {
+        return bad("longer than 256 characters");
+    }
+    let rest = t.strip_prefix("~/").or_else(|| t.strip_prefix('/')).unwrap_or(t);
+    for token in rest.split('/') {
+        if token.is_empty() {
+            return bad("an empty token ('//', or a '/' at the end)");
+        }
+        if !token.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+            return bad("tokens are letters, digits and _ (~ only as a leading '~/')");
+        }
+        if token.starts_with(|c: char| c.is_ascii_digit()) {
+            return bad("a token starts with a digit");
+        }
+    }
+    Ok(())
+}
+
+/// `collider_radii`: 1 to [`crate::layout::MAX_COLLIDERS`] radii in [0, 1000] m.
+pub fn check_radii(s: &str) -> Result<(), String> {
+    let radii = list(s);
+    if radii.is_empty() || radii.len() > crate::layout::MAX_COLLIDERS {
+        return Err(format!("{} radii: expected 1 to {}", radii.len(), crate::layout::MAX_COLLIDERS));
+    }
+    for r in radii {
+        match r.parse::<f32>() {
+            Ok(x) if (0.0..=1000.0).contains(&x) => {}
+            _ => return Err(format!("'{}' is not a radius in [0, 1000] m", short(r))),
+        }
+    }
+    Ok(())
+}
+
+/// Valid frame ids: non-empty, letters, digits, `_`, `/`, `-`, `.`, at most 256 characters
+/// (a longer one is not echoed back).
+pub fn check_frame_id(s: &str) -> Result<(), String> {
+    if s.is_empty() || s.len() > 256 {
+        return Err(format!("a frame id of {} characters: expected 1-256", s.len()));
+    }
+    if !s.chars().all(|c| c.is_ascii_alphanumeric() || "_/-.".contains(c)) {
+        return Err(format!("'{}' must be letters, digits, _ / - .", short(s)));
+    }
+    Ok(())
+}
