@@ -13,7 +13,7 @@
 override SCAN_RUN: u32 = 4u;
 
 // Up to this many blocks each workgroup sums the totals before its block itself (at most
-// FEW_BLOCKS / WG loads per thread). Mirror: stages::scan::FEW_BLOCKS.
+// FEW_BLOCKS / WG loads per thread). Mirror: layout::FEW_BLOCKS (core/src/layout.rs).
 const FEW_BLOCKS: u32 = 4096u;
 
 @group(0) @binding(1) var<storage, read> scan_in: array<u32>;

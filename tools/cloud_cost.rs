@@ -2,7 +2,7 @@
 //! backend (the profile behind BENCHMARKS.md, "Large clouds"): the engine's snapshot (request and
 //! poll: a copy of the state), the statistics pass, the subset (`cloud_max_points`), the
 //! PointCloud2 encoding and its CDR serialization. Median of 15 at each size.
-//!     cargo run --release --example cloud_cost
+//!     cargo run --release -p particle_sim_tools --bin cloud_cost
 use std::time::Instant;
 
 use particle_sim::particles::Snapshot;

@@ -1,8 +1,8 @@
 //! Host time of one grid fit (the refit's work: `grid::fit_points` and `GridConfig::fitted`) on a
 //! sample of `sim::REFIT_SAMPLE` particles spread over the lower 3 m of the bench's 1M, 4M and
 //! 16M boxes, moving at up to 0.05 m/s in each axis.
-//! BENCHMARKS.md (eleventh round) quotes it, `bench/results/fit_time.txt`:
-//!     cargo run --release --example fit_time
+//! docs/journal.md quotes it, `bench/results/probes/fit_time.txt`:
+//!     cargo run --release -p particle_sim_tools --bin fit_time
 use particle_sim::grid::{CellOrder, GridConfig, GridStrategy};
 
 fn main() {

@@ -1,8 +1,8 @@
 //! Counts the candidates per particle (particles in the 27 neighbour cells, aliases included) of
 //! several grid folds along a CPU run of the cuda-sample scene, next to the fold-cost estimate
-//! (`GridConfig::fold_cost`) and the fitted grid. BENCHMARKS.md (third round) quotes its output,
-//! `bench/results/fold_probe_1m.txt`:
-//!     cargo run --release --example fold_probe -- 1048576 2300
+//! (`GridConfig::fold_cost`) and the fitted grid. docs/journal.md quotes its output,
+//! `bench/results/probes/fold_probe_1m.txt`:
+//!     cargo run --release -p particle_sim_tools --bin fold_probe -- 1048576 2300
 use glam::UVec3;
 use particle_sim::bench::cuda_scene;
 use particle_sim::cpu::CpuEngine;

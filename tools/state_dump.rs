@@ -2,7 +2,7 @@
 //! engine's stage times there (timestamp queries, 20 steps), and writes the state for
 //! `tools/cuda/collide_probe.cu`, the CUDA twin of the one-thread collide that is timed and
 //! profiled on the same particles (BENCHMARKS.md, ninth round):
-//!     cargo run --release --example state_dump -- N STEP FILE
+//!     cargo run --release -p particle_sim_tools --bin state_dump -- N STEP FILE
 //! FILE: `PSIMDMP1`, u32 particles, u32 uniform bytes, the `SimUniforms` of that step, then the
 //! positions and the velocities (vec4 f32 each) in storage order.
 use particle_sim::bench::cuda_scene;

@@ -4,7 +4,7 @@
 //! against flattened (one loop over a lane's 9 rows back to back: as long as its lane with the
 //! most candidates in all), and the same for the contacts (per row, per z slab, per
 //! neighbourhood: `PARTICLE_SIM_DEFER` 0, 1, 2):
-//!     cargo run --release --example warp_trips -- N STEP[,STEP...]
+//!     cargo run --release -p particle_sim_tools --bin warp_trips -- N STEP[,STEP...]
 //! The CUDA twin (`bench/cuda/collide_probe.cu`) prints the per-row figures on the GPU's state.
 use particle_sim::bench::cuda_scene;
 use particle_sim::cpu::hash::{cell_coord, cell_hash, hash_count};

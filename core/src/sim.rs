@@ -321,13 +321,6 @@ impl Simulation {
         Ok(())
     }
 
-    /// Sets one parameter by name.
-    pub fn set_param(&mut self, name: &str, value: crate::params::ParamValue) -> Result<(), SimError> {
-        let mut p = self.params;
-        p.set(name, value)?;
-        self.set_params(p)
-    }
-
     /// Moves the collider (its velocity enters the contact).
     pub fn set_collider(&mut self, center: Vec3, velocity: Vec3) -> Result<(), SimError> {
         if !center.is_finite() || !velocity.is_finite() {

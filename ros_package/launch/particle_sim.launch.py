@@ -2,6 +2,7 @@
 
     ros2 launch particle_sim particle_sim.launch.py
     ros2 launch particle_sim particle_sim.launch.py namespace:=demo use_sim_time:=true rviz:=true
+    ros2 launch particle_sim particle_sim.launch.py cloud_topic:=/robot/points
 """
 
 import os
@@ -20,6 +21,8 @@ def generate_launch_description():
         DeclareLaunchArgument("namespace", default_value=""),
         DeclareLaunchArgument("use_sim_time", default_value="false"),
         DeclareLaunchArgument("rviz", default_value="false"),
+        # The cloud's topic: `cloud_topic:=/robot/points` remaps it (the node's other names stay).
+        DeclareLaunchArgument("cloud_topic", default_value="particles"),
         Node(
             package="particle_sim",
             executable="particle_sim",
@@ -29,7 +32,7 @@ def generate_launch_description():
                 os.path.join(share, "config", "particle_sim.yaml"),
                 {"use_sim_time": LaunchConfiguration("use_sim_time")},
             ],
-            remappings=[("particles", "particles")],
+            remappings=[("particles", LaunchConfiguration("cloud_topic"))],
             output="screen",
         ),
         Node(

@@ -22,7 +22,7 @@ use super::log_limit::LogLimit;
 use super::pacing::{self, Rates, RealtimeClock, StatsWindow};
 use super::param_services::ParamServices;
 use super::params;
-use super::publish::{stats_message, Camera3d, Clouds};
+use super::publish::{stats_message, CameraTopics, Clouds};
 use super::settings::NodeSettings;
 use super::topics::{self, ros_err, Names};
 use super::{msgs, NodeError};
@@ -69,7 +69,7 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
     let stats_pub = names.publisher(&mut node, "stats", &reliable)?;
     let clock_pub = names.publisher(&mut node, "/clock", &topics::clock())?;
     let (image, info) = (names.publisher(&mut node, "image", &cloud_qos)?, names.publisher(&mut node, "camera_info", &cloud_qos)?);
-    let camera = Camera3d::new(image, info, cfg.camera.0, cfg.camera.1);
+    let camera = CameraTopics::new(image, info, cfg.camera.0, cfg.camera.1);
     let tf_static = names.publisher(&mut node, "/tf_static", &topics::latched())?;
     let markers = names.publisher(&mut node, "markers", &topics::latched())?;
     let tf_pub = names.publisher(&mut node, "/tf", &topics::tf())?;
@@ -135,7 +135,7 @@ struct Loop {
     clouds: Clouds,
     stats_pub: Publisher<msgs::SimStats>,
     clock_pub: Publisher<msgs::Clock>,
-    camera: Camera3d,
+    camera: CameraTopics,
     /// The camera frame relative to the cloud's frame.
     tf_static: Publisher<super::tf::TfMessage>,
     /// The parent frame `/tf_static` was last written with.
@@ -161,6 +161,62 @@ struct Loop {
     status: StatsWindow,
     /// The warnings' rate bound.
     warnings: LogLimit,
+}
+
+/// When the loop's next events are due, and its step pacing.
+struct Schedule {
+    /// Simulated time against wall time.
+    clock: RealtimeClock,
+    /// The stats message's window.
+    window: StatsWindow,
+    /// Steps per turn (about [`pacing::TURN`] of them).
+    chunk: u64,
+    next_pub: Instant,
+    next_image: Instant,
+    next_clock: Instant,
+    next_stats: Instant,
+}
+
+impl Schedule {
+    /// Everything due now (the stats after their period), one step per turn to begin with.
+    fn new(now: Instant, sim: &Simulation, factor: f64) -> Self {
+        Self {
+            clock: RealtimeClock::new(now, sim.sim_time(), factor),
+            window: StatsWindow::new(now, sim.step_count(), sim.sim_time(), 0),
+            chunk: 1,
+            next_pub: now,
+            next_image: now,
+            next_clock: now,
+            next_stats: now + Duration::from_secs_f64(1.0 / STATS_RATE),
+        }
+    }
+
+    /// The particles were replaced: one step per turn until the new count's rate is measured.
+    fn restart(&mut self, sim: &Simulation, published: u64) {
+        self.chunk = 1;
+        self.window = StatsWindow::new(Instant::now(), sim.step_count(), sim.sim_time(), published);
+    }
+
+    /// A rate just raised counts from now, not from the old period's end.
+    fn follow_rates(&mut self, now: Instant, s: &NodeSettings) {
+        self.next_pub = pacing::at_most_one_period(self.next_pub, now, s.publish_rate());
+        self.next_image = pacing::at_most_one_period(self.next_image, now, s.image_rate());
+        self.next_clock = pacing::at_most_one_period(self.next_clock, now, s.clock_rate());
+    }
+
+    /// How long to sleep at `now`: until the next step is due, but not past the next cloud,
+    /// image, `/clock` or stats message (a turn every 2 ms missed high publish rates).
+    fn sleep(&self, now: Instant, sim: &Simulation, s: &NodeSettings, playing: bool) -> Duration {
+        let step = if playing { self.clock.idle(now, sim.sim_time(), sim.params().dt as f64) } else { Duration::from_millis(1) };
+        let mut wake = self.next_pub.min(self.next_stats);
+        if s.image_rate() > 0.0 {
+            wake = wake.min(self.next_image);
+        }
+        if s.clock_rate() > 0.0 {
+            wake = wake.min(self.next_clock);
+        }
+        step.min(wake.saturating_duration_since(now))
+    }
 }
 
 impl Loop {
@@ -209,16 +265,15 @@ impl Loop {
         out.quit
     }
 
+    /// The loop: one turn serves the inputs, republishes the scene's frames and markers when
+    /// they changed, steps what the clock (or a step request) asks, publishes what is due,
+    /// rolls the stats, and sleeps until the next thing is due.
     fn run(&mut self, term: &AtomicBool, duration: f64) -> Result<(), NodeError> {
         let start = Instant::now();
-        let mut clock = RealtimeClock::new(start, self.sim.sim_time(), self.settings.realtime_factor());
-        let mut window = StatsWindow::new(start, self.sim.step_count(), self.sim.sim_time(), 0);
-        let mut chunk: u64 = 1;
-        let (mut next_pub, mut next_image, mut next_clock) = (start, start, start);
-        let mut next_stats = start + Duration::from_secs_f64(1.0 / STATS_RATE);
+        let mut due = Schedule::new(start, &self.sim, self.settings.realtime_factor());
         let over = |start: Instant| duration > 0.0 && start.elapsed().as_secs_f64() >= duration;
         while !term.load(Ordering::Relaxed) && !over(start) {
-            if self.serve_inputs(&mut next_pub) {
+            if self.serve_inputs(&mut due.next_pub) {
                 info!("quitting (set_simulation_state)");
                 break;
             }
@@ -227,98 +282,90 @@ impl Loop {
             }
             self.publish_markers_if_changed();
             if std::mem::take(&mut self.restarted) {
-                // One step per turn until the new count's rate is measured.
-                chunk = 1;
-                window = StatsWindow::new(
-                    Instant::now(),
-                    self.sim.step_count(),
-                    self.sim.sim_time(),
-                    self.clouds.published.load(Ordering::Relaxed),
-                );
+                due.restart(&self.sim, self.clouds.published.load(Ordering::Relaxed));
             }
-            let now = Instant::now();
             let playing = self.control.playing();
-            let due = if playing {
-                clock.set_factor(now, self.sim.sim_time(), self.settings.realtime_factor());
-                clock.due(now, self.sim.sim_time(), self.sim.params().dt as f64, chunk)
-            } else {
-                // Paused: only asked-for steps, as fast as the turn allows; wall time does not
-                // accumulate a backlog.
-                clock = RealtimeClock::new(now, self.sim.sim_time(), self.settings.realtime_factor());
-                self.control.steps_due(chunk.max(64))
-            };
-            if due > 0 {
-                let t = Instant::now();
-                let failed = self.sim.step(due.min(u32::MAX as u64) as u32).err().map(|e| e.to_string());
-                self.step_cost = t.elapsed().as_secs_f64() / (due as f64 * self.sim.len().max(1) as f64);
-                if let Some(e) = &failed {
-                    error!("step failed: {e}");
-                    std::thread::sleep(Duration::from_millis(50));
-                }
-                if !playing && self.control.stepped(&mut self.sim, due, failed) {
-                    // The next cloud shows the state the reply promised.
-                    next_pub = now;
-                }
-            }
+            self.step_due(&mut due, playing);
             let now = Instant::now();
-            // A rate just raised counts from now, not from the old period's end.
-            next_pub = pacing::at_most_one_period(next_pub, now, self.settings.publish_rate());
-            next_image = pacing::at_most_one_period(next_image, now, self.settings.image_rate());
-            next_clock = pacing::at_most_one_period(next_clock, now, self.settings.clock_rate());
-            if now >= next_pub {
-                if self.settings.collider_tf() {
-                    self.publish_collider_tf();
-                }
-                match self.sim.request_snapshot() {
-                    Ok(true) => self.pending.push_back((self.sim.step_count(), self.stamp(self.sim.sim_time()))),
-                    Ok(false) => {}
-                    Err(e) => error!("readback: {e}"),
-                }
-                next_pub = pacing::next_after(next_pub, now, self.settings.publish_rate());
-            }
-            if let Err(e) = self.camera.poll() {
-                self.image_failed(e);
-            }
-            if self.settings.clock_rate() > 0.0 && now >= next_clock {
-                // The time of the state the simulation holds, paused or not.
-                let clock = msgs::Clock { clock: msgs::Time::from_secs(self.sim.sim_time()) };
-                if let Err(e) = self.clock_pub.publish(clock) {
-                    log::debug!("clock not written: {e:?}");
-                }
-                next_clock = pacing::next_after(next_clock, now, self.settings.clock_rate());
-            }
-            if self.settings.image_rate() > 0.0 && now >= next_image {
-                let stamp = self.stamp(self.sim.sim_time());
-                if let Err(e) = self.camera.request(&mut self.sim, stamp) {
-                    self.image_failed(e);
-                }
-                next_image = pacing::next_after(next_image, now, self.settings.image_rate());
-            }
-            match self.sim.poll_snapshot() {
-                Ok(Some(s)) => self.on_snapshot(s),
-                Ok(None) => {}
-                Err(e) => error!("readback: {e}"),
-            }
-            if now >= next_stats {
-                let rates = window.roll(now, self.sim.step_count(), self.sim.sim_time(), self.clouds.published.load(Ordering::Relaxed));
+            due.follow_rates(now, &self.settings);
+            self.publish_due(&mut due, now);
+            if now >= due.next_stats {
+                let rates = due.window.roll(now, self.sim.step_count(), self.sim.sim_time(), self.clouds.published.load(Ordering::Relaxed));
                 self.publish_stats(&rates);
-                chunk = rates.chunk();
-                next_stats = now + Duration::from_secs_f64(1.0 / STATS_RATE);
+                due.chunk = rates.chunk();
+                due.next_stats = now + Duration::from_secs_f64(1.0 / STATS_RATE);
             }
-            // Sleep until the next step is due, but not past the next cloud, image, /clock or
-            // stats message (a turn every 2 ms missed high publish rates).
-            let now = Instant::now();
-            let step = if playing { clock.idle(now, self.sim.sim_time(), self.sim.params().dt as f64) } else { Duration::from_millis(1) };
-            let mut wake = next_pub.min(next_stats);
-            if self.settings.image_rate() > 0.0 {
-                wake = wake.min(next_image);
-            }
-            if self.settings.clock_rate() > 0.0 {
-                wake = wake.min(next_clock);
-            }
-            std::thread::sleep(step.min(wake.saturating_duration_since(now)));
+            std::thread::sleep(due.sleep(Instant::now(), &self.sim, &self.settings, playing));
         }
         Ok(())
+    }
+
+    /// Steps what is due: at the realtime factor while playing, else the steps a
+    /// `step_simulation` asked for (a reply promised moves the next cloud to now).
+    fn step_due(&mut self, due: &mut Schedule, playing: bool) {
+        let now = Instant::now();
+        let n = if playing {
+            due.clock.set_factor(now, self.sim.sim_time(), self.settings.realtime_factor());
+            due.clock.due(now, self.sim.sim_time(), self.sim.params().dt as f64, due.chunk)
+        } else {
+            // Paused: only asked-for steps, as fast as the turn allows; wall time does not
+            // accumulate a backlog.
+            due.clock = RealtimeClock::new(now, self.sim.sim_time(), self.settings.realtime_factor());
+            self.control.steps_due(due.chunk.max(64))
+        };
+        if n == 0 {
+            return;
+        }
+        let t = Instant::now();
+        let failed = self.sim.step(n.min(u32::MAX as u64) as u32).err().map(|e| e.to_string());
+        self.step_cost = t.elapsed().as_secs_f64() / (n as f64 * self.sim.len().max(1) as f64);
+        if let Some(e) = &failed {
+            error!("step failed: {e}");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        if !playing && self.control.stepped(&mut self.sim, n, failed) {
+            // The next cloud shows the state the reply promised.
+            due.next_pub = now;
+        }
+    }
+
+    /// The cloud (with the spheres on `/tf` when asked), `/clock` and the camera, each when
+    /// due; a finished snapshot goes to the cloud thread.
+    fn publish_due(&mut self, due: &mut Schedule, now: Instant) {
+        if now >= due.next_pub {
+            if self.settings.collider_tf() {
+                self.publish_collider_tf();
+            }
+            match self.sim.request_snapshot() {
+                Ok(true) => self.pending.push_back((self.sim.step_count(), self.stamp(self.sim.sim_time()))),
+                Ok(false) => {}
+                Err(e) => error!("readback: {e}"),
+            }
+            due.next_pub = pacing::next_after(due.next_pub, now, self.settings.publish_rate());
+        }
+        if let Err(e) = self.camera.poll() {
+            self.image_failed(e);
+        }
+        if self.settings.clock_rate() > 0.0 && now >= due.next_clock {
+            // The time of the state the simulation holds, paused or not.
+            let clock = msgs::Clock { clock: msgs::Time::from_secs(self.sim.sim_time()) };
+            if let Err(e) = self.clock_pub.publish(clock) {
+                log::debug!("clock not written: {e:?}");
+            }
+            due.next_clock = pacing::next_after(due.next_clock, now, self.settings.clock_rate());
+        }
+        if self.settings.image_rate() > 0.0 && now >= due.next_image {
+            let stamp = self.stamp(self.sim.sim_time());
+            if let Err(e) = self.camera.request(&mut self.sim, stamp) {
+                self.image_failed(e);
+            }
+            due.next_image = pacing::next_after(due.next_image, now, self.settings.image_rate());
+        }
+        match self.sim.poll_snapshot() {
+            Ok(Some(s)) => self.on_snapshot(s),
+            Ok(None) => {}
+            Err(e) => error!("readback: {e}"),
+        }
     }
 
     /// `/tf_static`: the camera frame in the cloud's frame (again when `frame_id` changes).

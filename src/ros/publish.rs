@@ -110,7 +110,7 @@ fn write_clouds(rx: Receiver<CloudJob>, publisher: &Publisher<msgs::PointCloud2>
 }
 
 /// The camera topics.
-pub struct Camera3d {
+pub struct CameraTopics {
     image: Publisher<msgs::Image>,
     info: Publisher<msgs::CameraInfo>,
     camera: Camera,
@@ -119,7 +119,7 @@ pub struct Camera3d {
     pending: Option<(PendingFrame, msgs::Time)>,
 }
 
-impl Camera3d {
+impl CameraTopics {
     /// Frame of the image (an optical frame: x right, y down, z forward).
     pub const FRAME: &'static str = "particle_sim_camera";
 
