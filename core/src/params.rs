@@ -69,11 +69,7 @@ pub enum Preset {
 impl std::str::FromStr for Preset {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s.trim() {
-            "default" => Ok(Self::Default),
-            "cuda-sample" => Ok(Self::CudaSample),
-            other => Err(format!("'{}' is not one of default, cuda-sample", crate::params::short(other))),
-        }
+        crate::params::by_name(s, &[("default", Self::Default), ("cuda-sample", Self::CudaSample)])
     }
 }
 
@@ -350,6 +346,16 @@ impl SimParams {
     }
 }
 
+/// The choice named `s` among `names` (presets, backends, grid options: each `FromStr` of a
+/// choice is its table); an unknown name is refused with the accepted ones.
+pub fn by_name<T: Copy>(s: &str, names: &[(&str, T)]) -> Result<T, String> {
+    let s = s.trim();
+    names.iter().find(|(n, _)| *n == s).map(|(_, v)| *v).ok_or_else(|| {
+        let all: Vec<&str> = names.iter().map(|(n, _)| *n).collect();
+        format!("'{}' is not one of {}", short(s), all.join(", "))
+    })
+}
+
 /// At most 64 characters of a user's string, for a reply, an error or a log line.
 pub fn short(s: &str) -> String {
     match s.char_indices().nth(64) {
@@ -401,6 +407,13 @@ mod tests {
         for x in [f32::MAX, f32::MIN_POSITIVE, 1e-45, -9.81, 1.0 / 3.0, 12345.678] {
             assert_eq!(shortest(x) as f32, x, "{x}");
         }
+    }
+
+    #[test]
+    fn choices_parse_by_name_and_refuse_others_naming_the_accepted() {
+        assert_eq!(" cuda-sample ".parse::<Preset>().unwrap(), Preset::CudaSample);
+        assert_eq!("default".parse::<Preset>().unwrap(), Preset::Default);
+        assert_eq!("cuda".parse::<Preset>().unwrap_err(), "'cuda' is not one of default, cuda-sample");
     }
 
     #[test]

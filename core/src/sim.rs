@@ -36,12 +36,7 @@ pub enum BackendChoice {
 impl std::str::FromStr for BackendChoice {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s.trim() {
-            "auto" => Ok(Self::Auto),
-            "gpu" => Ok(Self::Gpu),
-            "cpu" => Ok(Self::Cpu),
-            other => Err(format!("'{}' is not one of auto, gpu, cpu", crate::params::short(other))),
-        }
+        crate::params::by_name(s, &[("auto", Self::Auto), ("gpu", Self::Gpu), ("cpu", Self::Cpu)])
     }
 }
 

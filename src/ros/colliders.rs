@@ -17,7 +17,7 @@ use ros2_client::{Node, Subscription};
 use super::inputs::{motion_velocity, POSE_TIMEOUT};
 use super::msgs::PoseStamped;
 use super::settings::{ColliderSource, NodeSettings};
-use super::tf::{Inserted, TfBuffer, TfMessage, MAX_FRAMES};
+use super::tf::{Inserted, TfBuffer, TfMessage, MAX_FRAMES, MAX_TRANSLATION};
 use super::topics::{self, Names};
 use super::{Effects, NodeError};
 use crate::layout::{Collider, MAX_COLLIDERS};
@@ -191,8 +191,8 @@ fn source_name(s: &ColliderSource) -> String {
 fn pose_in(buffer: &TfBuffer, m: &PoseStamped, frame_id: &str) -> Result<Vec3, String> {
     let p = m.pose.position;
     let c = Vec3::new(p.x as f32, p.y as f32, p.z as f32);
-    if !c.is_finite() || [p.x, p.y, p.z].iter().any(|v| v.abs() > 1e6) {
-        return Err("position must be finite (and within 1e6 m)".into());
+    if !c.is_finite() || [p.x, p.y, p.z].iter().any(|v| v.abs() > MAX_TRANSLATION) {
+        return Err(format!("position must be finite (and within {MAX_TRANSLATION:e} m)"));
     }
     let frame = m.header.frame_id.trim_start_matches('/');
     if frame.is_empty() || frame == frame_id.trim_start_matches('/') {

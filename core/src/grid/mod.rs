@@ -49,22 +49,14 @@ pub enum CellOrder {
 impl std::str::FromStr for GridStrategy {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s.trim() {
-            "sort" => Ok(Self::Sort),
-            "atomic" => Ok(Self::Atomic),
-            other => Err(format!("'{}' is not one of sort, atomic", crate::params::short(other))),
-        }
+        crate::params::by_name(s, &[("sort", Self::Sort), ("atomic", Self::Atomic)])
     }
 }
 
 impl std::str::FromStr for CellOrder {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s.trim() {
-            "linear" => Ok(Self::Linear),
-            "morton" => Ok(Self::Morton),
-            other => Err(format!("'{}' is not one of linear, morton", crate::params::short(other))),
-        }
+        crate::params::by_name(s, &[("linear", Self::Linear), ("morton", Self::Morton)])
     }
 }
 
