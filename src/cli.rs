@@ -10,8 +10,8 @@ use clap::{Args, Parser, Subcommand};
 use crate::error::{ParamError, SimError};
 use crate::grid::{CellOrder, GridStrategy, DEFAULT_MAX_PER_CELL};
 use crate::params::{Preset, SimParams};
-use crate::ros::ros_args::RosArgs;
-use crate::ros::settings::SETTINGS;
+use crate::ros::params::settings::SETTINGS;
+use crate::ros::start::ros_args::RosArgs;
 use crate::ros::NodeConfig;
 use crate::sim::{BackendChoice, EngineOptions, GridOptions, SceneConfig};
 
@@ -274,7 +274,7 @@ pub struct RunArgs {
     #[arg(long, default_value = "/")]
     pub namespace: String,
     /// Node settings (`--publish-rate`, `--qos`, ...: one option per row of
-    /// `ros::settings::SETTINGS`).
+    /// `ros::params::settings::SETTINGS`).
     #[command(flatten)]
     pub settings: SettingArgs,
     /// Stop after this many seconds (0: run until Ctrl-C).
@@ -389,7 +389,7 @@ pub fn params_table() -> String {
         out += &format!("{:<18} {:<7} {:<22} {:<22} {} (range {}..{})\n", s.name, s.unit, a, b, s.description, s.min, s.max);
     }
     // Columns as wide as their longest entry, so that every row lines up.
-    let width = |f: fn(&crate::ros::settings::Setting) -> String, title: &str| {
+    let width = |f: fn(&crate::ros::params::settings::Setting) -> String, title: &str| {
         SETTINGS.iter().map(f).chain([title.to_string()]).map(|x| x.len()).max().unwrap_or(0)
     };
     let (wn, wu, wd) =

@@ -16,25 +16,23 @@ model; `core/src/lib.rs` maps everything below the front ends.
   reader of the environment besides [`ros`] (for the ROS variables) and the only `anyhow` user.
 - [`mod@bench`]: `particle_sim bench`, one configuration or the sweep; kernel choices come in
   through the facade ([`sim::Tuning`]).
-- [`ros`]: the only module that knows ros2-client and wire types. `ros::settings` defines each
-  node setting once; `ros::params` applies any set of changes to the one store (the
-  simulation's parameters and the node settings) atomically; `ros::config` is the validated
-  start configuration (`ros::params_file` reads `--params-file`); `node` sets up and runs the
-  loop (`pacing`, `publish`, `inputs`, `topics`, `param_services`, `control`: the
-  simulation_interfaces services, `commands`: reset/drop/count services, `colliders`: the
-  spheres on TF frames and pose topics, `tf`: TF types, the node's frames and the TF buffer,
-  `markers`: the spheres and the box for RViz, `log_limit`: the warnings' rate bound; wire types
-  in `msgs` and `srvs`). It runs on RustDDS 0.15.1 and ros2-client 0.12.1, patched where named
-  in `vendor/rustdds/PATCHED.md` and `vendor/ros2-client/PATCHED.md`. `ros_package/` is its
+- [`ros`]: the only module that knows ros2-client and wire types, in rooms: `ros::wire` (every
+  message, service, TF and marker type), `ros::params` (the settings' rows, the one atomic
+  apply, `--params-file`, the parameter services), `ros::start` (`--ros-args`, the validated
+  start configuration), `ros::inputs` (subscriptions, collider spheres, the TF buffer),
+  `ros::outputs` (cloud thread, camera, stats, markers, the node's TF frames), `ros::services`
+  (simulation_interfaces, the node's commands), and `node`, which sets them up and runs the loop.
+  It runs on RustDDS 0.15.1 and ros2-client 0.12.1, patched where named in
+  `vendor/rustdds/PATCHED.md` and `vendor/ros2-client/PATCHED.md`. `ros_package/` is its
   colcon/ament package.
 - `tools/` (the `particle_sim_tools` crate): research probes, outside the product.
 
 What a change touches:
 - a new model parameter: its row in `params::PARAMS`, its field, slot and preset values in
-  `params.rs`; the `SimParams` message (`msg/msg/SimParams.msg`, `ros/msgs.rs`); the uniform in
+  `params.rs`; the `SimParams` message (`msg/msg/SimParams.msg`, `ros/wire/msgs.rs`); the uniform in
   `layout.rs` and `shaders/common.wgsl` if a shader uses it. The node's declarations, topics,
   services, descriptions and validation follow `PARAMS`.
-- a new node setting: one row in `ros::settings::SETTINGS` (with its name constant, and a typed
+- a new node setting: one row in `ros::params::settings::SETTINGS` (with its name constant, and a typed
   accessor where the loop uses the value); the command line, `--ros-args -p`, the declarations,
   `describe_parameters` and validation all read that row.
 

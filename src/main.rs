@@ -9,7 +9,7 @@ use clap::Parser;
 use particle_sim::bench::{self, BenchConfig};
 use particle_sim::cli::{BenchArgs, Cli, Command, RunArgs, SceneArgs, SimulateArgs};
 use particle_sim::params::Preset;
-use particle_sim::ros::ros_args::RosArgs;
+use particle_sim::ros::start::ros_args::RosArgs;
 use particle_sim::sim::SceneConfig;
 use particle_sim::sim::Simulation;
 use particle_sim::stats::{Stats, CSV_HEADER};
@@ -31,7 +31,7 @@ fn ensure_runtime_dir() {
 fn main() -> ExitCode {
     ensure_runtime_dir();
     // `--ros-args ...` (as `ros2 run` and `launch_ros` pass them) are split off first.
-    let (argv, ros) = match particle_sim::ros::ros_args::split(std::env::args()) {
+    let (argv, ros) = match particle_sim::ros::start::ros_args::split(std::env::args()) {
         Ok(x) => x,
         Err(e) => {
             eprintln!("error: {e}");

@@ -1,7 +1,7 @@
 //! Writes the CDR bytes of sample custom messages for tests/e2e/test_wire.py, which compares them
 //! with rclpy's own serializer (padding bytes excepted), and checks the encoder here.
 
-use particle_sim::ros::msgs::{self, to_cdr};
+use particle_sim::ros::wire::{self, to_cdr};
 
 fn out_dir() -> std::path::PathBuf {
     let d = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/wire");
@@ -9,9 +9,9 @@ fn out_dir() -> std::path::PathBuf {
     d
 }
 
-fn sample_stats() -> msgs::SimStats {
-    msgs::SimStats {
-        stamp: msgs::Time { sec: 1_797_000_000, nanosec: 123_456_789 },
+fn sample_stats() -> wire::SimStats {
+    wire::SimStats {
+        stamp: wire::Time { sec: 1_797_000_000, nanosec: 123_456_789 },
         step: 9_876_543_210,
         sim_time: 12.5,
         particle_count: 16_384,
@@ -29,7 +29,7 @@ fn sample_stats() -> msgs::SimStats {
 #[test]
 fn custom_message_bytes() {
     let stats = sample_stats();
-    let params = msgs::SimParams::from(&particle_sim::params::Preset::CudaSample.params());
+    let params = wire::SimParams::from(&particle_sim::params::Preset::CudaSample.params());
     let s = to_cdr(&stats).unwrap();
     let p = to_cdr(&params).unwrap();
     // Header, then stamp (int32, uint32), then step (uint64 at the next multiple of 8).

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use particle_sim::particles::Snapshot;
 use particle_sim::pointcloud::{encode, CloudFields};
-use particle_sim::ros::msgs::{to_cdr, Header, PointCloud2};
+use particle_sim::ros::wire::{to_cdr, Header, PointCloud2};
 use particle_sim::sim::{BackendChoice, EngineOptions, GridOptions, SceneConfig};
 use particle_sim::stats::Stats;
 

@@ -1,36 +1,34 @@
 /*!
-The ROS 2 node (ros2-client, pure-Rust DDS). The only module that knows ros2-client and wire
-types: [`msgs`] mirrors the messages; [`settings`] defines each node setting once and
-[`params`] applies parameter changes (model and settings) to their one store; [`config`] is the
-validated start configuration, [`ros_args`] the `--ros-args` command line; `node` sets up and
-runs the loop, with [`pacing`] (realtime clock, stats window), `publish` (cloud thread, camera,
-stats), `inputs` (subscriptions), `topics` (names, QoS), [`param_services`] and [`tf`] (the
-node's frames on `/tf_static`), [`markers`] (the collider and the box for RViz).
+The ROS 2 node (ros2-client, pure-Rust DDS): the only module that knows ros2-client and wire
+types. Its rooms:
+
+- [`wire`]: every message, service and TF type on the wire (serde mirrors, no logic).
+- [`params`]: the node settings' rows, the one atomic apply of any set of changes (model and
+  settings) to their one store, `--params-file`, and the parameter services.
+- [`start`]: `--ros-args` and the validated start configuration ([`NodeConfig`]).
+- [`inputs`]: subscriptions (collider pose, `params` topics, resets, drops, count), the collider
+  spheres on TF frames and pose topics, and the TF buffer they are placed through.
+- [`outputs`]: the cloud thread, camera, stats and `params` publishers, markers, the node's own
+  TF frames.
+- [`services`]: simulation_interfaces and the node's own commands.
+- `node`: sets the rooms up and runs the loop, paced by [`pacing`]; [`topics`]: names and QoS;
+  [`log_limit`]: the warnings' rate bound.
 */
 
-mod colliders;
-mod commands;
-pub mod config;
-pub mod control;
-mod inputs;
-pub mod log_limit;
-pub mod markers;
-pub mod msgs;
 mod node;
-pub mod pacing;
-pub mod param_services;
-pub mod params;
-pub mod params_file;
-mod publish;
-pub mod ros_args;
-pub mod settings;
-pub mod srvs;
-pub mod text_checks;
-pub mod tf;
-pub(crate) mod topics;
 
-pub use config::NodeConfig;
+pub mod inputs;
+pub mod log_limit;
+pub mod outputs;
+pub mod pacing;
+pub mod params;
+pub mod services;
+pub mod start;
+pub(crate) mod topics;
+pub mod wire;
+
 pub use node::run;
+pub use start::config::NodeConfig;
 
 /// What serving the node's inputs (topics, services) did, for the loop to act on.
 #[derive(Debug, Default)]

@@ -1,7 +1,7 @@
 /*!
 The node: [`run`] sets it up (signals, simulation, participant, parameters, topics, threads),
 then one loop drains the inputs, steps the simulation at the realtime factor
-([`super::pacing`]), and publishes clouds, images and stats ([`super::publish`]).
+([`crate::ros::pacing`]), and publishes clouds, images and stats ([`crate::ros::outputs::publish`]).
 */
 
 use std::collections::VecDeque;
@@ -13,20 +13,21 @@ use log::{error, info, warn};
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::{ros2, rosout, Context, Node, NodeName, NodeOptions, Publisher};
 
-use super::colliders::TfColliders;
-use super::commands::Commands;
-use super::config::NodeConfig;
-use super::control::Control;
-use super::inputs::Inputs;
-use super::log_limit::LogLimit;
-use super::pacing::{self, Rates, RealtimeClock, StatsWindow};
-use super::param_services::ParamServices;
-use super::params;
-use super::publish::{stats_message, CameraTopics, Clouds};
-use super::settings::NodeSettings;
-use super::topics::{self, ros_err, Names};
-use super::{msgs, NodeError};
 use crate::particles::Snapshot;
+use crate::ros::inputs::colliders::TfColliders;
+use crate::ros::inputs::Inputs;
+use crate::ros::log_limit::LogLimit;
+use crate::ros::outputs::publish::{stats_message, CameraTopics, Clouds};
+use crate::ros::pacing::{self, Rates, RealtimeClock, StatsWindow};
+use crate::ros::params;
+use crate::ros::params::services::ParamServices;
+use crate::ros::params::settings::NodeSettings;
+use crate::ros::services::commands::Commands;
+use crate::ros::services::simulation::Control;
+use crate::ros::start::config::NodeConfig;
+use crate::ros::topics::{self, ros_err, Names};
+use crate::ros::wire;
+use crate::ros::NodeError;
 use crate::sim::Simulation;
 use crate::stats::Stats;
 
@@ -80,7 +81,7 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
     let commands = Commands::new(&names, &mut node)?;
     topics::spawn_spinner(&mut node)?;
 
-    let status = super::publish::status_line(&cfg, &node.fully_qualified_name(), &sim);
+    let status = crate::ros::outputs::publish::status_line(&cfg, &node.fully_qualified_name(), &sim);
     info!("{status}");
     rosout!(node, ros2::LogLevel::Info, "{}", status);
     let fq = node.fully_qualified_name();
@@ -133,23 +134,23 @@ struct Loop {
     /// reset, drop_ball, set_particle_count as services.
     commands: Commands,
     clouds: Clouds,
-    stats_pub: Publisher<msgs::SimStats>,
-    clock_pub: Publisher<msgs::Clock>,
+    stats_pub: Publisher<wire::SimStats>,
+    clock_pub: Publisher<wire::Clock>,
     camera: CameraTopics,
     /// The camera frame relative to the cloud's frame.
-    tf_static: Publisher<super::tf::TfMessage>,
+    tf_static: Publisher<crate::ros::wire::TfMessage>,
     /// The parent frame `/tf_static` was last written with.
     tf_parent: String,
     /// The collider and the box for RViz.
-    markers: Publisher<super::markers::MarkerArray>,
+    markers: Publisher<crate::ros::wire::MarkerArray>,
     /// What `markers` last showed: every sphere's centre and radius, the box, the frame.
     marked: Option<(Vec<[f32; 4]>, [f32; 6], String)>,
     /// When `markers` was last written.
     marked_at: Option<Instant>,
     /// The spheres' poses, with every cloud when `collider_tf` is on.
-    tf_pub: Publisher<super::tf::TfMessage>,
+    tf_pub: Publisher<crate::ros::wire::TfMessage>,
     /// (step, stamp) of requested snapshots.
-    pending: VecDeque<(u64, msgs::Time)>,
+    pending: VecDeque<(u64, wire::Time)>,
     /// Wall seconds one particle's step took in the last `step` call (0: not measured; GPU
     /// steps are queued, so theirs reads low).
     step_cost: f64,
@@ -231,18 +232,18 @@ impl Loop {
 
     /// The stamp of the state at simulated time `sim_time`: that time under `use_sim_time`,
     /// else the wall time now.
-    fn stamp(&self, sim_time: f64) -> msgs::Time {
+    fn stamp(&self, sim_time: f64) -> wire::Time {
         if self.settings.use_sim_time() {
-            msgs::Time::from_secs(sim_time)
+            wire::Time::from_secs(sim_time)
         } else {
-            msgs::Time::from_system(SystemTime::now())
+            wire::Time::from_system(SystemTime::now())
         }
     }
 
     /// Applies every input (parameter and control services, commands, topics); true when a
     /// client asked the simulator to quit. A change a reply promised moves `next_pub` to now.
     fn serve_inputs(&mut self, next_pub: &mut Instant) -> bool {
-        let mut out = super::Effects {
+        let mut out = crate::ros::Effects {
             refused: self.services.serve(&self.node, &mut self.sim, &mut self.settings),
             step_cost: self.step_cost,
             ..Default::default()
@@ -348,7 +349,7 @@ impl Loop {
         }
         if self.settings.clock_rate() > 0.0 && now >= due.next_clock {
             // The time of the state the simulation holds, paused or not.
-            let clock = msgs::Clock { clock: msgs::Time::from_secs(self.sim.sim_time()) };
+            let clock = wire::Clock { clock: wire::Time::from_secs(self.sim.sim_time()) };
             if let Err(e) = self.clock_pub.publish(clock) {
                 log::debug!("clock not written: {e:?}");
             }
@@ -372,7 +373,7 @@ impl Loop {
     fn publish_static_frames(&mut self) {
         self.tf_parent = self.settings.frame_id().to_string();
         let t = self.camera.transform(&self.tf_parent, self.stamp(self.sim.sim_time()));
-        if let Err(e) = self.tf_static.publish(super::tf::TfMessage { transforms: vec![t] }) {
+        if let Err(e) = self.tf_static.publish(crate::ros::wire::TfMessage { transforms: vec![t] }) {
             log::debug!("tf_static not written: {e:?}");
         }
     }
@@ -381,7 +382,7 @@ impl Loop {
     fn publish_collider_tf(&mut self) {
         let centers: Vec<glam::Vec3> =
             std::iter::once(self.sim.params().collider_center).chain(self.sim.colliders().iter().map(|c| c.center)).collect();
-        let m = super::tf::collider_transforms(&centers, self.settings.frame_id(), self.stamp(self.sim.sim_time()));
+        let m = crate::ros::outputs::frames::collider_transforms(&centers, self.settings.frame_id(), self.stamp(self.sim.sim_time()));
         if let Err(e) = self.tf_pub.publish(m) {
             log::debug!("tf not written: {e:?}");
         }
@@ -399,7 +400,12 @@ impl Loop {
             .chain(self.sim.colliders().iter().map(|s| [s.center.x, s.center.y, s.center.z, s.radius]));
         let now = Some((spheres.collect(), [lo.x, lo.y, lo.z, hi.x, hi.y, hi.z], self.settings.frame_id().to_string()));
         if now != self.marked {
-            let m = super::markers::scene_markers(p, self.sim.colliders(), self.settings.frame_id(), self.stamp(self.sim.sim_time()));
+            let m = crate::ros::outputs::markers::scene_markers(
+                p,
+                self.sim.colliders(),
+                self.settings.frame_id(),
+                self.stamp(self.sim.sim_time()),
+            );
             if let Err(e) = self.markers.publish(m) {
                 log::debug!("markers not written: {e:?}");
             }
@@ -410,7 +416,7 @@ impl Loop {
 
     /// Hands a finished copy to the cloud thread, stamped with the time it was asked for.
     fn on_snapshot(&mut self, s: Snapshot) {
-        let stamp = super::publish::stamp_of(&mut self.pending, s.step).unwrap_or_else(|| self.stamp(s.sim_time));
+        let stamp = crate::ros::outputs::publish::stamp_of(&mut self.pending, s.step).unwrap_or_else(|| self.stamp(s.sim_time));
         // The statistics at the stats rate, not for every cloud (a pass over every particle: at
         // 1 M a few ms of the loop's). A non-finite state is never published either way: the
         // encoder refuses it.
@@ -427,9 +433,9 @@ impl Loop {
 
     fn image_failed(&mut self, e: crate::error::SimError) {
         self.warn(format!("image not rendered ({e}); image_rate set to 0"));
-        let off = [(super::settings::IMAGE_RATE.to_string(), ros2_client::ParameterValue::Double(0.0))];
+        let off = [(crate::ros::params::settings::IMAGE_RATE.to_string(), ros2_client::ParameterValue::Double(0.0))];
         if let Ok(changed) = params::apply(&mut self.sim, &mut self.settings, &off) {
-            super::param_services::mirror(&self.node, &changed);
+            crate::ros::params::services::mirror(&self.node, &changed);
         }
     }
 
@@ -440,7 +446,7 @@ impl Loop {
             let r = self.status.roll(Instant::now(), self.sim.step_count(), self.sim.sim_time(), published);
             let state = (!self.control.playing()).then(|| format!("{:?}", self.control.state).to_lowercase());
             let subscribers = self.clouds.subscribers(&self.node);
-            info!("{}", super::publish::status_report(&r, self.settings.realtime_factor(), subscribers, state.as_deref()));
+            info!("{}", crate::ros::outputs::publish::status_report(&r, self.settings.realtime_factor(), subscribers, state.as_deref()));
         }
         let stamp = self.stamp(self.sim.sim_time());
         if let Err(e) = self.stats_pub.publish(stats_message(

@@ -11,10 +11,10 @@ use log::error;
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{Message, Name, Node, Publisher, QosProfile, Server, ServiceMapping, ServiceTypeName, Subscription};
 
-use super::msgs::Typed;
-use super::ros_args::{self, RosArgs};
-use super::settings::CloudQos;
-use super::NodeError;
+use crate::ros::params::settings::CloudQos;
+use crate::ros::start::ros_args::{self, RosArgs};
+use crate::ros::wire::Typed;
+use crate::ros::NodeError;
 
 /// A ros2-client error as a set-up error.
 pub fn ros_err(e: impl std::fmt::Debug) -> NodeError {
@@ -101,8 +101,9 @@ impl Names<'_> {
         let rel = if sub.is_empty() { base.to_string() } else { format!("{sub}/{base}") };
         let full = self.ros.remap_topic(self.namespace, self.node, &ros_args::resolve(self.namespace, self.node, &rel));
         let (ns, base) = full.rsplit_once('/').unwrap_or(("", &full));
-        Name::new(if ns.is_empty() { "/" } else { ns }, base)
-            .map_err(|e| NodeError::Ros(format!("topic '{}' (from '{}'): {e:?}", super::params::short(&full), super::params::short(&rel))))
+        Name::new(if ns.is_empty() { "/" } else { ns }, base).map_err(|e| {
+            NodeError::Ros(format!("topic '{}' (from '{}'): {e:?}", crate::ros::params::short(&full), crate::ros::params::short(&rel)))
+        })
     }
 
     /// A subscription to `sub/base`.
@@ -126,7 +127,7 @@ pub fn domain_id() -> Result<u16, NodeError> {
             .parse::<u16>()
             .ok()
             .filter(|d| *d <= 232)
-            .ok_or_else(|| NodeError::Setting(format!("ROS_DOMAIN_ID '{}' must be an integer 0..=232", super::params::short(&s)))),
+            .ok_or_else(|| NodeError::Setting(format!("ROS_DOMAIN_ID '{}' must be an integer 0..=232", crate::ros::params::short(&s)))),
         _ => Ok(0),
     }
 }

@@ -14,13 +14,14 @@ use std::time::{Duration, Instant};
 use glam::Vec3;
 use ros2_client::{Node, Subscription};
 
-use super::inputs::{motion_velocity, POSE_TIMEOUT};
-use super::msgs::PoseStamped;
-use super::settings::{ColliderSource, NodeSettings};
-use super::tf::{Inserted, TfBuffer, TfMessage, MAX_FRAMES, MAX_TRANSLATION};
-use super::topics::{self, Names};
-use super::{Effects, NodeError};
 use crate::layout::{Collider, MAX_COLLIDERS};
+use crate::ros::inputs::tf_buffer::{Inserted, TfBuffer, MAX_FRAMES, MAX_TRANSLATION};
+use crate::ros::inputs::{motion_velocity, POSE_TIMEOUT};
+use crate::ros::params::settings::{ColliderSource, NodeSettings};
+use crate::ros::topics::{self, Names};
+use crate::ros::wire::PoseStamped;
+use crate::ros::wire::TfMessage;
+use crate::ros::{Effects, NodeError};
 use crate::sim::Simulation;
 
 /// One sphere's last place: centre, simulated time, and when its source last spoke.
@@ -42,7 +43,7 @@ pub struct TfColliders {
 }
 
 /// A source fails this long before it is said lost: a frame whose stream comes just slower than
-/// [`super::tf::STALE`] flaps between stale and found, and says neither.
+/// [`crate::ros::inputs::tf_buffer::STALE`] flaps between stale and found, and says neither.
 pub const LOST_AFTER: Duration = Duration::from_secs(1);
 /// A source lost again within this long of being said lost is not said again.
 pub const SAY_AGAIN: Duration = Duration::from_secs(60);

@@ -10,12 +10,12 @@ standard's `Result`: OK, or a code and the reason.
 use ros2_client::service::RmwRequestId;
 use ros2_client::{Node, Server};
 
-use super::srvs::{
+use crate::ros::topics::{server, Names};
+use crate::ros::wire::{
     EmptyRequest, GetSimulationStateResponse, GetSimulatorFeaturesResponse, ResetSimulationRequest, ResultResponse,
     SetSimulationStateRequest, SimResult, SimulationState, SimulatorFeatures, StepSimulationRequest,
 };
-use super::topics::{server, Names};
-use super::{Effects, NodeError};
+use crate::ros::{Effects, NodeError};
 use crate::scene::ResetKind;
 use crate::sim::Simulation;
 

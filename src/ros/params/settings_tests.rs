@@ -1,6 +1,6 @@
 //! Tests of `settings.rs` (kept apart: the table and its checks are long enough).
 use super::*;
-use crate::ros::text_checks::check_topic_name;
+use crate::ros::params::checks::check_topic_name;
 
 #[test]
 fn every_default_passes_its_own_check() {

@@ -1,17 +1,23 @@
 /*!
 ROS 2 parameters of the node: the model parameters under their model names (vec3 values as
-double arrays of 3) and the node settings ([`super::settings`]). Their one store is what runs:
-the [`Simulation`]'s parameters and the node's [`NodeSettings`]. Every path (the parameter
-services, the `params` topics, `--ros-args -p`) goes through [`apply`]: the whole set validated as
-one, then applied all or nothing; ros2-client's own parameter store only mirrors the result so
-that it announces it on `/parameter_events`.
+double arrays of 3) and the node settings ([`settings`], the rows; [`checks`], their text
+rules). Their one store is what runs: the [`Simulation`]'s parameters and the node's
+[`NodeSettings`]. Every path (the parameter services in [`services`], the `params` topics,
+`--ros-args -p`, `--params-file` read by [`file`]) goes through [`apply`]: the whole set
+validated as one, then applied all or nothing; ros2-client's own parameter store only mirrors
+the result so that it announces it on `/parameter_events`.
 */
+
+pub mod checks;
+pub mod file;
+pub mod services;
+pub mod settings;
 
 use ros2_client::ParameterValue as RosValue;
 
-use super::settings::{self, NodeSettings};
 use crate::params::{ParamKind, ParamValue, SimParams, PARAMS};
 use crate::sim::Simulation;
+use settings::NodeSettings;
 
 /// A parsed change of one parameter.
 #[derive(Clone, Debug, PartialEq)]
@@ -197,7 +203,7 @@ mod tests {
     #[test]
     fn sim_params_message_covers_every_parameter() {
         let p = Preset::CudaSample.params();
-        let m = super::super::msgs::SimParams::from(&p);
+        let m = crate::ros::wire::SimParams::from(&p);
         let names: Vec<&str> = m.values().iter().map(|(n, _)| *n).collect();
         let all: Vec<&str> = PARAMS.iter().map(|s| s.name).collect();
         assert_eq!(names, all);

@@ -8,11 +8,11 @@ and call the same functions ([`reset`], [`drop_ball`], [`set_count`]).
 
 use ros2_client::{Node, Server};
 
-use super::msgs::MSG_PACKAGE;
-use super::params::short;
-use super::srvs::{DropBallRequest, DropBallResponse, EmptyRequest, SetParticleCountRequest, TriggerResponse};
-use super::topics::{server, Names};
-use super::{Effects, NodeError};
+use crate::ros::params::short;
+use crate::ros::topics::{server, Names};
+use crate::ros::wire::MSG_PACKAGE;
+use crate::ros::wire::{DropBallRequest, DropBallResponse, EmptyRequest, SetParticleCountRequest, TriggerResponse};
+use crate::ros::{Effects, NodeError};
 use crate::scene::ResetKind;
 use crate::sim::Simulation;
 

@@ -1,91 +1,14 @@
 /*!
-TF: the `tf2_msgs/TFMessage` wire types; the node's own frames on `/tf_static` (the camera of
-the `image` topic, an optical frame: x right, y down, z forward, as RViz's Camera display and
-`image_geometry` expect, relative to the cloud's frame); and [`TfBuffer`], what `/tf` and
-`/tf_static` said, to place collider spheres on a robot's frames.
+[`TfBuffer`]: what `/tf` and `/tf_static` said, to place collider spheres on a robot's frames.
 */
 
 use std::cell::Cell;
 use std::collections::{HashMap, VecDeque};
 use std::time::{Duration, Instant};
 
-use glam::{Mat3, Quat, Vec3};
-use ros2_client::Message;
-use serde::{Deserialize, Serialize};
+use glam::{Quat, Vec3};
 
-use super::msgs::{Header, Quaternion, Time, Typed, Vector3};
-use crate::render::Camera;
-
-/// geometry_msgs/Transform.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Transform {
-    /// Translation, m.
-    pub translation: Vector3,
-    /// Rotation.
-    pub rotation: Quaternion,
-}
-
-/// geometry_msgs/TransformStamped: `child_frame_id`'s pose in `header.frame_id`.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct TransformStamped {
-    /// Stamp and parent frame.
-    pub header: Header,
-    /// Child frame.
-    pub child_frame_id: String,
-    /// The child's pose in the parent.
-    pub transform: Transform,
-}
-
-/// tf2_msgs/TFMessage.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct TfMessage {
-    /// The transforms.
-    pub transforms: Vec<TransformStamped>,
-}
-
-impl Message for TfMessage {}
-impl Typed for TfMessage {
-    const TYPE: (&'static str, &'static str) = ("tf2_msgs", "TFMessage");
-}
-
-/// The optical frame of `camera` (x right, y down, z along the view) in the scene's frame.
-pub fn camera_transform(camera: &Camera, parent: &str, child: &str, stamp: Time) -> TransformStamped {
-    let z = (camera.target - camera.eye).normalize_or(Vec3::X);
-    let x = z.cross(camera.up).normalize_or(z.any_orthonormal_vector());
-    let y = z.cross(x);
-    let q = Quat::from_mat3(&Mat3::from_cols(x, y, z)).normalize();
-    TransformStamped {
-        header: Header { stamp, frame_id: parent.to_string() },
-        child_frame_id: child.to_string(),
-        transform: Transform {
-            translation: camera.eye.into(),
-            rotation: Quaternion { x: q.x as f64, y: q.y as f64, z: q.z as f64, w: q.w as f64 },
-        },
-    }
-}
-
-/// The frame of collider sphere `k` on `/tf` (0: the parameter's `collider_center` sphere).
-pub fn collider_frame(k: usize) -> String {
-    if k == 0 {
-        "particle_sim_collider".into()
-    } else {
-        format!("particle_sim_collider_{k}")
-    }
-}
-
-/// The spheres' centres (the parameter's first) as transforms from `parent`, at `stamp`.
-pub fn collider_transforms(centers: &[Vec3], parent: &str, stamp: Time) -> TfMessage {
-    let transforms = centers
-        .iter()
-        .enumerate()
-        .map(|(k, c)| TransformStamped {
-            header: Header { stamp, frame_id: parent.to_string() },
-            child_frame_id: collider_frame(k),
-            transform: Transform { translation: (*c).into(), rotation: Quaternion { w: 1.0, ..Quaternion::default() } },
-        })
-        .collect();
-    TfMessage { transforms }
-}
+use crate::ros::wire::{TfMessage, TransformStamped};
 
 /// Frames a [`TfBuffer`] keeps (a TF tree of a robot has tens); past it the least recently
 /// updated frame that no lookup used lately makes room.
@@ -180,7 +103,7 @@ impl TfBuffer {
             };
             if let Some(why) = refused {
                 out.skipped += 1;
-                out.why.get_or_insert_with(|| format!("a transform of '{}' skipped: {why}", super::params::short(child)));
+                out.why.get_or_insert_with(|| format!("a transform of '{}' skipped: {why}", crate::ros::params::short(child)));
             }
         }
         out
@@ -298,6 +221,7 @@ fn push_stamped(h: &mut VecDeque<(f64, Edge)>, stamp: f64, e: Edge) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ros::wire::{Header, Quaternion, Time, Transform, Vector3};
 
     fn tf(parent: &str, child: &str, t: f64, xyz: [f64; 3], yaw: f32) -> TransformStamped {
         let q = Quat::from_rotation_z(yaw);
@@ -399,20 +323,5 @@ mod tests {
         let mut inf = tf("world", "e", 0.0, [0.0; 3], 0.0);
         inf.transform.rotation = Quaternion { x: 0.0, y: 0.0, z: f64::MAX, w: f64::MAX };
         assert_eq!(b.insert(&TfMessage { transforms: vec![inf] }, true, 0.0).skipped, 0, "f64::MAX components still normalise");
-    }
-
-    #[test]
-    fn the_optical_frame_looks_along_z_with_y_down() {
-        let camera =
-            Camera { eye: Vec3::new(2.0, 0.0, 1.0), target: Vec3::new(0.0, 0.0, 1.0), up: Vec3::Z, fov_y_deg: 45.0, width: 64, height: 48 };
-        let t = camera_transform(&camera, "world", "cam", Time::default());
-        let r = t.transform.rotation;
-        let q = Quat::from_xyzw(r.x as f32, r.y as f32, r.z as f32, r.w as f32);
-        // Forward (+z) points at the target (-x here), down (+y) is -z of the world, right is +y.
-        assert!((q * Vec3::Z - Vec3::NEG_X).length() < 1e-5);
-        assert!((q * Vec3::Y - Vec3::NEG_Z).length() < 1e-5);
-        assert!((q * Vec3::X - Vec3::Y).length() < 1e-5);
-        assert_eq!((t.header.frame_id.as_str(), t.child_frame_id.as_str()), ("world", "cam"));
-        assert_eq!(t.transform.translation, Vector3 { x: 2.0, y: 0.0, z: 1.0 });
     }
 }

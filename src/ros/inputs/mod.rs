@@ -1,8 +1,13 @@
 /*!
 What the node subscribes to, and what each message does: the collider pose, the `params`
 topics (through the same atomic apply as the parameter services), resets, ball drops and the
-particle count. Every refusal is logged and sent to `/rosout`; nothing is applied in part.
+particle count ([`Inputs`]); the collider spheres on TF frames and pose topics ([`colliders`]),
+placed through the TF buffer ([`tf_buffer`]). Every refusal is logged and sent to `/rosout`;
+nothing is applied in part.
 */
+
+pub mod colliders;
+pub mod tf_buffer;
 
 use std::time::{Duration, Instant};
 
@@ -10,14 +15,14 @@ use glam::Vec3;
 use log::info;
 use ros2_client::{Node, ParameterValue as RosValue, QosProfile, Subscription};
 
-use super::commands;
-use super::msgs;
-use super::param_services::mirror;
-use super::params::{self, short};
-use super::settings::NodeSettings;
-use super::topics::Names;
-use super::{Effects, NodeError};
 use crate::params::{ParamKind, PARAMS};
+use crate::ros::params::services::mirror;
+use crate::ros::params::settings::NodeSettings;
+use crate::ros::params::{self, short};
+use crate::ros::services::commands;
+use crate::ros::topics::Names;
+use crate::ros::wire;
+use crate::ros::{Effects, NodeError};
 use crate::scene::ResetKind;
 use crate::sim::Simulation;
 
@@ -42,13 +47,13 @@ pub const POSE_TIMEOUT: Duration = Duration::from_millis(250);
 
 /// The subscriptions.
 pub struct Inputs {
-    pose: Subscription<msgs::Pose>,
-    scalars: Vec<(&'static str, Subscription<msgs::Float32>)>,
-    vectors: Vec<(&'static str, Subscription<msgs::Vector3>)>,
-    all: Subscription<msgs::SimParams>,
-    reset: Subscription<msgs::StringMsg>,
-    drop_ball: Subscription<msgs::Point>,
-    count: Subscription<msgs::UInt32>,
+    pose: Subscription<wire::Pose>,
+    scalars: Vec<(&'static str, Subscription<wire::Float32>)>,
+    vectors: Vec<(&'static str, Subscription<wire::Vector3>)>,
+    all: Subscription<wire::SimParams>,
+    reset: Subscription<wire::StringMsg>,
+    drop_ball: Subscription<wire::Point>,
+    count: Subscription<wire::UInt32>,
     /// The last accepted pose: where, at which simulated time, when.
     last_pose: Option<(Vec3, f64, Instant)>,
 }
@@ -66,7 +71,7 @@ impl Inputs {
         }
         Ok(Self {
             // Best effort: a reader that matches best-effort and reliable pose publishers.
-            pose: names.sub(node, "collider", "pose", &super::topics::best_effort())?,
+            pose: names.sub(node, "collider", "pose", &crate::ros::topics::best_effort())?,
             scalars,
             vectors,
             all: names.sub(node, "", "params", qos)?,
@@ -126,7 +131,7 @@ impl Inputs {
         self.stop_a_stale_collider(sim);
     }
 
-    fn on_pose(&mut self, m: msgs::Pose, sim: &mut Simulation) -> Result<(), String> {
+    fn on_pose(&mut self, m: wire::Pose, sim: &mut Simulation) -> Result<(), String> {
         let p = m.position;
         if ![p.x, p.y, p.z].iter().all(|v| v.is_finite() && v.abs() < f32::MAX as f64) {
             return Err("collider/pose rejected: position must be finite".into());

@@ -8,8 +8,8 @@ Adding a setting is one row here, plus the code that uses its value.
 
 use ros2_client::ParameterValue as RosValue;
 
-use super::text_checks::{check_collider_frames, check_fields, check_frame_id, check_pose_topics, check_qos, check_radii, list};
 use crate::pointcloud::CloudFields;
+use crate::ros::params::checks::{check_collider_frames, check_fields, check_frame_id, check_pose_topics, check_qos, check_radii, list};
 use crate::scene::MAX_BALL_RADIUS;
 
 /// Cloud publish rate, Hz.

@@ -8,11 +8,11 @@ is refused at start, naming the file, the key and the reason.
 
 use ros2_client::ParameterValue as RosValue;
 
-use super::ros_args::RosArgs;
-use super::settings::{self, NodeSettings};
-use super::NodeError;
-use super::{params, params_file};
 use crate::render::Camera;
+use crate::ros::params::settings::{self, NodeSettings};
+use crate::ros::params::{self, file as params_file};
+use crate::ros::start::ros_args::RosArgs;
+use crate::ros::NodeError;
 use crate::sim::SceneConfig;
 
 /// A validated node configuration.
@@ -78,7 +78,7 @@ impl NodeConfig {
         if !(duration >= 0.0 && duration.is_finite()) {
             return Err(NodeError::Setting(format!("--duration {duration}: expected seconds >= 0")));
         }
-        let domain_id = super::topics::domain_id()?;
+        let domain_id = crate::ros::topics::domain_id()?;
         Ok(Self { scene, settings: s, namespace, node_name, duration, camera, ros, domain_id })
     }
 }

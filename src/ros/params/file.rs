@@ -93,7 +93,7 @@ fn params(node: &str, prefix: &str, v: &Value, out: &mut Vec<Entry>, depth: usiz
             params(node, &name, v, out, depth + 1)?;
             continue;
         }
-        let value = value(v).map_err(|e| format!("'{node}' parameter '{}': {e}", super::params::short(&name)))?;
+        let value = value(v).map_err(|e| format!("'{node}' parameter '{}': {e}", crate::ros::params::short(&name)))?;
         out.push(Entry { name, value, origin: format!("node key '{node}'") });
     }
     Ok(())
@@ -161,7 +161,7 @@ mod tests {
 
     /// What launch_ros's `Node(parameters=[{...}])` writes: `yaml.dump({'/**':
     /// {'ros__parameters': params}}, default_flow_style=False)`, keys sorted.
-    const LAUNCH_ROS: &str = include_str!("../../tests/fixtures/launch_ros_params.yaml");
+    const LAUNCH_ROS: &str = include_str!("../../../tests/fixtures/launch_ros_params.yaml");
 
     #[test]
     fn reads_the_file_launch_ros_writes() {

@@ -12,18 +12,18 @@ use std::time::{Duration, Instant};
 use log::{error, warn};
 use ros2_client::Publisher;
 
-use super::msgs;
-use super::NodeError;
 use crate::particles::Snapshot;
 use crate::pointcloud::{self, CloudFields};
 use crate::render::{Camera, PendingFrame};
+use crate::ros::wire;
+use crate::ros::NodeError;
 use crate::sim::Simulation;
 use crate::stats::Stats;
 
 /// One cloud for the publisher thread.
 struct CloudJob {
     snap: Snapshot,
-    stamp: msgs::Time,
+    stamp: wire::Time,
     frame_id: String,
     fields: CloudFields,
     max_points: usize,
@@ -38,12 +38,12 @@ pub struct Clouds {
     /// Points in the last cloud written.
     pub points: Arc<AtomicU64>,
     /// The writer (shared with the thread), for its matched subscriber count.
-    publisher: Arc<Publisher<msgs::PointCloud2>>,
+    publisher: Arc<Publisher<wire::PointCloud2>>,
 }
 
 impl Clouds {
     /// Starts the thread that writes to `publisher`.
-    pub fn start(publisher: Publisher<msgs::PointCloud2>) -> Result<Self, NodeError> {
+    pub fn start(publisher: Publisher<wire::PointCloud2>) -> Result<Self, NodeError> {
         let (tx, rx) = mpsc::sync_channel::<CloudJob>(1);
         let published = Arc::new(AtomicU64::new(0));
         let points = Arc::new(AtomicU64::new(0));
@@ -65,7 +65,7 @@ impl Clouds {
     /// Queues a cloud of `snap` unless one is waiting already (the newer one is dropped then:
     /// the writer is behind). Never blocks.
     /// At most `max_points` points ([`Snapshot::subset`]).
-    pub fn send(&self, snap: Snapshot, stamp: msgs::Time, frame_id: &str, fields: CloudFields, max_points: usize) {
+    pub fn send(&self, snap: Snapshot, stamp: wire::Time, frame_id: &str, fields: CloudFields, max_points: usize) {
         let Some(tx) = &self.tx else { return };
         match tx.try_send(CloudJob { snap, stamp, frame_id: frame_id.to_string(), fields, max_points }) {
             Ok(()) | Err(TrySendError::Full(_)) => {}
@@ -90,13 +90,13 @@ impl Clouds {
     }
 }
 
-fn write_clouds(rx: Receiver<CloudJob>, publisher: &Publisher<msgs::PointCloud2>, count: Arc<AtomicU64>, width: Arc<AtomicU64>) {
+fn write_clouds(rx: Receiver<CloudJob>, publisher: &Publisher<wire::PointCloud2>, count: Arc<AtomicU64>, width: Arc<AtomicU64>) {
     while let Ok(job) = rx.recv() {
         let p = job.snap.subset(job.max_points);
         match pointcloud::encode(&p.pos, &p.vel, job.fields) {
             Ok(c) => {
-                let header = msgs::Header { stamp: job.stamp, frame_id: job.frame_id };
-                match publisher.publish(msgs::PointCloud2::new(header, c)) {
+                let header = wire::Header { stamp: job.stamp, frame_id: job.frame_id };
+                match publisher.publish(wire::PointCloud2::new(header, c)) {
                     Ok(()) => {
                         count.fetch_add(1, Ordering::Relaxed);
                         width.store(p.len() as u64, Ordering::Relaxed);
@@ -111,12 +111,12 @@ fn write_clouds(rx: Receiver<CloudJob>, publisher: &Publisher<msgs::PointCloud2>
 
 /// The camera topics.
 pub struct CameraTopics {
-    image: Publisher<msgs::Image>,
-    info: Publisher<msgs::CameraInfo>,
+    image: Publisher<wire::Image>,
+    info: Publisher<wire::CameraInfo>,
     camera: Camera,
     color_by_speed: bool,
     /// A frame on its way back from the GPU, with its stamp.
-    pending: Option<(PendingFrame, msgs::Time)>,
+    pending: Option<(PendingFrame, wire::Time)>,
 }
 
 impl CameraTopics {
@@ -124,17 +124,17 @@ impl CameraTopics {
     pub const FRAME: &'static str = "particle_sim_camera";
 
     /// The topics for this camera.
-    pub fn new(image: Publisher<msgs::Image>, info: Publisher<msgs::CameraInfo>, camera: Camera, color_by_speed: bool) -> Self {
+    pub fn new(image: Publisher<wire::Image>, info: Publisher<wire::CameraInfo>, camera: Camera, color_by_speed: bool) -> Self {
         Self { image, info, camera, color_by_speed, pending: None }
     }
 
     /// The camera's frame in `parent` (for `/tf_static`).
-    pub fn transform(&self, parent: &str, stamp: msgs::Time) -> super::tf::TransformStamped {
-        super::tf::camera_transform(&self.camera, parent, Self::FRAME, stamp)
+    pub fn transform(&self, parent: &str, stamp: wire::Time) -> crate::ros::wire::TransformStamped {
+        crate::ros::outputs::frames::camera_transform(&self.camera, parent, Self::FRAME, stamp)
     }
 
     /// Submits a frame of the current state, stamped `stamp`, unless one is still on its way.
-    pub fn request(&mut self, sim: &mut Simulation, stamp: msgs::Time) -> Result<(), crate::error::SimError> {
+    pub fn request(&mut self, sim: &mut Simulation, stamp: wire::Time) -> Result<(), crate::error::SimError> {
         if self.pending.is_some() {
             return Ok(());
         }
@@ -152,11 +152,11 @@ impl CameraTopics {
             self.pending = None;
         }
         if let Some(f) = frame? {
-            let header = msgs::Header { stamp, frame_id: Self::FRAME.into() };
-            if let Err(e) = self.image.publish(msgs::Image::rgb8(header.clone(), f)) {
+            let header = wire::Header { stamp, frame_id: Self::FRAME.into() };
+            if let Err(e) = self.image.publish(wire::Image::rgb8(header.clone(), f)) {
                 log::debug!("image not written: {e:?}");
             }
-            let _ = self.info.publish(msgs::CameraInfo::of(header, &self.camera));
+            let _ = self.info.publish(wire::CameraInfo::of(header, &self.camera));
         }
         Ok(())
     }
@@ -164,8 +164,8 @@ impl CameraTopics {
 
 /// What the node publishes and listens to, in one line, each topic as resolved (namespace,
 /// then `--ros-args -r` remappings).
-pub fn status_line(cfg: &super::config::NodeConfig, fq: &str, sim: &Simulation) -> String {
-    let names = super::topics::Names { namespace: &cfg.namespace, node: &cfg.node_name, ros: &cfg.ros };
+pub fn status_line(cfg: &crate::ros::start::config::NodeConfig, fq: &str, sim: &Simulation) -> String {
+    let names = crate::ros::topics::Names { namespace: &cfg.namespace, node: &cfg.node_name, ros: &cfg.ros };
     let topic = |base: &str| names.topic("", base).map_or_else(|_| base.to_string(), |n| n.to_string());
     let s = &cfg.settings;
     let inputs: Vec<String> = ["collider/pose", "params", "reset", "drop_ball", "particle_count"].iter().map(|b| topic(b)).collect();
@@ -185,7 +185,7 @@ pub fn status_line(cfg: &super::config::NodeConfig, fq: &str, sim: &Simulation) 
 
 /// The stamp asked for with the snapshot of step `step`, taken from `pending` ((step, stamp) in
 /// the order asked; older entries are dropped); `None` for a snapshot nobody asked a stamp for.
-pub fn stamp_of(pending: &mut std::collections::VecDeque<(u64, msgs::Time)>, step: u64) -> Option<msgs::Time> {
+pub fn stamp_of(pending: &mut std::collections::VecDeque<(u64, wire::Time)>, step: u64) -> Option<wire::Time> {
     while pending.front().is_some_and(|(s, _)| *s < step) {
         pending.pop_front();
     }
@@ -201,7 +201,7 @@ pub fn stamp_of(pending: &mut std::collections::VecDeque<(u64, msgs::Time)>, ste
 
 /// The periodic status line: rates over its window, the realtime factor achieved and asked, and
 /// the run state when not playing.
-pub fn status_report(r: &super::pacing::Rates, asked: f64, subscribers: usize, state: Option<&str>) -> String {
+pub fn status_report(r: &crate::ros::pacing::Rates, asked: f64, subscribers: usize, state: Option<&str>) -> String {
     let state = state.map(|s| format!(" ({s})")).unwrap_or_default();
     format!(
         "{:.1} steps/s, realtime factor {:.2} (asked {asked}), {:.1} clouds/s to {subscribers} subscriber{}{state}",
@@ -216,13 +216,13 @@ pub fn status_report(r: &super::pacing::Rates, asked: f64, subscribers: usize, s
 /// statistics (and grid overflow).
 pub fn stats_message(
     sim: &Simulation,
-    stamp: msgs::Time,
-    rates: &super::pacing::Rates,
+    stamp: wire::Time,
+    rates: &crate::ros::pacing::Rates,
     last: Option<(Stats, u32)>,
     points: u32,
-) -> msgs::SimStats {
+) -> wire::SimStats {
     let (st, overflow) = last.unwrap_or((Stats::default(), 0));
-    msgs::SimStats {
+    wire::SimStats {
         stamp,
         step: sim.step_count(),
         sim_time: sim.sim_time(),
@@ -244,7 +244,7 @@ mod tests {
 
     #[test]
     fn a_snapshot_gets_the_stamp_asked_with_it() {
-        let t = |s: i32| msgs::Time { sec: s, nanosec: 0 };
+        let t = |s: i32| wire::Time { sec: s, nanosec: 0 };
         let mut pending: std::collections::VecDeque<_> = [(10, t(1)), (20, t(2)), (30, t(3))].into();
         // The copy of step 20 came back (10's was dropped as busy): 10 is gone, 20's stamp taken.
         assert_eq!(stamp_of(&mut pending, 20), Some(t(2)));
@@ -257,7 +257,7 @@ mod tests {
 
     #[test]
     fn the_status_line_says_rates_factor_and_state() {
-        let r = super::super::pacing::Rates { steps_per_second: 1.0, clouds_per_second: 30.0, realtime_factor: 0.5 };
+        let r = crate::ros::pacing::Rates { steps_per_second: 1.0, clouds_per_second: 30.0, realtime_factor: 0.5 };
         assert_eq!(status_report(&r, 1.0, 2, None), "1.0 steps/s, realtime factor 0.50 (asked 1), 30.0 clouds/s to 2 subscribers");
         assert!(status_report(&r, 1.0, 1, None).ends_with("to 1 subscriber"));
         assert!(status_report(&r, 1.0, 0, Some("paused")).ends_with("0 subscribers (paused)"));

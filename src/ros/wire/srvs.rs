@@ -7,7 +7,7 @@ Wire types of the services the node serves beyond the parameters: the ROS 2 stan
 use ros2_client::Message;
 use serde::{Deserialize, Serialize};
 
-use super::msgs::Point;
+use crate::ros::wire::Point;
 
 /// simulation_interfaces/Result: the outcome of a simulator-control call.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]

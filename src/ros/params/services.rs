@@ -11,10 +11,10 @@ use ros2_client::parameters::{raw, NumericRange, ParameterDescriptor, ParameterT
 use ros2_client::rcl_interfaces as rcl;
 use ros2_client::{Name, Node, Server};
 
-use super::params;
-use super::settings::{self, NodeSettings, SETTINGS};
-use super::NodeError;
 use crate::params::{ParamKind, PARAMS};
+use crate::ros::params;
+use crate::ros::params::settings::{self, NodeSettings, SETTINGS};
+use crate::ros::NodeError;
 use crate::sim::Simulation;
 
 /// The servers of one node.
@@ -37,7 +37,7 @@ where
     Req: ros2_client::Message + Clone + 'static,
     Resp: ros2_client::Message + 'static,
 {
-    super::topics::server(node, &Name::new(fq, name).map_err(err)?, "rcl_interfaces", ty)
+    crate::ros::topics::server(node, &Name::new(fq, name).map_err(err)?, "rcl_interfaces", ty)
 }
 
 /// Copies accepted changes into ros2-client's store, which publishes them on

@@ -1,12 +1,12 @@
 /*!
-The checks of the node's text settings ([`super::settings`]): frame ids and topic names as ROS 2
+The checks of the node's text settings ([`crate::ros::params::settings`]): frame ids and topic names as ROS 2
 takes them, the comma-separated lists of the collider settings, the QoS and field choices. Each
 refusal names what is wrong and shortens what it echoes.
 */
 
-use super::settings::CloudQos;
 use crate::params::short;
 use crate::pointcloud::CloudFields;
+use crate::ros::params::settings::CloudQos;
 
 /// `qos`: sensor or reliable.
 pub fn check_qos(s: &str) -> Result<(), String> {

@@ -1,0 +1,70 @@
+/*!
+The node's own frames: the camera of the `image` topic on `/tf_static` (an optical frame: x
+right, y down, z forward, as RViz's Camera display and `image_geometry` expect, relative to the
+cloud's frame) and, with `collider_tf`, each collider sphere on `/tf`.
+*/
+
+use glam::{Mat3, Quat, Vec3};
+
+use crate::render::Camera;
+use crate::ros::wire::{Header, Quaternion, TfMessage, Time, Transform, TransformStamped};
+
+/// The optical frame of `camera` (x right, y down, z along the view) in the scene's frame.
+pub fn camera_transform(camera: &Camera, parent: &str, child: &str, stamp: Time) -> TransformStamped {
+    let z = (camera.target - camera.eye).normalize_or(Vec3::X);
+    let x = z.cross(camera.up).normalize_or(z.any_orthonormal_vector());
+    let y = z.cross(x);
+    let q = Quat::from_mat3(&Mat3::from_cols(x, y, z)).normalize();
+    TransformStamped {
+        header: Header { stamp, frame_id: parent.to_string() },
+        child_frame_id: child.to_string(),
+        transform: Transform {
+            translation: camera.eye.into(),
+            rotation: Quaternion { x: q.x as f64, y: q.y as f64, z: q.z as f64, w: q.w as f64 },
+        },
+    }
+}
+
+/// The frame of collider sphere `k` on `/tf` (0: the parameter's `collider_center` sphere).
+pub fn collider_frame(k: usize) -> String {
+    if k == 0 {
+        "particle_sim_collider".into()
+    } else {
+        format!("particle_sim_collider_{k}")
+    }
+}
+
+/// The spheres' centres (the parameter's first) as transforms from `parent`, at `stamp`.
+pub fn collider_transforms(centers: &[Vec3], parent: &str, stamp: Time) -> TfMessage {
+    let transforms = centers
+        .iter()
+        .enumerate()
+        .map(|(k, c)| TransformStamped {
+            header: Header { stamp, frame_id: parent.to_string() },
+            child_frame_id: collider_frame(k),
+            transform: Transform { translation: (*c).into(), rotation: Quaternion { w: 1.0, ..Quaternion::default() } },
+        })
+        .collect();
+    TfMessage { transforms }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ros::wire::Vector3;
+
+    #[test]
+    fn the_optical_frame_looks_along_z_with_y_down() {
+        let camera =
+            Camera { eye: Vec3::new(2.0, 0.0, 1.0), target: Vec3::new(0.0, 0.0, 1.0), up: Vec3::Z, fov_y_deg: 45.0, width: 64, height: 48 };
+        let t = camera_transform(&camera, "world", "cam", Time::default());
+        let r = t.transform.rotation;
+        let q = Quat::from_xyzw(r.x as f32, r.y as f32, r.z as f32, r.w as f32);
+        // Forward (+z) points at the target (-x here), down (+y) is -z of the world, right is +y.
+        assert!((q * Vec3::Z - Vec3::NEG_X).length() < 1e-5);
+        assert!((q * Vec3::Y - Vec3::NEG_Z).length() < 1e-5);
+        assert!((q * Vec3::X - Vec3::Y).length() < 1e-5);
+        assert_eq!((t.header.frame_id.as_str(), t.child_frame_id.as_str()), ("world", "cam"));
+        assert_eq!(t.transform.translation, Vector3 { x: 2.0, y: 0.0, z: 1.0 });
+    }
+}

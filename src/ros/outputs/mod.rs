@@ -1,0 +1,9 @@
+/*!
+What the node publishes besides parameter events: [`publish`] (the cloud thread, the camera's
+`image` and `camera_info`, `stats`, `params`), [`markers`] (the colliders and the box for RViz)
+and [`frames`] (the node's own TF frames).
+*/
+
+pub mod frames;
+pub mod markers;
+pub mod publish;

@@ -1,0 +1,16 @@
+/*!
+Every wire type the node sends or receives, mirrored for serde (CDR): the standard messages
+([`msgs`]: std, builtin_interfaces, sensor, geometry and the `particle_sim_msgs` package),
+services ([`srvs`]: simulation_interfaces and `particle_sim_msgs`), TF ([`tf`]) and RViz markers
+([`markers`]). No logic beyond conversions lives here.
+*/
+
+pub mod markers;
+pub mod msgs;
+pub mod srvs;
+pub mod tf;
+
+pub use markers::*;
+pub use msgs::*;
+pub use srvs::*;
+pub use tf::*;
