@@ -45,8 +45,8 @@ What a change touches:
 #![warn(missing_docs)]
 
 pub use particle_sim_core::{
-    config_file, cpu, engine, error, gpu, grid, layout, params, particles, ply, pointcloud, realtime, render, scene, sim, stages, stats,
-    textfile,
+    camera, config_file, cpu, engine, error, gpu, grid, layout, params, particles, ply, pointcloud, realtime, render, scene, sim, stages,
+    stats, textfile,
 };
 
 pub mod bench;

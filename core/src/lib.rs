@@ -21,6 +21,7 @@ Layers point one way, top to bottom: [`sim`] → engines → model.
   sources, the GPU engine), [`stages`] (the Rust wrapper of each shader stage, same stem again,
   and the `StepPipeline` that records whole steps; the kernel choices are [`stages::Tuning`],
   passed by the caller).
+- [`camera`]: the pinhole camera (pose, field of view, image size) images are drawn through.
 - [`render`]: sphere-impostor images, drawn from the GPU engine's buffers or from host particles
   on a device of its own (the CPU backend's path; it needs a Vulkan driver all the same).
 - Model: [`grid`] (the loose uniform grid; `grid/fit.rs` folds it for where the particles are and
@@ -46,6 +47,7 @@ Layers point one way, top to bottom: [`sim`] → engines → model.
 */
 #![warn(missing_docs)]
 
+pub mod camera;
 pub mod config_file;
 pub mod cpu;
 pub mod engine;

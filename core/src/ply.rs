@@ -170,127 +170,172 @@ pub fn parse(bytes: &[u8]) -> Result<Particles, PlyError> {
     let end = bytes.windows(11).position(|w| w == b"end_header\n").ok_or_else(|| fmt_err("no end_header line"))?;
     let header = std::str::from_utf8(&bytes[..end]).map_err(|_| fmt_err("header is not text"))?;
     let body = &bytes[end + 11..];
-    let mut lines = header.lines().map(str::trim);
-    if lines.next() != Some("ply") {
-        return Err(fmt_err("missing 'ply' magic"));
+    let h = Header::parse(header)?;
+    h.check_body_size(body)?;
+    let mut out = Particles { pos: Vec::with_capacity(h.n), vel: Vec::with_capacity(h.n) };
+    let mut push = |values: &[f64]| h.push_vertex(values, &mut out);
+    match h.format {
+        Format::Ascii => h.read_ascii(body, &mut push)?,
+        Format::BinaryLe => h.read_binary(body, &mut push)?,
     }
-    let mut format = None;
-    let mut vertices: Option<u64> = None;
-    let mut props: Vec<Prop> = Vec::new();
-    let mut in_vertex = false;
-    let mut elements_before = false;
-    for line in lines {
-        let w: Vec<&str> = line.split_whitespace().collect();
-        match w.as_slice() {
-            ["format", "ascii", _] => format = Some(Format::Ascii),
-            ["format", "binary_little_endian", _] => format = Some(Format::BinaryLe),
-            ["format", f, ..] => return Err(fmt_err(format!("unsupported format '{f}'"))),
-            ["comment", ..] | ["obj_info", ..] | [] => {}
-            ["element", "vertex", n] => {
-                if vertices.is_some() {
-                    return Err(fmt_err("two vertex elements"));
-                }
-                let n: u64 = n.parse().map_err(|_| fmt_err(format!("bad vertex count '{n}'")))?;
-                if n > MAX_VERTICES {
-                    return Err(fmt_err(format!("{n} vertices exceeds the limit {MAX_VERTICES}")));
-                }
-                vertices = Some(n);
-                in_vertex = true;
-            }
-            ["element", ..] => {
-                if vertices.is_none() {
-                    elements_before = true;
-                }
-                in_vertex = false;
-            }
-            ["property", "list", ..] if in_vertex => return Err(fmt_err("list properties on vertices are not supported")),
-            ["property", t, name] if in_vertex => {
-                let (size, kind) = scalar(t).ok_or_else(|| fmt_err(format!("unknown property type '{t}'")))?;
-                props.push(Prop { name: name.to_string(), size, kind });
-            }
-            ["property", ..] => {}
-            _ => return Err(fmt_err(format!("unexpected header line '{line}'"))),
+    Ok(out)
+}
+
+/// What a PLY header declares about the vertices.
+struct Header {
+    format: Format,
+    /// Vertex count.
+    n: usize,
+    props: Vec<Prop>,
+    /// Indices of x, y, z among `props`.
+    xyz: [usize; 3],
+    /// Indices of vx, vy, vz, where given.
+    vel: [Option<usize>; 3],
+}
+
+impl Header {
+    fn parse(header: &str) -> Result<Self, PlyError> {
+        let mut lines = header.lines().map(str::trim);
+        if lines.next() != Some("ply") {
+            return Err(fmt_err("missing 'ply' magic"));
         }
+        let (mut format, mut vertices, mut props) = (None, None::<u64>, Vec::new());
+        let (mut in_vertex, mut elements_before) = (false, false);
+        for line in lines {
+            let w: Vec<&str> = line.split_whitespace().collect();
+            match w.as_slice() {
+                ["format", "ascii", _] => format = Some(Format::Ascii),
+                ["format", "binary_little_endian", _] => format = Some(Format::BinaryLe),
+                ["format", f, ..] => return Err(fmt_err(format!("unsupported format '{f}'"))),
+                ["comment", ..] | ["obj_info", ..] | [] => {}
+                ["element", "vertex", n] => {
+                    if vertices.is_some() {
+                        return Err(fmt_err("two vertex elements"));
+                    }
+                    vertices = Some(vertex_count(n)?);
+                    in_vertex = true;
+                }
+                ["element", ..] => {
+                    elements_before |= vertices.is_none();
+                    in_vertex = false;
+                }
+                ["property", "list", ..] if in_vertex => return Err(fmt_err("list properties on vertices are not supported")),
+                ["property", t, name] if in_vertex => {
+                    let (size, kind) = scalar(t).ok_or_else(|| fmt_err(format!("unknown property type '{t}'")))?;
+                    props.push(Prop { name: name.to_string(), size, kind });
+                }
+                ["property", ..] => {}
+                _ => return Err(fmt_err(format!("unexpected header line '{line}'"))),
+            }
+        }
+        let format = format.ok_or_else(|| fmt_err("no format line"))?;
+        let n = vertices.ok_or_else(|| fmt_err("no 'element vertex' line"))? as usize;
+        if elements_before {
+            return Err(fmt_err("elements before 'vertex' are not supported"));
+        }
+        let idx = |name: &str| props.iter().position(|p: &Prop| p.name == name);
+        let xyz = match (idx("x"), idx("y"), idx("z")) {
+            (Some(x), Some(y), Some(z)) => [x, y, z],
+            _ => return Err(fmt_err("vertex element needs properties x, y and z")),
+        };
+        let vel = [idx("vx"), idx("vy"), idx("vz")];
+        Ok(Self { format, n, props, xyz, vel })
     }
-    let format = format.ok_or_else(|| fmt_err("no format line"))?;
-    let n = vertices.ok_or_else(|| fmt_err("no 'element vertex' line"))? as usize;
-    if elements_before {
-        return Err(fmt_err("elements before 'vertex' are not supported"));
+
+    /// The declared count against the body, before allocating for it: a binary row is the sum of
+    /// its property sizes, an ASCII one at least a digit and a separator per property.
+    fn check_body_size(&self, body: &[u8]) -> Result<(), PlyError> {
+        let least = match self.format {
+            Format::BinaryLe => self.stride(),
+            Format::Ascii => 2 * self.props.len(),
+        };
+        if (body.len() as u64) < self.n as u64 * least as u64 {
+            return Err(fmt_err(format!(
+                "truncated: the header declares {} vertices (at least {} bytes) but the body holds {}",
+                self.n,
+                self.n * least,
+                body.len()
+            )));
+        }
+        Ok(())
     }
-    let idx = |name: &str| props.iter().position(|p| p.name == name);
-    let (x, y, z) = match (idx("x"), idx("y"), idx("z")) {
-        (Some(x), Some(y), Some(z)) => (x, y, z),
-        _ => return Err(fmt_err("vertex element needs properties x, y and z")),
-    };
-    let vel = [idx("vx"), idx("vy"), idx("vz")];
-    // The declared count against the body before allocating for it: a binary row is the sum of
-    // its property sizes, an ASCII one at least a digit and a separator per property.
-    let least = match format {
-        Format::BinaryLe => props.iter().map(|p| p.size).sum::<usize>(),
-        Format::Ascii => 2 * props.len(),
-    };
-    if (body.len() as u64) < n as u64 * least as u64 {
-        return Err(fmt_err(format!(
-            "truncated: the header declares {n} vertices (at least {} bytes) but the body holds {}",
-            n * least,
-            body.len()
-        )));
+
+    fn stride(&self) -> usize {
+        self.props.iter().map(|p| p.size).sum()
     }
-    let mut values = vec![0f64; props.len()];
-    let mut out = Particles { pos: Vec::with_capacity(n), vel: Vec::with_capacity(n) };
-    let mut push = |values: &[f64]| -> Result<(), PlyError> {
+
+    /// One vertex's values (in property order) as a particle; a non-finite one is refused.
+    fn push_vertex(&self, values: &[f64], out: &mut Particles) -> Result<(), PlyError> {
         let g = |i: Option<usize>| i.map(|i| values[i] as f32).unwrap_or(0.0);
+        let [x, y, z] = self.xyz;
         let q = Vec4::new(values[x] as f32, values[y] as f32, values[z] as f32, 0.0);
-        let v = Vec4::new(g(vel[0]), g(vel[1]), g(vel[2]), 0.0);
+        let v = Vec4::new(g(self.vel[0]), g(self.vel[1]), g(self.vel[2]), 0.0);
         if !q.is_finite() || !v.is_finite() {
             return Err(fmt_err(format!("vertex {} has a non-finite value", out.pos.len())));
         }
         out.pos.push(q);
         out.vel.push(v);
         Ok(())
-    };
-    match format {
-        Format::Ascii => {
-            let text = std::str::from_utf8(body).map_err(|_| fmt_err("ASCII body is not text"))?;
-            let mut rows = text.lines().filter(|l| !l.trim().is_empty());
-            for i in 0..n {
-                let row = rows.next().ok_or_else(|| fmt_err(format!("truncated: {i} of {n} vertices")))?;
-                let f: Vec<&str> = row.split_whitespace().collect();
-                if f.len() < props.len() {
-                    return Err(fmt_err(format!("vertex {i} has {} of {} values", f.len(), props.len())));
-                }
-                for (k, v) in values.iter_mut().enumerate() {
-                    *v = f[k].parse().map_err(|_| fmt_err(format!("vertex {i}: bad number '{}'", f[k])))?;
-                }
-                push(&values)?;
+    }
+
+    fn read_ascii(&self, body: &[u8], push: &mut dyn FnMut(&[f64]) -> Result<(), PlyError>) -> Result<(), PlyError> {
+        let text = std::str::from_utf8(body).map_err(|_| fmt_err("ASCII body is not text"))?;
+        let mut rows = text.lines().filter(|l| !l.trim().is_empty());
+        let mut values = vec![0f64; self.props.len()];
+        for i in 0..self.n {
+            let row = rows.next().ok_or_else(|| fmt_err(format!("truncated: {i} of {} vertices", self.n)))?;
+            let f: Vec<&str> = row.split_whitespace().collect();
+            if f.len() < values.len() {
+                return Err(fmt_err(format!("vertex {i} has {} of {} values", f.len(), values.len())));
             }
+            for (v, t) in values.iter_mut().zip(&f) {
+                *v = t.parse().map_err(|_| fmt_err(format!("vertex {i}: bad number '{t}'")))?;
+            }
+            push(&values)?;
         }
-        Format::BinaryLe => {
-            let stride: usize = props.iter().map(|p| p.size).sum();
-            if body.len() < n * stride {
-                return Err(fmt_err(format!("truncated: {} bytes of vertex data, {} needed", body.len(), n * stride)));
+        Ok(())
+    }
+
+    fn read_binary(&self, body: &[u8], push: &mut dyn FnMut(&[f64]) -> Result<(), PlyError>) -> Result<(), PlyError> {
+        let stride = self.stride();
+        if body.len() < self.n * stride {
+            return Err(fmt_err(format!("truncated: {} bytes of vertex data, {} needed", body.len(), self.n * stride)));
+        }
+        let mut values = vec![0f64; self.props.len()];
+        for row in body.chunks_exact(stride).take(self.n) {
+            let mut off = 0;
+            for (v, p) in values.iter_mut().zip(&self.props) {
+                *v = p.read_le(&row[off..off + p.size]);
+                off += p.size;
             }
-            for i in 0..n {
-                let mut off = i * stride;
-                for (k, p) in props.iter().enumerate() {
-                    let b = &body[off..off + p.size];
-                    values[k] = match (p.kind, p.size) {
-                        ('f', 4) => f32::from_le_bytes(b.try_into().unwrap_or_default()) as f64,
-                        ('f', _) => f64::from_le_bytes(b.try_into().unwrap_or_default()),
-                        ('i', 1) => b[0] as i8 as f64,
-                        ('u', 1) => b[0] as f64,
-                        ('i', 2) => i16::from_le_bytes([b[0], b[1]]) as f64,
-                        ('u', 2) => u16::from_le_bytes([b[0], b[1]]) as f64,
-                        ('i', _) => i32::from_le_bytes(b.try_into().unwrap_or_default()) as f64,
-                        _ => u32::from_le_bytes(b.try_into().unwrap_or_default()) as f64,
-                    };
-                    off += p.size;
-                }
-                push(&values)?;
-            }
+            push(&values)?;
+        }
+        Ok(())
+    }
+}
+
+impl Prop {
+    /// The little-endian value in `b` (exactly `self.size` bytes).
+    fn read_le(&self, b: &[u8]) -> f64 {
+        match (self.kind, self.size) {
+            ('f', 4) => f32::from_le_bytes(b.try_into().unwrap_or_default()) as f64,
+            ('f', _) => f64::from_le_bytes(b.try_into().unwrap_or_default()),
+            ('i', 1) => b[0] as i8 as f64,
+            ('u', 1) => b[0] as f64,
+            ('i', 2) => i16::from_le_bytes([b[0], b[1]]) as f64,
+            ('u', 2) => u16::from_le_bytes([b[0], b[1]]) as f64,
+            ('i', _) => i32::from_le_bytes(b.try_into().unwrap_or_default()) as f64,
+            _ => u32::from_le_bytes(b.try_into().unwrap_or_default()) as f64,
         }
     }
-    Ok(out)
+}
+
+fn vertex_count(n: &str) -> Result<u64, PlyError> {
+    let n: u64 = n.parse().map_err(|_| fmt_err(format!("bad vertex count '{n}'")))?;
+    if n > MAX_VERTICES {
+        return Err(fmt_err(format!("{n} vertices exceeds the limit {MAX_VERTICES}")));
+    }
+    Ok(n)
 }
 
 #[cfg(test)]

@@ -7,8 +7,9 @@ GPU engine's buffers (no CPU round trip of the particles).
 
 use std::sync::{Arc, Mutex};
 
-use glam::{Mat4, Vec3};
+use glam::Vec3;
 
+pub use crate::camera::Camera;
 use crate::error::SimError;
 use crate::gpu::buffer::{self, Bind};
 use crate::gpu::context::GpuContext;
@@ -21,100 +22,6 @@ const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// Background colour, 0..1 (the corners of an empty view).
 pub const BACKGROUND: [f64; 3] = [0.08, 0.09, 0.11];
-
-/// A pinhole camera.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Camera {
-    /// Position, m.
-    pub eye: Vec3,
-    /// Point looked at, m.
-    pub target: Vec3,
-    /// Up direction.
-    pub up: Vec3,
-    /// Vertical field of view, degrees.
-    pub fov_y_deg: f32,
-    /// Image width, pixels.
-    pub width: u32,
-    /// Image height, pixels.
-    pub height: u32,
-}
-
-impl Camera {
-    /// A view of the whole box from above one corner, up against gravity.
-    pub fn default_for(p: &SimParams, width: u32, height: u32) -> Self {
-        let center = (p.world_min + p.world_max) * 0.5;
-        let ext = p.world_max - p.world_min;
-        let (a, sign) = p.up_axis();
-        let mut up = Vec3::ZERO;
-        up[a] = sign;
-        let mut dir = Vec3::ZERO;
-        dir[(a + 1) % 3] = 1.0;
-        dir[(a + 2) % 3] = -1.4;
-        dir[a] = 0.9 * sign;
-        let eye = center + dir.normalize() * ext.length() * 1.25;
-        Self { eye, target: center, up, fov_y_deg: 45.0, width, height }
-    }
-
-    /// Checks the sizes and the geometry.
-    pub fn check(&self, max_dim: u32) -> Result<(), SimError> {
-        for (what, v) in [("image width", self.width), ("image height", self.height)] {
-            if v == 0 || v > max_dim {
-                return Err(SimError::TooLarge {
-                    what,
-                    value: v as u64,
-                    limit: max_dim as u64,
-                    why: "must be 1..= the device's largest 2D texture".into(),
-                });
-            }
-        }
-        let f = self.target - self.eye;
-        if !self.eye.is_finite()
-            || !self.target.is_finite()
-            || f.length() < 1e-6
-            || f.normalize().cross(self.up.normalize_or_zero()).length() < 1e-4
-        {
-            return Err(SimError::State("camera: eye and target must differ and not lie along up".into()));
-        }
-        if !(1.0..=170.0).contains(&self.fov_y_deg) {
-            return Err(SimError::State(format!("camera: fov {} must be within [1, 170] degrees", self.fov_y_deg)));
-        }
-        Ok(())
-    }
-
-    fn near_far(&self) -> (f32, f32) {
-        let d = (self.target - self.eye).length();
-        (d * 0.01, d * 20.0)
-    }
-
-    /// World to clip space (depth 0..1).
-    pub fn view_proj(&self) -> Mat4 {
-        let (near, far) = self.near_far();
-        Mat4::perspective_rh(self.fov_y_deg.to_radians(), self.width as f32 / self.height as f32, near, far)
-            * Mat4::look_at_rh(self.eye, self.target, self.up)
-    }
-
-    /// Focal lengths and principal point in pixels (fx, fy, cx, cy), for CameraInfo.
-    pub fn intrinsics(&self) -> (f64, f64, f64, f64) {
-        let fy = self.height as f64 * 0.5 / (self.fov_y_deg as f64 * 0.5).to_radians().tan();
-        (fy, fy, self.width as f64 * 0.5, self.height as f64 * 0.5)
-    }
-
-    /// Pixel (column, row from the top) a world point projects to, if in front of the camera.
-    pub fn project(&self, p: Vec3) -> Option<(f32, f32)> {
-        let c = self.view_proj() * p.extend(1.0);
-        if c.w <= 0.0 {
-            return None;
-        }
-        let ndc = c.truncate() / c.w;
-        Some(((ndc.x + 1.0) * 0.5 * self.width as f32, (1.0 - ndc.y) * 0.5 * self.height as f32))
-    }
-
-    fn axes(&self) -> (Vec3, Vec3) {
-        let f = (self.target - self.eye).normalize();
-        let right = f.cross(self.up).normalize();
-        (right, right.cross(f))
-    }
-}
 
 /// What is drawn besides the particles.
 #[derive(Clone, Copy, Debug)]
@@ -274,32 +181,93 @@ impl Renderer {
         view: &SceneView,
     ) -> Result<PendingFrame, SimError> {
         cam.check(ctx.limits.max_texture_dimension_2d)?;
-        let (right, up) = cam.axes();
-        let light = (cam.eye - cam.target).normalize() + up * 0.8 - right * 0.4;
-        let u = RenderUniforms {
-            view_proj: cam.view_proj(),
-            camera_right: right,
-            radius: view.radius,
-            camera_up: up,
-            max_speed: view.color_by_speed.unwrap_or(0.0),
-            camera_pos: cam.eye,
-            num_particles: n,
-            light_dir: light.normalize(),
-            color_mode: view.color_by_speed.is_some() as u32,
-            collider_center: view.collider.0,
-            collider_radius: view.collider.1,
-            box_min: view.world.map(|w| w.0).unwrap_or(Vec3::ZERO),
-            _pad0: 0.0,
-            box_max: view.world.map(|w| w.1).unwrap_or(Vec3::ZERO),
-            _pad1: 0.0,
-        };
-        ctx.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
+        ctx.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms(cam, view, n)));
         let bg = buffer::bind_group(
             &ctx.device,
             "render",
             &self.bgl,
             &[(0, self.uniforms.as_entire_binding()), (1, pos.as_entire_binding()), (2, vel.as_entire_binding())],
         );
+        let target = Target::new(ctx, cam);
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        self.draw(&mut enc, &target, &bg, n, view);
+        target.copy_out(&mut enc);
+        ctx.queue.submit([enc.finish()]);
+        Ok(target.read_back(ctx))
+    }
+
+    /// The frame's one render pass: the box, the particles, the collider.
+    fn draw(&self, enc: &mut wgpu::CommandEncoder, target: &Target, bg: &wgpu::BindGroup, n: u32, view: &SceneView) {
+        let [r, g, b] = BACKGROUND;
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("frame"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &target.color_view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a: 1.0 }), store: wgpu::StoreOp::Store },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &target.depth_view,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, bg, &[]);
+        if view.world.is_some() {
+            pass.set_pipeline(&self.outline);
+            pass.draw(0..24, 0..1);
+        }
+        if n > 0 {
+            pass.set_pipeline(&self.particles);
+            pass.draw(0..6, 0..n);
+        }
+        if view.collider.1 > 0.0 {
+            pass.set_pipeline(&self.collider);
+            pass.draw(0..6, 0..1);
+        }
+    }
+}
+
+/// The uniforms of one frame of `n` particles.
+fn uniforms(cam: &Camera, view: &SceneView, n: u32) -> RenderUniforms {
+    let (right, up) = cam.axes();
+    let light = (cam.eye - cam.target).normalize() + up * 0.8 - right * 0.4;
+    RenderUniforms {
+        view_proj: cam.view_proj(),
+        camera_right: right,
+        radius: view.radius,
+        camera_up: up,
+        max_speed: view.color_by_speed.unwrap_or(0.0),
+        camera_pos: cam.eye,
+        num_particles: n,
+        light_dir: light.normalize(),
+        color_mode: view.color_by_speed.is_some() as u32,
+        collider_center: view.collider.0,
+        collider_radius: view.collider.1,
+        box_min: view.world.map(|w| w.0).unwrap_or(Vec3::ZERO),
+        _pad0: 0.0,
+        box_max: view.world.map(|w| w.1).unwrap_or(Vec3::ZERO),
+        _pad1: 0.0,
+    }
+}
+
+/// One frame's colour and depth textures and the buffer its image is read back through.
+struct Target {
+    color: wgpu::Texture,
+    color_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    staging: wgpu::Buffer,
+    size: wgpu::Extent3d,
+    /// Bytes per row of `staging` (rows padded to 256 bytes, as copies need).
+    bpr: u32,
+}
+
+impl Target {
+    fn new(ctx: &GpuContext, cam: &Camera) -> Self {
         let size = wgpu::Extent3d { width: cam.width, height: cam.height, depth_or_array_layers: 1 };
         let tex = |format, usage| {
             ctx.device.create_texture(&wgpu::TextureDescriptor {
@@ -315,7 +283,7 @@ impl Renderer {
         };
         let color = tex(COLOR_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC);
         let depth = tex(DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
-        let (cv, dv) = (color.create_view(&Default::default()), depth.create_view(&Default::default()));
+        let (color_view, depth_view) = (color.create_view(&Default::default()), depth.create_view(&Default::default()));
         let bpr = (cam.width * 4).div_ceil(256) * 256;
         let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame readback"),
@@ -323,57 +291,31 @@ impl Renderer {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let mut enc = ctx.device.create_command_encoder(&Default::default());
-        {
-            let [r, g, b] = BACKGROUND;
-            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("frame"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &cv,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a: 1.0 }), store: wgpu::StoreOp::Store },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &dv,
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            pass.set_bind_group(0, &bg, &[]);
-            if view.world.is_some() {
-                pass.set_pipeline(&self.outline);
-                pass.draw(0..24, 0..1);
-            }
-            if n > 0 {
-                pass.set_pipeline(&self.particles);
-                pass.draw(0..6, 0..n);
-            }
-            if view.collider.1 > 0.0 {
-                pass.set_pipeline(&self.collider);
-                pass.draw(0..6, 0..1);
-            }
-        }
+        Self { color, color_view, depth_view, staging, size, bpr }
+    }
+
+    fn copy_out(&self, enc: &mut wgpu::CommandEncoder) {
         enc.copy_texture_to_buffer(
-            color.as_image_copy(),
+            self.color.as_image_copy(),
             wgpu::TexelCopyBufferInfo {
-                buffer: &staging,
-                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(bpr), rows_per_image: Some(cam.height) },
+                buffer: &self.staging,
+                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(self.bpr), rows_per_image: Some(self.size.height) },
             },
-            size,
+            self.size,
         );
-        ctx.queue.submit([enc.finish()]);
+    }
+
+    /// Maps the readback once the submitted work is done; the frame polls for it.
+    fn read_back(self, ctx: &GpuContext) -> PendingFrame {
         let done: Arc<Mutex<Option<Result<(), String>>>> = Arc::default();
         let flag = done.clone();
-        staging.map_async(wgpu::MapMode::Read, .., move |r| {
+        self.staging.map_async(wgpu::MapMode::Read, .., move |r| {
             if let Ok(mut d) = flag.lock() {
                 *d = Some(r.map_err(|e| e.to_string()));
             }
         });
-        Ok(PendingFrame { device: ctx.device.clone(), staging, done, bpr, width: cam.width, height: cam.height })
+        let (width, height) = (self.size.width, self.size.height);
+        PendingFrame { device: ctx.device.clone(), staging: self.staging, done, bpr: self.bpr, width, height }
     }
 }
 

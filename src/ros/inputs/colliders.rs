@@ -81,21 +81,7 @@ impl TfColliders {
     /// Takes what TF and the pose topics said and moves the spheres, their frames looked up at
     /// time `at` (the stamps' clock).
     pub fn update(&mut self, sim: &mut Simulation, settings: &NodeSettings, at: f64, out: &mut Effects) {
-        while let Ok(Some((m, _))) = self.tf.take() {
-            let r = self.buffer.insert(&m, false, at);
-            self.say_tf(r, out);
-        }
-        while let Ok(Some((m, _))) = self.tf_static.take() {
-            let r = self.buffer.insert(&m, true, at);
-            self.say_tf(r, out);
-        }
-        let mut fresh = HashSet::new();
-        for (topic, sub, newest) in &mut self.poses {
-            while let Ok(Some((m, _))) = sub.take() {
-                *newest = Some(m);
-                fresh.insert(topic.clone());
-            }
-        }
+        let fresh = self.take_inputs(at, out);
         let mut sources = settings.collider_sources();
         sources.truncate(MAX_COLLIDERS);
         if sources.is_empty() && sim.colliders().is_empty() {
@@ -164,6 +150,26 @@ impl TfColliders {
 }
 
 impl TfColliders {
+    /// Takes what `/tf`, `/tf_static` and the pose topics said; returns the topics with a new pose.
+    fn take_inputs(&mut self, at: f64, out: &mut Effects) -> HashSet<String> {
+        while let Ok(Some((m, _))) = self.tf.take() {
+            let r = self.buffer.insert(&m, false, at);
+            self.say_tf(r, out);
+        }
+        while let Ok(Some((m, _))) = self.tf_static.take() {
+            let r = self.buffer.insert(&m, true, at);
+            self.say_tf(r, out);
+        }
+        let mut fresh = HashSet::new();
+        for (topic, sub, newest) in &mut self.poses {
+            while let Ok(Some((m, _))) = sub.take() {
+                *newest = Some(m);
+                fresh.insert(topic.clone());
+            }
+        }
+        fresh
+    }
+
     /// Says once per run that TF transforms were refused, and once that frames were evicted.
     fn say_tf(&mut self, r: Inserted, out: &mut Effects) {
         if let (Some(why), false) = (r.why, self.said_tf.0) {
