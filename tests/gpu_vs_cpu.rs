@@ -6,9 +6,9 @@ use glam::{Vec3, Vec4};
 
 use particle_sim::cpu::{self, CpuEngine};
 use particle_sim::engine::Engine;
-use particle_sim::gpu::buffers::{ranks_of, unpack_state, SimBuffers};
 use particle_sim::gpu::context::GpuContext;
 use particle_sim::gpu::engine::GpuEngine;
+use particle_sim::gpu::state::{ranks_of, unpack_state, SimBuffers};
 use particle_sim::grid::{CellOrder, GridConfig, GridStrategy};
 use particle_sim::layout::SCAN_BLOCK;
 use particle_sim::layout::{Collider, SimUniforms, MAX_COLLIDERS};

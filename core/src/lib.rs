@@ -40,7 +40,7 @@ Layers point one way, top to bottom: [`sim`] → engines → model.
   stage still runs); the CPU twin of each stage computes the same thing on the same layout, so a
   test can name the first stage where GPU and CPU diverge.
 - Particles are stored in cell order after a sorted step; `ids` follow them (on the GPU inside the
-  positions' w, the ranks inside the velocities' w: `gpu::buffers::pack_pos`). Nothing outside an
+  positions' w, the ranks inside the velocities' w: `gpu::state::pack_pos`). Nothing outside an
   engine relies on storage order.
 - Parameters are validated before they reach an engine; a refused change leaves everything as it
   was. The library reads no environment variable: tuning and the adapter come from the caller.

@@ -11,8 +11,8 @@ use glam::Vec3;
 
 pub use crate::camera::Camera;
 use crate::error::SimError;
-use crate::gpu::buffer::{self, Bind};
 use crate::gpu::context::GpuContext;
+use crate::gpu::resources::{self, Bind};
 use crate::layout::RenderUniforms;
 use crate::params::SimParams;
 use crate::particles::Particles;
@@ -141,7 +141,7 @@ impl Renderer {
     /// Compiles the pipelines.
     pub fn new(device: &wgpu::Device) -> Self {
         let module = crate::gpu::shaders::module(device, "render", true);
-        let bgl = buffer::layout_for(
+        let bgl = resources::layout_for(
             device,
             "render",
             wgpu::ShaderStages::VERTEX_FRAGMENT,
@@ -182,7 +182,7 @@ impl Renderer {
     ) -> Result<PendingFrame, SimError> {
         cam.check(ctx.limits.max_texture_dimension_2d)?;
         ctx.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms(cam, view, n)));
-        let bg = buffer::bind_group(
+        let bg = resources::bind_group(
             &ctx.device,
             "render",
             &self.bgl,

@@ -11,7 +11,7 @@ types. Its rooms:
 - [`outputs`]: the cloud thread, camera, stats and `params` publishers, markers, the node's own
   TF frames.
 - [`services`]: simulation_interfaces and the node's own commands.
-- `node`: sets the rooms up and runs the loop, paced by [`pacing`]; [`topics`]: names and QoS;
+- `node`: sets the rooms up and runs the loop, paced by [`pacing`]; `topics`: names and QoS;
   [`log_limit`]: the warnings' rate bound.
 */
 

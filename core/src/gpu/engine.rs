@@ -9,9 +9,9 @@ use glam::Vec4;
 
 use crate::engine::{Engine, Sample};
 use crate::error::SimError;
-use crate::gpu::buffer;
-use crate::gpu::buffers::{self, SimBuffers};
 use crate::gpu::context::GpuContext;
+use crate::gpu::resources;
+use crate::gpu::state::{self, SimBuffers};
 use crate::grid::GridConfig;
 use crate::layout::SimUniforms;
 use crate::particles::{Particles, Snapshot};
@@ -165,7 +165,7 @@ impl GpuEngine {
             enc.resolve_query_set(&qs, 0..count, &resolve, 0);
             self.ctx.queue.submit([enc.finish()]);
             self.state = s;
-            let raw = buffer::read_buffer(&self.ctx, &resolve, count as u64 * 8)?;
+            let raw = resources::read_buffer(&self.ctx, &resolve, count as u64 * 8)?;
             let t: Vec<u64> = bytemuck::pod_collect_to_vec(&raw);
             for (k, sum) in sums.iter_mut().enumerate() {
                 if t[2 * k + 1] > t[2 * k] {
@@ -182,7 +182,7 @@ impl GpuEngine {
         let pos: Vec<Vec4> = bytemuck::pod_collect_to_vec(&bytes[..16 * n]);
         let vel: Vec<Vec4> = bytemuck::pod_collect_to_vec(&bytes[16 * n..32 * n]);
         let overflow = u32::from_le_bytes([0, 1, 2, 3].map(|k| bytes[32 * n + k]));
-        let (particles, ids) = buffers::unpack_state(&pos, &vel);
+        let (particles, ids) = state::unpack_state(&pos, &vel);
         Snapshot { particles, ids, grid_overflow: overflow, step: tag.0, sim_time: tag.1 }
     }
 
@@ -234,7 +234,7 @@ impl Engine for GpuEngine {
         self.bufs = None;
         let b = SimBuffers::new(&self.ctx, grid, n as u32)?;
         let ids: Vec<u32> = (0..n as u32).collect();
-        b.pos[0].write(&self.ctx, 0, &buffers::pack_pos(&particles.pos, &ids));
+        b.pos[0].write(&self.ctx, 0, &state::pack_pos(&particles.pos, &ids));
         b.vel[0].write(&self.ctx, 0, &particles.vel);
         let g = self.pipeline.bind(&self.ctx.device, &b);
         self.ctx.take_error()?;
@@ -256,8 +256,8 @@ impl Engine for GpuEngine {
         }
         // The slots keep their ids: read them (in the positions' w) first.
         let pos = &b.pos[self.state.0];
-        let ids = buffers::ids_of(&pos.read_range(&self.ctx, start as u64, particles.len() as u64)?);
-        pos.write(&self.ctx, start as u64, &buffers::pack_pos(&particles.pos, &ids));
+        let ids = state::ids_of(&pos.read_range(&self.ctx, start as u64, particles.len() as u64)?);
+        pos.write(&self.ctx, start as u64, &state::pack_pos(&particles.pos, &ids));
         b.vel[self.state.0].write(&self.ctx, start as u64, &particles.vel);
         self.hashed = false;
         Ok(())
@@ -370,11 +370,11 @@ impl Engine for GpuEngine {
             at += len;
         }
         let copied = self.ctx.queue.submit([enc.finish()]);
-        let read = buffer::PendingRead::new(&self.ctx, dst, copied);
+        let read = resources::PendingRead::new(&self.ctx, dst, copied);
         Ok(Sample::later(move || {
             // (Collected, not cast: a Vec<u8> need not be aligned for Vec4. The w holds the id
             // or the rank: cleared.)
-            let mut pos = buffers::without_w(&bytemuck::pod_collect_to_vec(&read.wait()?));
+            let mut pos = state::without_w(&bytemuck::pod_collect_to_vec(&read.wait()?));
             let vel = pos.split_off(pos.len() / 2);
             Ok(Particles { pos, vel })
         }))
@@ -411,7 +411,7 @@ impl Engine for GpuEngine {
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
         self.encode_copy(&mut enc, &dst)?;
         let copied = self.ctx.queue.submit([enc.finish()]);
-        let bytes = buffer::map_blocking(&self.ctx, dst, copied)?;
+        let bytes = resources::map_blocking(&self.ctx, dst, copied)?;
         Ok(self.decode(&bytes, n, tag))
     }
 

@@ -1,10 +1,11 @@
 /*!
-wgpu plumbing: the device ([`context`]), typed buffers and readback ([`buffer`]), shader sources
-([`shaders`]), the simulation's storage buffers ([`buffers`]) and the GPU engine ([`engine`]).
+wgpu plumbing: the device ([`context`]), typed buffers, bind groups, pipelines and readback
+([`resources`]), shader sources ([`shaders`]), the simulation's state on the GPU ([`state`]) and
+the GPU engine ([`engine`]).
 */
 
-pub mod buffer;
-pub mod buffers;
 pub mod context;
 pub mod engine;
+pub mod resources;
 pub mod shaders;
+pub mod state;

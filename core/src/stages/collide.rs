@@ -3,9 +3,9 @@ Rust side of `shaders/collide.wgsl`: contacts on the sorted grid or the atomic s
 Euler step (integrate is fused into collide).
 */
 
-use crate::gpu::buffer::{self, Bind};
-use crate::gpu::buffers::SimBuffers;
+use crate::gpu::resources::{self, Bind};
 use crate::gpu::shaders;
+use crate::gpu::state::SimBuffers;
 use crate::grid::GridStrategy;
 use crate::stages::Tuning;
 
@@ -91,7 +91,7 @@ impl Collide {
     /// Compiles the stage with `tuning`'s pipeline constants.
     pub fn new(device: &wgpu::Device, tuning: &Tuning) -> Self {
         let m = shaders::module(device, "collide", tuning.loop_bounds);
-        let sorted_bgl = buffer::layout(
+        let sorted_bgl = resources::layout(
             device,
             "collide_sorted",
             &[
@@ -105,7 +105,7 @@ impl Collide {
                 (11, Bind::ReadWrite),
             ],
         );
-        let slots_bgl = buffer::layout(
+        let slots_bgl = resources::layout(
             device,
             "collide_slots",
             &[
@@ -126,11 +126,11 @@ impl Collide {
                 CollideThreads::Rows => "collide_rows",
             };
             let constants = [wg, ("CONTACT_MASK", contact_mask(tuning, t) as u32 as f64)];
-            buffer::pipeline_with(device, &m, entry, &sorted_bgl, &constants)
+            resources::pipeline_with(device, &m, entry, &sorted_bgl, &constants)
         });
         Self {
             sorted,
-            slots: buffer::pipeline_with(device, &m, "collide_slots", &slots_bgl, &[wg]),
+            slots: resources::pipeline_with(device, &m, "collide_slots", &slots_bgl, &[wg]),
             sorted_bgl,
             slots_bgl,
             wg: tuning.wg_collide,
@@ -140,7 +140,7 @@ impl Collide {
     /// Bind group reading state `i` (`pos[i]`, `vel[i]`) and writing state `1-i`.
     pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, i: usize) -> wgpu::BindGroup {
         match b.grid.strategy {
-            GridStrategy::Sort => buffer::bind_group(
+            GridStrategy::Sort => resources::bind_group(
                 device,
                 "collide_sorted",
                 &self.sorted_bgl,
@@ -155,7 +155,7 @@ impl Collide {
                     (11, b.block_totals().bind()),
                 ],
             ),
-            GridStrategy::Atomic => buffer::bind_group(
+            GridStrategy::Atomic => resources::bind_group(
                 device,
                 "collide_slots",
                 &self.slots_bgl,
@@ -185,7 +185,7 @@ impl Collide {
                 self.wg
             }
         };
-        let (x, y) = buffer::groups(b.n as u64, per_group as u64);
+        let (x, y) = resources::groups(b.n as u64, per_group as u64);
         pass.dispatch_workgroups(x, y, 1);
     }
 }

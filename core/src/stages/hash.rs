@@ -2,9 +2,9 @@
 Rust side of `shaders/hash.wgsl`: clearing the cells, and the two grid builds.
 */
 
-use crate::gpu::buffer::{self, Bind};
-use crate::gpu::buffers::SimBuffers;
+use crate::gpu::resources::{self, Bind};
 use crate::gpu::shaders;
+use crate::gpu::state::SimBuffers;
 use crate::grid::GridStrategy;
 use crate::stages::Tuning;
 
@@ -29,22 +29,25 @@ impl Hash {
     /// Compiles the stage.
     pub fn new(device: &wgpu::Device, tuning: &Tuning) -> Self {
         let m = shaders::module(device, "hash", tuning.loop_bounds);
-        let clear_bgl =
-            buffer::layout(device, "clear_cells", &[(0, Bind::Uniform), (2, Bind::ReadWrite), (6, Bind::ReadWrite), (7, Bind::ReadWrite)]);
-        let count_bgl = buffer::layout(
+        let clear_bgl = resources::layout(
+            device,
+            "clear_cells",
+            &[(0, Bind::Uniform), (2, Bind::ReadWrite), (6, Bind::ReadWrite), (7, Bind::ReadWrite)],
+        );
+        let count_bgl = resources::layout(
             device,
             "hash_count",
             &[(0, Bind::Uniform), (1, Bind::Read), (2, Bind::ReadWrite), (4, Bind::ReadWrite), (7, Bind::ReadWrite)],
         );
-        let slots_bgl = buffer::layout(
+        let slots_bgl = resources::layout(
             device,
             "hash_slots",
             &[(0, Bind::Uniform), (1, Bind::Read), (2, Bind::ReadWrite), (5, Bind::ReadWrite), (6, Bind::ReadWrite)],
         );
         Self {
-            clear: buffer::pipeline(device, &m, "clear_cells", &clear_bgl),
-            count: buffer::pipeline(device, &m, "hash_count", &count_bgl),
-            slots: buffer::pipeline(device, &m, "hash_slots", &slots_bgl),
+            clear: resources::pipeline(device, &m, "clear_cells", &clear_bgl),
+            count: resources::pipeline(device, &m, "hash_count", &count_bgl),
+            slots: resources::pipeline(device, &m, "hash_slots", &slots_bgl),
             clear_bgl,
             count_bgl,
             slots_bgl,
@@ -54,20 +57,20 @@ impl Hash {
     /// Bind groups for the state in `pos[p]`, `vel[p]` (the counting sort's ranks go into the
     /// velocities' w).
     pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, p: usize) -> HashBindings {
-        let clear = buffer::bind_group(
+        let clear = resources::bind_group(
             device,
             "clear_cells",
             &self.clear_bgl,
             &[(0, b.uniforms()), (2, b.counts.bind()), (6, b.overflow.bind()), (7, b.block_totals().bind())],
         );
         let build = match b.grid.strategy {
-            GridStrategy::Sort => buffer::bind_group(
+            GridStrategy::Sort => resources::bind_group(
                 device,
                 "hash_count",
                 &self.count_bgl,
                 &[(0, b.uniforms()), (1, b.pos[p].bind()), (2, b.counts.bind()), (4, b.vel[p].bind()), (7, b.block_totals().bind())],
             ),
-            GridStrategy::Atomic => buffer::bind_group(
+            GridStrategy::Atomic => resources::bind_group(
                 device,
                 "hash_slots",
                 &self.slots_bgl,
@@ -82,14 +85,14 @@ impl Hash {
     pub fn encode(&self, pass: &mut wgpu::ComputePass, bg: &HashBindings, b: &SimBuffers) {
         pass.set_pipeline(&self.clear);
         pass.set_bind_group(0, &bg.clear, &[]);
-        let (x, y) = buffer::groups(b.grid.num_cells() as u64, 256);
+        let (x, y) = resources::groups(b.grid.num_cells() as u64, 256);
         pass.dispatch_workgroups(x, y, 1);
         pass.set_pipeline(match b.grid.strategy {
             GridStrategy::Sort => &self.count,
             GridStrategy::Atomic => &self.slots,
         });
         pass.set_bind_group(0, &bg.build, &[]);
-        let (x, y) = buffer::groups(b.n as u64, 256);
+        let (x, y) = resources::groups(b.n as u64, 256);
         pass.dispatch_workgroups(x, y, 1);
     }
 }

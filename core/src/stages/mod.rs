@@ -15,7 +15,7 @@ pub mod hash;
 pub mod reorder;
 pub mod scan;
 
-use crate::gpu::buffers::SimBuffers;
+use crate::gpu::state::SimBuffers;
 use crate::grid::GridStrategy;
 
 /// Names of the timed stages, in order (per-stage timing in `bench`).

@@ -2,9 +2,9 @@
 Rust side of `shaders/reorder.wgsl`: the counting sort's scatter into cell order.
 */
 
-use crate::gpu::buffer::{self, Bind};
-use crate::gpu::buffers::SimBuffers;
+use crate::gpu::resources::{self, Bind};
 use crate::gpu::shaders;
+use crate::gpu::state::SimBuffers;
 use crate::stages::Tuning;
 
 /// The reorder stage.
@@ -20,13 +20,13 @@ impl Reorder {
         let mut entries = vec![(0, Bind::Uniform)];
         entries.extend([3, 4, 5].map(|i| (i, Bind::Read)));
         entries.extend([7, 8, 10, 11].map(|i| (i, Bind::ReadWrite)));
-        let bgl = buffer::layout(device, "reorder", &entries);
-        Self { pipeline: buffer::pipeline(device, &m, "reorder", &bgl), bgl }
+        let bgl = resources::layout(device, "reorder", &entries);
+        Self { pipeline: resources::pipeline(device, &m, "reorder", &bgl), bgl }
     }
 
     /// Bind group scattering state `i` (`pos[i]`, `vel[i]`) into state `1-i`.
     pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, i: usize) -> wgpu::BindGroup {
-        buffer::bind_group(
+        resources::bind_group(
             device,
             "reorder",
             &self.bgl,
@@ -48,7 +48,7 @@ impl Reorder {
     pub fn encode(&self, pass: &mut wgpu::ComputePass, bg: &wgpu::BindGroup, b: &SimBuffers) {
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, bg, &[]);
-        let (x, y) = buffer::groups((b.n as u64).max(b.block_totals().len), 256);
+        let (x, y) = resources::groups((b.n as u64).max(b.block_totals().len), 256);
         pass.dispatch_workgroups(x, y, 1);
     }
 }

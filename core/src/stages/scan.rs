@@ -5,9 +5,9 @@ most [`crate::layout::FEW_BLOCKS`] blocks the scan is the one `scan_cells` dispa
 scanned first (multi-level `scan_blocks` up, `add_offsets` down).
 */
 
-use crate::gpu::buffer::{self, Bind, GpuVec};
-use crate::gpu::buffers::SimBuffers;
+use crate::gpu::resources::{self, Bind, GpuVec};
 use crate::gpu::shaders;
+use crate::gpu::state::SimBuffers;
 use crate::layout::{FEW_BLOCKS, SCAN_BLOCK};
 use crate::stages::Tuning;
 
@@ -50,14 +50,14 @@ impl Scan {
     pub fn new(device: &wgpu::Device, tuning: &Tuning) -> Self {
         let run = tuning.scan_run.unwrap_or(SCAN_RUN);
         let m = shaders::module(device, "scan", tuning.loop_bounds);
-        let cells_bgl = buffer::layout(device, "scan_cells", &[(1, Bind::Read), (2, Bind::ReadWrite), (4, Bind::Read)]);
-        let blocks_bgl = buffer::layout(device, "scan_blocks", &[(1, Bind::Read), (2, Bind::ReadWrite), (3, Bind::ReadWrite)]);
-        let add_bgl = buffer::layout(device, "add_offsets", &[(4, Bind::Read), (5, Bind::ReadWrite)]);
+        let cells_bgl = resources::layout(device, "scan_cells", &[(1, Bind::Read), (2, Bind::ReadWrite), (4, Bind::Read)]);
+        let blocks_bgl = resources::layout(device, "scan_blocks", &[(1, Bind::Read), (2, Bind::ReadWrite), (3, Bind::ReadWrite)]);
+        let add_bgl = resources::layout(device, "add_offsets", &[(4, Bind::Read), (5, Bind::ReadWrite)]);
         Self {
-            cells: buffer::pipeline_with(device, &m, "scan_cells", &cells_bgl, &[("SCAN_RUN", run as f64)]),
+            cells: resources::pipeline_with(device, &m, "scan_cells", &cells_bgl, &[("SCAN_RUN", run as f64)]),
             run,
-            blocks: buffer::pipeline(device, &m, "scan_blocks", &blocks_bgl),
-            add: buffer::pipeline(device, &m, "add_offsets", &add_bgl),
+            blocks: resources::pipeline(device, &m, "scan_blocks", &blocks_bgl),
+            add: resources::pipeline(device, &m, "add_offsets", &add_bgl),
             cells_bgl,
             blocks_bgl,
             add_bgl,
@@ -77,7 +77,7 @@ impl Scan {
             for level in &levels[1..] {
                 let n = src.len;
                 up.push((
-                    buffer::bind_group(
+                    resources::bind_group(
                         device,
                         "scan_blocks",
                         &self.blocks_bgl,
@@ -88,14 +88,14 @@ impl Scan {
                 if level.sums.len <= 1 {
                     break;
                 }
-                down.push((buffer::bind_group(device, "add_offsets", &self.add_bgl, &[(4, level.scanned.bind()), (5, dst.bind())]), n));
+                down.push((resources::bind_group(device, "add_offsets", &self.add_bgl, &[(4, level.scanned.bind()), (5, dst.bind())]), n));
                 src = &level.sums;
                 dst = &level.scanned;
             }
             down.reverse();
         }
         let cells = b.counts.len;
-        let bg = buffer::bind_group(
+        let bg = resources::bind_group(
             device,
             "scan_cells",
             &self.cells_bgl,
@@ -109,18 +109,18 @@ impl Scan {
         pass.set_pipeline(&self.blocks);
         for (g, len) in &bg.up {
             pass.set_bind_group(0, g, &[]);
-            let (x, y) = buffer::groups(*len, SCAN_BLOCK);
+            let (x, y) = resources::groups(*len, SCAN_BLOCK);
             pass.dispatch_workgroups(x, y, 1);
         }
         pass.set_pipeline(&self.add);
         for (g, len) in &bg.down {
             pass.set_bind_group(0, g, &[]);
-            let (x, y) = buffer::groups(*len, WG);
+            let (x, y) = resources::groups(*len, WG);
             pass.dispatch_workgroups(x, y, 1);
         }
         pass.set_pipeline(&self.cells);
         pass.set_bind_group(0, &bg.cells.0, &[]);
-        let (x, y) = buffer::groups(bg.cells.1, WG * self.run as u64);
+        let (x, y) = resources::groups(bg.cells.1, WG * self.run as u64);
         pass.dispatch_workgroups(x, y, 1);
     }
 }

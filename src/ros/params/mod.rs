@@ -3,7 +3,7 @@ ROS 2 parameters of the node: the model parameters under their model names (vec3
 double arrays of 3) and the node settings ([`settings`], the rows; [`checks`], their text
 rules). Their one store is what runs: the [`Simulation`]'s parameters and the node's
 [`NodeSettings`]. Every path (the parameter services in [`services`], the `params` topics,
-`--ros-args -p`, `--params-file` read by [`file`]) goes through [`apply`]: the whole set
+`--ros-args -p`, `--params-file` read by [`mod@file`]) goes through [`apply`]: the whole set
 validated as one, then applied all or nothing; ros2-client's own parameter store only mirrors
 the result so that it announces it on `/parameter_events`.
 */

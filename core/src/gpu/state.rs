@@ -15,8 +15,8 @@ use glam::Vec4;
 use crate::particles::Particles;
 
 use crate::error::SimError;
-use crate::gpu::buffer::GpuVec;
 use crate::gpu::context::GpuContext;
+use crate::gpu::resources::GpuVec;
 use crate::grid::{GridConfig, GridStrategy};
 use crate::layout::{SimUniforms, FEW_BLOCKS, SCAN_BLOCK};
 
