@@ -23,6 +23,34 @@ _domains = itertools.count(11)
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
 
 
+# What launch_notes.md ("Large clouds: socket buffers") tells users of large clouds: a Fast DDS
+# profile with a UDP receive buffer of megabytes. The OS default (212,992 bytes) holds three of a
+# 12.6 MB cloud's 197 datagrams: a reader that is not scheduled while a cloud arrives loses the
+# rest, asks for them again, loses them again, and falls further behind (a packet dump showed it,
+# docs/journal.md). The size is what the machine allows a process (net.core.rmem_max), at most 64 MiB.
+BIG_BUFFERS_MIN = 4 << 20
+
+
+def big_buffers_env(env):
+    """`env` with FASTDDS_DEFAULT_PROFILES_FILE naming a profile with large UDP buffers."""
+    size = min(int(Path("/proc/sys/net/core/rmem_max").read_text()), 64 << 20)
+    assert size >= BIG_BUFFERS_MIN, f"net.core.rmem_max is {size}: large-cloud readers need >= {BIG_BUFFERS_MIN} (launch_notes.md)"
+    path = LOGS / f"fastdds_buffers_{size}.xml"
+    path.write_text(f"""<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <transport_descriptors><transport_descriptor>
+    <transport_id>udp_big</transport_id><type>UDPv4</type>
+    <sendBufferSize>{size}</sendBufferSize><receiveBufferSize>{size}</receiveBufferSize>
+  </transport_descriptor></transport_descriptors>
+  <participant profile_name="big_buffers" is_default_profile="true"><rtps>
+    <userTransports><transport_id>udp_big</transport_id></userTransports>
+    <useBuiltinTransports>false</useBuiltinTransports>
+  </rtps></participant>
+</profiles>
+""")
+    return dict(env, FASTDDS_DEFAULT_PROFILES_FILE=str(path))
+
+
 def pytest_configure(config):
     assert os.environ.get("PARTICLE_SIM_IN_NETNS") == "1", "run the e2e tests through tests/e2e/netns.sh"
     # The ROS wheels' lark imports two modules Python 3.11 deprecates: their noise, not ours.

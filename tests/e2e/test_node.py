@@ -18,7 +18,7 @@ from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import Float32, String, UInt32
 from std_srvs.srv import Trigger
 
-from conftest import RELIABLE, points
+from conftest import RELIABLE, points, big_buffers_env
 
 R = 0.02  # default preset particle radius
 BOX_MIN = np.array([-0.8, -0.8, 0.0])
@@ -454,6 +454,12 @@ def test_image_and_camera_info(ros, start_node):
     assert not set_param(ros, "image_rate", -1.0).successful
 
 
+def main_thread_cpu(pid):
+    """User + system CPU seconds of process `pid`'s main thread (where rclpy takes messages)."""
+    fields = open(f"/proc/{pid}/task/{pid}/stat").read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def rss_mb(pid):
     for line in open(f"/proc/{pid}/status"):
         if line.startswith("VmRSS:"):
@@ -488,8 +494,9 @@ def test_reliable_qos_memory_stays_flat(ros, start_node, domain):
 
 
 def listener(domain, reliability):
-    """A cloud_listener.py process and the list its received clouds' sizes go into."""
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    """A cloud_listener.py process (with the large-cloud buffers users are told to give it) and the
+    list its received clouds' sizes go into."""
+    env = big_buffers_env(dict(os.environ, ROS_DOMAIN_ID=str(domain)))
     proc = subprocess.Popen([sys.executable, str(Path(__file__).parent / "cloud_listener.py"), "/particles", reliability, "10"],
                             stdout=subprocess.PIPE, text=True, env=env)
     got = []
@@ -510,9 +517,9 @@ def test_a_frozen_reliable_reader_costs_at_most_its_history(ros, start_node, dom
         ros.spin_until(lambda: len(got) >= 3 and len(other) >= 3, 60, "clouds at both readers")
         cloud_mb = got[-1] / 2**20
         # The live reader's delivery with both readers live first, then while the other is frozen
-        # (both printed: the frozen reader slows the live one, 36 -> 12 clouds in 8 s in one run,
-        # docs/journal.md). What is asserted is that it is served at all: the unpatched writer
-        # starved it (no cloud in 60 s); a fixed rate floor (5 in 12 s) failed 1 run in 3.
+        # (both printed). With the OS's default 212 KB receive buffers delivery swung from 6 to 37
+        # clouds in 8 s and a resumed reader could fall behind for good; with the buffers users are
+        # told to give large-cloud readers it is the publish rate (docs/journal.md).
         n_other = len(other)
         ros.spin_for(8.0)
         baseline = len(other) - n_other
@@ -525,10 +532,27 @@ def test_a_frozen_reliable_reader_costs_at_most_its_history(ros, start_node, dom
         during = len(other) - n_other
         print(f"live reader: {baseline} clouds in 8 s before the freeze, {during} in 12 s during it")
         assert peak - base < 10 * cloud_mb + 40, f"RSS {base:.0f} -> {peak:.0f} MB with a frozen reader ({cloud_mb:.1f} MB clouds)"
-        assert during >= 2, f"the other reader got {during} clouds while one was frozen ({baseline} in 8 s before)"
+        assert during >= 5, f"the other reader got {during} clouds while one was frozen ({baseline} in 8 s before)"
         n = len(got)
         frozen.send_signal(signal.SIGCONT)
-        ros.spin_until(lambda: len(got) > n + 2, 60, "clouds at the resumed reader")
+        t0, cpu0 = time.monotonic(), main_thread_cpu(frozen.pid)
+        try:
+            ros.spin_until(lambda: len(got) > n + 2, 60, "clouds at the resumed reader")
+        except AssertionError:
+            # Fast DDS 3.2 (the rclpy wheels') can hand a resumed reader a sample whose payload it
+            # has already released, when a HEARTBEAT's first sequence number passes a sample it
+            # had only in part (as KeepLast makes it do): its take then fails to deserialize and
+            # retries forever, its main thread busy and silent (eProsima/Fast-DDS#6500, the gap
+            # #2239 describes; backtrace in docs/journal.md). That reader is lost whatever the
+            # writer does. Anything else, a reader idle in its wait set, is this node's fault.
+            busy = (main_thread_cpu(frozen.pid) - cpu0) / (time.monotonic() - t0)
+            assert busy > 0.2, f"the resumed reader got {len(got) - n} clouds in 60 s, its main thread idle ({busy:.2f} CPU s/s)"
+            print(f"the resumed reader is stuck in Fast DDS's take loop ({busy:.2f} CPU s/s); a new reader must be served")
+            late, fresh = listener(domain, "reliable")
+            try:
+                ros.spin_until(lambda: len(fresh) >= 3, 60, "clouds at a reader started after the freeze")
+            finally:
+                late.kill()
         assert node.proc.poll() is None
     finally:
         frozen.kill()
