@@ -10,7 +10,7 @@ use clap::{Args, Parser, Subcommand};
 use crate::error::{ParamError, SimError};
 use crate::grid::{CellOrder, GridStrategy, DEFAULT_MAX_PER_CELL};
 use crate::params::{Preset, SimParams};
-use crate::ros::params::settings::SETTINGS;
+use crate::ros::params::settings::{self, SETTINGS};
 use crate::ros::start::ros_args::RosArgs;
 use crate::ros::NodeConfig;
 use crate::sim::{BackendChoice, EngineOptions, GridOptions, SceneConfig};
@@ -315,7 +315,7 @@ impl clap::FromArgMatches for SettingArgs {
 impl Args for SettingArgs {
     fn augment_args(mut cmd: clap::Command) -> clap::Command {
         for s in SETTINGS {
-            let help = format!("{}: {} (default {:?})", s.describe(), s.constraints(), s.default);
+            let help = format!("{}: {} (default {:?})", s.describe(), s.constraints(), settings::default_text(s.name));
             cmd = cmd.arg(clap::Arg::new(s.name).long(s.flag()).value_name("VALUE").help(help));
         }
         cmd
@@ -375,31 +375,29 @@ pub fn read_config(path: &std::path::Path) -> Result<String, ParamError> {
     crate::textfile::read_bounded(path, MAX_CONFIG_BYTES, MAX_CONFIG_DEPTH).map_err(|e| ParamError::Config(e.to_string()))
 }
 
-/// The parameter table, as `particle_sim params` prints it.
+/// The parameter table, as `particle_sim params` prints it: the model's rows with both presets'
+/// values, then the node settings' with their defaults.
 pub fn params_table() -> String {
-    use crate::params::{ParamValue, PARAMS};
+    use crate::params::PARAMS;
     let (d, c) = (Preset::Default.params(), Preset::CudaSample.params());
-    let show = |v: ParamValue| match v {
-        ParamValue::Scalar(x) => format!("{x}"),
-        ParamValue::Vec3(v) => format!("{},{},{}", v[0], v[1], v[2]),
-    };
+    let show = |p: &crate::params::SimParams, name| p.get(name).map(|v| v.to_string()).unwrap_or_default();
     let mut out = format!("{:<18} {:<7} {:<22} {:<22} {}\n", "name", "unit", "default", "cuda-sample", "description");
     for s in PARAMS {
-        let (a, b) = (d.get(s.name).map(show).unwrap_or_default(), c.get(s.name).map(show).unwrap_or_default());
-        out += &format!("{:<18} {:<7} {:<22} {:<22} {} (range {}..{})\n", s.name, s.unit, a, b, s.description, s.min, s.max);
+        let (a, b) = (show(&d, s.name), show(&c, s.name));
+        out += &format!("{:<18} {:<7} {:<22} {:<22} {} ({})\n", s.name, s.unit, a, b, s.description, s.constraints());
     }
     // Columns as wide as their longest entry, so that every row lines up.
-    let width = |f: fn(&crate::ros::params::settings::Setting) -> String, title: &str| {
+    let default = |s: &crate::registry::Spec| format!("{:?}", settings::default_text(s.name));
+    let width = |f: &dyn Fn(&crate::registry::Spec) -> String, title: &str| {
         SETTINGS.iter().map(f).chain([title.to_string()]).map(|x| x.len()).max().unwrap_or(0)
     };
-    let (wn, wu, wd) =
-        (width(|s| s.name.into(), "name"), width(|s| s.unit.into(), "unit"), width(|s| format!("{:?}", s.default), "default"));
+    let (wn, wu, wd) = (width(&|s| s.name.into(), "name"), width(&|s| s.unit.into(), "unit"), width(&default, "default"));
     out += &format!(
         "\nnode settings (ROS parameters of `run`; on the command line --NAME with - for _)\n{:<wn$} {:<wu$} {:<wd$} {}\n",
         "name", "unit", "default", "description"
     );
     for s in SETTINGS {
-        out += &format!("{:<wn$} {:<wu$} {:<wd$} {} ({})\n", s.name, s.unit, format!("{:?}", s.default), s.description, s.constraints());
+        out += &format!("{:<wn$} {:<wu$} {:<wd$} {} ({})\n", s.name, s.unit, default(s), s.description, s.constraints());
     }
     out
 }

@@ -28,13 +28,18 @@ model; `core/src/lib.rs` maps everything below the front ends.
 - `tools/` (the `particle_sim_tools` crate): research probes, outside the product.
 
 What a change touches:
-- a new model parameter: its row in `params::PARAMS`, its field, slot and preset values in
-  `params.rs`; the `SimParams` message (`msg/msg/SimParams.msg`, `ros/wire/msgs.rs`); the uniform in
-  `layout.rs` and `shaders/common.wgsl` if a shader uses it. The node's declarations, topics,
-  services, descriptions and validation follow `PARAMS`.
-- a new node setting: one row in `ros::params::settings::SETTINGS` (with its name constant, and a typed
-  accessor where the loop uses the value); the command line, `--ros-args -p`, the declarations,
-  `describe_parameters` and validation all read that row.
+- a new model parameter: its row in `params::model_params!` (`core/src/params.rs`: field, both
+  presets' values, kind and range, unit, description); the uniform in `layout.rs` and
+  `shaders/common.wgsl` if a shader uses it, and its line in `msg/msg/SimParams.msg` (checked
+  byte for byte against the registry by `tests/e2e/test_wire.py`). The node's declarations,
+  topics, services, descriptions and validation follow the row.
+- a new node setting: its row in `ros::params::settings::node_settings!` (typed field, default,
+  kind and range, unit, description, read-only); the command line, `--ros-args -p`, the
+  declarations, `describe_parameters` and validation all read that row, and the code uses the
+  typed field (`settings.publish_rate`).
+- Both tables are rows of one schema, `registry::Spec` with its `Kind` and typed `Value`;
+  `ros::params::spec` finds any parameter's row and `ros::params::apply` is the one atomic apply
+  (and the one writer of ros2-client's parameter store).
 
 ## Invariants
 
@@ -45,8 +50,8 @@ What a change touches:
 #![warn(missing_docs)]
 
 pub use particle_sim_core::{
-    camera, config_file, cpu, engine, error, gpu, grid, layout, params, particles, ply, pointcloud, realtime, render, scene, sim, stages,
-    stats, textfile,
+    camera, config_file, cpu, engine, error, gpu, grid, layout, params, particles, ply, pointcloud, realtime, registry, render, scene, sim,
+    stages, stats, textfile,
 };
 
 pub mod bench;

@@ -1,6 +1,7 @@
 //! Writes the CDR bytes of sample custom messages for tests/e2e/test_wire.py, which compares them
 //! with rclpy's own serializer (padding bytes excepted), and checks the encoder here.
 
+use particle_sim::registry::Value;
 use particle_sim::ros::wire::{self, to_cdr};
 
 fn out_dir() -> std::path::PathBuf {
@@ -40,6 +41,19 @@ fn custom_message_bytes() {
     assert_eq!(p.len(), 4 + 9 * 8 + 4 * 24);
     std::fs::write(out_dir().join("SimStats.bin"), &s).unwrap();
     std::fs::write(out_dir().join("SimParams.bin"), &p).unwrap();
-    let json = serde_json::json!({ "SimStats": stats, "SimParams": params });
+    // rclpy's fields by name: a vector as {x, y, z}.
+    let named: serde_json::Map<String, serde_json::Value> = params
+        .values()
+        .into_iter()
+        .map(|(n, v)| {
+            let v = match v {
+                Value::Vec3([x, y, z]) => serde_json::json!({ "x": x, "y": y, "z": z }),
+                Value::Double(x) => serde_json::json!(x),
+                other => panic!("{n}: {other:?}"),
+            };
+            (n.to_string(), v)
+        })
+        .collect();
+    let json = serde_json::json!({ "SimStats": stats, "SimParams": named });
     std::fs::write(out_dir().join("samples.json"), serde_json::to_string_pretty(&json).unwrap()).unwrap();
 }

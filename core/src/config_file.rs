@@ -10,7 +10,7 @@ use serde::de::{Deserializer, Error as _, MapAccess, Visitor};
 use serde::Deserialize;
 
 use crate::error::ParamError;
-use crate::params::{spec_of, ParamKind, ParamValue, SimParams};
+use crate::params::{spec_of, SimParams};
 
 impl SimParams {
     /// Applies a config file's text (JSON if `json`, else YAML). Unknown names, bad values and a
@@ -23,17 +23,8 @@ impl SimParams {
         };
         let mut values = Vec::new();
         for (name, value) in &map {
-            let spec = spec_of(name).ok_or_else(|| ParamError::Unknown(name.clone()))?;
-            let num = |v: &serde_json::Value| v.as_f64();
-            let v = match (spec.kind, value) {
-                (ParamKind::Scalar, v) if num(v).is_some() => ParamValue::Scalar(num(v).unwrap_or_default()),
-                (ParamKind::Vec3, serde_json::Value::Array(a)) if a.len() == 3 && a.iter().all(|c| num(c).is_some()) => {
-                    ParamValue::Vec3([num(&a[0]).unwrap_or_default(), num(&a[1]).unwrap_or_default(), num(&a[2]).unwrap_or_default()])
-                }
-                (ParamKind::Scalar, _) => return Err(ParamError::Kind { name: spec.name, expected: "a number" }),
-                (ParamKind::Vec3, _) => return Err(ParamError::Kind { name: spec.name, expected: "a list of three numbers [x, y, z]" }),
-            };
-            values.push((spec.name, v));
+            let spec = spec_of(name).ok_or_else(|| ParamError::Unknown(crate::params::short(name)))?;
+            values.push((spec.name, spec.from_json(value).map_err(ParamError::Invalid)?));
         }
         self.set_many(&values)
     }

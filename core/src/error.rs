@@ -42,6 +42,9 @@ pub enum ParamError {
         /// The text given.
         text: String,
     },
+    /// A value its row refuses (the message names the parameter).
+    #[error("{0}")]
+    Invalid(String),
     /// A relation between parameters is violated (names the parameters in the message).
     #[error("{0}")]
     Relation(String),

@@ -18,7 +18,7 @@ Layers point one way, top to bottom: [`sim`] → engines → model.
 - Engines: [`engine`] (the [`engine::Engine`] trait, which names no backend, and each backend's
   refit-sample rule), [`cpu`] (the reference, one file per shader stage with the same stem:
   `cpu/hash.rs` ↔ `shaders/hash.wgsl`; it needs no GPU), [`gpu`] (device, buffers, shader
-  sources, the GPU engine), [`stages`] (the Rust wrapper of each shader stage, same stem again,
+  sources, the state on the GPU, the GPU engine), [`stages`] (the Rust wrapper of each shader stage, same stem again,
   and the `StepPipeline` that records whole steps; the kernel choices are [`stages::Tuning`],
   passed by the caller).
 - [`camera`]: the pinhole camera (pose, field of view, image size) images are drawn through.
@@ -26,9 +26,10 @@ Layers point one way, top to bottom: [`sim`] → engines → model.
   on a device of its own (the CPU backend's path; it needs a Vulkan driver all the same).
 - Model: [`grid`] (the loose uniform grid; `grid/fit.rs` folds it for where the particles are and
   schedules refits), [`layout`] (every `#[repr(C)]` struct and constant shared with WGSL,
-  mirroring `shaders/common.wgsl`), [`scene`] (resets, the ball drop, divergence), [`params`]
-  (every model parameter: name, unit, range, presets, validation; [`config_file`] reads the
-  CLI's `--config` into them), [`particles`] (the particle data every layer passes), [`ply`],
+  mirroring `shaders/common.wgsl`), [`scene`] (resets, the ball drop, divergence), [`registry`]
+  (the one schema of every parameter, model and node: `Spec` rows, `Kind`, typed `Value`, the
+  one text/JSON/range check), [`params`] (the model's rows: `SimParams`, the presets, the
+  relations; [`config_file`] reads the CLI's `--config` into them), [`particles`] (the particle data every layer passes), [`ply`],
   [`stats`], [`pointcloud`] (particles → PointCloud2 bytes, no DDS), [`textfile`] (bounded reads
   of the files users hand in), [`error`].
 
@@ -60,6 +61,7 @@ pub mod particles;
 pub mod ply;
 pub mod pointcloud;
 pub mod realtime;
+pub mod registry;
 pub mod render;
 pub mod scene;
 pub mod sim;

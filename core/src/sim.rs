@@ -342,7 +342,7 @@ impl Simulation {
         if spheres.len() > MAX_COLLIDERS {
             return bad(format!("{} collider spheres: at most {MAX_COLLIDERS}", spheres.len()));
         }
-        let max_r = crate::params::spec_of("collider_radius").map_or(1.0e3, |s| s.max);
+        let max_r = crate::params::MAX_COLLIDER_RADIUS as f32;
         for (i, c) in spheres.iter().enumerate() {
             if !c.center.is_finite() || !c.velocity.is_finite() || !(0.0..=max_r).contains(&c.radius) {
                 return bad(format!("collider sphere {i}: centre and velocity must be finite, radius in [0, {max_r}] m"));

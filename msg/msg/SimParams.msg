@@ -1,5 +1,6 @@
 # Every model parameter of particle_sim at once, applied atomically on the `params` topic.
-# Names, units and ranges: `particle_sim params`. Mirrored by src/ros/msgs.rs (SimParams).
+# Names, units and ranges: `particle_sim params`. The fields are the rows of core/src/params.rs
+# (PARAMS), in order; src/ros/wire/msgs.rs serialises them from there.
 
 # Time step, s.
 float64 dt

@@ -49,7 +49,7 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
         signal_hook::flag::register_conditional_shutdown(sig, 130, term.clone()).map_err(|e| NodeError::Ros(e.to_string()))?;
         signal_hook::flag::register(sig, term.clone()).map_err(|e| NodeError::Ros(e.to_string()))?;
     }
-    let sim = cfg.scene.open_realtime(cfg.settings.realtime_factor() / cfg.scene.params.dt as f64)?;
+    let sim = cfg.scene.open_realtime(cfg.settings.realtime_factor / cfg.scene.params.dt as f64)?;
 
     let mut dpb = DomainParticipantBuilder::new(cfg.domain_id);
     if topics::localhost_only() {
@@ -65,7 +65,7 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
     let mut node = ctx.new_node(NodeName::new(&cfg.namespace, &cfg.node_name).map_err(ros_err)?, opts).map_err(ros_err)?;
 
     let names = Names { namespace: &cfg.namespace, node: &cfg.node_name, ros: &cfg.ros };
-    let (cloud_qos, reliable) = (topics::cloud_qos(cfg.settings.qos()), topics::reliable());
+    let (cloud_qos, reliable) = (topics::cloud_qos(cfg.settings.qos), topics::reliable());
     let clouds = Clouds::start(names.publisher(&mut node, "particles", &cloud_qos)?)?;
     let stats_pub = names.publisher(&mut node, "stats", &reliable)?;
     let clock_pub = names.publisher(&mut node, "/clock", &topics::clock())?;
@@ -112,9 +112,8 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
         warnings: LogLimit::new(Instant::now()),
     };
     let result = lp.run(&term, cfg.duration);
-    let Loop { node, clouds, .. } = lp;
-    clouds.stop();
-    drop(node); // stops the spinner (once; a second stop request would find it gone)
+    lp.clouds.stop();
+    drop(lp); // the node last (see `Loop`), which stops the spinner
     info!("{fq}: shut down");
     result
 }
@@ -122,7 +121,6 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
 /// The running node's state.
 struct Loop {
     sim: Simulation,
-    node: Node,
     /// The node settings in force (the parameters' other half is the simulation's).
     settings: NodeSettings,
     inputs: Inputs,
@@ -162,6 +160,9 @@ struct Loop {
     status: StatsWindow,
     /// The warnings' rate bound.
     warnings: LogLimit,
+    /// Last: fields drop in order, so every publisher, subscription and server above goes
+    /// while the node's participant still runs.
+    node: Node,
 }
 
 /// When the loop's next events are due, and its step pacing.
@@ -200,9 +201,9 @@ impl Schedule {
 
     /// A rate just raised counts from now, not from the old period's end.
     fn follow_rates(&mut self, now: Instant, s: &NodeSettings) {
-        self.next_pub = pacing::at_most_one_period(self.next_pub, now, s.publish_rate());
-        self.next_image = pacing::at_most_one_period(self.next_image, now, s.image_rate());
-        self.next_clock = pacing::at_most_one_period(self.next_clock, now, s.clock_rate());
+        self.next_pub = pacing::at_most_one_period(self.next_pub, now, s.publish_rate);
+        self.next_image = pacing::at_most_one_period(self.next_image, now, s.image_rate);
+        self.next_clock = pacing::at_most_one_period(self.next_clock, now, s.clock_rate);
     }
 
     /// How long to sleep at `now`: until the next step is due, but not past the next cloud,
@@ -210,10 +211,10 @@ impl Schedule {
     fn sleep(&self, now: Instant, sim: &Simulation, s: &NodeSettings, playing: bool) -> Duration {
         let step = if playing { self.clock.idle(now, sim.sim_time(), sim.params().dt as f64) } else { Duration::from_millis(1) };
         let mut wake = self.next_pub.min(self.next_stats);
-        if s.image_rate() > 0.0 {
+        if s.image_rate > 0.0 {
             wake = wake.min(self.next_image);
         }
-        if s.clock_rate() > 0.0 {
+        if s.clock_rate > 0.0 {
             wake = wake.min(self.next_clock);
         }
         step.min(wake.saturating_duration_since(now))
@@ -233,7 +234,7 @@ impl Loop {
     /// The stamp of the state at simulated time `sim_time`: that time under `use_sim_time`,
     /// else the wall time now.
     fn stamp(&self, sim_time: f64) -> wire::Time {
-        if self.settings.use_sim_time() {
+        if self.settings.use_sim_time {
             wire::Time::from_secs(sim_time)
         } else {
             wire::Time::from_system(SystemTime::now())
@@ -252,7 +253,7 @@ impl Loop {
         let at = self.stamp(self.sim.sim_time()).as_secs();
         self.tf_colliders.update(&mut self.sim, &self.settings, at, &mut out);
         self.control.serve(&mut self.sim, &mut out);
-        self.commands.serve(&mut self.sim, self.settings.ball_radius(), &mut out);
+        self.commands.serve(&mut self.sim, self.settings.ball_radius, &mut out);
         for r in out.refused {
             self.warn(r);
         }
@@ -271,14 +272,14 @@ impl Loop {
     /// rolls the stats, and sleeps until the next thing is due.
     fn run(&mut self, term: &AtomicBool, duration: f64) -> Result<(), NodeError> {
         let start = Instant::now();
-        let mut due = Schedule::new(start, &self.sim, self.settings.realtime_factor());
+        let mut due = Schedule::new(start, &self.sim, self.settings.realtime_factor);
         let over = |start: Instant| duration > 0.0 && start.elapsed().as_secs_f64() >= duration;
         while !term.load(Ordering::Relaxed) && !over(start) {
             if self.serve_inputs(&mut due.next_pub) {
                 info!("quitting (set_simulation_state)");
                 break;
             }
-            if self.tf_parent != self.settings.frame_id() {
+            if self.tf_parent != self.settings.frame_id {
                 self.publish_static_frames();
             }
             self.publish_markers_if_changed();
@@ -306,12 +307,12 @@ impl Loop {
     fn step_due(&mut self, due: &mut Schedule, playing: bool) {
         let now = Instant::now();
         let n = if playing {
-            due.clock.set_factor(now, self.sim.sim_time(), self.settings.realtime_factor());
+            due.clock.set_factor(now, self.sim.sim_time(), self.settings.realtime_factor);
             due.clock.due(now, self.sim.sim_time(), self.sim.params().dt as f64, due.chunk)
         } else {
             // Paused: only asked-for steps, as fast as the turn allows; wall time does not
             // accumulate a backlog.
-            due.clock = RealtimeClock::new(now, self.sim.sim_time(), self.settings.realtime_factor());
+            due.clock = RealtimeClock::new(now, self.sim.sim_time(), self.settings.realtime_factor);
             self.control.steps_due(due.chunk.max(64))
         };
         if n == 0 {
@@ -334,7 +335,7 @@ impl Loop {
     /// due; a finished snapshot goes to the cloud thread.
     fn publish_due(&mut self, due: &mut Schedule, now: Instant) {
         if now >= due.next_pub {
-            if self.settings.collider_tf() {
+            if self.settings.collider_tf {
                 self.publish_collider_tf();
             }
             match self.sim.request_snapshot() {
@@ -342,25 +343,25 @@ impl Loop {
                 Ok(false) => {}
                 Err(e) => error!("readback: {e}"),
             }
-            due.next_pub = pacing::next_after(due.next_pub, now, self.settings.publish_rate());
+            due.next_pub = pacing::next_after(due.next_pub, now, self.settings.publish_rate);
         }
         if let Err(e) = self.camera.poll() {
             self.image_failed(e);
         }
-        if self.settings.clock_rate() > 0.0 && now >= due.next_clock {
+        if self.settings.clock_rate > 0.0 && now >= due.next_clock {
             // The time of the state the simulation holds, paused or not.
             let clock = wire::Clock { clock: wire::Time::from_secs(self.sim.sim_time()) };
             if let Err(e) = self.clock_pub.publish(clock) {
                 log::debug!("clock not written: {e:?}");
             }
-            due.next_clock = pacing::next_after(due.next_clock, now, self.settings.clock_rate());
+            due.next_clock = pacing::next_after(due.next_clock, now, self.settings.clock_rate);
         }
-        if self.settings.image_rate() > 0.0 && now >= due.next_image {
+        if self.settings.image_rate > 0.0 && now >= due.next_image {
             let stamp = self.stamp(self.sim.sim_time());
             if let Err(e) = self.camera.request(&mut self.sim, stamp) {
                 self.image_failed(e);
             }
-            due.next_image = pacing::next_after(due.next_image, now, self.settings.image_rate());
+            due.next_image = pacing::next_after(due.next_image, now, self.settings.image_rate);
         }
         match self.sim.poll_snapshot() {
             Ok(Some(s)) => self.on_snapshot(s),
@@ -371,7 +372,7 @@ impl Loop {
 
     /// `/tf_static`: the camera frame in the cloud's frame (again when `frame_id` changes).
     fn publish_static_frames(&mut self) {
-        self.tf_parent = self.settings.frame_id().to_string();
+        self.tf_parent = self.settings.frame_id.to_string();
         let t = self.camera.transform(&self.tf_parent, self.stamp(self.sim.sim_time()));
         if let Err(e) = self.tf_static.publish(crate::ros::wire::TfMessage { transforms: vec![t] }) {
             log::debug!("tf_static not written: {e:?}");
@@ -382,7 +383,7 @@ impl Loop {
     fn publish_collider_tf(&mut self) {
         let centers: Vec<glam::Vec3> =
             std::iter::once(self.sim.params().collider_center).chain(self.sim.colliders().iter().map(|c| c.center)).collect();
-        let m = crate::ros::outputs::frames::collider_transforms(&centers, self.settings.frame_id(), self.stamp(self.sim.sim_time()));
+        let m = crate::ros::outputs::frames::collider_transforms(&centers, &self.settings.frame_id, self.stamp(self.sim.sim_time()));
         if let Err(e) = self.tf_pub.publish(m) {
             log::debug!("tf not written: {e:?}");
         }
@@ -398,12 +399,12 @@ impl Loop {
         let (c, lo, hi) = (p.collider_center, p.world_min, p.world_max);
         let spheres = std::iter::once([c.x, c.y, c.z, p.collider_radius])
             .chain(self.sim.colliders().iter().map(|s| [s.center.x, s.center.y, s.center.z, s.radius]));
-        let now = Some((spheres.collect(), [lo.x, lo.y, lo.z, hi.x, hi.y, hi.z], self.settings.frame_id().to_string()));
+        let now = Some((spheres.collect(), [lo.x, lo.y, lo.z, hi.x, hi.y, hi.z], self.settings.frame_id.to_string()));
         if now != self.marked {
             let m = crate::ros::outputs::markers::scene_markers(
                 p,
                 self.sim.colliders(),
-                self.settings.frame_id(),
+                &self.settings.frame_id,
                 self.stamp(self.sim.sim_time()),
             );
             if let Err(e) = self.markers.publish(m) {
@@ -428,15 +429,13 @@ impl Loop {
                 return;
             }
         }
-        self.clouds.send(s, stamp, self.settings.frame_id(), self.settings.fields(), self.settings.cloud_max_points());
+        self.clouds.send(s, stamp, &self.settings.frame_id, self.settings.fields, self.settings.cloud_max_points as usize);
     }
 
     fn image_failed(&mut self, e: crate::error::SimError) {
         self.warn(format!("image not rendered ({e}); image_rate set to 0"));
-        let off = [(crate::ros::params::settings::IMAGE_RATE.to_string(), ros2_client::ParameterValue::Double(0.0))];
-        if let Ok(changed) = params::apply(&mut self.sim, &mut self.settings, &off) {
-            crate::ros::params::services::mirror(&self.node, &changed);
-        }
+        let off = [("image_rate".to_string(), ros2_client::ParameterValue::Double(0.0))];
+        let _ = params::apply(&self.node, &mut self.sim, &mut self.settings, &off);
     }
 
     fn publish_stats(&mut self, rates: &Rates) {
@@ -446,7 +445,7 @@ impl Loop {
             let r = self.status.roll(Instant::now(), self.sim.step_count(), self.sim.sim_time(), published);
             let state = (!self.control.playing()).then(|| format!("{:?}", self.control.state).to_lowercase());
             let subscribers = self.clouds.subscribers(&self.node);
-            info!("{}", crate::ros::outputs::publish::status_report(&r, self.settings.realtime_factor(), subscribers, state.as_deref()));
+            info!("{}", crate::ros::outputs::publish::status_report(&r, self.settings.realtime_factor, subscribers, state.as_deref()));
         }
         let stamp = self.stamp(self.sim.sim_time());
         if let Err(e) = self.stats_pub.publish(stats_message(

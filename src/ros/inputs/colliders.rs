@@ -94,7 +94,7 @@ impl TfColliders {
             self.lost.retain(|k, _| names.contains(k));
         }
         let now = sim.sim_time();
-        let frame_id = settings.frame_id();
+        let frame_id = settings.frame_id.as_str();
         let mut spheres = Vec::with_capacity(sources.len());
         for ((source, radius), (_, last)) in sources.iter().zip(&mut self.last) {
             let name = source_name(source);

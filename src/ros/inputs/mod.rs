@@ -15,8 +15,8 @@ use glam::Vec3;
 use log::info;
 use ros2_client::{Node, ParameterValue as RosValue, QosProfile, Subscription};
 
-use crate::params::{ParamKind, PARAMS};
-use crate::ros::params::services::mirror;
+use crate::params::PARAMS;
+use crate::registry::Kind;
 use crate::ros::params::settings::NodeSettings;
 use crate::ros::params::{self, short};
 use crate::ros::services::commands;
@@ -65,8 +65,8 @@ impl Inputs {
         let mut vectors = Vec::new();
         for spec in PARAMS {
             match spec.kind {
-                ParamKind::Scalar => scalars.push((spec.name, names.sub(node, "params", spec.name, qos)?)),
-                ParamKind::Vec3 => vectors.push((spec.name, names.sub(node, "params", spec.name, qos)?)),
+                Kind::Vec3 { .. } => vectors.push((spec.name, names.sub(node, "params", spec.name, qos)?)),
+                _ => scalars.push((spec.name, names.sub(node, "params", spec.name, qos)?)),
             }
         }
         Ok(Self {
@@ -84,7 +84,7 @@ impl Inputs {
 }
 
 impl Inputs {
-    /// Applies every message that arrived to the one store (`sim`, `settings`; `node` mirrors
+    /// Applies every message that arrived to the one store (`sim`, `settings`; `node` announces
     /// accepted parameter changes).
     pub fn drain(&mut self, node: &Node, sim: &mut Simulation, settings: &mut NodeSettings, out: &mut Effects) {
         while let Ok(Some((m, _))) = self.pose.take() {
@@ -104,13 +104,12 @@ impl Inputs {
             }
         }
         while let Ok(Some((m, _))) = self.all.take() {
-            sets.push(("params".into(), m.values().into_iter().map(|(n, v)| (n.to_string(), params::ros_value(v))).collect()));
+            sets.push(("params".into(), m.values().into_iter().map(|(n, v)| (n.to_string(), params::to_ros(v))).collect()));
         }
         for (via, changes) in sets {
             // All of a message or none of it, through the same apply as the services.
-            match params::apply(sim, settings, &changes) {
-                Ok(changed) => mirror(node, &changed),
-                Err(e) => out.refused.push(format!("{via} rejected: {e}")),
+            if let Err(e) = params::apply(node, sim, settings, &changes) {
+                out.refused.push(format!("{via} rejected: {e}"));
             }
         }
         let done = |what: &str, r: Result<String, String>, out: &mut Effects| match r {
@@ -122,7 +121,7 @@ impl Inputs {
             done(&format!("reset '{}'", short(&m.data)), r.map_err(|e| short(&e)), out);
         }
         while let Ok(Some((m, _))) = self.drop_ball.take() {
-            let r = commands::drop_ball(sim, [m.x as f32, m.y as f32, m.z as f32], settings.ball_radius(), out);
+            let r = commands::drop_ball(sim, [m.x as f32, m.y as f32, m.z as f32], settings.ball_radius, out);
             done("drop_ball", r.map(|(m, _)| m), out);
         }
         while let Ok(Some((m, _))) = self.count.take() {

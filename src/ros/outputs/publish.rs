@@ -75,7 +75,7 @@ impl Clouds {
 
     /// Ends the thread, waiting at most 1 s for a write in progress (a large cloud can take
     /// long; the process ends with the thread then).
-    pub fn stop(mut self) {
+    pub fn stop(&mut self) {
         self.tx = None;
         let Some(thread) = self.thread.take() else { return };
         let t0 = Instant::now();
@@ -175,9 +175,9 @@ pub fn status_line(cfg: &crate::ros::start::config::NodeConfig, fq: &str, sim: &
         sim.len(),
         sim.backend_name(),
         topic("particles"),
-        s.qos(),
-        s.publish_rate(),
-        s.frame_id(),
+        s.qos,
+        s.publish_rate,
+        s.frame_id,
         topic("stats"),
         inputs.join(", ")
     )

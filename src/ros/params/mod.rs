@@ -13,46 +13,72 @@ pub mod file;
 pub mod services;
 pub mod settings;
 
-use ros2_client::ParameterValue as RosValue;
+use ros2_client::{Node, ParameterValue as RosValue};
 
-use crate::params::{ParamKind, ParamValue, SimParams, PARAMS};
+use crate::params::{SimParams, PARAMS};
+use crate::registry::{Kind, Spec, Value};
 use crate::sim::Simulation;
-use settings::NodeSettings;
+use settings::{NodeSettings, SETTINGS};
 
-/// A parsed change of one parameter.
+/// A parsed change of one parameter: its row, the value in the row's type, and whether it is a
+/// model parameter (the simulation's half of the store) or a node setting.
 #[derive(Clone, Debug, PartialEq)]
-pub enum Change {
-    /// A model parameter.
-    Model(&'static str, ParamValue),
-    /// A node setting (checked by its row, in the row's type).
-    Setting(&'static str, RosValue),
+pub struct Change {
+    /// The parameter's name.
+    pub name: &'static str,
+    /// The value, checked by its row.
+    pub value: Value,
+    /// A model parameter (else a node setting).
+    pub model: bool,
 }
 
-impl Change {
-    /// The name it changes.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Self::Model(n, _) | Self::Setting(n, _) => n,
-        }
+/// The row of any parameter, the model's or the node's: the one registry, as the node sees it.
+pub fn spec(name: &str) -> Option<(&'static Spec, bool)> {
+    let model = PARAMS.iter().find(|s| s.name == name).map(|s| (s, true));
+    model.or_else(|| SETTINGS.iter().find(|s| s.name == name).map(|s| (s, false)))
+}
+
+/// Every parameter name: the model's, then the settings'.
+pub fn names() -> impl Iterator<Item = &'static str> {
+    PARAMS.iter().chain(SETTINGS).map(|s| s.name)
+}
+
+/// A ROS value as a typed [`Value`] for row `spec` (not yet checked): the one conversion at the
+/// ROS boundary. A list (a params file's YAML list) is its comma-separated text; three numbers
+/// are a vector where the row wants one.
+pub fn from_ros(spec: &Spec, v: &RosValue) -> Result<Value, String> {
+    let vec3 = matches!(spec.kind, Kind::Vec3 { .. });
+    let join = |items: Vec<String>| Value::Text(items.join(","));
+    Ok(match v {
+        RosValue::Double(x) => Value::Double(*x),
+        RosValue::Integer(i) => Value::Integer(*i),
+        RosValue::Boolean(b) => Value::Bool(*b),
+        RosValue::String(s) => Value::Text(s.clone()),
+        RosValue::DoubleArray(a) if vec3 && a.len() == 3 => Value::Vec3([a[0], a[1], a[2]]),
+        RosValue::IntegerArray(a) if vec3 && a.len() == 3 => Value::Vec3([a[0] as f64, a[1] as f64, a[2] as f64]),
+        RosValue::DoubleArray(a) if !vec3 => join(a.iter().map(f64::to_string).collect()),
+        RosValue::IntegerArray(a) if !vec3 => join(a.iter().map(i64::to_string).collect()),
+        RosValue::StringArray(a) => join(a.clone()),
+        _ => return Err(format!("{}: expected {}", spec.name, spec.kind.expected())),
+    })
+}
+
+/// The ROS value of a typed value (a vector is a double array of 3).
+pub fn to_ros(v: Value) -> RosValue {
+    match v {
+        Value::Double(x) => RosValue::Double(x),
+        Value::Vec3(a) => RosValue::DoubleArray(a.to_vec()),
+        Value::Integer(i) => RosValue::Integer(i),
+        Value::Bool(b) => RosValue::Boolean(b),
+        Value::Text(s) => RosValue::String(s),
     }
 }
 
-/// Parses and range-checks one value (relations between model parameters are checked when the
-/// whole set is applied).
+/// Parses and checks one value by its row (relations are checked when the whole set is applied).
 pub fn parse(name: &str, value: &RosValue) -> Result<Change, String> {
-    if let Some(spec) = PARAMS.iter().find(|s| s.name == name) {
-        let v = match (spec.kind, value) {
-            (ParamKind::Scalar, RosValue::Double(x)) => ParamValue::Scalar(*x),
-            (ParamKind::Scalar, RosValue::Integer(i)) => ParamValue::Scalar(*i as f64),
-            (ParamKind::Vec3, RosValue::DoubleArray(a)) if a.len() == 3 => ParamValue::Vec3([a[0], a[1], a[2]]),
-            (ParamKind::Vec3, RosValue::IntegerArray(a)) if a.len() == 3 => ParamValue::Vec3([a[0] as f64, a[1] as f64, a[2] as f64]),
-            (ParamKind::Scalar, _) => return Err(format!("{name}: expected a double (an integer such as 1 is written 1.0)")),
-            (ParamKind::Vec3, _) => return Err(format!("{name}: expected a double array of 3")),
-        };
-        return Ok(Change::Model(spec.name, v));
-    }
-    let row = settings::setting(name).ok_or_else(|| format!("unknown parameter '{}'", short(name)))?;
-    Ok(Change::Setting(row.name, row.check(value)?))
+    let (spec, model) = spec(name).ok_or_else(|| format!("unknown parameter '{}'", short(name)))?;
+    let value = spec.check(from_ros(spec, value)?)?;
+    Ok(Change { name: spec.name, value, model })
 }
 
 pub use crate::params::short;
@@ -70,53 +96,45 @@ pub fn validate(
     let mut parsed = Vec::with_capacity(changes.len());
     for (name, v) in changes {
         let c = parse(name, v)?;
-        match &c {
-            Change::Model(n, v) => models.push((*n, *v)),
-            Change::Setting(n, v) => s.set(n, v, starting)?,
+        if c.model {
+            models.push((c.name, c.value.clone()));
+        } else {
+            s.set(c.name, c.value.clone(), starting)?;
         }
         parsed.push(c);
     }
     s.check_relations()?;
-    // Each value's range, then the relations of the result (the box, the stability).
+    // The relations of the model's result (the box, the stability).
     let mut p = *params;
     p.set_many(&models).map_err(|e| e.to_string())?;
     Ok((p, s, parsed))
 }
 
 /// Applies `changes` to the simulation and the settings as one: all, or (with the reason)
-/// none. Returns what changed, each name with its value as the store now has it.
+/// none. What changed goes to ros2-client's store, which announces it on `/parameter_events`:
+/// the one place that store is fed after the declarations. Returns the changed names.
 pub fn apply(
+    node: &Node,
     sim: &mut Simulation,
     current: &mut NodeSettings,
     changes: &[(String, RosValue)],
-) -> Result<Vec<(&'static str, RosValue)>, String> {
+) -> Result<Vec<&'static str>, String> {
     let (p, s, parsed) = validate(sim.params(), current, changes, false)?;
-    if parsed.iter().any(|c| matches!(c, Change::Model(..))) {
+    if parsed.iter().any(|c| c.model) {
         sim.set_params(p).map_err(|e| e.to_string())?;
     }
     *current = s;
-    Ok(parsed.iter().map(|c| (c.name(), value_of(sim.params(), current, c.name()))).collect())
+    for c in &parsed {
+        if let Err(e) = node.set_parameter(c.name, value_of(sim.params(), current, c.name)) {
+            log::error!("parameter events out of step for {}: {e}", c.name);
+        }
+    }
+    Ok(parsed.iter().map(|c| c.name).collect())
 }
 
 /// The ROS value of a parameter or setting in the store (`NotSet` if there is none).
 pub fn value_of(params: &SimParams, current: &NodeSettings, name: &str) -> RosValue {
-    match params.get(name) {
-        Ok(v) => ros_value(v),
-        Err(_) => current.get(name).cloned().unwrap_or(RosValue::NotSet),
-    }
-}
-
-/// Every parameter name: the model's, then the settings'.
-pub fn names() -> impl Iterator<Item = &'static str> {
-    PARAMS.iter().map(|s| s.name).chain(settings::SETTINGS.iter().map(|s| s.name))
-}
-
-/// The ROS value of a model parameter.
-pub fn ros_value(v: ParamValue) -> RosValue {
-    match v {
-        ParamValue::Scalar(x) => RosValue::Double(x),
-        ParamValue::Vec3(a) => RosValue::DoubleArray(a.to_vec()),
-    }
+    params.get(name).ok().or_else(|| current.get(name)).map_or(RosValue::NotSet, to_ros)
 }
 
 /// `list_parameters` as rclcpp answers it: with no prefixes, every name with fewer than `depth`
@@ -143,7 +161,6 @@ pub fn list_names<'a>(names: impl IntoIterator<Item = &'a str>, prefixes: &[Stri
 mod tests {
     use super::*;
     use crate::params::Preset;
-    use settings::{BALL_RADIUS, FRAME_ID, IMAGE_RATE, PUBLISH_RATE, QOS};
 
     fn set(changes: &[(&str, RosValue)]) -> Result<(SimParams, NodeSettings, Vec<Change>), String> {
         let changes: Vec<(String, RosValue)> = changes.iter().map(|(n, v)| (n.to_string(), v.clone())).collect();
@@ -152,12 +169,15 @@ mod tests {
 
     #[test]
     fn one_parse_for_every_path() {
-        assert_eq!(parse("dt", &RosValue::Double(1e-4)).unwrap(), Change::Model("dt", ParamValue::Scalar(1e-4)));
+        assert_eq!(parse("dt", &RosValue::Double(1e-4)).unwrap(), Change { name: "dt", value: Value::Double(1e-4), model: true });
         assert_eq!(
             parse("gravity", &RosValue::DoubleArray(vec![0.0, 0.0, 0.0])).unwrap(),
-            Change::Model("gravity", ParamValue::Vec3([0.0; 3]))
+            Change { name: "gravity", value: Value::Vec3([0.0; 3]), model: true }
         );
-        assert_eq!(parse(IMAGE_RATE, &RosValue::Integer(5)).unwrap(), Change::Setting(IMAGE_RATE, RosValue::Double(5.0)));
+        assert_eq!(
+            parse("image_rate", &RosValue::Integer(5)).unwrap(),
+            Change { name: "image_rate", value: Value::Double(5.0), model: false }
+        );
         for (name, v) in [
             ("dt", RosValue::Double(f64::NAN)),
             ("dt", RosValue::Double(-1.0)),
@@ -165,10 +185,10 @@ mod tests {
             ("gravity", RosValue::DoubleArray(vec![0.0, 0.0])),
             ("gravity", RosValue::Double(1.0)),
             ("stiffness", RosValue::Double(1e9)), // unstable at the default dt
-            (PUBLISH_RATE, RosValue::Double(0.0)),
-            (FRAME_ID, RosValue::String("a b".into())),
-            (BALL_RADIUS, RosValue::Integer(0)),
-            (QOS, RosValue::String("reliable".into())),
+            ("publish_rate", RosValue::Double(0.0)),
+            ("frame_id", RosValue::String("a b".into())),
+            ("ball_radius", RosValue::Integer(0)),
+            ("qos", RosValue::String("reliable".into())),
             ("bogus", RosValue::Double(1.0)),
         ] {
             let err = set(&[(name, v)]).unwrap_err();
@@ -188,7 +208,7 @@ mod tests {
                 .unwrap();
         assert_eq!(p.world_min, glam::Vec3::splat(5.0));
         // A good setting with a bad one: neither.
-        assert!(set(&[(PUBLISH_RATE, RosValue::Double(5.0)), (FRAME_ID, RosValue::String("".into()))]).is_err());
+        assert!(set(&[("publish_rate", RosValue::Double(5.0)), ("frame_id", RosValue::String("".into()))]).is_err());
     }
 
     #[test]
@@ -196,7 +216,7 @@ mod tests {
         let name = "n".repeat(1 << 20);
         let err = set(&[(name.as_str(), RosValue::Double(1.0))]).unwrap_err();
         assert!(err.len() < 200, "{} bytes", err.len());
-        let err = set(&[(FRAME_ID, RosValue::String("f".repeat(1 << 20)))]).unwrap_err();
+        let err = set(&[("frame_id", RosValue::String("f".repeat(1 << 20)))]).unwrap_err();
         assert!(err.len() < 200, "{} bytes", err.len());
     }
 

@@ -3,17 +3,17 @@ The six rcl_interfaces parameter services, served by the node loop instead of ro
 built-in ones: values come from the one store (the simulation and the node settings), every
 change goes through [`params::apply`] (a set validated as one, all or nothing), and
 `describe_parameters` carries each parameter's description, unit and range from its one
-definition ([`PARAMS`], [`SETTINGS`]). ros2-client's parameter store mirrors each accepted change
-so that it goes out on `/parameter_events`.
+row ([`params::spec`]). ros2-client's parameter store is fed by [`params::apply`] alone, so
+that each accepted change goes out on `/parameter_events`.
 */
 
 use ros2_client::parameters::{raw, NumericRange, ParameterDescriptor, ParameterType, ParameterValue};
 use ros2_client::rcl_interfaces as rcl;
 use ros2_client::{Name, Node, Server};
 
-use crate::params::{ParamKind, PARAMS};
+use crate::registry::{Kind, MAX_RATE, MIN_RATE};
 use crate::ros::params;
-use crate::ros::params::settings::{self, NodeSettings, SETTINGS};
+use crate::ros::params::settings::NodeSettings;
 use crate::ros::NodeError;
 use crate::sim::Simulation;
 
@@ -38,16 +38,6 @@ where
     Resp: ros2_client::Message + 'static,
 {
     crate::ros::topics::server(node, &Name::new(fq, name).map_err(err)?, "rcl_interfaces", ty)
-}
-
-/// Copies accepted changes into ros2-client's store, which publishes them on
-/// `/parameter_events`.
-pub fn mirror(node: &Node, changed: &[(&'static str, ParameterValue)]) {
-    for (name, v) in changed {
-        if let Err(e) = node.set_parameter(name, v.clone()) {
-            log::error!("parameter events out of step for {name}: {e}");
-        }
-    }
 }
 
 impl ParamServices {
@@ -82,11 +72,8 @@ impl ParamServices {
             let _ = self.types.send_response(id, rcl::GetParameterTypesResponse { values });
         }
         let mut set = |changes: Vec<(String, ParameterValue)>| -> Result<(), String> {
-            match params::apply(sim, current, &changes) {
-                Ok(changed) => {
-                    mirror(node, &changed);
-                    Ok(())
-                }
+            match params::apply(node, sim, current, &changes) {
+                Ok(_) => Ok(()),
                 Err(e) => {
                     refused.push(format!("set_parameters refused: {e}"));
                     Err(e)
@@ -122,41 +109,32 @@ fn result(r: Result<(), String>) -> raw::SetParametersResult {
     }
 }
 
-/// Description, unit and range of a parameter, from its one definition.
+/// Description, unit and range of a parameter, from its one row.
 pub fn describe(name: &str, value: &ParameterValue) -> ParameterDescriptor {
-    let mut d = ParameterDescriptor::from_value(name, value);
-    if let Some(spec) = PARAMS.iter().find(|s| s.name == name) {
-        d.description = format!("{} [{}]", spec.description, spec.unit);
-        let bounds = format!("{}{}, {}]", if spec.min_exclusive { "(" } else { "[" }, spec.min, spec.max);
-        match spec.kind {
-            ParamKind::Scalar => {
-                let (from_value, to_value) = (crate::params::shortest(spec.min), crate::params::shortest(spec.max));
-                d.range = NumericRange::FloatingPointRange { from_value, to_value, step: 0.0 };
-                if spec.min_exclusive {
-                    d.additional_constraints = format!("{bounds}: the lower bound itself is excluded");
-                }
-            }
-            ParamKind::Vec3 => d.additional_constraints = format!("3 values x, y, z, each in {bounds}"),
-        }
-        d.additional_constraints += " (relations between parameters are checked too: see `particle_sim params`)";
-        return d;
-    }
-    let Some(row) = SETTINGS.iter().find(|s| s.name == name) else {
+    let Some((row, model)) = params::spec(name) else {
         return ParameterDescriptor::unknown(name);
     };
+    let mut d = ParameterDescriptor::from_value(name, value);
     d.description = row.describe();
     d.additional_constraints = row.constraints();
     d.read_only = row.read_only;
+    let double = value.to_parameter_type() == ParameterType::Double;
     match row.kind {
-        settings::Kind::Double { min, max, .. } if value.to_parameter_type() == ParameterType::Double => {
+        Kind::Double { min, max, open_min } if double => {
             d.range = NumericRange::FloatingPointRange { from_value: min, to_value: max, step: 0.0 };
+            if open_min {
+                d.additional_constraints += ": the lower bound itself is excluded";
+            }
         }
-        settings::Kind::Rate { off } if value.to_parameter_type() == ParameterType::Double => {
-            let from_value = if off { 0.0 } else { settings::MIN_RATE };
-            d.range = NumericRange::FloatingPointRange { from_value, to_value: settings::MAX_RATE, step: 0.0 };
+        Kind::Rate { off } if double => {
+            let from_value = if off { 0.0 } else { MIN_RATE };
+            d.range = NumericRange::FloatingPointRange { from_value, to_value: MAX_RATE, step: 0.0 };
         }
-        settings::Kind::Integer { min, max } => d.range = NumericRange::IntegerRange { from_value: min, to_value: max, step: 1 },
+        Kind::Integer { min, max } => d.range = NumericRange::IntegerRange { from_value: min, to_value: max, step: 1 },
         _ => {}
+    }
+    if model {
+        d.additional_constraints += " (relations between parameters are checked too: see `particle_sim params`)";
     }
     d
 }

@@ -52,8 +52,8 @@ impl NodeConfig {
         let mut s = NodeSettings::default();
         for (name, text) in given {
             let row = settings::setting(name).ok_or_else(|| NodeError::Setting(format!("unknown setting '{name}'")))?;
-            let v = row.parse(text).map_err(NodeError::Setting)?;
-            s.set(name, &v, true).map_err(|e| NodeError::Setting(format!("--{}: {e}", row.flag())))?;
+            let flag = |e: String| NodeError::Setting(format!("--{}: {e}", row.flag()));
+            s.set(name, row.parse_text(text).map_err(flag)?, true).map_err(flag)?;
         }
         let namespace = ros.namespace.clone().unwrap_or(namespace);
         let node_name = ros.node_name.clone().unwrap_or(node_name);
@@ -88,7 +88,7 @@ mod tests {
     use super::*;
     use crate::params::Preset;
     use crate::sim::{EngineOptions, GridOptions};
-    use settings::{CloudQos, PUBLISH_RATE, QOS};
+    use settings::CloudQos;
 
     fn scene() -> SceneConfig {
         SceneConfig {
@@ -113,24 +113,24 @@ mod tests {
             namespace: Some("/demo".into()),
             node_name: Some("sim1".into()),
             params: vec![
-                (PUBLISH_RATE.into(), RosValue::Integer(10)),
-                (QOS.into(), RosValue::String("sensor".into())),
+                ("publish_rate".into(), RosValue::Integer(10)),
+                ("qos".into(), RosValue::String("sensor".into())),
                 ("gravity".into(), RosValue::DoubleArray(vec![0.0, 0.0, 0.0])),
             ],
             ..RosArgs::default()
         };
-        let c = config(&[(PUBLISH_RATE, "5")], ros).unwrap();
-        assert_eq!((c.settings.publish_rate(), c.settings.qos()), (10.0, CloudQos::Sensor));
+        let c = config(&[("publish_rate", "5")], ros).unwrap();
+        assert_eq!((c.settings.publish_rate, c.settings.qos), (10.0, CloudQos::Sensor));
         assert_eq!(c.scene.params.gravity, glam::Vec3::ZERO);
         assert_eq!((c.namespace.as_str(), c.node_name.as_str()), ("/demo", "sim1"));
-        assert_eq!(config(&[(PUBLISH_RATE, "5")], RosArgs::default()).unwrap().settings.publish_rate(), 5.0);
+        assert_eq!(config(&[("publish_rate", "5")], RosArgs::default()).unwrap().settings.publish_rate, 5.0);
     }
 
     #[test]
     fn a_bad_setting_is_refused_naming_where_it_came_from() {
-        let e = config(&[(PUBLISH_RATE, "0")], RosArgs::default()).unwrap_err().to_string();
+        let e = config(&[("publish_rate", "0")], RosArgs::default()).unwrap_err().to_string();
         assert!(e.contains("--publish-rate") && e.contains("not in [0.001, 1000]"), "{e}");
-        let e = config(&[(PUBLISH_RATE, "fast")], RosArgs::default()).unwrap_err().to_string();
+        let e = config(&[("publish_rate", "fast")], RosArgs::default()).unwrap_err().to_string();
         assert!(e.contains("--publish-rate"), "{e}");
         let ros = RosArgs { params: vec![("bogus".into(), RosValue::Double(1.0))], ..RosArgs::default() };
         let e = config(&[], ros).unwrap_err().to_string();

@@ -270,35 +270,14 @@ pub struct SimStats {
     pub backend: String,
 }
 
-/// particle_sim_msgs/SimParams (`msg/msg/SimParams.msg`).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+/// particle_sim_msgs/SimParams (`msg/msg/SimParams.msg`): every model parameter in
+/// [`crate::params::PARAMS`] order, a number as a float64 and a vector as three (a
+/// geometry_msgs Vector3 or Point: the same bytes). It follows the registry's rows and names none
+/// of them; `tests/e2e/test_wire.py` checks its bytes against rclpy's for the `.msg` file.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct SimParams {
-    /// dt, s.
-    pub dt: f64,
-    /// gravity, m/s^2.
-    pub gravity: Vector3,
-    /// drag, 1/s.
-    pub drag: f64,
-    /// wall_restitution.
-    pub wall_restitution: f64,
-    /// particle_radius, m.
-    pub particle_radius: f64,
-    /// stiffness, 1/s^2.
-    pub stiffness: f64,
-    /// damping, 1/s.
-    pub damping: f64,
-    /// shear, 1/s.
-    pub shear: f64,
-    /// attraction, 1/s^2.
-    pub attraction: f64,
-    /// collider_center, m.
-    pub collider_center: Point,
-    /// collider_radius, m.
-    pub collider_radius: f64,
-    /// world_min, m.
-    pub world_min: Point,
-    /// world_max, m.
-    pub world_max: Point,
+    /// The values, one per row of `PARAMS`.
+    pub values: Vec<crate::registry::Value>,
 }
 
 /// Package of the custom messages.
@@ -395,43 +374,58 @@ impl CameraInfo {
 
 impl From<&crate::params::SimParams> for SimParams {
     fn from(p: &crate::params::SimParams) -> Self {
-        Self {
-            dt: p.dt as f64,
-            gravity: p.gravity.into(),
-            drag: p.drag as f64,
-            wall_restitution: p.wall_restitution as f64,
-            particle_radius: p.particle_radius as f64,
-            stiffness: p.stiffness as f64,
-            damping: p.damping as f64,
-            shear: p.shear as f64,
-            attraction: p.attraction as f64,
-            collider_center: p.collider_center.into(),
-            collider_radius: p.collider_radius as f64,
-            world_min: p.world_min.into(),
-            world_max: p.world_max.into(),
-        }
+        Self { values: crate::params::PARAMS.iter().filter_map(|s| p.get(s.name).ok()).collect() }
     }
 }
 
 impl SimParams {
     /// Name and value of every parameter, for validation through [`crate::params`].
-    pub fn values(&self) -> Vec<(&'static str, crate::params::ParamValue)> {
-        use crate::params::ParamValue::{Scalar as S, Vec3 as V};
-        vec![
-            ("dt", S(self.dt)),
-            ("gravity", V(self.gravity.to_array())),
-            ("drag", S(self.drag)),
-            ("wall_restitution", S(self.wall_restitution)),
-            ("particle_radius", S(self.particle_radius)),
-            ("stiffness", S(self.stiffness)),
-            ("damping", S(self.damping)),
-            ("shear", S(self.shear)),
-            ("attraction", S(self.attraction)),
-            ("collider_center", V(self.collider_center.to_array())),
-            ("collider_radius", S(self.collider_radius)),
-            ("world_min", V(self.world_min.to_array())),
-            ("world_max", V(self.world_max.to_array())),
-        ]
+    pub fn values(&self) -> Vec<(&'static str, crate::registry::Value)> {
+        crate::params::PARAMS.iter().map(|s| s.name).zip(self.values.iter().cloned()).collect()
+    }
+}
+
+impl Serialize for SimParams {
+    fn serialize<S: serde::Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
+        use crate::registry::Value;
+        use serde::ser::SerializeTuple;
+        let mut t = ser.serialize_tuple(self.values.len())?;
+        for v in &self.values {
+            match v {
+                Value::Vec3([x, y, z]) => t.serialize_element(&(x, y, z))?,
+                Value::Double(x) => t.serialize_element(x)?,
+                _ => return Err(serde::ser::Error::custom("a model parameter is a number or three")),
+            }
+        }
+        t.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for SimParams {
+    fn deserialize<D: serde::Deserializer<'de>>(de: D) -> Result<Self, D::Error> {
+        use crate::registry::{Kind, Value};
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = SimParams;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("particle_sim_msgs/SimParams")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<SimParams, A::Error> {
+                let mut values = Vec::with_capacity(crate::params::PARAMS.len());
+                for spec in crate::params::PARAMS {
+                    let missing = || serde::de::Error::custom(format!("SimParams ends before {}", spec.name));
+                    values.push(
+                        match spec.kind {
+                            Kind::Vec3 { .. } => seq.next_element::<(f64, f64, f64)>()?.map(|(x, y, z)| Value::Vec3([x, y, z])),
+                            _ => seq.next_element::<f64>()?.map(Value::Double),
+                        }
+                        .ok_or_else(missing)?,
+                    );
+                }
+                Ok(SimParams { values })
+            }
+        }
+        de.deserialize_tuple(crate::params::PARAMS.len(), Visit)
     }
 }
 

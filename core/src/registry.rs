@@ -1,0 +1,261 @@
+/*!
+The one schema of every parameter, the model's and the node's alike: a [`Spec`] row (name, type
+and range as a [`Kind`], unit, description, read-only or live) and typed [`Value`]s. Every
+source parses into a `Value` through its row: command-line text ([`Spec::parse_text`]), a config
+file's JSON or YAML value ([`Spec::from_json`]), a ROS parameter (the node converts at its
+boundary); [`Spec::check`] is the one range check. The model's rows are
+[`crate::params::PARAMS`]; the node's are in the node crate, with the same `Spec`.
+*/
+
+use crate::params::short;
+
+/// A parameter value, typed: what every source parses into and every store hands out.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    /// A number.
+    Double(f64),
+    /// Three numbers.
+    Vec3([f64; 3]),
+    /// An integer.
+    Integer(i64),
+    /// `true` or `false`.
+    Bool(bool),
+    /// Text (a list is its comma-separated items).
+    Text(String),
+}
+
+/// The type and range of a parameter.
+#[derive(Clone, Copy, Debug)]
+pub enum Kind {
+    /// A finite number in `min..=max` (`min` itself excluded when `open_min`).
+    Double {
+        /// Lower bound.
+        min: f64,
+        /// Upper bound.
+        max: f64,
+        /// Whether `min` itself is refused.
+        open_min: bool,
+    },
+    /// Three finite numbers, each in `min..=max`.
+    Vec3 {
+        /// Lower bound of each component.
+        min: f64,
+        /// Upper bound of each component.
+        max: f64,
+    },
+    /// An integer in `min..=max`.
+    Integer {
+        /// Lower bound.
+        min: i64,
+        /// Upper bound.
+        max: i64,
+    },
+    /// A rate in Hz: 0 (off) when `off`, else within [`MIN_RATE`]..=[`MAX_RATE`] (a rate below
+    /// it, a denormal say, would be a period of years that looks valid).
+    Rate {
+        /// Whether 0 turns the output off.
+        off: bool,
+    },
+    /// `true` or `false`.
+    Bool,
+    /// Text that `check` accepts; `what` says which.
+    Text {
+        /// Refuses a bad value with the reason.
+        check: fn(&str) -> Result<(), String>,
+        /// The accepted values, for the description.
+        what: &'static str,
+    },
+}
+
+/// Largest rate, Hz.
+pub const MAX_RATE: f64 = 1000.0;
+/// Smallest rate other than 0 (off), Hz: one message every 1,000 s.
+pub const MIN_RATE: f64 = 1.0e-3;
+/// Longest text a parameter takes, bytes (16 frame names of 256 characters fit).
+pub const MAX_TEXT: usize = 16 * 1024;
+
+/// One parameter's row.
+#[derive(Clone, Copy, Debug)]
+pub struct Spec {
+    /// The name: the ROS parameter, the `--set`/config-file key (`--` + the name with `-` for
+    /// `_` for a node setting's flag).
+    pub name: &'static str,
+    /// Type and range.
+    pub kind: Kind,
+    /// Unit ("" if none).
+    pub unit: &'static str,
+    /// What it does, one line.
+    pub description: &'static str,
+    /// Fixed once the node runs.
+    pub read_only: bool,
+}
+
+impl Spec {
+    /// `v` checked against the row, in the row's own type (an integer is taken for a number, as
+    /// `-p rate:=10` gives it); errors name the parameter and shorten what they echo.
+    pub fn check(&self, v: Value) -> Result<Value, String> {
+        let name = self.name;
+        let number = match v {
+            Value::Integer(i) => Some(i as f64),
+            Value::Double(x) => Some(x),
+            _ => None,
+        };
+        match (self.kind, number, v) {
+            (Kind::Double { min, max, open_min }, Some(x), _) => {
+                let low = if open_min { x <= min } else { x < min };
+                if !x.is_finite() || low || x > max {
+                    let open = if open_min { "(" } else { "[" };
+                    return Err(format!("{name}: {x} is not a finite value in {open}{min}, {max}] {}", self.unit).trim_end().to_string());
+                }
+                Ok(Value::Double(x))
+            }
+            (Kind::Vec3 { min, max }, _, Value::Vec3(a)) => {
+                if let Some(x) = a.iter().find(|x| !x.is_finite() || **x < min || **x > max) {
+                    return Err(format!("{name}: {x} is not a finite value in [{min}, {max}] {}", self.unit).trim_end().to_string());
+                }
+                Ok(Value::Vec3(a))
+            }
+            (Kind::Rate { off }, Some(x), _) => {
+                if (off && x == 0.0) || (MIN_RATE..=MAX_RATE).contains(&x) {
+                    return Ok(Value::Double(x));
+                }
+                Err(format!("{name}: {x} Hz is {}in [{MIN_RATE}, {MAX_RATE}]", if off { "neither 0 (off) nor " } else { "not " }))
+            }
+            (Kind::Integer { min, max }, _, Value::Integer(i)) => {
+                if !(min..=max).contains(&i) {
+                    return Err(format!("{name}: {i} is out of range [{min}, {max}]"));
+                }
+                Ok(Value::Integer(i))
+            }
+            (Kind::Text { check, .. }, _, Value::Text(text)) => {
+                if text.len() > MAX_TEXT {
+                    return Err(format!("{name}: a value of {} bytes (at most {MAX_TEXT})", text.len()));
+                }
+                check(&text).map_err(|e| format!("{name}: {e}"))?;
+                Ok(Value::Text(text))
+            }
+            (Kind::Bool, _, Value::Bool(b)) => Ok(Value::Bool(b)),
+            (kind, ..) => Err(format!("{name}: expected {}", kind.expected())),
+        }
+    }
+
+    /// The value of command-line text (`1.5`, `x,y,z`, `true`, a name), checked.
+    pub fn parse_text(&self, text: &str) -> Result<Value, String> {
+        let t = text.trim();
+        let bad = || format!("{}: '{}' is not {}", self.name, short(text), self.kind.expected());
+        let number = |s: &str| s.trim().parse::<f64>().map_err(|_| bad());
+        let v = match self.kind {
+            Kind::Double { .. } | Kind::Rate { .. } => Value::Double(number(t)?),
+            Kind::Vec3 { .. } => {
+                let parts: Vec<&str> = t.split(',').collect();
+                if parts.len() != 3 {
+                    return Err(bad());
+                }
+                Value::Vec3([number(parts[0])?, number(parts[1])?, number(parts[2])?])
+            }
+            Kind::Integer { .. } => Value::Integer(t.parse().map_err(|_| bad())?),
+            Kind::Bool => Value::Bool(t.parse().map_err(|_| bad())?),
+            Kind::Text { .. } => Value::Text(text.to_string()),
+        };
+        self.check(v)
+    }
+
+    /// The value of a config file's entry (a number, a list of three, a bool or a string),
+    /// checked.
+    pub fn from_json(&self, v: &serde_json::Value) -> Result<Value, String> {
+        use serde_json::Value as J;
+        let value = match (self.kind, v) {
+            (Kind::Vec3 { .. }, J::Array(a)) if a.len() == 3 && a.iter().all(J::is_number) => {
+                let c = |k: usize| a[k].as_f64().unwrap_or(f64::NAN);
+                Value::Vec3([c(0), c(1), c(2)])
+            }
+            (Kind::Integer { .. }, J::Number(n)) if n.is_i64() => Value::Integer(n.as_i64().unwrap_or_default()),
+            (_, J::Number(n)) => Value::Double(n.as_f64().unwrap_or(f64::NAN)),
+            (_, J::Bool(b)) => Value::Bool(*b),
+            (_, J::String(s)) => Value::Text(s.clone()),
+            _ => return Err(format!("{}: expected {}", self.name, self.kind.expected())),
+        };
+        self.check(value)
+    }
+
+    /// The command-line flag, without the dashes.
+    pub fn flag(&self) -> String {
+        self.name.replace('_', "-")
+    }
+
+    /// Description with the unit, for `--help` and `describe_parameters`.
+    pub fn describe(&self) -> String {
+        if self.unit.is_empty() {
+            self.description.to_string()
+        } else {
+            format!("{} [{}]", self.description, self.unit)
+        }
+    }
+
+    /// The accepted values in words.
+    pub fn constraints(&self) -> String {
+        let fixed = if self.read_only { " (fixed when the node starts)" } else { "" };
+        let range = match self.kind {
+            Kind::Double { min, max, open_min } => format!("{}{min}, {max}]", if open_min { "(" } else { "[" }),
+            Kind::Vec3 { min, max } => format!("3 values x, y, z, each in [{min}, {max}]"),
+            Kind::Integer { min, max } => format!("[{min}, {max}]"),
+            Kind::Rate { off: true } => format!("0 (off) or [{MIN_RATE}, {MAX_RATE}]"),
+            Kind::Rate { off: false } => format!("[{MIN_RATE}, {MAX_RATE}]"),
+            Kind::Text { what, .. } => what.to_string(),
+            Kind::Bool => "true or false".to_string(),
+        };
+        range + fixed
+    }
+}
+
+impl Kind {
+    /// What a value of this kind is, in words.
+    pub fn expected(&self) -> &'static str {
+        match self {
+            Kind::Double { .. } | Kind::Rate { .. } => "a number",
+            Kind::Vec3 { .. } => "three numbers x, y, z",
+            Kind::Integer { .. } => "an integer",
+            Kind::Bool => "true or false",
+            Kind::Text { .. } => "a string",
+        }
+    }
+}
+
+impl std::fmt::Display for Value {
+    /// As the command line writes it (`1.5`, `0,0,-9.81`, `true`, the text).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Value::Double(x) => write!(f, "{x}"),
+            Value::Vec3([x, y, z]) => write!(f, "{x},{y},{z}"),
+            Value::Integer(i) => write!(f, "{i}"),
+            Value::Bool(b) => write!(f, "{b}"),
+            Value::Text(s) => f.write_str(s),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const RATE: Spec = Spec { name: "r", kind: Kind::Rate { off: true }, unit: "Hz", description: "", read_only: false };
+    const V: Spec = Spec { name: "g", kind: Kind::Vec3 { min: -10.0, max: 10.0 }, unit: "m", description: "", read_only: false };
+
+    #[test]
+    fn every_source_parses_through_the_row() {
+        assert_eq!(RATE.parse_text(" 5 ").unwrap(), Value::Double(5.0));
+        assert_eq!(RATE.check(Value::Integer(0)).unwrap(), Value::Double(0.0));
+        assert_eq!(RATE.from_json(&serde_json::json!(2)).unwrap(), Value::Double(2.0));
+        assert_eq!(V.parse_text("1,2,3").unwrap(), Value::Vec3([1.0, 2.0, 3.0]));
+        assert_eq!(V.from_json(&serde_json::json!([1, 2, 3])).unwrap(), Value::Vec3([1.0, 2.0, 3.0]));
+        for bad in ["5e-324", "NaN", "inf", "-1", "x"] {
+            assert!(RATE.parse_text(bad).unwrap_err().starts_with("r:"), "{bad}");
+        }
+        for bad in ["1,2", "1,nan,2", "1,2,11"] {
+            assert!(V.parse_text(bad).is_err(), "{bad}");
+        }
+        assert!(V.from_json(&serde_json::json!(1.0)).is_err());
+        assert!(V.check(Value::Double(1.0)).unwrap_err().contains("three numbers"));
+        assert!(RATE.parse_text(&"9".repeat(1 << 20)).unwrap_err().len() < 200);
+    }
+}
