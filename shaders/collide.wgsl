@@ -78,9 +78,9 @@ fn range_force(first: u32, last: u32, p: vec3<f32>, v: vec3<f32>, f: ptr<functio
 }
 
 // Whether the cells x-1, x, x+1 of each row of wrapped cell c's neighbourhood are one range of
-// the sorted particles: linear order, and the rows do not wrap.
+// the sorted particles: the rows do not wrap.
 fn rows_contiguous(c: vec3<i32>) -> bool {
-    return params.cell_order == 0u && c.x >= 1 && c.x + 1 < i32(params.grid_size.x);
+    return c.x >= 1 && c.x + 1 < i32(params.grid_size.x);
 }
 
 // Adds the contacts with the cells x-1, x, x+1 of row (y, z) of the neighbourhood of wrapped

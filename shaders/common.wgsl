@@ -23,12 +23,10 @@ struct SimUniforms {
     collider_velocity: vec3<f32>,
     // Fraction of the normal speed kept at a wall.
     wall_restitution: f32,
-    // Grid cells per axis (>= 4; powers of two for the Morton order); coordinates wrap modulo.
+    // Grid cells per axis (>= 4); coordinates wrap modulo.
     grid_size: vec3<u32>,
     // Number of particles.
     num_particles: u32,
-    // log2 of grid_size per axis (for the Morton order).
-    grid_bits: vec3<u32>,
     // Total number of cells.
     num_cells: u32,
     // Contact spring, 1/s^2.
@@ -43,8 +41,6 @@ struct SimUniforms {
     inv_cell_size: f32,
     // Slots per cell of the atomic grid.
     max_per_cell: u32,
-    // 0: linear hash, 1: Morton order.
-    cell_order: u32,
     // Spheres of `colliders` in use (robot links; the parameter's sphere above is apart).
     num_colliders: u32,
     // More collider spheres, each moving at its own velocity.
@@ -99,19 +95,6 @@ fn cell_coord(p: vec3<f32>) -> vec3<i32> {
     return vec3<i32>(floor((p - params.world_min) * params.inv_cell_size));
 }
 
-// Z-order index, lowest bits first, skipping exhausted axes. Twin: cpu::hash::morton.
-fn morton(c: vec3<u32>, bits: vec3<u32>) -> u32 {
-    var h = 0u;
-    var out = 0u;
-    let top = max(bits.x, max(bits.y, bits.z));
-    for (var b = 0u; b < top; b++) {
-        if (b < bits.x) { h |= ((c.x >> b) & 1u) << out; out++; }
-        if (b < bits.y) { h |= ((c.y >> b) & 1u) << out; out++; }
-        if (b < bits.z) { h |= ((c.z >> b) & 1u) << out; out++; }
-    }
-    return h;
-}
-
 // A cell's coordinates wrapped into the grid, c mod grid_size per axis (for c >= -grid_size;
 // a particle in the box has c >= 0). Twin: cpu::hash::wrap_cell.
 fn wrap_cell(c: vec3<i32>) -> vec3<i32> {
@@ -126,12 +109,9 @@ fn near_cell(w: vec3<i32>, d: vec3<i32>) -> vec3<i32> {
     return select(select(c, c - s, c >= s), c + s, c < vec3<i32>(0));
 }
 
-// Hash of a wrapped cell: the linear index (z*Gy + y)*Gx + x or the Morton index.
+// Hash of a wrapped cell: the sample's linear index (z*Gy + y)*Gx + x.
 fn wrapped_hash(w: vec3<i32>) -> u32 {
     let u = vec3<u32>(w);
-    if (params.cell_order == 1u) {
-        return morton(u, params.grid_bits);
-    }
     return (u.z * params.grid_size.y + u.y) * params.grid_size.x + u.x;
 }
 

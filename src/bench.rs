@@ -10,7 +10,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::error::SimError;
-use crate::grid::{CellOrder, GridStrategy};
+use crate::grid::GridStrategy;
 use crate::params::{Preset, SimParams};
 use crate::sim::{open_engine, open_engine_kind, CollideThreads, EngineKind, EngineOptions, GridOptions, Simulation, Tuning};
 
@@ -40,8 +40,6 @@ pub struct BenchResult {
     pub particles: u32,
     /// Grid strategy.
     pub strategy: GridStrategy,
-    /// Cell order.
-    pub order: CellOrder,
     /// Grid cells per axis.
     pub grid: [u32; 3],
     /// Box edge lengths.
@@ -94,7 +92,6 @@ pub fn run(cfg: &BenchConfig) -> Result<BenchResult, SimError> {
         backend,
         particles: cfg.particles,
         strategy: grid.strategy,
-        order: grid.order,
         grid: grid.size.to_array(),
         box_size: ext.to_array(),
         steps: cfg.steps,
@@ -148,21 +145,17 @@ pub fn sweep(
 ) -> Result<Vec<Result<BenchResult, String>>, SimError> {
     let (_, kind) = open_engine_kind(&base.engine)?;
     let mut out = Vec::new();
-    let grids: Vec<(GridStrategy, CellOrder)> = if all_grids {
-        [GridStrategy::Sort, GridStrategy::Atomic].into_iter().flat_map(|s| [(s, CellOrder::Linear), (s, CellOrder::Morton)]).collect()
-    } else {
-        vec![(base.grid.strategy, base.grid.order)]
-    };
+    let grids: Vec<GridStrategy> = if all_grids { vec![GridStrategy::Sort, GridStrategy::Atomic] } else { vec![base.grid.strategy] };
     let cases = SWEEP_COUNTS.iter().filter(|n| counts.contains(n)).count() * grids.len();
     let bar = indicatif::ProgressBar::new(cases as u64);
     if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} cases, {elapsed}: {msg}") {
         bar.set_style(style);
     }
     for &n in SWEEP_COUNTS.iter().filter(|n| counts.contains(n)) {
-        for &(strategy, order) in &grids {
-            bar.set_message(format!("{n} particles {strategy:?}/{order:?}"));
+        for &strategy in &grids {
+            bar.set_message(format!("{n} particles {strategy:?}"));
             if bar.is_hidden() {
-                log::info!("sweep case {}/{cases}: {n} particles {strategy:?}/{order:?}", out.len() + 1);
+                log::info!("sweep case {}/{cases}: {n} particles {strategy:?}", out.len() + 1);
             }
             // Fewer steps for the largest counts (each still runs for seconds on a fast GPU, and
             // for a few seconds on the CPU).
@@ -173,10 +166,10 @@ pub fn sweep(
                 particles: n,
                 steps,
                 warmup: base.warmup.min(steps / 4),
-                grid: GridOptions { strategy, order, ..base.grid },
+                grid: GridOptions { strategy, ..base.grid },
                 engine: base.engine.clone(),
             };
-            let r = run(&cfg).map_err(|e| format!("{n} {strategy:?} {order:?}: {e}"));
+            let r = run(&cfg).map_err(|e| format!("{n} {strategy:?}: {e}"));
             if let Err(e) = &r {
                 log::error!("{e}");
             }

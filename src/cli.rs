@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use clap::{Args, Parser, Subcommand};
 
 use crate::error::{ParamError, SimError};
-use crate::grid::{CellOrder, GridStrategy, DEFAULT_MAX_PER_CELL};
+use crate::grid::{GridStrategy, DEFAULT_MAX_PER_CELL};
 use crate::params::{Preset, SimParams};
 use crate::ros::params::settings::{self, SETTINGS};
 use crate::ros::start::ros_args::RosArgs;
@@ -63,7 +63,6 @@ const BACKENDS: &[(&str, &str)] = &[
 ];
 const GRIDS: &[(&str, &str)] =
     &[("sort", "counting sort by cell: particles end in cell order"), ("atomic", "the whitepaper's fixed slots per cell")];
-const ORDERS: &[(&str, &str)] = &[("linear", "z*Gy*Gx + y*Gx + x, the sample's hash"), ("morton", "bit-interleaved (Z-order) cells")];
 
 /// Scene options shared by every subcommand.
 #[derive(Args, Debug, Clone)]
@@ -91,9 +90,6 @@ pub struct SceneArgs {
     /// Grid build strategy.
     #[arg(long, value_parser = choice::<GridStrategy>(GRIDS), default_value = "sort")]
     pub grid: GridStrategy,
-    /// Cell order in memory.
-    #[arg(long, value_parser = choice::<CellOrder>(ORDERS), default_value = "linear")]
-    pub order: CellOrder,
     /// Slots per cell of the atomic grid.
     #[arg(long, default_value_t = DEFAULT_MAX_PER_CELL)]
     pub max_per_cell: u32,
@@ -152,7 +148,7 @@ pub struct BenchArgs {
     /// Smallest count of the sweep.
     #[arg(long, default_value_t = 0)]
     pub sweep_min: u32,
-    /// Sweep only the given --grid and --order (default: every strategy and order).
+    /// Sweep only the given --grid (default: both strategies).
     #[arg(long)]
     pub sweep_one_grid: bool,
     /// A kernel choice other than the measured default, NAME=VALUE (repeatable): wg_collide,
@@ -356,7 +352,7 @@ impl SceneArgs {
             particles,
             particles_given: self.particles.is_some(),
             engine: EngineOptions { backend: self.backend, adapter: self.adapter.clone(), ..EngineOptions::default() },
-            grid: GridOptions { strategy: self.grid, order: self.order, max_per_cell: self.max_per_cell, ..GridOptions::default() },
+            grid: GridOptions { strategy: self.grid, max_per_cell: self.max_per_cell, ..GridOptions::default() },
             seed: self.seed,
         })
     }

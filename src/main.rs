@@ -213,8 +213,8 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode> {
             match r {
                 Ok(r) => {
                     println!(
-                        "{:>9} particles {:?}/{:?} grid {:?}: {:.0} steps/s, {:.3e} particle-steps/s on {}",
-                        r.particles, r.strategy, r.order, r.grid, r.steps_per_second, r.particle_steps_per_second, r.backend
+                        "{:>9} particles {:?} grid {:?}: {:.0} steps/s, {:.3e} particle-steps/s on {}",
+                        r.particles, r.strategy, r.grid, r.steps_per_second, r.particle_steps_per_second, r.backend
                     );
                     if let Some(st) = &r.stage_ms {
                         let parts: Vec<String> = st.iter().filter(|(_, t)| *t > 0.0).map(|(n, t)| format!("{n} {t:.4} ms")).collect();

@@ -1,5 +1,5 @@
 //! Each GPU stage against its CPU twin on the software adapter (Mesa lavapipe in CI), then whole
-//! steps for every grid strategy and cell order. Integer stages must match exactly (ranks and
+//! steps for every grid strategy. Integer stages must match exactly (ranks and
 //! slots up to ties within a cell); float stages within a stated tolerance.
 
 use glam::{Vec3, Vec4};
@@ -9,7 +9,7 @@ use particle_sim::engine::Engine;
 use particle_sim::gpu::context::GpuContext;
 use particle_sim::gpu::engine::GpuEngine;
 use particle_sim::gpu::state::{ranks_of, unpack_state, SimBuffers};
-use particle_sim::grid::{CellOrder, GridConfig, GridStrategy};
+use particle_sim::grid::{GridConfig, GridStrategy};
 use particle_sim::layout::SCAN_BLOCK;
 use particle_sim::layout::{Collider, SimUniforms, MAX_COLLIDERS};
 use particle_sim::params::{Preset, SimParams};
@@ -88,9 +88,10 @@ fn cell_sets(counts: &[u32], m: u32, slots: &[u32]) -> Vec<Vec<u32>> {
         .collect()
 }
 
-fn sort_stages(order: CellOrder) {
+#[test]
+fn sort_stages() {
     let (p, state) = scene();
-    let grid = GridConfig::new(&p, N, GridStrategy::Sort, order, 8);
+    let grid = GridConfig::new(&p, N, GridStrategy::Sort, 8);
     let u = SimUniforms::new(&p, &grid, Vec3::new(0.002, 0.0, 0.0), &[], N);
     // The plain contact loop in every variant (the mask is checked against it below).
     let mut g = gpu_tuned(Tuning { contact_mask: Some(false), ..Tuning::default() });
@@ -187,20 +188,10 @@ fn sort_stages(order: CellOrder) {
 }
 
 #[test]
-fn sort_stages_linear() {
-    sort_stages(CellOrder::Linear);
-}
-
-#[test]
-fn sort_stages_morton() {
-    sort_stages(CellOrder::Morton);
-}
-
-#[test]
 fn atomic_stages() {
-    for (m, order) in [(8, CellOrder::Linear), (8, CellOrder::Morton), (1, CellOrder::Linear)] {
+    for m in [8, 1] {
         let (p, state) = scene();
-        let grid = GridConfig::new(&p, N, GridStrategy::Atomic, order, m);
+        let grid = GridConfig::new(&p, N, GridStrategy::Atomic, m);
         let u = SimUniforms::new(&p, &grid, Vec3::ZERO, &[], N);
         let mut g = gpu();
         g.load(&grid, &state).unwrap();
@@ -246,7 +237,7 @@ fn scan_few_and_many_blocks() {
         let mut p = Preset::CudaSample.params();
         p.world_min = Vec3::splat(-8.0);
         p.world_max = Vec3::splat(8.0);
-        let grid = GridConfig::new(&p, 1 << (log2 - 2), GridStrategy::Sort, CellOrder::Linear, 8);
+        let grid = GridConfig::new(&p, 1 << (log2 - 2), GridStrategy::Sort, 8);
         assert_eq!(grid.num_cells(), 1 << log2);
         let b = SimBuffers::new(ctx, &grid, 1).unwrap();
         assert_eq!(b.scan_levels.len(), levels);
@@ -288,34 +279,30 @@ fn ten_steps_agree(p: &SimParams, grid: &GridConfig, state: &Particles, tuning: 
 }
 
 #[test]
-fn whole_steps_agree_for_every_strategy_and_order() {
+fn whole_steps_agree_for_every_strategy() {
     let (p, state) = scene();
-    // Every strategy and order, and every kernel choice the bench measures: each collide
-    // variant (one, three, nine threads per particle) in each order, wide workgroups, the wide
+    // Every strategy, and every kernel choice the bench measures: each collide variant (one,
+    // three, nine threads per particle), wide workgroups, the wide
     // scan, the loops with wgpu's iteration counter, the contact mask on and off.
     let t = |threads, wg_collide| Tuning { wg_collide, threads: Some(threads), ..Tuning::default() };
     let (one, slabs, rows) = (CollideThreads::One, CollideThreads::Slabs, CollideThreads::Rows);
     let cases = [
-        (GridStrategy::Sort, CellOrder::Linear, t(one, 64)),
-        (GridStrategy::Sort, CellOrder::Linear, t(slabs, 64)),
-        (GridStrategy::Sort, CellOrder::Linear, t(rows, 64)),
-        (GridStrategy::Sort, CellOrder::Morton, t(slabs, 64)),
-        (GridStrategy::Sort, CellOrder::Morton, t(rows, 64)),
-        (GridStrategy::Sort, CellOrder::Linear, t(one, 256)),
-        (GridStrategy::Sort, CellOrder::Linear, t(one, 1024)),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { scan_run: Some(16), ..t(one, 64) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { loop_bounds: true, ..t(rows, 64) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { loop_bounds: true, contact_mask: Some(false), ..t(one, 64) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), ..t(slabs, 64) }),
-        (GridStrategy::Sort, CellOrder::Linear, Tuning { contact_mask: Some(true), ..t(one, 64) }),
-        (GridStrategy::Sort, CellOrder::Morton, Tuning { contact_mask: Some(true), ..t(one, 64) }),
-        (GridStrategy::Atomic, CellOrder::Linear, Tuning { loop_bounds: true, ..t(one, 64) }),
-        (GridStrategy::Atomic, CellOrder::Linear, t(one, 64)),
-        (GridStrategy::Atomic, CellOrder::Morton, t(one, 256)),
+        (GridStrategy::Sort, t(one, 64)),
+        (GridStrategy::Sort, t(slabs, 64)),
+        (GridStrategy::Sort, t(rows, 64)),
+        (GridStrategy::Sort, t(one, 256)),
+        (GridStrategy::Sort, t(one, 1024)),
+        (GridStrategy::Sort, Tuning { scan_run: Some(16), ..t(one, 64) }),
+        (GridStrategy::Sort, Tuning { loop_bounds: true, ..t(rows, 64) }),
+        (GridStrategy::Sort, Tuning { loop_bounds: true, contact_mask: Some(false), ..t(one, 64) }),
+        (GridStrategy::Sort, Tuning { contact_mask: Some(true), ..t(slabs, 64) }),
+        (GridStrategy::Sort, Tuning { contact_mask: Some(true), ..t(one, 64) }),
+        (GridStrategy::Atomic, Tuning { loop_bounds: true, ..t(one, 64) }),
+        (GridStrategy::Atomic, t(one, 64)),
     ];
-    for (strategy, order, tuning) in cases {
-        let grid = GridConfig::new(&p, N, strategy, order, 8);
-        let (mut g, gs) = ten_steps_agree(&p, &grid, &state, tuning, &format!("{strategy:?}/{order:?}/{tuning:?}"));
+    for (strategy, tuning) in cases {
+        let grid = GridConfig::new(&p, N, strategy, 8);
+        let (mut g, gs) = ten_steps_agree(&p, &grid, &state, tuning, &format!("{strategy:?}/{tuning:?}"));
         let threads = tuning.threads.filter(|_| strategy == GridStrategy::Sort);
         assert_eq!(g.collide_threads(), threads, "the atomic grid has one collide");
         let mut ids = gs.ids.clone();
@@ -352,7 +339,7 @@ fn folds_that_are_not_powers_of_two_agree() {
             (GridStrategy::Sort, t(rows, true)),
             (GridStrategy::Atomic, t(one, false)),
         ] {
-            let mut grid = GridConfig::new(&p, N, strategy, CellOrder::Linear, 64);
+            let mut grid = GridConfig::new(&p, N, strategy, 64);
             grid.size = size;
             assert!(grid.is_folded(&p));
             ten_steps_agree(&p, &grid, &state, tuning, &format!("{size}/{strategy:?}/{tuning:?}"));
@@ -362,13 +349,13 @@ fn folds_that_are_not_powers_of_two_agree() {
 
 #[test]
 fn a_refused_regrid_changes_nothing() {
-    // A grid the hash cannot index (Morton sizes that are not powers of two) and one whose cell
+    // A grid the hash cannot index (an axis of 3 cells) and one whose cell
     // buffers no storage binding holds (2^27 cells: 512 MiB of starts, 4 GiB of atomic slots)
     // are refused with a clear error; the GPU keeps its grid, its state slot for slot and
     // steps on as before.
     let (p, state) = scene();
     for strategy in [GridStrategy::Sort, GridStrategy::Atomic] {
-        let grid = GridConfig::new(&p, N, strategy, CellOrder::Linear, 8);
+        let grid = GridConfig::new(&p, N, strategy, 8);
         let mut g = gpu();
         g.load(&grid, &state).unwrap();
         g.step(&SimUniforms::new(&p, &grid, Vec3::ZERO, &[], N), 3).unwrap();
@@ -377,9 +364,9 @@ fn a_refused_regrid_changes_nothing() {
             (b.pos[e.state().0].read(e.context()).unwrap(), b.vel[e.state().0].read(e.context()).unwrap(), b.grid)
         };
         let before = stored(&g);
-        let morton = GridConfig { size: glam::UVec3::new(8, 12, 8), order: CellOrder::Morton, ..grid };
+        let thin = GridConfig { size: glam::UVec3::new(3, 64, 64), ..grid };
         let huge = GridConfig { size: glam::UVec3::new(512, 512, 512), strategy: GridStrategy::Atomic, ..grid };
-        for (bad, says) in [(morton, "powers of two"), (huge, "exceeds the limit")] {
+        for (bad, says) in [(thin, "at least 4"), (huge, "exceeds the limit")] {
             if bad.strategy != strategy {
                 continue;
             }
@@ -405,7 +392,7 @@ fn regrid_keeps_the_particles_and_steps_like_a_fresh_load() {
     // slots (no reload through the host: only the cell buffers are replaced), and the next steps
     // match the CPU engine regridded the same way.
     let (p, state) = scene();
-    let grid = GridConfig::new(&p, N, GridStrategy::Sort, CellOrder::Linear, 8);
+    let grid = GridConfig::new(&p, N, GridStrategy::Sort, 8);
     let s = grid.size;
     for size in [glam::UVec3::new(s.x * 2, s.y / 2, s.z), glam::UVec3::new(s.x, s.y / 2 + 3, s.z), glam::UVec3::new(s.x * 2, s.y, s.z)] {
         let other = GridConfig { size, ..grid };
@@ -468,13 +455,13 @@ fn new_uniforms_rehash_the_grid() {
     // hashes computed under the old uniforms would sort by the old cells and miss contacts.
     let (p, state) = scene();
     for strategy in [GridStrategy::Sort, GridStrategy::Atomic] {
-        let grid = GridConfig::new(&p, N, strategy, CellOrder::Linear, 8);
+        let grid = GridConfig::new(&p, N, strategy, 8);
         let u = SimUniforms::new(&p, &grid, Vec3::ZERO, &[], N);
         let shift = Vec3::splat(-1.5 * grid.cell_size);
         let mut q = p;
         q.world_min += shift;
         q.world_max += shift;
-        assert_eq!(GridConfig::new(&q, N, strategy, CellOrder::Linear, 8), grid);
+        assert_eq!(GridConfig::new(&q, N, strategy, 8), grid);
         let u2 = SimUniforms::new(&q, &grid, Vec3::ZERO, &[], N);
         let mut c = CpuEngine::new();
         c.load(&grid, &state).unwrap();
@@ -495,7 +482,7 @@ fn new_uniforms_rehash_the_grid() {
 fn oversized_counts_are_refused_with_the_limit() {
     let mut g = gpu();
     let p = Preset::CudaSample.params();
-    let grid = GridConfig::new(&p, 16, GridStrategy::Sort, CellOrder::Linear, 8);
+    let grid = GridConfig::new(&p, 16, GridStrategy::Sort, 8);
     let (limit, why) = g.max_particles(&grid);
     assert!(limit > 0 && !why.is_empty());
     let mut sim = Simulation::new(Box::new(gpu()), p, 16, GridOptions::default(), 1).unwrap();
@@ -510,7 +497,7 @@ fn collide_variant_by_adapter_and_count() {
     // A software adapter runs one thread per particle; a GPU picks by count.
     let (p, state) = scene();
     let mut g = gpu();
-    g.load(&GridConfig::new(&p, N, GridStrategy::Sort, CellOrder::Linear, 8), &state).unwrap();
+    g.load(&GridConfig::new(&p, N, GridStrategy::Sort, 8), &state).unwrap();
     let cpu = g.context().info.device_type == wgpu::DeviceType::Cpu;
     let want = if cpu { CollideThreads::One } else { CollideThreads::default_for(N) };
     assert_eq!(g.collide_threads(), Some(want), "on {}", g.context().adapter_name());
@@ -536,7 +523,7 @@ fn a_write_keeps_the_ids_of_the_slots_it_overwrites() {
     // The GPU keeps each particle's id in its position's w: a write of positions must not
     // overwrite them (sorted steps have moved the ids away from storage order first).
     let (p, state) = scene();
-    let grid = GridConfig::new(&p, N, GridStrategy::Sort, CellOrder::Linear, 8);
+    let grid = GridConfig::new(&p, N, GridStrategy::Sort, 8);
     let u = SimUniforms::new(&p, &grid, Vec3::ZERO, &[], N);
     let mut g = gpu();
     g.load(&grid, &state).unwrap();
@@ -560,7 +547,7 @@ fn several_moving_colliders_agree_and_push() {
     // twin and the GPU agree step for step, and the spheres do push (the state differs from a
     // run without them).
     let (p, state) = scene();
-    let grid = GridConfig::new(&p, N, GridStrategy::Sort, CellOrder::Linear, 8);
+    let grid = GridConfig::new(&p, N, GridStrategy::Sort, 8);
     let spheres: Vec<Collider> = (0..MAX_COLLIDERS)
         .map(|k| {
             let a = k as f32 * std::f32::consts::TAU / MAX_COLLIDERS as f32;

@@ -19,7 +19,6 @@ fn rust_offset(member: &str) -> usize {
         "wall_restitution" => offset_of!(SimUniforms, wall_restitution),
         "grid_size" => offset_of!(SimUniforms, grid_size),
         "num_particles" => offset_of!(SimUniforms, num_particles),
-        "grid_bits" => offset_of!(SimUniforms, grid_bits),
         "num_cells" => offset_of!(SimUniforms, num_cells),
         "stiffness" => offset_of!(SimUniforms, stiffness),
         "damping" => offset_of!(SimUniforms, damping),
@@ -27,7 +26,6 @@ fn rust_offset(member: &str) -> usize {
         "attraction" => offset_of!(SimUniforms, attraction),
         "inv_cell_size" => offset_of!(SimUniforms, inv_cell_size),
         "max_per_cell" => offset_of!(SimUniforms, max_per_cell),
-        "cell_order" => offset_of!(SimUniforms, cell_order),
         "num_colliders" => offset_of!(SimUniforms, num_colliders),
         "colliders" => offset_of!(SimUniforms, colliders),
         other => panic!("WGSL member '{other}' of SimUniforms has no Rust mirror"),
@@ -52,7 +50,7 @@ fn sim_uniforms_match_naga_layout() {
     assert_eq!(size, size_of::<SimUniforms>(), "struct size");
     // Every Rust field is a WGSL member: 4-byte fields and the collider array, so the sizes
     // agree only if counts do.
-    assert_eq!(members.len(), 23);
+    assert_eq!(members.len(), 21);
     for (name, offset) in members {
         assert_eq!(offset, rust_offset(&name), "offset of {name}");
     }

@@ -6,7 +6,7 @@ use particle_sim::cpu::CpuEngine;
 use particle_sim::engine::Engine;
 use particle_sim::gpu::context::GpuContext;
 use particle_sim::gpu::engine::GpuEngine;
-use particle_sim::grid::{CellOrder, GridConfig, GridStrategy};
+use particle_sim::grid::{GridConfig, GridStrategy};
 use particle_sim::layout::SimUniforms;
 use particle_sim::params::{Preset, SimParams};
 use particle_sim::particles::Particles;
@@ -27,7 +27,7 @@ fn two(a: Vec3, b: Vec3, va: Vec3, vb: Vec3) -> Particles {
 }
 
 fn run_cpu(p: &SimParams, state: &Particles, steps: u32) -> Particles {
-    let grid = GridConfig::new(p, state.len() as u32, GridStrategy::Sort, CellOrder::Linear, 8);
+    let grid = GridConfig::new(p, state.len() as u32, GridStrategy::Sort, 8);
     let u = SimUniforms::new(p, &grid, Vec3::ZERO, &[], state.len() as u32);
     let mut e = CpuEngine::new();
     e.load(&grid, state).unwrap();
@@ -77,7 +77,7 @@ fn wall_bounce_keeps_wall_restitution_of_the_normal_speed() {
         p.wall_restitution = 0.5;
         let v = Vec3::new(0.01, -0.003, 0.002);
         let state = two(Vec3::new(0.9, 0.0, 0.0), Vec3::new(-0.5, 0.5, 0.5), v, Vec3::ZERO);
-        let grid = GridConfig::new(&p, 2, GridStrategy::Sort, CellOrder::Linear, 8);
+        let grid = GridConfig::new(&p, 2, GridStrategy::Sort, 8);
         let u = SimUniforms::new(&p, &grid, Vec3::ZERO, &[], 2);
         let mut e: Box<dyn Engine> = if backend == "cpu" {
             Box::new(CpuEngine::new())

@@ -13,7 +13,7 @@ use particle_sim::cpu::CpuEngine;
 use particle_sim::engine::Engine;
 use particle_sim::gpu::context::GpuContext;
 use particle_sim::gpu::engine::GpuEngine;
-use particle_sim::grid::{CellOrder, GridStrategy, REFIT_STEPS};
+use particle_sim::grid::{GridStrategy, REFIT_STEPS};
 use particle_sim::params::{Preset, SimParams};
 use particle_sim::particles::Particles;
 use particle_sim::sim::{GridOptions, Simulation};
@@ -63,15 +63,13 @@ fn gpu(threads: Option<CollideThreads>, mask: Option<bool>) -> Box<dyn Engine> {
     Box::new(GpuEngine::with_tuning(ctx, Tuning { threads, contact_mask: mask, ..Tuning::default() }).unwrap())
 }
 
-const SORT: GridOptions = GridOptions { strategy: GridStrategy::Sort, order: CellOrder::Linear, max_per_cell: 8, refit_steps: REFIT_STEPS };
+const SORT: GridOptions = GridOptions { strategy: GridStrategy::Sort, max_per_cell: 8, refit_steps: REFIT_STEPS };
 
 #[test]
 fn cpu_reference_is_pinned() {
-    let morton = GridOptions { order: CellOrder::Morton, ..SORT };
     let atomic = GridOptions { strategy: GridStrategy::Atomic, ..SORT };
     let got = [
         run(Box::new(CpuEngine::new()), cuda_scene(), 4096, SORT, 200),
-        run(Box::new(CpuEngine::new()), cuda_scene(), 4096, morton, 200),
         run(Box::new(CpuEngine::new()), cuda_scene(), 4096, atomic, 200),
         // The default scene's box is folded: the grid is fitted and refitted every 100 steps.
         run(Box::new(CpuEngine::new()), Preset::Default.params(), 4096, SORT, 300),
@@ -94,5 +92,5 @@ fn gpu_default_path_is_pinned() {
     assert_eq!(got.map(|h| format!("{h:016x}")), GPU);
 }
 
-const CPU: [&str; 4] = ["397a39dbdfc9d618", "c6a2b521d308b0c1", "abeb61b733342c07", "a5dea654392862d5"];
+const CPU: [&str; 3] = ["397a39dbdfc9d618", "abeb61b733342c07", "a5dea654392862d5"];
 const GPU: [&str; 5] = ["89d841bdc7e741cd", "d6f6433535251056", "8d0d36784b88b7c6", "89d841bdc7e741cd", "1f0e71e7d54f38c5"];

@@ -3,7 +3,7 @@
 //! 16M boxes, moving at up to 0.05 m/s in each axis.
 //! docs/journal.md quotes it, `bench/results/probes/fit_time.txt`:
 //!     cargo run --release -p particle_sim_tools --bin fit_time
-use particle_sim::grid::{CellOrder, GridConfig, GridStrategy};
+use particle_sim::grid::{GridConfig, GridStrategy};
 
 fn main() {
     for (n, half) in [(1u32 << 20, 4.0f32), (1 << 22, 6.35), (1 << 24, 10.08)] {
@@ -20,9 +20,9 @@ fn main() {
             .collect();
         let t = std::time::Instant::now();
         let runs = 10;
-        let mut g = GridConfig::new(&p, n, GridStrategy::Sort, CellOrder::Linear, 8);
+        let mut g = GridConfig::new(&p, n, GridStrategy::Sort, 8);
         for _ in 0..runs {
-            g = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, &pos);
+            g = GridConfig::fitted(&p, n, GridStrategy::Sort, 8, &pos);
         }
         println!(
             "{n} particles: fitted {:?} in {:.2} ms (mean of {runs})",

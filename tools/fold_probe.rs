@@ -83,7 +83,7 @@ fn main() {
         let g = *sim.grid();
         let fc = g.fold_cost(&p, pos);
         // Fitted as the simulation does, to where they are.
-        let fit = particle_sim::grid::GridConfig::fitted(&p, n, g.strategy, g.order, 8, pos);
+        let fit = particle_sim::grid::GridConfig::fitted(&p, n, g.strategy, 8, pos);
         // Estimated (GridConfig::candidates, on every position) and counted candidates per
         // particle, and cells per particle.
         let per = |g: &particle_sim::grid::GridConfig| g.num_cells() as f64 / n as f64;
@@ -110,7 +110,7 @@ fn main() {
         ];
         for (name, idx) in samples {
             let points: Vec<glam::Vec4> = idx.iter().map(|&i| sorted.pos[i]).collect();
-            let f = particle_sim::grid::GridConfig::fitted(&p, n, g.strategy, g.order, 8, &points);
+            let f = particle_sim::grid::GridConfig::fitted(&p, n, g.strategy, 8, &points);
             println!(
                 "  fit on {} {name}: {:?} est {:.1} real {:.1}",
                 idx.len(),

@@ -29,13 +29,9 @@ const ENTRIES: &[(&str, &[&str])] = &[
 /// The variables that set a collide pipeline constant here (as `stages::Tuning` does), numbers.
 const COLLIDE_KNOBS: [(&str, &str); 2] = [("WG_COLLIDE", "WG_COLLIDE"), ("CONTACT_MASK", "CONTACT_MASK")];
 
-/// SPIR-V of one entry point as wgpu would make it; `linear_only` drops the Morton branch of
-/// `cell_hash` (the what-if of a cell order fixed at compile time).
-fn spirv(stem: &str, entry: &str, loop_bounds: bool, linear_only: bool) -> Result<Vec<u32>, String> {
-    let mut source = shaders::source(stem);
-    if linear_only {
-        source = source.replace("params.cell_order == 1u", "false");
-    }
+/// SPIR-V of one entry point as wgpu would make it.
+fn spirv(stem: &str, entry: &str, loop_bounds: bool) -> Result<Vec<u32>, String> {
+    let source = shaders::source(stem);
     let module = naga::front::wgsl::parse_str(&source).map_err(|e| e.to_string())?;
     let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
         .validate(&module)
@@ -151,17 +147,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let sets = [set];
         let layout = unsafe { device.create_pipeline_layout(&vk::PipelineLayoutCreateInfo::default().set_layouts(&sets), None)? };
         for &name in entries {
-            // (loop counter, robust access, Morton branch, label)
+            // (loop counter, robust access, label)
             let variants = [
-                (true, true, true, "bounded"),
-                (false, true, true, "unbounded"),
-                (true, false, true, "bounded_norobust"),
-                (false, false, true, "unbounded_norobust"),
-                (true, true, false, "bounded_linear"),
-                (false, true, false, "unbounded_linear"),
+                (true, true, "bounded"),
+                (false, true, "unbounded"),
+                (true, false, "bounded_norobust"),
+                (false, false, "unbounded_norobust"),
             ];
-            for (loop_bounds, robust, morton, bounds) in variants.into_iter().filter(|v| v.1 || has_pipeline_robustness) {
-                let words = spirv(stem, name, loop_bounds, !morton)?;
+            for (loop_bounds, robust, bounds) in variants.into_iter().filter(|v| v.1 || has_pipeline_robustness) {
+                let words = spirv(stem, name, loop_bounds)?;
                 let module = unsafe { device.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None)? };
                 let entry_name = std::ffi::CString::new(name)?;
                 let stage =

@@ -8,7 +8,7 @@ the GPU is `array<vec4<f32>>` for positions and velocities (`w` unused, 0), i.e.
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, UVec3, Vec3};
 
-use crate::grid::{CellOrder, GridConfig};
+use crate::grid::GridConfig;
 use crate::params::SimParams;
 
 /// Cells per block of the scan; the hash counts particles per block too (`SCAN_BLOCK` in
@@ -42,12 +42,10 @@ pub struct SimUniforms {
     pub collider_velocity: Vec3,
     /// Fraction of the normal speed kept at a wall.
     pub wall_restitution: f32,
-    /// Grid cells per axis (>= 4; powers of two for the Morton order); coordinates wrap modulo.
+    /// Grid cells per axis (>= 4); coordinates wrap modulo.
     pub grid_size: UVec3,
     /// Number of particles.
     pub num_particles: u32,
-    /// log2 of `grid_size` per axis (for the Morton order).
-    pub grid_bits: UVec3,
     /// Total number of cells.
     pub num_cells: u32,
     /// Contact spring, 1/s^2.
@@ -62,8 +60,6 @@ pub struct SimUniforms {
     pub inv_cell_size: f32,
     /// Slots per cell of the `atomic` grid.
     pub max_per_cell: u32,
-    /// 0: linear hash, 1: Morton order.
-    pub cell_order: u32,
     /// Spheres of `colliders` in use.
     pub num_colliders: u32,
     /// More collider spheres (robot links), besides the parameter's.
@@ -107,7 +103,6 @@ impl SimUniforms {
             wall_restitution: p.wall_restitution,
             grid_size: grid.size,
             num_particles: n,
-            grid_bits: grid.bits(),
             num_cells: grid.num_cells(),
             stiffness: p.stiffness,
             damping: p.damping,
@@ -115,10 +110,6 @@ impl SimUniforms {
             attraction: p.attraction,
             inv_cell_size: 1.0 / grid.cell_size,
             max_per_cell: grid.max_per_cell,
-            cell_order: match grid.order {
-                CellOrder::Linear => 0,
-                CellOrder::Morton => 1,
-            },
             num_colliders: k as u32,
             colliders: spheres,
         }

@@ -11,7 +11,7 @@ use crate::cpu::CpuEngine;
 use crate::engine::Engine;
 use crate::error::SimError;
 use crate::gpu::engine::GpuEngine;
-use crate::grid::{CellOrder, GridConfig, GridStrategy, RefitSchedule, DEFAULT_MAX_PER_CELL, REFIT_SAMPLE, REFIT_STEPS};
+use crate::grid::{GridConfig, GridStrategy, RefitSchedule, DEFAULT_MAX_PER_CELL, REFIT_SAMPLE, REFIT_STEPS};
 use crate::layout::{Collider, SimUniforms, MAX_COLLIDERS};
 use crate::params::SimParams;
 use crate::particles::{Particles, Snapshot};
@@ -56,8 +56,6 @@ pub struct EngineOptions {
 pub struct GridOptions {
     /// Sort or atomic.
     pub strategy: GridStrategy,
-    /// Linear or Morton.
-    pub order: CellOrder,
     /// Slots per cell of the atomic grid.
     pub max_per_cell: u32,
     /// Steps between refits of a folded grid ([`REFIT_STEPS`]).
@@ -66,7 +64,7 @@ pub struct GridOptions {
 
 impl Default for GridOptions {
     fn default() -> Self {
-        Self { strategy: GridStrategy::Sort, order: CellOrder::Linear, max_per_cell: DEFAULT_MAX_PER_CELL, refit_steps: REFIT_STEPS }
+        Self { strategy: GridStrategy::Sort, max_per_cell: DEFAULT_MAX_PER_CELL, refit_steps: REFIT_STEPS }
     }
 }
 
@@ -183,7 +181,7 @@ impl Simulation {
     /// before anything is allocated for it).
     pub fn new(engine: Box<dyn Engine>, params: SimParams, n: u32, grid_opts: GridOptions, seed: u64) -> Result<Self, SimError> {
         params.validate()?;
-        let grid = GridConfig::new(&params, n, grid_opts.strategy, grid_opts.order, grid_opts.max_per_cell);
+        let grid = GridConfig::new(&params, n, grid_opts.strategy, grid_opts.max_per_cell);
         check_count(engine.as_ref(), n as u64, &grid)?;
         let mut sim = Self {
             params,
@@ -203,7 +201,7 @@ impl Simulation {
         let state = scene::reset(ResetKind::Grid, &sim.params, n as usize, &mut sim.rng);
         sim.load(state)?;
         let g = sim.grid;
-        info!("simulation: {n} particles on {}, grid {:?} {:?} {:?}", sim.engine.name(), g.size, g.strategy, g.order);
+        info!("simulation: {n} particles on {}, grid {:?} {:?}", sim.engine.name(), g.size, g.strategy);
         Ok(sim)
     }
 
@@ -270,7 +268,7 @@ impl Simulation {
     /// The grid for parameters `p` fitted to where `particles` are.
     fn fitted_grid(&self, p: &SimParams, particles: &Particles) -> GridConfig {
         let o = &self.grid_opts;
-        GridConfig::fitted(p, particles.len() as u32, o.strategy, o.order, o.max_per_cell, &particles.pos)
+        GridConfig::fitted(p, particles.len() as u32, o.strategy, o.max_per_cell, &particles.pos)
     }
 
     /// Replaces the whole state (particle count from `state`).
@@ -292,7 +290,7 @@ impl Simulation {
         let mut p = self.params;
         p.replace(next)?;
         let o = self.grid_opts;
-        let unfitted = |q: &SimParams| GridConfig::new(q, self.n, o.strategy, o.order, o.max_per_cell);
+        let unfitted = |q: &SimParams| GridConfig::new(q, self.n, o.strategy, o.max_per_cell);
         if unfitted(&p) != unfitted(&self.params) {
             let state = self.snapshot()?.by_id();
             let grid = self.fitted_grid(&p, &state);
@@ -372,7 +370,7 @@ impl Simulation {
 
     /// Changes the particle count (re-allocating) and starts again from the `grid` reset.
     pub fn set_particle_count(&mut self, n: u32) -> Result<(), SimError> {
-        let grid = GridConfig::new(&self.params, n, self.grid_opts.strategy, self.grid_opts.order, self.grid_opts.max_per_cell);
+        let grid = GridConfig::new(&self.params, n, self.grid_opts.strategy, self.grid_opts.max_per_cell);
         self.check_count(n as u64, &grid)?;
         let state = scene::reset(ResetKind::Grid, &self.params, n as usize, &mut self.rng);
         self.load(state)

@@ -59,15 +59,15 @@ fn for_neighbour_cells(u: &SimUniforms, p: Vec3, mut f: impl FnMut(u32)) {
 }
 
 /// Visits the particles of the 27 neighbour cells of the sorted grid as index ranges, in the
-/// shaders' order. With the linear order, the three cells of a row (x-1, x, x+1) are adjacent
-/// in sorted order unless the row wraps, so they are one range. `forward_only` may skip rows whose
+/// shaders' order. The three cells of a row (x-1, x, x+1) are adjacent in sorted order unless
+/// the row wraps, so they are one range. `forward_only` may skip rows whose
 /// particles all come before the cell's own in sorted order.
 #[inline]
 fn for_neighbour_ranges(u: &SimUniforms, p: Vec3, starts: &[u32], forward_only: bool, mut f: impl FnMut(usize, usize)) {
     let c = wrap_cell(u, cell_coord(u, p));
     let g = u.grid_size.as_ivec3();
-    if u.cell_order == 0 && c.cmpge(IVec3::ONE).all() && c.cmplt(g - 1).all() {
-        // Interior cell of the linear order: no coordinate wraps, rows are at fixed offsets.
+    if c.cmpge(IVec3::ONE).all() && c.cmplt(g - 1).all() {
+        // Interior cell: no coordinate wraps, rows are at fixed offsets.
         let base = cell_hash(u, c) as usize;
         let (gx, gxy) = (g.x as usize, (g.x * g.y) as usize);
         let rows = [base - gxy - gx, base - gxy, base - gxy + gx, base - gx, base, base + gx, base + gxy - gx, base + gxy, base + gxy + gx];
@@ -78,7 +78,7 @@ fn for_neighbour_ranges(u: &SimUniforms, p: Vec3, starts: &[u32], forward_only: 
         }
         return;
     }
-    let contiguous = u.cell_order == 0 && c.x >= 1 && c.x + 1 < g.x;
+    let contiguous = c.x >= 1 && c.x + 1 < g.x;
     for z in -1..=1 {
         for y in -1..=1 {
             if contiguous {
@@ -162,13 +162,13 @@ pub fn collide_slots(u: &SimUniforms, pos: &[Vec4], vel: &[Vec4], counts: &[u32]
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::grid::{CellOrder, GridConfig, GridStrategy};
+    use crate::grid::{GridConfig, GridStrategy};
     use crate::params::Preset;
 
     #[test]
     fn contact_is_antisymmetric_without_attraction() {
         let p = Preset::CudaSample.params();
-        let g = GridConfig::new(&p, 2, GridStrategy::Sort, CellOrder::Linear, 4);
+        let g = GridConfig::new(&p, 2, GridStrategy::Sort, 4);
         let u = SimUniforms::new(&p, &g, Vec3::ZERO, &[], 2);
         let (a, b) = (Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.02, 0.01, 0.0));
         let (va, vb) = (Vec3::new(0.01, 0.0, 0.003), Vec3::new(-0.02, 0.004, 0.0));

@@ -27,33 +27,12 @@ pub fn wrap_cell(u: &SimUniforms, c: IVec3) -> IVec3 {
     .as_ivec3()
 }
 
-/// Hash of a cell: its coordinates wrapped ([`wrap_cell`]), then the linear index
-/// `(z*Gy + y)*Gx + x` or the Morton index.
+/// Hash of a cell: its coordinates wrapped ([`wrap_cell`]), then the sample's linear index
+/// `(z*Gy + y)*Gx + x`.
 #[inline]
 pub fn cell_hash(u: &SimUniforms, c: IVec3) -> u32 {
     let w = wrap_cell(u, c).as_uvec3();
-    if u.cell_order == 1 {
-        morton(w, u.grid_bits)
-    } else {
-        (w.z * u.grid_size.y + w.y) * u.grid_size.x + w.x
-    }
-}
-
-/// Bit interleaving x, y, z (lowest bits first), skipping axes whose bits are used up: a bijection
-/// of the grid onto `0..num_cells` for any power-of-two sizes.
-#[inline]
-pub fn morton(c: UVec3, bits: UVec3) -> u32 {
-    let mut h = 0u32;
-    let mut out = 0u32;
-    for b in 0..bits.max_element() {
-        for (v, n) in [(c.x, bits.x), (c.y, bits.y), (c.z, bits.z)] {
-            if b < n {
-                h |= ((v >> b) & 1) << out;
-                out += 1;
-            }
-        }
-    }
-    h
+    (w.z * u.grid_size.y + w.y) * u.grid_size.x + w.x
 }
 
 /// Counting-sort pass 1: hash of each particle, and its rank among the particles of its cell
@@ -89,18 +68,18 @@ pub fn hash_slots(u: &SimUniforms, pos: &[Vec4], counts: &mut [u32], slots: &mut
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::grid::{CellOrder, GridConfig, GridStrategy};
+    use crate::grid::{GridConfig, GridStrategy};
     use crate::params::Preset;
 
-    fn uniforms(order: CellOrder) -> SimUniforms {
+    fn uniforms() -> SimUniforms {
         let p = Preset::CudaSample.params();
-        let g = GridConfig::new(&p, 16384, GridStrategy::Sort, order, 4);
+        let g = GridConfig::new(&p, 16384, GridStrategy::Sort, 4);
         SimUniforms::new(&p, &g, Vec3::ZERO, &[], 4)
     }
 
     #[test]
     fn the_samples_linear_hash_wraps() {
-        let u = uniforms(CellOrder::Linear);
+        let u = uniforms();
         assert_eq!(cell_hash(&u, IVec3::new(1, 2, 3)), 3 * 64 * 64 + 2 * 64 + 1);
         assert_eq!(cell_hash(&u, IVec3::new(-1, 64, 0)), 63);
         assert_eq!(cell_coord(&u, Vec3::new(-1.0, -1.0 + 1.5 / 32.0, 0.99)), IVec3::new(0, 1, 63));
@@ -108,7 +87,7 @@ mod tests {
 
     #[test]
     fn sizes_that_are_not_powers_of_two_wrap_modulo() {
-        let mut u = uniforms(CellOrder::Linear);
+        let mut u = uniforms();
         u.grid_size = UVec3::new(5, 7, 6);
         assert_eq!(wrap_cell(&u, IVec3::new(-1, 7, 13)), IVec3::new(4, 0, 1));
         assert_eq!(wrap_cell(&u, IVec3::new(-5, 20, 0)), IVec3::new(0, 6, 0));
@@ -127,28 +106,8 @@ mod tests {
     }
 
     #[test]
-    fn morton_is_a_bijection() {
-        for size in [UVec3::new(4, 8, 16), UVec3::splat(8), UVec3::new(32, 4, 4)] {
-            let bits = UVec3::new(size.x.trailing_zeros(), size.y.trailing_zeros(), size.z.trailing_zeros());
-            let n = (size.x * size.y * size.z) as usize;
-            let mut seen = vec![false; n];
-            for z in 0..size.z {
-                for y in 0..size.y {
-                    for x in 0..size.x {
-                        let h = morton(UVec3::new(x, y, z), bits) as usize;
-                        assert!(h < n && !seen[h]);
-                        seen[h] = true;
-                    }
-                }
-            }
-        }
-        assert_eq!(morton(UVec3::new(1, 1, 1), UVec3::splat(2)), 0b111);
-        assert_eq!(morton(UVec3::new(2, 0, 0), UVec3::splat(2)), 0b1000);
-    }
-
-    #[test]
     fn counts_and_slots() {
-        let mut u = uniforms(CellOrder::Linear);
+        let mut u = uniforms();
         u.max_per_cell = 2;
         // Three particles in one cell, one in another.
         let pos = [Vec3::splat(0.001), Vec3::splat(0.002), Vec3::splat(0.003), Vec3::splat(0.5)].map(|p| p.extend(0.0));

@@ -227,18 +227,17 @@ impl Engine for CpuEngine {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::grid::CellOrder;
     use crate::params::Preset;
 
     #[test]
     fn a_grid_the_hash_cannot_index_is_refused_and_changes_nothing() {
-        let g = GridConfig::new(&Preset::CudaSample.params(), 16384, GridStrategy::Sort, CellOrder::Linear, 8);
-        let morton = GridConfig { size: glam::UVec3::new(8, 12, 8), order: CellOrder::Morton, ..g };
+        let g = GridConfig::new(&Preset::CudaSample.params(), 16384, GridStrategy::Sort, 8);
+        let thin = GridConfig { size: glam::UVec3::new(3, 64, 64), ..g };
         let mut e = CpuEngine::new();
         let p = Particles { pos: vec![Vec4::ZERO; 4], vel: vec![Vec4::ZERO; 4] };
         e.load(&g, &p).unwrap();
-        assert!(e.regrid(&morton).is_err());
-        assert!(e.load(&morton, &p).is_err());
+        assert!(e.regrid(&thin).is_err());
+        assert!(e.load(&thin, &p).is_err());
         assert_eq!(e.snapshot((0, 0.0)).unwrap().by_id().pos.len(), 4);
     }
 }

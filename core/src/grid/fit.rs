@@ -9,7 +9,7 @@ use std::collections::HashMap;
 
 use glam::{UVec3, Vec4};
 
-use super::{CellOrder, GridConfig, GridStrategy};
+use super::{GridConfig, GridStrategy};
 use crate::params::SimParams;
 
 /// A folded grid is refitted to the particles every this many steps: the collapse of the bench's
@@ -68,8 +68,8 @@ impl GridConfig {
     /// particle ([`Self::candidates`]); of the sizes scoring within 2 % of the lowest, the
     /// default if it is one, else the one with the most cells (room for the particles to move).
     /// A box of more than 2^16 cells on an axis keeps the default.
-    pub fn fitted(p: &SimParams, n: u32, strategy: GridStrategy, order: CellOrder, max_per_cell: u32, pos: &[Vec4]) -> Self {
-        let grid = Self::new(p, n, strategy, order, max_per_cell);
+    pub fn fitted(p: &SimParams, n: u32, strategy: GridStrategy, max_per_cell: u32, pos: &[Vec4]) -> Self {
+        let grid = Self::new(p, n, strategy, max_per_cell);
         match FoldCosts::for_fit(p, &grid, n, pos) {
             Some(costs) => grid.best_fold(n, &costs),
             None => grid,
@@ -80,7 +80,7 @@ impl GridConfig {
     /// grid with this grid's score and its own (estimated candidates per particle), `(grid,
     /// was, now)`, when it would score at least [`REFIT_GAIN`] lower; `None` to keep this one.
     pub fn refitted(&self, p: &SimParams, n: u32, pos: &[Vec4]) -> Option<(Self, f64, f64)> {
-        let default = Self::new(p, n, self.strategy, self.order, self.max_per_cell);
+        let default = Self::new(p, n, self.strategy, self.max_per_cell);
         let costs = FoldCosts::for_fit(p, &default, n, pos)?;
         let grid = default.best_fold(n, &costs);
         let (was, now) = (costs.score(self.size), costs.score(grid.size));
@@ -88,20 +88,16 @@ impl GridConfig {
     }
 
     /// `self` (the default for `n`) with the fold of lowest cost, see [`Self::fitted`]. The sizes
-    /// tried per axis: the powers of two; with the linear order also the box's cells divided by
-    /// 1 to [`FOLD_LAYERS`], rounded up (every fold that stacks the box that many times), and,
-    /// given two axes, the third's largest size within the cap.
+    /// tried per axis: the powers of two, and the box's cells divided by 1 to [`FOLD_LAYERS`],
+    /// rounded up (every fold that stacks the box that many times), and, given two axes, the
+    /// third's largest size within the cap.
     fn best_fold(mut self, n: u32, costs: &FoldCosts) -> Self {
         let full = costs.full;
         let cap = Self::cell_cap(n);
-        let linear = self.order == CellOrder::Linear;
-        let top = |a: usize| if linear { full[a] } else { full[a].next_power_of_two() };
         let tried: [Vec<u32>; 3] = [0, 1, 2].map(|a| {
-            let mut m: Vec<u32> = (2..=top(a).ilog2()).map(|b| 1 << b).collect();
-            if linear {
-                m.extend((1..=FOLD_LAYERS).map(|k| full[a].div_ceil(k)));
-            }
-            m.retain(|&s| s >= 4 && s <= top(a));
+            let mut m: Vec<u32> = (2..=full[a].ilog2()).map(|b| 1 << b).collect();
+            m.extend((1..=FOLD_LAYERS).map(|k| full[a].div_ceil(k)));
+            m.retain(|&s| s >= 4 && s <= full[a]);
             m.sort_unstable();
             m.dedup();
             m
@@ -114,16 +110,14 @@ impl GridConfig {
                 }
             }
         }
-        if linear {
-            for c in 0..3 {
-                let (a, b) = ((c + 1) % 3, (c + 2) % 3);
-                for &sa in &tried[a] {
-                    for &sb in &tried[b] {
-                        let mut s = UVec3::ZERO;
-                        (s[a], s[b]) = (sa, sb);
-                        s[c] = (cap / (sa as u64 * sb as u64)).min(top(c) as u64) as u32;
-                        sizes.push(s);
-                    }
+        for c in 0..3 {
+            let (a, b) = ((c + 1) % 3, (c + 2) % 3);
+            for &sa in &tried[a] {
+                for &sb in &tried[b] {
+                    let mut s = UVec3::ZERO;
+                    (s[a], s[b]) = (sa, sb);
+                    s[c] = (cap / (sa as u64 * sb as u64)).min(full[c] as u64) as u32;
+                    sizes.push(s);
                 }
             }
         }
@@ -152,7 +146,7 @@ impl GridConfig {
     /// independent, times [`Self::fold_cost`]. NaN without positions or for a box of more than
     /// 2^20 cells on an axis (which [`Self::fold_cost`] does not histogram either).
     pub fn candidates(&self, p: &SimParams, n: u32, pos: &[Vec4]) -> f64 {
-        let full = Self::unfolded(p, CellOrder::Linear);
+        let full = Self::unfolded(p);
         if full.max_element() > 1 << 20 || pos.is_empty() {
             return f64::NAN;
         }
@@ -165,7 +159,7 @@ impl GridConfig {
     /// cell times those in it and its two neighbours, summed, after and before folding the
     /// axis's occupancy to the grid's size; the axes multiplied (as if independent).
     pub fn fold_cost(&self, p: &SimParams, pos: &[Vec4]) -> f64 {
-        let full = Self::unfolded(p, CellOrder::Linear);
+        let full = Self::unfolded(p);
         if full.max_element() > 1 << 20 {
             return 1.0;
         }
@@ -181,7 +175,7 @@ fn cells(size: UVec3) -> f64 {
     size.x as f64 * size.y as f64 * size.z as f64
 }
 
-/// The most times a fitted fold of the linear order stacks the box's cells on an axis (its sizes
+/// The most times a fitted fold stacks the box's cells on an axis (its sizes
 /// `ceil(cells / k)`, k up to this, are the ones tried besides the powers of two).
 pub const FOLD_LAYERS: u32 = 64;
 
@@ -205,7 +199,7 @@ impl FoldCosts {
     /// about `FOLD_LAYERS` passes over each axis's cells; 2^16 cells are 2 km at the sample's
     /// radius).
     fn for_fit(p: &SimParams, default: &GridConfig, n: u32, pos: &[Vec4]) -> Option<Self> {
-        let full = GridConfig::unfolded(p, CellOrder::Linear);
+        let full = GridConfig::unfolded(p);
         (default.is_folded(p) && !pos.is_empty() && full.max_element() <= 1 << 16).then(|| Self::of(p, full, n, pos))
     }
 
@@ -236,9 +230,8 @@ impl FoldCosts {
         Self { full, hist, base, c0 }
     }
 
-    /// Axis `a` folded to `size` cells: its pairs relative to the unfolded axis's. A size that
-    /// is not a power of two and the Morton order's larger powers of two fold the same way,
-    /// cell `k` onto `k mod size`.
+    /// Axis `a` folded to `size` cells: its pairs relative to the unfolded axis's (cell `k` onto
+    /// `k mod size`).
     fn axis(&self, a: usize, size: u32) -> f64 {
         let h = &self.hist[a];
         let m = size as usize;
@@ -279,7 +272,7 @@ mod tests {
         let mut p = Preset::CudaSample.params();
         p.world_min = glam::Vec3::splat(-8.0);
         p.world_max = glam::Vec3::splat(8.0);
-        let g = GridConfig::new(&p, 16384, GridStrategy::Sort, CellOrder::Linear, 8);
+        let g = GridConfig::new(&p, 16384, GridStrategy::Sort, 8);
         assert!(g.num_cells() as u64 <= GridConfig::cell_cap(16384));
         assert!(g.size.min_element() >= 4);
         assert!(g.size.max_element() < 512);
@@ -288,7 +281,7 @@ mod tests {
         for (half, fits) in [(2048.0, false), (1024.0, true)] {
             p.world_min = glam::Vec3::splat(-half);
             p.world_max = glam::Vec3::splat(half);
-            let d = GridConfig::new(&p, 1 << 20, GridStrategy::Sort, CellOrder::Linear, 8);
+            let d = GridConfig::new(&p, 1 << 20, GridStrategy::Sort, 8);
             assert!(d.is_folded(&p));
             assert_eq!(FoldCosts::for_fit(&p, &d, 1 << 20, &pos).is_some(), fits, "{half}");
         }
@@ -325,8 +318,8 @@ mod tests {
         let p = big_box();
         let n = 1 << 20;
         let layer = lattice(glam::Vec3::new(-4.0, -4.0, -4.0), glam::Vec3::new(4.0, -3.75, 4.0));
-        let d = GridConfig::new(&p, n, GridStrategy::Sort, CellOrder::Linear, 8);
-        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, &layer);
+        let d = GridConfig::new(&p, n, GridStrategy::Sort, 8);
+        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, 8, &layer);
         assert_eq!(d.size, UVec3::new(128, 128, 256));
         assert!(f.num_cells() as u64 <= GridConfig::cell_cap(n));
         assert_eq!((f.size.x, f.size.z), (256, 256), "{:?}", f.size);
@@ -348,7 +341,7 @@ mod tests {
         let block = lattice(glam::Vec3::splat(-4.0), glam::Vec3::splat(-4.0) + glam::Vec3::new(20.0, 10.0, 30.0) / 32.0);
         let s = block.len() as u32;
         assert_eq!(s, 6000);
-        let unfolded = GridConfig { size: UVec3::splat(256), ..GridConfig::new(&p, s, GridStrategy::Sort, CellOrder::Linear, 8) };
+        let unfolded = GridConfig { size: UVec3::splat(256), ..GridConfig::new(&p, s, GridStrategy::Sort, 8) };
         let exact = (58.0 / 20.0) * (28.0 / 10.0) * (88.0 / 30.0);
         let est = unfolded.candidates(&p, s, &block);
         assert!((est - exact).abs() < 1e-9, "{est} vs {exact}");
@@ -385,21 +378,17 @@ mod tests {
         p.world_max = glam::Vec3::splat(6.35);
         let n = 1 << 22;
         let pile = lattice(glam::Vec3::splat(-6.35), glam::Vec3::new(6.35, -6.35 + 90.0 / 32.0, 6.35));
-        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, &pile);
+        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, 8, &pile);
         assert!(f.size.y >= 90 && !f.size.y.is_power_of_two(), "{:?}", f.size);
         assert!(f.num_cells() as u64 <= GridConfig::cell_cap(n));
         assert!(f.fold_cost(&p, &pile) < 1.02, "{:?}: {}", f.size, f.fold_cost(&p, &pile));
-        assert_eq!(GridConfig::new(&p, n, GridStrategy::Sort, CellOrder::Linear, 8).size, UVec3::new(204, 204, 403));
-        assert_eq!(GridConfig::new(&p, n, GridStrategy::Sort, CellOrder::Morton, 8).size, UVec3::splat(256));
+        assert_eq!(GridConfig::new(&p, n, GridStrategy::Sort, 8).size, UVec3::new(204, 204, 403));
         let exact = GridConfig { size: UVec3::new(407, 101, 407), ..f };
         assert!((exact.fold_cost(&p, &pile) - 1.0).abs() < 1e-9, "{}", exact.fold_cost(&p, &pile));
         for size in [UVec3::new(512, 64, 512), UVec3::new(256, 128, 512)] {
             let g = GridConfig { size, ..f };
             assert!(g.fold_cost(&p, &pile) > 1.3, "{size}: {}", g.fold_cost(&p, &pile));
         }
-        // The Morton order keeps powers of two.
-        let m = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Morton, 8, &pile);
-        assert!(m.size.to_array().iter().all(|s| s.is_power_of_two()), "{:?}", m.size);
     }
 
     #[test]
@@ -409,18 +398,18 @@ mod tests {
         let p = big_box();
         let n = 1 << 20;
         let block = lattice(glam::Vec3::splat(-4.0), glam::Vec3::splat(-4.0 + 102.0 / 32.0));
-        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, &block);
-        assert_eq!(f, GridConfig::new(&p, n, GridStrategy::Sort, CellOrder::Linear, 8));
+        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, 8, &block);
+        assert_eq!(f, GridConfig::new(&p, n, GridStrategy::Sort, 8));
         assert!((f.fold_cost(&p, &block) - 1.0).abs() < 1e-9);
         // A block twice as tall: folding y to 128 would stack it, x or z does not.
         let tall = lattice(glam::Vec3::splat(-4.0), glam::Vec3::new(-4.0 + 102.0 / 32.0, 4.0, -4.0 + 102.0 / 32.0));
-        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, CellOrder::Linear, 8, &tall);
+        let f = GridConfig::fitted(&p, n, GridStrategy::Sort, 8, &tall);
         assert_eq!(f.size.y, 256, "{:?}", f.size);
         assert!((f.fold_cost(&p, &tall) - 1.0).abs() < 1e-9);
         // The sample's box is not folded at all: nothing to fit.
         let q = Preset::CudaSample.params();
-        let g = GridConfig::fitted(&q, 16384, GridStrategy::Sort, CellOrder::Linear, 8, &tall);
-        assert_eq!(g, GridConfig::new(&q, 16384, GridStrategy::Sort, CellOrder::Linear, 8));
+        let g = GridConfig::fitted(&q, 16384, GridStrategy::Sort, 8, &tall);
+        assert_eq!(g, GridConfig::new(&q, 16384, GridStrategy::Sort, 8));
         assert!(!g.is_folded(&q));
     }
 

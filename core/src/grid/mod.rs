@@ -1,12 +1,13 @@
 /*!
-The loose uniform grid: cell size, dimensions, cell order and build strategy.
+The loose uniform grid: cell size, dimensions and build strategy; cells in the sample's linear
+order (`z*Gy*Gx + y*Gx + x`).
 
 The cell is one particle diameter. Cell coordinates wrap modulo the grid's size per axis (the CUDA
 sample's `& (size-1)` for its powers of two), so the grid need not cover the box: when the box
 spans more cells than [`GridConfig::cell_cap`] allows, axes are shortened and far-apart cells share
-a hash. With the linear order a size can be any number of cells (a fold into 101 cells stacks a
-pile 101 cells tall onto nothing; the powers of two on each side, 64 and 128, would stack it or
-leave another axis folded); the Morton order keeps powers of two.
+a hash. A size can be any number of cells (a fold into 101 cells stacks a pile 101 cells tall
+onto nothing; the powers of two on each side, 64 and 128, would stack it or leave another axis
+folded).
 Collisions stay correct (distances are checked), only the candidate lists grow, so which axes to
 fold depends on where the particles are: [`GridConfig::fitted`] picks the sizes that stack the
 fewest particles onto each other (a settled pile folds along gravity, a falling block across it),
@@ -35,17 +36,6 @@ pub enum GridStrategy {
     Atomic,
 }
 
-/// Order of cells in memory.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum CellOrder {
-    /// `z*Gy*Gx + y*Gx + x`, the sample's hash.
-    #[default]
-    Linear,
-    /// Bit-interleaved (Z-order) cell index.
-    Morton,
-}
-
 impl std::str::FromStr for GridStrategy {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
@@ -53,22 +43,13 @@ impl std::str::FromStr for GridStrategy {
     }
 }
 
-impl std::str::FromStr for CellOrder {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        crate::params::by_name(s, &[("linear", Self::Linear), ("morton", Self::Morton)])
-    }
-}
-
 /// Grid settings derived from the parameters and the particle count.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GridConfig {
-    /// Cells per axis, each >= 4 (powers of two for the Morton order).
+    /// Cells per axis, each >= 4.
     pub size: UVec3,
     /// Edge of a cell (one particle diameter), m.
     pub cell_size: f32,
-    /// Cell order.
-    pub order: CellOrder,
     /// Build strategy.
     pub strategy: GridStrategy,
     /// Slots per cell for [`GridStrategy::Atomic`].
@@ -81,11 +62,11 @@ pub const DEFAULT_MAX_PER_CELL: u32 = 8;
 
 impl GridConfig {
     /// Grid for these parameters and `n` particles, not knowing where they are: the box's cells,
-    /// the longest axes halved (rounded up) down to the cap; with the linear order the last cut
-    /// stops at the cap (407^3 cells into 2^24: 204 x 204 x 403).
-    pub fn new(p: &SimParams, n: u32, strategy: GridStrategy, order: CellOrder, max_per_cell: u32) -> Self {
+    /// the longest axes halved (rounded up) down to the cap, the last cut only as far as the cap
+    /// needs (407^3 cells into 2^24: 204 x 204 x 403).
+    pub fn new(p: &SimParams, n: u32, strategy: GridStrategy, max_per_cell: u32) -> Self {
         let cell_size = 2.0 * p.particle_radius;
-        let mut size = Self::unfolded(p, order);
+        let mut size = Self::unfolded(p);
         let cap = Self::cell_cap(n);
         while (size.x as u64) * (size.y as u64) * (size.z as u64) > cap {
             let m = size.max_element();
@@ -100,30 +81,21 @@ impl GridConfig {
                 2
             };
             let half = m.div_ceil(2).max(4);
-            // The linear order takes the last cut only as far as the cap needs.
             let within = (cap / (size.x as u64 * size.y as u64 * size.z as u64 / m as u64)) as u32;
-            size[a] = if order == CellOrder::Linear && within >= half { within } else { half };
+            size[a] = if within >= half { within } else { half };
         }
-        Self { size, cell_size, order, strategy, max_per_cell: max_per_cell.max(1) }
+        Self { size, cell_size, strategy, max_per_cell: max_per_cell.max(1) }
     }
 
     /// Whether the grid wraps inside the box (some far-apart cells share a hash).
     pub fn is_folded(&self, p: &SimParams) -> bool {
-        self.size.cmplt(Self::unfolded(p, CellOrder::Linear)).any()
+        self.size.cmplt(Self::unfolded(p)).any()
     }
 
-    /// Cells per axis of a grid covering the box (at least 4; the Morton order's rounded up to
-    /// powers of two).
-    pub(crate) fn unfolded(p: &SimParams, order: CellOrder) -> UVec3 {
+    /// Cells per axis of a grid covering the box (at least 4).
+    pub(crate) fn unfolded(p: &SimParams) -> UVec3 {
         let cells = ((p.world_max - p.world_min) / (2.0 * p.particle_radius)).ceil();
-        let axis = |c: f32| {
-            let c = c.clamp(4.0, (1u32 << 30) as f32) as u32;
-            if order == CellOrder::Morton {
-                c.next_power_of_two()
-            } else {
-                c
-            }
-        };
+        let axis = |c: f32| c.clamp(4.0, (1u32 << 30) as f32) as u32;
         UVec3::new(axis(cells.x), axis(cells.y), axis(cells.z))
     }
 
@@ -132,15 +104,12 @@ impl GridConfig {
         (1u64 << 18).max(4 * (n as u64).next_power_of_two())
     }
 
-    /// Refuses a grid the hash cannot index: an axis under 4 cells, a Morton order whose sizes
-    /// are not powers of two, or more cells than a u32 counts. (The constructors make none.)
+    /// Refuses a grid the hash cannot index: an axis under 4 cells, or more cells than a u32
+    /// counts. (The constructors make none.)
     pub fn check(&self) -> Result<(), crate::error::SimError> {
         let bad = |why: String| Err(crate::error::SimError::State(format!("grid {:?}: {why}", self.size.to_array())));
         if self.size.min_element() < 4 {
             return bad("every axis needs at least 4 cells".into());
-        }
-        if self.order == CellOrder::Morton && !self.size.to_array().iter().all(|s| s.is_power_of_two()) {
-            return bad("the Morton order needs powers of two".into());
         }
         if (self.size.x as u64) * (self.size.y as u64) * (self.size.z as u64) >= u32::MAX as u64 {
             return bad("more cells than a u32 counts".into());
@@ -152,11 +121,6 @@ impl GridConfig {
     pub fn num_cells(&self) -> u32 {
         self.size.x * self.size.y * self.size.z
     }
-
-    /// log2 of the size per axis (for the Morton order, whose sizes are powers of two).
-    pub fn bits(&self) -> UVec3 {
-        UVec3::new(self.size.x.trailing_zeros(), self.size.y.trailing_zeros(), self.size.z.trailing_zeros())
-    }
 }
 
 #[cfg(test)]
@@ -166,19 +130,16 @@ mod tests {
 
     #[test]
     fn cuda_sample_grid_is_64_cubed() {
-        let g = GridConfig::new(&Preset::CudaSample.params(), 16384, GridStrategy::Sort, CellOrder::Linear, 8);
+        let g = GridConfig::new(&Preset::CudaSample.params(), 16384, GridStrategy::Sort, 8);
         assert_eq!(g.size, UVec3::splat(64));
         assert_eq!(g.cell_size, 1.0 / 32.0);
-        assert_eq!(g.bits(), UVec3::splat(6));
     }
 
     #[test]
     fn grids_the_hash_cannot_index_are_refused() {
-        let g = GridConfig::new(&Preset::CudaSample.params(), 16384, GridStrategy::Sort, CellOrder::Linear, 8);
+        let g = GridConfig::new(&Preset::CudaSample.params(), 16384, GridStrategy::Sort, 8);
         assert!(g.check().is_ok());
         assert!(GridConfig { size: UVec3::new(5, 7, 6), ..g }.check().is_ok());
-        let morton = GridConfig { size: UVec3::new(8, 12, 8), order: CellOrder::Morton, ..g };
-        assert!(morton.check().unwrap_err().to_string().contains("powers of two"));
         assert!(GridConfig { size: UVec3::new(3, 64, 64), ..g }.check().unwrap_err().to_string().contains("at least 4"));
         assert!(GridConfig { size: UVec3::splat(1 << 11), ..g }.check().unwrap_err().to_string().contains("u32"));
     }
