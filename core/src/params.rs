@@ -13,7 +13,7 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 use crate::error::ParamError;
-pub use crate::registry::{Kind, Spec, Value};
+pub use crate::registry::{short, Kind, Spec, Value};
 
 /// Named scenes: parameters plus the particle count they are meant for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -280,14 +280,6 @@ pub fn by_name<T: Copy>(s: &str, names: &[(&str, T)]) -> Result<T, String> {
         let all: Vec<&str> = names.iter().map(|(n, _)| *n).collect();
         format!("'{}' is not one of {}", short(s), all.join(", "))
     })
-}
-
-/// At most 64 characters of a user's string, for a reply, an error or a log line.
-pub fn short(s: &str) -> String {
-    match s.char_indices().nth(64) {
-        Some((i, _)) => format!("{}... ({} bytes)", &s[..i], s.len()),
-        None => s.to_string(),
-    }
 }
 
 /// Largest number of diameter-sized cells the box may span (the grid itself is capped lower; this

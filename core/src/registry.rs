@@ -7,8 +7,6 @@ boundary); [`Spec::check`] is the one range check. The model's rows are
 [`crate::params::PARAMS`]; the node's are in the node crate, with the same `Spec`.
 */
 
-use crate::params::short;
-
 /// A parameter value, typed: what every source parses into and every store hands out.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Value {
@@ -231,6 +229,14 @@ impl std::fmt::Display for Value {
             Value::Bool(b) => write!(f, "{b}"),
             Value::Text(s) => f.write_str(s),
         }
+    }
+}
+
+/// At most 64 characters of a user's string, for a reply, an error or a log line.
+pub fn short(s: &str) -> String {
+    match s.char_indices().nth(64) {
+        Some((i, _)) => format!("{}... ({} bytes)", &s[..i], s.len()),
+        None => s.to_string(),
     }
 }
 

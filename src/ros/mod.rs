@@ -28,7 +28,7 @@ pub(crate) mod topics;
 pub mod wire;
 
 pub use node::run;
-pub use start::config::NodeConfig;
+pub use start::node_config::NodeConfig;
 
 /// What serving the node's inputs (topics, services) did, for the loop to act on.
 #[derive(Debug, Default)]

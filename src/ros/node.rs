@@ -24,7 +24,7 @@ use crate::ros::params::services::ParamServices;
 use crate::ros::params::settings::NodeSettings;
 use crate::ros::services::commands::Commands;
 use crate::ros::services::simulation::Control;
-use crate::ros::start::config::NodeConfig;
+use crate::ros::start::node_config::NodeConfig;
 use crate::ros::topics::{self, ros_err, Names};
 use crate::ros::wire;
 use crate::ros::NodeError;

@@ -164,7 +164,7 @@ impl CameraTopics {
 
 /// What the node publishes and listens to, in one line, each topic as resolved (namespace,
 /// then `--ros-args -r` remappings).
-pub fn status_line(cfg: &crate::ros::start::config::NodeConfig, fq: &str, sim: &Simulation) -> String {
+pub fn status_line(cfg: &crate::ros::start::node_config::NodeConfig, fq: &str, sim: &Simulation) -> String {
     let names = crate::ros::topics::Names { namespace: &cfg.namespace, node: &cfg.node_name, ros: &cfg.ros };
     let topic = |base: &str| names.topic("", base).map_or_else(|_| base.to_string(), |n| n.to_string());
     let s = &cfg.settings;

@@ -6,12 +6,6 @@ refusal names what is wrong and shortens what it echoes.
 
 use crate::params::short;
 use crate::pointcloud::CloudFields;
-use crate::ros::params::settings::CloudQos;
-
-/// `qos`: sensor or reliable.
-pub fn check_qos(s: &str) -> Result<(), String> {
-    s.parse::<CloudQos>().map(|_| ()).map_err(|_| format!("'{}' is not sensor or reliable", short(s)))
-}
 
 /// `fields`: a list of the optional cloud fields.
 pub fn check_fields(s: &str) -> Result<(), String> {

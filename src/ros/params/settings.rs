@@ -9,7 +9,7 @@ validation read that row. Adding a setting is one row here, plus the code that u
 
 use crate::pointcloud::CloudFields;
 use crate::registry::{Kind, Spec, Value};
-use crate::ros::params::checks::{check_collider_frames, check_fields, check_frame_id, check_pose_topics, check_qos, check_radii, list};
+use crate::ros::params::checks::{check_collider_frames, check_fields, check_frame_id, check_pose_topics, check_radii, list};
 use crate::scene::MAX_BALL_RADIUS;
 
 /// Defines [`NodeSettings`], [`SETTINGS`] and the defaults from one row per setting:
@@ -131,6 +131,11 @@ impl std::str::FromStr for CloudQos {
             o => Err(format!("unknown '{o}' (expected sensor or reliable)")),
         }
     }
+}
+
+/// `qos`: sensor or reliable.
+fn check_qos(s: &str) -> Result<(), String> {
+    s.parse::<CloudQos>().map(|_| ()).map_err(|_| format!("'{}' is not sensor or reliable", crate::params::short(s)))
 }
 
 /// Where a collider sphere gets its position.

@@ -1,8 +1,8 @@
 /*!
 What the node starts with: [`ros_args`] parses `--ros-args` as launch_ros passes it, and
-[`config`] validates everything (scene, settings, `--params-file`, `-p`, names, domain) before
+[`node_config`] validates everything (scene, settings, `--params-file`, `-p`, names, domain) before
 anything is opened.
 */
 
-pub mod config;
+pub mod node_config;
 pub mod ros_args;
