@@ -24,6 +24,7 @@ cargo build --release
 cargo test --release -p particle_sim_core -p particle_sim
 
 echo "== rclpy end to end (loopback-only network namespace)"
+source tests/e2e/socket_buffers.sh
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp ROS_DISTRO=kilted ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST PYTHONUNBUFFERED=1
 export ROS_LOG_DIR=$PWD/target/ros-logs
 mkdir -p "$ROS_LOG_DIR"

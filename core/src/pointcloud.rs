@@ -1,8 +1,9 @@
 /*!
 Particles → PointCloud2 payload: a pure encoder with no DDS in sight (`ros/` wraps it into the
-wire struct). Fields `x y z` FLOAT32 at offsets 0/4/8, then optionally `speed` FLOAT32 and `rgb`
-(a FLOAT32 whose bits are 0x00RRGGBB, as RViz reads it). Little endian, dense: a state with a
-non-finite value is refused rather than published.
+wire struct). Fields `x y z` FLOAT32 at offsets 0/4/8, then optionally `speed` FLOAT32, `rgb`
+(a FLOAT32 whose bits are 0x00RRGGBB, as RViz reads it) and `vx vy vz` FLOAT32 (the velocity,
+so a subscriber can sum the particles' momentum), in that order. Little endian, dense: a state
+with a non-finite value is refused rather than published.
 */
 
 use glam::Vec4;
@@ -17,18 +18,25 @@ pub struct CloudFields {
     pub speed: bool,
     /// `rgb`: colour by speed (turbo-like map from 0 to the frame's largest speed).
     pub rgb: bool,
+    /// `velocity`: `vx vy vz`, m/s.
+    pub velocity: bool,
 }
+
+/// The names of the optional fields, in the order they follow x, y, z.
+const NAMES: [&str; 3] = ["speed", "rgb", "velocity"];
 
 impl std::str::FromStr for CloudFields {
     type Err = String;
-    /// `""`, `"speed"`, `"rgb"` or `"speed,rgb"` (any order, spaces ignored).
+    /// A comma-separated list of `speed`, `rgb`, `velocity` (any order, spaces ignored; `""`:
+    /// none).
     fn from_str(s: &str) -> Result<Self, String> {
         let mut f = CloudFields::default();
         for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
             match part {
                 "speed" => f.speed = true,
                 "rgb" => f.rgb = true,
-                other => return Err(format!("unknown cloud field '{other}' (expected speed, rgb)")),
+                "velocity" => f.velocity = true,
+                other => return Err(format!("unknown cloud field '{other}' (expected {})", NAMES.join(", "))),
             }
         }
         Ok(f)
@@ -37,7 +45,8 @@ impl std::str::FromStr for CloudFields {
 
 impl std::fmt::Display for CloudFields {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let names: Vec<&str> = [("speed", self.speed), ("rgb", self.rgb)].iter().filter(|(_, on)| *on).map(|(n, _)| *n).collect();
+        let on = [self.speed, self.rgb, self.velocity];
+        let names: Vec<&str> = NAMES.iter().zip(on).filter(|(_, on)| *on).map(|(n, _)| *n).collect();
         write!(f, "{}", names.join(","))
     }
 }
@@ -82,10 +91,9 @@ pub struct NonFinite {
 pub fn fields(extra: CloudFields) -> Vec<Field> {
     let mut out: Vec<Field> =
         ["x", "y", "z"].iter().enumerate().map(|(i, n)| Field { name: n, offset: 4 * i as u32, datatype: FLOAT32, count: 1 }).collect();
-    for (name, on) in [("speed", extra.speed), ("rgb", extra.rgb)] {
-        if on {
-            out.push(Field { name, offset: 4 * out.len() as u32, datatype: FLOAT32, count: 1 });
-        }
+    let optional: [(&[&'static str], bool); 3] = [(&["speed"], extra.speed), (&["rgb"], extra.rgb), (&["vx", "vy", "vz"], extra.velocity)];
+    for name in optional.iter().filter(|(_, on)| *on).flat_map(|(names, _)| names.iter().copied()) {
+        out.push(Field { name, offset: 4 * out.len() as u32, datatype: FLOAT32, count: 1 });
     }
     out
 }
@@ -95,7 +103,7 @@ pub fn encode(pos: &[Vec4], vel: &[Vec4], extra: CloudFields) -> Result<Cloud, N
     let fields = fields(extra);
     let point_step = 4 * fields.len() as u32;
     let max_speed = if extra.rgb { vel.iter().map(|v| v.truncate().length()).fold(0.0f32, f32::max) } else { 0.0 };
-    if !extra.speed && !extra.rgb && cfg!(target_endian = "little") {
+    if extra == CloudFields::default() && cfg!(target_endian = "little") {
         // x y z only (the default): 12 bytes a point into a zeroed buffer, no growth checks:
         // a quarter of the time of the general loop below at 1 M points (tools/cloud_cost.rs).
         // The state is checked in the same pass.
@@ -113,7 +121,7 @@ pub fn encode(pos: &[Vec4], vel: &[Vec4], extra: CloudFields) -> Result<Cloud, N
     }
     // Little-endian f32 words straight into the payload, one point at a time (no per-byte work).
     let mut data: Vec<u8> = Vec::with_capacity(pos.len() * point_step as usize);
-    let mut point = [0f32; 5];
+    let mut point = [0f32; 8];
     for (p, v) in pos.iter().zip(vel) {
         point[..3].copy_from_slice(&[p.x, p.y, p.z]);
         let mut k = 3;
@@ -126,6 +134,10 @@ pub fn encode(pos: &[Vec4], vel: &[Vec4], extra: CloudFields) -> Result<Cloud, N
             let t = if max_speed > 0.0 { speed / max_speed } else { 0.0 };
             point[k] = f32::from_bits(colormap(t));
             k += 1;
+        }
+        if extra.velocity {
+            point[k..k + 3].copy_from_slice(&[v.x, v.y, v.z]);
+            k += 3;
         }
         if cfg!(target_endian = "little") {
             data.extend_from_slice(bytemuck::cast_slice(&point[..k]));
@@ -182,6 +194,25 @@ mod tests {
         assert_ne!(colormap(0.0), colormap(1.0));
         assert!("speed,bogus".parse::<CloudFields>().is_err());
         assert_eq!(f.to_string(), "speed,rgb");
+    }
+
+    #[test]
+    fn velocity_follows_the_others() {
+        let pos = [Vec4::ZERO, Vec4::ONE];
+        let vel = [Vec4::new(3.0, 4.0, -1.5, 7.0), Vec4::new(0.0, 0.0, 2.0, 0.0)];
+        let f: CloudFields = "velocity,speed".parse().unwrap();
+        let c = encode(&pos, &vel, f).unwrap();
+        let names: Vec<_> = c.fields.iter().map(|f| (f.name, f.offset)).collect();
+        assert_eq!(names, [("x", 0), ("y", 4), ("z", 8), ("speed", 12), ("vx", 16), ("vy", 20), ("vz", 24)]);
+        assert_eq!(c.point_step, 28);
+        let w = |i: usize| f32::from_le_bytes(c.data[4 * i..4 * i + 4].try_into().unwrap());
+        assert_eq!([w(4), w(5), w(6)], [3.0, 4.0, -1.5], "the velocity, not its w");
+        assert_eq!([w(7 + 4), w(7 + 5), w(7 + 6)], [0.0, 0.0, 2.0]);
+        assert_eq!(w(3), (3.0f32 * 3.0 + 16.0 + 2.25).sqrt());
+        assert_eq!(f.to_string(), "speed,velocity");
+        let all: CloudFields = "rgb,velocity,speed".parse().unwrap();
+        assert_eq!(encode(&pos, &vel, all).unwrap().point_step, 32);
+        assert!("speed,vel".parse::<CloudFields>().unwrap_err().contains("velocity"));
     }
 
     #[test]

@@ -84,6 +84,26 @@ def test_cloud_fields_rate_and_content_on_the_gpu(ros, start_node):
     assert "gpu" in ros.stats[-1].backend
 
 
+def test_the_velocity_field_carries_each_particles_velocity(ros, start_node):
+    # `fields: speed,velocity`: x y z speed vx vy vz, so a subscriber can sum the momentum. The
+    # grid reset drops the particles: early on they fall (vz < 0 on average), and each point's
+    # speed is the norm of its own velocity.
+    start_node(*CPU, "--publish-rate", "10", "--fields", "speed,velocity")
+    ros.listen()
+    ros.spin_until(lambda: len(ros.clouds) >= 5, 20, "five clouds")
+    falling = []
+    for _, m in ros.clouds[:5]:
+        assert [(f.name, f.offset, f.datatype) for f in m.fields] == [
+            ("x", 0, 7), ("y", 4, 7), ("z", 8, 7), ("speed", 12, 7), ("vx", 16, 7), ("vy", 20, 7), ("vz", 24, 7)]
+        assert m.point_step == 28
+        p = points(m)
+        assert np.isfinite(p).all()
+        v = p[:, 4:7]
+        assert np.allclose(p[:, 3], np.linalg.norm(v, axis=1), rtol=1e-5, atol=1e-7)
+        falling.append(v[:, 2].mean())
+    assert min(falling) < -0.01, f"mean vz per cloud {falling} while the pile falls"
+
+
 def test_stats_agree_with_the_cloud(ros, start_node):
     start_node(*CPU, "--publish-rate", "10")
     ros.listen()

@@ -11,10 +11,11 @@ mkdir -p "$XDG_RUNTIME_DIR" && chmod 700 "$XDG_RUNTIME_DIR"
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp ROS_DISTRO=kilted ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST PYTHONUNBUFFERED=1
 export ROS_LOG_DIR=$PWD/target/ros-logs
 mkdir -p "$ROS_LOG_DIR" target/under-load
+source tests/e2e/socket_buffers.sh
 # The load: one busy process, stopped when this script ends.
 python3 -c 'while True: pass' &
 hog=$!
-trap 'kill $hog 2>/dev/null' EXIT
+trap 'kill $hog 2>/dev/null; [ -n "${old_rmem:-}" ] && [ "$old_rmem" -lt "$need" ] && sysctl -qw net.core.rmem_max=$old_rmem' EXIT
 passed=0
 for k in $(seq 1 "$runs"); do
   log=target/under-load/run$k.log

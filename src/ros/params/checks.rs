@@ -9,7 +9,7 @@ use crate::pointcloud::CloudFields;
 
 /// `fields`: a list of the optional cloud fields.
 pub fn check_fields(s: &str) -> Result<(), String> {
-    s.parse::<CloudFields>().map(|_| ()).map_err(|_| format!("'{}' is not a list of speed, rgb", short(s)))
+    s.parse::<CloudFields>().map(|_| ()).map_err(|_| format!("'{}' is not a list of speed, rgb, velocity", short(s)))
 }
 
 /// The items of a comma-separated list (none for '').

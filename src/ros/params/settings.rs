@@ -65,7 +65,8 @@ node_settings! {
     /// Frame of the cloud.
     frame_id: String = "world", Kind::Text { check: check_frame_id, what: "1-256 characters of letters, digits, _ / - ." }, "", "frame_id of the cloud", false;
     /// Optional cloud fields.
-    fields: CloudFields = "", Kind::Text { check: check_fields, what: "'', 'speed', 'rgb' or 'speed,rgb'" }, "", "extra cloud fields", false;
+    fields: CloudFields = "", Kind::Text { check: check_fields, what: "any of speed, rgb, velocity, comma-separated ('': none)" }, "",
+        "extra cloud fields after x y z: speed (|v|), rgb (colour by speed), velocity (vx vy vz)", false;
     /// Radius of the drop_ball ball, particles.
     ball_radius: u32 = "10", Kind::Integer { min: 1, max: MAX_BALL_RADIUS as i64 }, "particles", "radius of the drop_ball ball", false;
     /// Rate of the `image` and `camera_info` topics, Hz (0: off).
@@ -227,7 +228,7 @@ impl TextField for CloudFields {
         s.parse().ok()
     }
     fn text(&self) -> String {
-        [(self.speed, "speed"), (self.rgb, "rgb")].iter().filter(|(on, _)| *on).map(|(_, n)| *n).collect::<Vec<_>>().join(",")
+        self.to_string()
     }
 }
 

@@ -1,0 +1,16 @@
+# Sourced by tests/run_all.sh and tests/e2e/under_load.sh. The large-cloud readers of the e2e
+# suite ask Fast DDS for UDP buffers of net.core.rmem_max (at most 64 MiB; launch_notes.md,
+# "Large clouds: socket buffers"), and need at least 4 MiB: with the kernel's default 212,992
+# bytes a reader keeps 3 of a 1 M-point cloud's 197 datagrams. A lower limit is raised to 4 MiB
+# for the run when we may (root), and put back on exit. (The limit is machine-wide: a network
+# namespace cannot set it.)
+need=$((4 << 20))
+old_rmem=$(sysctl -n net.core.rmem_max)
+if [ "$old_rmem" -lt "$need" ]; then
+  if [ "$(id -u)" = 0 ] && sysctl -qw net.core.rmem_max=$need; then
+    echo "net.core.rmem_max $old_rmem -> $need for the run"
+    trap 'sysctl -qw net.core.rmem_max=$old_rmem' EXIT
+  else
+    echo "net.core.rmem_max is $old_rmem (< $need) and cannot be raised here: the large-cloud tests will say so"
+  fi
+fi
