@@ -13,7 +13,8 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 use crate::error::ParamError;
-pub use crate::registry::{short, Kind, Spec, Value};
+use crate::registry::Field;
+pub use crate::registry::{short, shortest, Kind, Spec, Value};
 
 /// Named scenes: parameters plus the particle count they are meant for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -47,7 +48,14 @@ macro_rules! model_params {
         ];
 
         impl SimParams {
-            fn field(&mut self, name: &str) -> Option<&mut dyn Field> {
+            fn field(&self, name: &str) -> Option<&dyn Field> {
+                match name {
+                    $( stringify!($field) => Some(&self.$field), )*
+                    _ => None,
+                }
+            }
+
+            fn field_mut(&mut self, name: &str) -> Option<&mut dyn Field> {
                 match name {
                     $( stringify!($field) => Some(&mut self.$field), )*
                     _ => None,
@@ -127,41 +135,6 @@ impl Preset {
     }
 }
 
-/// A model field as a typed [`Value`] (an `f32` is a `Double`, a `Vec3` a `Vec3`).
-trait Field {
-    /// The value as the user wrote it: the shortest decimal that is this f32 (`-9.81`, not
-    /// `-9.8100004196167`).
-    fn get(&self) -> Value;
-    /// Writes `v` if it is of the field's type.
-    fn put(&mut self, v: &Value) -> bool;
-}
-
-impl Field for f32 {
-    fn get(&self) -> Value {
-        Value::Double(shortest(*self))
-    }
-    fn put(&mut self, v: &Value) -> bool {
-        match v {
-            Value::Double(x) => *self = *x as f32,
-            _ => return false,
-        }
-        true
-    }
-}
-
-impl Field for Vec3 {
-    fn get(&self) -> Value {
-        Value::Vec3([shortest(self.x), shortest(self.y), shortest(self.z)])
-    }
-    fn put(&mut self, v: &Value) -> bool {
-        match v {
-            Value::Vec3([x, y, z]) => *self = Vec3::new(*x as f32, *y as f32, *z as f32),
-            _ => return false,
-        }
-        true
-    }
-}
-
 /// The row of a parameter by name.
 pub fn spec_of(name: &str) -> Option<&'static Spec> {
     PARAMS.iter().find(|s| s.name == name)
@@ -181,8 +154,7 @@ impl SimParams {
 
     /// The current value of a parameter, as the user wrote it (the shortest decimal of each f32).
     pub fn get(&self, name: &str) -> Result<Value, ParamError> {
-        let mut copy = *self;
-        copy.field(name).map(|f| f.get()).ok_or_else(|| ParamError::Unknown(short(name)))
+        self.field(name).map(|f| f.value()).ok_or_else(|| ParamError::Unknown(short(name)))
     }
 
     /// Sets one parameter, checking it and the whole set; on error nothing changes.
@@ -204,7 +176,7 @@ impl SimParams {
         for (name, value) in values {
             let spec = spec_of(name).ok_or_else(|| ParamError::Unknown(short(name)))?;
             let v = spec.check(value.clone()).map_err(ParamError::Invalid)?;
-            let field = next.field(name).ok_or_else(|| ParamError::Unknown(short(name)))?;
+            let field = next.field_mut(name).ok_or_else(|| ParamError::Unknown(short(name)))?;
             if !field.put(&v) {
                 return Err(ParamError::Invalid(format!("{name}: expected {}", spec.kind.expected())));
             }
@@ -285,12 +257,6 @@ pub fn by_name<T: Copy>(s: &str, names: &[(&str, T)]) -> Result<T, String> {
 /// Largest number of diameter-sized cells the box may span (the grid itself is capped lower; this
 /// refuses absurd boxes before anything is allocated).
 pub const MAX_BOX_CELLS: f32 = 1.0e12;
-
-/// The shortest decimal of `x` (Rust's `Display` of an f32 prints it), as an f64: the value a
-/// user wrote, where `x as f64` shows the f32's binary noise (`-9.8100004196167` for `-9.81`).
-pub fn shortest(x: f32) -> f64 {
-    x.to_string().parse().unwrap_or(x as f64)
-}
 
 #[cfg(test)]
 mod tests {

@@ -51,6 +51,15 @@ impl std::fmt::Display for CloudFields {
     }
 }
 
+impl crate::registry::Field for CloudFields {
+    fn value(&self) -> crate::registry::Value {
+        crate::registry::Value::Text(self.to_string())
+    }
+    fn put(&mut self, v: &crate::registry::Value) -> bool {
+        crate::registry::put_text(self, v, |s| s.parse().ok())
+    }
+}
+
 /// One field description.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Field {

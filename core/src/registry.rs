@@ -7,6 +7,108 @@ boundary); [`Spec::check`] is the one range check. The model's rows are
 [`crate::params::PARAMS`]; the node's are in the node crate, with the same `Spec`.
 */
 
+/// A parameter's storage in its store (a field of `SimParams` or of the node's settings): it
+/// reads as a typed [`Value`] and takes one of its own type (its row has checked it).
+pub trait Field {
+    /// The value; an `f32` as the shortest decimal that is it (`-9.81`, not `-9.8100004196167`).
+    fn value(&self) -> Value;
+    /// Writes `v` if it is of the field's type.
+    fn put(&mut self, v: &Value) -> bool;
+}
+
+impl Field for f32 {
+    fn value(&self) -> Value {
+        Value::Double(shortest(*self))
+    }
+    fn put(&mut self, v: &Value) -> bool {
+        matches!(v, Value::Double(x) if { *self = *x as f32; true })
+    }
+}
+
+impl Field for glam::Vec3 {
+    fn value(&self) -> Value {
+        Value::Vec3([shortest(self.x), shortest(self.y), shortest(self.z)])
+    }
+    fn put(&mut self, v: &Value) -> bool {
+        matches!(v, Value::Vec3([x, y, z]) if { *self = glam::Vec3::new(*x as f32, *y as f32, *z as f32); true })
+    }
+}
+
+impl Field for f64 {
+    fn value(&self) -> Value {
+        Value::Double(*self)
+    }
+    fn put(&mut self, v: &Value) -> bool {
+        matches!(v, Value::Double(x) if { *self = *x; true })
+    }
+}
+
+impl Field for u32 {
+    fn value(&self) -> Value {
+        Value::Integer(*self as i64)
+    }
+    fn put(&mut self, v: &Value) -> bool {
+        matches!(v, Value::Integer(i) if u32::try_from(*i).map(|i| *self = i).is_ok())
+    }
+}
+
+impl Field for bool {
+    fn value(&self) -> Value {
+        Value::Bool(*self)
+    }
+    fn put(&mut self, v: &Value) -> bool {
+        matches!(v, Value::Bool(b) if { *self = *b; true })
+    }
+}
+
+impl Field for String {
+    fn value(&self) -> Value {
+        Value::Text(self.clone())
+    }
+    fn put(&mut self, v: &Value) -> bool {
+        put_text(self, v, |s| Some(s.to_string()))
+    }
+}
+
+/// A list: its comma-separated items as text.
+impl Field for Vec<String> {
+    fn value(&self) -> Value {
+        Value::Text(self.join(","))
+    }
+    fn put(&mut self, v: &Value) -> bool {
+        put_text(self, v, |s| Some(list(s).into_iter().map(str::to_string).collect()))
+    }
+}
+
+/// A list of numbers: its comma-separated items as text.
+impl Field for Vec<f32> {
+    fn value(&self) -> Value {
+        Value::Text(self.iter().map(f32::to_string).collect::<Vec<_>>().join(","))
+    }
+    fn put(&mut self, v: &Value) -> bool {
+        put_text(self, v, |s| list(s).into_iter().map(|r| r.parse().ok()).collect())
+    }
+}
+
+/// Writes text `v` into `slot` as `parse` reads it (the field of a text row).
+pub fn put_text<T>(slot: &mut T, v: &Value, parse: impl Fn(&str) -> Option<T>) -> bool {
+    match v {
+        Value::Text(s) => parse(s).map(|x| *slot = x).is_some(),
+        _ => false,
+    }
+}
+
+/// The items of a comma-separated list (none for '').
+pub fn list(s: &str) -> Vec<&str> {
+    s.split(',').map(str::trim).filter(|x| !x.is_empty()).collect()
+}
+
+/// The shortest decimal of `x` (Rust's `Display` of an f32 prints it), as an f64: the value a
+/// user wrote, where `x as f64` shows the f32's binary noise (`-9.8100004196167` for `-9.81`).
+pub fn shortest(x: f32) -> f64 {
+    x.to_string().parse().unwrap_or(x as f64)
+}
+
 /// A parameter value, typed: what every source parses into and every store hands out.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Value {

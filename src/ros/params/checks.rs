@@ -6,15 +6,11 @@ refusal names what is wrong and shortens what it echoes.
 
 use crate::params::short;
 use crate::pointcloud::CloudFields;
+use crate::registry::list;
 
 /// `fields`: a list of the optional cloud fields.
 pub fn check_fields(s: &str) -> Result<(), String> {
     s.parse::<CloudFields>().map(|_| ()).map_err(|_| format!("'{}' is not a list of speed, rgb, velocity", short(s)))
-}
-
-/// The items of a comma-separated list (none for '').
-pub fn list(s: &str) -> Vec<&str> {
-    s.split(',').map(str::trim).filter(|x| !x.is_empty()).collect()
 }
 
 /// `collider_frames`: up to [`crate::layout::MAX_COLLIDERS`] frame ids.

@@ -8,8 +8,8 @@ validation read that row. Adding a setting is one row here, plus the code that u
 */
 
 use crate::pointcloud::CloudFields;
-use crate::registry::{Kind, Spec, Value};
-use crate::ros::params::checks::{check_collider_frames, check_fields, check_frame_id, check_pose_topics, check_radii, list};
+use crate::registry::{put_text, Field, Kind, Spec, Value};
+use crate::ros::params::checks::{check_collider_frames, check_fields, check_frame_id, check_pose_topics, check_radii};
 use crate::scene::MAX_BALL_RADIUS;
 
 /// Defines [`NodeSettings`], [`SETTINGS`] and the defaults from one row per setting:
@@ -31,7 +31,14 @@ macro_rules! node_settings {
         pub const DEFAULTS: &[&str] = &[ $( $default, )* ];
 
         impl NodeSettings {
-            fn field(&mut self, name: &str) -> Option<&mut dyn SettingField> {
+            fn field(&self, name: &str) -> Option<&dyn Field> {
+                match name {
+                    $( stringify!($field) => Some(&self.$field), )*
+                    _ => None,
+                }
+            }
+
+            fn field_mut(&mut self, name: &str) -> Option<&mut dyn Field> {
                 match name {
                     $( stringify!($field) => Some(&mut self.$field), )*
                     _ => None,
@@ -105,7 +112,7 @@ pub fn default_text(name: &str) -> &'static str {
     SETTINGS.iter().position(|s| s.name == name).map_or("", |k| DEFAULTS[k])
 }
 
-fn default_of<T: SettingField + Default>(name: &str, text: &str) -> T {
+fn default_of<T: Field + Default>(name: &str, text: &str) -> T {
     let mut v = T::default();
     if let Some(value) = setting(name).and_then(|s| s.parse_text(text).ok()) {
         v.put(&value);
@@ -148,113 +155,22 @@ pub enum ColliderSource {
     Topic(String),
 }
 
-/// A setting's field as a typed [`Value`]: a number, an integer, a bool, or text its row has
-/// checked (a list is its comma-separated items).
-trait SettingField {
-    fn value(&self) -> Value;
-    /// Writes `v` if it is of the field's type (the row checked it).
-    fn put(&mut self, v: &Value) -> bool;
-}
-
-impl SettingField for f64 {
+impl Field for CloudQos {
     fn value(&self) -> Value {
-        Value::Double(*self)
+        Value::Text(match self {
+            Self::Sensor => "sensor".into(),
+            Self::Reliable => "reliable".into(),
+        })
     }
     fn put(&mut self, v: &Value) -> bool {
-        matches!(v, Value::Double(x) if { *self = *x; true })
-    }
-}
-
-impl SettingField for u32 {
-    fn value(&self) -> Value {
-        Value::Integer(*self as i64)
-    }
-    fn put(&mut self, v: &Value) -> bool {
-        matches!(v, Value::Integer(i) if u32::try_from(*i).map(|i| *self = i).is_ok())
-    }
-}
-
-impl SettingField for bool {
-    fn value(&self) -> Value {
-        Value::Bool(*self)
-    }
-    fn put(&mut self, v: &Value) -> bool {
-        matches!(v, Value::Bool(b) if { *self = *b; true })
-    }
-}
-
-/// Text fields: parsed from the checked text, written back as text.
-trait TextField: Sized {
-    fn parse(s: &str) -> Option<Self>;
-    fn text(&self) -> String;
-}
-
-impl<T: TextField> SettingField for T {
-    fn value(&self) -> Value {
-        Value::Text(self.text())
-    }
-    fn put(&mut self, v: &Value) -> bool {
-        match v {
-            Value::Text(s) => T::parse(s).map(|x| *self = x).is_some(),
-            _ => false,
-        }
-    }
-}
-
-impl TextField for String {
-    fn parse(s: &str) -> Option<Self> {
-        Some(s.to_string())
-    }
-    fn text(&self) -> String {
-        self.clone()
-    }
-}
-
-impl TextField for CloudQos {
-    fn parse(s: &str) -> Option<Self> {
-        s.parse().ok()
-    }
-    fn text(&self) -> String {
-        match self {
-            Self::Sensor => "sensor",
-            Self::Reliable => "reliable",
-        }
-        .into()
-    }
-}
-
-impl TextField for CloudFields {
-    fn parse(s: &str) -> Option<Self> {
-        s.parse().ok()
-    }
-    fn text(&self) -> String {
-        self.to_string()
-    }
-}
-
-impl TextField for Vec<String> {
-    fn parse(s: &str) -> Option<Self> {
-        Some(list(s).into_iter().map(str::to_string).collect())
-    }
-    fn text(&self) -> String {
-        self.join(",")
-    }
-}
-
-impl TextField for Vec<f32> {
-    fn parse(s: &str) -> Option<Self> {
-        list(s).into_iter().map(|r| r.parse().ok()).collect()
-    }
-    fn text(&self) -> String {
-        self.iter().map(f32::to_string).collect::<Vec<_>>().join(",")
+        put_text(self, v, |s| s.parse().ok())
     }
 }
 
 impl NodeSettings {
     /// The value of setting `name`.
     pub fn get(&self, name: &str) -> Option<Value> {
-        let mut copy = self.clone();
-        copy.field(name).map(|f| f.value())
+        self.field(name).map(|f| f.value())
     }
 
     /// Sets `name` after its row's check; an unknown name or a bad value changes nothing.
@@ -265,7 +181,7 @@ impl NodeSettings {
             return Err(format!("{name} is fixed when the node starts (--{} or -p {name}:=...)", row.flag()));
         }
         let v = row.check(v)?;
-        let field = self.field(name).ok_or_else(|| format!("unknown parameter '{name}'"))?;
+        let field = self.field_mut(name).ok_or_else(|| format!("unknown parameter '{name}'"))?;
         if !field.put(&v) {
             return Err(format!("{name}: expected {}", row.kind.expected()));
         }
