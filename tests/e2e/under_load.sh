@@ -15,7 +15,7 @@ source tests/e2e/socket_buffers.sh
 # The load: one busy process, stopped when this script ends.
 python3 -c 'while True: pass' &
 hog=$!
-trap 'kill $hog 2>/dev/null; [ -n "${old_rmem:-}" ] && [ "$old_rmem" -lt "$need" ] && sysctl -qw net.core.rmem_max=$old_rmem' EXIT
+trap 'kill $hog 2>/dev/null; restore_rmem' EXIT
 passed=0
 for k in $(seq 1 "$runs"); do
   log=target/under-load/run$k.log

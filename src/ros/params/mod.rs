@@ -34,8 +34,7 @@ pub struct Change {
 
 /// The row of any parameter, the model's or the node's: the one registry, as the node sees it.
 pub fn spec(name: &str) -> Option<(&'static Spec, bool)> {
-    let model = PARAMS.iter().find(|s| s.name == name).map(|s| (s, true));
-    model.or_else(|| SETTINGS.iter().find(|s| s.name == name).map(|s| (s, false)))
+    crate::params::spec_of(name).map(|s| (s, true)).or_else(|| settings::setting(name).map(|s| (s, false)))
 }
 
 /// Every parameter name: the model's, then the settings'.
