@@ -127,6 +127,17 @@ fn flat_index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
     return gid.x + gid.y * nwg.x * WG;
 }
 
+// Blue -> cyan -> green -> yellow -> red for t in 0..1, each channel 0..255 (the image's colour
+// by speed, the cloud's `rgb`). Twin: pointcloud::colormap.
+fn speed_color(t: f32) -> vec3<f32> {
+    var stops = array<vec3<f32>, 5>(vec3<f32>(48.0, 18.0, 59.0), vec3<f32>(40.0, 188.0, 235.0),
+        vec3<f32>(100.0, 253.0, 106.0), vec3<f32>(249.0, 186.0, 56.0), vec3<f32>(122.0, 4.0, 3.0));
+    let x = clamp(t, 0.0, 1.0) * 4.0;
+    let i = min(u32(x), 3u);
+    let f = x - f32(i);
+    return stops[i] + (stops[i + 1u] - stops[i]) * f;
+}
+
 // Integer cell of a position (not wrapped). Twin: cpu::hash::cell_coord.
 fn cell_coord(p: vec3<f32>) -> vec3<i32> {
     return vec3<i32>(floor((p - params.world_min) * params.inv_cell_size));
@@ -203,6 +214,18 @@ fn integrate_body(p0: vec3<f32>, v0: vec3<f32>) -> Body {
     p = select(p, lo, below);
     v = select(v, v * -params.wall_restitution, below);
     return Body(p, v);
+}
+
+// Uniforms of the cloud's pack stage (pack.wgsl). Mirror: layout::PackUniforms.
+struct PackUniforms {
+    // Particles.
+    n: u32,
+    // 4-byte words a point.
+    words: u32,
+    // Fields after x y z: PACK_SPEED | PACK_RGB | PACK_VELOCITY.
+    fields: u32,
+    // 1: a subset, each particle at the point `point_of` gives its id; 0: every particle.
+    subset: u32,
 }
 
 // Uniforms of the renderer (render.wgsl). Mirror: layout::RenderUniforms.

@@ -16,20 +16,6 @@ struct SphereOut {
     @location(3) @interpolate(flat) color: vec3<f32>,
 }
 
-// Blue -> cyan -> green -> yellow -> red (the cloud's `rgb` map, pointcloud::colormap).
-fn speed_color(t: f32) -> vec3<f32> {
-    let x = clamp(t, 0.0, 1.0) * 4.0;
-    let s0 = vec3<f32>(48.0, 18.0, 59.0) / 255.0;
-    let s1 = vec3<f32>(40.0, 188.0, 235.0) / 255.0;
-    let s2 = vec3<f32>(100.0, 253.0, 106.0) / 255.0;
-    let s3 = vec3<f32>(249.0, 186.0, 56.0) / 255.0;
-    let s4 = vec3<f32>(122.0, 4.0, 3.0) / 255.0;
-    if (x < 1.0) { return mix(s0, s1, x); }
-    if (x < 2.0) { return mix(s1, s2, x - 1.0); }
-    if (x < 3.0) { return mix(s2, s3, x - 2.0); }
-    return mix(s3, s4, x - 3.0);
-}
-
 fn quad_corner(vi: u32) -> vec2<f32> {
     var corners = array<vec2<f32>, 6>(
         vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, -1.0), vec2<f32>(1.0, 1.0),
@@ -55,7 +41,7 @@ fn vs_particle(@builtin(vertex_index) vi: u32, @builtin(instance_index) ii: u32)
     let p = rpos[ii].xyz;
     var color = vec3<f32>(0.85, 0.55, 0.2);
     if (ru.color_mode == 1u && ru.max_speed > 0.0) {
-        color = speed_color(length(rvel[ii].xyz) / ru.max_speed);
+        color = speed_color(length(rvel[ii].xyz) / ru.max_speed) / 255.0;
     }
     return sphere_vertex(p, ru.radius, color, vi);
 }

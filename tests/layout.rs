@@ -3,7 +3,7 @@
 use std::mem::{offset_of, size_of};
 
 use particle_sim::gpu::shaders::COMMON;
-use particle_sim::layout::{Collider, Link, RenderUniforms, SimUniforms, Wrench};
+use particle_sim::layout::{Collider, Link, PackUniforms, RenderUniforms, SimUniforms, Wrench};
 
 fn rust_offset(member: &str) -> usize {
     match member {
@@ -87,7 +87,7 @@ fn render_uniforms_match_naga_layout() {
 }
 
 #[test]
-fn colliders_links_and_wrenches_match_naga_layout() {
+fn colliders_links_wrenches_and_pack_uniforms_match_naga_layout() {
     let check = |name: &str, size: usize, rust: &dyn Fn(&str) -> Option<usize>| {
         let (wgsl_size, members) = wgsl_struct(name);
         assert_eq!(wgsl_size, size, "{name} size");
@@ -110,6 +110,13 @@ fn colliders_links_and_wrenches_match_naga_layout() {
         "_pad0" => Some(offset_of!(Link, _pad0)),
         "_pad1" => Some(offset_of!(Link, _pad1)),
         "_pad2" => Some(offset_of!(Link, _pad2)),
+        _ => None,
+    });
+    check("PackUniforms", size_of::<PackUniforms>(), &|m| match m {
+        "n" => Some(offset_of!(PackUniforms, n)),
+        "words" => Some(offset_of!(PackUniforms, words)),
+        "fields" => Some(offset_of!(PackUniforms, fields)),
+        "subset" => Some(offset_of!(PackUniforms, subset)),
         _ => None,
     });
     check("Wrench", size_of::<Wrench>(), &|m| match m {

@@ -57,3 +57,44 @@ fn custom_message_bytes() {
     let json = serde_json::json!({ "SimStats": stats, "SimParams": named });
     std::fs::write(out_dir().join("samples.json"), serde_json::to_string_pretty(&json).unwrap()).unwrap();
 }
+
+/// A cloud packed in place (the framing's head, the CPU twin's payload, the tail) is byte for
+/// byte the message serde writes from the whole struct, whatever the frame id's length does to
+/// the alignment; one goes to target/wire for rclpy to decode (tests/e2e/test_wire.py).
+#[test]
+fn a_packed_cloud_is_the_message_serde_writes() {
+    use glam::Vec4;
+    use particle_sim::cpu::pack;
+    use particle_sim::pointcloud::{self, CloudRequest};
+    let pos: Vec<Vec4> = (0..5).map(|i| Vec4::new(i as f32, -0.5 * i as f32, 0.25, 0.0)).collect();
+    let vel: Vec<Vec4> = (0..5).map(|i| Vec4::new(0.0, 0.1 * i as f32, -1.0, 0.0)).collect();
+    let ids: Vec<u32> = (0..5).collect();
+    for frame in ["", "w", "map", "world", "particle_sim_camera_link"] {
+        for fields in ["", "speed", "rgb,velocity", "speed,rgb,velocity"] {
+            for max_points in [0, 3] {
+                let fields: pointcloud::CloudFields = fields.parse().unwrap();
+                let header = wire::Header { stamp: wire::Time { sec: 12, nanosec: 345_678 }, frame_id: frame.into() };
+                let width = pointcloud::width(5, max_points);
+                let (head, tail) = wire::PointCloud2::framing(header.clone(), fields, width).unwrap();
+                let req = CloudRequest { fields, max_points, head, tail };
+                let packed = pack::pack(&pos, &vel, &ids, &req, (0, 0.0)).unwrap();
+                let step = pointcloud::point_step(fields);
+                let whole = wire::PointCloud2 {
+                    header,
+                    height: 1,
+                    width: width as u32,
+                    fields: pointcloud::fields(fields).iter().map(wire::PointField::from).collect(),
+                    is_bigendian: false,
+                    point_step: step,
+                    row_step: step * width as u32,
+                    data: packed.payload().to_vec(),
+                    is_dense: true,
+                };
+                assert_eq!(packed.buffer, to_cdr(&whole).unwrap()[4..], "frame '{frame}', fields {fields}, max {max_points}");
+                if frame == "world" && fields.velocity && fields.speed && max_points == 0 {
+                    std::fs::write(out_dir().join("PackedCloud.bin"), [&[0u8, 1, 0, 0][..], &packed.buffer].concat()).unwrap();
+                }
+            }
+        }
+    }
+}

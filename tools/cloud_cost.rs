@@ -1,19 +1,42 @@
 //! Host time of each stage a cloud goes through in the node before DDS takes it, on the CPU
-//! backend (the profile behind BENCHMARKS.md, "Large clouds"): the engine's snapshot (request and
-//! poll: a copy of the state), the statistics pass, the subset (`cloud_max_points`), the
-//! PointCloud2 encoding and its CDR serialization. Median of 15 at each size.
+//! backend (the profile behind BENCHMARKS.md, "Large clouds"): the message's framing (header,
+//! stamp, layout: the CDR bytes around the data), the engine's pack of the payload into the
+//! message's buffer (request and poll: the whole cloud, ready to write), with x y z only and with
+//! every field, and, once per stats period, the copy of the state and its statistics. Median of
+//! 15 at each size.
 //!     cargo run --release -p particle_sim_tools --bin cloud_cost
 use std::time::Instant;
 
-use particle_sim::particles::Snapshot;
-use particle_sim::pointcloud::{encode, CloudFields};
-use particle_sim::ros::wire::{to_cdr, Header, PointCloud2};
-use particle_sim::sim::{BackendChoice, EngineOptions, GridOptions, SceneConfig};
+use particle_sim::pointcloud::CloudFields;
+use particle_sim::ros::outputs::publish::Clouds;
+use particle_sim::ros::wire::Time;
+use particle_sim::sim::{BackendChoice, EngineOptions, GridOptions, SceneConfig, Simulation};
 use particle_sim::stats::Stats;
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
+}
+
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+/// (framing, pack) ms of one cloud with `fields`.
+fn cloud(sim: &mut Simulation, fields: CloudFields) -> Result<(f64, f64), Box<dyn std::error::Error>> {
+    let t = Instant::now();
+    let req = Clouds::request(sim, Time { sec: 1, nanosec: 2 }, "world", fields, 0)?;
+    let framing = ms(t);
+    let t = Instant::now();
+    sim.request_cloud(&req)?;
+    let c = loop {
+        if let Some(c) = sim.poll_cloud()? {
+            break c;
+        }
+    };
+    let pack = ms(t);
+    std::hint::black_box(c);
+    Ok((framing, pack))
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -27,39 +50,29 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             seed: 1,
         };
         let mut sim = scene.open(None)?;
-        let (mut snap_ms, mut stats_ms, mut subset_ms, mut encode_ms, mut cdr_ms) = (vec![], vec![], vec![], vec![], vec![]);
+        let all: CloudFields = "speed,rgb,velocity".parse()?;
+        let (mut framing, mut xyz, mut every, mut snap, mut stats) = (vec![], vec![], vec![], vec![], vec![]);
         for _ in 0..15 {
+            let (f, p) = cloud(&mut sim, CloudFields::default())?;
+            framing.push(f);
+            xyz.push(p);
+            every.push(cloud(&mut sim, all)?.1);
             let t = Instant::now();
-            sim.request_snapshot()?;
-            let s: Snapshot = loop {
-                if let Some(s) = sim.poll_snapshot()? {
-                    break s;
-                }
-            };
-            snap_ms.push(t.elapsed().as_secs_f64() * 1e3);
+            let s = sim.snapshot()?;
+            snap.push(ms(t));
             let t = Instant::now();
             std::hint::black_box(Stats::of(&s.particles));
-            stats_ms.push(t.elapsed().as_secs_f64() * 1e3);
-            let t = Instant::now();
-            let p = s.subset(0);
-            subset_ms.push(t.elapsed().as_secs_f64() * 1e3);
-            let t = Instant::now();
-            let cloud = encode(&p.pos, &p.vel, CloudFields::default())?;
-            encode_ms.push(t.elapsed().as_secs_f64() * 1e3);
-            let msg = PointCloud2::new(Header::default(), cloud);
-            let t = Instant::now();
-            let bytes = to_cdr(&msg)?;
-            cdr_ms.push(t.elapsed().as_secs_f64() * 1e3);
-            std::hint::black_box(bytes);
+            stats.push(ms(t));
         }
         println!(
-            "{n:>8} points ({:.1} MB): snapshot {:.2} ms, stats {:.2} ms, subset {:.2} ms, encode {:.2} ms, CDR {:.2} ms",
+            "{n:>8} points ({:.1} MB): framing {:.3} ms, pack x y z {:.2} ms, pack every field ({:.1} MB) {:.2} ms; per stats period: snapshot {:.2} ms, stats {:.2} ms",
             n as f64 * 12.0 / 1e6,
-            median(snap_ms),
-            median(stats_ms),
-            median(subset_ms),
-            median(encode_ms),
-            median(cdr_ms)
+            median(framing),
+            median(xyz),
+            n as f64 * 32.0 / 1e6,
+            median(every),
+            median(snap),
+            median(stats)
         );
     }
     Ok(())

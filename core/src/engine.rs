@@ -13,6 +13,7 @@ use crate::error::SimError;
 use crate::grid::GridConfig;
 use crate::layout::{SimUniforms, Wrench};
 use crate::particles::{Particles, Snapshot};
+use crate::pointcloud::{CloudRequest, PackedCloud};
 
 /// The storage slots of a refit sample of up to `max` of `n` particles as the CPU engine takes
 /// it: every k-th.
@@ -82,6 +83,13 @@ pub trait Engine: Send {
     fn poll_snapshot(&mut self) -> Result<Option<Snapshot>, SimError>;
     /// Copies the current state out, waiting for it.
     fn snapshot(&mut self, tag: (u64, f64)) -> Result<Snapshot, SimError>;
+    /// Starts packing the current state into the payload of a cloud (`tag`: step and
+    /// simulated time of that state), written once into the buffer of its message. Returns
+    /// false, doing nothing, while two are on their way.
+    fn request_cloud(&mut self, request: &CloudRequest, tag: (u64, f64)) -> Result<bool, SimError>;
+    /// A finished cloud, oldest first, if one is ready (never blocks); a state with a
+    /// non-finite value gives an error instead.
+    fn poll_cloud(&mut self) -> Result<Option<PackedCloud>, SimError>;
     /// About `max` particles spread over the storage order (all of them when there are fewer),
     /// as they are now: enough to see where the particles are and where they go without
     /// copying them all. An asynchronous engine returns at once; steps run meanwhile do not

@@ -172,6 +172,20 @@ impl SimUniforms {
     }
 }
 
+/// Uniforms of the cloud's pack stage (`PackUniforms` in `common.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq, Eq, Default)]
+pub struct PackUniforms {
+    /// Particles.
+    pub n: u32,
+    /// 4-byte words a point.
+    pub words: u32,
+    /// Fields after x y z: 1 speed, 2 rgb, 4 velocity (`PACK_*` in `pack.wgsl`).
+    pub fields: u32,
+    /// 1: a subset (each particle at the point its id's table entry gives); 0: every particle.
+    pub subset: u32,
+}
+
 /// Uniforms of the renderer (`RenderUniforms` in `common.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]

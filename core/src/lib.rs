@@ -18,7 +18,7 @@ Layers point one way, top to bottom: [`sim`] → engines → model.
 - Engines: [`engine`] (the [`engine::Engine`] trait, which names no backend, and each backend's
   refit-sample rule), [`cpu`] (the reference, one file per shader stage with the same stem:
   `cpu/hash.rs` ↔ `shaders/hash.wgsl`, `cpu/wrench.rs` ↔ `shaders/wrench.wgsl`; it needs no GPU), [`gpu`] (device, buffers, shader
-  sources, the state on the GPU, the GPU engine), [`stages`] (the Rust wrapper of each shader stage, same stem again,
+  sources, the state on the GPU, the GPU engine, its asynchronous readback and its clouds), [`stages`] (the Rust wrapper of each shader stage, same stem again,
   and the `StepPipeline` that records whole steps; the kernel choices are [`stages::Tuning`],
   passed by the caller).
 - [`bodies`]: the collider bodies (links, each a set of spheres with its frame), packed with the
@@ -33,7 +33,8 @@ Layers point one way, top to bottom: [`sim`] → engines → model.
   (the one schema of every parameter, model and node: `Spec` rows, `Kind`, typed `Value`, the
   one text/JSON/range check), [`params`] (the model's rows: `SimParams`, the presets, the
   relations; [`config_file`] reads the CLI's `--config` into them), [`particles`] (the particle data every layer passes), [`ply`],
-  [`stats`], [`pointcloud`] (particles → PointCloud2 bytes, no DDS), [`textfile`] (bounded reads
+  [`stats`], [`pointcloud`] (the PointCloud2 payload's layout, subset rule, request and result; each
+  engine packs it, `shaders/pack.wgsl` ↔ `cpu/pack.rs`, into the caller's message buffer; no DDS), [`textfile`] (bounded reads
   of the files users hand in), [`error`].
 
 ## Invariants

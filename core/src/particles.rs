@@ -56,25 +56,6 @@ pub struct Snapshot {
 }
 
 impl Snapshot {
-    /// At most `max` particles (0: all). When there are more, the ones with ids
-    /// `floor(k n / max)`, k = 0..max, in id order: spread evenly over the ids and the same
-    /// particles every frame, whatever the storage order.
-    pub fn subset(&self, max: usize) -> std::borrow::Cow<'_, Particles> {
-        let n = self.ids.len();
-        if max == 0 || n <= max {
-            return std::borrow::Cow::Borrowed(&self.particles);
-        }
-        let mut slot_of = vec![0u32; n];
-        for (slot, &id) in self.ids.iter().enumerate() {
-            slot_of[id as usize] = slot as u32;
-        }
-        let pick = |k: usize| slot_of[(k as u128 * n as u128 / max as u128) as usize] as usize;
-        std::borrow::Cow::Owned(Particles {
-            pos: (0..max).map(|k| self.particles.pos[pick(k)]).collect(),
-            vel: (0..max).map(|k| self.particles.vel[pick(k)]).collect(),
-        })
-    }
-
     /// The particles ordered by id.
     pub fn by_id(&self) -> Particles {
         let n = self.ids.len();
@@ -84,34 +65,5 @@ impl Snapshot {
             out.vel[id as usize] = self.particles.vel[slot];
         }
         out
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn snapshot(ids: Vec<u32>) -> Snapshot {
-        // Particle id i sits at x = i, wherever it is stored.
-        let pos = ids.iter().map(|&i| Vec4::new(i as f32, 0.0, 0.0, 0.0)).collect();
-        let vel = vec![Vec4::ZERO; ids.len()];
-        Snapshot { particles: Particles { pos, vel }, ids, grid_overflow: 0, step: 0, sim_time: 0.0 }
-    }
-
-    #[test]
-    fn a_subset_is_the_same_evenly_spread_ids_whatever_the_storage_order() {
-        let a = snapshot((0..1000).collect());
-        let b = snapshot((0..1000).rev().collect());
-        let (sa, sb) = (a.subset(100), b.subset(100));
-        assert_eq!(sa.len(), 100);
-        assert_eq!(sa.pos, sb.pos, "the same particles, in the same order");
-        let xs: Vec<u32> = sa.pos.iter().map(|p| p.x as u32).collect();
-        assert_eq!(xs, (0..100).map(|k| k * 10).collect::<Vec<_>>());
-        // An uneven ratio still spreads them: 3 of 10 are ids 0, 3, 6.
-        let xs: Vec<u32> = snapshot((0..10).collect()).subset(3).pos.iter().map(|p| p.x as u32).collect();
-        assert_eq!(xs, [0, 3, 6]);
-        // 0 or at least n: every particle, as stored.
-        assert_eq!(b.subset(0).pos, b.particles.pos);
-        assert_eq!(b.subset(5000).pos, b.particles.pos);
     }
 }

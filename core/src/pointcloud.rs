@@ -1,12 +1,12 @@
 /*!
-Particles → PointCloud2 payload: a pure encoder with no DDS in sight (`ros/` wraps it into the
-wire struct). Fields `x y z` FLOAT32 at offsets 0/4/8, then optionally `speed` FLOAT32, `rgb`
-(a FLOAT32 whose bits are 0x00RRGGBB, as RViz reads it) and `vx vy vz` FLOAT32 (the velocity,
-so a subscriber can sum the particles' momentum), in that order. Little endian, dense: a state
-with a non-finite value is refused rather than published.
+The PointCloud2 payload of particles, with no DDS in sight (`ros/` frames it into the message):
+its layout, the subset rule, and the request and result every engine's pack stage uses
+(`shaders/pack.wgsl` on the GPU, `cpu/pack.rs` its twin). Fields `x y z` FLOAT32 at offsets
+0/4/8, then optionally `speed` FLOAT32, `rgb` (a FLOAT32 whose bits are 0x00RRGGBB, as RViz
+reads it) and `vx vy vz` FLOAT32 (the velocity, so a subscriber can sum the particles'
+momentum), in that order. Little endian, dense: a state with a non-finite value is refused
+rather than published.
 */
-
-use glam::Vec4;
 
 /// sensor_msgs/PointField datatype FLOAT32.
 pub const FLOAT32: u8 = 7;
@@ -73,21 +73,6 @@ pub struct Field {
     pub count: u32,
 }
 
-/// An encoded cloud (height 1).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Cloud {
-    /// Number of points.
-    pub width: u32,
-    /// Fields in order.
-    pub fields: Vec<Field>,
-    /// Bytes per point.
-    pub point_step: u32,
-    /// Bytes per row (= width * point_step).
-    pub row_step: u32,
-    /// Point data, little endian.
-    pub data: Vec<u8>,
-}
-
 /// A state that cannot be published.
 #[derive(Debug, thiserror::Error, PartialEq)]
 #[error("particle {index} has a non-finite position or velocity; cloud not published")]
@@ -107,54 +92,90 @@ pub fn fields(extra: CloudFields) -> Vec<Field> {
     out
 }
 
-/// Encodes positions (and speeds) of particles; refuses non-finite values.
-pub fn encode(pos: &[Vec4], vel: &[Vec4], extra: CloudFields) -> Result<Cloud, NonFinite> {
-    let fields = fields(extra);
-    let point_step = 4 * fields.len() as u32;
-    let max_speed = if extra.rgb { vel.iter().map(|v| v.truncate().length()).fold(0.0f32, f32::max) } else { 0.0 };
-    if extra == CloudFields::default() && cfg!(target_endian = "little") {
-        // x y z only (the default): 12 bytes a point into a zeroed buffer, no growth checks:
-        // a quarter of the time of the general loop below at 1 M points (tools/cloud_cost.rs).
-        // The state is checked in the same pass.
-        let mut data = vec![0u8; pos.len() * 12];
-        for (index, ((out, p), v)) in data.chunks_exact_mut(12).zip(pos).zip(vel).enumerate() {
-            if !p.truncate().is_finite() || !v.truncate().is_finite() {
-                return Err(NonFinite { index });
-            }
-            out.copy_from_slice(bytemuck::cast_slice(&[p.x, p.y, p.z]));
-        }
-        return Ok(Cloud { width: pos.len() as u32, fields, point_step, row_step: point_step * pos.len() as u32, data });
+/// Bytes per point of a cloud with these fields.
+pub fn point_step(extra: CloudFields) -> u32 {
+    4 * (3 + extra.speed as u32 + extra.rgb as u32 + 3 * extra.velocity as u32)
+}
+
+/// Points in a cloud of `n` particles asked for at most `max` (0: all).
+pub fn width(n: usize, max: usize) -> usize {
+    if max == 0 || n <= max {
+        n
+    } else {
+        max
     }
-    if let Some(index) = pos.iter().zip(vel).position(|(p, v)| !p.truncate().is_finite() || !v.truncate().is_finite()) {
-        return Err(NonFinite { index });
+}
+
+/// The particle id of point `k` of a cloud of at most `max` of `n` particles, when there are
+/// more than `max`: `floor(k n / max)`, spread evenly over the ids and the same particles every
+/// frame, whatever the storage order. (Below `max`, every particle in storage order.)
+pub fn subset_id(k: usize, n: usize, max: usize) -> usize {
+    (k as u128 * n as u128 / max as u128) as usize
+}
+
+/// A cloud asked of an engine: its fields, at most how many points (0: all), and the bytes the
+/// caller's message has before and after the payload (its header, which holds the stamp, and
+/// its tail), so the whole message is written once, in place, and its stamp comes back with it.
+/// `head` is made for [`width`] of the engine's particle count and `max_points`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CloudRequest {
+    /// Fields after x, y, z.
+    pub fields: CloudFields,
+    /// At most this many points (0: every particle).
+    pub max_points: usize,
+    /// Bytes before the payload.
+    pub head: Vec<u8>,
+    /// Bytes after it.
+    pub tail: Vec<u8>,
+}
+
+/// A cloud's payload written once, between the request's head and tail, into the buffer of the
+/// message that carries it: little endian, `point_step` bytes a point in [`fields`]' layout,
+/// dense (a non-finite state is refused before it gets here).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PackedCloud {
+    /// Fields after x, y, z.
+    pub fields: CloudFields,
+    /// Steps done when the state was taken.
+    pub step: u64,
+    /// Simulated time then, s.
+    pub sim_time: f64,
+    /// Points.
+    pub width: u32,
+    /// The request's head, the payload (`width * point_step` bytes), the request's tail.
+    pub buffer: Vec<u8>,
+    /// Where the payload is in `buffer`.
+    pub payload: std::ops::Range<usize>,
+}
+
+impl PackedCloud {
+    /// A buffer of `req.head`, `payload` bytes written by `fill` (an error refuses the cloud),
+    /// `req.tail`; `tag`: (step, simulated time) of the state.
+    pub fn build<E>(
+        req: &CloudRequest,
+        tag: (u64, f64),
+        width: usize,
+        fill: impl FnOnce(&mut Vec<u8>) -> Result<(), E>,
+    ) -> Result<Self, E> {
+        let bytes = width * point_step(req.fields) as usize;
+        let mut buffer = Vec::with_capacity(req.head.len() + bytes + req.tail.len());
+        buffer.extend_from_slice(&req.head);
+        fill(&mut buffer)?;
+        assert_eq!(buffer.len(), req.head.len() + bytes, "payload size");
+        buffer.extend_from_slice(&req.tail);
+        let payload = req.head.len()..req.head.len() + bytes;
+        Ok(Self { fields: req.fields, step: tag.0, sim_time: tag.1, width: width as u32, buffer, payload })
     }
-    // Little-endian f32 words straight into the payload, one point at a time (no per-byte work).
-    let mut data: Vec<u8> = Vec::with_capacity(pos.len() * point_step as usize);
-    let mut point = [0f32; 8];
-    for (p, v) in pos.iter().zip(vel) {
-        point[..3].copy_from_slice(&[p.x, p.y, p.z]);
-        let mut k = 3;
-        let speed = if extra.speed || extra.rgb { v.truncate().length() } else { 0.0 };
-        if extra.speed {
-            point[k] = speed;
-            k += 1;
-        }
-        if extra.rgb {
-            let t = if max_speed > 0.0 { speed / max_speed } else { 0.0 };
-            point[k] = f32::from_bits(colormap(t));
-            k += 1;
-        }
-        if extra.velocity {
-            point[k..k + 3].copy_from_slice(&[v.x, v.y, v.z]);
-            k += 3;
-        }
-        if cfg!(target_endian = "little") {
-            data.extend_from_slice(bytemuck::cast_slice(&point[..k]));
-        } else {
-            point[..k].iter().for_each(|w| data.extend_from_slice(&w.to_le_bytes()));
-        }
+
+    /// Bytes per point.
+    pub fn point_step(&self) -> u32 {
+        point_step(self.fields)
     }
-    Ok(Cloud { width: pos.len() as u32, fields, point_step, row_step: point_step * pos.len() as u32, data })
+
+    /// The point data.
+    pub fn payload(&self) -> &[u8] {
+        &self.buffer[self.payload.clone()]
+    }
 }
 
 /// Blue → cyan → green → yellow → red for t in 0..1, packed 0x00RRGGBB.
@@ -164,71 +185,7 @@ pub fn colormap(t: f32) -> u32 {
     let x = t * (stops.len() - 1) as f32;
     let i = (x as usize).min(stops.len() - 2);
     let f = x - i as f32;
-    let c: Vec<u32> = (0..3).map(|k| (stops[i][k] + (stops[i + 1][k] - stops[i][k]) * f).round() as u32).collect();
+    // floor(x + 0.5), not round(): WGSL's round() goes to even at .5; the GPU twin matches this.
+    let c: Vec<u32> = (0..3).map(|k| (stops[i][k] + (stops[i + 1][k] - stops[i][k]) * f + 0.5).floor() as u32).collect();
     (c[0] << 16) | (c[1] << 8) | c[2]
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn xyz_bytes() {
-        let pos = [Vec4::new(1.0, -2.0, 0.5, 0.0), Vec4::new(0.25, 0.0, 3.0, 9.0)];
-        let vel = [Vec4::ZERO; 2];
-        let c = encode(&pos, &vel, CloudFields::default()).unwrap();
-        assert_eq!((c.width, c.point_step, c.row_step), (2, 12, 24));
-        let names: Vec<_> = c.fields.iter().map(|f| (f.name, f.offset, f.datatype, f.count)).collect();
-        assert_eq!(names, vec![("x", 0, 7, 1), ("y", 4, 7, 1), ("z", 8, 7, 1)]);
-        let mut want = Vec::new();
-        for x in [1.0f32, -2.0, 0.5, 0.25, 0.0, 3.0] {
-            want.extend_from_slice(&x.to_le_bytes());
-        }
-        assert_eq!(c.data, want);
-    }
-
-    #[test]
-    fn speed_and_rgb() {
-        let pos = [Vec4::ZERO, Vec4::ONE];
-        let vel = [Vec4::new(3.0, 4.0, 0.0, 0.0), Vec4::ZERO];
-        let f: CloudFields = "speed, rgb".parse().unwrap();
-        let c = encode(&pos, &vel, f).unwrap();
-        assert_eq!(c.point_step, 20);
-        assert_eq!(c.fields[3].name, "speed");
-        assert_eq!(c.fields[4].offset, 16);
-        let w = |i: usize| f32::from_le_bytes(c.data[4 * i..4 * i + 4].try_into().unwrap());
-        assert_eq!(w(3), 5.0);
-        assert_eq!(w(4).to_bits(), colormap(1.0));
-        assert_eq!(w(9).to_bits(), colormap(0.0));
-        assert_ne!(colormap(0.0), colormap(1.0));
-        assert!("speed,bogus".parse::<CloudFields>().is_err());
-        assert_eq!(f.to_string(), "speed,rgb");
-    }
-
-    #[test]
-    fn velocity_follows_the_others() {
-        let pos = [Vec4::ZERO, Vec4::ONE];
-        let vel = [Vec4::new(3.0, 4.0, -1.5, 7.0), Vec4::new(0.0, 0.0, 2.0, 0.0)];
-        let f: CloudFields = "velocity,speed".parse().unwrap();
-        let c = encode(&pos, &vel, f).unwrap();
-        let names: Vec<_> = c.fields.iter().map(|f| (f.name, f.offset)).collect();
-        assert_eq!(names, [("x", 0), ("y", 4), ("z", 8), ("speed", 12), ("vx", 16), ("vy", 20), ("vz", 24)]);
-        assert_eq!(c.point_step, 28);
-        let w = |i: usize| f32::from_le_bytes(c.data[4 * i..4 * i + 4].try_into().unwrap());
-        assert_eq!([w(4), w(5), w(6)], [3.0, 4.0, -1.5], "the velocity, not its w");
-        assert_eq!([w(7 + 4), w(7 + 5), w(7 + 6)], [0.0, 0.0, 2.0]);
-        assert_eq!(w(3), (3.0f32 * 3.0 + 16.0 + 2.25).sqrt());
-        assert_eq!(f.to_string(), "speed,velocity");
-        let all: CloudFields = "rgb,velocity,speed".parse().unwrap();
-        assert_eq!(encode(&pos, &vel, all).unwrap().point_step, 32);
-        assert!("speed,vel".parse::<CloudFields>().unwrap_err().contains("velocity"));
-    }
-
-    #[test]
-    fn non_finite_is_refused() {
-        let pos = [Vec4::ZERO, Vec4::new(f32::NAN, 0.0, 0.0, 0.0)];
-        assert_eq!(encode(&pos, &[Vec4::ZERO; 2], CloudFields::default()), Err(NonFinite { index: 1 }));
-        let vel = [Vec4::new(f32::INFINITY, 0.0, 0.0, 0.0), Vec4::ZERO];
-        assert!(encode(&[Vec4::ZERO; 2], &vel, CloudFields::default()).is_err());
-    }
 }

@@ -4,7 +4,6 @@ then one loop drains the inputs, steps the simulation at the realtime factor
 ([`crate::ros::pacing`]), and publishes clouds, images and stats ([`crate::ros::outputs::publish`]).
 */
 
-use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime};
@@ -13,7 +12,6 @@ use log::{error, info, warn};
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::{ros2, rosout, Context, Node, NodeName, NodeOptions, Publisher};
 
-use crate::particles::Snapshot;
 use crate::ros::inputs::colliders::TfColliders;
 use crate::ros::inputs::Inputs;
 use crate::ros::log_limit::LogLimit;
@@ -109,7 +107,7 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
         wrenches: Wrenches::default(),
         names: (cfg.namespace.clone(), cfg.node_name.clone(), cfg.ros.clone()),
         tf_pub,
-        pending: VecDeque::new(),
+        cloud_refused: false,
         step_cost: 0.0,
         restarted: false,
         last_stats: None,
@@ -152,15 +150,15 @@ struct Loop {
     names: (String, String, crate::ros::start::ros_args::RosArgs),
     /// The spheres' poses, with every cloud when `collider_tf` is on.
     tf_pub: Publisher<crate::ros::wire::TfMessage>,
-    /// (step, stamp) of requested snapshots.
-    pending: VecDeque<(u64, wire::Time)>,
+    /// The last cloud was refused (said once until one is published again).
+    cloud_refused: bool,
     /// Wall seconds one particle's step took in the last `step` call (0: not measured; GPU
     /// steps are queued, so theirs reads low).
     step_cost: f64,
     /// The particles were replaced since the last turn: the step rate measured before is not theirs.
     restarted: bool,
-    /// The last statistics, the grid overflow, and when they were taken.
-    last_stats: Option<(Stats, u32, Instant)>,
+    /// The last statistics and grid overflow (of a copy of the state taken at the stats rate).
+    last_stats: Option<(Stats, u32)>,
     /// The window of the status line (its own, [`STATUS_EVERY`] long).
     status: StatsWindow,
     /// The warnings' rate bound.
@@ -274,8 +272,8 @@ impl Loop {
         for r in out.refused {
             self.warn(r);
         }
+        // (An engine forgets the clouds on their way when new particles are loaded.)
         if out.restarted {
-            self.pending.clear();
             self.restarted = true;
         }
         if out.publish_now {
@@ -312,6 +310,10 @@ impl Loop {
             if now >= due.next_stats {
                 let rates = due.window.roll(now, self.sim.step_count(), self.sim.sim_time(), self.clouds.published.load(Ordering::Relaxed));
                 self.publish_stats(&rates);
+                // The next message's statistics: a copy of the state, on its way while stepping.
+                if let Err(e) = self.sim.request_snapshot() {
+                    error!("readback: {e}");
+                }
                 due.chunk = rates.chunk();
                 due.next_stats = now + Duration::from_secs_f64(1.0 / STATS_RATE);
             }
@@ -356,11 +358,7 @@ impl Loop {
             if self.settings.collider_tf {
                 self.publish_collider_tf();
             }
-            match self.sim.request_snapshot() {
-                Ok(true) => self.pending.push_back((self.sim.step_count(), self.stamp(self.sim.sim_time()))),
-                Ok(false) => {}
-                Err(e) => error!("readback: {e}"),
-            }
+            self.request_cloud();
             due.next_pub = pacing::next_after(due.next_pub, now, self.settings.publish_rate);
         }
         if let Err(e) = self.camera.poll() {
@@ -386,10 +384,38 @@ impl Loop {
             self.publish_wrenches();
             due.next_wrench = pacing::next_after(due.next_wrench, now, self.settings.wrench_rate);
         }
+        match self.sim.poll_cloud() {
+            Ok(Some(c)) => {
+                self.cloud_refused = false;
+                self.clouds.send(c);
+            }
+            Ok(None) => {}
+            Err(e) => self.cloud_failed(e.to_string()),
+        }
         match self.sim.poll_snapshot() {
-            Ok(Some(s)) => self.on_snapshot(s),
+            Ok(Some(s)) => self.last_stats = Some((Stats::of(&s.particles), s.grid_overflow)),
             Ok(None) => {}
             Err(e) => error!("readback: {e}"),
+        }
+    }
+
+    /// Asks the engine for the cloud of the state now, its message's header (stamp, frame)
+    /// written into the request.
+    fn request_cloud(&mut self) {
+        let s = &self.settings;
+        let stamp = self.stamp(self.sim.sim_time());
+        let asked = Clouds::request(&self.sim, stamp, &s.frame_id, s.fields, s.cloud_max_points as usize)
+            .and_then(|r| self.sim.request_cloud(&r).map_err(|e| e.to_string()));
+        if let Err(e) = asked {
+            self.cloud_failed(e);
+        }
+    }
+
+    /// A cloud not published, said once until one is again (a diverged state refuses every
+    /// cloud: the error is not repeated 30 times a second).
+    fn cloud_failed(&mut self, e: String) {
+        if !std::mem::replace(&mut self.cloud_refused, true) {
+            error!("{e} (unstable parameters?)");
         }
     }
 
@@ -446,23 +472,6 @@ impl Loop {
         }
     }
 
-    /// Hands a finished copy to the cloud thread, stamped with the time it was asked for.
-    fn on_snapshot(&mut self, s: Snapshot) {
-        let stamp = crate::ros::outputs::publish::stamp_of(&mut self.pending, s.step).unwrap_or_else(|| self.stamp(s.sim_time));
-        // The statistics at the stats rate, not for every cloud (a pass over every particle: at
-        // 1 M a few ms of the loop's). A non-finite state is never published either way: the
-        // encoder refuses it.
-        if self.last_stats.is_none_or(|(_, _, at)| at.elapsed().as_secs_f64() >= 1.0 / STATS_RATE) {
-            let stats = Stats::of(&s.particles);
-            self.last_stats = Some((stats, s.grid_overflow, Instant::now()));
-            if !stats.finite {
-                error!("state at step {} has non-finite values; cloud not published (unstable parameters?)", s.step);
-                return;
-            }
-        }
-        self.clouds.send(s, stamp, &self.settings.frame_id, self.settings.fields, self.settings.cloud_max_points as usize);
-    }
-
     fn image_failed(&mut self, e: crate::error::SimError) {
         self.warn(format!("image not rendered ({e}); image_rate set to 0"));
         let off = [("image_rate".to_string(), ros2_client::ParameterValue::Double(0.0))];
@@ -483,7 +492,7 @@ impl Loop {
             &self.sim,
             stamp,
             rates,
-            self.last_stats.map(|(st, overflow, _)| (st, overflow)),
+            self.last_stats,
             self.clouds.points.load(Ordering::Relaxed) as u32,
         )) {
             log::debug!("stats not written: {e:?}");

@@ -58,3 +58,20 @@ def test_sim_stats_bytes():
 
 def test_sim_params_bytes():
     check(SimParams, "SimParams")
+
+
+def test_a_packed_cloud_decodes_in_rclpy():
+    """The node's clouds are packed in place (header and stamp written before the engine packs
+    the points): rclpy reads the bytes tests/wire.rs wrote as the PointCloud2 it means."""
+    import struct
+    from sensor_msgs.msg import PointCloud2
+
+    msg = deserialize_message((WIRE / "PackedCloud.bin").read_bytes(), PointCloud2)
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id) == (12, 345_678, "world")
+    assert (msg.height, msg.width, msg.point_step, msg.row_step, msg.is_dense) == (1, 5, 32, 160, True)
+    assert [f.name for f in msg.fields] == ["x", "y", "z", "speed", "rgb", "vx", "vy", "vz"]
+    data = bytes(msg.data)
+    points = [struct.unpack_from("<8f", data, 32 * i) for i in range(5)]
+    got = [tuple(round(p[k], 6) for k in (0, 1, 2, 6, 7)) for p in points]
+    assert got == [(i, -0.5 * i, 0.25, round(0.1 * i, 6), -1.0) for i in range(5)]
+    assert [round(p[3], 6) for p in points] == [round((0.01 * i * i + 1) ** 0.5, 6) for i in range(5)], "speed"

@@ -6,6 +6,7 @@ the same order on the same buffer layout, multi-threaded with rayon where a stag
 pub mod collide;
 pub mod hash;
 pub mod integrate;
+pub mod pack;
 pub mod reorder;
 pub mod scan;
 pub mod wrench;
@@ -20,6 +21,7 @@ use crate::error::SimError;
 use crate::grid::{GridConfig, GridStrategy};
 use crate::layout::{SimUniforms, Wrench};
 use crate::particles::{Particles, Snapshot};
+use crate::pointcloud::{CloudRequest, PackedCloud};
 
 /// Largest particle count of the CPU backend (64 Mi: about 3 GiB of state and scratch).
 pub const MAX_PARTICLES: u64 = 1 << 26;
@@ -68,6 +70,8 @@ pub struct CpuEngine {
     slots: Vec<u32>,
     overflow: u32,
     pending: VecDeque<Snapshot>,
+    /// Clouds packed and not yet taken (at most 2).
+    clouds: VecDeque<Result<PackedCloud, SimError>>,
     /// The collider spheres and their links.
     bodies: Bodies,
     /// Each link's impulse since the last take.
@@ -176,6 +180,7 @@ impl Engine for CpuEngine {
         };
         self.overflow = 0;
         self.pending.clear();
+        self.clouds.clear();
         self.impulses.clear();
         Ok(())
     }
@@ -233,6 +238,19 @@ impl Engine for CpuEngine {
 
     fn snapshot(&mut self, tag: (u64, f64)) -> Result<Snapshot, SimError> {
         Ok(self.copy(tag))
+    }
+
+    fn request_cloud(&mut self, request: &CloudRequest, tag: (u64, f64)) -> Result<bool, SimError> {
+        if self.clouds.len() >= 2 {
+            return Ok(false);
+        }
+        let c = pack::pack(&self.pos, &self.vel, &self.ids, request, tag).map_err(|e| SimError::State(e.to_string()));
+        self.clouds.push_back(c);
+        Ok(true)
+    }
+
+    fn poll_cloud(&mut self) -> Result<Option<PackedCloud>, SimError> {
+        self.clouds.pop_front().transpose()
     }
 
     fn set_bodies(&mut self, bodies: &Bodies) -> Result<(), SimError> {

@@ -3,19 +3,20 @@ The GPU engine: [`SimBuffers`] + [`StepPipeline`] behind the [`Engine`] interfac
 asynchronous, double-buffered readback so a consumer never stalls the stepping.
 */
 
-use std::sync::{Arc, Mutex};
-
 use glam::Vec4;
 
 use crate::bodies::Bodies;
 use crate::engine::{Engine, Sample};
 use crate::error::SimError;
+use crate::gpu::cloud::Clouds;
 use crate::gpu::context::GpuContext;
+use crate::gpu::readback::{staging, Slots};
 use crate::gpu::resources;
 use crate::gpu::state::{self, SimBuffers};
 use crate::grid::GridConfig;
 use crate::layout::{SimUniforms, Wrench};
 use crate::particles::{Particles, Snapshot};
+use crate::pointcloud::{CloudRequest, PackedCloud};
 use crate::stages::collide::CollideThreads;
 use crate::stages::{State, StepBindings, StepPipeline, Tuning, STAGE_NAMES};
 
@@ -30,30 +31,16 @@ const FIRST_SUBMIT: u32 = 4;
 /// Step submissions queued at most; the next waits for the oldest.
 const QUEUED_SUBMITS: usize = 2;
 
-#[derive(Clone, Debug, PartialEq)]
-enum MapState {
-    Free,
-    Pending,
-    Ready,
-    Failed(String),
-}
-
-struct Readback {
-    buffer: Option<wgpu::Buffer>,
-    state: Arc<Mutex<MapState>>,
-    tag: (u64, f64),
-    n: u64,
-    seq: u64,
-}
-
 /// Simulation on a wgpu device.
 pub struct GpuEngine {
     ctx: GpuContext,
     pipeline: StepPipeline,
     bufs: Option<(SimBuffers, StepBindings)>,
     state: State,
-    readback: [Readback; 2],
-    seq: u64,
+    /// Copies of the state on their way: (step, simulated time) and particle count with each.
+    snapshots: Slots<((u64, f64), u64)>,
+    /// Clouds on their way.
+    clouds: Clouds,
     /// The queued step submissions, oldest first (at most [`QUEUED_SUBMITS`]).
     in_flight: std::collections::VecDeque<wgpu::SubmissionIndex>,
     /// Whether the ranks and counts are those of the current positions and uniforms (the
@@ -92,14 +79,13 @@ impl GpuEngine {
         }
         let pipeline = StepPipeline::new(&ctx.device, tuning);
         ctx.take_error()?;
-        let rb = || Readback { buffer: None, state: Arc::new(Mutex::new(MapState::Free)), tag: (0, 0.0), n: 0, seq: 0 };
         Ok(Self {
             ctx,
             pipeline,
             bufs: None,
             state: State::default(),
-            readback: [rb(), rb()],
-            seq: 0,
+            snapshots: Slots::default(),
+            clouds: Clouds::default(),
             in_flight: Default::default(),
             hashed: false,
             uniforms: None,
@@ -189,16 +175,6 @@ impl GpuEngine {
         Ok(Some(STAGE_NAMES.iter().zip(sums).map(|(n, s)| (*n, s / iterations as f64)).collect()))
     }
 
-    fn decode(&self, bytes: &[u8], n: u64, tag: (u64, f64)) -> Snapshot {
-        let n = n as usize;
-        // (Collected, not cast: a Vec<u8> need not be aligned for Vec4.)
-        let pos: Vec<Vec4> = bytemuck::pod_collect_to_vec(&bytes[..16 * n]);
-        let vel: Vec<Vec4> = bytemuck::pod_collect_to_vec(&bytes[16 * n..32 * n]);
-        let overflow = u32::from_le_bytes([0, 1, 2, 3].map(|k| bytes[32 * n + k]));
-        let (particles, ids) = state::unpack_state(&pos, &vel);
-        Snapshot { particles, ids, grid_overflow: overflow, step: tag.0, sim_time: tag.1 }
-    }
-
     /// Records copies of the state into `dst` (layout: pos, vel, overflow; `snapshot_bytes`).
     fn encode_copy(&self, enc: &mut wgpu::CommandEncoder, dst: &wgpu::Buffer) -> Result<u64, SimError> {
         let (b, _) = self.loaded()?;
@@ -211,18 +187,20 @@ impl GpuEngine {
     }
 }
 
+/// A snapshot of `n` particles from the bytes `encode_copy` wrote.
+fn decode(bytes: &[u8], n: u64, tag: (u64, f64)) -> Snapshot {
+    let n = n as usize;
+    // (Collected, not cast: a Vec<u8> need not be aligned for Vec4.)
+    let pos: Vec<Vec4> = bytemuck::pod_collect_to_vec(&bytes[..16 * n]);
+    let vel: Vec<Vec4> = bytemuck::pod_collect_to_vec(&bytes[16 * n..32 * n]);
+    let overflow = u32::from_le_bytes([0, 1, 2, 3].map(|k| bytes[32 * n + k]));
+    let (particles, ids) = state::unpack_state(&pos, &vel);
+    Snapshot { particles, ids, grid_overflow: overflow, step: tag.0, sim_time: tag.1 }
+}
+
 /// Bytes of a snapshot's staging buffer for `n` particles (see `encode_copy`).
 fn snapshot_bytes(n: u64) -> u64 {
     32 * n + 4
-}
-
-fn staging(device: &wgpu::Device, size: u64) -> wgpu::Buffer {
-    device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("snapshot"),
-        size,
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    })
 }
 
 impl Engine for GpuEngine {
@@ -256,10 +234,8 @@ impl Engine for GpuEngine {
         self.state = State::default();
         self.hashed = false;
         self.uniforms = None;
-        for r in &mut self.readback {
-            *r.state.lock().map_err(|_| SimError::Gpu("poisoned".into()))? = MapState::Free;
-            r.buffer = None;
-        }
+        self.snapshots.clear();
+        self.clouds.clear();
         Ok(())
     }
 
@@ -307,60 +283,28 @@ impl Engine for GpuEngine {
     }
 
     fn request_snapshot(&mut self, tag: (u64, f64)) -> Result<bool, SimError> {
-        let Some(k) = self.readback.iter().position(|r| r.state.lock().map(|s| *s == MapState::Free).unwrap_or(false)) else {
-            return Ok(false);
-        };
         let n = self.loaded()?.0.n as u64;
         let size = snapshot_bytes(n);
-        let need_new = self.readback[k].buffer.as_ref().map(|b| b.size() < size).unwrap_or(true);
-        if need_new {
-            self.readback[k].buffer = Some(staging(&self.ctx.device, size));
-        }
-        let dst = self.readback[k].buffer.clone().ok_or_else(|| SimError::Gpu("no staging buffer".into()))?;
+        let Some((k, dst)) = self.snapshots.free(&self.ctx.device, size) else { return Ok(false) };
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
         self.encode_copy(&mut enc, &dst)?;
         self.ctx.queue.submit([enc.finish()]);
-        let st = self.readback[k].state.clone();
-        *st.lock().map_err(|_| SimError::Gpu("poisoned".into()))? = MapState::Pending;
-        dst.map_async(wgpu::MapMode::Read, ..size, move |r| {
-            if let Ok(mut s) = st.lock() {
-                *s = match r {
-                    Ok(()) => MapState::Ready,
-                    Err(e) => MapState::Failed(e.to_string()),
-                };
-            }
-        });
-        self.seq += 1;
-        let r = &mut self.readback[k];
-        r.tag = tag;
-        r.n = n;
-        r.seq = self.seq;
+        self.snapshots.start(k, size, (tag, n))?;
         Ok(true)
     }
 
     fn poll_snapshot(&mut self) -> Result<Option<Snapshot>, SimError> {
         self.ctx.device.poll(wgpu::PollType::Poll).map_err(|e| SimError::Gpu(e.to_string()))?;
-        let mut best: Option<usize> = None;
-        for (k, r) in self.readback.iter().enumerate() {
-            let s = r.state.lock().map_err(|_| SimError::Gpu("poisoned".into()))?.clone();
-            match s {
-                MapState::Ready if best.is_none_or(|b| self.readback[b].seq > r.seq) => best = Some(k),
-                MapState::Failed(e) => {
-                    *r.state.lock().map_err(|_| SimError::Gpu("poisoned".into()))? = MapState::Free;
-                    return Err(SimError::Gpu(format!("readback failed: {e}")));
-                }
-                _ => {}
-            }
-        }
-        let Some(k) = best else { return Ok(None) };
-        let r = &self.readback[k];
-        let buf = r.buffer.as_ref().ok_or_else(|| SimError::Gpu("no staging buffer".into()))?;
-        let size = snapshot_bytes(r.n);
-        let bytes = buf.get_mapped_range(..size).map_err(|e| SimError::Gpu(e.to_string()))?.to_vec();
-        buf.unmap();
-        let snap = self.decode(&bytes, r.n, r.tag);
-        *r.state.lock().map_err(|_| SimError::Gpu("poisoned".into()))? = MapState::Free;
-        Ok(Some(snap))
+        self.snapshots.take(|bytes, (tag, n)| decode(bytes, n, tag))
+    }
+
+    fn request_cloud(&mut self, request: &CloudRequest, tag: (u64, f64)) -> Result<bool, SimError> {
+        let (b, _) = self.bufs.as_ref().ok_or_else(|| SimError::State("engine not loaded".into()))?;
+        self.clouds.request(&self.ctx, b, self.state, self.pipeline.tuning.loop_bounds, request, tag)
+    }
+
+    fn poll_cloud(&mut self) -> Result<Option<PackedCloud>, SimError> {
+        self.clouds.poll(&self.ctx)
     }
 
     fn sync(&mut self) -> Result<(), SimError> {
@@ -426,7 +370,7 @@ impl Engine for GpuEngine {
         self.encode_copy(&mut enc, &dst)?;
         let copied = self.ctx.queue.submit([enc.finish()]);
         let bytes = resources::map_blocking(&self.ctx, dst, copied)?;
-        Ok(self.decode(&bytes, n, tag))
+        Ok(decode(&bytes, n, tag))
     }
 
     fn set_bodies(&mut self, bodies: &Bodies) -> Result<(), SimError> {

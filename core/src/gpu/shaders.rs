@@ -13,6 +13,7 @@ pub const STAGES: &[(&str, &str)] = &[
     ("reorder", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../shaders/reorder.wgsl"))),
     ("collide", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../shaders/collide.wgsl"))),
     ("wrench", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../shaders/wrench.wgsl"))),
+    ("pack", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../shaders/pack.wgsl"))),
 ];
 
 /// The render shader (its Rust side is `core/src/render.rs`).

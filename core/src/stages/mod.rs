@@ -12,6 +12,7 @@ Many steps go into one compute pass; wgpu puts the barriers between dispatches.
 
 pub mod collide;
 pub mod hash;
+pub mod pack;
 pub mod reorder;
 pub mod scan;
 pub mod wrench;

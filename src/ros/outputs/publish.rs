@@ -1,6 +1,7 @@
 /*!
-What the node publishes: the cloud (encoded and written on a thread of its own, so a slow DDS
-write never delays the stepping; one job in flight, newer frames win), the camera topics
+What the node publishes: the cloud (packed by the engine into the message's own buffer, header
+and stamp included, then written on a thread of its own, so a slow DDS write never delays the
+stepping; one in flight, newer clouds win), the camera topics
 (`image` + `camera_info` with one stamp), and the stats message.
 */
 
@@ -12,26 +13,16 @@ use std::time::{Duration, Instant};
 use log::{error, warn};
 use ros2_client::Publisher;
 
-use crate::particles::Snapshot;
-use crate::pointcloud::{self, CloudFields};
+use crate::pointcloud::{CloudFields, CloudRequest, PackedCloud};
 use crate::render::{Camera, PendingFrame};
 use crate::ros::wire;
 use crate::ros::NodeError;
 use crate::sim::Simulation;
 use crate::stats::Stats;
 
-/// One cloud for the publisher thread.
-struct CloudJob {
-    snap: Snapshot,
-    stamp: wire::Time,
-    frame_id: String,
-    fields: CloudFields,
-    max_points: usize,
-}
-
 /// The cloud publisher thread and its queue.
 pub struct Clouds {
-    tx: Option<SyncSender<CloudJob>>,
+    tx: Option<SyncSender<PackedCloud>>,
     thread: Option<std::thread::JoinHandle<()>>,
     /// Clouds written so far.
     pub published: Arc<AtomicU64>,
@@ -44,7 +35,7 @@ pub struct Clouds {
 impl Clouds {
     /// Starts the thread that writes to `publisher`.
     pub fn start(publisher: Publisher<wire::PointCloud2>) -> Result<Self, NodeError> {
-        let (tx, rx) = mpsc::sync_channel::<CloudJob>(1);
+        let (tx, rx) = mpsc::sync_channel::<PackedCloud>(1);
         let published = Arc::new(AtomicU64::new(0));
         let points = Arc::new(AtomicU64::new(0));
         let (count, width) = (published.clone(), points.clone());
@@ -62,12 +53,26 @@ impl Clouds {
         self.publisher.get_subscription_count(node)
     }
 
-    /// Queues a cloud of `snap` unless one is waiting already (the newer one is dropped then:
-    /// the writer is behind). Never blocks.
-    /// At most `max_points` points ([`Snapshot::subset`]).
-    pub fn send(&self, snap: Snapshot, stamp: wire::Time, frame_id: &str, fields: CloudFields, max_points: usize) {
+    /// What to ask the engine for: the cloud of `sim` now with `fields`, at most `max_points`,
+    /// framed as a PointCloud2 stamped `stamp` in `frame_id` (the header is written now, so the
+    /// stamp travels inside the message with its data).
+    pub fn request(
+        sim: &Simulation,
+        stamp: wire::Time,
+        frame_id: &str,
+        fields: CloudFields,
+        max_points: usize,
+    ) -> Result<CloudRequest, String> {
+        let width = crate::pointcloud::width(sim.len() as usize, max_points);
+        let (head, tail) = wire::PointCloud2::framing(wire::Header { stamp, frame_id: frame_id.to_string() }, fields, width)?;
+        Ok(CloudRequest { fields, max_points, head, tail })
+    }
+
+    /// Queues a packed cloud (a whole PointCloud2 body, from [`Self::request`]) unless one is
+    /// waiting already (the newer one is dropped then: the writer is behind). Never blocks.
+    pub fn send(&self, cloud: PackedCloud) {
         let Some(tx) = &self.tx else { return };
-        match tx.try_send(CloudJob { snap, stamp, frame_id: frame_id.to_string(), fields, max_points }) {
+        match tx.try_send(cloud) {
             Ok(()) | Err(TrySendError::Full(_)) => {}
             Err(TrySendError::Disconnected(_)) => error!("cloud publisher stopped"),
         }
@@ -90,21 +95,17 @@ impl Clouds {
     }
 }
 
-fn write_clouds(rx: Receiver<CloudJob>, publisher: &Publisher<wire::PointCloud2>, count: Arc<AtomicU64>, width: Arc<AtomicU64>) {
-    while let Ok(job) = rx.recv() {
-        let p = job.snap.subset(job.max_points);
-        match pointcloud::encode(&p.pos, &p.vel, job.fields) {
-            Ok(c) => {
-                let header = wire::Header { stamp: job.stamp, frame_id: job.frame_id };
-                match publisher.publish(wire::PointCloud2::new(header, c)) {
-                    Ok(()) => {
-                        count.fetch_add(1, Ordering::Relaxed);
-                        width.store(p.len() as u64, Ordering::Relaxed);
-                    }
-                    Err(e) => log::debug!("cloud not written: {e:?}"),
-                }
+/// Writes each packed cloud as it is: its buffer is the message's CDR body, handed to DDS
+/// without a copy.
+fn write_clouds(rx: Receiver<PackedCloud>, publisher: &Publisher<wire::PointCloud2>, count: Arc<AtomicU64>, width: Arc<AtomicU64>) {
+    while let Ok(cloud) = rx.recv() {
+        let points = cloud.width;
+        match publisher.publish_serialized(bytes::Bytes::from(cloud.buffer)) {
+            Ok(()) => {
+                count.fetch_add(1, Ordering::Relaxed);
+                width.store(points as u64, Ordering::Relaxed);
             }
-            Err(e) => error!("{e}"),
+            Err(e) => log::debug!("cloud not written: {e:?}"),
         }
     }
 }
@@ -277,22 +278,6 @@ pub fn status_line(cfg: &crate::ros::start::node_config::NodeConfig, fq: &str, s
     )
 }
 
-/// The stamp asked for with the snapshot of step `step`, taken from `pending` ((step, stamp) in
-/// the order asked; older entries are dropped); `None` for a snapshot nobody asked a stamp for.
-pub fn stamp_of(pending: &mut std::collections::VecDeque<(u64, wire::Time)>, step: u64) -> Option<wire::Time> {
-    while pending.front().is_some_and(|(s, _)| *s < step) {
-        pending.pop_front();
-    }
-    match pending.front() {
-        Some((s, t)) if *s == step => {
-            let t = *t;
-            pending.pop_front();
-            Some(t)
-        }
-        _ => None,
-    }
-}
-
 /// The periodic status line: rates over its window, the realtime factor achieved and asked, and
 /// the run state when not playing.
 pub fn status_report(r: &crate::ros::pacing::Rates, asked: f64, subscribers: usize, state: Option<&str>) -> String {
@@ -335,19 +320,6 @@ pub fn stats_message(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_snapshot_gets_the_stamp_asked_with_it() {
-        let t = |s: i32| wire::Time { sec: s, nanosec: 0 };
-        let mut pending: std::collections::VecDeque<_> = [(10, t(1)), (20, t(2)), (30, t(3))].into();
-        // The copy of step 20 came back (10's was dropped as busy): 10 is gone, 20's stamp taken.
-        assert_eq!(stamp_of(&mut pending, 20), Some(t(2)));
-        assert_eq!(pending, [(30, t(3))]);
-        // A step nobody asked for (a state reset, say): no stamp, the newer request kept.
-        assert_eq!(stamp_of(&mut pending, 25), None);
-        assert_eq!(stamp_of(&mut pending, 30), Some(t(3)));
-        assert!(pending.is_empty());
-    }
 
     #[test]
     fn the_status_line_says_rates_factor_and_state() {

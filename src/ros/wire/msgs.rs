@@ -7,6 +7,8 @@ ones mirror the files in `msg/msg/` (checked byte for byte against rclpy's seria
 use ros2_client::{Message, MessageTypeName};
 use serde::{Deserialize, Serialize};
 
+use crate::pointcloud::CloudFields;
+
 /// builtin_interfaces/Time.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Time {
@@ -342,19 +344,33 @@ typed! {
 }
 
 impl PointCloud2 {
-    /// The message of an encoded cloud (one row, dense).
-    pub fn new(header: Header, c: crate::pointcloud::Cloud) -> Self {
-        Self {
+    /// The CDR body (little endian, without the encapsulation header) of a dense one-row cloud
+    /// of `width` points with `fields`, less its data: what goes before the data (the header with
+    /// its stamp and frame, the layout, the data's length) and after it (`is_dense`). An engine
+    /// packs the data between them ([`crate::pointcloud::CloudRequest`]).
+    pub fn framing(header: Header, fields: CloudFields, width: usize) -> Result<(Vec<u8>, Vec<u8>), String> {
+        use ros2_client::dds::rustdds::serialization::{to_writer_with_rep_id, RepresentationIdentifier};
+        let step = crate::pointcloud::point_step(fields);
+        let bytes =
+            u32::try_from(width as u64 * step as u64).map_err(|_| format!("a cloud of {width} points of {step} bytes exceeds 4 GiB"))?;
+        let msg = Self {
             header,
             height: 1,
-            width: c.width,
-            fields: c.fields.iter().map(PointField::from).collect(),
+            width: width as u32,
+            fields: crate::pointcloud::fields(fields).iter().map(PointField::from).collect(),
             is_bigendian: false,
-            point_step: c.point_step,
-            row_step: c.row_step,
-            data: c.data,
+            point_step: step,
+            row_step: bytes,
+            data: Vec::new(),
             is_dense: true,
-        }
+        };
+        let mut head = Vec::with_capacity(256);
+        to_writer_with_rep_id(&mut head, &msg, RepresentationIdentifier::CDR_LE).map_err(|e| e.to_string())?;
+        // The body ends [data length: u32 = 0][is_dense: u8]; the data goes between them.
+        let tail = head.split_off(head.len() - 1);
+        let at = head.len() - 4;
+        head[at..].copy_from_slice(&bytes.to_le_bytes());
+        Ok((head, tail))
     }
 }
 

@@ -1,0 +1,183 @@
+/*!
+CPU twin of `shaders/pack.wgsl`: the PointCloud2 payload of the state, written once, in
+parallel, straight into the buffer of the message that carries it ([`crate::pointcloud`] has the
+layout). The points are the particles in storage order, or the subset
+[`crate::pointcloud::subset_id`] picks, in id order.
+*/
+
+use glam::Vec4;
+use rayon::prelude::*;
+
+use crate::pointcloud::{self, CloudRequest, NonFinite, PackedCloud};
+
+/// Points per parallel task (a few hundred kB of payload each).
+const CHUNK: usize = 16_384;
+
+/// The storage slot of each point of a subset of `max` of the particles whose slots hold `ids`.
+fn subset_slots(ids: &[u32], max: usize) -> Vec<u32> {
+    let n = ids.len();
+    let mut slot_of = vec![0u32; n];
+    for (slot, &id) in ids.iter().enumerate() {
+        slot_of[id as usize] = slot as u32;
+    }
+    (0..max).into_par_iter().map(|k| slot_of[pointcloud::subset_id(k, n, max)]).collect()
+}
+
+/// The words of one point: x y z, then the fields asked for; how many.
+fn point_words(p: Vec4, v: Vec4, req: &CloudRequest, max_speed: f32, out: &mut [f32; 8]) -> usize {
+    out[..3].copy_from_slice(&[p.x, p.y, p.z]);
+    let f = req.fields;
+    let mut k = 3;
+    let speed = if f.speed || f.rgb { v.truncate().length() } else { 0.0 };
+    if f.speed {
+        out[k] = speed;
+        k += 1;
+    }
+    if f.rgb {
+        let t = if max_speed > 0.0 { speed / max_speed } else { 0.0 };
+        out[k] = f32::from_bits(pointcloud::colormap(t));
+        k += 1;
+    }
+    if f.velocity {
+        out[k..k + 3].copy_from_slice(&[v.x, v.y, v.z]);
+        k += 3;
+    }
+    k
+}
+
+/// Packs the particles (`pos`, `vel`, `ids` in storage order) into `out`, exactly
+/// `width * point_step` bytes; refuses a published particle with a non-finite value (the first
+/// such storage slot).
+pub fn pack_into(pos: &[Vec4], vel: &[Vec4], ids: &[u32], req: &CloudRequest, out: &mut [u8]) -> Result<(), NonFinite> {
+    let n = pos.len();
+    let width = pointcloud::width(n, req.max_points);
+    let step = pointcloud::point_step(req.fields) as usize;
+    assert_eq!(out.len(), width * step, "payload size");
+    let slots = (width < n).then(|| subset_slots(ids, width));
+    let slot = |k: usize| slots.as_ref().map_or(k, |s| s[k] as usize);
+    let max_speed =
+        if req.fields.rgb { (0..width).into_par_iter().map(|k| vel[slot(k)].truncate().length()).reduce(|| 0.0, f32::max) } else { 0.0 };
+    let bad = out
+        .par_chunks_mut(CHUNK * step)
+        .enumerate()
+        .filter_map(|(c, bytes)| {
+            let mut words = [0f32; 8];
+            for (j, point) in bytes.chunks_exact_mut(step).enumerate() {
+                let i = slot(c * CHUNK + j);
+                let (p, v) = (pos[i], vel[i]);
+                if !p.truncate().is_finite() || !v.truncate().is_finite() {
+                    return Some(i);
+                }
+                let k = point_words(p, v, req, max_speed, &mut words);
+                for (w, b) in words[..k].iter().zip(point.chunks_exact_mut(4)) {
+                    b.copy_from_slice(&w.to_le_bytes());
+                }
+            }
+            None
+        })
+        .min();
+    bad.map_or(Ok(()), |index| Err(NonFinite { index }))
+}
+
+/// The cloud of these particles asked by `req`, between its head and tail; `tag`: (step,
+/// simulated time) of the state.
+pub fn pack(pos: &[Vec4], vel: &[Vec4], ids: &[u32], req: &CloudRequest, tag: (u64, f64)) -> Result<PackedCloud, NonFinite> {
+    let width = pointcloud::width(pos.len(), req.max_points);
+    PackedCloud::build(req, tag, width, |buffer| {
+        let at = buffer.len();
+        buffer.resize(at + width * pointcloud::point_step(req.fields) as usize, 0);
+        pack_into(pos, vel, ids, req, &mut buffer[at..])
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pointcloud::{colormap, CloudFields};
+
+    fn cloud(pos: &[Vec4], vel: &[Vec4], fields: &str) -> PackedCloud {
+        let ids: Vec<u32> = (0..pos.len() as u32).collect();
+        let req = CloudRequest { fields: fields.parse().unwrap(), ..Default::default() };
+        pack(pos, vel, &ids, &req, (0, 0.0)).unwrap()
+    }
+
+    fn word(c: &PackedCloud, i: usize) -> f32 {
+        f32::from_le_bytes(c.payload()[4 * i..4 * i + 4].try_into().unwrap())
+    }
+
+    #[test]
+    fn xyz_bytes_between_the_callers_room() {
+        let pos = [Vec4::new(1.0, -2.0, 0.5, 0.0), Vec4::new(0.25, 0.0, 3.0, 9.0)];
+        let ids = [0, 1];
+        let req = CloudRequest { head: vec![9; 7], tail: vec![8; 3], ..Default::default() };
+        let c = pack(&pos, &[Vec4::ZERO; 2], &ids, &req, (5, 0.5)).unwrap();
+        assert_eq!((c.width, c.point_step(), c.step, c.sim_time), (2, 12, 5, 0.5));
+        assert_eq!((&c.buffer[..7], &c.buffer[31..]), (&[9u8; 7][..], &[8u8; 3][..]));
+        let want: Vec<u8> = [1.0f32, -2.0, 0.5, 0.25, 0.0, 3.0].iter().flat_map(|x| x.to_le_bytes()).collect();
+        assert_eq!(c.payload(), &want[..]);
+        let names: Vec<_> = pointcloud::fields(CloudFields::default()).iter().map(|f| (f.name, f.offset, f.datatype, f.count)).collect();
+        assert_eq!(names, vec![("x", 0, 7, 1), ("y", 4, 7, 1), ("z", 8, 7, 1)]);
+    }
+
+    #[test]
+    fn speed_and_rgb() {
+        let c = cloud(&[Vec4::ZERO, Vec4::ONE], &[Vec4::new(3.0, 4.0, 0.0, 0.0), Vec4::ZERO], "speed, rgb");
+        assert_eq!(c.point_step(), 20);
+        let f = pointcloud::fields(c.fields);
+        assert_eq!((f[3].name, f[4].offset), ("speed", 16));
+        assert_eq!(word(&c, 3), 5.0);
+        assert_eq!(word(&c, 4).to_bits(), colormap(1.0));
+        assert_eq!(word(&c, 9).to_bits(), colormap(0.0));
+        assert_ne!(colormap(0.0), colormap(1.0));
+        assert!("speed,bogus".parse::<CloudFields>().is_err());
+        assert_eq!(c.fields.to_string(), "speed,rgb");
+    }
+
+    #[test]
+    fn velocity_follows_the_others() {
+        let vel = [Vec4::new(3.0, 4.0, -1.5, 7.0), Vec4::new(0.0, 0.0, 2.0, 0.0)];
+        let c = cloud(&[Vec4::ZERO, Vec4::ONE], &vel, "velocity,speed");
+        let names: Vec<_> = pointcloud::fields(c.fields).iter().map(|f| (f.name, f.offset)).collect();
+        assert_eq!(names, [("x", 0), ("y", 4), ("z", 8), ("speed", 12), ("vx", 16), ("vy", 20), ("vz", 24)]);
+        assert_eq!(c.point_step(), 28);
+        assert_eq!([word(&c, 4), word(&c, 5), word(&c, 6)], [3.0, 4.0, -1.5], "the velocity, not its w");
+        assert_eq!([word(&c, 7 + 4), word(&c, 7 + 5), word(&c, 7 + 6)], [0.0, 0.0, 2.0]);
+        assert_eq!(word(&c, 3), (3.0f32 * 3.0 + 16.0 + 2.25).sqrt());
+        assert_eq!(pointcloud::point_step("rgb,velocity,speed".parse().unwrap()), 32);
+        assert!("speed,vel".parse::<CloudFields>().unwrap_err().contains("velocity"));
+    }
+
+    #[test]
+    fn non_finite_is_refused_with_the_first_bad_slot() {
+        let ids: Vec<u32> = (0..40_000).collect();
+        let mut pos = vec![Vec4::ZERO; 40_000];
+        pos[39_000].y = f32::NAN;
+        pos[20_000].x = f32::INFINITY;
+        let req = CloudRequest::default();
+        assert_eq!(pack(&pos, &vec![Vec4::ZERO; 40_000], &ids, &req, (0, 0.0)), Err(NonFinite { index: 20_000 }));
+        let mut vel = vec![Vec4::ZERO; 40_000];
+        vel[3].z = f32::NAN;
+        assert_eq!(pack(&vec![Vec4::ZERO; 40_000], &vel, &ids, &req, (0, 0.0)), Err(NonFinite { index: 3 }));
+    }
+
+    #[test]
+    fn a_subset_is_the_same_evenly_spread_ids_whatever_the_storage_order() {
+        // Particle id i sits at x = i, wherever it is stored; a chunk boundary inside.
+        let n = 50_000u32;
+        let packed = |ids: Vec<u32>, max: usize| {
+            let pos: Vec<Vec4> = ids.iter().map(|&i| Vec4::new(i as f32, 0.0, 0.0, 0.0)).collect();
+            let req = CloudRequest { max_points: max, ..Default::default() };
+            let c = pack(&pos, &vec![Vec4::ZERO; ids.len()], &ids, &req, (0, 0.0)).unwrap();
+            (0..c.width as usize).map(|k| word(&c, 3 * k) as u32).collect::<Vec<u32>>()
+        };
+        let (a, b) = (packed((0..n).collect(), 20_000), packed((0..n).rev().collect(), 20_000));
+        assert_eq!(a.len(), 20_000);
+        assert_eq!(a, b, "the same particles, in the same order");
+        assert_eq!(a[..4], [0, 2, 5, 7], "floor(k n / max)");
+        assert_eq!(packed((0..10).collect(), 3), [0, 3, 6]);
+        // 0 or at least n: every particle, as stored.
+        let rev: Vec<u32> = (0..10).rev().collect();
+        assert_eq!(packed(rev.clone(), 0), rev);
+        assert_eq!(packed(rev.clone(), 5000), rev);
+    }
+}

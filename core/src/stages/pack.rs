@@ -1,0 +1,128 @@
+/*!
+Rust side of `shaders/pack.wgsl`: the cloud's payload packed on the GPU, so only the bytes of
+the message (12-32 a point) cross the bus, not the 32 of the state. Not a step stage: it runs
+when a cloud is asked for ([`crate::gpu::cloud`]).
+*/
+
+use crate::error::SimError;
+use crate::gpu::context::GpuContext;
+use crate::gpu::resources::{self, Bind, GpuVec};
+use crate::gpu::shaders;
+use crate::gpu::state::SimBuffers;
+use crate::layout::PackUniforms;
+use crate::pointcloud::{self, CloudFields};
+use crate::stages::State;
+
+/// `NO_POINT` of the shader: a particle not in the subset.
+const NO_POINT: u32 = u32::MAX;
+
+/// The two entry points.
+pub struct PackStage {
+    max_speed: wgpu::ComputePipeline,
+    points: wgpu::ComputePipeline,
+    bgl: wgpu::BindGroupLayout,
+}
+
+/// The stage's buffers: uniforms, the payload, the status words, and the subset table of the
+/// (particles, points) it was built for.
+pub struct PackBuffers {
+    uniforms: wgpu::Buffer,
+    /// The payload, `width * words` words.
+    pub cloud: GpuVec<u32>,
+    /// The largest speed's bits, the first non-finite slot.
+    pub status: GpuVec<u32>,
+    point_of: GpuVec<u32>,
+    table: (usize, usize),
+}
+
+impl PackBuffers {
+    /// Buffers for clouds of `width` of `n` particles at `step` bytes a point: these, grown
+    /// or rebuilt where they do not fit (sizes checked against the device first).
+    pub fn fit(this: Option<Self>, ctx: &GpuContext, n: usize, width: usize, step: u32) -> Result<Self, SimError> {
+        let words = width as u64 * step as u64 / 4;
+        let mut b = match this {
+            Some(b) => b,
+            None => Self {
+                uniforms: ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("pack uniforms"),
+                    size: std::mem::size_of::<PackUniforms>() as u64,
+                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                }),
+                cloud: GpuVec::new(ctx, "cloud payload", words)?,
+                status: GpuVec::new(ctx, "cloud status", 2)?,
+                point_of: GpuVec::new(ctx, "cloud subset", 1)?,
+                table: (0, 0),
+            },
+        };
+        if b.cloud.len < words {
+            b.cloud = GpuVec::new(ctx, "cloud payload", words)?;
+        }
+        if width < n && b.table != (n, width) {
+            let mut point_of = vec![NO_POINT; n];
+            for k in 0..width {
+                point_of[pointcloud::subset_id(k, n, width)] = k as u32;
+            }
+            b.point_of = GpuVec::new(ctx, "cloud subset", n as u64)?;
+            b.point_of.write(ctx, 0, &point_of);
+            b.table = (n, width);
+        }
+        Ok(b)
+    }
+}
+
+/// The shader's field bits.
+fn field_bits(f: CloudFields) -> u32 {
+    f.speed as u32 | (f.rgb as u32) << 1 | (f.velocity as u32) << 2
+}
+
+impl PackStage {
+    /// Compiles the stage.
+    pub fn new(device: &wgpu::Device, loop_bounds: bool) -> Self {
+        let m = shaders::module(device, "pack", loop_bounds);
+        let entries =
+            [(1, Bind::Read), (2, Bind::Read), (20, Bind::Uniform), (21, Bind::ReadWrite), (22, Bind::ReadWrite), (23, Bind::Read)];
+        let bgl = resources::layout(device, "pack", &entries);
+        Self {
+            max_speed: resources::pipeline(device, &m, "max_speed", &bgl),
+            points: resources::pipeline(device, &m, "pack_points", &bgl),
+            bgl,
+        }
+    }
+
+    /// Records the pack of the particles of `sim` in its state `s` into `b.cloud`, `width`
+    /// points with `fields`; writes the uniforms and the status words first.
+    pub fn encode(
+        &self,
+        ctx: &GpuContext,
+        enc: &mut wgpu::CommandEncoder,
+        (sim, s): (&SimBuffers, State),
+        b: &PackBuffers,
+        width: usize,
+        fields: CloudFields,
+    ) {
+        let n = sim.n as usize;
+        let u =
+            PackUniforms { n: n as u32, words: pointcloud::point_step(fields) / 4, fields: field_bits(fields), subset: (width < n) as u32 };
+        ctx.queue.write_buffer(&b.uniforms, 0, bytemuck::bytes_of(&u));
+        b.status.write(ctx, 0, &[0, u32::MAX]);
+        let entries = [
+            (1, sim.pos[s.0].bind()),
+            (2, sim.vel[s.0].bind()),
+            (20, b.uniforms.as_entire_binding()),
+            (21, b.cloud.bind()),
+            (22, b.status.bind()),
+            (23, b.point_of.bind()),
+        ];
+        let bg = resources::bind_group(&ctx.device, "pack", &self.bgl, &entries);
+        let (x, y) = resources::groups(n as u64, 256);
+        let mut pass = enc.begin_compute_pass(&Default::default());
+        pass.set_bind_group(0, &bg, &[]);
+        if fields.rgb {
+            pass.set_pipeline(&self.max_speed);
+            pass.dispatch_workgroups(x, y, 1);
+        }
+        pass.set_pipeline(&self.points);
+        pass.dispatch_workgroups(x, y, 1);
+    }
+}
