@@ -94,13 +94,17 @@ fn the_gpu_packs_what_the_cpu_twin_packs() {
             for max_points in [0, N as usize, 1234, 1] {
                 // A head of 37 bytes (a message's header, its stamp inside) and a tail.
                 let head: Vec<u8> = (0..37).collect();
-                let req = CloudRequest { fields: fields.parse().unwrap(), max_points, head: head.clone(), tail: vec![1] };
-                assert!(g.request_cloud(&req, (3, 0.25)).unwrap());
+                // A reused buffer of another size, filled with junk: written over where it counts.
+                let buffer = vec![0xAB; 100 + max_points];
+                let req = CloudRequest { fields: fields.parse().unwrap(), max_points, head: head.clone(), tail: vec![1], buffer };
+                assert!(g.request_cloud(req.clone(), (3, 0.25)).unwrap());
                 let got = wait(&mut g).unwrap();
                 let what = format!("{strategy:?} fields '{fields}' max {max_points}");
                 assert_eq!((got.fields, got.step, got.sim_time), (req.fields, 3, 0.25), "{what}: what was asked comes back");
                 assert_eq!((&got.buffer[..37], got.buffer.last()), (&head[..], Some(&1)), "{what}: the head and tail around the payload");
-                let want = pack::pack(&snap.particles.pos, &snap.particles.vel, &snap.ids, &req, (3, 0.25)).unwrap();
+                let want =
+                    pack::pack(&snap.particles.pos, &snap.particles.vel, &snap.ids, CloudRequest { buffer: Vec::new(), ..req }, (3, 0.25))
+                        .unwrap();
                 assert_same(&got, &want, &what);
             }
         }
@@ -113,12 +117,12 @@ fn two_clouds_on_their_way_then_a_refusal_and_a_load_forgets_them() {
     let particles = state();
     let mut g = loaded(GridStrategy::Sort, &particles);
     let req = CloudRequest::default();
-    assert!(g.request_cloud(&req, (1, 0.0)).unwrap());
-    assert!(g.request_cloud(&req, (2, 0.0)).unwrap());
-    assert!(!g.request_cloud(&req, (3, 0.0)).unwrap(), "two in flight at most");
+    assert!(g.request_cloud(req.clone(), (1, 0.0)).unwrap());
+    assert!(g.request_cloud(req.clone(), (2, 0.0)).unwrap());
+    assert!(!g.request_cloud(req.clone(), (3, 0.0)).unwrap(), "two in flight at most");
     assert_eq!(wait(&mut g).unwrap().step, 1, "oldest first");
     assert_eq!(wait(&mut g).unwrap().step, 2);
-    assert!(g.request_cloud(&req, (4, 0.0)).unwrap());
+    assert!(g.request_cloud(req, (4, 0.0)).unwrap());
     let p = Preset::CudaSample.params();
     g.load(&GridConfig::new(&p, N, GridStrategy::Sort, 8), &particles).unwrap();
     g.sync().unwrap();
@@ -136,10 +140,10 @@ fn a_non_finite_particle_is_refused_on_the_gpu_as_on_the_cpu() {
     c.load(&GridConfig::new(&p, N, GridStrategy::Sort, 8), &particles).unwrap();
     for fields in ["", "rgb"] {
         let req = CloudRequest { fields: fields.parse().unwrap(), ..Default::default() };
-        assert!(g.request_cloud(&req, (0, 0.0)).unwrap());
+        assert!(g.request_cloud(req.clone(), (0, 0.0)).unwrap());
         let e = wait(&mut g).unwrap_err().to_string();
         assert!(e.contains("particle 4321 has a non-finite"), "{e}");
-        assert!(c.request_cloud(&req, (0, 0.0)).unwrap());
+        assert!(c.request_cloud(req, (0, 0.0)).unwrap());
         let e = c.poll_cloud().unwrap_err().to_string();
         assert!(e.contains("particle 4321 has a non-finite"), "{e}");
     }

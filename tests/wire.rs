@@ -76,8 +76,8 @@ fn a_packed_cloud_is_the_message_serde_writes() {
                 let header = wire::Header { stamp: wire::Time { sec: 12, nanosec: 345_678 }, frame_id: frame.into() };
                 let width = pointcloud::width(5, max_points);
                 let (head, tail) = wire::PointCloud2::framing(header.clone(), fields, width).unwrap();
-                let req = CloudRequest { fields, max_points, head, tail };
-                let packed = pack::pack(&pos, &vel, &ids, &req, (0, 0.0)).unwrap();
+                let req = CloudRequest { fields, max_points, head, tail, buffer: Vec::new() };
+                let packed = pack::pack(&pos, &vel, &ids, req, (0, 0.0)).unwrap();
                 let step = pointcloud::point_step(fields);
                 let whole = wire::PointCloud2 {
                     header,

@@ -1,8 +1,8 @@
 //! Host time of each stage a cloud goes through in the node before DDS takes it, on the CPU
 //! backend (the profile behind BENCHMARKS.md, "Large clouds"): the message's framing (header,
 //! stamp, layout: the CDR bytes around the data), the engine's pack of the payload into the
-//! message's buffer (request and poll: the whole cloud, ready to write), with x y z only and with
-//! every field, and, once per stats period, the copy of the state and its statistics. Median of
+//! message's buffer (request and poll: the whole cloud, ready to write) reused as the node reuses
+//! it, and into a fresh one, with x y z only and with every field, and, once per stats period, the copy of the state and its statistics. Median of
 //! 15 at each size.
 //!     cargo run --release -p particle_sim_tools --bin cloud_cost
 use std::time::Instant;
@@ -22,21 +22,20 @@ fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
 
-/// (framing, pack) ms of one cloud with `fields`.
-fn cloud(sim: &mut Simulation, fields: CloudFields) -> Result<(f64, f64), Box<dyn std::error::Error>> {
+/// (framing, pack) ms of one cloud with `fields` into `buffer` (the last one's, as the node
+/// reuses them, or a fresh one), and the message's buffer.
+fn cloud(sim: &mut Simulation, fields: CloudFields, buffer: Vec<u8>) -> Result<(f64, f64, Vec<u8>), Box<dyn std::error::Error>> {
     let t = Instant::now();
-    let req = Clouds::request(sim, Time { sec: 1, nanosec: 2 }, "world", fields, 0)?;
+    let req = Clouds::request(sim, Time { sec: 1, nanosec: 2 }, "world", (fields, 0), buffer)?;
     let framing = ms(t);
     let t = Instant::now();
-    sim.request_cloud(&req)?;
+    sim.request_cloud(req)?;
     let c = loop {
         if let Some(c) = sim.poll_cloud()? {
             break c;
         }
     };
-    let pack = ms(t);
-    std::hint::black_box(c);
-    Ok((framing, pack))
+    Ok((framing, ms(t), c.buffer))
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -51,12 +50,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         };
         let mut sim = scene.open(None)?;
         let all: CloudFields = "speed,rgb,velocity".parse()?;
-        let (mut framing, mut xyz, mut every, mut snap, mut stats) = (vec![], vec![], vec![], vec![], vec![]);
+        let (mut framing, mut fresh, mut xyz, mut every, mut snap, mut stats) = (vec![], vec![], vec![], vec![], vec![], vec![]);
+        let (mut reused, mut reused_all) = (Vec::new(), Vec::new());
         for _ in 0..15 {
-            let (f, p) = cloud(&mut sim, CloudFields::default())?;
+            fresh.push(cloud(&mut sim, CloudFields::default(), Vec::new())?.1);
+            let (f, p, b) = cloud(&mut sim, CloudFields::default(), std::mem::take(&mut reused))?;
+            reused = b;
             framing.push(f);
             xyz.push(p);
-            every.push(cloud(&mut sim, all)?.1);
+            let (_, p, b) = cloud(&mut sim, all, std::mem::take(&mut reused_all))?;
+            reused_all = b;
+            every.push(p);
             let t = Instant::now();
             let s = sim.snapshot()?;
             snap.push(ms(t));
@@ -65,10 +69,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             stats.push(ms(t));
         }
         println!(
-            "{n:>8} points ({:.1} MB): framing {:.3} ms, pack x y z {:.2} ms, pack every field ({:.1} MB) {:.2} ms; per stats period: snapshot {:.2} ms, stats {:.2} ms",
+            "{n:>8} points ({:.1} MB): framing {:.3} ms, pack x y z {:.2} ms (into a fresh buffer {:.2} ms), pack every field ({:.1} MB) {:.2} ms; per stats period: snapshot {:.2} ms, stats {:.2} ms",
             n as f64 * 12.0 / 1e6,
             median(framing),
             median(xyz),
+            median(fresh),
             n as f64 * 32.0 / 1e6,
             median(every),
             median(snap),

@@ -86,7 +86,7 @@ pub trait Engine: Send {
     /// Starts packing the current state into the payload of a cloud (`tag`: step and
     /// simulated time of that state), written once into the buffer of its message. Returns
     /// false, doing nothing, while two are on their way.
-    fn request_cloud(&mut self, request: &CloudRequest, tag: (u64, f64)) -> Result<bool, SimError>;
+    fn request_cloud(&mut self, request: CloudRequest, tag: (u64, f64)) -> Result<bool, SimError>;
     /// A finished cloud, oldest first, if one is ready (never blocks); a state with a
     /// non-finite value gives an error instead.
     fn poll_cloud(&mut self) -> Result<Option<PackedCloud>, SimError>;

@@ -127,6 +127,9 @@ pub struct CloudRequest {
     pub head: Vec<u8>,
     /// Bytes after it.
     pub tail: Vec<u8>,
+    /// A buffer to write the message into, reused (the last message's, given back): a fresh
+    /// one of a large cloud costs more in page faults than packing into it. Empty: a new one.
+    pub buffer: Vec<u8>,
 }
 
 /// A cloud's payload written once, between the request's head and tail, into the buffer of the
@@ -149,22 +152,22 @@ pub struct PackedCloud {
 }
 
 impl PackedCloud {
-    /// A buffer of `req.head`, `payload` bytes written by `fill` (an error refuses the cloud),
-    /// `req.tail`; `tag`: (step, simulated time) of the state.
+    /// The message of `req` in its buffer: `req.head`, the payload of `width` points written by
+    /// `fill` (an error refuses the cloud), `req.tail`; `tag`: (step, simulated time) of the
+    /// state. A reused buffer of the same size is written over, not cleared first.
     pub fn build<E>(
-        req: &CloudRequest,
+        mut req: CloudRequest,
         tag: (u64, f64),
         width: usize,
-        fill: impl FnOnce(&mut Vec<u8>) -> Result<(), E>,
+        fill: impl FnOnce(&mut [u8]) -> Result<(), E>,
     ) -> Result<Self, E> {
-        let bytes = width * point_step(req.fields) as usize;
-        let mut buffer = Vec::with_capacity(req.head.len() + bytes + req.tail.len());
-        buffer.extend_from_slice(&req.head);
-        fill(&mut buffer)?;
-        assert_eq!(buffer.len(), req.head.len() + bytes, "payload size");
-        buffer.extend_from_slice(&req.tail);
-        let payload = req.head.len()..req.head.len() + bytes;
-        Ok(Self { fields: req.fields, step: tag.0, sim_time: tag.1, width: width as u32, buffer, payload })
+        let (head, bytes) = (req.head.len(), width * point_step(req.fields) as usize);
+        let mut buffer = std::mem::take(&mut req.buffer);
+        buffer.resize(head + bytes + req.tail.len(), 0);
+        buffer[..head].copy_from_slice(&req.head);
+        fill(&mut buffer[head..head + bytes])?;
+        buffer[head + bytes..].copy_from_slice(&req.tail);
+        Ok(Self { fields: req.fields, step: tag.0, sim_time: tag.1, width: width as u32, buffer, payload: head..head + bytes })
     }
 
     /// Bytes per point.
@@ -186,6 +189,6 @@ pub fn colormap(t: f32) -> u32 {
     let i = (x as usize).min(stops.len() - 2);
     let f = x - i as f32;
     // floor(x + 0.5), not round(): WGSL's round() goes to even at .5; the GPU twin matches this.
-    let c: Vec<u32> = (0..3).map(|k| (stops[i][k] + (stops[i + 1][k] - stops[i][k]) * f + 0.5).floor() as u32).collect();
+    let c: [u32; 3] = std::array::from_fn(|k| (stops[i][k] + (stops[i + 1][k] - stops[i][k]) * f + 0.5).floor() as u32);
     (c[0] << 16) | (c[1] << 8) | c[2]
 }

@@ -370,7 +370,7 @@ impl Simulation {
 
     /// Starts packing the current state into a cloud's payload (in place in its message's
     /// buffer; the request's stamp comes back with it); false while two are on their way.
-    pub fn request_cloud(&mut self, request: &CloudRequest) -> Result<bool, SimError> {
+    pub fn request_cloud(&mut self, request: CloudRequest) -> Result<bool, SimError> {
         self.engine.request_cloud(request, (self.step, self.sim_time))
     }
 

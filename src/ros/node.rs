@@ -404,8 +404,9 @@ impl Loop {
     fn request_cloud(&mut self) {
         let s = &self.settings;
         let stamp = self.stamp(self.sim.sim_time());
-        let asked = Clouds::request(&self.sim, stamp, &s.frame_id, s.fields, s.cloud_max_points as usize)
-            .and_then(|r| self.sim.request_cloud(&r).map_err(|e| e.to_string()));
+        let buffer = self.clouds.buffers.take();
+        let asked = Clouds::request(&self.sim, stamp, &s.frame_id, (s.fields, s.cloud_max_points as usize), buffer)
+            .and_then(|r| self.sim.request_cloud(r).map_err(|e| e.to_string()));
         if let Err(e) = asked {
             self.cloud_failed(e);
         }

@@ -240,7 +240,7 @@ impl Engine for CpuEngine {
         Ok(self.copy(tag))
     }
 
-    fn request_cloud(&mut self, request: &CloudRequest, tag: (u64, f64)) -> Result<bool, SimError> {
+    fn request_cloud(&mut self, request: CloudRequest, tag: (u64, f64)) -> Result<bool, SimError> {
         if self.clouds.len() >= 2 {
             return Ok(false);
         }

@@ -8,7 +8,7 @@ layout). The points are the particles in storage order, or the subset
 use glam::Vec4;
 use rayon::prelude::*;
 
-use crate::pointcloud::{self, CloudRequest, NonFinite, PackedCloud};
+use crate::pointcloud::{self, CloudFields, CloudRequest, NonFinite, PackedCloud};
 
 /// Points per parallel task (a few hundred kB of payload each).
 const CHUNK: usize = 16_384;
@@ -24,9 +24,8 @@ fn subset_slots(ids: &[u32], max: usize) -> Vec<u32> {
 }
 
 /// The words of one point: x y z, then the fields asked for; how many.
-fn point_words(p: Vec4, v: Vec4, req: &CloudRequest, max_speed: f32, out: &mut [f32; 8]) -> usize {
+fn point_words(p: Vec4, v: Vec4, f: CloudFields, max_speed: f32, out: &mut [f32; 8]) -> usize {
     out[..3].copy_from_slice(&[p.x, p.y, p.z]);
-    let f = req.fields;
     let mut k = 3;
     let speed = if f.speed || f.rgb { v.truncate().length() } else { 0.0 };
     if f.speed {
@@ -45,35 +44,92 @@ fn point_words(p: Vec4, v: Vec4, req: &CloudRequest, max_speed: f32, out: &mut [
     k
 }
 
-/// Packs the particles (`pos`, `vel`, `ids` in storage order) into `out`, exactly
-/// `width * point_step` bytes; refuses a published particle with a non-finite value (the first
-/// such storage slot).
-pub fn pack_into(pos: &[Vec4], vel: &[Vec4], ids: &[u32], req: &CloudRequest, out: &mut [u8]) -> Result<(), NonFinite> {
+/// `words` as little-endian bytes into `out` (a cast where the host is little endian).
+fn put_le<const W: usize>(words: &[f32; W], out: &mut [u8]) {
+    if cfg!(target_endian = "little") {
+        out.copy_from_slice(bytemuck::cast_slice(words));
+    } else {
+        for (w, b) in words.iter().zip(out.chunks_exact_mut(4)) {
+            b.copy_from_slice(&w.to_le_bytes());
+        }
+    }
+}
+
+/// What every chunk of a pack reads: the state, the request, the subset's slots, the speed
+/// `rgb` is scaled by.
+struct Source<'a> {
+    pos: &'a [Vec4],
+    vel: &'a [Vec4],
+    fields: CloudFields,
+    slots: Option<Vec<u32>>,
+    max_speed: f32,
+}
+
+impl Source<'_> {
+    fn slot(&self, k: usize) -> usize {
+        self.slots.as_ref().map_or(k, |s| s[k] as usize)
+    }
+
+    /// Points `first..` into `bytes`, `W` words each (a constant, so each point is a few
+    /// stores, not a call); the first slot with a non-finite value, if any.
+    fn chunk<const W: usize>(&self, first: usize, bytes: &mut [u8]) -> Option<usize> {
+        let mut words = [0f32; 8];
+        let xyz_only = self.fields == CloudFields::default();
+        // x * 0 is 0 for a finite x and NaN otherwise: one sum tells whether the whole chunk
+        // was finite without a branch a point.
+        let mut check = Vec4::ZERO;
+        for (j, point) in bytes.chunks_exact_mut(4 * W).enumerate() {
+            let i = self.slot(first + j);
+            let (p, v) = (self.pos[i], self.vel[i]);
+            check += p * 0.0 + v * 0.0;
+            if xyz_only {
+                words[..3].copy_from_slice(&[p.x, p.y, p.z]);
+            } else {
+                point_words(p, v, self.fields, self.max_speed, &mut words);
+            }
+            let w: &[f32; W] = words[..W].try_into().expect("W <= 8");
+            put_le(w, point);
+        }
+        if check.truncate() == glam::Vec3::ZERO {
+            return None;
+        }
+        let points = bytes.len() / (4 * W);
+        (first..first + points)
+            .map(|k| self.slot(k))
+            .filter(|&i| !(self.pos[i].truncate().is_finite() && self.vel[i].truncate().is_finite()))
+            .min()
+    }
+}
+
+/// Packs the particles (`pos`, `vel`, `ids` in storage order) into `out`, at most `max_points`
+/// (0: all) with `fields`, exactly `width * point_step` bytes; refuses a published particle
+/// with a non-finite value (the smallest such storage slot).
+pub fn pack_into(
+    pos: &[Vec4],
+    vel: &[Vec4],
+    ids: &[u32],
+    (fields, max_points): (CloudFields, usize),
+    out: &mut [u8],
+) -> Result<(), NonFinite> {
     let n = pos.len();
-    let width = pointcloud::width(n, req.max_points);
-    let step = pointcloud::point_step(req.fields) as usize;
+    let width = pointcloud::width(n, max_points);
+    let step = pointcloud::point_step(fields) as usize;
     assert_eq!(out.len(), width * step, "payload size");
     let slots = (width < n).then(|| subset_slots(ids, width));
-    let slot = |k: usize| slots.as_ref().map_or(k, |s| s[k] as usize);
-    let max_speed =
-        if req.fields.rgb { (0..width).into_par_iter().map(|k| vel[slot(k)].truncate().length()).reduce(|| 0.0, f32::max) } else { 0.0 };
+    let mut src = Source { pos, vel, fields, slots, max_speed: 0.0 };
+    if fields.rgb {
+        src.max_speed = (0..width).into_par_iter().map(|k| vel[src.slot(k)].truncate().length()).reduce(|| 0.0, f32::max);
+    }
     let bad = out
         .par_chunks_mut(CHUNK * step)
         .enumerate()
-        .filter_map(|(c, bytes)| {
-            let mut words = [0f32; 8];
-            for (j, point) in bytes.chunks_exact_mut(step).enumerate() {
-                let i = slot(c * CHUNK + j);
-                let (p, v) = (pos[i], vel[i]);
-                if !p.truncate().is_finite() || !v.truncate().is_finite() {
-                    return Some(i);
-                }
-                let k = point_words(p, v, req, max_speed, &mut words);
-                for (w, b) in words[..k].iter().zip(point.chunks_exact_mut(4)) {
-                    b.copy_from_slice(&w.to_le_bytes());
-                }
-            }
-            None
+        .filter_map(|(c, bytes)| match step / 4 {
+            3 => src.chunk::<3>(c * CHUNK, bytes),
+            4 => src.chunk::<4>(c * CHUNK, bytes),
+            5 => src.chunk::<5>(c * CHUNK, bytes),
+            6 => src.chunk::<6>(c * CHUNK, bytes),
+            7 => src.chunk::<7>(c * CHUNK, bytes),
+            _ => src.chunk::<8>(c * CHUNK, bytes),
         })
         .min();
     bad.map_or(Ok(()), |index| Err(NonFinite { index }))
@@ -81,24 +137,21 @@ pub fn pack_into(pos: &[Vec4], vel: &[Vec4], ids: &[u32], req: &CloudRequest, ou
 
 /// The cloud of these particles asked by `req`, between its head and tail; `tag`: (step,
 /// simulated time) of the state.
-pub fn pack(pos: &[Vec4], vel: &[Vec4], ids: &[u32], req: &CloudRequest, tag: (u64, f64)) -> Result<PackedCloud, NonFinite> {
+pub fn pack(pos: &[Vec4], vel: &[Vec4], ids: &[u32], req: CloudRequest, tag: (u64, f64)) -> Result<PackedCloud, NonFinite> {
     let width = pointcloud::width(pos.len(), req.max_points);
-    PackedCloud::build(req, tag, width, |buffer| {
-        let at = buffer.len();
-        buffer.resize(at + width * pointcloud::point_step(req.fields) as usize, 0);
-        pack_into(pos, vel, ids, req, &mut buffer[at..])
-    })
+    let asked = (req.fields, req.max_points);
+    PackedCloud::build(req, tag, width, |out| pack_into(pos, vel, ids, asked, out))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pointcloud::{colormap, CloudFields};
+    use crate::pointcloud::colormap;
 
     fn cloud(pos: &[Vec4], vel: &[Vec4], fields: &str) -> PackedCloud {
         let ids: Vec<u32> = (0..pos.len() as u32).collect();
         let req = CloudRequest { fields: fields.parse().unwrap(), ..Default::default() };
-        pack(pos, vel, &ids, &req, (0, 0.0)).unwrap()
+        pack(pos, vel, &ids, req, (0, 0.0)).unwrap()
     }
 
     fn word(c: &PackedCloud, i: usize) -> f32 {
@@ -110,7 +163,7 @@ mod tests {
         let pos = [Vec4::new(1.0, -2.0, 0.5, 0.0), Vec4::new(0.25, 0.0, 3.0, 9.0)];
         let ids = [0, 1];
         let req = CloudRequest { head: vec![9; 7], tail: vec![8; 3], ..Default::default() };
-        let c = pack(&pos, &[Vec4::ZERO; 2], &ids, &req, (5, 0.5)).unwrap();
+        let c = pack(&pos, &[Vec4::ZERO; 2], &ids, req, (5, 0.5)).unwrap();
         assert_eq!((c.width, c.point_step(), c.step, c.sim_time), (2, 12, 5, 0.5));
         assert_eq!((&c.buffer[..7], &c.buffer[31..]), (&[9u8; 7][..], &[8u8; 3][..]));
         let want: Vec<u8> = [1.0f32, -2.0, 0.5, 0.25, 0.0, 3.0].iter().flat_map(|x| x.to_le_bytes()).collect();
@@ -154,10 +207,10 @@ mod tests {
         pos[39_000].y = f32::NAN;
         pos[20_000].x = f32::INFINITY;
         let req = CloudRequest::default();
-        assert_eq!(pack(&pos, &vec![Vec4::ZERO; 40_000], &ids, &req, (0, 0.0)), Err(NonFinite { index: 20_000 }));
+        assert_eq!(pack(&pos, &vec![Vec4::ZERO; 40_000], &ids, req.clone(), (0, 0.0)), Err(NonFinite { index: 20_000 }));
         let mut vel = vec![Vec4::ZERO; 40_000];
         vel[3].z = f32::NAN;
-        assert_eq!(pack(&vec![Vec4::ZERO; 40_000], &vel, &ids, &req, (0, 0.0)), Err(NonFinite { index: 3 }));
+        assert_eq!(pack(&vec![Vec4::ZERO; 40_000], &vel, &ids, req, (0, 0.0)), Err(NonFinite { index: 3 }));
     }
 
     #[test]
@@ -167,7 +220,7 @@ mod tests {
         let packed = |ids: Vec<u32>, max: usize| {
             let pos: Vec<Vec4> = ids.iter().map(|&i| Vec4::new(i as f32, 0.0, 0.0, 0.0)).collect();
             let req = CloudRequest { max_points: max, ..Default::default() };
-            let c = pack(&pos, &vec![Vec4::ZERO; ids.len()], &ids, &req, (0, 0.0)).unwrap();
+            let c = pack(&pos, &vec![Vec4::ZERO; ids.len()], &ids, req, (0, 0.0)).unwrap();
             (0..c.width as usize).map(|k| word(&c, 3 * k) as u32).collect::<Vec<u32>>()
         };
         let (a, b) = (packed((0..n).collect(), 20_000), packed((0..n).rev().collect(), 20_000));

@@ -35,7 +35,7 @@ impl Clouds {
         b: &SimBuffers,
         s: State,
         loop_bounds: bool,
-        req: &CloudRequest,
+        req: CloudRequest,
         tag: (u64, f64),
     ) -> Result<bool, SimError> {
         let n = b.n as usize;
@@ -54,7 +54,7 @@ impl Clouds {
         ctx.queue.submit([enc.finish()]);
         self.bufs = Some(bufs);
         ctx.take_error()?;
-        self.slots.start(k, payload + STATUS_BYTES, (req.clone(), tag, width))?;
+        self.slots.start(k, payload + STATUS_BYTES, (req, tag, width))?;
         Ok(true)
     }
 
@@ -68,8 +68,8 @@ impl Clouds {
             if bad != u32::MAX {
                 return Err(SimError::State(NonFinite { index: bad as usize }.to_string()));
             }
-            PackedCloud::build(&request, tag, width, |buffer| {
-                buffer.extend_from_slice(&bytes[..payload]);
+            PackedCloud::build(request, tag, width, |out| {
+                out.copy_from_slice(&bytes[..payload]);
                 Ok(())
             })
         })?;

@@ -298,7 +298,7 @@ impl Engine for GpuEngine {
         self.snapshots.take(|bytes, (tag, n)| decode(bytes, n, tag))
     }
 
-    fn request_cloud(&mut self, request: &CloudRequest, tag: (u64, f64)) -> Result<bool, SimError> {
+    fn request_cloud(&mut self, request: CloudRequest, tag: (u64, f64)) -> Result<bool, SimError> {
         let (b, _) = self.bufs.as_ref().ok_or_else(|| SimError::State("engine not loaded".into()))?;
         self.clouds.request(&self.ctx, b, self.state, self.pipeline.tuning.loop_bounds, request, tag)
     }

@@ -7,7 +7,7 @@ stepping; one in flight, newer clouds win), the camera topics
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{self, Receiver, SyncSender, TrySendError};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use log::{error, warn};
@@ -20,8 +20,54 @@ use crate::ros::NodeError;
 use crate::sim::Simulation;
 use crate::stats::Stats;
 
+/// Message buffers DDS has let go of (a cloud dropped from its history), for the next clouds:
+/// a fresh buffer of a large cloud costs more in page faults than packing into it (4.5 ms
+/// against 2.7 at 1 M points here, `tools/cloud_cost.rs`). At most [`POOLED`] wait; the rest are
+/// freed.
+#[derive(Clone, Default)]
+pub struct Buffers(Arc<Mutex<Vec<Vec<u8>>>>);
+
+/// Buffers kept for reuse at most (each the size of a cloud).
+const POOLED: usize = 2;
+
+impl Buffers {
+    /// A buffer given back, or an empty one.
+    pub fn take(&self) -> Vec<u8> {
+        self.0.lock().ok().and_then(|mut v| v.pop()).unwrap_or_default()
+    }
+
+    /// `buffer` as the bytes of a message, back here when DDS drops them.
+    fn lend(&self, buffer: Vec<u8>) -> bytes::Bytes {
+        bytes::Bytes::from_owner(Lent { buffer, home: self.clone() })
+    }
+}
+
+/// A message's buffer while DDS holds it.
+struct Lent {
+    buffer: Vec<u8>,
+    home: Buffers,
+}
+
+impl AsRef<[u8]> for Lent {
+    fn as_ref(&self) -> &[u8] {
+        &self.buffer
+    }
+}
+
+impl Drop for Lent {
+    fn drop(&mut self) {
+        if let Ok(mut free) = self.home.0.lock() {
+            if free.len() < POOLED {
+                free.push(std::mem::take(&mut self.buffer));
+            }
+        }
+    }
+}
+
 /// The cloud publisher thread and its queue.
 pub struct Clouds {
+    /// Buffers for the next clouds' messages.
+    pub buffers: Buffers,
     tx: Option<SyncSender<PackedCloud>>,
     thread: Option<std::thread::JoinHandle<()>>,
     /// Clouds written so far.
@@ -36,6 +82,8 @@ impl Clouds {
     /// Starts the thread that writes to `publisher`.
     pub fn start(publisher: Publisher<wire::PointCloud2>) -> Result<Self, NodeError> {
         let (tx, rx) = mpsc::sync_channel::<PackedCloud>(1);
+        let buffers = Buffers::default();
+        let home = buffers.clone();
         let published = Arc::new(AtomicU64::new(0));
         let points = Arc::new(AtomicU64::new(0));
         let (count, width) = (published.clone(), points.clone());
@@ -43,9 +91,9 @@ impl Clouds {
         let writer = publisher.clone();
         let thread = std::thread::Builder::new()
             .name("cloud-publisher".into())
-            .spawn(move || write_clouds(rx, &writer, count, width))
+            .spawn(move || write_clouds(rx, &writer, &home, count, width))
             .map_err(|e| NodeError::Ros(e.to_string()))?;
-        Ok(Self { tx: Some(tx), thread: Some(thread), published, points, publisher })
+        Ok(Self { buffers, tx: Some(tx), thread: Some(thread), published, points, publisher })
     }
 
     /// Subscribers matched to the cloud now (`node` made the publisher).
@@ -55,17 +103,17 @@ impl Clouds {
 
     /// What to ask the engine for: the cloud of `sim` now with `fields`, at most `max_points`,
     /// framed as a PointCloud2 stamped `stamp` in `frame_id` (the header is written now, so the
-    /// stamp travels inside the message with its data).
+    /// stamp travels inside the message with its data), into `buffer`.
     pub fn request(
         sim: &Simulation,
         stamp: wire::Time,
         frame_id: &str,
-        fields: CloudFields,
-        max_points: usize,
+        (fields, max_points): (CloudFields, usize),
+        buffer: Vec<u8>,
     ) -> Result<CloudRequest, String> {
         let width = crate::pointcloud::width(sim.len() as usize, max_points);
         let (head, tail) = wire::PointCloud2::framing(wire::Header { stamp, frame_id: frame_id.to_string() }, fields, width)?;
-        Ok(CloudRequest { fields, max_points, head, tail })
+        Ok(CloudRequest { fields, max_points, head, tail, buffer })
     }
 
     /// Queues a packed cloud (a whole PointCloud2 body, from [`Self::request`]) unless one is
@@ -96,11 +144,17 @@ impl Clouds {
 }
 
 /// Writes each packed cloud as it is: its buffer is the message's CDR body, handed to DDS
-/// without a copy.
-fn write_clouds(rx: Receiver<PackedCloud>, publisher: &Publisher<wire::PointCloud2>, count: Arc<AtomicU64>, width: Arc<AtomicU64>) {
+/// without a copy (and back to `buffers` when DDS lets go of it).
+fn write_clouds(
+    rx: Receiver<PackedCloud>,
+    publisher: &Publisher<wire::PointCloud2>,
+    buffers: &Buffers,
+    count: Arc<AtomicU64>,
+    width: Arc<AtomicU64>,
+) {
     while let Ok(cloud) = rx.recv() {
         let points = cloud.width;
-        match publisher.publish_serialized(bytes::Bytes::from(cloud.buffer)) {
+        match publisher.publish_serialized(buffers.lend(cloud.buffer)) {
             Ok(()) => {
                 count.fetch_add(1, Ordering::Relaxed);
                 width.store(points as u64, Ordering::Relaxed);
