@@ -8,7 +8,7 @@ so that the node's CPU goes to the cloud. Several node binaries (`--bin NAME=PAT
 side for an A/B. Run inside the loopback-only namespace (bench/cloud_ceiling.sh does).
 
 Each result is one JSON line: bin, points, qos, asked_hz, received_hz, MB_per_s, loss (of the
-clouds the node wrote), node_cpu_pct, node_rss_mb.
+clouds the node wrote), node_cpu_pct, node_rss_mb, subscriber_cpu_pct (the rclpy process).
 """
 import argparse
 import json
@@ -30,8 +30,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
 ROOT = Path(__file__).resolve().parents[1]
 LISTENER = ROOT / "tests" / "e2e" / "cloud_listener.py"
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
-LADDER = {65536: [100, 200, 300, 500, 700, 1000], 1048576: [10, 20, 30, 45, 60, 80, 100, 130],
-          4194304: [2, 4, 6, 10, 15, 25, 35]}
+LADDER = {65536: [300, 500, 700, 1000, 1300, 1600, 2000], 1048576: [30, 45, 60, 80, 100, 130, 160, 200],
+          4194304: [2, 4, 6, 10, 15, 25, 35, 50]}
 TICK = os.sysconf("SC_CLK_TCK")
 
 
@@ -149,18 +149,21 @@ def ceiling(name, binary, points, qos, domain, window, out):
             while time.monotonic() - t1 < 1.0:
                 ex.spin_once(timeout_sec=0.05)
             n0, b0, c0, s0 = listener.count, listener.bytes, proc_stat(node_proc.pid)[0], len(stats)
+            l0 = proc_stat(listener.proc.pid)[0]
             ts = time.monotonic()
             while time.monotonic() - ts < window:
                 ex.spin_once(timeout_sec=0.05)
             secs = time.monotonic() - ts
             n1, b1, (c1, rss) = listener.count, listener.bytes, proc_stat(node_proc.pid)
+            l1 = proc_stat(listener.proc.pid)[0]
             published = [s.publish_rate for s in stats[s0:]]
             pub_hz = sum(published) / len(published) if published else 0.0
             got_hz = (n1 - n0) / secs
             row = {"bin": name, "points": points, "qos": qos, "asked_hz": rate, "received_hz": round(got_hz, 1),
                    "node_publish_hz": round(pub_hz, 1), "MB_per_s": round((b1 - b0) / secs / 1e6, 1),
                    "loss": round(max(0.0, 1 - got_hz / pub_hz), 3) if pub_hz else None,
-                   "node_cpu_pct": round(100 * (c1 - c0) / secs), "node_rss_mb": round(rss)}
+                   "node_cpu_pct": round(100 * (c1 - c0) / secs), "node_rss_mb": round(rss),
+                   "subscriber_cpu_pct": round(100 * (l1 - l0) / secs)}
             print(json.dumps(row), flush=True)
             out.write(json.dumps(row) + "\n")
             out.flush()

@@ -119,14 +119,19 @@ impl Rates {
     }
 }
 
-/// The next time of a periodic event at `rate` Hz after `due` (not in the past of `now`).
+/// The next time of a periodic event at `rate` Hz that was due at `due` and ran at `now`: one
+/// period after `due` (the phase kept), or `now` when the turn was more than a period late (the
+/// one event missed runs at once, so a late turn costs no event), or one period from now after
+/// a stall of several periods (no burst to catch up).
 pub fn next_after(due: Instant, now: Instant, rate: f64) -> Instant {
     let period = Duration::from_secs_f64(1.0 / rate.max(1e-3));
     let next = due + period;
-    if next < now {
-        now + period
-    } else {
+    if next >= now {
         next
+    } else if next + period >= now {
+        now
+    } else {
+        now + period
     }
 }
 
@@ -205,6 +210,8 @@ mod tests {
         let ms = Duration::from_millis;
         // On time: one period after the last due time (no drift from a late turn).
         assert_eq!(next_after(t0, t0 + ms(3), 100.0), t0 + ms(10));
+        // A turn more than a period late: the missed event at once (then the phase of now).
+        assert_eq!(next_after(t0, t0 + ms(15), 100.0), t0 + ms(15));
         // A stall of several periods: one period from now, not a burst to catch up.
         assert_eq!(next_after(t0, t0 + ms(35), 100.0), t0 + ms(45));
     }
