@@ -150,8 +150,9 @@ def ceiling(name, binary, points, qos, domain, window, out):
                 ex.spin_once(timeout_sec=0.05)
             n0, b0, c0, s0 = listener.count, listener.bytes, proc_stat(node_proc.pid)[0], len(stats)
             l0 = proc_stat(listener.proc.pid)[0]
-            ts = time.monotonic()
-            while time.monotonic() - ts < window:
+            # At least 30 clouds a step: at 2 Hz, 3 s would count 6, each one 17% of the rate.
+            ts, span = time.monotonic(), max(window, 30.0 / rate)
+            while time.monotonic() - ts < span:
                 ex.spin_once(timeout_sec=0.05)
             secs = time.monotonic() - ts
             n1, b1, (c1, rss) = listener.count, listener.bytes, proc_stat(node_proc.pid)
@@ -188,7 +189,7 @@ def main():
     ap.add_argument("--bin", action="append", default=[], help="NAME=PATH of a node binary (repeatable)")
     ap.add_argument("--sizes", default="65536,1048576,4194304")
     ap.add_argument("--qos", default="sensor,reliable")
-    ap.add_argument("--window", type=float, default=3.0, help="seconds measured at each rate")
+    ap.add_argument("--window", type=float, default=3.0, help="seconds measured at each rate (at least 30 clouds' worth)")
     ap.add_argument("--out", default=str(ROOT / "target" / "cloud_ceiling.jsonl"))
     a = ap.parse_args()
     bins = [b.split("=", 1) for b in a.bin] or [["current", str(ROOT / "target" / "release" / "particle_sim")]]

@@ -5,13 +5,16 @@
 #                                       (16,384 .. 16,777,216, sort/linear, twice) and every grid
 #   bash bench/device.sh robots         the GPU tests, then what robots cost: 0/64/1,024 collider
 #                                       spheres at 65,536 particles (bench/sphere_cost.sh), and the
-#                                       camera (colour + depth) at 640x480, 0 and 30 Hz
+#                                       camera (colour + depth) at 640x480, 0 and 30 Hz; then the
+#                                       clouds: pack + readback per cloud (tools/cloud_cost.rs) and
+#                                       the steps/s cost of a 1 M-point cloud at 30 Hz
 #   bash bench/device.sh ab             the default sweep of devbin/particle_sim_prev (PREV= or
 #                                       REVS="prev=COMMIT" for prepare_device.sh) and of this
 #                                       binary, interleaved, twice each: an A/B on one card
 # `image` adds the node's image topic against its stepping. `full` also measures the sphere-set
 # cost (bench/sphere_cost.sh --backend gpu). Writes under $OUT (at most 8 files): gpu.txt,
-# tests.log, sweeps.json (every sweep by label), sweep.log, image.txt, spheres.txt, summary.txt.
+# tests.log, sweeps.json (every sweep by label), sweep.log, image.txt, spheres.txt, summary.txt,
+# clouds.txt.
 set -uo pipefail
 OUT=${OUT:-out}; mkdir -p "$OUT" /tmp/sweeps
 what=${1:-full}
@@ -60,6 +63,18 @@ camera_cost() {
       | awk -v r=$rate -v size="${w}x${h}" '{s+=$2; n++} END {printf "camera %s at %s Hz: %.0f steps/s (mean of the last %d stats windows)\n", size, r, s/n, n}'
   done
 }
+# cloud_cost: the GPU's pack + readback time per cloud at 65,536 .. 4,194,304 points, then
+# steps/s of 1,048,576 particles publishing their whole cloud at 0.001 and 30 Hz (interleaved,
+# twice each), free-running, nobody subscribed (no rclpy on the device: DDS writes to no reader).
+cloud_cost() {
+  timeout 120 devbin/cloud_cost --backend gpu 2>&1 | tail -3
+  for rate in 0.001 30 0.001 30; do
+    ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST RUST_LOG=warn,particle_sim::ros::node=debug timeout 30 bash tests/e2e/netns.sh $B run --backend gpu \
+      --preset cuda-sample --particles 1048576 --realtime-factor 100000 --publish-rate $rate --duration 12 2>&1 \
+      | grep -o "steps_per_second: [0-9.]*" | tail -8 \
+      | awk -v r=$rate '{s+=$2; n++} END {printf "1 M-point cloud at %s Hz: %.0f steps/s (mean of the last %d stats windows)\n", r, s/n, n}'
+  done
+}
 case "$what" in
   full)
     # Correctness on the real driver: every stage against the CPU twin, the physics, the renderer.
@@ -89,6 +104,8 @@ case "$what" in
     cat "$OUT/spheres.txt"
     camera_cost 640 480 > "$OUT/image.txt" 2>&1
     cat "$OUT/image.txt"
+    cloud_cost > "$OUT/clouds.txt" 2>&1
+    cat "$OUT/clouds.txt"
     exit 0
     ;;
   *) echo "usage: bash bench/device.sh full|robots|ab [image]"; exit 2 ;;

@@ -1,7 +1,8 @@
 // Stage pack: the PointCloud2 payload of the state, written once (layout in pointcloud.rs):
 // little-endian words x y z and the fields asked for, a point per particle in storage order or,
-// for a subset, at the point `point_of` gives the particle's id. A particle with a non-finite
-// value marks the smallest such slot in status[1] instead (the host refuses the cloud);
+// for a subset, at the point `point_of` gives the particle's id. A non-finite value that would
+// be published (the position; the velocity when a field comes from it) marks the smallest such
+// slot in status[1] instead (the host refuses the cloud);
 // `max_speed` first finds the largest speed the `rgb` field is scaled by.
 // Rust: core/src/stages/pack.rs. CPU twin: core/src/cpu/pack.rs.
 
@@ -67,7 +68,11 @@ fn pack_points(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
         return;
     }
     let p = pos[i].xyz;
-    let v = vel[i].xyz;
+    // The velocity is read (and checked) only when a field comes from it.
+    var v = vec3<f32>(0.0);
+    if (pk.fields != 0u) {
+        v = vel[i].xyz;
+    }
     if (!finite3(p) || !finite3(v)) {
         atomicMin(&status[1], i);
         return;

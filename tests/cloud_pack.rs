@@ -130,21 +130,32 @@ fn two_clouds_on_their_way_then_a_refusal_and_a_load_forgets_them() {
 }
 
 #[test]
-fn a_non_finite_particle_is_refused_on_the_gpu_as_on_the_cpu() {
-    let mut particles = state();
-    particles.vel[4321] = Vec4::new(0.0, f32::NAN, 0.0, 0.0);
+fn a_non_finite_value_that_would_be_published_is_refused_on_the_gpu_as_on_the_cpu() {
+    // Particle 4321's velocity is NaN, 777's position infinite in the second state.
+    let mut bad_vel = state();
+    bad_vel.vel[4321] = Vec4::new(0.0, f32::NAN, 0.0, 0.0);
+    let mut bad_pos = bad_vel.clone();
+    bad_pos.pos[777].x = f32::INFINITY;
     let p = Preset::CudaSample.params();
-    let mut g = gpu();
-    g.load(&GridConfig::new(&p, N, GridStrategy::Sort, 8), &particles).unwrap();
-    let mut c = CpuEngine::new();
-    c.load(&GridConfig::new(&p, N, GridStrategy::Sort, 8), &particles).unwrap();
-    for fields in ["", "rgb"] {
+    let grid = GridConfig::new(&p, N, GridStrategy::Sort, 8);
+    for (particles, fields, refused) in
+        [(&bad_vel, "", None), (&bad_vel, "rgb", Some(4321)), (&bad_vel, "speed", Some(4321)), (&bad_pos, "", Some(777))]
+    {
+        let (mut g, mut c) = (gpu(), CpuEngine::new());
+        g.load(&grid, particles).unwrap();
+        c.load(&grid, particles).unwrap();
         let req = CloudRequest { fields: fields.parse().unwrap(), ..Default::default() };
         assert!(g.request_cloud(req.clone(), (0, 0.0)).unwrap());
-        let e = wait(&mut g).unwrap_err().to_string();
-        assert!(e.contains("particle 4321 has a non-finite"), "{e}");
         assert!(c.request_cloud(req, (0, 0.0)).unwrap());
-        let e = c.poll_cloud().unwrap_err().to_string();
-        assert!(e.contains("particle 4321 has a non-finite"), "{e}");
+        let (gpu, cpu) = (wait(&mut g), c.poll_cloud().transpose().unwrap());
+        for (engine, got) in [("gpu", gpu), ("cpu", cpu)] {
+            match refused {
+                None => assert!(got.is_ok(), "{engine} '{fields}': the velocity is not published: {got:?}"),
+                Some(k) => {
+                    let e = got.unwrap_err().to_string();
+                    assert!(e.contains(&format!("particle {k} has a non-finite")), "{engine} '{fields}': {e}");
+                }
+            }
+        }
     }
 }

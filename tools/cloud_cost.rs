@@ -1,10 +1,13 @@
 //! Host time of each stage a cloud goes through in the node before DDS takes it, on the CPU
-//! backend (the profile behind BENCHMARKS.md, "Large clouds"): the message's framing (header,
+//! backend or (`--backend gpu`, on a GPU machine) the GPU's (the profile behind BENCHMARKS.md,
+//! "Large clouds"): the message's framing (header,
 //! stamp, layout: the CDR bytes around the data), the engine's pack of the payload into the
 //! message's buffer (request and poll: the whole cloud, ready to write) reused as the node reuses
 //! it, and into a fresh one, with x y z only and with every field, and, once per stats period, the copy of the state and its statistics. Median of
 //! 15 at each size.
-//!     cargo run --release -p particle_sim_tools --bin cloud_cost
+//! On the GPU the pack is the pack pass, the copy of the payload to a staging buffer, its map and
+//! the one host copy into the message's buffer.
+//!     cargo run --release -p particle_sim_tools --bin cloud_cost [-- --backend gpu]
 use std::time::Instant;
 
 use particle_sim::pointcloud::CloudFields;
@@ -39,12 +42,17 @@ fn cloud(sim: &mut Simulation, fields: CloudFields, buffer: Vec<u8>) -> Result<(
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().collect();
+    let backend = match args.iter().position(|a| a == "--backend").and_then(|i| args.get(i + 1)) {
+        Some(b) => b.parse::<BackendChoice>()?,
+        None => BackendChoice::Cpu,
+    };
     for n in [65_536u32, 1 << 20, 1 << 22] {
         let scene = SceneConfig {
             params: particle_sim::params::Preset::CudaSample.params(),
             particles: n,
             particles_given: true,
-            engine: EngineOptions { backend: BackendChoice::Cpu, ..EngineOptions::default() },
+            engine: EngineOptions { backend, ..EngineOptions::default() },
             grid: GridOptions::default(),
             seed: 1,
         };
@@ -69,7 +77,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             stats.push(ms(t));
         }
         println!(
-            "{n:>8} points ({:.1} MB): framing {:.3} ms, pack x y z {:.2} ms (into a fresh buffer {:.2} ms), pack every field ({:.1} MB) {:.2} ms; per stats period: snapshot {:.2} ms, stats {:.2} ms",
+            "{} {n:>8} points ({:.1} MB): framing {:.3} ms, pack x y z {:.2} ms (into a fresh buffer {:.2} ms), pack every field ({:.1} MB) {:.2} ms; per stats period: snapshot {:.2} ms, stats {:.2} ms",
+            sim.backend_name(),
             n as f64 * 12.0 / 1e6,
             median(framing),
             median(xyz),

@@ -70,40 +70,49 @@ impl Source<'_> {
         self.slots.as_ref().map_or(k, |s| s[k] as usize)
     }
 
+    /// Whether slot `i`'s published values are finite: its position, and its velocity when a
+    /// field comes from it.
+    fn finite(&self, i: usize) -> bool {
+        self.pos[i].truncate().is_finite() && (self.fields == CloudFields::default() || self.vel[i].truncate().is_finite())
+    }
+
     /// Points `first..` into `bytes`, `W` words each (a constant, so each point is a few
-    /// stores, not a call); the first slot with a non-finite value, if any.
+    /// stores, not a call); the first slot with a non-finite published value, if any.
     fn chunk<const W: usize>(&self, first: usize, bytes: &mut [u8]) -> Option<usize> {
         let mut words = [0f32; 8];
-        let xyz_only = self.fields == CloudFields::default();
         // x * 0 is 0 for a finite x and NaN otherwise: one sum tells whether the whole chunk
         // was finite without a branch a point.
         let mut check = Vec4::ZERO;
-        for (j, point) in bytes.chunks_exact_mut(4 * W).enumerate() {
-            let i = self.slot(first + j);
-            let (p, v) = (self.pos[i], self.vel[i]);
-            check += p * 0.0 + v * 0.0;
-            if xyz_only {
-                words[..3].copy_from_slice(&[p.x, p.y, p.z]);
-            } else {
-                point_words(p, v, self.fields, self.max_speed, &mut words);
+        let points = bytes.chunks_exact_mut(4 * W).enumerate();
+        if self.fields == CloudFields::default() {
+            // x y z only (the default): the velocities are not read at all.
+            for (j, point) in points {
+                let p = self.pos[self.slot(first + j)];
+                check += p * 0.0;
+                put_le(&[p.x, p.y, p.z], point);
             }
-            let w: &[f32; W] = words[..W].try_into().expect("W <= 8");
-            put_le(w, point);
+        } else {
+            for (j, point) in points {
+                let i = self.slot(first + j);
+                let (p, v) = (self.pos[i], self.vel[i]);
+                check += p * 0.0 + v * 0.0;
+                point_words(p, v, self.fields, self.max_speed, &mut words);
+                let w: &[f32; W] = words[..W].try_into().expect("W <= 8");
+                put_le(w, point);
+            }
         }
         if check.truncate() == glam::Vec3::ZERO {
             return None;
         }
-        let points = bytes.len() / (4 * W);
-        (first..first + points)
-            .map(|k| self.slot(k))
-            .filter(|&i| !(self.pos[i].truncate().is_finite() && self.vel[i].truncate().is_finite()))
-            .min()
+        let n = bytes.len() / (4 * W);
+        (first..first + n).map(|k| self.slot(k)).filter(|&i| !self.finite(i)).min()
     }
 }
 
 /// Packs the particles (`pos`, `vel`, `ids` in storage order) into `out`, at most `max_points`
-/// (0: all) with `fields`, exactly `width * point_step` bytes; refuses a published particle
-/// with a non-finite value (the smallest such storage slot).
+/// (0: all) with `fields`, exactly `width * point_step` bytes; refuses a non-finite value that
+/// would be published (a position, or a velocity when a field comes from it: the smallest such
+/// storage slot). A non-finite velocity alone makes the position non-finite a step later.
 pub fn pack_into(
     pos: &[Vec4],
     vel: &[Vec4],
@@ -210,7 +219,10 @@ mod tests {
         assert_eq!(pack(&pos, &vec![Vec4::ZERO; 40_000], &ids, req.clone(), (0, 0.0)), Err(NonFinite { index: 20_000 }));
         let mut vel = vec![Vec4::ZERO; 40_000];
         vel[3].z = f32::NAN;
-        assert_eq!(pack(&vec![Vec4::ZERO; 40_000], &vel, &ids, req, (0, 0.0)), Err(NonFinite { index: 3 }));
+        let pos = vec![Vec4::ZERO; 40_000];
+        assert!(pack(&pos, &vel, &ids, req, (0, 0.0)).is_ok(), "x y z only: the velocity is not published");
+        let speed = CloudRequest { fields: "speed".parse().unwrap(), ..Default::default() };
+        assert_eq!(pack(&pos, &vel, &ids, speed, (0, 0.0)), Err(NonFinite { index: 3 }));
     }
 
     #[test]
