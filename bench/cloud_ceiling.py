@@ -30,7 +30,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
 ROOT = Path(__file__).resolve().parents[1]
 LISTENER = ROOT / "tests" / "e2e" / "cloud_listener.py"
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
-LADDER = {65536: [300, 500, 700, 1000, 1300, 1600, 2000], 1048576: [30, 45, 60, 80, 100, 130, 160, 200],
+# Up to the node's largest publish_rate (1,000 Hz).
+LADDER = {65536: [300, 500, 700, 1000], 1048576: [30, 45, 60, 80, 100, 130, 160, 200],
           4194304: [2, 4, 6, 10, 15, 25, 35, 50]}
 TICK = os.sysconf("SC_CLK_TCK")
 

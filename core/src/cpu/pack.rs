@@ -13,6 +13,9 @@ use crate::pointcloud::{self, CloudFields, CloudRequest, NonFinite, PackedCloud}
 /// Points per parallel task (a few hundred kB of payload each).
 const CHUNK: usize = 16_384;
 
+/// Points from which a cloud is packed on every core.
+const PARALLEL_FROM: usize = 1 << 18;
+
 /// The storage slot of each point of a subset of `max` of the particles whose slots hold `ids`.
 fn subset_slots(ids: &[u32], max: usize) -> Vec<u32> {
     let n = ids.len();
@@ -129,18 +132,21 @@ pub fn pack_into(
     if fields.rgb {
         src.max_speed = (0..width).into_par_iter().map(|k| vel[src.slot(k)].truncate().length()).reduce(|| 0.0, f32::max);
     }
-    let bad = out
-        .par_chunks_mut(CHUNK * step)
-        .enumerate()
-        .filter_map(|(c, bytes)| match step / 4 {
-            3 => src.chunk::<3>(c * CHUNK, bytes),
-            4 => src.chunk::<4>(c * CHUNK, bytes),
-            5 => src.chunk::<5>(c * CHUNK, bytes),
-            6 => src.chunk::<6>(c * CHUNK, bytes),
-            7 => src.chunk::<7>(c * CHUNK, bytes),
-            _ => src.chunk::<8>(c * CHUNK, bytes),
-        })
-        .min();
+    let chunk = |(c, bytes): (usize, &mut [u8])| match step / 4 {
+        3 => src.chunk::<3>(c * CHUNK, bytes),
+        4 => src.chunk::<4>(c * CHUNK, bytes),
+        5 => src.chunk::<5>(c * CHUNK, bytes),
+        6 => src.chunk::<6>(c * CHUNK, bytes),
+        7 => src.chunk::<7>(c * CHUNK, bytes),
+        _ => src.chunk::<8>(c * CHUNK, bytes),
+    };
+    // A small cloud on this thread: waking the pool for it cost more than the packing (at
+    // 65,536 points and 1,000 Hz the workers' wake-ups and spinning took a fifth of a core).
+    let bad = if width < PARALLEL_FROM {
+        out.chunks_mut(CHUNK * step).enumerate().filter_map(chunk).min()
+    } else {
+        out.par_chunks_mut(CHUNK * step).enumerate().filter_map(chunk).min()
+    };
     bad.map_or(Ok(()), |index| Err(NonFinite { index }))
 }
 
@@ -211,18 +217,22 @@ mod tests {
 
     #[test]
     fn non_finite_is_refused_with_the_first_bad_slot() {
-        let ids: Vec<u32> = (0..40_000).collect();
-        let mut pos = vec![Vec4::ZERO; 40_000];
-        pos[39_000].y = f32::NAN;
-        pos[20_000].x = f32::INFINITY;
-        let req = CloudRequest::default();
-        assert_eq!(pack(&pos, &vec![Vec4::ZERO; 40_000], &ids, req.clone(), (0, 0.0)), Err(NonFinite { index: 20_000 }));
-        let mut vel = vec![Vec4::ZERO; 40_000];
-        vel[3].z = f32::NAN;
-        let pos = vec![Vec4::ZERO; 40_000];
-        assert!(pack(&pos, &vel, &ids, req, (0, 0.0)).is_ok(), "x y z only: the velocity is not published");
-        let speed = CloudRequest { fields: "speed".parse().unwrap(), ..Default::default() };
-        assert_eq!(pack(&pos, &vel, &ids, speed, (0, 0.0)), Err(NonFinite { index: 3 }));
+        // Below and above the size packed on every core.
+        for n in [40_000, PARALLEL_FROM + 40_000] {
+            let ids: Vec<u32> = (0..n as u32).collect();
+            let mut pos = vec![Vec4::ZERO; n];
+            pos[n - 1_000].y = f32::NAN;
+            pos[20_000].x = f32::INFINITY;
+            let req = CloudRequest::default();
+            assert_eq!(pack(&pos, &vec![Vec4::ZERO; n], &ids, req.clone(), (0, 0.0)), Err(NonFinite { index: 20_000 }));
+            let mut vel = vec![Vec4::ZERO; n];
+            vel[3].z = f32::NAN;
+            let pos: Vec<Vec4> = (0..n).map(|i| Vec4::new(i as f32, 0.0, 0.0, 0.0)).collect();
+            let c = pack(&pos, &vel, &ids, req, (0, 0.0)).expect("x y z only: the velocity is not published");
+            assert!((0..n).all(|i| word(&c, 3 * i) == i as f32), "every point in its place");
+            let speed = CloudRequest { fields: "speed".parse().unwrap(), ..Default::default() };
+            assert_eq!(pack(&pos, &vel, &ids, speed, (0, 0.0)), Err(NonFinite { index: 3 }));
+        }
     }
 
     #[test]
