@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# CPU of each thread of the node over 5 s (BENCHMARKS.md, "Large clouds"), on the CPU backend with
+# CPU of each thread of the node over 5 s, and of the whole process (BENCHMARKS.md, "Large clouds"), on the CPU backend with
 # the simulation nearly still, publishing POINTS-point clouds at RATE Hz to an rclpy subscriber in
 # its own process, inside the loopback-only namespace:
 #   [BIN=other/particle_sim] bash bench/node_threads.sh POINTS RATE
@@ -16,6 +16,8 @@ bash tests/e2e/netns.sh bash -c '
   sub=$!
   sleep 4  # start-up and discovery, before the measured window
   ticks() { for t in /proc/$node/task/*; do echo "$(tr " " _ < "$t/comm") $(cut -d")" -f2 "$t/stat" | awk "{print \$12 + \$13}")"; done; }
-  ticks > /tmp/node_threads.a; sleep 5; ticks > /tmp/node_threads.b
+  total() { cut -d")" -f2 /proc/$node/stat | awk "{print \$12 + \$13}"; }
+  t0=$(total); ticks > /tmp/node_threads.a; sleep 5; ticks > /tmp/node_threads.b; t1=$(total)
   paste /tmp/node_threads.a /tmp/node_threads.b | awk -v hz="$(getconf CLK_TCK)" "{d = (\$4 - \$2) * 100 / hz / 5; if (d > 0) printf \"%-20s %5.1f%%\n\", \$1, d}"
+  echo "$t0 $t1" | awk -v hz="$(getconf CLK_TCK)" "{printf \"%-20s %5.1f%% (every thread, short-lived ones too)\n\", \"process\", (\$2 - \$1) * 100 / hz / 5}"
   kill -INT $node; kill $sub; wait' _ "$1" "$2"
