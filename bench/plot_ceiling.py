@@ -4,7 +4,7 @@ asked rate the subscriber received at >= 99%, against cloud size, beside the loo
 ceiling and the rclpy subscriber's decode ceiling measured in the same run (as clouds/s of that
 size). Needs matplotlib (`.venv/bin/pip install matplotlib`).
 
-    .venv/bin/python bench/plot_ceiling.py bench/results/ros/ceiling.jsonl docs/cloud_ceiling.png
+    .venv/bin/python bench/plot_ceiling.py bench/results/ros/ceiling_written_once_2.jsonl docs/cloud_ceiling.png
 """
 import json
 import sys

@@ -21,8 +21,9 @@ model; `core/src/lib.rs` maps everything below the front ends.
   apply, `--params-file`, the parameter services), `ros::start` (`--ros-args`, the validated
   start configuration), `ros::inputs` (subscriptions, collider bodies: sphere-set links and single spheres on TF
   frames and pose topics, the TF buffer),
-  `ros::outputs` (cloud thread, camera, stats, markers, the node's TF frames, the contact
-  wrench of every link), `ros::services`
+  `ros::outputs` (the cloud: framed here, packed by the engine into the message's buffer, written
+  on its own thread without another copy, the buffers reused; camera, stats, markers, the node's
+  TF frames, the contact wrench of every link), `ros::services`
   (simulation_interfaces, the node's commands), and `node`, which sets them up and runs the loop.
   It runs on RustDDS 0.15.1 and ros2-client 0.12.1, patched where named in
   `vendor/rustdds/PATCHED.md` and `vendor/ros2-client/PATCHED.md`. `ros_package/` is its

@@ -35,8 +35,8 @@ pub use start::node_config::NodeConfig;
 pub struct Effects {
     /// Refusals, to log and send to `/rosout`.
     pub refused: Vec<String>,
-    /// The particles were replaced or the time went back: snapshots asked for before are of the
-    /// old state.
+    /// The particles were replaced or the time went back: the step rate measured before is not
+    /// theirs. (A cloud asked before carries its own state's stamp in its header.)
     pub restarted: bool,
     /// A reply promised a change: publish the next cloud now.
     pub publish_now: bool,
