@@ -107,7 +107,6 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
         wrenches: Wrenches::default(),
         names: (cfg.namespace.clone(), cfg.node_name.clone(), cfg.ros.clone()),
         tf_pub,
-        cloud_refused: false,
         step_cost: 0.0,
         restarted: false,
         last_stats: None,
@@ -150,8 +149,6 @@ struct Loop {
     names: (String, String, crate::ros::start::ros_args::RosArgs),
     /// The spheres' poses, with every cloud when `collider_tf` is on.
     tf_pub: Publisher<crate::ros::wire::TfMessage>,
-    /// The last cloud was refused (said once until one is published again).
-    cloud_refused: bool,
     /// Wall seconds one particle's step took in the last `step` call (0: not measured; GPU
     /// steps are queued, so theirs reads low).
     step_cost: f64,
@@ -358,7 +355,8 @@ impl Loop {
             if self.settings.collider_tf {
                 self.publish_collider_tf();
             }
-            self.request_cloud();
+            let stamp = self.stamp(self.sim.sim_time());
+            self.clouds.ask(&mut self.sim, stamp, &self.settings);
             due.next_pub = pacing::next_after(due.next_pub, now, self.settings.publish_rate);
         }
         if let Err(e) = self.camera.poll() {
@@ -384,39 +382,11 @@ impl Loop {
             self.publish_wrenches();
             due.next_wrench = pacing::next_after(due.next_wrench, now, self.settings.wrench_rate);
         }
-        match self.sim.poll_cloud() {
-            Ok(Some(c)) => {
-                self.cloud_refused = false;
-                self.clouds.send(c);
-            }
-            Ok(None) => {}
-            Err(e) => self.cloud_failed(e.to_string()),
-        }
+        self.clouds.collect(&mut self.sim);
         match self.sim.poll_snapshot() {
             Ok(Some(s)) => self.last_stats = Some((Stats::of(&s.particles), s.grid_overflow)),
             Ok(None) => {}
             Err(e) => error!("readback: {e}"),
-        }
-    }
-
-    /// Asks the engine for the cloud of the state now, its message's header (stamp, frame)
-    /// written into the request.
-    fn request_cloud(&mut self) {
-        let s = &self.settings;
-        let stamp = self.stamp(self.sim.sim_time());
-        let buffer = self.clouds.buffers.take();
-        let asked = Clouds::request(&self.sim, stamp, &s.frame_id, (s.fields, s.cloud_max_points as usize), buffer)
-            .and_then(|r| self.sim.request_cloud(r).map_err(|e| e.to_string()));
-        if let Err(e) = asked {
-            self.cloud_failed(e);
-        }
-    }
-
-    /// A cloud not published, said once until one is again (a diverged state refuses every
-    /// cloud: the error is not repeated 30 times a second).
-    fn cloud_failed(&mut self, e: String) {
-        if !std::mem::replace(&mut self.cloud_refused, true) {
-            error!("{e} (unstable parameters?)");
         }
     }
 

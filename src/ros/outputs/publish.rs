@@ -15,6 +15,7 @@ use ros2_client::Publisher;
 
 use crate::pointcloud::{CloudFields, CloudRequest, PackedCloud};
 use crate::render::{Camera, PendingFrame};
+use crate::ros::params::settings::NodeSettings;
 use crate::ros::wire;
 use crate::ros::NodeError;
 use crate::sim::Simulation;
@@ -76,6 +77,8 @@ pub struct Clouds {
     pub points: Arc<AtomicU64>,
     /// The writer (shared with the thread), for its matched subscriber count.
     publisher: Arc<Publisher<wire::PointCloud2>>,
+    /// The last cloud was refused (said once until one is published again).
+    refused: bool,
 }
 
 impl Clouds {
@@ -93,7 +96,7 @@ impl Clouds {
             .name("cloud-publisher".into())
             .spawn(move || write_clouds(rx, &writer, &home, count, width))
             .map_err(|e| NodeError::Ros(e.to_string()))?;
-        Ok(Self { buffers, tx: Some(tx), thread: Some(thread), published, points, publisher })
+        Ok(Self { buffers, tx: Some(tx), thread: Some(thread), published, points, publisher, refused: false })
     }
 
     /// Subscribers matched to the cloud now (`node` made the publisher).
@@ -116,9 +119,39 @@ impl Clouds {
         Ok(CloudRequest { fields, max_points, head, tail, buffer })
     }
 
+    /// Asks `sim` for the cloud of its state now, stamped `stamp`, with the settings' frame,
+    /// fields and cap, into a buffer DDS gave back.
+    pub fn ask(&mut self, sim: &mut Simulation, stamp: wire::Time, s: &NodeSettings) {
+        let asked = Self::request(sim, stamp, &s.frame_id, (s.fields, s.cloud_max_points as usize), self.buffers.take())
+            .and_then(|r| sim.request_cloud(r).map_err(|e| e.to_string()));
+        if let Err(e) = asked {
+            self.failed(e);
+        }
+    }
+
+    /// Hands a cloud `sim` has finished to the writer thread.
+    pub fn collect(&mut self, sim: &mut Simulation) {
+        match sim.poll_cloud() {
+            Ok(Some(c)) => {
+                self.refused = false;
+                self.send(c);
+            }
+            Ok(None) => {}
+            Err(e) => self.failed(e.to_string()),
+        }
+    }
+
+    /// A cloud not published, said once until one is again (a diverged state refuses every
+    /// cloud: the error is not repeated 30 times a second).
+    fn failed(&mut self, e: String) {
+        if !std::mem::replace(&mut self.refused, true) {
+            error!("{e} (unstable parameters?)");
+        }
+    }
+
     /// Queues a packed cloud (a whole PointCloud2 body, from [`Self::request`]) unless one is
     /// waiting already (the newer one is dropped then: the writer is behind). Never blocks.
-    pub fn send(&self, cloud: PackedCloud) {
+    fn send(&self, cloud: PackedCloud) {
         let Some(tx) = &self.tx else { return };
         match tx.try_send(cloud) {
             Ok(()) | Err(TrySendError::Full(_)) => {}
