@@ -23,7 +23,7 @@ use crate::stats::Stats;
 
 /// Message buffers DDS has let go of (a cloud dropped from its history), for the next clouds:
 /// a fresh buffer of a large cloud costs more in page faults than packing into it (4.5 ms
-/// against 2.7 at 1 M points here, `tools/cloud_cost.rs`). At most [`POOLED`] wait; the rest are
+/// against 2.7 at 1 M points here, `tools/cloud_cost.rs`). At most two wait; the rest are
 /// freed.
 #[derive(Clone, Default)]
 pub struct Buffers(Arc<Mutex<Vec<Vec<u8>>>>);
