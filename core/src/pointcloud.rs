@@ -182,6 +182,7 @@ impl PackedCloud {
 }
 
 /// Blue → cyan → green → yellow → red for t in 0..1, packed 0x00RRGGBB.
+#[inline]
 pub fn colormap(t: f32) -> u32 {
     let t = t.clamp(0.0, 1.0);
     let stops = [[48.0, 18.0, 59.0], [40.0, 188.0, 235.0], [100.0, 253.0, 106.0], [249.0, 186.0, 56.0], [122.0, 4.0, 3.0]];
@@ -189,6 +190,7 @@ pub fn colormap(t: f32) -> u32 {
     let i = (x as usize).min(stops.len() - 2);
     let f = x - i as f32;
     // floor(x + 0.5), not round(): WGSL's round() goes to even at .5; the GPU twin matches this.
-    let c: [u32; 3] = std::array::from_fn(|k| (stops[i][k] + (stops[i + 1][k] - stops[i][k]) * f + 0.5).floor() as u32);
+    // (The channels are >= 0, so the cast's truncation is the floor, without a libm call.)
+    let c: [u32; 3] = std::array::from_fn(|k| (stops[i][k] + (stops[i + 1][k] - stops[i][k]) * f + 0.5) as u32);
     (c[0] << 16) | (c[1] << 8) | c[2]
 }

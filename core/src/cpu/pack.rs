@@ -27,6 +27,7 @@ fn subset_slots(ids: &[u32], max: usize) -> Vec<u32> {
 }
 
 /// The words of one point: x y z, then the fields asked for; how many.
+#[inline(always)]
 fn point_words(p: Vec4, v: Vec4, f: CloudFields, max_speed: f32, out: &mut [f32; 8]) -> usize {
     out[..3].copy_from_slice(&[p.x, p.y, p.z]);
     let mut k = 3;
