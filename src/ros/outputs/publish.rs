@@ -22,9 +22,9 @@ use crate::sim::Simulation;
 use crate::stats::Stats;
 
 /// Message buffers DDS has let go of (a cloud dropped from its history), for the next clouds:
-/// packing 1 M points into a fresh buffer took 7.5-8.3 ms here, into a reused one 1.8-2.7
-/// (`bench/results/ros/cloud_cost_written_once.txt`): the page faults cost more than the
-/// packing. At most two wait; the rest are freed.
+/// packing 1 M points into a fresh buffer takes three to four times as long here as into a
+/// reused one (`bench/results/ros/cloud_cost_written_once.txt`): the page faults cost more than
+/// the packing. At most two wait; the rest are freed.
 #[derive(Clone, Default)]
 pub struct Buffers(Arc<Mutex<Vec<Vec<u8>>>>);
 
