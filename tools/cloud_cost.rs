@@ -1,12 +1,12 @@
 //! Host time of each stage a cloud goes through in the node before DDS takes it, on the CPU
 //! backend or (`--backend gpu`, on a GPU machine) the GPU's (the profile behind BENCHMARKS.md,
-//! "Large clouds"): the message's framing (header,
-//! stamp, layout: the CDR bytes around the data), the engine's pack of the payload into the
-//! message's buffer (request and poll: the whole cloud, ready to write) reused as the node reuses
-//! it, and into a fresh one, with x y z only and with every field, and, once per stats period, the copy of the state and its statistics. Median of
-//! 15 at each size.
-//! On the GPU the pack is the pack pass, the copy of the payload to a staging buffer, its map and
-//! the one host copy into the message's buffer.
+//! "Large clouds"): the message's framing (header, stamp, layout: the CDR bytes around the data),
+//! the engine's pack of the payload into the message's buffer (request and poll: the whole
+//! cloud, ready to write), reused as the node reuses it and fresh, with x y z only and with every
+//! field; and, once per stats period, the copy of the state and its statistics, or (the CPU
+//! engine) the statistics where the state is. Median of 15 at each size. On the GPU the pack is
+//! the pack pass, the copy of the payload to a staging buffer, its map and the one host copy into
+//! the message's buffer.
 //!     cargo run --release -p particle_sim_tools --bin cloud_cost [-- --backend gpu]
 use std::time::Instant;
 
@@ -59,7 +59,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut sim = scene.open(None)?;
         let all: CloudFields = "speed,rgb,velocity".parse()?;
         let (mut framing, mut fresh, mut xyz, mut every, mut snap, mut stats) = (vec![], vec![], vec![], vec![], vec![], vec![]);
-        let (mut reused, mut reused_all) = (Vec::new(), Vec::new());
+        let (mut reused, mut reused_all, mut in_place) = (Vec::new(), Vec::new(), Vec::new());
         for _ in 0..15 {
             fresh.push(cloud(&mut sim, CloudFields::default(), Vec::new())?.1);
             let (f, p, b) = cloud(&mut sim, CloudFields::default(), std::mem::take(&mut reused))?;
@@ -75,9 +75,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let t = Instant::now();
             std::hint::black_box(Stats::of(&s.particles));
             stats.push(ms(t));
+            let t = Instant::now();
+            std::hint::black_box(sim.stats_in_place());
+            in_place.push(ms(t));
         }
         println!(
-            "{} {n:>8} points ({:.1} MB): framing {:.3} ms, pack x y z {:.2} ms (into a fresh buffer {:.2} ms), pack every field ({:.1} MB) {:.2} ms; per stats period: snapshot {:.2} ms, stats {:.2} ms",
+            "{} {n:>8} points ({:.1} MB): framing {:.3} ms, pack x y z {:.2} ms (into a fresh buffer {:.2} ms), pack every field ({:.1} MB) {:.2} ms; per stats period: snapshot {:.2} ms + stats {:.2} ms, or in place (CPU engine) {:.2} ms",
             sim.backend_name(),
             n as f64 * 12.0 / 1e6,
             median(framing),
@@ -86,7 +89,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             n as f64 * 32.0 / 1e6,
             median(every),
             median(snap),
-            median(stats)
+            median(stats),
+            median(in_place)
         );
     }
     Ok(())

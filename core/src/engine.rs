@@ -103,6 +103,11 @@ pub trait Engine: Send {
     /// Each link's impulse and angular impulse (link axes) summed over the steps since the last
     /// take, and starts the sums again; one per link of the bodies set.
     fn take_impulses(&mut self) -> Result<Vec<Wrench>, SimError>;
+    /// The statistics of the current state and the grid overflow, computed where the state
+    /// is, when the engine can without a copy (the CPU engine); `None`: take a snapshot.
+    fn stats_in_place(&self) -> Option<(crate::stats::Stats, u32)> {
+        None
+    }
     /// Waits until all submitted work is done (an engine that runs synchronously has none).
     fn sync(&mut self) -> Result<(), SimError> {
         Ok(())

@@ -368,6 +368,12 @@ impl Simulation {
         self.engine.poll_snapshot()
     }
 
+    /// The statistics of the current state and the grid overflow where the engine can compute
+    /// them in place (the CPU engine); `None`: ask a snapshot.
+    pub fn stats_in_place(&self) -> Option<(crate::stats::Stats, u32)> {
+        self.engine.stats_in_place()
+    }
+
     /// Starts packing the current state into a cloud's payload (in place in its message's
     /// buffer; the request's stamp comes back with it); false while two are on their way.
     pub fn request_cloud(&mut self, request: CloudRequest) -> Result<bool, SimError> {

@@ -36,12 +36,17 @@ impl Default for Stats {
 impl Stats {
     /// Computes the statistics (in f64 sums).
     pub fn of(p: &Particles) -> Self {
-        let n = p.len().max(1) as f64;
+        Self::of_state(&p.pos, &p.vel)
+    }
+
+    /// [`Self::of`] of positions and velocities where they are (an engine's own state).
+    pub fn of_state(pos: &[glam::Vec4], vel: &[glam::Vec4]) -> Self {
+        let n = pos.len().max(1) as f64;
         let (mut sum, mut ke) = ([0f64; 3], 0f64);
         let (mut min, mut max) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
         let mut max_speed = 0f32;
         let mut finite = true;
-        for (q, v) in p.pos.iter().zip(&p.vel) {
+        for (q, v) in pos.iter().zip(vel) {
             let (q, v) = (q.truncate(), v.truncate());
             finite &= q.is_finite() && v.is_finite();
             for a in 0..3 {

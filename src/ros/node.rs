@@ -307,9 +307,15 @@ impl Loop {
             if now >= due.next_stats {
                 let rates = due.window.roll(now, self.sim.step_count(), self.sim.sim_time(), self.clouds.published.load(Ordering::Relaxed));
                 self.publish_stats(&rates);
-                // The next message's statistics: a copy of the state, on its way while stepping.
-                if let Err(e) = self.sim.request_snapshot() {
-                    error!("readback: {e}");
+                // The next message's statistics: in place where the engine can, else a copy of
+                // the state, on its way while stepping.
+                match self.sim.stats_in_place() {
+                    Some(s) => self.last_stats = Some(s),
+                    None => {
+                        if let Err(e) = self.sim.request_snapshot() {
+                            error!("readback: {e}");
+                        }
+                    }
                 }
                 due.chunk = rates.chunk();
                 due.next_stats = now + Duration::from_secs_f64(1.0 / STATS_RATE);

@@ -253,6 +253,10 @@ impl Engine for CpuEngine {
         self.clouds.pop_front().transpose()
     }
 
+    fn stats_in_place(&self) -> Option<(crate::stats::Stats, u32)> {
+        Some((crate::stats::Stats::of_state(&self.pos, &self.vel), self.overflow))
+    }
+
     fn set_bodies(&mut self, bodies: &Bodies) -> Result<(), SimError> {
         if bodies.links.len() != self.bodies.links.len() {
             self.impulses.clear();
@@ -287,5 +291,16 @@ mod tests {
         assert!(e.regrid(&thin).is_err());
         assert!(e.load(&thin, &p).is_err());
         assert_eq!(e.snapshot((0, 0.0)).unwrap().by_id().pos.len(), 4);
+    }
+
+    #[test]
+    fn the_statistics_in_place_are_those_of_a_copy() {
+        let p = Preset::CudaSample.params();
+        let mut sim = crate::sim::Simulation::new(Box::new(CpuEngine::new()), p, 4096, Default::default(), 3).unwrap();
+        sim.step(40).unwrap();
+        let (stats, overflow) = sim.stats_in_place().expect("the CPU engine computes them in place");
+        let copy = sim.snapshot().unwrap();
+        assert_eq!((stats, overflow), (crate::stats::Stats::of(&copy.particles), copy.grid_overflow));
+        assert!(stats.ke_per_particle > 0.0 && stats.finite, "a falling block: {stats:?}");
     }
 }
