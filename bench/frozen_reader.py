@@ -21,17 +21,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 BIN = ROOT / "target" / "release" / "particle_sim"
 LISTENER = ROOT / "tests" / "e2e" / "cloud_listener.py"
-PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
-<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <transport_descriptors><transport_descriptor>
-    <transport_id>udp_big</transport_id><type>UDPv4</type><receiveBufferSize>{size}</receiveBufferSize>
-  </transport_descriptor></transport_descriptors>
-  <participant profile_name="big_buffers" is_default_profile="true"><rtps>
-    <userTransports><transport_id>udp_big</transport_id></userTransports>
-    <useBuiltinTransports>false</useBuiltinTransports>
-  </rtps></participant>
-</profiles>
-"""
+sys.path.insert(0, str(ROOT / "tests" / "e2e"))
+from fastdds_profile import write_profile  # noqa: E402
 
 
 def listener(env):
@@ -58,8 +49,7 @@ def one(k, args, out):
     if args.sniff:
         procs.append(subprocess.Popen([sys.executable, str(ROOT / "bench" / "rtps_sniff.py"), str(out / f"packets{k}.txt")]))
     if args.buffers:
-        (out / "profile.xml").write_text(PROFILE.format(size=args.buffers << 20))
-        env = dict(env, FASTDDS_DEFAULT_PROFILES_FILE=str(out / "profile.xml"))
+        env = dict(env, **write_profile(out / "profile.xml", args.buffers << 20))
     (frozen, got), (live, other) = listener(env), listener(env)
     procs += [frozen, live]
     try:

@@ -15,6 +15,8 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy, qos_profile_sensor_data
 
+from fastdds_profile import write_profile
+
 ROOT = Path(__file__).resolve().parents[2]
 BIN = ROOT / "target" / "release" / "particle_sim"
 LOGS = ROOT / "target" / "e2e-logs"
@@ -35,20 +37,7 @@ def big_buffers_env(env):
     """`env` with FASTDDS_DEFAULT_PROFILES_FILE naming a profile with large UDP buffers."""
     size = min(int(Path("/proc/sys/net/core/rmem_max").read_text()), 64 << 20)
     assert size >= BIG_BUFFERS_MIN, f"net.core.rmem_max is {size}: large-cloud readers need >= {BIG_BUFFERS_MIN} (launch_notes.md)"
-    path = LOGS / f"fastdds_buffers_{size}.xml"
-    path.write_text(f"""<?xml version="1.0" encoding="UTF-8" ?>
-<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <transport_descriptors><transport_descriptor>
-    <transport_id>udp_big</transport_id><type>UDPv4</type>
-    <sendBufferSize>{size}</sendBufferSize><receiveBufferSize>{size}</receiveBufferSize>
-  </transport_descriptor></transport_descriptors>
-  <participant profile_name="big_buffers" is_default_profile="true"><rtps>
-    <userTransports><transport_id>udp_big</transport_id></userTransports>
-    <useBuiltinTransports>false</useBuiltinTransports>
-  </rtps></participant>
-</profiles>
-""")
-    return dict(env, FASTDDS_DEFAULT_PROFILES_FILE=str(path))
+    return dict(env, **write_profile(LOGS / f"fastdds_buffers_{size}.xml", size))
 
 
 def pytest_configure(config):
