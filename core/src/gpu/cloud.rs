@@ -6,7 +6,7 @@ mapped payload once, into the message's buffer between the request's head and ta
 
 use crate::error::SimError;
 use crate::gpu::context::GpuContext;
-use crate::gpu::readback::Slots;
+use crate::gpu::readback::{self, Slots};
 use crate::gpu::state::SimBuffers;
 use crate::pointcloud::{self, CloudRequest, NonFinite, PackedCloud};
 use crate::stages::pack::{PackBuffers, PackStage};
@@ -64,7 +64,7 @@ impl Clouds {
         ctx.device.poll(wgpu::PollType::Poll).map_err(|e| SimError::Gpu(e.to_string()))?;
         let cloud = self.slots.take(|bytes, (request, tag, width)| {
             let payload = bytes.len() - STATUS_BYTES as usize;
-            let bad = u32::from_le_bytes([0, 1, 2, 3].map(|k| bytes[payload + 4 + k]));
+            let bad = readback::u32_at(bytes, payload + 4);
             if bad != u32::MAX {
                 return Err(SimError::State(NonFinite { index: bad as usize }.to_string()));
             }

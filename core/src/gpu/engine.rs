@@ -10,7 +10,7 @@ use crate::engine::{Engine, Sample};
 use crate::error::SimError;
 use crate::gpu::cloud::Clouds;
 use crate::gpu::context::GpuContext;
-use crate::gpu::readback::{staging, Slots};
+use crate::gpu::readback::{self, staging, Slots};
 use crate::gpu::resources;
 use crate::gpu::state::{self, SimBuffers};
 use crate::grid::GridConfig;
@@ -193,7 +193,7 @@ fn decode(bytes: &[u8], n: u64, tag: (u64, f64)) -> Snapshot {
     // (Collected, not cast: a Vec<u8> need not be aligned for Vec4.)
     let pos: Vec<Vec4> = bytemuck::pod_collect_to_vec(&bytes[..16 * n]);
     let vel: Vec<Vec4> = bytemuck::pod_collect_to_vec(&bytes[16 * n..32 * n]);
-    let overflow = u32::from_le_bytes([0, 1, 2, 3].map(|k| bytes[32 * n + k]));
+    let overflow = readback::u32_at(bytes, 32 * n);
     let (particles, ids) = state::unpack_state(&pos, &vel);
     Snapshot { particles, ids, grid_overflow: overflow, step: tag.0, sim_time: tag.1 }
 }

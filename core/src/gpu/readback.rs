@@ -111,6 +111,11 @@ impl<T> Slots<T> {
     }
 }
 
+/// The little-endian u32 at byte `at` of read-back bytes.
+pub fn u32_at(bytes: &[u8], at: usize) -> u32 {
+    u32::from_le_bytes([0, 1, 2, 3].map(|k| bytes[at + k]))
+}
+
 /// A MAP_READ buffer for copies out of the GPU.
 pub fn staging(device: &wgpu::Device, size: u64) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor {

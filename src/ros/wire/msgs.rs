@@ -349,7 +349,6 @@ impl PointCloud2 {
     /// its stamp and frame, the layout, the data's length) and after it (`is_dense`). An engine
     /// packs the data between them ([`crate::pointcloud::CloudRequest`]).
     pub fn framing(header: Header, fields: CloudFields, width: usize) -> Result<(Vec<u8>, Vec<u8>), String> {
-        use ros2_client::dds::rustdds::serialization::{to_writer_with_rep_id, RepresentationIdentifier};
         let step = crate::pointcloud::point_step(fields);
         let bytes =
             u32::try_from(width as u64 * step as u64).map_err(|_| format!("a cloud of {width} points of {step} bytes exceeds 4 GiB"))?;
@@ -364,9 +363,9 @@ impl PointCloud2 {
             data: Vec::new(),
             is_dense: true,
         };
-        let mut head = Vec::with_capacity(256);
-        to_writer_with_rep_id(&mut head, &msg, RepresentationIdentifier::CDR_LE).map_err(|e| e.to_string())?;
-        // The body ends [data length: u32 = 0][is_dense: u8]; the data goes between them.
+        // The message less its 4-byte encapsulation header (DDS writes its own), which ends
+        // [data length: u32 = 0][is_dense: u8]; the data goes between them.
+        let mut head = to_cdr(&msg)?.split_off(4);
         let tail = head.split_off(head.len() - 1);
         let at = head.len() - 4;
         head[at..].copy_from_slice(&bytes.to_le_bytes());
