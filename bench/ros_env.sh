@@ -2,25 +2,7 @@
 # UDP buffers for rclpy, the ROS variables, and the machine-wide socket buffer ceilings raised for
 # the run (not writable inside the namespace) and put back on exit.
 mkdir -p target
-cat > target/fastdds_big_buffers.xml <<'XML'
-<?xml version="1.0" encoding="UTF-8" ?>
-<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <transport_descriptors>
-    <transport_descriptor>
-      <transport_id>udp_big</transport_id>
-      <type>UDPv4</type>
-      <sendBufferSize>67108864</sendBufferSize>
-      <receiveBufferSize>67108864</receiveBufferSize>
-    </transport_descriptor>
-  </transport_descriptors>
-  <participant profile_name="big_buffers" is_default_profile="true">
-    <rtps>
-      <userTransports><transport_id>udp_big</transport_id></userTransports>
-      <useBuiltinTransports>false</useBuiltinTransports>
-    </rtps>
-  </participant>
-</profiles>
-XML
+python3 tests/e2e/fastdds_profile.py target/fastdds_big_buffers.xml 67108864
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp ROS_DISTRO=kilted ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST PYTHONUNBUFFERED=1
 export ROS_LOG_DIR=$PWD/target/ros-logs FASTDDS_DEFAULT_PROFILES_FILE=$PWD/target/fastdds_big_buffers.xml
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}

@@ -1,6 +1,10 @@
 """The Fast DDS profile that gives a reader (or writer) large UDP buffers: one definition for the
 tests (conftest.py's `big_buffers_env`) and the benchmarks that start their own readers
-(bench/frozen_reader.py). bench/ros_env.sh writes the same profile for shell-started runs."""
+(bench/frozen_reader.py), and from the shell (bench/ros_env.sh):
+
+    python3 tests/e2e/fastdds_profile.py PATH SIZE
+"""
+import sys
 from pathlib import Path
 
 
@@ -24,3 +28,7 @@ def write_profile(path, size):
     """Writes the profile to `path`; the environment entry that names it."""
     Path(path).write_text(big_buffers_profile(size))
     return {"FASTDDS_DEFAULT_PROFILES_FILE": str(path)}
+
+
+if __name__ == "__main__":
+    write_profile(sys.argv[1], int(sys.argv[2]))
