@@ -4,20 +4,20 @@ with `include_str!` so the binary needs no files at run time.
 */
 
 /// `shaders/common.wgsl`: structs and helpers of every stage.
-pub const COMMON: &str = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../shaders/common.wgsl"));
+pub const COMMON: &str = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/common.wgsl"));
 
 /// The stage files, by stem (the Rust wrapper in `core/src/stages/` has the same stem).
 pub const STAGES: &[(&str, &str)] = &[
-    ("hash", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../shaders/hash.wgsl"))),
-    ("scan", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../shaders/scan.wgsl"))),
-    ("reorder", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../shaders/reorder.wgsl"))),
-    ("collide", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../shaders/collide.wgsl"))),
-    ("wrench", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../shaders/wrench.wgsl"))),
-    ("pack", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../shaders/pack.wgsl"))),
+    ("hash", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/hash.wgsl"))),
+    ("scan", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/scan.wgsl"))),
+    ("reorder", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/reorder.wgsl"))),
+    ("collide", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/collide.wgsl"))),
+    ("wrench", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/wrench.wgsl"))),
+    ("pack", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/pack.wgsl"))),
 ];
 
 /// The render shader (its Rust side is `core/src/render.rs`).
-pub const RENDER: (&str, &str) = ("render", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../shaders/render.wgsl")));
+pub const RENDER: (&str, &str) = ("render", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/render.wgsl")));
 
 /// Full source of a stage: common prelude + stage file.
 pub fn source(stem: &str) -> String {

@@ -9,16 +9,16 @@
 
 use glam::Vec3;
 
-use particle_sim::cpu::CpuEngine;
-use particle_sim::engine::Engine;
-use particle_sim::gpu::context::GpuContext;
-use particle_sim::gpu::engine::GpuEngine;
-use particle_sim::grid::{GridStrategy, REFIT_STEPS};
-use particle_sim::params::{Preset, SimParams};
-use particle_sim::particles::Particles;
-use particle_sim::sim::{GridOptions, Simulation};
-use particle_sim::stages::collide::CollideThreads;
-use particle_sim::stages::Tuning;
+use particle_sim_core::cpu::CpuEngine;
+use particle_sim_core::engine::Engine;
+use particle_sim_core::gpu::context::GpuContext;
+use particle_sim_core::gpu::engine::GpuEngine;
+use particle_sim_core::grid::{GridStrategy, REFIT_STEPS};
+use particle_sim_core::params::{Preset, SimParams};
+use particle_sim_core::particles::Particles;
+use particle_sim_core::sim::{GridOptions, Simulation};
+use particle_sim_core::stages::collide::CollideThreads;
+use particle_sim_core::stages::Tuning;
 
 /// FNV-1a over the bits of every position and velocity (xyz, by particle id), then the step.
 fn fingerprint(p: &Particles, step: u64) -> u64 {

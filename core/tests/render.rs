@@ -4,16 +4,16 @@
 
 use glam::{Vec3, Vec4};
 
-use particle_sim::gpu::context::GpuContext;
-use particle_sim::gpu::engine::GpuEngine;
-use particle_sim::params::Preset;
-use particle_sim::particles::Particles;
-use particle_sim::render::{Camera, Frame, HostRenderer, SceneView};
-use particle_sim::sim::Simulation;
-use particle_sim::stages::Tuning;
+use particle_sim_core::gpu::context::GpuContext;
+use particle_sim_core::gpu::engine::GpuEngine;
+use particle_sim_core::params::Preset;
+use particle_sim_core::particles::Particles;
+use particle_sim_core::render::{Camera, Frame, HostRenderer, SceneView};
+use particle_sim_core::sim::Simulation;
+use particle_sim_core::stages::Tuning;
 
 /// Draws host particles (the renderer the CPU backend uses).
-fn draw(particles: &Particles, cam: &Camera, view: &SceneView) -> Result<Frame, particle_sim::error::SimError> {
+fn draw(particles: &Particles, cam: &Camera, view: &SceneView) -> Result<Frame, particle_sim_core::error::SimError> {
     HostRenderer::open().expect("a wgpu adapter (lavapipe in CI)").submit(particles, &[], cam, view)?.wait()
 }
 
@@ -52,7 +52,7 @@ fn one_particle_lights_its_pixel_and_not_the_corners() {
 fn every_collider_sphere_is_drawn_on_either_engine() {
     // No particle in view; a body of three spheres where the camera looks. The GPU engine draws
     // them from its buffers, the CPU engine's renderer from host memory: the same pixels.
-    use particle_sim::bodies::{Body, Sphere};
+    use particle_sim_core::bodies::{Body, Sphere};
     let mut p = Preset::Default.params();
     p.collider_radius = 0.0;
     let centers = [Vec3::new(-0.3, 0.0, 1.2), Vec3::new(0.0, 0.0, 1.2), Vec3::new(0.3, 0.0, 1.2)];
@@ -60,7 +60,7 @@ fn every_collider_sphere_is_drawn_on_either_engine() {
         Camera { eye: Vec3::new(0.0, -2.0, 1.2), target: Vec3::new(0.0, 0.0, 1.2), up: Vec3::Z, fov_y_deg: 40.0, width: 160, height: 120 };
     let mut frames = Vec::new();
     let gpu = GpuEngine::with_tuning(GpuContext::for_tests().unwrap(), Tuning::default()).unwrap();
-    for engine in [Box::new(gpu) as Box<dyn particle_sim::engine::Engine>, Box::new(particle_sim::cpu::CpuEngine::new())] {
+    for engine in [Box::new(gpu) as Box<dyn particle_sim_core::engine::Engine>, Box::new(particle_sim_core::cpu::CpuEngine::new())] {
         let mut sim = Simulation::new(engine, p, 64, Default::default(), 1).unwrap();
         let spheres = centers.iter().map(|c| Sphere { center: *c, radius: 0.08, velocity: Vec3::ZERO }).collect();
         sim.set_bodies(vec![Body { spheres, ..Body::default() }]).unwrap();
@@ -91,10 +91,10 @@ fn the_nearer_sphere_wins_the_depth_test() {
 fn a_block_fills_a_stated_share_of_the_default_view_on_either_engine() {
     let p = Preset::CudaSample.params();
     let gpu = GpuEngine::with_tuning(GpuContext::for_tests().unwrap(), Tuning::default()).unwrap();
-    let cpu = particle_sim::cpu::CpuEngine::new();
+    let cpu = particle_sim_core::cpu::CpuEngine::new();
     let cam = Camera::default_for(&p, 320, 240);
     let mut frames = Vec::new();
-    for engine in [Box::new(gpu) as Box<dyn particle_sim::engine::Engine>, Box::new(cpu)] {
+    for engine in [Box::new(gpu) as Box<dyn particle_sim_core::engine::Engine>, Box::new(cpu)] {
         let mut sim = Simulation::new(engine, p, 4096, Default::default(), 1).unwrap();
         let f = sim.render(&cam, true).unwrap();
         let lit =
@@ -226,7 +226,7 @@ fn both_engines_render_the_same_depth() {
         Camera { eye: Vec3::new(0.9, -1.3, 1.0), target: Vec3::new(0.0, 0.0, 0.2), up: Vec3::Z, fov_y_deg: 45.0, width: 120, height: 90 };
     let gpu = GpuEngine::with_tuning(GpuContext::for_tests().unwrap(), Tuning::default()).unwrap();
     let mut depths = Vec::new();
-    for engine in [Box::new(gpu) as Box<dyn particle_sim::engine::Engine>, Box::new(particle_sim::cpu::CpuEngine::new())] {
+    for engine in [Box::new(gpu) as Box<dyn particle_sim_core::engine::Engine>, Box::new(particle_sim_core::cpu::CpuEngine::new())] {
         let mut sim = Simulation::new(engine, p, 2048, Default::default(), 1).unwrap();
         let f = sim.render(&cam, true).unwrap();
         assert!(f.depth.iter().filter(|d| d.is_finite()).count() > 1000);

@@ -4,16 +4,16 @@
 
 use glam::{Vec3, Vec4};
 
-use particle_sim::cpu::{pack, CpuEngine};
-use particle_sim::engine::Engine;
-use particle_sim::gpu::context::GpuContext;
-use particle_sim::gpu::engine::GpuEngine;
-use particle_sim::grid::{GridConfig, GridStrategy};
-use particle_sim::params::Preset;
-use particle_sim::particles::Particles;
-use particle_sim::pointcloud::{colormap, CloudRequest, PackedCloud};
-use particle_sim::sim::{GridOptions, Simulation};
-use particle_sim::stages::Tuning;
+use particle_sim_core::cpu::{pack, CpuEngine};
+use particle_sim_core::engine::Engine;
+use particle_sim_core::gpu::context::GpuContext;
+use particle_sim_core::gpu::engine::GpuEngine;
+use particle_sim_core::grid::{GridConfig, GridStrategy};
+use particle_sim_core::params::Preset;
+use particle_sim_core::particles::Particles;
+use particle_sim_core::pointcloud::{colormap, CloudRequest, PackedCloud};
+use particle_sim_core::sim::{GridOptions, Simulation};
+use particle_sim_core::stages::Tuning;
 
 const N: u32 = 5000;
 
@@ -35,11 +35,11 @@ fn loaded(strategy: GridStrategy, particles: &Particles) -> GpuEngine {
     let p = Preset::CudaSample.params();
     let mut g = gpu();
     g.load(&GridConfig::new(&p, N, strategy, 8), particles).unwrap();
-    g.step(&particle_sim::bodies::Bodies::default().uniforms(&p, &GridConfig::new(&p, N, strategy, 8), N), 3).unwrap();
+    g.step(&particle_sim_core::bodies::Bodies::default().uniforms(&p, &GridConfig::new(&p, N, strategy, 8), N), 3).unwrap();
     g
 }
 
-fn wait(g: &mut GpuEngine) -> Result<PackedCloud, particle_sim::error::SimError> {
+fn wait(g: &mut GpuEngine) -> Result<PackedCloud, particle_sim_core::error::SimError> {
     let t0 = std::time::Instant::now();
     loop {
         if let Some(c) = g.poll_cloud().transpose() {

@@ -2,16 +2,16 @@
 
 use glam::{Vec3, Vec4};
 
-use particle_sim::bodies::Bodies;
-use particle_sim::cpu::CpuEngine;
-use particle_sim::engine::Engine;
-use particle_sim::gpu::context::GpuContext;
-use particle_sim::gpu::engine::GpuEngine;
-use particle_sim::grid::{GridConfig, GridStrategy};
-use particle_sim::params::{Preset, SimParams};
-use particle_sim::particles::Particles;
-use particle_sim::sim::{GridOptions, Simulation};
-use particle_sim::stats::Stats;
+use particle_sim_core::bodies::Bodies;
+use particle_sim_core::cpu::CpuEngine;
+use particle_sim_core::engine::Engine;
+use particle_sim_core::gpu::context::GpuContext;
+use particle_sim_core::gpu::engine::GpuEngine;
+use particle_sim_core::grid::{GridConfig, GridStrategy};
+use particle_sim_core::params::{Preset, SimParams};
+use particle_sim_core::particles::Particles;
+use particle_sim_core::sim::{GridOptions, Simulation};
+use particle_sim_core::stats::Stats;
 
 /// No gravity, no drag, collider out of the way, a box far larger than the particles' travel.
 fn free_space() -> SimParams {

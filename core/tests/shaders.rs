@@ -1,6 +1,6 @@
 //! Every shader parses and validates with naga, no GPU needed; every file in shaders/ is used.
 
-use particle_sim::gpu::shaders::{source, RENDER, STAGES};
+use particle_sim_core::gpu::shaders::{source, RENDER, STAGES};
 
 #[test]
 fn every_stage_parses_and_validates() {
@@ -23,12 +23,12 @@ fn every_shader_file_is_a_stage() {
         if path.extension().is_some_and(|e| e == "wgsl") && stem != "common" && stem != RENDER.0 {
             assert!(STAGES.iter().any(|(s, _)| *s == stem), "{stem}.wgsl is not in STAGES");
             assert!(
-                std::path::Path::new(&format!("{}/core/src/stages/{stem}.rs", env!("CARGO_MANIFEST_DIR"))).exists(),
-                "no core/src/stages/{stem}.rs"
+                std::path::Path::new(&format!("{}/src/stages/{stem}.rs", env!("CARGO_MANIFEST_DIR"))).exists(),
+                "no src/stages/{stem}.rs"
             );
             assert!(
-                std::path::Path::new(&format!("{}/core/src/cpu/{stem}.rs", env!("CARGO_MANIFEST_DIR"))).exists(),
-                "no core/src/cpu/{stem}.rs"
+                std::path::Path::new(&format!("{}/src/cpu/{stem}.rs", env!("CARGO_MANIFEST_DIR"))).exists(),
+                "no src/cpu/{stem}.rs"
             );
         }
     }

@@ -4,15 +4,15 @@
 
 use glam::{Quat, Vec3, Vec4};
 
-use particle_sim::bodies::{Body, Sphere};
-use particle_sim::cpu::CpuEngine;
-use particle_sim::engine::Engine;
-use particle_sim::gpu::context::GpuContext;
-use particle_sim::gpu::engine::GpuEngine;
-use particle_sim::grid::GridStrategy;
-use particle_sim::params::{Preset, SimParams};
-use particle_sim::particles::Particles;
-use particle_sim::sim::{GridOptions, Simulation};
+use particle_sim_core::bodies::{Body, Sphere};
+use particle_sim_core::cpu::CpuEngine;
+use particle_sim_core::engine::Engine;
+use particle_sim_core::gpu::context::GpuContext;
+use particle_sim_core::gpu::engine::GpuEngine;
+use particle_sim_core::grid::GridStrategy;
+use particle_sim_core::params::{Preset, SimParams};
+use particle_sim_core::particles::Particles;
+use particle_sim_core::sim::{GridOptions, Simulation};
 
 fn engine(gpu: bool) -> Box<dyn Engine> {
     if gpu {

@@ -4,20 +4,20 @@
 
 use glam::{Vec3, Vec4};
 
-use particle_sim::bodies::{Bodies, Body, Sphere};
-use particle_sim::cpu::{self, CpuEngine};
-use particle_sim::engine::Engine;
-use particle_sim::gpu::context::GpuContext;
-use particle_sim::gpu::engine::GpuEngine;
-use particle_sim::gpu::state::{ranks_of, unpack_state, SimBuffers};
-use particle_sim::grid::{GridConfig, GridStrategy};
-use particle_sim::layout::SCAN_BLOCK;
-use particle_sim::params::{Preset, SimParams};
-use particle_sim::particles::{Particles, Snapshot};
-use particle_sim::sim::{GridOptions, Simulation};
-use particle_sim::stages::collide::{Collide, CollideThreads};
-use particle_sim::stages::scan::Scan;
-use particle_sim::stages::Tuning;
+use particle_sim_core::bodies::{Bodies, Body, Sphere};
+use particle_sim_core::cpu::{self, CpuEngine};
+use particle_sim_core::engine::Engine;
+use particle_sim_core::gpu::context::GpuContext;
+use particle_sim_core::gpu::engine::GpuEngine;
+use particle_sim_core::gpu::state::{ranks_of, unpack_state, SimBuffers};
+use particle_sim_core::grid::{GridConfig, GridStrategy};
+use particle_sim_core::layout::SCAN_BLOCK;
+use particle_sim_core::params::{Preset, SimParams};
+use particle_sim_core::particles::{Particles, Snapshot};
+use particle_sim_core::sim::{GridOptions, Simulation};
+use particle_sim_core::stages::collide::{Collide, CollideThreads};
+use particle_sim_core::stages::scan::Scan;
+use particle_sim_core::stages::Tuning;
 
 const N: u32 = 4096;
 
@@ -423,8 +423,8 @@ fn regrid_keeps_the_particles_and_steps_like_a_fresh_load() {
         let b = h.buffers().unwrap();
         assert_eq!((b.counts.len, b.grid), (other.num_cells() as u64, other), "{size}: cell buffers for the new grid");
         // Each engine samples the storage slots its rule names: every k-th (CPU), runs (GPU).
-        let stride: Vec<u64> = (0..N as u64).step_by(particle_sim::engine::sample_stride(N as usize, 1000)).collect();
-        let runs: Vec<u64> = particle_sim::engine::sample_runs(N as u64, 1000).flatten().collect();
+        let stride: Vec<u64> = (0..N as u64).step_by(particle_sim_core::engine::sample_stride(N as usize, 1000)).collect();
+        let runs: Vec<u64> = particle_sim_core::engine::sample_runs(N as u64, 1000).flatten().collect();
         for (e, slots) in [(&mut c as &mut dyn Engine, stride), (&mut g as &mut dyn Engine, runs)] {
             e.step(&u, 10).unwrap();
             let now = e.snapshot((0, 0.0)).unwrap().particles;
@@ -504,7 +504,7 @@ fn collide_variant_by_adapter_and_count() {
     let want = if cpu { CollideThreads::One } else { CollideThreads::default_for(N) };
     assert_eq!(g.collide_threads(), Some(want), "on {}", g.context().adapter_name());
     // And the scan's cells per thread by adapter (when PARTICLE_SIM_SCAN_RUN does not force it).
-    let run = if cpu { Some(particle_sim::stages::scan::CPU_SCAN_RUN) } else { None };
+    let run = if cpu { Some(particle_sim_core::stages::scan::CPU_SCAN_RUN) } else { None };
     assert_eq!(g.pipeline().tuning.scan_run, run, "on {}", g.context().adapter_name());
     // And the contact mask: off on a software adapter, by collide variant on a GPU.
     let mask = if cpu { Some(false) } else { None };

@@ -2,8 +2,8 @@
 
 use std::mem::{offset_of, size_of};
 
-use particle_sim::gpu::shaders::COMMON;
-use particle_sim::layout::{Collider, Link, PackUniforms, RenderUniforms, SimUniforms, Wrench};
+use particle_sim_core::gpu::shaders::COMMON;
+use particle_sim_core::layout::{Collider, Link, PackUniforms, RenderUniforms, SimUniforms, Wrench};
 
 fn rust_offset(member: &str) -> usize {
     match member {
