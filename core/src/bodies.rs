@@ -88,9 +88,11 @@ pub fn check(bodies: &[Body]) -> Result<(), String> {
 
 impl Broad {
     /// The cell of `p`, if inside (the shaders' `broad_cell`).
-    #[inline]
+    #[inline(always)]
     pub fn cell(&self, p: Vec3) -> Option<usize> {
-        let c = ((p - self.min) * self.inv_cell).floor();
+        // floor(x) for x >= 0 is the truncation: no libm floor call per particle (x < 0 is
+        // outside either way).
+        let c = (p - self.min) * self.inv_cell;
         let s = self.size.as_vec3();
         if !(c.cmpge(Vec3::ZERO).all() && c.cmplt(s).all()) {
             return None;
@@ -128,7 +130,7 @@ impl Bodies {
     /// phase; `bodies` passed [`check`].
     pub fn pack(p: &SimParams, velocity: Vec3, bodies: &[Body]) -> Self {
         let first = Body::sphere(Sphere { center: p.collider_center, radius: p.collider_radius, velocity });
-        let mut out = Self { measured: true, ..Self::default() };
+        let mut out = Self::default();
         for (k, b) in std::iter::once(&first).chain(bodies).enumerate() {
             let q = b.rotation.normalize();
             out.links.push(Link {
@@ -225,7 +227,7 @@ impl Bodies {
     }
 
     /// The spheres that can touch a particle at `p` (indices into `spheres`, in order).
-    #[inline]
+    #[inline(always)]
     pub fn near(&self, p: Vec3) -> &[u32] {
         match self.broad.cell(p) {
             Some(c) => &self.table[self.table[c] as usize..self.table[c + 1] as usize],

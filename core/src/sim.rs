@@ -69,7 +69,7 @@ impl Simulation {
             bodies: Vec::new(),
             packed: Bodies::pack(&params, Vec3::ZERO, &[]),
             impulses_since: 0.0,
-            measured: true,
+            measured: false,
             rng: SceneRng::new(seed),
             refits: RefitSchedule::new(grid_opts.refit_steps),
             renderer: None,

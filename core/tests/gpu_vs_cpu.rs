@@ -567,7 +567,7 @@ fn several_moving_colliders_agree_and_push() {
             ..Body::default()
         })
         .collect();
-    let packed = Bodies::pack(&p, Vec3::ZERO, &bodies);
+    let packed = Bodies { measured: true, ..Bodies::pack(&p, Vec3::ZERO, &bodies) };
     let u = packed.uniforms(&p, &grid, N);
     assert_eq!(u.num_spheres, 257);
     let mut c = CpuEngine::new();

@@ -26,10 +26,7 @@ fn every_shader_file_is_a_stage() {
                 std::path::Path::new(&format!("{}/src/stages/{stem}.rs", env!("CARGO_MANIFEST_DIR"))).exists(),
                 "no src/stages/{stem}.rs"
             );
-            assert!(
-                std::path::Path::new(&format!("{}/src/cpu/{stem}.rs", env!("CARGO_MANIFEST_DIR"))).exists(),
-                "no src/cpu/{stem}.rs"
-            );
+            assert!(std::path::Path::new(&format!("{}/src/cpu/{stem}.rs", env!("CARGO_MANIFEST_DIR"))).exists(), "no src/cpu/{stem}.rs");
         }
     }
 }

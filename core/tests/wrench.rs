@@ -23,8 +23,11 @@ fn engine(gpu: bool) -> Box<dyn Engine> {
     }
 }
 
+/// A simulation that sums the colliders' wrenches.
 fn open(p: SimParams, n: u32, gpu: bool, strategy: GridStrategy) -> Simulation {
-    Simulation::new(engine(gpu), p, n, GridOptions { strategy, ..GridOptions::default() }, 1).unwrap()
+    let mut sim = Simulation::new(engine(gpu), p, n, GridOptions { strategy, ..GridOptions::default() }, 1).unwrap();
+    sim.measure_wrenches(true).unwrap();
+    sim
 }
 
 /// The particles' total momentum, kg m/s (f64 sums).

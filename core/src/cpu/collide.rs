@@ -6,7 +6,7 @@ CPU twin of `shaders/collide.wgsl`: DEM contacts over the 27 neighbour cells plu
 use glam::{IVec3, Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
-use super::hash::{cell_coord, cell_hash, wrap_cell};
+use super::hash::{cell_coord, near_cell, wrap_cell, wrapped_hash};
 use crate::bodies::Bodies;
 use crate::layout::SimUniforms;
 
@@ -36,8 +36,9 @@ fn contact(u: &SimUniforms, pa: Vec3A, pb: Vec3A, va: Vec3A, vb: Vec3A, ra: f32,
 }
 
 /// The colliders' acceleration of a particle (attraction 0): the spheres the broad phase lists
-/// at `p`, in order, as `collider_force` in collide.wgsl sums them.
-#[inline]
+/// at `p`, in order, as `collider_force` in collide.wgsl sums them. (Inlined: called per
+/// particle per step, and most particles have no sphere near.)
+#[inline(always)]
 pub fn collider_force(u: &SimUniforms, bodies: &Bodies, p: Vec3, v: Vec3) -> Vec3 {
     let mut f = Vec3::ZERO;
     for &k in bodies.near(p) {
@@ -54,7 +55,7 @@ fn for_neighbour_cells(u: &SimUniforms, p: Vec3, mut f: impl FnMut(u32)) {
     for z in -1..=1 {
         for y in -1..=1 {
             for x in -1..=1 {
-                f(cell_hash(u, c + IVec3::new(x, y, z)));
+                f(wrapped_hash(u, near_cell(u, c, IVec3::new(x, y, z))));
             }
         }
     }
@@ -70,7 +71,7 @@ fn for_neighbour_ranges(u: &SimUniforms, p: Vec3, starts: &[u32], forward_only: 
     let g = u.grid_size.as_ivec3();
     if c.cmpge(IVec3::ONE).all() && c.cmplt(g - 1).all() {
         // Interior cell: no coordinate wraps, rows are at fixed offsets.
-        let base = cell_hash(u, c) as usize;
+        let base = wrapped_hash(u, c) as usize;
         let (gx, gxy) = (g.x as usize, (g.x * g.y) as usize);
         let rows = [base - gxy - gx, base - gxy, base - gxy + gx, base - gx, base, base + gx, base + gxy - gx, base + gxy, base + gxy + gx];
         // Rows before the particle's own hold only particles before it in sorted order.
@@ -84,11 +85,11 @@ fn for_neighbour_ranges(u: &SimUniforms, p: Vec3, starts: &[u32], forward_only: 
     for z in -1..=1 {
         for y in -1..=1 {
             if contiguous {
-                let l = cell_hash(u, c + IVec3::new(-1, y, z)) as usize;
+                let l = wrapped_hash(u, near_cell(u, c, IVec3::new(-1, y, z))) as usize;
                 f(starts[l] as usize, starts[l + 3] as usize);
             } else {
                 for x in -1..=1 {
-                    let h = cell_hash(u, c + IVec3::new(x, y, z)) as usize;
+                    let h = wrapped_hash(u, near_cell(u, c, IVec3::new(x, y, z))) as usize;
                     f(starts[h] as usize, starts[h + 1] as usize);
                 }
             }

@@ -11,28 +11,48 @@ use crate::layout::SimUniforms;
 /// Integer cell of a position (not wrapped): `floor((p - world_min) / cell_size)`.
 #[inline]
 pub fn cell_coord(u: &SimUniforms, p: Vec3) -> IVec3 {
-    ((p - u.world_min) * u.inv_cell_size).floor().as_ivec3()
+    floor_i32((p - u.world_min) * u.inv_cell_size)
+}
+
+/// `x.floor().as_ivec3()` without the floor: the truncation, one less where it rounded up (a
+/// negative fraction). Where the target has no SSE4.1 rounding, `floor` is a libm call per
+/// lane, and the step does three per particle per stage.
+#[inline]
+pub fn floor_i32(x: Vec3) -> IVec3 {
+    let t = x.as_ivec3();
+    t - IVec3::select(t.as_vec3().cmpgt(x), IVec3::ONE, IVec3::ZERO)
 }
 
 /// A cell's coordinates wrapped into the grid: `c mod size` per axis, for `c >= -size` (a
-/// particle in the box has `c >= 0`; below that the result is still a cell of the grid).
+/// particle in the box has `c >= 0`; below that the result is still a cell of the grid). A
+/// coordinate inside the grid (the common case: an unfolded axis) costs no division.
 #[inline]
 pub fn wrap_cell(u: &SimUniforms, c: IVec3) -> IVec3 {
     let s = u.grid_size;
-    UVec3::new(
-        (c.x.wrapping_add(s.x as i32) as u32) % s.x,
-        (c.y.wrapping_add(s.y as i32) as u32) % s.y,
-        (c.z.wrapping_add(s.z as i32) as u32) % s.z,
-    )
-    .as_ivec3()
+    let wrap = |c: i32, s: u32| if (c as u32) < s { c as u32 } else { (c.wrapping_add(s as i32) as u32) % s };
+    UVec3::new(wrap(c.x, s.x), wrap(c.y, s.y), wrap(c.z, s.z)).as_ivec3()
 }
 
-/// Hash of a cell: its coordinates wrapped ([`wrap_cell`]), then the sample's linear index
-/// `(z*Gy + y)*Gx + x`.
+/// The wrapped cell at offset `d` (components -1, 0 or 1) from wrapped cell `w`:
+/// [`wrap_cell`] of `w + d` without its divisions. Twin: `near_cell` in common.wgsl.
+#[inline]
+pub fn near_cell(u: &SimUniforms, w: IVec3, d: IVec3) -> IVec3 {
+    let s = u.grid_size.as_ivec3();
+    let c = w + d;
+    IVec3::select(c.cmplt(IVec3::ZERO), c + s, IVec3::select(c.cmpge(s), c - s, c))
+}
+
+/// Hash of a wrapped cell: the sample's linear index `(z*Gy + y)*Gx + x`.
+#[inline]
+pub fn wrapped_hash(u: &SimUniforms, w: IVec3) -> u32 {
+    let w = w.as_uvec3();
+    (w.z * u.grid_size.y + w.y) * u.grid_size.x + w.x
+}
+
+/// Hash of a cell: its coordinates wrapped ([`wrap_cell`]), then [`wrapped_hash`].
 #[inline]
 pub fn cell_hash(u: &SimUniforms, c: IVec3) -> u32 {
-    let w = wrap_cell(u, c).as_uvec3();
-    (w.z * u.grid_size.y + w.y) * u.grid_size.x + w.x
+    wrapped_hash(u, wrap_cell(u, c))
 }
 
 /// Counting-sort pass 1: hash of each particle, and its rank among the particles of its cell
@@ -75,6 +95,14 @@ mod tests {
         let p = Preset::CudaSample.params();
         let g = GridConfig::new(&p, 16384, GridStrategy::Sort, 4);
         crate::bodies::Bodies::default().uniforms(&p, &g, 4)
+    }
+
+    #[test]
+    fn floor_without_libm_is_the_floor() {
+        for x in [0.0f32, 0.5, 1.0, 63.999, -0.0, -0.25, -1.0, -1.5, 1e7, -1e7, 2.0f32.powi(24) + 2.0] {
+            let v = Vec3::new(x, -x, x * 0.5);
+            assert_eq!(floor_i32(v), v.floor().as_ivec3(), "{x}");
+        }
     }
 
     #[test]
