@@ -3,11 +3,19 @@ Opening a GPU: instance, adapter choice (discrete first, then any, Mesa lavapipe
 device with the adapter's full limits. Errors are typed, never panics.
 */
 
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use log::info;
 
 use crate::error::SimError;
+
+/// The process's one wgpu instance: every context opens its adapter from it, so a process that
+/// opens many engines (a test binary) creates one Vulkan instance, not one per engine (on the
+/// NVIDIA driver the thirteenth engine of a test binary found no adapter).
+fn instance() -> &'static wgpu::Instance {
+    static INSTANCE: OnceLock<wgpu::Instance> = OnceLock::new();
+    INSTANCE.get_or_init(|| wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env()))
+}
 
 /// An open device with its queue and what we know of the adapter.
 pub struct GpuContext {
@@ -40,9 +48,7 @@ impl GpuContext {
     }
 
     async fn open(prefer_software: bool, adapter: Option<&str>) -> Result<Self, SimError> {
-        let desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
-        let instance = wgpu::Instance::new(desc);
-        let mut adapters = instance.enumerate_adapters(wgpu::Backends::all()).await;
+        let mut adapters = instance().enumerate_adapters(wgpu::Backends::all()).await;
         if adapters.is_empty() {
             return Err(SimError::NoAdapter("no Vulkan, Metal or DX12 adapter".into()));
         }
