@@ -75,3 +75,4 @@ pub mod sphere_set;
 pub mod stages;
 pub mod stats;
 pub mod textfile;
+pub mod yaml;
