@@ -6,7 +6,7 @@
 #   bash bench/device.sh robots         the GPU tests, then what robots cost: 0/64/1,024 collider
 #                                       spheres at 65,536 particles (bench/sphere_cost.sh), and the
 #                                       camera (colour + depth) at 640x480, 0 and 30 Hz; then the
-#                                       clouds: pack + readback per cloud (tools/cloud_cost.rs) and
+#                                       clouds: pack + readback per cloud (bench/src/cloud_cost.rs) and
 #                                       the steps/s cost of a 1 M-point cloud at 30 Hz
 #   bash bench/device.sh ab             the default sweep of devbin/particle_sim_prev (PREV= or
 #                                       REVS="prev=COMMIT" for prepare_device.sh) and of this

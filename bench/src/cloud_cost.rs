@@ -7,7 +7,7 @@
 //! engine) the statistics where the state is. Median of 15 at each size. On the GPU the pack is
 //! the pack pass, the copy of the payload to a staging buffer, its map and the one host copy into
 //! the message's buffer.
-//!     cargo run --release -p particle_sim_tools --bin cloud_cost [-- --backend gpu]
+//!     cargo run --release -p particle_sim_bench --bin cloud_cost [-- --backend gpu]
 use std::time::Instant;
 
 use particle_sim::pointcloud::CloudFields;
