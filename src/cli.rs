@@ -9,6 +9,7 @@ use clap::{Args, Parser, Subcommand};
 
 use crate::error::{ParamError, SimError};
 use crate::grid::{GridStrategy, DEFAULT_MAX_PER_CELL};
+use crate::params::short;
 use crate::params::{Preset, SimParams};
 use crate::ros::params::settings::{self, SETTINGS};
 use crate::ros::start::ros_args::RosArgs;
@@ -46,7 +47,7 @@ pub enum Command {
 /// their help listed in `--help`.
 fn choice<T>(values: &'static [(&'static str, &'static str)]) -> impl clap::builder::TypedValueParser<Value = T>
 where
-    T: std::str::FromStr<Err = String> + Clone + Send + Sync + 'static,
+    T: std::str::FromStr<Err = crate::params::ChoiceError> + Clone + Send + Sync + 'static,
 {
     use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
     PossibleValuesParser::new(values.iter().map(|(name, help)| PossibleValue::new(*name).help(*help))).try_map(|s: String| s.parse::<T>())
@@ -165,15 +166,15 @@ pub struct BenchArgs {
 impl BenchArgs {
     /// Applies each `--tuning` to the engine and grid options; the first bad one is refused
     /// with its name and what it takes.
-    pub fn apply_tuning(&self, engine: &mut EngineOptions, grid: &mut GridOptions) -> Result<(), SimError> {
+    pub fn apply_tuning(&self, engine: &mut EngineOptions, grid: &mut GridOptions) -> Result<(), CliError> {
         for kv in &self.tuning {
-            let bad = |why: String| SimError::from(ParamError::Config(format!("--tuning '{kv}': {why}")));
-            let (k, v) = kv.split_once('=').ok_or_else(|| bad("expected NAME=VALUE".into()))?;
+            let bad = |why: &'static str| CliError::Tuning { given: short(kv), why };
+            let (k, v) = kv.split_once('=').ok_or_else(|| bad("expected NAME=VALUE"))?;
             let (k, v) = (k.trim(), v.trim());
             if k == "refit_steps" {
-                grid.refit_steps = v.parse().ok().filter(|s| *s >= 1).ok_or_else(|| bad("expected a step count >= 1".into()))?;
+                grid.refit_steps = v.parse().ok().filter(|s| *s >= 1).ok_or_else(|| bad("expected a step count >= 1"))?;
             } else {
-                engine.tuning.set(k, v).map_err(bad)?;
+                engine.tuning.set(k, v)?;
             }
         }
         Ok(())
@@ -212,17 +213,14 @@ pub struct ImageArgs {
 impl CameraArgs {
     /// The camera for these parameters, `width` x `height` pixels with vertical field of view
     /// `fov` (degrees); errors name the option.
-    pub fn camera(&self, p: &SimParams, (width, height, fov): (u32, u32, f32)) -> Result<(crate::render::Camera, bool), SimError> {
+    pub fn camera(&self, p: &SimParams, (width, height, fov): (u32, u32, f32)) -> Result<(crate::render::Camera, bool), CliError> {
         let mut cam = crate::render::Camera::default_for(p, width, height);
-        let vec3 = |name: &'static str, s: &str| -> Result<glam::Vec3, SimError> {
-            let v: Vec<f32> = s
-                .split(',')
-                .map(|t| t.trim().parse::<f32>())
-                .collect::<Result<_, _>>()
-                .map_err(|_| ParamError::Parse { name, text: s.into() })?;
+        let vec3 = |option: &'static str, s: &str| -> Result<glam::Vec3, CliError> {
+            let bad = || CliError::Vec3 { option, text: short(s) };
+            let v: Vec<f32> = s.split(',').map(|t| t.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| bad())?;
             match v.as_slice() {
                 [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok(glam::Vec3::new(*x, *y, *z)),
-                _ => Err(ParamError::Kind { name, expected: "three finite numbers x,y,z" }.into()),
+                _ => Err(bad()),
             }
         };
         if let Some(e) = &self.eye {
@@ -235,7 +233,7 @@ impl CameraArgs {
         let by_speed = match self.color.as_str() {
             "speed" => true,
             "fixed" => false,
-            other => return Err(ParamError::Config(format!("--color '{other}': expected speed or fixed")).into()),
+            other => return Err(CliError::Color(short(other))),
         };
         cam.check(u32::MAX)?;
         Ok((cam, by_speed))
@@ -299,10 +297,10 @@ pub struct RunArgs {
 impl RunArgs {
     /// The node's configuration for `scene` (resolved from [`Self::scene`]) and the
     /// `--ros-args` that followed the command line.
-    pub fn config(&self, scene: SceneConfig, ros: RosArgs) -> Result<NodeConfig, crate::ros::NodeError> {
+    pub fn config(&self, scene: SceneConfig, ros: RosArgs) -> Result<NodeConfig, CliError> {
         // The fixed camera's pose at the default size; each frame takes the settings' size.
         let camera = self.camera.camera(&scene.params, (960, 540, 45.0))?;
-        NodeConfig::new(scene, &self.settings.0, self.namespace.clone(), self.node_name.clone(), self.duration, camera, ros)
+        Ok(NodeConfig::new(scene, &self.settings.0, self.namespace.clone(), self.node_name.clone(), self.duration, camera, ros)?)
     }
 }
 
@@ -340,28 +338,26 @@ impl Args for SettingArgs {
 
 impl SceneArgs {
     /// Preset, then the config file, then each `--set`, each validated.
-    pub fn resolve(&self) -> Result<SceneConfig, SimError> {
+    pub fn resolve(&self) -> Result<SceneConfig, CliError> {
         let preset = self.preset.unwrap_or(Preset::Default);
         let mut params = preset.params();
         if let Some(path) = &self.config {
-            let text = read_config(path)?;
+            let config = |why| CliError::Config { path: short(&path.display().to_string()), why };
+            let text = read_config(path).map_err(|e| config(e.into()))?;
             let json = path.extension().is_some_and(|e| e == "json");
-            params.apply_config_text(&text, json).map_err(|e| match e {
-                ParamError::Config(m) => ParamError::Config(format!("{}: {m}", path.display())),
-                other => other,
-            })?;
+            params.apply_config_text(&text, json).map_err(config)?;
         }
         for kv in &self.set {
-            let (k, v) = kv.split_once('=').ok_or_else(|| ParamError::Config(format!("--set '{kv}': expected name=value")))?;
+            let (k, v) = kv.split_once('=').ok_or_else(|| CliError::Set(short(kv)))?;
             params.set_str(k.trim(), v)?;
         }
         params.validate()?;
         let particles = self.particles.unwrap_or(preset.particles());
         if particles == 0 {
-            return Err(ParamError::Range { name: "particle count", value: 0.0, range: "at least 1".into() }.into());
+            return Err(CliError::NoParticles);
         }
         if self.max_per_cell == 0 || self.max_per_cell > 64 {
-            return Err(ParamError::Range { name: "max_per_cell", value: self.max_per_cell as f64, range: "[1, 64]".into() }.into());
+            return Err(CliError::MaxPerCell(self.max_per_cell));
         }
         Ok(SceneConfig {
             params,
@@ -377,14 +373,63 @@ impl SceneArgs {
 /// Largest `--config` file read, bytes (a parameters file is a few hundred).
 pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
 
-/// Deepest nesting of brackets or indentation levels a `--config` file may have (its values are
-/// at most one level deep; a parser takes quadratic time on deep nesting).
-pub const MAX_CONFIG_DEPTH: usize = 32;
+/// Reads a `--config` file (a regular file within [`MAX_CONFIG_BYTES`], as the node's
+/// `--params-file`); its YAML's nesting is bounded where it is parsed.
+pub fn read_config(path: &std::path::Path) -> Result<String, crate::error::ConfigError> {
+    Ok(crate::textfile::read_bounded(path, MAX_CONFIG_BYTES, &crate::textfile::Access::anywhere())?)
+}
 
-/// Reads a `--config` file within [`MAX_CONFIG_BYTES`] and [`MAX_CONFIG_DEPTH`], before any
-/// parsing (the same rule as the node's `--params-file`).
-pub fn read_config(path: &std::path::Path) -> Result<String, ParamError> {
-    crate::textfile::read_bounded(path, MAX_CONFIG_BYTES, MAX_CONFIG_DEPTH).map_err(|e| ParamError::Config(e.to_string()))
+/// A command line that was refused: which option, and why.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// A `--tuning` that is not NAME=VALUE, or whose value is refused.
+    #[error("--tuning '{given}': {why}")]
+    Tuning {
+        /// What was given.
+        given: String,
+        /// Why.
+        why: &'static str,
+    },
+    /// A kernel choice refused by its name or value.
+    #[error(transparent)]
+    TuningValue(#[from] crate::stages::TuningError),
+    /// A vector option that is not three finite numbers.
+    #[error("--{option} '{text}': expected three finite numbers x,y,z")]
+    Vec3 {
+        /// The option.
+        option: &'static str,
+        /// What was given.
+        text: String,
+    },
+    /// A `--color` that is neither choice.
+    #[error("--color '{0}': expected speed or fixed")]
+    Color(String),
+    /// A `--set` that is not name=value.
+    #[error("--set '{0}': expected name=value")]
+    Set(String),
+    /// `--particles 0`.
+    #[error("--particles: 0 is not a particle count (at least 1)")]
+    NoParticles,
+    /// `--max-per-cell` out of range.
+    #[error("--max-per-cell {0}: expected 1 to 64")]
+    MaxPerCell(u32),
+    /// A `--config` file that was refused.
+    #[error("--config {path}: {why}")]
+    Config {
+        /// The file.
+        path: String,
+        /// Why.
+        why: ParamError,
+    },
+    /// A parameter refused.
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    /// The simulation refused (a camera, an engine).
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// The node's configuration refused.
+    #[error(transparent)]
+    Node(#[from] crate::ros::NodeError),
 }
 
 /// The parameter table, as `particle_sim params` prints it: the model's rows with both presets'

@@ -178,7 +178,7 @@ fn endless_huge_or_deep_input_files_are_refused_quickly() {
     std::fs::write(&twice, "dt: 0.0001\ndt: 0.0002\n").unwrap();
     let t = std::time::Instant::now();
     for (args, needle) in [
-        (vec!["simulate", "--backend", "cpu", "--steps", "1", "--config", "/dev/zero"], "larger than"),
+        (vec!["simulate", "--backend", "cpu", "--steps", "1", "--config", "/dev/zero"], "not a regular file"),
         (vec!["simulate", "--backend", "cpu", "--steps", "1", "--load", "/dev/zero"], "no end_header"),
         (vec!["simulate", "--backend", "cpu", "--steps", "1", "--config", deep.to_str().unwrap()], "nested deeper"),
         (vec!["simulate", "--backend", "cpu", "--steps", "1", "--config", twice.to_str().unwrap()], "'dt' is given twice"),
@@ -190,6 +190,7 @@ fn endless_huge_or_deep_input_files_are_refused_quickly() {
         let out = bin().args(&args).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success() && err.contains(needle), "{args:?}: {err}");
+        assert_eq!(err.matches(needle).count(), 1, "the reason is said once: {err}");
         assert!(!err.contains("exceeds the limit 0"), "{err}");
     }
     assert!(t.elapsed().as_secs() < 30, "{:?}", t.elapsed());

@@ -14,8 +14,9 @@ until the entries fit. Link 0 is always the parameter's sphere (`collider_center
 
 use glam::{Quat, UVec3, Vec3};
 
+pub use crate::error::SceneError;
 use crate::grid::GridConfig;
-pub use crate::layout::Broad;
+use crate::layout::Broad;
 use crate::layout::{Collider, Link, SimUniforms, Wrench, MAX_LINKS, MAX_SPHERES};
 use crate::params::{SimParams, MAX_COLLIDER_RADIUS};
 
@@ -59,14 +60,14 @@ impl Body {
     }
 
     /// Why this body cannot be simulated, if it cannot.
-    fn check(&self, k: usize) -> Result<(), String> {
+    fn check(&self, link: usize) -> Result<(), SceneError> {
         let q = self.rotation;
         if !self.origin.is_finite() || !q.is_finite() || (q.length() - 1.0).abs() > 1e-3 {
-            return Err(format!("link {k}: origin must be finite and rotation a unit quaternion"));
+            return Err(SceneError::BadFrame { link });
         }
-        for (i, s) in self.spheres.iter().enumerate() {
+        for (sphere, s) in self.spheres.iter().enumerate() {
             if !s.center.is_finite() || !s.velocity.is_finite() || !(0.0..=MAX_COLLIDER_RADIUS as f32).contains(&s.radius) {
-                return Err(format!("link {k}, sphere {i}: centre and velocity must be finite, radius in [0, {MAX_COLLIDER_RADIUS}] m"));
+                return Err(SceneError::BadSphere { link, sphere });
             }
         }
         Ok(())
@@ -75,13 +76,13 @@ impl Body {
 
 /// Refuses bodies that cannot be packed: too many links or spheres (with the parameter's
 /// sphere, which is link 0), or a value not finite or out of range.
-pub fn check(bodies: &[Body]) -> Result<(), String> {
+pub fn check(bodies: &[Body]) -> Result<(), SceneError> {
     let spheres: usize = bodies.iter().map(|b| b.spheres.len()).sum();
     if bodies.len() + 1 > MAX_LINKS {
-        return Err(format!("{} collider links: at most {}", bodies.len(), MAX_LINKS - 1));
+        return Err(SceneError::TooManyLinks { count: bodies.len(), max: MAX_LINKS - 1 });
     }
     if spheres + 1 > MAX_SPHERES {
-        return Err(format!("{spheres} collider spheres: at most {}", MAX_SPHERES - 1));
+        return Err(SceneError::TooManySpheres { count: spheres, max: MAX_SPHERES - 1 });
     }
     bodies.iter().enumerate().try_for_each(|(k, b)| b.check(k))
 }
@@ -326,14 +327,14 @@ mod tests {
     #[test]
     fn bad_bodies_are_refused_with_the_reason() {
         let nan = [Body::sphere(ball(Vec3::new(f32::NAN, 0.0, 0.0), 0.1))];
-        assert!(check(&nan).unwrap_err().contains("finite"));
+        assert_eq!(check(&nan).unwrap_err(), SceneError::BadFrame { link: 0 });
         let negative = [Body::sphere(ball(Vec3::ZERO, -0.1))];
-        assert!(check(&negative).unwrap_err().contains("radius"));
+        assert_eq!(check(&negative).unwrap_err(), SceneError::BadSphere { link: 0, sphere: 0 });
         let skewed = [Body { rotation: Quat::from_xyzw(0.0, 0.0, 0.0, 2.0), ..Body::default() }];
-        assert!(check(&skewed).unwrap_err().contains("unit quaternion"));
+        assert_eq!(check(&skewed).unwrap_err(), SceneError::BadFrame { link: 0 });
         let too_many = vec![Body::sphere(ball(Vec3::ZERO, 0.1)); MAX_LINKS];
-        assert!(check(&too_many).unwrap_err().contains("links"));
+        assert_eq!(check(&too_many).unwrap_err(), SceneError::TooManyLinks { count: MAX_LINKS, max: MAX_LINKS - 1 });
         let big = [Body { spheres: vec![ball(Vec3::ZERO, 0.1); MAX_SPHERES], ..Body::default() }];
-        assert!(check(&big).unwrap_err().contains("spheres"));
+        assert_eq!(check(&big).unwrap_err(), SceneError::TooManySpheres { count: MAX_SPHERES, max: MAX_SPHERES - 1 });
     }
 }

@@ -9,28 +9,61 @@ use std::collections::HashSet;
 use serde::de::{Deserializer, Error as _, MapAccess, Visitor};
 use serde::Deserialize;
 
-use crate::error::ParamError;
-use crate::params::{spec_of, SimParams};
+use crate::error::{ConfigError, ParamError};
+use crate::params::{short, spec_of, SimParams};
+use crate::registry::Value;
+
+/// Bounds of a `--config` file's YAML: far above a file of every parameter.
+const LIMITS: crate::yaml::Limits = crate::yaml::Limits { depth: 8, nodes: 10_000 };
 
 impl SimParams {
     /// Applies a config file's text (JSON if `json`, else YAML). Unknown names, bad values and a
     /// name given twice are errors, and then nothing changes.
     pub fn apply_config_text(&mut self, text: &str, json: bool) -> Result<(), ParamError> {
-        let Entries(map) = if json {
-            serde_json::from_str(text).map_err(|e| ParamError::Config(e.to_string()))?
-        } else {
-            serde_yaml_ng::from_str(text).map_err(|e| ParamError::Config(e.to_string()))?
-        };
-        let mut values = Vec::new();
-        for (name, value) in &map {
-            let spec = spec_of(name).ok_or_else(|| ParamError::Unknown(crate::params::short(name)))?;
-            values.push((spec.name, spec.from_json(value).map_err(ParamError::Invalid)?));
-        }
-        self.set_many(&values)
+        let values = if json { json_values(text)? } else { yaml_values(text)? };
+        let named: Vec<(&str, Value)> = values.iter().map(|(n, v)| (*n, v.clone())).collect();
+        self.set_many(&named)
     }
 }
 
-/// The file's top-level map in file order. A name given twice is an error: YAML and JSON parsers
+/// The values of a YAML config: a mapping of parameter names to values, each once.
+fn yaml_values(text: &str) -> Result<Vec<(&'static str, Value)>, ParamError> {
+    let doc = crate::yaml::parse(text, LIMITS).map_err(ConfigError::from)?;
+    let pairs = doc.as_map().ok_or(ConfigError::NotAMap)?;
+    let mut seen = HashSet::new();
+    let mut out = Vec::new();
+    for (k, v) in pairs {
+        let name = k.as_str().ok_or(ConfigError::Key { at: k.at })?;
+        if !seen.insert(name) {
+            return Err(ConfigError::Twice(short(name)).into());
+        }
+        let spec = spec_of(name).ok_or_else(|| ParamError::Unknown(short(name)))?;
+        out.push((spec.name, spec.from_yaml(v)?));
+    }
+    Ok(out)
+}
+
+/// The values of a JSON config, as [`yaml_values`].
+fn json_values(text: &str) -> Result<Vec<(&'static str, Value)>, ParamError> {
+    let Entries(map) = serde_json::from_str(text).map_err(|e| match e.classify() {
+        serde_json::error::Category::Data if e.to_string().contains("given twice") => ConfigError::Twice(twice(&e)),
+        _ => ConfigError::Json { line: e.line(), column: e.column() },
+    })?;
+    let mut out = Vec::new();
+    for (name, value) in &map {
+        let spec = spec_of(name).ok_or_else(|| ParamError::Unknown(short(name)))?;
+        out.push((spec.name, spec.from_json(value)?));
+    }
+    Ok(out)
+}
+
+/// The name a "given twice" error of [`Entries`] carries.
+fn twice(e: &serde_json::Error) -> String {
+    let m = e.to_string();
+    m.split('\'').nth(1).unwrap_or_default().to_string()
+}
+
+/// A JSON file's top-level map in file order. A name given twice is an error: a JSON parser
 /// would keep one of the two values without a word.
 struct Entries(Vec<(String, serde_json::Value)>);
 
@@ -46,7 +79,7 @@ impl<'de> Deserialize<'de> for Entries {
                 let (mut out, mut seen) = (Vec::new(), HashSet::new());
                 while let Some((name, value)) = m.next_entry::<String, serde_json::Value>()? {
                     if !seen.insert(name.clone()) {
-                        return Err(A::Error::custom(format!("'{}' is given twice", crate::params::short(&name))));
+                        return Err(A::Error::custom(format!("'{}' is given twice", short(&name))));
                     }
                     out.push((name, value));
                 }
@@ -82,8 +115,8 @@ mod tests {
         let mut p = SimParams::default();
         let before = p;
         for (text, json) in [("dt: 0.0001\ndrag: 1.0\ndt: 0.0002\n", false), (r#"{"dt": 0.0001, "dt": 0.0002}"#, true)] {
-            let err = p.apply_config_text(text, json).unwrap_err().to_string();
-            assert!(err.contains("'dt' is given twice"), "{err}");
+            let err = p.apply_config_text(text, json).unwrap_err();
+            assert_eq!(err, ParamError::Config(ConfigError::Twice("dt".into())), "{text}");
             assert_eq!(p, before);
         }
     }

@@ -4,61 +4,167 @@ Error types of the library (thiserror). `anyhow` is used only by `main.rs`.
 
 use thiserror::Error;
 
-/// A parameter or scene setting that was refused. Every variant names the field.
+use crate::registry::ValueError;
+
+/// A model parameter (or a set of them) that was refused. Every variant names the parameter.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ParamError {
     /// No parameter of that name.
     #[error("unknown parameter '{0}' (see `particle_sim params` for the list)")]
     Unknown(String),
-    /// NaN or infinity.
-    #[error("{name}: value must be finite (got NaN or infinity)")]
-    NotFinite {
-        /// Parameter name.
-        name: &'static str,
+    /// A value its row refuses.
+    #[error(transparent)]
+    Value(#[from] ValueError),
+    /// A relation between parameters is violated.
+    #[error(transparent)]
+    Relation(#[from] Relation),
+    /// A `--config` file that cannot be read as parameters.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+}
+
+/// A relation between model parameters that a set would break (each value alone is fine).
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum Relation {
+    /// The box's lower corner is not below its upper one.
+    #[error("world_min {lo} must be below world_max {hi} on every axis")]
+    BoxInverted {
+        /// `world_min`.
+        lo: glam::Vec3,
+        /// `world_max`.
+        hi: glam::Vec3,
     },
-    /// Outside the parameter's range.
-    #[error("{name}: {value} is out of range {range}")]
-    Range {
-        /// Parameter name.
-        name: &'static str,
-        /// The refused value.
-        value: f64,
-        /// The allowed range, with unit.
-        range: String,
+    /// A particle does not fit the box.
+    #[error("particle_radius {radius} does not fit the world box (smallest side {side})")]
+    RadiusDoesNotFit {
+        /// `particle_radius`.
+        radius: f32,
+        /// The box's smallest side.
+        side: f32,
     },
-    /// Scalar given for a vector or the other way round.
-    #[error("{name}: expected {expected}")]
-    Kind {
-        /// Parameter name.
-        name: &'static str,
-        /// What was expected.
-        expected: &'static str,
+    /// The box spans more cells than [`crate::params::MAX_BOX_CELLS`].
+    #[error(
+        "the world box spans {cells} cells of one particle diameter; at most {:e} are allowed (raise particle_radius or shrink the box)",
+        crate::params::MAX_BOX_CELLS
+    )]
+    TooManyCells {
+        /// Its cells.
+        cells: f32,
     },
-    /// Text that is not a number.
-    #[error("{name}: cannot parse '{text}' as a number")]
-    Parse {
-        /// Parameter name.
-        name: &'static str,
-        /// The text given.
-        text: String,
+    /// `dt * sqrt(stiffness) > 1`: the explicit contact spring diverges.
+    #[error("dt*sqrt(stiffness) = {value:.3} > 1: the explicit contact spring is unstable; lower dt or stiffness")]
+    UnstableSpring {
+        /// `dt * sqrt(stiffness)`.
+        value: f32,
     },
-    /// A value its row refuses (the message names the parameter).
-    #[error("{0}")]
-    Invalid(String),
-    /// A relation between parameters is violated (names the parameters in the message).
-    #[error("{0}")]
-    Relation(String),
-    /// A malformed config file.
-    #[error("config file: {0}")]
-    Config(String),
+    /// `dt * damping` (or shear) `> 0.5`: the dashpot overshoots.
+    #[error("dt*{name} = {value:.3} > 0.5: the contact dashpot overshoots; lower dt or {name}")]
+    Overshoot {
+        /// `damping` or `shear`.
+        name: &'static str,
+        /// `dt` times it.
+        value: f32,
+    },
+}
+
+/// A `--config` file that was refused.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ConfigError {
+    /// It could not be read (missing, too large, not text).
+    #[error(transparent)]
+    File(#[from] crate::textfile::TextFileError),
+    /// Not JSON.
+    #[error("not JSON: line {line}, column {column}")]
+    Json {
+        /// Line.
+        line: usize,
+        /// Column.
+        column: usize,
+    },
+    /// Not YAML (or beyond the reader's bounds).
+    #[error(transparent)]
+    Yaml(#[from] crate::yaml::YamlError),
+    /// Not a mapping of names to values.
+    #[error("expected a map of parameter names to values")]
+    NotAMap,
+    /// A key that is not a string.
+    #[error("{at}: a parameter name must be a string")]
+    Key {
+        /// Where.
+        at: crate::yaml::Mark,
+    },
+    /// A name given twice (a parser would keep one of the two values without a word).
+    #[error("'{0}' is given twice")]
+    Twice(String),
+}
+
+/// A scene command (reset, ball drop) or collider body that was refused.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum SceneError {
+    /// The ball's radius is out of range.
+    #[error("ball_radius: {0} is out of range [1, {max}] particles", max = crate::scene::MAX_BALL_RADIUS)]
+    BallRadius(u32),
+    /// A coordinate that must be finite is not.
+    #[error("{0}: value must be finite (got NaN or infinity)")]
+    NotFinite(&'static str),
+    /// The ball's centre is outside the box.
+    #[error("drop_ball center {value} is outside the world box on axis {axis}")]
+    OutsideBox {
+        /// The coordinate.
+        value: f32,
+        /// `x`, `y` or `z`.
+        axis: &'static str,
+    },
+    /// Not `grid` or `random`.
+    #[error("unknown reset '{0}' (expected grid or random)")]
+    UnknownReset(String),
+    /// More collider links than the engines hold.
+    #[error("{count} collider links: at most {max}")]
+    TooManyLinks {
+        /// Links given.
+        count: usize,
+        /// The bound.
+        max: usize,
+    },
+    /// More collider spheres than the engines hold.
+    #[error("{count} collider spheres: at most {max}")]
+    TooManySpheres {
+        /// Spheres given.
+        count: usize,
+        /// The bound.
+        max: usize,
+    },
+    /// A link's frame that cannot be simulated.
+    #[error("link {link}: origin must be finite and rotation a unit quaternion")]
+    BadFrame {
+        /// The link.
+        link: usize,
+    },
+    /// A sphere that cannot be simulated.
+    #[error("link {link}, sphere {sphere}: centre and velocity must be finite, radius in [0, {max}] m", max = crate::params::MAX_COLLIDER_RADIUS)]
+    BadSphere {
+        /// The link.
+        link: usize,
+        /// The sphere.
+        sphere: usize,
+    },
+    /// A particle count of 0.
+    #[error("particle count: 0 is out of range [1, {limit}]")]
+    NoParticles {
+        /// The most this engine holds.
+        limit: u64,
+    },
 }
 
 /// Errors of the simulation engines.
-#[derive(Debug, Error)]
+#[derive(Clone, Debug, Error, PartialEq)]
 pub enum SimError {
     /// Refused parameters.
     #[error(transparent)]
     Param(#[from] ParamError),
+    /// A refused scene command or collider body.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
     /// No usable GPU adapter.
     #[error(
         "no GPU adapter found ({0}); use --backend cpu, or install a Vulkan driver such as Mesa lavapipe (apt install mesa-vulkan-drivers)"
@@ -94,12 +200,12 @@ pub enum SimError {
 #[derive(Debug, Error)]
 pub enum PlyError {
     /// File system error.
-    #[error("{path}: {source}")]
+    #[error("{path}: {cause}")]
     Io {
         /// The file.
         path: String,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// The file is not a PLY file we can read.
     #[error("malformed PLY: {0}")]

@@ -12,8 +12,8 @@ The force model is the CUDA sample's, made independent of the time step (see `SE
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use crate::error::ParamError;
-use crate::registry::Field;
+use crate::error::{ParamError, Relation};
+use crate::registry::Table;
 pub use crate::registry::{short, shortest, Kind, Spec, Value};
 
 /// Named scenes: parameters plus the particle count they are meant for.
@@ -30,51 +30,6 @@ pub enum Preset {
     CudaSample,
 }
 
-/// Defines [`SimParams`], [`PARAMS`] and the presets' values from one row per parameter:
-/// `field: type = [default preset, cuda-sample preset], kind, unit, description;`.
-macro_rules! model_params {
-    ($( $(#[$doc:meta])* $field:ident : $ty:ty = [$default:expr, $cuda:expr], $kind:expr, $unit:literal, $desc:literal; )*) => {
-        /// Physical parameters of the model. Units are SI-like but the `cuda-sample` preset uses
-        /// the sample's dimensionless numbers.
-        #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-        #[serde(deny_unknown_fields, default)]
-        pub struct SimParams {
-            $( $(#[$doc])* pub $field: $ty, )*
-        }
-
-        /// Every model parameter, in documentation order.
-        pub const PARAMS: &[Spec] = &[
-            $( Spec { name: stringify!($field), kind: $kind, unit: $unit, description: $desc, read_only: false }, )*
-        ];
-
-        impl SimParams {
-            fn field(&self, name: &str) -> Option<&dyn Field> {
-                match name {
-                    $( stringify!($field) => Some(&self.$field), )*
-                    _ => None,
-                }
-            }
-
-            fn field_mut(&mut self, name: &str) -> Option<&mut dyn Field> {
-                match name {
-                    $( stringify!($field) => Some(&mut self.$field), )*
-                    _ => None,
-                }
-            }
-        }
-
-        impl Preset {
-            /// The preset's parameters.
-            pub fn params(self) -> SimParams {
-                match self {
-                    Preset::Default => SimParams { $( $field: $default, )* },
-                    Preset::CudaSample => SimParams { $( $field: $cuda, )* },
-                }
-            }
-        }
-    };
-}
-
 /// Largest radius of any collider sphere, m.
 pub const MAX_COLLIDER_RADIUS: f64 = 1.0e3;
 
@@ -86,39 +41,46 @@ const fn vec3(min: f64, max: f64) -> Kind {
     Kind::Vec3 { min, max }
 }
 
-model_params! {
+crate::parameter_table! {
+    /// Physical parameters of the model, one row each (field, default in the `default` and the
+    /// `cuda-sample` preset, kind and range, unit, description, read-only). Units are SI but
+    /// the `cuda-sample` preset uses the sample's dimensionless numbers.
+    #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields, default)]
+    pub struct SimParams;
+    rows PARAMS;
     /// Time step, s. (The floor keeps time advancing: a denormal dt would stop it while looking valid.)
-    dt: f32 = [5.0e-4, 0.5], range(1.0e-6, 1.0), "s", "time step of one simulation step";
+    dt: f32 = [5.0e-4, 0.5], range(1.0e-6, 1.0), "s", "time step of one simulation step", false;
     /// Gravity, m/s^2.
-    gravity: Vec3 = [Vec3::new(0.0, 0.0, -9.81), Vec3::new(0.0, -0.0003, 0.0)], vec3(-1000.0, 1000.0), "m/s^2", "gravity vector";
+    gravity: Vec3 = [Vec3::new(0.0, 0.0, -9.81), Vec3::new(0.0, -0.0003, 0.0)], vec3(-1000.0, 1000.0), "m/s^2", "gravity vector", false;
     /// Linear drag, 1/s: velocity is multiplied by `exp(-drag*dt)` each step.
-    drag: f32 = [0.5, 0.0], range(0.0, 1000.0), "1/s", "linear drag: v *= exp(-drag*dt) each step";
+    drag: f32 = [0.5, 0.0], range(0.0, 1000.0), "1/s", "linear drag: v *= exp(-drag*dt) each step", false;
     /// Fraction of the normal speed kept at a wall bounce, 0..1.
-    wall_restitution: f32 = [0.3, 0.5], range(0.0, 1.0), "1", "fraction of the normal speed kept at a wall";
+    wall_restitution: f32 = [0.3, 0.5], range(0.0, 1.0), "1", "fraction of the normal speed kept at a wall", false;
     /// Radius of every particle, m. The grid cell is one diameter.
-    particle_radius: f32 = [0.02, 1.0 / 64.0], Kind::Double { min: 0.0, max: 10.0, open_min: true }, "m", "radius of every particle; grid cell = diameter";
+    particle_radius: f32 = [0.02, 1.0 / 64.0], Kind::Double { min: 0.0, max: 10.0, open_min: true }, "m", "radius of every particle; grid cell = diameter", false;
     /// Contact spring, 1/s^2 (acceleration per metre of overlap); the sample's spring 0.5 / dt 0.5.
-    stiffness: f32 = [1.0e5, 1.0], range(0.0, 1.0e9), "1/s^2", "contact spring (acceleration per m of overlap)";
+    stiffness: f32 = [1.0e5, 1.0], range(0.0, 1.0e9), "1/s^2", "contact spring (acceleration per m of overlap)", false;
     /// Contact dashpot on the whole relative velocity, 1/s.
-    damping: f32 = [100.0, 0.02 / 0.5], range(0.0, 1.0e6), "1/s", "contact dashpot on the relative velocity";
+    damping: f32 = [100.0, 0.02 / 0.5], range(0.0, 1.0e6), "1/s", "contact dashpot on the relative velocity", false;
     /// Contact dashpot on the tangential relative velocity, 1/s.
-    shear: f32 = [50.0, 0.1 / 0.5], range(0.0, 1.0e6), "1/s", "contact dashpot on the tangential relative velocity";
+    shear: f32 = [50.0, 0.1 / 0.5], range(0.0, 1.0e6), "1/s", "contact dashpot on the tangential relative velocity", false;
     /// Attraction between touching particles, 1/s^2 (per metre of separation).
-    attraction: f32 = [0.0, 0.0], range(0.0, 1.0e9), "1/s^2", "attraction between touching particles";
+    attraction: f32 = [0.0, 0.0], range(0.0, 1.0e9), "1/s^2", "attraction between touching particles", false;
     /// Density of the particles' material, kg/m^3: a particle's mass is density * 4/3 pi r^3,
     /// which turns the model's accelerations into the forces the colliders report. The default
     /// is glass beads (soda-lime glass, 2,500 kg/m^3); the cuda-sample preset's is the
     /// density of unit mass at its radius 1/64.
     particle_density: f32 = [2500.0, unit_mass_density(1.0 / 64.0)], Kind::Double { min: 0.0, max: 1.0e6, open_min: true }, "kg/m^3",
-        "density of the particles' material (mass = density * 4/3 pi r^3; the colliders' wrenches follow it)";
+        "density of the particles' material (mass = density * 4/3 pi r^3; the colliders' wrenches follow it)", false;
     /// Centre of the collider sphere, m.
-    collider_center: Vec3 = [Vec3::new(0.0, 0.0, -0.5), Vec3::new(-1.2, -0.8, 0.8)], vec3(-1.0e4, 1.0e4), "m", "centre of the collider sphere";
+    collider_center: Vec3 = [Vec3::new(0.0, 0.0, -0.5), Vec3::new(-1.2, -0.8, 0.8)], vec3(-1.0e4, 1.0e4), "m", "centre of the collider sphere", false;
     /// Radius of the collider sphere, m (0 disables it).
-    collider_radius: f32 = [0.15, 0.2], range(0.0, MAX_COLLIDER_RADIUS), "m", "radius of the collider sphere (0: none)";
+    collider_radius: f32 = [0.15, 0.2], range(0.0, MAX_COLLIDER_RADIUS), "m", "radius of the collider sphere (0: none)", false;
     /// Lower corner of the world box, m.
-    world_min: Vec3 = [Vec3::new(-0.8, -0.8, 0.0), Vec3::splat(-1.0)], vec3(-1.0e4, 1.0e4), "m", "lower corner of the world box";
+    world_min: Vec3 = [Vec3::new(-0.8, -0.8, 0.0), Vec3::splat(-1.0)], vec3(-1.0e4, 1.0e4), "m", "lower corner of the world box", false;
     /// Upper corner of the world box, m.
-    world_max: Vec3 = [Vec3::new(0.8, 0.8, 1.6), Vec3::splat(1.0)], vec3(-1.0e4, 1.0e4), "m", "upper corner of the world box";
+    world_max: Vec3 = [Vec3::new(0.8, 0.8, 1.6), Vec3::splat(1.0)], vec3(-1.0e4, 1.0e4), "m", "upper corner of the world box", false;
 }
 
 impl Default for SimParams {
@@ -127,9 +89,16 @@ impl Default for SimParams {
     }
 }
 
+impl Preset {
+    /// The preset's parameters.
+    pub fn params(self) -> SimParams {
+        SimParams::preset_values(self as usize)
+    }
+}
+
 impl std::str::FromStr for Preset {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = ChoiceError;
+    fn from_str(s: &str) -> Result<Self, ChoiceError> {
         crate::params::by_name(s, &[("default", Self::Default), ("cuda-sample", Self::CudaSample)])
     }
 }
@@ -143,7 +112,7 @@ impl Preset {
 
 /// The row of a parameter by name.
 pub fn spec_of(name: &str) -> Option<&'static Spec> {
-    PARAMS.iter().find(|s| s.name == name)
+    SimParams::row(name)
 }
 
 /// The density that gives a particle of radius `r` unit mass.
@@ -170,7 +139,7 @@ impl SimParams {
 
     /// The current value of a parameter, as the user wrote it (the shortest decimal of each f32).
     pub fn get(&self, name: &str) -> Result<Value, ParamError> {
-        self.field(name).map(|f| f.value()).ok_or_else(|| ParamError::Unknown(short(name)))
+        self.value(name).ok_or_else(|| ParamError::Unknown(short(name)))
     }
 
     /// Sets one parameter, checking it and the whole set; on error nothing changes.
@@ -181,7 +150,7 @@ impl SimParams {
     /// Sets a parameter from its text form (`1.5` or `x,y,z`), as `--set name=value` gives it.
     pub fn set_str(&mut self, name: &str, text: &str) -> Result<(), ParamError> {
         let spec = spec_of(name).ok_or_else(|| ParamError::Unknown(short(name)))?;
-        let v = spec.parse_text(text).map_err(ParamError::Invalid)?;
+        let v = spec.parse_text(text)?;
         self.set(name, v)
     }
 
@@ -191,11 +160,7 @@ impl SimParams {
         let mut next = *self;
         for (name, value) in values {
             let spec = spec_of(name).ok_or_else(|| ParamError::Unknown(short(name)))?;
-            let v = spec.check(value.clone()).map_err(ParamError::Invalid)?;
-            let field = next.field_mut(name).ok_or_else(|| ParamError::Unknown(short(name)))?;
-            if !field.put(&v) {
-                return Err(ParamError::Invalid(format!("{name}: expected {}", spec.kind.expected())));
-            }
+            next.put_checked(spec, value.clone())?;
         }
         next.validate()?;
         *self = next;
@@ -214,47 +179,32 @@ impl SimParams {
     /// `dt*shear <= 0.5`).
     pub fn validate(&self) -> Result<(), ParamError> {
         for spec in PARAMS {
-            spec.check(self.get(spec.name)?).map_err(ParamError::Invalid)?;
+            spec.check(self.get(spec.name)?)?;
         }
         self.check_box()?;
         if self.dt * self.stiffness.sqrt() > 1.0 {
-            return Err(ParamError::Relation(format!(
-                "dt*sqrt(stiffness) = {:.3} > 1: the explicit contact spring is unstable; \
-                 lower dt or stiffness",
-                self.dt * self.stiffness.sqrt()
-            )));
+            return Err(Relation::UnstableSpring { value: self.dt * self.stiffness.sqrt() }.into());
         }
         for (name, c) in [("damping", self.damping), ("shear", self.shear)] {
             if self.dt * c > 0.5 {
-                return Err(ParamError::Relation(format!(
-                    "dt*{name} = {:.3} > 0.5: the contact dashpot overshoots; lower dt or {name}",
-                    self.dt * c
-                )));
+                return Err(Relation::Overshoot { name, value: self.dt * c }.into());
             }
         }
         Ok(())
     }
 
-    fn check_box(&self) -> Result<(), ParamError> {
+    fn check_box(&self) -> Result<(), Relation> {
         let (lo, hi) = (self.world_min, self.world_max);
         if !(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z) {
-            return Err(ParamError::Relation(format!("world_min {lo} must be below world_max {hi} on every axis")));
+            return Err(Relation::BoxInverted { lo, hi });
         }
         let extent = hi - lo;
         if 2.0 * self.particle_radius > extent.min_element() {
-            return Err(ParamError::Relation(format!(
-                "particle_radius {} does not fit the world box (smallest side {})",
-                self.particle_radius,
-                extent.min_element()
-            )));
+            return Err(Relation::RadiusDoesNotFit { radius: self.particle_radius, side: extent.min_element() });
         }
         let cells = (extent / (2.0 * self.particle_radius)).ceil();
         if cells.x * cells.y * cells.z > MAX_BOX_CELLS {
-            return Err(ParamError::Relation(format!(
-                "the world box spans {} cells of one particle diameter; at most {MAX_BOX_CELLS:e} \
-                 are allowed (raise particle_radius or shrink the box)",
-                cells.x * cells.y * cells.z
-            )));
+            return Err(Relation::TooManyCells { cells: cells.x * cells.y * cells.z });
         }
         Ok(())
     }
@@ -262,12 +212,22 @@ impl SimParams {
 
 /// The choice named `s` among `names` (presets, backends, grid options: each `FromStr` of a
 /// choice is its table); an unknown name is refused with the accepted ones.
-pub fn by_name<T: Copy>(s: &str, names: &[(&str, T)]) -> Result<T, String> {
+pub fn by_name<T: Copy>(s: &str, names: &[(&str, T)]) -> Result<T, ChoiceError> {
     let s = s.trim();
     names.iter().find(|(n, _)| *n == s).map(|(_, v)| *v).ok_or_else(|| {
         let all: Vec<&str> = names.iter().map(|(n, _)| *n).collect();
-        format!("'{}' is not one of {}", short(s), all.join(", "))
+        ChoiceError { given: short(s), accepted: all.join(", ") }
     })
+}
+
+/// A name that is none of a choice's (a preset, a backend, a grid).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("'{given}' is not one of {accepted}")]
+pub struct ChoiceError {
+    /// The name given, shortened.
+    pub given: String,
+    /// The names accepted.
+    pub accepted: String,
 }
 
 /// Largest number of diameter-sized cells the box may span (the grid itself is capped lower; this
@@ -296,7 +256,7 @@ mod tests {
     fn choices_parse_by_name_and_refuse_others_naming_the_accepted() {
         assert_eq!(" cuda-sample ".parse::<Preset>().unwrap(), Preset::CudaSample);
         assert_eq!("default".parse::<Preset>().unwrap(), Preset::Default);
-        assert_eq!("cuda".parse::<Preset>().unwrap_err(), "'cuda' is not one of default, cuda-sample");
+        assert_eq!("cuda".parse::<Preset>().unwrap_err().to_string(), "'cuda' is not one of default, cuda-sample");
     }
 
     #[test]
@@ -340,7 +300,14 @@ mod tests {
             ("wall_restitution", "1.5"),
         ] {
             let err = p.set_str(name, text).unwrap_err();
-            assert!(err.to_string().contains(name), "{err} should name {name}");
+            let named = match &err {
+                ParamError::Unknown(n) => n.as_str() == name,
+                ParamError::Value(v) => v.name() == name,
+                ParamError::Relation(Relation::BoxInverted { .. }) => name == "world_min",
+                ParamError::Relation(Relation::UnstableSpring { .. }) => name == "stiffness",
+                _ => false,
+            };
+            assert!(named, "{name}={text}: {err:?}");
             assert_eq!(p, before, "{name}={text} changed the parameters");
         }
     }

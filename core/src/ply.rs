@@ -48,7 +48,7 @@ pub fn check_writable(path: &Path) -> Result<(), PlyError> {
     let tmp = temp_path(path);
     let r = std::fs::File::create(&tmp).map(drop);
     let _ = std::fs::remove_file(&tmp);
-    r.map_err(|source| PlyError::Io { path: path.display().to_string(), source })
+    r.map_err(|cause| PlyError::Io { path: path.display().to_string(), cause })
 }
 
 /// Writes particles (in the given order) as binary little-endian PLY: to a temporary file beside
@@ -57,8 +57,8 @@ pub fn check_writable(path: &Path) -> Result<(), PlyError> {
 pub fn save(path: &Path, p: &Particles) -> Result<(), PlyError> {
     reclaim_stale(path);
     let tmp = temp_path(path);
-    let r = write(&tmp, p)
-        .and_then(|_| std::fs::rename(&tmp, path).map_err(|source| PlyError::Io { path: path.display().to_string(), source }));
+    let r =
+        write(&tmp, p).and_then(|_| std::fs::rename(&tmp, path).map_err(|cause| PlyError::Io { path: path.display().to_string(), cause }));
     if r.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
@@ -66,7 +66,7 @@ pub fn save(path: &Path, p: &Particles) -> Result<(), PlyError> {
 }
 
 fn write(path: &Path, p: &Particles) -> Result<(), PlyError> {
-    let io = |source| PlyError::Io { path: path.display().to_string(), source };
+    let io = |cause| PlyError::Io { path: path.display().to_string(), cause };
     let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(io)?);
     write!(
         out,
@@ -99,7 +99,7 @@ const MAX_PROPERTIES: u64 = 64;
 /// without reading or allocating past it.
 pub fn load(path: &Path) -> Result<Particles, PlyError> {
     use std::io::Read;
-    let io = |source| PlyError::Io { path: path.display().to_string(), source };
+    let io = |cause| PlyError::Io { path: path.display().to_string(), cause };
     let mut r = std::io::BufReader::new(std::fs::File::open(path).map_err(io)?);
     let mut bytes = Vec::new();
     (&mut r).take(MAX_HEADER).read_to_end(&mut bytes).map_err(io)?;

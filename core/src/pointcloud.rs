@@ -26,17 +26,17 @@ pub struct CloudFields {
 const NAMES: [&str; 3] = ["speed", "rgb", "velocity"];
 
 impl std::str::FromStr for CloudFields {
-    type Err = String;
+    type Err = crate::params::ChoiceError;
     /// A comma-separated list of `speed`, `rgb`, `velocity` (any order, spaces ignored; `""`:
     /// none).
-    fn from_str(s: &str) -> Result<Self, String> {
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
         let mut f = CloudFields::default();
         for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
             match part {
                 "speed" => f.speed = true,
                 "rgb" => f.rgb = true,
                 "velocity" => f.velocity = true,
-                other => return Err(format!("unknown cloud field '{other}' (expected {})", NAMES.join(", "))),
+                other => return Err(crate::params::ChoiceError { given: crate::params::short(other), accepted: NAMES.join(", ") }),
             }
         }
         Ok(f)

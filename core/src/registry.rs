@@ -2,9 +2,10 @@
 The one schema of every parameter, the model's and the node's alike: a [`Spec`] row (name, type
 and range as a [`Kind`], unit, description, read-only or live) and typed [`Value`]s. Every
 source parses into a `Value` through its row: command-line text ([`Spec::parse_text`]), a config
-file's JSON or YAML value ([`Spec::from_json`]), a ROS parameter (the node converts at its
-boundary); [`Spec::check`] is the one range check. The model's rows are
-[`crate::params::PARAMS`]; the node's are in the node crate, with the same `Spec`.
+file's JSON or YAML value ([`Spec::from_json`], [`Spec::from_yaml`]), a ROS parameter (the node
+converts at its boundary); [`Spec::check`] is the one range check, and a refusal is a
+[`ValueError`]. A table of rows is one [`parameter_table!`]: the model's is
+[`crate::params::SimParams`], the node's settings are the node crate's, both made by it.
 */
 
 /// A parameter's storage in its store (a field of `SimParams` or of the node's settings): it
@@ -161,7 +162,7 @@ pub enum Kind {
     /// Text that `check` accepts; `what` says which.
     Text {
         /// Refuses a bad value with the reason.
-        check: fn(&str) -> Result<(), String>,
+        check: fn(&str) -> Result<(), TextError>,
         /// The accepted values, for the description.
         what: &'static str,
     },
@@ -192,57 +193,56 @@ pub struct Spec {
 
 impl Spec {
     /// `v` checked against the row, in the row's own type (an integer is taken for a number, as
-    /// `-p rate:=10` gives it); errors name the parameter and shorten what they echo.
-    pub fn check(&self, v: Value) -> Result<Value, String> {
+    /// `-p rate:=10` gives it; `-0.0` is taken as `0.0`).
+    pub fn check(&self, v: Value) -> Result<Value, ValueError> {
         let name = self.name;
         let number = match v {
             Value::Integer(i) => Some(i as f64),
-            Value::Double(x) => Some(x),
+            Value::Double(x) => Some(x + 0.0),
             _ => None,
         };
         match (self.kind, number, v) {
             (Kind::Double { min, max, open_min }, Some(x), _) => {
                 let low = if open_min { x <= min } else { x < min };
                 if !x.is_finite() || low || x > max {
-                    let open = if open_min { "(" } else { "[" };
-                    return Err(format!("{name}: {x} is not a finite value in {open}{min}, {max}] {}", self.unit).trim_end().to_string());
+                    return Err(ValueError::OutOfRange { name, value: x, range: Range { min, max, open_min }, unit: self.unit });
                 }
                 Ok(Value::Double(x))
             }
             (Kind::Vec3 { min, max }, _, Value::Vec3(a)) => {
                 if let Some(x) = a.iter().find(|x| !x.is_finite() || **x < min || **x > max) {
-                    return Err(format!("{name}: {x} is not a finite value in [{min}, {max}] {}", self.unit).trim_end().to_string());
+                    return Err(ValueError::OutOfRange { name, value: *x, range: Range { min, max, open_min: false }, unit: self.unit });
                 }
-                Ok(Value::Vec3(a))
+                Ok(Value::Vec3(a.map(|x| x + 0.0)))
             }
             (Kind::Rate { off }, Some(x), _) => {
                 if (off && x == 0.0) || (MIN_RATE..=MAX_RATE).contains(&x) {
                     return Ok(Value::Double(x));
                 }
-                Err(format!("{name}: {x} Hz is {}in [{MIN_RATE}, {MAX_RATE}]", if off { "neither 0 (off) nor " } else { "not " }))
+                Err(ValueError::NotARate { name, value: x, off })
             }
             (Kind::Integer { min, max }, _, Value::Integer(i)) => {
                 if !(min..=max).contains(&i) {
-                    return Err(format!("{name}: {i} is out of range [{min}, {max}]"));
+                    return Err(ValueError::IntegerOutOfRange { name, value: i, min, max });
                 }
                 Ok(Value::Integer(i))
             }
             (Kind::Text { check, .. }, _, Value::Text(text)) => {
                 if text.len() > MAX_TEXT {
-                    return Err(format!("{name}: a value of {} bytes (at most {MAX_TEXT})", text.len()));
+                    return Err(ValueError::TooLong { name, len: text.len() });
                 }
-                check(&text).map_err(|e| format!("{name}: {e}"))?;
+                check(&text).map_err(|why| ValueError::Text { name, why })?;
                 Ok(Value::Text(text))
             }
             (Kind::Bool, _, Value::Bool(b)) => Ok(Value::Bool(b)),
-            (kind, ..) => Err(format!("{name}: expected {}", kind.expected())),
+            (kind, ..) => Err(ValueError::WrongType { name, expected: kind.expected() }),
         }
     }
 
     /// The value of command-line text (`1.5`, `x,y,z`, `true`, a name), checked.
-    pub fn parse_text(&self, text: &str) -> Result<Value, String> {
+    pub fn parse_text(&self, text: &str) -> Result<Value, ValueError> {
         let t = text.trim();
-        let bad = || format!("{}: '{}' is not {}", self.name, short(text), self.kind.expected());
+        let bad = || ValueError::Unparsable { name: self.name, text: short(text), expected: self.kind.expected() };
         let number = |s: &str| s.trim().parse::<f64>().map_err(|_| bad());
         let v = match self.kind {
             Kind::Double { .. } | Kind::Rate { .. } => Value::Double(number(t)?),
@@ -260,9 +260,9 @@ impl Spec {
         self.check(v)
     }
 
-    /// The value of a config file's entry (a number, a list of three, a bool or a string),
-    /// checked.
-    pub fn from_json(&self, v: &serde_json::Value) -> Result<Value, String> {
+    /// The value of a JSON config file's entry (a number, a list of three, a bool or a
+    /// string), checked.
+    pub fn from_json(&self, v: &serde_json::Value) -> Result<Value, ValueError> {
         use serde_json::Value as J;
         let value = match (self.kind, v) {
             (Kind::Vec3 { .. }, J::Array(a)) if a.len() == 3 && a.iter().all(J::is_number) => {
@@ -273,7 +273,24 @@ impl Spec {
             (_, J::Number(n)) => Value::Double(n.as_f64().unwrap_or(f64::NAN)),
             (_, J::Bool(b)) => Value::Bool(*b),
             (_, J::String(s)) => Value::Text(s.clone()),
-            _ => return Err(format!("{}: expected {}", self.name, self.kind.expected())),
+            _ => return Err(ValueError::WrongType { name: self.name, expected: self.kind.expected() }),
+        };
+        self.check(value)
+    }
+
+    /// The value of a YAML config file's entry (as [`Self::from_json`]), checked.
+    pub fn from_yaml(&self, v: &crate::yaml::Node) -> Result<Value, ValueError> {
+        use crate::yaml::Value as Y;
+        let value = match (self.kind, &v.value) {
+            (Kind::Vec3 { .. }, Y::Seq(a)) if a.len() == 3 && a.iter().all(|x| x.as_f64().is_some()) => {
+                let c = |k: usize| a[k].as_f64().unwrap_or(f64::NAN);
+                Value::Vec3([c(0), c(1), c(2)])
+            }
+            (Kind::Integer { .. }, Y::Int(i)) => Value::Integer(*i),
+            (_, Y::Int(_) | Y::Float(_)) => Value::Double(v.as_f64().unwrap_or(f64::NAN)),
+            (_, Y::Bool(b)) => Value::Bool(*b),
+            (_, Y::Str { text, .. }) => Value::Text(text.clone()),
+            _ => return Err(ValueError::WrongType { name: self.name, expected: self.kind.expected() }),
         };
         self.check(value)
     }
@@ -342,6 +359,269 @@ pub fn short(s: &str) -> String {
     }
 }
 
+/// A number as a user reads it in a refusal: as written where that is short, else in
+/// exponent form (`5e-324`, not its 330 digits).
+pub fn num(x: f64) -> String {
+    let plain = x.to_string();
+    if plain.len() <= 12 {
+        plain
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// A row's range as it reads in a refusal: `[min, max]`, `(` for an excluded minimum.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Range {
+    /// Lower bound.
+    pub min: f64,
+    /// Upper bound.
+    pub max: f64,
+    /// Whether `min` itself is excluded.
+    pub open_min: bool,
+}
+
+impl std::fmt::Display for Range {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}{}, {}]", if self.open_min { "(" } else { "[" }, num(self.min), num(self.max))
+    }
+}
+
+/// Why a row refused a value. Each names the parameter and shortens what it echoes.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ValueError {
+    /// A number out of the row's range, or not finite.
+    #[error("{name}: {} is not a finite value in {range}{}", num(*value), unit_suffix(unit))]
+    OutOfRange {
+        /// The parameter.
+        name: &'static str,
+        /// The value refused.
+        value: f64,
+        /// The row's range.
+        range: Range,
+        /// The row's unit.
+        unit: &'static str,
+    },
+    /// A rate neither off (where 0 is) nor within [`MIN_RATE`]..=[`MAX_RATE`].
+    #[error("{name}: {} Hz is {}in [{MIN_RATE}, {MAX_RATE}]", num(*value), if *off { "neither 0 (off) nor " } else { "not " })]
+    NotARate {
+        /// The parameter.
+        name: &'static str,
+        /// The value refused.
+        value: f64,
+        /// Whether 0 (off) is accepted.
+        off: bool,
+    },
+    /// An integer out of range.
+    #[error("{name}: {value} is out of range [{min}, {max}]")]
+    IntegerOutOfRange {
+        /// The parameter.
+        name: &'static str,
+        /// The value refused.
+        value: i64,
+        /// Lower bound.
+        min: i64,
+        /// Upper bound.
+        max: i64,
+    },
+    /// A value of another type than the row's.
+    #[error("{name}: expected {expected}")]
+    WrongType {
+        /// The parameter.
+        name: &'static str,
+        /// What the row takes.
+        expected: &'static str,
+    },
+    /// Text that does not parse as the row's type.
+    #[error("{name}: '{text}' is not {expected}")]
+    Unparsable {
+        /// The parameter.
+        name: &'static str,
+        /// The text, shortened.
+        text: String,
+        /// What the row takes.
+        expected: &'static str,
+    },
+    /// Text longer than [`MAX_TEXT`].
+    #[error("{name}: a value of {len} bytes (at most {MAX_TEXT})")]
+    TooLong {
+        /// The parameter.
+        name: &'static str,
+        /// Its length.
+        len: usize,
+    },
+    /// Text its row's check refused.
+    #[error("{name}: {why}")]
+    Text {
+        /// The parameter.
+        name: &'static str,
+        /// Why.
+        why: TextError,
+    },
+}
+
+impl ValueError {
+    /// The parameter refused.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::OutOfRange { name, .. }
+            | Self::NotARate { name, .. }
+            | Self::IntegerOutOfRange { name, .. }
+            | Self::WrongType { name, .. }
+            | Self::Unparsable { name, .. }
+            | Self::TooLong { name, .. }
+            | Self::Text { name, .. } => name,
+        }
+    }
+}
+
+fn unit_suffix(unit: &str) -> String {
+    if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    }
+}
+
+/// Why a text row's check refused its text (what it echoes is shortened).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TextError {
+    /// Not one of the accepted words.
+    #[error("'{text}' is not {expected}")]
+    NotOneOf {
+        /// The text, shortened.
+        text: String,
+        /// The accepted ones.
+        expected: &'static str,
+    },
+    /// A name that breaks a naming rule (a topic's tokens, a frame id's characters).
+    #[error("'{text}' is not {what}: {why}")]
+    BadName {
+        /// The text, shortened.
+        text: String,
+        /// What it should be.
+        what: &'static str,
+        /// The rule it breaks.
+        why: &'static str,
+    },
+    /// Too short or too long.
+    #[error("{what} of {len} bytes: expected {min} to {max}")]
+    Length {
+        /// What.
+        what: &'static str,
+        /// Its length.
+        len: usize,
+        /// Fewest.
+        min: usize,
+        /// Most.
+        max: usize,
+    },
+    /// Too few or too many items in a list.
+    #[error("{count} {what}: expected {min} to {max}")]
+    Count {
+        /// How many.
+        count: usize,
+        /// Of what.
+        what: &'static str,
+        /// Fewest.
+        min: usize,
+        /// Most.
+        max: usize,
+    },
+    /// An item that is not a number in its range.
+    #[error("'{text}' is not {what}")]
+    NotANumber {
+        /// The item, shortened.
+        text: String,
+        /// What it should be.
+        what: &'static str,
+    },
+}
+
+/// A table of parameters (the model's, the node's settings): its rows and typed fields.
+pub trait Table: Sized {
+    /// Every row, in documentation order.
+    const ROWS: &'static [Spec];
+
+    /// The field of row `name`.
+    fn field(&self, name: &str) -> Option<&dyn Field>;
+
+    /// The field of row `name`, to write.
+    fn field_mut(&mut self, name: &str) -> Option<&mut dyn Field>;
+
+    /// The row of `name`.
+    fn row(name: &str) -> Option<&'static Spec> {
+        Self::ROWS.iter().find(|s| s.name == name)
+    }
+
+    /// The value of `name`.
+    fn value(&self, name: &str) -> Option<Value> {
+        self.field(name).map(|f| f.value())
+    }
+
+    /// Writes `v` into `name` after its row's check (the caller has found the row). A
+    /// refused value changes nothing.
+    fn put_checked(&mut self, row: &'static Spec, v: Value) -> Result<(), ValueError> {
+        let v = row.check(v)?;
+        let wrong = ValueError::WrongType { name: row.name, expected: row.kind.expected() };
+        let field = self.field_mut(row.name).ok_or(wrong.clone())?;
+        if field.put(&v) {
+            Ok(())
+        } else {
+            Err(wrong)
+        }
+    }
+}
+
+/// Defines a table of parameters from one row per parameter:
+/// `field: type = [default in each preset], kind, unit, description, read_only;`. It makes the
+/// struct with a typed field per row, its rows as [`Table::ROWS`] (and as the constant named
+/// after `rows`), its [`Table`] access, and `preset_values(k)`: the `k`-th default of every row.
+#[macro_export]
+macro_rules! parameter_table {
+    (
+        $(#[$smeta:meta])*
+        pub struct $name:ident;
+        rows $rows:ident;
+        $( $(#[$doc:meta])* $field:ident : $ty:ty = [$($default:expr),+ $(,)?], $kind:expr, $unit:literal, $desc:literal, $ro:expr; )*
+    ) => {
+        $(#[$smeta])*
+        pub struct $name {
+            $( $(#[$doc])* pub $field: $ty, )*
+        }
+
+        /// Every row of the table, in documentation order.
+        pub const $rows: &[$crate::registry::Spec] = &[
+            $( $crate::registry::Spec { name: stringify!($field), kind: $kind, unit: $unit, description: $desc, read_only: $ro }, )*
+        ];
+
+        impl $crate::registry::Table for $name {
+            const ROWS: &'static [$crate::registry::Spec] = $rows;
+
+            fn field(&self, name: &str) -> Option<&dyn $crate::registry::Field> {
+                match name {
+                    $( stringify!($field) => Some(&self.$field), )*
+                    _ => None,
+                }
+            }
+
+            fn field_mut(&mut self, name: &str) -> Option<&mut dyn $crate::registry::Field> {
+                match name {
+                    $( stringify!($field) => Some(&mut self.$field), )*
+                    _ => None,
+                }
+            }
+        }
+
+        impl $name {
+            /// Every row's default in preset `k` (the `k`-th of the row's defaults).
+            fn preset_values(k: usize) -> Self {
+                Self { $( $field: [$($default),+].into_iter().nth(k).expect("every row has a default for each preset"), )* }
+            }
+        }
+    };
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -357,13 +637,17 @@ mod tests {
         assert_eq!(V.parse_text("1,2,3").unwrap(), Value::Vec3([1.0, 2.0, 3.0]));
         assert_eq!(V.from_json(&serde_json::json!([1, 2, 3])).unwrap(), Value::Vec3([1.0, 2.0, 3.0]));
         for bad in ["5e-324", "NaN", "inf", "-1", "x"] {
-            assert!(RATE.parse_text(bad).unwrap_err().starts_with("r:"), "{bad}");
+            assert_eq!(RATE.parse_text(bad).unwrap_err().name(), "r", "{bad}");
         }
+        // A denormal is refused in a few characters, not its 330 digits.
+        assert_eq!(RATE.parse_text("5e-324").unwrap_err().to_string(), "r: 5e-324 Hz is neither 0 (off) nor in [0.001, 1000]");
+        // -0.0 is stored as 0.0.
+        assert!(matches!(RATE.check(Value::Double(-0.0)).unwrap(), Value::Double(x) if x.is_sign_positive()));
         for bad in ["1,2", "1,nan,2", "1,2,11"] {
             assert!(V.parse_text(bad).is_err(), "{bad}");
         }
         assert!(V.from_json(&serde_json::json!(1.0)).is_err());
-        assert!(V.check(Value::Double(1.0)).unwrap_err().contains("three numbers"));
-        assert!(RATE.parse_text(&"9".repeat(1 << 20)).unwrap_err().len() < 200);
+        assert_eq!(V.check(Value::Double(1.0)).unwrap_err(), ValueError::WrongType { name: "g", expected: "three numbers x, y, z" });
+        assert!(RATE.parse_text(&"9".repeat(1 << 20)).unwrap_err().to_string().len() < 200);
     }
 }

@@ -7,7 +7,7 @@ use glam::{Vec3, Vec4};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
-use crate::error::ParamError;
+use crate::error::SceneError;
 use crate::params::SimParams;
 use crate::particles::Particles;
 
@@ -21,12 +21,12 @@ pub enum ResetKind {
 }
 
 impl std::str::FromStr for ResetKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = SceneError;
+    fn from_str(s: &str) -> Result<Self, SceneError> {
         match s.trim() {
             "grid" => Ok(Self::Grid),
             "random" => Ok(Self::Random),
-            other => Err(format!("unknown reset '{other}' (expected grid or random)")),
+            other => Err(SceneError::UnknownReset(crate::params::short(other))),
         }
     }
 }
@@ -81,16 +81,12 @@ pub fn reset(kind: ResetKind, p: &SimParams, n: usize, rng: &mut SceneRng) -> Pa
 /// `max` of them. A NaN coordinate of `center` is chosen as the sample does: random across the box,
 /// or at the top (just under the upper wall) along the up axis. Returns the particles; the caller
 /// overwrites particles from storage index 0.
-pub fn drop_ball(p: &SimParams, center: [f32; 3], ball_radius: u32, max: usize, rng: &mut SceneRng) -> Result<Particles, ParamError> {
+pub fn drop_ball(p: &SimParams, center: [f32; 3], ball_radius: u32, max: usize, rng: &mut SceneRng) -> Result<Particles, SceneError> {
     if !(1..=MAX_BALL_RADIUS).contains(&ball_radius) {
-        return Err(ParamError::Range {
-            name: "ball_radius",
-            value: ball_radius as f64,
-            range: format!("[1, {MAX_BALL_RADIUS}] particles"),
-        });
+        return Err(SceneError::BallRadius(ball_radius));
     }
     if center.iter().any(|c| c.is_infinite()) {
-        return Err(ParamError::NotFinite { name: "drop_ball center" });
+        return Err(SceneError::NotFinite("drop_ball center"));
     }
     let r = p.particle_radius;
     let spacing = 2.0 * r;
@@ -111,7 +107,7 @@ pub fn drop_ball(p: &SimParams, center: [f32; 3], ball_radius: u32, max: usize, 
             lo + rng.unit() * (hi - lo).max(0.0)
         };
         if c[a] < p.world_min[a] || c[a] > p.world_max[a] {
-            return Err(ParamError::Relation(format!("drop_ball center {} is outside the world box on axis {}", c[a], ["x", "y", "z"][a])));
+            return Err(SceneError::OutsideBox { value: c[a], axis: ["x", "y", "z"][a] });
         }
     }
     let b = ball_radius as i32;

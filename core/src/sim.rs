@@ -197,7 +197,7 @@ impl Simulation {
     /// Moves the collider (its velocity enters the contact).
     pub fn set_collider(&mut self, center: Vec3, velocity: Vec3) -> Result<(), SimError> {
         if !center.is_finite() || !velocity.is_finite() {
-            return Err(SimError::Param(crate::error::ParamError::NotFinite { name: "collider_center" }));
+            return Err(crate::error::SceneError::NotFinite("collider_center").into());
         }
         let mut p = self.params;
         p.collider_center = center;
@@ -215,7 +215,7 @@ impl Simulation {
     /// Sets the collider bodies besides the parameter's sphere (robot links, each a set of
     /// spheres with its frame); refused (nothing changed) when [`bodies::check`] refuses them.
     pub fn set_bodies(&mut self, bodies: Vec<Body>) -> Result<(), SimError> {
-        bodies::check(&bodies).map_err(|e| SimError::Param(crate::error::ParamError::Config(e)))?;
+        bodies::check(&bodies)?;
         self.bodies = bodies;
         self.repack()
     }

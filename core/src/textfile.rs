@@ -1,23 +1,32 @@
 /*!
-Text files a user hands the program (`--config`, `--params-file`): read within a size bound
-(a file that never ends, `/dev/zero`, is refused after it) and refused when nested deeper than a
-bound before any parser sees them (YAML parsers take quadratic time on deep nesting: 100,000
-levels of `{a: {a: ...}}` took 24 s).
+Text files a user hands the program (`--config`, `--params-file`, sphere files): only regular
+files (a FIFO, `/dev/stdin` or a device would block the reader or never end), opened without
+blocking, their size checked before a byte is read, read within that bound; and, where the
+caller says so ([`Access`]), only from directories allowed beforehand (a set that arrives over
+the network must not make the node read what it likes). Errors name the file and the kind of
+fault, never its content.
 */
 
 use std::io::Read;
-use std::path::Path;
+use std::os::unix::fs::OpenOptionsExt;
+use std::path::{Path, PathBuf};
 
 /// Why a text file was refused (each names the file).
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TextFileError {
     /// It could not be opened or read.
-    #[error("{path}: {source}")]
+    #[error("{path}: {why}")]
     Io {
         /// The file.
         path: String,
-        /// What failed.
-        source: std::io::Error,
+        /// What failed (the system's words).
+        why: String,
+    },
+    /// Not a regular file (a FIFO, a device, a directory).
+    #[error("{path}: not a regular file")]
+    NotAFile {
+        /// The file.
+        path: String,
     },
     /// Larger than the bound.
     #[error("{path}: larger than {max} bytes")]
@@ -33,88 +42,115 @@ pub enum TextFileError {
         /// The file.
         path: String,
     },
-    /// Nested deeper than the bound.
-    #[error("{path}: nested deeper than {max} levels")]
-    TooDeep {
+    /// Outside the directories the operator allowed.
+    #[error("{path}: outside the directories files may be read from ({allowed})")]
+    NotAllowed {
         /// The file.
         path: String,
-        /// The bound.
-        max: usize,
+        /// The allowed directories, and where each comes from.
+        allowed: String,
     },
 }
 
-/// The text of `path`, at most `max_bytes` long and nested at most `max_depth` levels
-/// ([`nesting`]).
-pub fn read_bounded(path: &Path, max_bytes: u64, max_depth: usize) -> Result<String, TextFileError> {
-    let shown = || path.display().to_string();
-    let f = std::fs::File::open(path).map_err(|source| TextFileError::Io { path: shown(), source })?;
-    let mut bytes = Vec::new();
-    f.take(max_bytes + 1).read_to_end(&mut bytes).map_err(|source| TextFileError::Io { path: shown(), source })?;
+/// Where files may be read from: anywhere (the command line: the operator names the file), or
+/// only below directories allowed beforehand, each with the reason it is allowed.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Access {
+    /// None: anywhere. Some: each directory (canonical) and why it is allowed.
+    allowed: Option<Vec<(PathBuf, String)>>,
+}
+
+impl Access {
+    /// Any file may be read.
+    pub fn anywhere() -> Self {
+        Self { allowed: None }
+    }
+
+    /// Only files below these directories (with the reason each is allowed); a directory that
+    /// does not exist allows nothing.
+    pub fn within(dirs: impl IntoIterator<Item = (PathBuf, String)>) -> Self {
+        let allowed = dirs.into_iter().filter_map(|(d, why)| d.canonicalize().ok().map(|c| (c, why))).collect();
+        Self { allowed: Some(allowed) }
+    }
+
+    /// `path` as it will be read (symbolic links resolved), or why it may not be.
+    pub fn check(&self, path: &Path) -> Result<PathBuf, TextFileError> {
+        let shown = || crate::params::short(&path.display().to_string());
+        let Some(allowed) = &self.allowed else { return Ok(path.to_path_buf()) };
+        let real = path.canonicalize().map_err(|e| TextFileError::Io { path: shown(), why: e.kind().to_string() })?;
+        if allowed.iter().any(|(d, _)| real.starts_with(d)) {
+            return Ok(real);
+        }
+        let list: Vec<String> = allowed.iter().map(|(d, why)| format!("{} ({why})", d.display())).collect();
+        let allowed = if list.is_empty() { "none".to_string() } else { list.join(", ") };
+        Err(TextFileError::NotAllowed { path: shown(), allowed })
+    }
+}
+
+/// The text of the regular file `path`, at most `max_bytes` long, if `access` allows it.
+pub fn read_bounded(path: &Path, max_bytes: u64, access: &Access) -> Result<String, TextFileError> {
+    let path = access.check(path)?;
+    let shown = || crate::params::short(&path.display().to_string());
+    let io = |e: std::io::Error| TextFileError::Io { path: shown(), why: e.kind().to_string() };
+    // Not blocking on open (a FIFO waits for a writer); the type and size from the open file.
+    let f = std::fs::OpenOptions::new().read(true).custom_flags(O_NONBLOCK).open(&path).map_err(io)?;
+    let meta = f.metadata().map_err(io)?;
+    if !meta.is_file() {
+        return Err(TextFileError::NotAFile { path: shown() });
+    }
+    if meta.len() > max_bytes {
+        return Err(TextFileError::TooLarge { path: shown(), max: max_bytes });
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    f.take(max_bytes + 1).read_to_end(&mut bytes).map_err(io)?;
     if bytes.len() as u64 > max_bytes {
         return Err(TextFileError::TooLarge { path: shown(), max: max_bytes });
     }
-    let text = String::from_utf8(bytes).map_err(|_| TextFileError::NotText { path: shown() })?;
-    if nesting(&text) > max_depth {
-        return Err(TextFileError::TooDeep { path: shown(), max: max_depth });
-    }
-    Ok(text)
+    String::from_utf8(bytes).map_err(|_| TextFileError::NotText { path: shown() })
 }
 
-/// How deeply YAML or JSON `text` nests, in one pass: block levels (each deeper indentation, and
-/// each leading `- ` of a sequence item) plus the open flow brackets (`[`, `{`). Brackets inside
-/// quotes count too: a file that only seems deep is refused, never the other way round.
-pub fn nesting(text: &str) -> usize {
-    let (mut indents, mut flow, mut deepest) = (Vec::<usize>::new(), 0usize, 0usize);
-    for line in text.lines() {
-        let body = line.trim_start_matches(' ');
-        let block = if flow == 0 && !body.is_empty() && !body.starts_with('#') {
-            let indent = line.len() - body.len();
-            while indents.last().is_some_and(|&c| c >= indent) {
-                indents.pop();
-            }
-            indents.push(indent);
-            let dashes = body.split(' ').take_while(|t| *t == "-").count();
-            indents.len() + dashes
-        } else {
-            indents.len()
-        };
-        for c in body.chars() {
-            match c {
-                '[' | '{' => {
-                    flow += 1;
-                    deepest = deepest.max(block + flow);
-                }
-                ']' | '}' => flow = flow.saturating_sub(1),
-                _ => {}
-            }
-        }
-        deepest = deepest.max(block);
-    }
-    deepest
-}
+/// `O_NONBLOCK` of Linux and the BSDs (std has no name for it).
+#[cfg(target_os = "linux")]
+const O_NONBLOCK: i32 = 0o4000;
+#[cfg(not(target_os = "linux"))]
+const O_NONBLOCK: i32 = 0x4;
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn nesting_counts_blocks_sequences_and_brackets() {
-        assert_eq!(nesting("dt: 0.1\ngravity: [0, 0, -9.81]\n"), 2);
-        assert_eq!(nesting("/**:\n  ros__parameters:\n    a: 1\n    b:\n      c: 2\nnext: 1\n"), 4);
-        assert_eq!(nesting("a:\n  - - - x\n"), 5);
-        assert_eq!(nesting(&format!("{}{}", "{a: ".repeat(40), "}".repeat(40))), 41);
+    fn only_regular_files_within_their_bound_are_read() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.yaml");
+        std::fs::write(&p, "dt: 0.1\n").unwrap();
+        assert_eq!(read_bounded(&p, 100, &Access::anywhere()).unwrap(), "dt: 0.1\n");
+        assert!(matches!(read_bounded(&p, 4, &Access::anywhere()), Err(TextFileError::TooLarge { max: 4, .. })));
+        assert!(matches!(read_bounded(Path::new("/dev/zero"), 1 << 20, &Access::anywhere()), Err(TextFileError::NotAFile { .. })));
+        assert!(matches!(read_bounded(dir.path(), 1 << 20, &Access::anywhere()), Err(TextFileError::NotAFile { .. })));
+        // A FIFO with no writer: refused at once, not waited on.
+        let fifo = dir.path().join("fifo");
+        assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+        let t0 = std::time::Instant::now();
+        assert!(matches!(read_bounded(&fifo, 1 << 20, &Access::anywhere()), Err(TextFileError::NotAFile { .. })));
+        assert!(t0.elapsed().as_secs_f64() < 1.0);
+        assert!(matches!(read_bounded(Path::new("/nonexistent/p.yaml"), 10, &Access::anywhere()), Err(TextFileError::Io { .. })));
     }
 
     #[test]
-    fn deep_nesting_is_refused_at_once() {
+    fn outside_the_allowed_directories_nothing_is_read() {
         let dir = tempfile::tempdir().unwrap();
-        let p = dir.path().join("deep.yaml");
-        // 100,000 levels: refused in one linear pass (a YAML parser took 24 s).
-        std::fs::write(&p, format!("/**:\n  ros__parameters:\n    x: {}1{}\n", "[".repeat(100_000), "]".repeat(100_000))).unwrap();
-        let t0 = std::time::Instant::now();
-        let e = read_bounded(&p, 1 << 20, 32).unwrap_err();
-        assert!(matches!(e, TextFileError::TooDeep { max: 32, .. }), "{e}");
-        assert!(t0.elapsed().as_secs_f64() < 1.0);
-        assert!(read_bounded(Path::new("/dev/zero"), 1 << 20, 32).unwrap_err().to_string().contains("larger than"));
+        let inside = dir.path().join("in.yml");
+        std::fs::write(&inside, "x: 1\n").unwrap();
+        let access = Access::within([(dir.path().to_path_buf(), "the start-up file's".to_string())]);
+        assert_eq!(read_bounded(&inside, 100, &access).unwrap(), "x: 1\n");
+        // A path that climbs out, and a link that points out, are both outside.
+        let climb = dir.path().join("../../etc/passwd");
+        let link = dir.path().join("link.yml");
+        std::os::unix::fs::symlink("/etc/passwd", &link).unwrap();
+        for p in [climb.as_path(), link.as_path(), Path::new("/etc/passwd")] {
+            let e = read_bounded(p, 1 << 20, &access).unwrap_err();
+            assert!(matches!(&e, TextFileError::NotAllowed { allowed, .. } if allowed.contains("the start-up file's")), "{e}");
+        }
     }
 }

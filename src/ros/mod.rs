@@ -53,10 +53,24 @@ pub enum NodeError {
     /// The scene or the simulation could not start.
     #[error(transparent)]
     Sim(#[from] crate::error::SimError),
-    /// ROS setup failed (context, names, topics).
+    /// ROS setup failed (context, names, topics): ros2-client's words.
     #[error("ROS setup: {0}")]
     Ros(String),
-    /// A bad node setting.
-    #[error("{0}")]
-    Setting(String),
+    /// A setting refused, and where it came from (`--publish-rate`, a params file's key, `-p`).
+    #[error("{origin}: {why}")]
+    Setting {
+        /// Where the value came from.
+        origin: String,
+        /// Why it was refused.
+        why: crate::ros::params::SetError,
+    },
+    /// A `--params-file` that could not be read.
+    #[error(transparent)]
+    ParamsFile(#[from] crate::ros::params::file::ParamsFileError),
+    /// `ROS_DOMAIN_ID` is not a domain.
+    #[error("ROS_DOMAIN_ID '{0}' must be an integer 0..=232")]
+    Domain(String),
+    /// `--duration` is not a time.
+    #[error("--duration {0}: expected seconds >= 0")]
+    Duration(f64),
 }

@@ -79,7 +79,7 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
     let tf_pub = names.publisher(&mut node, "/tf", &topics::tf())?;
     let inputs = Inputs::new(&names, &mut node, &reliable)?;
     let tf_colliders = TfColliders::new(&names, &mut node, &cfg.settings)?;
-    let services = ParamServices::new(&mut node)?;
+    let services = ParamServices::new(&mut node, cfg.sphere_access.clone())?;
     let control = Control::new(&names, &mut node)?;
     let commands = Commands::new(&names, &mut node)?;
     topics::spawn_spinner(&mut node)?;
@@ -452,7 +452,7 @@ impl Loop {
     fn image_failed(&mut self, e: crate::error::SimError) {
         self.warn(format!("image not rendered ({e}); image_rate set to 0"));
         let off = [("image_rate".to_string(), ros2_client::ParameterValue::Double(0.0))];
-        let _ = params::apply(&self.node, &mut self.sim, &mut self.settings, &off);
+        let _ = params::apply(&self.node, &mut self.sim, &mut self.settings, &off, &params::Loaded::default());
     }
 
     fn publish_stats(&mut self, rates: &Rates) {

@@ -122,12 +122,9 @@ impl Names<'_> {
 /// Domain id from `ROS_DOMAIN_ID` (0 when unset), as rclcpp reads it.
 pub fn domain_id() -> Result<u16, NodeError> {
     match std::env::var("ROS_DOMAIN_ID") {
-        Ok(s) if !s.trim().is_empty() => s
-            .trim()
-            .parse::<u16>()
-            .ok()
-            .filter(|d| *d <= 232)
-            .ok_or_else(|| NodeError::Setting(format!("ROS_DOMAIN_ID '{}' must be an integer 0..=232", crate::ros::params::short(&s)))),
+        Ok(s) if !s.trim().is_empty() => {
+            s.trim().parse::<u16>().ok().filter(|d| *d <= 232).ok_or_else(|| NodeError::Domain(crate::ros::params::short(&s)))
+        }
         _ => Ok(0),
     }
 }

@@ -213,7 +213,7 @@ mod tests {
         assert_eq!([word(&c, 7 + 4), word(&c, 7 + 5), word(&c, 7 + 6)], [0.0, 0.0, 2.0]);
         assert_eq!(word(&c, 3), (3.0f32 * 3.0 + 16.0 + 2.25).sqrt());
         assert_eq!(pointcloud::point_step("rgb,velocity,speed".parse().unwrap()), 32);
-        assert!("speed,vel".parse::<CloudFields>().unwrap_err().contains("velocity"));
+        assert_eq!("speed,vel".parse::<CloudFields>().unwrap_err().accepted, "speed, rgb, velocity");
     }
 
     #[test]

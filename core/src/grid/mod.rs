@@ -37,8 +37,8 @@ pub enum GridStrategy {
 }
 
 impl std::str::FromStr for GridStrategy {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = crate::params::ChoiceError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
         crate::params::by_name(s, &[("sort", Self::Sort), ("atomic", Self::Atomic)])
     }
 }

@@ -28,8 +28,8 @@ pub enum BackendChoice {
 }
 
 impl std::str::FromStr for BackendChoice {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = crate::params::ChoiceError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
         crate::params::by_name(s, &[("auto", Self::Auto), ("gpu", Self::Gpu), ("cpu", Self::Cpu)])
     }
 }
@@ -84,7 +84,7 @@ pub struct SceneConfig {
 pub(super) fn check_count(engine: &dyn Engine, n: u64, grid: &GridConfig) -> Result<(), SimError> {
     let (limit, why) = engine.max_particles(grid);
     if n == 0 {
-        return Err(crate::error::ParamError::Range { name: "particle count", value: 0.0, range: format!("[1, {limit}]") }.into());
+        return Err(crate::error::SceneError::NoParticles { limit }.into());
     }
     if n > limit {
         return Err(SimError::TooLarge { what: "particle count", value: n, limit, why });

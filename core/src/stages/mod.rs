@@ -78,13 +78,13 @@ impl Tuning {
 
     /// Sets one choice by name from text; an unknown name or a value out of range is refused
     /// with what it takes, changing nothing.
-    pub fn set(&mut self, name: &str, value: &str) -> Result<(), String> {
+    pub fn set(&mut self, name: &str, value: &str) -> Result<(), TuningError> {
         let what = Self::NAMES.iter().find(|(n, _)| *n == name).map(|(_, w)| *w);
         let Some(what) = what else {
             let names: Vec<&str> = Self::NAMES.iter().map(|(n, _)| *n).collect();
-            return Err(format!("unknown tuning '{name}' (known: {})", names.join(", ")));
+            return Err(TuningError::Unknown { name: crate::params::short(name), known: names.join(", ") });
         };
-        let bad = || format!("tuning {name}='{value}': expected {what}");
+        let bad = || TuningError::Value { name: crate::params::short(name), value: crate::params::short(value), expected: what };
         let flag = || value.parse::<bool>().map_err(|_| bad());
         match name {
             "wg_collide" => self.wg_collide = value.parse().ok().filter(|w| (1..=1024).contains(w)).ok_or_else(bad)?,
@@ -95,6 +95,29 @@ impl Tuning {
         }
         Ok(())
     }
+}
+
+/// A kernel choice refused by [`Tuning::set`].
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TuningError {
+    /// No choice of that name.
+    #[error("unknown tuning '{name}' (known: {known})")]
+    Unknown {
+        /// The name given.
+        name: String,
+        /// The names known.
+        known: String,
+    },
+    /// A value the choice does not take.
+    #[error("tuning {name}='{value}': expected {expected}")]
+    Value {
+        /// The choice.
+        name: String,
+        /// The value given.
+        value: String,
+        /// What it takes.
+        expected: &'static str,
+    },
 }
 
 /// The compiled stages.
@@ -270,7 +293,7 @@ mod tests {
             ("defer", "1"),
         ] {
             let e = t.set(k, v).unwrap_err();
-            assert!(e.contains(k), "{k}={v}: {e}");
+            assert!(matches!(&e, TuningError::Unknown { name, .. } | TuningError::Value { name, .. } if name == k), "{k}={v}: {e}");
             assert_eq!(t, want);
         }
     }

@@ -11,6 +11,7 @@ lost (at most once per [`SAY_AGAIN`] per source), and found again when it comes 
 */
 
 use std::collections::{HashMap, HashSet};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use glam::{Quat, Vec3};
@@ -96,8 +97,11 @@ pub struct TfColliders {
     buffer: TfBuffer,
     /// The pose topics (fixed at start) and the newest pose of each.
     poses: Vec<(String, Subscription<PoseStamped>, Option<PoseStamped>)>,
-    /// The sphere file in use: its path and links.
-    file: (String, SphereSet),
+    /// The sphere set in use (the setting's, read once when it was set), said in the log when
+    /// it changes.
+    file: Option<Arc<SphereSet>>,
+    /// When the links not yet on TF were last listed.
+    listed: Option<Instant>,
     /// Per body: its source and where it was (None: never placed).
     last: Vec<(BodySource, Option<Placed>)>,
     /// Sources failing now: since when, and when they were last said lost.
@@ -114,6 +118,24 @@ pub const LOST_AFTER: Duration = Duration::from_secs(1);
 pub const FIRST_PLACED_WITHIN: Duration = Duration::from_secs(5);
 /// A source lost again within this long of being said lost is not said again.
 pub const SAY_AGAIN: Duration = Duration::from_secs(60);
+/// While some of a sphere set's links have never been on TF, they are listed this often.
+pub const SUMMARY_EVERY: Duration = Duration::from_secs(5);
+
+/// Whether two sphere sets in force are the same one (read by the same set).
+fn same(a: &Option<Arc<SphereSet>>, b: &Option<Arc<SphereSet>>) -> bool {
+    match (a, b) {
+        (Some(a), Some(b)) => Arc::ptr_eq(a, b),
+        (None, None) => true,
+        _ => false,
+    }
+}
+
+/// The log's line for a sphere set taken: its file, links and spheres, and what of a robot
+/// configuration was not used.
+pub fn loaded_line(path: &str, set: &SphereSet) -> String {
+    let notes = if set.notes.is_empty() { String::new() } else { format!("; {}", set.notes.join("; ")) };
+    format!("collider_spheres {}: {} links, {} spheres{notes}", crate::params::short(path), set.links.len(), set.total())
+}
 
 /// A failing source.
 #[derive(Clone, Copy, Debug)]
@@ -139,7 +161,8 @@ impl TfColliders {
             tf_static: names.sub(node, "", "/tf_static", &topics::latched_reader())?,
             buffer: TfBuffer::default(),
             poses,
-            file: (String::new(), SphereSet::default()),
+            file: None,
+            listed: None,
             last: Vec::new(),
             lost: HashMap::new(),
             said_tf: (false, false),
@@ -162,24 +185,19 @@ impl TfColliders {
         self.last.iter().map(|(s, p)| (s, p.is_some()))
     }
 
-    /// The sources `settings` name: the sphere file's links (read again when its path changed;
-    /// the setting's check read it already), then the frames and the topics.
-    fn wanted(&mut self, settings: &NodeSettings, out: &mut Effects) -> Vec<BodySource> {
-        if self.file.0 != settings.collider_spheres {
-            let path = settings.collider_spheres.clone();
-            let set = match path.as_str() {
-                "" => Ok(SphereSet::default()),
-                p => SphereSet::load(std::path::Path::new(p)),
-            };
-            self.file = (
-                path,
-                set.unwrap_or_else(|e| {
-                    out.refused.push(format!("collider_spheres: {e}; no sphere-set links"));
-                    SphereSet::default()
-                }),
-            );
+    /// The sources `settings` name: the sphere set's links (said in the log when the set is a
+    /// new one), then the frames and the topics.
+    fn wanted(&mut self, settings: &NodeSettings) -> Vec<BodySource> {
+        let set = &settings.collider_spheres.set;
+        if !same(set, &self.file) {
+            self.file = set.clone();
+            self.listed = None;
+            if let Some(s) = set {
+                log::info!("{}", loaded_line(&settings.collider_spheres.path, s));
+            }
         }
-        let links = self.file.1.links.iter().map(|l| BodySource::Link { frame: l.name.clone(), spheres: l.spheres.clone() });
+        let links =
+            settings.collider_spheres.links().iter().map(|l| BodySource::Link { frame: l.name.clone(), spheres: l.spheres.clone() });
         let singles = settings.collider_sources().into_iter().map(|(s, radius)| match s {
             ColliderSource::Frame(frame) => BodySource::Frame { frame, radius },
             ColliderSource::Topic(topic) => BodySource::Topic { topic, radius },
@@ -187,11 +205,35 @@ impl TfColliders {
         links.chain(singles).collect()
     }
 
+    /// Every [`SUMMARY_EVERY`] while some of the sphere set's links have not been on TF (after
+    /// the start's grace): one line naming them.
+    fn list_missing(&mut self, out: &mut Effects) {
+        let missing: Vec<&str> = self
+            .last
+            .iter()
+            .filter(|(s, p)| matches!(s, BodySource::Link { .. }) && p.is_none())
+            .map(|(s, _)| s.name())
+            .filter(|n| self.lost.get(*n).is_some_and(|l| l.since.elapsed() >= FIRST_PLACED_WITHIN))
+            .collect();
+        if missing.is_empty() || self.listed.is_some_and(|t| t.elapsed() < SUMMARY_EVERY) {
+            return;
+        }
+        self.listed = Some(Instant::now());
+        let links = self.last.iter().filter(|(s, _)| matches!(s, BodySource::Link { .. })).count();
+        let shown: Vec<&str> = missing.iter().take(8).copied().collect();
+        let more = if missing.len() > shown.len() { format!(" and {} more", missing.len() - shown.len()) } else { String::new() };
+        out.refused.push(format!(
+            "collider_spheres: {} of {links} links not on TF yet: {}{more} (they stay out of the pile until TF places them)",
+            missing.len(),
+            shown.join(", ")
+        ));
+    }
+
     /// Takes what TF and the pose topics said and moves the bodies, their frames looked up at
     /// time `at` (the stamps' clock).
     pub fn update(&mut self, sim: &mut Simulation, settings: &NodeSettings, at: f64, out: &mut Effects) {
         let fresh = self.take_inputs(at, out);
-        let sources = self.wanted(settings, out);
+        let sources = self.wanted(settings);
         if sources.is_empty() && sim.bodies().is_empty() {
             return;
         }
@@ -211,6 +253,7 @@ impl TfColliders {
         if let Err(e) = sim.set_bodies(bodies) {
             out.refused.push(format!("colliders: {e}"));
         }
+        self.list_missing(out);
     }
 
     /// Where source `s` is now: Ok(None) when it said nothing new (a topic).
@@ -288,7 +331,9 @@ impl TfColliders {
             Err(e) => {
                 let lost = self.lost.entry(name.clone()).or_insert(Lost { since: Instant::now(), said: None });
                 let grace = if last.is_some() { LOST_AFTER } else { FIRST_PLACED_WITHIN };
-                if lost.since.elapsed() >= grace && lost.said.is_none_or(|t| t.elapsed() >= SAY_AGAIN) {
+                // A set's link never placed is listed with the others ([`Self::list_missing`]).
+                let listed = matches!(source, BodySource::Link { .. }) && last.is_none();
+                if !listed && lost.since.elapsed() >= grace && lost.said.is_none_or(|t| t.elapsed() >= SAY_AGAIN) {
                     lost.said = Some(Instant::now());
                     out.refused.push(format!("collider {name}: {e}; it stays where it was"));
                 }

@@ -108,8 +108,8 @@ impl Inputs {
         }
         for (via, changes) in sets {
             // All of a message or none of it, through the same apply as the services.
-            if let Err(e) = params::apply(node, sim, settings, &changes) {
-                out.refused.push(format!("{via} rejected: {e}"));
+            if let Err(e) = params::apply(node, sim, settings, &changes, &params::Loaded::default()) {
+                out.refused.push(format!("{via} rejected: {}", params::reason(&e)));
             }
         }
         let done = |what: &str, r: Result<String, String>, out: &mut Effects| match r {

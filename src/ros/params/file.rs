@@ -9,14 +9,20 @@
 use std::path::Path;
 
 use ros2_client::ParameterValue as RosValue;
-use serde_yaml_ng::Value;
+
+use crate::params::short;
+use crate::textfile::{read_bounded, Access, TextFileError};
+use crate::yaml::{Limits, Mark, Node, Value, YamlError};
 
 /// Largest parameters file read, bytes: far above any real one, and a bound on a file that
-/// never ends (`/dev/zero`).
+/// never ends.
 pub const MAX_FILE_BYTES: u64 = 1 << 20;
 
 /// Deepest nesting of mappings followed.
 pub const MAX_DEPTH: usize = 32;
+
+/// Bounds of a parameters file's YAML.
+const LIMITS: Limits = Limits { depth: MAX_DEPTH, nodes: 100_000 };
 
 /// One parameter of the file for this node: its name, value, and where it came from.
 #[derive(Clone, Debug, PartialEq)]
@@ -25,119 +31,179 @@ pub struct Entry {
     pub name: String,
     /// Value.
     pub value: RosValue,
-    /// `FILE: node key`, for errors.
+    /// The node key it came under, and where.
     pub origin: String,
 }
 
-/// The parameters that `path` gives node `fq_name` (`/ns/node`), in file order.
-pub fn read(path: &Path, fq_name: &str) -> Result<Vec<Entry>, String> {
-    let text = crate::textfile::read_bounded(path, MAX_FILE_BYTES, MAX_DEPTH).map_err(|e| format!("--params-file {e}"))?;
-    parse(&text, fq_name).map_err(|e| format!("--params-file {}: {e}", path.display()))
+/// Why a parameters file was refused: where and what, never its text (but the node keys and
+/// parameter names, which say where).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ParamsFileError {
+    /// It could not be read.
+    #[error("--params-file {0}")]
+    File(TextFileError),
+    /// Not YAML, or beyond the reader's bounds.
+    #[error("--params-file {file}: {why}")]
+    Yaml {
+        /// The file.
+        file: String,
+        /// Where and why.
+        why: YamlError,
+    },
+    /// Not laid out as rcl reads it.
+    #[error("--params-file {file}: {at}: {what}")]
+    Layout {
+        /// The file.
+        file: String,
+        /// Where.
+        at: Mark,
+        /// What is wrong.
+        what: Layout,
+    },
 }
 
-/// The parameters that the YAML `text` gives node `fq_name`.
-pub fn parse(text: &str, fq_name: &str) -> Result<Vec<Entry>, String> {
-    if crate::textfile::nesting(text) > MAX_DEPTH {
-        return Err(format!("nested deeper than {MAX_DEPTH} levels"));
+// (Not `#[from]`: the message holds the file's error already; a source would print it twice.)
+impl From<TextFileError> for ParamsFileError {
+    fn from(e: TextFileError) -> Self {
+        Self::File(e)
     }
-    let doc: Value = serde_yaml_ng::from_str(text).map_err(|e| format!("not YAML: {e}"))?;
-    let Value::Mapping(top) = doc else {
-        return Err("expected a mapping of node names to ros__parameters".into());
-    };
+}
+
+/// What is wrong with a parameters file's layout.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum Layout {
+    /// The top is not a mapping of node names.
+    #[error("expected a mapping of node names to ros__parameters")]
+    NotNodes,
+    /// A key that is not a string.
+    #[error("a key must be a string, not {0}")]
+    Key(&'static str),
+    /// A node key whose value is not a mapping.
+    #[error("'{0}': expected a mapping (a node name, then ros__parameters)")]
+    NodeValue(String),
+    /// `ros__parameters` that is not a mapping.
+    #[error("'{0}': ros__parameters must be a mapping of names to values")]
+    Parameters(String),
+    /// A parameter value rcl does not take.
+    #[error("'{node}' parameter '{name}': {why}")]
+    Value {
+        /// The node key.
+        node: String,
+        /// The parameter.
+        name: String,
+        /// Why.
+        why: &'static str,
+    },
+}
+
+/// The parameters that `path` gives node `fq_name` (`/ns/node`), in file order.
+pub fn read(path: &Path, fq_name: &str) -> Result<Vec<Entry>, ParamsFileError> {
+    let text = read_bounded(path, MAX_FILE_BYTES, &Access::anywhere())?;
+    parse(&text, &path.display().to_string(), fq_name)
+}
+
+/// The parameters that the YAML `text` (of file `file`) gives node `fq_name`.
+pub fn parse(text: &str, file: &str, fq_name: &str) -> Result<Vec<Entry>, ParamsFileError> {
+    let file = short(file);
+    let doc = crate::yaml::parse(text, LIMITS).map_err(|why| ParamsFileError::Yaml { file: file.clone(), why })?;
+    let layout = |(at, what): (Mark, Layout)| ParamsFileError::Layout { file: file.clone(), at, what };
+    let top = doc.as_map().ok_or((doc.at, Layout::NotNodes)).map_err(layout)?;
     let mut out = Vec::new();
-    for (k, v) in &top {
-        nodes(&key(k)?, v, fq_name, &mut out, 1)?;
+    for (k, v) in top {
+        let key = key(k).map_err(layout)?;
+        nodes(&key, v, fq_name, &mut out).map_err(layout)?;
     }
     Ok(out)
 }
 
-fn key(k: &Value) -> Result<String, String> {
-    match k {
-        Value::String(s) => Ok(s.clone()),
-        other => Err(format!("a key must be a string, not {}", kind(other))),
-    }
+fn key(k: &Node) -> Result<String, (Mark, Layout)> {
+    k.as_str().map(str::to_string).ok_or((k.at, Layout::Key(k.kind())))
 }
 
 /// Walks the node keys down to `ros__parameters`.
-fn nodes(path: &str, v: &Value, fq_name: &str, out: &mut Vec<Entry>, depth: usize) -> Result<(), String> {
-    if depth > MAX_DEPTH {
-        return Err(format!("'{path}': nested deeper than {MAX_DEPTH}"));
-    }
-    let Value::Mapping(m) = v else {
-        return Err(format!("'{path}': expected a mapping (a node name, then ros__parameters)"));
-    };
+fn nodes(path: &str, v: &Node, fq_name: &str, out: &mut Vec<Entry>) -> Result<(), (Mark, Layout)> {
+    let m = v.as_map().ok_or((v.at, Layout::NodeValue(short(path))))?;
     for (k, v) in m {
         let k = key(k)?;
         if k == "ros__parameters" {
             if matches(path, fq_name) {
-                params(path, "", v, out, depth + 1)?;
+                params(path, "", v, out)?;
             }
         } else {
-            nodes(&format!("{}/{k}", path.trim_end_matches('/')), v, fq_name, out, depth + 1)?;
+            nodes(&format!("{}/{k}", path.trim_end_matches('/')), v, fq_name, out)?;
         }
     }
     Ok(())
 }
 
 /// Collects `ros__parameters` (nested names joined with `.`).
-fn params(node: &str, prefix: &str, v: &Value, out: &mut Vec<Entry>, depth: usize) -> Result<(), String> {
-    if depth > MAX_DEPTH {
-        return Err(format!("'{node}': parameters nested deeper than {MAX_DEPTH}"));
-    }
-    let Value::Mapping(m) = v else {
-        return Err(format!("'{node}': ros__parameters must be a mapping of names to values"));
-    };
+fn params(node: &str, prefix: &str, v: &Node, out: &mut Vec<Entry>) -> Result<(), (Mark, Layout)> {
+    let m = v.as_map().ok_or((v.at, Layout::Parameters(short(node))))?;
     for (k, v) in m {
         let name = if prefix.is_empty() { key(k)? } else { format!("{prefix}.{}", key(k)?) };
-        if let Value::Mapping(_) = v {
-            params(node, &name, v, out, depth + 1)?;
+        if v.as_map().is_some() {
+            params(node, &name, v, out)?;
             continue;
         }
-        let value = value(v).map_err(|e| format!("'{node}' parameter '{}': {e}", crate::ros::params::short(&name)))?;
-        out.push(Entry { name, value, origin: format!("node key '{node}'") });
+        let value = value(v).map_err(|why| (v.at, Layout::Value { node: short(node), name: short(&name), why }))?;
+        out.push(Entry { name, value, origin: format!("node key '{}' ({})", short(node), v.at) });
     }
     Ok(())
 }
 
-/// A YAML value as a parameter value: scalars keep their type; a sequence is an array of one
-/// type (integers among doubles count as doubles).
-fn value(v: &Value) -> Result<RosValue, String> {
-    match v {
-        Value::Bool(b) => Ok(RosValue::Boolean(*b)),
-        Value::Number(n) => match n.as_i64() {
-            Some(i) => Ok(RosValue::Integer(i)),
-            None => n.as_f64().map(RosValue::Double).ok_or_else(|| format!("the number {n} is out of range")),
-        },
-        Value::String(s) => Ok(RosValue::String(s.clone())),
-        Value::Sequence(items) => {
-            if items.iter().all(|x| matches!(x, Value::Bool(_))) && !items.is_empty() {
-                Ok(RosValue::BooleanArray(items.iter().filter_map(Value::as_bool).collect()))
-            } else if items.iter().all(|x| x.as_i64().is_some()) && !items.is_empty() {
-                Ok(RosValue::IntegerArray(items.iter().filter_map(Value::as_i64).collect()))
-            } else if items.iter().all(|x| x.as_f64().is_some()) {
-                Ok(RosValue::DoubleArray(items.iter().filter_map(Value::as_f64).collect()))
-            } else if items.iter().all(|x| x.is_string()) {
-                Ok(RosValue::StringArray(items.iter().filter_map(|x| x.as_str().map(str::to_string)).collect()))
-            } else {
-                Err("an array must hold one type (bools, numbers or strings)".into())
-            }
-        }
-        Value::Null => Err("no value (null)".into()),
-        other => Err(format!("unsupported value ({})", kind(other))),
+/// rcl's words for true and false in a plain scalar (YAML 1.1's, which its libyaml reader keeps).
+fn rcl_bool(text: &str) -> Option<bool> {
+    match text {
+        "y" | "Y" | "yes" | "Yes" | "YES" | "on" | "On" | "ON" => Some(true),
+        "n" | "N" | "no" | "No" | "NO" | "off" | "Off" | "OFF" => Some(false),
+        _ => None,
     }
 }
 
-/// What kind of YAML value `v` is, for an error (never the value itself: it can be megabytes).
-fn kind(v: &Value) -> &'static str {
-    match v {
-        Value::Null => "null",
-        Value::Bool(_) => "a bool",
-        Value::Number(_) => "a number",
-        Value::String(_) => "a string",
-        Value::Sequence(_) => "a sequence",
-        Value::Mapping(_) => "a mapping",
-        Value::Tagged(_) => "a tagged value",
+/// A YAML value as a parameter value, as rcl reads it: scalars keep their type; a sequence is an
+/// array of one type (integers among doubles count as doubles).
+fn value(v: &Node) -> Result<RosValue, &'static str> {
+    let scalar = |n: &Node| match &n.value {
+        Value::Bool(b) => Some(RosValue::Boolean(*b)),
+        Value::Str { text, plain: true } if rcl_bool(text).is_some() => rcl_bool(text).map(RosValue::Boolean),
+        Value::Int(i) => Some(RosValue::Integer(*i)),
+        Value::Float(x) => Some(RosValue::Double(*x)),
+        Value::Str { text, .. } => Some(RosValue::String(text.clone())),
+        _ => None,
+    };
+    match &v.value {
+        Value::Null => Err("no value (null)"),
+        Value::Seq(items) => array(items.iter().map(scalar).collect::<Option<Vec<_>>>().ok_or("an array of arrays or mappings")?),
+        _ => scalar(v).ok_or("unsupported value"),
     }
+}
+
+/// An array of one type: bools, integers, doubles (integers among them taken as doubles) or
+/// strings; an empty one is an empty double array.
+fn array(items: Vec<RosValue>) -> Result<RosValue, &'static str> {
+    use RosValue as R;
+    let all = |f: fn(&R) -> bool| items.iter().all(f);
+    if items.is_empty() {
+        return Ok(R::DoubleArray(Vec::new()));
+    }
+    if all(|x| matches!(x, R::Boolean(_))) {
+        return Ok(R::BooleanArray(items.iter().filter_map(|x| if let R::Boolean(b) = x { Some(*b) } else { None }).collect()));
+    }
+    if all(|x| matches!(x, R::Integer(_))) {
+        return Ok(R::IntegerArray(items.iter().filter_map(|x| if let R::Integer(i) = x { Some(*i) } else { None }).collect()));
+    }
+    if all(|x| matches!(x, R::Integer(_) | R::Double(_))) {
+        let d = |x: &R| match x {
+            R::Integer(i) => Some(*i as f64),
+            R::Double(d) => Some(*d),
+            _ => None,
+        };
+        return Ok(R::DoubleArray(items.iter().filter_map(d).collect()));
+    }
+    if all(|x| matches!(x, R::String(_))) {
+        return Ok(R::StringArray(items.iter().filter_map(|x| if let R::String(s) = x { Some(s.clone()) } else { None }).collect()));
+    }
+    Err("an array must hold one type (bools, numbers or strings)")
 }
 
 /// Whether node key `pattern` (`/**`, `node`, `/ns/*/node`, ...) names node `fq_name`.
@@ -165,7 +231,7 @@ mod tests {
 
     #[test]
     fn reads_the_file_launch_ros_writes() {
-        let e = parse(LAUNCH_ROS, "/demo/sim").unwrap();
+        let e = parse(LAUNCH_ROS, "launch.yaml", "/demo/sim").unwrap();
         let got: Vec<(&str, &RosValue)> = e.iter().map(|e| (e.name.as_str(), &e.value)).collect();
         assert_eq!(
             got,
@@ -183,7 +249,7 @@ mod tests {
     fn node_keys_select_the_node() {
         let text = "/**:\n  ros__parameters:\n    a: 1\nsim:\n  ros__parameters:\n    b: 2\n/demo/sim:\n  ros__parameters:\n    c: 3\n\
                     demo:\n  sim:\n    ros__parameters:\n      d: 4\n/other:\n  ros__parameters:\n    e: 5\n/*/sim:\n  ros__parameters:\n    f: 6\n";
-        let names = |fq: &str| parse(text, fq).unwrap().into_iter().map(|e| e.name).collect::<Vec<_>>();
+        let names = |fq: &str| parse(text, "f", fq).unwrap().into_iter().map(|e| e.name).collect::<Vec<_>>();
         assert_eq!(names("/demo/sim"), ["a", "c", "d", "f"]);
         assert_eq!(names("/sim"), ["a", "b"]);
         assert_eq!(names("/other"), ["a", "e"]);
@@ -193,36 +259,42 @@ mod tests {
     }
 
     #[test]
-    fn nested_names_join_with_dots_and_bad_values_name_their_key() {
-        let e = parse("/**:\n  ros__parameters:\n    cam:\n      lens:\n        fov: 40.0\n", "/n").unwrap();
+    fn nested_names_join_with_dots_and_bad_values_say_where() {
+        let e = parse("/**:\n  ros__parameters:\n    cam:\n      lens:\n        fov: 40.0\n", "f", "/n").unwrap();
         assert_eq!(e[0].name, "cam.lens.fov");
-        for (text, needle) in [
-            ("[1, 2]", "expected a mapping"),
-            ("/**: 3", "expected a mapping"),
-            ("/**:\n  ros__parameters: 3", "must be a mapping"),
-            ("/**:\n  ros__parameters:\n    x: [1, a]", "parameter 'x': an array must hold one type"),
-            ("/**:\n  ros__parameters:\n    x:", "parameter 'x': no value"),
-            ("{{{", "not YAML"),
-        ] {
-            let err = parse(text, "/n").unwrap_err();
-            assert!(err.contains(needle), "{text}: {err}");
-        }
+        let layout = |text: &str| match parse(text, "f", "/n").unwrap_err() {
+            ParamsFileError::Layout { what, at, .. } => (what, at.line),
+            other => panic!("{text}: {other}"),
+        };
+        assert_eq!(layout("[1, 2]"), (Layout::NotNodes, 1));
+        assert_eq!(layout("/**: 3"), (Layout::NodeValue("/**".into()), 1));
+        assert_eq!(layout("/**:\n  ros__parameters: 3"), (Layout::Parameters("/**".into()), 2));
+        let why = |w| Layout::Value { node: "/**".into(), name: "x".into(), why: w };
+        assert_eq!(layout("/**:\n  ros__parameters:\n    x: [1, a]"), (why("an array must hold one type (bools, numbers or strings)"), 3));
+        assert_eq!(layout("/**:\n  ros__parameters:\n    x:"), (why("no value (null)"), 3));
+        assert!(matches!(parse("{{{", "f", "/n"), Err(ParamsFileError::Yaml { .. })));
         let deep = format!("/**:\n  ros__parameters:\n{}", (0..40).map(|k| format!("{}k{k}:\n", "  ".repeat(k + 2))).collect::<String>());
-        assert!(parse(&deep, "/n").unwrap_err().contains("deeper"));
-        // Huge keys and tagged values are named by kind, never echoed.
+        assert!(matches!(parse(&deep, "f", "/n"), Err(ParamsFileError::Yaml { why: YamlError::TooDeep { .. }, .. })));
+        // Huge keys and tagged values are never echoed.
         let big = "x".repeat(500_000);
         for text in
             [format!("/**:\n  ros__parameters:\n    ? [{big}]\n    : 1\n"), format!("/**:\n  ros__parameters:\n    x: !tag {big}\n")]
         {
-            let err = parse(&text, "/n").unwrap_err();
+            let err = parse(&text, "f", "/n").unwrap_err().to_string();
             assert!(err.len() < 200, "{} bytes: {}", err.len(), &err[..100]);
         }
+        // rcl's yes/on are booleans, quoted they are strings.
+        let e = parse("/**:\n  ros__parameters:\n    a: yes\n    b: 'on'\n", "f", "/n").unwrap();
+        assert_eq!((e[0].value.clone(), e[1].value.clone()), (RosValue::Boolean(true), RosValue::String("on".into())));
     }
 
     #[test]
-    fn a_file_that_never_ends_is_refused_without_reading_it_all() {
-        let err = read(Path::new("/dev/zero"), "/n").unwrap_err();
-        assert!(err.contains("larger than") || err.contains("UTF-8") || err.contains("stream"), "{err}");
-        assert!(read(Path::new("/nonexistent/p.yaml"), "/n").unwrap_err().contains("/nonexistent/p.yaml"));
+    fn a_file_that_never_ends_or_blocks_is_refused_without_reading_it() {
+        assert!(matches!(read(Path::new("/dev/zero"), "/n"), Err(ParamsFileError::File(TextFileError::NotAFile { .. }))));
+        assert!(read(Path::new("/nonexistent/p.yaml"), "/n").unwrap_err().to_string().contains("/nonexistent/p.yaml"));
+        let dir = tempfile::tempdir().unwrap();
+        let fifo = dir.path().join("fifo");
+        assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+        assert!(matches!(read(&fifo, "/n"), Err(ParamsFileError::File(TextFileError::NotAFile { .. }))));
     }
 }

@@ -9,15 +9,21 @@ the result so that it announces it on `/parameter_events`.
 */
 
 pub mod checks;
+pub mod error;
 pub mod file;
+pub mod loader;
 pub mod services;
 pub mod settings;
+
+use std::sync::Arc;
 
 use ros2_client::{Node, ParameterValue as RosValue};
 
 use crate::params::{SimParams, PARAMS};
-use crate::registry::{Kind, Spec, Value};
+use crate::registry::{Kind, Spec, Value, ValueError};
 use crate::sim::Simulation;
+use crate::sphere_set::SphereSet;
+pub use error::{reason, SetError};
 use settings::{NodeSettings, SETTINGS};
 
 /// A parsed change of one parameter: its row, the value in the row's type, and whether it is a
@@ -45,7 +51,7 @@ pub fn names() -> impl Iterator<Item = &'static str> {
 /// A ROS value as a typed [`Value`] for row `spec` (not yet checked): the one conversion at the
 /// ROS boundary. A list (a params file's YAML list) is its comma-separated text; three numbers
 /// are a vector where the row wants one.
-pub fn from_ros(spec: &Spec, v: &RosValue) -> Result<Value, String> {
+pub fn from_ros(spec: &Spec, v: &RosValue) -> Result<Value, ValueError> {
     let vec3 = matches!(spec.kind, Kind::Vec3 { .. });
     let join = |items: Vec<String>| Value::Text(items.join(","));
     Ok(match v {
@@ -58,7 +64,7 @@ pub fn from_ros(spec: &Spec, v: &RosValue) -> Result<Value, String> {
         RosValue::DoubleArray(a) if !vec3 => join(a.iter().map(f64::to_string).collect()),
         RosValue::IntegerArray(a) if !vec3 => join(a.iter().map(i64::to_string).collect()),
         RosValue::StringArray(a) => join(a.clone()),
-        _ => return Err(format!("{}: expected {}", spec.name, spec.kind.expected())),
+        _ => return Err(ValueError::WrongType { name: spec.name, expected: spec.kind.expected() }),
     })
 }
 
@@ -74,22 +80,38 @@ pub fn to_ros(v: Value) -> RosValue {
 }
 
 /// Parses and checks one value by its row (relations are checked when the whole set is applied).
-pub fn parse(name: &str, value: &RosValue) -> Result<Change, String> {
-    let (spec, model) = spec(name).ok_or_else(|| format!("unknown parameter '{}'", short(name)))?;
+pub fn parse(name: &str, value: &RosValue) -> Result<Change, SetError> {
+    let (spec, model) = spec(name).ok_or_else(|| SetError::Unknown(short(name)))?;
     let value = spec.check(from_ros(spec, value)?)?;
     Ok(Change { name: spec.name, value, model })
+}
+
+/// Sphere files read for a set, by the path it names: what the set's `collider_spheres`
+/// takes (read once, off the loop or at start, by [`loader`]).
+#[derive(Clone, Debug, Default)]
+pub struct Loaded(pub Vec<(String, Arc<SphereSet>)>);
+
+/// The sphere file a set of changes names (a non-empty `collider_spheres`, the last one given),
+/// which must be read before the set is applied.
+pub fn file_to_read(changes: &[(String, RosValue)]) -> Option<String> {
+    changes.iter().rev().find(|(n, _)| n == "collider_spheres").and_then(|(_, v)| match v {
+        RosValue::String(p) if !p.is_empty() => Some(p.clone()),
+        _ => None,
+    })
 }
 
 pub use crate::params::short;
 
 /// The model parameters and settings after `changes`, all validated together; `starting` lets
-/// read-only settings change. Nothing is applied.
+/// read-only settings change; `loaded` holds the sphere file a `collider_spheres` change names.
+/// Nothing is applied.
 pub fn validate(
     params: &SimParams,
     current: &NodeSettings,
     changes: &[(String, RosValue)],
     starting: bool,
-) -> Result<(SimParams, NodeSettings, Vec<Change>), String> {
+    loaded: &Loaded,
+) -> Result<(SimParams, NodeSettings, Vec<Change>), SetError> {
     let mut s = current.clone();
     let mut models = Vec::new();
     let mut parsed = Vec::with_capacity(changes.len());
@@ -102,10 +124,19 @@ pub fn validate(
         }
         parsed.push(c);
     }
+    if parsed.iter().any(|c| c.name == "collider_spheres") {
+        let path = s.collider_spheres.path.clone();
+        s.collider_spheres.set = match loaded.0.iter().rev().find(|(p, _)| *p == path) {
+            Some((_, set)) => Some(set.clone()),
+            None if path.is_empty() => None,
+            // (A caller that sets a file reads it first: `file_to_read`.)
+            None => return Err(loader::not_read(&path)),
+        };
+    }
     s.check_relations()?;
     // The relations of the model's result (the box, the stability).
     let mut p = *params;
-    p.set_many(&models).map_err(|e| e.to_string())?;
+    p.set_many(&models)?;
     Ok((p, s, parsed))
 }
 
@@ -117,10 +148,14 @@ pub fn apply(
     sim: &mut Simulation,
     current: &mut NodeSettings,
     changes: &[(String, RosValue)],
-) -> Result<Vec<&'static str>, String> {
-    let (p, s, parsed) = validate(sim.params(), current, changes, false)?;
+    loaded: &Loaded,
+) -> Result<Vec<&'static str>, SetError> {
+    let (p, s, parsed) = validate(sim.params(), current, changes, false, loaded)?;
     if parsed.iter().any(|c| c.model) {
-        sim.set_params(p).map_err(|e| e.to_string())?;
+        sim.set_params(p).map_err(|e| match e {
+            crate::error::SimError::Param(p) => SetError::Model(p),
+            other => SetError::Sim(other),
+        })?;
     }
     *current = s;
     for c in &parsed {
@@ -161,9 +196,9 @@ mod tests {
     use super::*;
     use crate::params::Preset;
 
-    fn set(changes: &[(&str, RosValue)]) -> Result<(SimParams, NodeSettings, Vec<Change>), String> {
+    fn set(changes: &[(&str, RosValue)]) -> Result<(SimParams, NodeSettings, Vec<Change>), SetError> {
         let changes: Vec<(String, RosValue)> = changes.iter().map(|(n, v)| (n.to_string(), v.clone())).collect();
-        validate(&Preset::Default.params(), &NodeSettings::default(), &changes, false)
+        validate(&Preset::Default.params(), &NodeSettings::default(), &changes, false, &Loaded::default())
     }
 
     #[test]
@@ -183,7 +218,6 @@ mod tests {
             ("dt", RosValue::String("x".into())),
             ("gravity", RosValue::DoubleArray(vec![0.0, 0.0])),
             ("gravity", RosValue::Double(1.0)),
-            ("stiffness", RosValue::Double(1e9)), // unstable at the default dt
             ("publish_rate", RosValue::Double(0.0)),
             ("frame_id", RosValue::String("a b".into())),
             ("ball_radius", RosValue::Integer(0)),
@@ -191,8 +225,11 @@ mod tests {
             ("bogus", RosValue::Double(1.0)),
         ] {
             let err = set(&[(name, v)]).unwrap_err();
-            assert!(err.contains(name), "{name}: {err}");
+            assert_eq!(err.name(), Some(name), "{name}: {err}");
         }
+        // Unstable at the default dt: the relation names the product.
+        let err = set(&[("stiffness", RosValue::Double(1e9))]).unwrap_err();
+        assert!(matches!(err, SetError::Model(crate::error::ParamError::Relation(crate::error::Relation::UnstableSpring { .. }))), "{err}");
     }
 
     #[test]
@@ -200,7 +237,7 @@ mod tests {
         // Each valid alone, unstable together: refused as a whole.
         assert!(set(&[("dt", RosValue::Double(0.0005))]).is_ok());
         let err = set(&[("dt", RosValue::Double(0.002)), ("stiffness", RosValue::Double(1e6))]).unwrap_err();
-        assert!(err.contains("dt") || err.contains("stiffness"), "{err}");
+        assert!(matches!(err, SetError::Model(crate::error::ParamError::Relation(crate::error::Relation::UnstableSpring { .. }))), "{err}");
         // Valid only together: a box moved as a whole.
         let (p, ..) =
             set(&[("world_min", RosValue::DoubleArray(vec![5.0, 5.0, 5.0])), ("world_max", RosValue::DoubleArray(vec![6.6, 6.6, 6.6]))])
@@ -213,9 +250,9 @@ mod tests {
     #[test]
     fn an_unbounded_user_string_is_never_echoed_whole() {
         let name = "n".repeat(1 << 20);
-        let err = set(&[(name.as_str(), RosValue::Double(1.0))]).unwrap_err();
+        let err = set(&[(name.as_str(), RosValue::Double(1.0))]).unwrap_err().to_string();
         assert!(err.len() < 200, "{} bytes", err.len());
-        let err = set(&[("frame_id", RosValue::String("f".repeat(1 << 20)))]).unwrap_err();
+        let err = set(&[("frame_id", RosValue::String("f".repeat(1 << 20)))]).unwrap_err().to_string();
         assert!(err.len() < 200, "{} bytes", err.len());
     }
 

@@ -4,18 +4,31 @@ built-in ones: values come from the one store (the simulation and the node setti
 change goes through [`params::apply`] (a set validated as one, all or nothing), and
 `describe_parameters` carries each parameter's description, unit and range from its one
 row ([`params::spec`]). ros2-client's parameter store is fed by [`params::apply`] alone, so
-that each accepted change goes out on `/parameter_events`.
+that each accepted change goes out on `/parameter_events`. A set that names a sphere file is
+answered once the [`Loader`] has read it (off the loop; the latest such set wins).
 */
 
 use ros2_client::parameters::{raw, NumericRange, ParameterDescriptor, ParameterType, ParameterValue};
 use ros2_client::rcl_interfaces as rcl;
 use ros2_client::{Name, Node, Server};
 
+use ros2_client::service::RmwRequestId;
+
 use crate::registry::{Kind, MAX_RATE, MIN_RATE};
-use crate::ros::params;
+use crate::ros::params::loader::Loader;
 use crate::ros::params::settings::NodeSettings;
+use crate::ros::params::{self, reason, Loaded, SetError};
 use crate::ros::NodeError;
 use crate::sim::Simulation;
+use crate::textfile::Access;
+
+/// A set waiting for its sphere file: which service, its request, its changes (each alone for
+/// `set_parameters`, as one for the atomic service).
+pub struct Pending {
+    atomic: bool,
+    id: RmwRequestId,
+    changes: Vec<(String, ParameterValue)>,
+}
 
 /// The servers of one node.
 pub struct ParamServices {
@@ -25,6 +38,8 @@ pub struct ParamServices {
     set_atomic: Server<rcl::SetParametersRequest, rcl::SetParametersAtomicallyResponse>,
     list: Server<rcl::ListParametersRequest, rcl::ListParametersResponse>,
     describe: Server<rcl::DescribeParametersRequest, rcl::DescribeParametersResponse>,
+    /// The sphere files of sets on their way.
+    loader: Loader<Pending>,
 }
 
 fn err(e: impl std::fmt::Debug) -> NodeError {
@@ -41,8 +56,9 @@ where
 }
 
 impl ParamServices {
-    /// Creates the services under the node's fully qualified name.
-    pub fn new(node: &mut Node) -> Result<Self, NodeError> {
+    /// Creates the services under the node's fully qualified name; sets read sphere files where
+    /// `access` allows.
+    pub fn new(node: &mut Node, access: Access) -> Result<Self, NodeError> {
         let fq = node.fully_qualified_name();
         Ok(Self {
             get: rcl(node, &fq, "get_parameters", "GetParameters")?,
@@ -51,43 +67,53 @@ impl ParamServices {
             set_atomic: rcl(node, &fq, "set_parameters_atomically", "SetParametersAtomically")?,
             list: rcl(node, &fq, "list_parameters", "ListParameters")?,
             describe: rcl(node, &fq, "describe_parameters", "DescribeParameters")?,
+            loader: Loader::new(access).map_err(|e| NodeError::Ros(e.to_string()))?,
         })
     }
 
-    /// Answers every waiting request (never blocks). Returns the refusals, for the log.
-    pub fn serve(&self, node: &Node, sim: &mut Simulation, current: &mut NodeSettings) -> Vec<String> {
-        let mut refused = Vec::new();
+    /// Answers every waiting request (never blocks), and the sets whose sphere file has been
+    /// read. Returns the refusals, for the log.
+    pub fn serve(&mut self, node: &Node, sim: &mut Simulation, current: &mut NodeSettings) -> Vec<String> {
+        self.serve_reads(node, sim, current);
+        let mut refused = self.finish_reads(node, sim, current);
+        while let Ok(Some((id, req))) = self.set.receive_request() {
+            let changes: Vec<_> = req.parameter.into_iter().map(|p| (p.name, ParameterValue::from(p.value))).collect();
+            // Each on its own, in order (rclcpp's set_parameters); one naming a file waits for it.
+            if changes.iter().any(|c| params::file_to_read(std::slice::from_ref(c)).is_some()) {
+                self.defer(Pending { atomic: false, id, changes }, &mut refused);
+                continue;
+            }
+            let results =
+                changes.into_iter().map(|c| result(set_one(node, sim, current, &[c], &Loaded::default(), &mut refused))).collect();
+            let _ = self.set.send_response(id, rcl::SetParametersResponse { results });
+        }
+        while let Ok(Some((id, req))) = self.set_atomic.receive_request() {
+            let changes: Vec<_> = req.parameter.into_iter().map(|p| (p.name, ParameterValue::from(p.value))).collect();
+            if params::file_to_read(&changes).is_some() {
+                self.defer(Pending { atomic: true, id, changes }, &mut refused);
+                continue;
+            }
+            let r = set_one(node, sim, current, &changes, &Loaded::default(), &mut refused);
+            let _ = self.set_atomic.send_response(id, rcl::SetParametersAtomicallyResponse { result: result(r) });
+        }
+        refused
+    }
+
+    /// The requests that only read: get, types, list, describe.
+    fn serve_reads(&self, node: &Node, sim: &Simulation, current: &NodeSettings) {
         // The store's value; names it does not hold (ros2-client's own `use_sim_time`) from
         // ros2-client.
-        let value = |sim: &Simulation, current: &NodeSettings, n: &str| match params::value_of(sim.params(), current, n) {
+        let value = |n: &str| match params::value_of(sim.params(), current, n) {
             ParameterValue::NotSet => node.get_parameter(n).unwrap_or(ParameterValue::NotSet),
             v => v,
         };
         while let Ok(Some((id, req))) = self.get.receive_request() {
-            let values = req.names.iter().map(|n| raw::ParameterValue::from(value(sim, current, n))).collect();
+            let values = req.names.iter().map(|n| raw::ParameterValue::from(value(n))).collect();
             let _ = self.get.send_response(id, rcl::GetParametersResponse { values });
         }
         while let Ok(Some((id, req))) = self.types.receive_request() {
-            let values = req.names.iter().map(|n| value(sim, current, n).to_parameter_type() as u8).collect();
+            let values = req.names.iter().map(|n| value(n).to_parameter_type() as u8).collect();
             let _ = self.types.send_response(id, rcl::GetParameterTypesResponse { values });
-        }
-        let mut set = |changes: Vec<(String, ParameterValue)>| -> Result<(), String> {
-            match params::apply(node, sim, current, &changes) {
-                Ok(_) => Ok(()),
-                Err(e) => {
-                    refused.push(format!("set_parameters refused: {e}"));
-                    Err(e)
-                }
-            }
-        };
-        while let Ok(Some((id, req))) = self.set.receive_request() {
-            // Each on its own, in order (rclcpp's set_parameters).
-            let results = req.parameter.into_iter().map(|p| result(set(vec![(p.name, p.value.into())]))).collect();
-            let _ = self.set.send_response(id, rcl::SetParametersResponse { results });
-        }
-        while let Ok(Some((id, req))) = self.set_atomic.receive_request() {
-            let changes = req.parameter.into_iter().map(|p| (p.name, p.value.into())).collect();
-            let _ = self.set_atomic.send_response(id, rcl::SetParametersAtomicallyResponse { result: result(set(changes)) });
         }
         while let Ok(Some((id, req))) = self.list.receive_request() {
             let all = node.list_parameters();
@@ -95,17 +121,84 @@ impl ParamServices {
             let _ = self.list.send_response(id, rcl::ListParametersResponse { result: rcl::ListParametersResult { names, prefixes } });
         }
         while let Ok(Some((id, req))) = self.describe.receive_request() {
-            let values = req.names.iter().map(|n| raw::ParameterDescriptor::from(describe(n, &value(sim, current, n)))).collect();
+            let values = req.names.iter().map(|n| raw::ParameterDescriptor::from(describe(n, &value(n)))).collect();
             let _ = self.describe.send_response(id, rcl::DescribeParametersResponse { values });
+        }
+    }
+
+    /// Hands a set's sphere file to the reader; a set it supersedes is refused.
+    fn defer(&mut self, pending: Pending, refused: &mut Vec<String>) {
+        let Some(path) = params::file_to_read(&pending.changes) else { return };
+        if let Some(old) = self.loader.submit(pending, path) {
+            let why = SetError::Superseded;
+            refused.push(format!("set_parameters refused: {}", reason(&why)));
+            self.reply(old, Err(why));
+        }
+    }
+
+    /// Applies (and answers) every set whose sphere file has been read.
+    fn finish_reads(&mut self, node: &Node, sim: &mut Simulation, current: &mut NodeSettings) -> Vec<String> {
+        let mut refused = Vec::new();
+        while let Some((pending, (path, read))) = self.loader.poll() {
+            let loaded = match read {
+                Ok(set) => Ok(Loaded(vec![(path, set)])),
+                Err(e) => Err(SetError::from(e)),
+            };
+            let r = loaded.map(|l| {
+                if pending.atomic {
+                    vec![set_one(node, sim, current, &pending.changes, &l, &mut refused)]
+                } else {
+                    pending.changes.iter().map(|c| set_one(node, sim, current, std::slice::from_ref(c), &l, &mut refused)).collect()
+                }
+            });
+            match r {
+                Err(e) => {
+                    refused.push(format!("set_parameters refused: {}", reason(&e)));
+                    self.reply(pending, Err(e));
+                }
+                Ok(results) => self.reply_each(pending, results),
+            }
         }
         refused
     }
+
+    /// Answers a deferred set with one result for each of its changes (the atomic: one).
+    fn reply_each(&self, p: Pending, results: Vec<Result<(), SetError>>) {
+        if p.atomic {
+            let r = results.into_iter().next().unwrap_or(Ok(()));
+            let _ = self.set_atomic.send_response(p.id, rcl::SetParametersAtomicallyResponse { result: result(r) });
+        } else {
+            let results = results.into_iter().map(result).collect();
+            let _ = self.set.send_response(p.id, rcl::SetParametersResponse { results });
+        }
+    }
+
+    /// Answers a deferred set with one outcome for all of its changes.
+    fn reply(&self, p: Pending, r: Result<(), SetError>) {
+        let n = if p.atomic { 1 } else { p.changes.len() };
+        self.reply_each(p, vec![r; n]);
+    }
 }
 
-fn result(r: Result<(), String>) -> raw::SetParametersResult {
+/// One set applied (all or nothing), its refusal rendered once for the reply and the log.
+fn set_one(
+    node: &Node,
+    sim: &mut Simulation,
+    current: &mut NodeSettings,
+    changes: &[(String, ParameterValue)],
+    loaded: &Loaded,
+    refused: &mut Vec<String>,
+) -> Result<(), SetError> {
+    params::apply(node, sim, current, changes, loaded)
+        .map(|_| ())
+        .inspect_err(|e| refused.push(format!("set_parameters refused: {}", reason(e))))
+}
+
+/// A set's outcome as the reply carries it: the refusal's reason rendered by [`reason`].
+fn result(r: Result<(), SetError>) -> raw::SetParametersResult {
     match r {
         Ok(()) => raw::SetParametersResult { successful: true, reason: String::new() },
-        Err(reason) => raw::SetParametersResult { successful: false, reason },
+        Err(e) => raw::SetParametersResult { successful: false, reason: reason(&e) },
     }
 }
 

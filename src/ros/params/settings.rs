@@ -1,146 +1,113 @@
 /*!
-The node's own settings (cloud rate, realtime factor, QoS, frame, ...): each one row of
-`node_settings!` (its typed field, default as the command line writes it, [`Kind`] and range,
-unit, description, read-only or live), from which [`NodeSettings`] (the typed values) and
-[`SETTINGS`] (the rows, the same [`Spec`] as the model's) are made. The command line
-(`--publish-rate`), `--ros-args -p`, the parameter declarations, `describe_parameters` and every
-validation read that row. Adding a setting is one row here, plus the code that uses its value.
+The node's own settings (cloud rate, realtime factor, QoS, frame, ...): each one row of the
+table below, made by the core's [`crate::parameter_table!`] as the model's parameters are (its
+typed field, default, [`Kind`] and range, unit, description, read-only or live), from which
+[`NodeSettings`] (the typed values) and [`SETTINGS`] (the rows, the same [`Spec`] as the model's)
+come. The command line (`--publish-rate`), `--ros-args -p`, the parameter declarations,
+`describe_parameters` and every validation read that row. Adding a setting is one row here,
+plus the code that uses its value.
 */
 
 use crate::pointcloud::CloudFields;
-use crate::registry::{put_text, Field, Kind, Spec, Value};
+use crate::registry::{put_text, Field, Kind, Spec, Table, TextError, Value};
 use crate::ros::params::checks::{
-    check_camera_frame, check_collider_frames, check_fields, check_frame_id, check_pose_topics, check_radii, check_sphere_file,
+    check_camera_frame, check_collider_frames, check_dirs, check_fields, check_frame_id, check_path, check_pose_topics, check_radii,
     MAX_SINGLE_SPHERES,
 };
+use crate::ros::params::error::{Relation, SetError};
 use crate::scene::MAX_BALL_RADIUS;
-
-/// Defines [`NodeSettings`], [`SETTINGS`] and the defaults from one row per setting:
-/// `field: type = "default", kind, unit, description, read_only;`.
-macro_rules! node_settings {
-    ($( $(#[$doc:meta])* $field:ident : $ty:ty = $default:literal, $kind:expr, $unit:literal, $desc:literal, $ro:expr; )*) => {
-        /// The value of every setting, typed; each checked by its row.
-        #[derive(Clone, Debug, PartialEq)]
-        pub struct NodeSettings {
-            $( $(#[$doc])* pub $field: $ty, )*
-        }
-
-        /// Every node setting, in documentation order.
-        pub const SETTINGS: &[Spec] = &[
-            $( Spec { name: stringify!($field), kind: $kind, unit: $unit, description: $desc, read_only: $ro }, )*
-        ];
-
-        /// Each setting's default, as the command line writes it, in [`SETTINGS`] order.
-        pub const DEFAULTS: &[&str] = &[ $( $default, )* ];
-
-        impl NodeSettings {
-            fn field(&self, name: &str) -> Option<&dyn Field> {
-                match name {
-                    $( stringify!($field) => Some(&self.$field), )*
-                    _ => None,
-                }
-            }
-
-            fn field_mut(&mut self, name: &str) -> Option<&mut dyn Field> {
-                match name {
-                    $( stringify!($field) => Some(&mut self.$field), )*
-                    _ => None,
-                }
-            }
-        }
-
-        impl Default for NodeSettings {
-            /// Every default (each passes its own row: a unit test says so).
-            fn default() -> Self {
-                Self { $( $field: default_of(stringify!($field), $default), )* }
-            }
-        }
-    };
-}
+use crate::sphere_set::SphereSet;
 
 const fn rate(off: bool) -> Kind {
     Kind::Rate { off }
 }
 
-node_settings! {
+particle_sim_core::parameter_table! {
+    /// The value of every node setting, typed; each checked by its row.
+    #[derive(Clone, Debug, PartialEq)]
+    pub struct NodeSettings;
+    rows SETTINGS;
     /// Cloud publish rate, Hz.
-    publish_rate: f64 = "30", rate(false), "Hz", "rate of the particles cloud", false;
+    publish_rate: f64 = [30.0], rate(false), "Hz", "rate of the particles cloud", false;
     /// Simulated seconds per wall-clock second.
-    realtime_factor: f64 = "1", Kind::Double { min: 0.0, max: 1.0e5, open_min: true }, "", "simulated seconds per wall-clock second", false;
+    realtime_factor: f64 = [1.0], Kind::Double { min: 0.0, max: 1.0e5, open_min: true }, "", "simulated seconds per wall-clock second", false;
     /// QoS of the cloud. Reliable: every common subscriber profile matches it (rclpy's default,
     /// the sensor-data profile, RViz's PointCloud2 default); best effort would match the sensor
     /// profile only.
-    qos: CloudQos = "reliable", Kind::Text { check: check_qos, what: "sensor or reliable" }, "",
+    qos: CloudQos = [CloudQos::Reliable], Kind::Text { check: check_qos, what: "sensor or reliable" }, "",
         "QoS of the cloud: reliable (keep last 10; every subscriber profile matches) or sensor (best effort, keep last 5)", true;
     /// Frame of the cloud.
-    frame_id: String = "world", Kind::Text { check: check_frame_id, what: "1-256 characters of letters, digits, _ / - ." }, "", "frame_id of the cloud", false;
+    frame_id: String = ["world".into()], Kind::Text { check: check_frame_id, what: "1-256 characters of letters, digits, _ / - ." }, "", "frame_id of the cloud", false;
     /// Optional cloud fields.
-    fields: CloudFields = "", Kind::Text { check: check_fields, what: "any of speed, rgb, velocity, comma-separated ('': none)" }, "",
+    fields: CloudFields = [CloudFields::default()], Kind::Text { check: check_fields, what: "any of speed, rgb, velocity, comma-separated ('': none)" }, "",
         "extra cloud fields after x y z: speed (|v|), rgb (colour by speed), velocity (vx vy vz)", false;
     /// Radius of the drop_ball ball, particles.
-    ball_radius: u32 = "10", Kind::Integer { min: 1, max: MAX_BALL_RADIUS as i64 }, "particles", "radius of the drop_ball ball", false;
+    ball_radius: u32 = [10], Kind::Integer { min: 1, max: MAX_BALL_RADIUS as i64 }, "particles", "radius of the drop_ball ball", false;
     /// Rate of the camera's topics, Hz (0: off).
-    image_rate: f64 = "0", rate(true), "Hz",
+    image_rate: f64 = [0.0], rate(true), "Hz",
         "rate of the camera: color/image, depth/image (32FC1, m) and their camera_info (image, camera_info: the colour's aliases), 0: off", false;
     /// The camera's image width, pixels.
-    image_width: u32 = "960", Kind::Integer { min: 1, max: 8192 }, "pixels", "width of the camera's images", false;
+    image_width: u32 = [960], Kind::Integer { min: 1, max: 8192 }, "pixels", "width of the camera's images", false;
     /// The camera's image height, pixels.
-    image_height: u32 = "540", Kind::Integer { min: 1, max: 8192 }, "pixels", "height of the camera's images", false;
+    image_height: u32 = [540], Kind::Integer { min: 1, max: 8192 }, "pixels", "height of the camera's images", false;
     /// The camera's vertical field of view, degrees.
-    image_fov: f64 = "45", Kind::Double { min: 1.0, max: 170.0, open_min: false }, "degrees",
+    image_fov: f64 = [45.0], Kind::Double { min: 1.0, max: 170.0, open_min: false }, "degrees",
         "vertical field of view of the camera (square pixels: K's fx = fy from it)", false;
     /// Rate of the camera's registered cloud, Hz (0: off; at most one per image).
-    depth_points_rate: f64 = "0", rate(true), "Hz",
+    depth_points_rate: f64 = [0.0], rate(true), "Hz",
         "rate of depth/points (organised PointCloud2 of x y z rgb in the camera's optical frame, NaN where no depth; at most one per image), 0: off", false;
     /// The camera's optical frame on TF (REP 103: z forward, x right, y down).
-    camera_frame: String = "", Kind::Text { check: check_camera_frame, what: "'' or a frame id of 1-256 letters, digits, _ / - ." }, "",
+    camera_frame: String = [String::new()], Kind::Text { check: check_camera_frame, what: "'' or a frame id of 1-256 letters, digits, _ / - ." }, "",
         "TF frame of the camera (an optical frame: z forward, x right, y down), looked up at the state's time; '': the fixed particle_sim_camera", false;
     /// Stamp with the simulation time (ROS's standard parameter; ros2-client declares it too).
-    use_sim_time: bool = "false", Kind::Bool, "", "use the simulation time for stamps, as every ROS node's use_sim_time", false;
+    use_sim_time: bool = [false], Kind::Bool, "", "use the simulation time for stamps, as every ROS node's use_sim_time", false;
     /// TF frames that each carry a collider sphere (comma-separated, or a list in a params file).
-    collider_frames: Vec<String> = "", Kind::Text { check: check_collider_frames, what: "up to 16 frame ids, comma-separated" }, "",
+    collider_frames: Vec<String> = [Vec::new()], Kind::Text { check: check_collider_frames, what: "up to 16 frame ids, comma-separated" }, "",
         "TF frames that each carry a collider sphere at their origin, looked up in the cloud's frame at the state's time", false;
     /// geometry_msgs/PoseStamped topics that each carry a collider sphere.
-    collider_pose_topics: Vec<String> = "", Kind::Text { check: check_pose_topics, what: "up to 16 topic names, comma-separated" }, "",
+    collider_pose_topics: Vec<String> = [Vec::new()], Kind::Text { check: check_pose_topics, what: "up to 16 topic names, comma-separated" }, "",
         "geometry_msgs/PoseStamped topics that each carry a collider sphere (after the collider_frames ones; a pose in another frame is moved into the cloud's through TF)", true;
     /// Radii of those spheres, m (one for all, or one per sphere).
-    collider_radii: Vec<f32> = "0.05", Kind::Text { check: check_radii, what: "radii in [0, 1000] m, comma-separated: one for every frame, or one each" }, "m",
+    collider_radii: Vec<f32> = [vec![0.05]], Kind::Text { check: check_radii, what: "radii in [0, 1000] m, comma-separated: one for every frame, or one each" }, "m",
         "radii of the collider_frames spheres", false;
-    /// A robot's links as sphere sets: the path of a cuRobo `collision_spheres` YAML file.
-    collider_spheres: String = "", Kind::Text { check: check_sphere_file, what: "the path of a collision_spheres YAML file ('': none)" }, "",
-        "cuRobo collision_spheres file (link name -> spheres in the link frame); each link's spheres follow its TF frame", false;
+    /// A robot's links as sphere sets: a cuRobo `collision_spheres` file (its path, and the
+    /// set read from it, once, before the setting takes it).
+    collider_spheres: SphereFile = [SphereFile::default()], Kind::Text { check: check_path, what: "the path of a cuRobo collision_spheres or robot configuration YAML file ('': none)" }, "",
+        "cuRobo collision_spheres file or robot configuration (link name -> spheres in the link frame); each link's spheres follow its TF frame; a set reads the file again", false;
+    /// Where a `collider_spheres` set over the network may read files.
+    sphere_file_dirs: Vec<String> = [Vec::new()], Kind::Text { check: check_dirs, what: "up to 16 absolute directories, comma-separated" }, "",
+        "directories a collider_spheres set may read files from, besides the start-up file's and the package's share directory", true;
     /// Rate of the contact wrenches, Hz (0: off, and not computed).
-    wrench_rate: f64 = "30", rate(true), "Hz",
-        "rate of the WrenchStamped messages on wrench/<link> and collider/wrench (each the mean since the last), 0: off", false;
+    wrench_rate: f64 = [30.0], rate(true), "Hz",
+        "rate of the WrenchStamped messages on wrench/<link> and collider/wrench (each the mean since the last; computed only while one has a subscriber), 0: off", false;
     /// Publish the collider spheres' poses on `/tf`.
-    collider_tf: bool = "false", Kind::Bool, "",
+    collider_tf: bool = [false], Kind::Bool, "",
         "publish each collider sphere's pose on /tf (particle_sim_collider, particle_sim_collider_1..16) with every cloud", false;
     /// Most points a cloud carries (0: every particle). The default, 1,048,576 points (12.6 MB a
     /// cloud), is about what RViz draws interactively and what the loopback transport carries at
     /// tens of Hz here (BENCHMARKS.md, "Large clouds"); a 16 M-particle GPU simulation still
     /// publishes a usable cloud.
-    cloud_max_points: u32 = "1048576", Kind::Integer { min: 0, max: u32::MAX as i64 }, "points",
+    cloud_max_points: u32 = [1_048_576], Kind::Integer { min: 0, max: u32::MAX as i64 }, "points",
         "most points a cloud carries, 0: all; more particles publish the same evenly spread subset (by id) every frame", false;
     /// Rate of `/clock`, Hz (0: off).
-    clock_rate: f64 = "100", rate(true), "Hz", "rate of /clock (rosgraph_msgs/Clock, the simulation time; also while paused), 0: off", false;
+    clock_rate: f64 = [100.0], rate(true), "Hz", "rate of /clock (rosgraph_msgs/Clock, the simulation time; also while paused), 0: off", false;
+}
+
+impl Default for NodeSettings {
+    /// Every row's default (each passes its own row: a unit test says so).
+    fn default() -> Self {
+        Self::preset_values(0)
+    }
 }
 
 /// The row of setting `name`.
 pub fn setting(name: &str) -> Option<&'static Spec> {
-    SETTINGS.iter().find(|s| s.name == name)
+    NodeSettings::row(name)
 }
 
 /// The default of setting `name`, as the command line writes it.
-pub fn default_text(name: &str) -> &'static str {
-    SETTINGS.iter().position(|s| s.name == name).map_or("", |k| DEFAULTS[k])
-}
-
-fn default_of<T: Field + Default>(name: &str, text: &str) -> T {
-    let mut v = T::default();
-    if let Some(value) = setting(name).and_then(|s| s.parse_text(text).ok()) {
-        v.put(&value);
-    }
-    v
+pub fn default_text(name: &str) -> String {
+    NodeSettings::default().value(name).map(|v| v.to_string()).unwrap_or_default()
 }
 
 /// QoS choice of the cloud.
@@ -154,19 +121,42 @@ pub enum CloudQos {
 }
 
 impl std::str::FromStr for CloudQos {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "sensor" => Ok(Self::Sensor),
-            "reliable" => Ok(Self::Reliable),
-            o => Err(format!("unknown '{o}' (expected sensor or reliable)")),
-        }
+    type Err = crate::params::ChoiceError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        crate::params::by_name(s, &[("sensor", Self::Sensor), ("reliable", Self::Reliable)])
     }
 }
 
 /// `qos`: sensor or reliable.
-fn check_qos(s: &str) -> Result<(), String> {
-    s.parse::<CloudQos>().map(|_| ()).map_err(|_| format!("'{}' is not sensor or reliable", crate::params::short(s)))
+fn check_qos(s: &str) -> Result<(), TextError> {
+    s.parse::<CloudQos>().map(|_| ()).map_err(|_| TextError::NotOneOf { text: crate::params::short(s), expected: "sensor or reliable" })
+}
+
+/// The `collider_spheres` setting: the path as given, and the sphere set read from it. Taking a
+/// path (from any source) leaves the set unread: the set is read once, off the loop, by
+/// [`crate::ros::params::loader`] (or at start), and handed to the apply with the change.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SphereFile {
+    /// The path ('' for none).
+    pub path: String,
+    /// The set read from it (None: none, or not read yet).
+    pub set: Option<std::sync::Arc<SphereSet>>,
+}
+
+impl SphereFile {
+    /// The set in force (empty when there is none).
+    pub fn links(&self) -> &[crate::sphere_set::LinkSpheres] {
+        self.set.as_deref().map_or(&[], |s| &s.links)
+    }
+}
+
+impl Field for SphereFile {
+    fn value(&self) -> Value {
+        Value::Text(self.path.clone())
+    }
+    fn put(&mut self, v: &Value) -> bool {
+        put_text(self, v, |s| Some(SphereFile { path: s.to_string(), set: None }))
+    }
 }
 
 /// Where a collider sphere gets its position.
@@ -193,54 +183,43 @@ impl Field for CloudQos {
 impl NodeSettings {
     /// The value of setting `name`.
     pub fn get(&self, name: &str) -> Option<Value> {
-        self.field(name).map(|f| f.value())
+        self.value(name)
     }
 
     /// Sets `name` after its row's check; an unknown name or a bad value changes nothing.
     /// Read-only settings are refused unless `starting`.
-    pub fn set(&mut self, name: &str, v: Value, starting: bool) -> Result<(), String> {
-        let row = setting(name).ok_or_else(|| format!("unknown parameter '{}'", crate::params::short(name)))?;
+    pub fn set(&mut self, name: &str, v: Value, starting: bool) -> Result<(), SetError> {
+        let row = setting(name).ok_or_else(|| SetError::Unknown(crate::params::short(name)))?;
         if row.read_only && !starting {
-            return Err(format!("{name} is fixed when the node starts (--{} or -p {name}:=...)", row.flag()));
+            return Err(SetError::ReadOnly { name: row.name, flag: row.flag() });
         }
-        let v = row.check(v)?;
-        let field = self.field_mut(name).ok_or_else(|| format!("unknown parameter '{name}'"))?;
-        if !field.put(&v) {
-            return Err(format!("{name}: expected {}", row.kind.expected()));
-        }
-        Ok(())
+        Ok(self.put_checked(row, v)?)
     }
 
     /// Checks what one setting alone cannot: the spheres of `collider_frames` and
-    /// `collider_pose_topics` together fit their slots, with the `collider_spheres` file's
-    /// they fit the engine's, and `collider_radii` gives one radius for all of them or one each.
-    pub fn check_relations(&self) -> Result<(), String> {
+    /// `collider_pose_topics` together fit their slots, with the `collider_spheres` set's they
+    /// fit the engine's, and `collider_radii` gives one radius for all of them or one each.
+    pub fn check_relations(&self) -> Result<(), Relation> {
         let (frames, topics) = (self.collider_frames.len(), self.collider_pose_topics.len());
         let (spheres, radii) = (frames + topics, self.collider_radii.len());
         if spheres > MAX_SINGLE_SPHERES {
-            return Err(format!(
-                "collider_frames ({frames}) and collider_pose_topics ({topics}) carry {spheres} spheres: at most {MAX_SINGLE_SPHERES}"
-            ));
+            return Err(Relation::TooManySingles { frames, topics, max: MAX_SINGLE_SPHERES });
         }
-        if !self.collider_spheres.is_empty() {
-            let set = crate::sphere_set::SphereSet::load(std::path::Path::new(&self.collider_spheres))?;
-            let links = set.links.len() + spheres;
-            let all = set.total() + spheres;
+        if let Some(set) = &self.collider_spheres.set {
+            let (links, all) = (set.links.len() + spheres, set.total() + spheres);
             if links + 1 > crate::layout::MAX_LINKS || all + 1 > crate::layout::MAX_SPHERES {
-                return Err(format!(
-                    "collider_spheres ({} links, {} spheres) with collider_frames and collider_pose_topics: {links} links and {all} spheres, at most {} and {}",
-                    set.links.len(),
-                    set.total(),
-                    crate::layout::MAX_LINKS - 1,
-                    crate::layout::MAX_SPHERES - 1
-                ));
+                return Err(Relation::TooManyBodies {
+                    file_links: set.links.len(),
+                    file_spheres: set.total(),
+                    links,
+                    spheres: all,
+                    max_links: crate::layout::MAX_LINKS - 1,
+                    max_spheres: crate::layout::MAX_SPHERES - 1,
+                });
             }
         }
         if spheres > 0 && radii != 1 && radii != spheres {
-            return Err(format!(
-                "collider_radii has {radii} radii for {spheres} spheres: give one for all or one each \
-                 (set both at once with set_parameters_atomically)"
-            ));
+            return Err(Relation::Radii { radii, spheres });
         }
         Ok(())
     }

@@ -2,19 +2,21 @@
 use ros2_client::ParameterValue as RosValue;
 
 use super::*;
+use crate::registry::ValueError;
 use crate::ros::params::checks::check_topic_name;
 use crate::ros::params::from_ros;
 
 /// Sets `name` from a ROS value, as every ROS source does (through `from_ros`).
-fn ros(s: &mut NodeSettings, name: &str, v: RosValue, starting: bool) -> Result<(), String> {
-    let spec = setting(name).ok_or_else(|| format!("unknown parameter '{name}'"))?;
+fn ros(s: &mut NodeSettings, name: &str, v: RosValue, starting: bool) -> Result<(), SetError> {
+    let spec = setting(name).ok_or_else(|| SetError::Unknown(name.to_string()))?;
     s.set(name, from_ros(spec, &v)?, starting)
 }
 
 #[test]
 fn every_default_passes_its_own_check() {
-    for (spec, text) in SETTINGS.iter().zip(DEFAULTS) {
-        let v = spec.parse_text(text).unwrap_or_else(|e| panic!("{}: default '{text}': {e}", spec.name));
+    for spec in SETTINGS {
+        let text = default_text(spec.name);
+        let v = spec.parse_text(&text).unwrap_or_else(|e| panic!("{}: default '{text}': {e}", spec.name));
         assert_eq!(NodeSettings::default().get(spec.name).map(|d| spec.check(d).unwrap()), Some(v), "{}", spec.name);
     }
     let d = NodeSettings::default();
@@ -51,7 +53,8 @@ fn values_are_checked_by_their_row_and_a_refusal_changes_nothing() {
         ("bogus", RosValue::Double(1.0)),
     ] {
         let err = ros(&mut s, name, v.clone(), false).unwrap_err();
-        assert!(err.contains(name) && err.len() < 200, "{name}: {err}");
+        assert_eq!(err.name(), Some(name), "{name}: {err}");
+        assert!(err.to_string().len() < 200, "{name}: {err}");
     }
     assert_eq!(s, before);
 }
@@ -60,7 +63,7 @@ fn values_are_checked_by_their_row_and_a_refusal_changes_nothing() {
 fn command_line_text_takes_the_rows_type() {
     let rate = setting("publish_rate").unwrap();
     assert_eq!(rate.parse_text("12.5").unwrap(), Value::Double(12.5));
-    assert!(rate.parse_text("fast").unwrap_err().contains("publish_rate"));
+    assert!(matches!(rate.parse_text("fast").unwrap_err(), ValueError::Unparsable { name: "publish_rate", .. }));
     assert_eq!(setting("ball_radius").unwrap().parse_text("4").unwrap(), Value::Integer(4));
     assert_eq!(setting("fields").unwrap().parse_text("rgb").unwrap(), Value::Text("rgb".into()));
 }
@@ -106,16 +109,15 @@ fn more_spheres_than_slots_or_radii_that_fit_no_rule_are_refused() {
     s.check_relations().unwrap();
     // 16 frames and a pose topic: 17 spheres for 16 slots.
     ros(&mut s, "collider_pose_topics", RosValue::String("/p".into()), true).unwrap();
-    let e = s.check_relations().unwrap_err();
-    assert!(e.contains("17 spheres") && e.contains("at most 16"), "{e}");
+    assert_eq!(s.check_relations().unwrap_err(), Relation::TooManySingles { frames: 16, topics: 1, max: 16 });
     // 3 frames with 2 radii, 1 frame with 5: neither one for all nor one each.
     let mut s = NodeSettings::default();
     ros(&mut s, "collider_frames", RosValue::String("a,b,c".into()), false).unwrap();
     ros(&mut s, "collider_radii", RosValue::String("0.1,0.2".into()), false).unwrap();
-    assert!(s.check_relations().unwrap_err().contains("2 radii for 3 spheres"));
+    assert_eq!(s.check_relations().unwrap_err(), Relation::Radii { radii: 2, spheres: 3 });
     ros(&mut s, "collider_frames", RosValue::String("a".into()), false).unwrap();
     ros(&mut s, "collider_radii", RosValue::String("0.1,0.2,0.3,0.4,0.5".into()), false).unwrap();
-    assert!(s.check_relations().unwrap_err().contains("5 radii for 1 spheres"));
+    assert_eq!(s.check_relations().unwrap_err(), Relation::Radii { radii: 5, spheres: 1 });
 }
 
 #[test]
@@ -130,7 +132,7 @@ fn rates_are_zero_or_at_least_a_millihertz() {
         ("clock_rate", 1001.0),
     ] {
         let e = ros(&mut s, name, RosValue::Double(x), false).unwrap_err();
-        assert!(e.contains(name) && e.contains("[0.001, 1000]"), "{name} {x}: {e}");
+        assert!(matches!(e, SetError::Value(ValueError::NotARate { name: n, .. }) if n == name), "{name} {x}: {e}");
     }
     ros(&mut s, "image_rate", RosValue::Double(0.0), false).unwrap();
     ros(&mut s, "clock_rate", RosValue::Double(1e-3), false).unwrap();
@@ -142,12 +144,12 @@ fn megabyte_values_are_refused_without_being_echoed() {
     let mut s = NodeSettings::default();
     let huge = "q".repeat(1 << 20);
     for name in ["qos", "fields", "frame_id", "collider_frames", "collider_radii"] {
-        let e = ros(&mut s, name, RosValue::String(huge.clone()), true).unwrap_err();
+        let e = ros(&mut s, name, RosValue::String(huge.clone()), true).unwrap_err().to_string();
         assert!(e.len() < 200, "{name}: {} bytes", e.len());
     }
     // Under the text bound, the echo is still cut.
     for name in ["qos", "fields"] {
-        let e = ros(&mut s, name, RosValue::String("z".repeat(10_000)), true).unwrap_err();
+        let e = ros(&mut s, name, RosValue::String("z".repeat(10_000)), true).unwrap_err().to_string();
         assert!(e.len() < 200, "{name}: {} bytes", e.len());
     }
 }
@@ -157,18 +159,20 @@ fn pose_topics_follow_the_ros_name_rules() {
     for ok in ["/a/b", "~/pose", "gripper_pose", "/robot_1/tool"] {
         check_topic_name(ok).unwrap();
     }
+    let empty = "an empty token ('//', or a '/' at the end)";
+    let letters = "tokens are letters, digits and _ (~ only as a leading '~/')";
     for (bad, why) in [
-        ("//x", "empty token"),
-        ("/z/", "empty token"),
-        ("a//b", "empty token"),
-        ("/1a", "digit"),
-        ("/a~b", "letters"),
-        ("/a b", "letters"),
+        ("//x", empty),
+        ("/z/", empty),
+        ("a//b", empty),
+        ("/1a", "a token starts with a digit"),
+        ("/a~b", letters),
+        ("/a b", letters),
+        ("/gripper__finger", "'__' is reserved"),
     ] {
-        let e = check_topic_name(bad).unwrap_err();
-        assert!(e.contains(why) && e.contains(bad), "{bad}: {e}");
+        assert_eq!(check_topic_name(bad).unwrap_err(), TextError::BadName { text: bad.into(), what: "a topic name", why }, "{bad}");
     }
     let mut s = NodeSettings::default();
     let e = ros(&mut s, "collider_pose_topics", RosValue::String("//x,~/y,/z/".into()), true).unwrap_err();
-    assert!(e.contains("'//x'"), "{e}");
+    assert!(matches!(&e, SetError::Value(ValueError::Text { why: TextError::BadName { text, .. }, .. }) if text == "//x"), "{e}");
 }

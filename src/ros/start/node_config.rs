@@ -10,7 +10,7 @@ use ros2_client::ParameterValue as RosValue;
 
 use crate::render::Camera;
 use crate::ros::params::settings::{self, NodeSettings};
-use crate::ros::params::{self, file as params_file};
+use crate::ros::params::{self, file as params_file, SetError};
 use crate::ros::start::ros_args::RosArgs;
 use crate::ros::NodeError;
 use crate::sim::SceneConfig;
@@ -35,11 +35,14 @@ pub struct NodeConfig {
     /// The DDS domain (`ROS_DOMAIN_ID`), checked here so a bad one is refused before the
     /// simulation is allocated.
     pub domain_id: u16,
+    /// Where a `collider_spheres` set over the network may read files.
+    pub sphere_access: crate::textfile::Access,
 }
 
 impl NodeConfig {
     /// Applies the settings given as command-line text (`(name, text)`), then `ros`'s names
-    /// and `-p` values, each checked; the first bad one is the error, naming it.
+    /// and `-p` values, each checked; the first bad one is the error, naming it. A sphere file
+    /// named at start is read here (the operator's own command line: from anywhere).
     pub fn new(
         mut scene: SceneConfig,
         given: &[(&'static str, String)],
@@ -51,36 +54,59 @@ impl NodeConfig {
     ) -> Result<Self, NodeError> {
         let mut s = NodeSettings::default();
         for (name, text) in given {
-            let row = settings::setting(name).ok_or_else(|| NodeError::Setting(format!("unknown setting '{name}'")))?;
-            let flag = |e: String| NodeError::Setting(format!("--{}: {e}", row.flag()));
-            s.set(name, row.parse_text(text).map_err(flag)?, true).map_err(flag)?;
+            let row = settings::setting(name).ok_or_else(|| setting_error("the command line", SetError::Unknown(name.to_string())))?;
+            let flag = |e: SetError| setting_error(&format!("--{}", row.flag()), e);
+            s.set(name, row.parse_text(text).map_err(|e| flag(e.into()))?, true).map_err(flag)?;
         }
         let namespace = ros.namespace.clone().unwrap_or(namespace);
         let node_name = ros.node_name.clone().unwrap_or(node_name);
         let fq = format!("{}/{node_name}", namespace.trim_end_matches('/'));
         // Each file's entries alone first, so an error names its file and key; then everything
-        // (the files in order, then -p) as one set.
+        // (the command line's, the files in order, then -p) as one set.
         let mut all: Vec<(String, RosValue)> = Vec::new();
         for path in &ros.params_files {
-            for e in params_file::read(path, &fq).map_err(NodeError::Setting)? {
-                params::parse(&e.name, &e.value)
-                    .map_err(|why| NodeError::Setting(format!("--params-file {}: {}: {why}", path.display(), e.origin)))?;
+            for e in params_file::read(path, &fq)? {
+                let origin = format!("--params-file {}: {}", crate::params::short(&path.display().to_string()), e.origin);
+                params::parse(&e.name, &e.value).map_err(|why| setting_error(&origin, why))?;
                 all.push((e.name, e.value));
             }
         }
         for (name, v) in &ros.params {
-            params::parse(name, v).map_err(|why| NodeError::Setting(format!("--ros-args -p: {why}")))?;
+            params::parse(name, v).map_err(|why| setting_error("--ros-args -p", why))?;
             all.push((name.clone(), v.clone()));
         }
-        let from = if all.is_empty() { "" } else { "--ros-args: " };
-        let (p, s, _) = params::validate(&scene.params, &s, &all, true).map_err(|e| NodeError::Setting(format!("{from}{e}")))?;
+        let path = params::file_to_read(&all).unwrap_or_else(|| s.collider_spheres.path.clone());
+        let loaded = read_at_start(&path)?;
+        if params::file_to_read(&all).is_none() && !path.is_empty() {
+            // The command line's `--collider-spheres`: its file, read as the set's would be.
+            all.push(("collider_spheres".into(), RosValue::String(path.clone())));
+        }
+        let from = if all.is_empty() { "the command line" } else { "--ros-args" };
+        let (p, s, _) = params::validate(&scene.params, &s, &all, true, &loaded).map_err(|e| setting_error(from, e))?;
         scene.params = p;
         if !(duration >= 0.0 && duration.is_finite()) {
-            return Err(NodeError::Setting(format!("--duration {duration}: expected seconds >= 0")));
+            return Err(NodeError::Duration(duration));
         }
         let domain_id = crate::ros::topics::domain_id()?;
-        Ok(Self { scene, settings: s, namespace, node_name, duration, camera, ros, domain_id })
+        let prefixes = std::env::var("AMENT_PREFIX_PATH").unwrap_or_default();
+        let sphere_access = params::loader::access(&path, &prefixes, &s.sphere_file_dirs);
+        Ok(Self { scene, settings: s, namespace, node_name, duration, camera, ros, domain_id, sphere_access })
     }
+}
+
+fn setting_error(origin: &str, why: SetError) -> NodeError {
+    NodeError::Setting { origin: origin.to_string(), why }
+}
+
+/// The sphere file `path` names at start ('' for none), read from wherever the command line
+/// says.
+fn read_at_start(path: &str) -> Result<params::Loaded, NodeError> {
+    if path.is_empty() {
+        return Ok(params::Loaded::default());
+    }
+    let set = crate::sphere_set::SphereSet::load(std::path::Path::new(path), &crate::textfile::Access::anywhere())
+        .map_err(|e| setting_error("at start", e.into()))?;
+    Ok(params::Loaded(vec![(path.to_string(), std::sync::Arc::new(set))]))
 }
 
 #[cfg(test)]
@@ -128,14 +154,17 @@ mod tests {
 
     #[test]
     fn a_bad_setting_is_refused_naming_where_it_came_from() {
-        let e = config(&[("publish_rate", "0")], RosArgs::default()).unwrap_err().to_string();
-        assert!(e.contains("--publish-rate") && e.contains("not in [0.001, 1000]"), "{e}");
-        let e = config(&[("publish_rate", "fast")], RosArgs::default()).unwrap_err().to_string();
-        assert!(e.contains("--publish-rate"), "{e}");
+        let origin_and_name = |e: NodeError| match e {
+            NodeError::Setting { origin, why } => (origin, why.name().map(str::to_string)),
+            other => panic!("{other}"),
+        };
+        let e = config(&[("publish_rate", "0")], RosArgs::default()).unwrap_err();
+        assert_eq!(origin_and_name(e), ("--publish-rate".into(), Some("publish_rate".into())));
+        let e = config(&[("publish_rate", "fast")], RosArgs::default()).unwrap_err();
+        assert_eq!(origin_and_name(e), ("--publish-rate".into(), Some("publish_rate".into())));
         let ros = RosArgs { params: vec![("bogus".into(), RosValue::Double(1.0))], ..RosArgs::default() };
-        let e = config(&[], ros).unwrap_err().to_string();
-        assert!(e.contains("--ros-args -p") && e.contains("bogus"), "{e}");
+        assert_eq!(origin_and_name(config(&[], ros).unwrap_err()), ("--ros-args -p".into(), Some("bogus".into())));
         let ros = RosArgs { params: vec![("dt".into(), RosValue::Double(-1.0))], ..RosArgs::default() };
-        assert!(config(&[], ros).unwrap_err().to_string().contains("dt"));
+        assert_eq!(origin_and_name(config(&[], ros).unwrap_err()), ("--ros-args -p".into(), Some("dt".into())));
     }
 }

@@ -8,6 +8,8 @@ so that `ros2 run`/`launch_ros` can start the node: `-r`/`--remap` `from:=to` (t
 
 use ros2_client::ParameterValue as RosValue;
 
+use crate::params::short;
+
 /// What `--ros-args` asked for.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RosArgs {
@@ -25,8 +27,37 @@ pub struct RosArgs {
     pub log_level: Option<String>,
 }
 
+/// A `--ros-args` part of the command line that was refused (what it echoes is shortened).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum RosArgsError {
+    /// A flag at the end without its value.
+    #[error("--ros-args: {0} needs a value")]
+    NeedsValue(String),
+    /// `-p` without `:=`.
+    #[error("--ros-args -p '{0}': expected name:=value")]
+    Param(String),
+    /// `-r` without `:=`.
+    #[error("--ros-args -r '{0}': expected from:=to")]
+    Remap(String),
+    /// `-r` with an empty side.
+    #[error("--ros-args -r '{0}': empty name")]
+    EmptyName(String),
+    /// `--enclave`.
+    #[error("--ros-args --enclave: security enclaves are not supported")]
+    Enclave,
+    /// Any other flag.
+    #[error("--ros-args: unknown argument '{0}'")]
+    Unknown(String),
+    /// `--log-level NAME:=LEVEL`.
+    #[error("--ros-args --log-level '{0}': per-logger levels are not supported")]
+    PerLogger(String),
+    /// A level rcl does not know.
+    #[error("--ros-args --log-level '{0}': expected debug, info, warn, error or fatal")]
+    LogLevel(String),
+}
+
 /// Splits the command line into the program's own arguments and the ROS ones.
-pub fn split(args: impl IntoIterator<Item = String>) -> Result<(Vec<String>, RosArgs), String> {
+pub fn split(args: impl IntoIterator<Item = String>) -> Result<(Vec<String>, RosArgs), RosArgsError> {
     let (mut own, mut ros, mut ros_args) = (Vec::new(), Vec::new(), false);
     for a in args {
         match a.as_str() {
@@ -39,18 +70,18 @@ pub fn split(args: impl IntoIterator<Item = String>) -> Result<(Vec<String>, Ros
     let mut out = RosArgs::default();
     let mut it = ros.into_iter();
     while let Some(flag) = it.next() {
-        let mut value = || it.next().ok_or_else(|| format!("--ros-args: {flag} needs a value"));
+        let mut value = || it.next().ok_or_else(|| RosArgsError::NeedsValue(short(&flag)));
         match flag.as_str() {
             "-r" | "--remap" => remap(&mut out, &value()?)?,
             "-p" | "--param" => {
                 let v = value()?;
-                let (name, val) = v.split_once(":=").ok_or_else(|| format!("--ros-args -p '{v}': expected name:=value"))?;
+                let (name, val) = v.split_once(":=").ok_or_else(|| RosArgsError::Param(short(&v)))?;
                 out.params.push((name.to_string(), parse_value(val)));
             }
             "--log-level" => out.log_level = Some(log_level(&value()?)?),
             "--params-file" => out.params_files.push(value()?.into()),
-            "-e" | "--enclave" => return Err("--ros-args --enclave: security enclaves are not supported".into()),
-            other => return Err(format!("--ros-args: unknown argument '{other}'")),
+            "-e" | "--enclave" => return Err(RosArgsError::Enclave),
+            other => return Err(RosArgsError::Unknown(short(other))),
         }
     }
     Ok((own, out))
@@ -59,24 +90,22 @@ pub fn split(args: impl IntoIterator<Item = String>) -> Result<(Vec<String>, Ros
 /// `--log-level LEVEL` as rcl takes it (`debug`, `info`, `warn`, `error`, `fatal`, any case),
 /// as the filter of the log (`fatal` is `error` there). rcl's `NAME:=LEVEL` for one logger is
 /// refused with the reason rather than taken for a level.
-pub fn log_level(text: &str) -> Result<String, String> {
+pub fn log_level(text: &str) -> Result<String, RosArgsError> {
     match text.to_ascii_lowercase().as_str() {
         l @ ("debug" | "info" | "warn" | "error") => Ok(l.to_string()),
         "warning" => Ok("warn".into()),
         "fatal" => Ok("error".into()),
-        _ if text.contains(":=") => {
-            Err(format!("--ros-args --log-level '{}': per-logger levels are not supported", crate::params::short(text)))
-        }
-        _ => Err(format!("--ros-args --log-level '{}': expected debug, info, warn, error or fatal", crate::params::short(text))),
+        _ if text.contains(":=") => Err(RosArgsError::PerLogger(short(text))),
+        _ => Err(RosArgsError::LogLevel(short(text))),
     }
 }
 
-fn remap(out: &mut RosArgs, rule: &str) -> Result<(), String> {
-    let (from, to) = rule.split_once(":=").ok_or_else(|| format!("--ros-args -r '{rule}': expected from:=to"))?;
+fn remap(out: &mut RosArgs, rule: &str) -> Result<(), RosArgsError> {
+    let (from, to) = rule.split_once(":=").ok_or_else(|| RosArgsError::Remap(short(rule)))?;
     // `node:from:=to` applies to node `node` only ([`RosArgs::remap_topic`] checks it).
     let name = from.split_once(':').map_or(from, |(_, f)| f);
     if name.is_empty() || to.is_empty() {
-        return Err(format!("--ros-args -r '{rule}': empty name"));
+        return Err(RosArgsError::EmptyName(short(rule)));
     }
     match from {
         "__ns" => out.namespace = Some(if to.starts_with('/') { to.to_string() } else { format!("/{to}") }),
@@ -178,19 +207,19 @@ mod tests {
 
     #[test]
     fn bad_ros_args_are_refused_with_the_reason() {
-        for (a, why) in [
-            ("x --ros-args -r particles", "expected from:=to"),
-            ("x --ros-args -p dt", "expected name:=value"),
-            ("x --ros-args -p", "needs a value"),
-            ("x --ros-args --params-file", "needs a value"),
-            ("x --ros-args --enclave e", "not supported"),
-            ("x --ros-args --bogus", "unknown argument"),
-            ("x --ros-args -r :=b", "empty name"),
-            ("x --ros-args --log-level bogus", "expected debug, info"),
-            ("x --ros-args --log-level rcl:=debug", "per-logger"),
+        use RosArgsError as E;
+        for (a, want) in [
+            ("x --ros-args -r particles", E::Remap("particles".into())),
+            ("x --ros-args -p dt", E::Param("dt".into())),
+            ("x --ros-args -p", E::NeedsValue("-p".into())),
+            ("x --ros-args --params-file", E::NeedsValue("--params-file".into())),
+            ("x --ros-args --enclave e", E::Enclave),
+            ("x --ros-args --bogus", E::Unknown("--bogus".into())),
+            ("x --ros-args -r :=b", E::EmptyName(":=b".into())),
+            ("x --ros-args --log-level bogus", E::LogLevel("bogus".into())),
+            ("x --ros-args --log-level rcl:=debug", E::PerLogger("rcl:=debug".into())),
         ] {
-            let e = split(args(a)).unwrap_err();
-            assert!(e.contains(why), "{a}: {e}");
+            assert_eq!(split(args(a)).unwrap_err(), want, "{a}");
         }
     }
 }

@@ -11,9 +11,11 @@ An error says where and what kind of fault, never the text: a file the node was 
 over the network may hold anything (a password file), and a key may be megabytes long.
 */
 
+mod events;
+
 use std::collections::HashMap;
 
-use saphyr_parser::{Event, Parser, ScalarStyle, Span};
+use events::{Event, Events};
 
 /// Where a node starts: line and column, from 1.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -75,7 +77,7 @@ pub struct Node {
 /// Why a document was refused: where, and what kind of fault (never the document's text).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum YamlError {
-    /// The text is not YAML (the parser's own words: they name a construct, never the text).
+    /// The text is not YAML (libyaml's own words: they name a construct, never the text).
     #[error("{at}: not YAML ({what})")]
     Syntax {
         /// Where.
@@ -113,16 +115,12 @@ pub enum YamlError {
     },
 }
 
-fn mark(span: &Span) -> Mark {
-    Mark { line: span.start.line(), column: span.start.col() + 1 }
-}
-
 /// An open collection while its items are read: what it holds so far, its anchor, and the
 /// node count before it opened (its size is the count at its close less that).
 struct Open {
     at: Mark,
     items: Items,
-    anchor: usize,
+    anchor: Option<Vec<u8>>,
     before: usize,
 }
 
@@ -134,17 +132,14 @@ enum Items {
 
 /// Parses `text` (one document) within `limits`.
 pub fn parse(text: &str, limits: Limits) -> Result<Node, YamlError> {
-    let mut reader = Reader { limits, nodes: 0, stack: Vec::new(), anchors: HashMap::new(), done: None };
-    for event in Parser::new_from_str(text) {
-        let (event, span) = event.map_err(|e| {
-            let at = Mark { line: e.marker().line(), column: e.marker().col() + 1 };
-            // The scanner looks ahead and has a nesting bound of its own (256 levels).
-            match e.info() {
-                "recursion limit exceeded" => YamlError::TooDeep { at, max: limits.depth },
-                what => YamlError::Syntax { at, what: what.to_string() },
-            }
-        })?;
-        reader.take(event, mark(&span))?;
+    let mut reader = Reader { limits, nodes: 0, stack: Vec::new(), anchors: HashMap::new(), done: None, documents: 0 };
+    let mut events = Events::new(text);
+    loop {
+        let (event, at) = events.next().map_err(|(at, what)| YamlError::Syntax { at, what })?;
+        if matches!(event, Event::End) {
+            break;
+        }
+        reader.take(event, at)?;
     }
     // No document at all (an empty file) is null, as YAML reads it.
     Ok(reader.done.unwrap_or(Node { at: Mark { line: 1, column: 1 }, value: Value::Null }))
@@ -155,37 +150,42 @@ struct Reader {
     nodes: usize,
     stack: Vec<Open>,
     /// Each anchor's node and its size in nodes.
-    anchors: HashMap<usize, (Node, usize)>,
+    anchors: HashMap<Vec<u8>, (Node, usize)>,
     done: Option<Node>,
+    documents: usize,
 }
 
 impl Reader {
     /// One parser event: opens a collection, closes one, or places a scalar or an alias.
     fn take(&mut self, event: Event, at: Mark) -> Result<(), YamlError> {
         match event {
-            Event::StreamStart | Event::StreamEnd | Event::DocumentEnd | Event::Nothing => Ok(()),
-            Event::DocumentStart(_) if self.done.is_some() => Err(YamlError::Documents { at }),
-            Event::DocumentStart(_) => Ok(()),
-            Event::Scalar(_, _, _, Some(_)) | Event::SequenceStart(_, Some(_)) | Event::MappingStart(_, Some(_)) => {
-                Err(YamlError::Tag { at })
+            Event::Frame | Event::End => Ok(()),
+            Event::DocumentStart => {
+                self.documents += 1;
+                if self.documents > 1 {
+                    return Err(YamlError::Documents { at });
+                }
+                Ok(())
             }
-            Event::Scalar(text, style, anchor, None) => {
+            Event::Scalar { tagged: true, .. } | Event::Open { tagged: true, .. } => Err(YamlError::Tag { at }),
+            Event::Scalar { text, plain, anchor, .. } => {
                 self.count(1, at)?;
                 // A key keeps its text (a link named `1` or `true` is a name, not a number).
                 let key = matches!(self.stack.last(), Some(Open { items: Items::Map(_, None), .. }));
-                let value =
-                    if key { Value::Str { text: text.to_string(), plain: style == ScalarStyle::Plain } } else { scalar(&text, style) };
+                let value = if key { Value::Str { text, plain } } else { scalar(text, plain) };
                 self.place(Node { at, value }, anchor, 1, at)
             }
             Event::Alias(id) => {
                 let no_anchor = || YamlError::Syntax { at, what: "an alias of no anchor before it".into() };
                 let (node, size) = self.anchors.get(&id).cloned().ok_or_else(no_anchor)?;
                 self.count(size, at)?;
-                self.place(Node { at, ..node }, 0, size, at)
+                self.place(Node { at, ..node }, None, size, at)
             }
-            Event::SequenceStart(anchor, None) => self.open(Items::Seq(Vec::new()), anchor, at),
-            Event::MappingStart(anchor, None) => self.open(Items::Map(Vec::new(), None), anchor, at),
-            Event::SequenceEnd | Event::MappingEnd => self.close(at),
+            Event::Open { mapping, anchor, .. } => {
+                let items = if mapping { Items::Map(Vec::new(), None) } else { Items::Seq(Vec::new()) };
+                self.open(items, anchor, at)
+            }
+            Event::Close => self.close(at),
         }
     }
 
@@ -197,7 +197,7 @@ impl Reader {
         Ok(())
     }
 
-    fn open(&mut self, items: Items, anchor: usize, at: Mark) -> Result<(), YamlError> {
+    fn open(&mut self, items: Items, anchor: Option<Vec<u8>>, at: Mark) -> Result<(), YamlError> {
         if self.stack.len() >= self.limits.depth {
             return Err(YamlError::TooDeep { at, max: self.limits.depth });
         }
@@ -218,10 +218,10 @@ impl Reader {
     }
 
     /// Puts a finished node into the collection that is open (or makes it the document), and
-    /// keeps it under its anchor (0: none).
-    fn place(&mut self, node: Node, anchor: usize, size: usize, at: Mark) -> Result<(), YamlError> {
-        if anchor != 0 {
-            self.anchors.insert(anchor, (node.clone(), size));
+    /// keeps it under its anchor.
+    fn place(&mut self, node: Node, anchor: Option<Vec<u8>>, size: usize, at: Mark) -> Result<(), YamlError> {
+        if let Some(a) = anchor {
+            self.anchors.insert(a, (node.clone(), size));
         }
         match self.stack.last_mut().map(|o| &mut o.items) {
             None if self.done.is_some() => Err(YamlError::Documents { at }),
@@ -274,12 +274,11 @@ fn is_float(t: &str) -> bool {
 }
 
 /// A plain scalar by YAML 1.2's core schema; a quoted one is text.
-fn scalar(text: &str, style: ScalarStyle) -> Value {
-    let str = |plain| Value::Str { text: text.to_string(), plain };
-    if style != ScalarStyle::Plain {
-        return str(false);
+fn scalar(text: String, plain: bool) -> Value {
+    if !plain {
+        return Value::Str { text, plain };
     }
-    match text {
+    match text.as_str() {
         "" | "~" | "null" | "Null" | "NULL" => return Value::Null,
         "true" | "True" | "TRUE" => return Value::Bool(true),
         "false" | "False" | "FALSE" => return Value::Bool(false),
@@ -288,15 +287,15 @@ fn scalar(text: &str, style: ScalarStyle) -> Value {
         ".nan" | ".NaN" | ".NAN" => return Value::Float(f64::NAN),
         _ => {}
     }
-    if let Some(i) = integer(text) {
+    if let Some(i) = integer(&text) {
         return Value::Int(i);
     }
-    if is_float(text) {
+    if is_float(&text) {
         if let Ok(x) = text.parse::<f64>() {
             return Value::Float(x);
         }
     }
-    str(true)
+    Value::Str { text, plain }
 }
 
 impl Node {
