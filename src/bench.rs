@@ -76,6 +76,8 @@ pub fn run(cfg: &BenchConfig) -> Result<BenchResult, SimError> {
     let engine = open_engine(&cfg.engine)?;
     let mut sim = Simulation::new(engine, cfg.params, cfg.particles, cfg.grid, 42)?;
     sim.set_bodies(spheres_in_the_pile(&cfg.params, cfg.spheres))?;
+    // A robot's spheres come with their wrenches (the node sums them while someone listens).
+    sim.measure_wrenches(cfg.spheres > 0)?;
     sim.step(cfg.warmup)?;
     sim.sync()?;
     let t0 = Instant::now();

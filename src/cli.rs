@@ -12,8 +12,8 @@ use crate::grid::{GridStrategy, DEFAULT_MAX_PER_CELL};
 use crate::params::short;
 use crate::params::{Preset, SimParams};
 use crate::ros::params::settings::{self, SETTINGS};
+use crate::ros::start::node_config::NodeConfig;
 use crate::ros::start::ros_args::RosArgs;
-use crate::ros::NodeConfig;
 use crate::sim::{BackendChoice, EngineOptions, GridOptions, SceneConfig};
 
 /// particle_sim: GPU particle simulation (CUDA `particles` sample DEM) as a ROS 2 node.
@@ -342,7 +342,7 @@ impl SceneArgs {
         let preset = self.preset.unwrap_or(Preset::Default);
         let mut params = preset.params();
         if let Some(path) = &self.config {
-            let config = |why| CliError::Config { path: short(&path.display().to_string()), why };
+            let config = |why| CliError::Config { path: crate::registry::short_path(path), why };
             let text = read_config(path).map_err(|e| config(e.into()))?;
             let json = path.extension().is_some_and(|e| e == "json");
             params.apply_config_text(&text, json).map_err(config)?;

@@ -83,7 +83,7 @@ fn resolve(args: &SceneArgs) -> Result<SceneConfig> {
 
 fn run_node(a: &RunArgs, ros: RosArgs) -> Result<ExitCode> {
     let cfg = a.config(resolve(&a.scene)?, ros)?;
-    particle_sim::ros::run(cfg)?;
+    particle_sim::ros::node::run(cfg)?;
     Ok(ExitCode::SUCCESS)
 }
 

@@ -11,7 +11,7 @@
 use std::time::Instant;
 
 use particle_sim::pointcloud::CloudFields;
-use particle_sim::ros::outputs::publish::Clouds;
+use particle_sim::ros::outputs::cloud::Cloud;
 use particle_sim::ros::wire::Time;
 use particle_sim::sim::{BackendChoice, EngineOptions, GridOptions, SceneConfig, Simulation};
 use particle_sim::stats::Stats;
@@ -29,7 +29,7 @@ fn ms(t: Instant) -> f64 {
 /// reuses them, or a fresh one), and the message's buffer.
 fn cloud(sim: &mut Simulation, fields: CloudFields, buffer: Vec<u8>) -> Result<(f64, f64, Vec<u8>), Box<dyn std::error::Error>> {
     let t = Instant::now();
-    let req = Clouds::request(sim, Time { sec: 1, nanosec: 2 }, "world", (fields, 0), buffer)?;
+    let req = Cloud::request(sim, Time { sec: 1, nanosec: 2 }, "world", (fields, 0), buffer)?;
     let framing = ms(t);
     let t = Instant::now();
     sim.request_cloud(req)?;

@@ -353,7 +353,17 @@ impl std::fmt::Display for Value {
 
 /// At most 64 characters of a user's string, for a reply, an error or a log line.
 pub fn short(s: &str) -> String {
-    match s.char_indices().nth(64) {
+    cut(s, 64)
+}
+
+/// At most 256 characters of a path, for an error or a log line (a path says where a file is,
+/// and a temporary directory's is long).
+pub fn short_path(p: &std::path::Path) -> String {
+    cut(&p.display().to_string(), 256)
+}
+
+fn cut(s: &str, chars: usize) -> String {
+    match s.char_indices().nth(chars) {
         Some((i, _)) => format!("{}... ({} bytes)", &s[..i], s.len()),
         None => s.to_string(),
     }

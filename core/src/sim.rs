@@ -247,7 +247,13 @@ impl Simulation {
         Ok(())
     }
 
-    /// Whether the steps sum the colliders' wrenches (a pass per step; on by default).
+    /// Whether the steps sum the colliders' wrenches (a pass per step; off until a caller
+    /// asks: the step computes only what someone reads).
+    pub fn measures_wrenches(&self) -> bool {
+        self.measured
+    }
+
+    /// Makes the steps sum the colliders' wrenches, or stop (each start begins the sums again).
     pub fn measure_wrenches(&mut self, on: bool) -> Result<(), SimError> {
         if self.measured == on {
             return Ok(());

@@ -197,7 +197,7 @@ impl SphereSet {
     /// Parses a sphere file's text (`file` names it in errors); `dir` resolves a robot
     /// configuration's sphere file name (None: refused).
     pub fn parse(text: &str, file: &str, dir: Option<&Path>, access: &Access) -> Result<Self, SphereFileError> {
-        let file = crate::params::short(file);
+        let file = crate::registry::short_path(Path::new(file));
         let doc = crate::yaml::parse(text, LIMITS).map_err(|why| SphereFileError::Yaml { file: file.clone(), why })?;
         let shape = |at: Mark, what: Shape| SphereFileError::Shape { file: file.clone(), at, what };
         let top = doc.as_map().ok_or(shape(doc.at, Shape::NotAMapping))?;
@@ -231,7 +231,7 @@ impl SphereSet {
     /// A sphere file a robot configuration names: only `collision_spheres` at its top.
     fn load_named(path: &Path, access: &Access) -> Result<Self, SphereFileError> {
         let text = read_bounded(path, MAX_FILE_BYTES, access)?;
-        let file = crate::params::short(&path.display().to_string());
+        let file = crate::registry::short_path(path);
         let doc = crate::yaml::parse(&text, LIMITS).map_err(|why| SphereFileError::Yaml { file: file.clone(), why })?;
         let shape = |at: Mark, what: Shape| SphereFileError::Shape { file: file.clone(), at, what };
         match (doc.as_map().map(<[_]>::len), doc.get("collision_spheres")) {

@@ -75,7 +75,7 @@ impl Access {
 
     /// `path` as it will be read (symbolic links resolved), or why it may not be.
     pub fn check(&self, path: &Path) -> Result<PathBuf, TextFileError> {
-        let shown = || crate::params::short(&path.display().to_string());
+        let shown = || crate::registry::short_path(path);
         let Some(allowed) = &self.allowed else { return Ok(path.to_path_buf()) };
         let real = path.canonicalize().map_err(|e| TextFileError::Io { path: shown(), why: e.kind().to_string() })?;
         if allowed.iter().any(|(d, _)| real.starts_with(d)) {
@@ -90,7 +90,7 @@ impl Access {
 /// The text of the regular file `path`, at most `max_bytes` long, if `access` allows it.
 pub fn read_bounded(path: &Path, max_bytes: u64, access: &Access) -> Result<String, TextFileError> {
     let path = access.check(path)?;
-    let shown = || crate::params::short(&path.display().to_string());
+    let shown = || crate::registry::short_path(&path);
     let io = |e: std::io::Error| TextFileError::Io { path: shown(), why: e.kind().to_string() };
     // Not blocking on open (a FIFO waits for a writer); the type and size from the open file.
     let f = std::fs::OpenOptions::new().read(true).custom_flags(O_NONBLOCK).open(&path).map_err(io)?;

@@ -15,10 +15,9 @@ types. Its rooms:
   [`log_limit`]: the warnings' rate bound.
 */
 
-mod node;
-
 pub mod inputs;
 pub mod log_limit;
+pub mod node;
 pub mod outputs;
 pub mod pacing;
 pub mod params;
@@ -26,9 +25,6 @@ pub mod services;
 pub mod start;
 pub(crate) mod topics;
 pub mod wire;
-
-pub use node::run;
-pub use start::node_config::NodeConfig;
 
 /// What serving the node's inputs (topics, services) did, for the loop to act on.
 #[derive(Debug, Default)]

@@ -196,7 +196,8 @@ def test_a_rotated_link_clears_the_pile_where_the_rotation_puts_its_sphere(ros, 
 
 
 def test_a_bad_sphere_file_is_refused_and_changes_nothing_a_good_one_is_taken_live(ros, start_node, tmp_path):
-    start_node(*CPU, "--publish-rate", "5")
+    # A set over the network reads files only where the operator allowed at start.
+    start_node(*CPU, "--publish-rate", "5", "--ros-args", "-p", f"sphere_file_dirs:=[{tmp_path}]")
     ros.listen()
     many = "collision_spheres:\n  a:\n" + "    - {center: [0, 0, 0], radius: 0.01}\n" * 4096
     cases = {

@@ -1,13 +1,53 @@
 /*!
-The node's own frames: the camera of the `image` topic on `/tf_static` (an optical frame: x
-right, y down, z forward, as RViz's Camera display and `image_geometry` expect, relative to the
-cloud's frame) and, with `collider_tf`, each collider sphere on `/tf`.
+The node's own frames: the fixed camera on `/tf_static` (an optical frame: x right, y down, z
+forward, as RViz's Camera display and `image_geometry` expect, relative to the cloud's frame;
+written again when `frame_id` changes, [`StaticFrames`]), and the transforms of the collider
+spheres that `collider_tf` puts on `/tf` ([`collider_transforms`]).
 */
 
 use glam::{Mat3, Quat, Vec3};
+use ros2_client::Publisher;
 
 use crate::render::Camera;
+use crate::ros::outputs::camera::Frames;
+use crate::ros::outputs::{Output, Setup, Turn};
+use crate::ros::params::settings::NodeSettings;
+use crate::ros::topics;
 use crate::ros::wire::{Header, Quaternion, TfMessage, Time, Transform, TransformStamped};
+use crate::ros::NodeError;
+
+/// How often the cloud's frame is looked at for a change, Hz.
+const CHECK_RATE: f64 = 10.0;
+
+/// `/tf_static`: the fixed camera in the cloud's frame, and the frame it was written in.
+pub struct StaticFrames {
+    publisher: Publisher<TfMessage>,
+    parent: Option<String>,
+}
+
+impl StaticFrames {
+    /// The latched publisher (as tf2's static broadcaster writes it).
+    pub fn new(s: &mut Setup) -> Result<Self, NodeError> {
+        Ok(Self { publisher: s.names.publisher(s.node, "/tf_static", &topics::latched())?, parent: None })
+    }
+}
+
+impl Output for StaticFrames {
+    fn rate(&self, _: &NodeSettings) -> f64 {
+        CHECK_RATE
+    }
+
+    fn due(&mut self, t: &mut Turn) {
+        if self.parent.as_deref() == Some(t.settings.frame_id.as_str()) {
+            return;
+        }
+        let m = TfMessage { transforms: vec![camera_transform(t.frames.fixed(), &t.settings.frame_id, Frames::FRAME, t.stamp)] };
+        if let Err(e) = self.publisher.publish(m) {
+            log::debug!("tf_static not written: {e:?}");
+        }
+        self.parent = Some(t.settings.frame_id.clone());
+    }
+}
 
 /// The optical frame of `camera` (x right, y down, z along the view) in the scene's frame.
 pub fn camera_transform(camera: &Camera, parent: &str, child: &str, stamp: Time) -> TransformStamped {

@@ -5,38 +5,35 @@ the state's stamp) and the box as a line list, in the cloud's frame. Written whe
 changes, at most [`MARKERS_RATE`] times a second (a sphere a robot moves changes every turn),
 latched (transient local), so a late RViz shows them too.
 */
-use std::time::Instant;
-
 use glam::Vec3;
 use ros2_client::Publisher;
 
 use crate::layout::Collider;
 use crate::params::SimParams;
+use crate::ros::outputs::{Output, Setup, Turn};
+use crate::ros::params::settings::NodeSettings;
+use crate::ros::topics;
 use crate::ros::wire::{ColorRgba, Header, Marker, MarkerArray, Point, Pose, Quaternion, Time, Vector3};
+use crate::ros::NodeError;
 
 /// Most `markers` messages a second (RViz draws at its frame rate; each is every sphere).
 pub const MARKERS_RATE: f64 = 30.0;
 
 /// The `markers` publisher and what it last showed.
-pub struct SceneMarkers {
+pub struct Markers {
     publisher: Publisher<MarkerArray>,
     /// Every sphere's centre and radius, the box, the frame.
     shown: Option<(Vec<[f32; 4]>, [f32; 6], String)>,
-    /// When it was last written.
-    at: Option<Instant>,
 }
 
-impl SceneMarkers {
-    /// Publishes on `publisher`.
-    pub fn new(publisher: Publisher<MarkerArray>) -> Self {
-        Self { publisher, shown: None, at: None }
+impl Markers {
+    /// The latched publisher.
+    pub fn new(s: &mut Setup) -> Result<Self, NodeError> {
+        Ok(Self { publisher: s.names.publisher(s.node, "markers", &topics::latched())?, shown: None })
     }
 
-    /// The markers again when a sphere, the box or the frame changed (within the rate bound).
+    /// The markers again when a sphere, the box or the frame changed.
     pub fn publish_if_changed(&mut self, p: &SimParams, spheres: &[Collider], frame: &str, stamp: Time) {
-        if self.at.is_some_and(|t| t.elapsed().as_secs_f64() < 1.0 / MARKERS_RATE) {
-            return;
-        }
         let (lo, hi) = (p.world_min, p.world_max);
         let now = (
             spheres.iter().map(|s| [s.center.x, s.center.y, s.center.z, s.radius]).collect::<Vec<_>>(),
@@ -56,7 +53,16 @@ impl SceneMarkers {
             log::debug!("markers not written: {e:?}");
         }
         self.shown = Some(now);
-        self.at = Some(Instant::now());
+    }
+}
+
+impl Output for Markers {
+    fn rate(&self, _: &NodeSettings) -> f64 {
+        MARKERS_RATE
+    }
+
+    fn due(&mut self, t: &mut Turn) {
+        self.publish_if_changed(t.sim.params(), &t.sim.packed_bodies().spheres, &t.settings.frame_id, t.stamp);
     }
 }
 

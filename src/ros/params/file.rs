@@ -104,7 +104,7 @@ pub fn read(path: &Path, fq_name: &str) -> Result<Vec<Entry>, ParamsFileError> {
 
 /// The parameters that the YAML `text` (of file `file`) gives node `fq_name`.
 pub fn parse(text: &str, file: &str, fq_name: &str) -> Result<Vec<Entry>, ParamsFileError> {
-    let file = short(file);
+    let file = crate::registry::short_path(Path::new(file));
     let doc = crate::yaml::parse(text, LIMITS).map_err(|why| ParamsFileError::Yaml { file: file.clone(), why })?;
     let layout = |(at, what): (Mark, Layout)| ParamsFileError::Layout { file: file.clone(), at, what };
     let top = doc.as_map().ok_or((doc.at, Layout::NotNodes)).map_err(layout)?;

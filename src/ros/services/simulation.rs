@@ -31,6 +31,15 @@ pub enum RunState {
 }
 
 impl RunState {
+    /// Its name, for the log.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Playing => "playing",
+            Self::Paused => "paused",
+            Self::Stopped => "stopped",
+        }
+    }
+
     fn code(self) -> u8 {
         match self {
             Self::Playing => SimulationState::PLAYING,

@@ -66,7 +66,7 @@ impl NodeConfig {
         let mut all: Vec<(String, RosValue)> = Vec::new();
         for path in &ros.params_files {
             for e in params_file::read(path, &fq)? {
-                let origin = format!("--params-file {}: {}", crate::params::short(&path.display().to_string()), e.origin);
+                let origin = format!("--params-file {}: {}", crate::registry::short_path(path), e.origin);
                 params::parse(&e.name, &e.value).map_err(|why| setting_error(&origin, why))?;
                 all.push((e.name, e.value));
             }

@@ -348,10 +348,9 @@ impl PointCloud2 {
     /// of `width` points with `fields`, less its data: what goes before the data (the header with
     /// its stamp and frame, the layout, the data's length) and after it (`is_dense`). An engine
     /// packs the data between them ([`crate::pointcloud::CloudRequest`]).
-    pub fn framing(header: Header, fields: CloudFields, width: usize) -> Result<(Vec<u8>, Vec<u8>), String> {
+    pub fn framing(header: Header, fields: CloudFields, width: usize) -> Result<(Vec<u8>, Vec<u8>), FramingError> {
         let step = crate::pointcloud::point_step(fields);
-        let bytes =
-            u32::try_from(width as u64 * step as u64).map_err(|_| format!("a cloud of {width} points of {step} bytes exceeds 4 GiB"))?;
+        let bytes = u32::try_from(width as u64 * step as u64).map_err(|_| FramingError::TooLarge { width, step })?;
         let msg = Self {
             header,
             height: 1,
@@ -491,9 +490,25 @@ impl<'de> Deserialize<'de> for SimParams {
 
 /// A message as a subscriber receives it: the 4-byte CDR little-endian encapsulation header and
 /// the CDR body (zero padding). tests/wire.rs compares this with rclpy's serializer.
-pub fn to_cdr<M: Serialize>(m: &M) -> Result<Vec<u8>, String> {
+pub fn to_cdr<M: Serialize>(m: &M) -> Result<Vec<u8>, FramingError> {
     use ros2_client::dds::rustdds::serialization::{to_writer_with_rep_id, RepresentationIdentifier};
     let mut out = vec![0x00, 0x01, 0x00, 0x00];
-    to_writer_with_rep_id(&mut out, m, RepresentationIdentifier::CDR_LE).map_err(|e| e.to_string())?;
+    to_writer_with_rep_id(&mut out, m, RepresentationIdentifier::CDR_LE).map_err(|e| FramingError::Cdr(e.to_string()))?;
     Ok(out)
+}
+
+/// A message that could not be written as CDR.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum FramingError {
+    /// A cloud whose data would not fit PointCloud2's 32-bit sizes.
+    #[error("a cloud of {width} points of {step} bytes exceeds 4 GiB")]
+    TooLarge {
+        /// Points.
+        width: usize,
+        /// Bytes a point.
+        step: u32,
+    },
+    /// The serializer's refusal.
+    #[error("CDR: {0}")]
+    Cdr(String),
 }
