@@ -44,6 +44,7 @@ outputs! {
     cloud::Cloud,
     clock::ClockOutput,
     camera::Images,
+    depth_points::DepthPoints,
     wrench::Wrenches,
     stats::StatsOutput,
     status::Status,
