@@ -10,7 +10,7 @@ use crate::error::SimError;
 use crate::gpu::context::GpuContext;
 
 /// How a shader binds a buffer.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Bind {
     /// `var<uniform>`.
     Uniform,
@@ -20,9 +20,46 @@ pub enum Bind {
     ReadWrite,
 }
 
-/// A bind group layout for a compute stage: `(binding, kind)` pairs.
-pub fn layout(device: &wgpu::Device, label: &str, entries: &[(u32, Bind)]) -> wgpu::BindGroupLayout {
-    layout_for(device, label, wgpu::ShaderStages::COMPUTE, entries)
+/// One binding of a shader: its number, the shader's name for it, how it is bound.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Slot {
+    /// `@binding(n)` of group 0.
+    pub binding: u32,
+    /// The shader's variable.
+    pub name: &'static str,
+    /// Uniform, or storage read or read-write.
+    pub kind: Bind,
+}
+
+/// A slot.
+pub const fn slot(binding: u32, name: &'static str, kind: Bind) -> Slot {
+    Slot { binding, name, kind }
+}
+
+/// The bindings of one bind group layout and the entry points that use it: the one table its
+/// layout, its bind groups and the shader check (`tests/shaders.rs`) all read.
+#[derive(Clone, Copy, Debug)]
+pub struct Table {
+    /// The entry points bound with it.
+    pub entries: &'static [&'static str],
+    /// Its slots, in the order a bind group's resources are given.
+    pub slots: &'static [Slot],
+}
+
+impl Table {
+    /// The layout of this table (compute stage).
+    pub fn layout(&self, device: &wgpu::Device) -> wgpu::BindGroupLayout {
+        let entries: Vec<(u32, Bind)> = self.slots.iter().map(|s| (s.binding, s.kind)).collect();
+        layout_for(device, self.entries[0], wgpu::ShaderStages::COMPUTE, &entries)
+    }
+
+    /// A bind group of `bgl` (this table's layout) with one resource per slot, in the slots'
+    /// order.
+    pub fn bind(&self, device: &wgpu::Device, bgl: &wgpu::BindGroupLayout, resources: &[wgpu::BindingResource]) -> wgpu::BindGroup {
+        assert_eq!(resources.len(), self.slots.len(), "bind group of {}: one resource per slot", self.entries[0]);
+        let pairs: Vec<(u32, wgpu::BindingResource)> = self.slots.iter().map(|s| s.binding).zip(resources.iter().cloned()).collect();
+        bind_group(device, self.entries[0], bgl, &pairs)
+    }
 }
 
 /// A bind group layout of buffers seen by `visibility`.

@@ -3,7 +3,7 @@ Rust side of `shaders/collide.wgsl`: contacts on the sorted grid or the atomic s
 Euler step (integrate is fused into collide).
 */
 
-use crate::gpu::resources::{self, Bind};
+use crate::gpu::resources::{self, slot, Bind, Table};
 use crate::gpu::shaders;
 use crate::gpu::state::SimBuffers;
 use crate::grid::GridStrategy;
@@ -77,6 +77,42 @@ fn contact_mask(tuning: &Tuning, t: CollideThreads) -> bool {
     tuning.contact_mask.unwrap_or(t == CollideThreads::One)
 }
 
+/// The collide stage's bindings: the sorted grid's collides (one thread, slabs, rows; they
+/// also count the next step's cells) and the atomic grid's.
+pub const TABLES: &[Table] = &[
+    Table {
+        entries: &["collide_sorted", "collide_slabs", "collide_rows"],
+        slots: &[
+            slot(0, "params", Bind::Uniform),
+            slot(1, "pos", Bind::Read),
+            slot(2, "vel", Bind::Read),
+            slot(4, "cell_start", Bind::Read),
+            slot(6, "pos_out", Bind::ReadWrite),
+            slot(7, "vel_out", Bind::ReadWrite),
+            slot(8, "next_counts", Bind::ReadWrite),
+            slot(11, "next_block_totals", Bind::ReadWrite),
+            slot(12, "spheres", Bind::Read),
+            slot(13, "broad", Bind::Read),
+        ],
+    },
+    Table {
+        entries: &["collide_slots"],
+        slots: &[
+            slot(0, "params", Bind::Uniform),
+            slot(1, "pos", Bind::Read),
+            slot(2, "vel", Bind::Read),
+            slot(3, "counts", Bind::Read),
+            slot(5, "slots", Bind::Read),
+            slot(6, "pos_out", Bind::ReadWrite),
+            slot(7, "vel_out", Bind::ReadWrite),
+            slot(12, "spheres", Bind::Read),
+            slot(13, "broad", Bind::Read),
+        ],
+    },
+];
+const SORTED: &Table = &TABLES[0];
+const SLOTS: &Table = &TABLES[1];
+
 /// The collide stage.
 pub struct Collide {
     sorted: [wgpu::ComputePipeline; 3],
@@ -91,37 +127,7 @@ impl Collide {
     /// Compiles the stage with `tuning`'s pipeline constants.
     pub fn new(device: &wgpu::Device, tuning: &Tuning) -> Self {
         let m = shaders::module(device, "collide", tuning.loop_bounds);
-        let sorted_bgl = resources::layout(
-            device,
-            "collide_sorted",
-            &[
-                (0, Bind::Uniform),
-                (1, Bind::Read),
-                (2, Bind::Read),
-                (4, Bind::Read),
-                (6, Bind::ReadWrite),
-                (7, Bind::ReadWrite),
-                (8, Bind::ReadWrite),
-                (11, Bind::ReadWrite),
-                (12, Bind::Read),
-                (13, Bind::Read),
-            ],
-        );
-        let slots_bgl = resources::layout(
-            device,
-            "collide_slots",
-            &[
-                (0, Bind::Uniform),
-                (1, Bind::Read),
-                (2, Bind::Read),
-                (3, Bind::Read),
-                (5, Bind::Read),
-                (6, Bind::ReadWrite),
-                (7, Bind::ReadWrite),
-                (12, Bind::Read),
-                (13, Bind::Read),
-            ],
-        );
+        let (sorted_bgl, slots_bgl) = (SORTED.layout(device), SLOTS.layout(device));
         let wg = ("WG_COLLIDE", tuning.wg_collide as f64);
         let sorted = CollideThreads::ALL.map(|t| {
             let entry = match t {
@@ -143,40 +149,20 @@ impl Collide {
 
     /// Bind group reading state `i` (`pos[i]`, `vel[i]`) and writing state `1-i`.
     pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, i: usize) -> wgpu::BindGroup {
+        let (pos, vel) = (b.pos[i].bind(), b.vel[i].bind());
+        let (pos_out, vel_out) = (b.pos[1 - i].bind(), b.vel[1 - i].bind());
+        let bodies = [b.bodies.spheres.bind(), b.bodies.broad.bind()];
         match b.grid.strategy {
-            GridStrategy::Sort => resources::bind_group(
-                device,
-                "collide_sorted",
-                &self.sorted_bgl,
-                &[
-                    (0, b.uniforms()),
-                    (1, b.pos[i].bind()),
-                    (2, b.vel[i].bind()),
-                    (4, b.starts.bind()),
-                    (6, b.pos[1 - i].bind()),
-                    (7, b.vel[1 - i].bind()),
-                    (8, b.counts.bind()),
-                    (11, b.block_totals().bind()),
-                    (12, b.bodies.spheres.bind()),
-                    (13, b.bodies.broad.bind()),
-                ],
-            ),
-            GridStrategy::Atomic => resources::bind_group(
-                device,
-                "collide_slots",
-                &self.slots_bgl,
-                &[
-                    (0, b.uniforms()),
-                    (1, b.pos[i].bind()),
-                    (2, b.vel[i].bind()),
-                    (3, b.counts.bind()),
-                    (5, b.slots.bind()),
-                    (6, b.pos[1 - i].bind()),
-                    (7, b.vel[1 - i].bind()),
-                    (12, b.bodies.spheres.bind()),
-                    (13, b.bodies.broad.bind()),
-                ],
-            ),
+            GridStrategy::Sort => {
+                let grid = [b.starts.bind(), pos_out, vel_out, b.counts.bind(), b.block_totals().bind()];
+                let all: Vec<_> = [b.uniforms(), pos, vel].into_iter().chain(grid).chain(bodies).collect();
+                SORTED.bind(device, &self.sorted_bgl, &all)
+            }
+            GridStrategy::Atomic => {
+                let grid = [b.counts.bind(), b.slots.bind(), pos_out, vel_out];
+                let all: Vec<_> = [b.uniforms(), pos, vel].into_iter().chain(grid).chain(bodies).collect();
+                SLOTS.bind(device, &self.slots_bgl, &all)
+            }
         }
     }
 

@@ -2,11 +2,47 @@
 Rust side of `shaders/hash.wgsl`: clearing the cells, and the two grid builds.
 */
 
-use crate::gpu::resources::{self, Bind};
+use crate::gpu::resources::{self, slot, Bind, Table};
 use crate::gpu::shaders;
 use crate::gpu::state::SimBuffers;
 use crate::grid::GridStrategy;
 use crate::stages::Tuning;
+
+/// The hash stage's bindings: clearing, the counting sort's count, the atomic grid's slots.
+pub const TABLES: &[Table] = &[
+    Table {
+        entries: &["clear_cells"],
+        slots: &[
+            slot(0, "params", Bind::Uniform),
+            slot(2, "counts", Bind::ReadWrite),
+            slot(6, "overflow", Bind::ReadWrite),
+            slot(7, "block_totals", Bind::ReadWrite),
+        ],
+    },
+    Table {
+        entries: &["hash_count"],
+        slots: &[
+            slot(0, "params", Bind::Uniform),
+            slot(1, "pos", Bind::Read),
+            slot(2, "counts", Bind::ReadWrite),
+            slot(4, "vel", Bind::ReadWrite),
+            slot(7, "block_totals", Bind::ReadWrite),
+        ],
+    },
+    Table {
+        entries: &["hash_slots"],
+        slots: &[
+            slot(0, "params", Bind::Uniform),
+            slot(1, "pos", Bind::Read),
+            slot(2, "counts", Bind::ReadWrite),
+            slot(5, "slots", Bind::ReadWrite),
+            slot(6, "overflow", Bind::ReadWrite),
+        ],
+    },
+];
+const CLEAR: &Table = &TABLES[0];
+const COUNT: &Table = &TABLES[1];
+const SLOTS: &Table = &TABLES[2];
 
 /// The hash stage: `clear_cells`, then `hash_count` (sort: also the scan's block totals) or
 /// `hash_slots` (atomic).
@@ -29,21 +65,7 @@ impl Hash {
     /// Compiles the stage.
     pub fn new(device: &wgpu::Device, tuning: &Tuning) -> Self {
         let m = shaders::module(device, "hash", tuning.loop_bounds);
-        let clear_bgl = resources::layout(
-            device,
-            "clear_cells",
-            &[(0, Bind::Uniform), (2, Bind::ReadWrite), (6, Bind::ReadWrite), (7, Bind::ReadWrite)],
-        );
-        let count_bgl = resources::layout(
-            device,
-            "hash_count",
-            &[(0, Bind::Uniform), (1, Bind::Read), (2, Bind::ReadWrite), (4, Bind::ReadWrite), (7, Bind::ReadWrite)],
-        );
-        let slots_bgl = resources::layout(
-            device,
-            "hash_slots",
-            &[(0, Bind::Uniform), (1, Bind::Read), (2, Bind::ReadWrite), (5, Bind::ReadWrite), (6, Bind::ReadWrite)],
-        );
+        let (clear_bgl, count_bgl, slots_bgl) = (CLEAR.layout(device), COUNT.layout(device), SLOTS.layout(device));
         Self {
             clear: resources::pipeline(device, &m, "clear_cells", &clear_bgl),
             count: resources::pipeline(device, &m, "hash_count", &count_bgl),
@@ -57,25 +79,16 @@ impl Hash {
     /// Bind groups for the state in `pos[p]`, `vel[p]` (the counting sort's ranks go into the
     /// velocities' w).
     pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, p: usize) -> HashBindings {
-        let clear = resources::bind_group(
-            device,
-            "clear_cells",
-            &self.clear_bgl,
-            &[(0, b.uniforms()), (2, b.counts.bind()), (6, b.overflow.bind()), (7, b.block_totals().bind())],
-        );
+        let clear = CLEAR.bind(device, &self.clear_bgl, &[b.uniforms(), b.counts.bind(), b.overflow.bind(), b.block_totals().bind()]);
         let build = match b.grid.strategy {
-            GridStrategy::Sort => resources::bind_group(
+            GridStrategy::Sort => COUNT.bind(
                 device,
-                "hash_count",
                 &self.count_bgl,
-                &[(0, b.uniforms()), (1, b.pos[p].bind()), (2, b.counts.bind()), (4, b.vel[p].bind()), (7, b.block_totals().bind())],
+                &[b.uniforms(), b.pos[p].bind(), b.counts.bind(), b.vel[p].bind(), b.block_totals().bind()],
             ),
-            GridStrategy::Atomic => resources::bind_group(
-                device,
-                "hash_slots",
-                &self.slots_bgl,
-                &[(0, b.uniforms()), (1, b.pos[p].bind()), (2, b.counts.bind()), (5, b.slots.bind()), (6, b.overflow.bind())],
-            ),
+            GridStrategy::Atomic => {
+                SLOTS.bind(device, &self.slots_bgl, &[b.uniforms(), b.pos[p].bind(), b.counts.bind(), b.slots.bind(), b.overflow.bind()])
+            }
         };
         HashBindings { clear, build }
     }

@@ -20,6 +20,17 @@ pub mod wrench;
 use crate::gpu::state::SimBuffers;
 use crate::grid::GridStrategy;
 
+/// Each shader of a compute stage with its binding tables (`tests/shaders.rs` holds every
+/// table to what its shader declares and its entry points use).
+pub const SHADER_TABLES: &[(&str, &[crate::gpu::resources::Table])] = &[
+    ("hash", hash::TABLES),
+    ("scan", scan::TABLES),
+    ("reorder", reorder::TABLES),
+    ("collide", collide::TABLES),
+    ("wrench", wrench::TABLES),
+    ("pack", pack::TABLES),
+];
+
 /// Names of the timed stages, in order (per-stage timing in `bench`).
 pub const STAGE_NAMES: [&str; 5] = ["hash", "scan", "reorder", "collide", "wrench"];
 

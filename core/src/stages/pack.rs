@@ -6,7 +6,7 @@ when a cloud is asked for ([`crate::gpu::cloud`]).
 
 use crate::error::SimError;
 use crate::gpu::context::GpuContext;
-use crate::gpu::resources::{self, Bind, GpuVec};
+use crate::gpu::resources::{self, slot, Bind, GpuVec, Table};
 use crate::gpu::shaders;
 use crate::gpu::state::SimBuffers;
 use crate::layout::PackUniforms;
@@ -76,13 +76,24 @@ fn field_bits(f: CloudFields) -> u32 {
     f.speed as u32 | (f.rgb as u32) << 1 | (f.velocity as u32) << 2
 }
 
+/// The pack stage's bindings (its largest-speed pass and its points pass).
+pub const TABLES: &[Table] = &[Table {
+    entries: &["max_speed", "pack_points"],
+    slots: &[
+        slot(1, "pos", Bind::Read),
+        slot(2, "vel", Bind::Read),
+        slot(20, "pk", Bind::Uniform),
+        slot(21, "cloud", Bind::ReadWrite),
+        slot(22, "status", Bind::ReadWrite),
+        slot(23, "point_of", Bind::Read),
+    ],
+}];
+
 impl PackStage {
     /// Compiles the stage.
     pub fn new(device: &wgpu::Device, loop_bounds: bool) -> Self {
         let m = shaders::module(device, "pack", loop_bounds);
-        let entries =
-            [(1, Bind::Read), (2, Bind::Read), (20, Bind::Uniform), (21, Bind::ReadWrite), (22, Bind::ReadWrite), (23, Bind::Read)];
-        let bgl = resources::layout(device, "pack", &entries);
+        let bgl = TABLES[0].layout(device);
         Self {
             max_speed: resources::pipeline(device, &m, "max_speed", &bgl),
             points: resources::pipeline(device, &m, "pack_points", &bgl),
@@ -106,15 +117,9 @@ impl PackStage {
             PackUniforms { n: n as u32, words: pointcloud::point_step(fields) / 4, fields: field_bits(fields), subset: (width < n) as u32 };
         ctx.queue.write_buffer(&b.uniforms, 0, bytemuck::bytes_of(&u));
         b.status.write(ctx, 0, &[0, u32::MAX]);
-        let entries = [
-            (1, sim.pos[s.0].bind()),
-            (2, sim.vel[s.0].bind()),
-            (20, b.uniforms.as_entire_binding()),
-            (21, b.cloud.bind()),
-            (22, b.status.bind()),
-            (23, b.point_of.bind()),
-        ];
-        let bg = resources::bind_group(&ctx.device, "pack", &self.bgl, &entries);
+        let resources =
+            [sim.pos[s.0].bind(), sim.vel[s.0].bind(), b.uniforms.as_entire_binding(), b.cloud.bind(), b.status.bind(), b.point_of.bind()];
+        let bg = TABLES[0].bind(&ctx.device, &self.bgl, &resources);
         let (x, y) = resources::groups(n as u64, 256);
         let mut pass = enc.begin_compute_pass(&Default::default());
         pass.set_bind_group(0, &bg, &[]);

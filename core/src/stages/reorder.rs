@@ -2,10 +2,25 @@
 Rust side of `shaders/reorder.wgsl`: the counting sort's scatter into cell order.
 */
 
-use crate::gpu::resources::{self, Bind};
+use crate::gpu::resources::{self, slot, Bind, Table};
 use crate::gpu::shaders;
 use crate::gpu::state::SimBuffers;
 use crate::stages::Tuning;
+
+/// The reorder stage's bindings.
+pub const TABLES: &[Table] = &[Table {
+    entries: &["reorder"],
+    slots: &[
+        slot(0, "params", Bind::Uniform),
+        slot(3, "cell_start", Bind::Read),
+        slot(4, "pos_in", Bind::Read),
+        slot(5, "vel_in", Bind::Read),
+        slot(7, "pos_out", Bind::ReadWrite),
+        slot(8, "vel_out", Bind::ReadWrite),
+        slot(10, "counts", Bind::ReadWrite),
+        slot(11, "block_totals", Bind::ReadWrite),
+    ],
+}];
 
 /// The reorder stage.
 pub struct Reorder {
@@ -17,28 +32,24 @@ impl Reorder {
     /// Compiles the stage.
     pub fn new(device: &wgpu::Device, tuning: &Tuning) -> Self {
         let m = shaders::module(device, "reorder", tuning.loop_bounds);
-        let mut entries = vec![(0, Bind::Uniform)];
-        entries.extend([3, 4, 5].map(|i| (i, Bind::Read)));
-        entries.extend([7, 8, 10, 11].map(|i| (i, Bind::ReadWrite)));
-        let bgl = resources::layout(device, "reorder", &entries);
+        let bgl = TABLES[0].layout(device);
         Self { pipeline: resources::pipeline(device, &m, "reorder", &bgl), bgl }
     }
 
     /// Bind group scattering state `i` (`pos[i]`, `vel[i]`) into state `1-i`.
     pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, i: usize) -> wgpu::BindGroup {
-        resources::bind_group(
+        TABLES[0].bind(
             device,
-            "reorder",
             &self.bgl,
             &[
-                (0, b.uniforms()),
-                (3, b.starts.bind()),
-                (4, b.pos[i].bind()),
-                (5, b.vel[i].bind()),
-                (7, b.pos[1 - i].bind()),
-                (8, b.vel[1 - i].bind()),
-                (10, b.counts.bind()),
-                (11, b.block_totals().bind()),
+                b.uniforms(),
+                b.starts.bind(),
+                b.pos[i].bind(),
+                b.vel[i].bind(),
+                b.pos[1 - i].bind(),
+                b.vel[1 - i].bind(),
+                b.counts.bind(),
+                b.block_totals().bind(),
             ],
         )
     }

@@ -5,7 +5,7 @@ most [`crate::layout::FEW_BLOCKS`] blocks the scan is the one `scan_cells` dispa
 scanned first (multi-level `scan_blocks` up, `add_offsets` down).
 */
 
-use crate::gpu::resources::{self, Bind, GpuVec};
+use crate::gpu::resources::{self, slot, Bind, GpuVec, Table};
 use crate::gpu::shaders;
 use crate::gpu::state::SimBuffers;
 use crate::layout::{FEW_BLOCKS, SCAN_BLOCK};
@@ -44,15 +44,29 @@ pub struct ScanBindings {
     cells: (wgpu::BindGroup, u64),
 }
 
+/// The scan's bindings: the cells' pass, the block totals' levels up, their offsets down.
+pub const TABLES: &[Table] = &[
+    Table {
+        entries: &["scan_cells"],
+        slots: &[slot(1, "scan_in", Bind::Read), slot(2, "scan_out", Bind::ReadWrite), slot(4, "block_offsets", Bind::Read)],
+    },
+    Table {
+        entries: &["scan_blocks"],
+        slots: &[slot(1, "scan_in", Bind::Read), slot(2, "scan_out", Bind::ReadWrite), slot(3, "block_sums", Bind::ReadWrite)],
+    },
+    Table { entries: &["add_offsets"], slots: &[slot(4, "block_offsets", Bind::Read), slot(5, "scan_data", Bind::ReadWrite)] },
+];
+const CELLS: &Table = &TABLES[0];
+const BLOCKS: &Table = &TABLES[1];
+const ADD: &Table = &TABLES[2];
+
 impl Scan {
     /// Compiles the stage with `tuning`'s loop counter choice; `scan_cells` with
     /// [`crate::stages::Tuning::scan_run`] cells per thread (4, 8 or 16; unset: [`SCAN_RUN`]).
     pub fn new(device: &wgpu::Device, tuning: &Tuning) -> Self {
         let run = tuning.scan_run.unwrap_or(SCAN_RUN);
         let m = shaders::module(device, "scan", tuning.loop_bounds);
-        let cells_bgl = resources::layout(device, "scan_cells", &[(1, Bind::Read), (2, Bind::ReadWrite), (4, Bind::Read)]);
-        let blocks_bgl = resources::layout(device, "scan_blocks", &[(1, Bind::Read), (2, Bind::ReadWrite), (3, Bind::ReadWrite)]);
-        let add_bgl = resources::layout(device, "add_offsets", &[(4, Bind::Read), (5, Bind::ReadWrite)]);
+        let (cells_bgl, blocks_bgl, add_bgl) = (CELLS.layout(device), BLOCKS.layout(device), ADD.layout(device));
         Self {
             cells: resources::pipeline_with(device, &m, "scan_cells", &cells_bgl, &[("SCAN_RUN", run as f64)]),
             run,
@@ -76,31 +90,18 @@ impl Scan {
             let (mut src, mut dst): (&GpuVec<u32>, &GpuVec<u32>) = (&levels[0].sums, &levels[0].scanned);
             for level in &levels[1..] {
                 let n = src.len;
-                up.push((
-                    resources::bind_group(
-                        device,
-                        "scan_blocks",
-                        &self.blocks_bgl,
-                        &[(1, src.bind()), (2, dst.bind()), (3, level.sums.bind())],
-                    ),
-                    n,
-                ));
+                up.push((BLOCKS.bind(device, &self.blocks_bgl, &[src.bind(), dst.bind(), level.sums.bind()]), n));
                 if level.sums.len <= 1 {
                     break;
                 }
-                down.push((resources::bind_group(device, "add_offsets", &self.add_bgl, &[(4, level.scanned.bind()), (5, dst.bind())]), n));
+                down.push((ADD.bind(device, &self.add_bgl, &[level.scanned.bind(), dst.bind()]), n));
                 src = &level.sums;
                 dst = &level.scanned;
             }
             down.reverse();
         }
         let cells = b.counts.len;
-        let bg = resources::bind_group(
-            device,
-            "scan_cells",
-            &self.cells_bgl,
-            &[(1, b.counts.bind()), (2, b.starts.bind_len(cells)), (4, offsets.bind())],
-        );
+        let bg = CELLS.bind(device, &self.cells_bgl, &[b.counts.bind(), b.starts.bind_len(cells), offsets.bind()]);
         ScanBindings { up, down, cells: (bg, cells) }
     }
 

@@ -4,7 +4,7 @@ sphere over the grid cells it reaches), then each link's impulse. Runs after col
 state collide read, in steps with any collider sphere.
 */
 
-use crate::gpu::resources::{self, Bind};
+use crate::gpu::resources::{self, slot, Bind, Slot, Table};
 use crate::gpu::shaders;
 use crate::gpu::state::SimBuffers;
 use crate::grid::GridStrategy;
@@ -25,23 +25,46 @@ pub struct WrenchStage {
 }
 
 /// The buffers every entry point binds, besides the grid's.
-const COMMON: [(u32, Bind); 7] = [
-    (0, Bind::Uniform),
-    (1, Bind::Read),
-    (2, Bind::Read),
-    (12, Bind::Read),
-    (14, Bind::Read),
-    (15, Bind::ReadWrite),
-    (16, Bind::ReadWrite),
+const COMMON: [Slot; 7] = [
+    slot(0, "params", Bind::Uniform),
+    slot(1, "pos", Bind::Read),
+    slot(2, "vel", Bind::Read),
+    slot(12, "spheres", Bind::Read),
+    slot(14, "links", Bind::Read),
+    slot(15, "sphere_sums", Bind::ReadWrite),
+    slot(16, "link_acc", Bind::ReadWrite),
 ];
+
+/// The wrench stage's bindings: each grid's sphere pass with the link pass (which binds what
+/// the sphere pass does, and reads none of the grid).
+pub const TABLES: &[Table] = &[
+    Table {
+        entries: &["sphere_wrench_sorted", "link_wrench"],
+        slots: &[COMMON[0], COMMON[1], COMMON[2], COMMON[3], COMMON[4], COMMON[5], COMMON[6], slot(4, "cell_start", Bind::Read)],
+    },
+    Table {
+        entries: &["sphere_wrench_slots", "link_wrench"],
+        slots: &[
+            COMMON[0],
+            COMMON[1],
+            COMMON[2],
+            COMMON[3],
+            COMMON[4],
+            COMMON[5],
+            COMMON[6],
+            slot(3, "counts", Bind::Read),
+            slot(5, "slots", Bind::Read),
+        ],
+    },
+];
+const SORTED: &Table = &TABLES[0];
+const SLOTS: &Table = &TABLES[1];
 
 impl WrenchStage {
     /// Compiles the stage.
     pub fn new(device: &wgpu::Device, tuning: &Tuning) -> Self {
         let m = shaders::module(device, "wrench", tuning.loop_bounds);
-        let with = |grid: &[(u32, Bind)]| [&COMMON[..], grid].concat();
-        let sorted_bgl = resources::layout(device, "wrench_sorted", &with(&[(4, Bind::Read)]));
-        let slots_bgl = resources::layout(device, "wrench_slots", &with(&[(3, Bind::Read), (5, Bind::Read)]));
+        let (sorted_bgl, slots_bgl) = (SORTED.layout(device), SLOTS.layout(device));
         Self {
             sorted: resources::pipeline(device, &m, "sphere_wrench_sorted", &sorted_bgl),
             slots: resources::pipeline(device, &m, "sphere_wrench_slots", &slots_bgl),
@@ -55,26 +78,25 @@ impl WrenchStage {
     /// Bind group reading state `i`, the state collide reads in that binding.
     pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, i: usize) -> wgpu::BindGroup {
         let bodies = &b.bodies;
-        let mut entries = vec![
-            (0, b.uniforms()),
-            (1, b.pos[i].bind()),
-            (2, b.vel[i].bind()),
-            (12, bodies.spheres.bind()),
-            (14, bodies.links.bind()),
-            (15, bodies.sums.bind()),
-            (16, bodies.impulses.bind()),
+        let mut resources = vec![
+            b.uniforms(),
+            b.pos[i].bind(),
+            b.vel[i].bind(),
+            bodies.spheres.bind(),
+            bodies.links.bind(),
+            bodies.sums.bind(),
+            bodies.impulses.bind(),
         ];
-        let bgl = match b.grid.strategy {
+        match b.grid.strategy {
             GridStrategy::Sort => {
-                entries.push((4, b.starts.bind()));
-                &self.sorted_bgl
+                resources.push(b.starts.bind());
+                SORTED.bind(device, &self.sorted_bgl, &resources)
             }
             GridStrategy::Atomic => {
-                entries.extend([(3, b.counts.bind()), (5, b.slots.bind())]);
-                &self.slots_bgl
+                resources.extend([b.counts.bind(), b.slots.bind()]);
+                SLOTS.bind(device, &self.slots_bgl, &resources)
             }
-        };
-        resources::bind_group(device, "wrench", bgl, &entries)
+        }
     }
 
     /// Records the two dispatches for `spheres` spheres.
