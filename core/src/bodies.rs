@@ -67,7 +67,7 @@ impl Body {
         }
         for (sphere, s) in self.spheres.iter().enumerate() {
             if !s.center.is_finite() || !s.velocity.is_finite() || !(0.0..=MAX_COLLIDER_RADIUS as f32).contains(&s.radius) {
-                return Err(SceneError::BadSphere { link, sphere });
+                return Err(SceneError::BadSphere { link, sphere, max: MAX_COLLIDER_RADIUS });
             }
         }
         Ok(())
@@ -329,7 +329,7 @@ mod tests {
         let nan = [Body::sphere(ball(Vec3::new(f32::NAN, 0.0, 0.0), 0.1))];
         assert_eq!(check(&nan).unwrap_err(), SceneError::BadFrame { link: 0 });
         let negative = [Body::sphere(ball(Vec3::ZERO, -0.1))];
-        assert_eq!(check(&negative).unwrap_err(), SceneError::BadSphere { link: 0, sphere: 0 });
+        assert_eq!(check(&negative).unwrap_err(), SceneError::BadSphere { link: 0, sphere: 0, max: MAX_COLLIDER_RADIUS });
         let skewed = [Body { rotation: Quat::from_xyzw(0.0, 0.0, 0.0, 2.0), ..Body::default() }];
         assert_eq!(check(&skewed).unwrap_err(), SceneError::BadFrame { link: 0 });
         let too_many = vec![Body::sphere(ball(Vec3::ZERO, 0.1)); MAX_LINKS];

@@ -42,14 +42,15 @@ pub enum Relation {
         /// The box's smallest side.
         side: f32,
     },
-    /// The box spans more cells than [`crate::params::MAX_BOX_CELLS`].
+    /// The box spans more cells than allowed.
     #[error(
-        "the world box spans {cells} cells of one particle diameter; at most {:e} are allowed (raise particle_radius or shrink the box)",
-        crate::params::MAX_BOX_CELLS
+        "the world box spans {cells} cells of one particle diameter; at most {max:e} are allowed (raise particle_radius or shrink the box)"
     )]
     TooManyCells {
         /// Its cells.
         cells: f32,
+        /// The bound.
+        max: f32,
     },
     /// `dt * sqrt(stiffness) > 1`: the explicit contact spring diverges.
     #[error("dt*sqrt(stiffness) = {value:.3} > 1: the explicit contact spring is unstable; lower dt or stiffness")]
@@ -102,8 +103,13 @@ pub enum ConfigError {
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum SceneError {
     /// The ball's radius is out of range.
-    #[error("ball_radius: {0} is out of range [1, {max}] particles", max = crate::scene::MAX_BALL_RADIUS)]
-    BallRadius(u32),
+    #[error("ball_radius: {value} is out of range [1, {max}] particles")]
+    BallRadius {
+        /// The radius asked for.
+        value: u32,
+        /// The bound.
+        max: u32,
+    },
     /// A coordinate that must be finite is not.
     #[error("{0}: value must be finite (got NaN or infinity)")]
     NotFinite(&'static str),
@@ -141,12 +147,14 @@ pub enum SceneError {
         link: usize,
     },
     /// A sphere that cannot be simulated.
-    #[error("link {link}, sphere {sphere}: centre and velocity must be finite, radius in [0, {max}] m", max = crate::params::MAX_COLLIDER_RADIUS)]
+    #[error("link {link}, sphere {sphere}: centre and velocity must be finite, radius in [0, {max}] m")]
     BadSphere {
         /// The link.
         link: usize,
         /// The sphere.
         sphere: usize,
+        /// The largest radius.
+        max: f64,
     },
     /// A particle count of 0.
     #[error("particle count: 0 is out of range [1, {limit}]")]

@@ -204,7 +204,7 @@ impl SimParams {
         }
         let cells = (extent / (2.0 * self.particle_radius)).ceil();
         if cells.x * cells.y * cells.z > MAX_BOX_CELLS {
-            return Err(Relation::TooManyCells { cells: cells.x * cells.y * cells.z });
+            return Err(Relation::TooManyCells { cells: cells.x * cells.y * cells.z, max: MAX_BOX_CELLS });
         }
         Ok(())
     }

@@ -83,7 +83,7 @@ pub fn reset(kind: ResetKind, p: &SimParams, n: usize, rng: &mut SceneRng) -> Pa
 /// overwrites particles from storage index 0.
 pub fn drop_ball(p: &SimParams, center: [f32; 3], ball_radius: u32, max: usize, rng: &mut SceneRng) -> Result<Particles, SceneError> {
     if !(1..=MAX_BALL_RADIUS).contains(&ball_radius) {
-        return Err(SceneError::BallRadius(ball_radius));
+        return Err(SceneError::BallRadius { value: ball_radius, max: MAX_BALL_RADIUS });
     }
     if center.iter().any(|c| c.is_infinite()) {
         return Err(SceneError::NotFinite("drop_ball center"));

@@ -23,7 +23,6 @@ pub mod pacing;
 pub mod params;
 pub mod services;
 pub mod start;
-pub(crate) mod topics;
 pub mod wire;
 
 /// What serving the node's inputs (topics, services) did, for the loop to act on.
@@ -52,6 +51,9 @@ pub enum NodeError {
     /// ROS setup failed (context, names, topics): ros2-client's words.
     #[error("ROS setup: {0}")]
     Ros(String),
+    /// A topic, publisher, subscription or server could not be made.
+    #[error("ROS setup: {0}")]
+    Endpoint(#[from] crate::ros::wire::names::EndpointError),
     /// A setting refused, and where it came from (`--publish-rate`, a params file's key, `-p`).
     #[error("{origin}: {why}")]
     Setting {

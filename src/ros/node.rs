@@ -25,10 +25,16 @@ use crate::ros::params::{self, Loaded};
 use crate::ros::services::commands::Commands;
 use crate::ros::services::simulation::Control;
 use crate::ros::start::node_config::NodeConfig;
-use crate::ros::topics::{self, ros_err, Names};
 use crate::ros::wire;
+use crate::ros::wire::names::Names;
+use crate::ros::wire::qos;
 use crate::ros::NodeError;
 use crate::sim::Simulation;
+
+/// A ros2-client error as a set-up error.
+fn ros_err(e: impl std::fmt::Debug) -> NodeError {
+    NodeError::Ros(format!("{e:?}"))
+}
 
 /// The loop's step chunk is sized from the step rate of this long a window.
 const PACE_WINDOW: Duration = Duration::from_millis(500);
@@ -44,16 +50,16 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
     }
     let sim = cfg.scene.open_realtime(cfg.settings.realtime_factor / cfg.scene.params.dt as f64)?;
     let mut node = open_node(&cfg, &sim)?;
-    let names = Names { namespace: &cfg.namespace, node: &cfg.node_name, ros: &cfg.ros };
+    let names = Names { namespace: &cfg.namespace, node: &cfg.node_name, remaps: &cfg.ros.remaps };
     let counts = Arc::new(CloudCounts::default());
     let mut setup = Setup { node: &mut node, names: &names, settings: &cfg.settings, camera: cfg.camera, counts };
     let outputs = outputs::all(&mut setup)?;
-    let inputs = Inputs::new(&names, &mut node, &topics::reliable())?;
+    let inputs = Inputs::new(&names, &mut node, &qos::reliable())?;
     let tf_colliders = TfColliders::new(&names, &mut node, &cfg.settings)?;
     let services = ParamServices::new(&mut node, cfg.sphere_access.clone())?;
     let control = Control::new(&names, &mut node)?;
     let commands = Commands::new(&names, &mut node)?;
-    topics::spawn_spinner(&mut node)?;
+    spawn_spinner(&mut node)?;
 
     let fq = node.fully_qualified_name();
     let status = outputs::status::status_line(&names, &fq, &cfg.settings, &sim);
@@ -90,7 +96,7 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
 /// `/parameter_events`; the services are ours, `params::services`).
 fn open_node(cfg: &NodeConfig, sim: &Simulation) -> Result<Node, NodeError> {
     let mut dpb = DomainParticipantBuilder::new(cfg.domain_id);
-    if topics::localhost_only() {
+    if crate::ros::start::participant::localhost_only() {
         dpb = dpb.with_only_networks([std::net::IpAddr::from([127, 0, 0, 1])]);
     }
     let ctx = Context::from_domain_participant(dpb.build().map_err(ros_err)?).map_err(ros_err)?;
@@ -276,4 +282,18 @@ impl Loop {
             self.chunk = self.pace.roll(now, self.sim.step_count(), self.sim.sim_time(), 0).chunk();
         }
     }
+}
+
+/// Runs discovery and parameter events on a thread of their own.
+fn spawn_spinner(node: &mut Node) -> Result<(), NodeError> {
+    let spinner = node.spinner().map_err(ros_err)?;
+    std::thread::Builder::new()
+        .name("ros-spinner".into())
+        .spawn(move || {
+            if let Err(e) = smol::block_on(spinner.spin()) {
+                error!("ROS spinner stopped: {e:?}");
+            }
+        })
+        .map(|_| ())
+        .map_err(|e| NodeError::Ros(e.to_string()))
 }

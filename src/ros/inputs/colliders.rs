@@ -21,7 +21,8 @@ use crate::bodies::{Body, Sphere};
 use crate::ros::inputs::tf_buffer::{Inserted, TfBuffer, MAX_FRAMES, MAX_TRANSLATION};
 use crate::ros::inputs::{motion_velocity, POSE_TIMEOUT};
 use crate::ros::params::settings::{ColliderSource, NodeSettings};
-use crate::ros::topics::{self, Names};
+use crate::ros::wire::names::Names;
+use crate::ros::wire::qos;
 use crate::ros::wire::PoseStamped;
 use crate::ros::wire::TfMessage;
 use crate::ros::{Effects, NodeError};
@@ -152,13 +153,13 @@ impl TfColliders {
         let mut poses = Vec::new();
         for (source, _) in settings.collider_sources() {
             if let ColliderSource::Topic(t) = source {
-                let sub = names.sub(node, "", &t, &topics::best_effort())?;
+                let sub = names.sub(node, "", &t, &qos::best_effort())?;
                 poses.push((t, sub, None));
             }
         }
         Ok(Self {
-            tf: names.sub(node, "", "/tf", &topics::tf())?,
-            tf_static: names.sub(node, "", "/tf_static", &topics::latched_reader())?,
+            tf: names.sub(node, "", "/tf", &qos::tf())?,
+            tf_static: names.sub(node, "", "/tf_static", &qos::latched_reader())?,
             buffer: TfBuffer::default(),
             poses,
             file: None,

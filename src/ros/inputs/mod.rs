@@ -20,8 +20,8 @@ use crate::registry::Kind;
 use crate::ros::params::settings::NodeSettings;
 use crate::ros::params::{self, short};
 use crate::ros::services::commands;
-use crate::ros::topics::Names;
 use crate::ros::wire;
+use crate::ros::wire::names::Names;
 use crate::ros::{Effects, NodeError};
 use crate::scene::ResetKind;
 use crate::sim::Simulation;
@@ -71,7 +71,7 @@ impl Inputs {
         }
         Ok(Self {
             // Best effort: a reader that matches best-effort and reliable pose publishers.
-            pose: names.sub(node, "collider", "pose", &crate::ros::topics::best_effort())?,
+            pose: names.sub(node, "collider", "pose", &crate::ros::wire::qos::best_effort())?,
             scalars,
             vectors,
             all: names.sub(node, "", "params", qos)?,

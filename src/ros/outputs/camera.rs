@@ -12,7 +12,7 @@ use ros2_client::Publisher;
 use crate::render::{Camera, Frame, PendingFrame};
 use crate::ros::outputs::{Output, Setup, Turn};
 use crate::ros::params::settings::NodeSettings;
-use crate::ros::topics;
+use crate::ros::wire::qos;
 use crate::ros::wire;
 use crate::ros::NodeError;
 use crate::sim::Simulation;
@@ -136,7 +136,7 @@ pub struct Images {
 impl Images {
     /// The publishers, with the cloud's QoS.
     pub fn new(s: &mut Setup) -> Result<Self, NodeError> {
-        let (q, n) = (topics::cloud_qos(s.settings.qos), s.names);
+        let (q, n) = (qos::cloud_qos(s.settings.qos), s.names);
         Ok(Self {
             color: [n.publisher(s.node, "color/image", &q)?, n.publisher(s.node, "image", &q)?],
             color_info: [n.publisher(s.node, "color/camera_info", &q)?, n.publisher(s.node, "camera_info", &q)?],

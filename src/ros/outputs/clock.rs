@@ -7,7 +7,7 @@ use ros2_client::Publisher;
 
 use crate::ros::outputs::{Output, Setup, Turn};
 use crate::ros::params::settings::NodeSettings;
-use crate::ros::topics;
+use crate::ros::wire::qos;
 use crate::ros::wire;
 use crate::ros::NodeError;
 
@@ -19,7 +19,7 @@ pub struct ClockOutput {
 impl ClockOutput {
     /// The publisher (its QoS matches rclcpp's `ClockQoS` and reliable readers).
     pub fn new(s: &mut Setup) -> Result<Self, NodeError> {
-        Ok(Self { publisher: s.names.publisher(s.node, "/clock", &topics::clock())? })
+        Ok(Self { publisher: s.names.publisher(s.node, "/clock", &qos::clock())? })
     }
 }
 

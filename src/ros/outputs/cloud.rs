@@ -15,7 +15,7 @@ use ros2_client::Publisher;
 use crate::pointcloud::{CloudFields, CloudRequest, PackedCloud};
 use crate::ros::outputs::{CloudCounts, Output, Setup, Turn};
 use crate::ros::params::settings::NodeSettings;
-use crate::ros::topics;
+use crate::ros::wire::qos;
 use crate::ros::wire;
 use crate::ros::NodeError;
 use crate::sim::Simulation;
@@ -81,7 +81,7 @@ pub struct Cloud {
 impl Cloud {
     /// Starts the thread that writes `particles`.
     pub fn new(s: &mut Setup) -> Result<Self, NodeError> {
-        let publisher = s.names.publisher(s.node, "particles", &topics::cloud_qos(s.settings.qos))?;
+        let publisher = s.names.publisher(s.node, "particles", &qos::cloud_qos(s.settings.qos))?;
         Self::start(publisher, s.counts.clone())
     }
 

@@ -10,7 +10,7 @@ use crate::ros::inputs::colliders::BodySource;
 use crate::ros::outputs::frames::collider_transforms;
 use crate::ros::outputs::{Output, Setup, Turn};
 use crate::ros::params::settings::NodeSettings;
-use crate::ros::topics;
+use crate::ros::wire::qos;
 use crate::ros::wire::TfMessage;
 use crate::ros::NodeError;
 
@@ -22,7 +22,7 @@ pub struct ColliderTf {
 impl ColliderTf {
     /// `/tf` as tf2's listener reads it.
     pub fn new(s: &mut Setup) -> Result<Self, NodeError> {
-        Ok(Self { publisher: s.names.publisher(s.node, "/tf", &topics::tf())? })
+        Ok(Self { publisher: s.names.publisher(s.node, "/tf", &qos::tf())? })
     }
 }
 

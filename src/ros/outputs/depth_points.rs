@@ -8,7 +8,7 @@ use ros2_client::Publisher;
 
 use crate::ros::outputs::{Output, Setup, Turn};
 use crate::ros::params::settings::NodeSettings;
-use crate::ros::topics;
+use crate::ros::wire::qos;
 use crate::ros::wire;
 use crate::ros::NodeError;
 
@@ -22,7 +22,7 @@ pub struct DepthPoints {
 impl DepthPoints {
     /// The publisher, with the cloud's QoS.
     pub fn new(s: &mut Setup) -> Result<Self, NodeError> {
-        Ok(Self { publisher: s.names.publisher(s.node, "depth/points", &topics::cloud_qos(s.settings.qos))?, after: None })
+        Ok(Self { publisher: s.names.publisher(s.node, "depth/points", &qos::cloud_qos(s.settings.qos))?, after: None })
     }
 }
 

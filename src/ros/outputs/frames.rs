@@ -12,7 +12,7 @@ use crate::render::Camera;
 use crate::ros::outputs::camera::Frames;
 use crate::ros::outputs::{Output, Setup, Turn};
 use crate::ros::params::settings::NodeSettings;
-use crate::ros::topics;
+use crate::ros::wire::qos;
 use crate::ros::wire::{Header, Quaternion, TfMessage, Time, Transform, TransformStamped};
 use crate::ros::NodeError;
 
@@ -28,7 +28,7 @@ pub struct StaticFrames {
 impl StaticFrames {
     /// The latched publisher (as tf2's static broadcaster writes it).
     pub fn new(s: &mut Setup) -> Result<Self, NodeError> {
-        Ok(Self { publisher: s.names.publisher(s.node, "/tf_static", &topics::latched())?, parent: None })
+        Ok(Self { publisher: s.names.publisher(s.node, "/tf_static", &qos::latched())?, parent: None })
     }
 }
 

@@ -12,7 +12,7 @@ use crate::layout::Collider;
 use crate::params::SimParams;
 use crate::ros::outputs::{Output, Setup, Turn};
 use crate::ros::params::settings::NodeSettings;
-use crate::ros::topics;
+use crate::ros::wire::qos;
 use crate::ros::wire::{ColorRgba, Header, Marker, MarkerArray, Point, Pose, Quaternion, Time, Vector3};
 use crate::ros::NodeError;
 
@@ -29,7 +29,7 @@ pub struct Markers {
 impl Markers {
     /// The latched publisher.
     pub fn new(s: &mut Setup) -> Result<Self, NodeError> {
-        Ok(Self { publisher: s.names.publisher(s.node, "markers", &topics::latched())?, shown: None })
+        Ok(Self { publisher: s.names.publisher(s.node, "markers", &qos::latched())?, shown: None })
     }
 
     /// The markers again when a sphere, the box or the frame changed.

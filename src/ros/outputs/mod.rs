@@ -20,7 +20,7 @@ use ros2_client::Node;
 use crate::render::Camera;
 use crate::ros::inputs::colliders::TfColliders;
 use crate::ros::params::settings::NodeSettings;
-use crate::ros::topics::Names;
+use crate::ros::wire::names::Names;
 use crate::ros::wire::Time;
 use crate::ros::NodeError;
 use crate::sim::Simulation;

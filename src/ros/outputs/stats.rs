@@ -14,7 +14,7 @@ use ros2_client::Publisher;
 use crate::ros::outputs::{CloudCounts, Output, Setup, Turn};
 use crate::ros::pacing::{Rates, StatsWindow};
 use crate::ros::params::settings::NodeSettings;
-use crate::ros::topics;
+use crate::ros::wire::qos;
 use crate::ros::wire;
 use crate::ros::NodeError;
 use crate::sim::Simulation;
@@ -35,7 +35,7 @@ pub struct StatsOutput {
 impl StatsOutput {
     /// The publisher (rclpy's default QoS).
     pub fn new(s: &mut Setup) -> Result<Self, NodeError> {
-        let publisher = s.names.publisher(s.node, "stats", &topics::reliable())?;
+        let publisher = s.names.publisher(s.node, "stats", &qos::reliable())?;
         Ok(Self { publisher, counts: s.counts.clone(), window: None, last: None })
     }
 

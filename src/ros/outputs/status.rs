@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 use crate::ros::outputs::{CloudCounts, Output, Setup, Turn};
 use crate::ros::pacing::{Rates, StatsWindow};
 use crate::ros::params::settings::NodeSettings;
-use crate::ros::topics::Names;
+use crate::ros::wire::names::Names;
 use crate::ros::NodeError;
 use crate::sim::Simulation;
 

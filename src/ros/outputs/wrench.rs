@@ -15,7 +15,8 @@ use crate::bodies::Impulses;
 use crate::ros::inputs::colliders::BodySource;
 use crate::ros::outputs::{Needs, Output, Setup, Turn};
 use crate::ros::params::settings::NodeSettings;
-use crate::ros::topics::{self, Names};
+use crate::ros::wire::names::Names;
+use crate::ros::wire::qos;
 use crate::ros::wire::{Header, Time, Vector3, Wrench, WrenchStamped};
 use crate::ros::NodeError;
 
@@ -59,7 +60,7 @@ pub fn topic_of(name: &str) -> String {
 impl Wrenches {
     /// `collider/wrench` now; the links' topics as their bodies come.
     pub fn new(s: &mut Setup) -> Result<Self, NodeError> {
-        let collider = s.names.publisher(s.node, "collider/wrench", &topics::reliable())?;
+        let collider = s.names.publisher(s.node, "collider/wrench", &qos::reliable())?;
         Ok(Self { collider, links: Vec::new(), listened: false, failed: HashSet::new() })
     }
 
@@ -74,7 +75,7 @@ impl Wrenches {
             if !placed || self.links.iter().any(|(t, _)| t == topic) || self.failed.contains(topic) {
                 continue;
             }
-            match names.publisher(node, topic, &topics::reliable()) {
+            match names.publisher(node, topic, &qos::reliable()) {
                 Ok(p) => {
                     if *topic != format!("wrench/{}", source.name()) {
                         log::info!("the wrench of {} is on {topic} (its name is not a topic name)", crate::params::short(source.name()));

@@ -18,7 +18,7 @@ use crate::registry::{Kind, MAX_RATE, MIN_RATE};
 use crate::ros::params::loader::Loader;
 use crate::ros::params::settings::NodeSettings;
 use crate::ros::params::{self, reason, Loaded, SetError};
-use crate::ros::NodeError;
+use crate::ros::wire::names::EndpointError;
 use crate::sim::Simulation;
 use crate::textfile::Access;
 
@@ -42,23 +42,23 @@ pub struct ParamServices {
     loader: Loader<Pending>,
 }
 
-fn err(e: impl std::fmt::Debug) -> NodeError {
-    NodeError::Ros(format!("parameter services: {e:?}"))
+fn err(e: impl std::fmt::Debug) -> EndpointError {
+    EndpointError(format!("parameter services: {e:?}"))
 }
 
 /// The rcl_interfaces service `name` under the node's fully qualified name `fq`.
-fn rcl<Req, Resp>(node: &mut Node, fq: &str, name: &str, ty: &str) -> Result<Server<Req, Resp>, NodeError>
+fn rcl<Req, Resp>(node: &mut Node, fq: &str, name: &str, ty: &str) -> Result<Server<Req, Resp>, EndpointError>
 where
     Req: ros2_client::Message + Clone + 'static,
     Resp: ros2_client::Message + 'static,
 {
-    crate::ros::topics::server(node, &Name::new(fq, name).map_err(err)?, "rcl_interfaces", ty)
+    crate::ros::wire::names::server(node, &Name::new(fq, name).map_err(err)?, "rcl_interfaces", ty)
 }
 
 impl ParamServices {
     /// Creates the services under the node's fully qualified name; sets read sphere files where
     /// `access` allows.
-    pub fn new(node: &mut Node, access: Access) -> Result<Self, NodeError> {
+    pub fn new(node: &mut Node, access: Access) -> Result<Self, EndpointError> {
         let fq = node.fully_qualified_name();
         Ok(Self {
             get: rcl(node, &fq, "get_parameters", "GetParameters")?,
@@ -67,7 +67,7 @@ impl ParamServices {
             set_atomic: rcl(node, &fq, "set_parameters_atomically", "SetParametersAtomically")?,
             list: rcl(node, &fq, "list_parameters", "ListParameters")?,
             describe: rcl(node, &fq, "describe_parameters", "DescribeParameters")?,
-            loader: Loader::new(access).map_err(|e| NodeError::Ros(e.to_string()))?,
+            loader: Loader::new(access).map_err(|e| EndpointError(format!("the sphere file reader: {e}")))?,
         })
     }
 

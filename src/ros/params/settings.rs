@@ -15,6 +15,7 @@ use crate::ros::params::checks::{
     MAX_SINGLE_SPHERES,
 };
 use crate::ros::params::error::{Relation, SetError};
+pub use crate::ros::wire::qos::CloudQos;
 use crate::scene::MAX_BALL_RADIUS;
 use crate::sphere_set::SphereSet;
 
@@ -108,23 +109,6 @@ pub fn setting(name: &str) -> Option<&'static Spec> {
 /// The default of setting `name`, as the command line writes it.
 pub fn default_text(name: &str) -> String {
     NodeSettings::default().value(name).map(|v| v.to_string()).unwrap_or_default()
-}
-
-/// QoS choice of the cloud.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum CloudQos {
-    /// Best effort, keep last 5.
-    Sensor,
-    /// Reliable, keep last 10.
-    #[default]
-    Reliable,
-}
-
-impl std::str::FromStr for CloudQos {
-    type Err = crate::params::ChoiceError;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        crate::params::by_name(s, &[("sensor", Self::Sensor), ("reliable", Self::Reliable)])
-    }
 }
 
 /// `qos`: sensor or reliable.

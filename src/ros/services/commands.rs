@@ -9,7 +9,7 @@ and call the same functions ([`reset`], [`drop_ball`], [`set_count`]).
 use ros2_client::{Node, Server};
 
 use crate::ros::params::short;
-use crate::ros::topics::{server, Names};
+use crate::ros::wire::names::{server, Names};
 use crate::ros::wire::MSG_PACKAGE;
 use crate::ros::wire::{DropBallRequest, DropBallResponse, EmptyRequest, SetParticleCountRequest, TriggerResponse};
 use crate::ros::{Effects, NodeError};

@@ -10,7 +10,7 @@ standard's `Result`: OK, or a code and the reason.
 use ros2_client::service::RmwRequestId;
 use ros2_client::{Node, Server};
 
-use crate::ros::topics::{server, Names};
+use crate::ros::wire::names::{server, Names};
 use crate::ros::wire::{
     EmptyRequest, GetSimulationStateResponse, GetSimulatorFeaturesResponse, ResetSimulationRequest, ResultResponse,
     SetSimulationStateRequest, SimResult, SimulationState, SimulatorFeatures, StepSimulationRequest,

@@ -5,4 +5,5 @@ anything is opened.
 */
 
 pub mod node_config;
+pub mod participant;
 pub mod ros_args;

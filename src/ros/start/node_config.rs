@@ -87,7 +87,7 @@ impl NodeConfig {
         if !(duration >= 0.0 && duration.is_finite()) {
             return Err(NodeError::Duration(duration));
         }
-        let domain_id = crate::ros::topics::domain_id()?;
+        let domain_id = crate::ros::start::participant::domain_id()?;
         let prefixes = std::env::var("AMENT_PREFIX_PATH").unwrap_or_default();
         let sphere_access = params::loader::access(&path, &prefixes, &s.sphere_file_dirs);
         Ok(Self { scene, settings: s, namespace, node_name, duration, camera, ros, domain_id, sphere_access })

@@ -2,7 +2,7 @@
 The ROS command-line arguments after `--ros-args` (up to `--` or the end), as rclcpp reads them,
 so that `ros2 run`/`launch_ros` can start the node: `-r`/`--remap` `from:=to` (topics, `__ns`,
 `__node`; `node:from:=to` for this node only), `-p`/`--param` `name:=value`, `--params-file FILE`
-(read by `ros::params_file`; several apply in order, `-p` after them), `--log-level LEVEL`.
+(read by `ros::params::file`; several apply in order, `-p` after them), `--log-level LEVEL`.
 `--enclave` is refused with the reason.
 */
 
@@ -139,36 +139,6 @@ fn parse_value(s: &str) -> RosValue {
     RosValue::String(s.trim_matches(['"', '\'']).to_string())
 }
 
-/// Resolves `name` the way rclcpp does: absolute as is, `~/x` under the node, relative under the
-/// namespace.
-pub fn resolve(namespace: &str, node: &str, name: &str) -> String {
-    let ns = namespace.trim_end_matches('/');
-    if name.starts_with('/') {
-        name.to_string()
-    } else if let Some(rest) = name.strip_prefix("~/") {
-        format!("{ns}/{node}/{rest}")
-    } else {
-        format!("{ns}/{name}")
-    }
-}
-
-impl RosArgs {
-    /// The topic name `resolved` (absolute) after the remappings that apply to node `node`.
-    pub fn remap_topic(&self, namespace: &str, node: &str, resolved: &str) -> String {
-        for (from, to) in &self.remaps {
-            let from = match from.split_once(':') {
-                Some((n, f)) if n == node => f,
-                Some(_) => continue,
-                None => from.as_str(),
-            };
-            if resolve(namespace, node, from) == resolved {
-                return resolve(namespace, node, to);
-            }
-        }
-        resolved.to_string()
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -199,10 +169,11 @@ mod tests {
     #[test]
     fn remaps_resolve_like_rclcpp() {
         let (_, r) = split(args("x --ros-args -r particles:=cloud -r other:stats:=/s -r sim:collider/pose:=~/pose")).unwrap();
-        assert_eq!(r.remap_topic("/demo", "sim", "/demo/particles"), "/demo/cloud");
-        assert_eq!(r.remap_topic("/demo", "sim", "/demo/stats"), "/demo/stats", "rule for another node");
-        assert_eq!(r.remap_topic("/demo", "sim", "/demo/collider/pose"), "/demo/sim/pose");
-        assert_eq!(r.remap_topic("/", "sim", "/particles"), "/cloud");
+        use crate::ros::wire::names::remap;
+        assert_eq!(remap(&r.remaps, "/demo", "sim", "/demo/particles"), "/demo/cloud");
+        assert_eq!(remap(&r.remaps, "/demo", "sim", "/demo/stats"), "/demo/stats", "rule for another node");
+        assert_eq!(remap(&r.remaps, "/demo", "sim", "/demo/collider/pose"), "/demo/sim/pose");
+        assert_eq!(remap(&r.remaps, "/", "sim", "/particles"), "/cloud");
     }
 
     #[test]

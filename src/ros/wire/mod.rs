@@ -2,11 +2,14 @@
 Every wire type the node sends or receives, mirrored for serde (CDR): the standard messages
 ([`msgs`]: std, builtin_interfaces, sensor, geometry and the `particle_sim_msgs` package),
 services ([`srvs`]: simulation_interfaces and `particle_sim_msgs`), TF ([`tf`]) and RViz markers
-([`markers`]). No logic beyond conversions lives here.
+([`markers`]); and the graph's facts every room uses: the QoS of each topic ([`qos`]) and the
+node's names after namespace and remapping ([`names`]). No logic beyond conversions lives here.
 */
 
 pub mod markers;
 pub mod msgs;
+pub mod names;
+pub mod qos;
 pub mod srvs;
 pub mod tf;
 
