@@ -78,7 +78,7 @@ cloud_cost() {
 case "$what" in
   full)
     # Correctness on the real driver: every stage against the CPU twin, the physics, the renderer.
-    for t in gpu_vs_cpu physics render wrench cloud_pack; do
+    for t in gpu_stages gpu_vs_cpu gpu_lifecycle physics render wrench cloud_pack; do
       [ -x "devbin/$t" ] && { echo "== $t"; timeout 120 "devbin/$t" --test-threads=1 2>&1 | grep -E "^test |test result|panicked|assert"; }
     done > "$OUT/tests.log" 2>&1
     grep "test result" "$OUT/tests.log"
@@ -96,7 +96,7 @@ case "$what" in
     done
     ;;
   robots)
-    for t in gpu_vs_cpu physics render wrench cloud_pack; do
+    for t in gpu_stages gpu_vs_cpu gpu_lifecycle physics render wrench cloud_pack; do
       [ -x "devbin/$t" ] && { echo "== $t"; timeout 150 "devbin/$t" --test-threads=1 2>&1 | grep -E "^test |test result|panicked|assert"; }
     done > "$OUT/tests.log" 2>&1
     grep "test result" "$OUT/tests.log"

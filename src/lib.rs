@@ -16,30 +16,35 @@ model; `core/src/lib.rs` maps everything below the front ends.
   reader of the environment besides [`ros`] (for the ROS variables) and the only `anyhow` user.
 - [`mod@bench`]: `particle_sim bench`, one configuration or the sweep; kernel choices come in
   through the facade ([`sim::Tuning`]).
-- [`ros`]: the only module that knows ros2-client and wire types, in rooms: `ros::wire` (every
-  message, service, TF and marker type), `ros::params` (the settings' rows, the one atomic
-  apply, `--params-file`, the parameter services), `ros::start` (`--ros-args`, the validated
-  start configuration), `ros::inputs` (subscriptions, collider bodies: sphere-set links and single spheres on TF
-  frames and pose topics, the TF buffer),
-  `ros::outputs` (the cloud: framed here, packed by the engine into the message's buffer, written
-  on its own thread without another copy, the buffers reused; camera, stats, markers, the node's
-  TF frames, the contact wrench of every link), `ros::services`
-  (simulation_interfaces, the node's commands), and `node`, which sets them up and runs the loop.
-  It runs on RustDDS 0.15.1 and ros2-client 0.12.1, patched where named in
+- [`ros`]: the only module that knows ros2-client and wire types, in rooms that import only
+  the rooms below them: `ros::wire` (every message, service, TF and marker type; each topic's
+  QoS; names after namespace and remapping), `ros::params` (the settings' rows, the one atomic
+  apply, the typed refusals and their reply text, `--params-file`, the sphere-file reader, the
+  parameter services), `ros::start` (`--ros-args`, the participant's environment, the
+  validated start configuration), `ros::services` (simulation_interfaces, the node's commands),
+  `ros::inputs` (subscriptions, collider bodies: sphere-set links and single spheres on TF
+  frames and pose topics, the TF buffer), `ros::outputs` (one file per periodic output, and the
+  one timer rule: the cloud, packed by the engine into the message's buffer and written on its
+  own thread; the camera and depth points; stats and status; markers; the node's TF frames; the
+  contact wrench of every link; `/clock`), and `ros::node`, which sets them up and runs the
+  loop. It runs on RustDDS 0.15.1 and ros2-client 0.12.1, patched where named in
   `vendor/rustdds/PATCHED.md` and `vendor/ros2-client/PATCHED.md`. `ros_package/` is its
   colcon/ament package.
-- `tools/` (the `particle_sim_tools` crate): research probes, outside the product.
+- `bench/` (the `particle_sim_bench` crate): benchmark programs (`cloud_cost`) beside the
+  benchmark scripts.
 
 What a change touches:
-- a new model parameter: its row in `params::model_params!` (`core/src/params.rs`: field, both
-  presets' values, kind and range, unit, description); the uniform in `layout.rs` and
-  `shaders/common.wgsl` if a shader uses it, and its line in `msg/msg/SimParams.msg` (checked
-  byte for byte against the registry by `tests/e2e/test_wire.py`). The node's declarations,
-  topics, services, descriptions and validation follow the row.
-- a new node setting: its row in `ros::params::settings::node_settings!` (typed field, default,
-  kind and range, unit, description, read-only); the command line, `--ros-args -p`, the
-  declarations, `describe_parameters` and validation all read that row, and the code uses the
-  typed field (`settings.publish_rate`).
+- a new model parameter: its row in the model's `parameter_table!` (`core/src/params.rs`: field,
+  both presets' values, kind and range, unit, description); the uniform in `layout.rs` and
+  `core/shaders/common.wgsl` if a shader uses it, and its line in `msg/msg/SimParams.msg`
+  (checked byte for byte against the registry by `tests/e2e/test_wire.py`). The node's
+  declarations, topics, services, descriptions and validation follow the row.
+- a new node setting: its row in the settings' `parameter_table!`
+  (`src/ros/params/settings.rs`: typed field, default, kind and range, unit, description,
+  read-only); the command line, `--ros-args -p`, the declarations, `describe_parameters` and
+  validation all read that row, and the code uses the typed field (`settings.publish_rate`).
+- a new periodic output: one file under `src/ros/outputs/` implementing `Output`, and one line
+  of `outputs!` in `src/ros/outputs/mod.rs` (`docs/architecture.md` shows the diff).
 - Both tables are rows of one schema, `registry::Spec` with its `Kind` and typed `Value`;
   `ros::params::spec` finds any parameter's row and `ros::params::apply` is the one atomic apply
   (and the one writer of ros2-client's parameter store).

@@ -18,6 +18,13 @@ RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps --quiet
 if cargo tree --release -p particle_sim_core -e normal --prefix none | grep -E "^(ros2-client|rustdds|clap) "; then
   echo "particle_sim_core depends on a ROS, DDS or CLI crate"; exit 1
 fi
+# ... and packages alone: its shaders and tests are inside it.
+listed=$(cargo package -p particle_sim_core --no-verify --allow-dirty --list 2>/dev/null)
+for f in shaders/common.wgsl shaders/collide.wgsl tests/pinned.rs tests/gpu_vs_cpu.rs; do
+  grep -qx "$f" <<<"$listed" || { echo "particle_sim_core's package lacks $f"; exit 1; }
+done
+# No product file over 500 lines, no Rust function over 80 (the habits in the developers' brief).
+python3 tests/size_check.py
 
 echo "== cargo test (unit tests of both crates, naga, GPU vs CPU on the software adapter, physics, wire)"
 cargo build --release

@@ -2,9 +2,10 @@
 # particle_sim_core
 
 The simulation: a uniform-grid DEM after NVIDIA's CUDA sample `particles` (S. Green), in wgpu
-compute shaders (`shaders/` at the repository root) with a CPU reference of the same stages. This
-crate knows no ROS, DDS or command line (its Cargo.toml names none of them); the node and the CLI
-(the `particle_sim` crate) sit on top of it.
+compute shaders (this crate's `shaders/`) with a CPU reference of the same stages. This crate
+knows no ROS, DDS or command line (its Cargo.toml names none of them); the node and the CLI (the
+`particle_sim` crate) sit on top of it. It builds, tests and packages alone: its shaders and
+tests (`tests/`: physics, pinned trajectories, GPU against CPU) are inside it.
 
 ## Code map
 
@@ -19,8 +20,9 @@ Layers point one way, top to bottom: [`sim`] → engines → model.
   refit-sample rule), [`cpu`] (the reference, one file per shader stage with the same stem:
   `cpu/hash.rs` ↔ `shaders/hash.wgsl`, `cpu/wrench.rs` ↔ `shaders/wrench.wgsl`; it needs no GPU), [`gpu`] (device, buffers, shader
   sources, the state on the GPU, the GPU engine, its asynchronous readback and its clouds), [`stages`] (the Rust wrapper of each shader stage, same stem again,
-  and the `StepPipeline` that records whole steps; the kernel choices are [`stages::Tuning`],
-  passed by the caller).
+  the `StepPipeline` that records whole steps, and each stage's binding tables
+  (`stages::SHADER_TABLES`: the one list of a layout's bindings that the layout, the bind groups
+  and the shader check read); the kernel choices are [`stages::Tuning`], passed by the caller).
 - [`bodies`]: the collider bodies (links, each a set of spheres with its frame), packed with the
   broad phase both engines read; [`sphere_set`]: cuRobo's `collision_spheres` files, read into
   links of spheres.
@@ -31,11 +33,15 @@ Layers point one way, top to bottom: [`sim`] → engines → model.
   schedules refits), [`layout`] (every `#[repr(C)]` struct and constant shared with WGSL,
   mirroring `shaders/common.wgsl`), [`scene`] (resets, the ball drop, divergence), [`registry`]
   (the one schema of every parameter, model and node: `Spec` rows, `Kind`, typed `Value`, the
-  one text/JSON/range check), [`params`] (the model's rows: `SimParams`, the presets, the
+  one text/JSON/YAML/range check, the typed refusals, and [`parameter_table!`], which makes each
+  table from its rows), [`params`] (the model's rows: `SimParams`, the presets, the
   relations; [`config_file`] reads the CLI's `--config` into them), [`particles`] (the particle data every layer passes), [`ply`],
   [`stats`], [`pointcloud`] (the PointCloud2 payload's layout, subset rule, request and result; each
-  engine packs it, `shaders/pack.wgsl` ↔ `cpu/pack.rs`, into the caller's message buffer; no DDS), [`textfile`] (bounded reads
-  of the files users hand in), [`error`].
+  engine packs it, `shaders/pack.wgsl` ↔ `cpu/pack.rs`, into the caller's message buffer; no DDS), [`textfile`] (the files users hand in:
+  regular files only, their size checked before reading, and, where the caller says, only from
+  allowed directories), [`yaml`] (the one YAML reader: libyaml's events into nodes that know
+  their line and column, depth and node bounds, aliases counted as what they repeat, no tags,
+  errors that never quote the text), [`error`].
 
 ## Invariants
 

@@ -5,7 +5,7 @@ presets are made. Its `name` is the `--set` key, the key of a config file and th
 parameter name. Setting a value goes through [`SimParams::set_many`], which checks each value by
 its row and then the whole set before committing, so a rejected value changes nothing.
 
-The force model is the CUDA sample's, made independent of the time step (see `SEED.md`):
+The force model is the CUDA sample's `collideSpheres`, made independent of the time step:
 `dv_A = dt * (-stiffness*overlap*n + damping*v_rel + shear*v_tan + attraction*r_rel)`.
 */
 

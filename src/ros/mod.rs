@@ -1,18 +1,20 @@
 /*!
 The ROS 2 node (ros2-client, pure-Rust DDS): the only module that knows ros2-client and wire
-types. Its rooms:
+types. Its rooms, each importing only those listed before it:
 
-- [`wire`]: every message, service and TF type on the wire (serde mirrors, no logic).
+- [`wire`]: every message, service and TF type on the wire (serde mirrors, no logic), each
+  topic's QoS, and the node's names after namespace and remapping.
 - [`params`]: the node settings' rows, the one atomic apply of any set of changes (model and
-  settings) to their one store, `--params-file`, and the parameter services.
-- [`start`]: `--ros-args` and the validated start configuration ([`NodeConfig`]).
+  settings) to their one store, the refusals and their reply text, `--params-file`, the sphere
+  file reader, and the parameter services.
+- [`start`]: `--ros-args`, the participant's environment, and the validated start
+  configuration.
+- [`services`]: simulation_interfaces and the node's own commands.
 - [`inputs`]: subscriptions (collider pose, `params` topics, resets, drops, count), the collider
   spheres on TF frames and pose topics, and the TF buffer they are placed through.
-- [`outputs`]: the cloud thread, camera, stats and `params` publishers, markers, the node's own
-  TF frames.
-- [`services`]: simulation_interfaces and the node's own commands.
-- `node`: sets the rooms up and runs the loop, paced by [`pacing`]; `topics`: names and QoS;
-  [`log_limit`]: the warnings' rate bound.
+- [`outputs`]: every periodic output, one file each, and the one timer rule that serves them.
+- [`node`]: sets the rooms up and runs the loop, paced by [`pacing`]; [`log_limit`]: the
+  warnings' rate bound.
 */
 
 pub mod inputs;

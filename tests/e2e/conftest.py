@@ -29,7 +29,7 @@ RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=
 # profile with a UDP receive buffer of megabytes. The OS default (212,992 bytes) holds three of a
 # 12.6 MB cloud's 197 datagrams: a reader that is not scheduled while a cloud arrives loses the
 # rest, asks for them again, loses them again, and falls further behind (a packet dump showed it,
-# docs/journal.md). The size is what the machine allows a process (net.core.rmem_max), at most 64 MiB.
+# docs/journal/resumed-reader.md). The size is what the machine allows a process (net.core.rmem_max), at most 64 MiB.
 BIG_BUFFERS_MIN = 4 << 20
 
 

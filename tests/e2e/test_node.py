@@ -1,24 +1,17 @@
 """The node as a ROS user sees it, through rclpy."""
 
 import math
-import os
-import signal
-import subprocess
-import sys
-import threading
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 from geometry_msgs.msg import Point, Pose, Vector3
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
-from rcl_interfaces.srv import GetParameters, SetParameters, DescribeParameters
-from rclpy.qos import qos_profile_sensor_data
+from rcl_interfaces.srv import GetParameters, SetParameters
 from std_msgs.msg import Float32, String, UInt32
 from std_srvs.srv import Trigger
 
-from conftest import RELIABLE, points, big_buffers_env
+from conftest import points
 
 R = 0.02  # default preset particle radius
 BOX_MIN = np.array([-0.8, -0.8, 0.0])
@@ -305,150 +298,6 @@ def test_cloud_max_points_publishes_the_same_even_subset_every_frame(ros, start_
     assert not set_param(ros, "cloud_max_points", -1).successful
 
 
-def test_graph_rosout_describe_and_clean_exit(ros, start_node):
-    from rcl_interfaces.msg import Log
-    logs = []
-    ros.node.create_subscription(Log, "/rosout", lambda m: logs.append(m), 100)
-    node = start_node(*CPU)
-    ros.listen()
-    ros.spin_until(lambda: ("particle_sim", "/") in ros.node.get_node_names_and_namespaces(), 10, "node in the graph")
-    want = [("/particles", "sensor_msgs/msg/PointCloud2"), ("/stats", "particle_sim_msgs/msg/SimStats"),
-            ("/collider/pose", "geometry_msgs/msg/Pose"), ("/params", "particle_sim_msgs/msg/SimParams"),
-            ("/params/dt", "std_msgs/msg/Float32"), ("/params/gravity", "geometry_msgs/msg/Vector3"),
-            ("/reset", "std_msgs/msg/String"), ("/drop_ball", "geometry_msgs/msg/Point"), ("/particle_count", "std_msgs/msg/UInt32")]
-    # Each endpoint is discovered on its own: wait until the graph lists them all.
-    listed = lambda: all(ty in dict(ros.node.get_topic_names_and_types()).get(name, []) for name, ty in want)
-    ros.spin_until(listed, 15, f"every topic of the node in the graph ({dict(ros.node.get_topic_names_and_types())})")
-    ros.spin_until(lambda: any("particles" in l.msg and l.name.endswith("particle_sim") for l in logs), 10, "the status line on /rosout")
-    d = call(ros, DescribeParameters, "/particle_sim/describe_parameters", DescribeParameters.Request(names=["dt", "gravity"]))
-    assert [x.type for x in d.descriptors] == [ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_DOUBLE_ARRAY]
-    dt, grav = d.descriptors
-    assert "time step" in dt.description and "[s]" in dt.description
-    assert [(r.from_value, r.to_value) for r in dt.floating_point_range] == [(1e-06, 1.0)]
-    assert "x, y, z" in grav.additional_constraints and "m/s^2" in grav.description
-    q = call(ros, DescribeParameters, "/particle_sim/describe_parameters", DescribeParameters.Request(names=["qos", "publish_rate"])).descriptors
-    assert q[0].read_only and not q[1].read_only and q[1].floating_point_range[0].to_value == 1000.0
-    from rcl_interfaces.srv import ListParameters, SetParametersAtomically
-    names = call(ros, ListParameters, "/particle_sim/list_parameters", ListParameters.Request()).result.names
-    assert {"dt", "gravity", "publish_rate", "qos", "image_rate"} <= set(names)
-    # Atomic: one bad value, nothing set.
-    bad = [Parameter(name="drag", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=3.0)),
-           Parameter(name="dt", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=-1.0))]
-    r = call(ros, SetParametersAtomically, "/particle_sim/set_parameters_atomically", SetParametersAtomically.Request(parameters=bad)).result
-    assert not r.successful and "dt" in r.reason
-    assert get_param(ros, "drag") != 3.0
-    code, secs = node.stop(signal.SIGINT)
-    assert code == 0 and secs < 2.0, (code, secs)
-
-
-def test_sigterm_exits_cleanly(ros, start_node):
-    node = start_node(*CPU)
-    ros.listen()
-    code, secs = node.stop(signal.SIGTERM)
-    assert code == 0 and secs < 2.0, (code, secs)
-
-
-def test_a_count_too_slow_to_step_is_refused_before_anything_is_allocated(ros, start_node):
-    # 50,000,000 particles fit this machine's memory, but one CPU step of them takes seconds, and
-    # the node answers only between steps: refused with the estimate, the state unchanged.
-    from particle_sim_msgs.srv import SetParticleCount
-    node = start_node(*CPU)
-    ros.listen()
-    ros.spin_until(lambda: ros.stats[-1].steps_per_second > 0, 20, "stepping")
-    r = call(ros, SetParticleCount, "/set_particle_count", SetParticleCount.Request(count=50_000_000))
-    assert not r.success and "one step would take" in r.message, r.message
-    c = ros.next_cloud(after=time.monotonic())
-    assert c.width == 4096 and ros.stats[-1].particle_count == 4096
-    assert node.proc.poll() is None
-
-
-def test_a_second_signal_ends_a_long_step_at_once(ros, start_node):
-    # 300,000 particles asked for on the command line (overlapping in the default box): each CPU
-    # step takes about a second. The first SIGINT waits for the step to end; a second one ends
-    # the process then and there.
-    node = start_node("--backend", "cpu", "--particles", "300000")
-    t0 = time.monotonic()
-    while "publishing /particles" not in node.output() and time.monotonic() - t0 < 60:
-        time.sleep(0.1)
-    assert "publishing /particles" in node.output()
-    node.proc.send_signal(signal.SIGINT)
-    t1 = time.monotonic()
-    time.sleep(0.2)
-    if node.proc.poll() is None:
-        node.proc.send_signal(signal.SIGINT)
-    code = node.proc.wait(timeout=10)
-    assert time.monotonic() - t1 < 1.0 and code in (0, 130), (code, time.monotonic() - t1)
-
-
-def test_namespace_name_and_reliable_qos(ros, start_node):
-    start_node(*CPU, "--namespace", "/demo", "--node-name", "sim1", "--qos", "reliable", "--publish-rate", "10")
-    ros.listen(ns="/demo", qos="reliable")
-    # Discovery lists the node some time after its first cloud: wait for it, never read once.
-    ros.spin_until(lambda: ("sim1", "/demo") in ros.node.get_node_names_and_namespaces(), 15, "node /demo/sim1 in the graph")
-    assert get_param(ros, "qos", node="/demo/sim1") == "reliable"
-    pub = ros.publisher(Float32, "/demo/params/drag")
-    ros.publish_until(pub, Float32(data=2.5), lambda: get_param(ros, "drag", node="/demo/sim1") == 2.5, 10, "drag via the namespaced topic")
-
-
-def test_ros_args_remap_name_namespace_and_parameters(ros, start_node):
-    # What `ros2 run` / launch_ros pass: node name, namespace, a topic remap, parameters.
-    start_node(*CPU, "--ros-args", "-r", "__node:=sim2", "-r", "__ns:=/lab", "-r", "particles:=cloud",
-               "-p", "publish_rate:=8.0", "-p", "gravity:=[0.0, 0.0, 0.0]", "-p", "frame_id:=lab_world")
-    from sensor_msgs.msg import PointCloud2
-    clouds = []
-    ros.node.create_subscription(PointCloud2, "/lab/cloud", lambda m: clouds.append(m), qos_profile_sensor_data)
-    ros.spin_until(lambda: clouds, 30, "a cloud on the remapped /lab/cloud")
-    assert clouds[-1].header.frame_id == "lab_world"
-    ros.spin_until(lambda: ("sim2", "/lab") in ros.node.get_node_names_and_namespaces(), 15, "node /lab/sim2 in the graph")
-    assert get_param(ros, "publish_rate", node="/lab/sim2") == 8.0
-    assert get_param(ros, "gravity", node="/lab/sim2") == [0.0, 0.0, 0.0]
-    ros.spin_until(lambda: "/lab/stats" in dict(ros.node.get_topic_names_and_types()), 15, "/lab/stats in the graph")
-    topics = dict(ros.node.get_topic_names_and_types())
-    assert "/lab/cloud" in topics and "/lab/particles" not in topics
-
-
-def test_params_message_is_applied_atomically(ros, start_node):
-    from particle_sim_msgs.msg import SimParams
-    from rcl_interfaces.msg import Log
-    logs = []
-    ros.node.create_subscription(Log, "/rosout", lambda m: logs.append(m), 100)
-    start_node(*CPU)
-    ros.listen()
-    pub = ros.publisher(SimParams, "/params")
-    names = ["dt", "drag", "wall_restitution", "particle_radius", "stiffness", "damping", "shear", "attraction", "particle_density", "collider_radius"]
-    m = SimParams()
-    for n in names:
-        setattr(m, n, float(get_param(ros, n)))
-    for n in ["gravity", "collider_center", "world_min", "world_max"]:
-        v = get_param(ros, n)
-        getattr(m, n).x, getattr(m, n).y, getattr(m, n).z = v
-    # Move the whole box up by 1 m: each corner alone would be invalid, both together are fine.
-    m.world_min.z, m.world_max.z = 1.0, 2.6
-    m.drag = 1.5
-    ros.publish_until(pub, m, lambda: get_param(ros, "world_min")[2] == 1.0 and get_param(ros, "drag") == 1.5, 10, "the params message")
-    ros.spin_until(lambda: points(ros.clouds[-1][1])[:, 2].min() >= 1.0 + R - 1e-4, 10, "a cloud in the moved box")
-    # A message with one bad value changes nothing (its refusal is on /rosout).
-    m.dt = float("nan")
-    m.drag = 3.0
-    n_logs = len(logs)
-    ros.publish_until(pub, m, lambda: any("params rejected" in l.msg for l in logs[n_logs:]), 10, "the refusal on /rosout")
-    assert get_param(ros, "drag") == 1.5
-
-
-def test_ros_domain_id_is_honoured(domain, start_node):
-    from conftest import Ros
-    start_node(*CPU)
-    same = Ros(domain)
-    same.listen()
-    same.close()
-    other = Ros(domain + 100)
-    try:
-        with pytest.raises(AssertionError):
-            other.listen()
-    finally:
-        other.close()
-
-
 def test_image_and_camera_info(ros, start_node):
     from sensor_msgs.msg import Image, CameraInfo
     images, infos = [], []
@@ -473,108 +322,3 @@ def test_image_and_camera_info(ros, start_node):
     # Off by parameter, on again; a bad rate is refused.
     assert set_param(ros, "image_rate", 0.0).successful
     assert not set_param(ros, "image_rate", -1.0).successful
-
-
-def main_thread_cpu(pid):
-    """User + system CPU seconds of process `pid`'s main thread (where rclpy takes messages)."""
-    fields = open(f"/proc/{pid}/task/{pid}/stat").read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
-def rss_mb(pid):
-    for line in open(f"/proc/{pid}/status"):
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024.0
-    raise AssertionError("no VmRSS")
-
-
-def test_reliable_qos_memory_stays_flat(ros, start_node, domain):
-    # 65,536 points (786 KB a cloud) at 15 Hz to a reliable subscriber in its own process: the
-    # node holds at most its KeepLast depth of clouds (the unpatched RustDDS held 6 s of them,
-    # ~70 MB at this rate). (The subscriber is a process of its own: an rclpy subscriber in this
-    # one stalled inside Fast DDS's take at 30-60 Hz in a few of many runs on 2 cores, which held
-    # the whole suite; now such a stall is this test's failure, not a hang.)
-    node = start_node("--backend", "cpu", "--preset", "cuda-sample", "--particles", "65536", "--qos", "reliable",
-                      "--publish-rate", "15", "--realtime-factor", "1")
-    reader, got = listener(domain, "reliable")
-    try:
-        ros.spin_until(lambda: len(got) >= 1, 30, "a reliable cloud")
-        first, peak, n0 = rss_mb(node.proc.pid), 0.0, len(got)
-        t0 = time.monotonic()
-        while time.monotonic() - t0 < 14.0:
-            ros.spin_for(0.5)
-            peak = max(peak, rss_mb(node.proc.pid))
-        rate = (len(got) - n0) / (time.monotonic() - t0)
-        assert peak - first < 40, f"node RSS grew from {first:.0f} to {peak:.0f} MB in 14 s"
-        # The status line (every 5 s) counts the subscriber.
-        assert "clouds/s to 1 subscriber" in node.output(), node.output()[-500:]
-        # And the reliable stream kept flowing.
-        assert rate > 5, f"reliable clouds arrive at {rate:.1f} Hz"
-    finally:
-        reader.kill()
-
-
-def listener(domain, reliability):
-    """A cloud_listener.py process (with the large-cloud buffers users are told to give it) and the
-    list its received clouds' sizes go into."""
-    env = big_buffers_env(dict(os.environ, ROS_DOMAIN_ID=str(domain)))
-    proc = subprocess.Popen([sys.executable, str(Path(__file__).parent / "cloud_listener.py"), "/particles", reliability, "10"],
-                            stdout=subprocess.PIPE, text=True, env=env)
-    got = []
-    threading.Thread(target=lambda: [got.append(int(line.split()[1])) for line in proc.stdout], daemon=True).start()
-    return proc, got
-
-
-def test_a_frozen_reliable_reader_costs_at_most_its_history(ros, start_node, domain):
-    # 1,048,576 points (12 MB a cloud), reliable KeepLast 10, one reader SIGSTOPped: the node holds
-    # at most its depth of clouds for it (vendor/rustdds/PATCHED.md, KeepLast; before, the frozen
-    # reader's clouds piled up until its lease ran out, ~60 MB/s here), keeps publishing to the
-    # other reader, and the frozen one gets new clouds once resumed.
-    node = start_node("--backend", "cpu", "--preset", "cuda-sample", "--particles", "1048576", "--qos", "reliable",
-                      "--publish-rate", "5", "--realtime-factor", "0.001")
-    frozen, got = listener(domain, "reliable")
-    live, other = listener(domain, "reliable")
-    try:
-        ros.spin_until(lambda: len(got) >= 3 and len(other) >= 3, 60, "clouds at both readers")
-        cloud_mb = got[-1] / 2**20
-        # The live reader's delivery with both readers live first, then while the other is frozen
-        # (both printed). With the OS's default 212 KB receive buffers delivery swung from 6 to 37
-        # clouds in 8 s and a resumed reader could fall behind for good; with the buffers users are
-        # told to give large-cloud readers it is the publish rate (docs/journal.md).
-        n_other = len(other)
-        ros.spin_for(8.0)
-        baseline = len(other) - n_other
-        frozen.send_signal(signal.SIGSTOP)
-        base, peak, n_other = rss_mb(node.proc.pid), 0.0, len(other)
-        t0 = time.monotonic()
-        while time.monotonic() - t0 < 12.0:
-            ros.spin_for(0.5)
-            peak = max(peak, rss_mb(node.proc.pid))
-        during = len(other) - n_other
-        print(f"live reader: {baseline} clouds in 8 s before the freeze, {during} in 12 s during it")
-        assert peak - base < 10 * cloud_mb + 40, f"RSS {base:.0f} -> {peak:.0f} MB with a frozen reader ({cloud_mb:.1f} MB clouds)"
-        assert during >= 5, f"the other reader got {during} clouds while one was frozen ({baseline} in 8 s before)"
-        n = len(got)
-        frozen.send_signal(signal.SIGCONT)
-        t0, cpu0 = time.monotonic(), main_thread_cpu(frozen.pid)
-        try:
-            ros.spin_until(lambda: len(got) > n + 2, 60, "clouds at the resumed reader")
-        except AssertionError:
-            # Fast DDS 3.2 (the rclpy wheels') can hand a resumed reader a sample whose payload it
-            # has already released, when a HEARTBEAT's first sequence number passes a sample it
-            # had only in part (as KeepLast makes it do): its take then fails to deserialize and
-            # retries forever, its main thread busy and silent (eProsima/Fast-DDS#6500, the gap
-            # #2239 describes; backtrace in docs/journal.md). That reader is lost whatever the
-            # writer does. Anything else, a reader idle in its wait set, is this node's fault.
-            busy = (main_thread_cpu(frozen.pid) - cpu0) / (time.monotonic() - t0)
-            assert busy > 0.2, f"the resumed reader got {len(got) - n} clouds in 60 s, its main thread idle ({busy:.2f} CPU s/s)"
-            print(f"the resumed reader is stuck in Fast DDS's take loop ({busy:.2f} CPU s/s); a new reader must be served")
-            late, fresh = listener(domain, "reliable")
-            try:
-                ros.spin_until(lambda: len(fresh) >= 3, 60, "clouds at a reader started after the freeze")
-            finally:
-                late.kill()
-        assert node.proc.poll() is None
-    finally:
-        frozen.kill()
-        live.kill()

@@ -10,10 +10,12 @@ pub mod markers;
 pub mod msgs;
 pub mod names;
 pub mod qos;
+pub mod sim_msgs;
 pub mod srvs;
 pub mod tf;
 
 pub use markers::*;
 pub use msgs::*;
+pub use sim_msgs::*;
 pub use srvs::*;
 pub use tf::*;
