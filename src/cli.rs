@@ -213,7 +213,7 @@ pub struct ImageArgs {
 impl CameraArgs {
     /// The camera for these parameters, `width` x `height` pixels with vertical field of view
     /// `fov` (degrees); errors name the option.
-    pub fn camera(&self, p: &SimParams, (width, height, fov): (u32, u32, f32)) -> Result<(crate::render::Camera, bool), CliError> {
+    pub fn camera(&self, p: &SimParams, (width, height, fov): (u32, u32, f32)) -> Result<crate::render::CameraView, CliError> {
         let mut cam = crate::render::Camera::default_for(p, width, height);
         let vec3 = |option: &'static str, s: &str| -> Result<glam::Vec3, CliError> {
             let bad = || CliError::Vec3 { option, text: short(s) };
@@ -230,13 +230,13 @@ impl CameraArgs {
             cam.target = vec3("target", t)?;
         }
         cam.fov_y_deg = fov;
-        let by_speed = match self.color.as_str() {
-            "speed" => true,
-            "fixed" => false,
+        let coloring = match self.color.as_str() {
+            "speed" => crate::render::Coloring::BySpeed,
+            "fixed" => crate::render::Coloring::Fixed,
             other => return Err(CliError::Color(short(other))),
         };
         cam.check(u32::MAX)?;
-        Ok((cam, by_speed))
+        Ok(crate::render::CameraView { camera: cam, coloring })
     }
 }
 
@@ -344,8 +344,7 @@ impl SceneArgs {
         if let Some(path) = &self.config {
             let config = |why| CliError::Config { path: crate::registry::short_path(path), why };
             let text = read_config(path).map_err(|e| config(e.into()))?;
-            let json = path.extension().is_some_and(|e| e == "json");
-            params.apply_config_text(&text, json).map_err(config)?;
+            params.apply_config_text(&text, crate::config_file::ConfigFormat::of(path)).map_err(config)?;
         }
         for kv in &self.set {
             let (k, v) = kv.split_once('=').ok_or_else(|| CliError::Set(short(kv)))?;

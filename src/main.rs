@@ -247,7 +247,8 @@ fn render_cmd(a: particle_sim::cli::RenderArgs) -> Result<ExitCode> {
     let scene = resolve(&a.scene)?;
     let loaded = a.load.as_ref().map(|p| particle_sim::ply::load(p)).transpose()?;
     let n = loaded.as_ref().map(|s| s.len() as u32);
-    let (cam, by_speed) = a.camera.camera(&scene.params, (a.image.width, a.image.height, a.image.fov))?;
+    let particle_sim::render::CameraView { camera: cam, coloring } =
+        a.camera.camera(&scene.params, (a.image.width, a.image.height, a.image.fov))?;
     let mut sim = scene.open(n)?;
     if let Some(state) = loaded {
         warn_misfit(&scene.params, &state);
@@ -264,7 +265,7 @@ fn render_cmd(a: particle_sim::cli::RenderArgs) -> Result<ExitCode> {
         if let Some(k) = a.every {
             if done.is_multiple_of(k) {
                 let path = a.out_dir.join(format!("frame_{frame:06}.png"));
-                sim.render(&cam, by_speed)?.save_png(&path)?;
+                sim.render(&cam, coloring)?.save_png(&path)?;
                 frame += 1;
             }
         }
@@ -280,11 +281,11 @@ fn render_cmd(a: particle_sim::cli::RenderArgs) -> Result<ExitCode> {
     bar.finish_and_clear();
     // Frame cost: the steps finished first; the first frame builds the pipelines, so time the next.
     sim.sync()?;
-    let img = sim.render(&cam, by_speed)?;
+    let img = sim.render(&cam, coloring)?;
     let t0 = std::time::Instant::now();
     let frames = 5;
     for _ in 0..frames {
-        sim.render(&cam, by_speed)?;
+        sim.render(&cam, coloring)?;
     }
     log::info!(
         "{}x{} image of {} particles: {:.2} ms per frame (render + readback) on {}",

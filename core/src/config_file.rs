@@ -13,14 +13,37 @@ use crate::error::{ConfigError, ParamError};
 use crate::params::{short, spec_of, SimParams};
 use crate::registry::Value;
 
+/// How a `--config` file is written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ConfigFormat {
+    /// YAML.
+    Yaml,
+    /// JSON.
+    Json,
+}
+
+impl ConfigFormat {
+    /// The format of a file by its extension (`.json`, else YAML).
+    pub fn of(path: &std::path::Path) -> Self {
+        if path.extension().is_some_and(|e| e == "json") {
+            Self::Json
+        } else {
+            Self::Yaml
+        }
+    }
+}
+
 /// Bounds of a `--config` file's YAML: far above a file of every parameter.
 const LIMITS: crate::yaml::Limits = crate::yaml::Limits { depth: 8, nodes: 10_000 };
 
 impl SimParams {
     /// Applies a config file's text (JSON if `json`, else YAML). Unknown names, bad values and a
     /// name given twice are errors, and then nothing changes.
-    pub fn apply_config_text(&mut self, text: &str, json: bool) -> Result<(), ParamError> {
-        let values = if json { json_values(text)? } else { yaml_values(text)? };
+    pub fn apply_config_text(&mut self, text: &str, format: ConfigFormat) -> Result<(), ParamError> {
+        let values = match format {
+            ConfigFormat::Json => json_values(text)?,
+            ConfigFormat::Yaml => yaml_values(text)?,
+        };
         let named: Vec<(&str, Value)> = values.iter().map(|(n, v)| (*n, v.clone())).collect();
         self.set_many(&named)
     }
@@ -99,14 +122,14 @@ mod tests {
     #[test]
     fn config_files() {
         let mut p = SimParams::default();
-        p.apply_config_text("dt: 0.0001\ngravity: [0, 0, -1]\n", false).unwrap();
+        p.apply_config_text("dt: 0.0001\ngravity: [0, 0, -1]\n", ConfigFormat::Yaml).unwrap();
         assert_eq!(p.gravity, Vec3::new(0.0, 0.0, -1.0));
-        p.apply_config_text(r#"{"drag": 2.0}"#, true).unwrap();
+        p.apply_config_text(r#"{"drag": 2.0}"#, ConfigFormat::Json).unwrap();
         assert_eq!(p.drag, 2.0);
         let before = p;
-        assert!(p.apply_config_text("dt: 0.0001\nbogus: 1\n", false).is_err());
-        assert!(p.apply_config_text("dt: [1, 2]\n", false).is_err());
-        assert!(p.apply_config_text("{not json", true).is_err());
+        assert!(p.apply_config_text("dt: 0.0001\nbogus: 1\n", ConfigFormat::Yaml).is_err());
+        assert!(p.apply_config_text("dt: [1, 2]\n", ConfigFormat::Yaml).is_err());
+        assert!(p.apply_config_text("{not json", ConfigFormat::Json).is_err());
         assert_eq!(p, before);
     }
 
@@ -114,8 +137,10 @@ mod tests {
     fn a_name_given_twice_is_refused_and_changes_nothing() {
         let mut p = SimParams::default();
         let before = p;
-        for (text, json) in [("dt: 0.0001\ndrag: 1.0\ndt: 0.0002\n", false), (r#"{"dt": 0.0001, "dt": 0.0002}"#, true)] {
-            let err = p.apply_config_text(text, json).unwrap_err();
+        for (text, format) in
+            [("dt: 0.0001\ndrag: 1.0\ndt: 0.0002\n", ConfigFormat::Yaml), (r#"{"dt": 0.0001, "dt": 0.0002}"#, ConfigFormat::Json)]
+        {
+            let err = p.apply_config_text(text, format).unwrap_err();
             assert_eq!(err, ParamError::Config(ConfigError::Twice("dt".into())), "{text}");
             assert_eq!(p, before);
         }

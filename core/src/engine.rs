@@ -64,12 +64,21 @@ impl Sample {
     }
 }
 
+/// The most particles an engine holds, and which limit says so.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Capacity {
+    /// The most particles.
+    pub max: u64,
+    /// The limit, in words (memory, a buffer binding).
+    pub why: String,
+}
+
 /// A simulation backend.
 pub trait Engine: Send {
     /// Backend and adapter, for logs and the stats message.
     fn name(&self) -> String;
     /// Largest particle count this engine can hold with this grid, and why.
-    fn max_particles(&self, grid: &GridConfig) -> (u64, String);
+    fn max_particles(&self, grid: &GridConfig) -> Capacity;
     /// (Re)allocates for this grid and these particles (ids reset to storage order).
     fn load(&mut self, grid: &GridConfig, particles: &Particles) -> Result<(), SimError>;
     /// Overwrites particles `start..start+len` of the storage order.
@@ -105,7 +114,7 @@ pub trait Engine: Send {
     fn take_impulses(&mut self) -> Result<Vec<Wrench>, SimError>;
     /// The statistics of the current state and the grid overflow, computed where the state
     /// is, when the engine can without a copy (the CPU engine); `None`: take a snapshot.
-    fn stats_in_place(&self) -> Option<(crate::stats::Stats, u32)> {
+    fn stats_in_place(&self) -> Option<crate::stats::StateStats> {
         None
     }
     /// Waits until all submitted work is done (an engine that runs synchronously has none).

@@ -16,7 +16,7 @@ use crate::layout::SimUniforms;
 use crate::params::SimParams;
 use crate::particles::{Particles, Snapshot};
 use crate::pointcloud::{CloudRequest, PackedCloud};
-use crate::render::{Camera, Frame, HostRenderer, PendingFrame, Renderer, SceneView};
+use crate::render::{Camera, Coloring, Frame, HostRenderer, PendingFrame, Renderer, SceneView};
 use crate::scene::{self, ResetKind, SceneRng};
 pub use crate::stages::collide::CollideThreads;
 pub use crate::stages::Tuning;
@@ -135,7 +135,7 @@ impl Simulation {
     }
 
     /// Largest particle count the engine can hold with the current grid settings.
-    pub fn max_particles(&self) -> (u64, String) {
+    pub fn max_particles(&self) -> crate::engine::Capacity {
         self.engine.max_particles(&self.grid)
     }
 
@@ -331,17 +331,18 @@ impl Simulation {
         Ok(())
     }
 
-    /// Renders the current state, waiting for the image; `color_by_speed` maps 0 to
+    /// Renders the current state, waiting for the image; [`Coloring::BySpeed`] maps 0 to
     /// [`crate::render::speed_scale`] onto the colour map.
-    pub fn render(&mut self, cam: &Camera, color_by_speed: bool) -> Result<Frame, SimError> {
-        self.render_submit(cam, color_by_speed)?.wait()
+    pub fn render(&mut self, cam: &Camera, coloring: Coloring) -> Result<Frame, SimError> {
+        self.render_submit(cam, coloring)?.wait()
     }
 
     /// Submits a frame of the current state; poll the result, it never blocks the stepping. The
     /// GPU engine's frame is drawn from its buffers; another engine's particles are copied to a
     /// renderer of their own (which needs a GPU driver all the same).
-    pub fn render_submit(&mut self, cam: &Camera, color_by_speed: bool) -> Result<PendingFrame, SimError> {
-        let view = SceneView::of(&self.params, color_by_speed.then(|| crate::render::speed_scale(&self.params)));
+    pub fn render_submit(&mut self, cam: &Camera, coloring: Coloring) -> Result<PendingFrame, SimError> {
+        let by_speed = coloring == Coloring::BySpeed;
+        let view = SceneView::of(&self.params, by_speed.then(|| crate::render::speed_scale(&self.params)));
         if let Some(g) = self.engine.as_any_mut().downcast_mut::<GpuEngine>() {
             let (ctx, src) = g.render_source()?;
             let r = self.renderer.get_or_insert_with(|| Renderer::new(&ctx.device));
@@ -376,7 +377,7 @@ impl Simulation {
 
     /// The statistics of the current state and the grid overflow where the engine can compute
     /// them in place (the CPU engine); `None`: ask a snapshot.
-    pub fn stats_in_place(&self) -> Option<(crate::stats::Stats, u32)> {
+    pub fn stats_in_place(&self) -> Option<crate::stats::StateStats> {
         self.engine.stats_in_place()
     }
 

@@ -77,3 +77,12 @@ impl Stats {
         )
     }
 }
+
+/// The statistics of a state and its grid overflow.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StateStats {
+    /// Energy, speed, finiteness.
+    pub stats: Stats,
+    /// Particles the atomic grid had no slot for.
+    pub grid_overflow: u32,
+}

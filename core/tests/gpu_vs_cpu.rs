@@ -244,7 +244,7 @@ fn oversized_counts_are_refused_with_the_limit() {
     let mut g = gpu();
     let p = Preset::CudaSample.params();
     let grid = GridConfig::new(&p, 16, GridStrategy::Sort, 8);
-    let (limit, why) = g.max_particles(&grid);
+    let particle_sim_core::engine::Capacity { max: limit, why } = g.max_particles(&grid);
     assert!(limit > 0 && !why.is_empty());
     let mut sim = Simulation::new(Box::new(gpu()), p, 16, GridOptions::default(), 1).unwrap();
     let err = sim.set_particle_count(u32::MAX).unwrap_err().to_string();

@@ -8,7 +8,7 @@ use particle_sim_core::gpu::context::GpuContext;
 use particle_sim_core::gpu::engine::GpuEngine;
 use particle_sim_core::params::Preset;
 use particle_sim_core::particles::Particles;
-use particle_sim_core::render::{Camera, Frame, HostRenderer, SceneView};
+use particle_sim_core::render::{Camera, Coloring, Frame, HostRenderer, SceneView};
 use particle_sim_core::sim::Simulation;
 use particle_sim_core::stages::Tuning;
 
@@ -64,7 +64,7 @@ fn every_collider_sphere_is_drawn_on_either_engine() {
         let mut sim = Simulation::new(engine, p, 64, Default::default(), 1).unwrap();
         let spheres = centers.iter().map(|c| Sphere { center: *c, radius: 0.08, velocity: Vec3::ZERO }).collect();
         sim.set_bodies(vec![Body { spheres, ..Body::default() }]).unwrap();
-        let f = sim.render(&cam, false).unwrap();
+        let f = sim.render(&cam, Coloring::Fixed).unwrap();
         for c in centers {
             let (x, y) = cam.project(c).unwrap();
             assert!(f.is_lit(x as u32, y as u32, 10), "{}: sphere at {c} not drawn at {x},{y}", sim.backend_name());
@@ -96,7 +96,7 @@ fn a_block_fills_a_stated_share_of_the_default_view_on_either_engine() {
     let mut frames = Vec::new();
     for engine in [Box::new(gpu) as Box<dyn particle_sim_core::engine::Engine>, Box::new(cpu)] {
         let mut sim = Simulation::new(engine, p, 4096, Default::default(), 1).unwrap();
-        let f = sim.render(&cam, true).unwrap();
+        let f = sim.render(&cam, Coloring::BySpeed).unwrap();
         let lit =
             (0..240).flat_map(|y| (0..320).map(move |x| (x, y))).filter(|&(x, y)| f.is_lit(x, y, 10)).count() as f64 / (320.0 * 240.0);
         // A 16^3 block of 1/64-radius spheres in the corner of the box, seen from 1.25 box
@@ -228,7 +228,7 @@ fn both_engines_render_the_same_depth() {
     let mut depths = Vec::new();
     for engine in [Box::new(gpu) as Box<dyn particle_sim_core::engine::Engine>, Box::new(particle_sim_core::cpu::CpuEngine::new())] {
         let mut sim = Simulation::new(engine, p, 2048, Default::default(), 1).unwrap();
-        let f = sim.render(&cam, true).unwrap();
+        let f = sim.render(&cam, Coloring::BySpeed).unwrap();
         assert!(f.depth.iter().filter(|d| d.is_finite()).count() > 1000);
         depths.push(f.depth);
     }

@@ -16,7 +16,7 @@ use std::collections::VecDeque;
 use glam::Vec4;
 
 use crate::bodies::Bodies;
-use crate::engine::{Engine, Sample};
+use crate::engine::{Capacity, Engine, Sample};
 use crate::error::SimError;
 use crate::grid::{GridConfig, GridStrategy};
 use crate::layout::{SimUniforms, Wrench};
@@ -143,18 +143,18 @@ impl Engine for CpuEngine {
         format!("cpu ({} threads)", rayon::current_num_threads())
     }
 
-    fn max_particles(&self, _grid: &GridConfig) -> (u64, String) {
+    fn max_particles(&self, _grid: &GridConfig) -> Capacity {
         // What is loaded now is freed by a reload: count it as available.
         let held = self.pos.len() as u64 * BYTES_PER_PARTICLE;
         match memory_available() {
-            Some(free) if (free + held) / BYTES_PER_PARTICLE < MAX_PARTICLES => (
-                (free + held) / BYTES_PER_PARTICLE,
-                format!(
+            Some(free) if (free + held) / BYTES_PER_PARTICLE < MAX_PARTICLES => Capacity {
+                max: (free + held) / BYTES_PER_PARTICLE,
+                why: format!(
                     "about {BYTES_PER_PARTICLE} B per particle, {:.1} GiB of memory available",
                     (free + held) as f64 / (1u64 << 30) as f64
                 ),
-            ),
-            _ => (MAX_PARTICLES, "the CPU backend's limit".into()),
+            },
+            _ => Capacity { max: MAX_PARTICLES, why: "the CPU backend's limit".into() },
         }
     }
 
@@ -253,8 +253,8 @@ impl Engine for CpuEngine {
         self.clouds.pop_front().transpose()
     }
 
-    fn stats_in_place(&self) -> Option<(crate::stats::Stats, u32)> {
-        Some((crate::stats::Stats::of_state(&self.pos, &self.vel), self.overflow))
+    fn stats_in_place(&self) -> Option<crate::stats::StateStats> {
+        Some(crate::stats::StateStats { stats: crate::stats::Stats::of_state(&self.pos, &self.vel), grid_overflow: self.overflow })
     }
 
     fn set_bodies(&mut self, bodies: &Bodies) -> Result<(), SimError> {
@@ -298,7 +298,8 @@ mod tests {
         let p = Preset::CudaSample.params();
         let mut sim = crate::sim::Simulation::new(Box::new(CpuEngine::new()), p, 4096, Default::default(), 3).unwrap();
         sim.step(40).unwrap();
-        let (stats, overflow) = sim.stats_in_place().expect("the CPU engine computes them in place");
+        let crate::stats::StateStats { stats, grid_overflow: overflow } =
+            sim.stats_in_place().expect("the CPU engine computes them in place");
         let copy = sim.snapshot().unwrap();
         assert_eq!((stats, overflow), (crate::stats::Stats::of(&copy.particles), copy.grid_overflow));
         assert!(stats.ke_per_particle > 0.0 && stats.finite, "a falling block: {stats:?}");

@@ -6,7 +6,7 @@ asynchronous, double-buffered readback so a consumer never stalls the stepping.
 use glam::Vec4;
 
 use crate::bodies::Bodies;
-use crate::engine::{Engine, Sample};
+use crate::engine::{Capacity, Engine, Sample};
 use crate::error::SimError;
 use crate::gpu::cloud::Clouds;
 use crate::gpu::context::GpuContext;
@@ -208,17 +208,17 @@ impl Engine for GpuEngine {
         format!("gpu: {}", self.ctx.adapter_name())
     }
 
-    fn max_particles(&self, grid: &GridConfig) -> (u64, String) {
+    fn max_particles(&self, grid: &GridConfig) -> Capacity {
         let per_buffer = self.ctx.max_binding() / 16;
         let fits = |n: u64| SimBuffers::bytes_for(n, grid) <= self.ctx.limits.max_buffer_size.saturating_mul(16);
-        let limit = if fits(per_buffer) { per_buffer } else { per_buffer / 2 };
-        (limit, format!("{} bytes per storage buffer on {}", self.ctx.max_binding(), self.ctx.info.name))
+        let max = if fits(per_buffer) { per_buffer } else { per_buffer / 2 };
+        Capacity { max, why: format!("{} bytes per storage buffer on {}", self.ctx.max_binding(), self.ctx.info.name) }
     }
 
     fn load(&mut self, grid: &GridConfig, particles: &Particles) -> Result<(), SimError> {
         grid.check()?;
         let n = particles.len() as u64;
-        let (limit, why) = self.max_particles(grid);
+        let Capacity { max: limit, why } = self.max_particles(grid);
         if n > limit {
             return Err(SimError::TooLarge { what: "particle count", value: n, limit, why });
         }
@@ -343,7 +343,7 @@ impl Engine for GpuEngine {
         // the cell count changes (and bound again), and the new uniforms make the next step hash
         // again. Another strategy goes through a copy and a reload.
         grid.check()?;
-        let (limit, why) = self.max_particles(grid);
+        let Capacity { max: limit, why } = self.max_particles(grid);
         let (b, bindings) = self.bufs.as_mut().ok_or_else(|| SimError::State("engine not loaded".into()))?;
         let g = b.grid;
         if grid.strategy == g.strategy && grid.max_per_cell == g.max_per_cell {

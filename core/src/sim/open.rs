@@ -82,7 +82,7 @@ pub struct SceneConfig {
 
 /// Refuses a particle count of 0 or beyond what `engine` can hold on `grid`, with the reason.
 pub(super) fn check_count(engine: &dyn Engine, n: u64, grid: &GridConfig) -> Result<(), SimError> {
-    let (limit, why) = engine.max_particles(grid);
+    let crate::engine::Capacity { max: limit, why } = engine.max_particles(grid);
     if n == 0 {
         return Err(crate::error::SceneError::NoParticles { limit }.into());
     }

@@ -18,7 +18,7 @@ use glam::{Quat, Vec3};
 use ros2_client::{Node, Subscription};
 
 use crate::bodies::{Body, Sphere};
-use crate::ros::inputs::tf_buffer::{Inserted, TfBuffer, MAX_FRAMES, MAX_TRANSLATION};
+use crate::ros::inputs::tf_buffer::{Inserted, Pose, Stream, TfBuffer, TfError, MAX_FRAMES, MAX_TRANSLATION};
 use crate::ros::inputs::{motion_velocity, POSE_TIMEOUT};
 use crate::ros::params::settings::{ColliderSource, NodeSettings};
 use crate::ros::wire::names::Names;
@@ -171,7 +171,7 @@ impl TfColliders {
     }
 
     /// The pose of `frame` in `target` at time `at` from the TF the node has heard (the camera's).
-    pub fn pose_of(&self, frame: &str, target: &str, at: f64) -> Result<(Vec3, Quat), String> {
+    pub fn pose_of(&self, frame: &str, target: &str, at: f64) -> Result<Pose, TfError> {
         self.buffer.pose_in(frame, target, at)
     }
 
@@ -258,13 +258,15 @@ impl TfColliders {
     }
 
     /// Where source `s` is now: Ok(None) when it said nothing new (a topic).
-    fn place(&self, s: &BodySource, fresh: &HashSet<String>, frame_id: &str, at: f64) -> Result<Option<(Vec3, Quat, Vec<Vec3>)>, String> {
+    fn place(&self, s: &BodySource, fresh: &HashSet<String>, frame_id: &str, at: f64) -> Result<Option<Placing>, PlaceError> {
         match s {
             BodySource::Link { frame, spheres } => {
-                let (t, q) = self.buffer.pose_in(frame, frame_id, at)?;
-                Ok(Some((t, q, spheres.iter().map(|(c, _)| t + q * *c).collect())))
+                let p = self.buffer.pose_in(frame, frame_id, at)?;
+                Ok(Some((p.origin, p.rotation, spheres.iter().map(|(c, _)| p.origin + p.rotation * *c).collect())))
             }
-            BodySource::Frame { frame, .. } => self.buffer.pose_in(frame, frame_id, at).map(|(t, q)| Some((t, q, vec![t]))),
+            BodySource::Frame { frame, .. } => {
+                Ok(self.buffer.pose_in(frame, frame_id, at).map(|p| Some((p.origin, p.rotation, vec![p.origin])))?)
+            }
             BodySource::Topic { topic, .. } => {
                 let newest = self.poses.iter().find(|(n, ..)| n == topic).and_then(|(_, _, m)| m.as_ref());
                 match newest {
@@ -282,7 +284,7 @@ impl TfColliders {
     fn settle(
         &mut self,
         k: usize,
-        placed: Result<Option<(Vec3, Quat, Vec<Vec3>)>, String>,
+        placed: Result<Option<Placing>, PlaceError>,
         previous: Option<Vec<Vec3>>,
         sim: &Simulation,
         out: &mut Effects,
@@ -352,11 +354,11 @@ impl TfColliders {
     /// Takes what `/tf`, `/tf_static` and the pose topics said; returns the topics with a new pose.
     fn take_inputs(&mut self, at: f64, out: &mut Effects) -> HashSet<String> {
         while let Ok(Some((m, _))) = self.tf.take() {
-            let r = self.buffer.insert(&m, false, at);
+            let r = self.buffer.insert(&m, Stream::Moving, at);
             self.say_tf(r, out);
         }
         while let Ok(Some((m, _))) = self.tf_static.take() {
-            let r = self.buffer.insert(&m, true, at);
+            let r = self.buffer.insert(&m, Stream::Static, at);
             self.say_tf(r, out);
         }
         let mut fresh = HashSet::new();
@@ -386,15 +388,32 @@ impl TfColliders {
 
 /// A pose's position in `frame_id`: as it is when it is in that frame (or names none), else
 /// through TF at the pose's stamp.
-fn pose_in(buffer: &TfBuffer, m: &PoseStamped, frame_id: &str) -> Result<Vec3, String> {
+fn pose_in(buffer: &TfBuffer, m: &PoseStamped, frame_id: &str) -> Result<Vec3, PlaceError> {
     let p = m.pose.position;
     let c = Vec3::new(p.x as f32, p.y as f32, p.z as f32);
     if !c.is_finite() || [p.x, p.y, p.z].iter().any(|v| v.abs() > MAX_TRANSLATION) {
-        return Err(format!("position must be finite (and within {MAX_TRANSLATION:e} m)"));
+        return Err(PlaceError::Position { max: MAX_TRANSLATION });
     }
     let frame = m.header.frame_id.trim_start_matches('/');
     if frame.is_empty() || frame == frame_id.trim_start_matches('/') {
         return Ok(c);
     }
-    buffer.point_in(frame, c, frame_id, m.header.stamp.as_secs())
+    Ok(buffer.point_in(frame, c, frame_id, m.header.stamp.as_secs())?)
+}
+
+/// A body's frame and its spheres' centres, as placed: origin, orientation, centres.
+type Placing = (Vec3, Quat, Vec<Vec3>);
+
+/// Why a body could not be placed this turn.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum PlaceError {
+    /// TF has no pose for its frame.
+    #[error(transparent)]
+    Tf(#[from] TfError),
+    /// A pose topic's position that is not finite or too far.
+    #[error("position must be finite (and within {max:e} m)")]
+    Position {
+        /// The bound, m.
+        max: f64,
+    },
 }

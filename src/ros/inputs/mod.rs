@@ -116,16 +116,20 @@ impl Inputs {
             Ok(m) => info!("{m}"),
             Err(e) => out.refused.push(format!("{what} rejected: {e}")),
         };
+        let why = |e: &dyn std::error::Error| params::reason(e);
         while let Ok(Some((m, _))) = self.reset.take() {
-            let r = m.data.parse::<ResetKind>().map_err(|e| e.to_string()).and_then(|k| commands::reset(sim, k, out));
-            done(&format!("reset '{}'", short(&m.data)), r.map_err(|e| short(&e)), out);
+            let r = match m.data.parse::<ResetKind>() {
+                Ok(k) => commands::reset(sim, k, out).map_err(|e| why(&e)),
+                Err(e) => Err(why(&e)),
+            };
+            done(&format!("reset '{}'", short(&m.data)), r, out);
         }
         while let Ok(Some((m, _))) = self.drop_ball.take() {
             let r = commands::drop_ball(sim, [m.x as f32, m.y as f32, m.z as f32], settings.ball_radius, out);
-            done("drop_ball", r.map(|(m, _)| m), out);
+            done("drop_ball", r.map(|d| d.to_string()).map_err(|e| why(&e)), out);
         }
         while let Ok(Some((m, _))) = self.count.take() {
-            done("particle_count", commands::set_count(sim, m.data, out), out);
+            done("particle_count", commands::set_count(sim, m.data, out).map_err(|e| why(&e)), out);
         }
         self.stop_a_stale_collider(sim);
     }

@@ -50,6 +50,63 @@ struct Frame {
     used: Cell<Option<Instant>>,
 }
 
+/// Why a lookup found no pose (what it names is a frame id a client sent, shortened).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TfError {
+    /// A frame on the way that TF never gave.
+    #[error("frame '{frame}' is not on /tf or /tf_static (no path to '{target}')")]
+    NotOnTf {
+        /// The missing frame.
+        frame: String,
+        /// The frame looked up in.
+        target: String,
+    },
+    /// A moving frame whose newest transform is older than [`STALE`].
+    #[error("frame '{frame}': stale: its newest transform is {age:.2} s old")]
+    Stale {
+        /// The frame.
+        frame: String,
+        /// How old.
+        age: f64,
+    },
+    /// A moving frame whose oldest transform is newer than asked, by more than [`STALE`].
+    #[error("frame '{frame}': its oldest transform is {by:.2} s newer than asked")]
+    TooNew {
+        /// The frame.
+        frame: String,
+        /// By how much.
+        by: f64,
+    },
+    /// No path within [`MAX_DEPTH`] frames.
+    #[error("no path from '{frame}' to '{target}' within {max} frames")]
+    NoPath {
+        /// The frame looked up.
+        frame: String,
+        /// The frame looked up in.
+        target: String,
+        /// The bound.
+        max: usize,
+    },
+}
+
+/// A frame's pose in another: its origin and orientation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    /// The origin, m.
+    pub origin: Vec3,
+    /// The orientation (frame to target).
+    pub rotation: Quat,
+}
+
+/// Which TF topic a message came on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stream {
+    /// `/tf`: moving frames, kept with a history.
+    Moving,
+    /// `/tf_static`: fixed frames.
+    Static,
+}
+
 /// What one [`TfBuffer::insert`] did beyond storing transforms.
 #[derive(Debug, Default, PartialEq)]
 pub struct Inserted {
@@ -75,7 +132,8 @@ impl TfBuffer {
     /// [`MAX_TRANSLATION`], has an empty, overlong or self-referencing frame, or (moving) is
     /// stamped more than [`FUTURE`] s ahead of `now` is skipped; a new frame past
     /// [`MAX_FRAMES`] evicts the least recently updated one that no lookup used lately.
-    pub fn insert(&mut self, m: &TfMessage, fixed: bool, now: f64) -> Inserted {
+    pub fn insert(&mut self, m: &TfMessage, stream: Stream, now: f64) -> Inserted {
+        let fixed = stream == Stream::Static;
         let mut out = Inserted::default();
         for t in &m.transforms {
             let (child, parent) = (t.child_frame_id.trim_start_matches('/'), t.header.frame_id.trim_start_matches('/'));
@@ -140,49 +198,46 @@ impl TfBuffer {
     /// The point `offset` of `frame` in `target` at time `at` (s, the stamps' clock): each moving
     /// transform on the way interpolated between the stamps around `at` (translation linearly,
     /// rotation by slerp), or its nearest one within [`STALE`] s; an error names what is missing.
-    pub fn point_in(&self, frame: &str, offset: Vec3, target: &str, at: f64) -> Result<Vec3, String> {
-        self.pose_in(frame, target, at).map(|(t, q)| q * offset + t)
+    pub fn point_in(&self, frame: &str, offset: Vec3, target: &str, at: f64) -> Result<Vec3, TfError> {
+        self.pose_in(frame, target, at).map(|p| p.rotation * offset + p.origin)
     }
 
     /// The pose of `frame` in `target` at time `at` (its origin and orientation), looked up as
     /// [`Self::point_in`] does.
-    pub fn pose_in(&self, frame: &str, target: &str, at: f64) -> Result<(Vec3, Quat), String> {
+    pub fn pose_in(&self, frame: &str, target: &str, at: f64) -> Result<Pose, TfError> {
         let (mut t, mut q, mut f) = (Vec3::ZERO, Quat::IDENTITY, frame.trim_start_matches('/').to_string());
         let target = target.trim_start_matches('/');
+        let short = crate::ros::params::short;
         for _ in 0..MAX_DEPTH {
             if f == target {
-                return Ok((t, q.normalize()));
+                return Ok(Pose { origin: t, rotation: q.normalize() });
             }
             let Some(node) = self.frames.get(&f) else {
-                return Err(format!("frame '{f}' is not on /tf or /tf_static (no path to '{target}')"));
+                return Err(TfError::NotOnTf { frame: short(&f), target: short(target) });
             };
             node.used.set(Some(Instant::now()));
             let edge = match &node.fixed {
                 Some(e) => e.clone(),
-                None => Self::at(&node.moving, at).map_err(|e| format!("frame '{f}': {e}"))?,
+                None => Self::at(&node.moving, at, &f)?,
             };
             t = edge.rotation * t + edge.translation;
             q = edge.rotation * q;
             f = edge.parent;
         }
-        Err(format!("no path from '{frame}' to '{target}' within {MAX_DEPTH} frames"))
+        Err(TfError::NoPath { frame: short(frame), target: short(target), max: MAX_DEPTH })
     }
 
-    fn at(h: &VecDeque<(f64, Edge)>, at: f64) -> Result<Edge, String> {
-        let (first, last) = (h.front().ok_or("no transform")?, h.back().ok_or("no transform")?);
+    /// The transform of moving frame `frame` (history `h`) at `at`.
+    fn at(h: &VecDeque<(f64, Edge)>, at: f64, frame: &str) -> Result<Edge, TfError> {
+        let frame = || crate::ros::params::short(frame);
+        let (Some(first), Some(last)) = (h.front(), h.back()) else {
+            return Err(TfError::NotOnTf { frame: frame(), target: String::new() });
+        };
         if at >= last.0 {
-            return if at - last.0 <= STALE {
-                Ok(last.1.clone())
-            } else {
-                Err(format!("stale: its newest transform is {:.2} s old", at - last.0))
-            };
+            return if at - last.0 <= STALE { Ok(last.1.clone()) } else { Err(TfError::Stale { frame: frame(), age: at - last.0 }) };
         }
         if at <= first.0 {
-            return if first.0 - at <= STALE {
-                Ok(first.1.clone())
-            } else {
-                Err(format!("its oldest transform is {:.2} s newer than asked", first.0 - at))
-            };
+            return if first.0 - at <= STALE { Ok(first.1.clone()) } else { Err(TfError::TooNew { frame: frame(), by: first.0 - at }) };
         }
         let i = h.iter().position(|(s, _)| *s > at).unwrap_or(h.len() - 1);
         let ((t0, a), (t1, b)) = (&h[i - 1], &h[i]);
@@ -246,23 +301,27 @@ mod tests {
     fn a_chain_is_followed_and_a_moving_frame_interpolated() {
         let mut b = TfBuffer::default();
         // world -> base (fixed, 1 m up), base -> link (moving: x 0 -> 1 m between t 1 and 2).
-        b.insert(&TfMessage { transforms: vec![tf("world", "base", 0.0, [0.0, 0.0, 1.0], 0.0)] }, true, 0.0);
+        b.insert(&TfMessage { transforms: vec![tf("world", "base", 0.0, [0.0, 0.0, 1.0], 0.0)] }, Stream::Static, 0.0);
         b.insert(
             &TfMessage { transforms: vec![tf("base", "link", 2.0, [1.0, 0.0, 0.0], 0.0), tf("base", "link", 1.0, [0.0, 0.0, 0.0], 0.0)] },
-            false,
+            Stream::Moving,
             1.0,
         );
         let p = b.point_in("link", Vec3::ZERO, "world", 1.5).unwrap();
         assert!((p - Vec3::new(0.5, 0.0, 1.0)).length() < 1e-6, "{p}");
         // An offset in the link's frame turns with it: base rotated a quarter turn.
-        b.insert(&TfMessage { transforms: vec![tf("world", "base", 0.0, [0.0, 0.0, 1.0], std::f32::consts::FRAC_PI_2)] }, true, 0.0);
+        b.insert(
+            &TfMessage { transforms: vec![tf("world", "base", 0.0, [0.0, 0.0, 1.0], std::f32::consts::FRAC_PI_2)] },
+            Stream::Static,
+            0.0,
+        );
         let p = b.point_in("link", Vec3::new(0.1, 0.0, 0.0), "world", 2.0).unwrap();
         assert!((p - Vec3::new(0.0, 1.1, 1.0)).length() < 1e-5, "{p}");
         // Newest within STALE is used, beyond it is stale; unknown frames are named.
         assert!(b.point_in("link", Vec3::ZERO, "world", 2.0 + STALE * 0.5).is_ok());
-        assert!(b.point_in("link", Vec3::ZERO, "world", 2.0 + STALE * 2.0).unwrap_err().contains("stale"));
-        assert!(b.point_in("gripper", Vec3::ZERO, "world", 2.0).unwrap_err().contains("'gripper'"));
-        assert!(b.point_in("link", Vec3::ZERO, "map", 2.0).unwrap_err().contains("'world'"));
+        assert!(matches!(b.point_in("link", Vec3::ZERO, "world", 2.0 + STALE * 2.0), Err(TfError::Stale { .. })));
+        assert!(matches!(b.point_in("gripper", Vec3::ZERO, "world", 2.0), Err(TfError::NotOnTf { frame, .. }) if frame == "gripper"));
+        assert!(matches!(b.point_in("link", Vec3::ZERO, "map", 2.0), Err(TfError::NotOnTf { frame, .. }) if frame == "world"));
     }
 
     #[test]
@@ -272,11 +331,11 @@ mod tests {
         let looped = tf("a", "a", 0.0, [0.0; 3], 0.0);
         let mut zero = tf("world", "b", 0.0, [0.0; 3], 0.0);
         zero.transform.rotation = Quaternion::default();
-        assert_eq!(b.insert(&TfMessage { transforms: vec![nan.clone(), looped, zero] }, false, 0.0).skipped, 3);
+        assert_eq!(b.insert(&TfMessage { transforms: vec![nan.clone(), looped, zero] }, Stream::Moving, 0.0).skipped, 3);
         nan.transform.translation.x = 1.0;
-        assert_eq!(b.insert(&TfMessage { transforms: vec![nan] }, false, 0.0).skipped, 0);
+        assert_eq!(b.insert(&TfMessage { transforms: vec![nan] }, Stream::Moving, 0.0).skipped, 0);
         for i in 0..HISTORY + 10 {
-            b.insert(&TfMessage { transforms: vec![tf("world", "a", i as f64, [0.0; 3], 0.0)] }, false, i as f64);
+            b.insert(&TfMessage { transforms: vec![tf("world", "a", i as f64, [0.0; 3], 0.0)] }, Stream::Moving, i as f64);
         }
         assert_eq!(b.frames["a"].moving.len(), HISTORY);
     }
@@ -286,34 +345,38 @@ mod tests {
         let mut b = TfBuffer::default();
         // Stamped 2^31-1 s with x = 3e38: refused, so the normal stream after it places the frame.
         let mut wild = tf("world", "c", i32::MAX as f64, [3e38, 0.0, 0.0], 0.0);
-        let r = b.insert(&TfMessage { transforms: vec![wild.clone()] }, false, 100.0);
+        let r = b.insert(&TfMessage { transforms: vec![wild.clone()] }, Stream::Moving, 100.0);
         assert_eq!(r.skipped, 1);
         assert!(r.why.unwrap().contains("'c'"));
         wild.transform.translation.x = 0.2;
-        assert_eq!(b.insert(&TfMessage { transforms: vec![wild] }, false, 100.0).skipped, 1, "still too far ahead");
+        assert_eq!(b.insert(&TfMessage { transforms: vec![wild] }, Stream::Moving, 100.0).skipped, 1, "still too far ahead");
         let far = tf("world", "c", 100.0, [2e6, 0.0, 0.0], 0.0);
-        assert_eq!(b.insert(&TfMessage { transforms: vec![far] }, false, 100.0).skipped, 1, "too far away");
+        assert_eq!(b.insert(&TfMessage { transforms: vec![far] }, Stream::Moving, 100.0).skipped, 1, "too far away");
         for k in 0..5 {
-            b.insert(&TfMessage { transforms: vec![tf("world", "c", 100.0 + k as f64 * 0.1, [0.2, 0.0, 0.4], 0.0)] }, false, 100.0);
+            b.insert(
+                &TfMessage { transforms: vec![tf("world", "c", 100.0 + k as f64 * 0.1, [0.2, 0.0, 0.4], 0.0)] },
+                Stream::Moving,
+                100.0,
+            );
         }
         let p = b.point_in("c", Vec3::ZERO, "world", 100.4).unwrap();
         assert!((p - Vec3::new(0.2, 0.0, 0.4)).length() < 1e-6, "{p}");
         // A sender whose clock went back (a restart): its history starts again.
-        b.insert(&TfMessage { transforms: vec![tf("world", "c", 50.0, [0.5, 0.0, 0.0], 0.0)] }, false, 100.0);
+        b.insert(&TfMessage { transforms: vec![tf("world", "c", 50.0, [0.5, 0.0, 0.0], 0.0)] }, Stream::Moving, 100.0);
         assert_eq!(b.frames["c"].moving.len(), 1);
     }
 
     #[test]
     fn a_flood_of_frames_evicts_the_unused_ones_and_keeps_those_in_use() {
         let mut b = TfBuffer::default();
-        b.insert(&TfMessage { transforms: vec![tf("world", "arm", 1.0, [1.0, 0.0, 0.0], 0.0)] }, true, 1.0);
+        b.insert(&TfMessage { transforms: vec![tf("world", "arm", 1.0, [1.0, 0.0, 0.0], 0.0)] }, Stream::Static, 1.0);
         assert!(b.point_in("arm", Vec3::ZERO, "world", 1.0).is_ok());
         let junk: Vec<_> = (0..10_000).map(|k| tf("world", &format!("junk{k}"), 1.0, [0.0; 3], 0.0)).collect();
-        let r = b.insert(&TfMessage { transforms: junk }, false, 1.0);
+        let r = b.insert(&TfMessage { transforms: junk }, Stream::Moving, 1.0);
         assert_eq!((r.skipped, b.len()), (0, MAX_FRAMES));
         assert_eq!(r.evicted, 10_000 + 1 - MAX_FRAMES);
         // A new collider frame still gets in, and the frame in use stayed.
-        assert_eq!(b.insert(&TfMessage { transforms: vec![tf("world", "d", 1.0, [0.0, 2.0, 0.0], 0.0)] }, false, 1.0).skipped, 0);
+        assert_eq!(b.insert(&TfMessage { transforms: vec![tf("world", "d", 1.0, [0.0, 2.0, 0.0], 0.0)] }, Stream::Moving, 1.0).skipped, 0);
         assert!(b.point_in("d", Vec3::ZERO, "world", 1.0).is_ok());
         assert!(b.point_in("arm", Vec3::ZERO, "world", 1.0).is_ok());
     }
@@ -323,12 +386,12 @@ mod tests {
         let mut b = TfBuffer::default();
         let mut t = tf("world", "c", 0.0, [0.1, 0.0, 0.3], 0.0);
         t.transform.rotation = Quaternion { x: 0.0, y: 0.0, z: 3e19, w: 3e19 };
-        assert_eq!(b.insert(&TfMessage { transforms: vec![t] }, true, 0.0).skipped, 0);
+        assert_eq!(b.insert(&TfMessage { transforms: vec![t] }, Stream::Static, 0.0).skipped, 0);
         // A quarter turn about z: the child's (0.2, 0, 0) lands at (0.1, 0.2, 0.3).
         let p = b.point_in("c", Vec3::new(0.2, 0.0, 0.0), "world", 0.0).unwrap();
         assert!((p - Vec3::new(0.1, 0.2, 0.3)).length() < 1e-6, "{p}");
         let mut inf = tf("world", "e", 0.0, [0.0; 3], 0.0);
         inf.transform.rotation = Quaternion { x: 0.0, y: 0.0, z: f64::MAX, w: f64::MAX };
-        assert_eq!(b.insert(&TfMessage { transforms: vec![inf] }, true, 0.0).skipped, 0, "f64::MAX components still normalise");
+        assert_eq!(b.insert(&TfMessage { transforms: vec![inf] }, Stream::Static, 0.0).skipped, 0, "f64::MAX components still normalise");
     }
 }

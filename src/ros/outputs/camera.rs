@@ -9,7 +9,8 @@ use std::time::Instant;
 
 use ros2_client::Publisher;
 
-use crate::render::{Camera, Frame, PendingFrame};
+use crate::render::{Camera, CameraView, Coloring, Frame, PendingFrame};
+use crate::ros::inputs::tf_buffer::{Pose, TfError};
 use crate::ros::outputs::{Output, Setup, Turn};
 use crate::ros::params::settings::NodeSettings;
 use crate::ros::wire::qos;
@@ -33,7 +34,7 @@ pub struct Shot {
 pub struct Frames {
     /// The fixed camera (its pose when `camera_frame` is empty; its size and field of view always).
     fixed: Camera,
-    color_by_speed: bool,
+    coloring: Coloring,
     pending: Option<(PendingFrame, wire::Header, Camera)>,
     latest: Option<Shot>,
     /// Since when `camera_frame` has not been on TF, and whether that was said.
@@ -45,8 +46,8 @@ impl Frames {
     pub const FRAME: &'static str = "particle_sim_camera";
 
     /// The frames of the fixed camera `camera` (and the colouring).
-    pub fn new((camera, color_by_speed): (Camera, bool)) -> Self {
-        Self { fixed: camera, color_by_speed, pending: None, latest: None, lost: None }
+    pub fn new(view: CameraView) -> Self {
+        Self { fixed: view.camera, coloring: view.coloring, pending: None, latest: None, lost: None }
     }
 
     /// The fixed camera.
@@ -66,9 +67,9 @@ impl Frames {
 
     /// The camera of a frame of `s`'s size: the fixed one, or the one whose optical frame is at
     /// `optical` (a pose in the cloud's frame).
-    pub fn camera_at(&self, optical: Option<(glam::Vec3, glam::Quat)>, s: &NodeSettings) -> Camera {
+    pub fn camera_at(&self, optical: Option<Pose>, s: &NodeSettings) -> Camera {
         let fixed = Camera { width: s.image_width, height: s.image_height, fov_y_deg: s.image_fov as f32, ..self.fixed };
-        optical.map_or(fixed, |(o, q)| fixed.from_optical(o, q))
+        optical.map_or(fixed, |p| fixed.from_optical(p.origin, p.rotation))
     }
 
     /// Submits a frame of the state now through the camera the settings name (`pose`: where TF
@@ -80,7 +81,7 @@ impl Frames {
         sim: &mut Simulation,
         s: &NodeSettings,
         stamp: wire::Time,
-        pose: Result<Option<(glam::Vec3, glam::Quat)>, String>,
+        pose: Result<Option<Pose>, TfError>,
     ) -> Result<Option<String>, crate::error::SimError> {
         if self.pending.is_some() {
             return Ok(None);
@@ -101,7 +102,7 @@ impl Frames {
         };
         let frame_id = if s.camera_frame.is_empty() { Self::FRAME.to_string() } else { s.camera_frame.clone() };
         let camera = self.camera_at(pose, s);
-        let p = sim.render_submit(&camera, self.color_by_speed)?;
+        let p = sim.render_submit(&camera, self.coloring)?;
         self.pending = Some((p, wire::Header { stamp, frame_id }, camera));
         Ok(None)
     }

@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 
 use ros2_client::Node;
 
-use crate::render::Camera;
+use crate::render::CameraView;
 use crate::ros::inputs::colliders::TfColliders;
 use crate::ros::params::settings::NodeSettings;
 use crate::ros::wire::names::Names;
@@ -59,7 +59,7 @@ pub struct Setup<'a> {
     /// The settings at start.
     pub settings: &'a NodeSettings,
     /// The fixed camera, and whether it colours by speed.
-    pub camera: (Camera, bool),
+    pub camera: CameraView,
     /// The clouds' counts, shared by the outputs that report them.
     pub counts: Arc<CloudCounts>,
 }

@@ -18,7 +18,7 @@ use crate::ros::wire::qos;
 use crate::ros::wire;
 use crate::ros::NodeError;
 use crate::sim::Simulation;
-use crate::stats::Stats;
+use crate::stats::{StateStats, Stats};
 
 /// Stats message rate, Hz.
 pub const STATS_RATE: f64 = 2.0;
@@ -29,7 +29,7 @@ pub struct StatsOutput {
     counts: Arc<CloudCounts>,
     window: Option<StatsWindow>,
     /// The last statistics and grid overflow.
-    last: Option<(Stats, u32)>,
+    last: Option<StateStats>,
 }
 
 impl StatsOutput {
@@ -79,7 +79,7 @@ impl Output for StatsOutput {
 
     fn poll(&mut self, t: &mut Turn) {
         match t.sim.poll_snapshot() {
-            Ok(Some(s)) => self.last = Some((Stats::of(&s.particles), s.grid_overflow)),
+            Ok(Some(s)) => self.last = Some(StateStats { stats: Stats::of(&s.particles), grid_overflow: s.grid_overflow }),
             Ok(None) => {}
             Err(e) => log::error!("readback: {e}"),
         }
@@ -88,8 +88,8 @@ impl Output for StatsOutput {
 
 /// The stats message of the simulation now, with the window's rates and the last statistics
 /// (and grid overflow).
-pub fn stats_message(sim: &Simulation, stamp: wire::Time, rates: &Rates, last: Option<(Stats, u32)>, points: u32) -> wire::SimStats {
-    let (st, overflow) = last.unwrap_or((Stats::default(), 0));
+pub fn stats_message(sim: &Simulation, stamp: wire::Time, rates: &Rates, last: Option<StateStats>, points: u32) -> wire::SimStats {
+    let StateStats { stats: st, grid_overflow: overflow } = last.unwrap_or_default();
     wire::SimStats {
         stamp,
         step: sim.step_count(),

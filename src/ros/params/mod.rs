@@ -38,9 +38,19 @@ pub struct Change {
     pub model: bool,
 }
 
-/// The row of any parameter, the model's or the node's: the one registry, as the node sees it.
-pub fn spec(name: &str) -> Option<(&'static Spec, bool)> {
-    crate::params::spec_of(name).map(|s| (s, true)).or_else(|| settings::setting(name).map(|s| (s, false)))
+/// Which table a parameter's row is in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Table {
+    /// The model's (the simulation's half of the store).
+    Model,
+    /// The node's settings.
+    Node,
+}
+
+/// The row of any parameter, the model's or the node's, and its table: the one registry, as
+/// the node sees it.
+pub fn spec(name: &str) -> Option<(&'static Spec, Table)> {
+    crate::params::spec_of(name).map(|s| (s, Table::Model)).or_else(|| settings::setting(name).map(|s| (s, Table::Node)))
 }
 
 /// Every parameter name: the model's, then the settings'.
@@ -81,9 +91,9 @@ pub fn to_ros(v: Value) -> RosValue {
 
 /// Parses and checks one value by its row (relations are checked when the whole set is applied).
 pub fn parse(name: &str, value: &RosValue) -> Result<Change, SetError> {
-    let (spec, model) = spec(name).ok_or_else(|| SetError::Unknown(short(name)))?;
+    let (spec, table) = spec(name).ok_or_else(|| SetError::Unknown(short(name)))?;
     let value = spec.check(from_ros(spec, value)?)?;
-    Ok(Change { name: spec.name, value, model })
+    Ok(Change { name: spec.name, value, model: table == Table::Model })
 }
 
 /// Sphere files read for a set, by the path it names: what the set's `collider_spheres`

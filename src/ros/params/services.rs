@@ -204,7 +204,7 @@ fn result(r: Result<(), SetError>) -> raw::SetParametersResult {
 
 /// Description, unit and range of a parameter, from its one row.
 pub fn describe(name: &str, value: &ParameterValue) -> ParameterDescriptor {
-    let Some((row, model)) = params::spec(name) else {
+    let Some((row, table)) = params::spec(name) else {
         return ParameterDescriptor::unknown(name);
     };
     let mut d = ParameterDescriptor::from_value(name, value);
@@ -226,7 +226,7 @@ pub fn describe(name: &str, value: &ParameterValue) -> ParameterDescriptor {
         Kind::Integer { min, max } => d.range = NumericRange::IntegerRange { from_value: min, to_value: max, step: 1 },
         _ => {}
     }
-    if model {
+    if table == params::Table::Model {
         d.additional_constraints += " (relations between parameters are checked too: see `particle_sim params`)";
     }
     d

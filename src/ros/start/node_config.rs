@@ -8,7 +8,7 @@ is refused at start, naming the file, the key and the reason.
 
 use ros2_client::ParameterValue as RosValue;
 
-use crate::render::Camera;
+use crate::render::CameraView;
 use crate::ros::params::settings::{self, NodeSettings};
 use crate::ros::params::{self, file as params_file, SetError};
 use crate::ros::start::ros_args::RosArgs;
@@ -29,7 +29,7 @@ pub struct NodeConfig {
     /// Stop after this many seconds (0: run until SIGINT/SIGTERM).
     pub duration: f64,
     /// The camera of the `image` topic, and whether it colours by speed.
-    pub camera: (Camera, bool),
+    pub camera: CameraView,
     /// The rest of `--ros-args` (remappings).
     pub ros: RosArgs,
     /// The DDS domain (`ROS_DOMAIN_ID`), checked here so a bad one is refused before the
@@ -49,7 +49,7 @@ impl NodeConfig {
         namespace: String,
         node_name: String,
         duration: f64,
-        camera: (Camera, bool),
+        camera: CameraView,
         ros: RosArgs,
     ) -> Result<Self, NodeError> {
         let mut s = NodeSettings::default();
@@ -129,8 +129,9 @@ mod tests {
 
     fn config(given: &[(&'static str, &str)], ros: RosArgs) -> Result<NodeConfig, NodeError> {
         let given: Vec<(&'static str, String)> = given.iter().map(|(n, t)| (*n, t.to_string())).collect();
-        let cam = Camera::default_for(&Preset::Default.params(), 16, 16);
-        NodeConfig::new(scene(), &given, "/".into(), "particle_sim".into(), 0.0, (cam, true), ros)
+        let camera = crate::render::Camera::default_for(&Preset::Default.params(), 16, 16);
+        let view = CameraView { camera, coloring: crate::render::Coloring::BySpeed };
+        NodeConfig::new(scene(), &given, "/".into(), "particle_sim".into(), 0.0, view, ros)
     }
 
     #[test]
