@@ -124,3 +124,22 @@ impl Camera {
         (right, right.cross(f))
     }
 }
+
+/// How particles are coloured in an image.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Coloring {
+    /// By speed, 0 to [`crate::render::speed_scale`] over the colour map.
+    #[default]
+    BySpeed,
+    /// One fixed colour.
+    Fixed,
+}
+
+/// A camera and how it colours: what a caller draws through.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraView {
+    /// The camera.
+    pub camera: Camera,
+    /// The colouring.
+    pub coloring: Coloring,
+}

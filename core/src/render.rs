@@ -9,7 +9,7 @@ use std::sync::{Arc, Mutex};
 
 use glam::Vec3;
 
-pub use crate::camera::Camera;
+pub use crate::camera::{Camera, CameraView, Coloring};
 use crate::error::SimError;
 use crate::gpu::context::GpuContext;
 use crate::gpu::resources::{self, Bind};
@@ -27,25 +27,6 @@ const RANGE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 pub const FACES: [f64; 3] = [0.11, 0.12, 0.14];
 /// Background colour, 0..1 (the corners of an empty view).
 pub const BACKGROUND: [f64; 3] = [0.08, 0.09, 0.11];
-
-/// How particles are coloured in an image.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Coloring {
-    /// By speed, 0 to [`speed_scale`] over the colour map.
-    #[default]
-    BySpeed,
-    /// One fixed colour.
-    Fixed,
-}
-
-/// A camera and how it colours: what a caller draws through.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CameraView {
-    /// The camera.
-    pub camera: Camera,
-    /// The colouring.
-    pub coloring: Coloring,
-}
 
 /// What is drawn besides the particles.
 #[derive(Clone, Copy, Debug)]
