@@ -193,7 +193,7 @@ def main():
     ap.add_argument("--window", type=float, default=3.0, help="seconds measured at each rate (at least 30 clouds' worth)")
     ap.add_argument("--out", default=str(ROOT / "target" / "cloud_ceiling.jsonl"))
     a = ap.parse_args()
-    bins = [b.split("=", 1) for b in a.bin] or [["current", str(ROOT / "target" / "release" / "particle_sim")]]
+    bins = [b.split("=", 1) for b in a.bin] or [["current", str(Path(os.environ.get("CARGO_TARGET_DIR") or ROOT / "target") / "release" / "particle_sim")]]
     domain = 40
     with open(a.out, "w") as out:
         udp = udp_ceiling()

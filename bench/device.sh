@@ -57,10 +57,10 @@ camera_cost() {
   local w=$1 h=$2
   $B render --preset cuda-sample --backend gpu --particles 65536 --steps 200 --width "$w" --height "$h" --out /tmp/frame.png 2>&1 | tail -1
   for rate in 0 30 0 30; do
-    ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST RUST_LOG=warn,particle_sim::ros::node=debug timeout 30 bash tests/e2e/netns.sh $B run --backend gpu \
+    ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST RUST_LOG=warn,particle_sim::ros::outputs::stats=debug timeout 30 bash bench/isolated.sh $B run --backend gpu \
       --preset cuda-sample --particles 65536 --realtime-factor 100000 --publish-rate 30 --image-rate $rate \
       --image-width "$w" --image-height "$h" --duration 12 2>&1 | grep -o "steps_per_second: [0-9.]*" | tail -8 \
-      | awk -v r=$rate -v size="${w}x${h}" '{s+=$2; n++} END {printf "camera %s at %s Hz: %.0f steps/s (mean of the last %d stats windows)\n", size, r, s/n, n}'
+      | bash bench/mean_steps.sh "camera ${w}x${h} at $rate Hz"
   done
 }
 # cloud_cost: the GPU's pack + readback time per cloud at 65,536 .. 4,194,304 points, then
@@ -69,10 +69,9 @@ camera_cost() {
 cloud_cost() {
   timeout 120 devbin/cloud_cost --backend gpu 2>&1 | tail -3
   for rate in 0.001 30 0.001 30; do
-    ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST RUST_LOG=warn,particle_sim::ros::node=debug timeout 30 bash tests/e2e/netns.sh $B run --backend gpu \
+    ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST RUST_LOG=warn,particle_sim::ros::outputs::stats=debug timeout 30 bash bench/isolated.sh $B run --backend gpu \
       --preset cuda-sample --particles 1048576 --realtime-factor 100000 --publish-rate $rate --duration 12 2>&1 \
-      | grep -o "steps_per_second: [0-9.]*" | tail -8 \
-      | awk -v r=$rate '{s+=$2; n++} END {printf "1 M-point cloud at %s Hz: %.0f steps/s (mean of the last %d stats windows)\n", r, s/n, n}'
+      | grep -o "steps_per_second: [0-9.]*" | tail -8 | bash bench/mean_steps.sh "1 M-point cloud at $rate Hz"
   done
 }
 case "$what" in

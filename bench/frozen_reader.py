@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-BIN = ROOT / "target" / "release" / "particle_sim"
+BIN = Path(os.environ.get("CARGO_TARGET_DIR") or ROOT / "target") / "release" / "particle_sim"
 LISTENER = ROOT / "tests" / "e2e" / "cloud_listener.py"
 sys.path.insert(0, str(ROOT / "tests" / "e2e"))
 from fastdds_profile import write_profile  # noqa: E402

@@ -18,7 +18,7 @@ import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 ROOT = Path(__file__).resolve().parents[1]
-BIN = str(ROOT / "target" / "release" / "particle_sim")
+BIN = str(Path(os.environ.get("CARGO_TARGET_DIR") or ROOT / "target") / "release" / "particle_sim")
 
 
 def steps_per_second(a, image_rate, domain, seconds=10.0):

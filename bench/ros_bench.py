@@ -23,7 +23,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy, qos_profile_
 from sensor_msgs.msg import PointCloud2
 
 ROOT = Path(__file__).resolve().parents[1]
-BIN = Path(os.environ.get("PARTICLE_SIM_BIN", ROOT / "target" / "release" / "particle_sim"))
+BIN = Path(os.environ.get("PARTICLE_SIM_BIN") or Path(os.environ.get("CARGO_TARGET_DIR") or ROOT / "target") / "release" / "particle_sim")
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
 
 

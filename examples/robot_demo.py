@@ -97,7 +97,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--seconds", type=float, default=12.0)
     ap.add_argument("--out", default=str(ROOT / "target" / "robot_demo"))
-    ap.add_argument("--bin", default=str(ROOT / "target" / "release" / "particle_sim"))
+    ap.add_argument("--bin", default=str(Path(os.environ.get("CARGO_TARGET_DIR") or ROOT / "target") / "release" / "particle_sim"))
     a = ap.parse_args()
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)

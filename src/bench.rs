@@ -138,18 +138,6 @@ pub fn spheres_in_the_pile(p: &SimParams, n: u32) -> Vec<crate::bodies::Body> {
     spheres.chunks(64).map(|s| Body { origin: s[0].center, rotation: glam::Quat::IDENTITY, spheres: s.to_vec() }).collect()
 }
 
-/// The cuda-sample scene for `n` particles: the sample's box up to 262,144 particles (as the
-/// sample itself runs them), above that a box grown to keep the sample's density (16,384 per 8 m^3).
-pub fn cuda_scene(n: u32) -> SimParams {
-    let mut p = Preset::CudaSample.params();
-    if n > 262_144 {
-        let half = (n as f32 / 16_384.0).cbrt();
-        p.world_min = glam::Vec3::splat(-half);
-        p.world_max = glam::Vec3::splat(half);
-    }
-    p
-}
-
 /// Counts of the sweep.
 pub const SWEEP_COUNTS: [u32; 6] = [16_384, 65_536, 262_144, 1 << 20, 1 << 22, 1 << 24];
 
@@ -193,7 +181,9 @@ pub fn sweep(
             let budget = if kind == EngineKind::Gpu { 4.0e9 } else { SLOW_CASE_PARTICLE_STEPS };
             let steps = base.steps.min(((budget / n as f64) as u32).max(if kind == EngineKind::Gpu { 200 } else { 20 }));
             let cfg = BenchConfig {
-                params: cuda_scene(n),
+                // The sample's box up to 262,144 (as the sample runs them), then grown to keep
+                // its density: the rule every command shares.
+                params: Preset::CudaSample.params_for(n),
                 particles: n,
                 steps,
                 warmup: base.warmup.min(steps / 4),

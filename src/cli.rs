@@ -39,8 +39,8 @@ pub enum Command {
     Bench(BenchArgs),
     /// Run the simulation offline, then write a PNG (or one every K steps).
     Render(RenderArgs),
-    /// List the model parameters with units, ranges and preset values.
-    Params,
+    /// List the model parameters and node settings with units, ranges and defaults.
+    Params(ParamsArgs),
 }
 
 /// A parser of one of the core's choices: its name ([`std::str::FromStr`]), with the names and
@@ -240,6 +240,14 @@ impl CameraArgs {
     }
 }
 
+/// `params`.
+#[derive(Args, Debug)]
+pub struct ParamsArgs {
+    /// As the Markdown tables README.md holds (a test keeps the two the same).
+    #[arg(long)]
+    pub markdown: bool,
+}
+
 /// `render`.
 #[derive(Args, Debug)]
 pub struct RenderArgs {
@@ -340,7 +348,9 @@ impl SceneArgs {
     /// Preset, then the config file, then each `--set`, each validated.
     pub fn resolve(&self) -> Result<SceneConfig, CliError> {
         let preset = self.preset.unwrap_or(Preset::Default);
-        let mut params = preset.params();
+        let particles = self.particles.unwrap_or(preset.particles());
+        // The preset's box, grown past its capacity (a box set by --config or --set wins).
+        let mut params = preset.params_for(particles);
         if let Some(path) = &self.config {
             let config = |why| CliError::Config { path: crate::registry::short_path(path), why };
             let text = read_config(path).map_err(|e| config(e.into()))?;
@@ -351,7 +361,6 @@ impl SceneArgs {
             params.set_str(k.trim(), v)?;
         }
         params.validate()?;
-        let particles = self.particles.unwrap_or(preset.particles());
         if particles == 0 {
             return Err(CliError::NoParticles);
         }
@@ -429,31 +438,4 @@ pub enum CliError {
     /// The node's configuration refused.
     #[error(transparent)]
     Node(#[from] crate::ros::NodeError),
-}
-
-/// The parameter table, as `particle_sim params` prints it: the model's rows with both presets'
-/// values, then the node settings' with their defaults.
-pub fn params_table() -> String {
-    use crate::params::PARAMS;
-    let (d, c) = (Preset::Default.params(), Preset::CudaSample.params());
-    let show = |p: &crate::params::SimParams, name| p.get(name).map(|v| v.to_string()).unwrap_or_default();
-    let mut out = format!("{:<18} {:<7} {:<22} {:<22} {}\n", "name", "unit", "default", "cuda-sample", "description");
-    for s in PARAMS {
-        let (a, b) = (show(&d, s.name), show(&c, s.name));
-        out += &format!("{:<18} {:<7} {:<22} {:<22} {} ({})\n", s.name, s.unit, a, b, s.description, s.constraints());
-    }
-    // Columns as wide as their longest entry, so that every row lines up.
-    let default = |s: &crate::registry::Spec| format!("{:?}", settings::default_text(s.name));
-    let width = |f: &dyn Fn(&crate::registry::Spec) -> String, title: &str| {
-        SETTINGS.iter().map(f).chain([title.to_string()]).map(|x| x.len()).max().unwrap_or(0)
-    };
-    let (wn, wu, wd) = (width(&|s| s.name.into(), "name"), width(&|s| s.unit.into(), "unit"), width(&default, "default"));
-    out += &format!(
-        "\nnode settings (ROS parameters of `run`; on the command line --NAME with - for _)\n{:<wn$} {:<wu$} {:<wd$} {}\n",
-        "name", "unit", "default", "description"
-    );
-    for s in SETTINGS {
-        out += &format!("{:<wn$} {:<wu$} {:<wd$} {} ({})\n", s.name, s.unit, default(s), s.description, s.constraints());
-    }
-    out
 }

@@ -12,7 +12,8 @@ that layer below this one. Its modules are re-exported here under their own name
 Layers point one way, top to bottom: front ends → `sim` (the `Simulation` facade) → engines →
 model; `core/src/lib.rs` maps everything below the front ends.
 
-- [`cli`]: clap arguments, lifted into validated configurations; `main.rs`: the entry, the only
+- [`cli`]: clap arguments, lifted into validated configurations; [`params_table`]: the
+  parameter tables `particle_sim params` prints (and README.md holds); `main.rs`: the entry, the only
   reader of the environment besides [`ros`] (for the ROS variables) and the only `anyhow` user.
 - [`mod@bench`]: `particle_sim bench`, one configuration or the sweep; kernel choices come in
   through the facade ([`sim::Tuning`]).
@@ -64,4 +65,5 @@ pub use particle_sim_core::{
 
 pub mod bench;
 pub mod cli;
+pub mod params_table;
 pub mod ros;

@@ -28,6 +28,29 @@ fn ensure_runtime_dir() {
     }
 }
 
+/// The log's filter: the level (`--ros-args --log-level`, else info), the vendored and driver
+/// crates at warn (RustDDS at info writes thousands of lines a minute; ros2-client's ROS_DISTRO
+/// check is noise where no ROS is installed), then `RUST_LOG`'s directives, which win for what
+/// they name: `RUST_LOG=info` keeps the vendored crates at warn, `RUST_LOG=rustdds=debug` does not.
+fn log_filter(level: Option<&str>) -> String {
+    let ours = format!(
+        "{},rustdds=warn,rustdds::network::udp_sender=error,ros2_client=warn,ros2_client::distributions=error,\
+         wgpu_core=warn,wgpu_hal=warn,naga=warn",
+        level.unwrap_or("info")
+    );
+    match std::env::var("RUST_LOG") {
+        // A bare level (`info`) is the default level: it goes first, before the crates' levels.
+        Ok(user) if !user.trim().is_empty() => {
+            let (bare, named): (Vec<&str>, Vec<&str>) =
+                user.split(',').map(str::trim).filter(|d| !d.is_empty()).partition(|d| !d.contains('='));
+            let rest = ours.split_once(',').map_or("", |(_, r)| r);
+            let default = bare.last().copied().unwrap_or(level.unwrap_or("info"));
+            [default, rest].into_iter().chain(named).collect::<Vec<_>>().join(",")
+        }
+        _ => ours,
+    }
+}
+
 fn main() -> ExitCode {
     ensure_runtime_dir();
     // `--ros-args ...` (as `ros2 run` and `launch_ros` pass them) are split off first.
@@ -38,15 +61,7 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let level = ros.log_level.clone().unwrap_or_else(|| "info".into());
-    // The DDS libraries' per-topic lines and ros2-client's ROS_DISTRO check (no ROS install is
-    // needed) stay out of the default log.
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(format!(
-        "{level},rustdds=warn,rustdds::network::udp_sender=error,ros2_client::context=warn,ros2_client::distributions=error,\
-         wgpu_core=warn,wgpu_hal=warn,naga=warn"
-    )))
-    .format_timestamp_millis()
-    .init();
+    env_logger::Builder::new().parse_filters(&log_filter(ros.log_level.as_deref())).format_timestamp_millis().init();
     match run(argv, ros) {
         Ok(code) => code,
         Err(e) => {
@@ -62,8 +77,9 @@ fn run(argv: Vec<String>, ros: RosArgs) -> Result<ExitCode> {
         Some(Command::Simulate(a)) => simulate(a),
         Some(Command::Bench(a)) => bench_cmd(a),
         Some(Command::Render(a)) => render_cmd(a),
-        Some(Command::Params) => {
-            print!("{}", particle_sim::cli::params_table());
+        Some(Command::Params(a)) => {
+            let table = if a.markdown { particle_sim::params_table::params_markdown() } else { particle_sim::params_table::params_table() };
+            print!("{table}");
             Ok(ExitCode::SUCCESS)
         }
         Some(Command::Run(a)) => run_node(&a, ros),
@@ -162,7 +178,7 @@ fn simulate(a: SimulateArgs) -> Result<ExitCode> {
 fn bench_cmd(a: BenchArgs) -> Result<ExitCode> {
     let mut scene_args = a.scene.clone();
     // Benchmarks default to the sample's scene (its help says so).
-    let preset = *scene_args.preset.get_or_insert(Preset::CudaSample);
+    scene_args.preset.get_or_insert(Preset::CudaSample);
     let mut scene = resolve(&scene_args)?;
     a.apply_tuning(&mut scene.engine, &mut scene.grid)?;
     let cfg = BenchConfig {
@@ -195,14 +211,6 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode> {
             }
         })?
     } else {
-        let cfg = BenchConfig {
-            params: if preset == Preset::CudaSample && a.scene.set.is_empty() && a.scene.config.is_none() {
-                bench::cuda_scene(scene.particles)
-            } else {
-                scene.params
-            },
-            ..cfg
-        };
         let r = bench::run(&cfg).map_err(|e| e.to_string());
         if a.json {
             json_line(&r);

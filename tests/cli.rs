@@ -394,3 +394,19 @@ fn a_run_that_diverges_says_so() {
     let out = bin().args(["simulate", "--backend", "cpu", "--particles", "2048", "--steps", "300"]).output().unwrap();
     assert!(!String::from_utf8_lossy(&out.stderr).contains("diverged"));
 }
+
+#[test]
+fn the_readme_holds_the_parameter_tables_the_registry_makes() {
+    let out = bin().args(["params", "--markdown"]).output().unwrap();
+    assert!(out.status.success());
+    let table = String::from_utf8(out.stdout).unwrap();
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let begin = readme.find("<!-- params:begin").expect("README has the params block");
+    let start = begin + readme[begin..].find('\n').unwrap() + 1;
+    let end = readme.find("<!-- params:end -->").expect("README ends the params block");
+    assert_eq!(
+        &readme[start..end],
+        table,
+        "README.md's parameter tables drifted: paste `particle_sim params --markdown` between the markers"
+    );
+}

@@ -75,4 +75,11 @@ if ! "$VENV/bin/python" -c 'import colcon_core, colcon_ros, colcon_cmake, colcon
   "$VENV/bin/pip" install -q colcon-core colcon-ros colcon-cmake colcon-package-selection colcon-recursive-crawl \
     colcon-parallel-executor colcon-output colcon-package-information ros-ament-index-python
 fi
+# What rclpy scripts outside the test run need (examples/, bench/): `source .venv/ros_env.sh`.
+cat > "$VENV/ros_env.sh" <<ENV
+# Written by tests/setup_env.sh: the environment of the ROS 2 wheels in this venv.
+export RMW_IMPLEMENTATION=rmw_fastrtps_cpp ROS_DISTRO=kilted
+export ROS_LOG_DIR=\${ROS_LOG_DIR:-$ROOT/target/ros-logs}
+mkdir -p "\$ROS_LOG_DIR"
+ENV
 echo "setup: ok"

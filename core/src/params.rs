@@ -108,6 +108,38 @@ impl Preset {
     pub fn particles(self) -> u32 {
         16_384
     }
+
+    /// The most particles the preset's own box holds as its scene lays them out: the sample's
+    /// 64^3 grid of one-diameter cells (262,144); the default's 1.6 m box of 4 cm cells (64,000
+    /// cells, 65,536 particles a little over one a cell).
+    pub fn capacity(self) -> u32 {
+        match self {
+            Preset::Default => 65_536,
+            Preset::CudaSample => 262_144,
+        }
+    }
+
+    /// The preset's parameters for `n` particles: its own up to [`Self::capacity`]; above, a box
+    /// grown to keep the preset's density ([`Self::particles`] in its own box), around the same
+    /// centre, the default's still on the ground. The one rule of the node, `simulate` and
+    /// `bench` (a count past the box's capacity would pile into cells a grid cannot hold).
+    pub fn params_for(self, n: u32) -> SimParams {
+        let mut p = self.params();
+        if n <= self.capacity() {
+            return p;
+        }
+        let s = (n as f32 / self.particles() as f32).cbrt();
+        let (lo, hi) = (p.world_min, p.world_max);
+        let (centre, half) = ((lo + hi) * 0.5, (hi - lo) * 0.5 * s);
+        p.world_min = centre - half;
+        p.world_max = centre + half;
+        if self == Preset::Default {
+            // On the ground plane z = 0, as the preset's own box.
+            p.world_max.z -= p.world_min.z - lo.z;
+            p.world_min.z = lo.z;
+        }
+        p
+    }
 }
 
 /// The row of a parameter by name.
@@ -257,6 +289,27 @@ mod tests {
         assert_eq!(" cuda-sample ".parse::<Preset>().unwrap(), Preset::CudaSample);
         assert_eq!("default".parse::<Preset>().unwrap(), Preset::Default);
         assert_eq!("cuda".parse::<Preset>().unwrap_err().to_string(), "'cuda' is not one of default, cuda-sample");
+    }
+
+    #[test]
+    fn past_its_capacity_a_preset_grows_its_box_to_keep_its_density() {
+        for preset in [Preset::Default, Preset::CudaSample] {
+            let own = preset.params();
+            assert_eq!(preset.params_for(preset.capacity()), own, "{preset:?} holds its capacity in its own box");
+            let n = 1 << 20;
+            let p = preset.params_for(n);
+            p.validate().unwrap();
+            let volume = |q: &SimParams| (q.world_max - q.world_min).element_product() as f64;
+            let density = |q: &SimParams, n: u32| n as f64 / volume(q);
+            assert!((density(&p, n) / density(&own, preset.particles()) - 1.0).abs() < 1e-3, "{preset:?}");
+            // Room for every particle's cell of one diameter.
+            assert!(volume(&p) >= n as f64 * (2.0 * p.particle_radius as f64).powi(3), "{preset:?}");
+        }
+        // The default's pile stays on the ground plane; the sample's box stays centred.
+        let d = Preset::Default.params_for(1 << 20);
+        assert_eq!(d.world_min.z, 0.0);
+        let c = Preset::CudaSample.params_for(1 << 20);
+        assert_eq!(c.world_min, -c.world_max);
     }
 
     #[test]

@@ -11,6 +11,9 @@ use ros2_client::Publisher;
 
 use crate::render::{Camera, CameraView, Coloring, Frame, PendingFrame};
 use crate::ros::inputs::tf_buffer::{Pose, TfError};
+use std::sync::Arc;
+
+use crate::ros::outputs::writer::Writer;
 use crate::ros::outputs::{Output, Setup, Turn};
 use crate::ros::params::settings::NodeSettings;
 use crate::ros::wire::qos;
@@ -124,27 +127,50 @@ impl Frames {
     }
 }
 
-/// The colour and depth images with their camera_info.
+/// The colour and depth images with their camera_info, written on a thread of their own.
 pub struct Images {
+    publishers: Arc<ImagePublishers>,
+    writer: Writer,
+    /// The last frame published.
+    seen: u64,
+}
+
+/// The image topics' publishers.
+struct ImagePublishers {
     color: [Publisher<wire::Image>; 2],
     color_info: [Publisher<wire::CameraInfo>; 2],
     depth: Publisher<wire::Image>,
     depth_info: Publisher<wire::CameraInfo>,
-    /// The last frame published.
-    seen: u64,
+}
+
+impl ImagePublishers {
+    /// Writes one frame's messages (a write error carries the whole message: counted, not
+    /// printed).
+    fn publish(&self, color: wire::Image, depth: wire::Image, info: wire::CameraInfo) {
+        let mut failed = 0;
+        for (image, inf) in self.color.iter().zip(&self.color_info) {
+            failed += image.publish(color.clone()).is_err() as u32;
+            failed += inf.publish(info.clone()).is_err() as u32;
+        }
+        failed += self.depth.publish(depth).is_err() as u32;
+        failed += self.depth_info.publish(info).is_err() as u32;
+        if failed > 0 {
+            log::debug!("{failed} camera messages not written");
+        }
+    }
 }
 
 impl Images {
     /// The publishers, with the cloud's QoS.
     pub fn new(s: &mut Setup) -> Result<Self, NodeError> {
         let (q, n) = (qos::cloud_qos(s.settings.qos), s.names);
-        Ok(Self {
+        let publishers = ImagePublishers {
             color: [n.publisher(s.node, "color/image", &q)?, n.publisher(s.node, "image", &q)?],
             color_info: [n.publisher(s.node, "color/camera_info", &q)?, n.publisher(s.node, "camera_info", &q)?],
             depth: n.publisher(s.node, "depth/image", &q)?,
             depth_info: n.publisher(s.node, "depth/camera_info", &q)?,
-            seen: 0,
-        })
+        };
+        Ok(Self { publishers: Arc::new(publishers), writer: Writer::start("image-writer")?, seen: 0 })
     }
 }
 
@@ -168,16 +194,12 @@ impl Output for Images {
         let Some(shot) = t.frames.latest().filter(|s| s.seq > self.seen) else { return };
         self.seen = shot.seq;
         let info = wire::CameraInfo::of(shot.header.clone(), &shot.camera);
-        // (A write error carries the whole message: counted, not printed.)
-        let mut failed = 0;
-        for (image, inf) in self.color.iter().zip(&self.color_info) {
-            failed += image.publish(wire::Image::rgb8(shot.header.clone(), &shot.frame)).is_err() as u32;
-            failed += inf.publish(info.clone()).is_err() as u32;
-        }
-        failed += self.depth.publish(wire::Image::depth32(shot.header.clone(), &shot.frame)).is_err() as u32;
-        failed += self.depth_info.publish(info).is_err() as u32;
-        if failed > 0 {
-            log::debug!("{failed} camera messages not written");
-        }
+        let (color, depth) = (wire::Image::rgb8(shot.header.clone(), &shot.frame), wire::Image::depth32(shot.header.clone(), &shot.frame));
+        let publishers = self.publishers.clone();
+        self.writer.send(move || publishers.publish(color, depth, info));
+    }
+
+    fn stop(&mut self) {
+        self.writer.stop(std::time::Duration::from_millis(500));
     }
 }

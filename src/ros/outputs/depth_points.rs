@@ -4,7 +4,11 @@ x y z rgb in the camera's optical frame, NaN where the ray meets nothing), made 
 frame the camera draws after it is due: at most one per image, with the images' stamp and frame.
 */
 
+use std::sync::Arc;
+
 use ros2_client::Publisher;
+
+use crate::ros::outputs::writer::Writer;
 
 use crate::ros::outputs::{Output, Setup, Turn};
 use crate::ros::params::settings::NodeSettings;
@@ -12,9 +16,10 @@ use crate::ros::wire::qos;
 use crate::ros::wire;
 use crate::ros::NodeError;
 
-/// The registered cloud's publisher, and the frame it waits for.
+/// The registered cloud's publisher (written on a thread of its own), and the frame it waits for.
 pub struct DepthPoints {
-    publisher: Publisher<wire::PointCloud2>,
+    publisher: Arc<Publisher<wire::PointCloud2>>,
+    writer: Writer,
     /// Due: the frame after this one goes out (None: not due).
     after: Option<u64>,
 }
@@ -22,7 +27,8 @@ pub struct DepthPoints {
 impl DepthPoints {
     /// The publisher, with the cloud's QoS.
     pub fn new(s: &mut Setup) -> Result<Self, NodeError> {
-        Ok(Self { publisher: s.names.publisher(s.node, "depth/points", &qos::cloud_qos(s.settings.qos))?, after: None })
+        let publisher = Arc::new(s.names.publisher(s.node, "depth/points", &qos::cloud_qos(s.settings.qos))?);
+        Ok(Self { publisher, writer: Writer::start("points-writer")?, after: None })
     }
 }
 
@@ -41,8 +47,15 @@ impl Output for DepthPoints {
         self.after = None;
         let f = &shot.frame;
         let cloud = wire::PointCloud2::organised_xyzrgb(shot.header.clone(), f.width, f.height, f.registered_points(&shot.camera));
-        if let Err(e) = self.publisher.publish(cloud) {
-            log::debug!("depth/points not written: {e:?}");
-        }
+        let publisher = self.publisher.clone();
+        self.writer.send(move || {
+            if let Err(e) = publisher.publish(cloud) {
+                log::debug!("depth/points not written: {e:?}");
+            }
+        });
+    }
+
+    fn stop(&mut self) {
+        self.writer.stop(std::time::Duration::from_millis(500));
     }
 }

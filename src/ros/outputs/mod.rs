@@ -37,6 +37,8 @@ macro_rules! outputs {
     };
 }
 
+pub mod writer;
+
 outputs! {
     frames::StaticFrames,
     markers::Markers,

@@ -61,6 +61,7 @@ impl Output for StatsOutput {
             }
         };
         let rates = window.roll(now, steps, time, published);
+        log::debug!("stats: {rates:?}");
         let m = stats_message(t.sim, t.stamp, &rates, self.last, self.counts.points.load(Ordering::Relaxed) as u32);
         if let Err(e) = self.publisher.publish(m) {
             log::debug!("stats not written: {e:?}");

@@ -99,6 +99,19 @@ pub enum Relation {
         /// The engines' bound of spheres.
         max_spheres: usize,
     },
+    /// A camera image larger than the node delivers.
+    #[error(
+        "image_width x image_height = {width} x {height} = {} pixels: at most {max} (4K; a frame's colour and depth \
+         messages take 7 bytes a pixel, depth/points 16 more)", *width as u64 * *height as u64
+    )]
+    ImageTooLarge {
+        /// Width.
+        width: u32,
+        /// Height.
+        height: u32,
+        /// Most pixels.
+        max: u64,
+    },
     /// Neither one radius nor one per sphere.
     #[error(
         "collider_radii has {radii} radii for {spheres} spheres: give one for all or one each \

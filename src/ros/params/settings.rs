@@ -101,6 +101,12 @@ impl Default for NodeSettings {
     }
 }
 
+/// Most pixels of the camera's images: 4K (3840 x 2160). A frame's messages take 7 bytes a
+/// pixel (colour 3, depth 4: 58 MB at 4K, each written twice for `image`'s alias) and
+/// `depth/points` 16 more; a subscriber's transport must take a message whole (an 8192 x 8192
+/// frame's depth image is 268 MB, and none arrived).
+pub const MAX_IMAGE_PIXELS: u64 = 3840 * 2160;
+
 /// The row of setting `name`.
 pub fn setting(name: &str) -> Option<&'static Spec> {
     NodeSettings::row(name)
@@ -204,6 +210,10 @@ impl NodeSettings {
         }
         if spheres > 0 && radii != 1 && radii != spheres {
             return Err(Relation::Radii { radii, spheres });
+        }
+        let pixels = self.image_width as u64 * self.image_height as u64;
+        if pixels > MAX_IMAGE_PIXELS {
+            return Err(Relation::ImageTooLarge { width: self.image_width, height: self.image_height, max: MAX_IMAGE_PIXELS });
         }
         Ok(())
     }
