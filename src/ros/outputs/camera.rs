@@ -122,8 +122,24 @@ impl Frames {
         match frame {
             Ok(Some(frame)) => self.latest = Some(Shot { frame, header, camera, seq: self.seq() + 1 }),
             Ok(None) => {}
-            Err(e) => off.push(("image_rate", format!("image not rendered ({e})"))),
+            Err(e) => {
+                // Both outputs drawn from frames stop: a camera that failed fails again.
+                off.push(("image_rate", format!("image not rendered ({e})")));
+                off.push(("depth_points_rate", format!("image not rendered ({e})")));
+            }
         }
+    }
+}
+
+/// Asks the camera for a frame of the state now, where `camera_frame` is on TF (for the output
+/// whose rate is `setting`: the one turned off if drawing fails).
+pub fn draw(t: &mut Turn, setting: &'static str) {
+    let s = t.settings;
+    let pose = if s.camera_frame.is_empty() { Ok(None) } else { t.colliders.pose_of(&s.camera_frame, &s.frame_id, t.stamp.as_secs()).map(Some) };
+    match t.frames.request(t.sim, s, t.stamp, pose) {
+        Ok(Some(say)) => t.said.push(say),
+        Ok(None) => {}
+        Err(e) => t.off.push((setting, format!("image not rendered ({e})"))),
     }
 }
 
@@ -180,14 +196,7 @@ impl Output for Images {
     }
 
     fn due(&mut self, t: &mut Turn) {
-        let s = t.settings;
-        let pose =
-            if s.camera_frame.is_empty() { Ok(None) } else { t.colliders.pose_of(&s.camera_frame, &s.frame_id, t.stamp.as_secs()).map(Some) };
-        match t.frames.request(t.sim, s, t.stamp, pose) {
-            Ok(Some(say)) => t.said.push(say),
-            Ok(None) => {}
-            Err(e) => t.off.push(("image_rate", format!("image not rendered ({e})"))),
-        }
+        draw(t, "image_rate");
     }
 
     fn poll(&mut self, t: &mut Turn) {

@@ -1,7 +1,8 @@
 /*!
 `depth/points`: the camera's registered cloud at `depth_points_rate` (an organised PointCloud2 of
 x y z rgb in the camera's optical frame, NaN where the ray meets nothing), made from the next
-frame the camera draws after it is due: at most one per image, with the images' stamp and frame.
+frame the camera draws after it is due (it asks the camera for one: it runs without the images),
+with the images' stamp and frame; a frame drawn for both serves both.
 */
 
 use std::sync::Arc;
@@ -39,6 +40,7 @@ impl Output for DepthPoints {
 
     fn due(&mut self, t: &mut Turn) {
         self.after.get_or_insert(t.frames.seq());
+        crate::ros::outputs::camera::draw(t, "depth_points_rate");
     }
 
     fn poll(&mut self, t: &mut Turn) {

@@ -54,9 +54,9 @@ particle_sim_core::parameter_table! {
     /// The camera's vertical field of view, degrees.
     image_fov: f64 = [45.0], Kind::Double { min: 1.0, max: 170.0, open_min: false }, "degrees",
         "vertical field of view of the camera (square pixels: K's fx = fy from it)", false;
-    /// Rate of the camera's registered cloud, Hz (0: off; at most one per image).
+    /// Rate of the camera's registered cloud, Hz (0: off; with or without the images).
     depth_points_rate: f64 = [0.0], rate(true), "Hz",
-        "rate of depth/points (organised PointCloud2 of x y z rgb in the camera's optical frame, NaN where no depth; at most one per image), 0: off", false;
+        "rate of depth/points (organised PointCloud2 of x y z rgb in the camera's optical frame, NaN where no depth; the camera draws for it with or without image_rate), 0: off", false;
     /// The camera's optical frame on TF (REP 103: z forward, x right, y down).
     camera_frame: String = [String::new()], Kind::Text { check: check_camera_frame, what: "'' or a frame id of 1-256 letters, digits, _ / - ." }, "",
         "TF frame of the camera (an optical frame: z forward, x right, y down), looked up at the state's time; '': the fixed particle_sim_camera", false;
