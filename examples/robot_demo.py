@@ -5,8 +5,8 @@ joint states: examples/arm7.py), and it starts particle_sim with the arm's colli
 (examples/arm7_spheres.yml, cuRobo's format) and the contact wrench on, its camera on a TF
 frame looking at the arm. It saves the node's colour and depth images as PNG frames (a Vulkan
 driver renders them; Mesa lavapipe does on a machine without a GPU) and the scoop's wrench (wrench/arm_scoop) as CSV, for examples/plot_wrench.py. At the end
-it prints one JSON line: frames written, spheres the node shows (markers), wrench messages and
-the largest force on the scoop.
+it prints one JSON line: frames written, spheres the node shows (markers), wrench messages, the
+largest force on the scoop, how deep the pile is where it digs, and the realtime factor.
 
     .venv/bin/python examples/robot_demo.py --seconds 14 --out target/robot_demo    (simulated s)
     (inside tests/e2e/netns.sh to keep DDS on loopback)
@@ -27,8 +27,8 @@ import numpy as np
 import rclpy
 import rclpy.parameter
 from geometry_msgs.msg import TransformStamped, WrenchStamped
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import Image
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from sensor_msgs.msg import Image, PointCloud2
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
@@ -38,6 +38,13 @@ import arm7  # noqa: E402
 
 SPHERES = ROOT / "examples" / "arm7_spheres.yml"
 BASE_AT = (0.0, -0.7, 0.1)
+# The pile the arm digs: 4,096 particles of 2 cm radius in a 0.8 m x 1.0 m box, about seven
+# diameters deep where the scoop passes (the default 1.6 m box spreads them four deep), and few
+# enough to simulate in real time on a two-core CPU beside the robot and the camera. A 1 ms step
+# (twice the default) still resolves a contact's spring in 20 steps (dt*sqrt(stiffness) = 0.32).
+SCENE = ["--particles", "4096", "--set", "world_min=-0.4,-0.8,0", "--set", "world_max=0.4,0.2,1.6", "--set", "dt=0.001"]
+RADIUS = 0.02
+DIG_STARTS = 2.0
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      history=HistoryPolicy.KEEP_LAST)
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
@@ -56,11 +63,15 @@ def write_png(path, rgb):
     Path(path).write_bytes(png + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
 
 
+def stamp_s(m):
+    return m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+
+
 def joints(t):
     """The dig at simulated time t (s): raised while the pile settles (2 s), then the shoulder
     swings the arm down into the pile and up again every 6 s while the base turns it from side
     to side."""
-    dig = 0.5 - 0.5 * math.cos(2 * math.pi * max(t - 2.0, 0.0) / 6.0)
+    dig = 0.5 - 0.5 * math.cos(2 * math.pi * max(t - DIG_STARTS, 0.0) / 6.0)
     return [math.pi / 2 + 0.4 * math.sin(2 * math.pi * t / 12.0), 0.8 + 0.55 * dig, 0.0, 0.8, 0.0, 0.9, 0.0]
 
 
@@ -79,6 +90,15 @@ def look_at(parent, child, stamp, eye, target):
     t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = map(float, eye)
     t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z, t.transform.rotation.w = map(float, q)
     return t
+
+
+def pile_depth(cloud):
+    """How deep the pile is where the scoop digs (|x| < 0.25 m, 0.1 m either side of y = -0.05):
+    twice the median height of the particles there (a filled column's surface), in particle
+    diameters."""
+    p = np.frombuffer(bytes(cloud.data), dtype="<f4").reshape(-1, cloud.point_step // 4)
+    under = p[(np.abs(p[:, 0]) < 0.25) & (np.abs(p[:, 1] + 0.05) < 0.1)]
+    return 2.0 * float(np.median(under[:, 2])) / (2 * RADIUS) if len(under) else 0.0
 
 
 def depth_png(m):
@@ -102,7 +122,7 @@ def main():
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     node_proc = subprocess.Popen(
-        [a.bin, "run", "--backend", "cpu", "--particles", "8192", "--publish-rate", "10",
+        [a.bin, "run", "--backend", "cpu", *SCENE, "--publish-rate", "10",
          "--collider-spheres", str(SPHERES), "--wrench-rate", "30", "--set", "collider_radius=0",
          "--image-rate", "2", "--image-width", "480", "--image-height", "320", "--camera-frame", "demo_camera",
          "--use-sim-time", "true"],
@@ -113,7 +133,9 @@ def main():
     robot = rclpy.create_node("robot_demo", parameter_overrides=[rclpy.parameter.Parameter("use_sim_time", value=True)])
     static = robot.create_publisher(TFMessage, "/tf_static", LATCHED)
     moving = robot.create_publisher(TFMessage, "/tf", QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST))
-    frames, depths, markers, wrenches = [], {}, [], []
+    frames, depths, markers, wrenches, before_dig = [], {}, [], [], []
+    robot.create_subscription(PointCloud2, "/particles", lambda m: before_dig.append(m) if stamp_s(m) < DIG_STARTS else None,
+                              qos_profile_sensor_data)
     robot.create_subscription(Image, "/color/image", frames.append, RELIABLE)
     robot.create_subscription(Image, "/depth/image", lambda m: depths.__setitem__((m.header.stamp.sec, m.header.stamp.nanosec), m), RELIABLE)
     robot.create_subscription(MarkerArray, "/markers", markers.append, LATCHED)
@@ -144,14 +166,15 @@ def main():
             f.write("t,fx,fy,fz,tx,ty,tz\n")
             t_first = None
             for m in wrenches:
-                t = m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+                t = stamp_s(m)
                 t_first = t if t_first is None else t_first
                 w = m.wrench
                 f.write(f"{t - t_first:.4f},{w.force.x:.5g},{w.force.y:.5g},{w.force.z:.5g},{w.torque.x:.5g},{w.torque.y:.5g},{w.torque.z:.5g}\n")
         peak = max((math.sqrt(m.wrench.force.x ** 2 + m.wrench.force.y ** 2 + m.wrench.force.z ** 2) for m in wrenches), default=0.0)
         frame_ids = sorted({m.header.frame_id for m in wrenches})
         print(json.dumps({"sim_seconds": sim_t, "frames": written, "spheres_shown": shown, "wrench_messages": len(wrenches), "wrench_frames": frame_ids,
-                          "peak_force": peak, "out": str(out)}), flush=True)
+                          "peak_force": peak, "pile_diameters": pile_depth(before_dig[-1]) if before_dig else 0.0,
+                          "realtime_factor": sim_t / (time.monotonic() - wall0), "out": str(out)}), flush=True)
     finally:
         node_proc.send_signal(signal.SIGINT)
         node_proc.wait(timeout=20)

@@ -219,7 +219,8 @@ def test_an_unknown_collider_frame_is_said_once(ros, start_node):
 def test_the_robot_demo_runs_here(tmp_path, domain):
     # examples/robot_demo.py as README runs it, shorter (4.5 simulated s: one dig begins): frames
     # written, every sphere of the arm shown, the scoop's wrench recorded in its frame; then
-    # examples/plot_wrench.py plots the recording.
+    # examples/plot_wrench.py plots the recording. (Its realtime factor is reported, not held
+    # here: the suite also runs beside a CPU hog.)
     import csv
     import json
     import os
@@ -233,6 +234,8 @@ def test_the_robot_demo_runs_here(tmp_path, domain):
     summary = json.loads(line)
     assert summary["frames"] >= 1 and summary["spheres_shown"] == 56, summary
     assert summary["wrench_frames"] == ["arm_scoop"] and summary["peak_force"] > 1.0, summary
+    # A pile to dig: at least five particle diameters deep where the scoop passes.
+    assert summary["pile_diameters"] >= 5.0, summary
     first = tmp_path / "frame_0000.png"
     assert first.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and first.stat().st_size > 1000
     rows = list(csv.DictReader(open(tmp_path / "wrench_arm_scoop.csv")))
