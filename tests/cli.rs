@@ -180,6 +180,7 @@ fn endless_huge_or_deep_input_files_are_refused_quickly() {
     for (args, needle) in [
         (vec!["simulate", "--backend", "cpu", "--steps", "1", "--config", "/dev/zero"], "not a regular file"),
         (vec!["simulate", "--backend", "cpu", "--steps", "1", "--load", "/dev/zero"], "no end_header"),
+        (vec!["simulate", "--backend", "cpu", "--steps", "1", "--load", "nope.ply"], "nope.ply"),
         (vec!["simulate", "--backend", "cpu", "--steps", "1", "--config", deep.to_str().unwrap()], "nested deeper"),
         (vec!["simulate", "--backend", "cpu", "--steps", "1", "--config", twice.to_str().unwrap()], "'dt' is given twice"),
         // Refused before a single particle is allocated (68 GB would abort the process).

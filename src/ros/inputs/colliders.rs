@@ -135,7 +135,12 @@ fn same(a: &Option<Arc<SphereSet>>, b: &Option<Arc<SphereSet>>) -> bool {
 /// configuration was not used.
 pub fn loaded_line(path: &str, set: &SphereSet) -> String {
     let notes = if set.notes.is_empty() { String::new() } else { format!("; {}", set.notes.join("; ")) };
-    format!("collider_spheres {}: {} links, {} spheres{notes}", crate::params::short(path), set.links.len(), set.total())
+    format!(
+        "collider_spheres {}: {} links, {} spheres{notes}",
+        crate::registry::short_path(std::path::Path::new(path)),
+        set.links.len(),
+        set.total()
+    )
 }
 
 /// A failing source.
@@ -221,7 +226,7 @@ impl TfColliders {
         }
         self.listed = Some(Instant::now());
         let links = self.last.iter().filter(|(s, _)| matches!(s, BodySource::Link { .. })).count();
-        let shown: Vec<&str> = missing.iter().take(8).copied().collect();
+        let shown: Vec<String> = missing.iter().take(8).map(|n| crate::params::short(n)).collect();
         let more = if missing.len() > shown.len() { format!(" and {} more", missing.len() - shown.len()) } else { String::new() };
         out.refused.push(format!(
             "collider_spheres: {} of {links} links not on TF yet: {}{more} (they stay out of the pile until TF places them)",
