@@ -76,11 +76,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             std::hint::black_box(Stats::of(&s.particles));
             stats.push(ms(t));
             let t = Instant::now();
-            std::hint::black_box(sim.stats_in_place());
+            sim.request_stats()?;
+            sim.sync()?;
+            std::hint::black_box(sim.poll_stats()?);
             in_place.push(ms(t));
         }
         println!(
-            "{} {n:>8} points ({:.1} MB): framing {:.3} ms, pack x y z {:.2} ms (into a fresh buffer {:.2} ms), pack every field ({:.1} MB) {:.2} ms; per stats period: snapshot {:.2} ms + stats {:.2} ms, or in place (CPU engine) {:.2} ms",
+            "{} {n:>8} points ({:.1} MB): framing {:.3} ms, pack x y z {:.2} ms (into a fresh buffer {:.2} ms), pack every field ({:.1} MB) {:.2} ms; per stats period: snapshot {:.2} ms + stats {:.2} ms, or where the state is (request_stats, reduced on the GPU) {:.2} ms",
             sim.backend_name(),
             n as f64 * 12.0 / 1e6,
             median(framing),

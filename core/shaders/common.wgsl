@@ -216,6 +216,22 @@ fn integrate_body(p0: vec3<f32>, v0: vec3<f32>) -> Body {
     return Body(p, v);
 }
 
+// Whether no component is NaN or infinite (by the exponent bits: no float compare to fold).
+fn finite3(v: vec3<f32>) -> bool {
+    let e = bitcast<vec3<u32>>(v) & vec3<u32>(0x7f800000u);
+    return all(e != vec3<u32>(0x7f800000u));
+}
+
+// One workgroup's share of the state's statistics (stats.wgsl). Mirror: layout::StatsPartial.
+struct StatsPartial {
+    // Sums of x, y, z; w: the sum of 0.5 |v|^2.
+    sum: vec4<f32>,
+    // Smallest x, y, z; w: particles with a non-finite position or velocity.
+    lo: vec4<f32>,
+    // Largest x, y, z; w: the largest |v|^2.
+    hi: vec4<f32>,
+}
+
 // Uniforms of the cloud's pack stage (pack.wgsl). Mirror: layout::PackUniforms.
 struct PackUniforms {
     // Particles.

@@ -23,12 +23,6 @@ const PACK_VELOCITY: u32 = 4u;
 
 var<workgroup> wg_max: atomic<u32>;
 
-// Whether no component is NaN or infinite (by the exponent bits: no float compare to fold).
-fn finite3(v: vec3<f32>) -> bool {
-    let e = bitcast<vec3<u32>>(v) & vec3<u32>(0x7f800000u);
-    return all(e != vec3<u32>(0x7f800000u));
-}
-
 // The point slot i goes to, or NO_POINT.
 fn point_index(i: u32) -> u32 {
     if (pk.subset == 0u) {

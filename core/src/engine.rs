@@ -112,11 +112,12 @@ pub trait Engine: Send {
     /// Each link's impulse and angular impulse (link axes) summed over the steps since the last
     /// take, and starts the sums again; one per link of the bodies set.
     fn take_impulses(&mut self) -> Result<Vec<Wrench>, SimError>;
-    /// The statistics of the current state and the grid overflow, computed where the state
-    /// is, when the engine can without a copy (the CPU engine); `None`: take a snapshot.
-    fn stats_in_place(&self) -> Option<crate::stats::StateStats> {
-        None
-    }
+    /// Starts computing the statistics of the current state and the grid overflow where the
+    /// state is (the GPU engine reduces them on the GPU and reads a few kB back; the CPU engine
+    /// has them at once); false while two are on their way.
+    fn request_stats(&mut self) -> Result<bool, SimError>;
+    /// The oldest finished statistics asked for, if any.
+    fn poll_stats(&mut self) -> Result<Option<crate::stats::StateStats>, SimError>;
     /// Waits until all submitted work is done (an engine that runs synchronously has none).
     fn sync(&mut self) -> Result<(), SimError> {
         Ok(())

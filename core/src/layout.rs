@@ -186,6 +186,19 @@ pub struct PackUniforms {
     pub subset: u32,
 }
 
+/// One workgroup's share of a state's statistics (`StatsPartial` in `common.wgsl`), added up on
+/// the host ([`crate::stages::stats`]).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq, Default)]
+pub struct StatsPartial {
+    /// Sums of x, y, z; w: the sum of 0.5 |v|^2.
+    pub sum: Vec4,
+    /// Smallest x, y, z; w: particles with a non-finite position or velocity.
+    pub lo: Vec4,
+    /// Largest x, y, z; w: the largest |v|^2.
+    pub hi: Vec4,
+}
+
 /// Uniforms of the renderer (`RenderUniforms` in `common.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]

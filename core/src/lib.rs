@@ -36,7 +36,9 @@ Layers point one way, top to bottom: [`sim`] → engines → model.
   one text/JSON/YAML/range check, the typed refusals, and [`parameter_table!`], which makes each
   table from its rows), [`params`] (the model's rows: `SimParams`, the presets, the
   relations; [`config_file`] reads the CLI's `--config` into them), [`particles`] (the particle data every layer passes), [`ply`],
-  [`stats`], [`pointcloud`] (the PointCloud2 payload's layout, subset rule, request and result; each
+  [`stats`] (a state's summary for the stats message; each engine computes it where the state
+  is, `shaders/stats.wgsl` ↔ `cpu/stats.rs`: the GPU reduces it and reads a few kB back),
+  [`pointcloud`] (the PointCloud2 payload's layout, subset rule, request and result; each
   engine packs it, `shaders/pack.wgsl` ↔ `cpu/pack.rs`, into the caller's message buffer; no DDS), [`textfile`] (the files users hand in:
   regular files only, their size checked before reading, and, where the caller says, only from
   allowed directories), [`yaml`] (the one YAML reader: libyaml's events into nodes that know

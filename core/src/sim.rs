@@ -375,10 +375,15 @@ impl Simulation {
         self.engine.poll_snapshot()
     }
 
-    /// The statistics of the current state and the grid overflow where the engine can compute
-    /// them in place (the CPU engine); `None`: ask a snapshot.
-    pub fn stats_in_place(&self) -> Option<crate::stats::StateStats> {
-        self.engine.stats_in_place()
+    /// Starts computing the statistics of the current state and the grid overflow where the
+    /// state is; false while two are on their way.
+    pub fn request_stats(&mut self) -> Result<bool, SimError> {
+        self.engine.request_stats()
+    }
+
+    /// The oldest finished statistics asked for, if any.
+    pub fn poll_stats(&mut self) -> Result<Option<crate::stats::StateStats>, SimError> {
+        self.engine.poll_stats()
     }
 
     /// Starts packing the current state into a cloud's payload (in place in its message's

@@ -219,3 +219,37 @@ fn scan_few_and_many_blocks() {
         }
     }
 }
+
+/// The statistics the GPU reduces (`stats.wgsl`) and those its CPU twin adds up from a copy of
+/// the same state: min and max exactly, the sums within f32 rounding; a non-finite value seen.
+#[test]
+fn stats_reduced_on_the_gpu_are_the_cpu_twins() {
+    use particle_sim_core::stats::Stats;
+    let ask = |sim: &mut particle_sim_core::sim::Simulation| {
+        assert!(sim.request_stats().unwrap());
+        sim.sync().unwrap();
+        sim.poll_stats().unwrap().expect("stats after a sync")
+    };
+    // One particle, one workgroup's worth, and more than every thread of the 1,024 workgroups.
+    for n in [1u32, N, 300_000] {
+        let p = Preset::CudaSample.params_for(n);
+        let mut sim = particle_sim_core::sim::Simulation::new(Box::new(gpu()), p, n, Default::default(), 7).unwrap();
+        sim.step(20).unwrap();
+        let got = ask(&mut sim);
+        let copy = sim.snapshot().unwrap();
+        let want = Stats::of(&copy.particles);
+        assert_eq!(got.grid_overflow, copy.grid_overflow);
+        let (g, w) = (got.stats, want);
+        assert!(g.finite && w.finite);
+        assert_eq!((g.min, g.max), (w.min, w.max), "{n}");
+        assert!((g.com - w.com).abs().max_element() < 1e-5 * (1.0 + w.com.abs().max_element()), "{n}: {g:?} {w:?}");
+        assert!((g.ke_per_particle - w.ke_per_particle).abs() <= 1e-5 * w.ke_per_particle.max(1e-12), "{n}: {g:?} {w:?}");
+        assert!((g.max_speed - w.max_speed).abs() <= 1e-6 * w.max_speed.max(1e-12), "{n}: {g:?} {w:?}");
+    }
+    // A NaN written into the engine's state (a load refuses one).
+    let (_, _, _, _, mut g) = sorted_engine();
+    g.write(100, &Particles { pos: vec![Vec4::new(0.0, 0.0, 0.0, 0.0)], vel: vec![Vec4::new(f32::NAN, 0.0, 0.0, 0.0)] }).unwrap();
+    assert!(g.request_stats().unwrap());
+    g.sync().unwrap();
+    assert!(!g.poll_stats().unwrap().expect("stats after a sync").stats.finite);
+}

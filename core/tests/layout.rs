@@ -3,7 +3,7 @@
 use std::mem::{offset_of, size_of};
 
 use particle_sim_core::gpu::shaders::COMMON;
-use particle_sim_core::layout::{Collider, Link, PackUniforms, RenderUniforms, SimUniforms, Wrench};
+use particle_sim_core::layout::{Collider, Link, PackUniforms, RenderUniforms, SimUniforms, StatsPartial, Wrench};
 
 fn rust_offset(member: &str) -> usize {
     match member {
@@ -87,7 +87,7 @@ fn render_uniforms_match_naga_layout() {
 }
 
 #[test]
-fn colliders_links_wrenches_and_pack_uniforms_match_naga_layout() {
+fn colliders_links_wrenches_pack_uniforms_and_stats_partials_match_naga_layout() {
     let check = |name: &str, size: usize, rust: &dyn Fn(&str) -> Option<usize>| {
         let (wgsl_size, members) = wgsl_struct(name);
         assert_eq!(wgsl_size, size, "{name} size");
@@ -124,6 +124,12 @@ fn colliders_links_wrenches_and_pack_uniforms_match_naga_layout() {
         "_pad0" => Some(offset_of!(Wrench, _pad0)),
         "torque" => Some(offset_of!(Wrench, torque)),
         "_pad1" => Some(offset_of!(Wrench, _pad1)),
+        _ => None,
+    });
+    check("StatsPartial", size_of::<StatsPartial>(), &|m| match m {
+        "sum" => Some(offset_of!(StatsPartial, sum)),
+        "lo" => Some(offset_of!(StatsPartial, lo)),
+        "hi" => Some(offset_of!(StatsPartial, hi)),
         _ => None,
     });
 }

@@ -9,6 +9,7 @@ pub mod integrate;
 pub mod pack;
 pub mod reorder;
 pub mod scan;
+pub mod stats;
 pub mod wrench;
 
 use std::collections::VecDeque;
@@ -72,6 +73,8 @@ pub struct CpuEngine {
     pending: VecDeque<Snapshot>,
     /// Clouds packed and not yet taken (at most 2).
     clouds: VecDeque<Result<PackedCloud, SimError>>,
+    /// Statistics computed and not yet taken (at most 2).
+    stats: VecDeque<crate::stats::StateStats>,
     /// The collider spheres and their links.
     bodies: Bodies,
     /// Each link's impulse since the last take.
@@ -181,6 +184,7 @@ impl Engine for CpuEngine {
         self.overflow = 0;
         self.pending.clear();
         self.clouds.clear();
+        self.stats.clear();
         self.impulses.clear();
         Ok(())
     }
@@ -253,8 +257,17 @@ impl Engine for CpuEngine {
         self.clouds.pop_front().transpose()
     }
 
-    fn stats_in_place(&self) -> Option<crate::stats::StateStats> {
-        Some(crate::stats::StateStats { stats: crate::stats::Stats::of_state(&self.pos, &self.vel), grid_overflow: self.overflow })
+    fn request_stats(&mut self) -> Result<bool, SimError> {
+        if self.stats.len() >= 2 {
+            return Ok(false);
+        }
+        let stats = stats::state_stats(&self.pos, &self.vel);
+        self.stats.push_back(crate::stats::StateStats { stats, grid_overflow: self.overflow });
+        Ok(true)
+    }
+
+    fn poll_stats(&mut self) -> Result<Option<crate::stats::StateStats>, SimError> {
+        Ok(self.stats.pop_front())
     }
 
     fn set_bodies(&mut self, bodies: &Bodies) -> Result<(), SimError> {
@@ -294,12 +307,13 @@ mod tests {
     }
 
     #[test]
-    fn the_statistics_in_place_are_those_of_a_copy() {
+    fn the_statistics_asked_for_are_those_of_a_copy() {
         let p = Preset::CudaSample.params();
         let mut sim = crate::sim::Simulation::new(Box::new(CpuEngine::new()), p, 4096, Default::default(), 3).unwrap();
         sim.step(40).unwrap();
+        assert!(sim.request_stats().unwrap());
         let crate::stats::StateStats { stats, grid_overflow: overflow } =
-            sim.stats_in_place().expect("the CPU engine computes them in place");
+            sim.poll_stats().unwrap().expect("the CPU engine has them at once");
         let copy = sim.snapshot().unwrap();
         assert_eq!((stats, overflow), (crate::stats::Stats::of(&copy.particles), copy.grid_overflow));
         assert!(stats.ke_per_particle > 0.0 && stats.finite, "a falling block: {stats:?}");

@@ -41,6 +41,8 @@ pub struct GpuEngine {
     snapshots: Slots<((u64, f64), u64)>,
     /// Clouds on their way.
     clouds: Clouds,
+    /// The statistics stage (compiled when first asked) and its readbacks.
+    stats: Option<crate::stages::stats::StatsStage>,
     /// The queued step submissions, oldest first (at most [`QUEUED_SUBMITS`]).
     in_flight: std::collections::VecDeque<wgpu::SubmissionIndex>,
     /// Whether the ranks and counts are those of the current positions and uniforms (the
@@ -86,6 +88,7 @@ impl GpuEngine {
             state: State::default(),
             snapshots: Slots::default(),
             clouds: Clouds::default(),
+            stats: None,
             in_flight: Default::default(),
             hashed: false,
             uniforms: None,
@@ -236,6 +239,9 @@ impl Engine for GpuEngine {
         self.uniforms = None;
         self.snapshots.clear();
         self.clouds.clear();
+        if let Some(s) = &mut self.stats {
+            s.clear();
+        }
         Ok(())
     }
 
@@ -305,6 +311,21 @@ impl Engine for GpuEngine {
 
     fn poll_cloud(&mut self) -> Result<Option<PackedCloud>, SimError> {
         self.clouds.poll(&self.ctx)
+    }
+
+    fn request_stats(&mut self) -> Result<bool, SimError> {
+        let (b, _) = self.bufs.as_ref().ok_or_else(|| SimError::State("engine not loaded".into()))?;
+        if self.stats.is_none() {
+            self.stats = Some(crate::stages::stats::StatsStage::new(&self.ctx, self.pipeline.tuning.loop_bounds)?);
+        }
+        let stage = self.stats.as_mut().ok_or_else(|| SimError::State("no stats stage".into()))?;
+        stage.request(&self.ctx, b, self.state)
+    }
+
+    fn poll_stats(&mut self) -> Result<Option<crate::stats::StateStats>, SimError> {
+        let Some(stage) = &mut self.stats else { return Ok(None) };
+        self.ctx.device.poll(wgpu::PollType::Poll).map_err(|e| SimError::Gpu(e.to_string()))?;
+        stage.poll()
     }
 
     fn sync(&mut self) -> Result<(), SimError> {

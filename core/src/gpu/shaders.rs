@@ -14,6 +14,7 @@ pub const STAGES: &[(&str, &str)] = &[
     ("collide", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/collide.wgsl"))),
     ("wrench", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/wrench.wgsl"))),
     ("pack", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/pack.wgsl"))),
+    ("stats", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/stats.wgsl"))),
 ];
 
 /// The render shader (its Rust side is `core/src/render.rs`).

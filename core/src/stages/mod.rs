@@ -15,6 +15,7 @@ pub mod hash;
 pub mod pack;
 pub mod reorder;
 pub mod scan;
+pub mod stats;
 pub mod wrench;
 
 use crate::gpu::state::SimBuffers;
@@ -29,6 +30,7 @@ pub const SHADER_TABLES: &[(&str, &[crate::gpu::resources::Table])] = &[
     ("collide", collide::TABLES),
     ("wrench", wrench::TABLES),
     ("pack", pack::TABLES),
+    ("stats", stats::TABLES),
 ];
 
 /// Names of the timed stages, in order (per-stage timing in `bench`).

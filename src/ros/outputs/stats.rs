@@ -18,7 +18,7 @@ use crate::ros::wire::qos;
 use crate::ros::wire;
 use crate::ros::NodeError;
 use crate::sim::Simulation;
-use crate::stats::{StateStats, Stats};
+use crate::stats::StateStats;
 
 /// Stats message rate, Hz.
 pub const STATS_RATE: f64 = 2.0;
@@ -66,23 +66,17 @@ impl Output for StatsOutput {
         if let Err(e) = self.publisher.publish(m) {
             log::debug!("stats not written: {e:?}");
         }
-        // The next message's statistics: in place where the engine can, else a copy of the
-        // state, on its way while stepping.
-        match t.sim.stats_in_place() {
-            Some(s) => self.last = Some(s),
-            None => {
-                if let Err(e) = t.sim.request_snapshot() {
-                    log::error!("readback: {e}");
-                }
-            }
+        // The next message's statistics, computed where the state is while stepping.
+        if let Err(e) = t.sim.request_stats() {
+            log::error!("stats: {e}");
         }
     }
 
     fn poll(&mut self, t: &mut Turn) {
-        match t.sim.poll_snapshot() {
-            Ok(Some(s)) => self.last = Some(StateStats { stats: Stats::of(&s.particles), grid_overflow: s.grid_overflow }),
+        match t.sim.poll_stats() {
+            Ok(Some(s)) => self.last = Some(s),
             Ok(None) => {}
-            Err(e) => log::error!("readback: {e}"),
+            Err(e) => log::error!("stats: {e}"),
         }
     }
 }
