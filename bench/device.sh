@@ -11,12 +11,18 @@
 #   bash bench/device.sh ab             the default sweep of devbin/particle_sim_prev (PREV= or
 #                                       REVS="prev=COMMIT" for prepare_device.sh) and of this
 #                                       binary, interleaved, twice each: an A/B on one card
+#   bash bench/device.sh seed           the GPU tests, then the seed's CUDA code (.gpu/cuda_anchor,
+#                                       ../shared/cuda_anchor's README), devbin/particle_sim_prev
+#                                       and this binary at the seed's sizes, interleaved, REPS
+#                                       (default 3) times: bench/seed_table.py's table
+#   bash bench/device.sh node           the stats and clouds' cost (bench/src/cloud_cost.rs), the
+#                                       node at 1 M and 4 M particles (steps/s)
 # `image` adds the node's image topic against its stepping. `full` also measures the sphere-set
 # cost (bench/sphere_cost.sh --backend gpu). Writes under $OUT (at most 8 files): gpu.txt,
 # tests.log, sweeps.json (every sweep by label), sweep.log, image.txt, spheres.txt, summary.txt,
 # clouds.txt.
 set -uo pipefail
-OUT=${OUT:-out}; mkdir -p "$OUT" /tmp/sweeps
+OUT=${OUT:-out}; mkdir -p "$OUT" /tmp/sweeps; OUT=$(cd "$OUT" && pwd)
 what=${1:-full}
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 if [ -f /usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json ]; then
@@ -74,13 +80,38 @@ cloud_cost() {
       | grep -o "steps_per_second: [0-9.]*" | tail -8 | bash bench/mean_steps.sh "1 M-point cloud at $rate Hz"
   done
 }
+# gpu_tests SECONDS: correctness on the real driver (every stage against its CPU twin, the
+# physics, the renderer, 100 engines opened and dropped), each test binary within SECONDS.
+gpu_tests() {
+  for t in gpu_stages gpu_vs_cpu gpu_lifecycle physics render wrench cloud_pack; do
+    [ -x "devbin/$t" ] && { echo "== $t"; timeout "$1" "devbin/$t" --test-threads=1 2>&1 | grep -E "^test |test result|panicked|assert"; }
+  done > "$OUT/tests.log" 2>&1
+  grep "test result" "$OUT/tests.log"
+}
+# anchor REP: the seed's CUDA code at its sizes (../shared/cuda_anchor/run.sh, which builds it
+# with nvcc, the first time; the built binary, with run.sh's sizes, after) into cuda_anchor.jsonl.
+anchor() {
+  [ -f .gpu/cuda_anchor/run.sh ] || { echo "no .gpu/cuda_anchor: the seed's CUDA code not run" | tee -a "$OUT/sweep.log"; return; }
+  if [ "$1" = 1 ] || [ ! -x /tmp/cuda_anchor ]; then
+    (cd .gpu/cuda_anchor && OUT="$OUT" bash run.sh 1 > /dev/null 2>> "$OUT/sweep.log")
+    return
+  fi
+  for c in "16384 1 64 10000" "65536 1 64 6000" "262144 1 64 3000" "1048576 4 256 2000" "8388608 8 512 500"; do
+    /tmp/cuda_anchor $c 300 0 >> "$OUT/cuda_anchor.jsonl" 2>> "$OUT/sweep.log"
+  done
+}
+# node_at N: the node's steps/s at N particles of the cuda-sample preset (its box grown past the
+# preset's capacity), free-running, twice.
+node_at() {
+  for rep in 1 2; do
+    ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST RUST_LOG=warn,particle_sim::ros::outputs::stats=debug timeout 40 bash bench/isolated.sh $B run --backend gpu \
+      --preset cuda-sample --particles "$1" --realtime-factor 100000 --publish-rate 1 --duration 15 2>&1 \
+      | grep -o "steps_per_second: [0-9.]*" | tail -8 | bash bench/mean_steps.sh "node at $1 particles"
+  done
+}
 case "$what" in
   full)
-    # Correctness on the real driver: every stage against the CPU twin, the physics, the renderer.
-    for t in gpu_stages gpu_vs_cpu gpu_lifecycle physics render wrench cloud_pack; do
-      [ -x "devbin/$t" ] && { echo "== $t"; timeout 120 "devbin/$t" --test-threads=1 2>&1 | grep -E "^test |test result|panicked|assert"; }
-    done > "$OUT/tests.log" 2>&1
-    grep "test result" "$OUT/tests.log"
+    gpu_tests 120
     sweep default1 $B --sweep-one-grid
     sweep default2 $B --sweep-one-grid
     sweep full $B
@@ -94,11 +125,32 @@ case "$what" in
       sweep "this$rep" $B --sweep-one-grid
     done
     ;;
+  seed)
+    gpu_tests 150
+    for rep in $(seq 1 "${REPS:-3}"); do
+      anchor "$rep"
+      for c in "16384 10000" "65536 6000" "262144 3000" "1048576 2000" "4194304 500" "8388608 300"; do
+        set -- $c
+        for bin in prev this; do
+          b=devbin/particle_sim_$bin; [ $bin = this ] && b=$B
+          [ -x "$b" ] || continue
+          "$b" bench --preset cuda-sample --backend gpu --particles "$1" --steps "$2" --warmup 300 --json 2>> "$OUT/sweep.log" \
+            | python3 bench/bench_line.py "$bin" >> "$OUT/bench.jsonl"
+        done
+      done
+    done
+    python3 bench/seed_table.py "$OUT" | tee "$OUT/summary.txt"
+    exit 0
+    ;;
+  node)
+    cloud_cost > "$OUT/clouds.txt" 2>&1
+    node_at 1048576 >> "$OUT/clouds.txt" 2>&1
+    node_at 4194304 >> "$OUT/clouds.txt" 2>&1
+    cat "$OUT/clouds.txt"
+    exit 0
+    ;;
   robots)
-    for t in gpu_stages gpu_vs_cpu gpu_lifecycle physics render wrench cloud_pack; do
-      [ -x "devbin/$t" ] && { echo "== $t"; timeout 150 "devbin/$t" --test-threads=1 2>&1 | grep -E "^test |test result|panicked|assert"; }
-    done > "$OUT/tests.log" 2>&1
-    grep "test result" "$OUT/tests.log"
+    gpu_tests 150
     BIN=$B bash bench/sphere_cost.sh --backend gpu 3 2>> "$OUT/sweep.log" | grep -v '^{' > "$OUT/spheres.txt"
     cat "$OUT/spheres.txt"
     camera_cost 640 480 > "$OUT/image.txt" 2>&1
@@ -107,7 +159,7 @@ case "$what" in
     cat "$OUT/clouds.txt"
     exit 0
     ;;
-  *) echo "usage: bash bench/device.sh full|robots|ab [image]"; exit 2 ;;
+  *) echo "usage: bash bench/device.sh full|robots|ab|seed [image]"; exit 2 ;;
 esac
 if [ "${2:-}" = image ]; then
   camera_cost 1280 720 > "$OUT/image.txt" 2>&1
