@@ -35,4 +35,3 @@ pub fn state_stats(pos: &[Vec4], vel: &[Vec4]) -> Stats {
         finite,
     }
 }
-

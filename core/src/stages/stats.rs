@@ -23,8 +23,10 @@ const WG: u64 = 256;
 const PARTIAL_BYTES: u64 = std::mem::size_of::<StatsPartial>() as u64;
 
 /// The stage's bindings.
-pub const TABLES: &[Table] =
-    &[Table { entries: &["state_stats"], slots: &[slot(1, "pos", Bind::Read), slot(2, "vel", Bind::Read), slot(24, "partials", Bind::ReadWrite)] }];
+pub const TABLES: &[Table] = &[Table {
+    entries: &["state_stats"],
+    slots: &[slot(1, "pos", Bind::Read), slot(2, "vel", Bind::Read), slot(24, "partials", Bind::ReadWrite)],
+}];
 
 /// The compiled stage, its partials and the readback slots (each with its particle count and
 /// workgroups).
