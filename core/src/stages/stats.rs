@@ -87,13 +87,11 @@ impl StatsStage {
 /// The statistics of `n` particles from the shader's partials, added up in f64 as the CPU twin
 /// adds up the particles.
 pub fn fold(partials: &[StatsPartial], n: usize) -> Stats {
-    let (mut sum, mut ke, mut bad) = ([0f64; 3], 0f64, 0f64);
+    let (mut sum, mut ke, mut bad) = (glam::DVec3::ZERO, 0f64, 0f64);
     let (mut min, mut max) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     let mut max_s2 = 0f32;
     for p in partials {
-        for a in 0..3 {
-            sum[a] += p.sum[a] as f64;
-        }
+        sum += p.sum.truncate().as_dvec3();
         ke += p.sum.w as f64;
         bad += p.lo.w as f64;
         min = min.min(p.lo.truncate());
@@ -102,11 +100,11 @@ pub fn fold(partials: &[StatsPartial], n: usize) -> Stats {
     }
     let n = n.max(1) as f64;
     Stats {
-        com: Vec3::new((sum[0] / n) as f32, (sum[1] / n) as f32, (sum[2] / n) as f32),
+        com: (sum / n).as_vec3(),
         min,
         max,
         ke_per_particle: ke / n,
         max_speed: max_s2.sqrt(),
-        finite: bad == 0.0 && ke.is_finite() && sum.iter().all(|s| s.is_finite()),
+        finite: bad == 0.0 && ke.is_finite() && sum.is_finite(),
     }
 }
