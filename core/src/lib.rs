@@ -33,7 +33,7 @@ Layers point one way, top to bottom: [`sim`] → engines → model.
   schedules refits), [`layout`] (every `#[repr(C)]` struct and constant shared with WGSL,
   mirroring `shaders/common.wgsl`), [`scene`] (resets, the ball drop, divergence), [`registry`]
   (the one schema of every parameter, model and node: `Spec` rows, `Kind`, typed `Value`, the
-  one text/JSON/YAML/range check, the typed refusals, and [`parameter_table!`], which makes each
+  one text/JSON/YAML/range check, the typed refusals, and `parameter_table!`, which makes each
   table from its rows), [`params`] (the model's rows: `SimParams`, the presets, the
   relations; [`config_file`] reads the CLI's `--config` into them), [`particles`] (the particle data every layer passes), [`ply`],
   [`stats`] (a state's summary for the stats message; each engine computes it where the state
