@@ -4,7 +4,7 @@ and range as a [`Kind`], unit, description, read-only or live) and typed [`Value
 source parses into a `Value` through its row: command-line text ([`Spec::parse_text`]), a config
 file's JSON or YAML value ([`Spec::from_json`], [`Spec::from_yaml`]), a ROS parameter (the node
 converts at its boundary); [`Spec::check`] is the one range check, and a refusal is a
-[`ValueError`]. A table of rows is one [`parameter_table!`]: the model's is
+[`ValueError`]. A table of rows is one [`parameter_table!`](crate::parameter_table): the model's is
 [`crate::params::SimParams`], the node's settings are the node crate's, both made by it.
 */
 

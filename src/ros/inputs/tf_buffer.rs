@@ -77,7 +77,7 @@ pub enum TfError {
         /// By how much.
         by: f64,
     },
-    /// No path within [`MAX_DEPTH`] frames.
+    /// No path within `MAX_DEPTH` frames.
     #[error("no path from '{frame}' to '{target}' within {max} frames")]
     NoPath {
         /// The frame looked up.

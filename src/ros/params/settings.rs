@@ -1,6 +1,6 @@
 /*!
 The node's own settings (cloud rate, realtime factor, QoS, frame, ...): each one row of the
-table below, made by the core's [`crate::parameter_table!`] as the model's parameters are (its
+table below, made by the core's [`particle_sim_core::parameter_table!`] as the model's parameters are (its
 typed field, default, [`Kind`] and range, unit, description, read-only or live), from which
 [`NodeSettings`] (the typed values) and [`SETTINGS`] (the rows, the same [`Spec`] as the model's)
 come. The command line (`--publish-rate`), `--ros-args -p`, the parameter declarations,
