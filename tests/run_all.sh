@@ -15,7 +15,8 @@ cargo fmt --all --check
 cargo clippy --release --workspace --all-targets -- -D warnings
 RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps --quiet
 # The simulation core depends on no ROS, DDS or command-line crate: the layers hold by the compiler.
-if cargo tree --release -p particle_sim_core -e normal --prefix none | grep -E "^(ros2-client|rustdds|clap) "; then
+core_deps=$(cargo tree -p particle_sim_core -e normal --prefix none)
+if grep -E "^(ros2-client|rustdds|clap) " <<<"$core_deps"; then
   echo "particle_sim_core depends on a ROS, DDS or CLI crate"; exit 1
 fi
 # ... and packages alone: its shaders and tests are inside it.

@@ -217,7 +217,7 @@ def test_an_unknown_collider_frame_is_said_once(ros, start_node):
 
 
 def test_the_robot_demo_runs_here(tmp_path, domain):
-    # examples/robot_demo.py as README runs it, shorter (4.5 simulated s: one dig begins): frames
+    # examples/robot_demo.py as README runs it, shorter (6 simulated s: one dig, the wrench stream past its discovery): frames
     # written, every sphere of the arm shown, the scoop's wrench recorded in its frame; then
     # examples/plot_wrench.py plots the recording. (Its realtime factor is reported, not held
     # here: the suite also runs beside a CPU hog.)
@@ -227,7 +227,7 @@ def test_the_robot_demo_runs_here(tmp_path, domain):
     import subprocess
     import sys
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
-    r = subprocess.run([sys.executable, str(ROOT / "examples" / "robot_demo.py"), "--seconds", "4.5", "--out", str(tmp_path)],
+    r = subprocess.run([sys.executable, str(ROOT / "examples" / "robot_demo.py"), "--seconds", "6", "--out", str(tmp_path)],
                        capture_output=True, text=True, env=env, timeout=240)
     line = next((x for x in r.stdout.splitlines() if x.startswith("{")), None)
     assert r.returncode == 0 and line, r.stdout[-2000:] + r.stderr[-2000:]
