@@ -41,6 +41,9 @@ pub enum Command {
     Render(RenderArgs),
     /// List the model parameters and node settings with units, ranges and defaults.
     Params(ParamsArgs),
+    /// Fit spheres to a robot's URDF collision geometry and print them as a cuRobo
+    /// `collision_spheres` file (`particle_sim spheres robot.urdf > robot_spheres.yml`).
+    Spheres(SpheresArgs),
 }
 
 /// A parser of one of the core's choices: its name ([`std::str::FromStr`]), with the names and
@@ -246,6 +249,29 @@ pub struct ParamsArgs {
     /// As the Markdown tables README.md holds (a test keeps the two the same).
     #[arg(long)]
     pub markdown: bool,
+}
+
+/// `spheres`.
+#[derive(Args, Debug)]
+pub struct SpheresArgs {
+    /// The robot's URDF (xacro already run): meshes behind `package://` are found through
+    /// AMENT_PREFIX_PATH, then ROS_PACKAGE_PATH; relative paths next to the file.
+    pub urdf: std::path::PathBuf,
+    /// Coverage and protrusion tolerance, m (the node's `sphere_fit_tolerance`).
+    #[arg(long, default_value_t = crate::robot::DEFAULT_TOLERANCE, value_parser = tolerance)]
+    pub tolerance: f32,
+    /// Most spheres over the whole robot (the fit coarsens evenly to meet it).
+    #[arg(long, default_value_t = crate::layout::MAX_SPHERES - 1)]
+    pub budget: usize,
+}
+
+/// A fit tolerance within [`crate::robot::TOLERANCE`].
+fn tolerance(s: &str) -> Result<f32, String> {
+    let (lo, hi) = crate::robot::TOLERANCE;
+    match s.parse::<f32>() {
+        Ok(t) if (lo..=hi).contains(&t) => Ok(t),
+        _ => Err(format!("a tolerance in [{lo}, {hi}] m")),
+    }
 }
 
 /// `render`.

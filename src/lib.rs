@@ -60,7 +60,7 @@ What a change touches:
 
 pub use particle_sim_core::{
     bodies, camera, config_file, cpu, engine, error, gpu, grid, layout, params, particles, ply, pointcloud, realtime, registry, render,
-    scene, sim, sphere_set, stages, stats, textfile, yaml,
+    robot, scene, sim, sphere_set, stages, stats, textfile, yaml,
 };
 
 pub mod bench;

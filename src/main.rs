@@ -82,6 +82,7 @@ fn run(argv: Vec<String>, ros: RosArgs) -> Result<ExitCode> {
             print!("{table}");
             Ok(ExitCode::SUCCESS)
         }
+        Some(Command::Spheres(a)) => spheres(a),
         Some(Command::Run(a)) => run_node(&a, ros),
         None => run_node(&cli.run, ros),
     }
@@ -95,6 +96,28 @@ fn resolve(args: &SceneArgs) -> Result<SceneConfig> {
         scene.engine.adapter = std::env::var("WGPU_ADAPTER_NAME").ok().filter(|s| !s.is_empty());
     }
     Ok(scene)
+}
+
+/// `particle_sim spheres`: the fit of a URDF as a cuRobo sphere file on stdout, what it took on
+/// stderr. The mesh paths come from the environment here, the front end.
+fn spheres(a: particle_sim::cli::SpheresArgs) -> Result<ExitCode> {
+    use particle_sim::robot::{self, mesh::MeshResolver, FitOptions};
+    let access = particle_sim::textfile::Access::anywhere();
+    let text = particle_sim::textfile::read_bounded(&a.urdf, robot::MAX_DESCRIPTION_BYTES as u64, &access)?;
+    let shown = a.urdf.display().to_string();
+    let model = robot::parse(&text).with_context(|| shown.clone())?;
+    let env = |k: &str| std::env::var(k).unwrap_or_default();
+    let resolver = MeshResolver::from_paths(&env("AMENT_PREFIX_PATH"), &env("ROS_PACKAGE_PATH"), a.urdf.parent(), &[], false);
+    let t0 = std::time::Instant::now();
+    let fitted =
+        robot::fit_robot(&model, &resolver, FitOptions { tolerance: a.tolerance, budget: a.budget }).with_context(|| shown.clone())?;
+    let (links, spheres, secs) = (fitted.set.links.len(), fitted.set.total(), t0.elapsed().as_secs_f64());
+    eprintln!("{shown}: {links} links, {spheres} spheres within {} m ({} mesh files) in {secs:.2} s", fitted.tolerance, fitted.meshes);
+    print!(
+        "{}",
+        fitted.set.to_yaml(&format!("particle_sim spheres {shown}: {links} links, {spheres} spheres within {} m", fitted.tolerance))
+    );
+    Ok(ExitCode::SUCCESS)
 }
 
 fn run_node(a: &RunArgs, ros: RosArgs) -> Result<ExitCode> {

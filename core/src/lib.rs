@@ -77,6 +77,7 @@ pub mod pointcloud;
 pub mod realtime;
 pub mod registry;
 pub mod render;
+pub mod robot;
 pub mod scene;
 pub mod sim;
 pub mod sphere_set;

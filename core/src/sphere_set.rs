@@ -182,6 +182,20 @@ pub enum Shape {
 }
 
 impl SphereSet {
+    /// The set as a cuRobo `collision_spheres` file (which [`Self::parse`] reads back the same),
+    /// after a comment line.
+    pub fn to_yaml(&self, comment: &str) -> String {
+        let mut out = format!("# {}\ncollision_spheres:\n", comment.replace('\n', " "));
+        for l in &self.links {
+            let empty = if l.spheres.is_empty() { " []" } else { "" };
+            out += &format!("  \"{}\":{empty}\n", l.name);
+            for (c, r) in &l.spheres {
+                out += &format!("    - center: [{}, {}, {}]\n      radius: {}\n", c.x, c.y, c.z, r);
+            }
+        }
+        out
+    }
+
     /// Spheres over every link.
     pub fn total(&self) -> usize {
         self.links.iter().map(|l| l.spheres.len()).sum()
@@ -346,7 +360,7 @@ fn kinematics_notes(kinematics: &Node) -> Vec<String> {
 }
 
 /// A link name as a TF frame can hold it.
-fn is_frame_id(name: &str) -> bool {
+pub(crate) fn is_frame_id(name: &str) -> bool {
     let ok = |c: char| c.is_ascii_alphanumeric() || "_/-.".contains(c);
     !name.is_empty() && name.len() <= 256 && name.chars().all(ok)
 }

@@ -175,3 +175,17 @@ fn endless_or_missing_files_are_refused() {
     let deep = format!("collision_spheres: {}{}", "{a: ".repeat(100), "}".repeat(100));
     assert!(matches!(parse(&deep), Err(SphereFileError::Yaml { why: YamlError::TooDeep { .. }, .. })));
 }
+
+#[test]
+fn a_set_written_as_yaml_reads_back_the_same() {
+    let set = SphereSet {
+        links: vec![
+            LinkSpheres { name: "panda_link0".into(), spheres: vec![(Vec3::new(0.1, -0.000123, 1e-7), 0.0425), (Vec3::ZERO, 1.0 / 3.0)] },
+            LinkSpheres { name: "a/b.c-d".into(), spheres: vec![(Vec3::new(-2.5, 0.0, 3.0), 0.001)] },
+        ],
+        notes: Vec::new(),
+    };
+    let text = set.to_yaml("fitted by a test\nwith a second line");
+    assert!(text.starts_with("# fitted by a test with a second line\n"), "{text}");
+    assert_eq!(parse(&text).unwrap(), set);
+}

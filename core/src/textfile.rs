@@ -89,6 +89,12 @@ impl Access {
 
 /// The text of the regular file `path`, at most `max_bytes` long, if `access` allows it.
 pub fn read_bounded(path: &Path, max_bytes: u64, access: &Access) -> Result<String, TextFileError> {
+    let bytes = read_bytes_bounded(path, max_bytes, access)?;
+    String::from_utf8(bytes).map_err(|_| TextFileError::NotText { path: crate::registry::short_path(path) })
+}
+
+/// The bytes of the regular file `path` (a mesh), at most `max_bytes`, if `access` allows it.
+pub fn read_bytes_bounded(path: &Path, max_bytes: u64, access: &Access) -> Result<Vec<u8>, TextFileError> {
     let path = access.check(path)?;
     let shown = || crate::registry::short_path(&path);
     let io = |e: std::io::Error| TextFileError::Io { path: shown(), why: e.kind().to_string() };
@@ -106,7 +112,7 @@ pub fn read_bounded(path: &Path, max_bytes: u64, access: &Access) -> Result<Stri
     if bytes.len() as u64 > max_bytes {
         return Err(TextFileError::TooLarge { path: shown(), max: max_bytes });
     }
-    String::from_utf8(bytes).map_err(|_| TextFileError::NotText { path: shown() })
+    Ok(bytes)
 }
 
 /// `O_NONBLOCK` of Linux and the BSDs (std has no name for it).

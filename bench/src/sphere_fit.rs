@@ -1,0 +1,90 @@
+//! The sphere fit of each mesh of a URDF (`robot::fit`), per variant: spheres, time, and the two
+//! bounds checked by sampling (the worst surface point outside the union, the worst point of the
+//! union outside the mesh). BENCHMARKS.md's robot table comes from here.
+//!
+//!   AMENT_PREFIX_PATH=PREFIX cargo run --release -p particle_sim_bench --bin sphere_fit -- ROBOT.urdf [TOL]
+
+use std::time::Instant;
+
+use particle_sim::robot::fit::{distance_to_mesh, fit_mesh_tuned, winding};
+use particle_sim::robot::mesh::{MeshResolver, TriMesh};
+use particle_sim::robot::{self, Geometry};
+
+type Spheres = Vec<(glam::Vec3, f32)>;
+
+/// The worst coverage gap and protrusion of `spheres` on `mesh`, m.
+fn bounds(mesh: &TriMesh, spheres: &Spheres) -> (f32, f32) {
+    let mut seed = 7u32;
+    let mut rand = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 17;
+        seed ^= seed << 5;
+        seed as f32 / u32::MAX as f32
+    };
+    let mut gap = f32::MIN;
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|i| mesh.vertices[i as usize]);
+        for _ in 0..40 {
+            let (mut u, mut v) = (rand(), rand());
+            if u + v > 1.0 {
+                (u, v) = (1.0 - u, 1.0 - v);
+            }
+            let p = a + (b - a) * u + (c - a) * v;
+            gap = gap.max(spheres.iter().map(|(s, r)| p.distance(*s) - r).fold(f32::INFINITY, f32::min));
+        }
+    }
+    let golden = std::f32::consts::PI * (3.0 - 5f32.sqrt());
+    let mut out = 0f32;
+    for (c, r) in spheres {
+        for k in 0..64 {
+            let z = 1.0 - 2.0 * (k as f32 + 0.5) / 64.0;
+            let (s, a) = ((1.0 - z * z).sqrt(), golden * k as f32);
+            let q = *c + glam::Vec3::new(s * a.cos(), s * a.sin(), z) * *r;
+            if winding(mesh, q).abs() < 0.5 {
+                out = out.max(distance_to_mesh(mesh, q));
+            }
+        }
+    }
+    (gap, out)
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().collect();
+    let urdf = std::path::PathBuf::from(args.get(1).ok_or("usage: sphere_fit ROBOT.urdf [TOL]")?);
+    let tol: f32 = args.get(2).map_or(Ok(0.005), |t| t.parse())?;
+    let text = std::fs::read_to_string(&urdf)?;
+    let model = robot::parse(&text)?;
+    let env = |k: &str| std::env::var(k).unwrap_or_default();
+    let resolver = MeshResolver::from_paths(&env("AMENT_PREFIX_PATH"), &env("ROS_PACKAGE_PATH"), urdf.parent(), &[], false);
+    let variants: [(&str, f32, bool); 3] =
+        [("greedy, 4k grid", 4000.0, true), ("greedy, 20k grid", 20000.0, true), ("surface only", 0.0, false)];
+    println!("| link | triangles | variant | spheres | ms | worst gap (mm) | worst protrusion (mm) |");
+    println!("| --- | --- | --- | --- | --- | --- | --- |");
+    let mut totals = vec![(0usize, 0f64); variants.len()];
+    for link in &model.links {
+        for s in &link.shapes {
+            let Geometry::Mesh { url, scale } = &s.geometry else { continue };
+            let mesh = resolver.load(url, *scale)?;
+            for (k, (name, grid, interior)) in variants.iter().enumerate() {
+                let t0 = Instant::now();
+                let spheres = fit_mesh_tuned(&mesh, tol, *grid, *interior);
+                let ms = t0.elapsed().as_secs_f64() * 1e3;
+                let (gap, out) = bounds(&mesh, &spheres);
+                totals[k].0 += spheres.len();
+                totals[k].1 += ms;
+                println!(
+                    "| {} | {} | {name} | {} | {ms:.0} | {:.2} | {:.2} |",
+                    link.name,
+                    mesh.triangles.len(),
+                    spheres.len(),
+                    gap * 1e3,
+                    out * 1e3
+                );
+            }
+        }
+    }
+    for ((name, ..), (n, ms)) in variants.iter().zip(totals) {
+        println!("| all meshes | | {name} | {n} | {ms:.0} | | |");
+    }
+    Ok(())
+}

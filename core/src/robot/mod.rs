@@ -1,0 +1,286 @@
+/*!
+A robot from its URDF (what `robot_state_publisher` publishes on `robot_description`): every
+link's `<collision>` geometry with its origin, parsed by `urdf-rs` after the text's bounds are
+checked, then fitted with spheres ([`fit`]) into the same [`SphereSet`] a cuRobo sphere file
+gives, so each link's spheres ride its TF frame.
+
+A description is refused whole, with the reason and never more than a short piece of the text:
+too large, a DTD (entities that expand), xacro left in (`xacro` is not run here), more links than
+the bound, not URDF, a geometry that is not finite and positive, a link name that is not a frame
+id, a mesh that cannot be found or read ([`mesh`]).
+*/
+
+pub mod fit;
+pub mod mesh;
+#[cfg(test)]
+mod tests;
+
+use std::collections::HashMap;
+
+use glam::{EulerRot, Quat, Vec3};
+
+use crate::sphere_set::{LinkSpheres, SphereSet};
+use mesh::{MeshError, MeshResolver, TriMesh};
+
+/// Largest description, bytes (a PR2's URDF is about 400 kB).
+pub const MAX_DESCRIPTION_BYTES: usize = 4 << 20;
+/// Most `<link>` elements.
+pub const MAX_URDF_LINKS: usize = 1024;
+/// The default fit tolerance, m (`sphere_fit_tolerance`).
+pub const DEFAULT_TOLERANCE: f32 = 0.005;
+/// The tolerances a fit takes, m: finer than half a millimetre costs spheres past any budget.
+pub const TOLERANCE: (f32, f32) = (0.0005, 0.1);
+
+/// A collision geometry in its link's frame.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Geometry {
+    /// A sphere of this radius.
+    Sphere(f32),
+    /// A box of these side lengths.
+    Cuboid(Vec3),
+    /// A cylinder along z.
+    Cylinder {
+        /// Radius, m.
+        radius: f32,
+        /// Length, m.
+        length: f32,
+    },
+    /// A capsule along z (a cylinder with half-sphere ends).
+    Capsule {
+        /// Radius, m.
+        radius: f32,
+        /// Length of the cylinder between the ends, m.
+        length: f32,
+    },
+    /// A mesh file and its scale.
+    Mesh {
+        /// The URL as the URDF gives it.
+        url: String,
+        /// Per-axis scale.
+        scale: Vec3,
+    },
+}
+
+/// One `<collision>`: its origin in the link frame and its geometry.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shape {
+    /// Where the geometry's frame is in the link frame.
+    pub origin: (Vec3, Quat),
+    /// The geometry.
+    pub geometry: Geometry,
+}
+
+/// A link with collision geometry.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotLink {
+    /// The link's name (its TF frame).
+    pub name: String,
+    /// Its `<collision>` elements.
+    pub shapes: Vec<Shape>,
+}
+
+/// A robot's links that have collision geometry, in the URDF's order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotModel {
+    /// The robot's name.
+    pub name: String,
+    /// The links with collision geometry (the others collide with nothing).
+    pub links: Vec<RobotLink>,
+}
+
+/// Why a robot description was refused.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RobotError {
+    /// Larger than the bound.
+    #[error("{bytes} bytes: at most {max}")]
+    TooLarge {
+        /// Its size.
+        bytes: usize,
+        /// The bound.
+        max: usize,
+    },
+    /// A document type declaration (its entities could expand without bound).
+    #[error("a DTD (<!DOCTYPE or <!ENTITY): not accepted")]
+    Dtd,
+    /// Xacro not yet expanded.
+    #[error("xacro left in (run xacro first: `xacro robot.urdf.xacro > robot.urdf`)")]
+    Xacro,
+    /// More links than the bound.
+    #[error("{count} links: at most {max}")]
+    TooManyLinks {
+        /// Links in the text.
+        count: usize,
+        /// The bound.
+        max: usize,
+    },
+    /// Not URDF (the parser's reason, shortened).
+    #[error("not URDF ({0})")]
+    NotUrdf(String),
+    /// A link name that is not a TF frame id.
+    #[error("link {0}: the name must be a frame id (1-256 letters, digits, _ / - .)")]
+    LinkName(String),
+    /// A geometry or origin that is not finite, or a size that is not positive.
+    #[error("link {link}: {what}")]
+    Geometry {
+        /// The link.
+        link: String,
+        /// What is wrong.
+        what: &'static str,
+    },
+    /// A mesh that could not be had.
+    #[error("link {link}, mesh {url}: {why}")]
+    Mesh {
+        /// The link.
+        link: String,
+        /// The mesh's URL.
+        url: String,
+        /// Why.
+        why: MeshError,
+    },
+    /// More spheres than the budget even at the coarsest tolerance tried.
+    #[error("more than {budget} spheres even at a tolerance of {tolerance} m")]
+    OverBudget {
+        /// The sphere budget.
+        budget: usize,
+        /// The coarsest tolerance tried, m.
+        tolerance: f32,
+    },
+}
+
+/// Checks the text's bounds, then parses it: the links with collision geometry.
+pub fn parse(text: &str) -> Result<RobotModel, RobotError> {
+    if text.len() > MAX_DESCRIPTION_BYTES {
+        return Err(RobotError::TooLarge { bytes: text.len(), max: MAX_DESCRIPTION_BYTES });
+    }
+    if text.contains("<!DOCTYPE") || text.contains("<!ENTITY") {
+        return Err(RobotError::Dtd);
+    }
+    if text.contains("xacro:") || text.contains("$(") {
+        return Err(RobotError::Xacro);
+    }
+    let count = text.matches("<link").count();
+    if count > MAX_URDF_LINKS {
+        return Err(RobotError::TooManyLinks { count, max: MAX_URDF_LINKS });
+    }
+    let robot = urdf_rs::read_from_string(text).map_err(|e| RobotError::NotUrdf(crate::registry::short(&e.to_string())))?;
+    let mut links = Vec::new();
+    for link in robot.links.iter().filter(|l| !l.collision.is_empty()) {
+        let shown = || crate::registry::short(&link.name);
+        if !crate::sphere_set::is_frame_id(&link.name) {
+            return Err(RobotError::LinkName(shown()));
+        }
+        let shapes = link.collision.iter().map(|c| shape(c).map_err(|what| RobotError::Geometry { link: shown(), what }));
+        links.push(RobotLink { name: link.name.clone(), shapes: shapes.collect::<Result<_, _>>()? });
+    }
+    Ok(RobotModel { name: robot.name, links })
+}
+
+/// One `<collision>` element, checked.
+fn shape(c: &urdf_rs::Collision) -> Result<Shape, &'static str> {
+    let v = |a: &urdf_rs::Vec3| Vec3::new(a[0] as f32, a[1] as f32, a[2] as f32);
+    let (xyz, rpy) = (v(&c.origin.xyz), v(&c.origin.rpy));
+    if !xyz.is_finite() || !rpy.is_finite() {
+        return Err("an origin that is not finite");
+    }
+    // URDF's rpy: roll about x, then pitch about y, then yaw about z, all in the fixed frame.
+    let rotation = Quat::from_euler(EulerRot::ZYX, rpy.z, rpy.y, rpy.x);
+    let positive = |x: f64| x.is_finite() && x > 0.0;
+    let geometry = match &c.geometry {
+        urdf_rs::Geometry::Sphere { radius } if positive(*radius) => Geometry::Sphere(*radius as f32),
+        urdf_rs::Geometry::Box { size } if size.iter().all(|s| positive(*s)) => Geometry::Cuboid(v(size)),
+        urdf_rs::Geometry::Cylinder { radius, length } if positive(*radius) && positive(*length) => {
+            Geometry::Cylinder { radius: *radius as f32, length: *length as f32 }
+        }
+        urdf_rs::Geometry::Capsule { radius, length } if positive(*radius) && *length >= 0.0 && length.is_finite() => {
+            Geometry::Capsule { radius: *radius as f32, length: *length as f32 }
+        }
+        urdf_rs::Geometry::Mesh { filename, scale } => {
+            let scale = scale.as_ref().map_or(Vec3::ONE, v);
+            if !scale.is_finite() || scale.min_element() <= 0.0 {
+                return Err("a mesh scale that is not finite and positive");
+            }
+            Geometry::Mesh { url: filename.clone(), scale }
+        }
+        _ => return Err("a size that is not finite and positive"),
+    };
+    Ok(Shape { origin: (xyz, rotation), geometry })
+}
+
+/// How to fit: the tolerance and the most spheres the whole robot may take.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FitOptions {
+    /// Coverage and protrusion tolerance, m.
+    pub tolerance: f32,
+    /// Most spheres over every link.
+    pub budget: usize,
+}
+
+/// A robot fitted: its links' spheres, the tolerance reached (the asked one, or coarser where
+/// the budget made it), and the meshes read.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Fitted {
+    /// The spheres, one entry a link (its notes say the fit).
+    pub set: SphereSet,
+    /// The tolerance the fit reached, m.
+    pub tolerance: f32,
+    /// Mesh files read.
+    pub meshes: usize,
+}
+
+/// Reads every mesh of `model` (each file once) and fits every link within `opts`: the asked
+/// tolerance, coarsened by 1.5x steps until the robot fits the budget.
+pub fn fit_robot(model: &RobotModel, resolver: &MeshResolver, opts: FitOptions) -> Result<Fitted, RobotError> {
+    let mut meshes: HashMap<(String, [u32; 3]), TriMesh> = HashMap::new();
+    for link in &model.links {
+        for s in &link.shapes {
+            if let Geometry::Mesh { url, scale } = &s.geometry {
+                let key = (url.clone(), scale.to_array().map(f32::to_bits));
+                if let std::collections::hash_map::Entry::Vacant(slot) = meshes.entry(key) {
+                    slot.insert(resolver.load(url, *scale).map_err(|why| RobotError::Mesh {
+                        link: crate::registry::short(&link.name),
+                        url: crate::registry::short(url),
+                        why,
+                    })?);
+                }
+            }
+        }
+    }
+    let mut tolerance = opts.tolerance;
+    for _ in 0..12 {
+        let links: Vec<LinkSpheres> = model.links.iter().map(|l| fit_link(l, &meshes, tolerance)).collect();
+        if links.iter().map(|l| l.spheres.len()).sum::<usize>() <= opts.budget {
+            let note = format!("fitted within {tolerance:.4} m");
+            return Ok(Fitted { set: SphereSet { links, notes: vec![note] }, tolerance, meshes: meshes.len() });
+        }
+        tolerance *= 1.5;
+    }
+    Err(RobotError::OverBudget { budget: opts.budget, tolerance })
+}
+
+/// One link's spheres: each shape's, moved by its origin.
+fn fit_link(link: &RobotLink, meshes: &HashMap<(String, [u32; 3]), TriMesh>, tol: f32) -> LinkSpheres {
+    let mut spheres = Vec::new();
+    for s in &link.shapes {
+        let local = match &s.geometry {
+            Geometry::Sphere(r) => vec![(Vec3::ZERO, *r)],
+            Geometry::Capsule { radius, length } => capsule(*radius, *length, tol),
+            Geometry::Cuboid(size) => fit::fit_mesh(&mesh::cuboid(*size), tol),
+            Geometry::Cylinder { radius, length } => fit::fit_mesh(&mesh::cylinder(*radius, *length), tol),
+            Geometry::Mesh { url, scale } => {
+                meshes.get(&(url.clone(), scale.to_array().map(f32::to_bits))).map_or_else(Vec::new, |m| fit::fit_mesh(m, tol))
+            }
+        };
+        let (t, q) = s.origin;
+        spheres.extend(local.into_iter().map(|(c, r)| (t + q * c, r)));
+    }
+    LinkSpheres { name: link.name.clone(), spheres }
+}
+
+/// A capsule exactly: spheres of its radius along its axis, close enough that the dips between
+/// two stay within `tol` of its side (and nothing sticks out).
+fn capsule(radius: f32, length: f32, tol: f32) -> Vec<(Vec3, f32)> {
+    let t = tol.min(radius);
+    let step = 2.0 * (radius * radius - (radius - t) * (radius - t)).sqrt();
+    let n = (length / step).ceil().max(1.0) as usize;
+    (0..=n).map(|k| (Vec3::new(0.0, 0.0, -0.5 * length + length * k as f32 / n as f32), radius)).collect()
+}
