@@ -259,16 +259,16 @@ pub struct SpheresArgs {
     pub urdf: std::path::PathBuf,
     /// Coverage and protrusion tolerance, m (the node's `sphere_fit_tolerance`).
     #[arg(long, default_value_t = crate::robot::DEFAULT_TOLERANCE, value_parser = tolerance)]
-    pub tolerance: f32,
+    pub tolerance: f64,
     /// Most spheres over the whole robot (the fit coarsens evenly to meet it).
     #[arg(long, default_value_t = crate::layout::MAX_SPHERES - 1)]
     pub budget: usize,
 }
 
 /// A fit tolerance within [`crate::robot::TOLERANCE`].
-fn tolerance(s: &str) -> Result<f32, String> {
+fn tolerance(s: &str) -> Result<f64, String> {
     let (lo, hi) = crate::robot::TOLERANCE;
-    match s.parse::<f32>() {
+    match s.parse::<f64>() {
         Ok(t) if (lo..=hi).contains(&t) => Ok(t),
         _ => Err(format!("a tolerance in [{lo}, {hi}] m")),
     }

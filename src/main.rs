@@ -109,8 +109,8 @@ fn spheres(a: particle_sim::cli::SpheresArgs) -> Result<ExitCode> {
     let env = |k: &str| std::env::var(k).unwrap_or_default();
     let resolver = MeshResolver::from_paths(&env("AMENT_PREFIX_PATH"), &env("ROS_PACKAGE_PATH"), a.urdf.parent(), &[], false);
     let t0 = std::time::Instant::now();
-    let fitted =
-        robot::fit_robot(&model, &resolver, FitOptions { tolerance: a.tolerance, budget: a.budget }).with_context(|| shown.clone())?;
+    let fitted = robot::fit_robot(&model, &resolver, FitOptions { tolerance: a.tolerance as f32, budget: a.budget })
+        .with_context(|| shown.clone())?;
     let (links, spheres, secs) = (fitted.set.links.len(), fitted.set.total(), t0.elapsed().as_secs_f64());
     eprintln!("{shown}: {links} links, {spheres} spheres within {} m ({} mesh files) in {secs:.2} s", fitted.tolerance, fitted.meshes);
     print!(

@@ -1,12 +1,14 @@
-//! The sphere fit of each mesh of a URDF (`robot::fit`), per variant: spheres, time, and the two
+//! The sphere fit of each mesh of a URDF (`robot::fit`): spheres, time, and the two
 //! bounds checked by sampling (the worst surface point outside the union, the worst point of the
 //! union outside the mesh). BENCHMARKS.md's robot table comes from here.
 //!
-//!   AMENT_PREFIX_PATH=PREFIX cargo run --release -p particle_sim_bench --bin sphere_fit -- ROBOT.urdf [TOL]
+//! ```text
+//! AMENT_PREFIX_PATH=PREFIX cargo run --release -p particle_sim_bench --bin sphere_fit -- ROBOT.urdf [TOL]
+//! ```
 
 use std::time::Instant;
 
-use particle_sim::robot::fit::{distance_to_mesh, fit_mesh_tuned, winding};
+use particle_sim::robot::fit::{distance_to_mesh, fit_mesh, winding};
 use particle_sim::robot::mesh::{MeshResolver, TriMesh};
 use particle_sim::robot::{self, Geometry};
 
@@ -56,35 +58,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let model = robot::parse(&text)?;
     let env = |k: &str| std::env::var(k).unwrap_or_default();
     let resolver = MeshResolver::from_paths(&env("AMENT_PREFIX_PATH"), &env("ROS_PACKAGE_PATH"), urdf.parent(), &[], false);
-    let variants: [(&str, f32, bool); 3] =
-        [("greedy, 4k grid", 4000.0, true), ("greedy, 20k grid", 20000.0, true), ("surface only", 0.0, false)];
-    println!("| link | triangles | variant | spheres | ms | worst gap (mm) | worst protrusion (mm) |");
-    println!("| --- | --- | --- | --- | --- | --- | --- |");
-    let mut totals = vec![(0usize, 0f64); variants.len()];
+    println!("| link | triangles | spheres | ms | worst gap (mm) | worst protrusion (mm) |");
+    println!("| --- | --- | --- | --- | --- | --- |");
+    let (mut total, mut total_ms) = (0usize, 0f64);
     for link in &model.links {
         for s in &link.shapes {
             let Geometry::Mesh { url, scale } = &s.geometry else { continue };
             let mesh = resolver.load(url, *scale)?;
-            for (k, (name, grid, interior)) in variants.iter().enumerate() {
-                let t0 = Instant::now();
-                let spheres = fit_mesh_tuned(&mesh, tol, *grid, *interior);
-                let ms = t0.elapsed().as_secs_f64() * 1e3;
-                let (gap, out) = bounds(&mesh, &spheres);
-                totals[k].0 += spheres.len();
-                totals[k].1 += ms;
-                println!(
-                    "| {} | {} | {name} | {} | {ms:.0} | {:.2} | {:.2} |",
-                    link.name,
-                    mesh.triangles.len(),
-                    spheres.len(),
-                    gap * 1e3,
-                    out * 1e3
-                );
-            }
+            let t0 = Instant::now();
+            let spheres = fit_mesh(&mesh, tol);
+            let ms = t0.elapsed().as_secs_f64() * 1e3;
+            let (gap, out) = bounds(&mesh, &spheres);
+            (total, total_ms) = (total + spheres.len(), total_ms + ms);
+            println!("| {} | {} | {} | {ms:.0} | {:.2} | {:.2} |", link.name, mesh.triangles.len(), spheres.len(), gap * 1e3, out * 1e3);
         }
     }
-    for ((name, ..), (n, ms)) in variants.iter().zip(totals) {
-        println!("| all meshes | | {name} | {n} | {ms:.0} | | |");
-    }
+    println!("| all meshes | | {total} | {total_ms:.0} | | |");
     Ok(())
 }

@@ -56,7 +56,8 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
     let outputs = outputs::all(&mut setup)?;
     let inputs = Inputs::new(&names, &mut node, &qos::reliable())?;
     let tf_colliders = TfColliders::new(&names, &mut node, &cfg.settings)?;
-    let services = ParamServices::new(&mut node, cfg.sphere_access.clone())?;
+    let services =
+        ParamServices::new(&mut node, &names, &cfg.settings.robot_description_topic, cfg.sphere_access.clone(), cfg.meshes.clone())?;
     let control = Control::new(&names, &mut node)?;
     let commands = Commands::new(&names, &mut node)?;
     spawn_spinner(&mut node)?;

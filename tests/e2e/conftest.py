@@ -52,10 +52,11 @@ def pytest_configure(config):
 class SimNode:
     """The particle_sim binary as a child process."""
 
-    def __init__(self, args, domain, name):
+    def __init__(self, args, domain, name, env=None):
         self.log_path = LOGS / f"{name}.log"
         self.log = open(self.log_path, "w")
-        env = dict(os.environ, ROS_DOMAIN_ID=str(domain), RUST_LOG=os.environ.get("RUST_LOG", "info,rustdds=warn,rustdds::network::udp_sender=error"))
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain), RUST_LOG=os.environ.get("RUST_LOG", "info,rustdds=warn,rustdds::network::udp_sender=error"),
+                   **(env or {}))
         self.proc = subprocess.Popen([str(BIN), "run", *args], stdout=self.log, stderr=subprocess.STDOUT, env=env)
 
     def stop(self, sig=signal.SIGINT, timeout=5.0):
@@ -169,8 +170,8 @@ def ros(domain):
 def start_node(domain, request):
     started = []
 
-    def start(*args):
-        n = SimNode(list(args), domain, request.node.name)
+    def start(*args, env=None):
+        n = SimNode(list(args), domain, request.node.name, env)
         started.append(n)
         return n
 

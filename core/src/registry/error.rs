@@ -3,7 +3,7 @@ Why a row refused a value ([`ValueError`], and [`TextError`] for a text row's ow
 how the numbers in a refusal read ([`num`], [`Range`]).
 */
 
-use super::{MAX_RATE, MAX_TEXT, MIN_RATE};
+use super::{MAX_RATE, MIN_RATE};
 
 /// A number as a user reads it in a refusal: as written where that is short, else in
 /// exponent form (`5e-324`, not its 330 digits).
@@ -88,13 +88,15 @@ pub enum ValueError {
         /// What the row takes.
         expected: &'static str,
     },
-    /// Text longer than [`MAX_TEXT`].
-    #[error("{name}: a value of {len} bytes (at most {MAX_TEXT})")]
+    /// Text longer than its row's `max`.
+    #[error("{name}: a value of {len} bytes (at most {max})")]
     TooLong {
         /// The parameter.
         name: &'static str,
         /// Its length.
         len: usize,
+        /// The row's bound.
+        max: usize,
     },
     /// Text its row's check refused.
     #[error("{name}: {why}")]

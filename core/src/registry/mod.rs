@@ -169,6 +169,8 @@ pub enum Kind {
         check: fn(&str) -> Result<(), TextError>,
         /// The accepted values, for the description.
         what: &'static str,
+        /// Longest value, bytes (checked before `check` reads it).
+        max: usize,
     },
 }
 
@@ -176,7 +178,7 @@ pub enum Kind {
 pub const MAX_RATE: f64 = 1000.0;
 /// Smallest rate other than 0 (off), Hz: one message every 1,000 s.
 pub const MIN_RATE: f64 = 1.0e-3;
-/// Longest text a parameter takes, bytes (16 frame names of 256 characters fit).
+/// Longest text most text parameters take, bytes (16 frame names of 256 characters fit).
 pub const MAX_TEXT: usize = 16 * 1024;
 
 /// One parameter's row.
@@ -231,9 +233,9 @@ impl Spec {
                 }
                 Ok(Value::Integer(i))
             }
-            (Kind::Text { check, .. }, _, Value::Text(text)) => {
-                if text.len() > MAX_TEXT {
-                    return Err(ValueError::TooLong { name, len: text.len() });
+            (Kind::Text { check, max, .. }, _, Value::Text(text)) => {
+                if text.len() > max {
+                    return Err(ValueError::TooLong { name, len: text.len(), max });
                 }
                 check(&text).map_err(|why| ValueError::Text { name, why })?;
                 Ok(Value::Text(text))

@@ -25,22 +25,19 @@ use crate::robot::mesh::TriMesh;
 
 /// How far a surface point may be from its nearest sample, as a fraction of `tol`.
 const E: f32 = 0.6;
-/// Most inside-grid candidates per mesh (the grid coarsens to stay under it).
+/// Most inside-grid candidates per mesh (the grid coarsens to stay under it). 20,000 gave 28%
+/// fewer spheres on the Panda's meshes in 2.8x the time; none (the samples alone) 14x more
+/// spheres (docs/journal/robots-from-urdf.md).
 const MAX_GRID: f32 = 4_000.0;
 
 /// Spheres (centre, radius) covering `mesh` within `tol` (m), in the mesh's frame.
 pub fn fit_mesh(mesh: &TriMesh, tol: f32) -> Vec<(Vec3, f32)> {
-    fit_mesh_tuned(mesh, tol, MAX_GRID, true)
-}
-
-/// [`fit_mesh`] with another inside grid bound, or no inside candidates (a measurement's variants).
-pub fn fit_mesh_tuned(mesh: &TriMesh, tol: f32, max_grid: f32, interior: bool) -> Vec<(Vec3, f32)> {
     let samples = surface_samples(mesh, tol);
     if samples.is_empty() {
         return Vec::new();
     }
     let grid = SampleGrid::new(&samples, 2.0 * tol);
-    let candidates = candidates(mesh, &samples, &grid, tol, if interior { max_grid } else { 0.0 });
+    let candidates = candidates(mesh, &samples, &grid, tol);
     cover(&samples, &grid, &candidates, (1.0 - E) * tol)
 }
 
@@ -138,11 +135,11 @@ fn bounds(points: &[Vec3]) -> (Vec3, Vec3) {
 }
 
 /// Each candidate's centre and radius: the inside grid's points, then every sample.
-fn candidates(mesh: &TriMesh, samples: &[Vec3], grid: &SampleGrid, tol: f32, max_grid: f32) -> Vec<(Vec3, f32)> {
+fn candidates(mesh: &TriMesh, samples: &[Vec3], grid: &SampleGrid, tol: f32) -> Vec<(Vec3, f32)> {
     let (lo, hi) = bounds(samples);
     let size = (hi - lo).max(Vec3::splat(tol));
-    let step = (size.x * size.y * size.z / max_grid.max(1.0)).cbrt().max(tol);
-    let n = if max_grid > 0.0 { (size / step).ceil().as_uvec3() } else { glam::UVec3::ZERO };
+    let step = (size.x * size.y * size.z / MAX_GRID).cbrt().max(tol);
+    let n = (size / step).ceil().as_uvec3();
     let points: Vec<Vec3> = (0..n.x * n.y * n.z)
         .map(|k| lo + (Vec3::new((k % n.x) as f32, (k / n.x % n.y) as f32, (k / (n.x * n.y)) as f32) + 0.5) * step)
         .collect();

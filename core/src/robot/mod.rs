@@ -27,9 +27,9 @@ pub const MAX_DESCRIPTION_BYTES: usize = 4 << 20;
 /// Most `<link>` elements.
 pub const MAX_URDF_LINKS: usize = 1024;
 /// The default fit tolerance, m (`sphere_fit_tolerance`).
-pub const DEFAULT_TOLERANCE: f32 = 0.005;
+pub const DEFAULT_TOLERANCE: f64 = 0.005;
 /// The tolerances a fit takes, m: finer than half a millimetre costs spheres past any budget.
-pub const TOLERANCE: (f32, f32) = (0.0005, 0.1);
+pub const TOLERANCE: (f64, f64) = (0.0005, 0.1);
 
 /// A collision geometry in its link's frame.
 #[derive(Clone, Debug, PartialEq)]
@@ -137,6 +137,9 @@ pub enum RobotError {
         /// Why.
         why: MeshError,
     },
+    /// The description's file could not be read.
+    #[error(transparent)]
+    File(#[from] crate::textfile::TextFileError),
     /// More spheres than the budget even at the coarsest tolerance tried.
     #[error("more than {budget} spheres even at a tolerance of {tolerance} m")]
     OverBudget {

@@ -131,16 +131,12 @@ fn same(a: &Option<Arc<SphereSet>>, b: &Option<Arc<SphereSet>>) -> bool {
     }
 }
 
-/// The log's line for a sphere set taken: its file, links and spheres, and what of a robot
-/// configuration was not used.
-pub fn loaded_line(path: &str, set: &SphereSet) -> String {
+/// The log's line for a sphere set taken: where it came from (`collider_spheres PATH` or
+/// `robot_description`), its links and spheres, and its notes (what of a robot configuration was
+/// not used; how a robot was fitted).
+pub fn loaded_line(origin: &str, set: &SphereSet) -> String {
     let notes = if set.notes.is_empty() { String::new() } else { format!("; {}", set.notes.join("; ")) };
-    format!(
-        "collider_spheres {}: {} links, {} spheres{notes}",
-        crate::registry::short_path(std::path::Path::new(path)),
-        set.links.len(),
-        set.total()
-    )
+    format!("{origin}: {} links, {} spheres{notes}", set.links.len(), set.total())
 }
 
 /// A failing source.
@@ -194,16 +190,18 @@ impl TfColliders {
     /// The sources `settings` name: the sphere set's links (said in the log when the set is a
     /// new one), then the frames and the topics.
     fn wanted(&mut self, settings: &NodeSettings) -> Vec<BodySource> {
-        let set = &settings.collider_spheres.set;
-        if !same(set, &self.file) {
+        let in_use = settings.sphere_set();
+        let set = in_use.as_ref().map(|(s, _)| (*s).clone());
+        if !same(&set, &self.file) {
             self.file = set.clone();
             self.listed = None;
-            if let Some(s) = set {
-                log::info!("{}", loaded_line(&settings.collider_spheres.path, s));
+            if let Some((s, origin)) = &in_use {
+                let unused = settings.collider_spheres.set.is_some() && settings.robot_description.set.is_some();
+                let also = if unused { " (robot_description's spheres are not used while collider_spheres is set)" } else { "" };
+                log::info!("{}{also}", loaded_line(origin, s));
             }
         }
-        let links =
-            settings.collider_spheres.links().iter().map(|l| BodySource::Link { frame: l.name.clone(), spheres: l.spheres.clone() });
+        let links = set.iter().flat_map(|s| s.links.iter()).map(|l| BodySource::Link { frame: l.name.clone(), spheres: l.spheres.clone() });
         let singles = settings.collider_sources().into_iter().map(|(s, radius)| match s {
             ColliderSource::Frame(frame) => BodySource::Frame { frame, radius },
             ColliderSource::Topic(topic) => BodySource::Topic { topic, radius },
@@ -229,7 +227,7 @@ impl TfColliders {
         let shown: Vec<String> = missing.iter().take(8).map(|n| crate::params::short(n)).collect();
         let more = if missing.len() > shown.len() { format!(" and {} more", missing.len() - shown.len()) } else { String::new() };
         out.refused.push(format!(
-            "collider_spheres: {} of {links} links not on TF yet: {}{more} (they stay out of the pile until TF places them)",
+            "sphere-set links: {} of {links} links not on TF yet: {}{more} (they stay out of the pile until TF places them)",
             missing.len(),
             shown.join(", ")
         ));

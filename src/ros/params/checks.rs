@@ -77,6 +77,24 @@ pub fn check_path(s: &str) -> Result<(), TextError> {
     Ok(())
 }
 
+/// `robot_description_topic`: '' (none) or a topic name.
+pub fn check_optional_topic(s: &str) -> Result<(), TextError> {
+    if s.is_empty() {
+        return Ok(());
+    }
+    check_topic_name(s)
+}
+
+/// `robot_description`: '' (none) or XML (its row bounds the size at
+/// [`crate::robot::MAX_DESCRIPTION_BYTES`]); what it holds is for the fit, off the loop.
+pub fn check_description(s: &str) -> Result<(), TextError> {
+    let t = s.trim_start();
+    if t.is_empty() || t.starts_with('<') {
+        return Ok(());
+    }
+    Err(TextError::BadName { text: short(t), what: "a robot description", why: "a URDF starts with '<'" })
+}
+
 /// `sphere_file_dirs`: up to [`MAX_DIRS`] absolute directory paths.
 pub fn check_dirs(s: &str) -> Result<(), TextError> {
     let dirs = list(s);

@@ -34,12 +34,20 @@ pub enum SetError {
     /// The sphere file could not be read.
     #[error("collider_spheres: {0}")]
     SphereFile(SphereFileError),
-    /// A `collider_spheres` set replaced by a later one before its file was read.
-    #[error("superseded by a later collider_spheres set before its file was read")]
+    /// The robot description could not be fitted.
+    #[error("robot_description: {0}")]
+    Robot(Box<crate::robot::RobotError>),
+    /// A set replaced by a later one before what it names was read.
+    #[error("superseded by a later set before its file or robot was read")]
     Superseded,
-    /// A set of `collider_spheres` applied before its file was read.
-    #[error("collider_spheres: '{0}' was not read before the set")]
-    NotRead(String),
+    /// A set of `collider_spheres` or `robot_description` applied before its input was read.
+    #[error("{what}: '{shown}' was not read before the set")]
+    NotRead {
+        /// The setting.
+        what: &'static str,
+        /// Its value, shortened.
+        shown: String,
+    },
     /// The simulation could not take the new parameters (a grid it cannot hold).
     #[error(transparent)]
     Sim(crate::error::SimError),
@@ -62,6 +70,7 @@ impl SetError {
             Self::Model(ParamError::Value(v)) => Some(v.name()),
             Self::Model(ParamError::Unknown(n)) => Some(n),
             Self::SphereFile(_) => Some("collider_spheres"),
+            Self::Robot(_) => Some("robot_description"),
             _ => None,
         }
     }
@@ -137,6 +146,12 @@ pub fn reason(e: &dyn std::error::Error) -> String {
     }
     let cut = (0..=MAX_REASON).rev().find(|k| text.is_char_boundary(*k)).unwrap_or(0);
     format!("{}... ({} bytes)", &text[..cut], text.len())
+}
+
+impl From<crate::robot::RobotError> for SetError {
+    fn from(e: crate::robot::RobotError) -> Self {
+        Self::Robot(Box::new(e))
+    }
 }
 
 #[cfg(test)]

@@ -96,18 +96,50 @@ pub fn parse(name: &str, value: &RosValue) -> Result<Change, SetError> {
     Ok(Change { name: spec.name, value, model: table == Table::Model })
 }
 
-/// Sphere files read for a set, by the path it names: what the set's `collider_spheres`
-/// takes (read once, off the loop or at start, by [`loader`]).
+/// What was read for a set, by the job that read it: the sphere set a `collider_spheres` or
+/// `robot_description` change takes (read once, off the loop or at start, by [`loader`]).
 #[derive(Clone, Debug, Default)]
-pub struct Loaded(pub Vec<(String, Arc<SphereSet>)>);
+pub struct Loaded(pub Vec<(loader::Job, Arc<SphereSet>)>);
 
-/// The sphere file a set of changes names (a non-empty `collider_spheres`, the last one given),
-/// which must be read before the set is applied.
-pub fn file_to_read(changes: &[(String, RosValue)]) -> Option<String> {
-    changes.iter().rev().find(|(n, _)| n == "collider_spheres").and_then(|(_, v)| match v {
-        RosValue::String(p) if !p.is_empty() => Some(p.clone()),
-        _ => None,
-    })
+impl Loaded {
+    fn find(&self, job: &loader::Job) -> Option<Arc<SphereSet>> {
+        self.0.iter().rev().find(|(j, _)| j == job).map(|(_, s)| s.clone())
+    }
+}
+
+/// What a set of changes must read before it is applied: the sphere file a non-empty
+/// `collider_spheres` names, the robot a non-empty `robot_description` (or a new
+/// `sphere_fit_tolerance` for the one in force) describes.
+pub fn to_read(changes: &[(String, RosValue)], current: &NodeSettings) -> Vec<loader::Job> {
+    let names = |n: &[&str]| changes.iter().any(|(c, _)| n.contains(&c.as_str()));
+    let s = after(changes, current);
+    let mut jobs = Vec::new();
+    if names(&["collider_spheres"]) && !s.collider_spheres.path.is_empty() {
+        jobs.push(loader::Job::Spheres(s.collider_spheres.path.clone()));
+    }
+    if names(&["robot_description", "sphere_fit_tolerance"]) && !s.robot_description.text.is_empty() {
+        jobs.push(robot_job(&s));
+    }
+    jobs
+}
+
+/// The settings as `changes` would leave them, each taken alone where it can be (what they
+/// name, for [`to_read`] and the start; [`validate`] decides whether they apply).
+pub fn after(changes: &[(String, RosValue)], current: &NodeSettings) -> NodeSettings {
+    let mut s = current.clone();
+    for (name, v) in changes {
+        if let Ok(c) = parse(name, v) {
+            if !c.model {
+                let _ = s.set(c.name, c.value, true);
+            }
+        }
+    }
+    s
+}
+
+/// The fit of `s`'s robot description at its tolerance.
+fn robot_job(s: &NodeSettings) -> loader::Job {
+    loader::Job::Robot { text: s.robot_description.text.clone(), tolerance: s.sphere_fit_tolerance }
 }
 
 pub use crate::params::short;
@@ -136,11 +168,18 @@ pub fn validate(
     }
     if parsed.iter().any(|c| c.name == "collider_spheres") {
         let path = s.collider_spheres.path.clone();
-        s.collider_spheres.set = match loaded.0.iter().rev().find(|(p, _)| *p == path) {
-            Some((_, set)) => Some(set.clone()),
+        s.collider_spheres.set = match loaded.find(&loader::Job::Spheres(path.clone())) {
+            Some(set) => Some(set),
             None if path.is_empty() => None,
-            // (A caller that sets a file reads it first: `file_to_read`.)
-            None => return Err(loader::not_read(&path)),
+            // (A caller that sets a file reads it first: `to_read`.)
+            None => return Err(loader::not_read("collider_spheres", &path)),
+        };
+    }
+    if parsed.iter().any(|c| c.name == "robot_description" || c.name == "sphere_fit_tolerance") {
+        s.robot_description.set = match loaded.find(&robot_job(&s)) {
+            Some(set) => Some(set),
+            None if s.robot_description.text.is_empty() => None,
+            None => return Err(loader::not_read("robot_description", &s.robot_description.text)),
         };
     }
     s.check_relations()?;

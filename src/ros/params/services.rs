@@ -4,8 +4,10 @@ built-in ones: values come from the one store (the simulation and the node setti
 change goes through [`params::apply`] (a set validated as one, all or nothing), and
 `describe_parameters` carries each parameter's description, unit and range from its one
 row ([`params::spec`]). ros2-client's parameter store is fed by [`params::apply`] alone, so
-that each accepted change goes out on `/parameter_events`. A set that names a sphere file is
-answered once the [`Loader`] has read it (off the loop; the latest such set wins).
+that each accepted change goes out on `/parameter_events`. A set that names a sphere file or a
+robot description is answered once the [`Loader`] has read it (off the loop; the latest such set
+wins); a robot description on its topic (robot_state_publisher's) is such a set of
+`robot_description`, its outcome logged.
 */
 
 use ros2_client::parameters::{raw, NumericRange, ParameterDescriptor, ParameterType, ParameterValue};
@@ -15,18 +17,28 @@ use ros2_client::{Name, Node, Server};
 use ros2_client::service::RmwRequestId;
 
 use crate::registry::{Kind, MAX_RATE, MIN_RATE};
+use crate::robot::mesh::MeshResolver;
 use crate::ros::params::loader::Loader;
 use crate::ros::params::settings::NodeSettings;
 use crate::ros::params::{self, reason, Loaded, SetError};
-use crate::ros::wire::names::EndpointError;
+use crate::ros::wire::names::{EndpointError, Names};
 use crate::sim::Simulation;
 use crate::textfile::Access;
 
-/// A set waiting for its sphere file: which service, its request, its changes (each alone for
-/// `set_parameters`, as one for the atomic service).
+/// Who waits for a set's answer.
+#[derive(Clone, Copy, Debug)]
+enum ReplyTo {
+    /// `set_parameters`: a result for each change, each applied alone.
+    Set(RmwRequestId),
+    /// `set_parameters_atomically`: one result, the changes as one.
+    Atomic(RmwRequestId),
+    /// A robot description from the topic: the log.
+    Topic,
+}
+
+/// A set waiting for its sphere file or robot fit: who waits, and its changes.
 pub struct Pending {
-    atomic: bool,
-    id: RmwRequestId,
+    to: ReplyTo,
     changes: Vec<(String, ParameterValue)>,
 }
 
@@ -38,8 +50,10 @@ pub struct ParamServices {
     set_atomic: Server<rcl::SetParametersRequest, rcl::SetParametersAtomicallyResponse>,
     list: Server<rcl::ListParametersRequest, rcl::ListParametersResponse>,
     describe: Server<rcl::DescribeParametersRequest, rcl::DescribeParametersResponse>,
-    /// The sphere files of sets on their way.
+    /// The sphere files and robot fits of sets on their way.
     loader: Loader<Pending>,
+    /// The robot description topic (robot_state_publisher's), if any.
+    description: Option<(String, ros2_client::Subscription<crate::ros::wire::StringMsg>)>,
 }
 
 fn err(e: impl std::fmt::Debug) -> EndpointError {
@@ -56,10 +70,15 @@ where
 }
 
 impl ParamServices {
-    /// Creates the services under the node's fully qualified name; sets read sphere files where
-    /// `access` allows.
-    pub fn new(node: &mut Node, access: Access) -> Result<Self, EndpointError> {
+    /// Creates the services under the node's fully qualified name, and the subscription to
+    /// `topic` (its URDF becomes `robot_description`; '': none); sets read sphere files where
+    /// `access` allows, meshes where `meshes` does.
+    pub fn new(node: &mut Node, names: &Names, topic: &str, access: Access, meshes: MeshResolver) -> Result<Self, EndpointError> {
         let fq = node.fully_qualified_name();
+        let description = match topic {
+            "" => None,
+            t => Some((names.topic("", t)?.to_string(), names.sub(node, "", t, &crate::ros::wire::qos::latched_reader())?)),
+        };
         Ok(Self {
             get: rcl(node, &fq, "get_parameters", "GetParameters")?,
             types: rcl(node, &fq, "get_parameter_types", "GetParameterTypes")?,
@@ -67,7 +86,8 @@ impl ParamServices {
             set_atomic: rcl(node, &fq, "set_parameters_atomically", "SetParametersAtomically")?,
             list: rcl(node, &fq, "list_parameters", "ListParameters")?,
             describe: rcl(node, &fq, "describe_parameters", "DescribeParameters")?,
-            loader: Loader::new(access).map_err(|e| EndpointError(format!("the sphere file reader: {e}")))?,
+            loader: Loader::new(access, meshes).map_err(|e| EndpointError(format!("the set reader: {e}")))?,
+            description,
         })
     }
 
@@ -79,8 +99,8 @@ impl ParamServices {
         while let Ok(Some((id, req))) = self.set.receive_request() {
             let changes: Vec<_> = req.parameter.into_iter().map(|p| (p.name, ParameterValue::from(p.value))).collect();
             // Each on its own, in order (rclcpp's set_parameters); one naming a file waits for it.
-            if changes.iter().any(|c| params::file_to_read(std::slice::from_ref(c)).is_some()) {
-                self.defer(Pending { atomic: false, id, changes }, &mut refused);
+            if changes.iter().any(|c| !params::to_read(std::slice::from_ref(c), current).is_empty()) {
+                self.defer(Pending { to: ReplyTo::Set(id), changes }, current, &mut refused);
                 continue;
             }
             let results =
@@ -89,14 +109,33 @@ impl ParamServices {
         }
         while let Ok(Some((id, req))) = self.set_atomic.receive_request() {
             let changes: Vec<_> = req.parameter.into_iter().map(|p| (p.name, ParameterValue::from(p.value))).collect();
-            if params::file_to_read(&changes).is_some() {
-                self.defer(Pending { atomic: true, id, changes }, &mut refused);
+            if !params::to_read(&changes, current).is_empty() {
+                self.defer(Pending { to: ReplyTo::Atomic(id), changes }, current, &mut refused);
                 continue;
             }
             let r = set_one(node, sim, current, &changes, &Loaded::default(), &mut refused);
             let _ = self.set_atomic.send_response(id, rcl::SetParametersAtomicallyResponse { result: result(r) });
         }
+        self.take_descriptions(current, &mut refused);
         refused
+    }
+
+    /// A robot description from the topic: a set of `robot_description` like any other (a
+    /// text already in force is not fitted again).
+    fn take_descriptions(&mut self, current: &NodeSettings, refused: &mut Vec<String>) {
+        let mut latest = None;
+        if let Some((_, sub)) = &self.description {
+            while let Ok(Some((m, _))) = sub.take() {
+                latest = Some(m.data);
+            }
+        }
+        if let Some(text) = latest.filter(|t| **t != *current.robot_description.text) {
+            self.defer(
+                Pending { to: ReplyTo::Topic, changes: vec![("robot_description".into(), ParameterValue::String(text))] },
+                current,
+                refused,
+            );
+        }
     }
 
     /// The requests that only read: get, types, list, describe.
@@ -126,34 +165,42 @@ impl ParamServices {
         }
     }
 
-    /// Hands a set's sphere file to the reader; a set it supersedes is refused.
-    fn defer(&mut self, pending: Pending, refused: &mut Vec<String>) {
-        let Some(path) = params::file_to_read(&pending.changes) else { return };
-        if let Some(old) = self.loader.submit(pending, path) {
+    /// Hands what a set reads to the reader; a set it supersedes is refused.
+    fn defer(&mut self, pending: Pending, current: &NodeSettings, refused: &mut Vec<String>) {
+        let jobs = match pending.to {
+            ReplyTo::Atomic(_) => params::to_read(&pending.changes, current),
+            _ => pending.changes.iter().flat_map(|c| params::to_read(std::slice::from_ref(c), current)).collect(),
+        };
+        if let Some(old) = self.loader.submit(pending, jobs) {
             let why = SetError::Superseded;
-            refused.push(format!("set_parameters refused: {}", reason(&why)));
+            refused.push(format!("{} refused: {}", self.origin(old.to), reason(&why)));
             self.reply(old, Err(why));
         }
     }
 
-    /// Applies (and answers) every set whose sphere file has been read.
+    /// Who a set came from, for the log.
+    fn origin(&self, to: ReplyTo) -> String {
+        match (to, &self.description) {
+            (ReplyTo::Topic, Some((topic, _))) => format!("robot_description from {topic}"),
+            _ => "set_parameters".into(),
+        }
+    }
+
+    /// Applies (and answers) every set whose reads are done.
     fn finish_reads(&mut self, node: &Node, sim: &mut Simulation, current: &mut NodeSettings) -> Vec<String> {
         let mut refused = Vec::new();
-        while let Some((pending, (path, read))) = self.loader.poll() {
-            let loaded = match read {
-                Ok(set) => Ok(Loaded(vec![(path, set)])),
-                Err(e) => Err(SetError::from(e)),
-            };
-            let r = loaded.map(|l| {
-                if pending.atomic {
-                    vec![set_one(node, sim, current, &pending.changes, &l, &mut refused)]
-                } else {
-                    pending.changes.iter().map(|c| set_one(node, sim, current, std::slice::from_ref(c), &l, &mut refused)).collect()
-                }
+        while let Some((pending, reads)) = self.loader.poll() {
+            let loaded: Result<Vec<_>, SetError> = reads.into_iter().map(|(job, r)| r.map(|set| (job, set))).collect();
+            let mut said = Vec::new();
+            let r = loaded.map(Loaded).map(|l| match pending.to {
+                ReplyTo::Atomic(_) => vec![set_one(node, sim, current, &pending.changes, &l, &mut said)],
+                _ => pending.changes.iter().map(|c| set_one(node, sim, current, std::slice::from_ref(c), &l, &mut said)).collect(),
             });
+            let origin = self.origin(pending.to);
+            refused.extend(said.into_iter().map(|m| m.replace("set_parameters", &origin)));
             match r {
                 Err(e) => {
-                    refused.push(format!("set_parameters refused: {}", reason(&e)));
+                    refused.push(format!("{origin} refused: {}", reason(&e)));
                     self.reply(pending, Err(e));
                 }
                 Ok(results) => self.reply_each(pending, results),
@@ -164,18 +211,23 @@ impl ParamServices {
 
     /// Answers a deferred set with one result for each of its changes (the atomic: one).
     fn reply_each(&self, p: Pending, results: Vec<Result<(), SetError>>) {
-        if p.atomic {
-            let r = results.into_iter().next().unwrap_or(Ok(()));
-            let _ = self.set_atomic.send_response(p.id, rcl::SetParametersAtomicallyResponse { result: result(r) });
-        } else {
-            let results = results.into_iter().map(result).collect();
-            let _ = self.set.send_response(p.id, rcl::SetParametersResponse { results });
+        match p.to {
+            ReplyTo::Atomic(id) => {
+                let r = results.into_iter().next().unwrap_or(Ok(()));
+                let _ = self.set_atomic.send_response(id, rcl::SetParametersAtomicallyResponse { result: result(r) });
+            }
+            ReplyTo::Set(id) => {
+                let results = results.into_iter().map(result).collect();
+                let _ = self.set.send_response(id, rcl::SetParametersResponse { results });
+            }
+            // (Its refusals are in the log already.)
+            ReplyTo::Topic => {}
         }
     }
 
     /// Answers a deferred set with one outcome for all of its changes.
     fn reply(&self, p: Pending, r: Result<(), SetError>) {
-        let n = if p.atomic { 1 } else { p.changes.len() };
+        let n = if matches!(p.to, ReplyTo::Atomic(_)) { 1 } else { p.changes.len() };
         self.reply_each(p, vec![r; n]);
     }
 }

@@ -9,10 +9,10 @@ plus the code that uses its value.
 */
 
 use crate::pointcloud::CloudFields;
-use crate::registry::{put_text, Field, Kind, Spec, Table, TextError, Value};
+use crate::registry::{put_text, Field, Kind, Spec, Table, TextError, Value, MAX_TEXT};
 use crate::ros::params::checks::{
-    check_camera_frame, check_collider_frames, check_dirs, check_fields, check_frame_id, check_path, check_pose_topics, check_radii,
-    MAX_SINGLE_SPHERES,
+    check_camera_frame, check_collider_frames, check_description, check_dirs, check_fields, check_frame_id, check_optional_topic,
+    check_path, check_pose_topics, check_radii, MAX_SINGLE_SPHERES,
 };
 use crate::ros::params::error::{Relation, SetError};
 pub use crate::ros::wire::qos::CloudQos;
@@ -35,12 +35,12 @@ particle_sim_core::parameter_table! {
     /// QoS of the cloud. Reliable: every common subscriber profile matches it (rclpy's default,
     /// the sensor-data profile, RViz's PointCloud2 default); best effort would match the sensor
     /// profile only.
-    qos: CloudQos = [CloudQos::Reliable], Kind::Text { check: check_qos, what: "sensor or reliable" }, "",
+    qos: CloudQos = [CloudQos::Reliable], Kind::Text { check: check_qos, what: "sensor or reliable", max: MAX_TEXT }, "",
         "QoS of the cloud: reliable (keep last 10; every subscriber profile matches) or sensor (best effort, keep last 5)", true;
     /// Frame of the cloud.
-    frame_id: String = ["world".into()], Kind::Text { check: check_frame_id, what: "1-256 characters of letters, digits, _ / - ." }, "", "frame_id of the cloud", false;
+    frame_id: String = ["world".into()], Kind::Text { check: check_frame_id, what: "1-256 characters of letters, digits, _ / - .", max: MAX_TEXT }, "", "frame_id of the cloud", false;
     /// Optional cloud fields.
-    fields: CloudFields = [CloudFields::default()], Kind::Text { check: check_fields, what: "any of speed, rgb, velocity, comma-separated ('': none)" }, "",
+    fields: CloudFields = [CloudFields::default()], Kind::Text { check: check_fields, what: "any of speed, rgb, velocity, comma-separated ('': none)", max: MAX_TEXT }, "",
         "extra cloud fields after x y z: speed (|v|), rgb (colour by speed), velocity (vx vy vz)", false;
     /// Radius of the drop_ball ball, particles.
     ball_radius: u32 = [10], Kind::Integer { min: 1, max: MAX_BALL_RADIUS as i64 }, "particles", "radius of the drop_ball ball", false;
@@ -58,25 +58,38 @@ particle_sim_core::parameter_table! {
     depth_points_rate: f64 = [0.0], rate(true), "Hz",
         "rate of depth/points (organised PointCloud2 of x y z rgb in the camera's optical frame, NaN where no depth; the camera draws for it with or without image_rate), 0: off", false;
     /// The camera's optical frame on TF (REP 103: z forward, x right, y down).
-    camera_frame: String = [String::new()], Kind::Text { check: check_camera_frame, what: "'' or a frame id of 1-256 letters, digits, _ / - ." }, "",
+    camera_frame: String = [String::new()], Kind::Text { check: check_camera_frame, what: "'' or a frame id of 1-256 letters, digits, _ / - .", max: MAX_TEXT }, "",
         "TF frame of the camera (an optical frame: z forward, x right, y down), looked up at the state's time; '': the fixed particle_sim_camera", false;
     /// Stamp with the simulation time (ROS's standard parameter; ros2-client declares it too).
     use_sim_time: bool = [false], Kind::Bool, "", "use the simulation time for stamps, as every ROS node's use_sim_time", false;
     /// TF frames that each carry a collider sphere (comma-separated, or a list in a params file).
-    collider_frames: Vec<String> = [Vec::new()], Kind::Text { check: check_collider_frames, what: "up to 16 frame ids, comma-separated" }, "",
+    collider_frames: Vec<String> = [Vec::new()], Kind::Text { check: check_collider_frames, what: "up to 16 frame ids, comma-separated", max: MAX_TEXT }, "",
         "TF frames that each carry a collider sphere at their origin, looked up in the cloud's frame at the state's time", false;
     /// geometry_msgs/PoseStamped topics that each carry a collider sphere.
-    collider_pose_topics: Vec<String> = [Vec::new()], Kind::Text { check: check_pose_topics, what: "up to 16 topic names, comma-separated" }, "",
+    collider_pose_topics: Vec<String> = [Vec::new()], Kind::Text { check: check_pose_topics, what: "up to 16 topic names, comma-separated", max: MAX_TEXT }, "",
         "geometry_msgs/PoseStamped topics that each carry a collider sphere (after the collider_frames ones; a pose in another frame is moved into the cloud's through TF)", true;
     /// Radii of those spheres, m (one for all, or one per sphere).
-    collider_radii: Vec<f32> = [vec![0.05]], Kind::Text { check: check_radii, what: "radii in [0, 1000] m, comma-separated: one for every frame, or one each" }, "m",
+    collider_radii: Vec<f32> = [vec![0.05]], Kind::Text { check: check_radii, what: "radii in [0, 1000] m, comma-separated: one for every frame, or one each", max: MAX_TEXT }, "m",
         "radii of the collider_frames spheres", false;
     /// A robot's links as sphere sets: a cuRobo `collision_spheres` file (its path, and the
     /// set read from it, once, before the setting takes it).
-    collider_spheres: SphereFile = [SphereFile::default()], Kind::Text { check: check_path, what: "the path of a cuRobo collision_spheres or robot configuration YAML file ('': none)" }, "",
+    collider_spheres: SphereFile = [SphereFile::default()], Kind::Text { check: check_path, what: "the path of a cuRobo collision_spheres or robot configuration YAML file ('': none)", max: MAX_TEXT }, "",
         "cuRobo collision_spheres file or robot configuration (link name -> spheres in the link frame); each link's spheres follow its TF frame; a set reads the file again", false;
+    /// A robot as ROS describes it: its URDF (the text, and the spheres fitted to its collision
+    /// geometry, once, off the loop, before the setting takes it).
+    robot_description: RobotDescription = [RobotDescription::default()], Kind::Text { check: check_description, what: "a URDF (xacro already run), at most 4 MB ('': none)", max: crate::robot::MAX_DESCRIPTION_BYTES }, "",
+        "the robot's URDF; spheres are fitted to every link's collision geometry and follow its TF frame (collider_spheres wins while it is set)", false;
+    /// The topic a robot description arrives on (robot_state_publisher's).
+    robot_description_topic: String = ["robot_description".into()], Kind::Text { check: check_optional_topic, what: "'' (none) or a topic name", max: MAX_TEXT }, "",
+        "std_msgs/String topic (reliable, transient local) whose URDF becomes robot_description", true;
+    /// A URDF file read at start into `robot_description`; its directory resolves relative mesh paths.
+    robot_description_file: String = [String::new()], Kind::Text { check: check_path, what: "the path of a URDF file ('': none)", max: MAX_TEXT }, "",
+        "URDF file read at start into robot_description (relative mesh paths are resolved against its directory)", true;
+    /// How closely the fitted spheres follow the collision geometry, m.
+    sphere_fit_tolerance: f64 = [crate::robot::DEFAULT_TOLERANCE], Kind::Double { min: crate::robot::TOLERANCE.0, max: crate::robot::TOLERANCE.1, open_min: false }, "m",
+        "no point of a link's collision surface farther than this outside its spheres, and no sphere farther than this outside the surface (coarser where the robot would pass 4,079 spheres)", false;
     /// Where a `collider_spheres` set over the network may read files.
-    sphere_file_dirs: Vec<String> = [Vec::new()], Kind::Text { check: check_dirs, what: "up to 16 absolute directories, comma-separated" }, "",
+    sphere_file_dirs: Vec<String> = [Vec::new()], Kind::Text { check: check_dirs, what: "up to 16 absolute directories, comma-separated", max: MAX_TEXT }, "",
         "directories a collider_spheres set may read files from, besides the start-up file's and the package's share directory", true;
     /// Rate of the contact wrenches, Hz (0: off, and not computed).
     wrench_rate: f64 = [30.0], rate(true), "Hz",
@@ -149,6 +162,26 @@ impl Field for SphereFile {
     }
 }
 
+/// The `robot_description` setting: the URDF as given, and the spheres fitted to it. Taking a
+/// text (from any source) leaves the set unfitted: the fit runs once, off the loop, by
+/// [`crate::ros::params::loader`] (or at start), and is handed to the apply with the change.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RobotDescription {
+    /// The URDF ('' for none).
+    pub text: std::sync::Arc<str>,
+    /// The spheres fitted to it (None: none, or not fitted yet).
+    pub set: Option<std::sync::Arc<SphereSet>>,
+}
+
+impl Field for RobotDescription {
+    fn value(&self) -> Value {
+        Value::Text(self.text.to_string())
+    }
+    fn put(&mut self, v: &Value) -> bool {
+        put_text(self, v, |s| Some(RobotDescription { text: s.into(), set: None }))
+    }
+}
+
 /// Where a collider sphere gets its position.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum ColliderSource {
@@ -195,7 +228,7 @@ impl NodeSettings {
         if spheres > MAX_SINGLE_SPHERES {
             return Err(Relation::TooManySingles { frames, topics, max: MAX_SINGLE_SPHERES });
         }
-        if let Some(set) = &self.collider_spheres.set {
+        if let Some((set, _)) = self.sphere_set() {
             let (links, all) = (set.links.len() + spheres, set.total() + spheres);
             if links + 1 > crate::layout::MAX_LINKS || all + 1 > crate::layout::MAX_SPHERES {
                 return Err(Relation::TooManyBodies {
@@ -216,6 +249,18 @@ impl NodeSettings {
             return Err(Relation::ImageTooLarge { width: self.image_width, height: self.image_height, max: MAX_IMAGE_PIXELS });
         }
         Ok(())
+    }
+
+    /// The sphere set the links follow, and what it came from: `collider_spheres` while it is
+    /// set, else the spheres fitted to `robot_description`.
+    pub fn sphere_set(&self) -> Option<(&std::sync::Arc<SphereSet>, String)> {
+        match (&self.collider_spheres.set, &self.robot_description.set) {
+            (Some(s), _) => {
+                Some((s, format!("collider_spheres {}", crate::registry::short_path(std::path::Path::new(&self.collider_spheres.path)))))
+            }
+            (None, Some(r)) => Some((r, "robot_description".to_string())),
+            (None, None) => None,
+        }
     }
 
     /// The collider spheres: (source, radius) each, the TF frames then the pose topics; a sphere

@@ -6,9 +6,12 @@ them), through the same checks as the parameter services. An unknown parameter o
 is refused at start, naming the file, the key and the reason.
 */
 
+use std::path::Path;
+
 use ros2_client::ParameterValue as RosValue;
 
 use crate::render::CameraView;
+use crate::robot::mesh::MeshResolver;
 use crate::ros::params::settings::{self, NodeSettings};
 use crate::ros::params::{self, file as params_file, SetError};
 use crate::ros::start::ros_args::RosArgs;
@@ -37,6 +40,8 @@ pub struct NodeConfig {
     pub domain_id: u16,
     /// Where a `collider_spheres` set over the network may read files.
     pub sphere_access: crate::textfile::Access,
+    /// Where a robot description's meshes are found, and may be read once the node runs.
+    pub meshes: MeshResolver,
 }
 
 impl NodeConfig {
@@ -75,12 +80,23 @@ impl NodeConfig {
             params::parse(name, v).map_err(|why| setting_error("--ros-args -p", why))?;
             all.push((name.clone(), v.clone()));
         }
-        let path = params::file_to_read(&all).unwrap_or_else(|| s.collider_spheres.path.clone());
-        let loaded = read_at_start(&path)?;
-        if params::file_to_read(&all).is_none() && !path.is_empty() {
+        let given = |all: &[(String, RosValue)], name: &str| all.iter().any(|(n, _)| n == name);
+        if !given(&all, "collider_spheres") && !s.collider_spheres.path.is_empty() {
             // The command line's `--collider-spheres`: its file, read as the set's would be.
-            all.push(("collider_spheres".into(), RosValue::String(path.clone())));
+            all.push(("collider_spheres".into(), RosValue::String(s.collider_spheres.path.clone())));
         }
+        let file = params::after(&all, &s).robot_description_file;
+        if !given(&all, "robot_description") && !file.is_empty() {
+            all.push(("robot_description".into(), RosValue::String(read_description(&file)?)));
+        } else if !given(&all, "robot_description") && !s.robot_description.text.is_empty() {
+            all.push(("robot_description".into(), RosValue::String(s.robot_description.text.to_string())));
+        }
+        let env = |k: &str| std::env::var(k).unwrap_or_default();
+        let (prefixes, package_path) = (env("AMENT_PREFIX_PATH"), env("ROS_PACKAGE_PATH"));
+        let base = Path::new(&file).parent().filter(|_| !file.is_empty());
+        // At start the operator's own files, read from wherever they are; later sets only where allowed.
+        let anywhere = MeshResolver::from_paths(&prefixes, &package_path, base, &[], false);
+        let loaded = read_at_start(&params::to_read(&all, &s), &anywhere)?;
         let from = if all.is_empty() { "the command line" } else { "--ros-args" };
         let (p, s, _) = params::validate(&scene.params, &s, &all, true, &loaded).map_err(|e| setting_error(from, e))?;
         scene.params = p;
@@ -88,9 +104,9 @@ impl NodeConfig {
             return Err(NodeError::Duration(duration));
         }
         let domain_id = crate::ros::start::participant::domain_id()?;
-        let prefixes = std::env::var("AMENT_PREFIX_PATH").unwrap_or_default();
-        let sphere_access = params::loader::access(&path, &prefixes, &s.sphere_file_dirs);
-        Ok(Self { scene, settings: s, namespace, node_name, duration, camera, ros, domain_id, sphere_access })
+        let sphere_access = params::loader::access(&s.collider_spheres.path, &prefixes, &s.sphere_file_dirs);
+        let meshes = MeshResolver::from_paths(&prefixes, &package_path, base, &s.sphere_file_dirs, true);
+        Ok(Self { scene, settings: s, namespace, node_name, duration, camera, ros, domain_id, sphere_access, meshes })
     }
 }
 
@@ -98,15 +114,19 @@ fn setting_error(origin: &str, why: SetError) -> NodeError {
     NodeError::Setting { origin: origin.to_string(), why }
 }
 
-/// The sphere file `path` names at start ('' for none), read from wherever the command line
-/// says.
-fn read_at_start(path: &str) -> Result<params::Loaded, NodeError> {
-    if path.is_empty() {
-        return Ok(params::Loaded::default());
-    }
-    let set = crate::sphere_set::SphereSet::load(std::path::Path::new(path), &crate::textfile::Access::anywhere())
-        .map_err(|e| setting_error("at start", e.into()))?;
-    Ok(params::Loaded(vec![(path.to_string(), std::sync::Arc::new(set))]))
+/// What the start-up set reads (the operator's files: from wherever they are), done before
+/// the node starts.
+fn read_at_start(jobs: &[params::loader::Job], meshes: &MeshResolver) -> Result<params::Loaded, NodeError> {
+    let read = |j: &params::loader::Job| params::loader::run(j, &crate::textfile::Access::anywhere(), meshes).map(|set| (j.clone(), set));
+    let loaded = jobs.iter().map(read).collect::<Result<_, _>>().map_err(|e| setting_error("at start", e))?;
+    Ok(params::Loaded(loaded))
+}
+
+/// The URDF file `robot_description_file` names.
+fn read_description(path: &str) -> Result<String, NodeError> {
+    let max = crate::robot::MAX_DESCRIPTION_BYTES as u64;
+    crate::textfile::read_bounded(Path::new(path), max, &crate::textfile::Access::anywhere())
+        .map_err(|e| setting_error("robot_description_file", SetError::from(crate::robot::RobotError::File(e))))
 }
 
 #[cfg(test)]
