@@ -30,8 +30,11 @@ pub mod wire;
 /// What serving the node's inputs (topics, services) did, for the loop to act on.
 #[derive(Debug, Default)]
 pub struct Effects {
-    /// Refusals, to log and send to `/rosout`.
+    /// Refusals, to log and send to `/rosout` (warnings).
     pub refused: Vec<String>,
+    /// What changed that a user watching the log wants to know (a robot loaded), to log and
+    /// send to `/rosout` (information).
+    pub said: Vec<String>,
     /// The particles were replaced or the time went back: the step rate measured before is not
     /// theirs. (A cloud asked before carries its own state's stamp in its header.)
     pub restarted: bool,

@@ -181,6 +181,10 @@ impl Loop {
         for r in out.refused {
             self.warn(r);
         }
+        for m in out.said {
+            info!("{m}");
+            rosout!(self.node, ros2::LogLevel::Info, "{}", m);
+        }
         // (An engine forgets the clouds on their way when new particles are loaded.)
         self.restarted |= out.restarted;
         (out.quit, out.publish_now)

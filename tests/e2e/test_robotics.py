@@ -217,8 +217,9 @@ def test_an_unknown_collider_frame_is_said_once(ros, start_node):
 
 
 def test_the_robot_demo_runs_here(tmp_path, domain):
-    # examples/robot_demo.py as README runs it, shorter (6 simulated s: one dig, the wrench stream past its discovery): frames
-    # written, every sphere of the arm shown, the scoop's wrench recorded in its frame; then
+    # examples/robot_demo.py as README runs it, shorter (6 simulated s: one dig, the wrench stream past its discovery): the
+    # Panda's URDF fitted by the node and every one of its spheres shown, frames written, the
+    # hand's wrench recorded in its frame; then
     # examples/plot_wrench.py plots the recording. (Its realtime factor is reported, not held
     # here: the suite also runs beside a CPU hog.)
     import csv
@@ -232,16 +233,16 @@ def test_the_robot_demo_runs_here(tmp_path, domain):
     line = next((x for x in r.stdout.splitlines() if x.startswith("{")), None)
     assert r.returncode == 0 and line, r.stdout[-2000:] + r.stderr[-2000:]
     summary = json.loads(line)
-    assert summary["frames"] >= 1 and summary["spheres_shown"] == 56, summary
-    assert summary["wrench_frames"] == ["arm_scoop"] and summary["peak_force"] > 1.0, summary
+    assert summary["frames"] >= 1 and summary["spheres_fitted"] > 100 and summary["spheres_shown"] == summary["spheres_fitted"], summary
+    assert summary["wrench_frames"] == ["panda_hand"] and summary["peak_force"] > 1.0, summary
     # A pile to dig: at least five particle diameters deep where the scoop passes.
     assert summary["pile_diameters"] >= 5.0, summary
     first = tmp_path / "frame_0000.png"
     assert first.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and first.stat().st_size > 1000
-    rows = list(csv.DictReader(open(tmp_path / "wrench_arm_scoop.csv")))
+    rows = list(csv.DictReader(open(tmp_path / "wrench_panda_hand.csv")))
     assert len(rows) == summary["wrench_messages"] and float(rows[-1]["t"]) > 2.0
     plot = tmp_path / "scoop.png"
-    p = subprocess.run([sys.executable, str(ROOT / "examples" / "plot_wrench.py"), str(tmp_path / "wrench_arm_scoop.csv"), str(plot)],
+    p = subprocess.run([sys.executable, str(ROOT / "examples" / "plot_wrench.py"), str(tmp_path / "wrench_panda_hand.csv"), str(plot)],
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 0 and plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", p.stdout + p.stderr
 

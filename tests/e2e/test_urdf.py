@@ -149,3 +149,29 @@ def test_a_new_description_replaces_the_robot_and_a_bad_one_changes_nothing(ros,
     assert set_param(ros, "robot_description", URDF).successful
     assert set_param(ros, "sphere_fit_tolerance", 0.02).successful
     wait_log(ros, node, r"robot_description: 4 links, \d+ spheres; robot 'probe', 1 mesh files, fitted within 0.02 m")
+
+
+def test_the_examples_robot_state_publisher_puts_the_panda_where_franka_says():
+    # examples/urdf_tf.py (the demo's robot_state_publisher) on the demo's URDF: in Franka's
+    # "ready" pose the hand's TCP is at (0.3069, 0, 0.4869) m in the base frame, pointing down
+    # (libfranka's O_T_EE for q = [0, -pi/4, 0, -3pi/4, 0, pi/2, pi/4]).
+    import math
+    import sys
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[2]
+    sys.path.insert(0, str(root / "examples"))
+    from urdf_tf import Robot
+    panda = Robot((root / "examples" / "franka" / "panda.urdf").read_text())
+    q = dict(zip([f"panda_joint{i}" for i in range(1, 8)], [0, -math.pi / 4, 0, -3 * math.pi / 4, 0, math.pi / 2, math.pi / 4]))
+    poses = panda.poses({**q, "panda_finger_joint1": 0.03})
+    o0, r0 = poses["panda_link0"]
+    o, r = poses["panda_hand_tcp"]
+    assert np.allclose(r0.T @ (o - o0), [0.3069, 0.0, 0.4869], atol=1e-4)
+    assert np.allclose(r0.T @ r, np.diag([1.0, -1.0, -1.0]), atol=1e-6)
+    # The mimic joint follows, and the base sits where the URDF's world joint puts it.
+    assert panda.positions({"panda_finger_joint1": 0.03})["panda_finger_joint2"] == 0.03
+    assert np.allclose(o0, [0.0, -0.95, 0.0])
+    # robot_state_publisher's split: fixed joints on /tf_static, the nine that move on /tf.
+    from builtin_interfaces.msg import Time
+    static, moving = panda.tf_messages(q, Time())
+    assert len(moving) == 9 and {t.child_frame_id for t in static} >= {"panda_link0", "panda_hand", "panda_hand_tcp"}

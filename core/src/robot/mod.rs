@@ -250,14 +250,47 @@ pub fn fit_robot(model: &RobotModel, resolver: &MeshResolver, opts: FitOptions) 
     }
     let mut tolerance = opts.tolerance;
     for _ in 0..12 {
-        let links: Vec<LinkSpheres> = model.links.iter().map(|l| fit_link(l, &meshes, tolerance)).collect();
-        if links.iter().map(|l| l.spheres.len()).sum::<usize>() <= opts.budget {
+        if let Some(links) = fit_within(model, &meshes, tolerance, opts.budget) {
             let note = format!("fitted within {tolerance:.4} m");
             return Ok(Fitted { set: SphereSet { links, notes: vec![note] }, tolerance, meshes: meshes.len() });
         }
         tolerance *= 1.5;
     }
     Err(RobotError::OverBudget { budget: opts.budget, tolerance })
+}
+
+/// Every link fitted within `tolerance`, or `None` as soon as the spheres pass `budget` (the
+/// rest of a pass that cannot fit is not worth its time). Links are fitted on every core, each
+/// one whole by one thread, so the result does not depend on how many there are.
+fn fit_within(
+    model: &RobotModel,
+    meshes: &HashMap<(String, [u32; 3]), TriMesh>,
+    tolerance: f32,
+    budget: usize,
+) -> Option<Vec<LinkSpheres>> {
+    use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
+    let (next, total) = (AtomicUsize::new(0), AtomicUsize::new(0));
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(model.links.len()).max(1);
+    let work = || {
+        let mut done = Vec::new();
+        while total.load(Relaxed) <= budget {
+            let i = next.fetch_add(1, Relaxed);
+            let Some(link) = model.links.get(i) else { break };
+            let fitted = fit_link(link, meshes, tolerance);
+            total.fetch_add(fitted.spheres.len(), Relaxed);
+            done.push((i, fitted));
+        }
+        done
+    };
+    let mut links: Vec<(usize, LinkSpheres)> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..threads).map(|_| s.spawn(work)).collect();
+        handles.into_iter().flat_map(|h| h.join().unwrap_or_default()).collect()
+    });
+    if total.load(Relaxed) > budget || links.len() != model.links.len() {
+        return None;
+    }
+    links.sort_by_key(|(i, _)| *i);
+    Some(links.into_iter().map(|(_, l)| l).collect())
 }
 
 /// One link's spheres: each shape's, moved by its origin.

@@ -133,6 +133,8 @@ fn a_urdf_with_primitives_and_a_package_mesh_is_fitted_link_by_link() {
     assert_eq!(model.links.iter().map(|l| l.name.as_str()).collect::<Vec<_>>(), ["base", "arm", "tool"]);
     let fitted = fit_robot(&model, &resolver, FitOptions { tolerance: 0.005, budget: 4095 }).unwrap();
     assert_eq!((fitted.meshes, fitted.tolerance), (1, 0.005));
+    // The links in the file's order, whichever thread fitted each.
+    assert_eq!(fitted.set.links.iter().map(|l| l.name.as_str()).collect::<Vec<_>>(), ["base", "arm", "tool"]);
     let arm = &fitted.set.links[1];
     // The sphere is itself, at its origin.
     assert!(arm.spheres.contains(&(Vec3::new(0.1, 0.0, 0.0), 0.04)));

@@ -189,7 +189,7 @@ impl TfColliders {
 
     /// The sources `settings` name: the sphere set's links (said in the log when the set is a
     /// new one), then the frames and the topics.
-    fn wanted(&mut self, settings: &NodeSettings) -> Vec<BodySource> {
+    fn wanted(&mut self, settings: &NodeSettings, out: &mut Effects) -> Vec<BodySource> {
         let in_use = settings.sphere_set();
         let set = in_use.as_ref().map(|(s, _)| (*s).clone());
         if !same(&set, &self.file) {
@@ -198,7 +198,7 @@ impl TfColliders {
             if let Some((s, origin)) = &in_use {
                 let unused = settings.collider_spheres.set.is_some() && settings.robot_description.set.is_some();
                 let also = if unused { " (robot_description's spheres are not used while collider_spheres is set)" } else { "" };
-                log::info!("{}{also}", loaded_line(origin, s));
+                out.said.push(format!("{}{also}", loaded_line(origin, s)));
             }
         }
         let links = set.iter().flat_map(|s| s.links.iter()).map(|l| BodySource::Link { frame: l.name.clone(), spheres: l.spheres.clone() });
@@ -237,7 +237,7 @@ impl TfColliders {
     /// time `at` (the stamps' clock).
     pub fn update(&mut self, sim: &mut Simulation, settings: &NodeSettings, at: f64, out: &mut Effects) {
         let fresh = self.take_inputs(at, out);
-        let sources = self.wanted(settings);
+        let sources = self.wanted(settings, out);
         if sources.is_empty() && sim.bodies().is_empty() {
             return;
         }
