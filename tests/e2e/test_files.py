@@ -27,6 +27,10 @@ class Setter:
     def __init__(self, ros):
         self.ros, self.cli = ros, ros.node.create_client(SetParameters, "/particle_sim/set_parameters")
         ros.spin_until(self.cli.service_is_ready, 15, "set_parameters")
+        # One empty request first: "ready" says this client sees the server, not that the
+        # server has matched this client's reply reader yet (a first reply can wait for that).
+        fut = self.cli.call_async(SetParameters.Request(parameters=[]))
+        ros.spin_until(fut.done, 15, "the reply to an empty set")
 
     def ask(self, path):
         p = Parameter(name="collider_spheres", value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=str(path)))
