@@ -8,7 +8,7 @@
 
 use std::time::Instant;
 
-use particle_sim::robot::fit::{distance_to_mesh, fit_mesh, winding};
+use particle_sim::robot::fit::{check_points, distance_to_mesh, fit_mesh, winding};
 use particle_sim::robot::mesh::{MeshResolver, TriMesh};
 use particle_sim::robot::{self, Geometry};
 
@@ -16,25 +16,10 @@ type Spheres = Vec<(glam::Vec3, f32)>;
 
 /// The worst coverage gap and protrusion of `spheres` on `mesh`, m.
 fn bounds(mesh: &TriMesh, spheres: &Spheres) -> (f32, f32) {
-    let mut seed = 7u32;
-    let mut rand = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 17;
-        seed ^= seed << 5;
-        seed as f32 / u32::MAX as f32
-    };
-    let mut gap = f32::MIN;
-    for t in &mesh.triangles {
-        let [a, b, c] = t.map(|i| mesh.vertices[i as usize]);
-        for _ in 0..40 {
-            let (mut u, mut v) = (rand(), rand());
-            if u + v > 1.0 {
-                (u, v) = (1.0 - u, 1.0 - v);
-            }
-            let p = a + (b - a) * u + (c - a) * v;
-            gap = gap.max(spheres.iter().map(|(s, r)| p.distance(*s) - r).fold(f32::INFINITY, f32::min));
-        }
-    }
+    let gap = check_points(mesh, 40, 7)
+        .into_iter()
+        .map(|p| spheres.iter().map(|(s, r)| p.distance(*s) - r).fold(f32::INFINITY, f32::min))
+        .fold(f32::MIN, f32::max);
     let golden = std::f32::consts::PI * (3.0 - 5f32.sqrt());
     let mut out = 0f32;
     for (c, r) in spheres {

@@ -41,6 +41,32 @@ pub fn fit_mesh(mesh: &TriMesh, tol: f32) -> Vec<(Vec3, f32)> {
     cover(&samples, &grid, &candidates, (1.0 - E) * tol)
 }
 
+/// Points to check a fit on (tests and the bench): each triangle's corners and edge midpoints,
+/// and `per_triangle` random points inside it (a fixed xorshift sequence from `seed`, so a check
+/// is repeatable).
+pub fn check_points(mesh: &TriMesh, per_triangle: usize, seed: u32) -> Vec<Vec3> {
+    let mut state = seed.max(1);
+    let mut rand = move || {
+        state ^= state << 13;
+        state ^= state >> 17;
+        state ^= state << 5;
+        state as f32 / u32::MAX as f32
+    };
+    let mut out = Vec::with_capacity(mesh.triangles.len() * (6 + per_triangle));
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|i| mesh.vertices[i as usize]);
+        out.extend([a, b, c, (a + b) * 0.5, (b + c) * 0.5, (c + a) * 0.5]);
+        for _ in 0..per_triangle {
+            let (mut u, mut v) = (rand(), rand());
+            if u + v > 1.0 {
+                (u, v) = (1.0 - u, 1.0 - v);
+            }
+            out.push(a + (b - a) * u + (c - a) * v);
+        }
+    }
+    out
+}
+
 /// Points on every triangle at most `tol` apart (a barycentric grid), deduplicated.
 fn surface_samples(mesh: &TriMesh, tol: f32) -> Vec<Vec3> {
     let mut seen = HashMap::new();

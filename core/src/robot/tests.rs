@@ -26,35 +26,11 @@ fn cylinder_sd(p: Vec3, radius: f32, length: f32) -> f32 {
     d.max(glam::Vec2::ZERO).length() + d.max_element().min(0.0)
 }
 
-/// Points on a mesh's surface: each triangle's corners, edge midpoints and random inner points.
-fn surface_points(m: &TriMesh, per_triangle: usize) -> Vec<Vec3> {
-    let mut seed = 12345u32;
-    let mut rand = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 17;
-        seed ^= seed << 5;
-        seed as f32 / u32::MAX as f32
-    };
-    let mut out = Vec::new();
-    for t in &m.triangles {
-        let [a, b, c] = t.map(|i| m.vertices[i as usize]);
-        out.extend([a, b, c, (a + b) * 0.5, (b + c) * 0.5, (c + a) * 0.5]);
-        for _ in 0..per_triangle {
-            let (mut u, mut v) = (rand(), rand());
-            if u + v > 1.0 {
-                (u, v) = (1.0 - u, 1.0 - v);
-            }
-            out.push(a + (b - a) * u + (c - a) * v);
-        }
-    }
-    out
-}
-
 /// The fit's two bounds, by sampling: every surface point within `tol` of the union, every point
 /// of the spheres' surfaces within `tol` outside the solid (`sd`).
 fn assert_bounds(m: &TriMesh, spheres: &[(Vec3, f32)], tol: f32, sd: impl Fn(Vec3) -> f32) {
     assert!(!spheres.is_empty());
-    let worst_gap = surface_points(m, 200)
+    let worst_gap = super::fit::check_points(m, 200, 12345)
         .into_iter()
         .map(|p| spheres.iter().map(|(c, r)| p.distance(*c) - r).fold(f32::INFINITY, f32::min))
         .fold(f32::MIN, f32::max);
