@@ -13,7 +13,7 @@ from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
-from test_files import wait_log
+from test_files import clouds_in, wait_log
 from test_node import CPU, get_param, set_param
 from test_robotics import latched, transform
 
@@ -175,3 +175,36 @@ def test_the_examples_robot_state_publisher_puts_the_panda_where_franka_says():
     from builtin_interfaces.msg import Time
     static, moving = panda.tf_messages(q, Time())
     assert len(moving) == 9 and {t.child_frame_id for t in static} >= {"panda_link0", "panda_hand", "panda_hand_tcp"}
+
+
+def rss_mb(pid):
+    for line in open(f"/proc/{pid}/status"):
+        if line.startswith("VmRSS"):
+            return int(line.split()[1]) / 1024
+    raise AssertionError("no VmRSS")
+
+
+def test_a_flood_of_descriptions_keeps_the_clouds_the_latest_wins_and_memory_stays_flat(ros, start_node, tmp_path):
+    # A robot_state_publisher restarted in a loop (or a script gone wrong): two robots in turn on
+    # /robot_description, 20 a second for 3 s. Fits run off the loop, the latest wins.
+    node = start_node(*CPU, "--publish-rate", "30", env={"AMENT_PREFIX_PATH": str(prefix(tmp_path))})
+    ros.listen()
+    description = ros.node.create_publisher(String, "/robot_description", latched())
+    description.publish(String(data=URDF))
+    wait_log(ros, node, r"robot_description: 4 links")
+    calm, before = clouds_in(ros, 3.0), rss_mb(node.proc.pid)
+    one = '<robot name="one"><link name="paddle"><collision><geometry><sphere radius="0.1"/></geometry></collision></link></robot>'
+    n0, t0, sent = len(ros.clouds), time.monotonic(), 0
+    while time.monotonic() - t0 < 3.0:
+        description.publish(String(data=URDF if sent % 2 else one))
+        sent += 1
+        ros.spin_for(0.05)
+    flooded = (len(ros.clouds) - n0) / (time.monotonic() - t0) * 3.0
+    assert sent > 40 and flooded > 0.7 * calm, f"{sent} descriptions: {flooded:.0f} clouds in 3 s, {calm} before"
+    last = URDF if sent % 2 else one
+    description.publish(String(data=last))
+    ros.spin_until(lambda: get_param(ros, "robot_description") == last, 20, "the last description in force")
+    ros.spin_for(1.0)
+    grew = rss_mb(node.proc.pid) - before
+    assert grew < 100, f"RSS grew {grew:.0f} MB over the flood"
+    assert " ERROR " not in node.output()
