@@ -47,7 +47,7 @@ from urdf_tf import Robot  # noqa: E402
 PREFIX = ROOT / "examples" / "franka"
 URDF = PREFIX / "panda.urdf"
 # Half a particle radius: finer detail than that the particles cannot feel (and 5 mm, the
-# default, takes 2,019 spheres where this takes 595: BENCHMARKS.md).
+# default, takes 1,945 spheres where this takes 587: BENCHMARKS.md).
 TOLERANCE = 0.01
 SPHERES_SAID = re.compile(r"robot_description: (\d+) links, (\d+) spheres")
 # The pile the arm digs: 4,096 particles of 2 cm radius in a 0.8 m x 1.0 m box, about seven

@@ -12,6 +12,7 @@ id, a mesh that cannot be found or read ([`mesh`]).
 
 pub mod fit;
 pub mod mesh;
+pub mod packing;
 #[cfg(test)]
 mod tests;
 
@@ -300,8 +301,8 @@ fn fit_link(link: &RobotLink, meshes: &HashMap<(String, [u32; 3]), TriMesh>, tol
         let local = match &s.geometry {
             Geometry::Sphere(r) => vec![(Vec3::ZERO, *r)],
             Geometry::Capsule { radius, length } => capsule(*radius, *length, tol),
-            Geometry::Cuboid(size) => fit::fit_mesh(&mesh::cuboid(*size), tol),
-            Geometry::Cylinder { radius, length } => fit::fit_mesh(&mesh::cylinder(*radius, *length), tol),
+            Geometry::Cuboid(size) => packing::cuboid(*size, tol),
+            Geometry::Cylinder { radius, length } => packing::cylinder(*radius, *length, tol),
             Geometry::Mesh { url, scale } => {
                 meshes.get(&(url.clone(), scale.to_array().map(f32::to_bits))).map_or_else(Vec::new, |m| fit::fit_mesh(m, tol))
             }

@@ -39,6 +39,76 @@ fn assert_bounds(m: &TriMesh, spheres: &[(Vec3, f32)], tol: f32, sd: impl Fn(Vec
     assert!(worst_out <= tol * 1.0001 + 1e-6, "the union reaches {worst_out} m outside the solid (tol {tol})");
 }
 
+/// Points on the true surface of a box of half extents `h`: its corners, its edges and its faces.
+fn box_surface(h: Vec3, n: usize) -> Vec<Vec3> {
+    let mut out = Vec::new();
+    for k in 0..n {
+        let f = |i: usize| ((k * 7919 + i * 104729) % 1000) as f32 / 999.0 * 2.0 - 1.0;
+        let (axis, side) = (k % 3, if k % 2 == 0 { 1.0 } else { -1.0 });
+        let mut p = Vec3::new(f(1), f(2), f(3)) * h;
+        p[axis] = side * h[axis];
+        out.push(p);
+        // The same point pushed onto an edge, and onto a corner.
+        let mut e = p;
+        e[(axis + 1) % 3] = side * h[(axis + 1) % 3];
+        out.extend([e, Vec3::new(h.x * f(4).signum(), h.y * f(5).signum(), h.z * f(6).signum())]);
+    }
+    out
+}
+
+/// Points on the true surface of a cylinder: its side, its caps and its rims.
+fn cylinder_surface(radius: f32, length: f32, n: usize) -> Vec<Vec3> {
+    let mut out = Vec::new();
+    for k in 0..n {
+        let f = |i: usize| ((k * 7919 + i * 104729) % 1000) as f32 / 999.0;
+        let a = f(1) * std::f32::consts::TAU;
+        let (c, s) = (a.cos(), a.sin());
+        let z = (f(2) - 0.5) * length;
+        let r = radius * f(3).sqrt();
+        let cap = if k % 2 == 0 { 0.5 * length } else { -0.5 * length };
+        out.extend([Vec3::new(radius * c, radius * s, z), Vec3::new(r * c, r * s, cap), Vec3::new(radius * c, radius * s, cap)]);
+    }
+    out
+}
+
+/// Both bounds on the true surface `points` and the solid's distance `sd`.
+fn assert_true_bounds(points: &[Vec3], spheres: &[(Vec3, f32)], tol: f32, sd: impl Fn(Vec3) -> f32, what: &str) {
+    let gap = points.iter().map(|p| spheres.iter().map(|(c, r)| p.distance(*c) - r).fold(f32::INFINITY, f32::min)).fold(f32::MIN, f32::max);
+    assert!(gap <= tol * 1.0001, "{what}: a surface point {gap} m outside the union (tol {tol})");
+    let out = spheres.iter().flat_map(|(c, r)| directions(100).map(move |d| *c + d * *r)).map(&sd).fold(f32::MIN, f32::max);
+    assert!(out <= tol * 1.0001 + 1e-6, "{what}: the union reaches {out} m outside the solid (tol {tol})");
+}
+
+#[test]
+fn boxes_and_cylinders_are_packed_regularly_within_both_bounds_and_with_fewer_spheres_than_the_cover() {
+    for (size, tol) in [
+        (Vec3::new(0.2, 0.08, 0.05), 0.005),
+        (Vec3::new(0.2, 0.08, 0.05), 0.002),
+        (Vec3::new(0.022, 0.0088, 0.0038), 0.005),
+        (Vec3::new(0.3, 0.3, 0.3), 0.01),
+        (Vec3::new(0.001, 0.001, 0.001), 0.005),
+    ] {
+        let spheres = super::packing::cuboid(size, tol);
+        let what = format!("box {size} at {tol}");
+        assert_true_bounds(&box_surface(0.5 * size, 3000), &spheres, tol, |p| box_sd(p, 0.5 * size), &what);
+        let r0 = spheres[0].1;
+        assert!(spheres.iter().all(|s| s.1 == r0), "{what}: one radius");
+        if size.min_element() > 0.01 {
+            let cover = fit::fit_mesh(&cuboid(size), tol).len();
+            assert!(spheres.len() < cover, "{what}: {} packed, {cover} by the cover", spheres.len());
+        }
+    }
+    for (radius, length, tol) in [(0.09, 0.283, 0.005), (0.03, 0.2, 0.005), (0.03, 0.2, 0.002), (0.01, 0.005, 0.005), (0.2, 0.01, 0.01)] {
+        let spheres = super::packing::cylinder(radius, length, tol);
+        let what = format!("cylinder r {radius} l {length} at {tol}");
+        assert_true_bounds(&cylinder_surface(radius, length, 3000), &spheres, tol, |p| cylinder_sd(p, radius, length), &what);
+        if radius.min(length) > 0.02 {
+            let cover = fit::fit_mesh(&cylinder(radius, length), tol).len();
+            assert!(spheres.len() < cover, "{what}: {} packed, {cover} by the cover", spheres.len());
+        }
+    }
+}
+
 #[test]
 fn a_box_and_a_cylinder_are_covered_within_the_tolerance_and_never_overshoot_it() {
     let tol = 0.005;
