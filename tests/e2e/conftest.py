@@ -49,6 +49,22 @@ def pytest_configure(config):
     LOGS.mkdir(parents=True, exist_ok=True)
 
 
+def status_mb(pid, key):
+    """A memory line of /proc/PID/status (`VmRSS`: now, `VmHWM`: the peak), MB."""
+    for line in open(f"/proc/{pid}/status"):
+        if line.startswith(key + ":"):
+            return int(line.split()[1]) / 1024
+    raise AssertionError(f"no {key} in /proc/{pid}/status")
+
+
+def rss_mb(pid):
+    return status_mb(pid, "VmRSS")
+
+
+def peak_rss_mb(pid):
+    return status_mb(pid, "VmHWM")
+
+
 class SimNode:
     """The particle_sim binary as a child process."""
 

@@ -10,6 +10,7 @@ import time
 from rcl_interfaces.msg import Log, Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 
+from conftest import peak_rss_mb
 from test_hardening import refused_at_start
 from test_node import CPU, get_param, set_param
 
@@ -60,13 +61,6 @@ def wait_log(ros, node, pattern, timeout=15):
     found = []
     ros.spin_until(lambda: found.append(re.search(pattern, node.output())) or found[-1], timeout, f"log line {pattern!r}")
     return found[-1]
-
-
-def peak_rss_mb(pid):
-    for line in open(f"/proc/{pid}/status"):
-        if line.startswith("VmHWM"):
-            return int(line.split()[1]) / 1024
-    raise AssertionError("no VmHWM")
 
 
 def test_a_network_set_reads_only_allowed_directories_and_never_quotes_a_file(ros, start_node, tmp_path):

@@ -14,7 +14,7 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from conftest import BIN
+from conftest import BIN, rss_mb
 from test_node import CPU, call, set_param
 from test_robotics import latched, transform
 
@@ -28,13 +28,6 @@ def refused_at_start(*args, env=None, timeout=30):
                          env=dict(os.environ, **(env or {})))
     assert out.returncode != 0, out.stderr[-2000:]
     return out.stderr + out.stdout, time.monotonic() - t0
-
-
-def rss_mb(pid):
-    for line in open(f"/proc/{pid}/status"):
-        if line.startswith("VmRSS"):
-            return int(line.split()[1]) / 1024
-    raise AssertionError("no VmRSS")
 
 
 class TfWatch:

@@ -9,20 +9,13 @@ import time
 from pathlib import Path
 
 
-from conftest import big_buffers_env
+from conftest import big_buffers_env, rss_mb
 
 
 def main_thread_cpu(pid):
     """User + system CPU seconds of process `pid`'s main thread (where rclpy takes messages)."""
     fields = open(f"/proc/{pid}/task/{pid}/stat").read().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
-def rss_mb(pid):
-    for line in open(f"/proc/{pid}/status"):
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024.0
-    raise AssertionError("no VmRSS")
 
 
 def test_reliable_qos_memory_stays_flat(ros, start_node, domain):

@@ -13,6 +13,7 @@ from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
+from conftest import rss_mb
 from test_files import clouds_in, wait_log
 from test_node import CPU, get_param, set_param
 from test_robotics import latched, transform
@@ -175,13 +176,6 @@ def test_the_examples_robot_state_publisher_puts_the_panda_where_franka_says():
     from builtin_interfaces.msg import Time
     static, moving = panda.tf_messages(q, Time())
     assert len(moving) == 9 and {t.child_frame_id for t in static} >= {"panda_link0", "panda_hand", "panda_hand_tcp"}
-
-
-def rss_mb(pid):
-    for line in open(f"/proc/{pid}/status"):
-        if line.startswith("VmRSS"):
-            return int(line.split()[1]) / 1024
-    raise AssertionError("no VmRSS")
 
 
 def test_a_flood_of_descriptions_keeps_the_clouds_the_latest_wins_and_memory_stays_flat(ros, start_node, tmp_path):

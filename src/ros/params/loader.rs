@@ -46,9 +46,9 @@ pub fn run(job: &Job, access: &Access, meshes: &MeshResolver) -> Result<Arc<Sphe
         Job::Spheres(path) => Ok(Arc::new(SphereSet::load(Path::new(path), access)?)),
         Job::Robot { text, tolerance } => {
             let t0 = std::time::Instant::now();
-            let model = robot::parse(text).map_err(SetError::from)?;
+            let model = robot::parse(text)?;
             let budget = crate::layout::MAX_SPHERES - 1 - MAX_SINGLE_SPHERES;
-            let fitted = robot::fit_robot(&model, meshes, FitOptions { tolerance: *tolerance as f32, budget }).map_err(SetError::from)?;
+            let fitted = robot::fit_robot(&model, meshes, FitOptions { tolerance: *tolerance as f32, budget })?;
             let mut set = fitted.set;
             set.notes = vec![format!(
                 "robot '{}', {} mesh files, fitted within {} m in {:.2} s",
