@@ -51,6 +51,22 @@ struct SimUniforms {
     _pad0: u32,
     // Padding to 16 bytes.
     _pad1: u32,
+    // The contact law (0 the seed's, 1 linear, 2 Hertz–Mindlin; the shaders run the seed's).
+    contact_model: u32,
+    // Coulomb friction between particles.
+    friction: f32,
+    // Coulomb friction of the walls and colliders.
+    wall_friction: f32,
+    // Rolling resistance coefficient.
+    rolling_friction: f32,
+    // linear: kn, N/m; hertz_mindlin: E*, Pa.
+    normal_stiffness: f32,
+    // Tangential over normal stiffness.
+    tangential_ratio: f32,
+    // c of the dashpots gamma = c sqrt(m* S).
+    damping_coef: f32,
+    // Density of the particles, kg/m^3.
+    particle_density: f32,
 }
 
 // A collider sphere, placed in the simulation's frame. Mirror: layout::Collider.

@@ -118,6 +118,10 @@ pub trait Engine: Send {
     fn request_stats(&mut self) -> Result<bool, SimError>;
     /// The oldest finished statistics asked for, if any.
     fn poll_stats(&mut self) -> Result<Option<crate::stats::StateStats>, SimError>;
+    /// The contact laws this engine runs (every one, unless it says otherwise).
+    fn contact_models(&self) -> &'static [crate::contact::ContactModel] {
+        &[crate::contact::ContactModel::CudaSample, crate::contact::ContactModel::Linear, crate::contact::ContactModel::HertzMindlin]
+    }
     /// Waits until all submitted work is done (an engine that runs synchronously has none).
     fn sync(&mut self) -> Result<(), SimError> {
         Ok(())

@@ -52,6 +52,28 @@ pub enum Relation {
         /// The bound.
         max: f32,
     },
+    /// `radius_min` outside `[particle_radius / 2, particle_radius]`.
+    #[error("radius_min {radius_min} must be 0 or within [particle_radius/2, particle_radius] = [{}, {radius}]", radius / 2.0)]
+    RadiusRatio {
+        /// `radius_min`.
+        radius_min: f32,
+        /// `particle_radius`.
+        radius: f32,
+    },
+    /// Polydisperse radii asked of the seed's law, which has one radius.
+    #[error("radius_min {radius_min}: polydisperse radii need a granular contact_model (linear or hertz_mindlin); the cuda_sample law has one radius (set radius_min 0)")]
+    PolydisperseSeed {
+        /// `radius_min`.
+        radius_min: f32,
+    },
+    /// A dt that does not resolve a granular contact in enough steps.
+    #[error("dt {dt} s is above the stable {max:.3e} s of this contact law (a contact must last 20 steps); lower dt, or the stiffness")]
+    ContactUnresolved {
+        /// `dt`.
+        dt: f32,
+        /// The largest stable dt.
+        max: f32,
+    },
     /// `dt * sqrt(stiffness) > 1`: the explicit contact spring diverges.
     #[error("dt*sqrt(stiffness) = {value:.3} > 1: the explicit contact spring is unstable; lower dt or stiffness")]
     UnstableSpring {
@@ -102,6 +124,16 @@ pub enum ConfigError {
 /// A scene command (reset, ball drop) or collider body that was refused.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum SceneError {
+    /// A loaded particle larger than the grid's cell allows.
+    #[error("particle {index} has radius {radius}, above particle_radius {max} (the grid cell is its diameter)")]
+    RadiusTooLarge {
+        /// Its index.
+        index: usize,
+        /// Its radius.
+        radius: f32,
+        /// `particle_radius`.
+        max: f32,
+    },
     /// The ball's radius is out of range.
     #[error("ball_radius: {value} is out of range [1, {max}] particles")]
     BallRadius {
@@ -202,6 +234,14 @@ pub enum SimError {
     /// A state of the wrong size or with non-finite values.
     #[error("invalid state: {0}")]
     State(String),
+    /// A contact law this engine or grid does not run.
+    #[error("contact_model {model} {why}")]
+    Unsupported {
+        /// The law's name.
+        model: &'static str,
+        /// What runs it instead.
+        why: &'static str,
+    },
 }
 
 /// Errors of reading or writing PLY files.

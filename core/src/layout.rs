@@ -70,7 +70,49 @@ pub struct SimUniforms {
     pub _pad0: u32,
     /// Padding to 16 bytes.
     pub _pad1: u32,
+    /// The contact law (`contact::ContactModel::code`: 0 the seed's, 1 linear, 2 Hertz–Mindlin).
+    pub contact_model: u32,
+    /// Coulomb friction between particles.
+    pub friction: f32,
+    /// Coulomb friction of the walls and colliders.
+    pub wall_friction: f32,
+    /// Rolling resistance coefficient.
+    pub rolling_friction: f32,
+    /// linear: normal stiffness kn, N/m; hertz_mindlin: E*, Pa.
+    pub normal_stiffness: f32,
+    /// Tangential over normal stiffness.
+    pub tangential_ratio: f32,
+    /// `c` of the dashpots `gamma = c sqrt(m* S)`.
+    pub damping_coef: f32,
+    /// Density of the particles, kg/m^3 (a particle's mass from its radius).
+    pub particle_density: f32,
 }
+
+/// Contacts a particle remembers (its tangential springs), one slot each: 12, the most
+/// spheres of one size that can touch one (the kissing number). A contact past them (only a
+/// polydisperse set can have one) acts without history for that step and is counted.
+pub const CONTACT_SLOTS: usize = 12;
+
+/// One remembered contact: the tangential spring (the accumulated tangential displacement) of
+/// the contact with `key` (0: an empty slot; particle id + 1; [`WALL_KEY`] + face; or
+/// [`COLLIDER_KEY`] + sphere index).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct ContactSlot {
+    /// Tangential displacement, m.
+    pub spring: Vec3,
+    /// Whom it is with.
+    pub key: u32,
+}
+
+/// The key of the box's faces (+0..6: -x, +x, -y, +y, -z, +z).
+pub const WALL_KEY: u32 = 0xFFFF_FFF0;
+
+/// The key of the collider spheres (+ sphere index).
+pub const COLLIDER_KEY: u32 = 0x8000_0000;
+
+/// A particle's contact slots.
+pub type ContactHistory = [ContactSlot; CONTACT_SLOTS];
 
 /// Most collider spheres, every link's together (the parameter's sphere is one of them).
 pub const MAX_SPHERES: usize = 4096;
@@ -143,6 +185,7 @@ impl SimUniforms {
     /// Packs the parameters, the grid, the colliders' broad phase and their (spheres, links)
     /// counts for the shaders (`bodies::Bodies::uniforms` gives them all).
     pub fn new(p: &SimParams, grid: &GridConfig, b: &Broad, (spheres, links): (u32, u32), n: u32) -> Self {
+        let law = crate::contact::constants(p.contact_model, p);
         Self {
             gravity: p.gravity,
             dt: p.dt,
@@ -168,6 +211,14 @@ impl SimUniforms {
             particle_mass: p.particle_mass(),
             _pad0: 0,
             _pad1: 0,
+            contact_model: p.contact_model.code(),
+            friction: p.friction,
+            wall_friction: p.wall_friction,
+            rolling_friction: p.rolling_friction,
+            normal_stiffness: law.normal_stiffness,
+            tangential_ratio: law.tangential_ratio,
+            damping_coef: law.damping_coef,
+            particle_density: p.particle_density,
         }
     }
 }

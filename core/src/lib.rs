@@ -64,12 +64,14 @@ Layers point one way, top to bottom: [`sim`] → engines → model.
 pub mod bodies;
 pub mod camera;
 pub mod config_file;
+pub mod contact;
 pub mod cpu;
 pub mod engine;
 pub mod error;
 pub mod gpu;
 pub mod grid;
 pub mod layout;
+pub mod materials;
 pub mod params;
 pub mod particles;
 pub mod ply;

@@ -67,6 +67,29 @@ crate::parameter_table! {
     shear: f32 = [50.0, 0.1 / 0.5], range(0.0, 1.0e6), "1/s", "contact dashpot on the tangential relative velocity", false;
     /// Attraction between touching particles, 1/s^2 (per metre of separation).
     attraction: f32 = [0.0, 0.0], range(0.0, 1.0e9), "1/s^2", "attraction between touching particles", false;
+    /// The contact law: the seed's, or a granular one (rotation, friction with history, rolling).
+    contact_model: crate::contact::ContactModel = [crate::contact::ContactModel::CudaSample, crate::contact::ContactModel::CudaSample],
+        Kind::Text { check: crate::contact::check_model, what: crate::contact::MODEL_NAMES, max: 64 }, "",
+        "contact law: cuda_sample (the seed's spring, dashpot and shear; walls reflect), linear or hertz_mindlin (Coulomb friction with history, rolling resistance, rotation; walls and colliders are contacts)", false;
+    /// Coulomb friction between particles (granular laws).
+    friction: f32 = [0.5, 0.5], range(0.0, 10.0), "1", "Coulomb friction coefficient between particles (linear, hertz_mindlin)", false;
+    /// Coulomb friction of the walls and colliders (granular laws).
+    wall_friction: f32 = [0.5, 0.5], range(0.0, 10.0), "1", "Coulomb friction coefficient of the walls and colliders (linear, hertz_mindlin)", false;
+    /// Rolling resistance: a torque of `rolling_friction * |Fn| * R*` against the relative spin.
+    rolling_friction: f32 = [0.0, 0.0], range(0.0, 1.0), "1", "rolling resistance coefficient: torque rolling_friction*|Fn|*R* against the relative rotation (linear, hertz_mindlin)", false;
+    /// Coefficient of restitution of a head-on contact (granular laws: it sets the damping).
+    restitution: f32 = [0.5, 0.5], Kind::Double { min: 0.01, max: 1.0, open_min: false }, "1", "coefficient of restitution of a head-on contact; sets the dashpots (linear, hertz_mindlin)", false;
+    /// Young's modulus of the particles and walls (Hertz–Mindlin), Pa.
+    youngs_modulus: f32 = [1.0e7, 1.0e7], Kind::Double { min: 1.0e3, max: 1.0e12, open_min: false }, "Pa", "Young's modulus of the particles and walls (hertz_mindlin)", false;
+    /// Poisson's ratio (Hertz–Mindlin).
+    poisson_ratio: f32 = [0.25, 0.25], range(0.0, 0.49), "1", "Poisson's ratio of the particles and walls (hertz_mindlin)", false;
+    /// Smallest radius of a polydisperse set (0: every particle has `particle_radius`), m.
+    radius_min: f32 = [0.0, 0.0], range(0.0, 10.0), "m",
+        "smallest particle radius: radii uniform in [radius_min, particle_radius] (ratio up to 2; linear, hertz_mindlin), 0: all particle_radius", false;
+    /// A named material: sets the radius, density, elastic constants, friction and dt at once.
+    material: crate::materials::Material = [crate::materials::Material::Custom, crate::materials::Material::Custom],
+        Kind::Text { check: crate::materials::check_material, what: crate::materials::MATERIAL_NAMES, max: 64 }, "",
+        "a named material (glass_beads, dry_sand, gravel, cuda_sample) that sets radius, density, contact law and constants and dt; values given with it win; custom: none", false;
     /// Density of the particles' material, kg/m^3: a particle's mass is density * 4/3 pi r^3,
     /// which turns the model's accelerations into the forces the colliders report. The default
     /// is glass beads (soda-lime glass, 2,500 kg/m^3); the cuda-sample preset's is the
@@ -190,6 +213,14 @@ impl SimParams {
     /// relations of the result; on error nothing changes.
     pub fn set_many(&mut self, values: &[(&str, Value)]) -> Result<(), ParamError> {
         let mut next = *self;
+        // A material first: the values given with it win.
+        for (name, value) in values.iter().filter(|(n, _)| *n == "material") {
+            let spec = spec_of(name).expect("the material row");
+            next.put_checked(spec, value.clone())?;
+            for (n, v) in next.material.values(&next) {
+                next.put_checked(spec_of(n).expect("a material's rows exist"), v)?;
+            }
+        }
         for (name, value) in values {
             let spec = spec_of(name).ok_or_else(|| ParamError::Unknown(short(name)))?;
             next.put_checked(spec, value.clone())?;
@@ -214,6 +245,12 @@ impl SimParams {
             spec.check(self.get(spec.name)?)?;
         }
         self.check_box()?;
+        if self.contact_model.granular() {
+            return self.check_granular();
+        }
+        if self.radius_min != 0.0 {
+            return Err(Relation::PolydisperseSeed { radius_min: self.radius_min }.into());
+        }
         if self.dt * self.stiffness.sqrt() > 1.0 {
             return Err(Relation::UnstableSpring { value: self.dt * self.stiffness.sqrt() }.into());
         }
@@ -223,6 +260,18 @@ impl SimParams {
             }
         }
         Ok(())
+    }
+
+    /// The granular laws' relations: radii within a ratio of 2, and a dt that resolves a contact.
+    fn check_granular(&self) -> Result<(), ParamError> {
+        let r = self.particle_radius;
+        if self.radius_min != 0.0 && !(self.radius_min >= 0.5 * r && self.radius_min <= r) {
+            return Err(Relation::RadiusRatio { radius_min: self.radius_min, radius: r }.into());
+        }
+        match crate::contact::stable_dt(self) {
+            Some(max) if self.dt as f64 > max => Err(Relation::ContactUnresolved { dt: self.dt, max: max as f32 }.into()),
+            _ => Ok(()),
+        }
     }
 
     fn check_box(&self) -> Result<(), Relation> {

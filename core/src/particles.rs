@@ -15,9 +15,22 @@ pub struct Particles {
     pub pos: Vec<Vec4>,
     /// Velocities, m/s.
     pub vel: Vec<Vec4>,
+    /// Angular velocities (xyz, rad/s) and radii (w, m) of the granular laws; empty: no spin,
+    /// every radius the parameters' `particle_radius` (the seed's law has neither).
+    pub spin: Vec<Vec4>,
 }
 
 impl Particles {
+    /// Particles without spin (each of the parameters' radius).
+    pub fn new(pos: Vec<Vec4>, vel: Vec<Vec4>) -> Self {
+        Self { pos, vel, spin: Vec::new() }
+    }
+
+    /// The angular velocity and radius of particle `i` (`radius` where there is no spin).
+    pub fn spin_of(&self, i: usize, radius: f32) -> Vec4 {
+        self.spin.get(i).copied().unwrap_or(Vec4::new(0.0, 0.0, 0.0, radius))
+    }
+
     /// Number of particles.
     pub fn len(&self) -> usize {
         self.pos.len()
@@ -33,7 +46,10 @@ impl Particles {
         if self.pos.len() != self.vel.len() {
             return Err(SimError::State(format!("{} positions but {} velocities", self.pos.len(), self.vel.len())));
         }
-        if let Some(i) = self.pos.iter().chain(&self.vel).position(|v| !v.is_finite()) {
+        if !self.spin.is_empty() && self.spin.len() != self.pos.len() {
+            return Err(SimError::State(format!("{} positions but {} spins", self.pos.len(), self.spin.len())));
+        }
+        if let Some(i) = self.pos.iter().chain(&self.vel).chain(&self.spin).position(|v| !v.is_finite()) {
             return Err(SimError::State(format!("particle {} has a non-finite value", i % self.pos.len().max(1))));
         }
         Ok(())
@@ -59,10 +75,15 @@ impl Snapshot {
     /// The particles ordered by id.
     pub fn by_id(&self) -> Particles {
         let n = self.ids.len();
-        let mut out = Particles { pos: vec![Vec4::ZERO; n], vel: vec![Vec4::ZERO; n] };
+        let spins = !self.particles.spin.is_empty();
+        let mut out = Particles::new(vec![Vec4::ZERO; n], vec![Vec4::ZERO; n]);
+        out.spin = if spins { vec![Vec4::ZERO; n] } else { Vec::new() };
         for (slot, &id) in self.ids.iter().enumerate() {
             out.pos[id as usize] = self.particles.pos[slot];
             out.vel[id as usize] = self.particles.vel[slot];
+            if spins {
+                out.spin[id as usize] = self.particles.spin[slot];
+            }
         }
         out
     }

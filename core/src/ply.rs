@@ -1,7 +1,8 @@
 /*!
-Loading and saving particle state as PLY: writes `binary_little_endian` with `float x y z vx vy vz`;
-reads binary little endian or ASCII, any extra properties ignored (any scalar type), x/y/z
-required, velocities optional (0 when absent).
+Loading and saving particle state as PLY: writes `binary_little_endian` with `float x y z vx vy vz`
+(and `wx wy wz radius`, the angular velocity and radius, for a granular state); reads binary
+little endian or ASCII, any extra properties ignored (any scalar type), x/y/z required,
+velocities and spins optional (0 when absent: no spin, the parameters' radius).
 */
 
 use std::io::Write;
@@ -68,18 +69,23 @@ pub fn save(path: &Path, p: &Particles) -> Result<(), PlyError> {
 fn write(path: &Path, p: &Particles) -> Result<(), PlyError> {
     let io = |cause| PlyError::Io { path: path.display().to_string(), cause };
     let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(io)?);
+    let spins = !p.spin.is_empty();
+    let spin_props = if spins { "property float wx\nproperty float wy\nproperty float wz\nproperty float radius\n" } else { "" };
     write!(
         out,
         "ply\nformat binary_little_endian 1.0\ncomment particle_sim state\nelement vertex {}\n\
          property float x\nproperty float y\nproperty float z\n\
-         property float vx\nproperty float vy\nproperty float vz\nend_header\n",
+         property float vx\nproperty float vy\nproperty float vz\n{spin_props}end_header\n",
         p.len()
     )
     .map_err(io)?;
-    let mut buf = Vec::with_capacity(p.len() * 24);
-    for (q, v) in p.pos.iter().zip(&p.vel) {
+    let mut buf = Vec::with_capacity(p.len() * 40);
+    for (i, (q, v)) in p.pos.iter().zip(&p.vel).enumerate() {
         for x in [q.x, q.y, q.z, v.x, v.y, v.z] {
             buf.extend_from_slice(&x.to_le_bytes());
+        }
+        if spins {
+            p.spin[i].to_array().iter().for_each(|x| buf.extend_from_slice(&x.to_le_bytes()));
         }
     }
     out.write_all(&buf).map_err(io)?;
@@ -172,7 +178,7 @@ pub fn parse(bytes: &[u8]) -> Result<Particles, PlyError> {
     let body = &bytes[end + 11..];
     let h = Header::parse(header)?;
     h.check_body_size(body)?;
-    let mut out = Particles { pos: Vec::with_capacity(h.n), vel: Vec::with_capacity(h.n) };
+    let mut out = Particles::new(Vec::with_capacity(h.n), Vec::with_capacity(h.n));
     let mut push = |values: &[f64]| h.push_vertex(values, &mut out);
     match h.format {
         Format::Ascii => h.read_ascii(body, &mut push)?,
@@ -191,6 +197,8 @@ struct Header {
     xyz: [usize; 3],
     /// Indices of vx, vy, vz, where given.
     vel: [Option<usize>; 3],
+    /// Indices of wx, wy, wz and radius, where given (none: no spin, the parameters' radius).
+    spin: [Option<usize>; 4],
 }
 
 impl Header {
@@ -239,7 +247,8 @@ impl Header {
             _ => return Err(fmt_err("vertex element needs properties x, y and z")),
         };
         let vel = [idx("vx"), idx("vy"), idx("vz")];
-        Ok(Self { format, n, props, xyz, vel })
+        let spin = [idx("wx"), idx("wy"), idx("wz"), idx("radius")];
+        Ok(Self { format, n, props, xyz, vel, spin })
     }
 
     /// The declared count against the body, before allocating for it: a binary row is the sum of
@@ -270,11 +279,18 @@ impl Header {
         let [x, y, z] = self.xyz;
         let q = Vec4::new(values[x] as f32, values[y] as f32, values[z] as f32, 0.0);
         let v = Vec4::new(g(self.vel[0]), g(self.vel[1]), g(self.vel[2]), 0.0);
-        if !q.is_finite() || !v.is_finite() {
+        let s = Vec4::new(g(self.spin[0]), g(self.spin[1]), g(self.spin[2]), g(self.spin[3]));
+        if !q.is_finite() || !v.is_finite() || !s.is_finite() {
             return Err(fmt_err(format!("vertex {} has a non-finite value", out.pos.len())));
+        }
+        if s.w < 0.0 {
+            return Err(fmt_err(format!("vertex {} has a negative radius", out.pos.len())));
         }
         out.pos.push(q);
         out.vel.push(v);
+        if self.spin.iter().any(Option::is_some) {
+            out.spin.push(s);
+        }
         Ok(())
     }
 
@@ -360,10 +376,10 @@ mod tests {
     }
 
     fn sample() -> Particles {
-        Particles {
-            pos: vec![Vec4::new(0.1, 0.2, 0.3, 0.0), Vec4::new(-1.0, 0.5, 0.25, 0.0)],
-            vel: vec![Vec4::new(1.0, 2.0, 3.0, 0.0), Vec4::new(0.0, -0.5, 0.0, 0.0)],
-        }
+        Particles::new(
+            vec![Vec4::new(0.1, 0.2, 0.3, 0.0), Vec4::new(-1.0, 0.5, 0.25, 0.0)],
+            vec![Vec4::new(1.0, 2.0, 3.0, 0.0), Vec4::new(0.0, -0.5, 0.0, 0.0)],
+        )
     }
 
     #[test]

@@ -11,6 +11,42 @@ use crate::error::SceneError;
 use crate::params::SimParams;
 use crate::particles::Particles;
 
+/// The radius of particle `id` under parameters `p`: `particle_radius`, or with `radius_min`
+/// set, uniform in `[radius_min, particle_radius]` by a hash of the id (the same particle keeps
+/// its radius through resets and reloads).
+pub fn radius_of(p: &SimParams, id: u32) -> f32 {
+    if p.radius_min == 0.0 {
+        return p.particle_radius;
+    }
+    // SplitMix64's finaliser: 24 well-mixed bits.
+    let mut z = (id as u64).wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    let t = ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32;
+    p.radius_min + t * (p.particle_radius - p.radius_min)
+}
+
+/// The state with every particle's radius (by id: `state` in id order) under a granular law:
+/// all of them from [`radius_of`] when `all`, else those without one; a radius above
+/// `particle_radius` (the grid's cell is its diameter) is refused. Under the seed's law, the
+/// state as it is.
+pub fn with_radii(p: &SimParams, mut state: Particles, all: bool) -> Result<Particles, SceneError> {
+    if !p.contact_model.granular() {
+        return Ok(state);
+    }
+    let n = state.len();
+    let spins: Vec<Vec4> = (0..n).map(|i| state.spin_of(i, 0.0)).collect();
+    state.spin = spins;
+    for (i, s) in state.spin.iter_mut().enumerate() {
+        if all || s.w == 0.0 {
+            s.w = radius_of(p, i as u32);
+        } else if s.w > p.particle_radius {
+            return Err(SceneError::RadiusTooLarge { index: i, radius: s.w, max: p.particle_radius });
+        }
+    }
+    Ok(state)
+}
+
 /// Which reset.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ResetKind {
@@ -74,7 +110,7 @@ pub fn reset(kind: ResetKind, p: &SimParams, n: usize, rng: &mut SceneRng) -> Pa
             })
             .collect(),
     };
-    Particles { vel: vec![Vec4::ZERO; n], pos }
+    Particles::new(pos, vec![Vec4::ZERO; n])
 }
 
 /// The sample's ball: lattice points of spacing 2r within 2r*`ball_radius` of the centre, at most
@@ -128,7 +164,8 @@ pub fn drop_ball(p: &SimParams, center: [f32; 3], ball_radius: u32, max: usize, 
             }
         }
     }
-    Ok(Particles { vel: vec![Vec4::ZERO; pos.len()], pos })
+    let n = pos.len();
+    Ok(Particles::new(pos, vec![Vec4::ZERO; n]))
 }
 
 /// What does not fit the scene `p` in a loaded state: how many particle centres lie outside the

@@ -75,6 +75,7 @@ impl Simulation {
             renderer: None,
             host_renderer: None,
         };
+        sim.check_model(&sim.params)?;
         let state = scene::reset(ResetKind::Grid, &sim.params, n as usize, &mut sim.rng);
         sim.engine.set_bodies(&sim.packed)?;
         sim.load(state)?;
@@ -149,9 +150,23 @@ impl Simulation {
         GridConfig::fitted(p, particles.len() as u32, o.strategy, o.max_per_cell, &particles.pos)
     }
 
-    /// Replaces the whole state (particle count from `state`).
+    /// Refuses a contact law the engine or the grid does not run.
+    fn check_model(&self, p: &SimParams) -> Result<(), SimError> {
+        let model = p.contact_model;
+        if !self.engine.contact_models().contains(&model) {
+            return Err(SimError::Unsupported { model: model.name(), why: "runs on the CPU backend only (--backend cpu); the GPU runs cuda_sample" });
+        }
+        if model.granular() && self.grid_opts.strategy != crate::grid::GridStrategy::Sort {
+            return Err(SimError::Unsupported { model: model.name(), why: "needs the sorted grid (grid sort): its contacts follow the particles through the sort" });
+        }
+        Ok(())
+    }
+
+    /// Replaces the whole state (particle count from `state`); under a granular law, a particle
+    /// without a radius gets one ([`scene::radius_of`]).
     pub fn load(&mut self, state: Particles) -> Result<(), SimError> {
         state.check()?;
+        let state = scene::with_radii(&self.params, state, false)?;
         let n = state.len() as u64;
         let grid = self.fitted_grid(&self.params, &state);
         self.check_count(n, &grid)?;
@@ -168,10 +183,13 @@ impl Simulation {
     pub fn set_params(&mut self, next: SimParams) -> Result<(), SimError> {
         let mut p = self.params;
         p.replace(next)?;
+        self.check_model(&p)?;
         let o = self.grid_opts;
         let unfitted = |q: &SimParams| GridConfig::new(q, self.n, o.strategy, o.max_per_cell);
-        if unfitted(&p) != unfitted(&self.params) {
-            let state = self.snapshot()?.by_id();
+        let radii = p.contact_model.granular()
+            && (!self.params.contact_model.granular() || (p.particle_radius, p.radius_min) != (self.params.particle_radius, self.params.radius_min));
+        if unfitted(&p) != unfitted(&self.params) || radii {
+            let state = scene::with_radii(&p, self.snapshot()?.by_id(), radii)?;
             let grid = self.fitted_grid(&p, &state);
             self.check_count(self.n as u64, &grid)?;
             self.engine.load(&grid, &state)?;

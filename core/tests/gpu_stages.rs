@@ -248,7 +248,7 @@ fn stats_reduced_on_the_gpu_are_the_cpu_twins() {
     }
     // A NaN written into the engine's state (a load refuses one).
     let (_, _, _, _, mut g) = sorted_engine();
-    g.write(100, &Particles { pos: vec![Vec4::new(0.0, 0.0, 0.0, 0.0)], vel: vec![Vec4::new(f32::NAN, 0.0, 0.0, 0.0)] }).unwrap();
+    g.write(100, &Particles::new(vec![Vec4::new(0.0, 0.0, 0.0, 0.0)], vec![Vec4::new(f32::NAN, 0.0, 0.0, 0.0)])).unwrap();
     assert!(g.request_stats().unwrap());
     g.sync().unwrap();
     assert!(!g.poll_stats().unwrap().expect("stats after a sync").stats.finite);

@@ -250,7 +250,7 @@ fn oversized_counts_are_refused_with_the_limit() {
     let err = sim.set_particle_count(u32::MAX).unwrap_err().to_string();
     assert!(err.contains(&limit.to_string()), "{err}");
     assert_eq!(sim.len(), 16);
-    let _ = g.load(&grid, &Particles { pos: vec![Vec4::ZERO; 16], vel: vec![Vec4::ZERO; 16] });
+    let _ = g.load(&grid, &Particles::new(vec![Vec4::ZERO; 16], vec![Vec4::ZERO; 16]));
 }
 
 #[test]
@@ -292,7 +292,7 @@ fn a_write_keeps_the_ids_of_the_slots_it_overwrites() {
     let before = g.snapshot((0, 0.0)).unwrap();
     assert_ne!(before.ids, (0..N).collect::<Vec<_>>(), "sorted steps permute the storage order");
     let k = 100;
-    let new = Particles { pos: state.pos[..k].iter().rev().copied().collect(), vel: state.vel[k..2 * k].to_vec() };
+    let new = Particles::new(state.pos[..k].iter().rev().copied().collect(), state.vel[k..2 * k].to_vec());
     g.write(10, &new).unwrap();
     let after = g.snapshot((0, 0.0)).unwrap();
     assert_eq!(after.ids, before.ids, "ids kept");

@@ -31,6 +31,14 @@ fn rust_offset(member: &str) -> usize {
         "particle_mass" => offset_of!(SimUniforms, particle_mass),
         "_pad0" => offset_of!(SimUniforms, _pad0),
         "_pad1" => offset_of!(SimUniforms, _pad1),
+        "contact_model" => offset_of!(SimUniforms, contact_model),
+        "friction" => offset_of!(SimUniforms, friction),
+        "wall_friction" => offset_of!(SimUniforms, wall_friction),
+        "rolling_friction" => offset_of!(SimUniforms, rolling_friction),
+        "normal_stiffness" => offset_of!(SimUniforms, normal_stiffness),
+        "tangential_ratio" => offset_of!(SimUniforms, tangential_ratio),
+        "damping_coef" => offset_of!(SimUniforms, damping_coef),
+        "particle_density" => offset_of!(SimUniforms, particle_density),
         other => panic!("WGSL member '{other}' of SimUniforms has no Rust mirror"),
     }
 }
@@ -53,7 +61,7 @@ fn sim_uniforms_match_naga_layout() {
     assert_eq!(size, size_of::<SimUniforms>(), "struct size");
     // Every Rust field is a WGSL member (all 4-byte scalars or vec3s), so the sizes agree only
     // if the counts do.
-    assert_eq!(members.len(), 24);
+    assert_eq!(members.len(), 32);
     for (name, offset) in members {
         assert_eq!(offset, rust_offset(&name), "offset of {name}");
     }

@@ -23,7 +23,7 @@ fn free_space() -> SimParams {
 }
 
 fn two(a: Vec3, b: Vec3, va: Vec3, vb: Vec3) -> Particles {
-    Particles { pos: vec![a.extend(0.0), b.extend(0.0)], vel: vec![va.extend(0.0), vb.extend(0.0)] }
+    Particles::new(vec![a.extend(0.0), b.extend(0.0)], vec![va.extend(0.0), vb.extend(0.0)])
 }
 
 fn run_cpu(p: &SimParams, state: &Particles, steps: u32) -> Particles {
@@ -109,7 +109,7 @@ fn colliding_pairs_conserve_momentum() {
         pos.push(Vec4::new(0.4 + rnd() * 0.25, 0.4 + rnd() * 0.25, 0.4 + rnd() * 0.25, 0.0));
         vel.push(Vec4::new(rnd() * 0.002, rnd() * 0.002, rnd() * 0.002, 0.0));
     }
-    let state = Particles { pos, vel };
+    let state = Particles::new(pos, vel);
     let momentum = |s: &Particles| s.vel.iter().fold(Vec3::ZERO, |a, v| a + v.truncate());
     let before = momentum(&state);
     let out = run_cpu(&p, &state, 25);
@@ -189,7 +189,8 @@ fn a_folded_grid_follows_the_particles() {
         .map(|q| q.extend(0.0))
         .collect();
     let mut sim = Simulation::new(Box::new(CpuEngine::new()), p, 4096, GridOptions::default(), 1).unwrap();
-    sim.load(Particles { vel: vec![Vec4::ZERO; pos.len()], pos }).unwrap();
+    let n = pos.len();
+    sim.load(Particles::new(pos, vec![Vec4::ZERO; n])).unwrap();
     let g0 = *sim.grid();
     assert!(g0.is_folded(&p) && g0.size.y == 256, "fitted to the column: {:?}", g0.size);
     sim.step(1000).unwrap();

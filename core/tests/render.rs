@@ -24,7 +24,7 @@ fn bare_view(radius: f32, max_speed: Option<f32>) -> SceneView {
 #[test]
 fn one_particle_lights_its_pixel_and_not_the_corners() {
     let at = Vec3::new(0.1, -0.2, 0.3);
-    let one = Particles { pos: vec![at.extend(0.0)], vel: vec![Vec4::ZERO] };
+    let one = Particles::new(vec![at.extend(0.0)], vec![Vec4::ZERO]);
     let cam = Camera {
         eye: at + Vec3::new(0.3, 0.4, 1.5),
         target: at + Vec3::new(0.05, 0.0, 0.0),
@@ -80,7 +80,7 @@ fn every_collider_sphere_is_drawn_on_either_engine() {
 fn the_nearer_sphere_wins_the_depth_test() {
     let (near, far) = (Vec3::new(0.0, 0.0, 0.5), Vec3::new(0.0, 0.0, 0.0));
     // Drawn far-last, so only the depth test puts the near (fast, red) one in front.
-    let parts = Particles { pos: vec![near.extend(0.0), far.extend(0.0)], vel: vec![Vec4::new(1.0, 0.0, 0.0, 0.0), Vec4::ZERO] };
+    let parts = Particles::new(vec![near.extend(0.0), far.extend(0.0)], vec![Vec4::new(1.0, 0.0, 0.0, 0.0), Vec4::ZERO]);
     let cam = Camera { eye: Vec3::new(0.0, 0.0, 2.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 30.0, width: 64, height: 64 };
     let f = draw(&parts, &cam, &bare_view(0.1, Some(1.0))).unwrap();
     let c = f.pixel(32, 32);
@@ -111,7 +111,7 @@ fn a_block_fills_a_stated_share_of_the_default_view_on_either_engine() {
 #[test]
 fn bad_sizes_are_clear_errors() {
     let p = Preset::CudaSample.params();
-    let one = Particles { pos: vec![Vec4::ZERO], vel: vec![Vec4::ZERO] };
+    let one = Particles::new(vec![Vec4::ZERO], vec![Vec4::ZERO]);
     let max = GpuContext::for_tests().unwrap().limits.max_texture_dimension_2d;
     for (w, h) in [(0, 10), (10, 0), (max + 1, 10)] {
         let cam = Camera { width: w, height: h, ..Camera::default_for(&p, 10, 10) };
@@ -139,7 +139,7 @@ fn the_floor_seen_straight_down_is_at_the_camera_height_in_every_floor_pixel() {
     let h = 1.3;
     let cam =
         Camera { eye: Vec3::new(0.1, -0.05, h), target: Vec3::new(0.1, -0.05, 0.0), up: Vec3::Y, fov_y_deg: 50.0, width: 96, height: 72 };
-    let none = Particles { pos: vec![], vel: vec![] };
+    let none = Particles::new(vec![], vec![]);
     let f =
         draw(&none, &cam, &SceneView { radius: p.particle_radius, world: Some((p.world_min, p.world_max)), color_by_speed: None }).unwrap();
     let mut floor = 0;
@@ -167,7 +167,7 @@ fn a_particle_is_where_k_puts_it_at_its_distance_less_its_radius_and_depth_is_it
     let axis = (cam.target - cam.eye).normalize();
     let on_axis = cam.eye + axis * 1.4;
     let centers = [on_axis, on_axis + Vec3::new(0.25, 0.1, 0.12), on_axis + Vec3::new(-0.3, 0.4, -0.1)];
-    let parts = Particles { pos: centers.iter().map(|c| c.extend(0.0)).collect(), vel: vec![Vec4::ZERO; 3] };
+    let parts = Particles::new(centers.iter().map(|c| c.extend(0.0)).collect(), vec![Vec4::ZERO; 3]);
     let f = draw(&parts, &cam, &bare_view(r, None)).unwrap();
     for (k, c) in centers.iter().enumerate() {
         let (u, v, z) = cam.pixel_of(*c).unwrap();

@@ -42,7 +42,8 @@ fn block(r: f32) -> Particles {
         .map(|i| (Vec3::new((i % 16) as f32, ((i / 16) % 16) as f32, (i / 256) as f32) - 7.5) * 2.0 * r)
         .map(|q| q.extend(0.0))
         .collect();
-    Particles { vel: vec![Vec4::ZERO; pos.len()], pos }
+    let n = pos.len();
+    Particles::new(pos, vec![Vec4::ZERO; n])
 }
 
 /// Momentum balance: gravity and drag off, walls far away, a sphere driven through a block at
@@ -116,7 +117,7 @@ fn settled(gpu: bool) -> (Vec3, Vec3, Vec3, Vec3, f32) {
         .map(|q| q.extend(0.0))
         .collect();
     let n = pos.len();
-    sim.load(Particles { vel: vec![Vec4::ZERO; n], pos }).unwrap();
+    sim.load(Particles::new(pos, vec![Vec4::ZERO; n])).unwrap();
     let floor = Body::sphere(Sphere { center: Vec3::new(0.0, 0.0, 0.1 - 50.0), radius: 50.0, velocity: Vec3::ZERO });
     // A lever about as long as an arm link's.
     let offset = Vec3::new(-0.4, 0.25, 0.15);

@@ -66,7 +66,7 @@ fn for_neighbour_cells(u: &SimUniforms, p: Vec3, mut f: impl FnMut(u32)) {
 /// the row wraps, so they are one range. `forward_only` may skip rows whose
 /// particles all come before the cell's own in sorted order.
 #[inline]
-fn for_neighbour_ranges(u: &SimUniforms, p: Vec3, starts: &[u32], forward_only: bool, mut f: impl FnMut(usize, usize)) {
+pub(crate) fn for_neighbour_ranges(u: &SimUniforms, p: Vec3, starts: &[u32], forward_only: bool, mut f: impl FnMut(usize, usize)) {
     let c = wrap_cell(u, cell_coord(u, p));
     let g = u.grid_size.as_ivec3();
     if c.cmpge(IVec3::ONE).all() && c.cmplt(g - 1).all() {

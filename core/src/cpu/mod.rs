@@ -4,6 +4,7 @@ the same order on the same buffer layout, multi-threaded with rayon where a stag
 */
 
 pub mod collide;
+pub mod granular;
 pub mod hash;
 pub mod integrate;
 pub mod pack;
@@ -20,7 +21,7 @@ use crate::bodies::Bodies;
 use crate::engine::{Capacity, Engine, Sample};
 use crate::error::SimError;
 use crate::grid::{GridConfig, GridStrategy};
-use crate::layout::{SimUniforms, Wrench};
+use crate::layout::{ContactHistory, SimUniforms, Wrench};
 use crate::particles::{Particles, Snapshot};
 use crate::pointcloud::{CloudRequest, PackedCloud};
 
@@ -28,9 +29,10 @@ use crate::pointcloud::{CloudRequest, PackedCloud};
 pub const MAX_PARTICLES: u64 = 1 << 26;
 
 /// Host memory one particle takes, bytes, with everything around the engine: state and scratch
-/// (pos, vel twice: 64), ids, hashes, ranks (16), up to 4 cells of counts and starts (32), the
-/// reset it was loaded from and the snapshots in flight (32 each, up to 4).
-pub const BYTES_PER_PARTICLE: u64 = 240;
+/// (pos, vel, spin twice: 96), ids, hashes, ranks (16), the contact slots twice (384), up to 4
+/// cells of counts and starts (32), the reset it was loaded from and the snapshots in flight (48
+/// each, up to 4).
+pub const BYTES_PER_PARTICLE: u64 = 720;
 
 /// Memory this process can still get, bytes: what the system has (`MemAvailable`), within the
 /// process's address-space limit (`ulimit -v`, `prlimit --as`) less what it maps already;
@@ -60,7 +62,17 @@ pub struct CpuEngine {
     pos: Vec<Vec4>,
     vel: Vec<Vec4>,
     ids: Vec<u32>,
+    /// Angular velocities and radii (the granular laws').
+    spin: Vec<Vec4>,
+    /// Contact slots (the granular laws'; zero, untouched, under the seed's).
+    history: Vec<ContactHistory>,
+    /// Whether the last step ran a granular law (its snapshots carry the spins).
+    granular: bool,
+    /// Contacts the last step found no slot for.
+    contact_overflow: u32,
     // Scratch, reused every step.
+    spin_b: Vec<Vec4>,
+    history_b: Vec<ContactHistory>,
     pos_b: Vec<Vec4>,
     vel_b: Vec<Vec4>,
     ids_b: Vec<u32>,
@@ -87,8 +99,41 @@ impl CpuEngine {
         Self::default()
     }
 
+    /// One step of a granular law (sorted grid only: `Simulation` refuses the atomic one):
+    /// hash, scan, reorder (the spins and contact slots too), then collide and integrate at once.
+    fn step_granular(&mut self, u: &SimUniforms) {
+        hash::hash_count(u, &self.pos, &mut self.hashes, &mut self.ranks, &mut self.counts);
+        let cells = self.counts.len();
+        scan::exclusive_scan(&self.counts, &mut self.starts[..cells]);
+        let src = reorder::Unsorted { hashes: &self.hashes, ranks: &self.ranks, starts: &self.starts, pos: &self.pos, vel: &self.vel, ids: &self.ids };
+        reorder::scatter(&src, &self.spin, &mut self.spin_b);
+        reorder::scatter(&src, &self.history, &mut self.history_b);
+        reorder::reorder(&src, &mut self.counts, &mut self.pos_b, &mut self.vel_b, &mut self.ids_b);
+        std::mem::swap(&mut self.ids, &mut self.ids_b);
+        let sorted = granular::Sorted {
+            pos: &self.pos_b,
+            vel: &self.vel_b,
+            spin: &self.spin_b,
+            history: &self.history_b,
+            ids: &self.ids,
+            starts: &self.starts,
+        };
+        let next = granular::Next { pos: &mut self.pos, vel: &mut self.vel, spin: &mut self.spin, history: &mut self.history };
+        let out = granular::step(u, &self.bodies, &sorted, next, self.bodies.measured);
+        if !out.links.is_empty() {
+            self.impulses.resize(self.bodies.links.len(), Wrench::default());
+            granular::accumulate(u, &self.bodies, &out.links, &mut self.impulses);
+        }
+        self.contact_overflow = out.overflow;
+        self.overflow = 0;
+    }
+
     /// One whole step, in the shaders' order: hash, (scan, reorder,) collide, integrate.
     fn step_once(&mut self, u: &SimUniforms, strategy: GridStrategy) {
+        self.granular = u.contact_model != 0;
+        if self.granular {
+            return self.step_granular(u);
+        }
         match strategy {
             GridStrategy::Sort => {
                 // `counts` is all zero here: zeroed at load and by each reorder.
@@ -131,8 +176,9 @@ impl CpuEngine {
     }
 
     fn copy(&self, tag: (u64, f64)) -> Snapshot {
+        let spin = if self.granular { self.spin.clone() } else { Vec::new() };
         Snapshot {
-            particles: Particles { pos: self.pos.clone(), vel: self.vel.clone() },
+            particles: Particles { pos: self.pos.clone(), vel: self.vel.clone(), spin },
             ids: self.ids.clone(),
             grid_overflow: self.overflow,
             step: tag.0,
@@ -168,6 +214,12 @@ impl Engine for CpuEngine {
         self.grid = Some(*grid);
         self.pos = particles.pos.clone();
         self.vel = particles.vel.clone();
+        self.spin = (0..n).map(|i| particles.spin_of(i, 0.0)).collect();
+        self.spin_b = vec![Vec4::ZERO; n];
+        self.history = vec![ContactHistory::default(); n];
+        self.history_b = vec![ContactHistory::default(); n];
+        self.granular = false;
+        self.contact_overflow = 0;
         self.ids = (0..n as u32).collect();
         self.pos_b = vec![Vec4::ZERO; n];
         self.vel_b = vec![Vec4::ZERO; n];
@@ -196,6 +248,11 @@ impl Engine for CpuEngine {
         }
         self.pos[start..end].copy_from_slice(&particles.pos);
         self.vel[start..end].copy_from_slice(&particles.vel);
+        // New particles: no spin (their slot's radius kept unless given), no contacts.
+        for (k, s) in self.spin[start..end].iter_mut().enumerate() {
+            *s = particles.spin_of(k, s.w);
+        }
+        self.history[start..end].fill(ContactHistory::default());
         Ok(())
     }
 
@@ -210,7 +267,7 @@ impl Engine for CpuEngine {
     fn sample(&mut self, max: usize) -> Result<Sample, SimError> {
         let stride = crate::engine::sample_stride(self.pos.len(), max);
         let every = |v: &[glam::Vec4]| v.iter().step_by(stride).copied().collect();
-        Ok(Sample::ready(Particles { pos: every(&self.pos), vel: every(&self.vel) }))
+        Ok(Sample::ready(Particles::new(every(&self.pos), every(&self.vel))))
     }
 
     fn regrid(&mut self, grid: &GridConfig) -> Result<(), SimError> {
@@ -299,7 +356,7 @@ mod tests {
         let g = GridConfig::new(&Preset::CudaSample.params(), 16384, GridStrategy::Sort, 8);
         let thin = GridConfig { size: glam::UVec3::new(3, 64, 64), ..g };
         let mut e = CpuEngine::new();
-        let p = Particles { pos: vec![Vec4::ZERO; 4], vel: vec![Vec4::ZERO; 4] };
+        let p = Particles::new(vec![Vec4::ZERO; 4], vec![Vec4::ZERO; 4]);
         e.load(&g, &p).unwrap();
         assert!(e.regrid(&thin).is_err());
         assert!(e.load(&thin, &p).is_err());

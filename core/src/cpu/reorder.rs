@@ -22,6 +22,14 @@ pub struct Unsorted<'a> {
     pub ids: &'a [u32],
 }
 
+/// Scatters one more array of the particles (the granular laws' spins and contact slots) as
+/// [`reorder`] scatters the state (before it: it zeroes the counters).
+pub fn scatter<T: Copy + Send + Sync>(src: &Unsorted, data: &[T], out: &mut [T]) {
+    for (i, x) in data.iter().enumerate() {
+        out[(src.starts[src.hashes[i] as usize] + src.ranks[i]) as usize] = *x;
+    }
+}
+
 /// Scatter into sorted order, zeroing each used cell's counter (as the shader does).
 pub fn reorder(src: &Unsorted, counts: &mut [u32], pos: &mut [Vec4], vel: &mut [Vec4], ids: &mut [u32]) {
     for i in 0..src.pos.len() {

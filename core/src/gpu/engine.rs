@@ -355,7 +355,7 @@ impl Engine for GpuEngine {
             // or the rank: cleared.)
             let mut pos = state::without_w(&bytemuck::pod_collect_to_vec(&read.wait()?));
             let vel = pos.split_off(pos.len() / 2);
-            Ok(Particles { pos, vel })
+            Ok(Particles::new(pos, vel))
         }))
     }
 
@@ -424,6 +424,11 @@ impl Engine for GpuEngine {
         enc.clear_buffer(&b.bodies.impulses.buffer, 0, None);
         let copied = self.ctx.queue.submit([enc.finish()]);
         Ok(bytemuck::pod_collect_to_vec(&resources::map_blocking(&self.ctx, dst, copied)?))
+    }
+
+    fn contact_models(&self) -> &'static [crate::contact::ContactModel] {
+        // The granular laws have no shader yet.
+        &[crate::contact::ContactModel::CudaSample]
     }
 
     fn as_any_mut(&mut self) -> &mut dyn std::any::Any {

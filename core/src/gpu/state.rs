@@ -202,7 +202,7 @@ pub fn pack_pos(pos: &[Vec4], ids: &[u32]) -> Vec<Vec4> {
 
 /// The stored state split again: positions and velocities with w = 0, and the id of each slot.
 pub fn unpack_state(pos: &[Vec4], vel: &[Vec4]) -> (Particles, Vec<u32>) {
-    (Particles { pos: without_w(pos), vel: without_w(vel) }, ids_of(pos))
+    (Particles::new(without_w(pos), without_w(vel)), ids_of(pos))
 }
 
 /// The vectors with w = 0 (the id or rank the GPU keeps there dropped).

@@ -1,0 +1,263 @@
+/*!
+The granular laws' collide and integrate (`contact_model` linear or hertz_mindlin; `contact.rs`
+has the law): per particle, its contacts with the 27 neighbour cells' particles, the box's six
+walls and the collider spheres, each a normal spring-dashpot, a tangential spring from the
+particle's contact slots capped at `mu |Fn|` (Cundall–Strack) and a rolling-resistance torque;
+then the Euler step of the position, the velocity and the angular velocity. The slots were
+scattered with the particle by the sort, and only the contacts of this step are written back.
+
+Each particle sums its own contacts (no pair is shared), as a shader thread would: the state
+is read from the sorted buffers and written to the others. This law has no shader yet: the GPU
+engine refuses it (`Engine::contact_models`).
+*/
+
+use glam::{Quat, Vec3, Vec4};
+use rayon::prelude::*;
+
+use super::collide::for_neighbour_ranges;
+use crate::bodies::Bodies;
+use crate::contact::ContactModel;
+use crate::layout::{ContactHistory, ContactSlot, SimUniforms, Wrench, COLLIDER_KEY, CONTACT_SLOTS, WALL_KEY};
+
+/// The sorted state a step reads.
+pub struct Sorted<'a> {
+    /// Positions.
+    pub pos: &'a [Vec4],
+    /// Velocities.
+    pub vel: &'a [Vec4],
+    /// Angular velocities and radii.
+    pub spin: &'a [Vec4],
+    /// Contact slots.
+    pub history: &'a [ContactHistory],
+    /// Particle ids.
+    pub ids: &'a [u32],
+    /// Cell starts of the sorted grid.
+    pub starts: &'a [u32],
+}
+
+/// Where the step writes the state after it.
+pub struct Next<'a> {
+    /// Positions.
+    pub pos: &'a mut [Vec4],
+    /// Velocities.
+    pub vel: &'a mut [Vec4],
+    /// Angular velocities and radii.
+    pub spin: &'a mut [Vec4],
+    /// Contact slots.
+    pub history: &'a mut [ContactHistory],
+}
+
+/// What a step gives besides the state: contacts that found no slot, and each link's force and
+/// torque (about its origin, world axes, N and N m) when asked.
+#[derive(Default)]
+pub struct Outcome {
+    /// Contacts past [`CONTACT_SLOTS`] (computed without history).
+    pub overflow: u32,
+    /// Per link: the particles' force and torque on it.
+    pub links: Vec<Wrench>,
+}
+
+/// One contact as the law sees it, from particle i's side.
+struct Contact {
+    /// Overlap, m.
+    delta: f32,
+    /// Unit normal from i towards the other body.
+    n: Vec3,
+    /// Velocity of the other body's contact point relative to i's.
+    vc: Vec3,
+    /// Effective mass, kg; radius, m; moment of inertia, kg m^2.
+    m: f32,
+    r: f32,
+    inertia: f32,
+    /// i's angular velocity relative to the other body's.
+    w_rel: Vec3,
+    /// i's lever to the contact point, m.
+    lever: f32,
+    /// Coulomb coefficient.
+    mu: f32,
+}
+
+/// The force on i, its torque on i (tangential and rolling), and the new tangential spring.
+fn law(u: &SimUniforms, c: &Contact, spring: Vec3) -> (Vec3, Vec3, Vec3) {
+    let (sn, elastic) = match ContactModel::from_code(u.contact_model) {
+        ContactModel::HertzMindlin => {
+            let sn = 2.0 * u.normal_stiffness * (c.r * c.delta).sqrt();
+            (sn, 2.0 / 3.0 * sn * c.delta)
+        }
+        _ => (u.normal_stiffness, u.normal_stiffness * c.delta),
+    };
+    let st = u.tangential_ratio * sn;
+    let (gn, gt) = (u.damping_coef * (c.m * sn).sqrt(), u.damping_coef * (c.m * st).sqrt());
+    let vn = c.vc.dot(c.n);
+    let fn_mag = elastic - gn * vn;
+    let vt = c.vc - vn * c.n;
+    // The old spring turned into today's tangent plane, its length kept.
+    let mut xi = spring - spring.dot(c.n) * c.n;
+    let l = xi.length();
+    if l > 0.0 {
+        xi *= spring.length() / l;
+    }
+    xi += vt * u.dt;
+    let mut ft = st * xi + gt * vt;
+    let cap = c.mu * fn_mag.max(0.0);
+    let ft_len = ft.length();
+    if ft_len > cap {
+        ft *= cap / ft_len;
+        xi = if st > 0.0 { (ft - gt * vt) / st } else { Vec3::ZERO };
+    }
+    let mut torque = (c.lever * c.n).cross(ft);
+    let wr = c.w_rel.length();
+    if u.rolling_friction > 0.0 && wr > 0.0 {
+        // Constant torque against the relative rotation, no larger than stops it in this step.
+        let t = (u.rolling_friction * fn_mag.max(0.0) * c.r).min(c.inertia * wr / u.dt);
+        torque -= t / wr * c.w_rel;
+    }
+    (ft - fn_mag * c.n, torque, xi)
+}
+
+/// A particle's mass and moment of inertia, from its radius and the density.
+fn mass(u: &SimUniforms, r: f32) -> (f32, f32) {
+    let m = u.particle_density * (4.0 / 3.0 * std::f32::consts::PI) * r * r * r;
+    (m, 0.4 * m * r * r)
+}
+
+fn harmonic(a: f32, b: f32) -> f32 {
+    a * b / (a + b)
+}
+
+/// Particle i's contacts, summed, and its slots after them.
+struct Sums<'s> {
+    u: &'s SimUniforms,
+    old: &'s ContactHistory,
+    new: ContactHistory,
+    used: usize,
+    overflow: u32,
+    force: Vec3,
+    torque: Vec3,
+}
+
+impl Sums<'_> {
+    fn add(&mut self, key: u32, c: &Contact) -> (Vec3, Vec3) {
+        let spring = self.old.iter().find(|s| s.key == key).map_or(Vec3::ZERO, |s| s.spring);
+        let (f, t, xi) = law(self.u, c, spring);
+        if self.used < CONTACT_SLOTS {
+            self.new[self.used] = ContactSlot { spring: xi, key };
+            self.used += 1;
+        } else {
+            self.overflow += 1;
+        }
+        self.force += f;
+        self.torque += t;
+        (f, t)
+    }
+}
+
+/// Particle i's state after the step, its overflow, and (when `links` is given) its force and
+/// torque on each collider's link added there.
+fn advance(u: &SimUniforms, bodies: &Bodies, s: &Sorted, i: usize, links: Option<&mut [Wrench]>) -> (Vec4, Vec4, Vec4, ContactHistory, u32) {
+    let (p, v, w4) = (s.pos[i].truncate(), s.vel[i].truncate(), s.spin[i]);
+    let (w, ri) = (w4.truncate(), w4.w);
+    let (mi, ii) = mass(u, ri);
+    let mut sums =
+        Sums { u, old: &s.history[i], new: [ContactSlot::default(); CONTACT_SLOTS], used: 0, overflow: 0, force: Vec3::ZERO, torque: Vec3::ZERO };
+    for_neighbour_ranges(u, p, s.starts, false, |a, b| {
+        for j in a..b {
+            let (q, sj) = (s.pos[j].truncate(), s.spin[j]);
+            let d = q - p;
+            let (d2, rs) = (d.length_squared(), ri + sj.w);
+            if j == i || d2 >= rs * rs || d2 == 0.0 {
+                continue;
+            }
+            let dist = d2.sqrt();
+            let (n, delta) = (d / dist, rs - dist);
+            let (ci, cj) = (ri - 0.5 * delta, sj.w - 0.5 * delta);
+            let (mj, ij) = mass(u, sj.w);
+            let wj = sj.truncate();
+            let vc = s.vel[j].truncate() - v - (ci * w + cj * wj).cross(n);
+            let c = Contact { delta, n, vc, m: harmonic(mi, mj), r: harmonic(ri, sj.w), inertia: harmonic(ii, ij), w_rel: w - wj, lever: ci, mu: u.friction };
+            sums.add(s.ids[j] + 1, &c);
+        }
+    });
+    // The box's faces: -x, +x, -y, +y, -z, +z.
+    for face in 0..6u32 {
+        let (a, upper) = ((face / 2) as usize, face % 2 == 1);
+        let gap = if upper { u.world_max[a] - p[a] } else { p[a] - u.world_min[a] };
+        if gap >= ri {
+            continue;
+        }
+        let delta = ri - gap.max(0.0);
+        let n = Vec3::AXES[a] * if upper { 1.0 } else { -1.0 };
+        let lever = ri - 0.5 * delta;
+        let c = Contact { delta, n, vc: -v - (lever * w).cross(n), m: mi, r: ri, inertia: ii, w_rel: w, lever, mu: u.wall_friction };
+        sums.add(WALL_KEY + face, &c);
+    }
+    let mut links = links;
+    for &k in bodies.near(p) {
+        let sphere = &bodies.spheres[k as usize];
+        let d = sphere.center - p;
+        let (d2, rs) = (d.length_squared(), ri + sphere.radius);
+        if sphere.radius <= 0.0 || d2 >= rs * rs || d2 == 0.0 {
+            continue;
+        }
+        let dist = d2.sqrt();
+        let (n, delta) = (d / dist, rs - dist);
+        let lever = ri - 0.5 * delta;
+        let vc = sphere.velocity - v - (lever * w).cross(n);
+        let c = Contact { delta, n, vc, m: mi, r: harmonic(ri, sphere.radius), inertia: ii, w_rel: w, lever, mu: u.wall_friction };
+        let (f, t) = sums.add(COLLIDER_KEY + k, &c);
+        if let Some(acc) = links.as_deref_mut() {
+            // The reaction: -f at the contact point, and the rolling torque's opposite.
+            let link = &mut acc[sphere.link as usize];
+            let arm = p + lever * n - bodies.links[sphere.link as usize].origin;
+            link.force -= f;
+            link.torque -= arm.cross(f) + (t - (lever * n).cross(f - f.dot(n) * n));
+        }
+    }
+    let vel = (v + u.dt * (sums.force / mi + u.gravity)) * u.drag_factor;
+    let spin = w + u.dt * sums.torque / ii;
+    let moved = p + vel * u.dt;
+    // A centre past a wall (a fast particle) is put back on it, its outward speed taken.
+    let pos = moved.clamp(u.world_min, u.world_max);
+    let vel = Vec3::select(pos.cmpne(moved), Vec3::ZERO, vel);
+    (pos.extend(0.0), vel.extend(0.0), spin.extend(ri), sums.new, sums.overflow)
+}
+
+/// One step of every particle from `s` into `out`; with `measure`, each link's force and torque.
+pub fn step(u: &SimUniforms, bodies: &Bodies, s: &Sorted, out: Next, measure: bool) -> Outcome {
+    const CHUNK: usize = 256;
+    let links = if measure && !bodies.spheres.is_empty() { bodies.links.len() } else { 0 };
+    let Next { pos, vel, spin, history } = out;
+    let chunks = pos.par_chunks_mut(CHUNK).zip(vel.par_chunks_mut(CHUNK)).zip(spin.par_chunks_mut(CHUNK)).zip(history.par_chunks_mut(CHUNK));
+    chunks
+        .enumerate()
+        .map(|(c, (((pos, vel), spin), history))| {
+            let mut o = Outcome { overflow: 0, links: vec![Wrench::default(); links] };
+            for k in 0..pos.len() {
+                let acc = if links > 0 { Some(o.links.as_mut_slice()) } else { None };
+                let (p, v, w, h, over) = advance(u, bodies, s, c * CHUNK + k, acc);
+                (pos[k], vel[k], spin[k], history[k]) = (p, v, w, h);
+                o.overflow += over;
+            }
+            o
+        })
+        .reduce(
+            || Outcome { overflow: 0, links: vec![Wrench::default(); links] },
+            |mut a, b| {
+                a.overflow += b.overflow;
+                a.links.iter_mut().zip(&b.links).for_each(|(x, y)| {
+                    x.force += y.force;
+                    x.torque += y.torque;
+                });
+                a
+            },
+        )
+}
+
+/// Adds one step's link forces (world axes, N) to the impulses, in each link's axes.
+pub fn accumulate(u: &SimUniforms, bodies: &Bodies, links: &[Wrench], acc: &mut [Wrench]) {
+    for ((l, w), a) in bodies.links.iter().zip(links).zip(acc.iter_mut()) {
+        let back = Quat::from_vec4(l.rotation).conjugate();
+        a.force += u.dt * (back * w.force);
+        a.torque += u.dt * (back * w.torque);
+    }
+}
