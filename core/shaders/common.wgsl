@@ -289,3 +289,113 @@ struct RenderUniforms {
     // Padding.
     _pad1: f32,
 }
+
+// The granular laws (contact_model linear or hertz_mindlin), shared by granular.wgsl and
+// wrench.wgsl. Twin: core/src/cpu/granular.rs (law, mass).
+
+// Contacts a particle remembers. Mirror: layout::CONTACT_SLOTS.
+const CONTACT_SLOTS: u32 = 12u;
+// Keys of the box's faces (+0..6) and of the collider spheres (+ index). Mirror: layout.
+const WALL_KEY: u32 = 0xFFFFFFF0u;
+const COLLIDER_KEY: u32 = 0x80000000u;
+
+// One remembered contact: its tangential spring and whom it is with (0: empty).
+// Mirror: layout::ContactSlot.
+struct ContactSlot {
+    // Tangential displacement, m.
+    spring: vec3<f32>,
+    // Particle id + 1, WALL_KEY + face, or COLLIDER_KEY + sphere.
+    key: u32,
+}
+
+// One contact from particle i's side.
+struct Contact {
+    // Overlap, m.
+    delta: f32,
+    // Unit normal from i towards the other body.
+    n: vec3<f32>,
+    // Velocity of the other body's contact point relative to i's.
+    vc: vec3<f32>,
+    // Effective mass (kg), radius (m), moment of inertia (kg m^2).
+    m: f32,
+    r: f32,
+    inertia: f32,
+    // i's angular velocity relative to the other body's.
+    w_rel: vec3<f32>,
+    // i's lever to the contact point, m.
+    lever: f32,
+    // Coulomb coefficient.
+    mu: f32,
+}
+
+// The force and torque on i and the new tangential spring.
+struct LawOut {
+    f: vec3<f32>,
+    t: vec3<f32>,
+    xi: vec3<f32>,
+}
+
+// Normal spring-dashpot, tangential spring capped at mu |Fn|, rolling resistance.
+fn granular_law(c: Contact, spring: vec3<f32>) -> LawOut {
+    var sn = params.normal_stiffness;
+    var elastic = sn * c.delta;
+    if (params.contact_model == 2u) {
+        sn = 2.0 * params.normal_stiffness * sqrt(c.r * c.delta);
+        elastic = 2.0 / 3.0 * sn * c.delta;
+    }
+    let st = params.tangential_ratio * sn;
+    let gn = params.damping_coef * sqrt(c.m * sn);
+    let gt = params.damping_coef * sqrt(c.m * st);
+    let vn = dot(c.vc, c.n);
+    let fn_mag = elastic - gn * vn;
+    let vt = c.vc - vn * c.n;
+    var xi = spring - dot(spring, c.n) * c.n;
+    let l = length(xi);
+    if (l > 0.0) {
+        xi *= length(spring) / l;
+    }
+    xi += vt * params.dt;
+    var ft = st * xi + gt * vt;
+    let cap = c.mu * max(fn_mag, 0.0);
+    let ft_len = length(ft);
+    if (ft_len > cap) {
+        ft *= cap / ft_len;
+        xi = select(vec3<f32>(0.0), (ft - gt * vt) / st, st > 0.0);
+    }
+    var torque = cross(c.lever * c.n, ft);
+    let wr = length(c.w_rel);
+    if (params.rolling_friction > 0.0 && wr > 0.0) {
+        let t = min(params.rolling_friction * max(fn_mag, 0.0) * c.r, c.inertia * wr / params.dt);
+        torque -= t / wr * c.w_rel;
+    }
+    return LawOut(ft - fn_mag * c.n, torque, xi);
+}
+
+// A particle's mass (x) and moment of inertia (y) from its radius.
+fn granular_mass(r: f32) -> vec2<f32> {
+    let m = params.particle_density * (4.0 / 3.0 * 3.14159265358979) * r * r * r;
+    return vec2<f32>(m, 0.4 * m * r * r);
+}
+
+fn harmonic(a: f32, b: f32) -> f32 {
+    return a * b / (a + b);
+}
+
+// Particle i's contact with collider sphere s (at p, velocity v, angular velocity w, radius ri,
+// mass mi, inertia ii), or delta <= 0 when apart.
+fn sphere_contact(s: Collider, p: vec3<f32>, v: vec3<f32>, w: vec3<f32>, ri: f32, mi: f32, ii: f32) -> Contact {
+    let d = s.center - p;
+    let d2 = dot(d, d);
+    let rs = ri + s.radius;
+    var c = Contact(0.0, vec3<f32>(0.0, 0.0, 1.0), vec3<f32>(0.0), mi, ri, ii, w, ri, params.wall_friction);
+    if (s.radius <= 0.0 || d2 >= rs * rs || d2 == 0.0) {
+        return c;
+    }
+    let dist = sqrt(d2);
+    c.n = d / dist;
+    c.delta = rs - dist;
+    c.lever = ri - 0.5 * c.delta;
+    c.vc = s.velocity - v - cross(c.lever * w, c.n);
+    c.r = harmonic(ri, s.radius);
+    return c;
+}

@@ -15,6 +15,9 @@
 @group(0) @binding(15) var<storage, read_write> sphere_sums: array<Wrench>;
 // Per link: its impulse since the host last took it.
 @group(0) @binding(16) var<storage, read_write> link_acc: array<Wrench>;
+// The granular laws: the spins and contact slots collide read.
+@group(0) @binding(17) var<storage, read> spin: array<vec4<f32>>;
+@group(0) @binding(18) var<storage, read> history: array<ContactSlot>;
 
 const WG_WRENCH: u32 = 64u;
 
@@ -135,14 +138,62 @@ fn sphere_wrench_slots(@builtin(local_invocation_index) lid: u32,
     finish_sphere(lid, k, acc);
 }
 
+// Adds particle j's granular contact with sphere k (as collide_granular computed it, from the
+// same slots) to *acc: the reaction of its force at the contact point, and of its rolling
+// torque. Forces in N.
+fn add_granular(j: u32, k: u32, s: Collider, o: vec3<f32>, acc: ptr<function, Sums>) {
+    let w4 = spin[j];
+    let mass = granular_mass(w4.w);
+    let p = pos[j].xyz;
+    let c = sphere_contact(s, p, vel[j].xyz, w4.xyz, w4.w, mass.x, mass.y);
+    if (c.delta <= 0.0) {
+        return;
+    }
+    var spring = vec3<f32>(0.0);
+    for (var q = 0u; q < CONTACT_SLOTS; q++) {
+        let old = history[j * CONTACT_SLOTS + q];
+        if (old.key == COLLIDER_KEY + k) {
+            spring = old.spring;
+            break;
+        }
+    }
+    let r = granular_law(c, spring);
+    let arm = p + c.lever * c.n - o;
+    (*acc).f -= r.f;
+    (*acc).t -= cross(arm, r.f) + (r.t - cross(c.lever * c.n, r.f - dot(r.f, c.n) * c.n));
+}
+
+// The granular laws on the sorted grid: one workgroup per sphere, as sphere_wrench_sorted.
+@compute @workgroup_size(WG_WRENCH)
+fn sphere_wrench_granular(@builtin(local_invocation_index) lid: u32,
+                          @builtin(workgroup_id) wid: vec3<u32>) {
+    let k = wid.x;
+    var acc = Sums(vec3<f32>(0.0), vec3<f32>(0.0));
+    if (sphere_there(k)) {
+        let s = spheres[k];
+        let o = links[s.link].origin;
+        let b = sphere_cells(s);
+        for (var r = lid; r < rows_in(b); r += WG_WRENCH) {
+            let yz = row_of(b, r);
+            for (var x = b.lo.x; x <= b.hi.x; x++) {
+                let h = cell_hash(vec3<i32>(x, yz.x, yz.y));
+                for (var j = cell_start[h]; j < cell_start[h + 1u]; j++) {
+                    add_granular(j, k, s, o, &acc);
+                }
+            }
+        }
+    }
+    finish_sphere(lid, k, acc);
+}
+
 // v in the frame rotated by unit quaternion q, expressed back: q^-1 v q.
 fn rotate_back(q: vec4<f32>, v: vec3<f32>) -> vec3<f32> {
     let u = -q.xyz;
     return v + 2.0 * cross(u, cross(u, v) + q.w * v);
 }
 
-// One thread per link: the sum of its spheres in its own axes, times the particle mass and
-// dt, added to its impulse.
+// One thread per link: the sum of its spheres in its own axes, times dt (and the particle mass
+// under the seed's law, whose sums are accelerations), added to its impulse.
 @compute @workgroup_size(WG_WRENCH)
 fn link_wrench(@builtin(global_invocation_id) gid: vec3<u32>) {
     let l = gid.x;
@@ -156,7 +207,7 @@ fn link_wrench(@builtin(global_invocation_id) gid: vec3<u32>) {
         f += sphere_sums[k].force;
         t += sphere_sums[k].torque;
     }
-    let m = params.particle_mass * params.dt;
+    let m = select(params.particle_mass, 1.0, params.contact_model != 0u) * params.dt;
     link_acc[l].force += m * rotate_back(link.rotation, f);
     link_acc[l].torque += m * rotate_back(link.rotation, t);
 }

@@ -23,6 +23,11 @@ Layers point one way, top to bottom: [`sim`] → engines → model.
   the `StepPipeline` that records whole steps, and each stage's binding tables
   (`stages::SHADER_TABLES`: the one list of a layout's bindings that the layout, the bind groups
   and the shader check read); the kernel choices are [`stages::Tuning`], passed by the caller).
+- [`contact`]: the contact laws (`contact_model`: the seed's `cuda_sample`, `linear`,
+  `hertz_mindlin`) and the constants each derives; [`materials`]: the named materials that set
+  them. The granular laws' stages are `cpu/granular.rs` ↔ `shaders/granular.wgsl` (with their
+  law in `common.wgsl` and their wrench in `wrench.wgsl`); their per-particle state (spin,
+  radius, [`layout::CONTACT_SLOTS`] contact slots) follows the particle through the sort.
 - [`bodies`]: the collider bodies (links, each a set of spheres with its frame), packed with the
   broad phase both engines read; [`sphere_set`]: cuRobo's `collision_spheres` files, read into
   links of spheres.
@@ -52,7 +57,8 @@ Layers point one way, top to bottom: [`sim`] → engines → model.
   colliders' wrench (on the state collide read, so each contact is the one the particle felt). The GPU
   fuses integrate and the next step's hash into collide (`stages/mod.rs` says when the hash
   stage still runs); the CPU twin of each stage computes the same thing on the same layout, so a
-  test can name the first stage where GPU and CPU diverge.
+  test can name the first stage where GPU and CPU diverge. A granular law's step (sorted grid
+  only): hash, scan, reorder with the scatter of spins and slots, collide + integrate, wrench.
 - Particles are stored in cell order after a sorted step; `ids` follow them (on the GPU inside the
   positions' w, the ranks inside the velocities' w: `gpu::state::pack_pos`). Nothing outside an
   engine relies on storage order.

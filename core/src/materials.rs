@@ -67,8 +67,9 @@ impl Material {
     fn granular(self) -> Option<Granular> {
         Some(match self {
             // Glass: 2,500 kg/m^3, nu 0.22-0.25; glass on glass e 0.97 and mu 0.09 measured
-            // (Foerster et al. 1994); DEM calibrations of bead piles take mu 0.3-0.5 and a
-            // small rolling resistance (Zhou et al. 1999, Ai et al. 2011).
+            // (Foerster et al. 1994). Perfect spheres with those heap far below the 22-24
+            // degrees of bead piles (real beads are not perfect): mu and the rolling resistance
+            // are calibrated to the heap test (docs/materials.md), as DEM practice does.
             Material::GlassBeads => Granular {
                 radius: 0.02,
                 radius_min: 0.0,
@@ -76,12 +77,12 @@ impl Material {
                 youngs_modulus: 1.0e7,
                 poisson_ratio: 0.24,
                 restitution: 0.9,
-                friction: 0.3,
-                wall_friction: 0.3,
-                rolling_friction: 0.02,
+                friction: 0.45,
+                wall_friction: 0.45,
+                rolling_friction: 0.15,
             },
             // Quartz 2,650 kg/m^3, nu 0.25; sand e 0.5-0.6, mu 0.5-0.6; its angularity as rolling
-            // resistance 0.1-0.3 (Ai et al. 2011; Wensrich and Katterfeld 2012).
+            // resistance (Wensrich and Katterfeld 2012), calibrated to the heap test.
             Material::DrySand => Granular {
                 radius: 0.01,
                 radius_min: 0.0075,
@@ -89,9 +90,9 @@ impl Material {
                 youngs_modulus: 1.0e7,
                 poisson_ratio: 0.25,
                 restitution: 0.55,
-                friction: 0.55,
+                friction: 0.6,
                 wall_friction: 0.5,
-                rolling_friction: 0.2,
+                rolling_friction: 0.3,
             },
             // Granite 2,700 kg/m^3, nu 0.25; rock e 0.4-0.5, mu 0.6; strongly angular.
             Material::Gravel => Granular {

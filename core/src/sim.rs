@@ -154,7 +154,7 @@ impl Simulation {
     fn check_model(&self, p: &SimParams) -> Result<(), SimError> {
         let model = p.contact_model;
         if !self.engine.contact_models().contains(&model) {
-            return Err(SimError::Unsupported { model: model.name(), why: "runs on the CPU backend only (--backend cpu); the GPU runs cuda_sample" });
+            return Err(SimError::Unsupported { model: model.name(), why: "is not run by this engine" });
         }
         if model.granular() && self.grid_opts.strategy != crate::grid::GridStrategy::Sort {
             return Err(SimError::Unsupported { model: model.name(), why: "needs the sorted grid (grid sort): its contacts follow the particles through the sort" });

@@ -1,14 +1,15 @@
 /*!
-The granular laws' collide and integrate (`contact_model` linear or hertz_mindlin; `contact.rs`
-has the law): per particle, its contacts with the 27 neighbour cells' particles, the box's six
+CPU twin of `shaders/granular.wgsl`'s collide (and of `sphere_wrench_granular` in
+`shaders/wrench.wgsl`): the granular laws' collide and integrate (`contact_model` linear or
+hertz_mindlin; `contact.rs` derives the law's constants, `granular_law` in `common.wgsl` is
+[`law`]'s twin): per particle, its contacts with the 27 neighbour cells' particles, the box's six
 walls and the collider spheres, each a normal spring-dashpot, a tangential spring from the
 particle's contact slots capped at `mu |Fn|` (Cundall–Strack) and a rolling-resistance torque;
 then the Euler step of the position, the velocity and the angular velocity. The slots were
 scattered with the particle by the sort, and only the contacts of this step are written back.
 
-Each particle sums its own contacts (no pair is shared), as a shader thread would: the state
-is read from the sorted buffers and written to the others. This law has no shader yet: the GPU
-engine refuses it (`Engine::contact_models`).
+Each particle sums its own contacts (no pair is shared), as a shader thread does: the state is
+read from the sorted buffers and written to the others.
 */
 
 use glam::{Quat, Vec3, Vec4};

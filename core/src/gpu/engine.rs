@@ -38,7 +38,7 @@ pub struct GpuEngine {
     bufs: Option<(SimBuffers, StepBindings)>,
     state: State,
     /// Copies of the state on their way: (step, simulated time) and particle count with each.
-    snapshots: Slots<((u64, f64), u64)>,
+    snapshots: Slots<((u64, f64), u64, bool)>,
     /// Clouds on their way.
     clouds: Clouds,
     /// The statistics stage (compiled when first asked) and its readbacks.
@@ -52,6 +52,8 @@ pub struct GpuEngine {
     uniforms: Option<SimUniforms>,
     /// The collider bodies (written again into new buffers at a load).
     bodies: Bodies,
+    /// The spins of the last load, in its storage order: the granular buffers start from them.
+    spins: Vec<Vec4>,
 }
 
 impl GpuEngine {
@@ -93,6 +95,7 @@ impl GpuEngine {
             hashed: false,
             uniforms: None,
             bodies: Bodies::default(),
+            spins: Vec::new(),
         })
     }
 
@@ -178,32 +181,53 @@ impl GpuEngine {
         Ok(Some(STAGE_NAMES.iter().zip(sums).map(|(n, s)| (*n, s / iterations as f64)).collect()))
     }
 
-    /// Records copies of the state into `dst` (layout: pos, vel, overflow; `snapshot_bytes`).
-    fn encode_copy(&self, enc: &mut wgpu::CommandEncoder, dst: &wgpu::Buffer) -> Result<u64, SimError> {
+    /// Records copies of the state into `dst` (layout: pos, vel, overflow, and under a granular
+    /// law the spins; `snapshot_bytes`). Returns the count and whether the spins are there.
+    fn encode_copy(&self, enc: &mut wgpu::CommandEncoder, dst: &wgpu::Buffer) -> Result<(u64, bool), SimError> {
         let (b, _) = self.loaded()?;
         let n = b.n as u64;
         let s = self.state;
         enc.copy_buffer_to_buffer(&b.pos[s.0].buffer, 0, dst, 0, 16 * n);
         enc.copy_buffer_to_buffer(&b.vel[s.0].buffer, 0, dst, 16 * n, 16 * n);
         enc.copy_buffer_to_buffer(&b.overflow.buffer, 0, dst, 32 * n, 4);
-        Ok(n)
+        let spins = b.granular.as_ref().filter(|_| b.granular_law);
+        if let Some(g) = spins {
+            enc.copy_buffer_to_buffer(&g.spin[s.0].buffer, 0, dst, 32 * n + 4, 16 * n);
+        }
+        Ok((n, spins.is_some()))
+    }
+
+    /// The granular laws' buffers, made (from the spins of the last load) on the first step
+    /// of one, and bound.
+    fn ensure_granular(&mut self, granular: bool) -> Result<(), SimError> {
+        let (b, g) = self.bufs.as_mut().ok_or_else(|| SimError::State("engine not loaded".into()))?;
+        b.granular_law = granular;
+        if granular && b.granular.is_none() {
+            b.granular = Some(crate::stages::granular::GranularBuffers::new(&self.ctx, &self.spins, self.state.0)?);
+            *g = self.pipeline.bind(&self.ctx.device, b);
+            self.ctx.take_error()?;
+        }
+        Ok(())
     }
 }
 
-/// A snapshot of `n` particles from the bytes `encode_copy` wrote.
-fn decode(bytes: &[u8], n: u64, tag: (u64, f64)) -> Snapshot {
+/// A snapshot of `n` particles from the bytes `encode_copy` wrote (with the spins if `spins`).
+fn decode(bytes: &[u8], n: u64, tag: (u64, f64), spins: bool) -> Snapshot {
     let n = n as usize;
     // (Collected, not cast: a Vec<u8> need not be aligned for Vec4.)
     let pos: Vec<Vec4> = bytemuck::pod_collect_to_vec(&bytes[..16 * n]);
     let vel: Vec<Vec4> = bytemuck::pod_collect_to_vec(&bytes[16 * n..32 * n]);
     let overflow = readback::u32_at(bytes, 32 * n);
-    let (particles, ids) = state::unpack_state(&pos, &vel);
+    let (mut particles, ids) = state::unpack_state(&pos, &vel);
+    if spins {
+        particles.spin = bytemuck::pod_collect_to_vec(&bytes[32 * n + 4..48 * n + 4]);
+    }
     Snapshot { particles, ids, grid_overflow: overflow, step: tag.0, sim_time: tag.1 }
 }
 
 /// Bytes of a snapshot's staging buffer for `n` particles (see `encode_copy`).
-fn snapshot_bytes(n: u64) -> u64 {
-    32 * n + 4
+fn snapshot_bytes(n: u64, spins: bool) -> u64 {
+    32 * n + 4 + if spins { 16 * n } else { 0 }
 }
 
 impl Engine for GpuEngine {
@@ -231,6 +255,7 @@ impl Engine for GpuEngine {
         b.pos[0].write(&self.ctx, 0, &state::pack_pos(&particles.pos, &ids));
         b.vel[0].write(&self.ctx, 0, &particles.vel);
         b.bodies.write(&self.ctx, &self.bodies);
+        self.spins = (0..n as usize).map(|i| particles.spin_of(i, 0.0)).collect();
         let g = self.pipeline.bind(&self.ctx.device, &b);
         self.ctx.take_error()?;
         self.bufs = Some((b, g));
@@ -255,12 +280,22 @@ impl Engine for GpuEngine {
         let ids = state::ids_of(&pos.read_range(&self.ctx, start as u64, particles.len() as u64)?);
         pos.write(&self.ctx, start as u64, &state::pack_pos(&particles.pos, &ids));
         b.vel[self.state.0].write(&self.ctx, start as u64, &particles.vel);
+        if let Some(g) = &b.granular {
+            // New particles: no spin (their slot's radius kept unless given), no contacts.
+            let (k, len) = (self.state.0, particles.len() as u64);
+            let old = g.spin[k].read_range(&self.ctx, start as u64, len)?;
+            let spins: Vec<Vec4> = old.iter().enumerate().map(|(i, s)| particles.spin_of(i, s.w)).collect();
+            g.spin[k].write(&self.ctx, start as u64, &spins);
+            let none = vec![crate::layout::ContactSlot::default(); particles.len() * crate::layout::CONTACT_SLOTS];
+            g.history[k].write(&self.ctx, start as u64 * crate::layout::CONTACT_SLOTS as u64, &none);
+        }
         self.hashed = false;
         Ok(())
     }
 
     fn step(&mut self, u: &SimUniforms, steps: u32) -> Result<(), SimError> {
         self.write_uniforms(u)?;
+        self.ensure_granular(u.contact_model != 0)?;
         if self.ctx.device.poll(wgpu::PollType::Poll).map(|s| s.is_queue_empty()).unwrap_or(false) {
             self.in_flight.clear();
         }
@@ -289,19 +324,20 @@ impl Engine for GpuEngine {
     }
 
     fn request_snapshot(&mut self, tag: (u64, f64)) -> Result<bool, SimError> {
-        let n = self.loaded()?.0.n as u64;
-        let size = snapshot_bytes(n);
+        let b = &self.loaded()?.0;
+        let (n, spins) = (b.n as u64, b.granular.is_some() && b.granular_law);
+        let size = snapshot_bytes(n, spins);
         let Some((k, dst)) = self.snapshots.free(&self.ctx.device, size) else { return Ok(false) };
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
         self.encode_copy(&mut enc, &dst)?;
         self.ctx.queue.submit([enc.finish()]);
-        self.snapshots.start(k, size, (tag, n))?;
+        self.snapshots.start(k, size, (tag, n, spins))?;
         Ok(true)
     }
 
     fn poll_snapshot(&mut self) -> Result<Option<Snapshot>, SimError> {
         self.ctx.device.poll(wgpu::PollType::Poll).map_err(|e| SimError::Gpu(e.to_string()))?;
-        self.snapshots.take(|bytes, (tag, n)| decode(bytes, n, tag))
+        self.snapshots.take(|bytes, (tag, n, spins)| decode(bytes, n, tag, spins))
     }
 
     fn request_cloud(&mut self, request: CloudRequest, tag: (u64, f64)) -> Result<bool, SimError> {
@@ -385,13 +421,14 @@ impl Engine for GpuEngine {
     }
 
     fn snapshot(&mut self, tag: (u64, f64)) -> Result<Snapshot, SimError> {
-        let n = self.loaded()?.0.n as u64;
-        let dst = staging(&self.ctx.device, snapshot_bytes(n));
+        let b = &self.loaded()?.0;
+        let spins = b.granular.is_some() && b.granular_law;
+        let dst = staging(&self.ctx.device, snapshot_bytes(b.n as u64, spins));
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
-        self.encode_copy(&mut enc, &dst)?;
+        let (n, spins) = self.encode_copy(&mut enc, &dst)?;
         let copied = self.ctx.queue.submit([enc.finish()]);
         let bytes = resources::map_blocking(&self.ctx, dst, copied)?;
-        Ok(decode(&bytes, n, tag))
+        Ok(decode(&bytes, n, tag, spins))
     }
 
     fn set_bodies(&mut self, bodies: &Bodies) -> Result<(), SimError> {
@@ -424,11 +461,6 @@ impl Engine for GpuEngine {
         enc.clear_buffer(&b.bodies.impulses.buffer, 0, None);
         let copied = self.ctx.queue.submit([enc.finish()]);
         Ok(bytemuck::pod_collect_to_vec(&resources::map_blocking(&self.ctx, dst, copied)?))
-    }
-
-    fn contact_models(&self) -> &'static [crate::contact::ContactModel] {
-        // The granular laws have no shader yet.
-        &[crate::contact::ContactModel::CudaSample]
     }
 
     fn as_any_mut(&mut self) -> &mut dyn std::any::Any {

@@ -12,6 +12,7 @@ pub const STAGES: &[(&str, &str)] = &[
     ("scan", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/scan.wgsl"))),
     ("reorder", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/reorder.wgsl"))),
     ("collide", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/collide.wgsl"))),
+    ("granular", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/granular.wgsl"))),
     ("wrench", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/wrench.wgsl"))),
     ("pack", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/pack.wgsl"))),
     ("stats", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/stats.wgsl"))),

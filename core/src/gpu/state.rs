@@ -57,6 +57,10 @@ pub struct SimBuffers {
     pub scan_levels: Vec<ScanLevel>,
     /// The collider spheres, their links and their wrenches.
     pub bodies: BodyBuffers,
+    /// The granular laws' spins and contact slots (made on the first granular step).
+    pub granular: Option<crate::stages::granular::GranularBuffers>,
+    /// Whether the steps run a granular law (the uniforms' `contact_model`).
+    pub granular_law: bool,
 }
 
 /// The colliders' buffers, at their largest size (a few hundred kB), so that new bodies are
@@ -123,6 +127,8 @@ impl SimBuffers {
             overflow: GpuVec::new(ctx, "overflow", 1)?,
             scan_levels: cells.scan_levels,
             bodies: BodyBuffers::new(ctx)?,
+            granular: None,
+            granular_law: false,
         })
     }
 

@@ -11,6 +11,7 @@ Many steps go into one compute pass; wgpu puts the barriers between dispatches.
 */
 
 pub mod collide;
+pub mod granular;
 pub mod hash;
 pub mod pack;
 pub mod reorder;
@@ -28,6 +29,7 @@ pub const SHADER_TABLES: &[(&str, &[crate::gpu::resources::Table])] = &[
     ("scan", scan::TABLES),
     ("reorder", reorder::TABLES),
     ("collide", collide::TABLES),
+    ("granular", granular::TABLES),
     ("wrench", wrench::TABLES),
     ("pack", pack::TABLES),
     ("stats", stats::TABLES),
@@ -145,6 +147,8 @@ pub struct StepPipeline {
     pub collide: collide::Collide,
     /// The colliders' wrenches.
     pub wrench: wrench::WrenchStage,
+    /// The granular laws' scatter and collide.
+    pub granular: granular::Granular,
     /// What they were compiled with.
     pub tuning: Tuning,
 }
@@ -161,6 +165,8 @@ pub struct StepBindings {
     collide: [wgpu::BindGroup; 2],
     /// By state: reads what collide reads.
     wrench: [wgpu::BindGroup; 2],
+    /// The granular laws' (once their buffers exist): the stage's, and the wrench's by state.
+    granular: Option<(granular::GranularBindings, [wgpu::BindGroup; 2])>,
 }
 
 /// Records one stage into a pass; the profiled path gives each stage its own pass.
@@ -175,6 +181,7 @@ impl StepPipeline {
             reorder: reorder::Reorder::new(device, &tuning),
             collide: collide::Collide::new(device, &tuning),
             wrench: wrench::WrenchStage::new(device, &tuning),
+            granular: granular::Granular::new(device, &tuning),
             tuning,
         }
     }
@@ -186,7 +193,9 @@ impl StepPipeline {
         let read = |i: usize| if b.grid.strategy == GridStrategy::Sort { 1 - i } else { i };
         let collide = [0, 1].map(|i| self.collide.bind(device, b, read(i)));
         let wrench = [0, 1].map(|i| self.wrench.bind(device, b, read(i)));
+        let granular = b.granular.as_ref().map(|gb| (self.granular.bind(device, b, gb), [0, 1].map(|i| self.wrench.bind_granular(device, b, gb, 1 - i))));
         StepBindings {
+            granular,
             threads: self.tuning.threads.unwrap_or(collide::CollideThreads::default_for(b.n)),
             hash: [self.hash.bind(device, b, 0), self.hash.bind(device, b, 1)],
             scan: self.scan.bind(device, b),
@@ -207,6 +216,9 @@ impl StepPipeline {
         hashed: bool,
         spheres: u32,
     ) -> Vec<(&'static str, StageFn<'a>)> {
+        if let Some((gg, gw)) = g.granular.as_ref().filter(|_| b.granular_law) {
+            return self.granular_stages(g, gg, gw, b, s, spheres);
+        }
         let mut out: Vec<(&'static str, StageFn<'a>)> = Vec::new();
         if !hashed || b.grid.strategy == GridStrategy::Atomic {
             out.push(("hash", Box::new(move |pass| self.hash.encode(pass, &g.hash[s.0], b))));
@@ -218,6 +230,32 @@ impl StepPipeline {
         out.push(("collide", Box::new(move |pass| self.collide.encode(pass, &g.collide[s.0], b, g.threads))));
         if spheres > 0 {
             out.push(("wrench", Box::new(move |pass| self.wrench.encode(pass, &g.wrench[s.0], b, spheres))));
+        }
+        out
+    }
+
+    /// The dispatches of one step of a granular law: hash (every step: its collide counts no
+    /// cells), scan, reorder and the scatter of the spins and slots, collide, the wrench.
+    fn granular_stages<'a>(
+        &'a self,
+        g: &'a StepBindings,
+        gg: &'a granular::GranularBindings,
+        gw: &'a [wgpu::BindGroup; 2],
+        b: &'a SimBuffers,
+        s: State,
+        spheres: u32,
+    ) -> Vec<(&'static str, StageFn<'a>)> {
+        let mut out: Vec<(&'static str, StageFn<'a>)> = vec![
+            ("hash", Box::new(move |pass| self.hash.encode(pass, &g.hash[s.0], b))),
+            ("scan", Box::new(move |pass| self.scan.encode(pass, &g.scan))),
+            ("reorder", Box::new(move |pass| {
+                self.reorder.encode(pass, &g.reorder[s.0], b);
+                self.granular.encode_scatter(pass, gg, s.0, b.n);
+            })),
+            ("collide", Box::new(move |pass| self.granular.encode_collide(pass, gg, s.0, b.n))),
+        ];
+        if spheres > 0 {
+            out.push(("wrench", Box::new(move |pass| self.wrench.encode_granular(pass, &gw[s.0], spheres))));
         }
         out
     }

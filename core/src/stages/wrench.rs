@@ -22,6 +22,9 @@ pub struct WrenchStage {
     slots_links: wgpu::ComputePipeline,
     sorted_bgl: wgpu::BindGroupLayout,
     slots_bgl: wgpu::BindGroupLayout,
+    granular: wgpu::ComputePipeline,
+    granular_links: wgpu::ComputePipeline,
+    granular_bgl: wgpu::BindGroupLayout,
 }
 
 /// The buffers every entry point binds, besides the grid's.
@@ -56,16 +59,35 @@ pub const TABLES: &[Table] = &[
             slot(5, "slots", Bind::Read),
         ],
     },
+    Table {
+        entries: &["sphere_wrench_granular", "link_wrench"],
+        slots: &[
+            COMMON[0],
+            COMMON[1],
+            COMMON[2],
+            COMMON[3],
+            COMMON[4],
+            COMMON[5],
+            COMMON[6],
+            slot(4, "cell_start", Bind::Read),
+            slot(17, "spin", Bind::Read),
+            slot(18, "history", Bind::Read),
+        ],
+    },
 ];
 const SORTED: &Table = &TABLES[0];
 const SLOTS: &Table = &TABLES[1];
+const GRANULAR: &Table = &TABLES[2];
 
 impl WrenchStage {
     /// Compiles the stage.
     pub fn new(device: &wgpu::Device, tuning: &Tuning) -> Self {
         let m = shaders::module(device, "wrench", tuning.loop_bounds);
-        let (sorted_bgl, slots_bgl) = (SORTED.layout(device), SLOTS.layout(device));
+        let (sorted_bgl, slots_bgl, granular_bgl) = (SORTED.layout(device), SLOTS.layout(device), GRANULAR.layout(device));
         Self {
+            granular: resources::pipeline(device, &m, "sphere_wrench_granular", &granular_bgl),
+            granular_links: resources::pipeline(device, &m, "link_wrench", &granular_bgl),
+            granular_bgl,
             sorted: resources::pipeline(device, &m, "sphere_wrench_sorted", &sorted_bgl),
             slots: resources::pipeline(device, &m, "sphere_wrench_slots", &slots_bgl),
             sorted_links: resources::pipeline(device, &m, "link_wrench", &sorted_bgl),
@@ -97,6 +119,33 @@ impl WrenchStage {
                 SLOTS.bind(device, &self.slots_bgl, &resources)
             }
         }
+    }
+
+    /// Bind group of the granular laws, reading sorted state `i` and its spins and slots.
+    pub fn bind_granular(&self, device: &wgpu::Device, b: &SimBuffers, g: &crate::stages::granular::GranularBuffers, i: usize) -> wgpu::BindGroup {
+        let bodies = &b.bodies;
+        let resources = [
+            b.uniforms(),
+            b.pos[i].bind(),
+            b.vel[i].bind(),
+            bodies.spheres.bind(),
+            bodies.links.bind(),
+            bodies.sums.bind(),
+            bodies.impulses.bind(),
+            b.starts.bind(),
+            g.spin[i].bind(),
+            g.history[i].bind(),
+        ];
+        GRANULAR.bind(device, &self.granular_bgl, &resources)
+    }
+
+    /// Records the granular laws' two dispatches for `spheres` spheres.
+    pub fn encode_granular(&self, pass: &mut wgpu::ComputePass, bg: &wgpu::BindGroup, spheres: u32) {
+        pass.set_bind_group(0, bg, &[]);
+        pass.set_pipeline(&self.granular);
+        pass.dispatch_workgroups(spheres.max(1), 1, 1);
+        pass.set_pipeline(&self.granular_links);
+        pass.dispatch_workgroups((MAX_LINKS as u64).div_ceil(WG_WRENCH) as u32, 1, 1);
     }
 
     /// Records the two dispatches for `spheres` spheres.

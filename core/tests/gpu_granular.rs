@@ -1,0 +1,88 @@
+//! The granular laws on the GPU (software adapter) against the CPU reference: whole steps of a
+//! settling pile with a collider in it (positions, velocities, spins, the collider's wrench),
+//! and the sliding bead's deceleration on the GPU.
+
+mod common;
+
+use glam::{Vec3, Vec4};
+use particle_sim_core::cpu::CpuEngine;
+use particle_sim_core::engine::Engine;
+use particle_sim_core::params::{Preset, SimParams, Value};
+use particle_sim_core::particles::Particles;
+use particle_sim_core::sim::{GridOptions, Simulation};
+
+use common::{max_abs, max_diff};
+
+/// Glass beads, a collider sphere sunk into where the pile forms.
+fn beads() -> SimParams {
+    let mut p = Preset::Default.params();
+    p.set_str("material", "glass_beads").unwrap();
+    p.set_many(&[("collider_center", Value::Vec3([-0.5, -0.5, 0.1])), ("collider_radius", Value::Double(0.12))]).unwrap();
+    p
+}
+
+fn sim(engine: Box<dyn Engine>, p: SimParams, state: &Particles) -> Simulation {
+    let mut s = Simulation::new(engine, p, state.len() as u32, GridOptions::default(), 1).unwrap();
+    s.load(state.clone()).unwrap();
+    s.measure_wrenches(true).unwrap();
+    s
+}
+
+#[test]
+fn a_settling_pile_steps_alike_on_both_engines() {
+    let p = beads();
+    // The CPU lets the block fall into a pile on the collider: contacts, spin, friction.
+    let mut cpu = Simulation::new(Box::new(CpuEngine::new()), p, common::N, GridOptions::default(), 5).unwrap();
+    cpu.step(1500).unwrap();
+    let start = cpu.snapshot().unwrap().by_id();
+    assert!(start.spin.iter().any(|w| w.truncate().length() > 0.1), "spinning particles");
+    let mut a = sim(Box::new(CpuEngine::new()), p, &start);
+    let mut b = sim(Box::new(common::gpu()), p, &start);
+    for (steps, tol) in [(10, 1e-4f32), (40, 1e-3)] {
+        a.step(steps).unwrap();
+        b.step(steps).unwrap();
+        let (x, y) = (a.snapshot().unwrap().by_id(), b.snapshot().unwrap().by_id());
+        let moved = max_diff(&x.pos, &start.pos);
+        let d = max_diff(&x.pos, &y.pos);
+        eprintln!("after {steps} more: positions differ by {d} (moved {moved}), spins by {}", max_diff(&x.spin, &y.spin));
+        assert!(d <= tol * moved.max(1e-3) * 10.0, "positions differ by {d} (moved {moved})");
+        assert!(max_diff(&x.vel, &y.vel) <= 10.0 * tol * max_abs(&x.vel), "velocities");
+        assert!(max_diff(&x.spin, &y.spin) <= 10.0 * tol * max_abs(&x.spin), "spins: {}", max_diff(&x.spin, &y.spin));
+        let (wa, wb) = (a.take_impulses().unwrap(), b.take_impulses().unwrap());
+        let (fa, fb) = (wa.links[0].force, wb.links[0].force);
+        eprintln!("collider impulse: cpu {fa} gpu {fb}");
+        assert!(fa.length() > 0.0 && (fa - fb).length() <= 0.01 * fa.length(), "collider impulse {fa} against {fb}");
+    }
+}
+
+#[test]
+fn a_bead_launched_on_the_gpu_slides_at_mu_g() {
+    let mut p = beads();
+    p.set_many(&[
+        ("drag", Value::Double(0.0)),
+        ("collider_radius", Value::Double(0.0)),
+        ("wall_friction", Value::Double(0.3)),
+        ("rolling_friction", Value::Double(0.0)),
+    ])
+    .unwrap();
+    let r = p.particle_radius;
+    // At rest on the floor first (its overlap under its weight), then launched.
+    let mut s = Simulation::new(Box::new(common::gpu()), p, 1, GridOptions::default(), 1).unwrap();
+    s.load(Particles::new(vec![Vec4::new(-0.6, 0.0, r, 0.0)], vec![Vec4::ZERO])).unwrap();
+    s.step((0.3 / p.dt) as u32).unwrap();
+    let mut rest = s.snapshot().unwrap().by_id();
+    rest.vel[0] = Vec4::new(1.0, 0.0, 0.0, 0.0);
+    rest.spin[0] = Vec3::ZERO.extend(r);
+    s.load(rest).unwrap();
+    let t_roll = 2.0 / (7.0 * 0.3 * 9.81);
+    let (t1, t2) = (0.25 * t_roll, 0.75 * t_roll);
+    s.step((t1 / p.dt) as u32).unwrap();
+    let v1 = s.snapshot().unwrap().by_id().vel[0].x;
+    s.step(((t2 - t1) / p.dt) as u32).unwrap();
+    let v2 = s.snapshot().unwrap().by_id().vel[0].x;
+    let a = (v1 - v2) / (t2 - t1);
+    assert!((a / (0.3 * 9.81) - 1.0).abs() < 0.03, "deceleration {a} on the GPU");
+    s.step((2.0 * t_roll / p.dt) as u32).unwrap();
+    let v = s.snapshot().unwrap().by_id().vel[0].x;
+    assert!((v / (5.0 / 7.0) - 1.0).abs() < 0.03, "rolls at {v}");
+}
