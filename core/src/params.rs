@@ -76,7 +76,7 @@ crate::parameter_table! {
     /// Coulomb friction of the walls and colliders (granular laws).
     wall_friction: f32 = [0.5, 0.5], range(0.0, 10.0), "1", "Coulomb friction coefficient of the walls and colliders (linear, hertz_mindlin)", false;
     /// Rolling resistance: a torque of `rolling_friction * |Fn| * R*` against the relative spin.
-    rolling_friction: f32 = [0.0, 0.0], range(0.0, 1.0), "1", "rolling resistance coefficient: torque rolling_friction*|Fn|*R* against the relative rotation (linear, hertz_mindlin)", false;
+    rolling_friction: f32 = [0.0, 0.0], range(0.0, 1.0), "1", "rolling resistance coefficient: a torque of rolling_friction times the normal force times R* against the relative rotation (linear, hertz_mindlin)", false;
     /// Coefficient of restitution of a head-on contact (granular laws: it sets the damping).
     restitution: f32 = [0.5, 0.5], Kind::Double { min: 0.01, max: 1.0, open_min: false }, "1", "coefficient of restitution of a head-on contact; sets the dashpots (linear, hertz_mindlin)", false;
     /// Young's modulus of the particles and walls (Hertz–Mindlin), Pa.

@@ -200,6 +200,7 @@ pub fn apply(
     loaded: &Loaded,
 ) -> Result<Vec<&'static str>, SetError> {
     let (p, s, parsed) = validate(sim.params(), current, changes, false, loaded)?;
+    let before = *sim.params();
     if parsed.iter().any(|c| c.model) {
         sim.set_params(p).map_err(|e| match e {
             crate::error::SimError::Param(p) => SetError::Model(p),
@@ -207,12 +208,16 @@ pub fn apply(
         })?;
     }
     *current = s;
-    for c in &parsed {
-        if let Err(e) = node.set_parameter(c.name, value_of(sim.params(), current, c.name)) {
-            log::error!("parameter events out of step for {}: {e}", c.name);
+    // What was set, and what a material set with it.
+    let mut names: Vec<&'static str> = parsed.iter().map(|c| c.name).collect();
+    let followed = crate::params::PARAMS.iter().map(|r| r.name).filter(|n| !names.contains(n) && before.get(n).ok() != sim.params().get(n).ok());
+    names.extend(followed.collect::<Vec<_>>());
+    for name in &names {
+        if let Err(e) = node.set_parameter(name, value_of(sim.params(), current, name)) {
+            log::error!("parameter events out of step for {name}: {e}");
         }
     }
-    Ok(parsed.iter().map(|c| c.name).collect())
+    Ok(names)
 }
 
 /// The ROS value of a parameter or setting in the store (`NotSet` if there is none).
