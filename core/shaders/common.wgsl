@@ -295,6 +295,12 @@ struct RenderUniforms {
 
 // Contacts a particle remembers. Mirror: layout::CONTACT_SLOTS.
 const CONTACT_SLOTS: u32 = 12u;
+
+// Where slot k of particle i is: slot-major (all particles' slot 0, then slot 1, ...), so that
+// the threads of a warp, neighbouring particles, read and write neighbouring slots.
+fn slot_at(i: u32, k: u32) -> u32 {
+    return k * params.num_particles + i;
+}
 // Keys of the box's faces (+0..6) and of the collider spheres (+ index). Mirror: layout.
 const WALL_KEY: u32 = 0xFFFFFFF0u;
 const COLLIDER_KEY: u32 = 0x80000000u;

@@ -31,7 +31,7 @@ fn scatter(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroup
     let dst = cell_start[h] + untag(vel[i].w);
     spin_out[dst] = spin[i];
     for (var k = 0u; k < CONTACT_SLOTS; k++) {
-        history_out[dst * CONTACT_SLOTS + k] = history[i * CONTACT_SLOTS + k];
+        history_out[slot_at(dst, k)] = history[slot_at(i, k)];
     }
 }
 
@@ -47,7 +47,7 @@ struct Sums {
 fn add_contact(i: u32, key: u32, c: Contact, s: ptr<function, Sums>) {
     var spring = vec3<f32>(0.0);
     for (var k = 0u; k < CONTACT_SLOTS; k++) {
-        let old = history[i * CONTACT_SLOTS + k];
+        let old = history[slot_at(i, k)];
         if (old.key == key) {
             spring = old.spring;
             break;
@@ -55,7 +55,7 @@ fn add_contact(i: u32, key: u32, c: Contact, s: ptr<function, Sums>) {
     }
     let o = granular_law(c, spring);
     if ((*s).used < CONTACT_SLOTS) {
-        history_out[i * CONTACT_SLOTS + (*s).used] = ContactSlot(o.xi, key);
+        history_out[slot_at(i, (*s).used)] = ContactSlot(o.xi, key);
         (*s).used += 1u;
     } else {
         (*s).overflow += 1u;
@@ -67,13 +67,18 @@ fn add_contact(i: u32, key: u32, c: Contact, s: ptr<function, Sums>) {
 // The contacts with particles first..last.
 fn range_contacts(i: u32, first: u32, last: u32, p: vec3<f32>, v: vec3<f32>, w: vec3<f32>, ri: f32, mi: f32, ii: f32,
                   s: ptr<function, Sums>) {
+    let reach = ri + params.particle_radius;
     for (var j = first; j < last; j++) {
         let q = pos[j];
-        let sj = spin[j];
         let d = q.xyz - p;
         let d2 = dot(d, d);
+        // Most candidates are out of reach of the largest radius: their spin is not read.
+        if (j == i || d2 >= reach * reach || d2 == 0.0) {
+            continue;
+        }
+        let sj = spin[j];
         let rs = ri + sj.w;
-        if (j == i || d2 >= rs * rs || d2 == 0.0) {
+        if (d2 >= rs * rs) {
             continue;
         }
         let dist = sqrt(d2);
@@ -98,6 +103,16 @@ fn broad_cell(p: vec3<f32>) -> u32 {
     }
     let u = vec3<u32>(c);
     return (u.z * params.broad_size.y + u.y) * params.broad_size.x + u.x;
+}
+
+// The contact with the face `face` at distance `gap` (outward normal n), if it touches.
+fn wall_contact(i: u32, face: u32, gap: f32, n: vec3<f32>, v: vec3<f32>, w: vec3<f32>, ri: f32, mass: vec2<f32>, s: ptr<function, Sums>) {
+    if (gap >= ri) {
+        return;
+    }
+    let delta = ri - max(gap, 0.0);
+    let lever = ri - 0.5 * delta;
+    add_contact(i, WALL_KEY + face, Contact(delta, n, -v - cross(lever * w, n), mass.x, ri, mass.y, w, lever, params.wall_friction), s);
 }
 
 @compute @workgroup_size(64)
@@ -128,20 +143,16 @@ fn collide_granular(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_
             }
         }
     }
-    // The box's faces: -x, +x, -y, +y, -z, +z.
-    for (var face = 0u; face < 6u; face++) {
-        let a = face / 2u;
-        let upper = face % 2u == 1u;
-        let gap = select(p[a] - params.world_min[a], params.world_max[a] - p[a], upper);
-        if (gap >= ri) {
-            continue;
-        }
-        let delta = ri - max(gap, 0.0);
-        var n = vec3<f32>(0.0);
-        n[a] = select(-1.0, 1.0, upper);
-        let lever = ri - 0.5 * delta;
-        add_contact(i, WALL_KEY + face, Contact(delta, n, -v - cross(lever * w, n), mass.x, ri, mass.y, w, lever, params.wall_friction), &s);
-    }
+    // The box's faces: -x, +x, -y, +y, -z, +z, each with constant indices (a loop over the axes
+    // indexing p[a] compiles to local memory on NVIDIA: see integrate_body).
+    let lo = p - params.world_min;
+    let hi = params.world_max - p;
+    wall_contact(i, 0u, lo.x, vec3<f32>(-1.0, 0.0, 0.0), v, w, ri, mass, &s);
+    wall_contact(i, 1u, hi.x, vec3<f32>(1.0, 0.0, 0.0), v, w, ri, mass, &s);
+    wall_contact(i, 2u, lo.y, vec3<f32>(0.0, -1.0, 0.0), v, w, ri, mass, &s);
+    wall_contact(i, 3u, hi.y, vec3<f32>(0.0, 1.0, 0.0), v, w, ri, mass, &s);
+    wall_contact(i, 4u, lo.z, vec3<f32>(0.0, 0.0, -1.0), v, w, ri, mass, &s);
+    wall_contact(i, 5u, hi.z, vec3<f32>(0.0, 0.0, 1.0), v, w, ri, mass, &s);
     let h = broad_cell(p);
     if (h < params.broad_size.x * params.broad_size.y * params.broad_size.z) {
         for (var k = broad[h]; k < broad[h + 1u]; k++) {
@@ -153,7 +164,7 @@ fn collide_granular(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_
         }
     }
     for (var k = s.used; k < CONTACT_SLOTS; k++) {
-        history_out[i * CONTACT_SLOTS + k] = ContactSlot(vec3<f32>(0.0), 0u);
+        history_out[slot_at(i, k)] = ContactSlot(vec3<f32>(0.0), 0u);
     }
     if (s.overflow > 0u) {
         atomicAdd(&contact_overflow[0], s.overflow);

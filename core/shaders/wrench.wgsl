@@ -151,7 +151,7 @@ fn add_granular(j: u32, k: u32, s: Collider, o: vec3<f32>, acc: ptr<function, Su
     }
     var spring = vec3<f32>(0.0);
     for (var q = 0u; q < CONTACT_SLOTS; q++) {
-        let old = history[j * CONTACT_SLOTS + q];
+        let old = history[slot_at(j, q)];
         if (old.key == COLLIDER_KEY + k) {
             spring = old.spring;
             break;

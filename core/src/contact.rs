@@ -186,11 +186,7 @@ pub fn constants(model: ContactModel, p: &crate::params::SimParams) -> LawConsta
             let g_star = g / (2.0 * (2.0 - nu));
             LawConstants { normal_stiffness: e_star as f32, tangential_ratio: (4.0 * g_star / e_star) as f32, damping_coef: c }
         }
-        _ => LawConstants {
-            normal_stiffness: p.stiffness * p.particle_mass(),
-            tangential_ratio: LINEAR_TANGENTIAL_RATIO,
-            damping_coef: c,
-        },
+        _ => LawConstants { normal_stiffness: p.stiffness * p.particle_mass(), tangential_ratio: LINEAR_TANGENTIAL_RATIO, damping_coef: c },
     }
 }
 

@@ -157,7 +157,10 @@ impl Simulation {
             return Err(SimError::Unsupported { model: model.name(), why: "is not run by this engine" });
         }
         if model.granular() && self.grid_opts.strategy != crate::grid::GridStrategy::Sort {
-            return Err(SimError::Unsupported { model: model.name(), why: "needs the sorted grid (grid sort): its contacts follow the particles through the sort" });
+            return Err(SimError::Unsupported {
+                model: model.name(),
+                why: "needs the sorted grid (grid sort): its contacts follow the particles through the sort",
+            });
         }
         Ok(())
     }
@@ -187,7 +190,8 @@ impl Simulation {
         let o = self.grid_opts;
         let unfitted = |q: &SimParams| GridConfig::new(q, self.n, o.strategy, o.max_per_cell);
         let radii = p.contact_model.granular()
-            && (!self.params.contact_model.granular() || (p.particle_radius, p.radius_min) != (self.params.particle_radius, self.params.radius_min));
+            && (!self.params.contact_model.granular()
+                || (p.particle_radius, p.radius_min) != (self.params.particle_radius, self.params.radius_min));
         if unfitted(&p) != unfitted(&self.params) || radii {
             let state = scene::with_radii(&p, self.snapshot()?.by_id(), radii)?;
             let grid = self.fitted_grid(&p, &state);

@@ -118,7 +118,8 @@ fn head_on(model: ContactModel, e: f32) -> (f32, u32) {
     .unwrap();
     let r = p.particle_radius;
     let (a, b) = (Vec3::new(-1.5 * r, 0.0, 1.0), Vec3::new(1.5 * r, 0.0, 1.0));
-    let mut sim = sim_of(p, Particles::new(vec![a.extend(0.0), b.extend(0.0)], vec![Vec4::new(0.5, 0.0, 0.0, 0.0), Vec4::new(-0.5, 0.0, 0.0, 0.0)]));
+    let mut sim =
+        sim_of(p, Particles::new(vec![a.extend(0.0), b.extend(0.0)], vec![Vec4::new(0.5, 0.0, 0.0, 0.0), Vec4::new(-0.5, 0.0, 0.0, 0.0)]));
     let (mut touching, mut apart_after) = (0, false);
     for _ in 0..4000 {
         sim.step(1).unwrap();

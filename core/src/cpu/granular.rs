@@ -155,18 +155,37 @@ impl Sums<'_> {
 
 /// Particle i's state after the step, its overflow, and (when `links` is given) its force and
 /// torque on each collider's link added there.
-fn advance(u: &SimUniforms, bodies: &Bodies, s: &Sorted, i: usize, links: Option<&mut [Wrench]>) -> (Vec4, Vec4, Vec4, ContactHistory, u32) {
+fn advance(
+    u: &SimUniforms,
+    bodies: &Bodies,
+    s: &Sorted,
+    i: usize,
+    links: Option<&mut [Wrench]>,
+) -> (Vec4, Vec4, Vec4, ContactHistory, u32) {
     let (p, v, w4) = (s.pos[i].truncate(), s.vel[i].truncate(), s.spin[i]);
     let (w, ri) = (w4.truncate(), w4.w);
     let (mi, ii) = mass(u, ri);
-    let mut sums =
-        Sums { u, old: &s.history[i], new: [ContactSlot::default(); CONTACT_SLOTS], used: 0, overflow: 0, force: Vec3::ZERO, torque: Vec3::ZERO };
+    let mut sums = Sums {
+        u,
+        old: &s.history[i],
+        new: [ContactSlot::default(); CONTACT_SLOTS],
+        used: 0,
+        overflow: 0,
+        force: Vec3::ZERO,
+        torque: Vec3::ZERO,
+    };
+    let reach = ri + u.particle_radius;
     for_neighbour_ranges(u, p, s.starts, false, |a, b| {
         for j in a..b {
-            let (q, sj) = (s.pos[j].truncate(), s.spin[j]);
-            let d = q - p;
-            let (d2, rs) = (d.length_squared(), ri + sj.w);
-            if j == i || d2 >= rs * rs || d2 == 0.0 {
+            let d = s.pos[j].truncate() - p;
+            let d2 = d.length_squared();
+            // Most candidates are out of reach of the largest radius: their spin is not read.
+            if j == i || d2 >= reach * reach || d2 == 0.0 {
+                continue;
+            }
+            let sj = s.spin[j];
+            let rs = ri + sj.w;
+            if d2 >= rs * rs {
                 continue;
             }
             let dist = d2.sqrt();
@@ -175,7 +194,17 @@ fn advance(u: &SimUniforms, bodies: &Bodies, s: &Sorted, i: usize, links: Option
             let (mj, ij) = mass(u, sj.w);
             let wj = sj.truncate();
             let vc = s.vel[j].truncate() - v - (ci * w + cj * wj).cross(n);
-            let c = Contact { delta, n, vc, m: harmonic(mi, mj), r: harmonic(ri, sj.w), inertia: harmonic(ii, ij), w_rel: w - wj, lever: ci, mu: u.friction };
+            let c = Contact {
+                delta,
+                n,
+                vc,
+                m: harmonic(mi, mj),
+                r: harmonic(ri, sj.w),
+                inertia: harmonic(ii, ij),
+                w_rel: w - wj,
+                lever: ci,
+                mu: u.friction,
+            };
             sums.add(s.ids[j] + 1, &c);
         }
     });
@@ -228,7 +257,8 @@ pub fn step(u: &SimUniforms, bodies: &Bodies, s: &Sorted, out: Next, measure: bo
     const CHUNK: usize = 256;
     let links = if measure && !bodies.spheres.is_empty() { bodies.links.len() } else { 0 };
     let Next { pos, vel, spin, history } = out;
-    let chunks = pos.par_chunks_mut(CHUNK).zip(vel.par_chunks_mut(CHUNK)).zip(spin.par_chunks_mut(CHUNK)).zip(history.par_chunks_mut(CHUNK));
+    let chunks =
+        pos.par_chunks_mut(CHUNK).zip(vel.par_chunks_mut(CHUNK)).zip(spin.par_chunks_mut(CHUNK)).zip(history.par_chunks_mut(CHUNK));
     chunks
         .enumerate()
         .map(|(c, (((pos, vel), spin), history))| {

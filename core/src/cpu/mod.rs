@@ -105,7 +105,14 @@ impl CpuEngine {
         hash::hash_count(u, &self.pos, &mut self.hashes, &mut self.ranks, &mut self.counts);
         let cells = self.counts.len();
         scan::exclusive_scan(&self.counts, &mut self.starts[..cells]);
-        let src = reorder::Unsorted { hashes: &self.hashes, ranks: &self.ranks, starts: &self.starts, pos: &self.pos, vel: &self.vel, ids: &self.ids };
+        let src = reorder::Unsorted {
+            hashes: &self.hashes,
+            ranks: &self.ranks,
+            starts: &self.starts,
+            pos: &self.pos,
+            vel: &self.vel,
+            ids: &self.ids,
+        };
         reorder::scatter(&src, &self.spin, &mut self.spin_b);
         reorder::scatter(&src, &self.history, &mut self.history_b);
         reorder::reorder(&src, &mut self.counts, &mut self.pos_b, &mut self.vel_b, &mut self.ids_b);

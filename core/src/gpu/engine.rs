@@ -286,8 +286,11 @@ impl Engine for GpuEngine {
             let old = g.spin[k].read_range(&self.ctx, start as u64, len)?;
             let spins: Vec<Vec4> = old.iter().enumerate().map(|(i, s)| particles.spin_of(i, s.w)).collect();
             g.spin[k].write(&self.ctx, start as u64, &spins);
-            let none = vec![crate::layout::ContactSlot::default(); particles.len() * crate::layout::CONTACT_SLOTS];
-            g.history[k].write(&self.ctx, start as u64 * crate::layout::CONTACT_SLOTS as u64, &none);
+            // (Slot-major: each slot's rows apart.)
+            let none = vec![crate::layout::ContactSlot::default(); particles.len()];
+            for slot in 0..crate::layout::CONTACT_SLOTS as u64 {
+                g.history[k].write(&self.ctx, slot * b.n as u64 + start as u64, &none);
+            }
         }
         self.hashed = false;
         Ok(())

@@ -54,7 +54,8 @@ pub const TABLES: &[Table] = &[
 pub struct GranularBuffers {
     /// Angular velocities and radii.
     pub spin: [resources::GpuVec<Vec4>; 2],
-    /// [`CONTACT_SLOTS`] slots per particle.
+    /// [`CONTACT_SLOTS`] slots per particle, slot-major (`slot_at` in `common.wgsl`: a warp's
+    /// neighbouring particles touch neighbouring slots; the CPU keeps each particle's together).
     pub history: [resources::GpuVec<ContactSlot>; 2],
     /// Contacts that found no slot, summed over the steps.
     pub overflow: resources::GpuVec<u32>,

@@ -193,7 +193,10 @@ impl StepPipeline {
         let read = |i: usize| if b.grid.strategy == GridStrategy::Sort { 1 - i } else { i };
         let collide = [0, 1].map(|i| self.collide.bind(device, b, read(i)));
         let wrench = [0, 1].map(|i| self.wrench.bind(device, b, read(i)));
-        let granular = b.granular.as_ref().map(|gb| (self.granular.bind(device, b, gb), [0, 1].map(|i| self.wrench.bind_granular(device, b, gb, 1 - i))));
+        let granular = b
+            .granular
+            .as_ref()
+            .map(|gb| (self.granular.bind(device, b, gb), [0, 1].map(|i| self.wrench.bind_granular(device, b, gb, 1 - i))));
         StepBindings {
             granular,
             threads: self.tuning.threads.unwrap_or(collide::CollideThreads::default_for(b.n)),
@@ -248,10 +251,13 @@ impl StepPipeline {
         let mut out: Vec<(&'static str, StageFn<'a>)> = vec![
             ("hash", Box::new(move |pass| self.hash.encode(pass, &g.hash[s.0], b))),
             ("scan", Box::new(move |pass| self.scan.encode(pass, &g.scan))),
-            ("reorder", Box::new(move |pass| {
-                self.reorder.encode(pass, &g.reorder[s.0], b);
-                self.granular.encode_scatter(pass, gg, s.0, b.n);
-            })),
+            (
+                "reorder",
+                Box::new(move |pass| {
+                    self.reorder.encode(pass, &g.reorder[s.0], b);
+                    self.granular.encode_scatter(pass, gg, s.0, b.n);
+                }),
+            ),
             ("collide", Box::new(move |pass| self.granular.encode_collide(pass, gg, s.0, b.n))),
         ];
         if spheres > 0 {

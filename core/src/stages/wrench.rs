@@ -122,7 +122,13 @@ impl WrenchStage {
     }
 
     /// Bind group of the granular laws, reading sorted state `i` and its spins and slots.
-    pub fn bind_granular(&self, device: &wgpu::Device, b: &SimBuffers, g: &crate::stages::granular::GranularBuffers, i: usize) -> wgpu::BindGroup {
+    pub fn bind_granular(
+        &self,
+        device: &wgpu::Device,
+        b: &SimBuffers,
+        g: &crate::stages::granular::GranularBuffers,
+        i: usize,
+    ) -> wgpu::BindGroup {
         let bodies = &b.bodies;
         let resources = [
             b.uniforms(),

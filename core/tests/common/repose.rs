@@ -159,7 +159,8 @@ pub fn heap(s: &Particles, r: f32) -> Heap {
     }
     outer.sort_by(f32::total_cmp);
     let width = outer[(outer.len() as f32 * 0.98) as usize - 1];
-    let profile: Vec<(f32, f32)> = top.iter().enumerate().map(|(k, h)| ((k as f32 + 0.5) * w, *h)).filter(|(rho, _)| *rho <= width).collect();
+    let profile: Vec<(f32, f32)> =
+        top.iter().enumerate().map(|(k, h)| ((k as f32 + 0.5) * w, *h)).filter(|(rho, _)| *rho <= width).collect();
     let height = profile.iter().map(|p| p.1).fold(0.0, f32::max);
     // The flank: the rings between 25% and 85% of the height, a least-squares line.
     let flank: Vec<(f64, f64)> =

@@ -210,7 +210,8 @@ pub fn apply(
     *current = s;
     // What was set, and what a material set with it.
     let mut names: Vec<&'static str> = parsed.iter().map(|c| c.name).collect();
-    let followed = crate::params::PARAMS.iter().map(|r| r.name).filter(|n| !names.contains(n) && before.get(n).ok() != sim.params().get(n).ok());
+    let followed =
+        crate::params::PARAMS.iter().map(|r| r.name).filter(|n| !names.contains(n) && before.get(n).ok() != sim.params().get(n).ok());
     names.extend(followed.collect::<Vec<_>>());
     for name in &names {
         if let Err(e) = node.set_parameter(name, value_of(sim.params(), current, name)) {
