@@ -11,7 +11,7 @@ if [ "${1:-}" = --backend ]; then backend=$2; shift 2; fi
 counts=${*:-16384 262144}
 steps_for() {
   local n=$1
-  if [ "$backend" = gpu ]; then echo $(( n <= 262144 ? 2000 : 500 )); else echo $(( n <= 16384 ? 300 : 40 )); fi
+  if [ "$backend" = gpu ]; then echo $(( n <= 262144 ? 2000 : 500 )); else echo $(( n <= 16384 ? 1000 : 100 )); fi
 }
 for n in $counts; do
   for rep in $(seq 1 "${REPS:-2}"); do
