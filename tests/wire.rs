@@ -37,8 +37,9 @@ fn custom_message_bytes() {
     assert_eq!(&s[..4], &[0, 1, 0, 0]);
     assert_eq!(&s[4..8], &1_797_000_000i32.to_le_bytes());
     assert_eq!(&s[12..20], &9_876_543_210u64.to_le_bytes());
-    // SimParams: 14 parameters, 4 of them vec3 of float64: 10*8 + 4*24 bytes, all 8-aligned.
-    assert_eq!(p.len(), 4 + 10 * 8 + 4 * 24);
+    // SimParams: 23 parameters, 4 of them vec3 of float64, 2 strings ("cuda_sample", "custom":
+    // a length, the bytes and a NUL, the next float64 8-aligned): 17*8 + 4*24 + (4+12) + (4+7+5).
+    assert_eq!(p.len(), 4 + 17 * 8 + 4 * 24 + 16 + 16);
     std::fs::write(out_dir().join("SimStats.bin"), &s).unwrap();
     std::fs::write(out_dir().join("SimParams.bin"), &p).unwrap();
     // rclpy's fields by name: a vector as {x, y, z}.
@@ -49,6 +50,7 @@ fn custom_message_bytes() {
             let v = match v {
                 Value::Vec3([x, y, z]) => serde_json::json!({ "x": x, "y": y, "z": z }),
                 Value::Double(x) => serde_json::json!(x),
+                Value::Text(s) => serde_json::json!(s),
                 other => panic!("{n}: {other:?}"),
             };
             (n.to_string(), v)
@@ -76,8 +78,8 @@ fn a_packed_cloud_is_the_message_serde_writes() {
                 let header = wire::Header { stamp: wire::Time { sec: 12, nanosec: 345_678 }, frame_id: frame.into() };
                 let width = pointcloud::width(5, max_points);
                 let (head, tail) = wire::PointCloud2::framing(header.clone(), fields, width).unwrap();
-                let req = CloudRequest { fields, max_points, head, tail, buffer: Vec::new() };
-                let packed = pack::pack(&pos, &vel, &ids, req, (0, 0.0)).unwrap();
+                let req = CloudRequest { fields, max_points, head, tail, buffer: Vec::new(), radius: 0.0 };
+                let packed = pack::pack((&pos, &vel, &[]), &ids, req, (0, 0.0)).unwrap();
                 let step = pointcloud::point_step(fields);
                 let whole = wire::PointCloud2 {
                     header,

@@ -35,7 +35,10 @@ fn svg(heaps: &[(String, Heap)]) -> String {
     let (w, h, s, x0, y0) = (860.0, 360.0, 700.0, 60.0, 300.0);
     let colours = ["#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#66a61e"];
     let mut out = format!(r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">"#);
-    out += &format!(r#"<rect width="{w}" height="{h}" fill="white"/><line x1="{x0}" y1="{y0}" x2="{}" y2="{y0}" stroke="black"/>"#, x0 + 1.1 * s);
+    out += &format!(
+        r#"<rect width="{w}" height="{h}" fill="white"/><line x1="{x0}" y1="{y0}" x2="{}" y2="{y0}" stroke="black"/>"#,
+        x0 + 1.1 * s
+    );
     out += &format!(r#"<line x1="{x0}" y1="{y0}" x2="{x0}" y2="{}" stroke="black"/>"#, y0 - 0.4 * s);
     for k in 0..=11 {
         let x = x0 + k as f64 * 0.1 * s;
@@ -46,7 +49,8 @@ fn svg(heaps: &[(String, Heap)]) -> String {
         out += &format!(r#"<text x="{}" y="{}" text-anchor="end">{:.1}</text>"#, x0 - 6.0, y + 4.0, k as f64 * 0.1);
     }
     out += &format!(r#"<text x="{}" y="{}" text-anchor="middle">distance from the axis (m)</text>"#, x0 + 0.55 * s, y0 + 34.0);
-    out += &format!(r#"<text x="14" y="{}" transform="rotate(-90 14 {})" text-anchor="middle">height (m)</text>"#, y0 - 0.2 * s, y0 - 0.2 * s);
+    out +=
+        &format!(r#"<text x="14" y="{}" transform="rotate(-90 14 {})" text-anchor="middle">height (m)</text>"#, y0 - 0.2 * s, y0 - 0.2 * s);
     for (k, (name, heap)) in heaps.iter().enumerate() {
         let c = colours[k % colours.len()];
         let pts: Vec<String> = heap.profile.iter().map(|(r, z)| format!("{:.1},{:.1}", x0 + *r as f64 * s, y0 - *z as f64 * s)).collect();

@@ -254,10 +254,18 @@ struct PackUniforms {
     n: u32,
     // 4-byte words a point.
     words: u32,
-    // Fields after x y z: PACK_SPEED | PACK_RGB | PACK_VELOCITY.
+    // Fields after x y z: PACK_SPEED | PACK_RGB | PACK_VELOCITY | PACK_SPIN | PACK_RADIUS.
     fields: u32,
     // 1: a subset, each particle at the point `point_of` gives its id; 0: every particle.
     subset: u32,
+    // The radius of a particle without a spin of its own, m.
+    radius: f32,
+    // 1: `spin` holds the particles' spins and radii; 0: none (no spin, `radius`).
+    spins: u32,
+    // Padding to 16 bytes.
+    _pad0: u32,
+    // Padding to 16 bytes.
+    _pad1: u32,
 }
 
 // Uniforms of the renderer (render.wgsl). Mirror: layout::RenderUniforms.

@@ -15,11 +15,15 @@
 @group(0) @binding(22) var<storage, read_write> status: array<atomic<u32>, 2>;
 // Per particle id: its point in the subset, or NO_POINT.
 @group(0) @binding(23) var<storage, read> point_of: array<u32>;
+// The granular laws' spins and radii (read only when pk.spins is 1).
+@group(0) @binding(24) var<storage, read> spin: array<vec4<f32>>;
 
 const NO_POINT: u32 = 0xffffffffu;
 const PACK_SPEED: u32 = 1u;
 const PACK_RGB: u32 = 2u;
 const PACK_VELOCITY: u32 = 4u;
+const PACK_SPIN: u32 = 8u;
+const PACK_RADIUS: u32 = 16u;
 
 var<workgroup> wg_max: atomic<u32>;
 
@@ -64,10 +68,14 @@ fn pack_points(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
     let p = pos[i].xyz;
     // The velocity is read (and checked) only when a field comes from it.
     var v = vec3<f32>(0.0);
-    if (pk.fields != 0u) {
+    if ((pk.fields & (PACK_SPEED | PACK_RGB | PACK_VELOCITY)) != 0u) {
         v = vel[i].xyz;
     }
-    if (!finite3(p) || !finite3(v)) {
+    var sr = vec4<f32>(0.0, 0.0, 0.0, pk.radius);
+    if ((pk.fields & (PACK_SPIN | PACK_RADIUS)) != 0u && pk.spins == 1u) {
+        sr = spin[i];
+    }
+    if (!finite3(p) || !finite3(v) || !finite3(sr.xyz) || !finite3(vec3<f32>(sr.w))) {
         atomicMin(&status[1], i);
         return;
     }
@@ -95,5 +103,15 @@ fn pack_points(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
         cloud[w] = bitcast<u32>(v.x);
         cloud[w + 1u] = bitcast<u32>(v.y);
         cloud[w + 2u] = bitcast<u32>(v.z);
+        w += 3u;
+    }
+    if ((pk.fields & PACK_SPIN) != 0u) {
+        cloud[w] = bitcast<u32>(sr.x);
+        cloud[w + 1u] = bitcast<u32>(sr.y);
+        cloud[w + 2u] = bitcast<u32>(sr.z);
+        w += 3u;
+    }
+    if ((pk.fields & PACK_RADIUS) != 0u) {
+        cloud[w] = bitcast<u32>(sr.w);
     }
 }

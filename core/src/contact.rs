@@ -1,6 +1,6 @@
 /*!
 The contact laws: which one ([`ContactModel`]), and the coefficients each derives from the
-parameters ([`Law`]) for the granular models' contacts (`cpu/granular.rs`).
+parameters ([`LawConstants`]) for the granular models' contacts (`cpu/granular.rs`).
 
 `cuda_sample` is the seed's force (`collide_spheres`: spring, dashpot and viscous shear on a
 mass-free acceleration, walls as reflections), kept bit for bit. `linear` and `hertz_mindlin` are

@@ -225,16 +225,24 @@ impl SimUniforms {
 
 /// Uniforms of the cloud's pack stage (`PackUniforms` in `common.wgsl`).
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq, Default)]
 pub struct PackUniforms {
     /// Particles.
     pub n: u32,
     /// 4-byte words a point.
     pub words: u32,
-    /// Fields after x y z: 1 speed, 2 rgb, 4 velocity (`PACK_*` in `pack.wgsl`).
+    /// Fields after x y z: 1 speed, 2 rgb, 4 velocity, 8 spin, 16 radius (`PACK_*` in `pack.wgsl`).
     pub fields: u32,
     /// 1: a subset (each particle at the point its id's table entry gives); 0: every particle.
     pub subset: u32,
+    /// The radius of a particle without a spin of its own, m.
+    pub radius: f32,
+    /// 1: the `spin` binding holds the particles' spins and radii; 0: none (no spin, `radius`).
+    pub spins: u32,
+    /// Padding to 16 bytes.
+    pub _pad0: u32,
+    /// Padding to 16 bytes.
+    pub _pad1: u32,
 }
 
 /// One workgroup's share of a state's statistics (`StatsPartial` in `common.wgsl`), added up on

@@ -3,8 +3,9 @@ The PointCloud2 payload of particles, with no DDS in sight (`ros/` frames it int
 its layout, the subset rule, and the request and result every engine's pack stage uses
 (`shaders/pack.wgsl` on the GPU, `cpu/pack.rs` its twin). Fields `x y z` FLOAT32 at offsets
 0/4/8, then optionally `speed` FLOAT32, `rgb` (a FLOAT32 whose bits are 0x00RRGGBB, as RViz
-reads it) and `vx vy vz` FLOAT32 (the velocity, so a subscriber can sum the particles'
-momentum), in that order. Little endian, dense: a state with a non-finite value is refused
+reads it), `vx vy vz` FLOAT32 (the velocity, so a subscriber can sum the particles'
+momentum), `wx wy wz` FLOAT32 (the angular velocity, rad/s) and `radius` FLOAT32 (m), in that
+order. Little endian, dense: a state with a non-finite value is refused
 rather than published.
 */
 
@@ -20,10 +21,14 @@ pub struct CloudFields {
     pub rgb: bool,
     /// `velocity`: `vx vy vz`, m/s.
     pub velocity: bool,
+    /// `spin`: `wx wy wz`, the angular velocity, rad/s (0 under the seed's law).
+    pub spin: bool,
+    /// `radius`: each particle's radius, m.
+    pub radius: bool,
 }
 
 /// The names of the optional fields, in the order they follow x, y, z.
-const NAMES: [&str; 3] = ["speed", "rgb", "velocity"];
+const NAMES: [&str; 5] = ["speed", "rgb", "velocity", "spin", "radius"];
 
 impl std::str::FromStr for CloudFields {
     type Err = crate::params::ChoiceError;
@@ -36,6 +41,8 @@ impl std::str::FromStr for CloudFields {
                 "speed" => f.speed = true,
                 "rgb" => f.rgb = true,
                 "velocity" => f.velocity = true,
+                "spin" => f.spin = true,
+                "radius" => f.radius = true,
                 other => return Err(crate::params::ChoiceError { given: crate::params::short(other), accepted: NAMES.join(", ") }),
             }
         }
@@ -45,7 +52,7 @@ impl std::str::FromStr for CloudFields {
 
 impl std::fmt::Display for CloudFields {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let on = [self.speed, self.rgb, self.velocity];
+        let on = [self.speed, self.rgb, self.velocity, self.spin, self.radius];
         let names: Vec<&str> = NAMES.iter().zip(on).filter(|(_, on)| *on).map(|(n, _)| *n).collect();
         write!(f, "{}", names.join(","))
     }
@@ -85,7 +92,13 @@ pub struct NonFinite {
 pub fn fields(extra: CloudFields) -> Vec<Field> {
     let mut out: Vec<Field> =
         ["x", "y", "z"].iter().enumerate().map(|(i, n)| Field { name: n, offset: 4 * i as u32, datatype: FLOAT32, count: 1 }).collect();
-    let optional: [(&[&'static str], bool); 3] = [(&["speed"], extra.speed), (&["rgb"], extra.rgb), (&["vx", "vy", "vz"], extra.velocity)];
+    let optional: [(&[&'static str], bool); 5] = [
+        (&["speed"], extra.speed),
+        (&["rgb"], extra.rgb),
+        (&["vx", "vy", "vz"], extra.velocity),
+        (&["wx", "wy", "wz"], extra.spin),
+        (&["radius"], extra.radius),
+    ];
     for name in optional.iter().filter(|(_, on)| *on).flat_map(|(names, _)| names.iter().copied()) {
         out.push(Field { name, offset: 4 * out.len() as u32, datatype: FLOAT32, count: 1 });
     }
@@ -94,7 +107,7 @@ pub fn fields(extra: CloudFields) -> Vec<Field> {
 
 /// Bytes per point of a cloud with these fields.
 pub fn point_step(extra: CloudFields) -> u32 {
-    4 * (3 + extra.speed as u32 + extra.rgb as u32 + 3 * extra.velocity as u32)
+    4 * (3 + extra.speed as u32 + extra.rgb as u32 + 3 * extra.velocity as u32 + 3 * extra.spin as u32 + extra.radius as u32)
 }
 
 /// Points in a cloud of `n` particles asked for at most `max` (0: all).
@@ -127,6 +140,8 @@ pub struct CloudRequest {
     pub head: Vec<u8>,
     /// Bytes after it.
     pub tail: Vec<u8>,
+    /// The radius of a particle without one of its own (the parameters' `particle_radius`).
+    pub radius: f32,
     /// A buffer to write the message into, reused (the last message's, given back): a fresh
     /// one of a large cloud costs more in page faults than packing into it. Empty: a new one.
     pub buffer: Vec<u8>,

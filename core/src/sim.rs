@@ -410,7 +410,8 @@ impl Simulation {
 
     /// Starts packing the current state into a cloud's payload (in place in its message's
     /// buffer; the request's stamp comes back with it); false while two are on their way.
-    pub fn request_cloud(&mut self, request: CloudRequest) -> Result<bool, SimError> {
+    pub fn request_cloud(&mut self, mut request: CloudRequest) -> Result<bool, SimError> {
+        request.radius = self.params.particle_radius;
         self.engine.request_cloud(request, (self.step, self.sim_time))
     }
 

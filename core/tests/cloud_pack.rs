@@ -90,21 +90,26 @@ fn the_gpu_packs_what_the_cpu_twin_packs() {
     for strategy in [GridStrategy::Sort, GridStrategy::Atomic] {
         let mut g = loaded(strategy, &particles);
         let snap = g.snapshot((3, 0.0)).unwrap();
-        for fields in ["", "speed", "rgb", "velocity", "speed,rgb,velocity"] {
+        for fields in ["", "speed", "rgb", "velocity", "speed,rgb,velocity", "radius", "velocity,spin,radius"] {
             for max_points in [0, N as usize, 1234, 1] {
                 // A head of 37 bytes (a message's header, its stamp inside) and a tail.
                 let head: Vec<u8> = (0..37).collect();
                 // A reused buffer of another size, filled with junk: written over where it counts.
                 let buffer = vec![0xAB; 100 + max_points];
-                let req = CloudRequest { fields: fields.parse().unwrap(), max_points, head: head.clone(), tail: vec![1], buffer };
+                let req =
+                    CloudRequest { fields: fields.parse().unwrap(), max_points, head: head.clone(), tail: vec![1], buffer, radius: 0.02 };
                 assert!(g.request_cloud(req.clone(), (3, 0.25)).unwrap());
                 let got = wait(&mut g).unwrap();
                 let what = format!("{strategy:?} fields '{fields}' max {max_points}");
                 assert_eq!((got.fields, got.step, got.sim_time), (req.fields, 3, 0.25), "{what}: what was asked comes back");
                 assert_eq!((&got.buffer[..37], got.buffer.last()), (&head[..], Some(&1)), "{what}: the head and tail around the payload");
-                let want =
-                    pack::pack(&snap.particles.pos, &snap.particles.vel, &snap.ids, CloudRequest { buffer: Vec::new(), ..req }, (3, 0.25))
-                        .unwrap();
+                let want = pack::pack(
+                    (&snap.particles.pos, &snap.particles.vel, &snap.particles.spin),
+                    &snap.ids,
+                    CloudRequest { buffer: Vec::new(), ..req },
+                    (3, 0.25),
+                )
+                .unwrap();
                 assert_same(&got, &want, &what);
             }
         }

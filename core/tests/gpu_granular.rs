@@ -56,6 +56,51 @@ fn a_settling_pile_steps_alike_on_both_engines() {
 }
 
 #[test]
+fn the_clouds_carry_each_particles_spin_and_radius_on_both_engines() {
+    let mut p = beads();
+    p.set_str("radius_min", "0.012").unwrap();
+    let mut cpu = Simulation::new(Box::new(CpuEngine::new()), p, 2048, GridOptions::default(), 5).unwrap();
+    cpu.step(600).unwrap();
+    let start = cpu.snapshot().unwrap().by_id();
+    let (mut a, mut b) = (sim(Box::new(CpuEngine::new()), p, &start), sim(Box::new(common::gpu()), p, &start));
+    let req = particle_sim_core::pointcloud::CloudRequest { fields: "spin,radius".parse().unwrap(), ..Default::default() };
+    let mut clouds = Vec::new();
+    for s in [&mut a, &mut b] {
+        s.step(5).unwrap();
+        assert!(s.request_cloud(req.clone()).unwrap());
+        let t0 = std::time::Instant::now();
+        let c = loop {
+            if let Some(c) = s.poll_cloud().unwrap() {
+                break c;
+            }
+            assert!(t0.elapsed().as_secs() < 30, "no cloud");
+        };
+        assert_eq!(c.point_step(), 28, "x y z wx wy wz radius");
+        // By id: each point's position finds its particle's radius in the snapshot.
+        let words: Vec<f32> = c.payload().chunks_exact(4).map(|b| f32::from_le_bytes(b.try_into().unwrap())).collect();
+        let points: Vec<[f32; 7]> = words.chunks_exact(7).map(|w| w.try_into().unwrap()).collect();
+        let snap = s.snapshot().unwrap();
+        for (point, (q, w)) in points.iter().zip(snap.particles.pos.iter().zip(&snap.particles.spin)) {
+            assert_eq!(point[..3], q.to_array()[..3]);
+            assert_eq!(point[3..], w.to_array(), "the spin and radius of the particle at that point");
+        }
+        assert!(points.iter().all(|q| (0.012..=0.02).contains(&q[6])) && points.iter().any(|q| q[3..6].iter().any(|w| w.abs() > 0.1)));
+        clouds.push(points);
+    }
+    // The seed's law has no spin: zero, and the parameters' radius.
+    let mut seed = Simulation::new(Box::new(common::gpu()), Preset::Default.params(), 512, GridOptions::default(), 1).unwrap();
+    seed.step(3).unwrap();
+    assert!(seed.request_cloud(req).unwrap());
+    let c = loop {
+        if let Some(c) = seed.poll_cloud().unwrap() {
+            break c;
+        }
+    };
+    let words: Vec<f32> = c.payload().chunks_exact(4).map(|b| f32::from_le_bytes(b.try_into().unwrap())).collect();
+    assert!(words.chunks_exact(7).all(|q| q[3..6] == [0.0; 3] && q[6] == 0.02), "seed: no spin, radius 0.02");
+}
+
+#[test]
 fn a_bead_launched_on_the_gpu_slides_at_mu_g() {
     let mut p = beads();
     p.set_many(&[

@@ -29,7 +29,8 @@ fn open_use_drop(n: u32) {
     let u = particle_sim_core::bodies::Bodies::pack(&p, glam::Vec3::ZERO, &[]).uniforms(&p, &grid, n);
     e.step(&u, 2).unwrap();
     assert!(e.request_snapshot((2, 1.0)).unwrap());
-    let cloud = CloudRequest { fields: CloudFields::default(), max_points: 0, head: vec![0; 8], tail: vec![0; 4], buffer: Vec::new() };
+    let cloud =
+        CloudRequest { fields: CloudFields::default(), max_points: 0, head: vec![0; 8], tail: vec![0; 4], buffer: Vec::new(), radius: 0.0 };
     assert!(e.request_cloud(cloud, (2, 1.0)).unwrap());
 }
 

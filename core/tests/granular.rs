@@ -120,19 +120,18 @@ fn head_on(model: ContactModel, e: f32) -> (f32, u32) {
     let (a, b) = (Vec3::new(-1.5 * r, 0.0, 1.0), Vec3::new(1.5 * r, 0.0, 1.0));
     let mut sim =
         sim_of(p, Particles::new(vec![a.extend(0.0), b.extend(0.0)], vec![Vec4::new(0.5, 0.0, 0.0, 0.0), Vec4::new(-0.5, 0.0, 0.0, 0.0)]));
-    let (mut touching, mut apart_after) = (0, false);
+    let mut touching = 0;
     for _ in 0..4000 {
         sim.step(1).unwrap();
         let s = sim.snapshot().unwrap().by_id();
         if (s.pos[1] - s.pos[0]).length() < 2.0 * r {
             touching += 1;
         } else if touching > 0 {
-            apart_after = true;
             let rel = s.vel[1].x - s.vel[0].x;
             return (rel / 1.0, touching);
         }
     }
-    panic!("no separation (apart {apart_after}, {touching} steps touching)");
+    panic!("no separation after {touching} steps touching");
 }
 
 #[test]

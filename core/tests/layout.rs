@@ -125,6 +125,10 @@ fn colliders_links_wrenches_pack_uniforms_and_stats_partials_match_naga_layout()
         "words" => Some(offset_of!(PackUniforms, words)),
         "fields" => Some(offset_of!(PackUniforms, fields)),
         "subset" => Some(offset_of!(PackUniforms, subset)),
+        "radius" => Some(offset_of!(PackUniforms, radius)),
+        "spins" => Some(offset_of!(PackUniforms, spins)),
+        "_pad0" => Some(offset_of!(PackUniforms, _pad0)),
+        "_pad1" => Some(offset_of!(PackUniforms, _pad1)),
         _ => None,
     });
     check("Wrench", size_of::<Wrench>(), &|m| match m {

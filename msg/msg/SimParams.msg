@@ -20,6 +20,24 @@ float64 damping
 float64 shear
 # Attraction between touching particles, 1/s^2.
 float64 attraction
+# Contact law: cuda_sample, linear or hertz_mindlin.
+string contact_model
+# Coulomb friction between particles (linear, hertz_mindlin).
+float64 friction
+# Coulomb friction of the walls and colliders.
+float64 wall_friction
+# Rolling resistance coefficient.
+float64 rolling_friction
+# Coefficient of restitution of a head-on contact (sets the dashpots).
+float64 restitution
+# Young's modulus of the particles and walls (hertz_mindlin), Pa.
+float64 youngs_modulus
+# Poisson's ratio (hertz_mindlin).
+float64 poisson_ratio
+# Smallest particle radius (0: all particle_radius), m.
+float64 radius_min
+# Named material (custom: none): sets radius, density, law, constants and dt.
+string material
 # Density of the particles' material, kg/m^3 (mass = density * 4/3 pi r^3).
 float64 particle_density
 # Centre of the collider sphere, m.

@@ -124,13 +124,16 @@ def test_params_message_is_applied_atomically(ros, start_node):
     start_node(*CPU)
     ros.listen()
     pub = ros.publisher(SimParams, "/params")
-    names = ["dt", "drag", "wall_restitution", "particle_radius", "stiffness", "damping", "shear", "attraction", "particle_density", "collider_radius"]
     m = SimParams()
-    for n in names:
-        setattr(m, n, float(get_param(ros, n)))
-    for n in ["gravity", "collider_center", "world_min", "world_max"]:
+    # Every field from the node's parameter of its name: a number, a vector, a name.
+    for n, ty in m.get_fields_and_field_types().items():
         v = get_param(ros, n)
-        getattr(m, n).x, getattr(m, n).y, getattr(m, n).z = v
+        if ty == "double":
+            setattr(m, n, float(v))
+        elif ty == "string":
+            setattr(m, n, v)
+        else:
+            getattr(m, n).x, getattr(m, n).y, getattr(m, n).z = v
     # Move the whole box up by 1 m: each corner alone would be invalid, both together are fine.
     m.world_min.z, m.world_max.z = 1.0, 2.6
     m.drag = 1.5

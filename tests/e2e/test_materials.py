@@ -10,7 +10,7 @@ from test_node import get_param, set_param
 
 
 def test_a_material_sets_its_values_as_one_change_and_announces_each(ros, start_node):
-    node = start_node("--backend", "cpu", "--particles", "2048", "--publish-rate", "10")
+    node = start_node("--backend", "cpu", "--particles", "2048", "--publish-rate", "10", "--fields", "spin,radius")
     events = []
     ros.node.create_subscription(ParameterEvent, "/parameter_events", lambda m: events.append(m), 100)
     ros.listen()
@@ -35,8 +35,12 @@ def test_a_material_sets_its_values_as_one_change_and_announces_each(ros, start_
     assert get_param(ros, "dt") == dt and get_param(ros, "contact_model") == "hertz_mindlin"
     # The granular pile keeps publishing: finite, in the box, settling on the floor.
     ros.wait_sim_time(0.5, timeout=60)
-    p = points(ros.next_cloud(after=time.monotonic()))
+    c = ros.next_cloud(after=time.monotonic())
+    assert [f.name for f in c.fields] == ["x", "y", "z", "wx", "wy", "wz", "radius"]
+    p = points(c)
     assert np.isfinite(p).all() and p[:, 2].min() >= 0.0, p[:, 2].min()
+    # Glass beads of one radius, rolling and spinning as they settle.
+    assert np.all(p[:, 6] == np.float32(0.02)) and np.abs(p[:, 3:6]).max() > 0.1
     assert ros.stats[-1].particle_count == 2048
     assert node.proc.poll() is None
 

@@ -2,7 +2,7 @@
 CPU twin of `shaders/granular.wgsl`'s collide (and of `sphere_wrench_granular` in
 `shaders/wrench.wgsl`): the granular laws' collide and integrate (`contact_model` linear or
 hertz_mindlin; `contact.rs` derives the law's constants, `granular_law` in `common.wgsl` is
-[`law`]'s twin): per particle, its contacts with the 27 neighbour cells' particles, the box's six
+`law`'s twin): per particle, its contacts with the 27 neighbour cells' particles, the box's six
 walls and the collider spheres, each a normal spring-dashpot, a tangential spring from the
 particle's contact slots capped at `mu |Fn|` (Cundall–Strack) and a rolling-resistance torque;
 then the Euler step of the position, the velocity and the angular velocity. The slots were
@@ -153,6 +153,89 @@ impl Sums<'_> {
     }
 }
 
+/// The particle whose contacts are summed.
+struct Me {
+    i: usize,
+    p: Vec3,
+    v: Vec3,
+    w: Vec3,
+    r: f32,
+    m: f32,
+    inertia: f32,
+}
+
+/// Its contacts with the particles of the 27 neighbour cells.
+fn particle_contacts(u: &SimUniforms, s: &Sorted, me: &Me, sums: &mut Sums) {
+    let reach = me.r + u.particle_radius;
+    for_neighbour_ranges(u, me.p, s.starts, false, |a, b| {
+        for j in a..b {
+            let d = s.pos[j].truncate() - me.p;
+            let d2 = d.length_squared();
+            // Most candidates are out of reach of the largest radius: their spin is not read.
+            if j == me.i || d2 >= reach * reach || d2 == 0.0 {
+                continue;
+            }
+            let sj = s.spin[j];
+            let rs = me.r + sj.w;
+            if d2 >= rs * rs {
+                continue;
+            }
+            let dist = d2.sqrt();
+            let (n, delta) = (d / dist, rs - dist);
+            let (ci, cj) = (me.r - 0.5 * delta, sj.w - 0.5 * delta);
+            let (mj, ij) = mass(u, sj.w);
+            let wj = sj.truncate();
+            let vc = s.vel[j].truncate() - me.v - (ci * me.w + cj * wj).cross(n);
+            let (m, r, inertia) = (harmonic(me.m, mj), harmonic(me.r, sj.w), harmonic(me.inertia, ij));
+            let c = Contact { delta, n, vc, m, r, inertia, w_rel: me.w - wj, lever: ci, mu: u.friction };
+            sums.add(s.ids[j] + 1, &c);
+        }
+    });
+}
+
+/// Its contacts with the box's faces: -x, +x, -y, +y, -z, +z.
+fn wall_contacts(u: &SimUniforms, me: &Me, sums: &mut Sums) {
+    for face in 0..6u32 {
+        let (a, upper) = ((face / 2) as usize, face % 2 == 1);
+        let gap = if upper { u.world_max[a] - me.p[a] } else { me.p[a] - u.world_min[a] };
+        if gap >= me.r {
+            continue;
+        }
+        let delta = me.r - gap.max(0.0);
+        let n = Vec3::AXES[a] * if upper { 1.0 } else { -1.0 };
+        let lever = me.r - 0.5 * delta;
+        let vc = -me.v - (lever * me.w).cross(n);
+        let c = Contact { delta, n, vc, m: me.m, r: me.r, inertia: me.inertia, w_rel: me.w, lever, mu: u.wall_friction };
+        sums.add(WALL_KEY + face, &c);
+    }
+}
+
+/// Its contacts with the collider spheres near it; with `links`, their reactions on each link.
+fn collider_contacts(u: &SimUniforms, bodies: &Bodies, me: &Me, sums: &mut Sums, mut links: Option<&mut [Wrench]>) {
+    for &k in bodies.near(me.p) {
+        let sphere = &bodies.spheres[k as usize];
+        let d = sphere.center - me.p;
+        let (d2, rs) = (d.length_squared(), me.r + sphere.radius);
+        if sphere.radius <= 0.0 || d2 >= rs * rs || d2 == 0.0 {
+            continue;
+        }
+        let dist = d2.sqrt();
+        let (n, delta) = (d / dist, rs - dist);
+        let lever = me.r - 0.5 * delta;
+        let vc = sphere.velocity - me.v - (lever * me.w).cross(n);
+        let r = harmonic(me.r, sphere.radius);
+        let c = Contact { delta, n, vc, m: me.m, r, inertia: me.inertia, w_rel: me.w, lever, mu: u.wall_friction };
+        let (f, t) = sums.add(COLLIDER_KEY + k, &c);
+        if let Some(acc) = links.as_deref_mut() {
+            // The reaction: -f at the contact point, and the rolling torque's opposite.
+            let link = &mut acc[sphere.link as usize];
+            let arm = me.p + lever * n - bodies.links[sphere.link as usize].origin;
+            link.force -= f;
+            link.torque -= arm.cross(f) + (t - (lever * n).cross(f - f.dot(n) * n));
+        }
+    }
+}
+
 /// Particle i's state after the step, its overflow, and (when `links` is given) its force and
 /// torque on each collider's link added there.
 fn advance(
@@ -162,94 +245,21 @@ fn advance(
     i: usize,
     links: Option<&mut [Wrench]>,
 ) -> (Vec4, Vec4, Vec4, ContactHistory, u32) {
-    let (p, v, w4) = (s.pos[i].truncate(), s.vel[i].truncate(), s.spin[i]);
-    let (w, ri) = (w4.truncate(), w4.w);
-    let (mi, ii) = mass(u, ri);
-    let mut sums = Sums {
-        u,
-        old: &s.history[i],
-        new: [ContactSlot::default(); CONTACT_SLOTS],
-        used: 0,
-        overflow: 0,
-        force: Vec3::ZERO,
-        torque: Vec3::ZERO,
-    };
-    let reach = ri + u.particle_radius;
-    for_neighbour_ranges(u, p, s.starts, false, |a, b| {
-        for j in a..b {
-            let d = s.pos[j].truncate() - p;
-            let d2 = d.length_squared();
-            // Most candidates are out of reach of the largest radius: their spin is not read.
-            if j == i || d2 >= reach * reach || d2 == 0.0 {
-                continue;
-            }
-            let sj = s.spin[j];
-            let rs = ri + sj.w;
-            if d2 >= rs * rs {
-                continue;
-            }
-            let dist = d2.sqrt();
-            let (n, delta) = (d / dist, rs - dist);
-            let (ci, cj) = (ri - 0.5 * delta, sj.w - 0.5 * delta);
-            let (mj, ij) = mass(u, sj.w);
-            let wj = sj.truncate();
-            let vc = s.vel[j].truncate() - v - (ci * w + cj * wj).cross(n);
-            let c = Contact {
-                delta,
-                n,
-                vc,
-                m: harmonic(mi, mj),
-                r: harmonic(ri, sj.w),
-                inertia: harmonic(ii, ij),
-                w_rel: w - wj,
-                lever: ci,
-                mu: u.friction,
-            };
-            sums.add(s.ids[j] + 1, &c);
-        }
-    });
-    // The box's faces: -x, +x, -y, +y, -z, +z.
-    for face in 0..6u32 {
-        let (a, upper) = ((face / 2) as usize, face % 2 == 1);
-        let gap = if upper { u.world_max[a] - p[a] } else { p[a] - u.world_min[a] };
-        if gap >= ri {
-            continue;
-        }
-        let delta = ri - gap.max(0.0);
-        let n = Vec3::AXES[a] * if upper { 1.0 } else { -1.0 };
-        let lever = ri - 0.5 * delta;
-        let c = Contact { delta, n, vc: -v - (lever * w).cross(n), m: mi, r: ri, inertia: ii, w_rel: w, lever, mu: u.wall_friction };
-        sums.add(WALL_KEY + face, &c);
-    }
-    let mut links = links;
-    for &k in bodies.near(p) {
-        let sphere = &bodies.spheres[k as usize];
-        let d = sphere.center - p;
-        let (d2, rs) = (d.length_squared(), ri + sphere.radius);
-        if sphere.radius <= 0.0 || d2 >= rs * rs || d2 == 0.0 {
-            continue;
-        }
-        let dist = d2.sqrt();
-        let (n, delta) = (d / dist, rs - dist);
-        let lever = ri - 0.5 * delta;
-        let vc = sphere.velocity - v - (lever * w).cross(n);
-        let c = Contact { delta, n, vc, m: mi, r: harmonic(ri, sphere.radius), inertia: ii, w_rel: w, lever, mu: u.wall_friction };
-        let (f, t) = sums.add(COLLIDER_KEY + k, &c);
-        if let Some(acc) = links.as_deref_mut() {
-            // The reaction: -f at the contact point, and the rolling torque's opposite.
-            let link = &mut acc[sphere.link as usize];
-            let arm = p + lever * n - bodies.links[sphere.link as usize].origin;
-            link.force -= f;
-            link.torque -= arm.cross(f) + (t - (lever * n).cross(f - f.dot(n) * n));
-        }
-    }
-    let vel = (v + u.dt * (sums.force / mi + u.gravity)) * u.drag_factor;
-    let spin = w + u.dt * sums.torque / ii;
-    let moved = p + vel * u.dt;
+    let w4 = s.spin[i];
+    let (m, inertia) = mass(u, w4.w);
+    let me = Me { i, p: s.pos[i].truncate(), v: s.vel[i].truncate(), w: w4.truncate(), r: w4.w, m, inertia };
+    let new = [ContactSlot::default(); CONTACT_SLOTS];
+    let mut sums = Sums { u, old: &s.history[i], new, used: 0, overflow: 0, force: Vec3::ZERO, torque: Vec3::ZERO };
+    particle_contacts(u, s, &me, &mut sums);
+    wall_contacts(u, &me, &mut sums);
+    collider_contacts(u, bodies, &me, &mut sums, links);
+    let vel = (me.v + u.dt * (sums.force / m + u.gravity)) * u.drag_factor;
+    let spin = me.w + u.dt * sums.torque / inertia;
+    let moved = me.p + vel * u.dt;
     // A centre past a wall (a fast particle) is put back on it, its outward speed taken.
     let pos = moved.clamp(u.world_min, u.world_max);
     let vel = Vec3::select(pos.cmpne(moved), Vec3::ZERO, vel);
-    (pos.extend(0.0), vel.extend(0.0), spin.extend(ri), sums.new, sums.overflow)
+    (pos.extend(0.0), vel.extend(0.0), spin.extend(me.r), sums.new, sums.overflow)
 }
 
 /// One step of every particle from `s` into `out`; with `measure`, each link's force and torque.

@@ -312,7 +312,8 @@ impl Engine for CpuEngine {
         if self.clouds.len() >= 2 {
             return Ok(false);
         }
-        let c = pack::pack(&self.pos, &self.vel, &self.ids, request, tag).map_err(|e| SimError::State(e.to_string()));
+        let spin: &[Vec4] = if self.granular { &self.spin } else { &[] };
+        let c = pack::pack((&self.pos, &self.vel, spin), &self.ids, request, tag).map_err(|e| SimError::State(e.to_string()));
         self.clouds.push_back(c);
         Ok(true)
     }

@@ -28,7 +28,7 @@ fn subset_slots(ids: &[u32], max: usize) -> Vec<u32> {
 
 /// The words of one point: x y z, then the fields asked for; how many.
 #[inline(always)]
-fn point_words(p: Vec4, v: Vec4, f: CloudFields, max_speed: f32, out: &mut [f32; 8]) -> usize {
+fn point_words(p: Vec4, v: Vec4, w: Vec4, f: CloudFields, max_speed: f32, out: &mut [f32; 12]) -> usize {
     out[..3].copy_from_slice(&[p.x, p.y, p.z]);
     let mut k = 3;
     let speed = if f.speed || f.rgb { v.truncate().length() } else { 0.0 };
@@ -44,6 +44,14 @@ fn point_words(p: Vec4, v: Vec4, f: CloudFields, max_speed: f32, out: &mut [f32;
     if f.velocity {
         out[k..k + 3].copy_from_slice(&[v.x, v.y, v.z]);
         k += 3;
+    }
+    if f.spin {
+        out[k..k + 3].copy_from_slice(&[w.x, w.y, w.z]);
+        k += 3;
+    }
+    if f.radius {
+        out[k] = w.w;
+        k += 1;
     }
     k
 }
@@ -64,6 +72,9 @@ fn put_le<const W: usize>(words: &[f32; W], out: &mut [u8]) {
 struct Source<'a> {
     pos: &'a [Vec4],
     vel: &'a [Vec4],
+    /// Angular velocities and radii (empty: none, every radius `radius`).
+    spin: &'a [Vec4],
+    radius: f32,
     fields: CloudFields,
     slots: Option<Vec<u32>>,
     max_speed: f32,
@@ -74,16 +85,23 @@ impl Source<'_> {
         self.slots.as_ref().map_or(k, |s| s[k] as usize)
     }
 
+    fn spin(&self, i: usize) -> Vec4 {
+        self.spin.get(i).copied().unwrap_or(Vec4::new(0.0, 0.0, 0.0, self.radius))
+    }
+
     /// Whether slot `i`'s published values are finite: its position, and its velocity when a
     /// field comes from it.
     fn finite(&self, i: usize) -> bool {
-        self.pos[i].truncate().is_finite() && (self.fields == CloudFields::default() || self.vel[i].truncate().is_finite())
+        let f = self.fields;
+        self.pos[i].truncate().is_finite()
+            && (!(f.speed || f.rgb || f.velocity) || self.vel[i].truncate().is_finite())
+            && (!(f.spin || f.radius) || self.spin(i).is_finite())
     }
 
     /// Points `first..` into `bytes`, `W` words each (a constant, so each point is a few
     /// stores, not a call); the first slot with a non-finite published value, if any.
     fn chunk<const W: usize>(&self, first: usize, bytes: &mut [u8]) -> Option<usize> {
-        let mut words = [0f32; 8];
+        let mut words = [0f32; 12];
         // x * 0 is 0 for a finite x and NaN otherwise: one sum tells whether the whole chunk
         // was finite without a branch a point.
         let mut check = Vec4::ZERO;
@@ -98,10 +116,10 @@ impl Source<'_> {
         } else {
             for (j, point) in points {
                 let i = self.slot(first + j);
-                let (p, v) = (self.pos[i], self.vel[i]);
-                check += p * 0.0 + v * 0.0;
-                point_words(p, v, self.fields, self.max_speed, &mut words);
-                let w: &[f32; W] = words[..W].try_into().expect("W <= 8");
+                let (p, v, s) = (self.pos[i], self.vel[i], self.spin(i));
+                check += p * 0.0 + v * 0.0 + s * 0.0;
+                point_words(p, v, s, self.fields, self.max_speed, &mut words);
+                let w: &[f32; W] = words[..W].try_into().expect("W <= 12");
                 put_le(w, point);
             }
         }
@@ -118,10 +136,9 @@ impl Source<'_> {
 /// would be published (a position, or a velocity when a field comes from it: the smallest such
 /// storage slot). A non-finite velocity alone makes the position non-finite a step later.
 pub fn pack_into(
-    pos: &[Vec4],
-    vel: &[Vec4],
+    (pos, vel, spin): (&[Vec4], &[Vec4], &[Vec4]),
     ids: &[u32],
-    (fields, max_points): (CloudFields, usize),
+    (fields, max_points, radius): (CloudFields, usize, f32),
     out: &mut [u8],
 ) -> Result<(), NonFinite> {
     let n = pos.len();
@@ -129,7 +146,7 @@ pub fn pack_into(
     let step = pointcloud::point_step(fields) as usize;
     assert_eq!(out.len(), width * step, "payload size");
     let slots = (width < n).then(|| subset_slots(ids, width));
-    let mut src = Source { pos, vel, fields, slots, max_speed: 0.0 };
+    let mut src = Source { pos, vel, spin, radius, fields, slots, max_speed: 0.0 };
     if fields.rgb {
         src.max_speed = (0..width).into_par_iter().map(|k| vel[src.slot(k)].truncate().length()).reduce(|| 0.0, f32::max);
     }
@@ -139,7 +156,11 @@ pub fn pack_into(
         5 => src.chunk::<5>(c * CHUNK, bytes),
         6 => src.chunk::<6>(c * CHUNK, bytes),
         7 => src.chunk::<7>(c * CHUNK, bytes),
-        _ => src.chunk::<8>(c * CHUNK, bytes),
+        8 => src.chunk::<8>(c * CHUNK, bytes),
+        9 => src.chunk::<9>(c * CHUNK, bytes),
+        10 => src.chunk::<10>(c * CHUNK, bytes),
+        11 => src.chunk::<11>(c * CHUNK, bytes),
+        _ => src.chunk::<12>(c * CHUNK, bytes),
     };
     // A small cloud on this thread: waking the pool for it cost more than the packing (at
     // 65,536 points and 1,000 Hz the workers' wake-ups and spinning took a fifth of a core).
@@ -151,12 +172,12 @@ pub fn pack_into(
     bad.map_or(Ok(()), |index| Err(NonFinite { index }))
 }
 
-/// The cloud of these particles asked by `req`, between its head and tail; `tag`: (step,
-/// simulated time) of the state.
-pub fn pack(pos: &[Vec4], vel: &[Vec4], ids: &[u32], req: CloudRequest, tag: (u64, f64)) -> Result<PackedCloud, NonFinite> {
-    let width = pointcloud::width(pos.len(), req.max_points);
-    let asked = (req.fields, req.max_points);
-    PackedCloud::build(req, tag, width, |out| pack_into(pos, vel, ids, asked, out))
+/// The cloud of these particles (`spin` empty when they have none) asked by `req`, between its
+/// head and tail; `tag`: (step, simulated time) of the state.
+pub fn pack(state: (&[Vec4], &[Vec4], &[Vec4]), ids: &[u32], req: CloudRequest, tag: (u64, f64)) -> Result<PackedCloud, NonFinite> {
+    let width = pointcloud::width(state.0.len(), req.max_points);
+    let asked = (req.fields, req.max_points, req.radius);
+    PackedCloud::build(req, tag, width, |out| pack_into(state, ids, asked, out))
 }
 
 #[cfg(test)]
@@ -167,7 +188,7 @@ mod tests {
     fn cloud(pos: &[Vec4], vel: &[Vec4], fields: &str) -> PackedCloud {
         let ids: Vec<u32> = (0..pos.len() as u32).collect();
         let req = CloudRequest { fields: fields.parse().unwrap(), ..Default::default() };
-        pack(pos, vel, &ids, req, (0, 0.0)).unwrap()
+        pack((pos, vel, &[]), &ids, req, (0, 0.0)).unwrap()
     }
 
     fn word(c: &PackedCloud, i: usize) -> f32 {
@@ -179,7 +200,7 @@ mod tests {
         let pos = [Vec4::new(1.0, -2.0, 0.5, 0.0), Vec4::new(0.25, 0.0, 3.0, 9.0)];
         let ids = [0, 1];
         let req = CloudRequest { head: vec![9; 7], tail: vec![8; 3], ..Default::default() };
-        let c = pack(&pos, &[Vec4::ZERO; 2], &ids, req, (5, 0.5)).unwrap();
+        let c = pack((&pos, &[Vec4::ZERO; 2], &[]), &ids, req, (5, 0.5)).unwrap();
         assert_eq!((c.width, c.point_step(), c.step, c.sim_time), (2, 12, 5, 0.5));
         assert_eq!((&c.buffer[..7], &c.buffer[31..]), (&[9u8; 7][..], &[8u8; 3][..]));
         let want: Vec<u8> = [1.0f32, -2.0, 0.5, 0.25, 0.0, 3.0].iter().flat_map(|x| x.to_le_bytes()).collect();
@@ -225,14 +246,14 @@ mod tests {
             pos[n - 1_000].y = f32::NAN;
             pos[20_000].x = f32::INFINITY;
             let req = CloudRequest::default();
-            assert_eq!(pack(&pos, &vec![Vec4::ZERO; n], &ids, req.clone(), (0, 0.0)), Err(NonFinite { index: 20_000 }));
+            assert_eq!(pack((&pos, &vec![Vec4::ZERO; n], &[]), &ids, req.clone(), (0, 0.0)), Err(NonFinite { index: 20_000 }));
             let mut vel = vec![Vec4::ZERO; n];
             vel[3].z = f32::NAN;
             let pos: Vec<Vec4> = (0..n).map(|i| Vec4::new(i as f32, 0.0, 0.0, 0.0)).collect();
-            let c = pack(&pos, &vel, &ids, req, (0, 0.0)).expect("x y z only: the velocity is not published");
+            let c = pack((&pos, &vel, &[]), &ids, req, (0, 0.0)).expect("x y z only: the velocity is not published");
             assert!((0..n).all(|i| word(&c, 3 * i) == i as f32), "every point in its place");
             let speed = CloudRequest { fields: "speed".parse().unwrap(), ..Default::default() };
-            assert_eq!(pack(&pos, &vel, &ids, speed, (0, 0.0)), Err(NonFinite { index: 3 }));
+            assert_eq!(pack((&pos, &vel, &[]), &ids, speed, (0, 0.0)), Err(NonFinite { index: 3 }));
         }
     }
 
@@ -243,7 +264,7 @@ mod tests {
         let packed = |ids: Vec<u32>, max: usize| {
             let pos: Vec<Vec4> = ids.iter().map(|&i| Vec4::new(i as f32, 0.0, 0.0, 0.0)).collect();
             let req = CloudRequest { max_points: max, ..Default::default() };
-            let c = pack(&pos, &vec![Vec4::ZERO; ids.len()], &ids, req, (0, 0.0)).unwrap();
+            let c = pack((&pos, &vec![Vec4::ZERO; ids.len()], &[]), &ids, req, (0, 0.0)).unwrap();
             (0..c.width as usize).map(|k| word(&c, 3 * k) as u32).collect::<Vec<u32>>()
         };
         let (a, b) = (packed((0..n).collect(), 20_000), packed((0..n).rev().collect(), 20_000));

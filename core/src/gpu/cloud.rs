@@ -46,7 +46,7 @@ impl Clouds {
         let bufs = PackBuffers::fit(self.bufs.take(), ctx, n, width, step)?;
         let stage = self.stage.get_or_insert_with(|| PackStage::new(&ctx.device, loop_bounds));
         let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("cloud") });
-        stage.encode(ctx, &mut enc, (b, s), &bufs, width, req.fields);
+        stage.encode(ctx, &mut enc, (b, s), &bufs, width, req.fields, req.radius);
         if payload > 0 {
             enc.copy_buffer_to_buffer(&bufs.cloud.buffer, 0, &dst, 0, payload);
         }

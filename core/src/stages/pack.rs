@@ -73,7 +73,7 @@ impl PackBuffers {
 
 /// The shader's field bits.
 fn field_bits(f: CloudFields) -> u32 {
-    f.speed as u32 | (f.rgb as u32) << 1 | (f.velocity as u32) << 2
+    f.speed as u32 | (f.rgb as u32) << 1 | (f.velocity as u32) << 2 | (f.spin as u32) << 3 | (f.radius as u32) << 4
 }
 
 /// The pack stage's bindings (its largest-speed pass and its points pass).
@@ -86,6 +86,7 @@ pub const TABLES: &[Table] = &[Table {
         slot(21, "cloud", Bind::ReadWrite),
         slot(22, "status", Bind::ReadWrite),
         slot(23, "point_of", Bind::Read),
+        slot(24, "spin", Bind::Read),
     ],
 }];
 
@@ -102,7 +103,9 @@ impl PackStage {
     }
 
     /// Records the pack of the particles of `sim` in its state `s` into `b.cloud`, `width`
-    /// points with `fields`; writes the uniforms and the status words first.
+    /// points with `fields` (`radius`: a particle's without a spin of its own); writes the
+    /// uniforms and the status words first.
+    #[allow(clippy::too_many_arguments)]
     pub fn encode(
         &self,
         ctx: &GpuContext,
@@ -111,14 +114,33 @@ impl PackStage {
         b: &PackBuffers,
         width: usize,
         fields: CloudFields,
+        radius: f32,
     ) {
         let n = sim.n as usize;
-        let u =
-            PackUniforms { n: n as u32, words: pointcloud::point_step(fields) / 4, fields: field_bits(fields), subset: (width < n) as u32 };
+        let spins = sim.granular.as_ref().filter(|_| sim.granular_law).map(|g| &g.spin[s.0]);
+        let u = PackUniforms {
+            n: n as u32,
+            words: pointcloud::point_step(fields) / 4,
+            fields: field_bits(fields),
+            subset: (width < n) as u32,
+            radius,
+            spins: spins.is_some() as u32,
+            _pad0: 0,
+            _pad1: 0,
+        };
         ctx.queue.write_buffer(&b.uniforms, 0, bytemuck::bytes_of(&u));
         b.status.write(ctx, 0, &[0, u32::MAX]);
-        let resources =
-            [sim.pos[s.0].bind(), sim.vel[s.0].bind(), b.uniforms.as_entire_binding(), b.cloud.bind(), b.status.bind(), b.point_of.bind()];
+        // Without spins the binding is a placeholder of the right type, never read.
+        let spin = spins.unwrap_or(&sim.pos[s.0]).bind();
+        let resources = [
+            sim.pos[s.0].bind(),
+            sim.vel[s.0].bind(),
+            b.uniforms.as_entire_binding(),
+            b.cloud.bind(),
+            b.status.bind(),
+            b.point_of.bind(),
+            spin,
+        ];
         let bg = TABLES[0].bind(&ctx.device, &self.bgl, &resources);
         let (x, y) = resources::groups(n as u64, 256);
         let mut pass = enc.begin_compute_pass(&Default::default());

@@ -111,7 +111,8 @@ impl Cloud {
     ) -> Result<CloudRequest, wire::FramingError> {
         let width = crate::pointcloud::width(sim.len() as usize, max_points);
         let (head, tail) = wire::PointCloud2::framing(wire::Header { stamp, frame_id: frame_id.to_string() }, fields, width)?;
-        Ok(CloudRequest { fields, max_points, head, tail, buffer })
+        // (The radius of the particles without their own: the simulation fills it in.)
+        Ok(CloudRequest { fields, max_points, head, tail, buffer, radius: 0.0 })
     }
 
     /// Asks `sim` for the cloud of its state now, stamped `stamp`, with the settings' frame,

@@ -40,8 +40,8 @@ particle_sim_core::parameter_table! {
     /// Frame of the cloud.
     frame_id: String = ["world".into()], Kind::Text { check: check_frame_id, what: "1-256 characters of letters, digits, _ / - .", max: MAX_TEXT }, "", "frame_id of the cloud", false;
     /// Optional cloud fields.
-    fields: CloudFields = [CloudFields::default()], Kind::Text { check: check_fields, what: "any of speed, rgb, velocity, comma-separated ('': none)", max: MAX_TEXT }, "",
-        "extra cloud fields after x y z: speed (|v|), rgb (colour by speed), velocity (vx vy vz)", false;
+    fields: CloudFields = [CloudFields::default()], Kind::Text { check: check_fields, what: "any of speed, rgb, velocity, spin, radius, comma-separated ('': none)", max: MAX_TEXT }, "",
+        "extra cloud fields after x y z: speed (|v|), rgb (colour by speed), velocity (vx vy vz), spin (wx wy wz, rad/s), radius (m)", false;
     /// Radius of the drop_ball ball, particles.
     ball_radius: u32 = [10], Kind::Integer { min: 1, max: MAX_BALL_RADIUS as i64 }, "particles", "radius of the drop_ball ball", false;
     /// Rate of the camera's topics, Hz (0: off).

@@ -38,8 +38,8 @@ pub struct SimStats {
 }
 
 /// particle_sim_msgs/SimParams (`msg/msg/SimParams.msg`): every model parameter in
-/// [`crate::params::PARAMS`] order, a number as a float64 and a vector as three (a
-/// geometry_msgs Vector3 or Point: the same bytes). It follows the registry's rows and names none
+/// [`crate::params::PARAMS`] order, a number as a float64, a vector as three (a geometry_msgs
+/// Vector3 or Point: the same bytes), a choice as a string. It follows the registry's rows and names none
 /// of them; `tests/e2e/test_wire.py` checks its bytes against rclpy's for the `.msg` file.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SimParams {
@@ -69,7 +69,8 @@ impl Serialize for SimParams {
             match v {
                 Value::Vec3([x, y, z]) => t.serialize_element(&(x, y, z))?,
                 Value::Double(x) => t.serialize_element(x)?,
-                _ => return Err(serde::ser::Error::custom("a model parameter is a number or three")),
+                Value::Text(s) => t.serialize_element(s.as_str())?,
+                _ => return Err(serde::ser::Error::custom("a model parameter is a number, three, or a name")),
             }
         }
         t.end()
@@ -92,6 +93,7 @@ impl<'de> Deserialize<'de> for SimParams {
                     values.push(
                         match spec.kind {
                             Kind::Vec3 { .. } => seq.next_element::<(f64, f64, f64)>()?.map(|(x, y, z)| Value::Vec3([x, y, z])),
+                            Kind::Text { .. } => seq.next_element::<String>()?.map(Value::Text),
                             _ => seq.next_element::<f64>()?.map(Value::Double),
                         }
                         .ok_or_else(missing)?,
