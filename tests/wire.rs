@@ -23,6 +23,7 @@ fn sample_stats() -> wire::SimStats {
         kinetic_energy: 1.5e-5,
         max_speed: 0.125,
         grid_overflow: 3,
+        contact_overflow: 2,
         backend: "gpu: llvmpipe (Vulkan)".into(),
     }
 }

@@ -56,4 +56,7 @@ pub struct StateStats {
     pub stats: Stats,
     /// Particles the atomic grid had no slot for.
     pub grid_overflow: u32,
+    /// Contacts of a granular law that found no contact slot (acting without history for
+    /// that step), summed over the steps since the state was loaded.
+    pub contact_overflow: u32,
 }

@@ -101,6 +101,41 @@ fn the_clouds_carry_each_particles_spin_and_radius_on_both_engines() {
 }
 
 #[test]
+fn contacts_past_the_slots_are_counted_alike() {
+    // A bead of 2 cm among 16 of 1 cm touching it: 16 contacts for its 12 slots, 4 without.
+    let mut p = beads();
+    p.set_many(&[("radius_min", Value::Double(0.01)), ("gravity", Value::Vec3([0.0; 3])), ("collider_radius", Value::Double(0.0))])
+        .unwrap();
+    let c = Vec3::new(0.0, 0.0, 0.5);
+    let mut pos = vec![c.extend(0.0)];
+    let mut spin = vec![Vec4::new(0.0, 0.0, 0.0, 0.02)];
+    for k in 0..16 {
+        // Fibonacci points on the sphere of the contact distance, 1% inside it.
+        let z = 1.0 - 2.0 * (k as f32 + 0.5) / 16.0;
+        let a = k as f32 * 2.399_963;
+        let d = Vec3::new((1.0 - z * z).sqrt() * a.cos(), (1.0 - z * z).sqrt() * a.sin(), z);
+        pos.push((c + 0.0297 * d).extend(0.0));
+        spin.push(Vec4::new(0.0, 0.0, 0.0, 0.01));
+    }
+    let state = Particles { vel: vec![Vec4::ZERO; pos.len()], pos, spin };
+    let mut got = Vec::new();
+    for engine in [Box::new(CpuEngine::new()) as Box<dyn Engine>, Box::new(common::gpu())] {
+        let mut s = sim(engine, p, &state);
+        s.step(1).unwrap();
+        assert!(s.request_stats().unwrap());
+        let t0 = std::time::Instant::now();
+        let st = loop {
+            if let Some(st) = s.poll_stats().unwrap() {
+                break st;
+            }
+            assert!(t0.elapsed().as_secs() < 30, "no stats");
+        };
+        got.push(st.contact_overflow);
+    }
+    assert_eq!(got, [4, 4], "contacts without a slot on the CPU and the GPU");
+}
+
+#[test]
 fn a_bead_launched_on_the_gpu_slides_at_mu_g() {
     let mut p = beads();
     p.set_many(&[

@@ -23,5 +23,9 @@ float64 kinetic_energy
 float64 max_speed
 # Particles that found their cell full in the last step (atomic grid only).
 uint32 grid_overflow
+# Contacts of a granular law (linear, hertz_mindlin) that found none of a particle's 12 contact
+# slots free, and acted without their tangential history for that step; summed since the state
+# was loaded (only polydisperse sets can have any).
+uint32 contact_overflow
 # Backend and adapter, e.g. "gpu: NVIDIA H100 (Vulkan)" or "cpu (2 threads)".
 string backend

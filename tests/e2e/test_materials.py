@@ -41,7 +41,7 @@ def test_a_material_sets_its_values_as_one_change_and_announces_each(ros, start_
     assert np.isfinite(p).all() and p[:, 2].min() >= 0.0, p[:, 2].min()
     # Glass beads of one radius, rolling and spinning as they settle.
     assert np.all(p[:, 6] == np.float32(0.02)) and np.abs(p[:, 3:6]).max() > 0.1
-    assert ros.stats[-1].particle_count == 2048
+    assert ros.stats[-1].particle_count == 2048 and ros.stats[-1].contact_overflow == 0
     assert node.proc.poll() is None
 
 

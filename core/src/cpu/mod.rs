@@ -68,7 +68,7 @@ pub struct CpuEngine {
     history: Vec<ContactHistory>,
     /// Whether the last step ran a granular law (its snapshots carry the spins).
     granular: bool,
-    /// Contacts the last step found no slot for.
+    /// Contacts that found no slot, since the load.
     contact_overflow: u32,
     // Scratch, reused every step.
     spin_b: Vec<Vec4>,
@@ -131,7 +131,7 @@ impl CpuEngine {
             self.impulses.resize(self.bodies.links.len(), Wrench::default());
             granular::accumulate(u, &self.bodies, &out.links, &mut self.impulses);
         }
-        self.contact_overflow = out.overflow;
+        self.contact_overflow += out.overflow;
         self.overflow = 0;
     }
 
@@ -327,7 +327,8 @@ impl Engine for CpuEngine {
             return Ok(false);
         }
         let stats = stats::state_stats(&self.pos, &self.vel);
-        self.stats.push_back(crate::stats::StateStats { stats, grid_overflow: self.overflow });
+        let (grid_overflow, contact_overflow) = (self.overflow, self.contact_overflow);
+        self.stats.push_back(crate::stats::StateStats { stats, grid_overflow, contact_overflow });
         Ok(true)
     }
 
@@ -377,7 +378,7 @@ mod tests {
         let mut sim = crate::sim::Simulation::new(Box::new(CpuEngine::new()), p, 4096, Default::default(), 3).unwrap();
         sim.step(40).unwrap();
         assert!(sim.request_stats().unwrap());
-        let crate::stats::StateStats { stats, grid_overflow: overflow } =
+        let crate::stats::StateStats { stats, grid_overflow: overflow, .. } =
             sim.poll_stats().unwrap().expect("the CPU engine has them at once");
         let copy = sim.snapshot().unwrap();
         assert_eq!((stats, overflow), (crate::stats::Stats::of(&copy.particles), copy.grid_overflow));

@@ -51,7 +51,7 @@ impl StatsStage {
     pub fn request(&mut self, ctx: &GpuContext, b: &SimBuffers, s: State) -> Result<bool, SimError> {
         let n = b.n as u64;
         let groups = n.div_ceil(WG).clamp(1, MAX_GROUPS);
-        let size = groups * PARTIAL_BYTES + 4;
+        let size = groups * PARTIAL_BYTES + 8;
         let Some((k, dst)) = self.slots.free(&ctx.device, size) else { return Ok(false) };
         let bg = TABLES[0].bind(&ctx.device, &self.bgl, &[b.pos[s.0].bind(), b.vel[s.0].bind(), self.partials.bind()]);
         let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("stats") });
@@ -63,6 +63,10 @@ impl StatsStage {
         }
         enc.copy_buffer_to_buffer(&self.partials.buffer, 0, &dst, 0, groups * PARTIAL_BYTES);
         enc.copy_buffer_to_buffer(&b.overflow.buffer, 0, &dst, groups * PARTIAL_BYTES, 4);
+        match &b.granular {
+            Some(g) => enc.copy_buffer_to_buffer(&g.overflow.buffer, 0, &dst, groups * PARTIAL_BYTES + 4, 4),
+            None => enc.clear_buffer(&dst, groups * PARTIAL_BYTES + 4, Some(4)),
+        }
         ctx.queue.submit([enc.finish()]);
         ctx.take_error()?;
         self.slots.start(k, size, (n, groups))?;
@@ -74,7 +78,8 @@ impl StatsStage {
         self.slots.take(|bytes, (n, groups)| {
             let end = (groups * PARTIAL_BYTES) as usize;
             let partials: Vec<StatsPartial> = bytemuck::pod_collect_to_vec(&bytes[..end]);
-            StateStats { stats: fold(&partials, n as usize), grid_overflow: crate::gpu::readback::u32_at(bytes, end) }
+            let word = |k: usize| crate::gpu::readback::u32_at(bytes, end + 4 * k);
+            StateStats { stats: fold(&partials, n as usize), grid_overflow: word(0), contact_overflow: word(1) }
         })
     }
 

@@ -84,7 +84,7 @@ impl Output for StatsOutput {
 /// The stats message of the simulation now, with the window's rates and the last statistics
 /// (and grid overflow).
 pub fn stats_message(sim: &Simulation, stamp: wire::Time, rates: &Rates, last: Option<StateStats>, points: u32) -> wire::SimStats {
-    let StateStats { stats: st, grid_overflow: overflow } = last.unwrap_or_default();
+    let StateStats { stats: st, grid_overflow: overflow, contact_overflow } = last.unwrap_or_default();
     wire::SimStats {
         stamp,
         step: sim.step_count(),
@@ -97,6 +97,7 @@ pub fn stats_message(sim: &Simulation, stamp: wire::Time, rates: &Rates, last: O
         kinetic_energy: st.ke_per_particle,
         max_speed: st.max_speed as f64,
         grid_overflow: overflow,
+        contact_overflow,
         backend: sim.backend_name(),
     }
 }

@@ -33,6 +33,8 @@ pub struct SimStats {
     pub max_speed: f64,
     /// Atomic grid overflow.
     pub grid_overflow: u32,
+    /// Contacts of a granular law without a contact slot, since the state was loaded.
+    pub contact_overflow: u32,
     /// Backend and adapter.
     pub backend: String,
 }
