@@ -15,6 +15,9 @@ use crate::sim::{open_engine_kind, EngineKind, SceneConfig, Simulation};
 /// Counts the node tries on the CPU reference when none was given, largest first (the presets'
 /// 16,384 ran at 0.14-0.26x real time on 2 cores, BENCHMARKS.md "CPU").
 pub const CPU_PROBE_COUNTS: [u32; 5] = [16_384, 8_192, 4_096, 2_048, 1_024];
+/// Counts tried after those under a granular law (its steps cost 3-4x the seed's here and a
+/// material's dt asks 2.5x the steps: glass beads' 1,024 stepped 2,417 of the 5,000 steps/s).
+pub const GRANULAR_PROBE_COUNTS: [u32; 2] = [512, 256];
 /// Head-room a probed count must leave: its measured step rate at least this many times the rate
 /// asked (the node's other threads and the machine's other load take their share).
 pub const REALTIME_MARGIN: f64 = 1.25;
@@ -28,7 +31,8 @@ impl SceneConfig {
     /// with the figures.
     pub fn open_realtime(&self, steps_per_second: f64) -> Result<Simulation, SimError> {
         let (engine, kind) = open_engine_kind(&self.engine)?;
-        let counts: Vec<u32> = CPU_PROBE_COUNTS.into_iter().filter(|&n| n <= self.particles).collect();
+        let granular = if self.params.contact_model.granular() { &GRANULAR_PROBE_COUNTS[..] } else { &[] };
+        let counts: Vec<u32> = CPU_PROBE_COUNTS.iter().chain(granular).copied().filter(|&n| n <= self.particles).collect();
         if kind != EngineKind::Cpu || self.particles_given || counts.is_empty() {
             return Simulation::new(engine, self.params, self.particles, self.grid, self.seed);
         }

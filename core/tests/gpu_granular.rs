@@ -136,6 +136,62 @@ fn contacts_past_the_slots_are_counted_alike() {
 }
 
 #[test]
+fn a_bead_held_by_friction_on_a_collider_weighs_on_it_with_the_tangential_part() {
+    // Gravity 5 degrees off the vertical, a bead at rest on a collider sphere 100 m wide (nearly
+    // flat) under it: friction holds it, so the collider carries its whole weight, the part
+    // along the slope included (a frictionless contact would carry only the normal part).
+    let mut p = beads();
+    let th = 5f32.to_radians();
+    let g = Vec3::new(9.81 * th.sin(), 0.0, -9.81 * th.cos());
+    p.set_many(&[
+        ("gravity", Value::Vec3([g.x as f64, 0.0, g.z as f64])),
+        ("drag", Value::Double(0.0)),
+        ("collider_center", Value::Vec3([0.0, 0.0, -99.8])),
+        ("collider_radius", Value::Double(100.0)),
+        ("world_min", Value::Vec3([-0.5, -0.5, 0.0])),
+        ("world_max", Value::Vec3([0.5, 0.5, 1.0])),
+    ])
+    .unwrap();
+    let weight = p.particle_mass() * g;
+    for engine in [Box::new(CpuEngine::new()) as Box<dyn Engine>, Box::new(common::gpu())] {
+        let start = Particles::new(vec![Vec4::new(0.0, 0.0, 0.22, 0.0)], vec![Vec4::ZERO]);
+        let mut s = sim(engine, p, &start);
+        s.step((0.5 / p.dt) as u32).unwrap();
+        let x0 = s.snapshot().unwrap().by_id().pos[0];
+        s.take_impulses().unwrap();
+        s.step((0.5 / p.dt) as u32).unwrap();
+        let x1 = s.snapshot().unwrap().by_id().pos[0];
+        let (f, _) = s.take_impulses().unwrap().mean(0);
+        let name = s.backend_name();
+        assert!((x1 - x0).length() < 2e-3, "{name}: held, moved {}", (x1 - x0).length());
+        // The link's force is in its axes: the parameter's sphere's are the world's.
+        assert!((f - weight).length() < 0.02 * weight.length(), "{name}: force {f} against the weight {weight}");
+        assert!((f.x / weight.x - 1.0).abs() < 0.05, "{name}: the part along the slope {} against {}", f.x, weight.x);
+    }
+}
+
+#[test]
+fn drop_ball_particles_start_without_spin_or_contacts_on_the_gpu() {
+    let mut p = beads();
+    p.set_str("radius_min", "0.012").unwrap();
+    let mut s = Simulation::new(Box::new(common::gpu()), p, 4096, GridOptions::default(), 5).unwrap();
+    s.step(400).unwrap();
+    let before = s.snapshot().unwrap().by_id();
+    let n = s.drop_ball([0.0, 0.0, 0.8], 3).unwrap();
+    let after = s.snapshot().unwrap();
+    let by_id = after.by_id();
+    // The ball overwrote storage slots 0..n: no spin there, each slot's radius kept.
+    for slot in 0..n {
+        let id = after.ids[slot] as usize;
+        assert_eq!(by_id.spin[id].truncate(), Vec3::ZERO, "slot {slot}: no spin");
+        assert_eq!(by_id.spin[id].w, before.spin[id].w, "slot {slot}: its radius kept");
+    }
+    s.step(200).unwrap();
+    let later = s.snapshot().unwrap();
+    assert!(later.particles.pos.iter().chain(&later.particles.spin).all(|v| v.is_finite()));
+}
+
+#[test]
 fn a_bead_launched_on_the_gpu_slides_at_mu_g() {
     let mut p = beads();
     p.set_many(&[
