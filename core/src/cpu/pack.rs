@@ -234,7 +234,11 @@ mod tests {
         assert_eq!([word(&c, 7 + 4), word(&c, 7 + 5), word(&c, 7 + 6)], [0.0, 0.0, 2.0]);
         assert_eq!(word(&c, 3), (3.0f32 * 3.0 + 16.0 + 2.25).sqrt());
         assert_eq!(pointcloud::point_step("rgb,velocity,speed".parse().unwrap()), 32);
-        assert_eq!("speed,vel".parse::<CloudFields>().unwrap_err().accepted, "speed, rgb, velocity");
+        assert_eq!("speed,vel".parse::<CloudFields>().unwrap_err().accepted, "speed, rgb, velocity, spin, radius");
+        // The spin and the radius follow, whatever order they are asked in.
+        let spun = "radius,spin,velocity".parse().unwrap();
+        let names: Vec<_> = pointcloud::fields(spun).iter().map(|f| f.name).skip(3).collect();
+        assert_eq!(names, ["vx", "vy", "vz", "wx", "wy", "wz", "radius"]);
     }
 
     #[test]
