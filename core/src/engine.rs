@@ -118,6 +118,11 @@ pub trait Engine: Send {
     fn request_stats(&mut self) -> Result<bool, SimError>;
     /// The oldest finished statistics asked for, if any.
     fn poll_stats(&mut self) -> Result<Option<crate::stats::StateStats>, SimError>;
+    /// The most particles a granular law's state (spins, contact slots) holds on this engine,
+    /// and why; `None`: no limit of its own (the particle count's is [`Self::max_particles`]).
+    fn max_granular_particles(&self) -> Option<Capacity> {
+        None
+    }
     /// The contact laws this engine runs (every one, unless it says otherwise).
     fn contact_models(&self) -> &'static [crate::contact::ContactModel] {
         &[crate::contact::ContactModel::CudaSample, crate::contact::ContactModel::Linear, crate::contact::ContactModel::HertzMindlin]

@@ -141,7 +141,8 @@ impl Simulation {
     }
 
     fn check_count(&self, n: u64, grid: &GridConfig) -> Result<(), SimError> {
-        check_count(self.engine.as_ref(), n, grid)
+        check_count(self.engine.as_ref(), n, grid)?;
+        self.check_granular_count(&self.params, n)
     }
 
     /// The grid for parameters `p` fitted to where `particles` are.
@@ -162,7 +163,18 @@ impl Simulation {
                 why: "needs the sorted grid (grid sort): its contacts follow the particles through the sort",
             });
         }
-        Ok(())
+        self.check_granular_count(p, self.n.max(1) as u64)
+    }
+
+    /// Refuses `n` particles under `p`'s granular law where the engine cannot hold its state
+    /// (checked before anything is allocated for it).
+    fn check_granular_count(&self, p: &SimParams, n: u64) -> Result<(), SimError> {
+        match self.engine.max_granular_particles() {
+            Some(c) if p.contact_model.granular() && n > c.max => {
+                Err(SimError::TooLarge { what: "particle count under a granular contact_model", value: n, limit: c.max, why: c.why })
+            }
+            _ => Ok(()),
+        }
     }
 
     /// Replaces the whole state (particle count from `state`); under a granular law, a particle

@@ -192,6 +192,28 @@ fn drop_ball_particles_start_without_spin_or_contacts_on_the_gpu() {
 }
 
 #[test]
+fn a_granular_law_past_the_gpus_slot_capacity_is_refused_before_allocating() {
+    let g = common::gpu();
+    let cap = g.max_granular_particles().expect("the GPU's slots have a limit");
+    eprintln!("granular capacity: {} ({})", cap.max, cap.why);
+    assert!(cap.max > 0 && cap.why.contains("contact slots"), "{cap:?}");
+    let n = cap.max + 1;
+    if n > 16_000_000 {
+        eprintln!("{n} particles would take too long here: the refusal is checked on the capacity only");
+        return;
+    }
+    // The seed's law holds them; the granular law is refused with the limit, nothing changed.
+    let p = Preset::Default.params_for(n as u32);
+    let mut s = Simulation::new(Box::new(g), p, n as u32, GridOptions::default(), 1).unwrap();
+    let mut beads = p;
+    beads.set_str("material", "glass_beads").unwrap();
+    let err = s.set_params(beads).unwrap_err().to_string();
+    assert!(err.contains(&cap.max.to_string()) && err.contains("granular"), "{err}");
+    assert_eq!(s.params(), &p);
+    s.step(1).unwrap();
+}
+
+#[test]
 fn a_bead_launched_on_the_gpu_slides_at_mu_g() {
     let mut p = beads();
     p.set_many(&[

@@ -281,16 +281,7 @@ impl Engine for GpuEngine {
         pos.write(&self.ctx, start as u64, &state::pack_pos(&particles.pos, &ids));
         b.vel[self.state.0].write(&self.ctx, start as u64, &particles.vel);
         if let Some(g) = &b.granular {
-            // New particles: no spin (their slot's radius kept unless given), no contacts.
-            let (k, len) = (self.state.0, particles.len() as u64);
-            let old = g.spin[k].read_range(&self.ctx, start as u64, len)?;
-            let spins: Vec<Vec4> = old.iter().enumerate().map(|(i, s)| particles.spin_of(i, s.w)).collect();
-            g.spin[k].write(&self.ctx, start as u64, &spins);
-            // (Slot-major: each slot's rows apart.)
-            let none = vec![crate::layout::ContactSlot::default(); particles.len()];
-            for slot in 0..crate::layout::CONTACT_SLOTS as u64 {
-                g.history[k].write(&self.ctx, slot * b.n as u64 + start as u64, &none);
-            }
+            g.write(&self.ctx, self.state.0, start, particles, b.n)?;
         }
         self.hashed = false;
         Ok(())
@@ -464,6 +455,10 @@ impl Engine for GpuEngine {
         enc.clear_buffer(&b.bodies.impulses.buffer, 0, None);
         let copied = self.ctx.queue.submit([enc.finish()]);
         Ok(bytemuck::pod_collect_to_vec(&resources::map_blocking(&self.ctx, dst, copied)?))
+    }
+
+    fn max_granular_particles(&self) -> Option<Capacity> {
+        Some(crate::stages::granular::GranularBuffers::capacity(&self.ctx))
     }
 
     fn as_any_mut(&mut self) -> &mut dyn std::any::Any {

@@ -79,6 +79,27 @@ impl GranularBuffers {
         b.spin[s].write(ctx, 0, spins);
         Ok(b)
     }
+
+    /// The most particles whose slots one storage buffer holds (the largest of these buffers).
+    pub fn capacity(ctx: &GpuContext) -> crate::engine::Capacity {
+        let per = (CONTACT_SLOTS * std::mem::size_of::<ContactSlot>()) as u64;
+        let why = format!("{} bytes per storage buffer on {}, {per} bytes of contact slots a particle", ctx.max_binding(), ctx.info.name);
+        crate::engine::Capacity { max: ctx.max_binding() / per, why }
+    }
+
+    /// Particles `start..` of state `s` (of `n`) written anew: no spin (their slot's radius kept
+    /// unless given), no contacts.
+    pub fn write(&self, ctx: &GpuContext, s: usize, start: usize, particles: &crate::particles::Particles, n: u32) -> Result<(), SimError> {
+        let old = self.spin[s].read_range(ctx, start as u64, particles.len() as u64)?;
+        let spins: Vec<Vec4> = old.iter().enumerate().map(|(i, w)| particles.spin_of(i, w.w)).collect();
+        self.spin[s].write(ctx, start as u64, &spins);
+        // (Slot-major: each slot's rows apart.)
+        let none = vec![ContactSlot::default(); particles.len()];
+        for slot in 0..CONTACT_SLOTS as u64 {
+            self.history[s].write(ctx, slot * n as u64 + start as u64, &none);
+        }
+        Ok(())
+    }
 }
 
 /// Bind groups by state: the scatter of state `i` into `1 - i`, the collide of `1 - i` into `i`.
