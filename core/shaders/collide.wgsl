@@ -112,18 +112,6 @@ fn part_force(c: vec3<i32>, part: u32, parts: u32, p: vec3<f32>, v: vec3<f32>) -
     return f;
 }
 
-// The broad-phase cell of p, or a value >= the cell count outside the grid.
-// Twin: bodies::Broad::cell.
-fn broad_cell(p: vec3<f32>) -> u32 {
-    let c = floor((p - params.broad_min) * params.broad_inv_cell);
-    let size = vec3<f32>(params.broad_size);
-    if (any(c < vec3<f32>(0.0)) || any(c >= size)) {
-        return 0xffffffffu;
-    }
-    let u = vec3<u32>(c);
-    return (u.z * params.broad_size.y + u.y) * params.broad_size.x + u.x;
-}
-
 // The colliders' acceleration of the particle at p (velocity v): the spheres its broad-phase
 // cell lists, in sphere order (CPU twin cpu::collide::collider_force).
 fn collider_force(p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {

@@ -232,6 +232,18 @@ fn integrate_body(p0: vec3<f32>, v0: vec3<f32>) -> Body {
     return Body(p, v);
 }
 
+// The colliders' broad-phase cell of p, or a value >= the cell count outside the grid (collide.wgsl,
+// granular.wgsl). Twin: bodies::Broad::cell.
+fn broad_cell(p: vec3<f32>) -> u32 {
+    let c = floor((p - params.broad_min) * params.broad_inv_cell);
+    let size = vec3<f32>(params.broad_size);
+    if (any(c < vec3<f32>(0.0)) || any(c >= size)) {
+        return 0xffffffffu;
+    }
+    let u = vec3<u32>(c);
+    return (u.z * params.broad_size.y + u.y) * params.broad_size.x + u.x;
+}
+
 // Whether no component is NaN or infinite (by the exponent bits: no float compare to fold).
 fn finite3(v: vec3<f32>) -> bool {
     let e = bitcast<vec3<u32>>(v) & vec3<u32>(0x7f800000u);

@@ -93,18 +93,6 @@ fn range_contacts(i: u32, first: u32, last: u32, p: vec3<f32>, v: vec3<f32>, w: 
     }
 }
 
-// The broad-phase cell of p, or a value >= the cell count outside the grid. Twin:
-// bodies::Broad::cell (collide.wgsl's broad_cell).
-fn broad_cell(p: vec3<f32>) -> u32 {
-    let c = floor((p - params.broad_min) * params.broad_inv_cell);
-    let size = vec3<f32>(params.broad_size);
-    if (any(c < vec3<f32>(0.0)) || any(c >= size)) {
-        return 0xffffffffu;
-    }
-    let u = vec3<u32>(c);
-    return (u.z * params.broad_size.y + u.y) * params.broad_size.x + u.x;
-}
-
 // The contact with the face `face` at distance `gap` (outward normal n), if it touches.
 fn wall_contact(i: u32, face: u32, gap: f32, n: vec3<f32>, v: vec3<f32>, w: vec3<f32>, ri: f32, mass: vec2<f32>, s: ptr<function, Sums>) {
     if (gap >= ri) {

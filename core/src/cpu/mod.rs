@@ -99,9 +99,10 @@ impl CpuEngine {
         Self::default()
     }
 
-    /// One step of a granular law (sorted grid only: `Simulation` refuses the atomic one):
-    /// hash, scan, reorder (the spins and contact slots too), then collide and integrate at once.
-    fn step_granular(&mut self, u: &SimUniforms) {
+    /// The counting sort: hash, scan, reorder into `pos_b`/`vel_b` (and, for a granular law,
+    /// the spins and contact slots into `spin_b`/`history_b`), the ids following. `counts` is all
+    /// zero before: zeroed at load and by each reorder.
+    fn sort(&mut self, u: &SimUniforms) {
         hash::hash_count(u, &self.pos, &mut self.hashes, &mut self.ranks, &mut self.counts);
         let cells = self.counts.len();
         scan::exclusive_scan(&self.counts, &mut self.starts[..cells]);
@@ -113,10 +114,18 @@ impl CpuEngine {
             vel: &self.vel,
             ids: &self.ids,
         };
-        reorder::scatter(&src, &self.spin, &mut self.spin_b);
-        reorder::scatter(&src, &self.history, &mut self.history_b);
+        if self.granular {
+            reorder::scatter(&src, &self.spin, &mut self.spin_b);
+            reorder::scatter(&src, &self.history, &mut self.history_b);
+        }
         reorder::reorder(&src, &mut self.counts, &mut self.pos_b, &mut self.vel_b, &mut self.ids_b);
         std::mem::swap(&mut self.ids, &mut self.ids_b);
+    }
+
+    /// One step of a granular law (sorted grid only: `Simulation` refuses the atomic one):
+    /// the sort, then collide and integrate at once.
+    fn step_granular(&mut self, u: &SimUniforms) {
+        self.sort(u);
         let sorted = granular::Sorted {
             pos: &self.pos_b,
             vel: &self.vel_b,
@@ -143,20 +152,7 @@ impl CpuEngine {
         }
         match strategy {
             GridStrategy::Sort => {
-                // `counts` is all zero here: zeroed at load and by each reorder.
-                hash::hash_count(u, &self.pos, &mut self.hashes, &mut self.ranks, &mut self.counts);
-                let cells = self.counts.len();
-                scan::exclusive_scan(&self.counts, &mut self.starts[..cells]);
-                let src = reorder::Unsorted {
-                    hashes: &self.hashes,
-                    ranks: &self.ranks,
-                    starts: &self.starts,
-                    pos: &self.pos,
-                    vel: &self.vel,
-                    ids: &self.ids,
-                };
-                reorder::reorder(&src, &mut self.counts, &mut self.pos_b, &mut self.vel_b, &mut self.ids_b);
-                std::mem::swap(&mut self.ids, &mut self.ids_b);
+                self.sort(u);
                 // Sorted state in pos_b/vel_b; collide writes new velocities, integrate positions.
                 collide::collide_sorted(u, &self.bodies, &self.pos_b, &self.vel_b, &self.starts, &mut self.vel);
                 if self.bodies.measured && !self.bodies.spheres.is_empty() {

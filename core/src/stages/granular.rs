@@ -8,38 +8,38 @@ use glam::Vec4;
 
 use crate::error::SimError;
 use crate::gpu::context::GpuContext;
-use crate::gpu::resources::{self, slot, Bind, Table};
+use crate::gpu::resources::{self, slot, Bind, Slot, Table};
 use crate::gpu::shaders;
 use crate::gpu::state::SimBuffers;
 use crate::layout::{ContactSlot, CONTACT_SLOTS};
 use crate::stages::Tuning;
 
+/// What both entry points bind: the state read, the cells, the spins and slots written.
+const SCATTER: [Slot; 8] = [
+    slot(0, "params", Bind::Uniform),
+    slot(1, "pos", Bind::Read),
+    slot(2, "vel", Bind::Read),
+    slot(3, "spin", Bind::Read),
+    slot(4, "history", Bind::Read),
+    slot(5, "cell_start", Bind::Read),
+    slot(6, "spin_out", Bind::ReadWrite),
+    slot(7, "history_out", Bind::ReadWrite),
+];
+
 /// The stage's bindings: the scatter, and the collide.
 pub const TABLES: &[Table] = &[
-    Table {
-        entries: &["scatter"],
-        slots: &[
-            slot(0, "params", Bind::Uniform),
-            slot(1, "pos", Bind::Read),
-            slot(2, "vel", Bind::Read),
-            slot(3, "spin", Bind::Read),
-            slot(4, "history", Bind::Read),
-            slot(5, "cell_start", Bind::Read),
-            slot(6, "spin_out", Bind::ReadWrite),
-            slot(7, "history_out", Bind::ReadWrite),
-        ],
-    },
+    Table { entries: &["scatter"], slots: &SCATTER },
     Table {
         entries: &["collide_granular"],
         slots: &[
-            slot(0, "params", Bind::Uniform),
-            slot(1, "pos", Bind::Read),
-            slot(2, "vel", Bind::Read),
-            slot(3, "spin", Bind::Read),
-            slot(4, "history", Bind::Read),
-            slot(5, "cell_start", Bind::Read),
-            slot(6, "spin_out", Bind::ReadWrite),
-            slot(7, "history_out", Bind::ReadWrite),
+            SCATTER[0],
+            SCATTER[1],
+            SCATTER[2],
+            SCATTER[3],
+            SCATTER[4],
+            SCATTER[5],
+            SCATTER[6],
+            SCATTER[7],
             slot(8, "pos_out", Bind::ReadWrite),
             slot(9, "vel_out", Bind::ReadWrite),
             slot(10, "contact_overflow", Bind::ReadWrite),
