@@ -21,6 +21,22 @@ fn beads() -> SimParams {
     p
 }
 
+/// What `poll` gives once it gives something, within 30 s.
+fn wait<T>(what: &str, mut poll: impl FnMut() -> Option<T>) -> T {
+    let t0 = std::time::Instant::now();
+    loop {
+        if let Some(x) = poll() {
+            return x;
+        }
+        assert!(t0.elapsed().as_secs() < 30, "no {what} within 30 s");
+    }
+}
+
+/// A cloud's payload as little-endian floats.
+fn floats(c: &particle_sim_core::pointcloud::PackedCloud) -> Vec<f32> {
+    c.payload().chunks_exact(4).map(|b| f32::from_le_bytes(b.try_into().unwrap())).collect()
+}
+
 fn sim(engine: Box<dyn Engine>, p: SimParams, state: &Particles) -> Simulation {
     let mut s = Simulation::new(engine, p, state.len() as u32, GridOptions::default(), 1).unwrap();
     s.load(state.clone()).unwrap();
@@ -68,16 +84,10 @@ fn the_clouds_carry_each_particles_spin_and_radius_on_both_engines() {
     for s in [&mut a, &mut b] {
         s.step(5).unwrap();
         assert!(s.request_cloud(req.clone()).unwrap());
-        let t0 = std::time::Instant::now();
-        let c = loop {
-            if let Some(c) = s.poll_cloud().unwrap() {
-                break c;
-            }
-            assert!(t0.elapsed().as_secs() < 30, "no cloud");
-        };
+        let c = wait("cloud", || s.poll_cloud().unwrap());
         assert_eq!(c.point_step(), 28, "x y z wx wy wz radius");
         // By id: each point's position finds its particle's radius in the snapshot.
-        let words: Vec<f32> = c.payload().chunks_exact(4).map(|b| f32::from_le_bytes(b.try_into().unwrap())).collect();
+        let words = floats(&c);
         let points: Vec<[f32; 7]> = words.chunks_exact(7).map(|w| w.try_into().unwrap()).collect();
         let snap = s.snapshot().unwrap();
         for (point, (q, w)) in points.iter().zip(snap.particles.pos.iter().zip(&snap.particles.spin)) {
@@ -91,12 +101,7 @@ fn the_clouds_carry_each_particles_spin_and_radius_on_both_engines() {
     let mut seed = Simulation::new(Box::new(common::gpu()), Preset::Default.params(), 512, GridOptions::default(), 1).unwrap();
     seed.step(3).unwrap();
     assert!(seed.request_cloud(req).unwrap());
-    let c = loop {
-        if let Some(c) = seed.poll_cloud().unwrap() {
-            break c;
-        }
-    };
-    let words: Vec<f32> = c.payload().chunks_exact(4).map(|b| f32::from_le_bytes(b.try_into().unwrap())).collect();
+    let words = floats(&wait("cloud", || seed.poll_cloud().unwrap()));
     assert!(words.chunks_exact(7).all(|q| q[3..6] == [0.0; 3] && q[6] == 0.02), "seed: no spin, radius 0.02");
 }
 
@@ -123,13 +128,7 @@ fn contacts_past_the_slots_are_counted_alike() {
         let mut s = sim(engine, p, &state);
         s.step(1).unwrap();
         assert!(s.request_stats().unwrap());
-        let t0 = std::time::Instant::now();
-        let st = loop {
-            if let Some(st) = s.poll_stats().unwrap() {
-                break st;
-            }
-            assert!(t0.elapsed().as_secs() < 30, "no stats");
-        };
+        let st = wait("statistics", || s.poll_stats().unwrap());
         got.push(st.contact_overflow);
     }
     assert_eq!(got, [4, 4], "contacts without a slot on the CPU and the GPU");
