@@ -73,6 +73,7 @@ pub mod config_file;
 pub mod contact;
 pub mod cpu;
 pub mod engine;
+pub mod entities;
 pub mod error;
 pub mod gpu;
 pub mod grid;

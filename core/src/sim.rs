@@ -21,6 +21,7 @@ use crate::scene::{self, ResetKind, SceneRng};
 pub use crate::stages::collide::CollideThreads;
 pub use crate::stages::Tuning;
 
+mod entities;
 mod open;
 pub use open::*;
 
@@ -36,6 +37,10 @@ pub struct Simulation {
     collider_velocity: Vec3,
     /// Collider bodies besides the parameter's sphere (robot links).
     bodies: Vec<Body>,
+    /// The free bodies, packed after the robot's links ([`crate::entities`]).
+    entities: Vec<crate::entities::Entity>,
+    /// Impulses taken from the engine by the entities' steps, kept for [`Self::take_impulses`].
+    held: Vec<crate::layout::Wrench>,
     /// Those and the parameter's sphere, packed for the engine (kept current by every setter).
     packed: Bodies,
     /// Simulated time the engine's impulses are summed from.
@@ -67,6 +72,8 @@ impl Simulation {
             sim_time: 0.0,
             collider_velocity: Vec3::ZERO,
             bodies: Vec::new(),
+            entities: Vec::new(),
+            held: Vec::new(),
             packed: Bodies::pack(&params, Vec3::ZERO, &[]),
             impulses_since: 0.0,
             measured: false,
@@ -249,7 +256,8 @@ impl Simulation {
     /// Sets the collider bodies besides the parameter's sphere (robot links, each a set of
     /// spheres with its frame); refused (nothing changed) when [`bodies::check`] refuses them.
     pub fn set_bodies(&mut self, bodies: Vec<Body>) -> Result<(), SimError> {
-        bodies::check(&bodies)?;
+        let all: Vec<Body> = bodies.iter().cloned().chain(self.entities.iter().map(|e| e.body())).collect();
+        bodies::check(&all)?;
         self.bodies = bodies;
         self.repack()
     }
@@ -266,14 +274,16 @@ impl Simulation {
 
     /// Packs the bodies again for the parameters in force and hands them to the engine.
     fn repack(&mut self) -> Result<(), SimError> {
-        let mut packed = Bodies::pack(&self.params, self.collider_velocity, &self.bodies);
-        packed.measured = self.measured;
+        let all: Vec<Body> = self.bodies.iter().cloned().chain(self.entities.iter().map(|e| e.body())).collect();
+        let mut packed = Bodies::pack(&self.params, self.collider_velocity, &all);
+        packed.measured = self.measured || self.entities_move();
         if packed != self.packed {
             let restart = packed.links.len() != self.packed.links.len() || packed.measured != self.packed.measured;
             self.engine.set_bodies(&packed)?;
             if restart {
                 // Sums of other links, or over steps that summed nothing, are not the new ones'.
                 let _ = self.engine.take_impulses();
+                self.held.clear();
                 self.impulses_since = self.sim_time;
             }
             self.packed = packed;
@@ -299,7 +309,11 @@ impl Simulation {
     /// Each link's impulse since the last take (0: the parameter's sphere, then the bodies),
     /// in the link's axes and about its origin, and the simulated time it was summed over.
     pub fn take_impulses(&mut self) -> Result<Impulses, SimError> {
-        let links = self.engine.take_impulses()?;
+        let mut links = self.engine.take_impulses()?;
+        for (a, h) in links.iter_mut().zip(std::mem::take(&mut self.held)) {
+            a.force += h.force;
+            a.torque += h.torque;
+        }
         let elapsed = self.sim_time - self.impulses_since;
         self.impulses_since = self.sim_time;
         Ok(Impulses { links, elapsed })
@@ -319,6 +333,7 @@ impl Simulation {
         self.sim_time = 0.0;
         // Impulses summed before now would be divided by the new clock's time: dropped.
         let _ = self.engine.take_impulses();
+        self.held.clear();
         self.impulses_since = 0.0;
         self.refits.fitted_at = 0;
     }
@@ -347,9 +362,14 @@ impl Simulation {
         let mut sample = None;
         while left > 0 {
             let folded = self.grid.is_folded(&self.params);
-            let k = self.refits.chunk(self.step, left, folded, sample.is_some());
+            // Moving entities step with the particles, one step at a time.
+            let moving = self.entities_move();
+            let k = if moving { 1 } else { self.refits.chunk(self.step, left, folded, sample.is_some()) };
             let u = self.uniforms();
             self.engine.step(&u, k as u32)?;
+            if moving {
+                self.step_entities()?;
+            }
             self.step += k;
             self.sim_time += k as f64 * self.params.dt as f64;
             left -= k;

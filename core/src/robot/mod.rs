@@ -78,6 +78,19 @@ pub struct RobotLink {
     pub name: String,
     /// Its `<collision>` elements.
     pub shapes: Vec<Shape>,
+    /// Its `<inertial>`, when it gives a mass above 0.
+    pub inertial: Option<Inertial>,
+}
+
+/// A link's `<inertial>`: mass, centre of mass and inertia tensor in the link frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Inertial {
+    /// Mass, kg.
+    pub mass: f32,
+    /// Centre of mass in the link frame, m.
+    pub com: Vec3,
+    /// Inertia about the centre of mass, link axes, kg m^2.
+    pub inertia: glam::Mat3,
 }
 
 /// A robot's links that have collision geometry, in the URDF's order.
@@ -87,6 +100,8 @@ pub struct RobotModel {
     pub name: String,
     /// The links with collision geometry (the others collide with nothing).
     pub links: Vec<RobotLink>,
+    /// The joints whose parent is the `world` link: child link, and whether the joint is `fixed`.
+    pub world_joints: Vec<(String, bool)>,
 }
 
 /// Why a robot description was refused.
@@ -174,9 +189,38 @@ pub fn parse(text: &str) -> Result<RobotModel, RobotError> {
             return Err(RobotError::LinkName(shown()));
         }
         let shapes = link.collision.iter().map(|c| shape(c).map_err(|what| RobotError::Geometry { link: shown(), what }));
-        links.push(RobotLink { name: link.name.clone(), shapes: shapes.collect::<Result<_, _>>()? });
+        let shapes = shapes.collect::<Result<_, _>>()?;
+        let inertial = inertial(&link.inertial).map_err(|what| RobotError::Geometry { link: shown(), what })?;
+        links.push(RobotLink { name: link.name.clone(), shapes, inertial });
     }
-    Ok(RobotModel { name: robot.name, links })
+    let world_joints = robot
+        .joints
+        .iter()
+        .filter(|j| j.parent.link == "world")
+        .map(|j| (j.child.link.clone(), matches!(j.joint_type, urdf_rs::JointType::Fixed)))
+        .collect();
+    Ok(RobotModel { name: robot.name, links, world_joints })
+}
+
+/// A link's `<inertial>`, checked: None when it gives no mass (URDF's default is 0).
+fn inertial(i: &urdf_rs::Inertial) -> Result<Option<Inertial>, &'static str> {
+    let m = i.mass.value;
+    let t = &i.inertia;
+    let values = [m, t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz];
+    let (xyz, rpy) = (i.origin.xyz, i.origin.rpy);
+    if values.iter().chain(xyz.iter()).chain(rpy.iter()).any(|v| !v.is_finite()) || m < 0.0 {
+        return Err("an inertial that is not finite, or a negative mass");
+    }
+    if m == 0.0 {
+        return Ok(None);
+    }
+    let f = |x: f64| x as f32;
+    let local = glam::Mat3::from_cols_array(&[t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz].map(f));
+    let q = Quat::from_euler(EulerRot::ZYX, f(rpy[2]), f(rpy[1]), f(rpy[0]));
+    let r = glam::Mat3::from_quat(q);
+    let inertia = r * local * r.transpose();
+    let com = Vec3::new(f(xyz[0]), f(xyz[1]), f(xyz[2]));
+    Ok(Some(Inertial { mass: f(m), com, inertia }))
 }
 
 /// One `<collision>` element, checked.

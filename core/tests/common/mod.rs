@@ -12,6 +12,8 @@ use particle_sim_core::particles::Particles;
 use particle_sim_core::sim::{GridOptions, Simulation};
 use particle_sim_core::stages::Tuning;
 
+pub mod entities;
+
 /// Particles of the compared scene.
 pub const N: u32 = 4096;
 

@@ -1,0 +1,135 @@
+/*!
+The entities of a [`Simulation`]: spawning, deleting, setting their state, and their step with
+the particles' ([`crate::entities::dynamics`]: the rule). Their spheres are packed after the
+robot's links, so link `1 + bodies().len() + k` is entity `k`.
+*/
+
+use glam::{Quat, Vec3};
+
+use super::Simulation;
+use crate::bodies::{self, Body};
+use crate::entities::{check_pose, dynamics, Entity, Motion, StateError, MAX_ENTITIES};
+use crate::error::SimError;
+use crate::layout::{Wrench, MAX_SPHERES};
+
+/// A new state for an entity: each part None where it is kept.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EntityUpdate {
+    /// The link frame's origin and orientation.
+    pub pose: Option<(Vec3, Quat)>,
+    /// The velocity of the link frame's origin and the angular velocity.
+    pub twist: Option<(Vec3, Vec3)>,
+}
+
+impl Simulation {
+    /// The entities, in spawn order.
+    pub fn entities(&self) -> &[Entity] {
+        &self.entities
+    }
+
+    /// The entity named `name`.
+    pub fn entity(&self, name: &str) -> Option<&Entity> {
+        self.entities.iter().find(|e| e.name == name)
+    }
+
+    /// Spheres the scene can still take (the engines' bound, less the robot's and the entities').
+    pub fn spheres_left(&self) -> usize {
+        (MAX_SPHERES - 1).saturating_sub(self.packed.spheres.len() - 1)
+    }
+
+    /// Whether some entity moves (its spheres are repacked every step, and the steps sum the
+    /// wrenches it is pushed by).
+    pub fn entities_move(&self) -> bool {
+        self.entities.iter().any(|e| e.motion != Motion::Static)
+    }
+
+    /// Adds an entity (its name not taken, its pose valid, the scene's bounds kept); refused,
+    /// nothing changed, otherwise.
+    pub fn spawn(&mut self, entity: Entity) -> Result<(), SimError> {
+        if self.entity(&entity.name).is_some() {
+            return Err(SimError::State(format!("an entity named {} exists", entity.name)));
+        }
+        if self.entities.len() >= MAX_ENTITIES {
+            return Err(SimError::State(format!("{MAX_ENTITIES} entities: no more can be spawned")));
+        }
+        check_pose(entity.state.position, entity.state.orientation).map_err(|e| SimError::State(e.to_string()))?;
+        let all: Vec<Body> = self.bodies.iter().cloned().chain(self.entities.iter().chain([&entity]).map(|e| e.body())).collect();
+        bodies::check(&all)?;
+        self.entities.push(entity);
+        let done = self.repack();
+        if done.is_err() {
+            self.entities.pop();
+            let _ = self.repack();
+        }
+        done
+    }
+
+    /// Removes the entity named `name`.
+    pub fn delete_entity(&mut self, name: &str) -> Result<Entity, StateError> {
+        let k = self.entities.iter().position(|e| e.name == name).ok_or_else(|| StateError::NotFound(name.into()))?;
+        let gone = self.entities.remove(k);
+        self.repack().map_err(|e| StateError::Refused(e.to_string()))?;
+        Ok(gone)
+    }
+
+    /// Moves the entity named `name` and sets its velocities (a static one takes only a pose).
+    pub fn set_entity_state(&mut self, name: &str, update: EntityUpdate) -> Result<(), StateError> {
+        let e = self.entities.iter_mut().find(|e| e.name == name).ok_or_else(|| StateError::NotFound(name.into()))?;
+        if let Some((p, q)) = update.pose {
+            check_pose(p, q)?;
+        }
+        if let Some((v, w)) = update.twist {
+            if !v.is_finite() || !w.is_finite() {
+                return Err(StateError::Refused("the twist must be finite".into()));
+            }
+            if e.motion == Motion::Static && (v != Vec3::ZERO || w != Vec3::ZERO) {
+                return Err(StateError::Refused(format!("{name} is static: it takes a pose, not a twist")));
+            }
+        }
+        let was = e.state;
+        if let Some((p, q)) = update.pose {
+            e.state.position = p;
+            e.state.orientation = q.normalize();
+        }
+        if let Some((v, w)) = update.twist {
+            // The twist is the frame origin's; the state keeps the centre of mass's.
+            e.state.spin = w;
+            e.state.velocity = v + w.cross(e.com() - e.state.position);
+        }
+        if let Err(err) = self.repack() {
+            if let Some(e) = self.entities.iter_mut().find(|e| e.name == name) {
+                e.state = was;
+            }
+            return Err(StateError::Refused(err.to_string()));
+        }
+        Ok(())
+    }
+
+    /// Every entity back to its spawn state.
+    pub fn respawn_entities(&mut self) -> Result<(), SimError> {
+        self.entities.iter_mut().for_each(Entity::respawn);
+        self.repack()
+    }
+
+    /// Each entity's mean contact force and torque since the last take (about its centre of
+    /// mass, simulation axes) and the time they are the mean over.
+    pub fn take_entity_contacts(&mut self) -> Vec<(Vec3, Vec3, f64)> {
+        self.entities.iter_mut().map(Entity::take_contact).collect()
+    }
+
+    /// After one particle step: the impulses it summed, the entities' part to their step and
+    /// the robot's kept for [`Simulation::take_impulses`]; then the entities step and are
+    /// packed where they moved to.
+    pub(super) fn step_entities(&mut self) -> Result<(), SimError> {
+        let links = self.engine.take_impulses()?;
+        let first = 1 + self.bodies.len();
+        self.held.resize(first, Wrench::default());
+        for (h, w) in self.held.iter_mut().zip(&links[..first.min(links.len())]) {
+            h.force += w.force;
+            h.torque += w.torque;
+        }
+        let mine: Vec<Wrench> = (0..self.entities.len()).map(|k| links.get(first + k).copied().unwrap_or_default()).collect();
+        dynamics::advance(&mut self.entities, &mine, &self.params);
+        self.repack()
+    }
+}
