@@ -89,7 +89,10 @@ fn through_a_block(model: &str, offset: f32) -> ((Vec3, Vec3), (Vec3, Vec3)) {
     let before = momenta(&mut sim);
     sim.step((0.65 / p.dt) as u32).unwrap();
     let after = momenta(&mut sim);
-    assert!(sim.entities()[0].com().x > 0.2, "the ball went through: {}", sim.entities()[0].com());
+    let e = &sim.entities()[0];
+    eprintln!("{model}: the ball at {} leaves at {} m/s", e.com(), e.state.velocity);
+    assert!(e.com().x > 0.2, "the ball went through: {}", e.com());
+    assert!(e.state.velocity.x < 1.4, "it gave the block momentum: {}", e.state.velocity);
     (before, after)
 }
 

@@ -1,0 +1,65 @@
+//! Free bodies on the GPU (software adapter) against the CPU reference: a heavy ball dropped
+//! into a pile steps alike on both engines (the same wrench, the same body step), under the
+//! seed's law and a granular one.
+
+mod common;
+
+use common::entities::ball;
+use glam::Vec3;
+use particle_sim_core::cpu::CpuEngine;
+use particle_sim_core::engine::Engine;
+use particle_sim_core::params::{Preset, SimParams};
+use particle_sim_core::particles::Particles;
+use particle_sim_core::sim::{GridOptions, Simulation};
+
+/// 4,096 particles of the default scene settled for 1.5 s under `model`.
+fn pile(model: &str) -> (SimParams, Particles) {
+    let mut p = Preset::Default.params();
+    p.collider_radius = 0.0;
+    if model != "cuda_sample" {
+        p.set_str("material", "glass_beads").unwrap();
+    }
+    let mut sim = Simulation::new(Box::new(CpuEngine::new()), p, common::N, GridOptions::default(), 3).unwrap();
+    sim.step((1.5 / p.dt) as u32).unwrap();
+    (p, sim.snapshot().unwrap().by_id())
+}
+
+fn with_ball(engine: Box<dyn Engine>, p: SimParams, state: &Particles) -> Simulation {
+    let mut s = Simulation::new(engine, p, state.len() as u32, GridOptions::default(), 1).unwrap();
+    s.load(state.clone()).unwrap();
+    let top = surface(state);
+    let mut b = ball("ball", 0.08, 2.0 * p.particle_density, (top + Vec3::new(0.005, -0.003, 0.085)).clamp(p.world_min + 0.1, p.world_max - 0.1));
+    b.state.velocity = Vec3::new(0.0, 0.0, -1.0);
+    s.spawn(b).unwrap();
+    s
+}
+
+/// The particle below which 99% of the particles are (a frictional heap's top is where its
+/// block fell, not the box's centre).
+fn surface(state: &Particles) -> Vec3 {
+    let mut z: Vec<Vec3> = state.pos.iter().map(|q| q.truncate()).collect();
+    z.sort_by(|a, b| a.z.total_cmp(&b.z));
+    z[z.len() * 99 / 100]
+}
+
+#[test]
+fn a_ball_dropped_into_the_pile_steps_alike_on_both_engines() {
+    for model in ["cuda_sample", "linear"] {
+        let (p, start) = pile(model);
+        let mut a = with_ball(Box::new(CpuEngine::new()), p, &start);
+        let mut b = with_ball(Box::new(common::gpu()), p, &start);
+        let steps = (0.1 / p.dt) as u32;
+        a.step(steps).unwrap();
+        b.step(steps).unwrap();
+        let (ea, eb) = (&a.entities()[0], &b.entities()[0]);
+        eprintln!("{model}: surface {}, radius {}", surface(&start), p.particle_radius);
+        eprintln!("{model}: after {steps} steps CPU {} v {}, GPU {} v {}", ea.com(), ea.state.velocity, eb.com(), eb.state.velocity);
+        // Free fall would be at -1.96 m/s by now.
+        assert!(ea.state.velocity.z > -1.6, "{model}: the pile slowed it: {}", ea.state.velocity);
+        assert!(ea.com().distance(eb.com()) < 1e-4, "{model}: CPU {} vs GPU {}", ea.com(), eb.com());
+        assert!(ea.state.velocity.distance(eb.state.velocity) < 2e-3 * ea.state.velocity.length().max(0.1), "{model}: velocities");
+        assert!(ea.state.spin.distance(eb.state.spin) < 1e-2 * ea.state.spin.length().max(0.1), "{model}: spins");
+        let (x, y) = (a.snapshot().unwrap().by_id(), b.snapshot().unwrap().by_id());
+        assert!(common::max_diff(&x.pos, &y.pos) < 1e-3, "{model}: particles {}", common::max_diff(&x.pos, &y.pos));
+    }
+}
