@@ -59,7 +59,7 @@ What a change touches:
 #![warn(missing_docs)]
 
 pub use particle_sim_core::{
-    bodies, camera, config_file, cpu, engine, error, gpu, grid, layout, params, particles, ply, pointcloud, realtime, registry, render,
+    bodies, camera, config_file, cpu, engine, entities, error, gpu, grid, layout, params, particles, ply, pointcloud, realtime, registry, render,
     robot, scene, sim, sphere_set, stages, stats, textfile, yaml,
 };
 

@@ -61,7 +61,7 @@ build_interfaces() {
 build_interfaces "$ROOT/msg" msgs 'from particle_sim_msgs.msg import SimStats, SimParams; from particle_sim_msgs.srv import DropBall, SetParticleCount'
 # The standard simulator-control interfaces (no wheel ships them).
 build_interfaces "$ROOT/tests/interfaces/simulation_interfaces" simulation_interfaces \
-  'from simulation_interfaces.srv import StepSimulation, SetSimulationState, GetSimulationState, ResetSimulation, GetSimulatorFeatures'
+  'from simulation_interfaces.srv import StepSimulation, SetSimulationState, GetSimulationState, ResetSimulation, GetSimulatorFeatures, SpawnEntity, DeleteEntity, GetEntities, GetEntityState, SetEntityState, GetEntityInfo, GetEntityBounds'
 # tf2_msgs/TFMessage (/tf, /tf_static): no wheel ships it either.
 build_interfaces "$ROOT/tests/interfaces/tf2_msgs" tf2_msgs 'from tf2_msgs.msg import TFMessage'
 # visualization_msgs/MarkerArray (markers): the same.

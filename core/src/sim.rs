@@ -22,6 +22,7 @@ pub use crate::stages::collide::CollideThreads;
 pub use crate::stages::Tuning;
 
 mod entities;
+pub use entities::EntityUpdate;
 mod open;
 pub use open::*;
 

@@ -360,7 +360,7 @@ fn kinematics_notes(kinematics: &Node) -> Vec<String> {
 }
 
 /// A link name as a TF frame can hold it.
-pub(crate) fn is_frame_id(name: &str) -> bool {
+pub fn is_frame_id(name: &str) -> bool {
     let ok = |c: char| c.is_ascii_alphanumeric() || "_/-.".contains(c);
     !name.is_empty() && name.len() <= 256 && name.chars().all(ok)
 }

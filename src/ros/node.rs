@@ -23,6 +23,7 @@ use crate::ros::params::services::ParamServices;
 use crate::ros::params::settings::NodeSettings;
 use crate::ros::params::{self, Loaded};
 use crate::ros::services::commands::Commands;
+use crate::ros::services::entities::EntityServices;
 use crate::ros::services::simulation::Control;
 use crate::ros::start::node_config::NodeConfig;
 use crate::ros::wire;
@@ -59,6 +60,7 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
     let services =
         ParamServices::new(&mut node, &names, &cfg.settings.robot_description_topic, cfg.sphere_access.clone(), cfg.meshes.clone())?;
     let control = Control::new(&names, &mut node)?;
+    let entities = EntityServices::new(&names, &mut node, cfg.meshes.clone())?;
     let commands = Commands::new(&names, &mut node)?;
     spawn_spinner(&mut node)?;
 
@@ -76,6 +78,7 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
         tf_colliders,
         services,
         control,
+        entities,
         commands,
         outputs: Schedule::new(outputs, now),
         frames: Frames::new(cfg.camera),
@@ -119,6 +122,8 @@ struct Loop {
     services: ParamServices,
     /// Playing, paused, stopped; a step request in progress.
     control: Control,
+    /// The standard's entity services.
+    entities: EntityServices,
     /// reset, drop_ball, set_particle_count as services.
     commands: Commands,
     /// Every output and when each is due.
@@ -177,6 +182,8 @@ impl Loop {
         let at = self.stamp(self.sim.sim_time()).as_secs();
         self.tf_colliders.update(&mut self.sim, &self.settings, at, &mut out);
         self.control.serve(&mut self.sim, &mut out);
+        let stamp = self.stamp(self.sim.sim_time());
+        self.entities.serve(&mut self.sim, &self.settings, stamp, &mut out);
         self.commands.serve(&mut self.sim, self.settings.ball_radius, &mut out);
         for r in out.refused {
             self.warn(r);

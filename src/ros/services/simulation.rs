@@ -52,9 +52,12 @@ impl RunState {
 /// Most steps one `step_simulation` call runs (the loop keeps serving inputs meanwhile).
 pub const MAX_STEPS: u64 = 10_000_000;
 
-/// What the standard's `SimulatorFeatures` codes this node supports: reset (time and state),
-/// getting and setting the state, pausing, single and multiple steps.
-pub const FEATURES: [u16; 8] = [20, 21, 22, 24, 25, 26, 31, 32];
+/// What the standard's `SimulatorFeatures` codes this node supports: spawning and deleting
+/// entities (0, 1), entity tags (4), bounds and box filters (5, 6), categories (8), spawning
+/// from a resource string (9), getting and setting entity states (10, 11), entity information
+/// (12); reset (20; time, state, spawned: 21-23), getting and setting the state, pausing (24-26),
+/// single and multiple steps (31, 32).
+pub const FEATURES: [u16; 19] = [0, 1, 4, 5, 6, 8, 9, 10, 11, 12, 20, 21, 22, 23, 24, 25, 26, 31, 32];
 
 /// Reset scopes (`ResetSimulation.srv`): the bits the standard defines, and all of them.
 const SCOPE_TIME: u8 = 1;
@@ -124,8 +127,8 @@ impl Control {
         while let Ok(Some((id, _))) = self.features.receive_request() {
             let features = SimulatorFeatures {
                 features: FEATURES.to_vec(),
-                spawn_formats: Vec::new(),
-                custom_info: "particle_sim: a GPU particle simulation (uniform-grid DEM); nothing to spawn".into(),
+                spawn_formats: vec!["urdf".into()],
+                custom_info: "particle_sim: a GPU particle simulation (uniform-grid DEM); entities are URDF bodies of one link (fixed to world: static; another joint to world: kinematic; else dynamic)".into(),
             };
             let _ = self.features.send_response(id, GetSimulatorFeaturesResponse { features });
         }
@@ -195,9 +198,10 @@ impl Control {
     }
 }
 
-/// Resets what `scope` names (0 or 255: everything): the particles to the grid reset, the time
-/// to 0; nothing is ever spawned, so that scope has nothing to do. A bit the standard does not
-/// define is answered `FEATURE_UNSUPPORTED`, and nothing is reset.
+/// Resets what `scope` names (0 or 255: everything): the state (the particles to the grid
+/// reset, the entities to their spawn state), the time to 0, the spawned entities (deleted, as
+/// the standard's `SCOPE_SPAWNED` says). A bit the standard does not define is answered
+/// `FEATURE_UNSUPPORTED`, and nothing is reset.
 fn restart(sim: &mut Simulation, scope: u8, out: &mut Effects) -> SimResult {
     let all = scope == 0 || scope == SCOPE_ALL;
     let unknown = scope & !(SCOPE_TIME | SCOPE_STATE | SCOPE_SPAWNED);
@@ -208,9 +212,18 @@ fn restart(sim: &mut Simulation, scope: u8, out: &mut Effects) -> SimResult {
         return SimResult::refused(SimResult::FEATURE_UNSUPPORTED, why);
     }
     if all || scope & SCOPE_STATE != 0 {
-        if let Err(e) = sim.reset(ResetKind::Grid) {
+        if let Err(e) = sim.reset(ResetKind::Grid).and_then(|_| sim.respawn_entities()) {
             return SimResult::refused(SimResult::OPERATION_FAILED, e.to_string());
         }
+    }
+    if all || scope & SCOPE_SPAWNED != 0 {
+        let names: Vec<String> = sim.entities().iter().map(|e| e.name.clone()).collect();
+        for name in names {
+            if let Err(e) = sim.delete_entity(&name) {
+                return SimResult::refused(SimResult::OPERATION_FAILED, e.to_string());
+            }
+        }
+        out.publish_now = true;
     }
     if all || scope & SCOPE_TIME != 0 {
         sim.restart_time();

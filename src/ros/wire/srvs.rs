@@ -23,6 +23,8 @@ impl SimResult {
     pub const FEATURE_UNSUPPORTED: u8 = 0;
     /// Done.
     pub const OK: u8 = 1;
+    /// No entity of that name.
+    pub const NOT_FOUND: u8 = 2;
     /// The simulator is in the wrong state for the call (e.g. stepping while playing).
     pub const INCORRECT_STATE: u8 = 3;
     /// Supported and well-formed, but it failed: see the message.
@@ -66,7 +68,7 @@ impl SimulationState {
 pub struct SimulatorFeatures {
     /// The `SimulatorFeatures` codes supported.
     pub features: Vec<u16>,
-    /// Spawn formats (none: nothing is spawned).
+    /// Spawn formats (`urdf`).
     pub spawn_formats: Vec<String>,
     /// Free text.
     pub custom_info: String,
