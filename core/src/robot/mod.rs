@@ -295,13 +295,27 @@ pub fn fit_robot(model: &RobotModel, resolver: &MeshResolver, opts: FitOptions) 
     }
     let mut tolerance = opts.tolerance;
     for _ in 0..12 {
-        if let Some(links) = fit_within(model, &meshes, tolerance, opts.budget) {
-            let note = format!("fitted within {tolerance:.4} m");
-            return Ok(Fitted { set: SphereSet { links, notes: vec![note] }, tolerance, meshes: meshes.len() });
+        if at_least(model, tolerance) <= opts.budget as u64 {
+            if let Some(links) = fit_within(model, &meshes, tolerance, opts.budget) {
+                let note = format!("fitted within {tolerance:.4} m");
+                return Ok(Fitted { set: SphereSet { links, notes: vec![note] }, tolerance, meshes: meshes.len() });
+            }
         }
         tolerance *= 1.5;
     }
     Err(RobotError::OverBudget { budget: opts.budget, tolerance })
+}
+
+/// At least how many spheres the boxes and cylinders of `model` take at `tolerance` (a cylinder
+/// as a box of its radius a side and its length, whose surface is less), counted without packing.
+fn at_least(model: &RobotModel, tolerance: f32) -> u64 {
+    let shapes = model.links.iter().flat_map(|l| l.shapes.iter());
+    let count = |g: &Geometry| match g {
+        Geometry::Cuboid(size) => packing::at_least(*size, tolerance),
+        Geometry::Cylinder { radius, length } => packing::at_least(Vec3::new(*radius, *radius, *length), tolerance),
+        _ => 0,
+    };
+    shapes.map(|s| count(&s.geometry)).sum()
 }
 
 /// Every link fitted within `tolerance`, or `None` as soon as the spheres pass `budget` (the

@@ -40,6 +40,18 @@ fn unique(centres: impl Iterator<Item = Vec3>, radius: f32, t: f32) -> Vec<(Vec3
     centres.filter(|c| seen.insert(key(*c))).map(|c| (c, radius)).collect()
 }
 
+/// At least how many spheres [`cuboid`] or [`cylinder`] gives (its centres before the shared
+/// edges are merged, a third: no centre is on more than three faces), without making them: a
+/// fit skips a tolerance whose packing cannot fit its budget (a 60 m box at 5 mm is 32 million).
+pub fn at_least(size: Vec3, t: f32) -> u64 {
+    let h = size * 0.5;
+    let (d, g) = inset_and_spacing(t, h.min_element());
+    let a = (h - Vec3::splat(d)).max(Vec3::ZERO);
+    let n = |x: f32| (2.0 * x / g).ceil().min(1e9) as u64 + 1;
+    let faces = 2 * (n(a.y) * n(a.z) + n(a.z) * n(a.x) + n(a.x) * n(a.y));
+    faces / 3
+}
+
 /// A box of full extents `size`, centred on its origin.
 pub fn cuboid(size: Vec3, t: f32) -> Vec<(Vec3, f32)> {
     let h = size * 0.5;

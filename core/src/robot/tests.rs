@@ -243,3 +243,18 @@ fn a_mesh_that_cannot_be_had_names_the_link_and_the_url() {
     std::fs::write(dir.path().join("share/arm/meshes/text.stl"), "solid x\n garbage\n").unwrap();
     assert_eq!(mesh_error(with("package://arm/meshes/text.stl")), MeshError::Unreadable("STL"));
 }
+
+#[test]
+fn a_huge_box_is_refused_over_budget_without_packing_it() {
+    // A 60 m box at 5 mm would be 32 million spheres: each tolerance is counted first.
+    let text = r#"<robot name="r"><link name="l"><collision><geometry><box size="60 60 60"/></geometry></collision></link></robot>"#;
+    let model = parse(text).unwrap();
+    let t0 = std::time::Instant::now();
+    let e = fit_robot(&model, &MeshResolver::default(), FitOptions { tolerance: 0.005, budget: 512 }).unwrap_err();
+    assert!(matches!(e, RobotError::OverBudget { .. }), "{e}");
+    assert!(t0.elapsed().as_secs_f64() < 2.0, "{:?}", t0.elapsed());
+    for (size, t) in [(Vec3::new(0.3, 0.2, 0.1), 0.005), (Vec3::splat(1.0), 0.02), (Vec3::new(0.05, 0.5, 0.05), 0.002)] {
+        let n = packing::cuboid(size, t).len() as u64;
+        assert!(packing::at_least(size, t) <= n, "{size} at {t}: {} > {n}", packing::at_least(size, t));
+    }
+}

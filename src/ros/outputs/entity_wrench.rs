@@ -1,7 +1,8 @@
 /*!
 Each entity's contact wrench on `wrench/<entity>` at `wrench_rate`: the mean force and torque that
 the particles, the walls and the other bodies exerted on it since the last message, about its
-centre of mass, in its frame's axes, stamped as the state.
+centre of mass, in the cloud's frame's axes (a free body tumbles: its weight stays along -z
+there), stamped as the state.
 */
 
 use std::collections::HashMap;
@@ -51,9 +52,8 @@ impl Output for EntityWrenches {
             if over <= 0.0 {
                 continue;
             }
-            let back = e.state.orientation.conjugate();
-            let wrench = Wrench { force: Vector3::from(back * f), torque: Vector3::from(back * torque) };
-            let msg = WrenchStamped { header: Header { stamp: t.stamp, frame_id: e.name.clone() }, wrench };
+            let wrench = Wrench { force: Vector3::from(f), torque: Vector3::from(torque) };
+            let msg = WrenchStamped { header: Header { stamp: t.stamp, frame_id: t.settings.frame_id.clone() }, wrench };
             if let Some(p) = self.publishers.get(&e.name) {
                 let _ = p.publish(msg);
             }

@@ -1,0 +1,230 @@
+"""Free bodies through the standard simulation_interfaces entity services, as a ROS user scripts
+them with rclpy: spawn a URDF ball, list it, read its state against its TF, teleport it into the
+pile, delete it; every refusal's code; a heavy ball carried by the pile at its weight (its
+wrench topic) and a light one floating above a heavy one."""
+
+import math
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped, Vector3, WrenchStamped
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from simulation_interfaces.msg import Bounds, EntityCategory, EntityFilters, Resource, Result, SimulationState, SimulatorFeatures
+from simulation_interfaces.srv import (DeleteEntity, GetEntities, GetEntityBounds, GetEntityInfo, GetEntityState, GetSimulatorFeatures,
+                                       ResetSimulation, SetEntityState, SetSimulationState, SpawnEntity, StepSimulation)
+from tf2_msgs.msg import TFMessage
+
+from conftest import points
+from test_node import CPU, call, get_param
+from test_robotics import latched
+
+RELIABLE = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+
+
+def ball_urdf(radius, mass=None, joint=""):
+    inertial = ""
+    if mass is not None:
+        i = 0.4 * mass * radius ** 2
+        inertial = f'<inertial><mass value="{mass}"/><inertia ixx="{i}" iyy="{i}" izz="{i}" ixy="0" ixz="0" iyz="0"/></inertial>'
+    return (f'<robot name="ball"><link name="world"/><link name="body">{inertial}'
+            f'<collision><geometry><sphere radius="{radius}"/></geometry></collision></link>{joint}</robot>')
+
+
+def spawn(ros, name, urdf="", at=(0.0, 0.0, 0.8), q=(0.0, 0.0, 0.0, 1.0), renaming=False, uri="", ns="", frame=""):
+    pose = PoseStamped()
+    pose.header.frame_id = frame
+    pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = map(float, at)
+    o = pose.pose.orientation
+    o.x, o.y, o.z, o.w = map(float, q)
+    req = SpawnEntity.Request(name=name, allow_renaming=renaming, entity_resource=Resource(uri=uri, resource_string=urdf),
+                              entity_namespace=ns, initial_pose=pose)
+    return call(ros, SpawnEntity, "/spawn_entity", req)
+
+
+def entities(ros, **filters):
+    r = call(ros, GetEntities, "/get_entities", GetEntities.Request(filters=EntityFilters(**filters)))
+    assert r.result.result == Result.OK, r.result
+    return list(r.entities)
+
+
+def state(ros, name):
+    return call(ros, GetEntityState, "/get_entity_state", GetEntityState.Request(entity=name))
+
+
+def set_state(ros, name, at=None, q=(0.0, 0.0, 0.0, 1.0), v=None):
+    req = SetEntityState.Request(entity=name, set_pose=at is not None, set_twist=v is not None)
+    if at is not None:
+        p = req.state.pose
+        p.position.x, p.position.y, p.position.z = map(float, at)
+        p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = map(float, q)
+    if v is not None:
+        req.state.twist.linear = Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+    return call(ros, SetEntityState, "/set_entity_state", req).result
+
+
+def xyz(p):
+    return np.array([p.x, p.y, p.z])
+
+
+def stamp_s(h):
+    return h.stamp.sec + 1e-9 * h.stamp.nanosec
+
+
+def pause(ros):
+    req = SetSimulationState.Request(state=SimulationState(state=SimulationState.STATE_PAUSED))
+    assert call(ros, SetSimulationState, "/set_simulation_state", req).result.result == Result.OK
+
+
+def step(ros, n):
+    r = call(ros, StepSimulation, "/step_simulation", StepSimulation.Request(steps=n), timeout=60)
+    assert r.result.result == Result.OK, r.result
+
+
+SERVED = {SimulatorFeatures.SPAWNING, SimulatorFeatures.DELETING, SimulatorFeatures.ENTITY_TAGS, SimulatorFeatures.ENTITY_BOUNDS,
+          SimulatorFeatures.ENTITY_BOUNDS_BOX, SimulatorFeatures.ENTITY_CATEGORIES, SimulatorFeatures.SPAWNING_RESOURCE_STRING,
+          SimulatorFeatures.ENTITY_STATE_GETTING, SimulatorFeatures.ENTITY_STATE_SETTING, SimulatorFeatures.ENTITY_INFO_GETTING,
+          SimulatorFeatures.SIMULATION_RESET, SimulatorFeatures.SIMULATION_RESET_TIME, SimulatorFeatures.SIMULATION_RESET_STATE,
+          SimulatorFeatures.SIMULATION_RESET_SPAWNED, SimulatorFeatures.SIMULATION_STATE_GETTING, SimulatorFeatures.SIMULATION_STATE_SETTING,
+          SimulatorFeatures.SIMULATION_STATE_PAUSE, SimulatorFeatures.STEP_SIMULATION_SINGLE, SimulatorFeatures.STEP_SIMULATION_MULTIPLE}
+
+
+def test_spawn_list_state_on_tf_teleport_into_the_pile_and_delete(ros, start_node):
+    from visualization_msgs.msg import Marker, MarkerArray
+    start_node(*CPU, "--use-sim-time", "true", "--cloud-max-points", "0")
+    ros.listen(qos="reliable")
+    features = call(ros, GetSimulatorFeatures, "/get_simulator_features", GetSimulatorFeatures.Request()).features
+    assert set(features.features) == SERVED and list(features.spawn_formats) == ["urdf"]
+    tf, markers = [], []
+    ros.node.create_subscription(TFMessage, "/tf", lambda m: tf.extend(t for t in m.transforms if t.child_frame_id == "ball"), RELIABLE)
+    ros.node.create_subscription(MarkerArray, "/markers", markers.append, latched())
+    density = get_param(ros, "particle_density")
+    # Paused: the queries see it where it was spawned, and the state's pose is on TF at its stamp.
+    pause(ros)
+    r = spawn(ros, "ball", ball_urdf(0.1, 2 * density * 4 / 3 * math.pi * 0.1 ** 3))
+    assert r.result.result == Result.OK and r.entity_name == "ball", r.result
+    assert entities(ros) == ["ball"] and entities(ros, filter="^b.l+$") == ["ball"] and entities(ros, filter="^x") == []
+    assert entities(ros, categories=[EntityCategory(category=EntityCategory.CATEGORY_DYNAMIC_OBJECT)]) == ["ball"]
+    assert entities(ros, categories=[EntityCategory(category=EntityCategory.CATEGORY_STATIC_OBJECT)]) == []
+    near = Bounds(type=Bounds.TYPE_SPHERE, points=[Vector3(x=0.0, y=0.0, z=0.8), Vector3(x=0.2)])
+    far = Bounds(type=Bounds.TYPE_BOX, points=[Vector3(x=0.5, y=0.5, z=0.0), Vector3(x=0.7, y=0.7, z=0.1)])
+    assert entities(ros, bounds=near) == ["ball"] and entities(ros, bounds=far) == []
+    info = call(ros, GetEntityInfo, "/get_entity_info", GetEntityInfo.Request(entity="ball"))
+    assert info.info.category.category == EntityCategory.CATEGORY_DYNAMIC_OBJECT and list(info.info.tags) == ["dynamic"]
+    s = state(ros, "ball")
+    assert s.result.result == Result.OK and s.state.header.frame_id == "world"
+    ros.spin_until(lambda: any(stamp_s(t.header) == stamp_s(s.state.header) for t in tf), 10, "the ball's TF at the state's stamp")
+    t = next(t for t in tf if stamp_s(t.header) == stamp_s(s.state.header))
+    assert t.header.frame_id == "world"
+    assert np.abs(xyz(t.transform.translation) - xyz(s.state.pose.position)).max() < 1e-6
+    b = call(ros, GetEntityBounds, "/get_entity_bounds", GetEntityBounds.Request(entity="ball")).bounds
+    assert b.type == Bounds.TYPE_BOX and np.allclose(xyz(b.points[1]) - xyz(b.points[0]), 0.2, atol=1e-5)
+    # Teleported into the pile, it pushes the particles out of where it is.
+    inside = (0.3, 0.2, 0.08)
+    def in_ball(cloud):
+        return int((np.linalg.norm(points(cloud)[:, :3] - inside, axis=1) < 0.1).sum())
+    before = in_ball(ros.clouds[-1][1])
+    assert before > 20, before
+    assert set_state(ros, "ball", at=inside).result == Result.OK
+    assert np.abs(xyz(state(ros, "ball").state.pose.position) - inside).max() < 1e-6
+    step(ros, 100)
+    stepped = stamp_s(state(ros, "ball").state.header)
+    ros.spin_until(lambda: stamp_s(ros.clouds[-1][1].header) >= stepped, 10, "a cloud of the stepped state")
+    assert in_ball(ros.clouds[-1][1]) < before / 4, (before, in_ball(ros.clouds[-1][1]))
+    # Its sphere is a marker; deleted, the marker goes, and its TF stops.
+    ros.spin_until(lambda: markers and any(m.ns == "colliders" and m.id > 0 and m.action == Marker.ADD and abs(m.scale.x - 0.2) < 1e-6
+                                           for m in markers[-1].markers), 10, "the ball's marker")
+    assert call(ros, DeleteEntity, "/delete_entity", DeleteEntity.Request(entity="ball")).result.result == Result.OK
+    assert entities(ros) == []
+    ros.spin_until(lambda: all(m.action == Marker.DELETE for m in markers[-1].markers if m.ns == "colliders" and m.id > 0), 10,
+                   "the ball's marker deleted")
+    req = SetSimulationState.Request(state=SimulationState(state=SimulationState.STATE_PLAYING))
+    assert call(ros, SetSimulationState, "/set_simulation_state", req).result.result == Result.OK
+    seen = len(tf)
+    ros.wait_sim_time(0.5)
+    assert len(tf) == seen, "no TF of a deleted entity"
+
+
+def test_every_refusal_answers_its_code_and_changes_nothing(ros, start_node):
+    start_node(*CPU)
+    ros.listen()
+    ok = ball_urdf(0.05)
+    assert spawn(ros, "ball", ok).result.result == Result.OK
+    R = SpawnEntity.Response
+    cases = [
+        ("ball", dict(urdf=ok), R.NAME_NOT_UNIQUE),
+        ("", dict(urdf=ok.replace('name="ball"', 'name=""')), R.NAME_INVALID),
+        ("bad name!", dict(urdf=ok), R.NAME_INVALID),
+        ("x" * 1_000_000, dict(urdf=ok), R.NAME_INVALID),
+        ("b2", dict(urdf=ok, ns="bad ns!"), R.NAMESPACE_INVALID),
+        ("b2", dict(), R.NO_RESOURCE),
+        ("b2", dict(urdf='<sdf version="1.9"><model name="m"/></sdf>'), R.UNSUPPORTED_FORMAT),
+        ("b2", dict(urdf="<robot name='x'><link"), R.RESOURCE_PARSE_ERROR),
+        ("b2", dict(urdf=ok.replace("</robot>", '<link name="two"><collision><geometry><sphere radius="0.1"/></geometry></collision></link></robot>')),
+         R.RESOURCE_PARSE_ERROR),
+        ("b2", dict(urdf=ok.replace('<sphere radius="0.05"/>', '<mesh filename="package://nowhere/ball.stl"/>')), R.MISSING_ASSETS),
+        ("b2", dict(uri="/etc/passwd"), R.MISSING_ASSETS),
+        ("b2", dict(urdf=ok.replace('<sphere radius="0.05"/>', '<box size="60 60 60"/>')), R.UNSUPPORTED_ASSETS),
+        ("b2", dict(urdf=ok, at=(math.nan, 0.0, 0.5)), R.INVALID_POSE),
+        ("b2", dict(urdf=ok, q=(0.0, 0.0, 0.0, 2.0)), R.INVALID_POSE),
+        ("b2", dict(urdf=ok, at=(1e9, 0.0, 0.0)), R.INVALID_POSE),
+        ("b2", dict(urdf=ok, frame="map"), R.INVALID_POSE),
+    ]
+    for name, kw, code in cases:
+        r = spawn(ros, name, **kw)
+        assert r.result.result == code, (name[:20], kw, r.result)
+        assert r.result.error_message and len(r.result.error_message) < 400 and "root:" not in r.result.error_message
+        assert entities(ros) == ["ball"], (name[:20], kw)
+    renamed = spawn(ros, "ball", ok, renaming=True)
+    assert renamed.result.result == Result.OK and renamed.entity_name == "ball_1"
+    assert spawn(ros, "", ok, renaming=True, ns="/shelf").entity_name == "shelf/ball"
+    assert entities(ros) == ["ball", "ball_1", "shelf/ball"]
+    for srv, ty in [("/delete_entity", DeleteEntity), ("/get_entity_state", GetEntityState), ("/get_entity_info", GetEntityInfo),
+                    ("/get_entity_bounds", GetEntityBounds)]:
+        assert call(ros, ty, srv, ty.Request(entity="nobody")).result.result == Result.NOT_FOUND, srv
+    assert set_state(ros, "nobody", at=(0, 0, 0.5)).result == Result.NOT_FOUND
+    before = xyz(state(ros, "ball").state.pose.position)
+    assert set_state(ros, "ball", at=(math.inf, 0, 0.5)).result == SetEntityState.Response.INVALID_POSE
+    assert set_state(ros, "ball", at=(0, 0, 0.5), q=(0.5, 0.0, 0.0, 0.5)).result == SetEntityState.Response.INVALID_POSE
+    assert set_state(ros, "ball", v=(math.nan, 0, 0)).result == Result.OPERATION_FAILED
+    r = call(ros, GetEntities, "/get_entities", GetEntities.Request(filters=EntityFilters(filter="(unclosed")))
+    assert r.result.result == Result.OPERATION_FAILED and "regular expression" in r.result.error_message
+    hull = Bounds(type=Bounds.TYPE_CONVEX_HULL, points=[Vector3(), Vector3(x=1.0), Vector3(y=1.0)])
+    r = call(ros, GetEntities, "/get_entities", GetEntities.Request(filters=EntityFilters(bounds=hull)))
+    assert r.result.result == Result.FEATURE_UNSUPPORTED
+    assert np.linalg.norm(xyz(state(ros, "ball").state.pose.position) - before) < 0.5
+    # A static body takes a pose, not a twist.
+    fixed = '<joint name="j" type="fixed"><parent link="world"/><child link="body"/></joint>'
+    assert spawn(ros, "rock", ball_urdf(0.05, joint=fixed), at=(0.5, 0.5, 0.3)).result.result == Result.OK
+    assert set_state(ros, "rock", v=(1, 0, 0)).result == Result.OPERATION_FAILED
+    assert set_state(ros, "rock", at=(0.4, 0.4, 0.3)).result == Result.OK
+    ros.wait_sim_time(0.2)
+    assert np.abs(xyz(state(ros, "rock").state.pose.position) - (0.4, 0.4, 0.3)).max() < 1e-6
+    # Reset: the state scope puts every entity back where it was spawned; the spawned scope deletes them.
+    assert call(ros, ResetSimulation, "/reset_simulation", ResetSimulation.Request(scope=ResetSimulation.Request.SCOPE_STATE)).result.result == Result.OK
+    assert np.abs(xyz(state(ros, "rock").state.pose.position) - (0.5, 0.5, 0.3)).max() < 1e-6
+    assert call(ros, ResetSimulation, "/reset_simulation", ResetSimulation.Request(scope=ResetSimulation.Request.SCOPE_SPAWNED)).result.result == Result.OK
+    assert entities(ros) == []
+
+
+def test_a_heavy_ball_is_carried_at_its_weight_and_a_light_one_floats_above_it(ros, start_node):
+    # Both dropped from one height onto 8,192 particles (the seed's law): the heavy one, 0.1 m
+    # and twice the particles' density, sinks in and is carried; the light one (a tenth) floats.
+    start_node("--backend", "cpu", "--particles", "8192", "--use-sim-time", "true", "--wrench-rate", "20")
+    ros.listen(qos="reliable")
+    rho = get_param(ros, "particle_density")
+    mass = lambda k: k * rho * 4 / 3 * math.pi * 0.1 ** 3
+    wrenches = []
+    ros.node.create_subscription(WrenchStamped, "/wrench/heavy", wrenches.append, RELIABLE)
+    assert spawn(ros, "heavy", ball_urdf(0.1, mass(2.0)), at=(0.4, 0.0, 0.7)).result.result == Result.OK
+    assert spawn(ros, "light", ball_urdf(0.1, mass(0.1)), at=(-0.4, 0.0, 0.7)).result.result == Result.OK
+    ros.wait_sim_time(2.5, timeout=120)
+    t0 = max(stamp_s(w.header) for w in wrenches)
+    ros.spin_until(lambda: stamp_s(wrenches[-1].header) >= t0 + 1.0, 60, "1 s of wrenches")
+    # Each message is the mean since the one before: weighted by the stamps, over 1 s.
+    late = [(a, b) for a, b in zip(wrenches, wrenches[1:]) if stamp_s(a.header) >= t0]
+    span = sum(stamp_s(b.header) - stamp_s(a.header) for a, b in late)
+    fz = sum(b.wrench.force.z * (stamp_s(b.header) - stamp_s(a.header)) for a, b in late) / span
+    weight = mass(2.0) * 9.81
+    assert abs(fz / weight - 1) < 0.05, f"mean contact force {fz:.2f} N over {span:.2f} s vs weight {weight:.2f} N"
+    assert {w.header.frame_id for w in wrenches} == {"world"}
+    zh, zl = state(ros, "heavy").state.pose.position.z, state(ros, "light").state.pose.position.z
+    assert zl > zh + 0.05, f"light at {zl:.3f} m, heavy at {zh:.3f} m"
