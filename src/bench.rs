@@ -32,6 +32,8 @@ pub struct BenchConfig {
     /// Collider spheres in the pile besides the parameter's ([`spheres_in_the_pile`]), their
     /// wrenches summed every step.
     pub spheres: u32,
+    /// Dynamic bodies on the pile ([`bodies_on_the_pile`]).
+    pub bodies: u32,
 }
 
 /// One measurement.
@@ -69,6 +71,8 @@ pub struct BenchResult {
     pub refit_steps: u64,
     /// Collider spheres besides the parameter's.
     pub spheres: u32,
+    /// Dynamic bodies.
+    pub bodies: u32,
 }
 
 /// Runs one configuration from the `grid` reset.
@@ -78,6 +82,9 @@ pub fn run(cfg: &BenchConfig) -> Result<BenchResult, SimError> {
     sim.set_bodies(spheres_in_the_pile(&cfg.params, cfg.spheres))?;
     // A robot's spheres come with their wrenches (the node sums them while someone listens).
     sim.measure_wrenches(cfg.spheres > 0)?;
+    for b in bodies_on_the_pile(&cfg.params, cfg.bodies) {
+        sim.spawn(b)?;
+    }
     sim.step(cfg.warmup)?;
     sim.sync()?;
     let t0 = Instant::now();
@@ -113,7 +120,28 @@ pub fn run(cfg: &BenchConfig) -> Result<BenchResult, SimError> {
         tuning: cfg.engine.tuning,
         refit_steps: cfg.grid.refit_steps,
         spheres: cfg.spheres,
+        bodies: cfg.bodies,
     })
+}
+
+/// `n` dynamic balls of four particle radii and the particles' density, on a square grid
+/// across the box a third of the way up, where they fall into the pile.
+pub fn bodies_on_the_pile(p: &SimParams, n: u32) -> Vec<crate::entities::Entity> {
+    use crate::entities::{BodyState, Entity, Motion, Shape};
+    let (up, sign) = p.up_axis();
+    let side = (n as f32).sqrt().ceil().max(1.0) as u32;
+    let (lo, hi) = (p.world_min, p.world_max);
+    let (a, b) = ((up + 1) % 3, (up + 2) % 3);
+    (0..n)
+        .map(|k| {
+            let mut c = (lo + hi) * 0.5;
+            c[a] = lo[a] + (hi[a] - lo[a]) * ((k % side) as f32 + 0.5) / side as f32;
+            c[b] = lo[b] + (hi[b] - lo[b]) * ((k / side) as f32 + 0.5) / side as f32;
+            c[up] = if sign > 0.0 { lo[up] + (hi[up] - lo[up]) / 3.0 } else { hi[up] - (hi[up] - lo[up]) / 3.0 };
+            let shape = Shape::ball(4.0 * p.particle_radius, p.particle_density);
+            Entity::new(format!("body_{k}"), Motion::Dynamic, shape, BodyState::at(c, glam::Quat::IDENTITY))
+        })
+        .collect()
 }
 
 /// `n` collider spheres where the pile lies, as a robot's links of 64 spheres each: a square
@@ -190,6 +218,7 @@ pub fn sweep(
                 grid: GridOptions { strategy, ..base.grid },
                 engine: base.engine.clone(),
                 spheres: base.spheres,
+                bodies: base.bodies,
             };
             let r = run(&cfg).map_err(|e| format!("{n} {strategy:?}: {e}"));
             if let Err(e) = &r {

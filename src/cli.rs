@@ -159,6 +159,10 @@ pub struct BenchArgs {
     /// robot's sphere set and its wrenches.
     #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..4096))]
     pub spheres: u32,
+    /// Dynamic bodies (balls of four particle radii) dropped on the pile at the start: the cost
+    /// of free bodies stepped with the particles.
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=64))]
+    pub bodies: u32,
     /// A kernel choice other than the measured default, NAME=VALUE (repeatable): wg_collide,
     /// threads (one|slabs|rows), scan_run (4|8|16), loop_bounds, contact_mask (true|false), and
     /// refit_steps (steps between refits of a folded grid).

@@ -59,8 +59,8 @@ What a change touches:
 #![warn(missing_docs)]
 
 pub use particle_sim_core::{
-    bodies, camera, config_file, cpu, engine, entities, error, gpu, grid, layout, params, particles, ply, pointcloud, realtime, registry, render,
-    robot, scene, sim, sphere_set, stages, stats, textfile, yaml,
+    bodies, camera, config_file, cpu, engine, entities, error, gpu, grid, layout, params, particles, ply, pointcloud, realtime, registry,
+    render, robot, scene, sim, sphere_set, stages, stats, textfile, yaml,
 };
 
 pub mod bench;

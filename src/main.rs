@@ -212,6 +212,7 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode> {
         engine: scene.engine.clone(),
         grid: scene.grid,
         spheres: a.spheres,
+        bodies: a.bodies,
     };
     // --json: one line per configuration as soon as it is measured (JSON Lines): the result, or
     // {"error": "..."}.

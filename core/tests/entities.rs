@@ -26,7 +26,11 @@ fn a_heavy_ball_dropped_on_the_pile_comes_to_rest_carried_at_its_weight() {
     let (f, _, over) = sim.take_entity_contacts()[0];
     let e = &sim.entities()[0];
     let weight = e.shape.mass * 9.81;
-    eprintln!("ball at z {:.3} (pile top {top:.3}), speed {:.2e}; contact {f} over {over:.3} s, weight {weight:.2} N", e.com().z, e.state.velocity.length());
+    eprintln!(
+        "ball at z {:.3} (pile top {top:.3}), speed {:.2e}; contact {f} over {over:.3} s, weight {weight:.2} N",
+        e.com().z,
+        e.state.velocity.length()
+    );
     assert!((over - 1.0).abs() < 1e-3);
     assert!((f.z / weight - 1.0).abs() < 0.05, "mean contact force {} N vs weight {weight} N", f.z);
     assert!(f.truncate().length() < 0.05 * weight, "sideways {f}");
@@ -132,12 +136,10 @@ fn momentum_passes_from_the_ball_to_the_particles_exactly() {
 /// force at the contact leaves the system, 2.6% of this hit's).
 #[test]
 fn angular_momentum_of_an_off_centre_hit_is_kept() {
-    for model in ["linear"] {
-        let ((_, l0), (_, l1)) = through_a_block(model, 0.1);
-        eprintln!("{model}: angular momentum {l0} -> {l1}");
-        assert!(l0.length() > 1e-3);
-        assert!((l1 - l0).length() < 0.02 * l0.length(), "{model}: {l0} -> {l1}");
-    }
+    let ((_, l0), (_, l1)) = through_a_block("linear", 0.1);
+    eprintln!("linear: angular momentum {l0} -> {l1}");
+    assert!(l0.length() > 1e-3);
+    assert!((l1 - l0).length() < 0.02 * l0.length(), "{l0} -> {l1}");
 }
 
 #[test]
@@ -149,7 +151,8 @@ fn bodies_bounce_off_the_walls_and_each_other_and_a_static_one_stays() {
     a.state.velocity = Vec3::new(2.0, 0.0, 0.0);
     sim.spawn(a).unwrap();
     sim.spawn(ball("b", 0.1, 1000.0, Vec3::new(0.0, 0.0, 0.5))).unwrap();
-    let rock = Entity::new("rock".into(), Motion::Static, Shape::ball(0.1, 1000.0), BodyState::at(Vec3::new(0.5, 0.5, 0.3), Quat::IDENTITY));
+    let rock =
+        Entity::new("rock".into(), Motion::Static, Shape::ball(0.1, 1000.0), BodyState::at(Vec3::new(0.5, 0.5, 0.3), Quat::IDENTITY));
     sim.spawn(rock).unwrap();
     sim.step(400).unwrap();
     let (ea, eb) = (sim.entity("a").unwrap(), sim.entity("b").unwrap());

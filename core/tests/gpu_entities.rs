@@ -28,7 +28,8 @@ fn with_ball(engine: Box<dyn Engine>, p: SimParams, state: &Particles) -> Simula
     let mut s = Simulation::new(engine, p, state.len() as u32, GridOptions::default(), 1).unwrap();
     s.load(state.clone()).unwrap();
     let top = surface(state);
-    let mut b = ball("ball", 0.08, 2.0 * p.particle_density, (top + Vec3::new(0.005, -0.003, 0.085)).clamp(p.world_min + 0.1, p.world_max - 0.1));
+    let mut b =
+        ball("ball", 0.08, 2.0 * p.particle_density, (top + Vec3::new(0.005, -0.003, 0.085)).clamp(p.world_min + 0.1, p.world_max - 0.1));
     b.state.velocity = Vec3::new(0.0, 0.0, -1.0);
     s.spawn(b).unwrap();
     s

@@ -104,7 +104,7 @@ fn collide_variants(p: &SimParams, u: &SimUniforms, bodies: &Bodies, g: &GpuEngi
     // collide + integrate on the sorted state, writing pos[0], vel[0]; every variant, the last
     // one's fused hash checked below (each run's counts are cleared before the next).
     let (mut opos, mut ovel) = (vec![Vec4::ZERO; N as usize], vec![Vec4::ZERO; N as usize]);
-    cpu::collide::collide_sorted(u, bodies, spos, svel, starts, &mut ovel);
+    let _ = cpu::collide::collide_sorted(u, bodies, spos, svel, starts, &mut ovel);
     let dv: Vec<Vec4> = ovel.iter().zip(svel).map(|(a, b)| *a - *b).collect();
     let run_collide = |t| {
         b.counts.write(ctx, 0, &vec![0u32; cells]);

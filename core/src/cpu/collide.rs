@@ -97,13 +97,45 @@ pub(crate) fn for_neighbour_ranges(u: &SimUniforms, p: Vec3, starts: &[u32], for
     }
 }
 
+/// The colliders' acceleration of a particle, as [`collider_force`], adding the force and torque
+/// each contact exerts on its sphere's link to `links` (world axes, about the link's origin,
+/// per unit particle mass: the contacts of `wrench.wgsl`, the lever to the sphere's surface
+/// towards the particle).
+#[inline(always)]
+fn collider_force_felt(u: &SimUniforms, bodies: &Bodies, p: Vec3, v: Vec3, links: &mut [(Vec3, Vec3)]) -> Vec3 {
+    let mut f = Vec3::ZERO;
+    for &k in bodies.near(p) {
+        let c = &bodies.spheres[k as usize];
+        let a = collide_spheres(u, p, c.center, v, c.velocity, u.particle_radius, c.radius, 0.0);
+        if a != Vec3::ZERO {
+            let d = p - c.center;
+            let lever = c.center + d * (c.radius / d.length()) - bodies.links[c.link as usize].origin;
+            let l = &mut links[c.link as usize];
+            l.0 -= a;
+            l.1 -= lever.cross(a);
+            f += a;
+        }
+    }
+    f
+}
+
 /// Grid built by the counting sort: `pos`/`vel` in cell order, cell `h` spans
-/// `starts[h]..starts[h + 1]` (`starts` has the sentinel `starts[cells] = n`).
+/// `starts[h]..starts[h + 1]` (`starts` has the sentinel `starts[cells] = n`). With
+/// `bodies.measured`, returns each link's force and torque from this step's contacts (world
+/// axes, per unit particle mass), summed where the contacts are found: the wrench stage's sums
+/// without its second pass over the spheres' cells.
 ///
 /// Each pair is evaluated once (j > i in sorted order) and applied to both particles: the
 /// contact term is exactly antisymmetric in f32, so this equals the shader's full loop up to the
 /// order of summation. Each rayon task owns a slice of `i` and a private accumulator.
-pub fn collide_sorted(u: &SimUniforms, bodies: &Bodies, pos: &[Vec4], vel: &[Vec4], starts: &[u32], out: &mut [Vec4]) {
+pub fn collide_sorted(
+    u: &SimUniforms,
+    bodies: &Bodies,
+    pos: &[Vec4],
+    vel: &[Vec4],
+    starts: &[u32],
+    out: &mut [Vec4],
+) -> Option<Vec<(Vec3, Vec3)>> {
     let n = pos.len();
     let r = u.particle_radius;
     let cd2 = 4.0 * r * r;
@@ -136,11 +168,33 @@ pub fn collide_sorted(u: &SimUniforms, bodies: &Bodies, pos: &[Vec4], vel: &[Vec
             a
         })
         .unwrap_or_default();
-    out.par_iter_mut().with_min_len(1024).enumerate().for_each(|(i, o)| {
-        let (p, v) = (pos[i].truncate(), vel[i].truncate());
-        let f = Vec3::from(acc[i]) + collider_force(u, bodies, p, v);
-        *o = (v + u.dt * f).extend(0.0);
-    });
+    if !bodies.measured || bodies.spheres.is_empty() {
+        out.par_iter_mut().with_min_len(1024).enumerate().for_each(|(i, o)| {
+            let (p, v) = (pos[i].truncate(), vel[i].truncate());
+            let f = Vec3::from(acc[i]) + collider_force(u, bodies, p, v);
+            *o = (v + u.dt * f).extend(0.0);
+        });
+        return None;
+    }
+    let none = || vec![(Vec3::ZERO, Vec3::ZERO); bodies.links.len()];
+    let sums = out
+        .par_iter_mut()
+        .with_min_len(1024)
+        .enumerate()
+        .fold(none, |mut links, (i, o)| {
+            let (p, v) = (pos[i].truncate(), vel[i].truncate());
+            let f = Vec3::from(acc[i]) + collider_force_felt(u, bodies, p, v, &mut links);
+            *o = (v + u.dt * f).extend(0.0);
+            links
+        })
+        .reduce(none, |mut a, b| {
+            for (x, y) in a.iter_mut().zip(b) {
+                x.0 += y.0;
+                x.1 += y.1;
+            }
+            a
+        });
+    Some(sums)
 }
 
 /// Atomic grid: at most `max_per_cell` particle indices per cell.

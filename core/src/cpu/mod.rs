@@ -154,10 +154,10 @@ impl CpuEngine {
             GridStrategy::Sort => {
                 self.sort(u);
                 // Sorted state in pos_b/vel_b; collide writes new velocities, integrate positions.
-                collide::collide_sorted(u, &self.bodies, &self.pos_b, &self.vel_b, &self.starts, &mut self.vel);
-                if self.bodies.measured && !self.bodies.spheres.is_empty() {
+                // (The links' wrench comes with the contacts: no second pass over the spheres' cells.)
+                if let Some(links) = collide::collide_sorted(u, &self.bodies, &self.pos_b, &self.vel_b, &self.starts, &mut self.vel) {
                     self.impulses.resize(self.bodies.links.len(), Wrench::default());
-                    wrench::accumulate(u, &self.bodies, &self.pos_b, &self.vel_b, wrench::Cells::Sorted(&self.starts), &mut self.impulses);
+                    wrench::add_links(u, &self.bodies, &links, &mut self.impulses);
                 }
                 integrate::integrate_into(u, &self.pos_b, &mut self.pos, &mut self.vel);
                 self.overflow = 0;

@@ -87,12 +87,26 @@ pub fn sphere_wrench(u: &SimUniforms, bodies: &Bodies, s: &Collider, pos: &[Vec4
 /// step's collide read.
 pub fn accumulate(u: &SimUniforms, bodies: &Bodies, pos: &[Vec4], vel: &[Vec4], cells: Cells, acc: &mut [Wrench]) {
     let sums: Vec<Wrench> = bodies.spheres.par_iter().map(|s| sphere_wrench(u, bodies, s, pos, vel, cells)).collect();
+    let links: Vec<(Vec3, Vec3)> = bodies
+        .links
+        .iter()
+        .map(|l| {
+            sums[l.first as usize..(l.first + l.count) as usize]
+                .iter()
+                .fold((Vec3::ZERO, Vec3::ZERO), |(f, t), w| (f + w.force, t + w.torque))
+        })
+        .collect();
+    add_links(u, bodies, &links, acc);
+}
+
+/// Each link's force and torque of one step (world axes, per unit particle mass) into its
+/// frame's axes, times the particle mass and dt, added to `acc`: the wrench stage's last part,
+/// which the sorted collide's fused sums ([`super::collide::collide_sorted`]) share.
+pub fn add_links(u: &SimUniforms, bodies: &Bodies, links: &[(Vec3, Vec3)], acc: &mut [Wrench]) {
     let k = u.particle_mass * u.dt;
-    for (l, a) in bodies.links.iter().zip(acc.iter_mut()) {
-        let part = &sums[l.first as usize..(l.first + l.count) as usize];
-        let (f, t) = part.iter().fold((Vec3::ZERO, Vec3::ZERO), |(f, t), w| (f + w.force, t + w.torque));
+    for ((l, (f, t)), a) in bodies.links.iter().zip(links).zip(acc.iter_mut()) {
         let back = Quat::from_vec4(l.rotation).conjugate();
-        a.force += k * (back * f);
-        a.torque += k * (back * t);
+        a.force += k * (back * *f);
+        a.torque += k * (back * *t);
     }
 }

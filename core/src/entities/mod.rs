@@ -118,7 +118,16 @@ pub struct Entity {
 impl Entity {
     /// A new entity at rest in `state`.
     pub fn new(name: String, motion: Motion, shape: Shape, state: BodyState) -> Self {
-        Self { name, motion, shape, state, spawned: state, acceleration: (Vec3::ZERO, Vec3::ZERO), contact: (Vec3::ZERO, Vec3::ZERO), contact_time: 0.0 }
+        Self {
+            name,
+            motion,
+            shape,
+            state,
+            spawned: state,
+            acceleration: (Vec3::ZERO, Vec3::ZERO),
+            contact: (Vec3::ZERO, Vec3::ZERO),
+            contact_time: 0.0,
+        }
     }
 
     /// The centre of mass in the simulation's frame.

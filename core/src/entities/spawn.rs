@@ -67,7 +67,8 @@ pub fn from_urdf(text: &str, resolver: &MeshResolver, density: f32, tolerance: f
         Some(i) => Shape { spheres, mass: i.mass, com: i.com, inertia: i.inertia },
         None => of_density(spheres, density),
     };
-    if !(shape.mass > 0.0 && shape.mass.is_finite()) || !shape.inertia.is_finite() || shape.inertia.determinant() <= 0.0 {
+    let valid = shape.mass > 0.0 && shape.mass.is_finite() && shape.inertia.is_finite() && shape.inertia.determinant() > 0.0;
+    if !valid {
         return Err(SpawnError::Parse("URDF: the <inertial> must give a positive mass and an invertible inertia".into()));
     }
     let joint = model.world_joints.iter().find(|(child, _)| *child == link.name);

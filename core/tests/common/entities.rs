@@ -31,7 +31,11 @@ pub fn with_ball_room(p: &SimParams, mut state: Particles, balls: &[(Vec3, f32)]
     for (x, v) in state.pos.iter_mut().zip(state.vel.iter_mut()) {
         if balls.iter().any(|(c, r)| x.truncate().distance(*c) < r + p.particle_radius) {
             let (i, j) = (next % across, next / across);
-            let at = Vec3::new(p.world_min.x + d * (i as f32 + 1.0), 0.5 * (p.world_min.y + p.world_max.y) + d * (j % 8) as f32, p.world_max.z - d * (1.0 + (j / 8) as f32));
+            let at = Vec3::new(
+                p.world_min.x + d * (i as f32 + 1.0),
+                0.5 * (p.world_min.y + p.world_max.y) + d * (j % 8) as f32,
+                p.world_max.z - d * (1.0 + (j / 8) as f32),
+            );
             *x = at.extend(x.w);
             *v = Vec4::new(0.0, 0.0, 0.0, v.w);
             next += 1;

@@ -188,7 +188,12 @@ fn list(sim: &Simulation, f: &EntityFilters) -> GetEntitiesResponse {
     }
     let re = match regex::RegexBuilder::new(&f.filter).size_limit(1 << 20).build() {
         Ok(re) => re,
-        Err(e) => return refuse(SimResult::OPERATION_FAILED, format!("filter: not a regular expression ({})", crate::params::short(&e.to_string()))),
+        Err(e) => {
+            return refuse(
+                SimResult::OPERATION_FAILED,
+                format!("filter: not a regular expression ({})", crate::params::short(&e.to_string())),
+            )
+        }
     };
     let overlap = match overlap_filter(&f.bounds) {
         Ok(o) => o,

@@ -1,0 +1,58 @@
+//! What free bodies cost: the default scene (the node's 2 cm particles, fallen into a pile) with
+//! and without 16 dynamic balls on it (`particle_sim::bench::bodies_on_the_pile`: 8 cm balls of
+//! the particles' density, stepped with the particles and their wrenches summed every step).
+//! Both simulations start from the same settled state and take turns, CHUNK steps each, ROUNDS
+//! times, so that a machine whose speed drifts (a shared VM) slows both alike; the step time of
+//! each is its total over its turns.
+//!
+//!     cargo run --release -p particle_sim_bench --bin entity_cost -- [--backend cpu|gpu] [COUNT...]
+
+use std::time::Instant;
+
+use particle_sim::bench::bodies_on_the_pile;
+use particle_sim::params::Preset;
+use particle_sim::sim::{open_engine, BackendChoice, EngineOptions, GridOptions, Simulation};
+
+const CHUNK: u32 = 100;
+const ROUNDS: u32 = 60;
+
+fn main() {
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let mut backend = BackendChoice::Cpu;
+    if args.first().map(String::as_str) == Some("--backend") {
+        backend = args[1].parse().expect("--backend cpu|gpu");
+        args.drain(..2);
+    }
+    let counts: Vec<u32> = if args.is_empty() { vec![4096, 16_384] } else { args.iter().map(|a| a.parse().expect("a count")).collect() };
+    let opts = EngineOptions { backend, ..Default::default() };
+    println!("{:>10} {:>7} {:>12} {:>18}", "particles", "bodies", "us/step", "step time vs none");
+    for n in counts {
+        let p = Preset::Default.params_for(n);
+        let open = || Simulation::new(open_engine(&opts).expect("an engine"), p, n, GridOptions::default(), 42).expect("a simulation");
+        let mut settle = open();
+        settle.step(2000).expect("steps");
+        let state = settle.snapshot().expect("a snapshot").by_id();
+        let (mut none, mut some) = (open(), open());
+        none.load(state.clone()).expect("load");
+        some.load(state).expect("load");
+        for b in bodies_on_the_pile(&p, 16) {
+            some.spawn(b).expect("spawn");
+        }
+        // The balls fall into the pile before the timing.
+        some.step(1000).expect("steps");
+        none.step(1000).expect("steps");
+
+        let mut time = [0.0f64; 2];
+        for _ in 0..ROUNDS {
+            for (k, sim) in [&mut none, &mut some].into_iter().enumerate() {
+                let t0 = Instant::now();
+                sim.step(CHUNK).expect("steps");
+                sim.sync().expect("sync");
+                time[k] += t0.elapsed().as_secs_f64();
+            }
+        }
+        let per = |t: f64| t / (CHUNK * ROUNDS) as f64 * 1e6;
+        println!("{n:>10} {:>7} {:>12.1} {:>17.3}x   on {}", 0, per(time[0]), 1.0, none.backend_name());
+        println!("{n:>10} {:>7} {:>12.1} {:>17.3}x", 16, per(time[1]), time[1] / time[0]);
+    }
+}
