@@ -124,19 +124,12 @@ pub struct Bodies {
     pub table: Vec<u32>,
     /// Whether the engines sum the wrenches (their stage costs a pass per step).
     pub measured: bool,
-    /// Each sphere's cells in the broad phase (None: it reaches no particle), per axis.
-    pub ranges: Vec<Option<(UVec3, UVec3)>>,
 }
 
 impl Bodies {
     /// The parameter's sphere (moving at `velocity`) as link 0, then `bodies`, with their broad
     /// phase; `bodies` passed [`check`].
     pub fn pack(p: &SimParams, velocity: Vec3, bodies: &[Body]) -> Self {
-        Self::repack(p, velocity, bodies, None)
-    }
-
-    /// As [`Bodies::pack`], taking the broad phase's table from `previous` where it is the same.
-    pub fn repack(p: &SimParams, velocity: Vec3, bodies: &[Body], previous: Option<&Bodies>) -> Self {
         let first = Body::sphere(Sphere { center: p.collider_center, radius: p.collider_radius, velocity });
         let mut out = Self::default();
         for (k, b) in std::iter::once(&first).chain(bodies).enumerate() {
@@ -155,7 +148,7 @@ impl Bodies {
                 link: k as u32,
             }));
         }
-        out.build_broad(p, previous);
+        out.build_broad(p);
         out
     }
 
@@ -171,49 +164,26 @@ impl Bodies {
         lo.cmple(hi).all().then_some((lo, hi))
     }
 
-    /// The broad phase: cells a quarter of the spheres' mean reach across (doubled until the
-    /// spheres' box is at most [`BROAD_AXIS`] cells a side and the entries fit), on a lattice
-    /// anchored at the world box's corner, so that spheres that move a little leave the grid and
-    /// their cell ranges as they were and the table of `previous` serves again (free bodies
-    /// repack every step).
-    fn build_broad(&mut self, p: &SimParams, previous: Option<&Bodies>) {
+    fn build_broad(&mut self, p: &SimParams) {
         let boxes: Vec<Option<(Vec3, Vec3)>> = self.spheres.iter().map(|s| Self::reach(p, s)).collect();
         let Some((lo, hi)) = boxes.iter().flatten().copied().reduce(|(a, b), (c, d)| (a.min(c), b.max(d))) else {
             self.broad = Broad::default();
             self.table = vec![1, 1];
-            self.ranges.clear();
             return;
         };
         let extent = (hi - lo).max(Vec3::splat(1e-6));
-        let reaches: Vec<f32> = self
-            .spheres
-            .iter()
-            .zip(&boxes)
-            .filter(|(_, b)| b.is_some())
-            .map(|(s, _)| 2.0 * (s.radius + p.particle_radius * 1.001))
-            .collect();
-        let mean = reaches.iter().sum::<f32>() / reaches.len() as f32;
-        // (BROAD_AXIS - 1: the lattice's first cell may start up to one cell below the box.)
-        let mut h = 0.25 * mean;
-        while h < extent.max_element() / (BROAD_AXIS - 1) as f32 * 1.0001 {
-            h *= 2.0;
-        }
+        let used: Vec<&(Vec3, Vec3)> = boxes.iter().flatten().collect();
+        let mean = used.iter().map(|(a, b)| (*b - *a).max_element()).sum::<f32>() / used.len() as f32;
+        // A cell about one sphere's reach across, within BROAD_AXIS cells a side.
+        let mut h = mean.max(extent.max_element() / BROAD_AXIS as f32 * 1.0001);
         loop {
-            let min = p.world_min + ((lo - p.world_min) / h).floor() * h;
-            let size = ((hi - min) / h).ceil().as_uvec3().clamp(UVec3::ONE, UVec3::splat(BROAD_AXIS));
-            let broad = Broad { min, inv_cell: 1.0 / h, size };
+            let size = (extent / h).ceil().as_uvec3().clamp(UVec3::ONE, UVec3::splat(BROAD_AXIS));
+            let broad = Broad { min: lo, inv_cell: 1.0 / h, size };
             let ranges: Vec<Option<(UVec3, UVec3)>> = boxes.iter().map(|b| b.map(|(a, c)| broad.range(a, c))).collect();
-            if let Some(prev) = previous.filter(|q| q.broad == broad && q.ranges == ranges) {
-                self.broad = broad;
-                self.table = prev.table.clone();
-                self.ranges = ranges;
-                return;
-            }
             let entries: usize = ranges.iter().flatten().map(|(a, b)| ((*b - *a + 1).element_product()) as usize).sum();
             if entries <= MAX_BROAD_ENTRIES {
                 self.broad = broad;
                 self.table = Self::build_table(&broad, &ranges, entries);
-                self.ranges = ranges;
                 return;
             }
             h *= 2.0;

@@ -276,7 +276,7 @@ impl Simulation {
     /// Packs the bodies again for the parameters in force and hands them to the engine.
     fn repack(&mut self) -> Result<(), SimError> {
         let all: Vec<Body> = self.bodies.iter().cloned().chain(self.entities.iter().map(|e| e.body())).collect();
-        let mut packed = Bodies::repack(&self.params, self.collider_velocity, &all, Some(&self.packed));
+        let mut packed = Bodies::pack(&self.params, self.collider_velocity, &all);
         packed.measured = self.measured || self.entities_move();
         if packed != self.packed {
             let restart = packed.links.len() != self.packed.links.len() || packed.measured != self.packed.measured;
