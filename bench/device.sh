@@ -19,6 +19,8 @@
 #                                       node at 1 M and 4 M particles (steps/s)
 #   bash bench/device.sh granular       the GPU tests, then the granular laws' step beside the
 #                                       seed's at 16,384 .. 4,194,304 (bench/granular_cost.sh)
+#   bash bench/device.sh entities       the GPU tests, then 16 free bodies' cost beside the pile
+#                                       alone at 16,384 .. 1,048,576 (bench/src/entity_cost.rs)
 # `image` adds the node's image topic against its stepping. `full` also measures the sphere-set
 # cost (bench/sphere_cost.sh --backend gpu). Writes under $OUT (at most 8 files): gpu.txt,
 # tests.log, sweeps.json (every sweep by label), sweep.log, image.txt, spheres.txt, summary.txt,
@@ -85,7 +87,7 @@ cloud_cost() {
 # gpu_tests SECONDS: correctness on the real driver (every stage against its CPU twin, the
 # physics, the renderer, 100 engines opened and dropped), each test binary within SECONDS.
 gpu_tests() {
-  for t in gpu_stages gpu_vs_cpu gpu_granular gpu_lifecycle physics render wrench cloud_pack; do
+  for t in gpu_stages gpu_vs_cpu gpu_granular gpu_entities gpu_lifecycle physics render wrench cloud_pack; do
     [ -x "devbin/$t" ] && { echo "== $t"; timeout "$1" "devbin/$t" --test-threads=1 2>&1 | grep -E "^test |test result|panicked|assert"; }
   done > "$OUT/tests.log" 2>&1
   grep "test result" "$OUT/tests.log"
@@ -157,6 +159,12 @@ case "$what" in
     cat "$OUT/granular.txt"
     exit 0
     ;;
+  entities)
+    gpu_tests 150
+    devbin/entity_cost --backend gpu 16384 262144 1048576 > "$OUT/entities.txt" 2>> "$OUT/sweep.log"
+    cat "$OUT/entities.txt"
+    exit 0
+    ;;
   robots)
     gpu_tests 150
     BIN=$B bash bench/sphere_cost.sh --backend gpu 3 2>> "$OUT/sweep.log" | grep -v '^{' > "$OUT/spheres.txt"
@@ -167,7 +175,7 @@ case "$what" in
     cat "$OUT/clouds.txt"
     exit 0
     ;;
-  *) echo "usage: bash bench/device.sh full|robots|ab|seed|node|granular [image]"; exit 2 ;;
+  *) echo "usage: bash bench/device.sh full|robots|ab|seed|node|granular|entities [image]"; exit 2 ;;
 esac
 if [ "${2:-}" = image ]; then
   camera_cost 1280 720 > "$OUT/image.txt" 2>&1

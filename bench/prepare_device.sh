@@ -5,11 +5,12 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --bins
-cargo build --release -p particle_sim_bench --bin cloud_cost
-cargo test --release -p particle_sim_core --no-run --test gpu_vs_cpu --test gpu_stages --test gpu_lifecycle --test physics --test render --test wrench --test cloud_pack --test gpu_granular 2>&1 | grep -o 'target/release/deps/[a-z_]*-[0-9a-f]*' > /tmp/testbins
+cargo build --release -p particle_sim_bench --bin cloud_cost --bin entity_cost
+cargo test --release -p particle_sim_core --no-run --test gpu_vs_cpu --test gpu_stages --test gpu_lifecycle --test physics --test render --test wrench --test cloud_pack --test gpu_granular --test gpu_entities 2>&1 | grep -o 'target/release/deps/[a-z_]*-[0-9a-f]*' > /tmp/testbins
 mkdir -p devbin
 strip -o devbin/particle_sim target/release/particle_sim
 strip -o devbin/cloud_cost target/release/cloud_cost
+strip -o devbin/entity_cost target/release/entity_cost
 while read -r b; do strip -o "devbin/$(basename "$b" | sed 's/-[0-9a-f]*$//')" "$b"; done < /tmp/testbins
 # Earlier versions to rerun on the same card in the same call: PREV=<binary> (devbin/particle_sim_prev),
 # or REVS="NAME=COMMIT ...": each commit's release binary, built in a worktree (/tmp/psim-COMMIT)

@@ -228,3 +228,24 @@ def test_a_heavy_ball_is_carried_at_its_weight_and_a_light_one_floats_above_it(r
     assert {w.header.frame_id for w in wrenches} == {"world"}
     zh, zl = state(ros, "heavy").state.pose.position.z, state(ros, "light").state.pose.position.z
     assert zl > zh + 0.05, f"light at {zl:.3f} m, heavy at {zh:.3f} m"
+
+
+def test_the_readme_snippet_spawns_and_drops_a_ball(ros, start_node, domain, tmp_path):
+    import os
+    import re
+    import subprocess
+    import sys
+    from conftest import ROOT
+    blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
+    snippet = next(b for b in blocks if "SpawnEntity" in b)
+    script = tmp_path / "drop.py"
+    script.write_text(snippet)
+    start_node(*CPU)
+    ros.listen()
+    out = subprocess.run([sys.executable, str(script)], env=dict(os.environ, ROS_DOMAIN_ID=str(domain)), capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.splitlines()[0] == "1 ball", out.stdout
+    assert entities(ros) == ["ball"]
+    z0 = state(ros, "ball").state.pose.position.z
+    ros.wait_sim_time(0.3)
+    assert state(ros, "ball").state.pose.position.z < z0 - 0.2, "it falls"
