@@ -22,7 +22,7 @@ model; `core/src/lib.rs` maps everything below the front ends.
   QoS; names after namespace and remapping), `ros::params` (the settings' rows, the one atomic
   apply, the typed refusals and their reply text, `--params-file`, the sphere-file reader, the
   parameter services), `ros::start` (`--ros-args`, the participant's environment, the
-  validated start configuration), `ros::services` (simulation_interfaces, the node's commands),
+  validated start configuration), `ros::services` (simulation_interfaces control and entities, the node's commands),
   `ros::inputs` (subscriptions, collider bodies: sphere-set links and single spheres on TF
   frames and pose topics, the TF buffer), `ros::outputs` (one file per periodic output, and the
   one timer rule: the cloud, packed by the engine into the message's buffer and written on its

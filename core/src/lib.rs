@@ -29,7 +29,10 @@ Layers point one way, top to bottom: [`sim`] → engines → model.
   law in `common.wgsl` and their wrench in `wrench.wgsl`); their per-particle state (spin,
   radius, [`layout::CONTACT_SLOTS`] contact slots) follows the particle through the sort.
 - [`bodies`]: the collider bodies (links, each a set of spheres with its frame), packed with the
-  broad phase both engines read; [`sphere_set`]: cuRobo's `collision_spheres` files, read into
+  broad phase both engines read; [`entities`]: free bodies (static, kinematic, dynamic: a mass,
+  an inertia, spheres), made from a URDF body (`entities/spawn.rs`) and stepped after each
+  particle step on the wrench the engine summed (`entities/dynamics.rs`, the rule; the
+  simulation's side is `sim/entities.rs`), their spheres packed after the robot's links; [`sphere_set`]: cuRobo's `collision_spheres` files, read into
   links of spheres.
 - [`camera`]: the pinhole camera (pose, field of view, image size) images are drawn through.
 - [`render`]: sphere-impostor images, drawn from the GPU engine's buffers or from host particles

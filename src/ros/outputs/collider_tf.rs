@@ -1,7 +1,9 @@
 /*!
-With `collider_tf`, each collider sphere's pose on `/tf` in the cloud's frame at the cloud's rate,
-stamped as the state: the parameter's sphere (`particle_sim_collider`) and each one-sphere body's
-(`particle_sim_collider_1..16`; a robot's links have frames of their own).
+The simulation's moving frames on `/tf` in the cloud's frame at the cloud's rate (and whenever a
+reply promised a change), stamped as the state: each entity's frame (`<entity>`, always), and
+with `collider_tf` each collider sphere's pose: the parameter's sphere (`particle_sim_collider`)
+and each one-sphere body's (`particle_sim_collider_1..16`; a robot's links have frames of their
+own).
 */
 
 use ros2_client::Publisher;
@@ -11,7 +13,7 @@ use crate::ros::outputs::frames::collider_transforms;
 use crate::ros::outputs::{Output, Setup, Turn};
 use crate::ros::params::settings::NodeSettings;
 use crate::ros::wire::qos;
-use crate::ros::wire::TfMessage;
+use crate::ros::wire::{Header, Quaternion, TfMessage, Transform, TransformStamped};
 use crate::ros::NodeError;
 
 /// The `/tf` publisher.
@@ -28,11 +30,7 @@ impl ColliderTf {
 
 impl Output for ColliderTf {
     fn rate(&self, s: &NodeSettings) -> f64 {
-        if s.collider_tf {
-            s.publish_rate
-        } else {
-            0.0
-        }
+        s.publish_rate
     }
 
     fn follows_changes(&self) -> bool {
@@ -40,11 +38,29 @@ impl Output for ColliderTf {
     }
 
     fn due(&mut self, t: &mut Turn) {
-        let singles = t.colliders.sources().zip(t.sim.bodies()).filter(|(s, _)| !matches!(s, BodySource::Link { .. }));
-        let centers: Vec<glam::Vec3> = std::iter::once(t.sim.params().collider_center)
-            .chain(singles.filter_map(|(_, b)| b.spheres.first().map(|s| s.center)))
-            .collect();
-        if let Err(e) = self.publisher.publish(collider_transforms(&centers, &t.settings.frame_id, t.stamp)) {
+        let mut msg = TfMessage::default();
+        if t.settings.collider_tf {
+            let singles = t.colliders.sources().zip(t.sim.bodies()).filter(|(s, _)| !matches!(s, BodySource::Link { .. }));
+            let centers: Vec<glam::Vec3> = std::iter::once(t.sim.params().collider_center)
+                .chain(singles.filter_map(|(_, b)| b.spheres.first().map(|s| s.center)))
+                .collect();
+            msg = collider_transforms(&centers, &t.settings.frame_id, t.stamp);
+        }
+        msg.transforms.extend(t.sim.entities().iter().map(|e| {
+            let q = e.state.orientation;
+            TransformStamped {
+                header: Header { stamp: t.stamp, frame_id: t.settings.frame_id.clone() },
+                child_frame_id: e.name.clone(),
+                transform: Transform {
+                    translation: e.state.position.into(),
+                    rotation: Quaternion { x: q.x as f64, y: q.y as f64, z: q.z as f64, w: q.w as f64 },
+                },
+            }
+        }));
+        if msg.transforms.is_empty() {
+            return;
+        }
+        if let Err(e) = self.publisher.publish(msg) {
             log::debug!("tf not written: {e:?}");
         }
     }

@@ -48,7 +48,6 @@ outputs! {
     camera::Images,
     depth_points::DepthPoints,
     wrench::Wrenches,
-    entity_tf::EntityTf,
     entity_wrench::EntityWrenches,
     stats::StatsOutput,
     status::Status,
