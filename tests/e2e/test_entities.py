@@ -1,7 +1,8 @@
 """Free bodies through the standard simulation_interfaces entity services, as a ROS user scripts
 them with rclpy: spawn a URDF ball, list it, read its state against its TF, teleport it into the
 pile, delete it; every refusal's code; a heavy ball carried by the pile at its weight (its
-wrench topic) and a light one floating above a heavy one."""
+wrench topic) and a light one floating above a heavy one; momentum and angular momentum through
+a block of particles (the cloud's velocities and spins, the ball's state); the README's snippet."""
 
 import math
 
@@ -97,6 +98,8 @@ def test_spawn_list_state_on_tf_teleport_into_the_pile_and_delete(ros, start_nod
     ros.node.create_subscription(TFMessage, "/tf", lambda m: tf.extend(t for t in m.transforms if t.child_frame_id == "ball"), RELIABLE)
     ros.node.create_subscription(MarkerArray, "/markers", markers.append, latched())
     density = get_param(ros, "particle_density")
+    # The block falls and spreads into a pile first (the teleport below lands in it).
+    ros.wait_sim_time(2.0)
     # Paused: the queries see it where it was spawned, and the state's pose is on TF at its stamp.
     pause(ros)
     r = spawn(ros, "ball", ball_urdf(0.1, 2 * density * 4 / 3 * math.pi * 0.1 ** 3))
@@ -246,6 +249,47 @@ def test_the_readme_snippet_spawns_and_drops_a_ball(ros, start_node, domain, tmp
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.splitlines()[0] == "1 ball", out.stdout
     assert entities(ros) == ["ball"]
-    z0 = state(ros, "ball").state.pose.position.z
-    ros.wait_sim_time(0.3)
-    assert state(ros, "ball").state.pose.position.z < z0 - 0.2, "it falls"
+    # Spawned at 1 m, it falls (the snippet printed its position while it did).
+    ros.spin_until(lambda: state(ros, "ball").state.pose.position.z < 0.5, 10, "the ball below 0.5 m")
+
+
+def test_momentum_passes_between_a_thrown_ball_and_a_block_of_particles(ros, start_node):
+    # Gravity and drag off, walls 3 m away (no particle reaches them in the 0.6 s), the linear law
+    # (its particles spin, so angular momentum is the particles' orbits, their spins and the
+    # ball's): a ball of particles at rest at the origin, a 0.1 m ball thrown past its centre.
+    from geometry_msgs.msg import Point
+    from particle_sim_msgs.srv import DropBall
+    start_node("--backend", "cpu", "--particles", "2048", "--use-sim-time", "true", "--cloud-max-points", "0", "--publish-rate", "5",
+               "--fields", "velocity,spin,radius", "--ball-radius", "6", "--set", "gravity=0,0,0", "--set", "drag=0",
+               "--set", "world_min=-3,-3,-3", "--set", "world_max=3,3,3", "--set", "collider_radius=0", "--set", "dt=0.00025",
+               "--set", "contact_model=linear")
+    ros.listen(qos="reliable")
+    pause(ros)
+    assert call(ros, DropBall, "/drop_ball", DropBall.Request(center=Point(x=0.0, y=0.0, z=0.0))).success
+    rho, r = get_param(ros, "particle_density"), get_param(ros, "particle_radius")
+    big = 4 * rho * 4 / 3 * math.pi * 0.1 ** 3
+    assert spawn(ros, "ball", ball_urdf(0.1, big), at=(-0.45, 0.12, 0.0)).result.result == Result.OK
+    assert set_state(ros, "ball", v=(1.5, 0.0, 0.0)).result == Result.OK
+
+    def momenta():
+        s = state(ros, "ball").state
+        at = stamp_s(s.header)
+        ros.spin_until(lambda: stamp_s(ros.clouds[-1][1].header) == at, 10, "a cloud of the state")
+        p = points(ros.clouds[-1][1]).astype(np.float64)
+        m = rho * 4 / 3 * np.pi * p[:, 9] ** 3
+        x, v, w = p[:, :3], p[:, 3:6], p[:, 6:9]
+        bx, bv, bw = xyz(s.pose.position), xyz(s.twist.linear), xyz(s.twist.angular)
+        total = m.sum() + big
+        com = ((m[:, None] * x).sum(axis=0) + big * bx) / total
+        vcm = ((m[:, None] * v).sum(axis=0) + big * bv) / total
+        lin = (m[:, None] * v).sum(axis=0) + big * bv
+        ang = (m[:, None] * np.cross(x - com, v - vcm)).sum(axis=0) + (0.4 * m[:, None] * p[:, 9:10] ** 2 * w).sum(axis=0)
+        ang += big * np.cross(bx - com, bv - vcm) + 0.4 * big * 0.1 ** 2 * bw
+        return lin, ang, bv
+
+    p0, l0, v0 = momenta()
+    step(ros, 2400)
+    p1, l1, v1 = momenta()
+    assert v1[0] < 0.95 * v0[0], f"the ball gave the particles momentum: {v0} -> {v1}"
+    assert np.linalg.norm(p1 - p0) < 0.01 * np.linalg.norm(p0), (p0, p1)
+    assert np.linalg.norm(l0) > 1.0 and np.linalg.norm(l1 - l0) < 0.02 * np.linalg.norm(l0), (l0, l1)
