@@ -167,3 +167,22 @@ fn bodies_bounce_off_the_walls_and_each_other_and_a_static_one_stays() {
     }
     assert_eq!(sim.entity("rock").unwrap().com(), Vec3::new(0.5, 0.5, 0.3));
 }
+
+#[test]
+fn past_the_entity_bound_a_spawn_is_refused_and_nothing_changes() {
+    let p = Preset::Default.params();
+    let mut sim = Simulation::new(Box::new(CpuEngine::new()), p, 1, GridOptions::default(), 1).unwrap();
+    for k in 0..particle_sim_core::entities::MAX_ENTITIES {
+        sim.spawn(ball(&format!("b{k}"), 0.01, 1000.0, Vec3::new(0.0, 0.0, 0.5))).unwrap();
+    }
+    let before = sim.packed_bodies().clone();
+    let e = sim.spawn(ball("one_more", 0.01, 1000.0, Vec3::new(0.0, 0.0, 0.5))).unwrap_err();
+    assert!(e.to_string().contains("no more can be spawned"), "{e}");
+    assert_eq!(sim.packed_bodies(), &before);
+    sim.delete_entity("b1").unwrap();
+    let after_delete = sim.packed_bodies().clone();
+    assert!(sim.spawn(ball("b0", 0.01, 1000.0, Vec3::ZERO)).is_err(), "a taken name");
+    assert!(sim.spawn(ball("nan", 0.01, 1000.0, Vec3::new(f32::NAN, 0.0, 0.5))).is_err(), "a pose that is not finite");
+    assert_eq!(sim.entities().len(), particle_sim_core::entities::MAX_ENTITIES - 1);
+    assert_eq!(sim.packed_bodies(), &after_delete);
+}
