@@ -257,8 +257,7 @@ impl Simulation {
     /// Sets the collider bodies besides the parameter's sphere (robot links, each a set of
     /// spheres with its frame); refused (nothing changed) when [`bodies::check`] refuses them.
     pub fn set_bodies(&mut self, bodies: Vec<Body>) -> Result<(), SimError> {
-        let all: Vec<Body> = bodies.iter().cloned().chain(self.entities.iter().map(|e| e.body())).collect();
-        bodies::check(&all)?;
+        bodies::check(&self.colliders(&bodies, None))?;
         self.bodies = bodies;
         self.repack()
     }
@@ -275,8 +274,7 @@ impl Simulation {
 
     /// Packs the bodies again for the parameters in force and hands them to the engine.
     fn repack(&mut self) -> Result<(), SimError> {
-        let all: Vec<Body> = self.bodies.iter().cloned().chain(self.entities.iter().map(|e| e.body())).collect();
-        let mut packed = Bodies::pack(&self.params, self.collider_velocity, &all);
+        let mut packed = Bodies::pack(&self.params, self.collider_velocity, &self.colliders(&self.bodies, None));
         packed.measured = self.measured || self.entities_move();
         if packed != self.packed {
             let restart = packed.links.len() != self.packed.links.len() || packed.measured != self.packed.measured;

@@ -119,12 +119,9 @@ pub fn advance(list: &mut [Entity], impulses: &[Wrench], p: &SimParams) {
         let (j, h) = (q * w.force + f * dt, q * w.torque + t * dt);
         if e.motion == Motion::Dynamic {
             let (v0, w0) = (e.state.velocity, e.state.spin);
+            let inertia = e.inertia_world();
             let s = &mut e.state;
             s.velocity = (s.velocity + j / e.shape.mass + p.gravity * dt) * keep;
-            let inertia = {
-                let r = glam::Mat3::from_quat(q);
-                r * e.shape.inertia * r.transpose()
-            };
             // Euler's equations in the simulation's axes (the gyroscopic term explicit).
             let gyro = w0.cross(inertia * w0) * dt;
             s.spin = (w0 + inertia.inverse() * (h - gyro)) * keep;

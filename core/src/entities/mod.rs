@@ -63,13 +63,7 @@ pub struct Shape {
 impl Shape {
     /// One solid sphere of radius `r` and density `rho`.
     pub fn ball(r: f32, rho: f32) -> Self {
-        let mass = rho * 4.0 / 3.0 * std::f32::consts::PI * r.powi(3);
-        Self { spheres: vec![(Vec3::ZERO, r)], mass, com: Vec3::ZERO, inertia: Mat3::from_diagonal(Vec3::splat(0.4 * mass * r * r)) }
-    }
-
-    /// The axis-aligned box around its spheres in the link frame: lower and upper corner.
-    pub fn bounds(&self) -> (Vec3, Vec3) {
-        self.spheres.iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), (c, r)| (lo.min(*c - *r), hi.max(*c + *r)))
+        spawn::of_density(vec![(Vec3::ZERO, r)], rho)
     }
 }
 
@@ -160,6 +154,12 @@ impl Entity {
             })
             .collect();
         Body { origin: self.com(), rotation: s.orientation, spheres }
+    }
+
+    /// The axis-aligned box around its spheres where they are: lower and upper corner.
+    pub fn world_bounds(&self) -> (Vec3, Vec3) {
+        let start = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+        self.body().spheres.iter().fold(start, |(lo, hi), s| (lo.min(s.center - s.radius), hi.max(s.center + s.radius)))
     }
 
     /// The mean contact force and torque (about the centre of mass, simulation axes) since the

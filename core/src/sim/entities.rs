@@ -43,6 +43,11 @@ impl Simulation {
         self.entities.iter().any(|e| e.motion != Motion::Static)
     }
 
+    /// `robot`'s bodies, then every entity's (then `extra`'s): what the engines are given.
+    pub(super) fn colliders(&self, robot: &[Body], extra: Option<&Entity>) -> Vec<Body> {
+        robot.iter().cloned().chain(self.entities.iter().chain(extra).map(Entity::body)).collect()
+    }
+
     /// Adds an entity (its name not taken, its pose valid, the scene's bounds kept); refused,
     /// nothing changed, otherwise.
     pub fn spawn(&mut self, entity: Entity) -> Result<(), SimError> {
@@ -53,8 +58,7 @@ impl Simulation {
             return Err(SimError::State(format!("{MAX_ENTITIES} entities: no more can be spawned")));
         }
         check_pose(entity.state.position, entity.state.orientation).map_err(|e| SimError::State(e.to_string()))?;
-        let all: Vec<Body> = self.bodies.iter().cloned().chain(self.entities.iter().chain([&entity]).map(|e| e.body())).collect();
-        bodies::check(&all)?;
+        bodies::check(&self.colliders(&self.bodies, Some(&entity)))?;
         self.entities.push(entity);
         let done = self.repack();
         if done.is_err() {

@@ -290,10 +290,7 @@ mod tests {
         TransformStamped {
             header: Header { stamp: Time::from_secs(t), frame_id: parent.into() },
             child_frame_id: child.into(),
-            transform: Transform {
-                translation: Vector3 { x: xyz[0], y: xyz[1], z: xyz[2] },
-                rotation: Quaternion { x: q.x as f64, y: q.y as f64, z: q.z as f64, w: q.w as f64 },
-            },
+            transform: Transform { translation: Vector3 { x: xyz[0], y: xyz[1], z: xyz[2] }, rotation: q.into() },
         }
     }
 

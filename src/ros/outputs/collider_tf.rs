@@ -13,7 +13,7 @@ use crate::ros::outputs::frames::collider_transforms;
 use crate::ros::outputs::{Output, Setup, Turn};
 use crate::ros::params::settings::NodeSettings;
 use crate::ros::wire::qos;
-use crate::ros::wire::{Header, Quaternion, TfMessage, Transform, TransformStamped};
+use crate::ros::wire::{Header, TfMessage, Transform, TransformStamped};
 use crate::ros::NodeError;
 
 /// The `/tf` publisher.
@@ -53,7 +53,7 @@ impl Output for ColliderTf {
                 child_frame_id: e.name.clone(),
                 transform: Transform {
                     translation: e.state.position.into(),
-                    rotation: Quaternion { x: q.x as f64, y: q.y as f64, z: q.z as f64, w: q.w as f64 },
+                    rotation: q.into(),
                 },
             }
         }));

@@ -60,7 +60,7 @@ pub fn camera_transform(camera: &Camera, parent: &str, child: &str, stamp: Time)
         child_frame_id: child.to_string(),
         transform: Transform {
             translation: camera.eye.into(),
-            rotation: Quaternion { x: q.x as f64, y: q.y as f64, z: q.z as f64, w: q.w as f64 },
+            rotation: q.into(),
         },
     }
 }

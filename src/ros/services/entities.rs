@@ -107,7 +107,7 @@ impl EntityServices {
         while let Ok(Some((id, req))) = self.bounds.receive_request() {
             let reply = match sim.entity(&req.entity) {
                 Some(e) => {
-                    let (lo, hi) = world_box(e);
+                    let (lo, hi) = e.world_bounds();
                     let bounds = Bounds { kind: Bounds::BOX, points: vec![lo.into(), hi.into()] };
                     GetEntityBoundsResponse { result: SimResult::ok(), bounds }
                 }
@@ -138,15 +138,6 @@ fn info_of(e: &Entity) -> EntityInfo {
     EntityInfo { category: EntityCategory { category }, description: describe(e), tags: vec![e.motion.name().to_string()] }
 }
 
-/// Its axis-aligned box in the cloud's frame.
-fn world_box(e: &Entity) -> (Vec3, Vec3) {
-    let s = &e.state;
-    e.shape.spheres.iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), (c, r)| {
-        let w = s.position + s.orientation * *c;
-        (lo.min(w - *r), hi.max(w + *r))
-    })
-}
-
 /// Its state as the standard gives it: the frame origin's pose and twist.
 fn state_of(e: &Entity, frame_id: &str, stamp: Time) -> EntityState {
     let s = &e.state;
@@ -154,10 +145,7 @@ fn state_of(e: &Entity, frame_id: &str, stamp: Time) -> EntityState {
     let q = s.orientation;
     EntityState {
         header: Header { stamp, frame_id: frame_id.to_string() },
-        pose: Pose {
-            position: Point::from(s.position),
-            orientation: Quaternion { x: q.x as f64, y: q.y as f64, z: q.z as f64, w: q.w as f64 },
-        },
+        pose: Pose { position: Point::from(s.position), orientation: q.into() },
         twist: Twist { linear: v.into(), angular: w.into() },
         acceleration: Accel { linear: e.acceleration.0.into(), angular: e.acceleration.1.into() },
     }
@@ -205,7 +193,7 @@ fn list(sim: &Simulation, f: &EntityFilters) -> GetEntitiesResponse {
         .filter(|e| f.filter.is_empty() || re.is_match(&e.name))
         .filter(|e| f.categories.is_empty() || f.categories.contains(&info_of(e).category))
         .filter(|e| tags_match(&f.tags, e.motion.name()))
-        .filter(|e| overlap.as_ref().is_none_or(|o| o(world_box(e))))
+        .filter(|e| overlap.as_ref().is_none_or(|o| o(e.world_bounds())))
         .map(|e| e.name.clone())
         .collect();
     GetEntitiesResponse { result: SimResult::ok(), entities }

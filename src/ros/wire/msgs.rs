@@ -205,6 +205,12 @@ pub struct Quaternion {
     pub w: f64,
 }
 
+impl From<glam::Quat> for Quaternion {
+    fn from(q: glam::Quat) -> Self {
+        Self { x: q.x as f64, y: q.y as f64, z: q.z as f64, w: q.w as f64 }
+    }
+}
+
 /// geometry_msgs/Pose.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Pose {
