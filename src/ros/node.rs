@@ -14,6 +14,7 @@ use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::{ros2, rosout, Context, Node, NodeName, NodeOptions};
 
 use crate::ros::inputs::colliders::TfColliders;
+use crate::ros::inputs::entity_poses::EntityPoses;
 use crate::ros::inputs::Inputs;
 use crate::ros::log_limit::LogLimit;
 use crate::ros::outputs::camera::Frames;
@@ -76,6 +77,7 @@ pub fn run(cfg: NodeConfig) -> Result<(), NodeError> {
         settings: cfg.settings.clone(),
         inputs,
         tf_colliders,
+        entity_poses: EntityPoses::default(),
         services,
         control,
         entities,
@@ -119,6 +121,8 @@ struct Loop {
     inputs: Inputs,
     /// Collider spheres on TF frames.
     tf_colliders: TfColliders,
+    /// The kinematic entities' pose topics.
+    entity_poses: EntityPoses,
     services: ParamServices,
     /// Playing, paused, stopped; a step request in progress.
     control: Control,
@@ -172,7 +176,7 @@ impl Loop {
     /// Applies every input (parameter and control services, commands, topics); returns whether
     /// a client asked the simulator to quit and whether a reply promised a change (the next
     /// cloud shows it).
-    fn serve_inputs(&mut self) -> (bool, bool) {
+    fn serve_inputs(&mut self, names: &Names) -> (bool, bool) {
         let mut out = crate::ros::Effects {
             refused: self.services.serve(&self.node, &mut self.sim, &mut self.settings),
             step_cost: self.step_cost,
@@ -181,6 +185,7 @@ impl Loop {
         self.inputs.drain(&self.node, &mut self.sim, &mut self.settings, &mut out);
         let at = self.stamp(self.sim.sim_time()).as_secs();
         self.tf_colliders.update(&mut self.sim, &self.settings, at, &mut out);
+        self.entity_poses.update(names, &mut self.node, &mut self.sim, &self.tf_colliders, &self.settings.frame_id, &mut out);
         self.control.serve(&mut self.sim, &mut out);
         let stamp = self.stamp(self.sim.sim_time());
         self.entities.serve(&mut self.sim, &self.settings, stamp, &mut out);
@@ -203,7 +208,7 @@ impl Loop {
         let start = Instant::now();
         let over = |start: Instant| duration > 0.0 && start.elapsed().as_secs_f64() >= duration;
         while !term.load(Ordering::Relaxed) && !over(start) {
-            let (quit, changed) = self.serve_inputs();
+            let (quit, changed) = self.serve_inputs(names);
             if quit {
                 info!("quitting (set_simulation_state)");
                 break;

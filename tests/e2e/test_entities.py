@@ -293,3 +293,57 @@ def test_momentum_passes_between_a_thrown_ball_and_a_block_of_particles(ros, sta
     assert v1[0] < 0.95 * v0[0], f"the ball gave the particles momentum: {v0} -> {v1}"
     assert np.linalg.norm(p1 - p0) < 0.01 * np.linalg.norm(p0), (p0, p1)
     assert np.linalg.norm(l0) > 1.0 and np.linalg.norm(l1 - l0) < 0.02 * np.linalg.norm(l0), (l0, l1)
+
+
+def test_a_kinematic_entity_follows_its_pose_topic(ros, start_node):
+    # A body on a floating joint from world is kinematic: it goes where cmd_pose/<name> says (a
+    # pose in a TF frame moved into the cloud's), at the twist of that motion, and rests when
+    # the poses stop; a refused pose moves nothing.
+    from builtin_interfaces.msg import Time
+    from rclpy.qos import qos_profile_sensor_data
+    from test_robotics import transform
+    node = start_node(*CPU, "--use-sim-time", "true")
+    ros.listen(qos="reliable")
+    table = (0.2, 0.1, 0.5)
+    static = ros.node.create_publisher(TFMessage, "/tf_static", latched())
+    static.publish(TFMessage(transforms=[transform("world", "table", Time(), table)]))
+    joint = '<joint name="j" type="floating"><parent link="world"/><child link="body"/></joint>'
+    assert spawn(ros, "pusher", ball_urdf(0.08, 1.0, joint), at=table).result.result == Result.OK
+    info = call(ros, GetEntityInfo, "/get_entity_info", GetEntityInfo.Request(entity="pusher")).info
+    assert info.category.category == EntityCategory.CATEGORY_DYNAMIC_OBJECT and list(info.tags) == ["kinematic"]
+    pub = ros.node.create_publisher(PoseStamped, "/cmd_pose/pusher", qos_profile_sensor_data)
+    ros.spin_until(lambda: pub.get_subscription_count() > 0, 15, "the node to subscribe cmd_pose/pusher")
+
+    def command(k, frame="table", w=1.0):
+        m = PoseStamped()
+        m.header.frame_id = frame
+        m.pose.position.x = 0.002 * k  # 0.1 m/s at 50 Hz
+        a = 0.01 * k  # 0.5 rad/s about z
+        m.pose.orientation.z, m.pose.orientation.w = math.sin(a / 2) * w, math.cos(a / 2) * w
+        pub.publish(m)
+        ros.spin_for(0.02)
+
+    samples = []
+    for k in range(150):
+        command(k)
+        if k in (60, 120):
+            samples.append(state(ros, "pusher").state)
+    a, b = samples
+    dt = stamp_s(b.header) - stamp_s(a.header)
+    assert dt > 0.1, dt
+    dx = b.pose.position.x - a.pose.position.x
+    yaw = lambda s: 2 * math.atan2(s.pose.orientation.z, s.pose.orientation.w)
+    # Where it was told (the table's offset added), at the twist of its motion in simulated time.
+    assert abs(b.pose.position.y - table[1]) < 1e-5 and abs(b.pose.position.z - table[2]) < 1e-5, b.pose.position
+    assert dx > 0.05 and abs(b.twist.linear.x / (dx / dt) - 1) < 0.3, (b.twist.linear.x, dx / dt)
+    assert abs(b.twist.angular.z / ((yaw(b) - yaw(a)) / dt) - 1) < 0.3, (b.twist.angular.z, (yaw(b) - yaw(a)) / dt)
+    # Quiet: at rest where it was last put.
+    ros.spin_until(lambda: np.abs(xyz(state(ros, "pusher").state.twist.linear)).max() == 0.0, 10, "the pusher at rest")
+    rest = xyz(state(ros, "pusher").state.pose.position)
+    assert abs(rest[0] - (table[0] + 0.002 * 149)) < 1e-5, rest
+    # A non-unit quaternion and an unknown frame: refused, said, nothing moves.
+    for _ in range(20):
+        command(500, w=3.0)
+        command(500, frame="nowhere")
+    ros.spin_until(lambda: "cmd_pose/pusher rejected" in node.output(), 10, "the refusal in the log")
+    assert np.abs(xyz(state(ros, "pusher").state.pose.position) - rest).max() < 1e-6

@@ -2,11 +2,13 @@
 What the node subscribes to, and what each message does: the collider pose, the `params`
 topics (through the same atomic apply as the parameter services), resets, ball drops and the
 particle count ([`Inputs`]); the collider spheres on TF frames and pose topics ([`colliders`]),
+the kinematic entities' pose topics ([`entity_poses`]),
 placed through the TF buffer ([`tf_buffer`]). Every refusal is logged and sent to `/rosout`;
 nothing is applied in part.
 */
 
 pub mod colliders;
+pub mod entity_poses;
 pub mod tf_buffer;
 
 use std::time::{Duration, Instant};

@@ -39,6 +39,11 @@ pub const MAX_TOPIC_NAME: usize = 160;
 /// prefixed with `_`, empty tokens dropped, and a name longer than [`MAX_TOPIC_NAME`] cut with a
 /// hash of the whole (so that two long names stay two topics).
 pub fn topic_of(name: &str) -> String {
+    topic_under("wrench", name)
+}
+
+/// `prefix/` and `name` made a topic as [`topic_of`] makes it (an entity's `cmd_pose/<name>`).
+pub fn topic_under(prefix: &str, name: &str) -> String {
     let clean: String = name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' || c == '/' { c } else { '_' }).collect();
     let tokens: Vec<String> = clean
         .split('/')
@@ -54,7 +59,7 @@ pub fn topic_of(name: &str) -> String {
         let hash = name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3));
         joined = format!("{}_{:08x}", joined[..MAX_TOPIC_NAME - 9].trim_end_matches(['/', '_']), hash as u32);
     }
-    format!("wrench/{joined}")
+    format!("{prefix}/{joined}")
 }
 
 impl Wrenches {

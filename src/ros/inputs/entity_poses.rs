@@ -1,0 +1,142 @@
+/*!
+Kinematic entities moved by a pose topic: each kinematic entity reads geometry_msgs/PoseStamped
+on `cmd_pose/<entity>` (the name made a topic as its wrench's is), best effort so that any
+publisher matches. Each turn the newest pose is its frame's pose (in the cloud's frame; `world`
+or an empty frame mean it too; another frame is moved into the cloud's through TF at the
+pose's stamp), and its twist is the motion since the pose before, bounded as the collider
+spheres' is (half a particle radius a step at its farthest sphere), so the particles feel it
+move (between poses it moves on at that twist). Poses that stop coming for [`POSE_TIMEOUT`]
+leave it at rest at the last pose it was given. A refused pose
+(not finite, not a unit quaternion, a frame TF does not know) is said once until one is taken.
+*/
+
+use std::collections::HashMap;
+use std::time::Instant;
+
+use glam::{Quat, Vec3};
+use ros2_client::{Node, Subscription};
+
+use crate::entities::Motion;
+use crate::ros::inputs::colliders::TfColliders;
+use crate::ros::inputs::{motion_velocity, POSE_TIMEOUT};
+use crate::ros::outputs::wrench::topic_under;
+use crate::ros::services::spawn::pose_of;
+use crate::ros::wire::names::Names;
+use crate::ros::wire::{qos, PoseStamped};
+use crate::ros::Effects;
+use crate::sim::{EntityUpdate, Simulation};
+
+/// One kinematic entity's topic and what it last took.
+struct Follow {
+    sub: Subscription<PoseStamped>,
+    /// The last pose taken: origin, orientation, simulated time, wall time.
+    last: Option<(Vec3, Quat, f64, Instant)>,
+    /// Whether its twist was set to rest after its poses stopped.
+    stopped: bool,
+    /// Whether a refusal was said since the last pose taken.
+    said: bool,
+}
+
+/// The pose topics of the kinematic entities, made as they come and dropped as they go.
+#[derive(Default)]
+pub struct EntityPoses {
+    follow: HashMap<String, Follow>,
+}
+
+impl EntityPoses {
+    /// Follows the kinematic entities' topics: new ones subscribed, gone ones dropped, the
+    /// newest pose of each applied.
+    pub fn update(&mut self, names: &Names, node: &mut Node, sim: &mut Simulation, tf: &TfColliders, frame_id: &str, out: &mut Effects) {
+        let kinematic: Vec<String> = sim.entities().iter().filter(|e| e.motion == Motion::Kinematic).map(|e| e.name.clone()).collect();
+        self.follow.retain(|n, _| kinematic.contains(n));
+        for name in kinematic {
+            if !self.follow.contains_key(&name) {
+                match names.sub(node, "", &topic_under("cmd_pose", &name), &qos::best_effort()) {
+                    Ok(sub) => {
+                        self.follow.insert(name.clone(), Follow { sub, last: None, stopped: true, said: false });
+                    }
+                    Err(e) => {
+                        out.refused.push(format!("no pose topic for {}: {e}", crate::params::short(&name)));
+                        continue;
+                    }
+                }
+            }
+            let Some(f) = self.follow.get_mut(&name) else { continue };
+            let mut newest = None;
+            while let Ok(Some((m, _))) = f.sub.take() {
+                newest = Some(m);
+            }
+            match newest {
+                Some(m) => f.take(&name, &m, sim, tf, frame_id, out),
+                None => f.stop_when_quiet(&name, sim),
+            }
+        }
+    }
+}
+
+impl Follow {
+    /// Applies pose `m` to entity `name`, its twist the motion since the last pose.
+    fn take(&mut self, name: &str, m: &PoseStamped, sim: &mut Simulation, tf: &TfColliders, frame_id: &str, out: &mut Effects) {
+        let placed = in_cloud_frame(m, tf, frame_id).and_then(|(p, q)| {
+            let twist = self.twist(name, p, q, sim);
+            let update = EntityUpdate { pose: Some((p, q)), twist: Some(twist) };
+            sim.set_entity_state(name, update).map(|_| (p, q)).map_err(|e| e.to_string())
+        });
+        match placed {
+            Ok((p, q)) => {
+                self.last = Some((p, q, sim.sim_time(), Instant::now()));
+                (self.stopped, self.said) = (false, false);
+            }
+            Err(why) if !self.said => {
+                self.said = true;
+                out.refused.push(format!("{} rejected: {why} (said once until a pose is taken)", topic_under("cmd_pose", name)));
+            }
+            Err(_) => {}
+        }
+    }
+
+    /// The twist of a move to `(p, q)` from the last pose, over the simulated time between
+    /// them (none passed, paused: at rest), bounded as a collider's motion.
+    fn twist(&self, name: &str, p: Vec3, q: Quat, sim: &Simulation) -> (Vec3, Vec3) {
+        let Some((p0, q0, t0, _)) = self.last.filter(|l| sim.sim_time() > l.2) else { return (Vec3::ZERO, Vec3::ZERO) };
+        let v = motion_velocity(sim, p, Some((p0, t0)), Vec3::ZERO);
+        let mut turn = q * q0.inverse();
+        if turn.w < 0.0 {
+            turn = -turn;
+        }
+        let (axis, angle) = turn.to_axis_angle();
+        let mut w = axis * angle / (sim.sim_time() - t0) as f32;
+        let reach = sim.entity(name).map_or(0.0, |e| e.shape.spheres.iter().map(|(c, r)| c.length() + r).fold(0.0, f32::max));
+        let wmax = 0.5 * sim.params().particle_radius / sim.params().dt / reach.max(sim.params().particle_radius);
+        if w.length() > wmax {
+            w = w.normalize() * wmax;
+        }
+        (v, if w.is_finite() { w } else { Vec3::ZERO })
+    }
+
+    /// No pose for [`POSE_TIMEOUT`]: the entity rests at the last pose it was given (once;
+    /// until then it moved on at that pose's twist).
+    fn stop_when_quiet(&mut self, name: &str, sim: &mut Simulation) {
+        let Some((p, q, _, wall)) = self.last else { return };
+        if self.stopped || wall.elapsed() < POSE_TIMEOUT {
+            return;
+        }
+        self.stopped = true;
+        let _ = sim.set_entity_state(name, EntityUpdate { pose: Some((p, q)), twist: Some((Vec3::ZERO, Vec3::ZERO)) });
+    }
+}
+
+/// The pose in the cloud's frame (`world` and an empty frame mean it), else moved there through
+/// TF at its stamp.
+fn in_cloud_frame(m: &PoseStamped, tf: &TfColliders, frame_id: &str) -> Result<(Vec3, Quat), String> {
+    let (p, q) = pose_of(&m.pose);
+    if !p.is_finite() || !q.is_finite() {
+        return Err("the pose must be finite".into());
+    }
+    let frame = m.header.frame_id.trim_start_matches('/');
+    if frame.is_empty() || frame == "world" || frame == frame_id.trim_start_matches('/') {
+        return Ok((p, q));
+    }
+    let at = tf.pose_of(frame, frame_id, m.header.stamp.as_secs()).map_err(|e| e.to_string())?;
+    Ok((at.rotation * p + at.origin, at.rotation * q))
+}
