@@ -42,6 +42,7 @@ fn main() {
         some.step(1000).expect("steps");
         none.step(1000).expect("steps");
 
+        let (reads, steps0) = (some.entity_reads(), some.step_count());
         let mut time = [0.0f64; 2];
         for _ in 0..ROUNDS {
             for (k, sim) in [&mut none, &mut some].into_iter().enumerate() {
@@ -53,6 +54,10 @@ fn main() {
         }
         let per = |t: f64| t / (CHUNK * ROUNDS) as f64 * 1e6;
         println!("{n:>10} {:>7} {:>12.1} {:>17.3}x   on {}", 0, per(time[0]), 1.0, none.backend_name());
-        println!("{n:>10} {:>7} {:>12.1} {:>17.3}x", 16, per(time[1]), time[1] / time[0]);
+        let read = match some.entity_reads() - reads {
+            0 => String::new(),
+            r => format!("   {:.1} steps per read of the bodies", (some.step_count() - steps0) as f64 / r as f64),
+        };
+        println!("{n:>10} {:>7} {:>12.1} {:>17.3}x{read}", 16, per(time[1]), time[1] / time[0]);
     }
 }

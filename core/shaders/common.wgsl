@@ -112,6 +112,50 @@ struct Wrench {
     _pad1: f32,
 }
 
+// An entity as the GPU steps it: the link frame's pose, the centre of mass's velocity, the
+// angular velocity, the mass properties, its link and spheres. Mirror: layout::EntityBody.
+struct EntityBody {
+    position: vec3<f32>,
+    mass: f32,
+    orientation: vec4<f32>,
+    velocity: vec3<f32>,
+    // 0 static, 1 kinematic, 2 dynamic.
+    motion: u32,
+    spin: vec3<f32>,
+    link: u32,
+    // Centre of mass in the link frame.
+    com: vec3<f32>,
+    first: u32,
+    // The inertia tensor's columns (about the centre of mass, link axes).
+    inertia_x: vec3<f32>,
+    count: u32,
+    inertia_y: vec3<f32>,
+    _pad0: u32,
+    inertia_z: vec3<f32>,
+    _pad1: u32,
+    accel: vec3<f32>,
+    _pad2: u32,
+    angular_accel: vec3<f32>,
+    _pad3: u32,
+}
+
+// The entities' contact laws (stiffness and dashpot per kg, friction) and count. Mirror:
+// layout::EntityLaw.
+struct EntityLaw {
+    walls: vec4<f32>,
+    pairs: vec4<f32>,
+    count: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+// v in the frame rotated by unit quaternion q, expressed back: q^-1 v q.
+fn rotate_back(q: vec4<f32>, v: vec3<f32>) -> vec3<f32> {
+    let u = -q.xyz;
+    return v + 2.0 * cross(u, cross(u, v) + q.w * v);
+}
+
 @group(0) @binding(0) var<uniform> params: SimUniforms;
 
 // The particle state, one vec4<f32> per particle in each of two arrays: pos = (x, y, z, id) and

@@ -186,12 +186,6 @@ fn sphere_wrench_granular(@builtin(local_invocation_index) lid: u32,
     finish_sphere(lid, k, acc);
 }
 
-// v in the frame rotated by unit quaternion q, expressed back: q^-1 v q.
-fn rotate_back(q: vec4<f32>, v: vec3<f32>) -> vec3<f32> {
-    let u = -q.xyz;
-    return v + 2.0 * cross(u, cross(u, v) + q.w * v);
-}
-
 // One thread per link: the sum of its spheres in its own axes, times dt (and the particle mass
 // under the seed's law, whose sums are accelerations), added to its impulse.
 @compute @workgroup_size(WG_WRENCH)

@@ -130,6 +130,12 @@ impl Bodies {
     /// The parameter's sphere (moving at `velocity`) as link 0, then `bodies`, with their broad
     /// phase; `bodies` passed [`check`].
     pub fn pack(p: &SimParams, velocity: Vec3, bodies: &[Body]) -> Self {
+        Self::pack_with_margin(p, velocity, bodies, bodies.len(), 0.0)
+    }
+
+    /// [`Self::pack`] with the spheres of `bodies[from..]` listed in the broad phase `margin`
+    /// beyond their reach (an engine moves them between packings: moving entities).
+    pub fn pack_with_margin(p: &SimParams, velocity: Vec3, bodies: &[Body], from: usize, margin: f32) -> Self {
         let first = Body::sphere(Sphere { center: p.collider_center, radius: p.collider_radius, velocity });
         let mut out = Self::default();
         for (k, b) in std::iter::once(&first).chain(bodies).enumerate() {
@@ -148,24 +154,26 @@ impl Bodies {
                 link: k as u32,
             }));
         }
-        out.build_broad(p);
+        out.build_broad(p, 1 + from as u32, margin);
         out
     }
 
     /// Where each sphere reaches a particle: its box grown by the particle radius (and a margin
-    /// over the rounding of the cell lookups), clipped to the world box; None when it reaches
-    /// no particle.
-    fn reach(p: &SimParams, s: &Collider) -> Option<(Vec3, Vec3)> {
+    /// over the rounding of the cell lookups) and `margin`, clipped to the world box; None when
+    /// it reaches no particle.
+    fn reach(p: &SimParams, s: &Collider, margin: f32) -> Option<(Vec3, Vec3)> {
         if s.radius <= 0.0 {
             return None;
         }
-        let r = s.radius + p.particle_radius * 1.001;
+        let r = s.radius + p.particle_radius * 1.001 + margin;
         let (lo, hi) = ((s.center - r).max(p.world_min), (s.center + r).min(p.world_max));
         lo.cmple(hi).all().then_some((lo, hi))
     }
 
-    fn build_broad(&mut self, p: &SimParams) {
-        let boxes: Vec<Option<(Vec3, Vec3)>> = self.spheres.iter().map(|s| Self::reach(p, s)).collect();
+    /// The broad phase, the spheres of links `from_link..` listed `margin` beyond their reach.
+    fn build_broad(&mut self, p: &SimParams, from_link: u32, margin: f32) {
+        let boxes: Vec<Option<(Vec3, Vec3)>> =
+            self.spheres.iter().map(|s| Self::reach(p, s, if s.link >= from_link { margin } else { 0.0 })).collect();
         let Some((lo, hi)) = boxes.iter().flatten().copied().reduce(|(a, b), (c, d)| (a.min(c), b.max(d))) else {
             self.broad = Broad::default();
             self.table = vec![1, 1];

@@ -127,6 +127,19 @@ pub trait Engine: Send {
     fn contact_models(&self) -> &'static [crate::contact::ContactModel] {
         &[crate::contact::ContactModel::CudaSample, crate::contact::ContactModel::Linear, crate::contact::ContactModel::HertzMindlin]
     }
+    /// Makes every next step move the entities of `table` after the particles' step, on the
+    /// engine, with their spheres and links in the bodies set (true); false: this engine does
+    /// not, and the caller steps them between single steps (the CPU reference, whose host is
+    /// where they are). An empty table stops them.
+    fn set_entities(&mut self, table: &crate::entities::table::EntityTable) -> Result<bool, SimError> {
+        let _ = table;
+        Ok(false)
+    }
+    /// The states the steps moved the entities to and each one's contact impulse since the
+    /// last read (which starts the sums again), in the table's order.
+    fn read_entities(&mut self) -> Result<Vec<(crate::layout::EntityBody, Wrench)>, SimError> {
+        Ok(Vec::new())
+    }
     /// Waits until all submitted work is done (an engine that runs synchronously has none).
     fn sync(&mut self) -> Result<(), SimError> {
         Ok(())

@@ -169,6 +169,70 @@ pub struct Wrench {
     pub _pad1: f32,
 }
 
+/// An entity as the GPU steps it (`EntityBody` in common.wgsl): its state (the link frame's
+/// pose, the centre of mass's velocity, the angular velocity), its mass properties, and where
+/// its link and spheres are packed. `entities::dynamics` is its CPU twin.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct EntityBody {
+    /// Origin of the link frame, m.
+    pub position: Vec3,
+    /// Mass, kg.
+    pub mass: f32,
+    /// Orientation (quaternion x, y, z, w: link to simulation frame).
+    pub orientation: Vec4,
+    /// Velocity of the centre of mass, m/s.
+    pub velocity: Vec3,
+    /// 0 static, 1 kinematic, 2 dynamic.
+    pub motion: u32,
+    /// Angular velocity, rad/s.
+    pub spin: Vec3,
+    /// Its link.
+    pub link: u32,
+    /// Centre of mass in the link frame, m.
+    pub com: Vec3,
+    /// Its first sphere.
+    pub first: u32,
+    /// First column of the inertia tensor about the centre of mass, link axes, kg m^2.
+    pub inertia_x: Vec3,
+    /// Its spheres: `first..first + count`.
+    pub count: u32,
+    /// Second column.
+    pub inertia_y: Vec3,
+    /// Padding to 16 bytes.
+    pub _pad0: u32,
+    /// Third column.
+    pub inertia_z: Vec3,
+    /// Padding to 16 bytes.
+    pub _pad1: u32,
+    /// Acceleration of the centre of mass in the last step, m/s^2.
+    pub accel: Vec3,
+    /// Padding to 16 bytes.
+    pub _pad2: u32,
+    /// Angular acceleration in the last step, rad/s^2.
+    pub angular_accel: Vec3,
+    /// Padding to 16 bytes.
+    pub _pad3: u32,
+}
+
+/// The entities' contact laws and count (`EntityLaw` in common.wgsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct EntityLaw {
+    /// Walls: stiffness per kg (1/s^2), dashpot per kg (1/s), Coulomb friction, unused.
+    pub walls: Vec4,
+    /// Body pairs, the same.
+    pub pairs: Vec4,
+    /// Entities (at most `entities::MAX_ENTITIES`, one workgroup).
+    pub count: u32,
+    /// Padding to 16 bytes.
+    pub _pad0: u32,
+    /// Padding to 16 bytes.
+    pub _pad1: u32,
+    /// Padding to 16 bytes.
+    pub _pad2: u32,
+}
+
 /// The colliders' broad-phase grid as the shaders see it (`broad_*` of [`SimUniforms`]); its
 /// table and lookups are `bodies::Bodies`'.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

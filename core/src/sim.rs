@@ -42,6 +42,12 @@ pub struct Simulation {
     entities: Vec<crate::entities::Entity>,
     /// Impulses taken from the engine by the entities' steps, kept for [`Self::take_impulses`].
     held: Vec<crate::layout::Wrench>,
+    /// Whether the engine steps the moving entities itself ([`Engine::set_entities`]).
+    entities_on_engine: bool,
+    /// Whether an entity was said to have outrun its broad-phase margin.
+    said_overrun: bool,
+    /// Reads of the entities' states from the engine.
+    entity_reads: u64,
     /// Those and the parameter's sphere, packed for the engine (kept current by every setter).
     packed: Bodies,
     /// Simulated time the engine's impulses are summed from.
@@ -75,6 +81,9 @@ impl Simulation {
             bodies: Vec::new(),
             entities: Vec::new(),
             held: Vec::new(),
+            entities_on_engine: false,
+            said_overrun: false,
+            entity_reads: 0,
             packed: Bodies::pack(&params, Vec3::ZERO, &[]),
             impulses_since: 0.0,
             measured: false,
@@ -274,7 +283,9 @@ impl Simulation {
 
     /// Packs the bodies again for the parameters in force and hands them to the engine.
     fn repack(&mut self) -> Result<(), SimError> {
-        let mut packed = Bodies::pack(&self.params, self.collider_velocity, &self.colliders(&self.bodies, None));
+        let margin = if self.entities_on_engine { self.entity_margin() } else { 0.0 };
+        let colliders = self.colliders(&self.bodies, None);
+        let mut packed = Bodies::pack_with_margin(&self.params, self.collider_velocity, &colliders, self.bodies.len(), margin);
         packed.measured = self.measured || self.entities_move();
         if packed != self.packed {
             let restart = packed.links.len() != self.packed.links.len() || packed.measured != self.packed.measured;
@@ -361,13 +372,19 @@ impl Simulation {
         let mut sample = None;
         while left > 0 {
             let folded = self.grid.is_folded(&self.params);
-            // Moving entities step with the particles, one step at a time.
+            // Moving entities step with the particles: in batches on an engine that steps them,
+            // else one step at a time.
             let moving = self.entities_move();
-            let k = if moving { 1 } else { self.refits.chunk(self.step, left, folded, sample.is_some()) };
+            let k = match self.entity_batch(left)? {
+                Some(k) => k.min(self.refits.chunk(self.step, left, folded, sample.is_some())),
+                None => self.refits.chunk(self.step, left, folded, sample.is_some()),
+            };
             let u = self.uniforms();
             self.engine.step(&u, k as u32)?;
-            if moving {
-                self.step_entities()?;
+            match (moving, self.entities_on_engine) {
+                (true, true) => self.read_entities(k)?,
+                (true, false) => self.step_entities()?,
+                _ => {}
             }
             self.step += k;
             self.sim_time += k as f64 * self.params.dt as f64;

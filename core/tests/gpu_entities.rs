@@ -1,11 +1,12 @@
 //! Free bodies on the GPU (software adapter) against the CPU reference: a heavy ball dropped
 //! into a pile steps alike on both engines (the same wrench, the same body step), under the
-//! seed's law and a granular one.
+//! seed's law and a granular one; a robot link's wrench beside it sums alike.
 
 mod common;
 
 use common::entities::ball;
-use glam::Vec3;
+use glam::{Quat, Vec3};
+use particle_sim_core::bodies::{Body, Sphere};
 use particle_sim_core::cpu::CpuEngine;
 use particle_sim_core::engine::Engine;
 use particle_sim_core::params::{Preset, SimParams};
@@ -31,6 +32,11 @@ fn with_ball(engine: Box<dyn Engine>, p: SimParams, state: &Particles) -> Simula
     let mut b =
         ball("ball", 0.08, 2.0 * p.particle_density, (top + Vec3::new(0.005, -0.003, 0.085)).clamp(p.world_min + 0.1, p.world_max - 0.1));
     b.state.velocity = Vec3::new(0.0, 0.0, -1.0);
+    // A robot link resting in the pile beside it: its wrench sums go on while the ball moves.
+    let c = (top + Vec3::new(0.25, 0.0, -0.05)).clamp(p.world_min + 0.1, p.world_max - 0.1);
+    let link = Body { origin: c, rotation: Quat::IDENTITY, spheres: vec![Sphere { center: c, radius: 0.06, velocity: Vec3::ZERO }] };
+    s.set_bodies(vec![link]).unwrap();
+    s.measure_wrenches(true).unwrap();
     s.spawn(b).unwrap();
     s
 }
@@ -60,6 +66,12 @@ fn a_ball_dropped_into_the_pile_steps_alike_on_both_engines() {
         assert!(ea.com().distance(eb.com()) < 1e-4, "{model}: CPU {} vs GPU {}", ea.com(), eb.com());
         assert!(ea.state.velocity.distance(eb.state.velocity) < 2e-3 * ea.state.velocity.length().max(0.1), "{model}: velocities");
         assert!(ea.state.spin.distance(eb.state.spin) < 1e-2 * ea.state.spin.length().max(0.1), "{model}: spins");
+        // The robot link's wrench, summed by the host between single steps on the CPU and by
+        // the engine on the GPU, alike.
+        let (ia, ib) = (a.take_impulses().unwrap(), b.take_impulses().unwrap());
+        let (fa, fb) = (ia.mean(1).0, ib.mean(1).0);
+        eprintln!("{model}: robot link force CPU {fa} GPU {fb}");
+        assert!(fa.length() > 0.1 && fa.distance(fb) < 1e-2 * fa.length(), "{model}: robot link force CPU {fa} vs GPU {fb}");
         let (x, y) = (a.snapshot().unwrap().by_id(), b.snapshot().unwrap().by_id());
         assert!(common::max_diff(&x.pos, &y.pos) < 1e-3, "{model}: particles {}", common::max_diff(&x.pos, &y.pos));
     }

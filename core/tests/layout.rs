@@ -3,7 +3,7 @@
 use std::mem::{offset_of, size_of};
 
 use particle_sim_core::gpu::shaders::COMMON;
-use particle_sim_core::layout::{Collider, Link, PackUniforms, RenderUniforms, SimUniforms, StatsPartial, Wrench};
+use particle_sim_core::layout::{Collider, EntityBody, EntityLaw, Link, PackUniforms, RenderUniforms, SimUniforms, StatsPartial, Wrench};
 
 fn rust_offset(member: &str) -> usize {
     match member {
@@ -143,5 +143,40 @@ fn colliders_links_wrenches_pack_uniforms_and_stats_partials_match_naga_layout()
         "lo" => Some(offset_of!(StatsPartial, lo)),
         "hi" => Some(offset_of!(StatsPartial, hi)),
         _ => None,
+    });
+    check("EntityBody", size_of::<EntityBody>(), &|m| {
+        Some(match m {
+            "position" => offset_of!(EntityBody, position),
+            "mass" => offset_of!(EntityBody, mass),
+            "orientation" => offset_of!(EntityBody, orientation),
+            "velocity" => offset_of!(EntityBody, velocity),
+            "motion" => offset_of!(EntityBody, motion),
+            "spin" => offset_of!(EntityBody, spin),
+            "link" => offset_of!(EntityBody, link),
+            "com" => offset_of!(EntityBody, com),
+            "first" => offset_of!(EntityBody, first),
+            "inertia_x" => offset_of!(EntityBody, inertia_x),
+            "count" => offset_of!(EntityBody, count),
+            "inertia_y" => offset_of!(EntityBody, inertia_y),
+            "_pad0" => offset_of!(EntityBody, _pad0),
+            "inertia_z" => offset_of!(EntityBody, inertia_z),
+            "_pad1" => offset_of!(EntityBody, _pad1),
+            "accel" => offset_of!(EntityBody, accel),
+            "_pad2" => offset_of!(EntityBody, _pad2),
+            "angular_accel" => offset_of!(EntityBody, angular_accel),
+            "_pad3" => offset_of!(EntityBody, _pad3),
+            _ => return None,
+        })
+    });
+    check("EntityLaw", size_of::<EntityLaw>(), &|m| {
+        Some(match m {
+            "walls" => offset_of!(EntityLaw, walls),
+            "pairs" => offset_of!(EntityLaw, pairs),
+            "count" => offset_of!(EntityLaw, count),
+            "_pad0" => offset_of!(EntityLaw, _pad0),
+            "_pad1" => offset_of!(EntityLaw, _pad1),
+            "_pad2" => offset_of!(EntityLaw, _pad2),
+            _ => return None,
+        })
     });
 }

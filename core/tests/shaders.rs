@@ -26,7 +26,10 @@ fn every_shader_file_is_a_stage() {
                 std::path::Path::new(&format!("{}/src/stages/{stem}.rs", env!("CARGO_MANIFEST_DIR"))).exists(),
                 "no src/stages/{stem}.rs"
             );
-            assert!(std::path::Path::new(&format!("{}/src/cpu/{stem}.rs", env!("CARGO_MANIFEST_DIR"))).exists(), "no src/cpu/{stem}.rs");
+            // The entities' step is the model's own rule (`entities::dynamics`), which the CPU
+            // reference runs on the host.
+            let twin = if stem == "entities" { "entities/dynamics".to_string() } else { format!("cpu/{stem}") };
+            assert!(std::path::Path::new(&format!("{}/src/{twin}.rs", env!("CARGO_MANIFEST_DIR"))).exists(), "no src/{twin}.rs");
         }
     }
 }

@@ -54,6 +54,13 @@ impl Penalty {
     }
 }
 
+/// The walls' and the body pairs' laws as the GPU step takes them: stiffness per kg, dashpot
+/// per kg, friction (`layout::EntityLaw`).
+pub fn gpu_laws(p: &SimParams) -> (glam::Vec4, glam::Vec4) {
+    let v = |l: Penalty| glam::Vec4::new(l.k, l.c, l.mu, 0.0);
+    (v(Penalty::new(p.dt, p.wall_restitution, p.wall_friction)), v(Penalty::new(p.dt, p.restitution, p.wall_friction)))
+}
+
 /// Force and torque (about each body's centre of mass) on each entity from the box walls and
 /// the other bodies, at the current state.
 fn contacts(list: &[Entity], p: &SimParams) -> Vec<(Vec3, Vec3)> {
@@ -127,9 +134,7 @@ pub fn advance(list: &mut [Entity], impulses: &[Wrench], p: &SimParams) {
             s.spin = (w0 + inertia.inverse() * (h - gyro)) * keep;
             e.acceleration = ((s.velocity - v0) / dt, (s.spin - w0) / dt);
         }
-        e.contact.0 += j;
-        e.contact.1 += h;
-        e.contact_time += dt as f64;
+        e.add_contact(j, h, dt as f64);
         if e.motion != Motion::Static {
             move_by(e, dt);
         }

@@ -13,6 +13,7 @@ the simulation's frame.
 
 pub mod dynamics;
 pub mod spawn;
+pub mod table;
 
 use glam::{Mat3, Quat, Vec3};
 
@@ -172,6 +173,14 @@ impl Entity {
         } else {
             (Vec3::ZERO, Vec3::ZERO, 0.0)
         }
+    }
+
+    /// Adds a contact impulse `(j, h)` (N s, N m s) received over `dt` seconds to the sums
+    /// [`Self::take_contact`] takes.
+    pub(crate) fn add_contact(&mut self, j: Vec3, h: Vec3, dt: f64) {
+        self.contact.0 += j;
+        self.contact.1 += h;
+        self.contact_time += dt;
     }
 
     /// Back to its spawn state, at rest as it was spawned.

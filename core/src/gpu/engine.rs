@@ -7,6 +7,7 @@ use glam::Vec4;
 
 use crate::bodies::Bodies;
 use crate::engine::{Capacity, Engine, Sample};
+use crate::entities::table::EntityTable;
 use crate::error::SimError;
 use crate::gpu::cloud::Clouds;
 use crate::gpu::context::GpuContext;
@@ -14,7 +15,7 @@ use crate::gpu::readback::{self, staging, Slots};
 use crate::gpu::resources;
 use crate::gpu::state::{self, SimBuffers};
 use crate::grid::GridConfig;
-use crate::layout::{SimUniforms, Wrench};
+use crate::layout::{EntityBody, SimUniforms, Wrench};
 use crate::particles::{Particles, Snapshot};
 use crate::pointcloud::{CloudRequest, PackedCloud};
 use crate::stages::collide::CollideThreads;
@@ -54,6 +55,11 @@ pub struct GpuEngine {
     bodies: Bodies,
     /// The spins of the last load, in its storage order: the granular buffers start from them.
     spins: Vec<Vec4>,
+    /// The entities the steps move (written again into new buffers at a load).
+    entities: EntityTable,
+    /// Whether the steps moved entities' spheres since the bodies were last written (the copy
+    /// in `bodies` is not what the GPU has).
+    moved_bodies: bool,
 }
 
 impl GpuEngine {
@@ -96,6 +102,8 @@ impl GpuEngine {
             uniforms: None,
             bodies: Bodies::default(),
             spins: Vec::new(),
+            entities: EntityTable::default(),
+            moved_bodies: false,
         })
     }
 
@@ -250,11 +258,13 @@ impl Engine for GpuEngine {
             return Err(SimError::TooLarge { what: "particle count", value: n, limit, why });
         }
         self.bufs = None;
-        let b = SimBuffers::new(&self.ctx, grid, n as u32)?;
+        let mut b = SimBuffers::new(&self.ctx, grid, n as u32)?;
         let ids: Vec<u32> = (0..n as u32).collect();
         b.pos[0].write(&self.ctx, 0, &state::pack_pos(&particles.pos, &ids));
         b.vel[0].write(&self.ctx, 0, &particles.vel);
         b.bodies.write(&self.ctx, &self.bodies);
+        b.entities.write(&self.ctx, &self.entities);
+        b.entity_count = self.entities.law.count;
         self.spins = (0..n as usize).map(|i| particles.spin_of(i, 0.0)).collect();
         let g = self.pipeline.bind(&self.ctx.device, &b);
         self.ctx.take_error()?;
@@ -301,6 +311,7 @@ impl Engine for GpuEngine {
             let (b, g) = self.loaded()?;
             let mut enc = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("steps") });
             let s = self.pipeline.encode_steps(&mut enc, g, b, self.state, n, self.hashed, self.measured(u));
+            let moved = b.entity_count > 0;
             self.hashed = true;
             if self.in_flight.len() >= QUEUED_SUBMITS {
                 let oldest = self.in_flight.pop_front();
@@ -310,6 +321,7 @@ impl Engine for GpuEngine {
                     .map_err(|e| SimError::Gpu(e.to_string()))?;
             }
             self.in_flight.push_back(self.ctx.queue.submit([enc.finish()]));
+            self.moved_bodies |= moved;
             self.state = s;
             left -= n;
             chunk = (chunk * 2).min(STEPS_PER_SUBMIT);
@@ -426,9 +438,10 @@ impl Engine for GpuEngine {
     }
 
     fn set_bodies(&mut self, bodies: &Bodies) -> Result<(), SimError> {
-        if bodies == &self.bodies {
+        if bodies == &self.bodies && !self.moved_bodies {
             return Ok(());
         }
+        self.moved_bodies = false;
         if let Some((b, _)) = &self.bufs {
             if bodies.links.len() != self.bodies.links.len() {
                 let mut enc = self.ctx.device.create_command_encoder(&Default::default());
@@ -455,6 +468,20 @@ impl Engine for GpuEngine {
         enc.clear_buffer(&b.bodies.impulses.buffer, 0, None);
         let copied = self.ctx.queue.submit([enc.finish()]);
         Ok(bytemuck::pod_collect_to_vec(&resources::map_blocking(&self.ctx, dst, copied)?))
+    }
+
+    fn set_entities(&mut self, table: &EntityTable) -> Result<bool, SimError> {
+        if let Some((b, _)) = &mut self.bufs {
+            b.entities.write(&self.ctx, table);
+            b.entity_count = table.law.count;
+        }
+        self.entities.clone_from(table);
+        Ok(true)
+    }
+
+    fn read_entities(&mut self) -> Result<Vec<(EntityBody, Wrench)>, SimError> {
+        let (b, _) = self.loaded()?;
+        b.entities.read(&self.ctx, b.entity_count as u64)
     }
 
     fn max_granular_particles(&self) -> Option<Capacity> {

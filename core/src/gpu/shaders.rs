@@ -16,6 +16,7 @@ pub const STAGES: &[(&str, &str)] = &[
     ("wrench", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/wrench.wgsl"))),
     ("pack", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/pack.wgsl"))),
     ("stats", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/stats.wgsl"))),
+    ("entities", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/entities.wgsl"))),
 ];
 
 /// The render shader (its Rust side is `core/src/render.rs`).

@@ -61,6 +61,10 @@ pub struct SimBuffers {
     pub granular: Option<crate::stages::granular::GranularBuffers>,
     /// Whether the steps run a granular law (the uniforms' `contact_model`).
     pub granular_law: bool,
+    /// The entities the steps move, and their states.
+    pub entities: crate::stages::entities::EntityBuffers,
+    /// Entities the steps move (0: the entity stage does not run).
+    pub entity_count: u32,
 }
 
 /// The colliders' buffers, at their largest size (a few hundred kB), so that new bodies are
@@ -129,6 +133,8 @@ impl SimBuffers {
             bodies: BodyBuffers::new(ctx)?,
             granular: None,
             granular_law: false,
+            entities: crate::stages::entities::EntityBuffers::new(ctx)?,
+            entity_count: 0,
         })
     }
 

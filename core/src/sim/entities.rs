@@ -2,12 +2,27 @@
 The entities of a [`Simulation`]: spawning, deleting, setting their state, and their step with
 the particles' ([`crate::entities::dynamics`]: the rule). Their spheres are packed after the
 robot's links, so link `1 + bodies().len() + k` is entity `k`.
+
+An engine that steps them itself (the GPU: `shaders/entities.wgsl`) takes their table before
+each batch of steps and gives their states back after it: a batch is as long as lets every
+moving sphere stay within [`ENTITY_MARGIN`] particle radii of where the broad phase listed it
+([`table::batch`]), at most [`MOST_ENTITY_STEPS`]; the CPU reference steps them on the host
+after each single step.
 */
+
+/// How far beyond its reach the broad phase lists a moving entity's sphere while an engine
+/// steps it, in particle radii.
+pub const ENTITY_MARGIN: f32 = 4.0;
+
+/// Most steps an engine takes with moving entities before they are read back (one read per
+/// batch costs a round trip to the GPU).
+pub const MOST_ENTITY_STEPS: u64 = 64;
 
 use glam::{Quat, Vec3};
 
 use super::Simulation;
 use crate::bodies::{self, Body};
+use crate::entities::table::{self, EntityTable};
 use crate::entities::{check_pose, dynamics, Entity, Motion, StateError, MAX_ENTITIES};
 use crate::error::SimError;
 use crate::layout::{Wrench, MAX_SPHERES};
@@ -134,6 +149,68 @@ impl Simulation {
         }
         let mine: Vec<Wrench> = (0..self.entities.len()).map(|k| links.get(first + k).copied().unwrap_or_default()).collect();
         dynamics::advance(&mut self.entities, &mine, &self.params);
+        self.repack()
+    }
+
+    /// How many times the entities' states were read back from an engine that steps them (a
+    /// round trip each; the bench divides the steps by it).
+    pub fn entity_reads(&self) -> u64 {
+        self.entity_reads
+    }
+
+    /// How far beyond its reach a moving entity's sphere is listed while the engine steps it, m.
+    pub(super) fn entity_margin(&self) -> f32 {
+        ENTITY_MARGIN * self.params.particle_radius
+    }
+
+    /// Steps of `left` the next engine call may take with the entities as they are: None when
+    /// none moves (the engine is told to stop moving them), 1 on an engine that does not step
+    /// them, else a batch with their table written.
+    pub(super) fn entity_batch(&mut self, left: u64) -> Result<Option<u64>, SimError> {
+        if !self.entities_move() {
+            if self.entities_on_engine {
+                self.engine.set_entities(&EntityTable::default())?;
+                self.entities_on_engine = false;
+                self.repack()?;
+            }
+            return Ok(None);
+        }
+        let first_link = 1 + self.bodies.len();
+        let first_sphere = self.packed.links.get(first_link).map_or(self.packed.spheres.len(), |l| l.first as usize);
+        let t = EntityTable::new(&self.entities, first_link as u32, first_sphere as u32, &self.params);
+        let was = self.entities_on_engine;
+        self.entities_on_engine = self.engine.set_entities(&t)?;
+        if !self.entities_on_engine {
+            return Ok(Some(1));
+        }
+        if !was {
+            // The margin enters the broad phase.
+            self.repack()?;
+        }
+        Ok(Some(table::batch(&self.entities, &self.params, self.entity_margin(), MOST_ENTITY_STEPS).min(left)))
+    }
+
+    /// After `steps` steps the engine stepped the entities in: their states and contact sums
+    /// taken back, and their spheres packed where they are (with the broad phase the next batch
+    /// uses).
+    pub(super) fn read_entities(&mut self, steps: u64) -> Result<(), SimError> {
+        let read = self.engine.read_entities()?;
+        self.entity_reads += 1;
+        let over = steps as f64 * self.params.dt as f64;
+        let margin = self.entity_margin();
+        let mut farthest = 0.0f32;
+        for (e, (b, c)) in self.entities.iter_mut().zip(&read) {
+            let was = e.state;
+            table::apply(e, b, c, over);
+            farthest = farthest.max(table::moved(e, &was));
+        }
+        if farthest > margin && !self.said_overrun {
+            self.said_overrun = true;
+            log::warn!(
+                "an entity moved {farthest:.3e} m in {steps} steps, beyond the {margin:.3e} m the broad phase lists its spheres \
+                 for: particles may have missed it (said once)"
+            );
+        }
         self.repack()
     }
 }

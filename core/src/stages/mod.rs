@@ -11,6 +11,7 @@ Many steps go into one compute pass; wgpu puts the barriers between dispatches.
 */
 
 pub mod collide;
+pub mod entities;
 pub mod granular;
 pub mod hash;
 pub mod pack;
@@ -33,10 +34,11 @@ pub const SHADER_TABLES: &[(&str, &[crate::gpu::resources::Table])] = &[
     ("wrench", wrench::TABLES),
     ("pack", pack::TABLES),
     ("stats", stats::TABLES),
+    ("entities", entities::TABLES),
 ];
 
 /// Names of the timed stages, in order (per-stage timing in `bench`).
-pub const STAGE_NAMES: [&str; 5] = ["hash", "scan", "reorder", "collide", "wrench"];
+pub const STAGE_NAMES: [&str; 6] = ["hash", "scan", "reorder", "collide", "wrench", "entities"];
 
 /// Ping-pong index of the state: positions (with the ids) in `pos[i]`, velocities (with the
 /// ranks) in `vel[i]`.
@@ -149,6 +151,8 @@ pub struct StepPipeline {
     pub wrench: wrench::WrenchStage,
     /// The granular laws' scatter and collide.
     pub granular: granular::Granular,
+    /// The entities' step.
+    pub entities: entities::EntityStage,
     /// What they were compiled with.
     pub tuning: Tuning,
 }
@@ -167,6 +171,8 @@ pub struct StepBindings {
     wrench: [wgpu::BindGroup; 2],
     /// The granular laws' (once their buffers exist): the stage's, and the wrench's by state.
     granular: Option<(granular::GranularBindings, [wgpu::BindGroup; 2])>,
+    /// The entities' step.
+    entities: wgpu::BindGroup,
 }
 
 /// Records one stage into a pass; the profiled path gives each stage its own pass.
@@ -182,6 +188,7 @@ impl StepPipeline {
             collide: collide::Collide::new(device, &tuning),
             wrench: wrench::WrenchStage::new(device, &tuning),
             granular: granular::Granular::new(device, &tuning),
+            entities: entities::EntityStage::new(device, &tuning),
             tuning,
         }
     }
@@ -205,12 +212,14 @@ impl StepPipeline {
             reorder,
             collide,
             wrench,
+            entities: self.entities.bind(device, b),
         }
     }
 
     /// The dispatches of one step. The counting sort hashes in collide for the next step, so its
     /// hash stage runs only when `hashed` is false (after a load, a write or new uniforms); the
-    /// wrench stage runs when there are collider spheres.
+    /// wrench stage runs when there are collider spheres, then the entities' step when the
+    /// steps move entities.
     fn stages<'a>(
         &'a self,
         g: &'a StepBindings,
@@ -219,9 +228,25 @@ impl StepPipeline {
         hashed: bool,
         spheres: u32,
     ) -> Vec<(&'static str, StageFn<'a>)> {
-        if let Some((gg, gw)) = g.granular.as_ref().filter(|_| b.granular_law) {
-            return self.granular_stages(g, gg, gw, b, s, spheres);
+        let mut out = match g.granular.as_ref().filter(|_| b.granular_law) {
+            Some((gg, gw)) => self.granular_stages(g, gg, gw, b, s, spheres),
+            None => self.seed_stages(g, b, s, hashed, spheres),
+        };
+        if b.entity_count > 0 {
+            out.push(("entities", Box::new(move |pass| self.entities.encode(pass, &g.entities))));
         }
+        out
+    }
+
+    /// The dispatches of one step of the seed's law.
+    fn seed_stages<'a>(
+        &'a self,
+        g: &'a StepBindings,
+        b: &'a SimBuffers,
+        s: State,
+        hashed: bool,
+        spheres: u32,
+    ) -> Vec<(&'static str, StageFn<'a>)> {
         let mut out: Vec<(&'static str, StageFn<'a>)> = Vec::new();
         if !hashed || b.grid.strategy == GridStrategy::Atomic {
             out.push(("hash", Box::new(move |pass| self.hash.encode(pass, &g.hash[s.0], b))));
@@ -232,7 +257,8 @@ impl StepPipeline {
         }
         out.push(("collide", Box::new(move |pass| self.collide.encode(pass, &g.collide[s.0], b, g.threads))));
         if spheres > 0 {
-            out.push(("wrench", Box::new(move |pass| self.wrench.encode(pass, &g.wrench[s.0], b, spheres))));
+            let links = b.entity_count == 0;
+            out.push(("wrench", Box::new(move |pass| self.wrench.encode(pass, &g.wrench[s.0], b, spheres, links))));
         }
         out
     }
@@ -261,7 +287,8 @@ impl StepPipeline {
             ("collide", Box::new(move |pass| self.granular.encode_collide(pass, gg, s.0, b.n))),
         ];
         if spheres > 0 {
-            out.push(("wrench", Box::new(move |pass| self.wrench.encode_granular(pass, &gw[s.0], spheres))));
+            let links = b.entity_count == 0;
+            out.push(("wrench", Box::new(move |pass| self.wrench.encode_granular(pass, &gw[s.0], spheres, links))));
         }
         out
     }

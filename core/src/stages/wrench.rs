@@ -145,17 +145,21 @@ impl WrenchStage {
         GRANULAR.bind(device, &self.granular_bgl, &resources)
     }
 
-    /// Records the granular laws' two dispatches for `spheres` spheres.
-    pub fn encode_granular(&self, pass: &mut wgpu::ComputePass, bg: &wgpu::BindGroup, spheres: u32) {
+    /// Records the granular laws' dispatches for `spheres` spheres: the spheres', then (with
+    /// `links`; else the entity stage does it) the links'.
+    pub fn encode_granular(&self, pass: &mut wgpu::ComputePass, bg: &wgpu::BindGroup, spheres: u32, links: bool) {
         pass.set_bind_group(0, bg, &[]);
         pass.set_pipeline(&self.granular);
         pass.dispatch_workgroups(spheres.max(1), 1, 1);
-        pass.set_pipeline(&self.granular_links);
-        pass.dispatch_workgroups((MAX_LINKS as u64).div_ceil(WG_WRENCH) as u32, 1, 1);
+        if links {
+            pass.set_pipeline(&self.granular_links);
+            pass.dispatch_workgroups((MAX_LINKS as u64).div_ceil(WG_WRENCH) as u32, 1, 1);
+        }
     }
 
-    /// Records the two dispatches for `spheres` spheres.
-    pub fn encode(&self, pass: &mut wgpu::ComputePass, bg: &wgpu::BindGroup, b: &SimBuffers, spheres: u32) {
+    /// Records the dispatches for `spheres` spheres: the spheres', then (with `links`; else
+    /// the entity stage does it) the links'.
+    pub fn encode(&self, pass: &mut wgpu::ComputePass, bg: &wgpu::BindGroup, b: &SimBuffers, spheres: u32, links: bool) {
         let (spheres_pipe, links_pipe) = match b.grid.strategy {
             GridStrategy::Sort => (&self.sorted, &self.sorted_links),
             GridStrategy::Atomic => (&self.slots, &self.slots_links),
@@ -163,7 +167,9 @@ impl WrenchStage {
         pass.set_bind_group(0, bg, &[]);
         pass.set_pipeline(spheres_pipe);
         pass.dispatch_workgroups(spheres.max(1), 1, 1);
-        pass.set_pipeline(links_pipe);
-        pass.dispatch_workgroups((MAX_LINKS as u64).div_ceil(WG_WRENCH) as u32, 1, 1);
+        if links {
+            pass.set_pipeline(links_pipe);
+            pass.dispatch_workgroups((MAX_LINKS as u64).div_ceil(WG_WRENCH) as u32, 1, 1);
+        }
     }
 }
