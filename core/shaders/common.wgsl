@@ -130,7 +130,8 @@ struct EntityBody {
     inertia_x: vec3<f32>,
     count: u32,
     inertia_y: vec3<f32>,
-    _pad0: u32,
+    // The farthest point of its spheres from its centre of mass.
+    reach: f32,
     inertia_z: vec3<f32>,
     _pad1: u32,
     accel: vec3<f32>,

@@ -18,6 +18,10 @@ const WG_ENTITIES: u32 = 64u;
 @group(0) @binding(26) var<storage, read_write> contact: array<Wrench>;
 @group(0) @binding(27) var<storage, read> law: EntityLaw;
 
+// Each entity's centre of mass (xyz) and reach (w) at the step's start: a pair farther apart
+// than their reaches, or a wall beyond an entity's, reads none of their spheres.
+var<workgroup> near: array<vec4<f32>, WG_ENTITIES>;
+
 fn rotate(q: vec4<f32>, v: vec3<f32>) -> vec3<f32> {
     return v + 2.0 * cross(q.xyz, cross(q.xyz, v) + q.w * v);
 }
@@ -81,7 +85,8 @@ fn pushes(i: u32) -> array<vec3<f32>, 2> {
         return out;
     }
     let com = com_of(e);
-    for (var k = e.first; k < e.first + e.count; k++) {
+    let at_wall = any(com - e.reach <= params.world_min) || any(com + e.reach >= params.world_max);
+    for (var k = e.first; k < e.first + select(0u, e.count, at_wall); k++) {
         let c = spheres[k].center;
         let r = spheres[k].radius;
         for (var axis = 0u; axis < 3u; axis++) {
@@ -101,7 +106,7 @@ fn pushes(i: u32) -> array<vec3<f32>, 2> {
         }
     }
     for (var j = 0u; j < law.count; j++) {
-        if (j == i) {
+        if (j == i || distance(near[i].xyz, near[j].xyz) >= near[i].w + near[j].w) {
             continue;
         }
         let o = bodies[j];
@@ -188,6 +193,10 @@ fn entity_step(@builtin(local_invocation_id) lid: vec3<u32>) {
         }
         link_acc[l].force += m * rotate_back(link.rotation, f);
         link_acc[l].torque += m * rotate_back(link.rotation, t);
+    }
+    if (i < law.count) {
+        let e = bodies[i];
+        near[i] = vec4<f32>(com_of(e), e.reach);
     }
     storageBarrier();
     workgroupBarrier();

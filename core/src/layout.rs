@@ -199,8 +199,8 @@ pub struct EntityBody {
     pub count: u32,
     /// Second column.
     pub inertia_y: Vec3,
-    /// Padding to 16 bytes.
-    pub _pad0: u32,
+    /// The farthest point of its spheres from its centre of mass, m (the pairs' broad phase).
+    pub reach: f32,
     /// Third column.
     pub inertia_z: Vec3,
     /// Padding to 16 bytes.

@@ -9,6 +9,7 @@ use glam::{Quat, Vec3};
 use particle_sim_core::bodies::{Body, Sphere};
 use particle_sim_core::cpu::CpuEngine;
 use particle_sim_core::engine::Engine;
+use particle_sim_core::entities::Motion;
 use particle_sim_core::params::{Preset, SimParams};
 use particle_sim_core::particles::Particles;
 use particle_sim_core::sim::{GridOptions, Simulation};
@@ -75,4 +76,46 @@ fn a_ball_dropped_into_the_pile_steps_alike_on_both_engines() {
         let (x, y) = (a.snapshot().unwrap().by_id(), b.snapshot().unwrap().by_id());
         assert!(common::max_diff(&x.pos, &y.pos) < 1e-3, "{model}: particles {}", common::max_diff(&x.pos, &y.pos));
     }
+}
+
+#[test]
+fn bodies_hit_each_other_and_the_walls_alike_on_both_engines() {
+    // The walls', the pairs' and a static body's contacts (no particle near): one particle.
+    let mut p = Preset::Default.params();
+    p.collider_radius = 0.0;
+    let run = |engine: Box<dyn Engine>| {
+        let mut sim = Simulation::new(engine, p, 1, GridOptions::default(), 1).unwrap();
+        let mut a = ball("a", 0.1, 1000.0, Vec3::new(-0.4, 0.02, 0.5));
+        a.state.velocity = Vec3::new(2.0, 0.0, 0.0);
+        a.state.spin = Vec3::new(0.0, 3.0, 1.0);
+        sim.spawn(a).unwrap();
+        sim.spawn(ball("b", 0.1, 1000.0, Vec3::new(0.0, 0.0, 0.5))).unwrap();
+        let mut rock = ball("rock", 0.1, 1000.0, Vec3::new(0.5, 0.05, 0.3));
+        rock.motion = Motion::Static;
+        sim.spawn(rock).unwrap();
+        let mut at = Vec::new();
+        for _ in 0..3 {
+            sim.step(250).unwrap();
+            at.push(sim.entities().to_vec());
+        }
+        at
+    };
+    let (cpu, gpu) = (run(Box::new(CpuEngine::new())), run(Box::new(common::gpu())));
+    // After the hit (0.1 s) and the fall onto the floor (0.28 s); later the rolling contacts
+    // make their rounding differences grow (3e-8 m at 250 steps, 1e-6 at 750, 1e-4 at 1,500).
+    let (cpu, gpu) = (&cpu[2], &gpu[2]);
+    for (a, b) in cpu.iter().zip(gpu) {
+        eprintln!("{}: CPU {} v {}, GPU {} v {}", a.name, a.com(), a.state.velocity, b.com(), b.state.velocity);
+        assert!(a.com().distance(b.com()) < 1e-5, "{}: CPU {} vs GPU {}", a.name, a.com(), b.com());
+        assert!(a.state.velocity.distance(b.state.velocity) < 1e-3 * a.state.velocity.length().max(0.1), "{}: velocities", a.name);
+        assert!(a.state.spin.distance(b.state.spin) < 1e-3 * a.state.spin.length().max(0.1), "{}: spins", a.name);
+    }
+    // a hit b (which rolls on at +x) and bounced off the floor (0.5 m free fall would put it at
+    // 0.1 m and falling).
+    assert!(
+        cpu[1].state.velocity.x > 0.3 && cpu[0].com().z < 0.3 && cpu[0].state.velocity.z > 0.0,
+        "{:?} {:?}",
+        cpu[0].state,
+        cpu[1].state
+    );
 }

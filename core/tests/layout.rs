@@ -158,7 +158,7 @@ fn colliders_links_wrenches_pack_uniforms_and_stats_partials_match_naga_layout()
             "inertia_x" => offset_of!(EntityBody, inertia_x),
             "count" => offset_of!(EntityBody, count),
             "inertia_y" => offset_of!(EntityBody, inertia_y),
-            "_pad0" => offset_of!(EntityBody, _pad0),
+            "reach" => offset_of!(EntityBody, reach),
             "inertia_z" => offset_of!(EntityBody, inertia_z),
             "_pad1" => offset_of!(EntityBody, _pad1),
             "accel" => offset_of!(EntityBody, accel),

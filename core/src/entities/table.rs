@@ -47,6 +47,7 @@ impl EntityTable {
                 inertia_x: i.x_axis,
                 count: e.shape.spheres.len() as u32,
                 inertia_y: i.y_axis,
+                reach: reach(e),
                 inertia_z: i.z_axis,
                 accel: e.acceleration.0,
                 angular_accel: e.acceleration.1,
