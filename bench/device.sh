@@ -21,6 +21,8 @@
 #                                       seed's at 16,384 .. 4,194,304 (bench/granular_cost.sh)
 #   bash bench/device.sh entities       the GPU tests, then 16 free bodies' cost beside the pile
 #                                       alone at 16,384 .. 1,048,576 (bench/src/entity_cost.rs)
+#   bash bench/device.sh entities_ab    the stage times with and without 16 balls of
+#                                       devbin/particle_sim_prev and this binary, then entity_cost
 # `image` adds the node's image topic against its stepping. `full` also measures the sphere-set
 # cost (bench/sphere_cost.sh --backend gpu). Writes under $OUT (at most 8 files): gpu.txt,
 # tests.log, sweeps.json (every sweep by label), sweep.log, image.txt, spheres.txt, summary.txt,
@@ -157,6 +159,17 @@ case "$what" in
     gpu_tests 150
     BIN=$B REPS=2 bash bench/granular_cost.sh --backend gpu 16384 262144 1048576 4194304 > "$OUT/granular.txt" 2>&1
     cat "$OUT/granular.txt"
+    exit 0
+    ;;
+  entities_ab)
+    # The stage times of devbin/particle_sim_prev and this binary, the pile alone and with 16
+    # balls (`bench --bodies`), interleaved, twice; then this binary's entity_cost.
+    for rep in 1 2; do for n in 16384 262144; do for bin in particle_sim_prev particle_sim; do for b in 0 16; do
+      devbin/$bin bench --backend gpu --preset default --particles $n --bodies $b --steps 3000 --warmup 1000 --json 2>> "$OUT/sweep.log" \
+        | python3 -c "import json,sys; r=json.loads(sys.stdin.readline()); print('$bin', $n, $b, round(1e6/r['steps_per_second'],1), 'us/step', {k: round(v*1000,1) for k,v in (r['stage_ms'] or [])})"
+    done; done; done; done | tee "$OUT/entities_ab.txt"
+    devbin/entity_cost --backend gpu 16384 262144 1048576 > "$OUT/entities.txt" 2>> "$OUT/sweep.log"
+    cat "$OUT/entities.txt"
     exit 0
     ;;
   entities)
