@@ -21,13 +21,19 @@ pub const GRANULAR_PROBE_COUNTS: [u32; 2] = [512, 256];
 /// Head-room a probed count must leave: its measured step rate at least this many times the rate
 /// asked (the node's other threads and the machine's other load take their share).
 pub const REALTIME_MARGIN: f64 = 1.25;
+/// How much slower the pile steps than the fresh block the probe times (the grid reset falls and
+/// spreads into a pile with more contacts): the fastest probes 1.26-1.28x, the slowest
+/// 1.08-1.29x, at 4,096 particles here (`probe_state`, BENCHMARKS.md). A count is kept when it
+/// would keep [`REALTIME_MARGIN`] as a pile.
+pub const PILE_SLOWDOWN: f64 = 1.25;
 /// Wall time of one probe.
 const PROBE_TIME: std::time::Duration = std::time::Duration::from_millis(150);
 
 impl SceneConfig {
     /// [`Self::open`] for a run that must keep up with `steps_per_second` (the node): on the CPU
     /// reference, with no count given, the largest of [`CPU_PROBE_COUNTS`] (up to the scene's)
-    /// whose measured step rate here has [`REALTIME_MARGIN`] (else the smallest), said in the log
+    /// whose measured step rate here has [`REALTIME_MARGIN`] times [`PILE_SLOWDOWN`] (else the
+    /// smallest), said in the log
     /// with the figures.
     pub fn open_realtime(&self, steps_per_second: f64) -> Result<Simulation, SimError> {
         let (engine, kind) = open_engine_kind(&self.engine)?;
@@ -44,13 +50,16 @@ impl SceneConfig {
             }
             let rate = probe_rate(&mut sim, PROBE_TIME)?;
             measured.push(format!("{n}: {rate:.0}"));
-            fast = rate >= REALTIME_MARGIN * steps_per_second;
+            fast = rate >= REALTIME_MARGIN * PILE_SLOWDOWN * steps_per_second;
             if fast {
                 break;
             }
         }
         let why = if fast {
-            format!("the largest count measured here to step {REALTIME_MARGIN}x the {steps_per_second:.0} steps/s real time asks")
+            format!(
+                "the largest count measured here to step {REALTIME_MARGIN}x the {steps_per_second:.0} steps/s real time asks, \
+                 {PILE_SLOWDOWN}x more for the pile it becomes"
+            )
         } else {
             format!("the smallest tried; none steps the {steps_per_second:.0} steps/s real time asks here, so it runs slower")
         };
@@ -67,7 +76,7 @@ impl SceneConfig {
 }
 
 /// Steps per second for about `time` of stepping from the state now (after a short warm-up).
-fn probe_rate(sim: &mut Simulation, time: std::time::Duration) -> Result<f64, SimError> {
+pub fn probe_rate(sim: &mut Simulation, time: std::time::Duration) -> Result<f64, SimError> {
     sim.step(4)?;
     sim.sync()?;
     let (t0, mut steps) = (std::time::Instant::now(), 0u64);
