@@ -24,7 +24,7 @@ model; `core/src/lib.rs` maps everything below the front ends.
   parameter services), `ros::start` (`--ros-args`, the participant's environment, the
   validated start configuration), `ros::services` (simulation_interfaces control and entities, the node's commands),
   `ros::inputs` (subscriptions, collider bodies: sphere-set links and single spheres on TF
-  frames and pose topics, the TF buffer), `ros::outputs` (one file per periodic output, and the
+  frames and pose topics, the TF buffer, the kinematic entities' pose topics), `ros::outputs` (one file per periodic output, and the
   one timer rule: the cloud, packed by the engine into the message's buffer and written on its
   own thread; the camera and depth points; stats and status; markers; the node's TF frames; the
   contact wrench of every link; `/clock`), and `ros::node`, which sets them up and runs the

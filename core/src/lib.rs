@@ -31,8 +31,10 @@ Layers point one way, top to bottom: [`sim`] → engines → model.
 - [`bodies`]: the collider bodies (links, each a set of spheres with its frame), packed with the
   broad phase both engines read; [`entities`]: free bodies (static, kinematic, dynamic: a mass,
   an inertia, spheres), made from a URDF body (`entities/spawn.rs`) and stepped after each
-  particle step on the wrench the engine summed (`entities/dynamics.rs`, the rule; the
-  simulation's side is `sim/entities.rs`), their spheres packed after the robot's links; [`sphere_set`]: cuRobo's `collision_spheres` files, read into
+  particle step on the wrench the engine summed (`entities/dynamics.rs`, the rule and the CPU
+  twin of `shaders/entities.wgsl` ↔ `stages/entities.rs`, where the GPU steps them itself in
+  batches; `entities/table.rs` is what it is given and gives back; the simulation's side is
+  `sim/entities.rs`), their spheres packed after the robot's links; [`sphere_set`]: cuRobo's `collision_spheres` files, read into
   links of spheres.
 - [`camera`]: the pinhole camera (pose, field of view, image size) images are drawn through.
 - [`render`]: sphere-impostor images, drawn from the GPU engine's buffers or from host particles

@@ -144,6 +144,17 @@ fn colliders_links_wrenches_pack_uniforms_and_stats_partials_match_naga_layout()
         "hi" => Some(offset_of!(StatsPartial, hi)),
         _ => None,
     });
+}
+
+#[test]
+fn entity_bodies_and_laws_match_naga_layout() {
+    let check = |name: &str, size: usize, rust: &dyn Fn(&str) -> Option<usize>| {
+        let (wgsl_size, members) = wgsl_struct(name);
+        assert_eq!(wgsl_size, size, "{name} size");
+        for (m, offset) in members {
+            assert_eq!(Some(offset), rust(&m), "{name}.{m}");
+        }
+    };
     check("EntityBody", size_of::<EntityBody>(), &|m| {
         Some(match m {
             "position" => offset_of!(EntityBody, position),

@@ -19,7 +19,9 @@ use crate::layout::{EntityBody, SimUniforms, Wrench};
 use crate::particles::{Particles, Snapshot};
 use crate::pointcloud::{CloudRequest, PackedCloud};
 use crate::stages::collide::CollideThreads;
-use crate::stages::{State, StepBindings, StepPipeline, Tuning, STAGE_NAMES};
+use crate::stages::{State, StepBindings, StepPipeline, Tuning};
+
+mod profile;
 
 /// Steps recorded per submission (bounds the command buffer size).
 const STEPS_PER_SUBMIT: u32 = 512;
@@ -149,44 +151,6 @@ impl GpuEngine {
             self.hashed = false;
         }
         Ok(())
-    }
-
-    /// Runs one profiled step per iteration and returns the mean GPU time of each stage in ms
-    /// (None without timestamp queries).
-    pub fn profile_stages(&mut self, u: &SimUniforms, iterations: u32) -> Result<Option<Vec<(&'static str, f64)>>, SimError> {
-        if !self.ctx.timestamps {
-            return Ok(None);
-        }
-        self.write_uniforms(u)?;
-        let count = 2 * STAGE_NAMES.len() as u32;
-        let qs =
-            self.ctx.device.create_query_set(&wgpu::QuerySetDescriptor { label: Some("stages"), ty: wgpu::QueryType::Timestamp, count });
-        let resolve = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("timestamps"),
-            size: count as u64 * 8,
-            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
-        let period = self.ctx.queue.get_timestamp_period() as f64;
-        let mut sums = vec![0.0f64; STAGE_NAMES.len()];
-        for _ in 0..iterations {
-            let (b, g) = self.loaded()?;
-            let mut enc = self.ctx.device.create_command_encoder(&Default::default());
-            // Unused stages keep zero stamps: clear by resolving a fresh set each time.
-            let s = self.pipeline.encode_profiled_step(&mut enc, g, b, self.state, self.hashed, self.measured(u), &qs);
-            self.hashed = true;
-            enc.resolve_query_set(&qs, 0..count, &resolve, 0);
-            self.ctx.queue.submit([enc.finish()]);
-            self.state = s;
-            let raw = resources::read_buffer(&self.ctx, &resolve, count as u64 * 8)?;
-            let t: Vec<u64> = bytemuck::pod_collect_to_vec(&raw);
-            for (k, sum) in sums.iter_mut().enumerate() {
-                if t[2 * k + 1] > t[2 * k] {
-                    *sum += (t[2 * k + 1] - t[2 * k]) as f64 * period * 1e-6;
-                }
-            }
-        }
-        Ok(Some(STAGE_NAMES.iter().zip(sums).map(|(n, s)| (*n, s / iterations as f64)).collect()))
     }
 
     /// Records copies of the state into `dst` (layout: pos, vel, overflow, and under a granular
