@@ -96,21 +96,14 @@ fn render_uniforms_match_naga_layout() {
 
 #[test]
 fn colliders_links_wrenches_pack_uniforms_and_stats_partials_match_naga_layout() {
-    let check = |name: &str, size: usize, rust: &dyn Fn(&str) -> Option<usize>| {
-        let (wgsl_size, members) = wgsl_struct(name);
-        assert_eq!(wgsl_size, size, "{name} size");
-        for (m, offset) in members {
-            assert_eq!(Some(offset), rust(&m), "{name}.{m}");
-        }
-    };
-    check("Collider", size_of::<Collider>(), &|m| match m {
+    check_struct("Collider", size_of::<Collider>(), &|m| match m {
         "center" => Some(offset_of!(Collider, center)),
         "radius" => Some(offset_of!(Collider, radius)),
         "velocity" => Some(offset_of!(Collider, velocity)),
         "link" => Some(offset_of!(Collider, link)),
         _ => None,
     });
-    check("Link", size_of::<Link>(), &|m| match m {
+    check_struct("Link", size_of::<Link>(), &|m| match m {
         "origin" => Some(offset_of!(Link, origin)),
         "first" => Some(offset_of!(Link, first)),
         "rotation" => Some(offset_of!(Link, rotation)),
@@ -120,7 +113,7 @@ fn colliders_links_wrenches_pack_uniforms_and_stats_partials_match_naga_layout()
         "_pad2" => Some(offset_of!(Link, _pad2)),
         _ => None,
     });
-    check("PackUniforms", size_of::<PackUniforms>(), &|m| match m {
+    check_struct("PackUniforms", size_of::<PackUniforms>(), &|m| match m {
         "n" => Some(offset_of!(PackUniforms, n)),
         "words" => Some(offset_of!(PackUniforms, words)),
         "fields" => Some(offset_of!(PackUniforms, fields)),
@@ -131,14 +124,14 @@ fn colliders_links_wrenches_pack_uniforms_and_stats_partials_match_naga_layout()
         "_pad1" => Some(offset_of!(PackUniforms, _pad1)),
         _ => None,
     });
-    check("Wrench", size_of::<Wrench>(), &|m| match m {
+    check_struct("Wrench", size_of::<Wrench>(), &|m| match m {
         "force" => Some(offset_of!(Wrench, force)),
         "_pad0" => Some(offset_of!(Wrench, _pad0)),
         "torque" => Some(offset_of!(Wrench, torque)),
         "_pad1" => Some(offset_of!(Wrench, _pad1)),
         _ => None,
     });
-    check("StatsPartial", size_of::<StatsPartial>(), &|m| match m {
+    check_struct("StatsPartial", size_of::<StatsPartial>(), &|m| match m {
         "sum" => Some(offset_of!(StatsPartial, sum)),
         "lo" => Some(offset_of!(StatsPartial, lo)),
         "hi" => Some(offset_of!(StatsPartial, hi)),
@@ -148,14 +141,7 @@ fn colliders_links_wrenches_pack_uniforms_and_stats_partials_match_naga_layout()
 
 #[test]
 fn entity_bodies_and_laws_match_naga_layout() {
-    let check = |name: &str, size: usize, rust: &dyn Fn(&str) -> Option<usize>| {
-        let (wgsl_size, members) = wgsl_struct(name);
-        assert_eq!(wgsl_size, size, "{name} size");
-        for (m, offset) in members {
-            assert_eq!(Some(offset), rust(&m), "{name}.{m}");
-        }
-    };
-    check("EntityBody", size_of::<EntityBody>(), &|m| {
+    check_struct("EntityBody", size_of::<EntityBody>(), &|m| {
         Some(match m {
             "position" => offset_of!(EntityBody, position),
             "mass" => offset_of!(EntityBody, mass),
@@ -179,7 +165,7 @@ fn entity_bodies_and_laws_match_naga_layout() {
             _ => return None,
         })
     });
-    check("EntityLaw", size_of::<EntityLaw>(), &|m| {
+    check_struct("EntityLaw", size_of::<EntityLaw>(), &|m| {
         Some(match m {
             "walls" => offset_of!(EntityLaw, walls),
             "pairs" => offset_of!(EntityLaw, pairs),
@@ -190,4 +176,13 @@ fn entity_bodies_and_laws_match_naga_layout() {
             _ => return None,
         })
     });
+}
+
+/// Struct `name` of common.wgsl is `size` bytes with each member at the offset `rust` gives.
+fn check_struct(name: &str, size: usize, rust: &dyn Fn(&str) -> Option<usize>) {
+    let (wgsl_size, members) = wgsl_struct(name);
+    assert_eq!(wgsl_size, size, "{name} size");
+    for (m, offset) in members {
+        assert_eq!(Some(offset), rust(&m), "{name}.{m}");
+    }
 }
