@@ -5,6 +5,7 @@ wrench topic) and a light one floating above a heavy one; momentum and angular m
 a block of particles (the cloud's velocities and spins, the ball's state); the README's snippet."""
 
 import math
+import time
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, Vector3, WrenchStamped
@@ -323,20 +324,38 @@ def test_a_kinematic_entity_follows_its_pose_topic(ros, start_node):
         pub.publish(m)
         ros.spin_for(0.02)
 
+    # A client made once: a call takes a few turns, not the 0.25 s that stops the pusher.
+    client = ros.node.create_client(GetEntityState, "/get_entity_state")
+    ros.spin_until(client.service_is_ready, 15, "get_entity_state")
+
+    def sample():
+        fut = client.call_async(GetEntityState.Request(entity="pusher"))
+        ros.spin_until(fut.done, 10, "the pusher's state")
+        return fut.result().state
+
+    # Until the node's reader has matched this publisher (best effort: poses before are lost).
+    t0 = time.monotonic()
+    while abs(sample().pose.position.x - (table[0] + 0.002)) > 1e-5:
+        assert time.monotonic() - t0 < 15, "the first pose taken"
+        command(1)
     samples = []
-    for k in range(150):
+    for k in range(2, 150):
         command(k)
-        if k in (60, 120):
-            samples.append(state(ros, "pusher").state)
-    a, b = samples
+        if k in (40, 60, 80, 100, 120):
+            samples.append(sample())
+    a, b = samples[0], samples[-1]
     dt = stamp_s(b.header) - stamp_s(a.header)
     assert dt > 0.1, dt
     dx = b.pose.position.x - a.pose.position.x
     yaw = lambda s: 2 * math.atan2(s.pose.orientation.z, s.pose.orientation.w)
-    # Where it was told (the table's offset added), at the twist of its motion in simulated time.
+    # Where it was told (the table's offset added), at the twist of its motion in simulated time
+    # (the mean of the samples': each is the motion over the last 0.1 s, which a loaded machine's
+    # uneven stepping makes uneven).
     assert abs(b.pose.position.y - table[1]) < 1e-5 and abs(b.pose.position.z - table[2]) < 1e-5, b.pose.position
-    assert dx > 0.05 and abs(b.twist.linear.x / (dx / dt) - 1) < 0.3, (b.twist.linear.x, dx / dt)
-    assert abs(b.twist.angular.z / ((yaw(b) - yaw(a)) / dt) - 1) < 0.3, (b.twist.angular.z, (yaw(b) - yaw(a)) / dt)
+    vx = np.mean([s.twist.linear.x for s in samples])
+    wz = np.mean([s.twist.angular.z for s in samples])
+    assert dx > 0.05 and abs(vx / (dx / dt) - 1) < 0.3, ([s.twist.linear.x for s in samples], dx / dt)
+    assert abs(wz / ((yaw(b) - yaw(a)) / dt) - 1) < 0.3, ([s.twist.angular.z for s in samples], (yaw(b) - yaw(a)) / dt)
     # Quiet: at rest where it was last put.
     ros.spin_until(lambda: np.abs(xyz(state(ros, "pusher").state.twist.linear)).max() == 0.0, 10, "the pusher at rest")
     rest = xyz(state(ros, "pusher").state.pose.position)

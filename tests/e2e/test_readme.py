@@ -43,12 +43,18 @@ def test_the_readme_topic_table_is_what_the_node_advertises(ros, start_node, tmp
     t = TransformStamped()
     t.header.frame_id, t.child_frame_id, t.transform.rotation.w = "world", "tool0", 1.0
     static.publish(TFMessage(transforms=[t]))
+    # A kinematic entity: its cmd_pose/<entity> and wrench/<entity>.
+    from test_entities import ball_urdf, spawn
+    from simulation_interfaces.msg import Result
+    joint = '<joint name="j" type="floating"><parent link="world"/><child link="body"/></joint>'
+    assert spawn(ros, "pusher", ball_urdf(0.05, 1.0, joint)).result.result == Result.OK
     rows = readme_topics()
     assert len(rows) >= 20, rows
     ours = lambda: {n: ty for n, ty in ros.node.get_topic_names_and_types()
                     if ros.node.get_publishers_info_by_topic(n) and any(i.node_name == "particle_sim" for i in ros.node.get_publishers_info_by_topic(n))
                     or any(i.node_name == "particle_sim" for i in ros.node.get_subscriptions_info_by_topic(n))}
-    ros.spin_until(lambda: "/wrench/tool0" in ours() and "/depth/points" in ours(), 30, "the node's topics, /wrench/tool0 among them")
+    ros.spin_until(lambda: {"/wrench/tool0", "/depth/points", "/cmd_pose/pusher"} <= set(ours()), 30,
+                   "the node's topics, /wrench/tool0 and /cmd_pose/pusher among them")
     advertised = ours()
     standard = {"/rosout", "/parameter_events"}
     for topic, types in advertised.items():

@@ -3,9 +3,9 @@ Kinematic entities moved by a pose topic: each kinematic entity reads geometry_m
 on `cmd_pose/<entity>` (the name made a topic as its wrench's is), best effort so that any
 publisher matches. Each turn the newest pose is its frame's pose (in the cloud's frame; `world`
 or an empty frame mean it too; another frame is moved into the cloud's through TF at the
-pose's stamp), and its twist is the motion since the pose before, bounded as the collider
-spheres' is (half a particle radius a step at its farthest sphere), so the particles feel it
-move (between poses it moves on at that twist). Poses that stop coming for [`POSE_TIMEOUT`]
+pose's stamp), and its twist is the motion over the last [`TWIST_WINDOW`] of simulated time,
+bounded as the collider spheres' is (half a particle radius a step at its farthest sphere), so
+the particles feel it move (between poses it moves on at that twist). Poses that stop coming for [`POSE_TIMEOUT`]
 leave it at rest at the last pose it was given. A refused pose
 (not finite, not a unit quaternion, a frame TF does not know) is said once until one is taken.
 */
@@ -26,11 +26,20 @@ use crate::ros::wire::{qos, PoseStamped};
 use crate::ros::Effects;
 use crate::sim::{EntityUpdate, Simulation};
 
+/// The twist is the motion over this much simulated time (the poses of a turn come in bursts:
+/// over one pose's interval the motion per simulated second jitters with the turns).
+pub const TWIST_WINDOW: f64 = 0.1;
+
+/// Poses a twist's window holds at most (a 1 kHz publisher's in a 0.1 s window).
+const WINDOW_POSES: usize = 128;
+
 /// One kinematic entity's topic and what it last took.
 struct Follow {
     sub: Subscription<PoseStamped>,
     /// The last pose taken: origin, orientation, simulated time, wall time.
     last: Option<(Vec3, Quat, f64, Instant)>,
+    /// The poses taken within [`TWIST_WINDOW`] before the last: origin, orientation, simulated time.
+    window: std::collections::VecDeque<(Vec3, Quat, f64)>,
     /// Whether its twist was set to rest after its poses stopped.
     stopped: bool,
     /// Whether a refusal was said since the last pose taken.
@@ -53,7 +62,8 @@ impl EntityPoses {
             if !self.follow.contains_key(&name) {
                 match names.sub(node, "", &topic_under("cmd_pose", &name), &qos::best_effort()) {
                     Ok(sub) => {
-                        self.follow.insert(name.clone(), Follow { sub, last: None, stopped: true, said: false });
+                        let window = Default::default();
+                        self.follow.insert(name.clone(), Follow { sub, last: None, window, stopped: true, said: false });
                     }
                     Err(e) => {
                         out.refused.push(format!("no pose topic for {}: {e}", crate::params::short(&name)));
@@ -84,7 +94,13 @@ impl Follow {
         });
         match placed {
             Ok((p, q)) => {
-                self.last = Some((p, q, sim.sim_time(), Instant::now()));
+                let t = sim.sim_time();
+                self.last = Some((p, q, t, Instant::now()));
+                self.window.push_back((p, q, t));
+                // Kept: the newest pose at least a window old, and every later one.
+                while self.window.len() > WINDOW_POSES || self.window.get(1).is_some_and(|w| t - w.2 >= TWIST_WINDOW) {
+                    self.window.pop_front();
+                }
                 (self.stopped, self.said) = (false, false);
             }
             Err(why) if !self.said => {
@@ -95,10 +111,10 @@ impl Follow {
         }
     }
 
-    /// The twist of a move to `(p, q)` from the last pose, over the simulated time between
-    /// them (none passed, paused: at rest), bounded as a collider's motion.
+    /// The twist of a move to `(p, q)` from the oldest pose of the window, over the simulated
+    /// time between them (none passed, paused: at rest), bounded as a collider's motion.
     fn twist(&self, name: &str, p: Vec3, q: Quat, sim: &Simulation) -> (Vec3, Vec3) {
-        let Some((p0, q0, t0, _)) = self.last.filter(|l| sim.sim_time() > l.2) else { return (Vec3::ZERO, Vec3::ZERO) };
+        let Some(&(p0, q0, t0)) = self.window.front().filter(|w| sim.sim_time() > w.2) else { return (Vec3::ZERO, Vec3::ZERO) };
         let v = motion_velocity(sim, p, Some((p0, t0)), Vec3::ZERO);
         let mut turn = q * q0.inverse();
         if turn.w < 0.0 {
@@ -122,6 +138,7 @@ impl Follow {
             return;
         }
         self.stopped = true;
+        self.window.clear();
         let _ = sim.set_entity_state(name, EntityUpdate { pose: Some((p, q)), twist: Some((Vec3::ZERO, Vec3::ZERO)) });
     }
 }
