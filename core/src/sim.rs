@@ -42,7 +42,9 @@ pub struct Simulation {
     entities: Vec<crate::entities::Entity>,
     /// Impulses taken from the engine by the entities' steps, kept for [`Self::take_impulses`].
     held: Vec<crate::layout::Wrench>,
-    /// Whether the engine steps the moving entities itself ([`Engine::set_entities`]).
+    /// Whether the engine steps moving entities itself ([`Engine::set_entities`]: asked once).
+    engine_steps_entities: bool,
+    /// Whether it steps them now.
     entities_on_engine: bool,
     /// Whether an entity was said to have outrun its broad-phase margin.
     said_overrun: bool,
@@ -81,6 +83,7 @@ impl Simulation {
             bodies: Vec::new(),
             entities: Vec::new(),
             held: Vec::new(),
+            engine_steps_entities: false,
             entities_on_engine: false,
             said_overrun: false,
             entity_reads: 0,
@@ -95,6 +98,7 @@ impl Simulation {
         sim.check_model(&sim.params)?;
         let state = scene::reset(ResetKind::Grid, &sim.params, n as usize, &mut sim.rng);
         sim.engine.set_bodies(&sim.packed)?;
+        sim.engine_steps_entities = sim.engine.set_entities(&crate::entities::table::EntityTable::default())?;
         sim.load(state)?;
         let g = sim.grid;
         info!("simulation: {n} particles on {}, grid {:?} {:?}", sim.engine.name(), g.size, g.strategy);

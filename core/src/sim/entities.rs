@@ -10,14 +10,6 @@ moving sphere stay within [`ENTITY_MARGIN`] particle radii of where the broad ph
 after each single step.
 */
 
-/// How far beyond its reach the broad phase lists a moving entity's sphere while an engine
-/// steps it, in particle radii.
-pub const ENTITY_MARGIN: f32 = 4.0;
-
-/// Most steps an engine takes with moving entities before they are read back (one read per
-/// batch costs a round trip to the GPU).
-pub const MOST_ENTITY_STEPS: u64 = 64;
-
 use glam::{Quat, Vec3};
 
 use super::Simulation;
@@ -26,6 +18,14 @@ use crate::entities::table::{self, EntityTable};
 use crate::entities::{check_pose, dynamics, Entity, Motion, StateError, MAX_ENTITIES};
 use crate::error::SimError;
 use crate::layout::{Wrench, MAX_SPHERES};
+
+/// How far beyond its reach the broad phase lists a moving entity's sphere while an engine
+/// steps it, in particle radii.
+pub const ENTITY_MARGIN: f32 = 4.0;
+
+/// Most steps an engine takes with moving entities before they are read back (one read per
+/// batch costs a round trip to the GPU).
+pub const MOST_ENTITY_STEPS: u64 = 64;
 
 /// A new state for an entity: each part None where it is kept.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -175,14 +175,14 @@ impl Simulation {
             }
             return Ok(None);
         }
+        if !self.engine_steps_entities {
+            return Ok(Some(1));
+        }
         let first_link = 1 + self.bodies.len();
         let first_sphere = self.packed.links.get(first_link).map_or(self.packed.spheres.len(), |l| l.first as usize);
         let t = EntityTable::new(&self.entities, first_link as u32, first_sphere as u32, &self.params);
         let was = self.entities_on_engine;
         self.entities_on_engine = self.engine.set_entities(&t)?;
-        if !self.entities_on_engine {
-            return Ok(Some(1));
-        }
         if !was {
             // The margin enters the broad phase.
             self.repack()?;
