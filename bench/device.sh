@@ -22,7 +22,8 @@
 #   bash bench/device.sh entities       the GPU tests, then 16 free bodies' cost beside the pile
 #                                       alone at 16,384 .. 1,048,576 (bench/src/entity_cost.rs)
 #   bash bench/device.sh entities_ab    the GPU tests, the stage times with and without 16 balls of
-#                                       this binary and each devbin/particle_sim_NAME, then entity_cost
+#                                       this binary and each devbin/particle_sim_NAME, then each
+#                                       devbin/entity_cost and entity_cost_NAME
 # `image` adds the node's image topic against its stepping. `full` also measures the sphere-set
 # cost (bench/sphere_cost.sh --backend gpu). Writes under $OUT (at most 8 files): gpu.txt,
 # tests.log, sweeps.json (every sweep by label), sweep.log, image.txt, spheres.txt, summary.txt,
@@ -171,7 +172,9 @@ case "$what" in
       devbin/$bin bench --backend gpu --preset default --particles $n --bodies $b --steps 3000 --warmup 1000 --json 2>> "$OUT/sweep.log" \
         | python3 -c "import json,sys; r=json.loads(sys.stdin.readline()); print('$bin', $n, $b, round(1e6/r['steps_per_second'],1), 'us/step', {k: round(v*1000,1) for k,v in (r['stage_ms'] or [])})"
     done; done; done; done | tee "$OUT/entities_ab.txt"
-    devbin/entity_cost --backend gpu 16384 262144 1048576 > "$OUT/entities.txt" 2>> "$OUT/sweep.log"
+    for ec in $(cd devbin && ls entity_cost entity_cost_* 2>/dev/null); do
+      echo "== $ec"; devbin/$ec --backend gpu 16384 262144 1048576 2>> "$OUT/sweep.log"
+    done > "$OUT/entities.txt"
     cat "$OUT/entities.txt"
     exit 0
     ;;
