@@ -30,7 +30,7 @@ python3 tests/size_check.py
 echo "== cargo test (unit tests of both crates, naga, GPU vs CPU on the software adapter, physics, wire)"
 cargo build --release
 cargo test --release -p particle_sim_core -p particle_sim
-echo "== the patched send buffer's unit tests (vendor/rustdds)"
+echo "== the vendored crates' patch tests (vendor/rustdds's send buffer, vendor/ros2-client's dropped endpoints)"
 bash tests/vendor_tests.sh
 
 echo "== rclpy end to end (loopback-only network namespace)"
