@@ -17,9 +17,7 @@ fn main() {
         heaps.push((format!("{material}, tube lifted at 0.2 m/s"), run(&c)));
     }
     for mu in [0.1, 0.3, 0.6] {
-        let overrides = vec![("friction", mu), ("rolling_friction", 0.1)];
-        let c = Column { material: "glass_beads", overrides, radius: 0.02, tube_radius: 0.4, particles: 4000, lift_speed: 1.0 };
-        heaps.push((format!("collapsed column, friction {mu}"), run(&c)));
+        heaps.push((format!("collapsed column, friction {mu}"), run(&repose::collapsed_column(mu))));
     }
     for (name, h) in &heaps {
         println!("{name}: angle {:.1} degrees, height {:.3} m, width {:.3} m", h.angle, h.height, h.width);

@@ -1,11 +1,11 @@
 //! The angle of repose of heaps left by a lifted tube (`common/repose.rs`, on a rough floor):
 //! the materials' angles within what experiments report, and a collapsed column steeper,
-//! taller and narrower as friction rises. `bench/src/repose.rs` draws the profiles
-//! (docs/repose.svg).
+//! taller and narrower as friction rises, by 3° or more at each step. `bench/src/repose.rs`
+//! draws the profiles (docs/repose.svg).
 
 #[path = "common/repose.rs"]
 mod repose;
-use repose::{run, Column, Heap};
+use repose::{collapsed_column, run, Column, Heap};
 
 /// The heap of a material's column of `particles` in a tube of `tube_radius` lifted at `lift`.
 pub fn material_heap(material: &'static str) -> Heap {
@@ -27,14 +27,13 @@ fn a_collapsed_column_is_steeper_taller_and_narrower_as_friction_rises() {
     let heaps: Vec<Heap> = [0.1, 0.3, 0.6]
         .iter()
         .map(|&mu| {
-            let overrides = vec![("friction", mu), ("rolling_friction", 0.1)];
-            let h = run(&Column { material: "glass_beads", overrides, radius: 0.02, tube_radius: 0.4, particles: 4000, lift_speed: 1.0 });
+            let h = run(&collapsed_column(mu));
             eprintln!("mu {mu}: angle {:.1} height {:.3} width {:.3}", h.angle, h.height, h.width);
             h
         })
         .collect();
     for w in heaps.windows(2) {
         assert!(w[1].angle > w[0].angle && w[1].height > w[0].height && w[1].width < w[0].width, "{:?} then {:?}", w[0], w[1]);
+        assert!(w[1].angle - w[0].angle >= 3.0, "{:.1} -> {:.1} degrees", w[0].angle, w[1].angle);
     }
-    assert!(heaps[1].angle - heaps[0].angle >= 3.0, "0.1 -> 0.3: {:.1} -> {:.1} degrees", heaps[0].angle, heaps[1].angle);
 }

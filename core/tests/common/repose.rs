@@ -35,6 +35,17 @@ pub struct Heap {
     pub width: f32,
 }
 
+/// The collapsed column of the friction test: glass beads of friction `mu` on a floor of the
+/// same friction (the glued beads are the same material), their rolling strongly resisted (0.6,
+/// as grains that are not round roll little) so that the heap's surface fails by sliding, which
+/// friction sets; 4,000 particles in a 0.4 m tube (a column about 1.6 times as tall as its
+/// radius) lifted at 1 m/s. (With rolling 0.1 the surface fails by rolling once sliding is
+/// held, and friction past 0.3 hardly matters: docs/journal/granular-materials.md.)
+pub fn collapsed_column(mu: f64) -> Column {
+    let overrides = vec![("friction", mu), ("wall_friction", mu), ("rolling_friction", 0.6)];
+    Column { material: "glass_beads", overrides, radius: 0.02, tube_radius: 0.4, particles: 4000, lift_speed: 1.0 }
+}
+
 pub fn params(c: &Column) -> SimParams {
     let mut p = Preset::Default.params();
     p.set_str("material", c.material).unwrap();
