@@ -27,7 +27,7 @@ env = dict(os.environ, ROS_DOMAIN_ID="40", RUST_LOG="info,rustdds=warn")
 log_path = f"/tmp/churn_{mode}.log"
 log = open(log_path, "w")
 p = subprocess.Popen([str(BIN), "run", "--backend", "cpu", "--particles", "1024", "--publish-rate", "10", "--wrench-rate", "200"],
-                     stdout=log, stderr=subprocess.STDOUT, env=env)
+                     stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
 ros = Ros(40)
 ros.listen()
 print("start", rss(p.pid), flush=True)
@@ -81,6 +81,13 @@ while time.monotonic() - t0 < secs:
 print("end", k, rss(p.pid), flush=True)
 ros.spin_for(10)
 print("idle", rss(p.pid), flush=True)
-p.send_signal(signal.SIGINT); p.wait(10)
+p.send_signal(signal.SIGINT)
+try:
+    p.wait(10)
+except subprocess.TimeoutExpired:
+    # A wrapper (BIN=a heaptrack script) may not pass the signal on: stop its whole group, the
+    # node with it (one left behind stepped on for minutes).
+    os.killpg(p.pid, signal.SIGKILL)
+    p.wait()
 ros.close()
 print("log bytes", os.path.getsize(log_path))
