@@ -165,7 +165,7 @@ case "$what" in
   entities_ab)
     # The GPU tests; the stage times of this binary and every devbin/particle_sim_NAME (the
     # version before, variants), the pile alone and with 16 balls (`bench --bodies`),
-    # interleaved, twice; then this binary's entity_cost.
+    # interleaved, twice; then devbin/entity_cost and every entity_cost_NAME.
     gpu_tests 150
     bins=$(cd devbin && ls particle_sim particle_sim_* 2>/dev/null)
     for rep in 1 2; do for n in 16384 262144; do for bin in $bins; do for b in 0 16; do

@@ -11,17 +11,21 @@ root=$PWD
 # A fixed place, the files' times kept: a second run rebuilds nothing.
 work=${TMPDIR:-/tmp}/particle_sim_vendor_tests
 rm -rf "$work" && mkdir -p "$work"
-cp -a vendor/rustdds "$work/rustdds"
-cp Cargo.lock "$work/rustdds/"
-printf '\n[workspace]\n\n[dev-dependencies]\nhex-literal = "0.4"\nanyhow = "1"\ntest-log = "0.2"\ntest-case = "3"\n' >> "$work/rustdds/Cargo.toml"
-cd "$work/rustdds"
-CARGO_TARGET_DIR="$root/target/vendor-tests" cargo test --release --lib rtps::writer_send_buffer
-cp -a "$root/vendor/ros2-client" "$work/ros2-client"
-cp "$root/Cargo.lock" "$work/ros2-client/"
-# Its tests also compile the zenoh backend's wire-format module, which needs these two.
-printf '\n[workspace]\n\n[dev-dependencies]\nsha2 = "0.10"\nxxhash-rust = { version = "0.8", features = ["xxh3"] }\n\n[patch.crates-io]\nrustdds = { path = "%s/vendor/rustdds" }\n' "$root" >> "$work/ros2-client/Cargo.toml"
+# copy_out CRATE TOML: vendor/CRATE into $work/CRATE with this workspace's lock, TOML appended to
+# its Cargo.toml (a workspace of its own, what its tests need).
+copy_out() {
+  cp -a "$root/vendor/$1" "$work/$1"
+  cp "$root/Cargo.lock" "$work/$1/"
+  printf '%s' "$2" >> "$work/$1/Cargo.toml"
+}
+copy_out rustdds $'\n[workspace]\n\n[dev-dependencies]\nhex-literal = "0.4"\nanyhow = "1"\ntest-log = "0.2"\ntest-case = "3"\n'
+(cd "$work/rustdds" && CARGO_TARGET_DIR="$root/target/vendor-tests" cargo test --release --lib rtps::writer_send_buffer)
+# ros2-client's tests also compile the zenoh backend's wire-format module, which needs sha2 and
+# xxhash-rust.
+copy_out ros2-client $'\n[workspace]\n\n[dev-dependencies]\nsha2 = "0.10"\nxxhash-rust = { version = "0.8", features = ["xxh3"] }\n\n[patch.crates-io]\nrustdds = { path = "'"$root"$'/vendor/rustdds" }\n'
 cd "$work/ros2-client"
 features=dds,kilted,mio_1,mio_06
+# Built out here (the namespace reaches no registry), run in there.
 CARGO_TARGET_DIR="$root/target/vendor-tests" cargo test --release --no-default-features --features $features --lib --no-run
 bash "$root/tests/e2e/netns.sh" env CARGO_TARGET_DIR="$root/target/vendor-tests" \
   cargo test --release --no-default-features --features $features --lib node::tests::dropped_endpoints_leave_the_node_entry
