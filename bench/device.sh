@@ -165,7 +165,7 @@ case "$what" in
   entities_ab)
     # The GPU tests; the stage times of this binary and every devbin/particle_sim_NAME (the
     # version before, variants), the pile alone and with 16 balls (`bench --bodies`),
-    # interleaved, twice; then devbin/entity_cost and every entity_cost_NAME.
+    # interleaved, twice; then devbin/entity_cost and every entity_cost_NAME at ENTITY_COUNTS.
     gpu_tests 150
     bins=$(cd devbin && ls particle_sim particle_sim_* 2>/dev/null)
     for rep in 1 2; do for n in 16384 262144; do for bin in $bins; do for b in 0 16; do
@@ -173,7 +173,7 @@ case "$what" in
         | python3 -c "import json,sys; r=json.loads(sys.stdin.readline()); print('$bin', $n, $b, round(1e6/r['steps_per_second'],1), 'us/step', {k: round(v*1000,1) for k,v in (r['stage_ms'] or [])})"
     done; done; done; done | tee "$OUT/entities_ab.txt"
     for ec in $(cd devbin && ls entity_cost entity_cost_* 2>/dev/null); do
-      echo "== $ec"; devbin/$ec --backend gpu 16384 262144 1048576 2>> "$OUT/sweep.log"
+      echo "== $ec"; devbin/$ec --backend gpu ${ENTITY_COUNTS:-16384 262144 1048576} 2>> "$OUT/sweep.log"
     done > "$OUT/entities.txt"
     cat "$OUT/entities.txt"
     exit 0
