@@ -1,6 +1,6 @@
 // One step of the entities after the particles' step, on the GPU (Rust side:
 // stages/entities.rs; CPU twin: entities::dynamics, whose rule this is): one workgroup, a
-// thread per entity. It first does the wrench stage's link pass for every link (`link_wrench`:
+// thread per entity; a part of the scan stage too, which runs it in one more workgroup. It first does the wrench stage's link pass for every link (`link_wrench`:
 // one dispatch fewer a step), then every thread sums the walls' and the other bodies' pushes
 // on its entity from the state the step started from; after the barrier each takes its
 // link's particle impulse (and clears it), steps its velocities and pose, adds to its contact
@@ -173,11 +173,9 @@ fn advance(i: u32, e0: EntityBody, c0: Wrench, p: array<vec3<f32>, 2>) {
     links[e.link].rotation = e.orientation;
 }
 
-// The pass is latency-bound: each thread reads its entity and its contact sums once, at the
-// start, beside the link pass's reads.
-@compute @workgroup_size(WG_ENTITIES)
-fn entity_step(@builtin(local_invocation_id) lid: vec3<u32>) {
-    let i = lid.x;
+// The step by the workgroup's w threads (every thread calls it). The pass is latency-bound: each
+// thread reads its entity and its contact sums once, at the start, beside the link pass's reads.
+fn step_entities(i: u32, w: u32) {
     let mine = i < law.count;
     var e: EntityBody;
     var c0: Wrench;
@@ -187,7 +185,7 @@ fn entity_step(@builtin(local_invocation_id) lid: vec3<u32>) {
     }
     // The links' impulses, as `link_wrench` adds them.
     let m = select(params.particle_mass, 1.0, params.contact_model != 0u) * params.dt;
-    for (var l = i; l < params.num_links; l += WG_ENTITIES) {
+    for (var l = i; l < params.num_links; l += w) {
         let link = links[l];
         var f = vec3<f32>(0.0);
         var t = vec3<f32>(0.0);
@@ -213,4 +211,11 @@ fn entity_step(@builtin(local_invocation_id) lid: vec3<u32>) {
     if (mine) {
         advance(i, e, c0, p);
     }
+}
+
+// The step as its own dispatch (the atomic grid's steps, a batch's last step, the profiled step);
+// the sorted grid's other steps run it in the next step's scan (scan.wgsl).
+@compute @workgroup_size(WG_ENTITIES)
+fn entity_step(@builtin(local_invocation_id) lid: vec3<u32>) {
+    step_entities(lid.x, WG_ENTITIES);
 }

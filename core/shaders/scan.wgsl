@@ -69,7 +69,26 @@ fn scan_block(lid: u32, group: u32, offset_part: u32) -> u32 {
 fn scan_cells(@builtin(local_invocation_index) lid: u32,
               @builtin(workgroup_id) wid: vec3<u32>,
               @builtin(num_workgroups) nwg: vec3<u32>) {
+    scan_cells_group(lid, wid.x + wid.y * nwg.x);
+}
+
+// The same, and the step before's entity step (entities.wgsl) in the workgroup after the cells'
+// (the scan touches nothing it does): one dispatch fewer a step on the sorted grid.
+@compute @workgroup_size(WG)
+fn scan_cells_entities(@builtin(local_invocation_index) lid: u32,
+                       @builtin(workgroup_id) wid: vec3<u32>,
+                       @builtin(num_workgroups) nwg: vec3<u32>) {
     let group = wid.x + wid.y * nwg.x;
+    let cell_groups = (arrayLength(&scan_in) + WG * SCAN_RUN - 1u) / (WG * SCAN_RUN);
+    if (group == cell_groups) {
+        step_entities(lid, WG);
+        return;
+    }
+    scan_cells_group(lid, group);
+}
+
+// Workgroup `group` of scan_cells.
+fn scan_cells_group(lid: u32, group: u32) {
     // The first block of the workgroup's run.
     let block = group * WG * SCAN_RUN / SCAN_BLOCK;
     let blocks = arrayLength(&block_offsets);

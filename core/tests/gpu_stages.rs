@@ -68,7 +68,7 @@ fn grid_build(u: &SimUniforms, state: &Particles, g: &mut GpuEngine) -> Sorted {
 
     // scan: cell starts, and the sentinel after the last cell
     let sb = pl.scan.bind(&ctx.device, b);
-    run(ctx, |pass| pl.scan.encode(pass, &sb));
+    run(ctx, |pass| pl.scan.encode(pass, &sb, false));
     let mut starts = vec![0; cells + 1];
     assert_eq!(cpu::scan::exclusive_scan(&gcount, &mut starts[..cells]), N);
     starts[cells] = N;
@@ -207,7 +207,7 @@ fn scan_few_and_many_blocks() {
         b.counts.write(ctx, 0, &counts);
         b.block_totals().write(ctx, 0, &block_totals(&counts));
         let sb = scan.bind(&ctx.device, &b);
-        run(ctx, |pass| scan.encode(pass, &sb));
+        run(ctx, |pass| scan.encode(pass, &sb, false));
         let mut want = vec![0; counts.len()];
         let total = cpu::scan::exclusive_scan(&counts, &mut want);
         let got = b.starts.read(ctx).unwrap();

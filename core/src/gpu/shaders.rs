@@ -6,6 +6,9 @@ with `include_str!` so the binary needs no files at run time.
 /// `shaders/common.wgsl`: structs and helpers of every stage.
 pub const COMMON: &str = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/common.wgsl"));
 
+/// `shaders/entities.wgsl`: a stage, and a part of the scan's ([`PARTS`]).
+const ENTITIES: &str = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/entities.wgsl"));
+
 /// The stage files, by stem (the Rust wrapper in `core/src/stages/` has the same stem).
 pub const STAGES: &[(&str, &str)] = &[
     ("hash", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/hash.wgsl"))),
@@ -16,13 +19,17 @@ pub const STAGES: &[(&str, &str)] = &[
     ("wrench", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/wrench.wgsl"))),
     ("pack", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/pack.wgsl"))),
     ("stats", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/stats.wgsl"))),
-    ("entities", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/entities.wgsl"))),
+    ("entities", ENTITIES),
 ];
 
 /// The render shader (its Rust side is `core/src/render.rs`).
 pub const RENDER: (&str, &str) = ("render", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/render.wgsl")));
 
-/// Full source of a stage: common prelude + stage file.
+/// What a stage's source has after its own file: the entities' step (the scan runs the step
+/// before's in one more workgroup).
+pub const PARTS: [(&str, &str); 1] = [("scan", ENTITIES)];
+
+/// Full source of a stage: common prelude + stage file + its [`PARTS`].
 pub fn source(stem: &str) -> String {
     let body = STAGES
         .iter()
@@ -30,7 +37,8 @@ pub fn source(stem: &str) -> String {
         .find(|(s, _)| *s == stem)
         .map(|(_, b)| *b)
         .unwrap_or_else(|| panic!("no shader stage '{stem}'"));
-    format!("{COMMON}\n{body}")
+    let parts: String = PARTS.iter().filter(|(s, _)| *s == stem).map(|(_, p)| format!("\n{p}")).collect();
+    format!("{COMMON}\n{body}{parts}")
 }
 
 /// Compiles a stage into a module. With `loop_bounds` false, naga's translation leaves out the

@@ -84,6 +84,22 @@ impl EntityBuffers {
     }
 }
 
+/// What the step binds, in its table's order (the scan's `scan_cells_entities` binds them too).
+pub fn resources(b: &SimBuffers) -> [wgpu::BindingResource<'_>; 9] {
+    let (c, e) = (&b.bodies, &b.entities);
+    [
+        b.uniforms(),
+        c.spheres.bind(),
+        c.links.bind(),
+        c.sums.bind(),
+        c.impulses.bind(),
+        e.bodies.bind(),
+        e.local.bind(),
+        e.contact.bind(),
+        e.law.bind(),
+    ]
+}
+
 /// The entity stage.
 pub struct EntityStage {
     pipeline: wgpu::ComputePipeline,
@@ -100,19 +116,7 @@ impl EntityStage {
 
     /// Its bind group (no state: it reads and moves the colliders).
     pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers) -> wgpu::BindGroup {
-        let (c, e) = (&b.bodies, &b.entities);
-        let resources = [
-            b.uniforms(),
-            c.spheres.bind(),
-            c.links.bind(),
-            c.sums.bind(),
-            c.impulses.bind(),
-            e.bodies.bind(),
-            e.local.bind(),
-            e.contact.bind(),
-            e.law.bind(),
-        ];
-        TABLES[0].bind(device, &self.bgl, &resources)
+        TABLES[0].bind(device, &self.bgl, &resources(b))
     }
 
     /// Records the dispatch: one workgroup, a thread per entity.

@@ -4,7 +4,9 @@ The GPU step: one Rust wrapper per shader stage (same stem as its `.wgsl`), and
 
 One step of the counting sort: scan (cell starts; one dispatch up to `layout::FEW_BLOCKS` blocks),
 reorder (scatter into cell order; zeroes the used counters and the block totals), collide
-(contacts, the Euler step, and the next step's count + rank + block total). The hash stage
+(contacts, the Euler step, and the next step's count + rank + block total). With entities
+each step's entity step runs in the next step's scan dispatch (`encode_steps`): a dispatch fewer
+a step, where at 16,384 particles a step is a few dispatches' latency. The hash stage
 itself runs only for the first step after the positions or the uniforms changed. One step of the atomic grid: hash (clear, then slots), collide. Integrate is fused into
 collide: the sample's order (integrate, hash, sort, reorder, collide) shifted by half a step.
 Many steps go into one compute pass; wgpu puts the barriers between dispatches.
@@ -178,6 +180,16 @@ pub struct StepBindings {
 /// Records one stage into a pass; the profiled path gives each stage its own pass.
 type StageFn<'a> = Box<dyn Fn(&mut wgpu::ComputePass) + 'a>;
 
+/// Where a step's entity step runs when the steps move entities: by default in its own dispatch
+/// after the step.
+#[derive(Clone, Copy, Debug, Default)]
+struct EntitySteps {
+    /// The step before's runs in this step's scan dispatch.
+    owed: bool,
+    /// This step's runs later (the next step's scan, or after the batch).
+    deferred: bool,
+}
+
 impl StepPipeline {
     /// Compiles every stage.
     pub fn new(device: &wgpu::Device, tuning: Tuning) -> Self {
@@ -219,7 +231,7 @@ impl StepPipeline {
     /// The dispatches of one step. The counting sort hashes in collide for the next step, so its
     /// hash stage runs only when `hashed` is false (after a load, a write or new uniforms); the
     /// wrench stage runs when there are collider spheres, then the entities' step when the
-    /// steps move entities.
+    /// steps move entities, unless `entities` says it runs elsewhere.
     fn stages<'a>(
         &'a self,
         g: &'a StepBindings,
@@ -227,12 +239,14 @@ impl StepPipeline {
         s: State,
         hashed: bool,
         spheres: u32,
+        entities: EntitySteps,
     ) -> Vec<(&'static str, StageFn<'a>)> {
+        let owed = entities.owed;
         let mut out = match g.granular.as_ref().filter(|_| b.granular_law) {
-            Some((gg, gw)) => self.granular_stages(g, gg, gw, b, s, spheres),
-            None => self.seed_stages(g, b, s, hashed, spheres),
+            Some(gr) => self.granular_stages(g, gr, b, s, spheres, owed),
+            None => self.seed_stages(g, b, s, hashed, spheres, owed),
         };
-        if b.entity_count > 0 {
+        if b.entity_count > 0 && !entities.deferred {
             out.push(("entities", Box::new(move |pass| self.entities.encode(pass, &g.entities))));
         }
         out
@@ -246,13 +260,14 @@ impl StepPipeline {
         s: State,
         hashed: bool,
         spheres: u32,
+        owed: bool,
     ) -> Vec<(&'static str, StageFn<'a>)> {
         let mut out: Vec<(&'static str, StageFn<'a>)> = Vec::new();
         if !hashed || b.grid.strategy == GridStrategy::Atomic {
             out.push(("hash", Box::new(move |pass| self.hash.encode(pass, &g.hash[s.0], b))));
         }
         if b.grid.strategy == GridStrategy::Sort {
-            out.push(("scan", Box::new(move |pass| self.scan.encode(pass, &g.scan))));
+            out.push(("scan", Box::new(move |pass| self.scan.encode(pass, &g.scan, owed))));
             out.push(("reorder", Box::new(move |pass| self.reorder.encode(pass, &g.reorder[s.0], b))));
         }
         out.push(("collide", Box::new(move |pass| self.collide.encode(pass, &g.collide[s.0], b, g.threads))));
@@ -268,15 +283,15 @@ impl StepPipeline {
     fn granular_stages<'a>(
         &'a self,
         g: &'a StepBindings,
-        gg: &'a granular::GranularBindings,
-        gw: &'a [wgpu::BindGroup; 2],
+        (gg, gw): &'a (granular::GranularBindings, [wgpu::BindGroup; 2]),
         b: &'a SimBuffers,
         s: State,
         spheres: u32,
+        owed: bool,
     ) -> Vec<(&'static str, StageFn<'a>)> {
         let mut out: Vec<(&'static str, StageFn<'a>)> = vec![
             ("hash", Box::new(move |pass| self.hash.encode(pass, &g.hash[s.0], b))),
-            ("scan", Box::new(move |pass| self.scan.encode(pass, &g.scan))),
+            ("scan", Box::new(move |pass| self.scan.encode(pass, &g.scan, owed))),
             (
                 "reorder",
                 Box::new(move |pass| {
@@ -308,18 +323,25 @@ impl StepPipeline {
         spheres: u32,
     ) -> State {
         let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("steps"), timestamp_writes: None });
-        for _ in 0..steps {
-            for (_, f) in self.stages(g, b, s, hashed, spheres) {
+        // On the sorted grid each step's entity step runs in the next step's scan dispatch, the
+        // last one on its own.
+        let deferred = b.entity_count > 0 && b.grid.strategy == GridStrategy::Sort;
+        for k in 0..steps {
+            for (_, f) in self.stages(g, b, s, hashed, spheres, EntitySteps { owed: deferred && k > 0, deferred }) {
                 f(&mut pass);
             }
             s = s.next(b.grid.strategy);
             hashed = true;
         }
+        if deferred && steps > 0 {
+            self.entities.encode(&mut pass, &g.entities);
+        }
         s
     }
 
     /// Records one step with each stage in its own pass, timestamps at the start and end of each
-    /// (query `2k`, `2k+1` for stage `k` of [`STAGE_NAMES`]; stages a strategy skips are absent).
+    /// (query `2k`, `2k+1` for stage `k` of [`STAGE_NAMES`]); returns the new state and the `k` of
+    /// each stage it recorded (the others' queries are not written).
     #[allow(clippy::too_many_arguments)]
     pub fn encode_profiled_step(
         &self,
@@ -330,9 +352,12 @@ impl StepPipeline {
         hashed: bool,
         spheres: u32,
         queries: &wgpu::QuerySet,
-    ) -> State {
-        for (name, f) in self.stages(g, b, s, hashed, spheres) {
-            let k = STAGE_NAMES.iter().position(|n| *n == name).unwrap_or(0) as u32;
+    ) -> (State, Vec<usize>) {
+        let mut ran = Vec::new();
+        for (name, f) in self.stages(g, b, s, hashed, spheres, EntitySteps::default()) {
+            let k = STAGE_NAMES.iter().position(|n| *n == name).expect("a stage of STAGE_NAMES");
+            ran.push(k);
+            let k = k as u32;
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some(name),
                 timestamp_writes: Some(wgpu::ComputePassTimestampWrites {
@@ -343,7 +368,7 @@ impl StepPipeline {
             });
             f(&mut pass);
         }
-        s.next(b.grid.strategy)
+        (s.next(b.grid.strategy), ran)
     }
 }
 

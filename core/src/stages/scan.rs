@@ -2,7 +2,8 @@
 Rust side of `shaders/scan.wgsl`: the exclusive scan of the cell counts into absolute cell starts.
 The hash stage has counted the particles per block of cells (`SimBuffers::block_totals`); with at
 most [`crate::layout::FEW_BLOCKS`] blocks the scan is the one `scan_cells` dispatch, with more the totals are
-scanned first (multi-level `scan_blocks` up, `add_offsets` down).
+scanned first (multi-level `scan_blocks` up, `add_offsets` down). On the sorted grid the cells'
+pass also runs the step before's entity step (`scan_cells_entities`, `StepPipeline::encode_steps`).
 */
 
 use crate::gpu::resources::{self, slot, Bind, GpuVec, Table};
@@ -25,9 +26,11 @@ const WG: u64 = 256;
 /// The scan stage.
 pub struct Scan {
     cells: wgpu::ComputePipeline,
+    cells_entities: wgpu::ComputePipeline,
     blocks: wgpu::ComputePipeline,
     add: wgpu::ComputePipeline,
     cells_bgl: wgpu::BindGroupLayout,
+    cells_entities_bgl: wgpu::BindGroupLayout,
     blocks_bgl: wgpu::BindGroupLayout,
     add_bgl: wgpu::BindGroupLayout,
     /// Cells per thread of `scan_cells`.
@@ -42,6 +45,8 @@ pub struct ScanBindings {
     down: Vec<(wgpu::BindGroup, u64)>,
     /// (bind group, cells) of `scan_cells`.
     cells: (wgpu::BindGroup, u64),
+    /// Of `scan_cells_entities`.
+    cells_entities: wgpu::BindGroup,
 }
 
 /// The scan's bindings: the cells' pass, the block totals' levels up, their offsets down.
@@ -55,10 +60,29 @@ pub const TABLES: &[Table] = &[
         slots: &[slot(1, "scan_in", Bind::Read), slot(2, "scan_out", Bind::ReadWrite), slot(3, "block_sums", Bind::ReadWrite)],
     },
     Table { entries: &["add_offsets"], slots: &[slot(4, "block_offsets", Bind::Read), slot(5, "scan_data", Bind::ReadWrite)] },
+    // The cells' pass with the entities' step: the cells' slots, then the entity stage's.
+    Table {
+        entries: &["scan_cells_entities"],
+        slots: &[
+            slot(1, "scan_in", Bind::Read),
+            slot(2, "scan_out", Bind::ReadWrite),
+            slot(4, "block_offsets", Bind::Read),
+            slot(0, "params", Bind::Uniform),
+            slot(12, "spheres", Bind::ReadWrite),
+            slot(14, "links", Bind::ReadWrite),
+            slot(15, "sphere_sums", Bind::Read),
+            slot(16, "link_acc", Bind::ReadWrite),
+            slot(24, "bodies", Bind::ReadWrite),
+            slot(25, "local_spheres", Bind::Read),
+            slot(26, "contact", Bind::ReadWrite),
+            slot(27, "law", Bind::Read),
+        ],
+    },
 ];
 const CELLS: &Table = &TABLES[0];
 const BLOCKS: &Table = &TABLES[1];
 const ADD: &Table = &TABLES[2];
+const CELLS_ENTITIES: &Table = &TABLES[3];
 
 impl Scan {
     /// Compiles the stage with `tuning`'s loop counter choice; `scan_cells` with
@@ -67,8 +91,12 @@ impl Scan {
         let run = tuning.scan_run.unwrap_or(SCAN_RUN);
         let m = shaders::module(device, "scan", tuning.loop_bounds);
         let (cells_bgl, blocks_bgl, add_bgl) = (CELLS.layout(device), BLOCKS.layout(device), ADD.layout(device));
+        let cells_entities_bgl = CELLS_ENTITIES.layout(device);
+        let constants = [("SCAN_RUN", run as f64)];
         Self {
-            cells: resources::pipeline_with(device, &m, "scan_cells", &cells_bgl, &[("SCAN_RUN", run as f64)]),
+            cells: resources::pipeline_with(device, &m, "scan_cells", &cells_bgl, &constants),
+            cells_entities: resources::pipeline_with(device, &m, "scan_cells_entities", &cells_entities_bgl, &constants),
+            cells_entities_bgl,
             run,
             blocks: resources::pipeline(device, &m, "scan_blocks", &blocks_bgl),
             add: resources::pipeline(device, &m, "add_offsets", &add_bgl),
@@ -101,12 +129,16 @@ impl Scan {
             down.reverse();
         }
         let cells = b.counts.len;
-        let bg = CELLS.bind(device, &self.cells_bgl, &[b.counts.bind(), b.starts.bind_len(cells), offsets.bind()]);
-        ScanBindings { up, down, cells: (bg, cells) }
+        let scan = [b.counts.bind(), b.starts.bind_len(cells), offsets.bind()];
+        let bg = CELLS.bind(device, &self.cells_bgl, &scan);
+        let with: Vec<_> = scan.into_iter().chain(crate::stages::entities::resources(b)).collect();
+        let cells_entities = CELLS_ENTITIES.bind(device, &self.cells_entities_bgl, &with);
+        ScanBindings { up, down, cells: (bg, cells), cells_entities }
     }
 
-    /// Records every pass.
-    pub fn encode(&self, pass: &mut wgpu::ComputePass, bg: &ScanBindings) {
+    /// Records every pass; with `entities`, the last one also runs the entities' step (of the
+    /// step before) in one more workgroup.
+    pub fn encode(&self, pass: &mut wgpu::ComputePass, bg: &ScanBindings, entities: bool) {
         pass.set_pipeline(&self.blocks);
         for (g, len) in &bg.up {
             pass.set_bind_group(0, g, &[]);
@@ -119,9 +151,15 @@ impl Scan {
             let (x, y) = resources::groups(*len, WG);
             pass.dispatch_workgroups(x, y, 1);
         }
-        pass.set_pipeline(&self.cells);
-        pass.set_bind_group(0, &bg.cells.0, &[]);
-        let (x, y) = resources::groups(bg.cells.1, WG * self.run as u64);
+        let groups = bg.cells.1.div_ceil(WG * self.run as u64);
+        if entities {
+            pass.set_pipeline(&self.cells_entities);
+            pass.set_bind_group(0, &bg.cells_entities, &[]);
+        } else {
+            pass.set_pipeline(&self.cells);
+            pass.set_bind_group(0, &bg.cells.0, &[]);
+        }
+        let (x, y) = resources::groups(groups + entities as u64, 1);
         pass.dispatch_workgroups(x, y, 1);
     }
 }

@@ -29,18 +29,17 @@ impl GpuEngine {
         for _ in 0..iterations {
             let (b, g) = self.loaded()?;
             let mut enc = self.ctx.device.create_command_encoder(&Default::default());
-            // Unused stages keep zero stamps: clear by resolving a fresh set each time.
-            let s = self.pipeline.encode_profiled_step(&mut enc, g, b, self.state, self.hashed, self.measured(u), &qs);
+            // Only the stages this step recorded count: the others' queries hold an earlier
+            // step's stamps (the hash stage of the first step only, say).
+            let (s, ran) = self.pipeline.encode_profiled_step(&mut enc, g, b, self.state, self.hashed, self.measured(u), &qs);
             self.hashed = true;
             enc.resolve_query_set(&qs, 0..count, &resolve, 0);
             self.ctx.queue.submit([enc.finish()]);
             self.state = s;
             let raw = resources::read_buffer(&self.ctx, &resolve, count as u64 * 8)?;
             let t: Vec<u64> = bytemuck::pod_collect_to_vec(&raw);
-            for (k, sum) in sums.iter_mut().enumerate() {
-                if t[2 * k + 1] > t[2 * k] {
-                    *sum += (t[2 * k + 1] - t[2 * k]) as f64 * period * 1e-6;
-                }
+            for k in ran {
+                sums[k] += t[2 * k + 1].saturating_sub(t[2 * k]) as f64 * period * 1e-6;
             }
         }
         Ok(Some(STAGE_NAMES.iter().zip(sums).map(|(n, s)| (*n, s / iterations as f64)).collect()))
