@@ -64,6 +64,8 @@ Layers point one way, top to bottom: [`sim`] → engines → model.
   stage still runs); the CPU twin of each stage computes the same thing on the same layout, so a
   test can name the first stage where GPU and CPU diverge. A granular law's step (sorted grid
   only): hash, scan, reorder with the scatter of spins and slots, collide + integrate, wrench.
+  With entities, their step follows the wrench; on the GPU's sorted grid it runs in one more
+  workgroup of the next step's scan dispatch (the batch's last on its own).
 - Particles are stored in cell order after a sorted step; `ids` follow them (on the GPU inside the
   positions' w, the ranks inside the velocities' w: `gpu::state::pack_pos`). Nothing outside an
   engine relies on storage order.
