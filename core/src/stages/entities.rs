@@ -2,7 +2,7 @@
 Rust side of `shaders/entities.wgsl`: the entities' step on the GPU after each particle step
 (one workgroup; CPU twin `entities::dynamics`), so that moving entities cost the steps no
 round trip to the host: the engine reads their states back once per batch of steps. On the
-sorted grid the scan's `scan_cells_entities` runs it too ([`resources`] is what both bind).
+sorted grid the scan's `scan_cells_entities` runs it too ([`resources()`] is what both bind).
 */
 
 use glam::Vec4;
