@@ -36,6 +36,19 @@ pub const fn slot(binding: u32, name: &'static str, kind: Bind) -> Slot {
     Slot { binding, name, kind }
 }
 
+/// `a`'s slots then `b`'s, as one table's (an entry point that runs another stage's part too
+/// binds both; `N` is `A + B`).
+pub const fn joined<const A: usize, const B: usize, const N: usize>(a: [Slot; A], b: [Slot; B]) -> [Slot; N] {
+    assert!(A + B == N, "N must be A + B");
+    let mut out = [slot(0, "", Bind::Uniform); N];
+    let mut k = 0;
+    while k < N {
+        out[k] = if k < A { a[k] } else { b[k - A] };
+        k += 1;
+    }
+    out
+}
+
 /// The bindings of one bind group layout and the entry points that use it: the one table its
 /// layout, its bind groups and the shader check (`tests/shaders.rs`) all read.
 #[derive(Clone, Copy, Debug)]

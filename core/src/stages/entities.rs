@@ -11,27 +11,28 @@ use crate::entities::table::EntityTable;
 use crate::entities::MAX_ENTITIES;
 use crate::error::SimError;
 use crate::gpu::context::GpuContext;
-use crate::gpu::resources::{self, slot, Bind, GpuVec, Table};
+use crate::gpu::resources::{self, slot, Bind, GpuVec, Slot, Table};
 use crate::gpu::shaders;
 use crate::gpu::state::SimBuffers;
 use crate::layout::{EntityBody, EntityLaw, Wrench, MAX_SPHERES};
 use crate::stages::Tuning;
 
+/// What the entity step binds, in [`resources()`]'s order (the scan's `scan_cells_entities`
+/// binds them after its own).
+pub const SLOTS: [Slot; 9] = [
+    slot(0, "params", Bind::Uniform),
+    slot(12, "spheres", Bind::ReadWrite),
+    slot(14, "links", Bind::ReadWrite),
+    slot(15, "sphere_sums", Bind::Read),
+    slot(16, "link_acc", Bind::ReadWrite),
+    slot(24, "bodies", Bind::ReadWrite),
+    slot(25, "local_spheres", Bind::Read),
+    slot(26, "contact", Bind::ReadWrite),
+    slot(27, "law", Bind::Read),
+];
+
 /// The entity stage's bindings.
-pub const TABLES: &[Table] = &[Table {
-    entries: &["entity_step"],
-    slots: &[
-        slot(0, "params", Bind::Uniform),
-        slot(12, "spheres", Bind::ReadWrite),
-        slot(14, "links", Bind::ReadWrite),
-        slot(15, "sphere_sums", Bind::Read),
-        slot(16, "link_acc", Bind::ReadWrite),
-        slot(24, "bodies", Bind::ReadWrite),
-        slot(25, "local_spheres", Bind::Read),
-        slot(26, "contact", Bind::ReadWrite),
-        slot(27, "law", Bind::Read),
-    ],
-}];
+pub const TABLES: &[Table] = &[Table { entries: &["entity_step"], slots: &SLOTS }];
 
 /// The entities' buffers, at their largest size (a few tens of kB).
 pub struct EntityBuffers {
@@ -85,7 +86,7 @@ impl EntityBuffers {
     }
 }
 
-/// What the step binds, in its table's order (the scan's `scan_cells_entities` binds them too).
+/// What the step binds, in [`SLOTS`]' order.
 pub fn resources(b: &SimBuffers) -> [wgpu::BindingResource<'_>; 9] {
     let (c, e) = (&b.bodies, &b.entities);
     [

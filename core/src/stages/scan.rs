@@ -6,11 +6,11 @@ scanned first (multi-level `scan_blocks` up, `add_offsets` down). On the sorted 
 pass also runs the step before's entity step (`scan_cells_entities`, `StepPipeline::encode_steps`).
 */
 
-use crate::gpu::resources::{self, slot, Bind, GpuVec, Table};
+use crate::gpu::resources::{self, slot, Bind, GpuVec, Slot, Table};
 use crate::gpu::shaders;
 use crate::gpu::state::SimBuffers;
 use crate::layout::{FEW_BLOCKS, SCAN_BLOCK};
-use crate::stages::Tuning;
+use crate::stages::{entities, Tuning};
 
 /// Cells per thread of `scan_cells` on a GPU (measured in BENCHMARKS.md: 8 and 16 were slower on
 /// the H100).
@@ -51,34 +51,17 @@ pub struct ScanBindings {
 
 /// The scan's bindings: the cells' pass, the block totals' levels up, their offsets down.
 pub const TABLES: &[Table] = &[
-    Table {
-        entries: &["scan_cells"],
-        slots: &[slot(1, "scan_in", Bind::Read), slot(2, "scan_out", Bind::ReadWrite), slot(4, "block_offsets", Bind::Read)],
-    },
+    Table { entries: &["scan_cells"], slots: &CELLS_SLOTS },
     Table {
         entries: &["scan_blocks"],
         slots: &[slot(1, "scan_in", Bind::Read), slot(2, "scan_out", Bind::ReadWrite), slot(3, "block_sums", Bind::ReadWrite)],
     },
     Table { entries: &["add_offsets"], slots: &[slot(4, "block_offsets", Bind::Read), slot(5, "scan_data", Bind::ReadWrite)] },
     // The cells' pass with the entities' step: the cells' slots, then the entity stage's.
-    Table {
-        entries: &["scan_cells_entities"],
-        slots: &[
-            slot(1, "scan_in", Bind::Read),
-            slot(2, "scan_out", Bind::ReadWrite),
-            slot(4, "block_offsets", Bind::Read),
-            slot(0, "params", Bind::Uniform),
-            slot(12, "spheres", Bind::ReadWrite),
-            slot(14, "links", Bind::ReadWrite),
-            slot(15, "sphere_sums", Bind::Read),
-            slot(16, "link_acc", Bind::ReadWrite),
-            slot(24, "bodies", Bind::ReadWrite),
-            slot(25, "local_spheres", Bind::Read),
-            slot(26, "contact", Bind::ReadWrite),
-            slot(27, "law", Bind::Read),
-        ],
-    },
+    Table { entries: &["scan_cells_entities"], slots: &resources::joined::<3, 9, 12>(CELLS_SLOTS, entities::SLOTS) },
 ];
+/// The cells' pass's slots.
+const CELLS_SLOTS: [Slot; 3] = [slot(1, "scan_in", Bind::Read), slot(2, "scan_out", Bind::ReadWrite), slot(4, "block_offsets", Bind::Read)];
 const CELLS: &Table = &TABLES[0];
 const BLOCKS: &Table = &TABLES[1];
 const ADD: &Table = &TABLES[2];
@@ -131,7 +114,7 @@ impl Scan {
         let cells = b.counts.len;
         let scan = [b.counts.bind(), b.starts.bind_len(cells), offsets.bind()];
         let bg = CELLS.bind(device, &self.cells_bgl, &scan);
-        let with: Vec<_> = scan.into_iter().chain(crate::stages::entities::resources(b)).collect();
+        let with: Vec<_> = scan.into_iter().chain(entities::resources(b)).collect();
         let cells_entities = CELLS_ENTITIES.bind(device, &self.cells_entities_bgl, &with);
         ScanBindings { up, down, cells: (bg, cells), cells_entities }
     }
