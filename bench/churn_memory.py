@@ -1,10 +1,11 @@
-"""Node RSS under a flood of one input, the probe behind docs/journal.md's churn figures: the
+"""Node RSS under a flood of one input, the probe behind docs/journal/'s churn figures: the
 node at 1,024 CPU particles and 10 Hz clouds; MODE is pose (collider/pose as fast as rclpy
 sends), frame_id or frames (two 16-name collider_frames lists alternating), newframes (ever-new
 16-name lists), spawn (a kinematic and a dynamic ball spawned and deleted, ever-new names; each
 gets a wrench writer, the kinematic one a pose reader) or respawn (the same, eight names
-reused); prints RSS every 5 s, at the end and after 10 s idle. BIN=path runs another binary. In
-the loopback namespace:
+reused); prints RSS every 5 s, at the end and after 10 s idle. BIN=path runs another binary (a
+heaptrack wrapper, say); STOP=kill ends the node with SIGKILL, so that heaptrack reports what it
+held as leaked. In the loopback namespace:
     RMW_IMPLEMENTATION=rmw_fastrtps_cpp ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST \
       bash tests/e2e/netns.sh .venv/bin/python bench/churn_memory.py MODE SECONDS
 """
@@ -81,13 +82,21 @@ while time.monotonic() - t0 < secs:
 print("end", k, rss(p.pid), flush=True)
 ros.spin_for(10)
 print("idle", rss(p.pid), flush=True)
-p.send_signal(signal.SIGINT)
-try:
-    p.wait(10)
-except subprocess.TimeoutExpired:
-    # A wrapper (BIN=a heaptrack script) may not pass the signal on: stop its whole group, the
-    # node with it (one left behind stepped on for minutes).
-    os.killpg(p.pid, signal.SIGKILL)
-    p.wait()
+if os.environ.get("STOP") == "kill":
+    # The node killed where it stands, its wrapper left to finish: under heaptrack what the node
+    # holds then is reported as leaked (a clean exit frees it all).
+    pids = subprocess.run(["pgrep", "-g", str(p.pid), "-x", "particle_sim"], capture_output=True, text=True).stdout.split()
+    for pid in pids:
+        os.kill(int(pid), signal.SIGKILL)
+    p.wait(300)
+else:
+    p.send_signal(signal.SIGINT)
+    try:
+        p.wait(10)
+    except subprocess.TimeoutExpired:
+        # A wrapper (BIN=a heaptrack script) may not pass the signal on: stop its whole group, the
+        # node with it (one left behind stepped on for minutes).
+        os.killpg(p.pid, signal.SIGKILL)
+        p.wait()
 ros.close()
 print("log bytes", os.path.getsize(log_path))

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# The unit tests of the vendored crates' patches (vendor/*/PATCHED.md): rustdds' send buffer, and
-# ros2-client's dropped endpoints. The vendored crates are not workspace members (they are
-# [patch]es, their dev-dependencies stripped), so each is copied out, given what it needs back,
-# and tested there against this workspace's Cargo.lock and target dir. The send buffer's tests
-# open no socket; ros2-client's opens a DDS participant, so it runs in the loopback-only
-# network namespace (tests/e2e/netns.sh).
+# The unit tests of the vendored crates' patches (vendor/*/PATCHED.md): rustdds' send buffer,
+# reader sample cache and deadline timer, and ros2-client's dropped endpoints. The vendored crates are not workspace
+# members (they are [patch]es, their dev-dependencies stripped), so each is copied out, given
+# what it needs back, and tested there against this workspace's Cargo.lock and target dir.
+# rustdds' tests open no socket; ros2-client's opens a DDS participant, so it runs in the
+# loopback-only network namespace (tests/e2e/netns.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
@@ -19,7 +19,7 @@ copy_out() {
   printf '%s' "$2" >> "$work/$1/Cargo.toml"
 }
 copy_out rustdds $'\n[workspace]\n\n[dev-dependencies]\nhex-literal = "0.4"\nanyhow = "1"\ntest-log = "0.2"\ntest-case = "3"\n'
-(cd "$work/rustdds" && CARGO_TARGET_DIR="$root/target/vendor-tests" cargo test --release --lib rtps::writer_send_buffer)
+(cd "$work/rustdds" && CARGO_TARGET_DIR="$root/target/vendor-tests" cargo test --release --lib -- rtps::writer_send_buffer dds::with_key::datasample_cache rtps::reader::tests::only_a_finite_deadline_is_timed)
 # ros2-client's tests also compile the zenoh backend's wire-format module, which needs sha2 and
 # xxhash-rust.
 copy_out ros2-client $'\n[workspace]\n\n[dev-dependencies]\nsha2 = "0.10"\nxxhash-rust = { version = "0.8", features = ["xxh3"] }\n\n[patch.crates-io]\nrustdds = { path = "'"$root"$'/vendor/rustdds" }\n'
