@@ -1,7 +1,8 @@
 // One step of the entities after the particles' step, on the GPU (Rust side:
 // stages/entities.rs; CPU twin: entities::dynamics, whose rule this is): one workgroup, a
-// thread per entity; a part of the scan stage too, which runs it in one more workgroup. It first does the wrench stage's link pass for every link (`link_wrench`:
-// one dispatch fewer a step), then every thread sums the walls' and the other bodies' pushes
+// thread per entity; a part of the scan stage too, which runs it in one more workgroup. It
+// first does the wrench stage's link pass for every link (`link_wrench`: one dispatch fewer a
+// step), then every thread sums the walls' and the other bodies' pushes
 // on its entity from the state the step started from; after the barrier each takes its
 // link's particle impulse (and clears it), steps its velocities and pose, adds to its contact
 // sums, and places its spheres and link where it moved to.
