@@ -18,7 +18,28 @@ use particle_sim_core::params::{Preset, SimParams};
 use particle_sim_core::particles::Particles;
 use particle_sim_core::stages::collide::{Collide, CollideThreads};
 use particle_sim_core::stages::scan::Scan;
-use particle_sim_core::stages::Tuning;
+use particle_sim_core::stages::{State, Tuning, STAGE_NAMES};
+
+/// A profiled step says which stages it recorded, the hash stage only when the step must hash:
+/// the stage times count only those (the others' queries hold an earlier step's stamps).
+#[test]
+fn a_profiled_step_names_the_stages_it_recorded() {
+    let (_, _, _, _, g) = sorted_engine();
+    let (ctx, b, pl) = (g.context(), g.buffers().unwrap(), g.pipeline());
+    assert!(ctx.timestamps, "the adapter times its passes");
+    let bindings = pl.bind(&ctx.device, b);
+    let count = 2 * STAGE_NAMES.len() as u32;
+    let queries = ctx.device.create_query_set(&wgpu::QuerySetDescriptor { label: None, ty: wgpu::QueryType::Timestamp, count });
+    let recorded = |hashed| {
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        let (_, ran) = pl.encode_profiled_step(&mut enc, &bindings, b, State::default(), hashed, 0, &queries);
+        ctx.queue.submit([enc.finish()]);
+        ctx.take_error().unwrap();
+        ran.iter().map(|&k| STAGE_NAMES[k]).collect::<Vec<_>>()
+    };
+    assert_eq!(recorded(false), ["hash", "scan", "reorder", "collide"]);
+    assert_eq!(recorded(true), ["scan", "reorder", "collide"], "the hash is collide's");
+}
 
 #[test]
 fn sort_stages() {
