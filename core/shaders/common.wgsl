@@ -146,8 +146,7 @@ struct EntityLaw {
     walls: vec4<f32>,
     pairs: vec4<f32>,
     count: u32,
-    // The first entity's link (the others' follow it).
-    first_link: u32,
+    _pad0: u32,
     _pad1: u32,
     _pad2: u32,
 }

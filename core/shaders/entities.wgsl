@@ -1,14 +1,11 @@
 // One step of the entities after the particles' step, on the GPU (Rust side:
 // stages/entities.rs; CPU twin: entities::dynamics, whose rule this is): one workgroup, a
 // thread per entity; a part of the scan stage too, which runs it in one more workgroup. It
-// first does the wrench stage's link pass (`link_wrench`: one dispatch fewer a step): the
-// robot's links into their accumulators, each entity's own by its thread, which takes it
-// (and clears the accumulator); the threads share what the others need of their entities at
-// the step's start. Every thread then sums the walls' and the other bodies' pushes on its
-// entity from that state; after the barrier each steps its velocities and pose, adds to its
-// contact sums, and places its spheres and link where it moved to. The pass is one chain of
-// dependent reads (its entity, its link, its spheres' sums, then the spheres of the bodies it
-// touches), which is what it costs at small counts.
+// first does the wrench stage's link pass for every link (`link_wrench`: one dispatch fewer a
+// step), then every thread sums the walls' and the other bodies' pushes
+// on its entity from the state the step started from; after the barrier each takes its
+// link's particle impulse (and clears it), steps its velocities and pose, adds to its contact
+// sums, and places its spheres and link where it moved to.
 
 const WG_ENTITIES: u32 = 64u;
 
@@ -22,20 +19,9 @@ const WG_ENTITIES: u32 = 64u;
 @group(0) @binding(26) var<storage, read_write> contact: array<Wrench>;
 @group(0) @binding(27) var<storage, read> law: EntityLaw;
 
-// What a thread needs of another entity, at the step's start: a pair farther apart than their
-// reaches reads none of their spheres.
-struct Other {
-    com: vec3<f32>,
-    reach: f32,
-    velocity: vec3<f32>,
-    mass: f32,
-    spin: vec3<f32>,
-    motion: u32,
-    first: u32,
-    count: u32,
-}
-
-var<workgroup> others: array<Other, WG_ENTITIES>;
+// Each entity's centre of mass (xyz) and reach (w) at the step's start: a pair farther apart
+// than their reaches, or a wall beyond an entity's, reads none of their spheres.
+var<workgroup> near: array<vec4<f32>, WG_ENTITIES>;
 
 fn qmul(a: vec4<f32>, b: vec4<f32>) -> vec4<f32> {
     return vec4<f32>(a.w * b.xyz + b.w * a.xyz + cross(a.xyz, b.xyz), a.w * b.w - dot(a.xyz, b.xyz));
@@ -71,10 +57,6 @@ fn com_of(e: EntityBody) -> vec3<f32> {
 
 fn velocity_at(e: EntityBody, p: vec3<f32>) -> vec3<f32> {
     return e.velocity + cross(e.spin, p - com_of(e));
-}
-
-fn other_velocity_at(o: Other, p: vec3<f32>) -> vec3<f32> {
-    return o.velocity + cross(o.spin, p - o.com);
 }
 
 // The penalty force on a body of (reduced) mass m at overlap depth along n (into the body),
@@ -120,10 +102,10 @@ fn pushes(i: u32, e: EntityBody) -> array<vec3<f32>, 2> {
         }
     }
     for (var j = 0u; j < law.count; j++) {
-        let o = others[j];
-        if (j == i || distance(com, o.com) >= e.reach + o.reach) {
+        if (j == i || distance(near[i].xyz, near[j].xyz) >= near[i].w + near[j].w) {
             continue;
         }
+        let o = bodies[j];
         // A partner that does not move under forces is of infinite mass.
         let m = select(e.mass, e.mass * o.mass / (e.mass + o.mass), o.motion == 2u);
         for (var k = e.first; k < e.first + e.count; k++) {
@@ -138,7 +120,7 @@ fn pushes(i: u32, e: EntityBody) -> array<vec3<f32>, 2> {
                 }
                 let n = d / l;
                 let at = a - n * ra;
-                let f = penalty(law.pairs, m, ra + rb - l, n, velocity_at(e, at) - other_velocity_at(o, at));
+                let f = penalty(law.pairs, m, ra + rb - l, n, velocity_at(e, at) - velocity_at(o, at));
                 out[0] += f;
                 out[1] += cross(at - com, f);
             }
@@ -147,13 +129,15 @@ fn pushes(i: u32, e: EntityBody) -> array<vec3<f32>, 2> {
     return out;
 }
 
-// Entity i (state e0 at the step's start, contact sums c0) stepped on its link's impulse `w`
-// and its pushes `p`, then its spheres and link placed where it moved to.
-fn advance(i: u32, e0: EntityBody, c0: Wrench, w: Wrench, p: array<vec3<f32>, 2>) {
+// Entity i (state e0 at the step's start, contact sums c0) stepped on its pushes `p`, then its
+// spheres and link placed where it moved to.
+fn advance(i: u32, e0: EntityBody, c0: Wrench, p: array<vec3<f32>, 2>) {
     let dt = params.dt;
     var e = e0;
     let q = e.orientation;
     // The particles' impulse in the simulation's axes, then the walls' and bodies'.
+    let w = link_acc[e.link];
+    link_acc[e.link] = Wrench(vec3<f32>(0.0), 0.0, vec3<f32>(0.0), 0.0);
     let jv = rotate(q, w.force) + p[0] * dt;
     let h = rotate(q, w.torque) + p[1] * dt;
     if (e.motion == 2u) {
@@ -190,47 +174,33 @@ fn advance(i: u32, e0: EntityBody, c0: Wrench, w: Wrench, p: array<vec3<f32>, 2>
     links[e.link].rotation = e.orientation;
 }
 
-// Link l's impulse this step in its own axes, as `link_wrench` adds it to its accumulator:
-// its spheres' sums from `first`, times the step (and the particle mass under the seed's law,
-// whose sums are accelerations).
-fn link_impulse(rotation: vec4<f32>, first: u32, count: u32) -> Wrench {
-    var f = vec3<f32>(0.0);
-    var t = vec3<f32>(0.0);
-    for (var k = first; k < first + count; k++) {
-        f += sphere_sums[k].force;
-        t += sphere_sums[k].torque;
-    }
-    let m = select(params.particle_mass, 1.0, params.contact_model != 0u) * params.dt;
-    return Wrench(m * rotate_back(rotation, f), 0.0, m * rotate_back(rotation, t), 0.0);
-}
-
-// The step by the workgroup's w threads (every thread calls it).
+// The step by the workgroup's w threads (every thread calls it). The pass is latency-bound: each
+// thread reads its entity and its contact sums once, at the start, beside the link pass's reads.
 fn step_entities(i: u32, w: u32) {
     let mine = i < law.count;
     var e: EntityBody;
     var c0: Wrench;
-    var own = Wrench(vec3<f32>(0.0), 0.0, vec3<f32>(0.0), 0.0);
     if (mine) {
         e = bodies[i];
         c0 = contact[i];
-        // Its link's accumulator with this step's impulse, taken.
-        let acc = link_acc[e.link];
-        let link = links[e.link];
-        let add = link_impulse(link.rotation, link.first, link.count);
-        own = Wrench(acc.force + add.force, 0.0, acc.torque + add.torque, 0.0);
-        link_acc[e.link] = Wrench(vec3<f32>(0.0), 0.0, vec3<f32>(0.0), 0.0);
-        others[i] = Other(com_of(e), e.reach, e.velocity, e.mass, e.spin, e.motion, e.first, e.count);
     }
-    // The other links' (the robot's) impulses into their accumulators.
+    // The links' impulses, as `link_wrench` adds them.
+    let m = select(params.particle_mass, 1.0, params.contact_model != 0u) * params.dt;
     for (var l = i; l < params.num_links; l += w) {
-        if (l >= law.first_link && l < law.first_link + law.count) {
-            continue;
-        }
         let link = links[l];
-        let add = link_impulse(link.rotation, link.first, link.count);
-        link_acc[l].force += add.force;
-        link_acc[l].torque += add.torque;
+        var f = vec3<f32>(0.0);
+        var t = vec3<f32>(0.0);
+        for (var k = link.first; k < link.first + link.count; k++) {
+            f += sphere_sums[k].force;
+            t += sphere_sums[k].torque;
+        }
+        link_acc[l].force += m * rotate_back(link.rotation, f);
+        link_acc[l].torque += m * rotate_back(link.rotation, t);
     }
+    if (mine) {
+        near[i] = vec4<f32>(com_of(e), e.reach);
+    }
+    storageBarrier();
     workgroupBarrier();
     var p = array<vec3<f32>, 2>(vec3<f32>(0.0), vec3<f32>(0.0));
     if (mine) {
@@ -240,7 +210,7 @@ fn step_entities(i: u32, w: u32) {
     storageBarrier();
     workgroupBarrier();
     if (mine) {
-        advance(i, e, c0, own, p);
+        advance(i, e, c0, p);
     }
 }
 

@@ -225,8 +225,8 @@ pub struct EntityLaw {
     pub pairs: Vec4,
     /// Entities (at most `entities::MAX_ENTITIES`, one workgroup).
     pub count: u32,
-    /// The first entity's link (the others' follow it).
-    pub first_link: u32,
+    /// Padding to 16 bytes.
+    pub _pad0: u32,
     /// Padding to 16 bytes.
     pub _pad1: u32,
     /// Padding to 16 bytes.

@@ -170,7 +170,7 @@ fn entity_bodies_and_laws_match_naga_layout() {
             "walls" => offset_of!(EntityLaw, walls),
             "pairs" => offset_of!(EntityLaw, pairs),
             "count" => offset_of!(EntityLaw, count),
-            "first_link" => offset_of!(EntityLaw, first_link),
+            "_pad0" => offset_of!(EntityLaw, _pad0),
             "_pad1" => offset_of!(EntityLaw, _pad1),
             "_pad2" => offset_of!(EntityLaw, _pad2),
             _ => return None,

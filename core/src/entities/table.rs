@@ -55,7 +55,7 @@ impl EntityTable {
             });
             local.extend(e.shape.spheres.iter().map(|(c, r)| c.extend(*r)));
         }
-        let law = EntityLaw { walls, pairs, count: list.len() as u32, first_link, ..EntityLaw::default() };
+        let law = EntityLaw { walls, pairs, count: list.len() as u32, ..EntityLaw::default() };
         Self { bodies, local, law }
     }
 }
