@@ -188,10 +188,6 @@ fn finish_sorted(i: u32, p: vec3<f32>, v: vec3<f32>, f: vec3<f32>, id: f32, base
 fn collide_sorted(@builtin(global_invocation_id) gid: vec3<u32>,
                   @builtin(local_invocation_index) lid: u32,
                   @builtin(num_workgroups) nwg: vec3<u32>) {
-    collide_one(gid, lid, nwg);
-}
-
-fn collide_one(gid: vec3<u32>, lid: u32, nwg: vec3<u32>) {
     let i = collide_index(gid, nwg);
     let base = window_base(i - lid);
     window_begin(lid);
@@ -285,52 +281,4 @@ fn collide_slots(@builtin(global_invocation_id) gid: vec3<u32>,
     let b = advance(p, v, f);
     pos_out[i] = vec4<f32>(b.p, p4.w);
     vel_out[i] = vec4<f32>(b.v, 0.0);
-}
-
-// The sorted collides with the wrench's sphere pass (wrench.wgsl) in the workgroups after the
-// particles', a sphere each: one dispatch fewer a step with collider spheres, where at small
-// counts a step is a few dispatches' latency. The pass reads only what collide reads, and
-// collide nothing it writes. Its workgroup uses the largest power of two of the threads.
-
-// The first workgroup after those of the particles, at per_group particles each.
-fn wrench_groups_from(per_group: u32) -> u32 {
-    return (params.num_particles + per_group - 1u) / per_group;
-}
-
-@compute @workgroup_size(WG_COLLIDE)
-fn collide_sorted_wrench(@builtin(global_invocation_id) gid: vec3<u32>,
-                         @builtin(local_invocation_index) lid: u32,
-                         @builtin(workgroup_id) wid: vec3<u32>,
-                         @builtin(num_workgroups) nwg: vec3<u32>) {
-    let group = wid.x + wid.y * nwg.x;
-    let first = wrench_groups_from(WG_COLLIDE);
-    if (group >= first) {
-        wrench_sorted(lid, group - first, 1u << firstLeadingBit(min(WG_COLLIDE, WG_WRENCH)));
-        return;
-    }
-    collide_one(gid, lid, nwg);
-}
-
-@compute @workgroup_size(192)
-fn collide_slabs_wrench(@builtin(local_invocation_index) lid: u32,
-                        @builtin(workgroup_id) wid: vec3<u32>,
-                        @builtin(num_workgroups) nwg: vec3<u32>) {
-    let group = wid.x + wid.y * nwg.x;
-    if (group >= wrench_groups_from(64u)) {
-        wrench_sorted(lid, group - wrench_groups_from(64u), 128u);
-        return;
-    }
-    collide_split(lid, wid, nwg, 3u, 64u);
-}
-
-@compute @workgroup_size(252)
-fn collide_rows_wrench(@builtin(local_invocation_index) lid: u32,
-                       @builtin(workgroup_id) wid: vec3<u32>,
-                       @builtin(num_workgroups) nwg: vec3<u32>) {
-    let group = wid.x + wid.y * nwg.x;
-    if (group >= wrench_groups_from(28u)) {
-        wrench_sorted(lid, group - wrench_groups_from(28u), 128u);
-        return;
-    }
-    collide_split(lid, wid, nwg, 9u, 28u);
 }

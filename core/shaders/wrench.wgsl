@@ -4,13 +4,15 @@
 // reads the state the step's collide read, so each contact is the one the particle felt. On
 // the sorted grid the workgroup deals the particles of the sphere's cells out evenly to its
 // threads (a thread per particle, not per row of cells): the pass is latency-bound, and a
-// thread walking a row read its cells' starts and particles one after another. The seed's
-// sorted collide runs the sphere pass in more workgroups of its own dispatch
-// (`collide_*_wrench`), so this file is compiled into collide's module (as a part of it, even for
-// its own entry points) and reads collide.wgsl's declarations of the state, the grid and the
-// spheres (pos, vel, counts, cell_start, slots, spheres).
+// thread walking a row read its cells' starts and particles one after another.
 // Rust: core/src/stages/wrench.rs. CPU twin: core/src/cpu/wrench.rs.
 
+@group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read> vel: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> counts: array<u32>;
+@group(0) @binding(4) var<storage, read> cell_start: array<u32>;
+@group(0) @binding(5) var<storage, read> slots: array<u32>;
+@group(0) @binding(12) var<storage, read> spheres: array<Collider>;
 @group(0) @binding(14) var<storage, read> links: array<Link>;
 // Per sphere: its force and torque this step (model units: times the particle mass).
 @group(0) @binding(15) var<storage, read_write> sphere_sums: array<Wrench>;
@@ -65,14 +67,11 @@ fn add_contact(j: u32, s: Collider, o: vec3<f32>, acc: ptr<function, Sums>) {
     }
 }
 
-// Sums the first w threads (a power of two, at most WG_WRENCH) and writes sphere s's entry
-// (every thread of the workgroup calls it).
-fn finish_sphere(lid: u32, s: u32, acc: Sums, w: u32) {
-    if (lid < w) {
-        red_f[lid] = acc.f;
-        red_t[lid] = acc.t;
-    }
-    for (var half = w / 2u; half > 0u; half /= 2u) {
+// Sums the workgroup's threads and writes sphere s's entry (every thread calls it).
+fn finish_sphere(lid: u32, s: u32, acc: Sums) {
+    red_f[lid] = acc.f;
+    red_t[lid] = acc.t;
+    for (var half = WG_WRENCH / 2u; half > 0u; half /= 2u) {
         workgroupBarrier();
         if (lid < half) {
             red_f[lid] += red_f[lid + half];
@@ -127,32 +126,28 @@ fn segments_of(lid: u32, k: u32) -> u32 {
     return workgroupUniformLoad(&seg_count);
 }
 
-// Loads segments base.. of box b into workgroup memory, one each for the first w threads, and
-// returns how many particles they hold (the same for the workgroup).
-fn load_segments(lid: u32, b: CellBox, base: u32, w: u32) -> u32 {
-    if (lid < w) {
-        let r = segment(b, base + lid);
-        seg_first[lid] = r.x;
-        seg_ends[lid] = r.y - r.x;
-    }
-    for (var d = 1u; d < w; d *= 2u) {
+// Loads segments base.. of box b into workgroup memory, a thread each, and returns how many
+// particles they hold (the same for the workgroup).
+fn load_segments(lid: u32, b: CellBox, base: u32) -> u32 {
+    let r = segment(b, base + lid);
+    seg_first[lid] = r.x;
+    seg_ends[lid] = r.y - r.x;
+    for (var d = 1u; d < WG_WRENCH; d *= 2u) {
         workgroupBarrier();
         var add = 0u;
-        if (lid >= d && lid < w) {
+        if (lid >= d) {
             add = seg_ends[lid - d];
         }
         workgroupBarrier();
-        if (lid < w) {
-            seg_ends[lid] += add;
-        }
+        seg_ends[lid] += add;
     }
-    return workgroupUniformLoad(&seg_ends[w - 1u]);
+    return workgroupUniformLoad(&seg_ends[WG_WRENCH - 1u]);
 }
 
-// The particle that is the t-th of the w loaded segments.
-fn particle_at(t: u32, w: u32) -> u32 {
+// The particle that is the t-th of the loaded segments.
+fn particle_at(t: u32) -> u32 {
     var lo = 0u;
-    var hi = w - 1u;
+    var hi = WG_WRENCH - 1u;
     while (lo < hi) {
         let mid = (lo + hi) / 2u;
         if (seg_ends[mid] > t) {
@@ -165,29 +160,24 @@ fn particle_at(t: u32, w: u32) -> u32 {
     return seg_first[lo] + t - start;
 }
 
-// Sorted grid: sphere k's sums by a workgroup, its particles dealt out to its first w threads
-// (a power of two, at most WG_WRENCH; every thread of the workgroup calls it).
-fn wrench_sorted(lid: u32, k: u32, w: u32) {
+// Sorted grid: one workgroup per sphere, its particles dealt out to the threads.
+@compute @workgroup_size(WG_WRENCH)
+fn sphere_wrench_sorted(@builtin(local_invocation_index) lid: u32,
+                        @builtin(workgroup_id) wid: vec3<u32>) {
+    let k = wid.x;
     var acc = Sums(vec3<f32>(0.0), vec3<f32>(0.0));
     let segs = segments_of(lid, k);
     let s = spheres[min(k, params.num_spheres - 1u)];
     let o = links[s.link].origin;
     let b = sphere_cells(s);
-    for (var base = 0u; base < segs; base += w) {
-        let total = load_segments(lid, b, base, w);
-        for (var t = lid; t < select(0u, total, lid < w); t += w) {
-            add_contact(particle_at(t, w), s, o, &acc);
+    for (var base = 0u; base < segs; base += WG_WRENCH) {
+        let total = load_segments(lid, b, base);
+        for (var t = lid; t < total; t += WG_WRENCH) {
+            add_contact(particle_at(t), s, o, &acc);
         }
         workgroupBarrier();
     }
-    finish_sphere(lid, k, acc, w);
-}
-
-// Sorted grid: one workgroup per sphere.
-@compute @workgroup_size(WG_WRENCH)
-fn sphere_wrench_sorted(@builtin(local_invocation_index) lid: u32,
-                        @builtin(workgroup_id) wid: vec3<u32>) {
-    wrench_sorted(lid, wid.x, WG_WRENCH);
+    finish_sphere(lid, k, acc);
 }
 
 // Atomic grid: the same over the slots.
@@ -212,7 +202,7 @@ fn sphere_wrench_slots(@builtin(local_invocation_index) lid: u32,
             }
         }
     }
-    finish_sphere(lid, k, acc, WG_WRENCH);
+    finish_sphere(lid, k, acc);
 }
 
 // Adds particle j's granular contact with sphere k (as collide_granular computed it, from the
@@ -253,13 +243,13 @@ fn sphere_wrench_granular(@builtin(local_invocation_index) lid: u32,
     let o = links[s.link].origin;
     let b = sphere_cells(s);
     for (var base = 0u; base < segs; base += WG_WRENCH) {
-        let total = load_segments(lid, b, base, WG_WRENCH);
+        let total = load_segments(lid, b, base);
         for (var t = lid; t < total; t += WG_WRENCH) {
-            add_granular(particle_at(t, WG_WRENCH), k, s, o, &acc);
+            add_granular(particle_at(t), k, s, o, &acc);
         }
         workgroupBarrier();
     }
-    finish_sphere(lid, k, acc, WG_WRENCH);
+    finish_sphere(lid, k, acc);
 }
 
 // One thread per link: the sum of its spheres in its own axes, times dt (and the particle mass

@@ -9,9 +9,6 @@ pub const COMMON: &str = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shad
 /// `shaders/entities.wgsl`: a stage, and a part of the scan's ([`PARTS`]).
 const ENTITIES: &str = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/entities.wgsl"));
 
-/// `shaders/wrench.wgsl`: a stage, and a part of collide's ([`PARTS`], [`HOSTS`]).
-const WRENCH: &str = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/wrench.wgsl"));
-
 /// The stage files, by stem (the Rust wrapper in `core/src/stages/` has the same stem).
 pub const STAGES: &[(&str, &str)] = &[
     ("hash", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/hash.wgsl"))),
@@ -19,7 +16,7 @@ pub const STAGES: &[(&str, &str)] = &[
     ("reorder", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/reorder.wgsl"))),
     ("collide", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/collide.wgsl"))),
     ("granular", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/granular.wgsl"))),
-    ("wrench", WRENCH),
+    ("wrench", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/wrench.wgsl"))),
     ("pack", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/pack.wgsl"))),
     ("stats", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/stats.wgsl"))),
     ("entities", ENTITIES),
@@ -29,18 +26,11 @@ pub const STAGES: &[(&str, &str)] = &[
 pub const RENDER: (&str, &str) = ("render", include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/render.wgsl")));
 
 /// What a stage's source has after its own file: the entities' step (the scan runs the step
-/// before's in one more workgroup) and the wrench's passes (collide runs the sphere pass in more
-/// workgroups).
-pub const PARTS: [(&str, &str); 2] = [("scan", ENTITIES), ("collide", WRENCH)];
+/// before's in one more workgroup).
+pub const PARTS: [(&str, &str); 1] = [("scan", ENTITIES)];
 
-/// Stages compiled as the stage whose part they are (stage, host): the wrench's file reads
-/// collide's declarations of the state, the grid and the spheres instead of repeating them.
-pub const HOSTS: [(&str, &str); 1] = [("wrench", "collide")];
-
-/// Full source of a stage: common prelude + stage file + its [`PARTS`]; a stage of [`HOSTS`]
-/// is its host's source.
+/// Full source of a stage: common prelude + stage file + its [`PARTS`].
 pub fn source(stem: &str) -> String {
-    let stem = HOSTS.iter().find(|(s, _)| *s == stem).map_or(stem, |(_, host)| *host);
     let body = STAGES
         .iter()
         .chain(std::iter::once(&RENDER))

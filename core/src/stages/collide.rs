@@ -1,14 +1,13 @@
 /*!
 Rust side of `shaders/collide.wgsl`: contacts on the sorted grid or the atomic slots, then the
-Euler step (integrate is fused into collide). The sorted collides each have a twin that also
-runs the wrench's sphere pass in the workgroups after the particles' (`collide_*_wrench`).
+Euler step (integrate is fused into collide).
 */
 
-use crate::gpu::resources::{self, slot, Bind, Slot, Table};
+use crate::gpu::resources::{self, slot, Bind, Table};
 use crate::gpu::shaders;
 use crate::gpu::state::SimBuffers;
 use crate::grid::GridStrategy;
-use crate::stages::{wrench, Tuning};
+use crate::stages::Tuning;
 
 /// Default threads per workgroup of the one-thread-per-particle collides (the `WG_COLLIDE`
 /// pipeline constant of `shaders/collide.wgsl`).
@@ -81,7 +80,21 @@ fn contact_mask(tuning: &Tuning, t: CollideThreads) -> bool {
 /// The collide stage's bindings: the sorted grid's collides (one thread, slabs, rows; they
 /// also count the next step's cells) and the atomic grid's.
 pub const TABLES: &[Table] = &[
-    Table { entries: &["collide_sorted", "collide_slabs", "collide_rows"], slots: &SORTED_SLOTS },
+    Table {
+        entries: &["collide_sorted", "collide_slabs", "collide_rows"],
+        slots: &[
+            slot(0, "params", Bind::Uniform),
+            slot(1, "pos", Bind::Read),
+            slot(2, "vel", Bind::Read),
+            slot(4, "cell_start", Bind::Read),
+            slot(6, "pos_out", Bind::ReadWrite),
+            slot(7, "vel_out", Bind::ReadWrite),
+            slot(8, "next_counts", Bind::ReadWrite),
+            slot(11, "next_block_totals", Bind::ReadWrite),
+            slot(12, "spheres", Bind::Read),
+            slot(13, "broad", Bind::Read),
+        ],
+    },
     Table {
         entries: &["collide_slots"],
         slots: &[
@@ -96,37 +109,15 @@ pub const TABLES: &[Table] = &[
             slot(13, "broad", Bind::Read),
         ],
     },
-    // The sorted collides with the wrench's sphere pass: theirs, then the pass's own.
-    Table {
-        entries: &["collide_sorted_wrench", "collide_slabs_wrench", "collide_rows_wrench"],
-        slots: &resources::joined::<10, 2, 12>(SORTED_SLOTS, wrench::SPHERE_PASS_SLOTS),
-    },
-];
-/// The sorted collides' slots.
-const SORTED_SLOTS: [Slot; 10] = [
-    slot(0, "params", Bind::Uniform),
-    slot(1, "pos", Bind::Read),
-    slot(2, "vel", Bind::Read),
-    slot(4, "cell_start", Bind::Read),
-    slot(6, "pos_out", Bind::ReadWrite),
-    slot(7, "vel_out", Bind::ReadWrite),
-    slot(8, "next_counts", Bind::ReadWrite),
-    slot(11, "next_block_totals", Bind::ReadWrite),
-    slot(12, "spheres", Bind::Read),
-    slot(13, "broad", Bind::Read),
 ];
 const SORTED: &Table = &TABLES[0];
 const SLOTS: &Table = &TABLES[1];
-const SORTED_WRENCH: &Table = &TABLES[2];
 
 /// The collide stage.
 pub struct Collide {
     sorted: [wgpu::ComputePipeline; 3],
-    /// The same, each with the wrench's sphere pass.
-    sorted_wrench: [wgpu::ComputePipeline; 3],
     slots: wgpu::ComputePipeline,
     sorted_bgl: wgpu::BindGroupLayout,
-    sorted_wrench_bgl: wgpu::BindGroupLayout,
     slots_bgl: wgpu::BindGroupLayout,
     /// Threads per workgroup of the one-thread collides.
     wg: u32,
@@ -137,25 +128,20 @@ impl Collide {
     pub fn new(device: &wgpu::Device, tuning: &Tuning) -> Self {
         let m = shaders::module(device, "collide", tuning.loop_bounds);
         let (sorted_bgl, slots_bgl) = (SORTED.layout(device), SLOTS.layout(device));
-        let sorted_wrench_bgl = SORTED_WRENCH.layout(device);
         let wg = ("WG_COLLIDE", tuning.wg_collide as f64);
-        let pipelines = |suffix: &str, bgl: &wgpu::BindGroupLayout| {
-            CollideThreads::ALL.map(|t| {
-                let entry = match t {
-                    CollideThreads::One => "collide_sorted",
-                    CollideThreads::Slabs => "collide_slabs",
-                    CollideThreads::Rows => "collide_rows",
-                };
-                let constants = [wg, ("CONTACT_MASK", contact_mask(tuning, t) as u32 as f64)];
-                resources::pipeline_with(device, &m, &format!("{entry}{suffix}"), bgl, &constants)
-            })
-        };
+        let sorted = CollideThreads::ALL.map(|t| {
+            let entry = match t {
+                CollideThreads::One => "collide_sorted",
+                CollideThreads::Slabs => "collide_slabs",
+                CollideThreads::Rows => "collide_rows",
+            };
+            let constants = [wg, ("CONTACT_MASK", contact_mask(tuning, t) as u32 as f64)];
+            resources::pipeline_with(device, &m, entry, &sorted_bgl, &constants)
+        });
         Self {
-            sorted: pipelines("", &sorted_bgl),
-            sorted_wrench: pipelines("_wrench", &sorted_wrench_bgl),
+            sorted,
             slots: resources::pipeline_with(device, &m, "collide_slots", &slots_bgl, &[wg]),
             sorted_bgl,
-            sorted_wrench_bgl,
             slots_bgl,
             wg: tuning.wg_collide,
         }
@@ -163,30 +149,21 @@ impl Collide {
 
     /// Bind group reading state `i` (`pos[i]`, `vel[i]`) and writing state `1-i`.
     pub fn bind(&self, device: &wgpu::Device, b: &SimBuffers, i: usize) -> wgpu::BindGroup {
+        let (pos, vel) = (b.pos[i].bind(), b.vel[i].bind());
+        let (pos_out, vel_out) = (b.pos[1 - i].bind(), b.vel[1 - i].bind());
+        let bodies = [b.bodies.spheres.bind(), b.bodies.broad.bind()];
         match b.grid.strategy {
-            GridStrategy::Sort => SORTED.bind(device, &self.sorted_bgl, &Self::sorted_resources(b, i)),
+            GridStrategy::Sort => {
+                let grid = [b.starts.bind(), pos_out, vel_out, b.counts.bind(), b.block_totals().bind()];
+                let all: Vec<_> = [b.uniforms(), pos, vel].into_iter().chain(grid).chain(bodies).collect();
+                SORTED.bind(device, &self.sorted_bgl, &all)
+            }
             GridStrategy::Atomic => {
-                let grid = [b.counts.bind(), b.slots.bind(), b.pos[1 - i].bind(), b.vel[1 - i].bind()];
-                let bodies = [b.bodies.spheres.bind(), b.bodies.broad.bind()];
-                let all: Vec<_> = [b.uniforms(), b.pos[i].bind(), b.vel[i].bind()].into_iter().chain(grid).chain(bodies).collect();
+                let grid = [b.counts.bind(), b.slots.bind(), pos_out, vel_out];
+                let all: Vec<_> = [b.uniforms(), pos, vel].into_iter().chain(grid).chain(bodies).collect();
                 SLOTS.bind(device, &self.slots_bgl, &all)
             }
         }
-    }
-
-    /// What the sorted collides bind, reading state `i`, in their table's order.
-    fn sorted_resources(b: &SimBuffers, i: usize) -> Vec<wgpu::BindingResource<'_>> {
-        let (pos, vel) = (b.pos[i].bind(), b.vel[i].bind());
-        let grid = [b.starts.bind(), b.pos[1 - i].bind(), b.vel[1 - i].bind(), b.counts.bind(), b.block_totals().bind()];
-        let bodies = [b.bodies.spheres.bind(), b.bodies.broad.bind()];
-        [b.uniforms(), pos, vel].into_iter().chain(grid).chain(bodies).collect()
-    }
-
-    /// Bind group of the sorted collides with the sphere pass, reading state `i` (sorted grid).
-    pub fn bind_wrench(&self, device: &wgpu::Device, b: &SimBuffers, i: usize) -> wgpu::BindGroup {
-        let bodies = &b.bodies;
-        let all: Vec<_> = Self::sorted_resources(b, i).into_iter().chain([bodies.links.bind(), bodies.sums.bind()]).collect();
-        SORTED_WRENCH.bind(device, &self.sorted_wrench_bgl, &all)
     }
 
     /// Records the dispatch; `threads` picks the sorted collide's variant.
@@ -203,16 +180,6 @@ impl Collide {
             }
         };
         let (x, y) = resources::groups(b.n as u64, per_group as u64);
-        pass.dispatch_workgroups(x, y, 1);
-    }
-
-    /// Records the sorted collide with the sphere pass of `spheres` spheres in the workgroups
-    /// after the particles' (`bg` from [`Self::bind_wrench`]).
-    pub fn encode_with_wrench(&self, pass: &mut wgpu::ComputePass, bg: &wgpu::BindGroup, n: u32, threads: CollideThreads, spheres: u32) {
-        pass.set_bind_group(0, bg, &[]);
-        pass.set_pipeline(&self.sorted_wrench[threads as usize]);
-        let groups = (n as u64).div_ceil(threads.particles_per_group(self.wg) as u64);
-        let (x, y) = resources::groups(groups + spheres as u64, 1);
         pass.dispatch_workgroups(x, y, 1);
     }
 }

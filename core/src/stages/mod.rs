@@ -4,10 +4,9 @@ The GPU step: one Rust wrapper per shader stage (same stem as its `.wgsl`), and
 
 One step of the counting sort: scan (cell starts; one dispatch up to `layout::FEW_BLOCKS` blocks),
 reorder (scatter into cell order; zeroes the used counters and the block totals), collide
-(contacts, the Euler step, and the next step's count + rank + block total). With collider
-spheres the seed's collide runs the wrench's sphere pass in more workgroups of its dispatch, and
-with entities each step's entity step runs in the next step's scan dispatch (`encode_steps`):
-two dispatches fewer a step, where at 16,384 particles a step is a few dispatches' latency. The hash stage
+(contacts, the Euler step, and the next step's count + rank + block total). With entities
+each step's entity step runs in the next step's scan dispatch (`encode_steps`): a dispatch fewer
+a step, where at 16,384 particles a step is a few dispatches' latency. The hash stage
 itself runs only for the first step after the positions or the uniforms changed. One step of the atomic grid: hash (clear, then slots), collide. Integrate is fused into
 collide: the sample's order (integrate, hash, sort, reorder, collide) shifted by half a step.
 Many steps go into one compute pass; wgpu puts the barriers between dispatches.
@@ -172,8 +171,6 @@ pub struct StepBindings {
     collide: [wgpu::BindGroup; 2],
     /// By state: reads what collide reads.
     wrench: [wgpu::BindGroup; 2],
-    /// By state, the sorted grid's: collide's with the wrench's sphere pass.
-    collide_wrench: Option<[wgpu::BindGroup; 2]>,
     /// The granular laws' (once their buffers exist): the stage's, and the wrench's by state.
     granular: Option<(granular::GranularBindings, [wgpu::BindGroup; 2])>,
     /// The entities' step.
@@ -183,16 +180,14 @@ pub struct StepBindings {
 /// Records one stage into a pass; the profiled path gives each stage its own pass.
 type StageFn<'a> = Box<dyn Fn(&mut wgpu::ComputePass) + 'a>;
 
-/// Which of a step's passes run in another's dispatch: by default none (the profiled step,
-/// which times each stage), each in its own.
+/// Where a step's entity step runs when the steps move entities: by default in its own dispatch
+/// after the step.
 #[derive(Clone, Copy, Debug, Default)]
-struct Fusions {
-    /// The step before's entity step runs in this step's scan dispatch.
+struct EntitySteps {
+    /// The step before's runs in this step's scan dispatch.
     owed: bool,
-    /// This step's entity step runs later (the next step's scan, or after the batch).
+    /// This step's runs later (the next step's scan, or after the batch).
     deferred: bool,
-    /// The seed's sorted collide runs the wrench's sphere pass.
-    wrench_in_collide: bool,
 }
 
 impl StepPipeline {
@@ -216,8 +211,6 @@ impl StepPipeline {
         // After the scatter the sorted state is in 1-i.
         let read = |i: usize| if b.grid.strategy == GridStrategy::Sort { 1 - i } else { i };
         let collide = [0, 1].map(|i| self.collide.bind(device, b, read(i)));
-        let sorted = b.grid.strategy == GridStrategy::Sort;
-        let collide_wrench = sorted.then(|| [0, 1].map(|i| self.collide.bind_wrench(device, b, read(i))));
         let wrench = [0, 1].map(|i| self.wrench.bind(device, b, read(i)));
         let granular = b
             .granular
@@ -230,7 +223,6 @@ impl StepPipeline {
             scan: self.scan.bind(device, b),
             reorder,
             collide,
-            collide_wrench,
             wrench,
             entities: self.entities.bind(device, b),
         }
@@ -247,14 +239,14 @@ impl StepPipeline {
         s: State,
         hashed: bool,
         spheres: u32,
-        fusions: Fusions,
+        entities: EntitySteps,
     ) -> Vec<(&'static str, StageFn<'a>)> {
-        let owed = fusions.owed;
+        let owed = entities.owed;
         let mut out = match g.granular.as_ref().filter(|_| b.granular_law) {
             Some(gr) => self.granular_stages(g, gr, b, s, spheres, owed),
-            None => self.seed_stages(g, b, s, hashed, spheres, fusions),
+            None => self.seed_stages(g, b, s, hashed, spheres, owed),
         };
-        if b.entity_count > 0 && !fusions.deferred {
+        if b.entity_count > 0 && !entities.deferred {
             out.push(("entities", Box::new(move |pass| self.entities.encode(pass, &g.entities))));
         }
         out
@@ -268,33 +260,20 @@ impl StepPipeline {
         s: State,
         hashed: bool,
         spheres: u32,
-        fusions: Fusions,
+        owed: bool,
     ) -> Vec<(&'static str, StageFn<'a>)> {
         let mut out: Vec<(&'static str, StageFn<'a>)> = Vec::new();
         if !hashed || b.grid.strategy == GridStrategy::Atomic {
             out.push(("hash", Box::new(move |pass| self.hash.encode(pass, &g.hash[s.0], b))));
         }
         if b.grid.strategy == GridStrategy::Sort {
-            let owed = fusions.owed;
             out.push(("scan", Box::new(move |pass| self.scan.encode(pass, &g.scan, owed))));
             out.push(("reorder", Box::new(move |pass| self.reorder.encode(pass, &g.reorder[s.0], b))));
         }
-        // The links' pass is the entity step's when there are entities.
-        let links = b.entity_count == 0;
-        match g.collide_wrench.as_ref().filter(|_| spheres > 0 && fusions.wrench_in_collide) {
-            Some(cw) => {
-                let (n, threads) = (b.n, g.threads);
-                out.push(("collide", Box::new(move |pass| self.collide.encode_with_wrench(pass, &cw[s.0], n, threads, spheres))));
-                if links {
-                    out.push(("wrench", Box::new(move |pass| self.wrench.encode_links(pass, &g.wrench[s.0], b))));
-                }
-            }
-            None => {
-                out.push(("collide", Box::new(move |pass| self.collide.encode(pass, &g.collide[s.0], b, g.threads))));
-                if spheres > 0 {
-                    out.push(("wrench", Box::new(move |pass| self.wrench.encode(pass, &g.wrench[s.0], b, spheres, links))));
-                }
-            }
+        out.push(("collide", Box::new(move |pass| self.collide.encode(pass, &g.collide[s.0], b, g.threads))));
+        if spheres > 0 {
+            let links = b.entity_count == 0;
+            out.push(("wrench", Box::new(move |pass| self.wrench.encode(pass, &g.wrench[s.0], b, spheres, links))));
         }
         out
     }
@@ -348,8 +327,7 @@ impl StepPipeline {
         // last one on its own.
         let deferred = b.entity_count > 0 && b.grid.strategy == GridStrategy::Sort;
         for k in 0..steps {
-            let fusions = Fusions { owed: deferred && k > 0, deferred, wrench_in_collide: true };
-            for (_, f) in self.stages(g, b, s, hashed, spheres, fusions) {
+            for (_, f) in self.stages(g, b, s, hashed, spheres, EntitySteps { owed: deferred && k > 0, deferred }) {
                 f(&mut pass);
             }
             s = s.next(b.grid.strategy);
@@ -376,7 +354,7 @@ impl StepPipeline {
         queries: &wgpu::QuerySet,
     ) -> (State, Vec<usize>) {
         let mut ran = Vec::new();
-        for (name, f) in self.stages(g, b, s, hashed, spheres, Fusions::default()) {
+        for (name, f) in self.stages(g, b, s, hashed, spheres, EntitySteps::default()) {
             let k = STAGE_NAMES.iter().position(|n| *n == name).expect("a stage of STAGE_NAMES");
             ran.push(k);
             let k = k as u32;

@@ -1,10 +1,7 @@
 /*!
 Rust side of `shaders/wrench.wgsl`: each collider sphere's force and torque (a workgroup per
 sphere over the particles of the grid cells it reaches, a thread each), then each link's
-impulse. Runs after collide, on the state collide read, in steps with any collider sphere; the
-seed's sorted collide runs the sphere pass in its own dispatch
-([`crate::stages::collide::Collide::encode_with_wrench`]), the granular laws and the atomic grid
-in this stage's.
+impulse. Runs after collide, on the state collide read, in steps with any collider sphere.
 */
 
 use crate::gpu::resources::{self, slot, Bind, Slot, Table};
@@ -40,10 +37,6 @@ const COMMON: [Slot; 7] = [
     slot(15, "sphere_sums", Bind::ReadWrite),
     slot(16, "link_acc", Bind::ReadWrite),
 ];
-
-/// What the sphere pass binds besides collide's: the seed's sorted collide runs it in its own
-/// dispatch (`collide_*_wrench`, [`crate::stages::collide`]).
-pub const SPHERE_PASS_SLOTS: [Slot; 2] = [COMMON[4], COMMON[5]];
 
 /// The wrench stage's bindings: each grid's sphere pass with the link pass (which binds what
 /// the sphere pass does, and reads none of the grid).
@@ -167,25 +160,16 @@ impl WrenchStage {
     /// Records the dispatches for `spheres` spheres: the spheres', then (with `links`; else
     /// the entity stage does it) the links'.
     pub fn encode(&self, pass: &mut wgpu::ComputePass, bg: &wgpu::BindGroup, b: &SimBuffers, spheres: u32, links: bool) {
-        let spheres_pipe = match b.grid.strategy {
-            GridStrategy::Sort => &self.sorted,
-            GridStrategy::Atomic => &self.slots,
+        let (spheres_pipe, links_pipe) = match b.grid.strategy {
+            GridStrategy::Sort => (&self.sorted, &self.sorted_links),
+            GridStrategy::Atomic => (&self.slots, &self.slots_links),
         };
         pass.set_bind_group(0, bg, &[]);
         pass.set_pipeline(spheres_pipe);
         pass.dispatch_workgroups(spheres.max(1), 1, 1);
         if links {
-            self.encode_links(pass, bg, b);
+            pass.set_pipeline(links_pipe);
+            pass.dispatch_workgroups((MAX_LINKS as u64).div_ceil(WG_WRENCH) as u32, 1, 1);
         }
-    }
-
-    /// Records the links' dispatch alone (after a collide that ran the sphere pass).
-    pub fn encode_links(&self, pass: &mut wgpu::ComputePass, bg: &wgpu::BindGroup, b: &SimBuffers) {
-        pass.set_bind_group(0, bg, &[]);
-        pass.set_pipeline(match b.grid.strategy {
-            GridStrategy::Sort => &self.sorted_links,
-            GridStrategy::Atomic => &self.slots_links,
-        });
-        pass.dispatch_workgroups((MAX_LINKS as u64).div_ceil(WG_WRENCH) as u32, 1, 1);
     }
 }
