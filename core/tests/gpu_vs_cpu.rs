@@ -333,27 +333,34 @@ fn several_moving_colliders_agree_and_push() {
     c.set_bodies(&packed).unwrap();
     c.load(&grid, &state).unwrap();
     c.step(&u, 10).unwrap();
-    let mut g = gpu();
-    g.set_bodies(&packed).unwrap();
-    g.load(&grid, &state).unwrap();
-    g.step(&u, 10).unwrap();
-    let (a, b) = (c.snapshot((10, 0.0)).unwrap().by_id(), g.snapshot((10, 0.0)).unwrap().by_id());
-    let moved = max_diff(&a.pos, &state.pos);
-    let d = max_diff(&a.pos, &b.pos);
-    assert!(d <= 1e-4 * moved.max(1e-3), "positions differ by {d} (moved {moved})");
-    assert!(max_diff(&a.vel, &b.vel) <= 1e-3 * max_abs(&a.vel), "velocities");
-    // The wrenches: the same impulses within float tolerance, and not nothing.
-    let (wc, wg) = (c.take_impulses().unwrap(), g.take_impulses().unwrap());
-    assert_eq!((wc.len(), wg.len()), (5, 5));
+    let a = c.snapshot((10, 0.0)).unwrap().by_id();
+    let wc = c.take_impulses().unwrap();
     let big = wc.iter().map(|w| w.force.length().max(w.torque.length())).fold(0.0, f32::max);
     assert!(big > 0.0, "no contact with the spheres");
-    for (k, (x, y)) in wc.iter().zip(&wg).enumerate() {
-        let (df, dt) = ((x.force - y.force).length(), (x.torque - y.torque).length());
-        assert!(df <= 1e-3 * big && dt <= 1e-3 * big, "link {k}: cpu {x:?} gpu {y:?}");
+    // Every collide variant and the atomic grid: the wrench reads the state each collide read.
+    let sorted = CollideThreads::ALL.map(|t| (GridStrategy::Sort, Tuning { threads: Some(t), ..Tuning::default() }));
+    for (strategy, tuning) in sorted.into_iter().chain([(GridStrategy::Atomic, Tuning::default())]) {
+        let mut g = gpu_tuned(tuning);
+        g.set_bodies(&packed).unwrap();
+        let grid = GridConfig { strategy, ..grid };
+        g.load(&grid, &state).unwrap();
+        g.step(&packed.uniforms(&p, &grid, N), 10).unwrap();
+        let b = g.snapshot((10, 0.0)).unwrap().by_id();
+        let moved = max_diff(&a.pos, &state.pos);
+        let d = max_diff(&a.pos, &b.pos);
+        assert!(d <= 1e-4 * moved.max(1e-3), "{strategy:?}/{tuning:?}: positions differ by {d} (moved {moved})");
+        assert!(max_diff(&a.vel, &b.vel) <= 1e-3 * max_abs(&a.vel), "{strategy:?}/{tuning:?}: velocities");
+        // The wrenches: the same impulses within float tolerance, and not nothing.
+        let wg = g.take_impulses().unwrap();
+        assert_eq!((wc.len(), wg.len()), (5, 5));
+        for (k, (x, y)) in wc.iter().zip(&wg).enumerate() {
+            let (df, dt) = ((x.force - y.force).length(), (x.torque - y.torque).length());
+            assert!(df <= 1e-3 * big && dt <= 1e-3 * big, "{strategy:?}/{tuning:?} link {k}: cpu {x:?} gpu {y:?}");
+        }
     }
     let mut bare = CpuEngine::new();
     bare.load(&grid, &state).unwrap();
     bare.step(&Bodies::default().uniforms(&p, &grid, N), 10).unwrap();
     let without = bare.snapshot((10, 0.0)).unwrap().by_id();
-    assert!(max_diff(&a.vel, &without.vel) > 10.0 * max_diff(&a.vel, &b.vel), "the spheres changed nothing");
+    assert!(max_diff(&a.vel, &without.vel) > 1e-2 * max_abs(&a.vel), "the spheres changed nothing");
 }
