@@ -13,17 +13,24 @@ strip -o devbin/cloud_cost target/release/cloud_cost
 strip -o devbin/entity_cost target/release/entity_cost
 while read -r b; do strip -o "devbin/$(basename "$b" | sed 's/-[0-9a-f]*$//')" "$b"; done < /tmp/testbins
 # Earlier versions to rerun on the same card in the same call: PREV=<binary> (devbin/particle_sim_prev),
-# or REVS="NAME=COMMIT ...": each commit's release binary, built in a worktree (/tmp/psim-COMMIT)
-# with its own target dir (target/revs), to devbin/particle_sim_NAME; `bench/device.sh ab` runs
-# devbin/particle_sim_prev against this one:
+# or REVS="NAME=COMMIT ...": each commit's release binary and entity_cost, built in a worktree
+# (/tmp/psim-COMMIT) with a target dir of their own (target/revs), to devbin/particle_sim_NAME and
+# devbin/entity_cost_NAME; `bench/device.sh ab` runs devbin/particle_sim_prev against this one:
 #   REVS="prev=COMMIT" bash bench/prepare_device.sh
 if [ -n "${PREV:-}" ]; then strip -o devbin/particle_sim_prev "$PREV"; fi
 for nr in ${REVS:-}; do
   name=${nr%%=*} rev=${nr#*=}
   wt=/tmp/psim-$rev
   [ -d "$wt" ] || { git worktree prune; git worktree add --detach "$wt" "$rev"; }
-  (cd "$wt" && CARGO_TARGET_DIR="$OLDPWD/target/revs" cargo build --release --bin particle_sim)
+  # The workspace's and the vendored crates are built again for each worktree: their fingerprints
+  # name the files of the worktree last built, so cargo would link another version's (shaders
+  # included) as fresh.
+  rm -rf target/revs/release/.fingerprint/particle_sim* target/revs/release/.fingerprint/rustdds-* \
+    target/revs/release/.fingerprint/ros2*
+  (cd "$wt" && CARGO_TARGET_DIR="$OLDPWD/target/revs" cargo build --release --bin particle_sim \
+    && CARGO_TARGET_DIR="$OLDPWD/target/revs" cargo build --release -p particle_sim_bench --bin entity_cost)
   strip -o "devbin/particle_sim_$name" target/revs/release/particle_sim
+  strip -o "devbin/entity_cost_$name" target/revs/release/entity_cost
 done
 if [ ! -d .gl ] || [ -z "$(ls .gl/*.deb 2>/dev/null)" ]; then
   mkdir -p .gl /tmp/amd64/partial

@@ -3,7 +3,9 @@
 //! the particles' density, stepped with the particles and their wrenches summed every step).
 //! Both simulations start from the same settled state and take turns, CHUNK steps each, ROUNDS
 //! times, so that a machine whose speed drifts (a shared VM) slows both alike; the step time of
-//! each is its total over its turns.
+//! each is its total over its turns. On a GPU with timestamp queries each then gives the mean GPU
+//! time of its stages over 20 profiled steps (each stage in a pass of its own, the bodies' step
+//! included): where a difference lies.
 //!
 //!     cargo run --release -p particle_sim_bench --bin entity_cost -- [--backend cpu|gpu] [COUNT...]
 
@@ -59,5 +61,18 @@ fn main() {
             r => format!("   {:.1} steps per read of the bodies", (some.step_count() - steps0) as f64 / r as f64),
         };
         println!("{n:>10} {:>7} {:>12.1} {:>17.3}x{read}", 16, per(time[1]), time[1] / time[0]);
+        for (bodies, sim) in [(0, &mut none), (16, &mut some)] {
+            if let Some(stages) = stage_times(sim) {
+                println!("{:>10} {bodies:>7}   stages, us: {stages}", "");
+            }
+        }
     }
+}
+
+/// The mean GPU time of each stage over 20 profiled steps, as text (None off the GPU or without
+/// timestamp queries).
+fn stage_times(sim: &mut Simulation) -> Option<String> {
+    let u = sim.uniforms();
+    let times = sim.gpu_mut()?.profile_stages(&u, 20).expect("profiled steps")?;
+    Some(times.iter().map(|(name, ms)| format!("{name} {:.1}", ms * 1e3)).collect::<Vec<_>>().join(", "))
 }
