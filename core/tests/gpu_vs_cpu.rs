@@ -334,6 +334,7 @@ fn several_moving_colliders_agree_and_push() {
     c.load(&grid, &state).unwrap();
     c.step(&u, 10).unwrap();
     let a = c.snapshot((10, 0.0)).unwrap().by_id();
+    let moved = max_diff(&a.pos, &state.pos);
     let wc = c.take_impulses().unwrap();
     let big = wc.iter().map(|w| w.force.length().max(w.torque.length())).fold(0.0, f32::max);
     assert!(big > 0.0, "no contact with the spheres");
@@ -346,7 +347,6 @@ fn several_moving_colliders_agree_and_push() {
         g.load(&grid, &state).unwrap();
         g.step(&packed.uniforms(&p, &grid, N), 10).unwrap();
         let b = g.snapshot((10, 0.0)).unwrap().by_id();
-        let moved = max_diff(&a.pos, &state.pos);
         let d = max_diff(&a.pos, &b.pos);
         assert!(d <= 1e-4 * moved.max(1e-3), "{strategy:?}/{tuning:?}: positions differ by {d} (moved {moved})");
         assert!(max_diff(&a.vel, &b.vel) <= 1e-3 * max_abs(&a.vel), "{strategy:?}/{tuning:?}: velocities");
