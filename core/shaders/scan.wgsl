@@ -72,19 +72,21 @@ fn scan_cells(@builtin(local_invocation_index) lid: u32,
     scan_cells_group(lid, wid.x + wid.y * nwg.x);
 }
 
-// The same, and the step before's entity step (entities.wgsl) in the workgroup after the cells'
-// (the scan touches nothing it does): one dispatch fewer a step on the sorted grid.
+// The same, and the step before's entity step (entities.wgsl) in the first workgroup, before the
+// cells' (the scan touches nothing it does): one dispatch fewer a step on the sorted grid. First,
+// because workgroups start in about the order of their index: as the last one the entity step,
+// a chain of dependent reads longer than a workgroup of the scan, began only as the scan's last
+// wave did and outlasted it.
 @compute @workgroup_size(WG)
 fn scan_cells_entities(@builtin(local_invocation_index) lid: u32,
                        @builtin(workgroup_id) wid: vec3<u32>,
                        @builtin(num_workgroups) nwg: vec3<u32>) {
     let group = wid.x + wid.y * nwg.x;
-    let cell_groups = (arrayLength(&scan_in) + WG * SCAN_RUN - 1u) / (WG * SCAN_RUN);
-    if (group == cell_groups) {
+    if (group == 0u) {
         step_entities(lid, WG);
         return;
     }
-    scan_cells_group(lid, group);
+    scan_cells_group(lid, group - 1u);
 }
 
 // Workgroup `group` of scan_cells.
