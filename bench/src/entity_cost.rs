@@ -3,7 +3,9 @@
 //! the particles' density, stepped with the particles and their wrenches summed every step).
 //! Both simulations start from the same settled state and take turns, CHUNK steps each, ROUNDS
 //! times, so that a machine whose speed drifts (a shared VM) slows both alike; the step time of
-//! each is its total over its turns. On a GPU with timestamp queries each then gives the mean GPU
+//! each is its total over its turns. A third takes its turns beside them: the balls held where
+//! they came to rest as a robot's spheres (their wrenches summed, no bodies' step), the part of
+//! the cost that is the particles' contacts with them and their wrench. On a GPU with timestamp queries each then gives the mean GPU
 //! time of its stages over 20 profiled steps (each stage in a pass of its own, the bodies' step
 //! included): where a difference lies.
 //!
@@ -11,11 +13,17 @@
 
 use std::time::Instant;
 
+use glam::Vec3;
 use particle_sim::bench::bodies_on_the_pile;
+use particle_sim::bodies::{Body, Sphere};
+use particle_sim::entities::Entity;
 use particle_sim::params::Preset;
 use particle_sim::sim::{open_engine, BackendChoice, EngineOptions, GridOptions, Simulation};
 
 const CHUNK: u32 = 100;
+/// Untimed steps of a simulation before each of its timed turns, so that a turn does not time
+/// what the one before it left the GPU doing.
+const LEAD_IN: u32 = 20;
 const ROUNDS: u32 = 60;
 
 fn main() {
@@ -43,11 +51,17 @@ fn main() {
         // The balls fall into the pile before the timing.
         some.step(1000).expect("steps");
         none.step(1000).expect("steps");
+        let mut held = open();
+        held.load(some.snapshot().expect("a snapshot").by_id()).expect("load");
+        held.set_bodies(resting(&some)).expect("spheres");
+        held.measure_wrenches(true).expect("wrenches");
 
         let (reads, steps0) = (some.entity_reads(), some.step_count());
-        let mut time = [0.0f64; 2];
+        let mut time = [0.0f64; 3];
         for _ in 0..ROUNDS {
-            for (k, sim) in [&mut none, &mut some].into_iter().enumerate() {
+            for (k, sim) in [&mut none, &mut some, &mut held].into_iter().enumerate() {
+                sim.step(LEAD_IN).expect("steps");
+                sim.sync().expect("sync");
                 let t0 = Instant::now();
                 sim.step(CHUNK).expect("steps");
                 sim.sync().expect("sync");
@@ -61,12 +75,23 @@ fn main() {
             r => format!("   {:.1} steps per read of the bodies", (some.step_count() - steps0) as f64 / r as f64),
         };
         println!("{n:>10} {:>7} {:>12.1} {:>17.3}x{read}", 16, per(time[1]), time[1] / time[0]);
-        for (bodies, sim) in [(0, &mut none), (16, &mut some)] {
+        println!("{n:>10} {:>7} {:>12.1} {:>17.3}x   held as a robot's spheres", 16, per(time[2]), time[2] / time[0]);
+        for (bodies, sim) in [("0", &mut none), ("16", &mut some), ("16 held", &mut held)] {
             if let Some(stages) = stage_times(sim) {
                 println!("{:>10} {bodies:>7}   stages, us: {stages}", "");
             }
         }
     }
+}
+
+/// `sim`'s entities where they are, as a robot's links (one each, its spheres at rest).
+fn resting(sim: &Simulation) -> Vec<Body> {
+    let body = |e: &Entity| Body {
+        origin: e.state.position,
+        rotation: e.state.orientation,
+        spheres: e.shape.spheres.iter().map(|(c, r)| Sphere { center: e.state.place(*c), radius: *r, velocity: Vec3::ZERO }).collect(),
+    };
+    sim.entities().iter().map(body).collect()
 }
 
 /// The mean GPU time of each stage over 20 profiled steps, as text (None off the GPU or without
