@@ -1,13 +1,13 @@
 //! What free bodies cost: the default scene (the node's 2 cm particles, fallen into a pile) with
 //! and without 16 dynamic balls on it (`particle_sim::bench::bodies_on_the_pile`: 8 cm balls of
-//! the particles' density, stepped with the particles and their wrenches summed every step).
-//! Both simulations start from the same settled state and take turns, CHUNK steps each, ROUNDS
-//! times, so that a machine whose speed drifts (a shared VM) slows both alike; the step time of
-//! each is its total over its turns. A third takes its turns beside them: the balls held where
-//! they came to rest as a robot's spheres (their wrenches summed, no bodies' step), the part of
-//! the cost that is the particles' contacts with them and their wrench. On a GPU with timestamp queries each then gives the mean GPU
-//! time of its stages over 20 profiled steps (each stage in a pass of its own, the bodies' step
-//! included): where a difference lies.
+//! the particles' density, stepped with the particles and their wrenches summed every step), and
+//! with the same balls held where they came to rest as a robot's spheres (their wrenches summed,
+//! no bodies' step: the part of the cost that is the particles' contacts with them and their
+//! wrench). The first two start from the same settled state, the third from the second's once
+//! the balls came to rest; they take turns, CHUNK steps each (led in by LEAD_IN untimed steps),
+//! ROUNDS times, so that a machine whose speed drifts (a shared VM) slows all alike; the step time of each is its total over its turns. On a GPU with timestamp
+//! queries each then gives the mean GPU time of its stages over 20 profiled steps (each stage in
+//! a pass of its own, the bodies' step included): where a difference lies.
 //!
 //!     cargo run --release -p particle_sim_bench --bin entity_cost -- [--backend cpu|gpu] [COUNT...]
 

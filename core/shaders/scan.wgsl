@@ -75,8 +75,7 @@ fn scan_cells(@builtin(local_invocation_index) lid: u32,
 // The same, and the step before's entity step (entities.wgsl) in the first workgroup, before the
 // cells' (the scan touches nothing it does): one dispatch fewer a step on the sorted grid. First,
 // because workgroups start in about the order of their index: as the last one the entity step,
-// a chain of dependent reads longer than a workgroup of the scan, began only as the scan's last
-// wave did and outlasted it.
+// longer than a workgroup of the scan, began only as the scan's last wave did and outlasted it.
 @compute @workgroup_size(WG)
 fn scan_cells_entities(@builtin(local_invocation_index) lid: u32,
                        @builtin(workgroup_id) wid: vec3<u32>,
