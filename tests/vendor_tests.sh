@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The unit tests of the vendored crates' patches (vendor/*/PATCHED.md): rustdds' send buffer,
-# reader sample cache and deadline timer, and ros2-client's dropped endpoints. The vendored crates are not workspace
-# members (they are [patch]es, their dev-dependencies stripped), so each is copied out, given
-# what it needs back, and tested there against this workspace's Cargo.lock and target dir.
+# reader sample cache and deadline timer, and ros2-client's dropped endpoints. The vendored
+# crates are not workspace members (they are [patch]es, their dev-dependencies stripped), so each
+# is copied out, given what it needs back, and tested there against this workspace's Cargo.lock
+# and target dir.
 # rustdds' tests open no socket; ros2-client's opens a DDS participant, so it runs in the
 # loopback-only network namespace (tests/e2e/netns.sh).
 set -euo pipefail

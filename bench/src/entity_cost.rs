@@ -15,7 +15,7 @@ use std::time::Instant;
 
 use glam::Vec3;
 use particle_sim::bench::bodies_on_the_pile;
-use particle_sim::bodies::{Body, Sphere};
+use particle_sim::bodies::Body;
 use particle_sim::entities::Entity;
 use particle_sim::params::Preset;
 use particle_sim::sim::{open_engine, BackendChoice, EngineOptions, GridOptions, Simulation};
@@ -86,12 +86,12 @@ fn main() {
 
 /// `sim`'s entities where they are, as a robot's links (one each, its spheres at rest).
 fn resting(sim: &Simulation) -> Vec<Body> {
-    let body = |e: &Entity| Body {
-        origin: e.state.position,
-        rotation: e.state.orientation,
-        spheres: e.shape.spheres.iter().map(|(c, r)| Sphere { center: e.state.place(*c), radius: *r, velocity: Vec3::ZERO }).collect(),
+    let held = |e: &Entity| {
+        let mut body = e.body();
+        body.spheres.iter_mut().for_each(|s| s.velocity = Vec3::ZERO);
+        body
     };
-    sim.entities().iter().map(body).collect()
+    sim.entities().iter().map(held).collect()
 }
 
 /// The mean GPU time of each stage over 20 profiled steps, as text (None off the GPU or without
