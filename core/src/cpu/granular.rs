@@ -130,6 +130,8 @@ fn harmonic(a: f32, b: f32) -> f32 {
 struct Sums<'s> {
     u: &'s SimUniforms,
     old: &'s ContactHistory,
+    /// Where the next search of `old` starts.
+    cursor: usize,
     new: ContactHistory,
     used: usize,
     overflow: u32,
@@ -138,8 +140,22 @@ struct Sums<'s> {
 }
 
 impl Sums<'_> {
+    /// The spring of the old slot with `key` (zero: a new contact). The contacts come in the
+    /// order they were written last step, so the search starts after the last one found.
+    fn spring(&mut self, key: u32) -> Vec3 {
+        let at = self.cursor;
+        let found = self.old[at..].iter().position(|s| s.key == key).map(|k| at + k);
+        match found.or_else(|| self.old[..at].iter().position(|s| s.key == key)) {
+            Some(k) => {
+                self.cursor = k + 1;
+                self.old[k].spring
+            }
+            None => Vec3::ZERO,
+        }
+    }
+
     fn add(&mut self, key: u32, c: &Contact) -> (Vec3, Vec3) {
-        let spring = self.old.iter().find(|s| s.key == key).map_or(Vec3::ZERO, |s| s.spring);
+        let spring = self.spring(key);
         let (f, t, xi) = law(self.u, c, spring);
         if self.used < CONTACT_SLOTS {
             self.new[self.used] = ContactSlot { spring: xi, key };
@@ -249,7 +265,7 @@ fn advance(
     let (m, inertia) = mass(u, w4.w);
     let me = Me { i, p: s.pos[i].truncate(), v: s.vel[i].truncate(), w: w4.truncate(), r: w4.w, m, inertia };
     let new = [ContactSlot::default(); CONTACT_SLOTS];
-    let mut sums = Sums { u, old: &s.history[i], new, used: 0, overflow: 0, force: Vec3::ZERO, torque: Vec3::ZERO };
+    let mut sums = Sums { u, old: &s.history[i], cursor: 0, new, used: 0, overflow: 0, force: Vec3::ZERO, torque: Vec3::ZERO };
     particle_contacts(u, s, &me, &mut sums);
     wall_contacts(u, &me, &mut sums);
     collider_contacts(u, bodies, &me, &mut sums, links);
@@ -263,36 +279,41 @@ fn advance(
 }
 
 /// One step of every particle from `s` into `out`; with `measure`, each link's force and torque.
+/// Chunks of [`CHUNK`] particles go to the threads; a single chunk runs on the caller's thread
+/// (handing it to the pool and waiting cost more than a few hundred particles' step).
 pub fn step(u: &SimUniforms, bodies: &Bodies, s: &Sorted, out: Next, measure: bool) -> Outcome {
-    const CHUNK: usize = 256;
     let links = if measure && !bodies.spheres.is_empty() { bodies.links.len() } else { 0 };
     let Next { pos, vel, spin, history } = out;
+    let chunk = |c: usize, pos: &mut [Vec4], vel: &mut [Vec4], spin: &mut [Vec4], history: &mut [ContactHistory]| {
+        let mut o = Outcome { overflow: 0, links: vec![Wrench::default(); links] };
+        for k in 0..pos.len() {
+            let acc = if links > 0 { Some(o.links.as_mut_slice()) } else { None };
+            let (p, v, w, h, over) = advance(u, bodies, s, c * CHUNK + k, acc);
+            (pos[k], vel[k], spin[k], history[k]) = (p, v, w, h);
+            o.overflow += over;
+        }
+        o
+    };
+    if pos.len() <= CHUNK {
+        return chunk(0, pos, vel, spin, history);
+    }
     let chunks =
         pos.par_chunks_mut(CHUNK).zip(vel.par_chunks_mut(CHUNK)).zip(spin.par_chunks_mut(CHUNK)).zip(history.par_chunks_mut(CHUNK));
-    chunks
-        .enumerate()
-        .map(|(c, (((pos, vel), spin), history))| {
-            let mut o = Outcome { overflow: 0, links: vec![Wrench::default(); links] };
-            for k in 0..pos.len() {
-                let acc = if links > 0 { Some(o.links.as_mut_slice()) } else { None };
-                let (p, v, w, h, over) = advance(u, bodies, s, c * CHUNK + k, acc);
-                (pos[k], vel[k], spin[k], history[k]) = (p, v, w, h);
-                o.overflow += over;
-            }
-            o
-        })
-        .reduce(
-            || Outcome { overflow: 0, links: vec![Wrench::default(); links] },
-            |mut a, b| {
-                a.overflow += b.overflow;
-                a.links.iter_mut().zip(&b.links).for_each(|(x, y)| {
-                    x.force += y.force;
-                    x.torque += y.torque;
-                });
-                a
-            },
-        )
+    chunks.enumerate().map(|(c, (((pos, vel), spin), history))| chunk(c, pos, vel, spin, history)).reduce(
+        || Outcome { overflow: 0, links: vec![Wrench::default(); links] },
+        |mut a, b| {
+            a.overflow += b.overflow;
+            a.links.iter_mut().zip(&b.links).for_each(|(x, y)| {
+                x.force += y.force;
+                x.torque += y.torque;
+            });
+            a
+        },
+    )
 }
+
+/// Particles a thread steps at a time.
+const CHUNK: usize = 256;
 
 /// Adds one step's link forces (world axes, N) to the impulses, in each link's axes.
 pub fn accumulate(u: &SimUniforms, bodies: &Bodies, links: &[Wrench], acc: &mut [Wrench]) {

@@ -59,7 +59,14 @@ pub fn cell_hash(u: &SimUniforms, c: IVec3) -> u32 {
 /// (here in index order; the GPU's atomics give some order, so ranks match up to ties).
 /// `counts` must be zero on entry.
 pub fn hash_count(u: &SimUniforms, pos: &[Vec4], hashes: &mut [u32], ranks: &mut [u32], counts: &mut [u32]) {
-    hashes.par_iter_mut().zip(pos).with_min_len(4096).for_each(|(h, p)| *h = cell_hash(u, cell_coord(u, p.truncate())));
+    let hash = |(h, p): (&mut u32, &Vec4)| *h = cell_hash(u, cell_coord(u, p.truncate()));
+    // Below one job's worth, on the caller's thread (no hand-off to the pool and back).
+    const JOB: usize = 4096;
+    if pos.len() < JOB {
+        hashes.iter_mut().zip(pos).for_each(hash);
+    } else {
+        hashes.par_iter_mut().zip(pos).with_min_len(JOB).for_each(hash);
+    }
     for (&h, r) in hashes.iter().zip(ranks.iter_mut()) {
         *r = counts[h as usize];
         counts[h as usize] += 1;

@@ -80,6 +80,8 @@ pub struct CpuEngine {
     ranks: Vec<u32>,
     counts: Vec<u32>,
     starts: Vec<u32>,
+    /// The occupied cells of a sparse scan.
+    firsts: Vec<u32>,
     slots: Vec<u32>,
     overflow: u32,
     pending: VecDeque<Snapshot>,
@@ -105,7 +107,15 @@ impl CpuEngine {
     fn sort(&mut self, u: &SimUniforms) {
         hash::hash_count(u, &self.pos, &mut self.hashes, &mut self.ranks, &mut self.counts);
         let cells = self.counts.len();
-        scan::exclusive_scan(&self.counts, &mut self.starts[..cells]);
+        if cells > scan::SPARSE_CELLS_PER_PARTICLE * self.pos.len() {
+            // A few particles in a large box: the starts from the occupied cells.
+            let firsts = self.hashes.iter().zip(&self.ranks).filter(|(_, &r)| r == 0).map(|(&h, _)| h);
+            self.firsts.clear();
+            self.firsts.extend(firsts);
+            scan::sparse_scan(&self.counts, &mut self.firsts, &mut self.starts[..cells]);
+        } else {
+            scan::exclusive_scan(&self.counts, &mut self.starts[..cells]);
+        }
         let src = reorder::Unsorted {
             hashes: &self.hashes,
             ranks: &self.ranks,
