@@ -19,6 +19,10 @@
 #                                       node at 1 M and 4 M particles (steps/s)
 #   bash bench/device.sh granular       the GPU tests, then the granular laws' step beside the
 #                                       seed's at 16,384 .. 4,194,304 (bench/granular_cost.sh)
+#   bash bench/device.sh pile           the GPU tests, the node as a user starts it (no arguments,
+#                                       the glass-bead pile) for 30 s: its log's counts, status lines
+#                                       and any warning; then bench/granular_cost.sh at 16,384 and
+#                                       262,144 (the pile beside the seed's law)
 #   bash bench/device.sh entities       the GPU tests, then 16 free bodies' cost beside the pile
 #                                       alone at 16,384 .. 1,048,576 (bench/src/entity_cost.rs)
 #   bash bench/device.sh entities_ab    the GPU tests, the stage times with and without 16 balls of
@@ -176,6 +180,14 @@ case "$what" in
       echo "== $ec"; devbin/$ec --backend gpu ${ENTITY_COUNTS:-16384 262144 1048576} 2>> "$OUT/sweep.log"
     done > "$OUT/entities.txt"
     cat "$OUT/entities.txt"
+    exit 0
+    ;;
+  pile)
+    gpu_tests 150
+    ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST timeout 50 bash bench/isolated.sh $B --duration 30 > /tmp/node_pile.log 2>&1
+    grep -E "particles on|realtime factor|WARN|ERROR" /tmp/node_pile.log > "$OUT/pile.txt"
+    BIN=$B REPS=2 bash bench/granular_cost.sh --backend gpu 16384 262144 >> "$OUT/pile.txt" 2>&1
+    cat "$OUT/pile.txt"
     exit 0
     ;;
   entities)

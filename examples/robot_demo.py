@@ -52,9 +52,11 @@ TOLERANCE = 0.01
 SPHERES_SAID = re.compile(r"robot_description: (\d+) links, (\d+) spheres")
 # The pile the arm digs: 4,096 particles of 2 cm radius in a 0.8 m x 1.0 m box, about seven
 # diameters deep where the scoop passes (the default 1.6 m box spreads them four deep), and few
-# enough to simulate in real time on a two-core CPU beside the robot and the camera. A 1 ms step
-# (twice the default) still resolves a contact's spring in 20 steps (dt*sqrt(stiffness) = 0.32).
-SCENE = ["--particles", "4096", "--set", "world_min=-0.4,-0.8,0", "--set", "world_max=0.4,0.2,1.6", "--set", "dt=0.001"]
+# enough to simulate in real time on a two-core CPU beside the robot and the camera: the seed's
+# law (`--preset default`; the node's glass beads step 2.0e-4 s and cost 3-4x a step, which a GPU
+# affords). A 1 ms step (twice the preset's) still resolves a contact's spring in 20 steps
+# (dt*sqrt(stiffness) = 0.32).
+SCENE = ["--preset", "default", "--particles", "4096", "--set", "world_min=-0.4,-0.8,0", "--set", "world_max=0.4,0.2,1.6", "--set", "dt=0.001"]
 RADIUS = 0.02
 DIG_STARTS = 2.0
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,

@@ -57,7 +57,11 @@ where
 }
 
 const PRESETS: &[(&str, &str)] = &[
-    ("default", "the node's scene: SI units, z up, 16,384 particles of 2 cm in a 1.6 m box on the ground"),
+    (
+        "pile",
+        "the node's scene: the default's block as 2 cm glass beads (Hertz-Mindlin, friction, rolling resistance) that fall into a pile",
+    ),
+    ("default", "the seed's law in SI units, z up, 16,384 particles of 2 cm in a 1.6 m box on the ground"),
     ("cuda-sample", "the CUDA sample's scene: dimensionless units, y up, box [-1,1]^3, 16,384 particles"),
 ];
 const BACKENDS: &[(&str, &str)] = &[
@@ -71,8 +75,8 @@ const GRIDS: &[(&str, &str)] =
 /// Scene options shared by every subcommand.
 #[derive(Args, Debug, Clone)]
 pub struct SceneArgs {
-    /// Named scene [default: default; bench: cuda-sample, the scene of the sample it is
-    /// compared with].
+    /// Named scene [default: pile; bench: cuda-sample, the scene of the sample it is compared
+    /// with].
     #[arg(long, value_parser = choice::<Preset>(PRESETS))]
     pub preset: Option<Preset>,
     /// YAML or JSON file of parameters (name: value or [x, y, z]).
@@ -377,7 +381,7 @@ impl Args for SettingArgs {
 impl SceneArgs {
     /// Preset, then the config file, then each `--set`, each validated.
     pub fn resolve(&self) -> Result<SceneConfig, CliError> {
-        let preset = self.preset.unwrap_or(Preset::Default);
+        let preset = self.preset.unwrap_or(Preset::Pile);
         let particles = self.particles.unwrap_or(preset.particles());
         // The preset's box, grown past its capacity (a box set by --config or --set wins).
         let mut params = preset.params_for(particles);

@@ -4,19 +4,28 @@ Markdown tables README.md holds (`tests/cli.rs` keeps README's the same as this 
 the page cannot drift from the registry).
 */
 
-use crate::params::{Preset, SimParams, PARAMS};
+use crate::params::{Preset, PARAMS};
 use crate::registry::Spec;
 use crate::ros::params::settings::{self, SETTINGS};
 
-/// The parameter table, as `particle_sim params` prints it: the model's rows with both presets'
+/// The presets whose values the tables show, in their columns' order (the node's first).
+const COLUMNS: [(&str, Preset); 3] = [("pile", Preset::Pile), ("default", Preset::Default), ("cuda-sample", Preset::CudaSample)];
+
+/// Each parameter's value in each of [`COLUMNS`], as text.
+fn values(name: &str) -> Vec<String> {
+    COLUMNS.iter().map(|(_, p)| p.params().get(name).map(|v| v.to_string()).unwrap_or_default()).collect()
+}
+
+/// The parameter table, as `particle_sim params` prints it: the model's rows with each preset's
 /// values, then the node settings' with their defaults.
 pub fn params_table() -> String {
-    let (d, c) = (Preset::Default.params(), Preset::CudaSample.params());
-    let show = |p: &SimParams, name| p.get(name).map(|v| v.to_string()).unwrap_or_default();
-    let mut out = format!("{:<18} {:<7} {:<22} {:<22} {}\n", "name", "unit", "default", "cuda-sample", "description");
+    let mut out = format!("{:<18} {:<7}", "name", "unit");
+    COLUMNS.iter().for_each(|(title, _)| out += &format!(" {title:<22}"));
+    out += " description\n";
     for s in PARAMS {
-        let (a, b) = (show(&d, s.name), show(&c, s.name));
-        out += &format!("{:<18} {:<7} {:<22} {:<22} {} ({})\n", s.name, s.unit, a, b, s.description, s.constraints());
+        out += &format!("{:<18} {:<7}", s.name, s.unit);
+        values(s.name).iter().for_each(|v| out += &format!(" {v:<22}"));
+        out += &format!(" {} ({})\n", s.description, s.constraints());
     }
     // Columns as wide as their longest entry, so that every row lines up.
     let default = |s: &Spec| format!("{:?}", settings::default_text(s.name));
@@ -33,18 +42,18 @@ pub fn params_table() -> String {
     out
 }
 
-/// The tables as README.md holds them: the model's parameters with both presets' values, then
+/// The tables as README.md holds them: the model's parameters with each preset's values, then
 /// the node's settings with their defaults; each row its name, unit, values, what it does and
 /// what it takes.
 pub fn params_markdown() -> String {
-    let (d, c) = (Preset::Default.params(), Preset::CudaSample.params());
-    let show = |p: &SimParams, name| p.get(name).map(|v| v.to_string()).unwrap_or_default();
     let cell = |s: &str| if s.is_empty() { String::new() } else { format!("`{s}`") };
+    let titles: Vec<&str> = COLUMNS.iter().map(|(t, _)| *t).collect();
     let mut out =
-        String::from("| parameter | unit | default | cuda-sample | what it does (what it takes) |\n| --- | --- | --- | --- | --- |\n");
+        format!("| parameter | unit | {} | what it does (what it takes) |\n|{}\n", titles.join(" | "), " --- |".repeat(3 + titles.len()));
     for s in PARAMS {
         let what = format!("{} ({})", s.description, s.constraints());
-        out += &format!("| `{}` | {} | {} | {} | {} |\n", s.name, s.unit, cell(&show(&d, s.name)), cell(&show(&c, s.name)), what);
+        let shown: Vec<String> = values(s.name).iter().map(|v| cell(v)).collect();
+        out += &format!("| `{}` | {} | {} | {} |\n", s.name, s.unit, shown.join(" | "), what);
     }
     out += "\n| node setting | unit | default | what it does (what it takes) |\n| --- | --- | --- | --- |\n";
     for s in SETTINGS {

@@ -378,7 +378,8 @@ fn a_picture_of_the_same_scene_has_the_same_bytes() {
 
 #[test]
 fn a_run_that_diverges_says_so() {
-    // A state packed far beyond close packing explodes: finite, but no longer a simulation.
+    // A state packed far beyond close packing explodes under the seed's law: finite, but no
+    // longer a simulation.
     let dir = tempfile::tempdir().unwrap();
     let ply = dir.path().join("dense.ply");
     let save = bin()
@@ -388,11 +389,12 @@ fn a_run_that_diverges_says_so() {
         .unwrap();
     assert!(save.status.success());
     let small_box = ["--set", "world_min=-0.1,-0.1,0", "--set", "world_max=0.1,0.1,0.2"];
-    let out = bin().args(["simulate", "--backend", "cpu", "--steps", "100"]).args(small_box).arg("--load").arg(&ply).output().unwrap();
+    let seed = ["simulate", "--backend", "cpu", "--preset", "default"];
+    let out = bin().args(seed).args(["--steps", "100"]).args(small_box).arg("--load").arg(&ply).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("will explode") && err.contains("the simulation diverged"), "{err}");
     // A scene that settles says nothing of the kind.
-    let out = bin().args(["simulate", "--backend", "cpu", "--particles", "2048", "--steps", "300"]).output().unwrap();
+    let out = bin().args(seed).args(["--particles", "2048", "--steps", "300"]).output().unwrap();
     assert!(!String::from_utf8_lossy(&out.stderr).contains("diverged"));
 }
 

@@ -20,14 +20,18 @@ pub use crate::registry::{short, shortest, Kind, Spec, Value};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Preset {
-    /// The scene the ROS node starts with: SI units, z up (REP 103), 16,384 particles of 2 cm
-    /// radius in a 1.6 m box on the ground plane z = 0. Contact stiffness keeps the overlap of a
+    /// The seed's law in SI units, z up (REP 103): 16,384 particles of 2 cm radius in a 1.6 m
+    /// box on the ground plane z = 0. Contact stiffness keeps the overlap of a
     /// ten-layer pile under 5% of the radius; damping gives a restitution of about 0.5; dt keeps
     /// `dt*sqrt(2*stiffness)` at 0.22, well inside the explicit scheme's stable range.
     Default,
     /// The CUDA sample's scene: dimensionless units, y up, box [-1,1]^3, 16,384 particles; its
     /// values mapped onto this integrator (stiffness = spring/dt_seed, ...).
     CudaSample,
+    /// The node's scene: the default's box and block as glass beads (`material: glass_beads`,
+    /// Hertz–Mindlin with Coulomb friction and rolling resistance), which fall into a pile a
+    /// robot can dig.
+    Pile,
 }
 
 /// Largest radius of any collider sphere, m.
@@ -115,6 +119,11 @@ impl Default for SimParams {
 impl Preset {
     /// The preset's parameters.
     pub fn params(self) -> SimParams {
+        if self == Preset::Pile {
+            let mut p = Preset::Default.params();
+            p.set_str("material", "glass_beads").expect("glass beads on the default's values are valid");
+            return p;
+        }
         SimParams::preset_values(self as usize)
     }
 }
@@ -122,7 +131,7 @@ impl Preset {
 impl std::str::FromStr for Preset {
     type Err = ChoiceError;
     fn from_str(s: &str) -> Result<Self, ChoiceError> {
-        crate::params::by_name(s, &[("default", Self::Default), ("cuda-sample", Self::CudaSample)])
+        crate::params::by_name(s, &[("default", Self::Default), ("cuda-sample", Self::CudaSample), ("pile", Self::Pile)])
     }
 }
 
@@ -137,7 +146,7 @@ impl Preset {
     /// cells, 65,536 particles a little over one a cell).
     pub fn capacity(self) -> u32 {
         match self {
-            Preset::Default => 65_536,
+            Preset::Default | Preset::Pile => 65_536,
             Preset::CudaSample => 262_144,
         }
     }
@@ -156,7 +165,7 @@ impl Preset {
         let (centre, half) = ((lo + hi) * 0.5, (hi - lo) * 0.5 * s);
         p.world_min = centre - half;
         p.world_max = centre + half;
-        if self == Preset::Default {
+        if self != Preset::CudaSample {
             // On the ground plane z = 0, as the preset's own box.
             p.world_max.z -= p.world_min.z - lo.z;
             p.world_min.z = lo.z;
@@ -337,12 +346,28 @@ mod tests {
     fn choices_parse_by_name_and_refuse_others_naming_the_accepted() {
         assert_eq!(" cuda-sample ".parse::<Preset>().unwrap(), Preset::CudaSample);
         assert_eq!("default".parse::<Preset>().unwrap(), Preset::Default);
-        assert_eq!("cuda".parse::<Preset>().unwrap_err().to_string(), "'cuda' is not one of default, cuda-sample");
+        assert_eq!("pile".parse::<Preset>().unwrap(), Preset::Pile);
+        assert_eq!("cuda".parse::<Preset>().unwrap_err().to_string(), "'cuda' is not one of default, cuda-sample, pile");
+    }
+
+    #[test]
+    fn the_pile_is_the_default_scene_as_glass_beads() {
+        let (pile, default) = (Preset::Pile.params(), Preset::Default.params());
+        let mut beads = default;
+        beads.set_str("material", "glass_beads").unwrap();
+        assert_eq!(pile, beads);
+        assert_eq!(
+            (pile.material, pile.contact_model),
+            (crate::materials::Material::GlassBeads, crate::contact::ContactModel::HertzMindlin)
+        );
+        assert_eq!((pile.world_min, pile.world_max, pile.gravity), (default.world_min, default.world_max, default.gravity));
+        assert!(pile.dt < default.dt && pile.friction > 0.0 && pile.rolling_friction > 0.0);
+        pile.validate().unwrap();
     }
 
     #[test]
     fn past_its_capacity_a_preset_grows_its_box_to_keep_its_density() {
-        for preset in [Preset::Default, Preset::CudaSample] {
+        for preset in [Preset::Default, Preset::CudaSample, Preset::Pile] {
             let own = preset.params();
             assert_eq!(preset.params_for(preset.capacity()), own, "{preset:?} holds its capacity in its own box");
             let n = 1 << 20;

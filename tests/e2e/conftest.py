@@ -65,10 +65,18 @@ def peak_rss_mb(pid):
     return status_mb(pid, "VmHWM")
 
 
-class SimNode:
-    """The particle_sim binary as a child process."""
+# The scene the tests start the node on unless they name one: the seed's law in SI units (the
+# `default` preset), which steps ~10x the real time of the node's own scene, the glass-bead pile, on
+# 2 cores. The pile's own tests pass scene=None (the node's default).
+SCENE = "default"
 
-    def __init__(self, args, domain, name, env=None):
+
+class SimNode:
+    """The particle_sim binary as a child process, on `scene` unless `args` name a --preset."""
+
+    def __init__(self, args, domain, name, env=None, scene=SCENE):
+        if scene is not None and "--preset" not in args:
+            args = ["--preset", scene, *args]
         self.log_path = LOGS / f"{name}.log"
         self.log = open(self.log_path, "w")
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain), RUST_LOG=os.environ.get("RUST_LOG", "info,rustdds=warn,rustdds::network::udp_sender=error"),
@@ -186,8 +194,8 @@ def ros(domain):
 def start_node(domain, request):
     started = []
 
-    def start(*args, env=None):
-        n = SimNode(list(args), domain, request.node.name, env)
+    def start(*args, env=None, scene=SCENE):
+        n = SimNode(list(args), domain, request.node.name, env, scene)
         started.append(n)
         return n
 

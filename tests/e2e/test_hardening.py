@@ -15,8 +15,8 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from conftest import BIN, rss_mb
-from test_node import CPU, call, set_param
+from conftest import BIN, points, rss_mb
+from test_node import CPU, call, get_param, set_param
 from test_robotics import latched, transform
 
 TF_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
@@ -262,13 +262,18 @@ def test_the_startup_line_names_the_topics_as_remapped(ros, start_node):
 def test_a_default_node_logs_no_error_or_warning_in_its_first_minute(ros, domain):
     # As a new user starts it: no arguments, no RUST_LOG. Its CPU count is measured at start and
     # said with the figures; nothing is an ERROR or a warning (an unmatched publisher's count
-    # logged an ERROR every 5 s; a software-only adapter was a warning).
+    # logged an ERROR every 5 s; a software-only adapter was a warning). Its scene is the
+    # glass-bead pile: the block it starts as has fallen into a heap by the end of the minute.
     env = {k: v for k, v in os.environ.items() if k != "RUST_LOG"}
     env["ROS_DOMAIN_ID"] = str(domain)
     log = open(BIN.parent.parent / "e2e-logs" / "first_minute.log", "w+")
     proc = subprocess.Popen([str(BIN)], stdout=log, stderr=subprocess.STDOUT, env=env)
     try:
-        ros.spin_for(60)
+        ros.listen()
+        assert (get_param(ros, "material"), get_param(ros, "contact_model")) == ("glass_beads", "hertz_mindlin")
+        radius = get_param(ros, "particle_radius")
+        ros.spin_for(55)
+        last = points(ros.clouds[-1][1])
     finally:
         proc.send_signal(2)
         proc.wait(timeout=10)
@@ -279,3 +284,7 @@ def test_a_default_node_logs_no_error_or_warning_in_its_first_minute(ros, domain
     m = re.search(r"CPU backend: (\d+) particles .*steps/s by count: ([^;]+);", text) or re.search(r"particles on (?!cpu)", text)
     assert m, text[:3000]
     assert len(re.findall(r"realtime factor [0-9.]+ \(asked 1\)", text)) >= 10, text[-2000:]
+    # The grid reset stacks the beads 2r apart in a cube from the floor; a heap is lower.
+    block_top = 2 * radius * math.ceil(len(last) ** (1 / 3))
+    assert np.isfinite(last[:, :3]).all() and last[:, 2].min() >= 0
+    assert last[:, 2].max() < 0.75 * block_top, (last[:, 2].max(), block_top)
