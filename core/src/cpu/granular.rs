@@ -279,7 +279,7 @@ fn advance(
 }
 
 /// One step of every particle from `s` into `out`; with `measure`, each link's force and torque.
-/// Chunks of [`CHUNK`] particles go to the threads; a single chunk runs on the caller's thread
+/// Chunks of 256 particles go to the threads; a single chunk runs on the caller's thread
 /// (handing it to the pool and waiting cost more than a few hundred particles' step).
 pub fn step(u: &SimUniforms, bodies: &Bodies, s: &Sorted, out: Next, measure: bool) -> Outcome {
     let links = if measure && !bodies.spheres.is_empty() { bodies.links.len() } else { 0 };
