@@ -1,8 +1,7 @@
 //! How much slower the pile steps than the fresh block the CPU start-up probe times
 //! (`particle_sim_core::realtime::PILE_SLOWDOWN`): the grid reset's block, a face-centred cubic
-//! lattice of touching particles on the floor (as dense as a pile or denser: under the seed's law
-//! it stepped no slower than the block, so the probe does not use it there; under a granular law
-//! the block is the slow one and the probe times the lattice), and the pile the block becomes
+//! lattice of touching particles on the floor (as dense as a pile or denser: it stepped no
+//! slower than the block, so the probe does not use it), and the pile the block becomes
 //! (stepped 1.5 s), each probed as the node's start does (150 ms), taking turns ROUNDS times so
 //! that a drifting machine slows all alike.
 //!
@@ -38,7 +37,7 @@ fn main() {
                 let mut sim = open();
                 match k {
                     0 => sim.reset(ResetKind::Grid).expect("a reset"),
-                    1 => sim.load(particle_sim::scene::lattice_on_the_floor(&p, n as usize)).expect("a load"),
+                    1 => sim.load(fcc_on_the_floor(&p, n as usize)).expect("a load"),
                     _ => sim.load(settled.clone()).expect("a load"),
                 }
                 rate.push(probe_rate(&mut sim, std::time::Duration::from_millis(150)).expect("a probe"));
@@ -50,4 +49,22 @@ fn main() {
         };
         println!("{n:>10} {:>16} {:>16} {:>16}   steps/s (CPU), {ROUNDS} probes each", span(&rates[0]), span(&rates[1]), span(&rates[2]));
     }
+}
+
+/// `n` particles at rest, face-centred cubic with neighbours touching, from the box's floor up.
+fn fcc_on_the_floor(p: &particle_sim::params::SimParams, n: usize) -> particle_sim::particles::Particles {
+    use glam::{Vec3, Vec4};
+    let r = p.particle_radius;
+    let a = 2.0 * r * std::f32::consts::SQRT_2;
+    let cells = ((p.world_max - p.world_min - Vec3::splat(2.0 * r)) / a).floor().max(Vec3::ONE).as_uvec3();
+    let basis = [Vec3::ZERO, Vec3::new(0.5, 0.5, 0.0), Vec3::new(0.5, 0.0, 0.5), Vec3::new(0.0, 0.5, 0.5)];
+    let pos = (0..n as u32)
+        .map(|i| {
+            let c = i / 4;
+            let (x, y, z) = (c % cells.x, (c / cells.x) % cells.y, c / (cells.x * cells.y));
+            let at = Vec3::new(x as f32, y as f32, z as f32) + basis[(i % 4) as usize];
+            (p.world_min + Vec3::splat(r) + a * at).min(p.world_max - r).extend(0.0)
+        })
+        .collect();
+    particle_sim::particles::Particles::new(pos, vec![Vec4::ZERO; n])
 }

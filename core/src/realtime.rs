@@ -21,32 +21,26 @@ pub const GRANULAR_PROBE_COUNTS: [u32; 2] = [512, 256];
 /// Head-room a probed count must leave: its measured step rate at least this many times the rate
 /// asked (the node's other threads and the machine's other load take their share).
 pub const REALTIME_MARGIN: f64 = 1.25;
-/// How much slower the pile steps than the fresh block the probe times under the seed's law (the
-/// grid reset falls and spreads into a pile with more contacts): the fastest probes 1.26-1.28x,
-/// the slowest 1.08-1.29x, at 4,096 particles here (`probe_state`, BENCHMARKS.md). A count is
-/// kept when it would keep [`REALTIME_MARGIN`] as a pile.
+/// How much slower the pile steps than the fresh block the probe times (the grid reset falls and
+/// spreads into a pile with more contacts): under the seed's law the fastest probes 1.26-1.28x,
+/// the slowest 1.08-1.29x, at 4,096 particles here; glass beads' pile steps about the block's
+/// rate (256: 7,727-11,326 against 7,941-12,137 steps/s; 512: 6,049-7,965 against 5,597-8,853;
+/// `probe_state --preset pile`, BENCHMARKS.md).
+/// A count is kept when it would keep [`REALTIME_MARGIN`] as a pile.
 pub const PILE_SLOWDOWN: f64 = 1.25;
-/// Under a granular law the probe times a face-centred lattice on the floor instead
-/// ([`crate::scene::lattice_on_the_floor`]): the fresh block collapses slowly (glass beads at
-/// 512: 1,662-1,787 steps/s against the settled pile's 4,659-5,057), and the pile steps no
-/// slower than the lattice (4,324-4,619 at 512, 6,422-9,458 against 8,825-10,750 at 256;
-/// `probe_state --preset pile`, bench/results/probes/probe_state_pile.txt).
-pub const GRANULAR_PILE_SLOWDOWN: f64 = 1.0;
 /// Wall time of one probe.
 const PROBE_TIME: std::time::Duration = std::time::Duration::from_millis(150);
 
 impl SceneConfig {
     /// [`Self::open`] for a run that must keep up with `steps_per_second` (the node): on the CPU
-    /// reference, with no count given, the largest of [`CPU_PROBE_COUNTS`] (and under a granular
-    /// law [`GRANULAR_PROBE_COUNTS`]; up to the scene's) whose measured step rate here has
-    /// [`REALTIME_MARGIN`] times the law's pile slowdown (else the smallest), said in the log with
-    /// the figures.
+    /// reference, with no count given, the largest of [`CPU_PROBE_COUNTS`] (up to the scene's)
+    /// whose measured step rate here has [`REALTIME_MARGIN`] times [`PILE_SLOWDOWN`] (else the
+    /// smallest), said in the log
+    /// with the figures.
     pub fn open_realtime(&self, steps_per_second: f64) -> Result<Simulation, SimError> {
         let (engine, kind) = open_engine_kind(&self.engine)?;
-        let granular = self.params.contact_model.granular();
-        let more = if granular { &GRANULAR_PROBE_COUNTS[..] } else { &[] };
-        let slowdown = if granular { GRANULAR_PILE_SLOWDOWN } else { PILE_SLOWDOWN };
-        let counts: Vec<u32> = CPU_PROBE_COUNTS.iter().chain(more).copied().filter(|&n| n <= self.particles).collect();
+        let granular = if self.params.contact_model.granular() { &GRANULAR_PROBE_COUNTS[..] } else { &[] };
+        let counts: Vec<u32> = CPU_PROBE_COUNTS.iter().chain(granular).copied().filter(|&n| n <= self.particles).collect();
         if kind != EngineKind::Cpu || self.particles_given || counts.is_empty() {
             return Simulation::new(engine, self.params, self.particles, self.grid, self.seed);
         }
@@ -56,23 +50,18 @@ impl SceneConfig {
             if k > 0 {
                 sim = Simulation::new(Box::new(CpuEngine::new()), self.params, n, self.grid, self.seed)?;
             }
-            if granular {
-                sim.load(crate::scene::lattice_on_the_floor(&self.params, n as usize))?;
-            }
             let rate = probe_rate(&mut sim, PROBE_TIME)?;
             measured.push(format!("{n}: {rate:.0}"));
-            fast = rate >= REALTIME_MARGIN * slowdown * steps_per_second;
+            fast = rate >= REALTIME_MARGIN * PILE_SLOWDOWN * steps_per_second;
             if fast {
                 break;
             }
         }
-        let pile = if granular {
-            "timed on a lattice as dense as the pile it becomes".into()
-        } else {
-            format!("{slowdown}x more for the pile it becomes")
-        };
         let why = if fast {
-            format!("the largest count measured here to step {REALTIME_MARGIN}x the {steps_per_second:.0} steps/s real time asks, {pile}")
+            format!(
+                "the largest count measured here to step {REALTIME_MARGIN}x the {steps_per_second:.0} steps/s real time asks, \
+                 {PILE_SLOWDOWN}x more for the pile it becomes"
+            )
         } else {
             format!("the smallest tried; none steps the {steps_per_second:.0} steps/s real time asks here, so it runs slower")
         };
@@ -123,12 +112,34 @@ mod tests {
         // More than any machine steps: none is, the smallest (a granular one) is taken.
         let mut sim_slow = scene.open_realtime(1.0e9).unwrap();
         assert_eq!(sim_slow.len(), *GRANULAR_PROBE_COUNTS.last().unwrap());
-        // Both start from the grid reset's block (a cube from the corner), not the probed lattice.
+        // Both start from the grid reset's block (a cube from the corner, the probed state),
+        // its beads of their radius (a reset once left them at 0: NaN spins, all in one corner).
         for s in [&mut sim, &mut sim_slow] {
             let p = s.snapshot().unwrap().by_id();
             let r = s.params().particle_radius;
             let first = p.pos[0].truncate() - s.params().world_min;
             assert!((first - glam::Vec3::splat(r)).abs().max_element() < 0.02 * r, "{first}");
+            s.step(50).unwrap();
+            let p = s.snapshot().unwrap().by_id();
+            assert!(p.spin.iter().all(|w| w.is_finite() && w.w == r) && p.pos.iter().all(|q| q.is_finite()));
+            assert!(p.pos[0] != p.pos[1], "the beads apart");
+        }
+    }
+
+    #[test]
+    fn a_reset_gives_a_granular_law_its_radii() {
+        let mut p = Preset::Pile.params();
+        p.set_str("material", "dry_sand").unwrap();
+        let opts = EngineOptions { backend: BackendChoice::Cpu, ..EngineOptions::default() };
+        let mut sim = Simulation::new(crate::sim::open_engine(&opts).unwrap(), p, 500, GridOptions::default(), 3).unwrap();
+        for kind in [ResetKind::Grid, ResetKind::Random] {
+            sim.reset(kind).unwrap();
+            sim.step(20).unwrap();
+            let s = sim.snapshot().unwrap().by_id();
+            let radii: Vec<f32> = s.spin.iter().map(|w| w.w).collect();
+            assert!(radii.iter().all(|&r| (p.radius_min..=p.particle_radius).contains(&r)), "{kind:?}: {radii:?}");
+            assert!(radii.iter().any(|&r| r < p.particle_radius * 0.9), "{kind:?}: polydisperse");
+            assert!(s.spin.iter().chain(&s.pos).all(|v| v.is_finite()), "{kind:?}");
         }
     }
 }

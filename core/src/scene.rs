@@ -113,24 +113,6 @@ pub fn reset(kind: ResetKind, p: &SimParams, n: usize, rng: &mut SceneRng) -> Pa
     Particles::new(pos, vec![Vec4::ZERO; n])
 }
 
-/// `n` particles at rest, face-centred cubic with neighbours touching, from the box's floor
-/// (`world_min`) up: as many contacts a particle as a settled pile.
-pub fn lattice_on_the_floor(p: &SimParams, n: usize) -> Particles {
-    let r = p.particle_radius;
-    let a = 2.0 * r * std::f32::consts::SQRT_2;
-    let cells = ((p.world_max - p.world_min - Vec3::splat(2.0 * r)) / a).floor().max(Vec3::ONE).as_uvec3();
-    let basis = [Vec3::ZERO, Vec3::new(0.5, 0.5, 0.0), Vec3::new(0.5, 0.0, 0.5), Vec3::new(0.0, 0.5, 0.5)];
-    let pos = (0..n as u32)
-        .map(|i| {
-            let c = i / 4;
-            let (x, y, z) = (c % cells.x, (c / cells.x) % cells.y, c / (cells.x * cells.y));
-            let at = Vec3::new(x as f32, y as f32, z as f32) + basis[(i % 4) as usize];
-            (p.world_min + Vec3::splat(r) + a * at).min(p.world_max - r).extend(0.0)
-        })
-        .collect();
-    Particles::new(pos, vec![Vec4::ZERO; n])
-}
-
 /// The sample's ball: lattice points of spacing 2r within 2r*`ball_radius` of the centre, at most
 /// `max` of them. A NaN coordinate of `center` is chosen as the sample does: random across the box,
 /// or at the top (just under the upper wall) along the up axis. Returns the particles; the caller
@@ -261,21 +243,6 @@ mod tests {
             assert!((q.truncate() - want).abs().max_element() <= 0.0101 * r, "{i}: {q} vs {want}");
         }
         assert!(s.vel.iter().all(|v| *v == Vec4::ZERO));
-    }
-
-    #[test]
-    fn the_floor_lattice_touches_without_overlap_inside_the_box() {
-        let p = crate::params::Preset::Pile.params();
-        let l = lattice_on_the_floor(&p, 8000);
-        let r = p.particle_radius;
-        let pos: Vec<Vec3> = l.pos.iter().map(|q| q.truncate()).collect();
-        assert!(pos.iter().all(|q| q.cmpge(p.world_min + r * 0.999).all() && q.cmple(p.world_max - r * 0.999).all()));
-        assert!(pos.iter().all(|q| q.z < p.world_min.z + 12.0 * r), "a floor layer first, then the next");
-        // Nearest neighbours at one diameter (12 in the bulk), none closer.
-        let near = |a: &Vec3| pos.iter().filter(|b| (**b - *a).length() < 2.0 * r * 1.001).count() - 1;
-        assert!(pos.iter().all(|a| pos.iter().all(|b| a == b || (*b - *a).length() > 2.0 * r * 0.999)));
-        assert_eq!(pos.iter().map(near).max(), Some(12));
-        assert!(l.vel.iter().all(|v| *v == Vec4::ZERO));
     }
 
     #[test]

@@ -336,6 +336,8 @@ impl Simulation {
     /// Resets the particles (count kept).
     pub fn reset(&mut self, kind: ResetKind) -> Result<(), SimError> {
         let state = scene::reset(kind, &self.params, self.n as usize, &mut self.rng);
+        // A granular law's particles get their radii, as every load gives them.
+        let state = scene::with_radii(&self.params, state, false)?;
         self.engine.load(&self.grid, &state)?;
         self.impulses_since = self.sim_time;
         Ok(())

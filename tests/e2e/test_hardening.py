@@ -288,3 +288,9 @@ def test_a_default_node_logs_no_error_or_warning_in_its_first_minute(ros, domain
     block_top = 2 * radius * math.ceil(len(last) ** (1 / 3))
     assert np.isfinite(last[:, :3]).all() and last[:, 2].min() >= 0
     assert last[:, 2].max() < 0.75 * block_top, (last[:, 2].max(), block_top)
+    # ... of beads side by side, none inside another (a reset once left them all in one corner).
+    xyz = last[:, :3]
+    some = xyz[:128]
+    d = np.linalg.norm(some[:, None, :] - xyz[None, :, :], axis=2)
+    d[np.arange(len(some)), np.arange(len(some))] = np.inf
+    assert d.min() > radius, d.min()
