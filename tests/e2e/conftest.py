@@ -66,8 +66,8 @@ def peak_rss_mb(pid):
 
 
 # The scene the tests start the node on unless they name one: the seed's law in SI units (the
-# `default` preset), which steps ~10x the real time of the node's own scene, the glass-bead pile, on
-# 2 cores. The pile's own tests pass scene=None (the node's default).
+# `default` preset: a dt 2.5x the glass beads' and a cheaper law, so the tests' thousands of
+# particles keep up on 2 cores). The pile's own tests pass scene=None (the node's default).
 SCENE = "default"
 
 
