@@ -9,7 +9,10 @@
 //! queries each then gives the mean GPU time of its stages over 20 profiled steps (each stage in
 //! a pass of its own, the bodies' step included): where a difference lies.
 //!
-//!     cargo run --release -p particle_sim_bench --bin entity_cost -- [--backend cpu|gpu] [COUNT...]
+//! `--preset` picks the scene's law and material: `pile` (the node's glass beads, the default)
+//! or `default` (the seed's law in the same box).
+//!
+//!     cargo run --release -p particle_sim_bench --bin entity_cost -- [--backend cpu|gpu] [--preset NAME] [COUNT...]
 
 use std::time::Instant;
 
@@ -33,11 +36,17 @@ fn main() {
         backend = args[1].parse().expect("--backend cpu|gpu");
         args.drain(..2);
     }
+    let mut preset = Preset::Pile;
+    if args.first().map(String::as_str) == Some("--preset") {
+        preset = args[1].parse().expect("--preset pile|default|cuda-sample");
+        args.drain(..2);
+    }
     let counts: Vec<u32> = if args.is_empty() { vec![4096, 16_384] } else { args.iter().map(|a| a.parse().expect("a count")).collect() };
     let opts = EngineOptions { backend, ..Default::default() };
+    println!("preset {preset:?}");
     println!("{:>10} {:>7} {:>12} {:>18}", "particles", "bodies", "us/step", "step time vs none");
     for n in counts {
-        let p = Preset::Default.params_for(n);
+        let p = preset.params_for(n);
         let open = || Simulation::new(open_engine(&opts).expect("an engine"), p, n, GridOptions::default(), 42).expect("a simulation");
         let mut settle = open();
         settle.step(2000).expect("steps");
