@@ -27,7 +27,9 @@
 #                                       alone at 16,384 .. 1,048,576 (bench/src/entity_cost.rs)
 #   bash bench/device.sh entities_ab    the GPU tests, the stage times with and without 16 balls of
 #                                       this binary and each devbin/particle_sim_NAME, then each
-#                                       devbin/entity_cost and entity_cost_NAME
+#                                       devbin/entity_cost and entity_cost_NAME twice for each of
+#                                       ENTITY_PRESETS (pile default) at ENTITY_COUNTS, then each
+#                                       binary's step with 0/64/1,024 robot spheres at 65,536
 # `image` adds the node's image topic against its stepping. `full` also measures the sphere-set
 # cost (bench/sphere_cost.sh --backend gpu). Writes under $OUT (at most 8 files): gpu.txt,
 # tests.log, sweeps.json (every sweep by label), sweep.log, image.txt, spheres.txt, summary.txt,
@@ -176,10 +178,17 @@ case "$what" in
       devbin/$bin bench --backend gpu --preset default --particles $n --bodies $b --steps 3000 --warmup 1000 --json 2>> "$OUT/sweep.log" \
         | python3 -c "import json,sys; r=json.loads(sys.stdin.readline()); print('$bin', $n, $b, round(1e6/r['steps_per_second'],1), 'us/step', {k: round(v*1000,1) for k,v in (r['stage_ms'] or [])})"
     done; done; done; done | tee "$OUT/entities_ab.txt"
-    for ec in $(cd devbin && ls entity_cost entity_cost_* 2>/dev/null); do
-      echo "== $ec"; devbin/$ec --backend gpu ${ENTITY_COUNTS:-16384 262144 1048576} 2>> "$OUT/sweep.log"
-    done > "$OUT/entities.txt"
+    for preset in ${ENTITY_PRESETS:-pile default}; do for rep in 1 2; do
+      for ec in $(cd devbin && ls entity_cost entity_cost_* 2>/dev/null); do
+        echo "== $ec $preset"; devbin/$ec --backend gpu --preset $preset ${ENTITY_COUNTS:-16384 262144 1048576} 2>> "$OUT/sweep.log"
+      done
+    done; done > "$OUT/entities.txt"
     cat "$OUT/entities.txt"
+    # A robot's spheres (their wrenches summed) at 65,536: each binary, 0/64/1,024 spheres.
+    for rep in 1 2; do for bin in $bins; do for sp in 0 64 1024; do
+      devbin/$bin bench --backend gpu --particles 65536 --steps 5000 --warmup 300 --spheres $sp --json 2>> "$OUT/sweep.log" \
+        | python3 -c "import json,sys; r=json.loads(sys.stdin.readline()); print('$bin spheres $sp', round(1e6/r['steps_per_second'],1), 'us/step')"
+    done; done; done | tee "$OUT/spheres.txt"
     exit 0
     ;;
   pile)

@@ -113,7 +113,8 @@ fn part_force(c: vec3<i32>, part: u32, parts: u32, p: vec3<f32>, v: vec3<f32>) -
 }
 
 // The colliders' acceleration of the particle at p (velocity v): the spheres its broad-phase
-// cell lists, in sphere order (CPU twin cpu::collide::collider_force).
+// cell lists, in sphere order (CPU twin cpu::collide::collider_force), each met at the point of
+// its surface towards the particle (whose velocity its body's spin adds to).
 fn collider_force(p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     var f = vec3<f32>(0.0);
     let h = broad_cell(p);
@@ -123,7 +124,8 @@ fn collider_force(p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     }
     for (var k = broad[h]; k < broad[h + 1u]; k++) {
         let c = spheres[broad[k]];
-        f += collide_spheres(p, c.center, v, c.velocity, params.particle_radius, c.radius, 0.0);
+        let vc = surface_velocity(c, arm_towards(c, p));
+        f += collide_spheres(p, c.center, v, vc, params.particle_radius, c.radius, 0.0);
     }
     return f;
 }

@@ -75,10 +75,30 @@ struct Collider {
     center: vec3<f32>,
     // Radius, m (0: none).
     radius: f32,
-    // Velocity, m/s.
+    // Velocity of its centre, m/s.
     velocity: vec3<f32>,
     // Index of its link.
     link: u32,
+    // Angular velocity of its body, rad/s: its surface moves at velocity + spin x arm.
+    spin: vec3<f32>,
+    // Padding to 16 bytes.
+    _pad0: u32,
+}
+
+// The velocity of sphere s's surface at `arm` from its centre (exactly its centre's velocity
+// when its body does not turn). Twin: cpu::collide::surface_velocity.
+fn surface_velocity(s: Collider, arm: vec3<f32>) -> vec3<f32> {
+    if (all(s.spin == vec3<f32>(0.0))) {
+        return s.velocity;
+    }
+    return s.velocity + cross(s.spin, arm);
+}
+
+// The point of sphere s's surface towards a particle at p, from its centre: where the seed's
+// law meets it. Twin: cpu::collide::arm_towards.
+fn arm_towards(s: Collider, p: vec3<f32>) -> vec3<f32> {
+    let d = p - s.center;
+    return d * (s.radius / sqrt(max(dot(d, d), 1e-30)));
 }
 
 // A link: the frame its wrench is taken about and expressed in, and its spheres
@@ -470,7 +490,8 @@ fn sphere_contact(s: Collider, p: vec3<f32>, v: vec3<f32>, w: vec3<f32>, ri: f32
     c.n = d / dist;
     c.delta = rs - dist;
     c.lever = ri - 0.5 * c.delta;
-    c.vc = s.velocity - v - cross(c.lever * w, c.n);
+    c.vc = surface_velocity(s, -c.n * (s.radius - 0.5 * c.delta)) - v - cross(c.lever * w, c.n);
     c.r = harmonic(ri, s.radius);
+    c.w_rel = w - s.spin;
     return c;
 }

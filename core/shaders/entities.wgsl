@@ -169,6 +169,7 @@ fn advance(i: u32, e0: EntityBody, c0: Wrench, p: array<vec3<f32>, 2>) {
         let c = e.position + rotate(e.orientation, local_spheres[k].xyz);
         spheres[k].center = c;
         spheres[k].velocity = e.velocity + cross(e.spin, c - com);
+        spheres[k].spin = e.spin;
     }
     links[e.link].origin = com;
     links[e.link].rotation = e.orientation;

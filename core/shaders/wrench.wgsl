@@ -60,8 +60,9 @@ fn add_contact(j: u32, s: Collider, o: vec3<f32>, acc: ptr<function, Sums>) {
     let l2 = dot(d, d);
     let reach = s.radius + params.particle_radius;
     if (l2 < reach * reach && l2 > 0.0) {
-        let a = collide_spheres(p, s.center, vel[j].xyz, s.velocity, params.particle_radius, s.radius, 0.0);
-        let lever = s.center + d * (s.radius / sqrt(l2)) - o;
+        let arm = arm_towards(s, p);
+        let a = collide_spheres(p, s.center, vel[j].xyz, surface_velocity(s, arm), params.particle_radius, s.radius, 0.0);
+        let lever = s.center + arm - o;
         (*acc).f -= a;
         (*acc).t -= cross(lever, a);
     }

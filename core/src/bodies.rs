@@ -50,19 +50,22 @@ pub struct Body {
     pub rotation: Quat,
     /// Its spheres.
     pub spheres: Vec<Sphere>,
+    /// Angular velocity, rad/s: its spheres' surfaces move with it (a free body's spin; a robot's
+    /// links give 0, their motion in their spheres' velocities).
+    pub spin: Vec3,
 }
 
 impl Body {
     /// One sphere with its frame at its centre, axes of the simulation's frame (the parameter's
     /// sphere, a `collider/pose` or pose-topic sphere).
     pub fn sphere(s: Sphere) -> Self {
-        Self { origin: s.center, rotation: Quat::IDENTITY, spheres: vec![s] }
+        Self { origin: s.center, rotation: Quat::IDENTITY, spheres: vec![s], spin: Vec3::ZERO }
     }
 
     /// Why this body cannot be simulated, if it cannot.
     fn check(&self, link: usize) -> Result<(), SceneError> {
         let q = self.rotation;
-        if !self.origin.is_finite() || !q.is_finite() || (q.length() - 1.0).abs() > 1e-3 {
+        if !self.origin.is_finite() || !q.is_finite() || (q.length() - 1.0).abs() > 1e-3 || !self.spin.is_finite() {
             return Err(SceneError::BadFrame { link });
         }
         for (sphere, s) in self.spheres.iter().enumerate() {
@@ -152,6 +155,8 @@ impl Bodies {
                 radius: s.radius,
                 velocity: s.velocity,
                 link: k as u32,
+                spin: b.spin,
+                _pad0: 0,
             }));
         }
         out.build_broad(p, 1 + from as u32, margin);

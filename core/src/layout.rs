@@ -128,10 +128,14 @@ pub struct Collider {
     pub center: Vec3,
     /// Radius, m (0: none).
     pub radius: f32,
-    /// Velocity, m/s.
+    /// Velocity of its centre, m/s.
     pub velocity: Vec3,
     /// Index of its link.
     pub link: u32,
+    /// Angular velocity of its body, rad/s: its surface moves at `velocity + spin x arm`.
+    pub spin: Vec3,
+    /// Padding to 16 bytes.
+    pub _pad0: u32,
 }
 
 /// A link: the frame its wrench is taken about and expressed in, and its spheres

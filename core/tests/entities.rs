@@ -186,3 +186,40 @@ fn past_the_entity_bound_a_spawn_is_refused_and_nothing_changes() {
     assert_eq!(sim.entities().len(), particle_sim_core::entities::MAX_ENTITIES - 1);
     assert_eq!(sim.packed_bodies(), &after_delete);
 }
+
+/// A ball turning about the vertical in a bed of particles: the particles meet its turning
+/// surface, so their friction (the seed's shear dashpot, the granular laws' Coulomb spring)
+/// brakes it and turns them with it. About the vertical the floor's point contact gives no
+/// torque: the particles alone stop it. Returns the particles' angular momentum about its axis
+/// after 0.02 s, and the ball's spin after 0.2 s, from 20 rad/s.
+fn spun_in_a_bed(preset: Preset) -> (f32, f32) {
+    let mut p = preset.params();
+    p.collider_radius = 0.0;
+    (p.world_min, p.world_max) = (Vec3::new(-0.25, -0.25, 0.0), Vec3::new(0.25, 0.25, 1.0));
+    let mut sim = Simulation::new(Box::new(CpuEngine::new()), p, 2048, GridOptions::default(), 1).unwrap();
+    sim.step((1.0 / p.dt) as u32).unwrap();
+    let at = Vec3::new(0.0, 0.0, 0.1);
+    let state = with_ball_room(&p, sim.snapshot().unwrap().by_id(), &[(at, 0.1)]);
+    sim.load(state).unwrap();
+    let mut b = ball("spun", 0.1, 2.0 * p.particle_density, at);
+    b.state.spin = Vec3::new(0.0, 0.0, 20.0);
+    sim.spawn(b).unwrap();
+    sim.step((0.02 / p.dt) as u32).unwrap();
+    let s = sim.snapshot().unwrap().particles;
+    let (m, axis) = (p.particle_mass(), sim.entities()[0].com());
+    let l: f32 = s.pos.iter().zip(&s.vel).map(|(x, v)| m * (x.truncate() - axis).cross(v.truncate()).z).sum();
+    sim.step((0.18 / p.dt) as u32).unwrap();
+    let spin = sim.entities()[0].state.spin;
+    eprintln!("{preset:?}: the particles' angular momentum about the ball {l:.3e} after 0.02 s; its spin {spin} rad/s after 0.2 s");
+    (l, spin.z)
+}
+
+#[test]
+fn a_spinning_ball_is_braked_by_the_particles_it_turns() {
+    for preset in [Preset::Pile, Preset::Default] {
+        let (l, spin) = spun_in_a_bed(preset);
+        assert!(l > 0.0, "{preset:?}: the particles turn the other way: {l}");
+        // Drag alone (0.5/s) would leave 19.8 rad/s.
+        assert!(spin.abs() < 10.0, "{preset:?}: still {spin} rad/s");
+    }
+}

@@ -1,5 +1,5 @@
 //! Free bodies on the GPU (software adapter) against the CPU reference: a heavy ball dropped
-//! into a pile steps alike on both engines (the same wrench, the same body step), under the
+//! into a pile, turning, steps alike on both engines (the same wrench, the same body step), under the
 //! seed's law and a granular one; a robot link's wrench beside it sums alike.
 
 mod common;
@@ -33,9 +33,11 @@ fn with_ball(engine: Box<dyn Engine>, p: SimParams, state: &Particles) -> Simula
     let mut b =
         ball("ball", 0.08, 2.0 * p.particle_density, (top + Vec3::new(0.005, -0.003, 0.085)).clamp(p.world_min + 0.1, p.world_max - 0.1));
     b.state.velocity = Vec3::new(0.0, 0.0, -1.0);
+    // Turning: the particles meet its surface's velocity (the spin's part included).
+    b.state.spin = Vec3::new(6.0, -4.0, 10.0);
     // A robot link resting in the pile beside it: its wrench sums go on while the ball moves.
     let c = (top + Vec3::new(0.25, 0.0, -0.05)).clamp(p.world_min + 0.1, p.world_max - 0.1);
-    let link = Body { origin: c, rotation: Quat::IDENTITY, spheres: vec![Sphere { center: c, radius: 0.06, velocity: Vec3::ZERO }] };
+    let link = Body { origin: c, rotation: Quat::IDENTITY, spheres: vec![Sphere { center: c, radius: 0.06, velocity: Vec3::ZERO }], spin: Vec3::ZERO };
     s.set_bodies(vec![link]).unwrap();
     s.measure_wrenches(true).unwrap();
     s.spawn(b).unwrap();

@@ -101,6 +101,8 @@ fn colliders_links_wrenches_pack_uniforms_and_stats_partials_match_naga_layout()
         "radius" => Some(offset_of!(Collider, radius)),
         "velocity" => Some(offset_of!(Collider, velocity)),
         "link" => Some(offset_of!(Collider, link)),
+        "spin" => Some(offset_of!(Collider, spin)),
+        "_pad0" => Some(offset_of!(Collider, _pad0)),
         _ => None,
     });
     check_struct("Link", size_of::<Link>(), &|m| match m {

@@ -64,7 +64,7 @@ fn momentum_balance(gpu: bool, strategy: GridStrategy) {
     for k in 0..steps {
         let c = start + v * (k as f32 * p.dt);
         let sphere = Sphere { center: c, radius: 0.1, velocity: v };
-        sim.set_bodies(vec![Body { origin: c + o, rotation: Quat::IDENTITY, spheres: vec![sphere] }, none.clone()]).unwrap();
+        sim.set_bodies(vec![Body { origin: c + o, rotation: Quat::IDENTITY, spheres: vec![sphere], spin: Vec3::ZERO }, none.clone()]).unwrap();
         sim.step(1).unwrap();
         if k % 100 == 99 {
             let w = sim.take_impulses().unwrap();
@@ -122,7 +122,7 @@ fn settled(gpu: bool) -> (Vec3, Vec3, Vec3, Vec3, f32) {
     // A lever about as long as an arm link's.
     let offset = Vec3::new(-0.4, 0.25, 0.15);
     let held =
-        Body { origin: c + offset, rotation: Quat::IDENTITY, spheres: vec![Sphere { center: c, radius: 0.06, velocity: Vec3::ZERO }] };
+        Body { origin: c + offset, rotation: Quat::IDENTITY, spheres: vec![Sphere { center: c, radius: 0.06, velocity: Vec3::ZERO }], spin: Vec3::ZERO };
     sim.set_bodies(vec![floor, held]).unwrap();
     sim.step(4000).unwrap();
     sim.take_impulses().unwrap();
@@ -169,7 +169,7 @@ fn a_rotated_link_reports_in_its_own_axes() {
         sim.load(block(p.particle_radius)).unwrap();
         let c = Vec3::new(-0.38, 0.05, 0.03);
         let s = Sphere { center: c, radius: 0.1, velocity: Vec3::new(0.5, 0.1, 0.0) };
-        sim.set_bodies(vec![Body { origin: c + Vec3::new(0.0, 0.1, 0.0), rotation: q, spheres: vec![s] }]).unwrap();
+        sim.set_bodies(vec![Body { origin: c + Vec3::new(0.0, 0.1, 0.0), rotation: q, spheres: vec![s], spin: Vec3::ZERO }]).unwrap();
         sim.step(50).unwrap();
         sim.take_impulses().unwrap().mean(1)
     };

@@ -8,7 +8,7 @@ use rayon::prelude::*;
 
 use super::hash::{cell_coord, near_cell, wrap_cell, wrapped_hash};
 use crate::bodies::Bodies;
-use crate::layout::SimUniforms;
+use crate::layout::{Collider, SimUniforms};
 
 /// The sample's `collideSpheres` with the time-step-free coefficients: the acceleration of A from
 /// its contact with B (multiply by dt for the velocity change). Zero when apart or coincident.
@@ -35,6 +35,30 @@ fn contact(u: &SimUniforms, pa: Vec3A, pb: Vec3A, va: Vec3A, vb: Vec3A, ra: f32,
     -u.stiffness * (cd - dist) * n + u.damping * rv + u.shear * tv + attraction * rel
 }
 
+/// The velocity of sphere `s`'s surface at `arm` from its centre (exactly its centre's when its
+/// body does not turn). Twin: `surface_velocity` in common.wgsl.
+#[inline(always)]
+pub fn surface_velocity(s: &Collider, arm: Vec3) -> Vec3 {
+    if s.spin == Vec3::ZERO {
+        return s.velocity;
+    }
+    s.velocity + s.spin.cross(arm)
+}
+
+/// The point of sphere `c`'s surface towards a particle at `p`, from its centre: where the
+/// particle meets it (the seed's law), as collide.wgsl takes it.
+#[inline(always)]
+pub fn arm_towards(c: &Collider, p: Vec3) -> Vec3 {
+    let d = p - c.center;
+    d * (c.radius / d.length_squared().max(1e-30).sqrt())
+}
+
+/// The acceleration of a particle at `p` (velocity `v`) from sphere `c`, met at `arm`.
+#[inline(always)]
+fn sphere_force(u: &SimUniforms, c: &Collider, p: Vec3, v: Vec3, arm: Vec3) -> Vec3 {
+    collide_spheres(u, p, c.center, v, surface_velocity(c, arm), u.particle_radius, c.radius, 0.0)
+}
+
 /// The colliders' acceleration of a particle (attraction 0): the spheres the broad phase lists
 /// at `p`, in order, as `collider_force` in collide.wgsl sums them. (Inlined: called per
 /// particle per step, and most particles have no sphere near.)
@@ -43,7 +67,7 @@ pub fn collider_force(u: &SimUniforms, bodies: &Bodies, p: Vec3, v: Vec3) -> Vec
     let mut f = Vec3::ZERO;
     for &k in bodies.near(p) {
         let c = &bodies.spheres[k as usize];
-        f += collide_spheres(u, p, c.center, v, c.velocity, u.particle_radius, c.radius, 0.0);
+        f += sphere_force(u, c, p, v, arm_towards(c, p));
     }
     f
 }
@@ -106,10 +130,10 @@ fn collider_force_felt(u: &SimUniforms, bodies: &Bodies, p: Vec3, v: Vec3, links
     let mut f = Vec3::ZERO;
     for &k in bodies.near(p) {
         let c = &bodies.spheres[k as usize];
-        let a = collide_spheres(u, p, c.center, v, c.velocity, u.particle_radius, c.radius, 0.0);
+        let arm = arm_towards(c, p);
+        let a = sphere_force(u, c, p, v, arm);
         if a != Vec3::ZERO {
-            let d = p - c.center;
-            let lever = c.center + d * (c.radius / d.length()) - bodies.links[c.link as usize].origin;
+            let lever = c.center + arm - bodies.links[c.link as usize].origin;
             let l = &mut links[c.link as usize];
             l.0 -= a;
             l.1 -= lever.cross(a);

@@ -15,7 +15,7 @@ read from the sorted buffers and written to the others.
 use glam::{Quat, Vec3, Vec4};
 use rayon::prelude::*;
 
-use super::collide::for_neighbour_ranges;
+use super::collide::{for_neighbour_ranges, surface_velocity};
 use crate::bodies::Bodies;
 use crate::contact::ContactModel;
 use crate::layout::{ContactHistory, ContactSlot, SimUniforms, Wrench, COLLIDER_KEY, CONTACT_SLOTS, WALL_KEY};
@@ -238,9 +238,9 @@ fn collider_contacts(u: &SimUniforms, bodies: &Bodies, me: &Me, sums: &mut Sums,
         let dist = d2.sqrt();
         let (n, delta) = (d / dist, rs - dist);
         let lever = me.r - 0.5 * delta;
-        let vc = sphere.velocity - me.v - (lever * me.w).cross(n);
+        let vc = surface_velocity(sphere, -n * (sphere.radius - 0.5 * delta)) - me.v - (lever * me.w).cross(n);
         let r = harmonic(me.r, sphere.radius);
-        let c = Contact { delta, n, vc, m: me.m, r, inertia: me.inertia, w_rel: me.w, lever, mu: u.wall_friction };
+        let c = Contact { delta, n, vc, m: me.m, r, inertia: me.inertia, w_rel: me.w - sphere.spin, lever, mu: u.wall_friction };
         let (f, t) = sums.add(COLLIDER_KEY + k, &c);
         if let Some(acc) = links.as_deref_mut() {
             // The reaction: -f at the contact point, and the rolling torque's opposite.

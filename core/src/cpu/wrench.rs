@@ -7,7 +7,7 @@ turned into its frame and added, as an impulse, to the link's accumulator.
 use glam::{IVec3, Quat, Vec3, Vec4};
 use rayon::prelude::*;
 
-use super::collide::collide_spheres;
+use super::collide::{arm_towards, collide_spheres, surface_velocity};
 use super::hash::{cell_coord, cell_hash};
 use crate::bodies::Bodies;
 use crate::layout::{Collider, SimUniforms, Wrench};
@@ -66,8 +66,9 @@ pub fn sphere_wrench(u: &SimUniforms, bodies: &Bodies, s: &Collider, pos: &[Vec4
         let d = p - s.center;
         let l2 = d.length_squared();
         if l2 < reach2 && l2 > 0.0 {
-            let a = collide_spheres(u, p, s.center, vel[j].truncate(), s.velocity, u.particle_radius, s.radius, 0.0);
-            let lever = s.center + d * (s.radius / l2.sqrt()) - o;
+            let arm = arm_towards(s, p);
+            let a = collide_spheres(u, p, s.center, vel[j].truncate(), surface_velocity(s, arm), u.particle_radius, s.radius, 0.0);
+            let lever = s.center + arm - o;
             f -= a;
             t -= lever.cross(a);
         }

@@ -159,7 +159,7 @@ impl Entity {
                 Sphere { center, radius: *r, velocity: self.velocity_at(center) }
             })
             .collect();
-        Body { origin: self.com(), rotation: s.orientation, spheres }
+        Body { origin: self.com(), rotation: s.orientation, spheres, spin: s.spin }
     }
 
     /// The axis-aligned box around its spheres where they are: lower and upper corner.

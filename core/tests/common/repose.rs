@@ -80,7 +80,7 @@ fn tube(radius: f32, height: f32, r: f32, lift: f32, speed: f32) -> Body {
             spheres.push(Sphere { center, radius: r, velocity: Vec3::new(0.0, 0.0, speed) });
         }
     }
-    Body { origin: Vec3::new(0.0, 0.0, lift), rotation: glam::Quat::IDENTITY, spheres }
+    Body { origin: Vec3::new(0.0, 0.0, lift), rotation: glam::Quat::IDENTITY, spheres, spin: Vec3::ZERO }
 }
 
 /// A rough floor, as experiments glue a layer of particles to their base: fixed spheres of the
@@ -93,7 +93,7 @@ fn floor(r: f32, reach: f32) -> Body {
         .filter(|c| c.truncate().length() <= reach)
         .map(|center| Sphere { center, radius: r, velocity: Vec3::ZERO })
         .collect();
-    Body { origin: Vec3::ZERO, rotation: glam::Quat::IDENTITY, spheres }
+    Body { origin: Vec3::ZERO, rotation: glam::Quat::IDENTITY, spheres, spin: Vec3::ZERO }
 }
 
 /// The column's particles on a jittered lattice inside the tube.

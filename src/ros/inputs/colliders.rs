@@ -305,6 +305,7 @@ impl TfColliders {
                 .enumerate()
                 .map(|(i, (c, r))| Sphere { center: *c, radius: r * scale, velocity: v(i) })
                 .collect(),
+            spin: Vec3::ZERO,
         };
         let at_rest = |_: usize| Vec3::ZERO;
         match placed {
