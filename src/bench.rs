@@ -163,7 +163,10 @@ pub fn spheres_in_the_pile(p: &SimParams, n: u32) -> Vec<crate::bodies::Body> {
             Sphere { center: c, radius: 2.5 * r, velocity: glam::Vec3::ZERO }
         })
         .collect();
-    spheres.chunks(64).map(|s| Body { origin: s[0].center, rotation: glam::Quat::IDENTITY, spheres: s.to_vec(), spin: glam::Vec3::ZERO }).collect()
+    spheres
+        .chunks(64)
+        .map(|s| Body { origin: s[0].center, rotation: glam::Quat::IDENTITY, spheres: s.to_vec(), spin: glam::Vec3::ZERO })
+        .collect()
 }
 
 /// Counts of the sweep.

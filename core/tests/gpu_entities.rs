@@ -37,7 +37,12 @@ fn with_ball(engine: Box<dyn Engine>, p: SimParams, state: &Particles) -> Simula
     b.state.spin = Vec3::new(6.0, -4.0, 10.0);
     // A robot link resting in the pile beside it: its wrench sums go on while the ball moves.
     let c = (top + Vec3::new(0.25, 0.0, -0.05)).clamp(p.world_min + 0.1, p.world_max - 0.1);
-    let link = Body { origin: c, rotation: Quat::IDENTITY, spheres: vec![Sphere { center: c, radius: 0.06, velocity: Vec3::ZERO }], spin: Vec3::ZERO };
+    let link = Body {
+        origin: c,
+        rotation: Quat::IDENTITY,
+        spheres: vec![Sphere { center: c, radius: 0.06, velocity: Vec3::ZERO }],
+        spin: Vec3::ZERO,
+    };
     s.set_bodies(vec![link]).unwrap();
     s.measure_wrenches(true).unwrap();
     s.spawn(b).unwrap();

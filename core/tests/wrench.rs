@@ -64,7 +64,8 @@ fn momentum_balance(gpu: bool, strategy: GridStrategy) {
     for k in 0..steps {
         let c = start + v * (k as f32 * p.dt);
         let sphere = Sphere { center: c, radius: 0.1, velocity: v };
-        sim.set_bodies(vec![Body { origin: c + o, rotation: Quat::IDENTITY, spheres: vec![sphere], spin: Vec3::ZERO }, none.clone()]).unwrap();
+        sim.set_bodies(vec![Body { origin: c + o, rotation: Quat::IDENTITY, spheres: vec![sphere], spin: Vec3::ZERO }, none.clone()])
+            .unwrap();
         sim.step(1).unwrap();
         if k % 100 == 99 {
             let w = sim.take_impulses().unwrap();
@@ -121,8 +122,12 @@ fn settled(gpu: bool) -> (Vec3, Vec3, Vec3, Vec3, f32) {
     let floor = Body::sphere(Sphere { center: Vec3::new(0.0, 0.0, 0.1 - 50.0), radius: 50.0, velocity: Vec3::ZERO });
     // A lever about as long as an arm link's.
     let offset = Vec3::new(-0.4, 0.25, 0.15);
-    let held =
-        Body { origin: c + offset, rotation: Quat::IDENTITY, spheres: vec![Sphere { center: c, radius: 0.06, velocity: Vec3::ZERO }], spin: Vec3::ZERO };
+    let held = Body {
+        origin: c + offset,
+        rotation: Quat::IDENTITY,
+        spheres: vec![Sphere { center: c, radius: 0.06, velocity: Vec3::ZERO }],
+        spin: Vec3::ZERO,
+    };
     sim.set_bodies(vec![floor, held]).unwrap();
     sim.step(4000).unwrap();
     sim.take_impulses().unwrap();
