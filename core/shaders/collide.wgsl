@@ -124,8 +124,7 @@ fn collider_force(p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     }
     for (var k = broad[h]; k < broad[h + 1u]; k++) {
         let c = spheres[broad[k]];
-        let vc = surface_velocity(c, arm_towards(c, p));
-        f += collide_spheres(p, c.center, v, vc, params.particle_radius, c.radius, 0.0);
+        f += collide_spheres(p, c.center, v, velocity_towards(c, p), params.particle_radius, c.radius, 0.0);
     }
     return f;
 }

@@ -53,10 +53,20 @@ pub fn arm_towards(c: &Collider, p: Vec3) -> Vec3 {
     d * (c.radius / d.length_squared().max(1e-30).sqrt())
 }
 
-/// The acceleration of a particle at `p` (velocity `v`) from sphere `c`, met at `arm`.
+/// The velocity of sphere `c`'s surface at [`arm_towards`] `p` (its centre's, with no root taken,
+/// when its body does not turn). Twin: `velocity_towards` in common.wgsl.
 #[inline(always)]
-fn sphere_force(u: &SimUniforms, c: &Collider, p: Vec3, v: Vec3, arm: Vec3) -> Vec3 {
-    collide_spheres(u, p, c.center, v, surface_velocity(c, arm), u.particle_radius, c.radius, 0.0)
+pub fn velocity_towards(c: &Collider, p: Vec3) -> Vec3 {
+    if c.spin == Vec3::ZERO {
+        return c.velocity;
+    }
+    surface_velocity(c, arm_towards(c, p))
+}
+
+/// The acceleration of a particle at `p` (velocity `v`) from sphere `c`.
+#[inline(always)]
+fn sphere_force(u: &SimUniforms, c: &Collider, p: Vec3, v: Vec3) -> Vec3 {
+    collide_spheres(u, p, c.center, v, velocity_towards(c, p), u.particle_radius, c.radius, 0.0)
 }
 
 /// The colliders' acceleration of a particle (attraction 0): the spheres the broad phase lists
@@ -67,7 +77,7 @@ pub fn collider_force(u: &SimUniforms, bodies: &Bodies, p: Vec3, v: Vec3) -> Vec
     let mut f = Vec3::ZERO;
     for &k in bodies.near(p) {
         let c = &bodies.spheres[k as usize];
-        f += sphere_force(u, c, p, v, arm_towards(c, p));
+        f += sphere_force(u, c, p, v);
     }
     f
 }
@@ -130,10 +140,9 @@ fn collider_force_felt(u: &SimUniforms, bodies: &Bodies, p: Vec3, v: Vec3, links
     let mut f = Vec3::ZERO;
     for &k in bodies.near(p) {
         let c = &bodies.spheres[k as usize];
-        let arm = arm_towards(c, p);
-        let a = sphere_force(u, c, p, v, arm);
+        let a = sphere_force(u, c, p, v);
         if a != Vec3::ZERO {
-            let lever = c.center + arm - bodies.links[c.link as usize].origin;
+            let lever = c.center + arm_towards(c, p) - bodies.links[c.link as usize].origin;
             let l = &mut links[c.link as usize];
             l.0 -= a;
             l.1 -= lever.cross(a);
