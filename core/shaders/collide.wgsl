@@ -112,6 +112,16 @@ fn part_force(c: vec3<i32>, part: u32, parts: u32, p: vec3<f32>, v: vec3<f32>) -
     return f;
 }
 
+// The velocity of sphere s's surface at the point towards a particle at p (its centre's, with
+// no root taken, when its body does not turn: every candidate sphere of every particle asks).
+// Twin: cpu::collide::velocity_towards.
+fn velocity_towards(s: Collider, p: vec3<f32>) -> vec3<f32> {
+    if (all(s.spin == vec3<f32>(0.0))) {
+        return s.velocity;
+    }
+    return surface_velocity(s, arm_towards(s, p));
+}
+
 // The colliders' acceleration of the particle at p (velocity v): the spheres its broad-phase
 // cell lists, in sphere order (CPU twin cpu::collide::collider_force), each met at the point of
 // its surface towards the particle (whose velocity its body's spin adds to).

@@ -101,16 +101,6 @@ fn arm_towards(s: Collider, p: vec3<f32>) -> vec3<f32> {
     return d * (s.radius / sqrt(max(dot(d, d), 1e-30)));
 }
 
-// The velocity of sphere s's surface at that point (its centre's, with no root taken, when its
-// body does not turn: every candidate sphere of every particle asks). Twin:
-// cpu::collide::velocity_towards.
-fn velocity_towards(s: Collider, p: vec3<f32>) -> vec3<f32> {
-    if (all(s.spin == vec3<f32>(0.0))) {
-        return s.velocity;
-    }
-    return surface_velocity(s, arm_towards(s, p));
-}
-
 // A link: the frame its wrench is taken about and expressed in, and its spheres
 // first..first + count. Mirror: layout::Link.
 struct Link {

@@ -54,7 +54,7 @@ pub fn arm_towards(c: &Collider, p: Vec3) -> Vec3 {
 }
 
 /// The velocity of sphere `c`'s surface at [`arm_towards`] `p` (its centre's, with no root taken,
-/// when its body does not turn). Twin: `velocity_towards` in common.wgsl.
+/// when its body does not turn). Twin: `velocity_towards` in collide.wgsl.
 #[inline(always)]
 pub fn velocity_towards(c: &Collider, p: Vec3) -> Vec3 {
     if c.spin == Vec3::ZERO {
