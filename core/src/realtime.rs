@@ -35,8 +35,7 @@ impl SceneConfig {
     /// [`Self::open`] for a run that must keep up with `steps_per_second` (the node): on the CPU
     /// reference, with no count given, the largest of [`CPU_PROBE_COUNTS`] (up to the scene's)
     /// whose measured step rate here has [`REALTIME_MARGIN`] times [`PILE_SLOWDOWN`] (else the
-    /// smallest), said in the log
-    /// with the figures.
+    /// smallest), said in the log with the figures.
     pub fn open_realtime(&self, steps_per_second: f64) -> Result<Simulation, SimError> {
         let (engine, kind) = open_engine_kind(&self.engine)?;
         let granular = if self.params.contact_model.granular() { &GRANULAR_PROBE_COUNTS[..] } else { &[] };
