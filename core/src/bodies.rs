@@ -343,6 +343,8 @@ mod tests {
         assert_eq!(check(&nan).unwrap_err(), SceneError::BadFrame { link: 0 });
         let negative = [Body::sphere(ball(Vec3::ZERO, -0.1))];
         assert_eq!(check(&negative).unwrap_err(), SceneError::BadSphere { link: 0, sphere: 0, max: MAX_COLLIDER_RADIUS });
+        let spinning = [Body { spin: Vec3::new(0.0, f32::INFINITY, 0.0), ..Body::sphere(ball(Vec3::ZERO, 0.1)) }];
+        assert_eq!(check(&spinning).unwrap_err(), SceneError::BadFrame { link: 0 });
         let skewed = [Body { rotation: Quat::from_xyzw(0.0, 0.0, 0.0, 2.0), ..Body::default() }];
         assert_eq!(check(&skewed).unwrap_err(), SceneError::BadFrame { link: 0 });
         let too_many = vec![Body::sphere(ball(Vec3::ZERO, 0.1)); MAX_LINKS];
