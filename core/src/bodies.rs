@@ -50,8 +50,8 @@ pub struct Body {
     pub rotation: Quat,
     /// Its spheres.
     pub spheres: Vec<Sphere>,
-    /// Angular velocity, rad/s: its spheres' surfaces move with it (a free body's spin; a robot's
-    /// links give 0, their motion in their spheres' velocities).
+    /// Angular velocity, rad/s: its spheres' surfaces move with it about their centres (a free
+    /// body's spin; a robot link's turn between its TF poses).
     pub spin: Vec3,
 }
 

@@ -240,3 +240,46 @@ def test_wrench_rate_zero_publishes_none_and_a_rate_starts_them(ros, start_node)
     # The parameter's sphere: about its centre, in the cloud's frame.
     assert got[-1].header.frame_id == "world"
     assert R > 0
+
+
+def test_a_turning_link_drags_the_pile_with_its_surface(ros, start_node):
+    # A sphere on a TF frame that turns in place about y, half buried in the pile on the floor.
+    # Its centre never moves: only its surface does, so only the link's turn between its TF poses
+    # can make the particles feel it. Their friction brakes it: the torque about y on the link
+    # opposes the turn, and changes sign when the turn does.
+    import math
+    from geometry_msgs.msg import TransformStamped
+    start_node(*CPU, "--publish-rate", "5", "--use-sim-time", "true", "--wrench-rate", "20", "--collider-frames", "wheel",
+               "--collider-radii", "0.1", "--set", "collider_radius=0")
+    ros.listen()
+    clock = SimClock(ros)
+    torques = []
+    ros.node.create_subscription(WrenchStamped, "/wrench/wheel", lambda m: torques.append((stamp_s(m), m.wrench.torque.y)), RELIABLE)
+    moving = ros.node.create_publisher(TFMessage, "/tf", RELIABLE)
+    sim_now = lambda: clock.now.sec + 1e-9 * clock.now.nanosec
+    ros.wait_sim_time(1.5)
+
+    def turn_for(omega, seconds):
+        """Turns the wheel at omega rad/s of simulated time for `seconds`; its mean torque about y
+        over the last 0.7 s of them."""
+        start = sim_now()
+        t0 = time.monotonic()
+        while sim_now() < start + seconds and time.monotonic() - t0 < 60:
+            a = 0.5 * omega * (sim_now() - start)
+            t = TransformStamped()
+            t.header.frame_id, t.header.stamp, t.child_frame_id = "world", clock.now, "wheel"
+            t.transform.translation.z = 0.1
+            t.transform.rotation.y, t.transform.rotation.w = math.sin(a), math.cos(a)
+            moving.publish(TFMessage(transforms=[t]))
+            ros.spin_for(0.02)
+        late = [ty for s, ty in torques if start + seconds - 0.7 < s <= start + seconds]
+        assert len(late) >= 5, f"{len(late)} wrench messages in 0.7 s"
+        return float(np.mean(late))
+
+    turn_for(0.0, 0.8)
+    still = turn_for(0.0, 1.0)
+    forward = turn_for(8.0, 1.2)
+    backward = turn_for(-8.0, 1.2)
+    # Resting, the pile's pushes on the wheel pass close to its centre.
+    assert forward < -0.02 and backward > 0.02, f"torque about y at rest {still}, turning +8 rad/s {forward}, -8 rad/s {backward}"
+    assert abs(still) < 0.25 * min(-forward, backward), f"at rest {still}, turning {forward} / {backward}"

@@ -19,7 +19,7 @@ use ros2_client::{Node, Subscription};
 
 use crate::bodies::{Body, Sphere};
 use crate::ros::inputs::tf_buffer::{Inserted, Pose, Stream, TfBuffer, TfError, MAX_FRAMES, MAX_TRANSLATION};
-use crate::ros::inputs::{motion_velocity, POSE_TIMEOUT};
+use crate::ros::inputs::{motion_velocity, turn_velocity, POSE_TIMEOUT};
 use crate::ros::params::settings::{ColliderSource, NodeSettings};
 use crate::ros::wire::names::Names;
 use crate::ros::wire::qos;
@@ -251,7 +251,7 @@ impl TfColliders {
         let mut bodies = Vec::with_capacity(self.last.len());
         for k in 0..self.last.len() {
             let placed = self.place(&self.last[k].0, &fresh, frame_id, at);
-            let previous = sim.bodies().get(k).map(|b| b.spheres.iter().map(|s| s.velocity).collect::<Vec<_>>());
+            let previous = sim.bodies().get(k).map(|b| (b.spheres.iter().map(|s| s.velocity).collect::<Vec<_>>(), b.spin));
             bodies.push(self.settle(k, placed, previous, sim, out));
         }
         if let Err(e) = sim.set_bodies(bodies) {
@@ -282,21 +282,23 @@ impl TfColliders {
         }
     }
 
-    /// Body `k` from where it was placed (or why not), its spheres' velocities from their
-    /// motion (`previous`: their velocities in force).
+    /// Body `k` from where it was placed (or why not), its spheres' velocities and its spin from
+    /// their motion (`previous`: the velocities and spin in force). The spin is the link's: a
+    /// turning link's spheres' surfaces move with it, not only their centres.
     fn settle(
         &mut self,
         k: usize,
         placed: Result<Option<Placing>, PlaceError>,
-        previous: Option<Vec<Vec3>>,
+        previous: Option<(Vec<Vec3>, Vec3)>,
         sim: &Simulation,
         out: &mut Effects,
     ) -> Body {
         let (source, last) = &mut self.last[k];
         let radii = source.radii();
         let name = source.name().to_string();
-        let previous = previous.filter(|v| v.len() == radii.len());
-        let body = |origin, rotation, centers: &[Vec3], v: &dyn Fn(usize) -> Vec3, scale: f32| Body {
+        let (previous, previous_spin) = previous.filter(|(v, _)| v.len() == radii.len()).unzip();
+        let reach = radii.iter().fold(0.0f32, |a, r| a.max(*r));
+        let body = |origin, rotation, centers: &[Vec3], v: &dyn Fn(usize) -> Vec3, spin, scale: f32| Body {
             origin,
             rotation,
             spheres: centers
@@ -305,12 +307,14 @@ impl TfColliders {
                 .enumerate()
                 .map(|(i, (c, r))| Sphere { center: *c, radius: r * scale, velocity: v(i) })
                 .collect(),
-            spin: Vec3::ZERO,
+            spin,
         };
         let at_rest = |_: usize| Vec3::ZERO;
         match placed {
             Ok(Some((origin, rotation, centers))) => {
                 let was = last.as_ref();
+                let spin_now = previous_spin.filter(|_| was.is_some()).unwrap_or(Vec3::ZERO);
+                let spin = turn_velocity(sim, rotation, was.map(|w| (w.rotation, w.sim_time)), spin_now, reach);
                 let v: Vec<Vec3> = centers
                     .iter()
                     .enumerate()
@@ -324,15 +328,15 @@ impl TfColliders {
                     log::info!("collider {name} found again");
                 }
                 *last = Some(Placed { origin, rotation, centers: centers.clone(), sim_time: sim.sim_time(), wall: Instant::now() });
-                body(origin, rotation, &centers, &|i| v[i], 1.0)
+                body(origin, rotation, &centers, &|i| v[i], spin, 1.0)
             }
             Ok(None) => {
                 // A topic that said nothing new: where it was, moving on until it goes quiet.
                 let moving = last.as_ref().is_some_and(|p| p.wall.elapsed() < POSE_TIMEOUT);
                 let keep = |i: usize| if moving { previous.as_ref().map_or(Vec3::ZERO, |p| p[i]) } else { Vec3::ZERO };
                 match last {
-                    Some(p) => body(p.origin, p.rotation, &p.centers, &keep, 1.0),
-                    None => body(Vec3::ZERO, Quat::IDENTITY, &vec![Vec3::ZERO; radii.len()], &at_rest, 0.0),
+                    Some(p) => body(p.origin, p.rotation, &p.centers, &keep, Vec3::ZERO, 1.0),
+                    None => body(Vec3::ZERO, Quat::IDENTITY, &vec![Vec3::ZERO; radii.len()], &at_rest, Vec3::ZERO, 0.0),
                 }
             }
             Err(e) => {
@@ -346,8 +350,8 @@ impl TfColliders {
                 }
                 // Where it was, at rest; a body never placed is not there at all.
                 match last {
-                    Some(p) => body(p.origin, p.rotation, &p.centers, &at_rest, 1.0),
-                    None => body(Vec3::ZERO, Quat::IDENTITY, &vec![Vec3::ZERO; radii.len()], &at_rest, 0.0),
+                    Some(p) => body(p.origin, p.rotation, &p.centers, &at_rest, Vec3::ZERO, 1.0),
+                    None => body(Vec3::ZERO, Quat::IDENTITY, &vec![Vec3::ZERO; radii.len()], &at_rest, Vec3::ZERO, 0.0),
                 }
             }
         }

@@ -18,7 +18,7 @@ use ros2_client::{Node, Subscription};
 
 use crate::entities::Motion;
 use crate::ros::inputs::colliders::TfColliders;
-use crate::ros::inputs::{motion_velocity, POSE_TIMEOUT};
+use crate::ros::inputs::{motion_velocity, turn_velocity, POSE_TIMEOUT};
 use crate::ros::outputs::wrench::topic_under;
 use crate::ros::services::spawn::pose_of;
 use crate::ros::wire::names::Names;
@@ -124,18 +124,8 @@ impl Follow {
     fn twist(&self, name: &str, p: Vec3, q: Quat, sim: &Simulation) -> (Vec3, Vec3) {
         let Some(&(p0, q0, t0)) = self.window.front().filter(|w| sim.sim_time() > w.2) else { return (Vec3::ZERO, Vec3::ZERO) };
         let v = motion_velocity(sim, p, Some((p0, t0)), Vec3::ZERO);
-        let mut turn = q * q0.inverse();
-        if turn.w < 0.0 {
-            turn = -turn;
-        }
-        let (axis, angle) = turn.to_axis_angle();
-        let mut w = axis * angle / (sim.sim_time() - t0) as f32;
         let reach = sim.entity(name).map_or(0.0, crate::entities::table::reach);
-        let wmax = 0.5 * sim.params().particle_radius / sim.params().dt / reach.max(sim.params().particle_radius);
-        if w.length() > wmax {
-            w = w.normalize() * wmax;
-        }
-        (v, if w.is_finite() { w } else { Vec3::ZERO })
+        (v, turn_velocity(sim, q, Some((q0, t0)), Vec3::ZERO, reach))
     }
 
     /// No pose for [`POSE_TIMEOUT`]: the entity rests at the last pose it was given (once;

@@ -13,7 +13,7 @@ pub mod tf_buffer;
 
 use std::time::{Duration, Instant};
 
-use glam::Vec3;
+use glam::{Quat, Vec3};
 use log::info;
 use ros2_client::{Node, ParameterValue as RosValue, QosProfile, Subscription};
 
@@ -41,6 +41,32 @@ pub fn motion_velocity(sim: &Simulation, c: Vec3, last: Option<(Vec3, f64)>, oth
         v.normalize() * vmax
     } else {
         v
+    }
+}
+
+/// The angular velocity of a frame now turned `q` that was turned `last` (rotation, simulated
+/// time): its turn since then (the shorter way) over that time, or `otherwise` when there is
+/// none to measure; bounded as [`motion_velocity`] for a point `reach` from the centre it turns
+/// about, and 0 where it is not finite. (The spheres on TF frames, the kinematic entities.)
+pub fn turn_velocity(sim: &Simulation, q: Quat, last: Option<(Quat, f64)>, otherwise: Vec3, reach: f32) -> Vec3 {
+    let w = match last {
+        Some((q0, t)) if sim.sim_time() > t => {
+            let mut turn = q * q0.inverse();
+            if turn.w < 0.0 {
+                turn = -turn;
+            }
+            let (axis, angle) = turn.to_axis_angle();
+            axis * angle / (sim.sim_time() - t) as f32
+        }
+        _ => otherwise,
+    };
+    let p = sim.params();
+    let wmax = 0.5 * p.particle_radius / p.dt / reach.max(p.particle_radius);
+    let w = if w.length() > wmax { w.normalize() * wmax } else { w };
+    if w.is_finite() {
+        w
+    } else {
+        Vec3::ZERO
     }
 }
 
