@@ -87,9 +87,21 @@ fn a_ball_dropped_into_the_pile_steps_alike_on_both_engines() {
 
 #[test]
 fn bodies_hit_each_other_and_the_walls_alike_on_both_engines() {
-    // The walls', the pairs' and a static body's contacts (no particle near): one particle.
-    let mut p = Preset::Default.params();
-    p.collider_radius = 0.0;
+    // Under the seed's law and a granular one, whose GPU steps run the bodies' step in two
+    // halves inside other stages' dispatches.
+    for model in ["cuda_sample", "linear"] {
+        let mut p = Preset::Default.params();
+        p.collider_radius = 0.0;
+        if model != "cuda_sample" {
+            p.set_str("material", "glass_beads").unwrap();
+        }
+        bodies_hit_alike(p);
+    }
+}
+
+/// The walls', the pairs' and a static body's contacts (no particle near: one particle), on
+/// both engines.
+fn bodies_hit_alike(p: SimParams) {
     let run = |engine: Box<dyn Engine>| {
         let mut sim = Simulation::new(engine, p, 1, GridOptions::default(), 1).unwrap();
         let mut a = ball("a", 0.1, 1000.0, Vec3::new(-0.4, 0.02, 0.5));
@@ -102,7 +114,7 @@ fn bodies_hit_each_other_and_the_walls_alike_on_both_engines() {
         sim.spawn(rock).unwrap();
         let mut at = Vec::new();
         for _ in 0..3 {
-            sim.step(250).unwrap();
+            sim.step((0.1 / p.dt).round() as u32).unwrap();
             at.push(sim.entities().to_vec());
         }
         at
