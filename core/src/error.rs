@@ -124,9 +124,11 @@ pub enum ConfigError {
 /// A scene command (reset, ball drop) or collider body that was refused.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum SceneError {
-    /// A loaded particle larger than the grid's cell allows.
-    #[error("particle {index} has radius {radius}, above particle_radius {max} (the grid cell is its diameter)")]
-    RadiusTooLarge {
+    /// A loaded particle's radius: negative, or larger than the grid's cell allows.
+    #[error(
+        "particle {index} has radius {radius}: a radius is at most particle_radius {max} (the grid cell is its diameter) and not negative (0: the law's own)"
+    )]
+    RadiusOutOfRange {
         /// Its index.
         index: usize,
         /// Its radius.

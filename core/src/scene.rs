@@ -28,7 +28,7 @@ pub fn radius_of(p: &SimParams, id: u32) -> f32 {
 
 /// The state with every particle's radius (by id: `state` in id order) under a granular law:
 /// all of them from [`radius_of`] when `all`, else those without one; a radius above
-/// `particle_radius` (the grid's cell is its diameter) is refused. Under the seed's law, the
+/// `particle_radius` (the grid's cell is its diameter) or below 0 is refused. Under the seed's law, the
 /// state as it is.
 pub fn with_radii(p: &SimParams, mut state: Particles, all: bool) -> Result<Particles, SceneError> {
     if !p.contact_model.granular() {
@@ -40,8 +40,8 @@ pub fn with_radii(p: &SimParams, mut state: Particles, all: bool) -> Result<Part
     for (i, s) in state.spin.iter_mut().enumerate() {
         if all || s.w == 0.0 {
             s.w = radius_of(p, i as u32);
-        } else if s.w > p.particle_radius {
-            return Err(SceneError::RadiusTooLarge { index: i, radius: s.w, max: p.particle_radius });
+        } else if !(0.0..=p.particle_radius).contains(&s.w) {
+            return Err(SceneError::RadiusOutOfRange { index: i, radius: s.w, max: p.particle_radius });
         }
     }
     Ok(state)

@@ -201,3 +201,28 @@ fn polydisperse_radii_follow_the_particles_and_every_contact_sees_them() {
         }
     }
 }
+
+#[test]
+fn a_loaded_radius_past_the_cell_or_below_zero_is_refused_and_changes_nothing() {
+    let p = beads();
+    let two = |r0: f32, r1: f32| {
+        let mut state = Particles::new(vec![Vec4::new(0.0, 0.0, 0.3, 0.0), Vec4::new(0.1, 0.0, 0.3, 0.0)], vec![Vec4::ZERO; 2]);
+        state.spin = vec![Vec4::new(0.0, 0.0, 0.0, r0), Vec4::new(0.0, 0.0, 0.0, r1)];
+        state
+    };
+    let mut sim = sim_of(p, two(0.015, 0.012));
+    // (A snapshot carries the spins once a granular step ran.)
+    sim.step(1).unwrap();
+    let before = sim.snapshot().unwrap().by_id();
+    for (state, index, r) in [(two(0.015, 0.021), 1, 0.021), (two(-0.01, 0.015), 0, -0.01)] {
+        let err = sim.load(state).unwrap_err().to_string();
+        assert!(err.contains(&format!("particle {index} has radius {r}")) && err.contains("at most particle_radius 0.02"), "{err}");
+        let now = sim.snapshot().unwrap().by_id();
+        assert_eq!((now.pos, now.spin), (before.pos.clone(), before.spin.clone()), "a refused load changed the state");
+    }
+    // Zero (negative zero too) is no radius: the law gives it its own.
+    sim.load(two(-0.0, 0.015)).unwrap();
+    sim.step(1).unwrap();
+    let radii: Vec<f32> = sim.snapshot().unwrap().by_id().spin.iter().map(|w| w.w).collect();
+    assert_eq!(radii, [particle_sim_core::scene::radius_of(&p, 0), 0.015]);
+}
