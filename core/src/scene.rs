@@ -28,10 +28,12 @@ pub fn radius_of(p: &SimParams, id: u32) -> f32 {
 
 /// The state with every particle's radius (by id: `state` in id order) under a granular law:
 /// all of them from [`radius_of`] when `all`, else those without one; a radius above
-/// `particle_radius` (the grid's cell is its diameter) or below 0 is refused. Under the seed's law, the
-/// state as it is.
+/// `particle_radius` (the grid's cell is its diameter) or below 0 is refused. Under the seed's
+/// law, the state without spins: that law has none, and a switch to a granular one gives every
+/// particle its radius anew.
 pub fn with_radii(p: &SimParams, mut state: Particles, all: bool) -> Result<Particles, SceneError> {
     if !p.contact_model.granular() {
+        state.spin.clear();
         return Ok(state);
     }
     let n = state.len();

@@ -199,7 +199,8 @@ impl Simulation {
     }
 
     /// Replaces the whole state (particle count from `state`); under a granular law, a particle
-    /// without a radius gets one ([`scene::radius_of`]).
+    /// without a radius gets one ([`scene::radius_of`]) and a snapshot taken before the next
+    /// step carries the spins.
     pub fn load(&mut self, state: Particles) -> Result<(), SimError> {
         state.check()?;
         let state = scene::with_radii(&self.params, state, false)?;

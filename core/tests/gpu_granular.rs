@@ -243,3 +243,24 @@ fn a_bead_launched_on_the_gpu_slides_at_mu_g() {
     let v = s.snapshot().unwrap().by_id().vel[0].x;
     assert!((v / (5.0 / 7.0) - 1.0).abs() < 0.03, "rolls at {v}");
 }
+
+#[test]
+fn a_loaded_granular_state_is_saved_whole_before_any_step_on_both_engines() {
+    // A paused node that loads a state and saves it steps neither in between.
+    let mut p = beads();
+    p.set_str("radius_min", "0.012").unwrap();
+    let mut cpu = Simulation::new(Box::new(CpuEngine::new()), p, 512, GridOptions::default(), 5).unwrap();
+    cpu.step(300).unwrap();
+    let start = cpu.snapshot().unwrap().by_id();
+    assert!(start.spin.iter().any(|w| w.truncate().length() > 0.1), "spinning particles");
+    for engine in [Box::new(CpuEngine::new()) as Box<dyn Engine>, Box::new(common::gpu())] {
+        let mut s = Simulation::new(engine, p, 512, GridOptions::default(), 1).unwrap();
+        s.load(start.clone()).unwrap();
+        let saved = s.snapshot().unwrap().by_id();
+        assert_eq!((saved.pos, saved.spin), (start.pos.clone(), start.spin.clone()), "{}: the loaded spins and radii", s.backend_name());
+        // The seed's law has no spins: a load under it keeps none, before a step as after.
+        s.set_params(Preset::Default.params()).unwrap();
+        s.load(start.clone()).unwrap();
+        assert!(s.snapshot().unwrap().particles.spin.is_empty(), "{}: no spins under the seed's law", s.backend_name());
+    }
+}

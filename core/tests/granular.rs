@@ -211,8 +211,6 @@ fn a_loaded_radius_past_the_cell_or_below_zero_is_refused_and_changes_nothing() 
         state
     };
     let mut sim = sim_of(p, two(0.015, 0.012));
-    // (A snapshot carries the spins once a granular step ran.)
-    sim.step(1).unwrap();
     let before = sim.snapshot().unwrap().by_id();
     for (state, index, r) in [(two(0.015, 0.021), 1, 0.021), (two(-0.01, 0.015), 0, -0.01)] {
         let err = sim.load(state).unwrap_err().to_string();
@@ -222,7 +220,6 @@ fn a_loaded_radius_past_the_cell_or_below_zero_is_refused_and_changes_nothing() 
     }
     // Zero (negative zero too) is no radius: the law gives it its own.
     sim.load(two(-0.0, 0.015)).unwrap();
-    sim.step(1).unwrap();
     let radii: Vec<f32> = sim.snapshot().unwrap().by_id().spin.iter().map(|w| w.w).collect();
     assert_eq!(radii, [particle_sim_core::scene::radius_of(&p, 0), 0.015]);
 }

@@ -231,7 +231,8 @@ impl Engine for CpuEngine {
         self.spin_b = vec![Vec4::ZERO; n];
         self.history = vec![ContactHistory::default(); n];
         self.history_b = vec![ContactHistory::default(); n];
-        self.granular = false;
+        // A loaded granular state is one until a step says otherwise (its snapshots carry spins).
+        self.granular = !particles.spin.is_empty();
         self.contact_overflow = 0;
         self.ids = (0..n as u32).collect();
         self.pos_b = vec![Vec4::ZERO; n];

@@ -241,7 +241,8 @@ impl Engine for GpuEngine {
         if let Some(s) = &mut self.stats {
             s.clear();
         }
-        Ok(())
+        // A loaded granular state is one until a step says otherwise (its snapshots carry spins).
+        self.ensure_granular(!particles.spin.is_empty())
     }
 
     fn write(&mut self, start: usize, particles: &Particles) -> Result<(), SimError> {
