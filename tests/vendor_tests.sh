@@ -20,13 +20,13 @@ copy_out() {
   printf '%s' "$2" >> "$work/$1/Cargo.toml"
 }
 copy_out rustdds $'\n[workspace]\n\n[dev-dependencies]\nhex-literal = "0.4"\nanyhow = "1"\ntest-log = "0.2"\ntest-case = "3"\n'
-(cd "$work/rustdds" && CARGO_TARGET_DIR="$root/target/vendor-tests" cargo test --release --lib -- rtps::writer_send_buffer dds::with_key::datasample_cache rtps::reader::tests::only_a_finite_deadline_is_timed)
+(cd "$work/rustdds" && CARGO_TARGET_DIR="$root/target" cargo test --release --lib -- rtps::writer_send_buffer dds::with_key::datasample_cache rtps::reader::tests::only_a_finite_deadline_is_timed)
 # ros2-client's tests also compile the zenoh backend's wire-format module, which needs sha2 and
 # xxhash-rust.
 copy_out ros2-client $'\n[workspace]\n\n[dev-dependencies]\nsha2 = "0.10"\nxxhash-rust = { version = "0.8", features = ["xxh3"] }\n\n[patch.crates-io]\nrustdds = { path = "'"$root"$'/vendor/rustdds" }\n'
 cd "$work/ros2-client"
 features=dds,kilted,mio_1,mio_06
 # Built out here (the namespace reaches no registry), run in there.
-CARGO_TARGET_DIR="$root/target/vendor-tests" cargo test --release --no-default-features --features $features --lib --no-run
-bash "$root/tests/e2e/netns.sh" env CARGO_TARGET_DIR="$root/target/vendor-tests" \
+CARGO_TARGET_DIR="$root/target" cargo test --release --no-default-features --features $features --lib --no-run
+bash "$root/tests/e2e/netns.sh" env CARGO_TARGET_DIR="$root/target" \
   cargo test --release --no-default-features --features $features --lib node::tests::dropped_endpoints_leave_the_node_entry
