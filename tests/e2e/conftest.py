@@ -113,6 +113,15 @@ class Ros:
         self.exec.add_node(self.node)
         self.clouds = []  # (receive time, msg)
         self.stats = []
+        self._clients = {}
+
+    def client(self, srv_type, name):
+        """One client per service, as a user's node keeps it: discovery matches it once, not
+        once a call."""
+        key = (srv_type, name)
+        if key not in self._clients:
+            self._clients[key] = self.node.create_client(srv_type, name)
+        return self._clients[key]
 
     def spin_until(self, pred, timeout, what):
         t0 = time.monotonic()

@@ -24,7 +24,7 @@ def inside_box(p, r=R):
 
 
 def call(ros, srv_type, name, request, timeout=10):
-    cli = ros.node.create_client(srv_type, name)
+    cli = ros.client(srv_type, name)
     ros.spin_until(lambda: cli.service_is_ready(), 15, f"service {name}")
     fut = cli.call_async(request)
     ros.spin_until(fut.done, timeout, f"reply of {name}")
