@@ -136,13 +136,13 @@ class Ros:
         while time.monotonic() - t0 < seconds:
             self.exec.spin_once(timeout_sec=0.02)
 
-    def listen(self, ns="", qos="sensor"):
+    def listen(self, ns="", qos="sensor", timeout=30):
         from sensor_msgs.msg import PointCloud2
         from particle_sim_msgs.msg import SimStats
         q = qos_profile_sensor_data if qos == "sensor" else RELIABLE
         self.node.create_subscription(PointCloud2, f"{ns}/particles", lambda m: self.clouds.append((time.monotonic(), m)), q)
         self.node.create_subscription(SimStats, f"{ns}/stats", lambda m: self.stats.append(m), RELIABLE)
-        self.spin_until(lambda: len(self.clouds) >= 2 and self.stats, 30, f"first clouds and stats on {ns}/particles")
+        self.spin_until(lambda: len(self.clouds) >= 2 and self.stats, timeout, f"first clouds and stats on {ns}/particles")
 
     def publisher(self, ty, topic):
         pub = self.node.create_publisher(ty, topic, RELIABLE)

@@ -151,11 +151,14 @@ def test_ros_domain_id_is_honoured(domain, start_node):
     from conftest import Ros
     start_node(*CPU)
     same = Ros(domain)
+    t0 = time.monotonic()
     same.listen()
+    found = time.monotonic() - t0
     same.close()
+    # Nothing on another domain in five times what the node's own domain took (10 s at least).
     other = Ros(domain + 100)
     try:
         with pytest.raises(AssertionError):
-            other.listen()
+            other.listen(timeout=max(10.0, 5 * found))
     finally:
         other.close()
