@@ -37,6 +37,16 @@ fn floats(c: &particle_sim_core::pointcloud::PackedCloud) -> Vec<f32> {
     c.payload().chunks_exact(4).map(|b| f32::from_le_bytes(b.try_into().unwrap())).collect()
 }
 
+/// Polydisperse glass beads (`radius_min` 0.012) and their state after `steps` steps of `n` of
+/// them on the CPU reference: a pile whose particles spin and touch.
+fn settled_beads(n: u32, steps: u32) -> (SimParams, Particles) {
+    let mut p = beads();
+    p.set_str("radius_min", "0.012").unwrap();
+    let mut cpu = Simulation::new(Box::new(CpuEngine::new()), p, n, GridOptions::default(), 5).unwrap();
+    cpu.step(steps).unwrap();
+    (p, cpu.snapshot().unwrap().by_id())
+}
+
 fn sim(engine: Box<dyn Engine>, p: SimParams, state: &Particles) -> Simulation {
     let mut s = Simulation::new(engine, p, state.len() as u32, GridOptions::default(), 1).unwrap();
     s.load(state.clone()).unwrap();
@@ -73,11 +83,7 @@ fn a_settling_pile_steps_alike_on_both_engines() {
 
 #[test]
 fn the_clouds_carry_each_particles_spin_and_radius_on_both_engines() {
-    let mut p = beads();
-    p.set_str("radius_min", "0.012").unwrap();
-    let mut cpu = Simulation::new(Box::new(CpuEngine::new()), p, 2048, GridOptions::default(), 5).unwrap();
-    cpu.step(600).unwrap();
-    let start = cpu.snapshot().unwrap().by_id();
+    let (p, start) = settled_beads(2048, 600);
     let (mut a, mut b) = (sim(Box::new(CpuEngine::new()), p, &start), sim(Box::new(common::gpu()), p, &start));
     let req = particle_sim_core::pointcloud::CloudRequest { fields: "spin,radius".parse().unwrap(), ..Default::default() };
     let mut clouds = Vec::new();
@@ -247,11 +253,7 @@ fn a_bead_launched_on_the_gpu_slides_at_mu_g() {
 #[test]
 fn a_loaded_granular_state_is_saved_whole_before_any_step_on_both_engines() {
     // A paused node that loads a state and saves it steps neither in between.
-    let mut p = beads();
-    p.set_str("radius_min", "0.012").unwrap();
-    let mut cpu = Simulation::new(Box::new(CpuEngine::new()), p, 512, GridOptions::default(), 5).unwrap();
-    cpu.step(300).unwrap();
-    let start = cpu.snapshot().unwrap().by_id();
+    let (p, start) = settled_beads(512, 300);
     assert!(start.spin.iter().any(|w| w.truncate().length() > 0.1), "spinning particles");
     for engine in [Box::new(CpuEngine::new()) as Box<dyn Engine>, Box::new(common::gpu())] {
         let mut s = Simulation::new(engine, p, 512, GridOptions::default(), 1).unwrap();
