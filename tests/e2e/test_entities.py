@@ -325,7 +325,7 @@ def test_a_kinematic_entity_follows_its_pose_topic(ros, start_node):
         ros.spin_for(0.02)
 
     # A client made once: a call takes a few turns, not the 0.25 s that stops the pusher.
-    client = ros.node.create_client(GetEntityState, "/get_entity_state")
+    client = ros.client(GetEntityState, "/get_entity_state")
     ros.spin_until(client.service_is_ready, 15, "get_entity_state")
 
     def sample():

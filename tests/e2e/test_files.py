@@ -26,7 +26,7 @@ class Setter:
     """One set_parameters client (a new client's discovery would be timed too)."""
 
     def __init__(self, ros):
-        self.ros, self.cli = ros, ros.node.create_client(SetParameters, "/particle_sim/set_parameters")
+        self.ros, self.cli = ros, ros.client(SetParameters, "/particle_sim/set_parameters")
         ros.spin_until(self.cli.service_is_ready, 15, "set_parameters")
         # One empty request first: "ready" says this client sees the server, not that the
         # server has matched this client's reply reader yet (a first reply can wait for that).

@@ -259,7 +259,7 @@ def test_large_service_replies_arrive_and_the_client_keeps_working(ros, start_no
     # the vendored RustDDS wrote that inline QoS one byte off, so Fast DDS dropped every fragmented
     # reply and, the stream being reliable, every later one to that client (PATCHED.md).
     start_node(*CPU)
-    cli = ros.node.create_client(GetParameters, "/particle_sim/get_parameters")
+    cli = ros.client(GetParameters, "/particle_sim/get_parameters")
     ros.spin_until(cli.service_is_ready, 15, "get_parameters")
 
     def get(names):
