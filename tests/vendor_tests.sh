@@ -3,7 +3,9 @@
 # reader sample cache and deadline timer, and ros2-client's dropped endpoints. The vendored
 # crates are not workspace members (they are [patch]es, their dev-dependencies stripped), so each
 # is copied out, given what it needs back, and tested there against this workspace's Cargo.lock
-# and target dir.
+# and target dir. In the dev profile: nothing of the workspace's release build is reused either way
+# (these workspaces unify other features), and a debug build of the 131 units takes 96 s here
+# against 134 s in release (a fresh target dir after the workspace's build).
 # rustdds' tests open no socket; ros2-client's opens a DDS participant, so it runs in the
 # loopback-only network namespace (tests/e2e/netns.sh).
 set -euo pipefail
@@ -20,13 +22,13 @@ copy_out() {
   printf '%s' "$2" >> "$work/$1/Cargo.toml"
 }
 copy_out rustdds $'\n[workspace]\n\n[dev-dependencies]\nhex-literal = "0.4"\nanyhow = "1"\ntest-log = "0.2"\ntest-case = "3"\n'
-(cd "$work/rustdds" && CARGO_TARGET_DIR="$root/target" cargo test --release --lib -- rtps::writer_send_buffer dds::with_key::datasample_cache rtps::reader::tests::only_a_finite_deadline_is_timed)
+(cd "$work/rustdds" && CARGO_TARGET_DIR="$root/target" cargo test --lib -- rtps::writer_send_buffer dds::with_key::datasample_cache rtps::reader::tests::only_a_finite_deadline_is_timed)
 # ros2-client's tests also compile the zenoh backend's wire-format module, which needs sha2 and
 # xxhash-rust.
 copy_out ros2-client $'\n[workspace]\n\n[dev-dependencies]\nsha2 = "0.10"\nxxhash-rust = { version = "0.8", features = ["xxh3"] }\n\n[patch.crates-io]\nrustdds = { path = "'"$root"$'/vendor/rustdds" }\n'
 cd "$work/ros2-client"
 features=dds,kilted,mio_1,mio_06
 # Built out here (the namespace reaches no registry), run in there.
-CARGO_TARGET_DIR="$root/target" cargo test --release --no-default-features --features $features --lib --no-run
+CARGO_TARGET_DIR="$root/target" cargo test --no-default-features --features $features --lib --no-run
 bash "$root/tests/e2e/netns.sh" env CARGO_TARGET_DIR="$root/target" \
-  cargo test --release --no-default-features --features $features --lib node::tests::dropped_endpoints_leave_the_node_entry
+  cargo test --no-default-features --features $features --lib node::tests::dropped_endpoints_leave_the_node_entry
