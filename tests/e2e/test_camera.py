@@ -29,6 +29,11 @@ def test_a_depth_camera_on_a_moving_tf_frame(ros, start_node):
     from sensor_msgs.msg import PointCloud2
     node = start_node(*CPU, "--publish-rate", "5", "--image-rate", "4", "--image-width", "80", "--image-height", "60", "--camera-frame", "cam",
                "--depth-points-rate", "2")
+    # The camera's frame on TF from the start, a moment after the node's (not worth a warning), as
+    # a robot's state publisher streams it; depths_at moves it.
+    tf = ros.node.create_publisher(TFMessage, "/tf", RELIABLE)
+    height = [1.3]
+    ros.node.create_timer(0.05, lambda: tf.publish(down_from(ros, height[0])))
     ros.listen()
     got = {k: [] for k in ("depth/image", "depth/camera_info", "color/image", "color/camera_info")}
     for k in got:
@@ -36,19 +41,18 @@ def test_a_depth_camera_on_a_moving_tf_frame(ros, start_node):
         ros.node.create_subscription(ty, "/" + k, got[k].append, qos_profile_sensor_data)
     clouds = []
     ros.node.create_subscription(PointCloud2, "/depth/points", clouds.append, qos_profile_sensor_data)
-    tf = ros.node.create_publisher(TFMessage, "/tf", RELIABLE)
 
-    def depths_at(height, n=3):
-        """The next n depth images with the camera at `height` (medians of their valid pixels)."""
+    def depths_at(h, n=3):
+        """The next n depth images with the camera at height `h` (medians of their valid pixels)."""
+        height[0] = h
         t0, seen = time.monotonic(), len(got["depth/image"])
         while time.monotonic() - t0 < 30:
-            tf.publish(down_from(ros, height))
             ros.spin_for(0.05)
             fresh = got["depth/image"][seen:]
             # (The first after a move may come from a state before it.)
             if len(fresh) >= n + 1:
                 return fresh[1:]
-        raise AssertionError(f"no depth images at {height} m: {len(got['depth/image']) - seen}")
+        raise AssertionError(f"no depth images at {h} m: {len(got['depth/image']) - seen}")
 
     ros.wait_sim_time(1.0)
     high = depths_at(1.3)
