@@ -40,5 +40,5 @@ export ROS_LOG_DIR=$PWD/target/ros-logs
 mkdir -p "$ROS_LOG_DIR"
 # A hung test fails the run (the whole suite takes a few minutes) instead of holding CI to its limit.
 # A test past 120 s dumps every thread's stack (pytest's faulthandler) so a hang shows where.
-timeout -k 10 900 bash tests/e2e/netns.sh bash tests/e2e/suite.sh -v --durations=10 -p no:cacheprovider -o faulthandler_timeout=120
+timeout -k 10 900 bash tests/e2e/netns.sh .venv/bin/python -m pytest -v --durations=15 -p no:cacheprovider -o faulthandler_timeout=120 tests/e2e
 echo "== all tests passed in $(( $(date +%s) - t0 )) s"

@@ -20,10 +20,7 @@ from fastdds_profile import write_profile
 ROOT = Path(__file__).resolve().parents[2]
 BIN = Path(os.environ.get("CARGO_TARGET_DIR") or ROOT / "target") / "release" / "particle_sim"
 LOGS = ROOT / "target" / "e2e-logs"
-# Each test its own ROS domain. Under pytest-xdist the workers take turns (gw0 11, 13, ...; gw1 12,
-# 14, ...), so the suite's domains stay as few as its tests whichever worker runs which.
-_WORKER = int(os.environ.get("PYTEST_XDIST_WORKER", "gw0")[2:])
-_domains = itertools.count(11 + _WORKER, int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")))
+_domains = itertools.count(11)
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
 
@@ -40,7 +37,7 @@ def big_buffers_env(env):
     """`env` with FASTDDS_DEFAULT_PROFILES_FILE naming a profile with large UDP buffers."""
     size = min(int(Path("/proc/sys/net/core/rmem_max").read_text()), 64 << 20)
     assert size >= BIG_BUFFERS_MIN, f"net.core.rmem_max is {size}: large-cloud readers need >= {BIG_BUFFERS_MIN} (launch_notes.md)"
-    return dict(env, **write_profile(LOGS / f"fastdds_buffers_{size}_{_WORKER}.xml", size))
+    return dict(env, **write_profile(LOGS / f"fastdds_buffers_{size}.xml", size))
 
 
 def pytest_configure(config):
@@ -48,9 +45,6 @@ def pytest_configure(config):
     # The ROS wheels' lark imports two modules Python 3.11 deprecates: their noise, not ours.
     for module in ("sre_parse", "sre_constants"):
         config.addinivalue_line("filterwarnings", f"ignore:module '{module}' is deprecated:DeprecationWarning")
-    # A test that moves a million particles' clouds takes both cores: tests/e2e/suite.sh runs
-    # these alone, after the others.
-    config.addinivalue_line("markers", "alone: runs with no other test beside it (tests/e2e/suite.sh)")
     assert BIN.exists(), f"{BIN} missing: cargo build --release first"
     LOGS.mkdir(parents=True, exist_ok=True)
 

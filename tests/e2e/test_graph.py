@@ -71,7 +71,6 @@ def test_a_count_too_slow_to_step_is_refused_before_anything_is_allocated(ros, s
     assert node.proc.poll() is None
 
 
-@pytest.mark.alone
 def test_a_second_signal_ends_a_long_step_at_once(ros, start_node):
     # 300,000 particles asked for on the command line (overlapping in the default box): each CPU
     # step takes about a second. The first SIGINT waits for the step to end; a second one ends

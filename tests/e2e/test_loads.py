@@ -5,7 +5,6 @@ import re
 import time
 
 import numpy as np
-import pytest
 from geometry_msgs.msg import WrenchStamped
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import PointCloud2
@@ -105,7 +104,6 @@ def test_a_raised_depth_points_rate_takes_effect_at_once(ros, start_node):
     ros.spin_until(lambda: len(got) >= n + 3, 3.0, "depth/points at the new rate")
 
 
-@pytest.mark.alone
 def test_a_million_particles_past_the_presets_grid_stay_in_a_box_that_holds_them(ros, start_node):
     n = 1_000_000
     node = start_node("--backend", "cpu", "--preset", "cuda-sample", "--particles", str(n), "--publish-rate", "1",

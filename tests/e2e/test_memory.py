@@ -8,7 +8,6 @@ import threading
 import time
 from pathlib import Path
 
-import pytest
 
 from conftest import big_buffers_env, rss_mb
 
@@ -19,7 +18,6 @@ def main_thread_cpu(pid):
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-@pytest.mark.alone
 def test_reliable_qos_memory_stays_flat(ros, start_node, domain):
     # 65,536 points (786 KB a cloud) at 15 Hz to a reliable subscriber in its own process: the
     # node holds at most its KeepLast depth of clouds (the unpatched RustDDS held 6 s of them,
@@ -57,7 +55,6 @@ def listener(domain, reliability):
     return proc, got
 
 
-@pytest.mark.alone
 def test_a_frozen_reliable_reader_costs_at_most_its_history(ros, start_node, domain):
     # 1,048,576 points (12 MB a cloud), reliable KeepLast 10, one reader SIGSTOPped: the node holds
     # at most its depth of clouds for it (vendor/rustdds/PATCHED.md, KeepLast; before, the frozen

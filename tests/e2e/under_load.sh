@@ -19,7 +19,7 @@ trap 'kill $hog 2>/dev/null; restore_rmem' EXIT
 passed=0
 for k in $(seq 1 "$runs"); do
   log=target/under-load/run$k.log
-  if timeout -k 10 1200 bash tests/e2e/netns.sh bash tests/e2e/suite.sh -q -p no:cacheprovider -o faulthandler_timeout=200 > "$log" 2>&1; then
+  if timeout -k 10 1200 bash tests/e2e/netns.sh .venv/bin/python -m pytest -q -p no:cacheprovider -o faulthandler_timeout=200 tests/e2e > "$log" 2>&1; then
     passed=$((passed + 1)); echo "run $k: passed ($(tail -1 "$log"))"
   else
     echo "run $k: FAILED ($(grep -E '^FAILED|passed|failed' "$log" | tail -3 | tr '\n' ' '))"
