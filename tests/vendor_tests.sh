@@ -3,9 +3,9 @@
 # reader sample cache and deadline timer, and ros2-client's dropped endpoints. The vendored
 # crates are not workspace members (they are [patch]es, their dev-dependencies stripped), so each
 # is copied out, given what it needs back, and tested there against this workspace's Cargo.lock
-# and target dir. In the dev profile: nothing of the workspace's release build is reused either way
-# (these workspaces unify other features), and a debug build of the 131 units takes 96 s here
-# against 134 s in release (a fresh target dir after the workspace's build).
+# and target dir. Without --release (cargo test's debug profile): nothing of the workspace's
+# release build is reused either way (these workspaces unify other features), and a debug build
+# of the 131 units takes 96 s here against 134 s in release (after the workspace's fresh build).
 # rustdds' tests open no socket; ros2-client's opens a DDS participant, so it runs in the
 # loopback-only network namespace (tests/e2e/netns.sh).
 set -euo pipefail
