@@ -115,13 +115,15 @@ class Ros:
         self.stats = []
         self._clients = {}
 
-    def client(self, srv_type, name):
+    def client(self, srv_type, name, timeout=15):
         """One client per service, as a user's node keeps it: discovery matches it once, not
-        once a call."""
+        once a call. Returns it once its service is ready (within `timeout` s)."""
         key = (srv_type, name)
         if key not in self._clients:
             self._clients[key] = self.node.create_client(srv_type, name)
-        return self._clients[key]
+        cli = self._clients[key]
+        self.spin_until(cli.service_is_ready, timeout, f"service {name}")
+        return cli
 
     def spin_until(self, pred, timeout, what):
         t0 = time.monotonic()

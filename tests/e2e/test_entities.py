@@ -326,7 +326,6 @@ def test_a_kinematic_entity_follows_its_pose_topic(ros, start_node):
 
     # A client made once: a call takes a few turns, not the 0.25 s that stops the pusher.
     client = ros.client(GetEntityState, "/get_entity_state")
-    ros.spin_until(client.service_is_ready, 15, "get_entity_state")
 
     def sample():
         fut = client.call_async(GetEntityState.Request(entity="pusher"))

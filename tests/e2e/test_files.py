@@ -27,7 +27,6 @@ class Setter:
 
     def __init__(self, ros):
         self.ros, self.cli = ros, ros.client(SetParameters, "/particle_sim/set_parameters")
-        ros.spin_until(self.cli.service_is_ready, 15, "set_parameters")
         # One empty request first: "ready" says this client sees the server, not that the
         # server has matched this client's reply reader yet (a first reply can wait for that).
         fut = self.cli.call_async(SetParameters.Request(parameters=[]))

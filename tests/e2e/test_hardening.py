@@ -164,7 +164,6 @@ def test_memory_stays_flat_under_input_churn(ros, start_node):
     cmd = ros.node.create_publisher(PoseStamped, "/cmd_pose/pusher", qos_profile_sensor_data)
     ros.spin_until(lambda: cmd.get_subscription_count() > 0, 15, "the node on /cmd_pose/pusher")
     cli = ros.client(SetParameters, "/particle_sim/set_parameters")
-    ros.spin_until(cli.service_is_ready, 15, "set_parameters")
 
     def set_text(name, value):
         p = Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value))

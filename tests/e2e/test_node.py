@@ -25,7 +25,6 @@ def inside_box(p, r=R):
 
 def call(ros, srv_type, name, request, timeout=10):
     cli = ros.client(srv_type, name)
-    ros.spin_until(lambda: cli.service_is_ready(), 15, f"service {name}")
     fut = cli.call_async(request)
     ros.spin_until(fut.done, timeout, f"reply of {name}")
     return fut.result()
@@ -260,7 +259,6 @@ def test_large_service_replies_arrive_and_the_client_keeps_working(ros, start_no
     # reply and, the stream being reliable, every later one to that client (PATCHED.md).
     start_node(*CPU)
     cli = ros.client(GetParameters, "/particle_sim/get_parameters")
-    ros.spin_until(cli.service_is_ready, 15, "get_parameters")
 
     def get(names):
         fut = cli.call_async(GetParameters.Request(names=names))
