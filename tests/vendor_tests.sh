@@ -11,6 +11,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
+# Every build below in the workspace's target dir.
+export CARGO_TARGET_DIR=$root/target
 # A fixed place, the files' times kept: a second run rebuilds nothing.
 work=${TMPDIR:-/tmp}/particle_sim_vendor_tests
 rm -rf "$work" && mkdir -p "$work"
@@ -22,13 +24,12 @@ copy_out() {
   printf '%s' "$2" >> "$work/$1/Cargo.toml"
 }
 copy_out rustdds $'\n[workspace]\n\n[dev-dependencies]\nhex-literal = "0.4"\nanyhow = "1"\ntest-log = "0.2"\ntest-case = "3"\n'
-(cd "$work/rustdds" && CARGO_TARGET_DIR="$root/target" cargo test --lib -- rtps::writer_send_buffer dds::with_key::datasample_cache rtps::reader::tests::only_a_finite_deadline_is_timed)
+(cd "$work/rustdds" && cargo test --lib -- rtps::writer_send_buffer dds::with_key::datasample_cache rtps::reader::tests::only_a_finite_deadline_is_timed)
 # ros2-client's tests also compile the zenoh backend's wire-format module, which needs sha2 and
 # xxhash-rust.
 copy_out ros2-client $'\n[workspace]\n\n[dev-dependencies]\nsha2 = "0.10"\nxxhash-rust = { version = "0.8", features = ["xxh3"] }\n\n[patch.crates-io]\nrustdds = { path = "'"$root"$'/vendor/rustdds" }\n'
 cd "$work/ros2-client"
 features=dds,kilted,mio_1,mio_06
 # Built out here (the namespace reaches no registry), run in there.
-CARGO_TARGET_DIR="$root/target" cargo test --no-default-features --features $features --lib --no-run
-bash "$root/tests/e2e/netns.sh" env CARGO_TARGET_DIR="$root/target" \
-  cargo test --no-default-features --features $features --lib node::tests::dropped_endpoints_leave_the_node_entry
+cargo test --no-default-features --features $features --lib --no-run
+bash "$root/tests/e2e/netns.sh" cargo test --no-default-features --features $features --lib node::tests::dropped_endpoints_leave_the_node_entry
